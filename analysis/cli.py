@@ -1,0 +1,95 @@
+"""``dragcell analyze``: the shared pipeline on run files and gauge logs."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from .errors import InputError
+from .io import read_series
+from .pipeline import RunSummary, report, summarize
+from .series import FORCE_UNITS, G_STANDARD
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``analyze`` subcommand."""
+    p = sub.add_parser("analyze", help="analyse force series (run files or gauge logs)",
+                       description="Mean, std, spectrum exponent, correlation time/length, "
+                                   "avalanches and build-ups of each series; k_eff across "
+                                   "series at two or more speeds.")
+    p.add_argument("files", nargs="+", type=Path, metavar="FILE",
+                   help="dragcell .h5 run files or CSV/TXT gauge logs (time_s, force)")
+    p.add_argument("--speed", type=float, default=None,
+                   help="drive speed at the tracer [m/s], overriding the stored one")
+    p.add_argument("--force-unit", default="gf", choices=sorted(FORCE_UNITS),
+                   help="force unit of gauge logs (default gf, grams-force, as in the paper)")
+    p.add_argument("--band", default=None, metavar="FMIN,FMAX",
+                   help="frequency band [Hz] of the spectral-exponent fit")
+    p.add_argument("--resolution", type=float, default=0.0,
+                   help="gauge force resolution [N]: smaller steps are flat (default 0)")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    p.set_defaults(func=_run)
+
+
+def _parse_band(text: str | None) -> tuple[float, float] | None:
+    if text is None:
+        return None
+    try:
+        lo, hi = (float(x) for x in text.split(","))
+    except ValueError:
+        raise InputError(f"--band {text!r}: expected FMIN,FMAX in Hz") from None
+    return lo, hi
+
+
+def _run(args: argparse.Namespace) -> int:
+    if args.speed is not None and not args.speed > 0:
+        raise InputError(f"--speed = {args.speed} must be > 0 m/s")
+    band = _parse_band(args.band)
+    summaries = [summarize(read_series(p, speed=args.speed, force_unit=args.force_unit),
+                           label=str(p), band=band, resolution=args.resolution)
+                 for p in args.files]
+    out = report(summaries)
+    if args.json:
+        print(json.dumps(out, indent=2))
+    else:
+        for s in summaries:
+            print(_human(s))
+        if len(summaries) > 1 or out.get("k_eff") is not None:
+            print(_human_fits(out))
+    return 0
+
+
+def _gf(newtons: float) -> str:
+    return f"{newtons:.4g} N ({newtons / (G_STANDARD * 1e-3):.4g} gf)"
+
+
+def _human(s: RunSummary) -> str:
+    speed = "unknown" if s.speed is None else f"{s.speed:.4g} m/s"
+    dxc = "n/a (speed unknown)" if s.correlation_length is None else \
+        f"{s.correlation_length:.4g} m"
+    lines = [f"{s.label}  [{s.source}; {s.n_samples} samples, dt = {s.dt:.4g} s, v = {speed}]",
+             f"  <F> = {_gf(s.mean)}   std = {_gf(s.std)}   std/<F> = {s.std / s.mean:.3g}"
+             if s.mean else f"  <F> = {_gf(s.mean)}   std = {_gf(s.std)}",
+             f"  spectrum: d ln P/d ln f = {s.psd_exponent:.3f} +- {s.psd_exponent_err:.3f} "
+             f"over {s.psd_band[0]:.3g}-{s.psd_band[1]:.3g} Hz",
+             f"  correlation: t_c = {s.correlation_time:.4g} +- {s.correlation_time_err:.2g} s, "
+             f"dx_c = {dxc}"]
+    for name, ev in (("avalanches", s.avalanches), ("build-ups", s.buildups)):
+        lines.append(f"  {name}: {ev.count}, mean size {ev.mean_size:.4g} N, mean duration "
+                     f"{ev.mean_duration:.4g} s, rate peak {ev.rate_peak:.4g} N/s")
+    return "\n".join(lines)
+
+
+def _human_fits(out: dict) -> str:
+    def fmt(key):
+        val, err = out.get(key), out.get(f"{key}_err")
+        if val is None:
+            return "n/a (needs series at >= 2 known speeds)"
+        return f"{val:.4g} +- {err:.2g} N/m" if err is not None else f"{val:.4g} N/m"
+
+    lines = [f"k_eff (releases) = {fmt('k_eff')}", f"k_eff (build-ups) = {fmt('k_eff_buildup')}"]
+    lf = out.get("mean_vs_log_speed")
+    if lf:
+        lines.append(f"<F> = {lf['a']:.4g} + {lf['b']:.4g} ln v  [N, v in m/s]")
+    return "\n".join(lines)

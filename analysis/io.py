@@ -1,0 +1,292 @@
+"""Reading and writing force series: the project's HDF5 run files and external gauge logs.
+
+HDF5 layout (schema 1), shared by every producer so that one reader serves all:
+
+``/``  attributes ``format = "dragcell-run"``, ``schema_version``, ``source`` (``model``,
+``dem``, ``gauge``), ``package_version``, ``versions`` (JSON of numpy/scipy/h5py/pymunk versions),
+``parameters`` (JSON of the full parameter set), ``created`` (ISO time), ``complete``.
+
+``/series``  attribute ``speed`` [m/s] (NaN when unknown); datasets ``time`` [s], ``force`` [N]
+and any further per-sample columns, each 1-D, resizable, with a ``units`` attribute.
+
+Producers may add groups of their own (``/model/failures``, ``/snapshots``); every dataset in
+them also carries ``units``.  A run is written to ``NAME.part`` and renamed to ``NAME`` when it
+is complete, so a file under the final name is always whole; ``NAME.part`` is what ``--resume``
+continues and what :func:`read_series` reads back after an interrupted run.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import warnings
+from datetime import UTC, datetime
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+import h5py
+import numpy as np
+
+from .errors import InputError
+from .series import FORCE_UNITS, ForceSeries, validate_samples
+
+FORMAT = "dragcell-run"
+SCHEMA_VERSION = 1
+
+
+def package_versions() -> dict[str, str]:
+    """Versions of this package and of the libraries whose numerics shape the results."""
+    out = {}
+    for name in ("dragcell", "numpy", "scipy", "h5py", "pymunk"):
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = "unknown"
+    return out
+
+
+def partial_path(path: str | os.PathLike) -> Path:
+    """The name a run is written under until it is complete."""
+    path = Path(path)
+    return path.with_name(path.name + ".part")
+
+
+class RunWriter:
+    """Incremental writer of one run file (see the module docstring for the layout).
+
+    Parameters
+    ----------
+    path : path-like
+        Final file name; data go to ``path.part`` until :meth:`close`.
+    source : str
+        ``"model"``, ``"dem"`` or ``"gauge"``.
+    parameters : dict
+        Full, JSON-serialisable parameter set of the run.
+    columns : dict of str -> str
+        Per-sample column names and their units; must contain ``time`` and ``force``.
+    speed : float or None
+        Drive speed at the tracer [m/s].
+    resume : bool
+        Reopen an existing ``path.part`` and append to it instead of starting afresh.
+    """
+
+    def __init__(self, path, *, source: str, parameters: dict[str, Any],
+                 columns: dict[str, str], speed: float | None = None, resume: bool = False):
+        self.path = Path(path)
+        self.tmp = partial_path(self.path)
+        if resume:
+            if not self.tmp.exists():
+                raise InputError(f"--resume: no unfinished run {self.tmp} to continue")
+            self.h5 = h5py.File(self.tmp, "a")
+            _check_ours(self.h5, self.tmp)
+            return
+        if "time" not in columns or "force" not in columns:
+            raise ValueError("columns must include 'time' and 'force'")
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.h5 = h5py.File(self.tmp, "w")
+        attrs = self.h5.attrs
+        attrs.update(format=FORMAT, schema_version=SCHEMA_VERSION, source=source,
+                     package_version=package_versions()["dragcell"],
+                     versions=json.dumps(package_versions()),
+                     parameters=json.dumps(parameters, sort_keys=True, default=_jsonable),
+                     created=datetime.now(UTC).isoformat(timespec="seconds"), complete=False)
+        grp = self.h5.create_group("series")
+        grp.attrs["speed"] = np.nan if speed is None else float(speed)
+        for name, unit in columns.items():
+            ds = grp.create_dataset(name, shape=(0,), maxshape=(None,), dtype="f8",
+                                    chunks=(65536,))
+            ds.attrs["units"] = unit
+
+    @property
+    def n_samples(self) -> int:
+        """Number of samples written so far."""
+        return int(self.h5["series/time"].shape[0])
+
+    def append(self, **columns: np.ndarray) -> None:
+        """Append equal-length arrays to every per-sample column."""
+        grp = self.h5["series"]
+        if set(columns) != set(grp):
+            raise ValueError(f"append needs exactly the columns {sorted(grp)}")
+        n0 = self.n_samples
+        for name, values in columns.items():
+            values = np.atleast_1d(np.asarray(values, dtype=float))
+            ds = grp[name]
+            ds.resize((n0 + values.size,))
+            ds[n0:] = values
+
+    def flush(self) -> None:
+        """Push buffered data to disk so that a crash loses nothing already appended."""
+        self.h5.flush()
+
+    def close(self, complete: bool = True) -> Path:
+        """Close the file; when ``complete``, mark it so and give it its final name."""
+        self.h5.attrs["complete"] = bool(complete)
+        self.h5.close()
+        if complete:
+            os.replace(self.tmp, self.path)
+            return self.path
+        return self.tmp
+
+    def abort(self) -> None:
+        """Close and delete the unfinished file (for runs too short to be worth resuming)."""
+        self.h5.close()
+        self.tmp.unlink(missing_ok=True)
+
+
+def write_series(path, series: ForceSeries, *, groups: dict[str, dict[str, tuple]] | None = None
+                 ) -> Path:
+    """Write a finished series (and optional extra groups) in one go.
+
+    ``groups`` maps a group name to ``{dataset: (array, units)}``.
+    """
+    columns = {"time": "s", "force": "N", **{k: "" for k in series.extra}}
+    w = RunWriter(path, source=series.source, parameters=series.parameters, columns=columns,
+                  speed=series.speed)
+    try:
+        w.append(time=series.time, force=series.force, **series.extra)
+        for gname, datasets in (groups or {}).items():
+            grp = w.h5.require_group(gname)
+            for dname, (values, unit) in datasets.items():
+                grp.create_dataset(dname, data=np.asarray(values), compression="gzip")
+                grp[dname].attrs["units"] = unit
+    except BaseException:
+        w.abort()
+        raise
+    return w.close()
+
+
+def read_series(path, *, speed: float | None = None, force_unit: str = "gf") -> ForceSeries:
+    """Read a force series from a run file (complete or ``.part``) or from a gauge log.
+
+    Parameters
+    ----------
+    path : path-like
+        ``.h5`` run file of this project, or a CSV/TXT gauge log (see :func:`read_gauge_log`).
+    speed : float, optional
+        Drive speed [m/s]; overrides the stored one.
+    force_unit : str
+        Unit of the force column of a gauge log (ignored for run files, which store newtons).
+    """
+    path = Path(path)
+    if not path.exists():
+        raise InputError(f"{path}: no such file")
+    if h5py.is_hdf5(path):
+        return _read_run(path).with_speed(speed)
+    return read_gauge_log(path, force_unit=force_unit, speed=speed)
+
+
+def _check_ours(h5: h5py.File, path) -> None:
+    if h5.attrs.get("format") != FORMAT:
+        raise InputError(f"{path}: not a dragcell run file (no format='{FORMAT}' attribute)")
+    version = int(h5.attrs.get("schema_version", -1))
+    if version != SCHEMA_VERSION:
+        raise InputError(f"{path}: schema version {version}, this dragcell reads "
+                         f"{SCHEMA_VERSION}")
+
+
+def _read_run(path: Path) -> ForceSeries:
+    with h5py.File(path, "r") as h5:
+        _check_ours(h5, path)
+        grp = h5["series"]
+        for name in ("time", "force"):
+            unit = grp[name].attrs.get("units")
+            expected = "s" if name == "time" else "N"
+            if unit != expected:
+                raise InputError(f"{path}: series/{name} has units {unit!r}, expected "
+                                 f"{expected!r}")
+        cols = {name: grp[name][()] for name in grp}
+        stored = float(grp.attrs.get("speed", np.nan))
+        params = json.loads(h5.attrs.get("parameters", "{}"))
+        source = str(h5.attrs.get("source", "unknown"))
+        complete = bool(h5.attrs.get("complete", False))
+    if not complete:
+        warnings.warn(f"{path}: run is incomplete; reading the {cols['time'].size} samples "
+                      "written so far", stacklevel=2)
+    time, force = cols.pop("time"), cols.pop("force")
+    return ForceSeries(time, force, None if np.isnan(stored) else stored, source,
+                       {**params, "path": str(path)}, cols)
+
+
+def read_gauge_log(path, *, force_unit: str = "gf", speed: float | None = None) -> ForceSeries:
+    """Read a gauge log: a CSV/TXT file whose first two columns are time [s] and force.
+
+    A header line is optional; separators may be commas, tabs or spaces.  Logs from a serial
+    port often have jittery time stamps: if the steps vary by more than 0.1 % but by less than
+    25 %, the force is linearly interpolated onto a uniform grid at the median step (recorded
+    in ``parameters['resampled']``); larger gaps are an error, since interpolating across them
+    would invent data.
+
+    Parameters
+    ----------
+    path : path-like
+        The log file.
+    force_unit : str
+        Unit of the force column: one of ``N``, ``mN``, ``gf`` (grams-force, the paper's unit,
+        default) or ``kgf``.
+    speed : float, optional
+        Drive speed [m/s].
+    """
+    path = Path(path)
+    if force_unit not in FORCE_UNITS:
+        raise InputError(f"--force-unit {force_unit!r} is not one of {sorted(FORCE_UNITS)}")
+    time, force = _parse_two_columns(path)
+    params: dict[str, Any] = {"path": str(path), "force_unit": force_unit, "resampled": False}
+    steps = np.diff(time)
+    if time.size >= 2 and np.all(steps > 0):
+        dt = float(np.median(steps))
+        spread = np.max(np.abs(steps - dt)) / dt
+        if 1e-3 < spread <= 0.25:
+            grid = time[0] + dt * np.arange(int(np.floor((time[-1] - time[0]) / dt)) + 1)
+            force = np.interp(grid, time, force)
+            time = grid
+            params["resampled"] = True
+    try:
+        validate_samples(time, force)
+    except InputError as exc:
+        raise InputError(f"{path}: {exc}") from None
+    return ForceSeries(time, force * FORCE_UNITS[force_unit], speed, "gauge", params)
+
+
+def _parse_two_columns(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    try:
+        text = path.read_text()
+    except UnicodeDecodeError:
+        raise InputError(f"{path}: not a text gauge log (and not a dragcell HDF5 file)") from None
+    lines = [ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
+    if not lines:
+        raise InputError(f"{path}: empty gauge log")
+    delim = "," if "," in lines[0] else ("\t" if "\t" in lines[0] else None)
+    rows = [r for r in csv.reader(lines, delimiter=delim or " ", skipinitialspace=True)]
+    rows = [[c for c in r if c != ""] for r in rows]
+    if rows and not _is_number(rows[0][0]):
+        rows = rows[1:]  # header
+    values = []
+    for k, row in enumerate(rows):
+        if len(row) < 2 or not (_is_number(row[0]) and _is_number(row[1])):
+            raise InputError(f"{path}: line {k + 1 + (len(lines) - len(rows))} is not "
+                             f"'time_s, force': {','.join(row)[:60]!r}")
+        values.append((float(row[0]), float(row[1])))
+    if not values:
+        raise InputError(f"{path}: gauge log has a header but no data")
+    arr = np.array(values)
+    return arr[:, 0], arr[:, 1]
+
+
+def _is_number(s: str) -> bool:
+    try:
+        float(s)
+    except ValueError:
+        return False
+    return True
+
+
+def _jsonable(obj):
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, Path):
+        return str(obj)
+    raise TypeError(f"{type(obj).__name__} is not JSON-serialisable")

@@ -1,0 +1,182 @@
+"""The one analysis pipeline every force series goes through, and the fits across runs.
+
+``summarize`` turns one :class:`~analysis.series.ForceSeries` -- from the DEM, the spring
+model or a lab's gauge log alike -- into a :class:`RunSummary`; ``cross_run`` fits what needs
+several runs (k_eff from the rate peaks against drive speed, <F> against ln v).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+
+from . import avalanches, correlation, fits, spectra, stats
+from .errors import InputError
+from .series import ForceSeries
+
+
+@dataclass(frozen=True)
+class EventSummary:
+    """Statistics of the release (avalanche) or build-up events of one series.
+
+    Attributes
+    ----------
+    count : int
+        Number of events.
+    mean_size : float
+        Mean size (total force change) [N].
+    mean_duration : float
+        Mean duration [s].
+    rate_peak : float
+        Mode of the rate (size/duration) distribution [N/s].
+    """
+
+    count: int
+    mean_size: float
+    mean_duration: float
+    rate_peak: float
+
+
+@dataclass(frozen=True)
+class RunSummary:
+    """Every single-series statistic of the pipeline (SI units throughout).
+
+    Attributes
+    ----------
+    mean, std : float
+        Mean and (population) standard deviation of the force [N].
+    mean_square : float
+        <F^2> [N^2], the paper's spectral scale factor.
+    psd_exponent, psd_exponent_err : float
+        High-frequency log-log slope of the spectrum and its standard error [-].
+    psd_band : tuple of float
+        Frequency band [Hz] of that fit.
+    correlation_time, correlation_time_err : float
+        t_c of the exponential fit to C(t) [s].
+    correlation_length : float or None
+        dx_c = v t_c [m]; ``None`` when the drive speed is unknown.
+    avalanches, buildups : EventSummary
+        Release and build-up event statistics.
+    """
+
+    label: str
+    source: str
+    n_samples: int
+    dt: float
+    speed: float | None
+    mean: float
+    std: float
+    mean_square: float
+    psd_exponent: float
+    psd_exponent_err: float
+    psd_band: tuple[float, float]
+    correlation_time: float
+    correlation_time_err: float
+    correlation_length: float | None
+    avalanches: EventSummary
+    buildups: EventSummary
+    parameters: dict[str, Any] = field(default_factory=dict, repr=False)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dictionary; NaN becomes ``None``."""
+        out = asdict(self)
+        out.pop("parameters")
+        return _clean(out)
+
+
+def summarize(series: ForceSeries, *, label: str = "", band: tuple[float, float] | None = None,
+              resolution: float = 0.0) -> RunSummary:
+    """Run the whole single-series analysis on ``series``.
+
+    Parameters
+    ----------
+    series : ForceSeries
+        The force series [N] at uniform sampling [s].
+    label : str
+        Name for reports (e.g. the file name).
+    band : (float, float), optional
+        Frequency band [Hz] for the spectral exponent; default
+        :func:`analysis.spectra.default_band` above the correlation corner.
+    resolution : float
+        Force resolution [N] of the gauge: smaller steps do not start or extend an event.
+    """
+    f, dt = series.force, series.dt
+    mom = stats.moments(f)
+    corr = correlation.autocorrelation(f, dt)
+    tc = correlation.correlation_time(corr)
+    spec = spectra.power_spectrum(f, dt)
+    corner = tc.t_c if np.isfinite(tc.t_c) else None
+    sfit = spectra.spectral_exponent(spec, band, corner=corner)
+    length = (correlation.correlation_length(tc.t_c, series.speed)
+              if series.speed is not None and np.isfinite(tc.t_c) else None)
+    return RunSummary(
+        label=label, source=series.source, n_samples=f.size, dt=dt, speed=series.speed,
+        mean=mom.mean, std=mom.std, mean_square=mom.mean_square,
+        psd_exponent=sfit.exponent, psd_exponent_err=sfit.stderr, psd_band=sfit.band,
+        correlation_time=tc.t_c, correlation_time_err=tc.stderr, correlation_length=length,
+        avalanches=_events(f, dt, "release", resolution),
+        buildups=_events(f, dt, "buildup", resolution), parameters=series.parameters)
+
+
+def _events(force: np.ndarray, dt: float, kind: str, resolution: float) -> EventSummary:
+    av = avalanches.find_avalanches(force, dt, kind=kind, resolution=resolution)
+    if av.size.size == 0:
+        return EventSummary(0, math.nan, math.nan, math.nan)
+    return EventSummary(int(av.size.size), float(av.size.mean()), float(av.duration.mean()),
+                        float(avalanches.rate_peak(av)))
+
+
+def cross_run(summaries: list[RunSummary]) -> dict[str, Any]:
+    """Fits across runs: k_eff (releases and build-ups) and <F> against ln v.
+
+    k_eff needs at least two distinct known drive speeds; the logarithmic fit of the mean
+    force against speed needs three.  Missing inputs give ``None``.
+    """
+    known = [s for s in summaries if s.speed is not None]
+    speeds = np.array([s.speed for s in known])
+    out: dict[str, Any] = {"k_eff": None, "k_eff_err": None, "k_eff_buildup": None,
+                           "k_eff_buildup_err": None, "mean_vs_log_speed": None}
+    if np.unique(speeds).size < 2:
+        return out
+    for key, attr in (("k_eff", "avalanches"), ("k_eff_buildup", "buildups")):
+        peaks = np.array([getattr(s, attr).rate_peak for s in known])
+        ok = np.isfinite(peaks)
+        if np.unique(speeds[ok]).size >= 2:
+            lf = avalanches.k_eff(speeds[ok], peaks[ok])
+            out[key], out[f"{key}_err"] = lf.slope, lf.stderr
+    if np.unique(speeds).size >= 3:
+        lf = fits.log_fit(speeds, np.array([s.mean for s in known]))
+        out["mean_vs_log_speed"] = {"a": lf.a, "b": lf.b, "a_err": lf.a_err, "b_err": lf.b_err,
+                                    "model": "<F> = a + b ln(v / (1 m/s)) [N]"}
+    return _clean(out)
+
+
+UNITS = {"mean": "N", "std": "N", "mean_square": "N^2", "psd_exponent": "1 (d ln P/d ln f)",
+         "psd_band": "Hz", "correlation_time": "s", "correlation_length": "m", "dt": "s",
+         "speed": "m/s", "mean_size": "N", "mean_duration": "s", "rate_peak": "N/s",
+         "k_eff": "N/m", "k_eff_buildup": "N/m"}
+
+
+def report(summaries: list[RunSummary]) -> dict[str, Any]:
+    """The ``dragcell analyze --json`` object: one run at top level, or ``runs`` + fits."""
+    if not summaries:
+        raise InputError("no series to analyse")
+    fits_ = cross_run(summaries)
+    if len(summaries) == 1:
+        return {**summaries[0].to_dict(), **fits_, "units": UNITS}
+    return {"runs": [s.to_dict() for s in summaries], **fits_, "units": UNITS}
+
+
+def _clean(obj):
+    if isinstance(obj, dict):
+        return {k: _clean(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_clean(v) for v in obj]
+    if isinstance(obj, float | np.floating):
+        return None if not np.isfinite(obj) else float(obj)
+    if isinstance(obj, np.integer):
+        return int(obj)
+    return obj

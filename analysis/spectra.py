@@ -1,0 +1,281 @@
+"""Power spectra of force series, their high-frequency exponent and the paper's two collapses.
+
+Section III.A.2 of Geng & Behringer: P(omega) of the mean-removed force falls off as
+omega^-alpha with alpha ~ 2 above a crossover and is flat below it (Fig. 6a); spectra at
+different rotation rates omega_0 collapse when plotted as omega_0 P against omega/omega_0
+(Fig. 6b), and spectra at different packing fractions collapse when divided by the mean square
+amplitude <F^2> (Fig. 19b, Parseval's theorem).
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import signal
+from scipy import stats as _sps
+
+from ._validate import positive, samples
+from .errors import require
+
+#: Points per decade of the logarithmic binning used by :func:`spectral_exponent`.
+BINS_PER_DECADE = 10
+
+
+@dataclass(frozen=True)
+class Spectrum:
+    """A one-sided power spectral density.
+
+    Attributes
+    ----------
+    freq : (m,) ndarray
+        Frequencies [Hz], from 0 to the Nyquist frequency 1/(2 dt) in steps 1/(nperseg dt).
+    psd : (m,) ndarray
+        One-sided power spectral density of the mean-removed force [N^2/Hz];
+        ``sum(psd) * (freq[1] - freq[0])`` is the variance [N^2].
+    dt : float
+        Sampling interval of the series [s].
+    nperseg : int
+        Welch segment length [samples].
+    """
+
+    freq: np.ndarray
+    psd: np.ndarray
+    dt: float
+    nperseg: int
+
+
+@dataclass(frozen=True)
+class SpectralFit:
+    """Log-log slope of a spectrum over a frequency band.
+
+    Attributes
+    ----------
+    exponent : float
+        d ln P / d ln f [-]: about -2 for a random walk or above the corner of a Lorentzian,
+        0 for white noise (the paper's -alpha).
+    stderr : float
+        Standard error of ``exponent`` from the scatter of the binned points about the line
+        [-]; it includes any curvature of the spectrum within the band.
+    band : tuple of float
+        (fmin, fmax) actually fitted [Hz].
+    n_bins : int
+        Number of logarithmic bins that entered the fit [-].
+    """
+
+    exponent: float
+    stderr: float
+    band: tuple[float, float]
+    n_bins: int
+
+
+def power_spectrum(force, dt: float, *, nperseg: int | None = None) -> Spectrum:
+    """Welch estimate of the one-sided power spectral density of the mean-removed force.
+
+    Parameters
+    ----------
+    force : (n,) array_like
+        Drag force samples [N], uniformly spaced by ``dt``, finite, n >= 16.
+    dt : float
+        Sampling interval [s], > 0.
+    nperseg : int, optional
+        Welch segment length [samples], 16 <= nperseg <= n.  Default: the largest power of two
+        not above n/8 (so at least 15 half-overlapping segments are averaged, a relative
+        scatter of each PSD point of about 1/sqrt(15) ~ 25 %, and a resolution of 8/(n dt));
+        series shorter than 2048 samples use min(n, 256).
+
+    Returns
+    -------
+    Spectrum
+        ``freq`` [Hz], ``psd`` [N^2/Hz], ``dt`` [s], ``nperseg``.
+
+    Notes
+    -----
+    :func:`scipy.signal.welch` with a Hann window, 50 % overlap, each segment's mean removed
+    (``detrend='constant'``, as the paper removes the mean force) and ``scaling='density'``,
+    one-sided.  With this normalisation white noise of variance s^2 has the flat level
+    2 s^2 dt and the PSD integrates to the variance (Parseval, the paper's Eq. 4).
+
+    Examples
+    --------
+    White noise of variance 4 N^2 sampled at 1 kHz has the flat level 2 * 4 * 1e-3 N^2/Hz:
+
+    >>> rng = np.random.default_rng(0)
+    >>> spec = power_spectrum(rng.normal(0.0, 2.0, 2**16), 1e-3)
+    >>> round(float(np.mean(spec.psd[1:-1])), 4)
+    0.008
+    """
+    f = samples(force, "force", min_size=16)
+    dt = positive(dt, "dt", "s")
+    if nperseg is None:
+        nperseg = min(f.size, 256) if f.size < 2048 else 2 ** int(np.log2(f.size / 8))
+    require(isinstance(nperseg, (int, np.integer)) and 16 <= nperseg <= f.size,
+            f"nperseg = {nperseg!r} must be an integer in [16, {f.size}] (the series length)")
+    freq, psd = signal.welch(f, fs=1.0 / dt, window="hann", nperseg=int(nperseg),
+                             detrend="constant", return_onesided=True, scaling="density")
+    return Spectrum(freq, psd, dt, int(nperseg))
+
+
+def default_band(spectrum: Spectrum, corner: float | None = None) -> tuple[float, float]:
+    """The frequency band [Hz] :func:`spectral_exponent` fits when none is given.
+
+    Parameters
+    ----------
+    spectrum : Spectrum
+        The spectrum to be fitted.
+    corner : float, optional
+        Correlation time t_c [s] (e.g. from :func:`analysis.correlation.correlation_time`).
+
+    Returns
+    -------
+    (fmin, fmax) : tuple of float
+        Band [Hz]; see :func:`spectral_exponent` for the rule.
+    """
+    f_nyq = 0.5 / spectrum.dt
+    fmax = f_nyq / 4
+    df = 1.0 / (spectrum.nperseg * spectrum.dt)
+    # 4 corners up, the Lorentzian's local slope is already -2 * 16/17 = -1.88.
+    lo = 4.0 / (2 * np.pi * positive(corner, "corner", "s")) if corner is not None else fmax / 10
+    # Within ~10 resolution steps of 0 the Hann kernel mixes in the removed mean.
+    fmin = max(lo, 10 * df)
+    if fmin > fmax / 4:
+        warnings.warn(f"spectral band ({fmin:.3g}, {fmax:.3g}) Hz spans less than a factor 4 "
+                      f"(corner or resolution too close to Nyquist/4); fitting "
+                      f"({fmax / 4:.3g}, {fmax:.3g}) Hz instead, which is not clear of the corner",
+                      RuntimeWarning, stacklevel=3)
+        fmin = fmax / 4
+    return float(fmin), float(fmax)
+
+
+def spectral_exponent(spectrum: Spectrum, band: tuple[float, float] | None = None, *,
+                      corner: float | None = None) -> SpectralFit:
+    """Log-log slope d ln P / d ln f of a spectrum over a band, on logarithmic bins.
+
+    Parameters
+    ----------
+    spectrum : Spectrum
+        Output of :func:`power_spectrum`.
+    band : (float, float), optional
+        (fmin, fmax) [Hz] with 0 < fmin < fmax <= Nyquist = 1/(2 dt).  Default (see below).
+    corner : float, optional
+        Correlation time t_c [s], > 0; moves the default band clear of the spectral corner
+        f_c = 1/(2 pi t_c) of the Lorentzian 2 t_c / (1 + (2 pi f t_c)^2).  Ignored if
+        ``band`` is given.
+
+    Returns
+    -------
+    SpectralFit
+        ``exponent`` [-], ``stderr`` [-], ``band`` [Hz], ``n_bins``.
+
+    Raises
+    ------
+    InputError
+        If ``band`` is out of range or holds fewer than 3 non-empty logarithmic bins.
+
+    Notes
+    -----
+    Default band: fmax = Nyquist/4 = 1/(8 dt), because closer to Nyquist the sampled spectrum
+    is bent by aliasing and by the Welch window's leakage (a sampled random walk has
+    P ~ 1/sin^2(pi f dt), whose local slope is already -1.90 at Nyquist/4).  fmin = 4 f_c =
+    4/(2 pi t_c) when ``corner`` is given, else fmax/10 (the top decade); in both cases at
+    least 10 resolution steps 10/(nperseg dt).  If that band spans less than a factor 4 the
+    function warns and fits (fmax/4, fmax) instead.
+
+    The band is cut into ``BINS_PER_DECADE`` = 10 logarithmic bins per decade; in each
+    non-empty bin the PSD is averaged (linearly, so the mean of the chi-square scatter is
+    unbiased) and the frequency geometrically; the exponent is the least-squares slope
+    (:func:`scipy.stats.linregress`) of ln P on ln f of the bin averages, each bin weighted
+    equally so the many high-frequency points do not dominate.
+
+    Examples
+    --------
+    A random walk (P ~ f^-2):
+
+    >>> rng = np.random.default_rng(0)
+    >>> fit = spectral_exponent(power_spectrum(np.cumsum(rng.normal(size=2**18)), 1.0))
+    >>> bool(abs(fit.exponent + 2) < 0.1)
+    True
+    """
+    f_nyq = 0.5 / spectrum.dt
+    if band is None:
+        band = default_band(spectrum, corner)
+    else:
+        require(len(band) == 2 and 0 < band[0] < band[1] <= f_nyq * (1 + 1e-12),
+                f"band = {tuple(band)} must satisfy 0 < fmin < fmax <= Nyquist = {f_nyq:g} Hz")
+    fmin, fmax = float(band[0]), float(band[1])
+    edges = np.geomspace(fmin, fmax, max(1, int(np.ceil(BINS_PER_DECADE * np.log10(fmax / fmin))))
+                         + 1)
+    sel = (spectrum.freq >= fmin) & (spectrum.freq <= fmax) & (spectrum.freq > 0)
+    which = np.clip(np.searchsorted(edges, spectrum.freq[sel], side="right") - 1, 0,
+                    edges.size - 2)
+    counts = np.bincount(which, minlength=edges.size - 1)
+    keep = counts > 0
+    require(keep.sum() >= 3, f"band = ({fmin:g}, {fmax:g}) Hz holds {keep.sum()} non-empty "
+                             "log bins of the spectrum, needs at least 3 (widen it)")
+    mean_p = np.bincount(which, spectrum.psd[sel], minlength=edges.size - 1)[keep] / counts[keep]
+    mean_lnf = np.bincount(which, np.log(spectrum.freq[sel]), minlength=edges.size - 1)[keep]
+    fit = _sps.linregress(mean_lnf / counts[keep], np.log(mean_p))
+    return SpectralFit(float(fit.slope), float(fit.stderr), (fmin, fmax), int(keep.sum()))
+
+
+def collapse_by_rate(spectrum: Spectrum, omega0: float) -> tuple[np.ndarray, np.ndarray]:
+    """Rescale a spectrum by the drive rate: x = f/omega_0, y = omega_0 P (paper Fig. 6b).
+
+    Parameters
+    ----------
+    spectrum : Spectrum
+        ``freq`` [Hz], ``psd`` [N^2/Hz].
+    omega0 : float
+        Rotation rate of the medium (plate) [Hz], > 0.
+
+    Returns
+    -------
+    x : (m,) ndarray
+        Scaled frequency f/omega_0 [-] (frequency per revolution).
+    y : (m,) ndarray
+        Scaled power omega_0 P [N^2].
+
+    Notes
+    -----
+    Equivalent to measuring time in revolutions of the plate; a rate-invariant signal
+    F(omega_0 t) gives the same (x, y) curve at every omega_0.
+
+    Examples
+    --------
+    >>> s = Spectrum(np.array([0.0, 1.0, 2.0]), np.array([0.0, 4.0, 1.0]), 0.25, 4)
+    >>> [a.tolist() for a in collapse_by_rate(s, 0.5)]
+    [[0.0, 2.0, 4.0], [0.0, 2.0, 0.5]]
+    """
+    omega0 = positive(omega0, "omega0", "Hz")
+    return spectrum.freq / omega0, spectrum.psd * omega0
+
+
+def collapse_by_amplitude(spectrum: Spectrum, mean_square: float
+                          ) -> tuple[np.ndarray, np.ndarray]:
+    """Rescale a spectrum by the mean square amplitude: y = P / <F^2> (paper Fig. 19b).
+
+    Parameters
+    ----------
+    spectrum : Spectrum
+        ``freq`` [Hz], ``psd`` [N^2/Hz].
+    mean_square : float
+        The scale factor <F^2> [N^2], > 0: :attr:`analysis.stats.Moments.mean_square` as in
+        the paper, or the variance if a mean-free normalisation is wanted (then the collapsed
+        spectrum integrates to exactly 1).
+
+    Returns
+    -------
+    x : (m,) ndarray
+        Frequency [Hz], unchanged.
+    y : (m,) ndarray
+        Scaled power P/<F^2> [1/Hz].
+
+    Examples
+    --------
+    >>> s = Spectrum(np.array([0.0, 1.0]), np.array([2.0, 8.0]), 0.5, 2)
+    >>> collapse_by_amplitude(s, 4.0)[1].tolist()
+    [0.5, 2.0]
+    """
+    mean_square = positive(mean_square, "mean_square", "N^2")
+    return spectrum.freq, spectrum.psd / mean_square

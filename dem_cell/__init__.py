@@ -1,0 +1,1 @@
+"""pymunk discrete-element scene of the annular slow-drag cell."""

@@ -1,0 +1,1 @@
+"""The dragcell command line."""

@@ -1,0 +1,54 @@
+"""``dragcell``: one command, with a subcommand per job.
+
+Each package contributes its subcommands through a ``register(subparsers)`` function that adds
+parsers whose ``func`` attribute is a handler ``func(args) -> int``.  User errors
+(:class:`analysis.errors.InputError`) are printed on one line to stderr with exit status 2 and
+no traceback; anything else is a bug and keeps its traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import sys
+import warnings
+
+from analysis.errors import InputError
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The full argument parser, with every package's subcommands."""
+    from analysis import cli as analysis_cli
+    from spring_model import cli as model_cli
+
+    parser = argparse.ArgumentParser(prog="dragcell", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    from . import demo
+
+    demo.register(sub)
+    model_cli.register(sub)
+    analysis_cli.register(sub)
+    if importlib.util.find_spec("dem_cell.cli") is not None:
+        from dem_cell import cli as dem_cli
+
+        dem_cli.register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``dragcell`` console script."""
+    args = build_parser().parse_args(argv)
+    warnings.simplefilter("default")
+    warnings.formatwarning = lambda msg, cat, *a, **k: f"dragcell: warning: {msg}\n"
+    try:
+        return int(args.func(args) or 0)
+    except InputError as exc:
+        print(f"dragcell: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("dragcell: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

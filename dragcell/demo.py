@@ -1,0 +1,58 @@
+"""``dragcell demo``: a small virtual experiment end to end, in a minute or two.
+
+The spring-failure model at four drive speeds goes through the shared analysis pipeline
+(k_eff from the rate peaks across speeds), and -- when the DEM package provides its demo scene
+-- a short DEM run of the drag cell goes through exactly the same pipeline.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+from pathlib import Path
+
+from analysis.io import read_series
+from analysis.pipeline import report, summarize
+from spring_model.cli import write_run
+from spring_model.model import SpringModel, simulate
+from spring_model.thresholds import Exponential
+
+#: Drive speeds of the model demo [m/s], spanning the paper's upper decade.
+DEMO_SPEEDS = (1.25e-4, 2.5e-4, 5e-4, 1e-3)
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``demo`` subcommand."""
+    p = sub.add_parser("demo", help="run a small model + DEM experiment and analyse it")
+    p.add_argument("--out", type=Path, default=Path("dragcell-demo"),
+                   help="output directory (default ./dragcell-demo)")
+    p.add_argument("--no-dem", action="store_true", help="skip the DEM part")
+    p.add_argument("--seed", type=int, default=0)
+    p.set_defaults(func=run_demo)
+
+
+def run_demo(args: argparse.Namespace) -> int:
+    """Run the demo and print what it measured."""
+    from analysis.cli import _human, _human_fits
+
+    args.out.mkdir(parents=True, exist_ok=True)
+    print("spring-failure model: n = 10 springs, k0 = 1 N/m, exponential thresholds of mean "
+          "0.05 N")
+    summaries = []
+    for k, v in enumerate(DEMO_SPEEDS):
+        model = SpringModel(n=10, k0=1.0, v=v, thresholds=Exponential(0.05))
+        cycle = model.mean_interval()
+        run = simulate(model, duration=2000 * cycle, sample_dt=cycle / 50, seed=args.seed + k)
+        path = write_run(args.out / f"model_v{v:.3g}.h5", run)
+        summaries.append(summarize(read_series(path), label=path.name))
+        print(_human(summaries[-1]))
+    print(_human_fits(report(summaries)))
+    print(f"  (model truth: n k0 = {10 * 1.0:g} N/m; build-up rates identify it exactly)")
+    if not args.no_dem and importlib.util.find_spec("dem_cell.demo") is not None:
+        from dem_cell.demo import run_demo as run_dem_demo
+
+        print("\nDEM drag cell (short demo scene):")
+        path = run_dem_demo(args.out)
+        print(_human(summarize(read_series(path), label=path.name)))
+    print(f"\nrun files in {args.out}/ (analyse again with: dragcell analyze {args.out}/*.h5)")
+    return 0

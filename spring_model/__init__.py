@@ -1,0 +1,1 @@
+"""Stochastic spring-failure model of Geng & Behringer section IV."""

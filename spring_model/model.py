@@ -1,0 +1,247 @@
+r"""Exact, event-driven simulation of the stochastic spring-failure model (paper section IV).
+
+``n`` independent springs of stiffness :math:`k_0` push on a block that moves at speed
+:math:`v`.  Spring :math:`i`, last reset at :math:`\tau_i`, carries
+:math:`f_i(t) = f_0 + k_0 v (t - \tau_i)`; it fails when :math:`f_i` reaches its threshold,
+resets to :math:`f_0` and draws a new threshold.  The drag force is :math:`F = \sum_i f_i`.
+
+Because loading is linear between failures, each failure age is known in closed form, so the
+simulation draws whole threshold sequences at once, turns them into failure times with one
+vectorised formula per spring, merges the springs' events and evaluates :math:`F` on the
+sampling grid from the merged event list -- no time step, hence no time-stepping error, and no
+Python loop per event.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from scipy.special import wrightomega
+
+from analysis.errors import InputError
+from analysis.series import ForceSeries
+
+from .thresholds import Exponential, LogDecay, ThresholdLaw
+
+
+@dataclass(frozen=True)
+class SpringModel:
+    """Parameters of the failure model (SI units).
+
+    Parameters
+    ----------
+    n : int
+        Number of springs (effective force chains).
+    k0 : float
+        Stiffness of one spring [N/m].
+    v : float
+        Block (medium) speed [m/s].
+    f0 : float
+        Force right after a reset [N] (the paper's small pre-load from the local pressure).
+    thresholds : ThresholdLaw
+        Law of the failure thresholds [N].
+    decay : LogDecay or None
+        Logarithmic threshold decay with the spring's age (modification II); ``None`` for
+        fixed thresholds.
+    """
+
+    n: int = 10
+    k0: float = 1.0
+    v: float = 1e-3
+    f0: float = 0.0
+    thresholds: ThresholdLaw = field(default_factory=lambda: Exponential(0.05))
+    decay: LogDecay | None = None
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.n, int | np.integer) and self.n >= 1):
+            raise InputError(f"--n = {self.n} must be an integer >= 1")
+        for name in ("k0", "v"):
+            val = getattr(self, name)
+            if not (math.isfinite(val) and val > 0):
+                raise InputError(f"--{name} = {val} must be > 0 "
+                                 f"({'N/m' if name == 'k0' else 'm/s'})")
+        if not (math.isfinite(self.f0) and self.f0 >= 0):
+            raise InputError(f"--f0 = {self.f0} must be >= 0 N")
+        self.thresholds.mean(self.f0)  # raises if the law lies entirely below f0
+
+    @property
+    def k_eff(self) -> float:
+        """Collective stiffness n k0 [N/m]: the build-up rate divided by v."""
+        return self.n * self.k0
+
+    def mean_interval(self) -> float:
+        """Mean loading time between failures without decay [s] (an upper bound with it)."""
+        return (self.thresholds.mean(self.f0) - self.f0) / (self.k0 * self.v)
+
+    def as_dict(self) -> dict[str, Any]:
+        """All parameters, JSON-ready, for provenance."""
+        return {"n": int(self.n), "k0": self.k0, "v": self.v, "f0": self.f0,
+                "thresholds": self.thresholds.spec,
+                "decay": None if self.decay is None else self.decay.as_dict()}
+
+
+@dataclass(frozen=True)
+class Failures:
+    """Every failure event of a run, in time order.
+
+    Attributes
+    ----------
+    time : (m,) ndarray
+        Failure times [s].
+    spring : (m,) ndarray of int
+        Index of the failing spring.
+    force : (m,) ndarray
+        Force of that spring at failure, i.e. its (decayed) threshold [N].
+    age : (m,) ndarray
+        Loading time since its previous reset [s].
+    """
+
+    time: np.ndarray
+    spring: np.ndarray
+    force: np.ndarray
+    age: np.ndarray
+
+
+@dataclass(frozen=True)
+class ModelRun:
+    """A simulated force series plus its failure events."""
+
+    series: ForceSeries
+    failures: Failures
+
+
+def failure_ages(model: SpringModel, g: np.ndarray) -> np.ndarray:
+    r"""Loading time [s] from reset to failure for drawn thresholds ``g`` [N].
+
+    Without decay :math:`\tau = (g - f_0)/(k_0 v)`.  With the decay of
+    :class:`~spring_model.thresholds.LogDecay`, write :math:`c = k_0 v \tau_1` and
+    :math:`u = 1 + \tau/\tau_1`; the failure condition becomes
+    :math:`c u + B \ln u = g - f_0 + c`, whose root is
+    :math:`u = (B/c)\,W\!\left(\tfrac{c}{B} e^{(g - f_0 + c)/B}\right)`.  We evaluate
+    :math:`W(e^z)` as the Wright omega function :math:`\omega(z)`, which is the same
+    number without overflowing :math:`e^z` when :math:`B` is small.
+    """
+    kv = model.k0 * model.v
+    excess = g - model.f0
+    if model.decay is None:
+        return excess / kv
+    d = model.decay
+    scale = g if d.mode == "multiplicative" else model.thresholds.mean(model.f0)
+    b = d.amplitude * np.asarray(scale, dtype=float)
+    c = kv * d.tau1
+    z = (excess + c) / b + np.log(c / b)
+    u = (b / c) * np.real(wrightomega(z))
+    return d.tau1 * np.maximum(u - 1.0, 0.0)
+
+
+def _spring_events(model: SpringModel, rng: np.random.Generator, t_start: float,
+                   t_end: float) -> tuple[np.ndarray, np.ndarray]:
+    """Failure times and ages of one spring over [t_start, t_end], drawn in chunks."""
+    times, ages, t = [], [], t_start
+    chunk = max(64, int(1.2 * (t_end - t_start) / model.mean_interval()) + 64)
+    while t <= t_end:
+        a = failure_ages(model, model.thresholds.sample(rng, chunk, model.f0))
+        tt = t + np.cumsum(a)
+        times.append(tt)
+        ages.append(a)
+        t = tt[-1]
+        chunk = max(64, int(1.2 * (t_end - t) / max(a.mean(), 1e-300)) + 64)
+    tt, aa = np.concatenate(times), np.concatenate(ages)
+    keep = tt <= t_end
+    return tt[keep], aa[keep]
+
+
+def simulate(model: SpringModel, *, duration: float, sample_dt: float,
+             seed: int | np.random.SeedSequence = 0, burn_in: float | None = None) -> ModelRun:
+    """Simulate the model exactly and sample the summed force on a uniform grid.
+
+    Parameters
+    ----------
+    model : SpringModel
+        Parameters.
+    duration : float
+        Length of the recorded series [s].
+    sample_dt : float
+        Sampling interval [s]; samples are taken at ``t = 0, dt, 2 dt, ...``.
+    seed : int or numpy.random.SeedSequence
+        Root seed; spring ``i`` draws from the ``i``-th child of ``SeedSequence(seed)``, so
+        the springs' streams are independent and the run is reproducible.
+    burn_in : float, optional
+        Time [s] simulated before ``t = 0`` and discarded, so the series starts near the
+        stationary state rather than with every spring freshly reset.  Default: ten mean
+        loading intervals.
+
+    Returns
+    -------
+    ModelRun
+        ``series.force`` [N] at ``series.time`` [s], plus the failures with ``0 <= t``.
+
+    Notes
+    -----
+    With the springs' events merged in time order, let :math:`L(t) = \\sum_i (t - \\tau_i)`
+    be the total age.  It grows at rate :math:`n` and drops by the failing spring's age at
+    each event, so :math:`F(t) = n f_0 + k_0 v\\,[L_k + n (t - T_k)]` with :math:`k` the last
+    event before :math:`t`.  :math:`L_k` is accumulated from increments of the size of one
+    loading interval, which keeps its rounding error at that scale however long the run.
+    """
+    _check_grid(duration, sample_dt, model)
+    t_start = -(10.0 * model.mean_interval() if burn_in is None else float(burn_in))
+    n_samples = int(math.floor(duration / sample_dt + 1e-9)) + 1
+    t_end = (n_samples - 1) * sample_dt
+    seq = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
+    per_spring = [_spring_events(model, np.random.default_rng(s), t_start, t_end)
+                  for s in seq.spawn(model.n)]
+    times = np.concatenate([e[0] for e in per_spring])
+    ages = np.concatenate([e[1] for e in per_spring])
+    spring = np.repeat(np.arange(model.n), [e[0].size for e in per_spring])
+    order = np.argsort(times, kind="stable")
+    times, ages, spring = times[order], ages[order], spring[order]
+    force_at_failure = model.f0 + model.k0 * model.v * ages
+
+    total_age = np.cumsum(model.n * np.diff(times, prepend=t_start) - ages)
+    t = np.arange(n_samples) * sample_dt
+    k = _last_event_index(times, sample_dt, n_samples)
+    # L_k - n T_k per event (index 0: the start), so that F needs one gather per sample
+    offset = np.concatenate(([-model.n * t_start], total_age - model.n * times))
+    force = model.n * model.f0 + model.k0 * model.v * (offset[k + 1] + model.n * t)
+
+    recorded = times >= 0.0
+    params = {**model.as_dict(), "duration": duration, "sample_dt": sample_dt,
+              "burn_in": -t_start, "seed": _seed_repr(seed), "method": "event-driven exact"}
+    series = ForceSeries(t, force, model.v, "model", params)
+    return ModelRun(series, Failures(times[recorded], spring[recorded],
+                                     force_at_failure[recorded], ages[recorded]))
+
+
+def _last_event_index(times: np.ndarray, dt: float, n_samples: int) -> np.ndarray:
+    """Index of the last event at or before each sample ``j * dt`` (-1 if none).
+
+    On a uniform grid this is a histogram of events by first sample index followed by a
+    cumulative sum -- O(samples + events), several times faster than a binary search.
+    """
+    first = np.clip(np.ceil(times / dt), 0, n_samples).astype(np.int64)
+    counts = np.bincount(first, minlength=n_samples + 1)[:n_samples]
+    return np.cumsum(counts) - 1
+
+
+def _check_grid(duration: float, sample_dt: float, model: SpringModel) -> None:
+    if not (math.isfinite(sample_dt) and sample_dt > 0):
+        raise InputError(f"--sample-dt = {sample_dt} must be > 0 s")
+    if not (math.isfinite(duration) and duration >= 15 * sample_dt):
+        raise InputError(f"--duration = {duration} s must cover at least 16 samples of "
+                         f"--sample-dt = {sample_dt} s")
+    if duration / sample_dt > 2e8:
+        raise InputError(f"--duration / --sample-dt = {duration / sample_dt:.3g} samples; at "
+                         "most 2e8 fit in memory")
+    if model.decay is not None and model.decay.t0 <= sample_dt:
+        raise InputError(f"--t0 = {model.decay.t0:g} s must exceed one sample "
+                         f"(--sample-dt = {sample_dt:g} s)")
+
+
+def _seed_repr(seed) -> Any:
+    if isinstance(seed, np.random.SeedSequence):
+        return {"entropy": str(seed.entropy), "spawn_key": list(seed.spawn_key)}
+    return int(seed)

@@ -1,0 +1,123 @@
+"""The command-line contract: outputs other tools script against, and bad input."""
+
+import json
+import subprocess
+import sys
+
+import h5py
+import numpy as np
+import pytest
+
+from analysis.series import G_STANDARD
+from dragcell.cli import main
+
+SMALL = ["--n", "10", "--k0", "1", "--thresholds", "exponential:0.05", "--duration", "5000",
+         "--sample-dt", "0.5"]
+
+
+def run_json(capsys, *argv):
+    assert main(["analyze", *argv, "--json"]) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+class TestModelAndAnalyze:
+    def test_model_writes_a_readable_run(self, tmp_path, capsys):
+        out = tmp_path / "run.h5"
+        assert main(["model", *SMALL, "--v", "1e-3", "--out", str(out)]) == 0
+        with h5py.File(out) as h5:
+            assert h5.attrs["format"] == "dragcell-run"
+            assert h5["series/force"].attrs["units"] == "N"
+            assert json.loads(h5.attrs["parameters"])["thresholds"] == "exponential:0.05,0"
+            assert h5["model/failures/time"].attrs["units"] == "s"
+        capsys.readouterr()
+        res = run_json(capsys, str(out))
+        for key in ("mean", "std", "psd_exponent", "correlation_time", "correlation_length"):
+            assert key in res
+        assert set(res["avalanches"]) >= {"count", "mean_size", "mean_duration"}
+        assert set(res["buildups"]) >= {"count", "mean_size", "mean_duration"}
+        # dx_c = v t_c by definition
+        assert res["correlation_length"] == pytest.approx(1e-3 * res["correlation_time"])
+
+    def test_k_eff_from_two_speeds(self, tmp_path, capsys):
+        # Between failures all ten springs load at k0 v, so the build-up rate peak is exactly
+        # n k0 v and k_eff_buildup = n k0 = 10 N/m up to rounding.
+        files = []
+        for v in ("5e-4", "1e-3", "2e-3"):
+            files.append(str(tmp_path / f"v{v}.h5"))
+            assert main(["model", *SMALL, "--v", v, "--out", files[-1]]) == 0
+        capsys.readouterr()
+        res = run_json(capsys, *files)
+        assert len(res["runs"]) == 3
+        assert res["k_eff_buildup"] == pytest.approx(10.0, rel=1e-6)
+        assert res["k_eff"] is not None
+
+    def test_unknown_speed_gives_null_length(self, tmp_path, capsys):
+        log = tmp_path / "log.csv"
+        t = np.arange(2000) * 0.1
+        rng = np.random.default_rng(0)
+        log.write_text("time_s,force\n" + "\n".join(f"{a:.3f},{b:.5f}" for a, b in
+                                                     zip(t, 5 + rng.standard_normal(t.size))))
+        res = run_json(capsys, str(log))
+        assert res["correlation_length"] is None
+        # grams-force by default: 5 gf = 5 * 9.80665e-3 N (to the 0.1 sigma-of-mean level)
+        assert res["mean"] == pytest.approx(5 * G_STANDARD * 1e-3, abs=4 * G_STANDARD * 1e-3
+                                            / np.sqrt(t.size))
+
+    def test_gauge_log_equals_run_file(self, tmp_path, capsys):
+        # The same series as HDF5 (N) and as a CSV in N must give identical statistics.
+        out = tmp_path / "run.h5"
+        main(["model", *SMALL, "--v", "1e-3", "--out", str(out)])
+        with h5py.File(out) as h5:
+            t, f = h5["series/time"][()], h5["series/force"][()]
+        log = tmp_path / "same.txt"
+        np.savetxt(log, np.c_[t, f], fmt="%.17g")
+        capsys.readouterr()
+        a = run_json(capsys, str(out))
+        b = run_json(capsys, str(log), "--force-unit", "N", "--speed", "1e-3")
+        for key in ("mean", "std", "psd_exponent", "correlation_time"):
+            assert a[key] == pytest.approx(b[key], rel=1e-9)
+        assert a["avalanches"] == b["avalanches"]
+
+
+class TestBadInput:
+    @pytest.mark.parametrize("args, match", [
+        (["--thresholds", "weibull:1"], "unknown threshold law"),
+        (["--k0", "-1"], "k0"),
+        (["--v", "-1e-3"], "v"),
+        (["--thresholds", "uniform:0.9,0.1"], "g1 >= g0"),
+        (["--t0", "0.5", "--sample-dt", "0.5"], "t0"),
+    ])
+    def test_model(self, tmp_path, capsys, args, match):
+        out = tmp_path / "x.h5"
+        assert main(["model", *args, "--out", str(out)]) == 2
+        err = capsys.readouterr().err
+        assert match in err and err.count("\n") == 1 and "Traceback" not in err
+        assert list(tmp_path.iterdir()) == []
+
+    @pytest.mark.parametrize("content, match", [
+        ("", "empty"),
+        ("time_s,force\n", "no data"),
+        ("time_s,force\n0,1\n1,abc\n", "line 3"),
+        ("time_s,force\n" + "".join(f"{k},{'nan' if k == 7 else 1}\n" for k in range(40)),
+         "non-finite"),
+    ])
+    def test_csv(self, tmp_path, capsys, content, match):
+        log = tmp_path / "log.csv"
+        log.write_text(content)
+        assert main(["analyze", str(log)]) == 2
+        err = capsys.readouterr().err
+        assert match in err and err.count("\n") == 1
+
+    def test_foreign_hdf5(self, tmp_path, capsys):
+        path = tmp_path / "other.h5"
+        with h5py.File(path, "w") as h5:
+            h5["x"] = np.arange(3)
+        assert main(["analyze", str(path)]) == 2
+        assert "not a dragcell run file" in capsys.readouterr().err
+
+    def test_exit_code_and_no_traceback_in_a_real_process(self, tmp_path):
+        proc = subprocess.run([sys.executable, "-m", "dragcell.cli", "model", "--k0", "-2",
+                               "--out", str(tmp_path / "x.h5")], capture_output=True, text=True)
+        assert proc.returncode == 2
+        assert proc.stderr.strip().startswith("dragcell: error:") and "Traceback" not in \
+            proc.stderr
