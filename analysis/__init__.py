@@ -1,8 +1,35 @@
-"""Analysis of drag-force series: one pipeline for DEM, model and gauge-log data."""
+"""Analysis of drag-force series: one pipeline for DEM, model and gauge-log data.
 
+Every function takes plain arrays (forces [N], sampling interval [s]) and returns frozen
+dataclasses, so a series from the DEM, the spring model or a lab's gauge log goes through the
+same code.
+"""
+
+from .avalanches import (
+                         Avalanches,
+                         duration_distribution,
+                         find_avalanches,
+                         k_eff,
+                         rate_distribution,
+                         rate_peak,
+                         size_distribution,
+                         size_duration_histogram,
+)
+from .correlation import autocorrelation, correlation_length, correlation_time
 from .errors import InputError
+from .fits import gamma_c_fit, log_fit, power_law_fit, reduced_packing
 from .io import RunWriter, read_gauge_log, read_series, write_series
+from .pipeline import RunSummary, cross_run, report, summarize
 from .series import FORCE_UNITS, G_STANDARD, ForceSeries
+from .spectra import collapse_by_amplitude, collapse_by_rate, power_spectrum, spectral_exponent
+from .stats import force_distribution, ks_distance, moments
 
-__all__ = ["FORCE_UNITS", "G_STANDARD", "ForceSeries", "InputError", "RunWriter",
-           "read_gauge_log", "read_series", "write_series"]
+__all__ = [
+    "FORCE_UNITS", "G_STANDARD", "Avalanches", "ForceSeries", "InputError", "RunSummary",
+    "RunWriter", "autocorrelation", "collapse_by_amplitude", "collapse_by_rate",
+    "correlation_length", "correlation_time", "cross_run", "duration_distribution",
+    "find_avalanches", "force_distribution", "gamma_c_fit", "k_eff", "ks_distance", "log_fit",
+    "moments", "power_law_fit", "power_spectrum", "rate_distribution", "rate_peak",
+    "read_gauge_log", "read_series", "reduced_packing", "report", "size_distribution",
+    "size_duration_histogram", "spectral_exponent", "summarize", "write_series",
+]

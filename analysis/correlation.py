@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.fft as sfft
+from numpy.typing import ArrayLike
 from scipy.optimize import curve_fit
 
 from ._validate import positive, samples
@@ -68,7 +69,7 @@ class ExpFit:
     window: tuple[float, float]
 
 
-def autocorrelation(force, dt: float, *, max_lag: int | None = None) -> Correlation:
+def autocorrelation(force: ArrayLike, dt: float, *, max_lag: int | None = None) -> Correlation:
     """Normalised autocorrelation C(t)/C(0) of the mean-removed force, by FFT.
 
     Parameters
@@ -112,8 +113,9 @@ def autocorrelation(force, dt: float, *, max_lag: int | None = None) -> Correlat
             f"max_lag = {max_lag!r} must be an integer in [2, {n - 1}] samples")
     x = x - x.mean()
     nfft = sfft.next_fast_len(2 * n - 1, real=True)
-    spec = sfft.rfft(x, nfft, workers=-1)
-    acov = sfft.irfft(spec.real ** 2 + spec.imag ** 2, nfft, workers=-1)[: max_lag + 1] / n
+    power = np.abs(sfft.rfft(x, nfft))
+    power *= power  # in place: at 10^7 samples each temporary costs ~0.1 s and 160 MB
+    acov = sfft.irfft(power, nfft, overwrite_x=True)[: max_lag + 1] / n
     require(acov[0] > 0, "force is constant; its autocorrelation is undefined")
     return Correlation(np.arange(max_lag + 1) * dt, acov / acov[0], float(acov[0]), n)
 
@@ -168,6 +170,8 @@ def correlation_time(corr: Correlation, *, window: float | tuple[float, float] |
             return ExpFit(np.nan, np.nan, np.nan, (float(lag[0]), float(lag[-1])))
         sel = slice(0, max(below[0], 2) + 1)
     else:
+        require(np.shape(window) in ((), (2,)), f"window = {window!r} must be t_hi or "
+                "(t_lo, t_hi) in s")
         lo, hi = (0.0, window) if np.ndim(window) == 0 else window
         sel = (lag >= lo) & (lag <= hi)
         require(np.count_nonzero(sel) >= 3, f"window = {window!r} s holds "

@@ -13,6 +13,7 @@ import warnings
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.optimize import OptimizeWarning, curve_fit, least_squares
 
 from ._validate import positive, samples
@@ -131,7 +132,7 @@ class GammaCFit:
     n_boot: int
 
 
-def log_fit(x, y, sigma=None) -> LogFit:
+def log_fit(x: ArrayLike, y: ArrayLike, sigma: ArrayLike | None = None) -> LogFit:
     """Least-squares fit of y = a + b ln x, e.g. <F> against the rotation rate (paper Fig. 3b).
 
     Parameters
@@ -162,7 +163,8 @@ def log_fit(x, y, sigma=None) -> LogFit:
     return LogFit(a, b, a_err, b_err)
 
 
-def power_law_fit(x, y, *, x_min: float | None = None, sigma=None) -> PowerLaw:
+def power_law_fit(x: ArrayLike, y: ArrayLike, *, x_min: float | None = None,
+                  sigma: ArrayLike | None = None) -> PowerLaw:
     """Fit y = A x^p above a crossover, e.g. <F> or <F^2> against r (paper Figs. 16b, 20).
 
     Parameters
@@ -205,7 +207,7 @@ def power_law_fit(x, y, *, x_min: float | None = None, sigma=None) -> PowerLaw:
                     float(x.min()))
 
 
-def reduced_packing(gamma, gamma_c: float):
+def reduced_packing(gamma: ArrayLike, gamma_c: float) -> float | np.ndarray:
     """Reduced packing fraction r = (gamma - gamma_c) / gamma_c.
 
     Parameters
@@ -230,7 +232,8 @@ def reduced_packing(gamma, gamma_c: float):
     return float(r) if r.ndim == 0 else r
 
 
-def gamma_c_fit(gamma, force, *, sigma=None, n_boot: int = 200, seed: int = 0) -> GammaCFit:
+def gamma_c_fit(gamma: ArrayLike, force: ArrayLike, *, sigma: ArrayLike | None = None,
+                n_boot: int = 200, seed: int = 0) -> GammaCFit:
     """Fit the paper's linear-then-power-law law of <F>(gamma) and locate gamma_c.
 
     Parameters

@@ -48,7 +48,7 @@ def package_versions() -> dict[str, str]:
 
 
 def partial_path(path: str | os.PathLike) -> Path:
-    """The name a run is written under until it is complete."""
+    """Return the name a run is written under until it is complete."""
     path = Path(path)
     return path.with_name(path.name + ".part")
 
@@ -115,6 +115,13 @@ class RunWriter:
             ds = grp[name]
             ds.resize((n0 + values.size,))
             ds[n0:] = values
+
+    def truncate(self, n: int) -> None:
+        """Keep only the first ``n`` samples (a resumed run drops those after its checkpoint)."""
+        if not 0 <= n <= self.n_samples:
+            raise ValueError(f"cannot truncate {self.n_samples} samples to {n}")
+        for ds in self.h5["series"].values():
+            ds.resize((n,))
 
     def flush(self) -> None:
         """Push buffered data to disk so that a crash loses nothing already appended."""

@@ -161,7 +161,7 @@ UNITS = {"mean": "N", "std": "N", "mean_square": "N^2", "psd_exponent": "1 (d ln
 
 
 def report(summaries: list[RunSummary]) -> dict[str, Any]:
-    """The ``dragcell analyze --json`` object: one run at top level, or ``runs`` + fits."""
+    """Build the ``dragcell analyze --json`` object: one run at top level, or ``runs`` + fits."""
     if not summaries:
         raise InputError("no series to analyse")
     fits_ = cross_run(summaries)

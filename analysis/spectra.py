@@ -13,6 +13,7 @@ import warnings
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy import signal
 from scipy import stats as _sps
 
@@ -70,7 +71,7 @@ class SpectralFit:
     n_bins: int
 
 
-def power_spectrum(force, dt: float, *, nperseg: int | None = None) -> Spectrum:
+def power_spectrum(force: ArrayLike, dt: float, *, nperseg: int | None = None) -> Spectrum:
     """Welch estimate of the one-sided power spectral density of the mean-removed force.
 
     Parameters
@@ -118,7 +119,7 @@ def power_spectrum(force, dt: float, *, nperseg: int | None = None) -> Spectrum:
 
 
 def default_band(spectrum: Spectrum, corner: float | None = None) -> tuple[float, float]:
-    """The frequency band [Hz] :func:`spectral_exponent` fits when none is given.
+    """Return the frequency band [Hz] :func:`spectral_exponent` fits when none is given.
 
     Parameters
     ----------
@@ -140,9 +141,9 @@ def default_band(spectrum: Spectrum, corner: float | None = None) -> tuple[float
     # Within ~10 resolution steps of 0 the Hann kernel mixes in the removed mean.
     fmin = max(lo, 10 * df)
     if fmin > fmax / 4:
-        warnings.warn(f"spectral band ({fmin:.3g}, {fmax:.3g}) Hz spans less than a factor 4 "
-                      f"(corner or resolution too close to Nyquist/4); fitting "
-                      f"({fmax / 4:.3g}, {fmax:.3g}) Hz instead, which is not clear of the corner",
+        warnings.warn(f"default spectral band {fmin:.3g} .. {fmax:.3g} Hz (Nyquist/4) is narrower "
+                      f"than a factor 4; fitting {fmax / 4:.3g} .. {fmax:.3g} Hz instead, which "
+                      "may not be clear of the spectral corner or resolution",
                       RuntimeWarning, stacklevel=3)
         fmin = fmax / 4
     return float(fmin), float(fmax)
@@ -171,7 +172,9 @@ def spectral_exponent(spectrum: Spectrum, band: tuple[float, float] | None = Non
     Raises
     ------
     InputError
-        If ``band`` is out of range or holds fewer than 3 non-empty logarithmic bins.
+        If ``band`` is out of range or holds fewer than 3 non-empty logarithmic bins.  When
+        the *default* band holds fewer than 3 (series of a few dozen samples), a
+        ``RuntimeWarning`` is issued instead and ``exponent`` and ``stderr`` are NaN.
 
     Notes
     -----
@@ -198,25 +201,36 @@ def spectral_exponent(spectrum: Spectrum, band: tuple[float, float] | None = Non
     True
     """
     f_nyq = 0.5 / spectrum.dt
-    if band is None:
+    given = band is not None
+    if not given:
         band = default_band(spectrum, corner)
-    else:
-        require(len(band) == 2 and 0 < band[0] < band[1] <= f_nyq * (1 + 1e-12),
-                f"band = {tuple(band)} must satisfy 0 < fmin < fmax <= Nyquist = {f_nyq:g} Hz")
-    fmin, fmax = float(band[0]), float(band[1])
-    edges = np.geomspace(fmin, fmax, max(1, int(np.ceil(BINS_PER_DECADE * np.log10(fmax / fmin))))
-                         + 1)
+    require(np.shape(band) == (2,) and 0 < band[0] < band[1] <= f_nyq * (1 + 1e-12),
+            f"band = {band!r} must be (fmin, fmax) with 0 < fmin < fmax <= Nyquist = "
+            f"{f_nyq:g} Hz")
+    band = (float(band[0]), float(band[1]))
+    lnf, lnp = _log_binned(spectrum, *band)
+    if lnf.size < 3:
+        message = (f"band = ({band[0]:g}, {band[1]:g}) Hz holds {lnf.size} non-empty log bins "
+                   "of the spectrum, needs at least 3")
+        require(not given, message + " (widen it)")
+        # Default band on a very short series: no exponent, but no error for the pipeline.
+        warnings.warn(message + "; exponent is NaN", RuntimeWarning, stacklevel=2)
+        return SpectralFit(np.nan, np.nan, band, int(lnf.size))
+    fit = _sps.linregress(lnf, lnp)
+    return SpectralFit(float(fit.slope), float(fit.stderr), band, int(lnf.size))
+
+
+def _log_binned(spectrum: Spectrum, fmin: float, fmax: float) -> tuple[np.ndarray, np.ndarray]:
+    """Mean ln f and ln(mean P) in the non-empty logarithmic bins of [fmin, fmax]."""
+    n_bins = max(1, int(np.ceil(BINS_PER_DECADE * np.log10(fmax / fmin))))
+    edges = np.geomspace(fmin, fmax, n_bins + 1)
     sel = (spectrum.freq >= fmin) & (spectrum.freq <= fmax) & (spectrum.freq > 0)
-    which = np.clip(np.searchsorted(edges, spectrum.freq[sel], side="right") - 1, 0,
-                    edges.size - 2)
-    counts = np.bincount(which, minlength=edges.size - 1)
+    which = np.clip(np.searchsorted(edges, spectrum.freq[sel], side="right") - 1, 0, n_bins - 1)
+    counts = np.bincount(which, minlength=n_bins)
     keep = counts > 0
-    require(keep.sum() >= 3, f"band = ({fmin:g}, {fmax:g}) Hz holds {keep.sum()} non-empty "
-                             "log bins of the spectrum, needs at least 3 (widen it)")
-    mean_p = np.bincount(which, spectrum.psd[sel], minlength=edges.size - 1)[keep] / counts[keep]
-    mean_lnf = np.bincount(which, np.log(spectrum.freq[sel]), minlength=edges.size - 1)[keep]
-    fit = _sps.linregress(mean_lnf / counts[keep], np.log(mean_p))
-    return SpectralFit(float(fit.slope), float(fit.stderr), (fmin, fmax), int(keep.sum()))
+    mean_p = np.bincount(which, spectrum.psd[sel], minlength=n_bins)[keep] / counts[keep]
+    mean_lnf = np.bincount(which, np.log(spectrum.freq[sel]), minlength=n_bins)[keep]
+    return mean_lnf / counts[keep], np.log(mean_p)
 
 
 def collapse_by_rate(spectrum: Spectrum, omega0: float) -> tuple[np.ndarray, np.ndarray]:

@@ -10,6 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy import stats as _sps
 
 from ._validate import samples
@@ -83,7 +84,7 @@ class KS:
     pvalue: float
 
 
-def moments(force) -> Moments:
+def moments(force: ArrayLike) -> Moments:
     """Mean, standard deviation and mean square of a force series.
 
     Parameters
@@ -113,8 +114,8 @@ def moments(force) -> Moments:
     return Moments(mean, float(np.std(f)), mean_square, int(f.size))
 
 
-def density_histogram(values, *, bins="auto", scaled: bool = False, name: str = "values"
-                      ) -> Distribution:
+def density_histogram(values: ArrayLike, *, bins: str | int | ArrayLike = "auto",
+                      scaled: bool = False, name: str = "values") -> Distribution:
     """Histogram any sample as a probability density (the worker behind every P(x) here).
 
     Parameters
@@ -154,8 +155,9 @@ def density_histogram(values, *, bins="auto", scaled: bool = False, name: str = 
     return Distribution(0.5 * (edges[1:] + edges[:-1]), density, edges, scale)
 
 
-def force_distribution(force, *, bins="auto", scaled: bool = False) -> Distribution:
-    """The force distribution P(F), or its mean-force collapse P(F/<F>) <F>.
+def force_distribution(force: ArrayLike, *, bins: str | int | ArrayLike = "auto",
+                       scaled: bool = False) -> Distribution:
+    """Histogram the force, P(F), or its mean-force collapse P(F/<F>) <F>.
 
     Parameters
     ----------
@@ -186,7 +188,7 @@ def force_distribution(force, *, bins="auto", scaled: bool = False) -> Distribut
     return density_histogram(force, bins=bins, scaled=scaled, name="force")
 
 
-def ks_distance(a, b) -> KS:
+def ks_distance(a: ArrayLike, b: ArrayLike) -> KS:
     """Kolmogorov-Smirnov distance between the *shapes* of two force samples.
 
     Each sample is divided by its own mean first, so two series that differ only by their
@@ -233,7 +235,7 @@ def _check_bins(bins):
     return edges
 
 
-def half_sample_mode(values) -> float:
+def half_sample_mode(values: ArrayLike) -> float:
     """Mode of a sample by the half-sample mode estimator of Bickel & Fruehwirth (2006).
 
     Parameters

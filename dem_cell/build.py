@@ -16,16 +16,19 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.optimize import minimize
 from scipy.spatial import cKDTree
 
 from analysis.errors import InputError
 
 #: Relative radius inflation during relaxation: final surface gaps are >= ~GAP * r.
 GAP = 1e-3
-#: Packing fractions of the growth stages before the target (below random sequential limits).
-_STAGES = (0.40, 0.55, 0.65, 0.72)
-#: Relaxation sweeps allowed per stage, and at the final (target) stage.
-_SWEEPS, _FINAL_SWEEPS = 400, 8000
+#: Packing fractions of the growth stages before the target.
+_STAGES = (0.40, 0.55, 0.62, 0.66, 0.69, 0.72, 0.74, 0.76, 0.78)
+#: Jacobi clean-up sweeps allowed per stage, and at the final (target) stage.
+_SWEEPS, _FINAL_SWEEPS = 200, 2000
+#: Fresh random starts (drawn from the same generator) before giving up.
+ATTEMPTS = 4
 
 
 @dataclass(frozen=True)
@@ -98,18 +101,24 @@ def prepare_packing(radii: np.ndarray, inner: float, outer: float,
     """
     area = np.pi * (outer**2 - inner**2)
     target = float(np.sum(np.pi * radii**2) / area)
-    pos = _random_positions(radii.size, inner, outer, rng)
+    for _ in range(ATTEMPTS):
+        pos = _random_positions(radii.size, inner, outer, rng)
+        left = _grow(pos, radii, target, inner, outer, obstacles)
+        if left == 0:
+            gap = _min_gap(pos, radii, inner, outer, obstacles)
+            return Packing(pos, radii.copy(), target, gap)
+    raise InputError(f"packing fraction {target:.4f} could not be prepared without overlaps in "
+                     f"{ATTEMPTS} attempts (largest overlap left {left:.2e} m); lower "
+                     "disks.packing_fraction or use a wider annulus")
+
+
+def _grow(pos, radii, target, inner, outer, obstacles) -> float:
+    """Grow radii stage by stage to the target, relaxing each time; return the overlap left."""
     for stage in [s for s in _STAGES if s < target] + [target]:
-        scale = np.sqrt(stage / target) * (1 + GAP)
         final = stage == target
-        left = _relax(pos, radii * scale, inner, outer, obstacles,
+        left = _relax(pos, radii * np.sqrt(stage / target) * (1 + GAP), inner, outer, obstacles,
                       _FINAL_SWEEPS if final else _SWEEPS)
-        if final and left > 0:
-            raise InputError(f"packing fraction {target:.4f} could not be prepared without "
-                             f"overlaps (largest overlap left {left:.2e} m); lower "
-                             "disks.packing_fraction")
-    gap = _min_gap(pos, radii, inner, outer, obstacles)
-    return Packing(pos, radii.copy(), target, gap)
+    return left
 
 
 def _random_positions(n: int, inner: float, outer: float, rng: np.random.Generator
@@ -121,9 +130,15 @@ def _random_positions(n: int, inner: float, outer: float, rng: np.random.Generat
 
 def _relax(pos: np.ndarray, rad: np.ndarray, inner: float, outer: float,
            obstacles: tuple[Obstacle, ...], sweeps: int) -> float:
-    """Push overlapping disks apart in place; return the largest overlap left (0 if none)."""
+    """Remove overlaps in place; return the largest overlap left (0 if none).
+
+    An L-BFGS minimisation of the harmonic overlap energy does the bulk of the work; Jacobi
+    projection sweeps then clear what is left to a tolerance at which the inflated radii still
+    leave a real gap.
+    """
     skin = 0.5 * float(rad.max())
     tol = 0.25 * GAP * float(rad.min())  # an inflated overlap below this is still a real gap
+    _minimise(pos, rad, inner, outer, obstacles, skin)
     ref = pos.copy()
     pairs = _pairs(pos, rad, skin)
     for _ in range(sweeps):
@@ -134,6 +149,44 @@ def _relax(pos: np.ndarray, rad: np.ndarray, inner: float, outer: float,
         if worst <= tol:
             return 0.0
     return worst
+
+
+def _minimise(pos, rad, inner, outer, obstacles, skin, rounds: int = 6) -> None:
+    """L-BFGS on E = sum(overlap^2)/2 over pairs, rings and obstacles (neighbour list + skin)."""
+    for _ in range(rounds):
+        pairs = _pairs(pos, rad, skin)
+        x0 = pos.ravel().copy()
+        res = minimize(_energy, x0, jac=True, method="L-BFGS-B",
+                       args=(rad, pairs, inner, outer, obstacles),
+                       options={"maxiter": 2000, "gtol": 1e-14, "ftol": 1e-30})
+        moved = np.max(np.abs(res.x - x0))
+        pos[:] = res.x.reshape(pos.shape)
+        if moved < skin / 2:
+            return
+
+
+def _energy(x, rad, pairs, inner, outer, obstacles):
+    pos = x.reshape(-1, 2)
+    grad = np.zeros_like(pos)
+    i, j = pairs[:, 0], pairs[:, 1]
+    d = pos[j] - pos[i]
+    dist = np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-300)
+    over = np.maximum(rad[i] + rad[j] - dist, 0.0)
+    g = (over / dist)[:, None] * d
+    np.add.at(grad, i, g)
+    np.add.at(grad, j, -g)
+    energy = 0.5 * float(over @ over)
+    r = np.maximum(np.hypot(pos[:, 0], pos[:, 1]), 1e-300)
+    wall = np.maximum(inner + rad - r, 0.0) - np.maximum(r - outer + rad, 0.0)
+    energy += 0.5 * float(wall @ wall)
+    grad -= (wall / r)[:, None] * pos
+    for ob in obstacles:
+        d = pos - (ob.x, ob.y)
+        dist = np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-300)
+        over = np.maximum(ob.radius + rad - dist, 0.0)
+        energy += 0.5 * float(over @ over)
+        grad -= (over / dist)[:, None] * d
+    return energy, grad.ravel()
 
 
 def _pairs(pos: np.ndarray, rad: np.ndarray, skin: float) -> np.ndarray:

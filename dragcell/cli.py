@@ -17,7 +17,7 @@ from analysis.errors import InputError
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The full argument parser, with every package's subcommands."""
+    """Build the full argument parser, with every package's subcommands."""
     from analysis import cli as analysis_cli
     from spring_model import cli as model_cli
 

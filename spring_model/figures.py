@@ -103,8 +103,10 @@ def _fig23_spectra(seed: int, cycles: int):
         a.loglog(spec.freq[keep], spec.psd[keep], lw=0.8, label=f"v = {v:g} m/s")
         x, y = spectra.collapse_by_rate(spec, v)
         b.loglog(x[keep], y[keep], lw=0.8, label=f"v = {v:g} m/s")
-    xr = np.array([0.3, 3.0])
-    b.loglog(xr, 1e-4 * xr**-2.0, "k--", label="slope -2")
+    # reference slope anchored on the last collapsed curve one decade below its top end
+    xr = np.array([x[keep][-1] / 30, x[keep][-1] / 3])
+    y_anchor = np.interp(xr[0], x[keep], y[keep])
+    b.loglog(xr, 3 * y_anchor * (xr / xr[0]) ** -2.0, "k--", label="slope -2")
     a.set(xlabel="f [Hz]", ylabel="P [N$^2$/Hz]", title="(a) power spectra")
     b.set(xlabel="f / v [1/m]", ylabel="v P [N$^2$ m/(Hz s)]",
           title="(b) collapse by drive rate")

@@ -114,7 +114,7 @@ class ModelRun:
 
 
 def failure_ages(model: SpringModel, g: np.ndarray) -> np.ndarray:
-    r"""Loading time [s] from reset to failure for drawn thresholds ``g`` [N].
+    r"""Return the loading time [s] from reset to failure for drawn thresholds ``g`` [N].
 
     Without decay :math:`\tau = (g - f_0)/(k_0 v)`.  With the decay of
     :class:`~spring_model.thresholds.LogDecay`, write :math:`c = k_0 v \tau_1` and
@@ -156,7 +156,7 @@ def _spring_events(model: SpringModel, rng: np.random.Generator, t_start: float,
 
 def simulate(model: SpringModel, *, duration: float, sample_dt: float,
              seed: int | np.random.SeedSequence = 0, burn_in: float | None = None) -> ModelRun:
-    """Simulate the model exactly and sample the summed force on a uniform grid.
+    r"""Simulate the model exactly and sample the summed force on a uniform grid.
 
     Parameters
     ----------
@@ -181,9 +181,9 @@ def simulate(model: SpringModel, *, duration: float, sample_dt: float,
 
     Notes
     -----
-    With the springs' events merged in time order, let :math:`L(t) = \\sum_i (t - \\tau_i)`
+    With the springs' events merged in time order, let :math:`L(t) = \sum_i (t - \tau_i)`
     be the total age.  It grows at rate :math:`n` and drops by the failing spring's age at
-    each event, so :math:`F(t) = n f_0 + k_0 v\\,[L_k + n (t - T_k)]` with :math:`k` the last
+    each event, so :math:`F(t) = n f_0 + k_0 v\,[L_k + n (t - T_k)]` with :math:`k` the last
     event before :math:`t`.  :math:`L_k` is accumulated from increments of the size of one
     loading interval, which keeps its rounding error at that scale however long the run.
     """

@@ -55,8 +55,9 @@ class TestModelAndAnalyze:
         log = tmp_path / "log.csv"
         t = np.arange(2000) * 0.1
         rng = np.random.default_rng(0)
-        log.write_text("time_s,force\n" + "\n".join(f"{a:.3f},{b:.5f}" for a, b in
-                                                     zip(t, 5 + rng.standard_normal(t.size))))
+        force = 5 + rng.standard_normal(t.size)
+        rows = (f"{a:.3f},{b:.5f}" for a, b in zip(t, force, strict=True))
+        log.write_text("time_s,force\n" + "\n".join(rows))
         res = run_json(capsys, str(log))
         assert res["correlation_length"] is None
         # grams-force by default: 5 gf = 5 * 9.80665e-3 N (to the 0.1 sigma-of-mean level)
@@ -83,7 +84,7 @@ class TestBadInput:
     @pytest.mark.parametrize("args, match", [
         (["--thresholds", "weibull:1"], "unknown threshold law"),
         (["--k0", "-1"], "k0"),
-        (["--v", "-1e-3"], "v"),
+        (["--v=-1e-3"], "--v"),
         (["--thresholds", "uniform:0.9,0.1"], "g1 >= g0"),
         (["--t0", "0.5", "--sample-dt", "0.5"], "t0"),
     ])
@@ -121,3 +122,11 @@ class TestBadInput:
         assert proc.returncode == 2
         assert proc.stderr.strip().startswith("dragcell: error:") and "Traceback" not in \
             proc.stderr
+
+
+class TestModelFigures:
+    def test_writes_the_nine_figures(self, tmp_path, capsys):
+        assert main(["model-figures", "--quick", "--out", str(tmp_path)]) == 0
+        pngs = sorted(p.name for p in tmp_path.glob("*.png"))
+        assert [p[:5] for p in pngs] == [f"fig{k}" for k in range(21, 30)]
+        assert all((tmp_path / p).stat().st_size > 10_000 for p in pngs)

@@ -185,3 +185,23 @@ class TestBadInput:
         model = SpringModel(decay=LogDecay(t0=0.5, tau1=0.1))
         with pytest.raises(InputError, match="t0"):
             simulate(model, duration=100.0, sample_dt=1.0)
+
+
+class TestKeffFromBuildups:
+    def test_buildup_rate_peak_is_n_k0_v(self):
+        # Between failures every spring loads at k0 v, so a build-up sampled without a failure
+        # inside has rate exactly n k0 v; the rate-peak mode finds that spike, and the slope
+        # over speeds is n k0 to rounding error.
+        from analysis import avalanches
+
+        n, k0 = 7, 2.5
+        speeds = np.array([2e-4, 5e-4, 1e-3, 3e-3])
+        peaks = []
+        for k, v in enumerate(speeds):
+            model = SpringModel(n=n, k0=k0, v=float(v), thresholds=Uniform(0.1, 0.9))
+            cycle = model.mean_interval()
+            run = simulate(model, duration=500 * cycle, sample_dt=cycle / 40, seed=k)
+            av = avalanches.find_avalanches(run.series.force, run.series.dt, kind="buildup")
+            peaks.append(avalanches.rate_peak(av))
+        fit = avalanches.k_eff(speeds, np.array(peaks))
+        assert fit.slope == pytest.approx(n * k0, rel=1e-9)

@@ -1,0 +1,71 @@
+"""DEM throughput: steps/s, wall time per simulated second and per plate revolution, and the
+share of wall time spent outside pymunk's ``space.step`` (observers, writer, Python loop).
+
+Usage: python benchmarks/dem_performance.py [--steps 3000] [scene overrides ...]
+Runs on one core (pymunk's solver is single-threaded here).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+from dem_cell.loop import Simulation
+from dem_cell.observers import Sampler
+from dem_cell.scene import load_scene
+
+CELLS = {
+    "paper (gamma 0.754)": [],
+    "1500 disks (gamma 0.75)": ["cell.inner_radius_cm=8.5", "cell.outer_radius_cm=20.0",
+                                "disks.packing_fraction=0.75", "tracer.radius_cm=14.25",
+                                "pin.radius_cm=14.25"],
+    "small (default.toml)": None,
+}
+
+
+class _Sink:
+    def add_sample(self, **values):
+        pass
+
+
+def measure(overrides: list[str] | None, steps: int) -> dict:
+    from pathlib import Path
+
+    path = None if overrides is None else Path(__file__).parents[1] / "scenes" / "paper.toml"
+    scene = load_scene(path, overrides or [])
+    sim = Simulation(scene)
+    sampler = Sampler(scene.steps(scene.sample_interval), _Sink())
+    sim.run(200, [sampler])  # let contacts form
+    inside = [0.0]
+    step = sim.space.step
+
+    def timed(dt):
+        t0 = time.perf_counter()
+        step(dt)
+        inside[0] += time.perf_counter() - t0
+
+    sim.space.step = timed
+    t0 = time.perf_counter()
+    sim.run(steps, [sampler])
+    wall = time.perf_counter() - t0
+    rate = steps / wall
+    return {"disks": scene.count, "steps_per_s": rate, "wall_per_sim_s": 1 / (rate * scene.dt),
+            "wall_per_rev_min": 1 / (rate * scene.dt * scene.frequency) / 60,
+            "outside_step": 1 - inside[0] / wall, "dt": scene.dt, "f": scene.frequency,
+            "iterations": scene.iterations}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--steps", type=int, default=3000)
+    args = parser.parse_args()
+    for name, overrides in CELLS.items():
+        r = measure(overrides, args.steps)
+        print(f"{name:26s} N={r['disks']:5d}  {r['steps_per_s']:7.0f} steps/s  "
+              f"{r['wall_per_sim_s']:6.2f} s wall per sim s  "
+              f"{r['wall_per_rev_min']:6.1f} min per revolution (f={r['f']:g} Hz, dt={r['dt']:g} s, "
+              f"{r['iterations']} it.)  outside space.step: {100 * r['outside_step']:.1f}%")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,176 @@
+"""Bulk reads of the pymunk state: bodies and the full contact network, via ``pymunk.batch``.
+
+Contact forces come from the arbiters' total impulses of the last step divided by the step:
+pymunk's ``TOTAL_IMPULSE`` is the impulse on body A (normal + friction, warm start included) and
+``NORMAL`` points from A to B.  Here every contact is stored as the force *on body B by body A*,
+``f = -J/dt``, with its normal component ``f.n`` (>= 0, compressive) and tangential component
+``f.t`` with ``t = (-n_y, n_x)``.
+
+Body indices: ``0..n-1`` are the medium disks, ``n`` is the tracer, and the walls get negative
+indices: ``INNER_RING = -1``, ``OUTER_RING = -2``, and pin ``k`` is ``-3 - k``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pymunk
+import pymunk.batch as pb
+
+INNER_RING, OUTER_RING, FIRST_PIN = -1, -2, -3
+
+_BF, _AF = pb.BodyFields, pb.ArbiterFields
+BODY_FIELDS = _BF.BODY_ID | _BF.POSITION | _BF.ANGLE | _BF.VELOCITY | _BF.ANGULAR_VELOCITY
+ARBITER_FIELDS = (_AF.BODY_A_ID | _AF.BODY_B_ID | _AF.TOTAL_IMPULSE | _AF.NORMAL
+                  | _AF.CONTACT_COUNT | _AF.POINT_A_1 | _AF.POINT_B_1 | _AF.DISTANCE_1)
+_BODY_LAYOUT = pb.get_body_layout(BODY_FIELDS)
+_ARB_LAYOUT = pb.get_arbiter_layout(ARBITER_FIELDS)
+
+
+@dataclass(frozen=True)
+class Bodies:
+    """Dynamic-body state in index order (disks, then the tracer), in the frame it was read.
+
+    Parameters
+    ----------
+    position, velocity : (n+1, 2) ndarray
+        Centres [m] and velocities [m/s].
+    angle, angular_velocity : (n+1,) ndarray
+        Angles [rad] and angular velocities [rad/s].
+    """
+
+    position: np.ndarray
+    velocity: np.ndarray
+    angle: np.ndarray
+    angular_velocity: np.ndarray
+
+
+@dataclass(frozen=True)
+class Contacts:
+    """The contact network of one step.
+
+    Parameters
+    ----------
+    body_a, body_b : (k,) ndarray of int
+        Body indices (see the module docstring; walls are negative).
+    point : (k, 2) ndarray
+        Contact point, midway between the two surfaces [m].
+    normal : (k, 2) ndarray
+        Unit normal from A to B [1].
+    force : (k, 2) ndarray
+        Force on B by A [N].
+    normal_force, tangential_force : (k,) ndarray
+        ``force . normal`` (>= 0) and ``force . t`` with ``t = (-n_y, n_x)`` [N].
+    overlap : (k,) ndarray
+        Penetration depth, positive when the shapes overlap [m].
+    """
+
+    body_a: np.ndarray
+    body_b: np.ndarray
+    point: np.ndarray
+    normal: np.ndarray
+    force: np.ndarray
+    normal_force: np.ndarray
+    tangential_force: np.ndarray
+    overlap: np.ndarray
+
+    def rotated(self, angle: float) -> Contacts:
+        """The same network with all vectors rotated by ``angle`` [rad] (plate -> lab frame)."""
+        rot = rotation(angle)
+        return Contacts(self.body_a, self.body_b, self.point @ rot.T, self.normal @ rot.T,
+                        self.force @ rot.T, self.normal_force, self.tangential_force,
+                        self.overlap)
+
+
+def rotation(angle: float) -> np.ndarray:
+    """2x2 rotation matrix by ``angle`` [rad]."""
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([[c, -s], [s, c]])
+
+
+class Reader:
+    """Reusable batch reader for one space; maps pymunk body ids to our indices.
+
+    Parameters
+    ----------
+    space : pymunk.Space
+        The simulation space.
+    dynamic : list of pymunk.Body
+        Disks then tracer, in index order.
+    lab : pymunk.Body
+        Kinematic lab body carrying the pins.
+    pins : (p, 2) ndarray
+        Lab-frame pin centres [m], to tell pins apart.
+    ring_split : float
+        Radius halfway between the rings [m], to tell the inner from the outer ring.
+    dt : float
+        Time step [s] (impulse -> force).
+    """
+
+    def __init__(self, space: pymunk.Space, dynamic: list[pymunk.Body], lab: pymunk.Body,
+                 pins: np.ndarray, ring_split: float, dt: float):
+        self.space, self.lab, self.pins, self.split, self.dt = space, lab, pins, ring_split, dt
+        self.n = len(dynamic)
+        self._buf = pb.Buffer()
+        ids = np.array([b.id for b in dynamic], dtype=np.uintp)
+        self._sorted = np.argsort(ids)
+        self._ids = ids[self._sorted]
+        self._static, self._lab = space.static_body.id, lab.id
+        self._order: np.ndarray | None = None
+
+    def bodies(self) -> Bodies:
+        """State of the disks and tracer (plate frame) in one batch read."""
+        self._buf.clear()
+        pb.get_space_bodies(self.space, BODY_FIELDS, self._buf)
+        ints = np.frombuffer(self._buf.int_buf(), dtype=np.uintp)
+        rec = np.frombuffer(self._buf.float_buf()).reshape(ints.size, _BODY_LAYOUT.float_stride)
+        keep = self._index(ints)
+        order = np.empty(self.n, dtype=np.intp)
+        order[keep[keep >= 0]] = np.flatnonzero(keep >= 0)
+        rec = rec[order]
+        return Bodies(_col(rec, _BODY_LAYOUT, _BF.POSITION), _col(rec, _BODY_LAYOUT, _BF.VELOCITY),
+                      _col(rec, _BODY_LAYOUT, _BF.ANGLE)[:, 0],
+                      _col(rec, _BODY_LAYOUT, _BF.ANGULAR_VELOCITY)[:, 0])
+
+    def contacts(self) -> Contacts:
+        """Every touching pair of the last step (plate frame), forces from impulses."""
+        self._buf.clear()
+        pb.get_space_arbiters(self.space, ARBITER_FIELDS, self._buf)
+        ints = np.frombuffer(self._buf.int_buf(), dtype=np.uintp).reshape(-1, _ARB_LAYOUT.int_stride)
+        rec = np.frombuffer(self._buf.float_buf()).reshape(-1, _ARB_LAYOUT.float_stride)
+        lay = _ARB_LAYOUT
+        ids_a = ints[:, lay[_AF.BODY_A_ID][0]]
+        ids_b = ints[:, lay[_AF.BODY_B_ID][0]]
+        has = ints[:, lay[_AF.CONTACT_COUNT][0]] > 0
+        point = 0.5 * (_col(rec, lay, _AF.POINT_A_1) + _col(rec, lay, _AF.POINT_B_1))
+        a, b = self._index(ids_a, point), self._index(ids_b, point)
+        normal = _col(rec, lay, _AF.NORMAL)
+        force = -_col(rec, lay, _AF.TOTAL_IMPULSE) / self.dt
+        tangent = np.column_stack([-normal[:, 1], normal[:, 0]])
+        sel = has
+        return Contacts(a[sel], b[sel], point[sel], normal[sel], force[sel],
+                        np.einsum("ij,ij->i", force, normal)[sel],
+                        np.einsum("ij,ij->i", force, tangent)[sel],
+                        -_col(rec, lay, _AF.DISTANCE_1)[sel, 0])
+
+    def _index(self, ids: np.ndarray, point: np.ndarray | None = None) -> np.ndarray:
+        """Our index for each pymunk body id (walls resolved by the contact point)."""
+        pos = np.searchsorted(self._ids, ids)
+        pos = np.minimum(pos, self._ids.size - 1)
+        out = np.where(self._ids[pos] == ids, self._sorted[pos], -999).astype(np.int64)
+        if point is not None:
+            radius = np.hypot(point[:, 0], point[:, 1])
+            out[ids == self._static] = np.where(radius[ids == self._static] < self.split,
+                                                INNER_RING, OUTER_RING)
+            on_lab = ids == self._lab
+            if on_lab.any() and self.pins.size:
+                lab_pts = point[on_lab] @ rotation(-self.lab.angle).T
+                d = np.linalg.norm(lab_pts[:, None, :] - self.pins[None], axis=2)
+                out[on_lab] = FIRST_PIN - np.argmin(d, axis=1)
+        return out
+
+
+def _col(rec: np.ndarray, layout: pb.Layout, fld) -> np.ndarray:
+    offset, size = layout[fld]
+    return rec[:, offset:offset + size]

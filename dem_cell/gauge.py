@@ -1,0 +1,80 @@
+"""The tracer and its force gauge.
+
+The tracer is a dynamic disk of diameter a whose mass is its own plus the gauge's moving mass
+(rod and sensing element, ``gauge.moving_mass_g``).  It is held on the rod, so it does not spin
+in the lab frame (infinite moment of inertia, angular velocity -Omega in the plate frame) and
+does not rub on the plate (assumption: the rod keeps it just clear of the plate).
+
+The gauge is two ``DampedSpring`` constraints of stiffness k from the lab body to the tracer
+centre, one along the drive (tangential) direction and one radial.  Each is anchored a long
+lever ``LEVER`` away at zero pre-tension, so each acts along its own axis only (cross terms are
+of order ``delta^2 / LEVER``, ~1e-8 of the reading for sub-millimetre deflections): an isotropic
+linear spring ``-k delta`` with damping ``c = 2 zeta sqrt(k m)`` on both axes, which never meets
+the zero-length singularity of a single zero-rest-length spring.  The recorded drag is the
+tangential spring's tension ``k (|T - A_t| - LEVER)``: positive when the medium pushes the tracer
+along the drive, i.e. when the drag resists the motion of the medium past it.  The gauge's free
+oscillation has frequency ``sqrt(k/m)/(2 pi)`` (``Scene.gauge_resonance``): spectra are only
+meaningful well below it.
+"""
+
+from __future__ import annotations
+
+import math
+
+import pymunk
+
+from .drive import DISK_CATEGORY, WALL_CATEGORY, omega, wall_friction
+from .scene import Scene
+
+#: Distance from the tracer to each spring's anchor [m].
+LEVER = 1.0
+
+
+def rest_position(scene: Scene) -> tuple[float, float]:
+    """Lab-frame centre of the unloaded tracer [m]."""
+    return (scene.tracer_radius * math.cos(scene.tracer_angle),
+            scene.tracer_radius * math.sin(scene.tracer_angle))
+
+
+def directions(scene: Scene) -> tuple[tuple[float, float], tuple[float, float]]:
+    """Lab-frame unit vectors (drive = +theta, radial) at the tracer's rest position."""
+    c, s = math.cos(scene.tracer_angle), math.sin(scene.tracer_angle)
+    return (-s, c), (c, s)
+
+
+def add_tracer(space: pymunk.Space, scene: Scene, lab: pymunk.Body) -> pymunk.Body:
+    """Add the tracer and its two gauge springs; return the tracer body.
+
+    The caller sets the tracer's position and velocity (rest position at a fresh start).
+    """
+    tracer = pymunk.Body(scene.tracer_mass, math.inf)
+    tracer.position = _lab_to_plate(rest_position(scene), lab.angle)
+    tracer.angle = lab.angle
+    tracer.angular_velocity = -omega(scene)
+    shape = pymunk.Circle(tracer, scene.tracer_diameter / 2)
+    shape.friction, _ = wall_friction(scene)
+    shape.elasticity = math.sqrt(scene.restitution)
+    shape.filter = pymunk.ShapeFilter(categories=DISK_CATEGORY, mask=DISK_CATEGORY | WALL_CATEGORY)
+    damping = 2 * scene.gauge_damping_ratio * math.sqrt(scene.gauge_stiffness * tracer.mass)
+    springs = [pymunk.DampedSpring(lab, tracer, anchor, (0, 0), LEVER, scene.gauge_stiffness,
+                                   damping) for anchor in anchors(scene)]
+    space.add(tracer, shape, *springs)
+    return tracer
+
+
+def anchors(scene: Scene) -> tuple[tuple[float, float], tuple[float, float]]:
+    """Lab-body (= lab-frame) anchors of the tangential and radial springs [m]."""
+    (px, py), (tx, ty), (rx, ry) = rest_position(scene), *directions(scene)
+    return (px - LEVER * tx, py - LEVER * ty), (px - LEVER * rx, py - LEVER * ry)
+
+
+def reading(scene: Scene, tracer: pymunk.Body, lab: pymunk.Body) -> tuple[float, float]:
+    """Gauge force [N] (tangential spring tension) and tangential tracer displacement [m]."""
+    anchor_t = lab.local_to_world(anchors(scene)[0])
+    stretch = (tracer.position - anchor_t).length - LEVER
+    return scene.gauge_stiffness * stretch, stretch
+
+
+def _lab_to_plate(point: tuple[float, float], lab_angle: float) -> tuple[float, float]:
+    c, s = math.cos(lab_angle), math.sin(lab_angle)
+    return (c * point[0] - s * point[1], s * point[0] + c * point[1])

@@ -1,0 +1,191 @@
+"""The simulation: a pymunk space built from a scene, stepped at a constant dt.
+
+:class:`Simulation` owns the space.  Its state (positions, angles, velocities and the step
+counter) is plain arrays, :class:`State`: a checkpoint is that state, and a simulation built from
+a state is what both an uninterrupted and a resumed run continue from, so the two agree exactly.
+
+Contact parameters at metre scale (pymunk's defaults assume pixels): ``collision_slop`` is
+``slop_fraction`` small diameters (default 1e-3, ~7 um) and ``collision_bias`` is
+``(1 - c)^(1/dt)``, so that a fraction ``c = overlap_correction`` (default 0.2) of any overlap
+beyond the slop is removed per step, independent of dt.  pymunk corrects overlaps with separate
+bias velocities that never enter the momenta, so this adds no energy and no force.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+import pymunk
+
+from . import build, drive, gauge
+from .contacts import Bodies, Reader
+from .scene import Scene, disk_mass
+
+
+@dataclass(frozen=True)
+class State:
+    """Everything a run continues from (plate frame).
+
+    Parameters
+    ----------
+    step : int
+        Steps taken since the start of the run.
+    radii : (n,) ndarray
+        Medium disk radii [m].
+    position, velocity : (n+1, 2) ndarray
+        Centres [m] and velocities [m/s] of the disks and, last, the tracer.
+    angle, angular_velocity : (n+1,) ndarray
+        Angles [rad] and angular velocities [rad/s].
+    """
+
+    step: int
+    radii: np.ndarray
+    position: np.ndarray
+    velocity: np.ndarray
+    angle: np.ndarray
+    angular_velocity: np.ndarray
+
+
+class Observer(Protocol):
+    """Called every ``period`` steps with the simulation; reads, never mutates."""
+
+    period: int
+
+    def __call__(self, sim: Simulation) -> None: ...
+
+
+def initial_state(scene: Scene) -> State:
+    """The prepared packing (seeded by ``scene.seed``) at rest on the plate, tracer unloaded."""
+    rng = np.random.default_rng(scene.seed)
+    radii = build.disk_radii(scene.count, scene.diameters, scene.fraction_small, rng)
+    sag = drive.ring_sagitta(scene)
+    obstacles = [build.Obstacle(*gauge.rest_position(scene), scene.tracer_diameter / 2)]
+    obstacles += [build.Obstacle(x, y, scene.pin_diameter / 2) for x, y in drive.pin_centres(scene)]
+    packing = build.prepare_packing(radii, scene.inner_radius + sag, scene.outer_radius - sag,
+                                    tuple(obstacles), rng)
+    n = scene.count
+    position = np.vstack([packing.positions, gauge.rest_position(scene)])
+    spin = np.zeros(n + 1)
+    spin[n] = -drive.omega(scene)
+    return State(0, packing.radii, position, np.zeros((n + 1, 2)), np.zeros(n + 1), spin)
+
+
+class Simulation:
+    """A DEM run of one scene.
+
+    Parameters
+    ----------
+    scene : Scene
+        The validated scene.
+    state : State, optional
+        Where to start; default :func:`initial_state` (a fresh packing from ``scene.seed``).
+    """
+
+    def __init__(self, scene: Scene, state: State | None = None):
+        self.scene = scene
+        state = initial_state(scene) if state is None else state
+        self.step = state.step
+        self.radii = state.radii
+        self.space = _space(scene)
+        drive.add_rings(self.space, scene)
+        self.lab = drive.add_lab_body(self.space, scene, -drive.plate_angle(scene, self.step))
+        self.disks = _add_disks(self.space, scene, state)
+        drive.add_plate_friction(self.space, self.disks, self.radii, scene)
+        self.tracer = gauge.add_tracer(self.space, scene, self.lab)
+        _set(self.tracer, state, scene.count)
+        self.reader = Reader(self.space, [*self.disks, self.tracer], self.lab,
+                             np.array(drive.pin_centres(scene)).reshape(-1, 2),
+                             0.5 * (scene.inner_radius + scene.outer_radius), scene.dt)
+
+    @property
+    def time(self) -> float:
+        """Simulated time [s]."""
+        return self.step * self.scene.dt
+
+    @property
+    def plate_angle(self) -> float:
+        """Angle the plate has turned [rad]."""
+        return drive.plate_angle(self.scene, self.step)
+
+    def run(self, steps: int, observers: Sequence[Observer] = ()) -> None:
+        """Advance ``steps`` time steps.
+
+        Each step: (1) the drive sets the lab body (rings' frame, pins, gauge anchor) to the exact
+        angle ``-Omega t`` of the current time (no accumulated round-off); (2) ``space.step(dt)``
+        moves the bodies, finds contacts and solves contacts, plate friction and gauge;
+        (3) the step counter advances; (4) every observer whose ``period`` divides the new step
+        count is called, in the order given.
+        """
+        space, lab, dt = self.space, self.lab, self.scene.dt
+        periods = [(obs.period, obs) for obs in observers]
+        for _ in range(steps):
+            lab.angle = -drive.plate_angle(self.scene, self.step)
+            space.step(dt)
+            self.step += 1
+            for period, obs in periods:
+                if self.step % period == 0:
+                    obs(self)
+
+    def bodies(self) -> Bodies:
+        """Disk and tracer state in the plate frame (one batch read)."""
+        return self.reader.bodies()
+
+    def state(self) -> State:
+        """The current state, to checkpoint or to continue from."""
+        b = self.bodies()
+        return State(self.step, self.radii, b.position.copy(), b.velocity.copy(),
+                     b.angle.copy(), b.angular_velocity.copy())
+
+    def gauge_reading(self) -> tuple[float, float]:
+        """Gauge force [N] and tangential tracer displacement [m]."""
+        return gauge.reading(self.scene, self.tracer, self.lab)
+
+    def tracer_contact_force(self) -> float:
+        """Sum of the contact forces on the tracer along the drive direction [N]."""
+        total = [pymunk.Vec2d(0, 0)]
+
+        def add(arbiter: pymunk.Arbiter) -> None:
+            total[0] += arbiter.total_impulse
+
+        self.tracer.each_arbiter(add)
+        drive_dir = self.lab.local_to_world(gauge.directions(self.scene)[0]) - self.lab.position
+        return float(total[0].dot(drive_dir)) / self.scene.dt
+
+
+def _space(scene: Scene) -> pymunk.Space:
+    space = pymunk.Space()
+    space.iterations = scene.iterations
+    space.gravity = (0.0, 0.0)
+    space.collision_slop = scene.slop_fraction * scene.diameters[0]
+    space.collision_bias = (1.0 - scene.overlap_correction) ** (1.0 / scene.dt)
+    # pymunk's default bounding-box tree: 40% faster than a spatial hash here (measured).
+    return space
+
+
+def _add_disks(space: pymunk.Space, scene: Scene, state: State) -> list[pymunk.Body]:
+    mu, _ = drive.wall_friction(scene)
+    e = math.sqrt(scene.restitution)
+    flt = pymunk.ShapeFilter(categories=drive.DISK_CATEGORY,
+                             mask=drive.DISK_CATEGORY | drive.WALL_CATEGORY)
+    bodies, items = [], []
+    for i, r in enumerate(state.radii):
+        m = disk_mass(float(r), scene)
+        body = pymunk.Body(m, 0.5 * m * float(r) ** 2)
+        _set(body, state, i)
+        shape = pymunk.Circle(body, float(r))
+        shape.friction, shape.elasticity, shape.filter = mu, e, flt
+        bodies.append(body)
+        items += (body, shape)
+    space.add(*items)
+    return bodies
+
+
+def _set(body: pymunk.Body, state: State, i: int) -> None:
+    body.position = tuple(state.position[i])
+    body.velocity = tuple(state.velocity[i])
+    body.angle = float(state.angle[i])
+    body.angular_velocity = float(state.angular_velocity[i])

@@ -1,0 +1,128 @@
+"""Observers: read the simulation at their trigger period and hand the data to the writer.
+
+None of them mutates the simulation.  :class:`Sampler` also runs the failure monitors (overlap,
+escape, gauge and energy), raising :class:`~dem_cell.scene.InstabilityError` with a setting that
+would work; the run keeps everything written up to its last checkpoint.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from .chains import force_chains
+from .contacts import rotation
+from .drive import omega
+from .loop import Simulation
+from .scene import InstabilityError
+from .writers import DemWriter
+
+
+class Sampler:
+    """Gauge force, tracer contact force and monitors every ``period`` steps.
+
+    Parameters
+    ----------
+    period : int
+        Steps between samples.
+    writer : DemWriter
+        Receives each sample.
+    progress : callable, optional
+        Called with the simulation after each sample (progress bar).
+    """
+
+    def __init__(self, period: int, writer: DemWriter, progress=None):
+        self.period, self.writer, self.progress = period, writer, progress
+
+    def __call__(self, sim: Simulation) -> None:
+        force, stretch = sim.gauge_reading()
+        bodies = sim.bodies()
+        contacts = sim.reader.contacts()
+        overlap = float(contacts.overlap.max()) if contacts.overlap.size else 0.0
+        n = sim.scene.count
+        mass = sim.scene.density * sim.scene.thickness * np.pi * sim.radii**2
+        ke = 0.5 * float(mass @ np.einsum("ij,ij->i", bodies.velocity[:n], bodies.velocity[:n]))
+        check(sim, bodies.position, overlap, stretch, ke)
+        self.writer.add_sample(time=sim.time, force=force, plate_angle=sim.plate_angle,
+                               tracer_displacement=stretch,
+                               contact_force=sim.tracer_contact_force(), max_overlap=overlap,
+                               kinetic_energy=ke)
+        if self.progress is not None:
+            self.progress(sim, force)
+
+
+class Snapshotter:
+    """Positions, velocities, the full contact network and force chains every ``period`` steps.
+
+    Parameters
+    ----------
+    period : int
+        Steps between snapshots.
+    writer : DemWriter
+        Receives each snapshot.
+    """
+
+    def __init__(self, period: int, writer: DemWriter):
+        self.period, self.writer = period, writer
+
+    def __call__(self, sim: Simulation) -> None:
+        data, attrs = snapshot(sim)
+        self.writer.write_snapshot(data, attrs)
+
+
+def snapshot(sim: Simulation) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+    """One snapshot in the lab frame: (datasets, attributes) as stored by the writer."""
+    theta = sim.plate_angle
+    rot = rotation(theta)
+    b = sim.bodies()
+    c = sim.reader.contacts().rotated(theta)
+    pos = b.position @ rot.T
+    swirl = omega(sim.scene) * np.column_stack([-b.position[:, 1], b.position[:, 0]])
+    vel = (b.velocity + swirl) @ rot.T
+    radius = np.append(sim.radii, sim.scene.tracer_diameter / 2)
+    chains = force_chains(pos, radius, c.body_a, c.body_b, c.point, c.force)
+    data = {"position": pos, "velocity": vel, "angle": b.angle + theta,
+            "angular_velocity": b.angular_velocity + omega(sim.scene), "radius": radius,
+            "chain": chains.chain.astype(np.int32), "major_stress": chains.major_stress,
+            "major_direction": chains.major_direction,
+            "contact_body_a": c.body_a.astype(np.int32), "contact_body_b": c.body_b.astype(np.int32),
+            "contact_point": c.point, "contact_normal": c.normal, "contact_force": c.force,
+            "contact_normal_force": c.normal_force, "contact_tangential_force": c.tangential_force,
+            "contact_overlap": c.overlap}
+    attrs = {"time": sim.time, "step": sim.step, "plate_angle": theta,
+             "chain_count": chains.count}
+    return data, attrs
+
+
+def check(sim: Simulation, position: np.ndarray, overlap: float, stretch: float,
+          kinetic_energy: float) -> None:
+    """Stop the run when the integration has failed, naming the cause and a working setting."""
+    s = sim.scene
+    where = f"{s.source}: at t = {sim.time:.4g} s"
+    dt_hint = f"solver.dt_s = {s.dt / 2:.3g}"
+    if not np.all(np.isfinite(position)) or not math.isfinite(stretch):
+        raise InstabilityError(f"{where} positions are no longer finite (blow-up); try {dt_hint}")
+    r = np.hypot(position[:, 0], position[:, 1])
+    tol = 0.5 * s.diameters[0]
+    if r.min() < s.inner_radius - tol or r.max() > s.outer_radius + tol:
+        raise InstabilityError(f"{where} a disk left the annulus (r = {r.min():.4g}..{r.max():.4g}"
+                               f" m); the solver let it tunnel through a ring: try {dt_hint} or "
+                               f"solver.iterations = {2 * s.iterations}")
+    if overlap > s.max_overlap_fraction * s.diameters[0]:
+        raise InstabilityError(f"{where} overlap {overlap:.3g} m = {overlap / s.diameters[0]:.3g} "
+                               f"small diameters > solver.max_overlap_fraction = "
+                               f"{s.max_overlap_fraction:g}; try {dt_hint} or solver.iterations "
+                               f"= {2 * s.iterations}")
+    if abs(stretch) > 0.5 * s.diameters[0]:
+        raise InstabilityError(f"{where} gauge deflection {stretch:.3g} m exceeds half a disk "
+                               f"diameter: raise gauge.stiffness_N_per_m above "
+                               f"{s.gauge_stiffness:g} or try {dt_hint}")
+    mass = s.density * s.thickness * np.pi * float(np.sum(sim.radii**2))
+    scale = 0.5 * mass * (2 * np.pi * s.frequency * s.outer_radius) ** 2
+    if kinetic_energy > 10 * scale:
+        raise InstabilityError(f"{where} kinetic energy relative to the plate ({kinetic_energy:.3g}"
+                               f" J) exceeds 10x that of the whole medium moving at the plate "
+                               f"speed: the contact solver is unstable; try {dt_hint} or "
+                               f"solver.iterations = {2 * s.iterations}")

@@ -1,0 +1,109 @@
+"""A picture of the cell at one snapshot: disks, tracer, pins and the force network.
+
+Drawn like the paper's photoelastic image (Fig. 1c): dark background, dim disks, and every
+contact force as a bright line between the centres of the two touching bodies (to the contact
+point for a wall) whose width is proportional to the normal force; force-chain members (Peters
+et al. criterion, :mod:`dem_cell.chains`) are outlined in colour.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import h5py
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.collections import EllipseCollection, LineCollection
+from matplotlib.patches import Circle
+
+from analysis.errors import InputError
+from analysis.io import partial_path
+
+#: Line width [points] of the largest contact force.
+MAX_WIDTH = 3.0
+
+
+def read_snapshot(path, index: int | None = None) -> tuple[dict[str, np.ndarray], dict, dict]:
+    """Snapshot ``index`` (default: the last) of a run file: (datasets, attrs, cell info)."""
+    path = Path(path)
+    target = path if path.exists() else partial_path(path)
+    if not target.exists():
+        raise InputError(f"{path}: no such run file")
+    if not h5py.is_hdf5(target):
+        raise InputError(f"{target}: not an HDF5 run file")
+    with h5py.File(target, "r") as h5:
+        if "snapshots" not in h5 or "cell" not in h5:
+            raise InputError(f"{target}: not a DEM run (no /snapshots or /cell group)")
+        count = int(h5["snapshots"].attrs.get("count", 0))
+        if count == 0:
+            raise InputError(f"{target}: has no snapshots (output.snapshot_interval_s = 0 or "
+                             "the run was too short)")
+        k = count - 1 if index is None else index
+        if not -count <= k < count:
+            raise InputError(f"--snapshot {index} is out of range (the run has {count}: 0..{count - 1})")
+        grp = h5["snapshots"][f"{k % count:05d}"]
+        data = {name: grp[name][()] for name in grp}
+        attrs = dict(grp.attrs) | {"index": k % count}
+        cell = dict(h5["cell"].attrs) | {"pins": h5["cell/pins"][()]}
+    return data, attrs, cell
+
+
+def plot_cell(data: dict[str, np.ndarray], attrs: dict, cell: dict, ax: Axes | None = None
+              ) -> Axes:
+    """Draw one snapshot (as returned by :func:`read_snapshot`) on ``ax``; return it."""
+    if ax is None:
+        import matplotlib.pyplot as plt
+
+        _, ax = plt.subplots(figsize=(8, 8))
+    ax.set_facecolor("black")
+    pos, radius, n = data["position"], data["radius"], data["position"].shape[0] - 1
+    chain = data["chain"] >= 0
+    colours = np.where(chain[:, None], [0.95, 0.55, 0.1, 0.9], [0.35, 0.35, 0.4, 0.6])
+    ax.add_collection(EllipseCollection(2 * radius, 2 * radius, 0, units="xy", offsets=pos,
+                                        offset_transform=ax.transData, facecolors="none",
+                                        edgecolors=colours, linewidths=0.4))
+    ax.add_patch(Circle(pos[n], radius[n], color="deepskyblue", zorder=3))
+    for x, y, r in cell["pins"]:
+        ax.add_patch(Circle((x, y), r, color="silver", zorder=3))
+    for r in (cell["inner_radius"], cell["outer_radius"]):
+        ax.add_patch(Circle((0, 0), r, fill=False, color="silver", linewidth=1.5))
+    ax.add_collection(_force_lines(data))
+    lim = 1.03 * cell["outer_radius"]
+    ax.set(xlim=(-lim, lim), ylim=(-lim, lim), aspect="equal", xlabel="x [m]", ylabel="y [m]",
+           title=f"snapshot {attrs['index']}: t = {attrs['time']:.3g} s, "
+                 f"{int(attrs['chain_count'])} force chains")
+    return ax
+
+
+def _force_lines(data: dict[str, np.ndarray]) -> LineCollection:
+    a, b = data["contact_body_a"], data["contact_body_b"]
+    fn = np.clip(data["contact_normal_force"], 0, None)
+    pos, point = data["position"], data["contact_point"]
+    start = np.where((a >= 0)[:, None], pos[np.clip(a, 0, None)], point)
+    end = np.where((b >= 0)[:, None], pos[np.clip(b, 0, None)], point)
+    top = fn.max() if fn.size and fn.max() > 0 else 1.0
+    width = MAX_WIDTH * fn / top
+    keep = width > 0.02
+    return LineCollection(np.stack([start, end], axis=1)[keep], linewidths=width[keep],
+                          colors="white", capstyle="round", zorder=4)
+
+
+def save_picture(path, out, index: int | None = None) -> Path:
+    """Render snapshot ``index`` of run ``path`` to the image file ``out``; return ``out``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    data, attrs, cell = read_snapshot(path, index)
+    fig, ax = plt.subplots(figsize=(8, 8))
+    plot_cell(data, attrs, cell, ax)
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        fig.savefig(out, dpi=150, bbox_inches="tight")
+    except ValueError as exc:  # unknown image format
+        raise InputError(f"--out {out}: {exc}") from None
+    finally:
+        plt.close(fig)
+    return out

@@ -1,0 +1,86 @@
+"""Contact forces from pymunk.batch impulses against known loads."""
+
+import math
+
+import numpy as np
+import pytest
+
+from dem_cell import drive, gauge
+from dem_cell.contacts import OUTER_RING
+from dem_cell.loop import Simulation, State
+from dem_cell.scene import disk_mass
+
+R = 0.00372  # small-disk radius [m]
+
+
+def state_with(scene, disks):
+    """Disks at polar positions [(r, phi)], at rest on the plate; tracer at rest."""
+    pos = [[r * math.cos(p), r * math.sin(p)] for r, p in disks] + [gauge.rest_position(scene)]
+    n = len(disks)
+    spin = np.zeros(n + 1)
+    spin[n] = -drive.omega(scene)
+    return State(0, np.full(n, R), np.array(pos), np.zeros((n + 1, 2)), np.zeros(n + 1), spin)
+
+
+def upstream_line(scene, k, gap=1e-5):
+    """k disks in a row just upstream (clockwise, in the plate frame) of the tracer."""
+    r, out = scene.tracer_radius, []
+    s = scene.tracer_diameter / 2 + R + gap
+    for _ in range(k):
+        out.append((r, -s / r))
+        s += 2 * R + gap
+    return out
+
+
+class TestContactForces:
+    def test_disk_pressed_on_ring_reports_the_load(self, scene_factory):
+        """Truth: static balance, normal contact force = applied radial load F (no plate
+        friction, so the wall alone holds the disk)."""
+        scene = scene_factory("disks.count=1", "pin.count=0", "friction.substrate=0",
+                              "drive.frequency_hz=1e-6")  # rings (nearly) at rest
+        r = scene.outer_radius - R - 1e-6
+        sim = Simulation(scene, state_with(scene, [(r, 2.0)]))
+        load = 0.05
+        for _ in range(400):
+            p = sim.disks[0].position
+            sim.disks[0].force = tuple(load * p / p.length)
+            sim.run(1)
+        c = sim.reader.contacts()
+        hit = (c.body_a == OUTER_RING) | (c.body_b == OUTER_RING)
+        assert hit.any() and set(c.body_a[hit]) | set(c.body_b[hit]) == {0, OUTER_RING}
+        # force on the disk, summed over the (one or two) ring segments it touches
+        on_disk = np.where((c.body_b[hit] == 0)[:, None], c.force[hit], -c.force[hit]).sum(axis=0)
+        p = sim.disks[0].position
+        np.testing.assert_allclose(on_disk, -load * np.array(p / p.length), rtol=0, atol=1e-8)
+        assert np.all(c.normal_force[hit] >= 0)
+
+    @pytest.mark.parametrize("k", [1, 3])
+    def test_plate_pushes_k_disks_onto_the_tracer(self, scene_factory, k):
+        """Truth: k disks slid by the tracer over the plate resist with k mu_b m g (kinetic
+        friction); the gauge and the tracer's contact forces both read it.  Tolerance 3 %: the
+        tracer moves on a circle of radius 4.5 cm, so the line is pushed slightly off-axis."""
+        scene = scene_factory(f"disks.count={k}", "pin.count=0")
+        sim = Simulation(scene, state_with(scene, upstream_line(scene, k)))
+        sim.run(400)  # contact made and transient gone (tracer travels 1.1 mm)
+        forces, contact = [], []
+        for _ in range(40):
+            sim.run(10)
+            forces.append(sim.gauge_reading()[0])
+            contact.append(sim.tracer_contact_force())
+        expected = k * scene.mu_substrate * disk_mass(R, scene) * scene.gravity
+        assert np.mean(forces) == pytest.approx(expected, rel=0.03)
+        assert np.mean(contact) == pytest.approx(expected, rel=0.03)
+
+    def test_gauge_equals_contact_forces_on_average(self, scene_factory):
+        """Truth: momentum balance of the tracer, <k delta> = <sum of contact forces> (the
+        tracer's inertia averages out); tolerance 2 % over 1.5 s of dense drag."""
+        scene = scene_factory()
+        sim = Simulation(scene)
+        sim.run(500)
+        gauge_f, contact_f = [], []
+        for _ in range(150):
+            sim.run(10)
+            gauge_f.append(sim.gauge_reading()[0])
+            contact_f.append(sim.tracer_contact_force())
+        assert np.mean(gauge_f) > 0
+        assert np.mean(contact_f) == pytest.approx(np.mean(gauge_f), rel=0.02)

@@ -1,0 +1,53 @@
+"""Gauge spring: static deflection F/k and free oscillation at sqrt(k/m)/(2 pi)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from dem_cell import drive, gauge
+from dem_cell.loop import Simulation, State
+
+
+def far_disk_state(scene, offset=0.0):
+    """One disk opposite the tracer (out of its way), tracer displaced ``offset`` along the drive."""
+    (px, py), (tx, ty) = gauge.rest_position(scene), gauge.directions(scene)[0]
+    pos = np.array([[-scene.tracer_radius, 0.0], [px + offset * tx, py + offset * ty]])
+    spin = np.array([0.0, -drive.omega(scene)])
+    return State(0, np.array([0.00372]), pos, np.zeros((2, 2)), np.zeros(2), spin)
+
+
+SLOW = ("disks.count=1", "pin.count=0", "drive.frequency_hz=1e-6")
+
+
+class TestGauge:
+    @pytest.mark.parametrize("load", [0.01, 0.1])
+    def test_static_deflection_is_force_over_k(self, scene_factory, load):
+        """Truth: Hooke, delta = F/k; the reading is k delta = F (to O((delta/LEVER)^2))."""
+        scene = scene_factory(*SLOW)
+        sim = Simulation(scene, far_disk_state(scene))
+        for _ in range(3000):  # ~75 periods at zeta = 0.5: settled
+            drive_dir = sim.lab.local_to_world(gauge.directions(scene)[0]) - sim.lab.position
+            sim.tracer.force = tuple(load * drive_dir)
+            sim.run(1)
+        force, stretch = sim.gauge_reading()
+        assert force == pytest.approx(load, rel=1e-6)
+        assert stretch == pytest.approx(load / scene.gauge_stiffness, rel=1e-6)
+
+    def test_free_oscillation_frequency(self, scene_factory):
+        """Truth: f0 = sqrt(k/m)/(2 pi); symplectic Euler shifts it by (omega dt)^2/24 ~ 0.1 %."""
+        scene = scene_factory(*SLOW, "gauge.damping_ratio=0.0")
+        sim = Simulation(scene, far_disk_state(scene, offset=1e-4))
+        readings = []
+        for _ in range(2000):
+            sim.run(1)
+            readings.append(sim.gauge_reading()[1])
+        x = np.array(readings)
+        up = np.flatnonzero((x[:-1] < 0) & (x[1:] >= 0))
+        frac = -x[up] / (x[up + 1] - x[up])  # linear interpolation of the crossings
+        times = (up + frac) * scene.dt
+        period = np.mean(np.diff(times))
+        f0 = math.sqrt(scene.gauge_stiffness / scene.tracer_mass) / (2 * math.pi)
+        assert 1 / period == pytest.approx(f0, rel=5e-3)
+        assert scene.gauge_resonance == pytest.approx(f0)
+        assert np.max(np.abs(x)) == pytest.approx(1e-4, rel=1e-2)  # undamped: amplitude kept

@@ -1,0 +1,121 @@
+import math
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from dem_cell.scene import MAX_PACKING_FRACTION, SCHEMA, SceneError, load_scene
+
+SCENES = Path(__file__).parents[2] / "scenes"
+
+
+def write(tmp_path, text: str) -> Path:
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    return path
+
+
+class TestLoadScene:
+    def test_paper_scene_is_the_apparatus(self):
+        s = load_scene(SCENES / "paper.toml")
+        assert (s.inner_radius, s.outer_radius) == (0.105, 0.254)
+        assert s.diameters == (0.00744, 0.00876)
+        # N = gamma * annulus area / mean disk area, pi(R2^2-R1^2)*0.754 / 0.5187 cm^2 = 2443
+        assert s.count == 2443
+        assert s.speed == pytest.approx(2 * math.pi * 0.0025 * 0.1795)
+
+    @pytest.mark.parametrize("name", ["paper.toml", "small.toml", "demo.toml"])
+    def test_shipped_scenes_load(self, name):
+        assert load_scene(SCENES / name).count > 0
+
+    def test_default_scene_is_packaged(self):
+        assert load_scene().tracer_radius == pytest.approx(0.075)
+
+    def test_override_parses_toml_values(self):
+        s = load_scene(None, ["tracer.diameter_cm=1.61", "disks.diameters_cm=[0.7, 0.9]"])
+        assert s.tracer_diameter == pytest.approx(0.0161)
+        assert s.diameters == pytest.approx((0.007, 0.009))
+
+    def test_unknown_key_suggests(self, tmp_path):
+        path = write(tmp_path, "[disks]\npacking_frac = 0.7\n")
+        with pytest.raises(SceneError, match=re.escape(f"{path}: unknown key 'disks.packing_frac'"
+                                                       " (did you mean 'disks.packing_fraction'?)")):
+            load_scene(path)
+
+    def test_unknown_section_suggests(self, tmp_path):
+        with pytest.raises(SceneError, match=r"unknown section \[tracr\].*did you mean 'tracer'"):
+            load_scene(write(tmp_path, "[tracr]\ndiameter_cm = 1\n"))
+
+    def test_gamma_out_of_range_names_file_field_value_range(self, tmp_path):
+        path = write(tmp_path, "[disks]\npacking_fraction = 0.9\n")
+        with pytest.raises(SceneError, match=re.escape(
+                f"{path}: disks.packing_fraction = 0.9 is out of range (allowed (0, "
+                f"{MAX_PACKING_FRACTION:g}]")):
+            load_scene(path)
+
+    def test_tracer_wider_than_gap(self, tmp_path):
+        path = write(tmp_path, "[tracer]\ndiameter_cm = 16\n")
+        with pytest.raises(SceneError, match=re.escape(
+                f"{path}: tracer.diameter_cm = 16 is wider than the annulus gap (14.9 cm)")):
+            load_scene(path)
+
+    @pytest.mark.parametrize("text, field", [
+        ("[gauge]\nstiffness_N_per_m = nan\n", "gauge.stiffness_N_per_m = nan must be finite"),
+        ("[disks]\nthickness_cm = -1\n", "disks.thickness_cm = -1 is out of range"),
+        ("[solver]\niterations = 2.5\n", "solver.iterations = 2.5 must be an integer"),
+        ("[drive]\nfrequency_hz = 'fast'\n", "drive.frequency_hz = 'fast' must be a number"),
+        ("[run]\nseed = true\n", "run.seed = True must be an integer"),
+        ("[disks]\ndiameters_cm = [0.9, 0.7]\n", "must list the small diameter first"),
+        ("[cell]\ninner_radius_cm = 30\n", "must be smaller than cell.outer_radius_cm"),
+        ("[solver]\ndt_s = 0.05\n", "too large for the gauge"),
+        ("[pin]\nangle_deg = 2\n", "within a disk diameter of the tracer"),
+        ("disks = 3\n", "[disks] must be a table"),
+        ("[disks\n", "not valid TOML"),
+    ])
+    def test_bad_values_are_one_line_errors(self, tmp_path, text, field):
+        with pytest.raises(SceneError) as info:
+            load_scene(write(tmp_path, text))
+        message = str(info.value)
+        assert field in message and "\n" not in message and str(tmp_path) in message
+
+    def test_missing_file(self, tmp_path):
+        with pytest.raises(SceneError, match="no such scene file"):
+            load_scene(tmp_path / "nope.toml")
+
+    def test_bad_override_form(self):
+        with pytest.raises(SceneError, match="section.key=value"):
+            load_scene(None, ["frequency=3"])
+
+    def test_fuzzed_scenes_fail_cleanly(self, tmp_path):
+        """Random mutations (wrong types, NaN, negatives, huge, unknown keys) either load or raise
+        a one-line SceneError -- never another exception (seeded stand-in for hypothesis)."""
+        rng = np.random.default_rng(0)
+        junk = [float("nan"), float("inf"), -1.0, 0.0, 1e9, "x", True, [1, 2], 3, 0.5, -7]
+        keys = [(sec, key) for sec, keys in SCHEMA.items() for key in keys]
+        for trial in range(300):
+            lines, picked = {}, rng.choice(len(keys), size=rng.integers(1, 4), replace=False)
+            for i in picked:
+                sec, key = keys[i]
+                value = junk[rng.integers(len(junk))]
+                if rng.random() < 0.1:
+                    key = key + "x"
+                lines.setdefault(sec, []).append(f"{key} = {_toml(value)}")
+            text = "".join(f"[{s}]\n" + "\n".join(v) + "\n" for s, v in lines.items())
+            path = write(tmp_path, text)
+            try:
+                load_scene(path)
+            except SceneError as exc:
+                assert "\n" not in str(exc) and str(path) in str(exc), text
+
+
+def _toml(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return f'"{value}"'
+    if isinstance(value, float) and math.isnan(value):
+        return "nan"
+    if isinstance(value, float) and math.isinf(value):
+        return "inf"
+    return repr(value)
