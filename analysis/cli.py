@@ -31,6 +31,38 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.set_defaults(func=_run)
 
+    g = sub.add_parser("gamma-c", help="fit gamma_c and beta to a table of (gamma, <F>)",
+                       description="The paper's fit: <F> linear in gamma below gamma_c, "
+                                   "F_c + d (gamma - gamma_c)^beta above; 95% intervals from a "
+                                   "case bootstrap.")
+    g.add_argument("table", type=Path, help="CSV/TXT with columns gamma, mean force "
+                                            "[, sigma] (any force unit; results in that unit)")
+    g.add_argument("--n-boot", type=int, default=200, help="bootstrap resamples (200)")
+    g.add_argument("--seed", type=int, default=0)
+    g.add_argument("--json", action="store_true")
+    g.set_defaults(func=_run_gamma_c)
+
+
+def _run_gamma_c(args: argparse.Namespace) -> int:
+    from dataclasses import asdict
+
+    from .fits import gamma_c_fit
+    from .io import read_table
+
+    cols = read_table(args.table, min_columns=2)
+    sigma = cols[2] if len(cols) > 2 else None
+    fit = gamma_c_fit(cols[0], cols[1], sigma=sigma, n_boot=args.n_boot, seed=args.seed)
+    if args.json:
+        print(json.dumps(asdict(fit), indent=2))
+    else:
+        print(f"gamma_c = {fit.gamma_c:.4f}  (95% CI {fit.gamma_c_ci[0]:.4f}-"
+              f"{fit.gamma_c_ci[1]:.4f})\nbeta    = {fit.beta:.3f}  (95% CI "
+              f"{fit.beta_ci[0]:.3f}-{fit.beta_ci[1]:.3f})\n"
+              f"F = {fit.slope:.4g} gamma + {fit.intercept:.4g} below; "
+              f"{fit.F_c:.4g} + {fit.d:.4g} (gamma - gamma_c)^beta above "
+              f"(rms residual {fit.residual_rms:.3g})")
+    return 0
+
 
 def _parse_band(text: str | None) -> tuple[float, float] | None:
     if text is None:

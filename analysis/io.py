@@ -256,28 +256,53 @@ def read_gauge_log(path, *, force_unit: str = "gf", speed: float | None = None) 
     return ForceSeries(time, force * FORCE_UNITS[force_unit], speed, "gauge", params)
 
 
-def _parse_two_columns(path: Path) -> tuple[np.ndarray, np.ndarray]:
+def read_table(path, *, min_columns: int = 2) -> list[np.ndarray]:
+    """Read a numeric text table (CSV, tab or space separated; optional header, # comments).
+
+    Returns one array per column; every row must have the same number of columns, at least
+    ``min_columns``.
+    """
+    path = Path(path)
+    if not path.exists():
+        raise InputError(f"{path}: no such file")
+    rows = _numeric_rows(path, min_columns)
+    width = len(rows[0])
+    for k, row in enumerate(rows):
+        if len(row) != width:
+            raise InputError(f"{path}: data row {k + 1} has {len(row)} columns, the first has "
+                             f"{width}")
+    arr = np.array(rows, dtype=float)
+    if not np.isfinite(arr).all():
+        raise InputError(f"{path}: table has non-finite values (NaN/inf)")
+    return [arr[:, j] for j in range(width)]
+
+
+def _numeric_rows(path: Path, min_columns: int) -> list[list[float]]:
     try:
         text = path.read_text()
     except UnicodeDecodeError:
-        raise InputError(f"{path}: not a text gauge log (and not a dragcell HDF5 file)") from None
+        raise InputError(f"{path}: not a text file (and not a dragcell HDF5 file)") from None
     lines = [ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
     if not lines:
-        raise InputError(f"{path}: empty gauge log")
-    delim = "," if "," in lines[0] else ("\t" if "\t" in lines[0] else None)
-    rows = [r for r in csv.reader(lines, delimiter=delim or " ", skipinitialspace=True)]
-    rows = [[c for c in r if c != ""] for r in rows]
-    if rows and not _is_number(rows[0][0]):
-        rows = rows[1:]  # header
-    values = []
-    for k, row in enumerate(rows):
-        if len(row) < 2 or not (_is_number(row[0]) and _is_number(row[1])):
-            raise InputError(f"{path}: line {k + 1 + (len(lines) - len(rows))} is not "
-                             f"'time_s, force': {','.join(row)[:60]!r}")
-        values.append((float(row[0]), float(row[1])))
-    if not values:
-        raise InputError(f"{path}: gauge log has a header but no data")
-    arr = np.array(values)
+        raise InputError(f"{path}: empty file")
+    delim = "," if "," in lines[0] else ("\t" if "\t" in lines[0] else " ")
+    rows = [[c for c in r if c != ""]
+            for r in csv.reader(lines, delimiter=delim, skipinitialspace=True)]
+    header = 1 if rows[0] and not _is_number(rows[0][0]) else 0
+    out = []
+    for k, row in enumerate(rows[header:], start=header + 1):
+        if len(row) < min_columns or not all(_is_number(c) for c in row[:min_columns]):
+            raise InputError(f"{path}: line {k} is not {min_columns} numbers: "
+                             f"{','.join(row)[:60]!r}")
+        out.append([float(c) for c in row if _is_number(c)])
+    if not out:
+        raise InputError(f"{path}: has a header but no data")
+    return out
+
+
+def _parse_two_columns(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    rows = _numeric_rows(path, 2)
+    arr = np.array([r[:2] for r in rows])
     return arr[:, 0], arr[:, 1]
 
 

@@ -38,12 +38,15 @@ def main() -> None:
     dt = 0.01
     exact_mean = theory.mean_force(model)
 
-    t = time.perf_counter()
-    run = simulate(model, duration=(n_samples - 1) * dt, sample_dt=dt, seed=1)
-    t_exact = time.perf_counter() - t
+    walls = []
+    for _ in range(3):  # best of three: the first call also pays for page-faulting 0.2 GB
+        t = time.perf_counter()
+        run = simulate(model, duration=(n_samples - 1) * dt, sample_dt=dt, seed=1)
+        walls.append(time.perf_counter() - t)
+    t_exact = min(walls)
     f = run.series.force
     print(f"event-driven: {f.size:.3g} samples, {run.failures.time.size:.3g} failures, "
-          f"{t_exact:.2f} s wall")
+          f"{t_exact:.2f} s wall (best of 3; all: {', '.join(f'{w:.2f}' for w in walls)})")
     print(f"  <F> = {f.mean():.5f} N, exact {exact_mean:.5f} N, error "
           f"{f.mean() - exact_mean:+.2e} N (statistical error {block_error(f):.1e} N)")
 

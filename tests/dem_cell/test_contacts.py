@@ -38,10 +38,12 @@ class TestContactForces:
         friction, so the wall alone holds the disk)."""
         scene = scene_factory("disks.count=1", "pin.count=0", "friction.substrate=0",
                               "drive.frequency_hz=1e-6")  # rings (nearly) at rest
-        r = scene.outer_radius - R - 1e-6
-        sim = Simulation(scene, state_with(scene, [(r, 2.0)]))
+        r = scene.outer_radius + drive.ring_sagitta(scene) - R - 1e-6
+        n = drive.ring_segments(scene)
+        vertex = 2 * math.pi * round(2.0 * n / (2 * math.pi)) / n  # a polygon vertex: the
+        sim = Simulation(scene, state_with(scene, [(r, vertex)]))  # ring's outermost point
         load = 0.05
-        for _ in range(400):
+        for _ in range(1000):
             p = sim.disks[0].position
             sim.disks[0].force = tuple(load * p / p.length)
             sim.run(1)
