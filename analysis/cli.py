@@ -42,6 +42,37 @@ def register(sub: argparse._SubParsersAction) -> None:
     g.add_argument("--json", action="store_true")
     g.set_defaults(func=_run_gamma_c)
 
+    c = sub.add_parser("compare", help="distances between two force series (e.g. DEM, model)")
+    c.add_argument("a", type=Path, help="first series (e.g. DEM.h5)")
+    c.add_argument("b", type=Path, help="second series (e.g. MODEL.h5)")
+    c.add_argument("--speed", type=float, default=None, help="speed [m/s] of gauge logs")
+    c.add_argument("--force-unit", default="gf", choices=sorted(FORCE_UNITS))
+    c.add_argument("--out", type=Path, default=None, help="write the overlay figure (PNG)")
+    c.add_argument("--json", action="store_true")
+    c.set_defaults(func=_run_compare)
+
+
+def _run_compare(args: argparse.Namespace) -> int:
+    from dataclasses import asdict
+
+    from .compare import compare, comparison_figure
+    from .pipeline import _clean
+
+    a, b = (read_series(p, speed=args.speed, force_unit=args.force_unit)
+            for p in (args.a, args.b))
+    res = _clean(asdict(compare(a, b)))
+    if args.json:
+        print(json.dumps(res, indent=2))
+    else:
+        for key, val in res.items():
+            print(f"{key:>24} = {val if val is None else f'{val:.4g}'}")
+    if args.out is not None:
+        fig = comparison_figure(a, b, (args.a.name, args.b.name))
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(args.out, dpi=110)
+        print(f"wrote {args.out}")
+    return 0
+
 
 def _run_gamma_c(args: argparse.Namespace) -> int:
     from dataclasses import asdict

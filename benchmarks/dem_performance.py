@@ -63,7 +63,8 @@ def main() -> None:
         r = measure(overrides, args.steps)
         print(f"{name:26s} N={r['disks']:5d}  {r['steps_per_s']:7.0f} steps/s  "
               f"{r['wall_per_sim_s']:6.2f} s wall per sim s  "
-              f"{r['wall_per_rev_min']:6.1f} min per revolution (f={r['f']:g} Hz, dt={r['dt']:g} s, "
+              f"{r['wall_per_rev_min']:6.1f} min per revolution "
+              f"(f={r['f']:g} Hz, dt={r['dt']:g} s, "
               f"{r['iterations']} it.)  outside space.step: {100 * r['outside_step']:.1f}%")
 
 

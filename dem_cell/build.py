@@ -19,7 +19,7 @@ import numpy as np
 from scipy.optimize import minimize
 from scipy.spatial import cKDTree
 
-from analysis.errors import InputError
+from .scene import SceneError
 
 #: Relative radius inflation during relaxation: final surface gaps are >= ~GAP * r.
 GAP = 1e-3
@@ -72,7 +72,7 @@ class Packing:
 
 def disk_radii(count: int, diameters: tuple[float, float], fraction_small: float,
                rng: np.random.Generator) -> np.ndarray:
-    """Radii [m] of a bidisperse mixture: round(count*fraction_small) small disks, in random order."""
+    """Radii [m] of a bidisperse mix: round(count*fraction_small) small disks, in random order."""
     n_small = int(round(count * fraction_small))
     radii = np.where(np.arange(count) < n_small, diameters[0] / 2, diameters[1] / 2)
     return rng.permutation(radii)
@@ -95,7 +95,7 @@ def prepare_packing(radii: np.ndarray, inner: float, outer: float,
 
     Raises
     ------
-    InputError
+    SceneError
         If the relaxation cannot remove every overlap (the requested density is too close to
         jamming); the message gives the largest overlap left.
     """
@@ -107,9 +107,9 @@ def prepare_packing(radii: np.ndarray, inner: float, outer: float,
         if left == 0:
             gap = _min_gap(pos, radii, inner, outer, obstacles)
             return Packing(pos, radii.copy(), target, gap)
-    raise InputError(f"packing fraction {target:.4f} could not be prepared without overlaps in "
-                     f"{ATTEMPTS} attempts (largest overlap left {left:.2e} m); lower "
-                     "disks.packing_fraction or use a wider annulus")
+    raise SceneError(f"packing fraction {target:.4f} could not be prepared without overlaps in "
+                     f"{ATTEMPTS} attempts (largest overlap left {left:.2e} m); lower it or "
+                     "widen the annulus (narrow cells jam earlier; the paper's cell reaches 0.80)")
 
 
 def _grow(pos, radii, target, inner, outer, obstacles) -> float:

@@ -37,7 +37,7 @@ def register(subparsers) -> None:
 
 
 def run_command(args: argparse.Namespace) -> int:
-    """Handler of ``dragcell run``."""
+    """Run a scene (handler of ``dragcell run``)."""
     from .runner import run_scene
 
     scene = load_scene(args.scene, args.overrides)
@@ -48,7 +48,7 @@ def run_command(args: argparse.Namespace) -> int:
 
 
 def show_command(args: argparse.Namespace) -> int:
-    """Handler of ``dragcell show``."""
+    """Draw a snapshot (handler of ``dragcell show``)."""
     from .picture import save_picture
 
     print(f"wrote {save_picture(args.run, args.out, args.snapshot)}")

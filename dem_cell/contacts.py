@@ -76,7 +76,7 @@ class Contacts:
     overlap: np.ndarray
 
     def rotated(self, angle: float) -> Contacts:
-        """The same network with all vectors rotated by ``angle`` [rad] (plate -> lab frame)."""
+        """Return the network with every vector rotated by ``angle`` [rad] (plate -> lab)."""
         rot = rotation(angle)
         return Contacts(self.body_a, self.body_b, self.point @ rot.T, self.normal @ rot.T,
                         self.force @ rot.T, self.normal_force, self.tangential_force,
@@ -137,7 +137,8 @@ class Reader:
         """Every touching pair of the last step (plate frame), forces from impulses."""
         self._buf.clear()
         pb.get_space_arbiters(self.space, ARBITER_FIELDS, self._buf)
-        ints = np.frombuffer(self._buf.int_buf(), dtype=np.uintp).reshape(-1, _ARB_LAYOUT.int_stride)
+        ints = np.frombuffer(self._buf.int_buf(), dtype=np.uintp)
+        ints = ints.reshape(-1, _ARB_LAYOUT.int_stride)
         rec = np.frombuffer(self._buf.float_buf()).reshape(-1, _ARB_LAYOUT.float_stride)
         lay = _ARB_LAYOUT
         ids_a = ints[:, lay[_AF.BODY_A_ID][0]]
@@ -147,12 +148,8 @@ class Reader:
         a, b = self._index(ids_a, point), self._index(ids_b, point)
         normal = _col(rec, lay, _AF.NORMAL)
         force = -_col(rec, lay, _AF.TOTAL_IMPULSE) / self.dt
-        tangent = np.column_stack([-normal[:, 1], normal[:, 0]])
-        sel = has
-        return Contacts(a[sel], b[sel], point[sel], normal[sel], force[sel],
-                        np.einsum("ij,ij->i", force, normal)[sel],
-                        np.einsum("ij,ij->i", force, tangent)[sel],
-                        -_col(rec, lay, _AF.DISTANCE_1)[sel, 0])
+        overlap = -_col(rec, lay, _AF.DISTANCE_1)[:, 0]
+        return _canonical(a[has], b[has], point[has], normal[has], force[has], overlap[has])
 
     def _index(self, ids: np.ndarray, point: np.ndarray | None = None) -> np.ndarray:
         """Our index for each pymunk body id (walls resolved by the contact point)."""
@@ -169,6 +166,25 @@ class Reader:
                 d = np.linalg.norm(lab_pts[:, None, :] - self.pins[None], axis=2)
                 out[on_lab] = FIRST_PIN - np.argmin(d, axis=1)
         return out
+
+
+def _canonical(a, b, point, normal, force, overlap) -> Contacts:
+    """Contacts oriented so that ``body_a < body_b`` and sorted by (a, b, point, ...).
+
+    pymunk's batch read walks a pointer-hashed set, so its order (and which body is A) varies
+    between otherwise identical runs; flipping a contact negates normal and force and keeps
+    both scalar components.
+    """
+    flip = a > b
+    a, b = np.where(flip, b, a), np.where(flip, a, b)
+    sign = np.where(flip, -1.0, 1.0)[:, None]
+    normal, force = normal * sign, force * sign
+    keys = (force[:, 1], force[:, 0], normal[:, 1], normal[:, 0], point[:, 1], point[:, 0], b, a)
+    order = np.lexsort(keys)  # ties (two ring segments meeting at a vertex) broken by value
+    a, b, point, normal, force = a[order], b[order], point[order], normal[order], force[order]
+    tangent = np.column_stack([-normal[:, 1], normal[:, 0]])
+    return Contacts(a, b, point, normal, force, np.einsum("ij,ij->i", force, normal),
+                    np.einsum("ij,ij->i", force, tangent), overlap[order])
 
 
 def _col(rec: np.ndarray, layout: pb.Layout, fld) -> np.ndarray:

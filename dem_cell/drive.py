@@ -68,14 +68,17 @@ def ring_sagitta(scene: Scene) -> float:
 
 
 def wall_friction(scene: Scene) -> tuple[float, float]:
-    """pymunk shape friction of (disks, walls): pymunk multiplies the two shapes' values."""
+    """Pymunk shape friction of (disks, walls): pymunk multiplies the two shapes' values."""
     disk = math.sqrt(scene.mu_disk)
     return disk, (scene.mu_wall / disk if disk else 0.0)
 
 
 def add_rings(space: pymunk.Space, scene: Scene) -> None:
-    """Add both rings as static segment polygons whose faces lie within one sagitta inside
-    the annulus, moving (surface velocity) as the lab-fixed rings do in the plate frame."""
+    """Add both rings as static segment polygons.
+
+    Their faces lie within one sagitta inside the annulus, and their surface velocity is that of
+    the lab-fixed rings seen from the plate.
+    """
     n = ring_segments(scene)
     thick = scene.diameters[0] / 2
     half = math.pi / n
@@ -97,7 +100,7 @@ def add_rings(space: pymunk.Space, scene: Scene) -> None:
 
 
 def add_lab_body(space: pymunk.Space, scene: Scene, angle: float) -> pymunk.Body:
-    """The kinematic lab frame (pins, gauge anchor) turning at -Omega about the centre."""
+    """Add the kinematic lab body (pins, gauge anchor) turning at -Omega about the centre."""
     body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
     body.angle = angle
     body.angular_velocity = -omega(scene)

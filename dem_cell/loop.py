@@ -23,7 +23,7 @@ import pymunk
 
 from . import build, drive, gauge
 from .contacts import Bodies, Reader
-from .scene import Scene, disk_mass
+from .scene import Scene, SceneError, disk_mass
 
 
 @dataclass(frozen=True)
@@ -55,18 +55,23 @@ class Observer(Protocol):
 
     period: int
 
-    def __call__(self, sim: Simulation) -> None: ...
+    def __call__(self, sim: Simulation) -> None:
+        """Read ``sim`` (after the step that fired the trigger)."""
 
 
 def initial_state(scene: Scene) -> State:
-    """The prepared packing (seeded by ``scene.seed``) at rest on the plate, tracer unloaded."""
+    """Prepare the packing (seeded by ``scene.seed``) at rest on the plate, tracer unloaded."""
     rng = np.random.default_rng(scene.seed)
     radii = build.disk_radii(scene.count, scene.diameters, scene.fraction_small, rng)
     sag = drive.ring_sagitta(scene)
     obstacles = [build.Obstacle(*gauge.rest_position(scene), scene.tracer_diameter / 2)]
     obstacles += [build.Obstacle(x, y, scene.pin_diameter / 2) for x, y in drive.pin_centres(scene)]
-    packing = build.prepare_packing(radii, scene.inner_radius + sag, scene.outer_radius - sag,
-                                    tuple(obstacles), rng)
+    try:
+        packing = build.prepare_packing(radii, scene.inner_radius + sag,
+                                        scene.outer_radius - sag, tuple(obstacles), rng)
+    except SceneError as exc:
+        raise SceneError(f"{scene.source}: disks.packing_fraction = {scene.packing_fraction:.4g}: "
+                         f"{exc}") from None
     n = scene.count
     position = np.vstack([packing.positions, gauge.rest_position(scene)])
     spin = np.zeros(n + 1)
@@ -135,7 +140,7 @@ class Simulation:
         return self.reader.bodies()
 
     def state(self) -> State:
-        """The current state, to checkpoint or to continue from."""
+        """Return the current state, to checkpoint or to continue from."""
         b = self.bodies()
         return State(self.step, self.radii, b.position.copy(), b.velocity.copy(),
                      b.angle.copy(), b.angular_velocity.copy())

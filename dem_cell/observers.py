@@ -37,6 +37,7 @@ class Sampler:
         self.period, self.writer, self.progress = period, writer, progress
 
     def __call__(self, sim: Simulation) -> None:
+        """Take one sample (and check for failure)."""
         force, stretch = sim.gauge_reading()
         bodies = sim.bodies()
         contacts = sim.reader.contacts()
@@ -68,6 +69,7 @@ class Snapshotter:
         self.period, self.writer = period, writer
 
     def __call__(self, sim: Simulation) -> None:
+        """Write one snapshot."""
         data, attrs = snapshot(sim)
         self.writer.write_snapshot(data, attrs)
 
@@ -87,7 +89,8 @@ def snapshot(sim: Simulation) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
             "angular_velocity": b.angular_velocity + omega(sim.scene), "radius": radius,
             "chain": chains.chain.astype(np.int32), "major_stress": chains.major_stress,
             "major_direction": chains.major_direction,
-            "contact_body_a": c.body_a.astype(np.int32), "contact_body_b": c.body_b.astype(np.int32),
+            "contact_body_a": c.body_a.astype(np.int32),
+            "contact_body_b": c.body_b.astype(np.int32),
             "contact_point": c.point, "contact_normal": c.normal, "contact_force": c.force,
             "contact_normal_force": c.normal_force, "contact_tangential_force": c.tangential_force,
             "contact_overlap": c.overlap}
@@ -120,9 +123,11 @@ def check(sim: Simulation, position: np.ndarray, overlap: float, stretch: float,
                                f"diameter: raise gauge.stiffness_N_per_m above "
                                f"{s.gauge_stiffness:g} or try {dt_hint}")
     mass = s.density * s.thickness * np.pi * float(np.sum(sim.radii**2))
-    scale = 0.5 * mass * (2 * np.pi * s.frequency * s.outer_radius) ** 2
+    # energy scale: the medium at the fastest plate speed plus the most the gauge may store
+    scale = (0.5 * mass * (2 * np.pi * s.frequency * s.outer_radius) ** 2
+             + 0.5 * s.gauge_stiffness * (0.5 * s.diameters[0]) ** 2)
     if kinetic_energy > 10 * scale:
         raise InstabilityError(f"{where} kinetic energy relative to the plate ({kinetic_energy:.3g}"
-                               f" J) exceeds 10x that of the whole medium moving at the plate "
-                               f"speed: the contact solver is unstable; try {dt_hint} or "
-                               f"solver.iterations = {2 * s.iterations}")
+                               f" J) exceeds 10x the drive and gauge energy ({scale:.3g} J): the "
+                               f"contact solver is unstable; try {dt_hint} or solver.iterations "
+                               f"= {2 * s.iterations}")

@@ -40,7 +40,8 @@ def read_snapshot(path, index: int | None = None) -> tuple[dict[str, np.ndarray]
                              "the run was too short)")
         k = count - 1 if index is None else index
         if not -count <= k < count:
-            raise InputError(f"--snapshot {index} is out of range (the run has {count}: 0..{count - 1})")
+            raise InputError(f"--snapshot {index} is out of range (the run has {count}: "
+                             f"0..{count - 1})")
         grp = h5["snapshots"][f"{k % count:05d}"]
         data = {name: grp[name][()] for name in grp}
         attrs = dict(grp.attrs) | {"index": k % count}

@@ -21,8 +21,12 @@ from analysis.io import partial_path
 from .loop import Simulation, initial_state
 from .observers import Sampler, Snapshotter
 from .scene import Scene, SceneError
-from .timescales import (QUASI_STATIC_LIMIT, inertial_number, quasi_static_warning,
-                         substrate_inertial_number)
+from .timescales import (
+    QUASI_STATIC_LIMIT,
+    inertial_number,
+    quasi_static_warning,
+    substrate_inertial_number,
+)
 from .writers import DemWriter
 
 

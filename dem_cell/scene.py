@@ -239,7 +239,7 @@ class Scene:
         return self.revolutions / self.frequency
 
     def steps(self, interval: float) -> int:
-        """Number of time steps in ``interval`` seconds (at least one)."""
+        """Return the number of time steps in ``interval`` seconds (at least one)."""
         return max(1, int(round(interval / self.dt)))
 
 
@@ -249,7 +249,7 @@ def disk_mass(radius: float, scene: Scene) -> float:
 
 
 def default_scene_path() -> Path:
-    """The small scene shipped inside the package (``dem_cell/default.toml``)."""
+    """Return the path of the small scene shipped in the package (``default.toml``)."""
     return Path(str(resources.files("dem_cell") / "default.toml"))
 
 
@@ -325,7 +325,8 @@ def _apply_override(table: dict, item: str, path: Path) -> None:
 def _check_keys(table: dict, source: str) -> None:
     for section, keys in table.items():
         if section not in SCHEMA:
-            raise SceneError(f"{source}: unknown section [{section}]{_did_you_mean(section, SCHEMA)}")
+            hint = _did_you_mean(section, SCHEMA)
+            raise SceneError(f"{source}: unknown section [{section}]{hint}")
         if not isinstance(keys, dict):
             raise SceneError(f"{source}: [{section}] must be a table of keys, got {keys!r}")
         for key in keys:
@@ -434,7 +435,8 @@ def _check_pins(s: Scene) -> None:
                          f"{s.pin_diameter * cm:g} does not fit in the annulus "
                          f"({s.inner_radius * cm:g}-{s.outer_radius * cm:g} cm)")
     centres = pin_centres(s)
-    tracer = (s.tracer_radius * math.cos(s.tracer_angle), s.tracer_radius * math.sin(s.tracer_angle))
+    tracer = (s.tracer_radius * math.cos(s.tracer_angle),
+              s.tracer_radius * math.sin(s.tracer_angle))
     for k, (x, y) in enumerate(centres):
         if math.dist((x, y), tracer) < half + s.tracer_diameter / 2 + s.diameters[1]:
             raise SceneError(f"{src}: pin {k} (pin.angle_deg = {math.degrees(s.pin_angle):g}) "

@@ -63,7 +63,7 @@ def substrate_inertial_number(scene: Scene) -> float:
 
 
 def quasi_static_warning(scene: Scene, mean_force: float) -> str | None:
-    """A warning text when the run's inertial number is above :data:`QUASI_STATIC_LIMIT`."""
+    """Return a warning text if the inertial number is above :data:`QUASI_STATIC_LIMIT`."""
     value = inertial_number(scene, mean_force)
     if value <= QUASI_STATIC_LIMIT:
         return None

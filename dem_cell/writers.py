@@ -1,5 +1,6 @@
-"""The DEM run file: the shared series layout of :mod:`analysis.io` plus cell, snapshots and a
-checkpoint.
+"""The DEM run file: the shared series layout of :mod:`analysis.io`, plus cell and snapshots.
+
+A checkpoint group makes runs resumable.
 
 Layout (schema of :class:`analysis.io.RunWriter`, ``source = "dem"``; every dataset has ``units``)
 
@@ -21,7 +22,8 @@ id, -1 = none), ``major_stress`` [N/m], ``major_direction`` [rad], and one row p
 ``contact_body_a``, ``contact_body_b`` [1] (indices; -1 inner ring, -2 outer ring, -3-k pin k),
 ``contact_point`` [m], ``contact_normal`` [1] (A to B), ``contact_force`` [N] (on B by A),
 ``contact_normal_force`` [N], ``contact_tangential_force`` [N], ``contact_overlap`` [m];
-attrs ``time`` [s], ``step``, ``plate_angle`` [rad], ``chain_count``.  ``/snapshots`` attr ``count``.
+attrs ``time`` [s], ``step``, ``plate_angle`` [rad], ``chain_count``.  ``/snapshots`` attr
+``count``.
 
 ``/checkpoint``  the :class:`~dem_cell.loop.State` (plate frame) and attrs ``step``,
 ``n_samples``, ``n_snapshots``, ``wall_time`` [s]: ``--resume`` truncates series and snapshots to
@@ -107,7 +109,8 @@ class DemWriter:
 
         pins = np.array([(x, y, s.pin_diameter / 2) for x, y in pin_centres(s)]).reshape(-1, 3)
         grp = self.h5.create_group("cell")
-        for name, data, unit in (("radius", radius, "m"), ("mass", mass, "kg"), ("pins", pins, "m")):
+        for name, data, unit in (("radius", radius, "m"), ("mass", mass, "kg"),
+                                 ("pins", pins, "m")):
             grp.create_dataset(name, data=data).attrs["units"] = unit
         grp.attrs.update(inner_radius=s.inner_radius, outer_radius=s.outer_radius,
                          count=s.count, units="m")
@@ -144,7 +147,7 @@ class DemWriter:
         self.run.flush()
 
     def checkpoint(self) -> tuple[State, Counters]:
-        """The stored state and counters."""
+        """Return the stored state and counters."""
         grp = self.h5["checkpoint"]
         a = grp.attrs
         state = State(int(a["step"]), *(grp[k][()] for k in ("radii", "position", "velocity",
@@ -179,7 +182,7 @@ class DemWriter:
 
 
 def run_parameters(scene: Scene) -> dict[str, Any]:
-    """The JSON ``parameters`` of a run: the full scene table plus derived numbers."""
+    """Return the JSON ``parameters`` of a run: the scene table plus derived numbers."""
     from .timescales import substrate_inertial_number
 
     return {"scene": scene.table, "scene_source": scene.source, "seed": scene.seed,
@@ -190,7 +193,7 @@ def run_parameters(scene: Scene) -> dict[str, Any]:
 
 
 def stored_scene(path) -> Scene:
-    """The scene stored in a run file (complete or ``.part``)."""
+    """Return the scene stored in a run file (complete or ``.part``)."""
     path = Path(path)
     target = path if path.exists() else partial_path(path)
     with h5py.File(target, "r") as h5:
@@ -199,7 +202,7 @@ def stored_scene(path) -> Scene:
 
 
 def scene_toml(table: dict[str, dict[str, Any]]) -> str:
-    """The scene table as TOML text (flat sections of numbers and lists)."""
+    """Return the scene table as TOML text (flat sections of numbers and lists)."""
     lines = []
     for section, keys in table.items():
         lines.append(f"[{section}]")

@@ -27,6 +27,23 @@ def register(sub: argparse._SubParsersAction) -> None:
     f.add_argument("--quick", action="store_true", help="shorter runs (for tests)")
     f.set_defaults(func=_run_figures)
 
+    c = sub.add_parser("calibrate", help="calibrate the model (n, k0, f0, thresholds, t0) "
+                                         "from force series")
+    c.add_argument("files", nargs="+", type=Path, metavar="RUN",
+                   help="run files or gauge logs, each with a known drive speed")
+    c.add_argument("--out", required=True, type=Path, help="output JSON (CALIB.json)")
+    c.add_argument("--speed", type=float, default=None, help="speed [m/s] for gauge logs")
+    c.add_argument("--force-unit", default="gf", help="force unit of gauge logs (gf)")
+    c.add_argument("--blocks", type=int, default=10, help="blocks for standard errors (10)")
+    c.add_argument("--resolution", type=float, default=0.0,
+                   help="force resolution [N]: smaller sample deficits are not failures")
+    c.add_argument("--tau1", type=float, default=None,
+                   help="microscopic time of the decay law [s] (default: sampling interval)")
+    c.add_argument("--simulate", type=Path, default=None, metavar="MODEL.h5",
+                   help="also simulate the calibrated model like the fastest run")
+    c.add_argument("--seed", type=int, default=0)
+    c.set_defaults(func=_run_calibrate)
+
 
 def add_model_arguments(p: argparse.ArgumentParser) -> None:
     """Model parameters shared by every command that simulates the model."""
@@ -80,6 +97,35 @@ def _run_model(args: argparse.Namespace) -> int:
     s = run.series
     print(f"wrote {path}: {s.force.size} samples, {run.failures.time.size} failures, "
           f"<F> = {s.force.mean():.4g} N")
+    return 0
+
+
+def _run_calibrate(args: argparse.Namespace) -> int:
+    import json
+    import os
+
+    from analysis.io import read_series
+
+    from .calibrate import calibrate
+
+    if args.out.suffix != ".json":
+        raise InputError(f"--out {args.out}: expected a .json file name")
+    series = [read_series(p, speed=args.speed, force_unit=args.force_unit) for p in args.files]
+    cal = calibrate(series, blocks=args.blocks, resolution=args.resolution, tau1=args.tau1)
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = args.out.with_name(args.out.name + ".part")
+    tmp.write_text(json.dumps({**cal.to_dict(), "inputs": [str(p) for p in args.files]},
+                              indent=2))
+    os.replace(tmp, args.out)
+    print(f"n = {cal.n:.3g} +- {cal.n_err:.2g}, k_eff = {cal.k_eff:.4g} N/m, k0 = "
+          f"{cal.k0:.4g} N/m, f0 = {cal.f0:.3g} +- {cal.f0_err:.2g} N, thresholds {cal.law}"
+          + (f", t0 = {cal.t0:.3g} s" if cal.t0 else "") + f"\nwrote {args.out}")
+    if args.simulate is not None:
+        ref = max(series, key=lambda s: s.speed)
+        run = simulate(cal.model(ref.speed), duration=ref.duration, sample_dt=ref.dt,
+                       seed=args.seed)
+        print(f"wrote {write_run(args.simulate, run)} (calibrated model at v = "
+              f"{ref.speed:.4g} m/s)")
     return 0
 
 

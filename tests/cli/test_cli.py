@@ -152,3 +152,25 @@ class TestGammaC:
         assert lo <= 0.645 <= hi and hi - lo < 0.04
         blo, bhi = fit["beta_ci"]
         assert blo <= 1.529 <= bhi
+
+
+class TestCalibrateCompare:
+    def test_round_trip(self, tmp_path, capsys):
+        files = []
+        for v in ("5e-4", "1e-3"):
+            files.append(str(tmp_path / f"v{v}.h5"))
+            assert main(["model", *SMALL, "--duration", "2e5", "--v", v, "--f0", "0.01",
+                         "--out", files[-1]]) == 0
+        calib, sim = tmp_path / "calib.json", tmp_path / "sim.h5"
+        assert main(["calibrate", *files, "--out", str(calib), "--simulate", str(sim)]) == 0
+        cal = json.loads(calib.read_text())
+        assert cal["units"]["k_eff"] == "N/m" and cal["law"].startswith("exponential")
+        assert abs(cal["n"] - 10) < 3 * cal["n_err"]  # 3 standard errors
+        capsys.readouterr()
+        assert main(["compare", files[1], str(sim), "--json", "--out",
+                     str(tmp_path / "cmp.png")]) == 0
+        res = json.loads(capsys.readouterr().out.split("\nwrote")[0])
+        # the calibrated model reproduces its source within statistical distances
+        # (statistical levels: see tests/analysis/test_compare.py)
+        assert res["ks_force"] < 0.05 and res["log_spectral_distance"] < 0.16
+        assert (tmp_path / "cmp.png").stat().st_size > 10_000

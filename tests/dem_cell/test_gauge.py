@@ -10,7 +10,7 @@ from dem_cell.loop import Simulation, State
 
 
 def far_disk_state(scene, offset=0.0):
-    """One disk opposite the tracer (out of its way), tracer displaced ``offset`` along the drive."""
+    """One disk opposite the tracer; tracer displaced ``offset`` along the drive."""
     (px, py), (tx, ty) = gauge.rest_position(scene), gauge.directions(scene)[0]
     pos = np.array([[-scene.tracer_radius, 0.0], [px + offset * tx, py + offset * ty]])
     spin = np.array([0.0, -drive.omega(scene)])

@@ -39,8 +39,8 @@ class TestLoadScene:
 
     def test_unknown_key_suggests(self, tmp_path):
         path = write(tmp_path, "[disks]\npacking_frac = 0.7\n")
-        with pytest.raises(SceneError, match=re.escape(f"{path}: unknown key 'disks.packing_frac'"
-                                                       " (did you mean 'disks.packing_fraction'?)")):
+        text = f"{path}: unknown key 'disks.packing_frac' (did you mean 'disks.packing_fraction'?)"
+        with pytest.raises(SceneError, match=re.escape(text)):
             load_scene(path)
 
     def test_unknown_section_suggests(self, tmp_path):
@@ -93,7 +93,7 @@ class TestLoadScene:
         rng = np.random.default_rng(0)
         junk = [float("nan"), float("inf"), -1.0, 0.0, 1e9, "x", True, [1, 2], 3, 0.5, -7]
         keys = [(sec, key) for sec, keys in SCHEMA.items() for key in keys]
-        for trial in range(300):
+        for _ in range(300):
             lines, picked = {}, rng.choice(len(keys), size=rng.integers(1, 4), replace=False)
             for i in picked:
                 sec, key = keys[i]

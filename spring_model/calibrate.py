@@ -1,0 +1,307 @@
+r"""Calibrating the spring-failure model from force series (DEM, model, or a lab gauge).
+
+Estimators (method of moments on the model's exact statistics)
+--------------------------------------------------------------
+Between failures every spring loads at :math:`k_0 v`, so the build-up rate peak is
+:math:`k_{eff} v` with :math:`k_{eff} = n k_0` (:func:`analysis.avalanches.rate_peak`; with
+several speeds, the slope of the peaks against v).  With the loading increment per sample
+:math:`L = k_{eff} v\,\delta t`, the *deficit* of sample :math:`j`,
+:math:`X_j = L - (F_{j+1} - F_j)`, is the summed excess :math:`x = g - f_0` of the failures
+in that sample (zero when none failed).  If each spring fails at most once per sample (true
+when :math:`\delta t` is short against the loading cycle), spring :math:`i` contributes an
+independent Bernoulli(:math:`p`) times an excess, :math:`p = L/(n m_1)`, and
+
+.. math::
+    q = P(X > 0) = 1 - (1 - p)^n, \quad
+    \kappa_2(X) = n(p m_2 - p^2 m_1^2), \quad
+    \kappa_3(X) = n(p m_3 - 3p^2 m_1 m_2 + 2p^3 m_1^3),
+
+with :math:`m_k = E[x^k]`.  Renewal theory adds the force moments
+:math:`\langle F \rangle = n f_0 + n m_2/(2 m_1)` and
+:math:`\mathrm{Var} F = n\,[m_3/(3 m_1) - m_2^2/(4 m_1^2)]`.  These five statistics are fitted
+(weighted least squares, weights from block standard errors) for each threshold family --
+exponential excess (unknowns n, mean, f0) and uniform excess (n, lower, upper, f0) -- and the
+family with the smaller chi-square per degree of freedom is reported.  ``n`` is the effective
+number of springs, a real number.
+
+Uncertainties are batch means: the series is cut into ``blocks`` contiguous pieces, every
+estimate is repeated on each, and the standard error is std / sqrt(blocks).
+
+The decay time t0 (modification II) is fitted only when the runs span at least three speeds
+and the mean force grows with ln v by more than three standard errors: the calibrated model of
+the fastest run is given the decay amplitude A = 1/ln(1 + t0/tau1) that makes the renewal
+mean (:func:`spring_model.theory.mean_force`) follow the observed <F>(v).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+from scipy import optimize
+
+from analysis import avalanches, fits
+from analysis.errors import InputError
+from analysis.series import ForceSeries
+
+from . import theory
+from .model import SpringModel
+from .thresholds import Exponential, LogDecay, Uniform
+
+
+@dataclass(frozen=True)
+class Calibration:
+    """Calibrated model parameters with standard errors (SI units).
+
+    Attributes
+    ----------
+    n, n_err : float
+        Effective number of springs [1].
+    k_eff, k_eff_err : float
+        Collective stiffness n k0 [N/m].
+    k0, k0_err : float
+        Stiffness of one spring [N/m].
+    f0, f0_err : float
+        Reset force [N].
+    law : str
+        Threshold law as a ``--thresholds`` spec (thresholds g = f0 + excess) [N].
+    law_params, law_params_err : dict
+        Parameters of the excess law [N].
+    chi2 : dict
+        Chi-square per degree of freedom of each family tried.
+    t0, t0_err : float or None
+        Decay time [s] if a rate dependence was found and fitted.
+    tau1 : float or None
+        The microscopic decay time used [s] (the sampling interval).
+    speeds : list of float
+        Drive speeds of the runs [m/s].
+    """
+
+    n: float
+    n_err: float
+    k_eff: float
+    k_eff_err: float
+    k0: float
+    k0_err: float
+    f0: float
+    f0_err: float
+    law: str
+    law_params: dict[str, float]
+    law_params_err: dict[str, float]
+    chi2: dict[str, float]
+    t0: float | None
+    t0_err: float | None
+    tau1: float | None
+    speeds: list[float]
+
+    def model(self, v: float | None = None) -> SpringModel:
+        """The calibrated model (n rounded to the nearest integer >= 1) at speed ``v`` [m/s]."""
+        n = max(1, int(round(self.n)))
+        p, f0 = self.law_params, max(self.f0, 0.0)
+        if self.law.startswith("exponential"):
+            law = Exponential(p["mean"], offset=f0)
+        else:
+            law = Uniform(f0 + p["lower"], f0 + p["upper"])
+        decay = None if self.t0 is None else LogDecay(self.t0, self.tau1)
+        return SpringModel(n=n, k0=self.k_eff / n, v=v or max(self.speeds), f0=f0,
+                           thresholds=law, decay=decay)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dictionary, with the units of every field."""
+        out = asdict(self)
+        out["units"] = {"n": "1", "k_eff": "N/m", "k0": "N/m", "f0": "N", "law_params": "N",
+                        "t0": "s", "tau1": "s", "speeds": "m/s"}
+        return out
+
+
+@dataclass(frozen=True)
+class _Stats:
+    """The five statistics the estimators match, for one piece of series."""
+
+    q: float
+    k2: float
+    k3: float
+    mean: float
+    var: float
+    load: float  # L = k_eff v dt [N]
+
+
+def _stats(force: np.ndarray, load: float, tol: float) -> _Stats:
+    x = load - np.diff(force)
+    x = np.where(x > tol, x, 0.0)
+    c = x - x.mean()
+    return _Stats(q=float(np.mean(x > 0)), k2=float(np.mean(c * c)), k3=float(np.mean(c**3)),
+                  mean=float(force.mean()), var=float(force.var()), load=load)
+
+
+def _predict(family: str, n: float, f0: float, theta: np.ndarray, load: float) -> np.ndarray:
+    if family == "exponential":
+        (m,) = theta
+        m1, m2, m3 = m, 2 * m * m, 6 * m**3
+    else:
+        a, b = theta
+        m1, m2, m3 = (a + b) / 2, (a * a + a * b + b * b) / 3, (a + b) * (a * a + b * b) / 4
+    p = load / (n * m1)
+    return np.array([
+        1 - (1 - min(p, 1.0)) ** n,
+        n * (p * m2 - p * p * m1 * m1),
+        n * (p * m3 - 3 * p * p * m1 * m2 + 2 * p**3 * m1**3),
+        n * f0 + n * m2 / (2 * m1),
+        n * (m3 / (3 * m1) - m2 * m2 / (4 * m1 * m1)),
+    ])
+
+
+def _fit_family(family: str, s: _Stats, scale: np.ndarray) -> tuple[np.ndarray, float]:
+    """Weighted least squares of the five statistics; returns (n, f0, theta...) and chi2/dof."""
+    obs = np.array([s.q, s.k2, s.k3, s.mean, s.var])
+    # start: exponential moments ignoring the O(p) corrections
+    m0 = max(s.k2 / (2 * s.load), 1e-12)
+    n0 = max(s.var / m0**2, 1.0)
+    theta0 = [m0] if family == "exponential" else [0.2 * m0, 1.8 * m0]
+
+    def resid(z):
+        n, f0, theta = math.exp(z[0]), z[1], np.exp(z[2:])
+        if family == "uniform":
+            theta = np.array([theta[0], theta[0] + theta[1]])  # lower, lower + width
+        return (_predict(family, n, f0, theta, s.load) - obs) / scale
+
+    z0 = np.r_[math.log(n0), max(s.mean / n0 - m0, 0.0), np.log(theta0 if family ==
+                                                                 "exponential" else
+                                                                 [theta0[0], theta0[1]
+                                                                  - theta0[0]])]
+    sol = optimize.least_squares(resid, z0, method="lm", x_scale="jac")
+    n, f0, theta = math.exp(sol.x[0]), sol.x[1], np.exp(sol.x[2:])
+    if family == "uniform":
+        theta = np.array([theta[0], theta[0] + theta[1]])
+    dof = max(obs.size - sol.x.size, 1)
+    return np.r_[n, f0, theta], float(np.sum(sol.fun**2) / dof)
+
+
+def calibrate(series: list[ForceSeries], *, blocks: int = 10, resolution: float = 0.0,
+              families: tuple[str, ...] = ("exponential", "uniform"),
+              tau1: float | None = None) -> Calibration:
+    """Estimate n, k0, f0, the threshold law and (if rate dependent) t0 from force series.
+
+    Parameters
+    ----------
+    series : list of ForceSeries
+        Force series [N] with known drive speeds [m/s]; several speeds sharpen k_eff and
+        allow the decay time to be fitted.
+    blocks : int
+        Number of contiguous blocks for the batch-means standard errors (>= 4).
+    resolution : float
+        Force resolution [N]: sample deficits below it count as no failure (noisy data).
+    families : tuple of str
+        Threshold families to try: ``"exponential"``, ``"uniform"``.
+    tau1 : float, optional
+        Microscopic time of the decay law [s] (not identifiable apart from t0; default the
+        shortest sampling interval, as ``dragcell model`` does).
+    """
+    if not series:
+        raise InputError("calibrate needs at least one force series")
+    if any(s.speed is None for s in series):
+        raise InputError("calibrate needs the drive speed of every series (give --speed)")
+    if blocks < 4:
+        raise InputError(f"blocks = {blocks} must be >= 4 for a standard error")
+    fastest = max(series, key=lambda s: s.speed)
+    k_eff, k_eff_err = _k_eff(series)
+    per_block = _block_estimates(fastest, k_eff, blocks, resolution, families)
+    best = min(per_block["chi2"], key=per_block["chi2"].get)
+    est, err = per_block["whole"][best], per_block["err"][best]
+    names = ["mean"] if best == "exponential" else ["lower", "upper"]
+    n, f0 = est[0], est[1]
+    law_params = dict(zip(names, est[2:].tolist(), strict=True))
+    cal = Calibration(
+        n=n, n_err=err[0], k_eff=k_eff, k_eff_err=k_eff_err, k0=k_eff / n,
+        k0_err=k_eff / n * math.hypot(err[0] / n, (k_eff_err or 0.0) / k_eff), f0=f0,
+        f0_err=err[1], law=_spec(best, f0, law_params), law_params=law_params,
+        law_params_err=dict(zip(names, err[2:].tolist(), strict=True)),
+        chi2=per_block["chi2"], t0=None, t0_err=None, tau1=None,
+        speeds=sorted(float(s.speed) for s in series))
+    return _fit_decay(cal, series, tau1)
+
+
+def _k_eff(series: list[ForceSeries]) -> tuple[float, float]:
+    peaks = np.array([avalanches.rate_peak(avalanches.find_avalanches(s.force, s.dt,
+                                                                      kind="buildup"))
+                      for s in series])
+    speeds = np.array([s.speed for s in series])
+    if np.unique(speeds).size >= 2:
+        lf = avalanches.k_eff(speeds, peaks)
+        return float(lf.slope), float(lf.stderr) if np.isfinite(lf.stderr) else 0.0
+    ratio = peaks / speeds
+    return float(ratio.mean()), 0.0
+
+
+def _block_estimates(s: ForceSeries, k_eff: float, blocks: int, resolution: float,
+                     families) -> dict[str, dict]:
+    load = k_eff * s.speed * s.dt
+    tol = max(resolution, 1e-9 * load)
+    pieces = np.array_split(s.force, blocks)
+    block_stats = [_stats(p, load, tol) for p in pieces]
+    scale = np.array([np.std([getattr(b, k) for b in block_stats], ddof=1)
+                      for k in ("q", "k2", "k3", "mean", "var")]) / math.sqrt(blocks)
+    scale = np.where(scale > 0, scale, 1e-12)
+    whole = _stats(s.force, load, tol)
+    out: dict[str, dict] = {"whole": {}, "err": {}, "chi2": {}}
+    for fam in families:
+        est, chi2 = _fit_family(fam, whole, scale)
+        reps = np.array([_fit_family(fam, b, scale * math.sqrt(blocks))[0]
+                         for b in block_stats])
+        out["whole"][fam] = est
+        out["err"][fam] = reps.std(axis=0, ddof=1) / math.sqrt(blocks)
+        out["chi2"][fam] = chi2
+    return out
+
+
+def _spec(family: str, f0: float, p: dict[str, float]) -> str:
+    if family == "exponential":
+        return f"exponential:{p['mean']:.6g},{max(f0, 0.0):.6g}"
+    return f"uniform:{f0 + p['lower']:.6g},{f0 + p['upper']:.6g}"
+
+
+def _fit_decay(cal: Calibration, series: list[ForceSeries], tau1: float | None
+               ) -> Calibration:
+    speeds = np.array([s.speed for s in series])
+    if np.unique(speeds).size < 3:
+        return cal
+    means = np.array([s.force.mean() for s in series])
+    lf = fits.log_fit(speeds, means)
+    if not (lf.b > 3 * lf.b_err and lf.b > 0):
+        return cal
+    tau1 = float(tau1 if tau1 is not None else min(s.dt for s in series))
+    base = cal.model()
+
+    def predict(z: np.ndarray) -> np.ndarray:
+        # z = (ln(t0/tau1), ln c): decay time, and a factor c on the undecayed thresholds'
+        # excess, since the fastest run only shows thresholds already decayed somewhat
+        law = _scaled_law(base, math.exp(z[1]))
+        decay = LogDecay(tau1 * math.exp(z[0]), tau1)
+        return np.array([theory.mean_force(SpringModel(base.n, base.k0, float(v), base.f0,
+                                                       law, decay)) for v in speeds])
+
+    sol = optimize.least_squares(lambda z: predict(z) - means, x0=[math.log(1e4), 0.3],
+                                 bounds=([math.log(10.0), -3.0], [math.log(1e15), 3.0]))
+    jac = sol.jac
+    cov = np.linalg.pinv(jac.T @ jac) * max(np.sum(sol.fun**2) / max(len(means) - 2, 1),
+                                            1e-300)
+    t0 = tau1 * math.exp(sol.x[0])
+    t0_err = t0 * math.sqrt(max(cov[0, 0], 0.0))
+    law = _scaled_law(base, math.exp(sol.x[1]))
+    return Calibration(**{**asdict(cal), "t0": t0, "t0_err": t0_err, "tau1": tau1,
+                          "law": law.spec, "law_params": _law_params(law, base.f0)})
+
+
+def _scaled_law(model: SpringModel, c: float):
+    law, f0 = model.thresholds, model.f0
+    if isinstance(law, Exponential):
+        return Exponential(c * law.mean_excess, offset=law.offset)
+    return Uniform(f0 + c * (law.g0 - f0), f0 + c * (law.g1 - f0))
+
+
+def _law_params(law, f0: float) -> dict[str, float]:
+    if isinstance(law, Exponential):
+        return {"mean": law.mean_excess}
+    return {"lower": law.g0 - f0, "upper": law.g1 - f0}

@@ -1,0 +1,60 @@
+import numpy as np
+import pytest
+
+from analysis.compare import compare, log_spectral_distance
+from analysis.correlation import autocorrelation, correlation_time
+from spring_model.model import SpringModel, simulate
+from spring_model.thresholds import Exponential, Uniform
+
+
+def series(law, v, seed, cycles=2000):
+    m = SpringModel(n=10, k0=1.0, v=v, thresholds=law)
+    c = m.mean_interval()
+    return simulate(m, duration=cycles * c, sample_dt=c / 50, seed=seed).series
+
+
+class TestCompare:
+    def test_identical_series(self):
+        s = series(Exponential(0.05), 1e-3, 0)
+        res = compare(s, s)
+        assert res.ks_force == 0 and res.log_spectral_distance == pytest.approx(0, abs=1e-12)
+        assert res.t_c_ratio == 1 and res.dx_c_ratio == 1
+
+    def test_rate_invariance_of_the_model(self):
+        # The model without decay depends on displacement only: at 4x the speed (same samples
+        # per cycle, other seed) every shape distance is statistical.  Tolerances: KS for
+        # ~2e4 effectively independent samples is ~0.01-0.02; the spectral distance between
+        # independent runs measured over 12 seed pairs had mean 0.082 and max 0.114 decades
+        # (low-frequency bins hold few Welch points), so 0.16 is twice its mean.
+        a, b = series(Exponential(0.05), 5e-4, 1), series(Exponential(0.05), 2e-3, 2)
+        res = compare(a, b)
+        assert res.ks_force < 0.03
+        assert res.log_spectral_distance < 0.16
+        # t_c ratios within 3 combined standard errors of the fits
+        fits = [correlation_time(autocorrelation(s.force, s.dt)) for s in (a, b)]
+        rel = 3 * np.hypot(*(f.stderr / f.t_c for f in fits))
+        assert res.dx_c_ratio == pytest.approx(1.0, rel=rel)
+        assert res.t_c_ratio == pytest.approx(4.0, rel=rel)
+
+    def test_detects_a_different_threshold_law(self):
+        # Uniform and exponential thresholds give visibly different P(F/<F>) (paper Fig. 22b
+        # vs d): the distance must exceed the statistical level of the previous test by far.
+        a = series(Exponential(0.05), 1e-3, 1)
+        b = series(Uniform(0.02, 0.08), 1e-3, 2)
+        assert compare(a, b).ks_force > 0.1
+
+    def test_detects_a_different_spectrum(self):
+        # A near-sawtooth (narrow thresholds, spectral lines) against exponential thresholds:
+        # far beyond the 0.16-decade statistical level above.
+        a = series(Exponential(0.05), 1e-3, 1)
+        b = series(Uniform(0.049, 0.051), 1e-3, 2)
+        assert log_spectral_distance(a, b) > 0.3
+
+    def test_speed_required_for_spectra(self):
+        from analysis.errors import InputError
+        from analysis.series import ForceSeries
+
+        s = series(Exponential(0.05), 1e-3, 0)
+        with pytest.raises(InputError, match="speed"):
+            log_spectral_distance(ForceSeries(s.time, s.force), s)
+        assert np.isnan(compare(ForceSeries(s.time, s.force), s).log_spectral_distance)

@@ -1,0 +1,89 @@
+"""``dragcell run`` / ``dragcell show`` and ``dem_cell.demo.run_demo``."""
+
+import argparse
+
+import pytest
+
+from analysis.io import read_series
+from dem_cell import cli
+from dem_cell.demo import run_demo
+
+
+def dragcell(argv):
+    """Parse and run like ``dragcell.cli.main`` (which also loads the other packages' commands)."""
+    try:
+        from dragcell.cli import main
+    except ImportError:  # another package's CLI not there yet: same behaviour, our parsers only
+        from analysis.errors import InputError
+
+        def main(args):
+            parser = argparse.ArgumentParser(prog="dragcell")
+            cli.register(parser.add_subparsers(dest="command", required=True))
+            ns = parser.parse_args(args)
+            try:
+                return ns.func(ns)
+            except InputError as exc:
+                import sys
+                print(f"dragcell: error: {exc}", file=sys.stderr)
+                return 2
+    return main([str(a) for a in argv])
+
+
+@pytest.fixture(scope="module")
+def tiny_toml(tmp_path_factory, tiny):
+    path = tmp_path_factory.mktemp("scene") / "tiny.toml"
+    sections = {}
+    for item in tiny:
+        key, value = item.split("=", 1)
+        sec, name = key.split(".", 1)
+        sections.setdefault(sec, []).append(f"{name} = {value}")
+    path.write_text("".join(f"[{s}]\n" + "\n".join(v) + "\n" for s, v in sections.items()))
+    return path
+
+
+class TestRunCommand:
+    def test_run_then_show(self, tiny_toml, tmp_path, capsys):
+        out = tmp_path / "run.h5"
+        assert dragcell(["run", tiny_toml, "--set", "run.displacement_cm=0.2", "--out", out]) == 0
+        assert out.exists() and read_series(out).source == "dem"
+        png = tmp_path / "cell.png"
+        assert dragcell(["show", out, "--snapshot", "0", "--out", png]) == 0
+        assert png.stat().st_size > 10_000 and png.read_bytes()[:4] == b"\x89PNG"
+
+    @pytest.mark.parametrize("bad, text", [
+        (["--set", "disks.packing_frac=0.7"], "did you mean 'disks.packing_fraction'"),
+        (["--set", "disks.packing_fraction=0.95"], "disks.packing_fraction = 0.95 is out of range"),
+        (["--set", "tracer.diameter_cm=4"], "tracer.diameter_cm = 4 is wider than the annulus gap"),
+        (["--set", "disks.packing_fraction=0.79", "--set", "pin.count=0"], "could not be prepared"),
+    ])
+    def test_bad_input_exit_2_one_line_no_file(self, tiny_toml, tmp_path, capsys, bad, text):
+        out = tmp_path / "bad.h5"
+        assert dragcell(["run", tiny_toml, *bad, "--out", out]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and text in err[0] and str(tiny_toml) in err[0]
+        assert list(tmp_path.iterdir()) == []
+
+    def test_show_bad_snapshot_index(self, tiny_toml, tmp_path, capsys):
+        out = tmp_path / "run.h5"
+        dragcell(["run", tiny_toml, "--set", "run.displacement_cm=0.2", "--out", out])
+        capsys.readouterr()
+        assert dragcell(["show", out, "--snapshot", "7", "--out", tmp_path / "x.png"]) == 2
+        assert "--snapshot 7 is out of range" in capsys.readouterr().err
+
+    def test_show_needs_a_dem_run(self, tmp_path, capsys):
+        path = tmp_path / "log.csv"
+        path.write_text("0,1\n")
+        assert dragcell(["show", path, "--out", tmp_path / "x.png"]) == 2
+        assert "not an HDF5 run file" in capsys.readouterr().err
+
+
+class TestRunDemo:
+    def test_quick_demo(self, tmp_path):
+        path = run_demo(tmp_path, overrides=("run.revolutions=0.002",))
+        assert path.name == "dem_demo.h5" and read_series(path).speed > 0
+
+    @pytest.mark.slow
+    def test_full_demo(self, tmp_path):
+        """The packaged demo as the lead's ``dragcell demo`` runs it (about a minute)."""
+        s = read_series(run_demo(tmp_path))
+        assert s.force.mean() > 0 and s.time.size > 1000

@@ -1,0 +1,175 @@
+"""Run files: HDF5 round trip, resume without gap or duplicate, determinism, failure handling."""
+
+import json
+
+import h5py
+import numpy as np
+import pytest
+
+from analysis.errors import InputError
+from analysis.io import partial_path, read_series
+from dem_cell.runner import run_scene
+from dem_cell.scene import InstabilityError, SceneError
+from dem_cell.writers import COLUMNS, SNAPSHOT_UNITS, stored_scene
+
+
+def contents(path):
+    """Every dataset of a run file except the wall-clock bits, as {name: array}."""
+    out = {}
+    with h5py.File(path, "r") as h5:
+        def visit(name, obj):
+            if isinstance(obj, h5py.Dataset):
+                out[name] = obj[()]
+        h5.visititems(visit)
+    return out
+
+
+@pytest.fixture(scope="module")
+def finished(tmp_path_factory, tiny):
+    """One complete tiny run (shared by the read-only tests)."""
+    from dem_cell.scene import load_scene
+
+    scene = load_scene(None, tiny)
+    path = tmp_path_factory.mktemp("run") / "run.h5"
+    return scene, run_scene(scene, path)
+
+
+class TestRunFile:
+    def test_series_readable_by_analysis(self, finished):
+        scene, path = finished
+        s = read_series(path)
+        assert s.source == "dem" and s.speed == pytest.approx(scene.speed)
+        assert set(s.extra) == set(COLUMNS) - {"time", "force"}
+        np.testing.assert_allclose(np.diff(s.time), scene.sample_interval, rtol=1e-9)
+        assert s.time.size == round(scene.duration / scene.sample_interval)
+        theta = s.extra["plate_angle"]
+        np.testing.assert_allclose(theta, 2 * np.pi * scene.frequency * s.time, rtol=1e-12)
+
+    def test_every_dataset_has_units(self, finished):
+        _, path = finished
+        with h5py.File(path, "r") as h5:
+            missing = []
+            h5.visititems(lambda n, o: missing.append(n) if isinstance(o, h5py.Dataset)
+                          and "units" not in o.attrs else None)
+            assert missing == []
+            snap = h5["snapshots/00000"]
+            assert set(snap) == set(SNAPSHOT_UNITS)
+            assert h5["snapshots"].attrs["count"] == len(h5["snapshots"])
+
+    def test_metadata_and_scene_round_trip(self, finished):
+        scene, path = finished
+        with h5py.File(path, "r") as h5:
+            meta = json.loads(h5.attrs["run_metadata"])
+            assert h5.attrs["complete"] and h5.attrs["seed"] == scene.seed
+            assert "[disks]" in h5.attrs["scene_toml"]
+            assert json.loads(h5.attrs["versions"])["pymunk"].startswith("7.")
+        for key in ("wall_time_s", "steps", "steps_per_second", "inertial_number",
+                    "substrate_inertial_number", "max_overlap_m", "gauge_resonance_hz"):
+            assert key in meta
+        samples = read_series(path).time.size  # the run length is rounded to whole samples
+        assert meta["steps"] == samples * scene.steps(scene.sample_interval)
+        assert abs(meta["steps"] * scene.dt - scene.duration) <= scene.sample_interval
+        assert stored_scene(path) == scene
+
+    def test_disks_stay_in_annulus_and_overlaps_small(self, finished):
+        """Truth: the rings confine the disks; overlaps stay below 1 % of a small diameter."""
+        scene, path = finished
+        s = read_series(path)
+        assert s.extra["max_overlap"].max() < 0.01 * scene.diameters[0]
+        with h5py.File(path, "r") as h5:
+            for name in h5["snapshots"]:
+                g = h5["snapshots"][name]
+                r = np.linalg.norm(g["position"][()], axis=1)
+                rad = g["radius"][()]
+                slack = 0.01 * scene.diameters[0]
+                assert np.all(r - rad > scene.inner_radius - slack)
+                assert np.all(r + rad < scene.outer_radius + slack)
+
+    def test_snapshot_contacts_balance_on_the_tracer(self, finished):
+        """The snapshot network includes the tracer's contacts, and their tangential sum is
+        close to the gauge reading of that instant (the tracer's inertia aside)."""
+        scene, path = finished
+        s = read_series(path)
+        with h5py.File(path, "r") as h5:
+            g = h5["snapshots/00000"]
+            n = scene.count
+            a, b, f = g["contact_body_a"][()], g["contact_body_b"][()], g["contact_force"][()]
+            on_tracer = np.where((b == n)[:, None], f, 0) - np.where((a == n)[:, None], f, 0)
+            t = g.attrs["time"]
+        drive_dir = np.array([0.0, 1.0])  # tracer at angle 0: drive along +y in the lab
+        k = int(np.argmin(np.abs(s.time - t)))
+        assert on_tracer.sum(axis=0) @ drive_dir == pytest.approx(s.extra["contact_force"][k],
+                                                                  rel=1e-9)
+
+
+class TestResume:
+    def test_resume_reproduces_uninterrupted_run(self, scene_factory, tmp_path):
+        scene = scene_factory()
+        whole = run_scene(scene, tmp_path / "whole.h5")
+        part = run_scene(scene, tmp_path / "cut.h5", stop_after=2)
+        assert part == partial_path(tmp_path / "cut.h5") and part.exists()
+        with h5py.File(part, "a") as h5:  # what a kill after the checkpoint leaves behind
+            step = int(h5["checkpoint"].attrs["step"])
+            for ds in h5["series"].values():
+                ds.resize((ds.shape[0] + 3,))
+            h5["snapshots"].create_group("99999")
+        resumed = run_scene(scene, tmp_path / "cut.h5", resume=True)
+        a, b = contents(whole), contents(resumed)
+        assert a.keys() == b.keys()
+        for name in a:
+            np.testing.assert_array_equal(a[name], b[name], err_msg=name)
+        with h5py.File(resumed, "r") as h5:
+            assert h5["checkpoint"].attrs["step"] > step  # the frame counter went on
+
+    def test_resume_refuses_a_different_scene(self, scene_factory, tmp_path):
+        run_scene(scene_factory(), tmp_path / "r.h5", stop_after=1)
+        with pytest.raises(SceneError, match="friction.substrate = 0.2, but the run was started"):
+            run_scene(scene_factory("friction.substrate=0.2"), tmp_path / "r.h5", resume=True)
+        assert partial_path(tmp_path / "r.h5").exists()
+
+    def test_resume_may_extend_the_run(self, scene_factory, tmp_path):
+        short = run_scene(scene_factory("run.displacement_cm=0.3"), tmp_path / "r.h5",
+                          stop_after=1)
+        scene = scene_factory()
+        longer = run_scene(scene, tmp_path / "r.h5", resume=True)
+        assert short.name == "r.h5.part"
+        assert read_series(longer).time.size == round(scene.duration / scene.sample_interval)
+
+    def test_resume_without_a_partial_file(self, scene_factory, tmp_path):
+        with pytest.raises(InputError, match="no unfinished run"):
+            run_scene(scene_factory(), tmp_path / "none.h5", resume=True)
+
+
+class TestDeterminism:
+    def test_same_scene_and_seed_same_output(self, scene_factory, tmp_path):
+        scene = scene_factory("run.displacement_cm=0.2")
+        a = contents(run_scene(scene, tmp_path / "a.h5"))
+        b = contents(run_scene(scene, tmp_path / "b.h5"))
+        for name in a:
+            np.testing.assert_array_equal(a[name], b[name], err_msg=name)
+        c = contents(run_scene(scene_factory("run.displacement_cm=0.2", "run.seed=2"),
+                               tmp_path / "c.h5"))
+        assert not np.array_equal(a["series/force"], c["series/force"])
+
+
+class TestFailures:
+    def test_instability_stops_with_a_hint_and_keeps_the_file(self, scene_factory, tmp_path):
+        scene = scene_factory("solver.max_overlap_fraction=1e-9")
+        with pytest.raises(InstabilityError, match=r"overlap .* small diameters > solver"
+                                                   r".max_overlap_fraction = 1e-09; try solver"):
+            run_scene(scene, tmp_path / "bad.h5")
+        kept = partial_path(tmp_path / "bad.h5")
+        with h5py.File(kept, "r") as h5:
+            assert "checkpoint" in h5 and not h5.attrs["complete"]
+
+    def test_unpreparable_packing_leaves_no_file(self, scene_factory, tmp_path):
+        scene = scene_factory("disks.packing_fraction=0.79", "pin.count=0")
+        with pytest.raises(SceneError, match="could not be prepared"):
+            run_scene(scene, tmp_path / "dense.h5")
+        assert list(tmp_path.iterdir()) == []
+
+    def test_existing_output_is_not_overwritten(self, scene_factory, tmp_path):
+        (tmp_path / "x.h5").write_text("keep me")
+        with pytest.raises(SceneError, match="exists"):
+            run_scene(scene_factory(), tmp_path / "x.h5")
+        assert (tmp_path / "x.h5").read_text() == "keep me"
