@@ -154,5 +154,5 @@ def _human_fits(out: dict) -> str:
     lines = [f"k_eff (releases) = {fmt('k_eff')}", f"k_eff (build-ups) = {fmt('k_eff_buildup')}"]
     lf = out.get("mean_vs_log_speed")
     if lf:
-        lines.append(f"<F> = {lf['a']:.4g} + {lf['b']:.4g} ln v  [N, v in m/s]")
+        lines.append(f"<F> = {lf['a']:.4g} {lf['b']:+.4g} ln v  [N, v in m/s]")
     return "\n".join(lines)

@@ -1,8 +1,12 @@
 """DEM throughput: steps/s, wall time per simulated second and per plate revolution, and the
 share of wall time spent outside pymunk's ``space.step`` (observers, writer, Python loop).
 
-Usage: python benchmarks/dem_performance.py [--steps 3000] [scene overrides ...]
-Runs on one core (pymunk's solver is single-threaded here).
+Each scene is first driven over ``--warmup-cm`` of plate displacement (default 2 cm) so that
+the medium in front of the tracer has compacted and the contact count is that of steady drag;
+a fresh packing has almost no contacts and runs twice as fast.
+
+Usage: python benchmarks/dem_performance.py [--steps 3000] [--warmup-cm 2]
+Runs on one core (pymunk's solver is single-threaded here); about 4 minutes.
 """
 
 from __future__ import annotations
@@ -19,7 +23,7 @@ CELLS = {
     "1500 disks (gamma 0.75)": ["cell.inner_radius_cm=8.5", "cell.outer_radius_cm=20.0",
                                 "disks.packing_fraction=0.75", "tracer.radius_cm=14.25",
                                 "pin.radius_cm=14.25"],
-    "small (default.toml)": None,
+    "demo (default.toml)": None,
 }
 
 
@@ -28,14 +32,14 @@ class _Sink:
         pass
 
 
-def measure(overrides: list[str] | None, steps: int) -> dict:
+def measure(overrides: list[str] | None, steps: int, warmup: float) -> dict:
     from pathlib import Path
 
     path = None if overrides is None else Path(__file__).parents[1] / "scenes" / "paper.toml"
     scene = load_scene(path, overrides or [])
     sim = Simulation(scene)
     sampler = Sampler(scene.steps(scene.sample_interval), _Sink())
-    sim.run(200, [sampler])  # let contacts form
+    sim.run(int(warmup / scene.speed / scene.dt), [sampler])  # reach steady drag
     inside = [0.0]
     step = sim.space.step
 
@@ -49,7 +53,9 @@ def measure(overrides: list[str] | None, steps: int) -> dict:
     sim.run(steps, [sampler])
     wall = time.perf_counter() - t0
     rate = steps / wall
-    return {"disks": scene.count, "steps_per_s": rate, "wall_per_sim_s": 1 / (rate * scene.dt),
+    contacts = sim.reader.contacts().body_a.size
+    return {"disks": scene.count, "contacts": contacts, "steps_per_s": rate,
+            "wall_per_sim_s": 1 / (rate * scene.dt),
             "wall_per_rev_min": 1 / (rate * scene.dt * scene.frequency) / 60,
             "outside_step": 1 - inside[0] / wall, "dt": scene.dt, "f": scene.frequency,
             "iterations": scene.iterations}
@@ -58,10 +64,12 @@ def measure(overrides: list[str] | None, steps: int) -> dict:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=3000)
+    parser.add_argument("--warmup-cm", type=float, default=2.0)
     args = parser.parse_args()
     for name, overrides in CELLS.items():
-        r = measure(overrides, args.steps)
-        print(f"{name:26s} N={r['disks']:5d}  {r['steps_per_s']:7.0f} steps/s  "
+        r = measure(overrides, args.steps, args.warmup_cm / 100)
+        print(f"{name:26s} N={r['disks']:5d} contacts={r['contacts']:5d} "
+              f"{r['steps_per_s']:7.0f} steps/s  "
               f"{r['wall_per_sim_s']:6.2f} s wall per sim s  "
               f"{r['wall_per_rev_min']:6.1f} min per revolution "
               f"(f={r['f']:g} Hz, dt={r['dt']:g} s, "

@@ -1,1 +1,29 @@
-"""pymunk discrete-element scene of the annular slow-drag cell."""
+"""pymunk discrete-element scene of the annular slow-drag cell (Geng & Behringer, Sec. II).
+
+Typical use::
+
+    from dem_cell import load_scene, run_scene
+    scene = load_scene("scenes/paper.toml", ["tracer.diameter_cm=1.61"])
+    path = run_scene(scene, "out/run.h5", progress=True)
+
+or step by step with :class:`Simulation` and observers.  See ``docs/dem_cell.md``.
+"""
+
+from .chains import ForceChains, force_chains, particle_stress
+from .contacts import Bodies, Contacts
+from .loop import Simulation, State, initial_state
+from .runner import run_scene
+from .scene import (
+                    MAX_PACKING_FRACTION,
+                    InstabilityError,
+                    Scene,
+                    SceneError,
+                    load_scene,
+                    scene_from_table,
+)
+from .timescales import QUASI_STATIC_LIMIT, inertial_number, substrate_inertial_number
+
+__all__ = ["MAX_PACKING_FRACTION", "QUASI_STATIC_LIMIT", "Bodies", "Contacts", "ForceChains",
+           "InstabilityError", "Scene", "SceneError", "Simulation", "State", "force_chains",
+           "inertial_number", "initial_state", "load_scene", "particle_stress", "run_scene",
+           "scene_from_table", "substrate_inertial_number"]

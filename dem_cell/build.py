@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import minimize
 from scipy.spatial import cKDTree
+from threadpoolctl import threadpool_limits
 
 from .scene import SceneError
 
@@ -153,19 +154,23 @@ def _relax(pos: np.ndarray, rad: np.ndarray, inner: float, outer: float,
 
 def _minimise(pos, rad, inner, outer, obstacles, skin, rounds: int = 6) -> None:
     """L-BFGS on E = sum(overlap^2)/2 over pairs, rings and obstacles (neighbour list + skin)."""
-    for _ in range(rounds):
-        pairs = _pairs(pos, rad, skin)
-        x0 = pos.ravel().copy()
-        res = minimize(_energy, x0, jac=True, method="L-BFGS-B",
-                       args=(rad, pairs, inner, outer, obstacles),
-                       options={"maxiter": 2000, "gtol": 1e-14, "ftol": 1e-30})
-        moved = np.max(np.abs(res.x - x0))
-        pos[:] = res.x.reshape(pos.shape)
-        if moved < skin / 2:
-            return
+    # L-BFGS-B's small BLAS calls are ~25x slower with OpenBLAS threads competing for a busy
+    # CPU (measured on this 2-core machine: 4.1 s instead of 0.15 s for one preparation).
+    with threadpool_limits(limits=1, user_api="blas"):
+        for _ in range(rounds):
+            pairs = _pairs(pos, rad, skin)
+            x0 = pos.ravel().copy()
+            res = minimize(_energy, x0, jac=True, method="L-BFGS-B",
+                           args=(rad, pairs, inner, outer, obstacles),
+                           options={"maxiter": 2000, "gtol": 1e-14, "ftol": 1e-30})
+            moved = np.max(np.abs(res.x - x0))
+            pos[:] = res.x.reshape(pos.shape)
+            if moved < skin / 2:
+                return
 
 
-def _energy(x, rad, pairs, inner, outer, obstacles):
+def _energy(x, rad, pairs, inner, outer, obstacles) -> tuple[float, np.ndarray]:
+    """E = sum(overlap^2)/2 [m^2] and its gradient at positions ``x`` (flat)."""
     pos = x.reshape(-1, 2)
     grad = np.zeros_like(pos)
     i, j = pairs[:, 0], pairs[:, 1]
@@ -175,16 +180,16 @@ def _energy(x, rad, pairs, inner, outer, obstacles):
     g = (over / dist)[:, None] * d
     np.add.at(grad, i, g)
     np.add.at(grad, j, -g)
-    energy = 0.5 * float(over @ over)
+    energy = 0.5 * float(np.sum(over * over))
     r = np.maximum(np.hypot(pos[:, 0], pos[:, 1]), 1e-300)
     wall = np.maximum(inner + rad - r, 0.0) - np.maximum(r - outer + rad, 0.0)
-    energy += 0.5 * float(wall @ wall)
+    energy += 0.5 * float(np.sum(wall * wall))
     grad -= (wall / r)[:, None] * pos
     for ob in obstacles:
         d = pos - (ob.x, ob.y)
         dist = np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-300)
         over = np.maximum(ob.radius + rad - dist, 0.0)
-        energy += 0.5 * float(over @ over)
+        energy += 0.5 * float(np.sum(over * over))
         grad -= (over / dist)[:, None] * d
     return energy, grad.ravel()
 

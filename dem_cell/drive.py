@@ -5,8 +5,10 @@ pymunk's static body, and the lab-fixed parts move: the rings become static segm
 whose *surface velocity* is the lab rings' velocity seen from the plate, ``-Omega z x r`` (their
 geometry is rotation invariant), and the pins and the gauge anchor sit on one kinematic "lab"
 body turning at ``-Omega`` about the cell centre.  Outputs are rotated back to the lab frame.
-The fictitious forces of the rotating frame are left out (see ``docs/dem_cell.md``: centrifugal
-``Omega^2 r`` and Coriolis ``2 Omega v`` are < 1e-3 of ``mu_b g`` at every drive rate allowed).
+The fictitious forces of the rotating frame are left out, as the paper neglects centrifugal
+effects in the lab (``docs/dem_cell.md``): centrifugal ``Omega^2 r`` and Coriolis ``2 Omega v``
+are < 1e-4 of ``mu_b g`` at quasi-static rates (f <= 2.5e-3 Hz) and < 4 % at the fastest rate
+the time-step check admits.
 
 Plate friction.  Each disk is tied to the static plate by a velocity-only ``PivotJoint`` at its
 centre (``max_bias = 0``: no positional correction, so a disk that slid is not pulled back) with

@@ -100,11 +100,12 @@ def _loop(writer, scene, state, wall0, n_ck, progress, stop_after) -> Path:
     try:
         while sim.step < total:
             sim.run(min(every - sim.step % every, total - sim.step), observers)
-            writer.write_checkpoint(sim.state(), wall0 + time.perf_counter() - started)
+            state = sim.state()
+            writer.write_checkpoint(state, wall0 + time.perf_counter() - started)
             n_ck += 1
             if stop_after is not None and n_ck >= stop_after and sim.step < total:
                 return writer.close(complete=False)
-            sim = Simulation(scene, sim.state())
+            sim = Simulation(scene, state)  # exactly what --resume continues from
     except BaseException:
         writer.close(complete=False)
         raise

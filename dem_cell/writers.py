@@ -41,6 +41,7 @@ from typing import Any
 import h5py
 import numpy as np
 
+from analysis.errors import InputError
 from analysis.io import RunWriter, partial_path
 
 from .loop import State
@@ -83,13 +84,21 @@ class DemWriter:
 
     def __init__(self, path, scene: Scene, *, resume: bool = False):
         self.scene = scene
-        self.run = RunWriter(path, source="dem", parameters=run_parameters(scene),
-                             columns=COLUMNS, speed=scene.speed, resume=resume)
+        try:
+            self.run = RunWriter(path, source="dem", parameters=run_parameters(scene),
+                                 columns=COLUMNS, speed=scene.speed, resume=resume)
+        except OSError as exc:  # e.g. locked by a run still writing it, or not HDF5
+            raise InputError(f"{partial_path(path)}: cannot open ({exc}); is another run still "
+                             "writing it?") from None
         self.h5 = self.run.h5
         self._pending: dict[str, list[float]] = {name: [] for name in COLUMNS}
         if resume:
-            _check_same_scene(self.h5, scene, self.run.tmp)
-            self._truncate_to_checkpoint()
+            try:
+                _check_same_scene(self.h5, scene, self.run.tmp)
+                self._truncate_to_checkpoint()
+            except BaseException:
+                self.h5.close()
+                raise
         else:
             self.h5.attrs["scene_toml"] = scene_toml(scene.table)
             self.h5.attrs["seed"] = scene.seed

@@ -32,6 +32,8 @@ def build_parser() -> argparse.ArgumentParser:
         from dem_cell import cli as dem_cli
 
         dem_cli.register(sub)
+        importlib.import_module("dem_cell.accuracy").register(sub)
+    importlib.import_module("dragcell.sweep_cli").register(sub)
     return parser
 
 

@@ -52,7 +52,7 @@ def run_demo(args: argparse.Namespace) -> int:
         from dem_cell.demo import run_demo as run_dem_demo
 
         print("\nDEM drag cell (short demo scene):")
-        path = run_dem_demo(args.out)
+        path = run_dem_demo(args.out, progress=True)
         print(_human(summarize(read_series(path), label=path.name)))
     print(f"\nrun files in {args.out}/ (analyse again with: dragcell analyze {args.out}/*.h5)")
     return 0

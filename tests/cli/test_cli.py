@@ -174,3 +174,18 @@ class TestCalibrateCompare:
         # (statistical levels: see tests/analysis/test_compare.py)
         assert res["ks_force"] < 0.05 and res["log_spectral_distance"] < 0.16
         assert (tmp_path / "cmp.png").stat().st_size > 10_000
+
+
+class TestDemo:
+    def test_model_part(self, tmp_path, capsys):
+        assert main(["demo", "--no-dem", "--out", str(tmp_path)]) == 0
+        out = capsys.readouterr().out
+        # build-up rates of the model identify n k0 = 10 N/m exactly
+        assert "k_eff (build-ups) = 10 +- 0 N/m" in out
+        assert len(list(tmp_path.glob("model_v*.h5"))) == 4
+
+    @pytest.mark.slow
+    def test_with_dem(self, tmp_path, capsys):
+        assert main(["demo", "--out", str(tmp_path)]) == 0
+        assert "DEM drag cell" in capsys.readouterr().out
+        assert (tmp_path / "dem_demo.h5").exists()

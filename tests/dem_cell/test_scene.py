@@ -23,14 +23,14 @@ class TestLoadScene:
         assert s.diameters == (0.00744, 0.00876)
         # N = gamma * annulus area / mean disk area, pi(R2^2-R1^2)*0.754 / 0.5187 cm^2 = 2443
         assert s.count == 2443
-        assert s.speed == pytest.approx(2 * math.pi * 0.0025 * 0.1795)
+        assert s.speed == pytest.approx(2 * math.pi * 0.001 * 0.1795)
 
     @pytest.mark.parametrize("name", ["paper.toml", "small.toml", "demo.toml"])
     def test_shipped_scenes_load(self, name):
         assert load_scene(SCENES / name).count > 0
 
     def test_default_scene_is_packaged(self):
-        assert load_scene().tracer_radius == pytest.approx(0.075)
+        assert load_scene().tracer_radius == pytest.approx(0.0675)
 
     def test_override_parses_toml_values(self):
         s = load_scene(None, ["tracer.diameter_cm=1.61", "disks.diameters_cm=[0.7, 0.9]"])

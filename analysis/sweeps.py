@@ -1,0 +1,230 @@
+"""The on-disk layout of a sweep's output directory, shared by the runner and the report.
+
+``dragcell sweep SWEEP.toml --out DIR`` (:mod:`dem_cell.sweep`) writes, and
+``dragcell report DIR`` (:mod:`analysis.report`) reads::
+
+    DIR/sweep.toml        the declaration as given (text copy)
+    DIR/sweep.json        the resolved declaration: axes, replicas, seeds, point ids
+    DIR/summary.csv       one row per point (SUMMARY_COLUMNS ...), rewritten atomically
+    DIR/points/ID.h5      run file of a finished point: complete or absent
+    DIR/points/ID.json    record of a finished or failed point, written after ID.h5
+
+Every file is written under a temporary name in the same directory and renamed into place
+(:func:`write_atomic`), so a reader never sees half a file.  A point is *done* when its record
+says ``status = "ok"`` and its run file exists; a record with ``status = "failed"`` carries the
+error message instead.  Points without a record are ``pending`` (or ``running`` while a sweep
+is executing them).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import os
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import InputError
+from .series import ForceSeries
+
+#: Leading columns of ``summary.csv``; the axis parameters follow, then the analysis results
+#: (``SUMMARY_FIELDS``), the run diagnostics (``run.*``) and every scene key (``scene.*``).
+SUMMARY_COLUMNS = ("point", "status", "replica", "seed", "wall_time_s", "attempts", "error")
+#: RunSummary numbers in ``summary.csv``, flattened (``avalanches.count`` -> ``avalanches_count``).
+SUMMARY_FIELDS = ("n_samples", "dt", "speed", "mean", "std", "mean_square", "psd_exponent",
+                  "psd_exponent_err", "psd_band_lo", "psd_band_hi", "correlation_time",
+                  "correlation_time_err", "correlation_length",
+                  *(f"{kind}_{name}" for kind in ("avalanches", "buildups")
+                    for name in ("count", "mean_size", "mean_duration", "rate_peak")))
+#: Status values of a point.
+STATUSES = ("pending", "running", "ok", "failed")
+
+
+def write_atomic(path: str | os.PathLike, data: str | bytes, *, durable: bool = True) -> Path:
+    """Write ``data`` to ``path`` via a temporary file in the same directory and a rename.
+
+    Readers see either the old file or the complete new one, never a partial write.  With
+    ``durable`` the data are flushed to disk (fsync) before the rename, so a power cut cannot
+    leave an empty file under the final name; the summary table, rebuilt from the records at
+    every rerun, skips that.
+    """
+    path = Path(path)
+    mode = "wb" if isinstance(data, bytes) else "w"
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, mode) as fh:
+            fh.write(data)
+            fh.flush()
+            if durable:
+                os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+@dataclass(frozen=True)
+class SweepDir:
+    """Paths inside one sweep output directory (module docstring)."""
+
+    root: Path
+
+    @property
+    def declaration(self) -> Path:
+        """Resolved declaration, ``sweep.json``."""
+        return self.root / "sweep.json"
+
+    @property
+    def summary(self) -> Path:
+        """Summary table, ``summary.csv``."""
+        return self.root / "summary.csv"
+
+    @property
+    def points(self) -> Path:
+        """Directory of run files and records."""
+        return self.root / "points"
+
+    def run_file(self, point: str) -> Path:
+        """Run file of ``point``."""
+        return self.points / f"{point}.h5"
+
+    def record_file(self, point: str) -> Path:
+        """Record of ``point``."""
+        return self.points / f"{point}.json"
+
+    def read_record(self, point: str) -> dict[str, Any] | None:
+        """Return the record of ``point``, or ``None`` if it has none (or an unreadable one)."""
+        try:
+            return json.loads(self.record_file(point).read_text())
+        except (FileNotFoundError, json.JSONDecodeError):
+            return None
+
+    def write_record(self, record: dict[str, Any]) -> Path:
+        """Write the record of ``record["point"]`` atomically."""
+        return write_atomic(self.record_file(record["point"]),
+                            json.dumps(_jsonable(record), indent=1, sort_keys=True))
+
+
+def summary_row(point: dict[str, Any], record: dict[str, Any] | None, status: str
+                ) -> dict[str, Any]:
+    """One ``summary.csv`` row of a point of ``sweep.json`` and its record (or none)."""
+    row: dict[str, Any] = {"point": point["point"], "status": status,
+                           "replica": point["replica"], "seed": point["seed"]}
+    row.update(point["params"])
+    record = record or {}
+    row.update(wall_time_s=record.get("wall_time_s"), attempts=record.get("attempts"),
+               error=record.get("error", ""))
+    row.update(flatten_summary(record.get("summary") or {}))
+    for key, value in sorted((record.get("metadata") or {}).items()):
+        if isinstance(value, int | float) and not isinstance(value, bool):
+            row[f"run.{key}"] = value
+    for section, keys in sorted((record.get("scene") or point.get("scene") or {}).items()):
+        for key, value in sorted(keys.items()):
+            row[f"scene.{section}.{key}"] = value
+    return row
+
+
+def flatten_summary(summary: dict[str, Any]) -> dict[str, Any]:
+    """Return the :data:`SUMMARY_FIELDS` of a ``RunSummary.to_dict()`` (missing ones ``None``)."""
+    flat = {k: v for k, v in summary.items() if not isinstance(v, dict | list)}
+    band = summary.get("psd_band") or [None, None]
+    flat["psd_band_lo"], flat["psd_band_hi"] = band[0], band[1]
+    for kind in ("avalanches", "buildups"):
+        for name, value in (summary.get(kind) or {}).items():
+            flat[f"{kind}_{name}"] = value
+    return {name: flat.get(name) for name in SUMMARY_FIELDS}
+
+
+def write_summary(path: str | os.PathLike, rows: list[dict[str, Any]], axes: list[str]
+                  ) -> Path:
+    """Write ``summary.csv`` atomically: fixed columns, then axes, results, run.*, scene.*."""
+    extra = sorted({k for r in rows for k in r} - set(SUMMARY_COLUMNS) - set(axes)
+                   - set(SUMMARY_FIELDS))
+    run_cols = [k for k in extra if k.startswith("run.")]
+    scene_cols = [k for k in extra if not k.startswith("run.")]
+    columns = [*SUMMARY_COLUMNS, *axes, *SUMMARY_FIELDS, *run_cols, *scene_cols]
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, columns, extrasaction="ignore", lineterminator="\n")
+    writer.writeheader()
+    for row in rows:
+        writer.writerow({k: _cell(row.get(k)) for k in columns})
+    return write_atomic(path, buf.getvalue(), durable=False)
+
+
+def read_summary(path: str | os.PathLike) -> list[dict[str, Any]]:
+    """Read ``summary.csv`` back; numbers become floats, empty cells ``None``."""
+    with open(path, newline="") as fh:
+        return [{k: _parse(v) for k, v in row.items()} for row in csv.DictReader(fh)]
+
+
+def read_declaration(root: str | os.PathLike) -> dict[str, Any]:
+    """Read ``DIR/sweep.json``; raise :class:`InputError` if ``root`` is not a sweep output."""
+    layout = SweepDir(Path(root))
+    if not layout.declaration.exists():
+        raise InputError(f"{root}: not a sweep output directory (no sweep.json; make one with "
+                         "'dragcell sweep SWEEP.toml --out DIR')")
+    try:
+        return json.loads(layout.declaration.read_text())
+    except json.JSONDecodeError as exc:
+        raise InputError(f"{layout.declaration}: not valid JSON ({exc})") from None
+
+
+def drop_transient(series: ForceSeries, displacement: float) -> ForceSeries:
+    """Drop the samples before the medium has moved ``displacement`` [m] past the tracer.
+
+    The DEM starts from a packing at rest, so the force first builds up from zero; that
+    start-up is no part of the steady state the paper's statistics describe.  The
+    displacement is ``v t`` with the series' drive speed (unknown speed: nothing is dropped).
+    """
+    if displacement <= 0 or series.speed is None:
+        return series
+    keep = series.time >= series.time[0] + displacement / series.speed
+    if keep.sum() < 16:
+        raise InputError(f"transient_cm = {100 * displacement:g} leaves {int(keep.sum())} "
+                         f"samples of {series.time.size}; a series needs >= 16 (lengthen the "
+                         "run or lower transient_cm)")
+    extra = {k: v[keep] for k, v in series.extra.items()}
+    return ForceSeries(series.time[keep], series.force[keep], series.speed, series.source,
+                       series.parameters, extra)
+
+
+def _cell(value: Any) -> Any:
+    if value is None:
+        return ""
+    if isinstance(value, float) and not math.isfinite(value):
+        return ""
+    if isinstance(value, list | tuple):
+        return json.dumps(list(value))
+    if isinstance(value, str):
+        return " ".join(value.split())  # one line per row
+    return value
+
+
+def _parse(text: str | None) -> Any:
+    if text is None or text == "":
+        return None
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
+def _jsonable(obj: Any) -> Any:
+    if isinstance(obj, dict):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, float | np.floating):
+        return float(obj) if math.isfinite(obj) else None
+    if isinstance(obj, np.integer):
+        return int(obj)
+    if isinstance(obj, Path):
+        return str(obj)
+    return obj

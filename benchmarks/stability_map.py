@@ -1,0 +1,198 @@
+"""Stability map of the DEM: (time step x gauge stiffness) and (time step x iterations x packing).
+
+Map A (gauge): the demo cell, tracer started 0.1 mm off its rest position (so the gauge rings),
+1 s of drive at each (dt, k); the up-front check of ``load_scene`` (omega dt <= 0.5) is bypassed
+with ``dataclasses.replace`` to find where the integration itself fails.  Recorded: the gauge
+deflection's envelope growth (last 0.2 s over first 0.2 s) and the first failure monitor
+(:func:`dem_cell.observers.check`) that fires.
+
+Map B (contacts): the demo cell driven for ``--drive-cm`` of plate displacement at each
+(dt, iterations, packing fraction).  Recorded: max overlap / small diameter, kinetic energy
+relative to the plate (max over the last half), the failure monitor that fires, and the static
+substrate friction's creep: among the disks that the plate should hold at rest (plate-frame speed
+below 1e-3 of the tracer's drive speed, no contact), the median plate-frame speed, and the
+fraction of all disks exactly at rest (< 1e-9 m/s).
+
+Writes ``OUT/stability_gauge.csv``, ``OUT/stability_contacts.csv`` and ``OUT/stability.png``.
+Usage:  python benchmarks/stability_map.py [--out out/stability] [--only gauge|contacts]
+(~2 min + ~4 min on one core).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import dataclasses
+import math
+from pathlib import Path
+
+import numpy as np
+
+from dem_cell.loop import Simulation, initial_state
+from dem_cell.observers import check
+from dem_cell.scene import InstabilityError, load_scene
+
+SCENE = Path(__file__).resolve().parents[1] / "scenes" / "demo.toml"
+GAUGE_DT = (2.5e-4, 5e-4, 1e-3, 2e-3, 4e-3, 8e-3)
+GAUGE_K = (1e3, 1e4, 1e5, 1e6)
+CONTACT_DT = (1e-3, 2e-3, 3e-3)
+CONTACT_IT = (1, 2, 5, 20)
+CONTACT_GAMMA = (0.70, 0.80)
+
+
+class Probe:
+    """Every ``period`` steps: gauge stretch, overlap, kinetic energy; runs the monitors."""
+
+    def __init__(self, period: int):
+        self.period, self.rows = period, []
+
+    def __call__(self, sim: Simulation) -> None:
+        """Record one sample and raise InstabilityError when a monitor fires."""
+        _, stretch = sim.gauge_reading()
+        b = sim.bodies()
+        c = sim.reader.contacts()
+        ov = float(c.overlap.max()) if c.overlap.size else 0.0
+        n = sim.scene.count
+        mass = sim.scene.density * sim.scene.thickness * np.pi * sim.radii**2
+        ke = 0.5 * float(mass @ np.einsum("ij,ij->i", b.velocity[:n], b.velocity[:n]))
+        self.rows.append((sim.time, stretch, ov, ke))
+        check(sim, b.position, ov, stretch, ke)
+
+
+def gauge_point(dt: float, k: float, seconds: float = 1.0) -> dict:
+    """One (dt, k) point of map A."""
+    base = load_scene(SCENE, ["output.snapshot_interval_s=0"])
+    scene = dataclasses.replace(base, dt=dt, gauge_stiffness=k)
+    state = initial_state(base)
+    pos = state.position.copy()
+    pos[-1, 1] += 1e-4  # ring the gauge (tangential direction at angle 0 is +y)
+    sim = Simulation(scene, dataclasses.replace(state, position=pos))
+    probe = Probe(max(1, round(0.005 / dt)))
+    cause = ""
+    try:
+        sim.run(int(round(seconds / dt)), [probe])
+    except InstabilityError as exc:
+        cause = str(exc).split(" s ", 1)[-1]
+    rows = np.array(probe.rows)
+    w = max(1, rows.shape[0] // 5)
+    growth = float(np.abs(rows[-w:, 1]).max() / max(np.abs(rows[:w, 1]).max(), 1e-300))
+    return {"dt_s": dt, "k_N_per_m": k, "omega_dt": 2 * math.pi * scene.gauge_resonance * dt,
+            "growth": growth, "failed_at_s": rows[-1, 0] if cause else math.nan, "cause": cause}
+
+
+def contact_point(dt: float, iterations: int, gamma: float, drive_cm: float) -> dict:
+    """One (dt, iterations, gamma) point of map B."""
+    scene = load_scene(SCENE, [f"solver.dt_s={dt}", f"solver.iterations={iterations}",
+                               f"disks.packing_fraction={gamma}", "output.snapshot_interval_s=0"])
+    sim = Simulation(scene)
+    probe = Probe(max(1, round(0.02 / dt)))
+    steps = int(round(drive_cm / 100 / scene.speed / dt))
+    cause = ""
+    try:
+        sim.run(steps, [probe])
+    except InstabilityError as exc:
+        cause = str(exc).split(" s ", 1)[-1]
+    rows = np.array(probe.rows)
+    b = sim.bodies()
+    speed = np.hypot(*b.velocity[: scene.count].T)
+    held = speed < 1e-3 * scene.speed
+    return {"dt_s": dt, "iterations": iterations, "packing_fraction": gamma,
+            "max_overlap_per_d": float(rows[:, 2].max() / scene.diameters[0]),
+            "late_ke_J": float(rows[rows.shape[0] // 2:, 3].max()),
+            "creep_median_m_s": float(np.median(speed[held])) if held.any() else math.nan,
+            "at_rest_fraction": float(np.mean(speed < 1e-9)),
+            "failed_at_s": rows[-1, 0] if cause else math.nan, "cause": cause}
+
+
+def write(rows: list[dict], path: Path) -> None:
+    """CSV of one map."""
+    with open(path, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+
+
+def figure(gauge: list[dict], contacts: list[dict], path: Path) -> Path:
+    """Map A (growth factor, failures crossed) and map B (max overlap per panel of gamma)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 1 + len(CONTACT_GAMMA), figsize=(15, 4.4),
+                             constrained_layout=True)
+    ax = axes[0]
+    if gauge:
+        x = np.array([r["dt_s"] for r in gauge])
+        y = np.array([r["k_N_per_m"] for r in gauge])
+        g = np.array([r["growth"] for r in gauge])
+        failed = np.array([bool(r["cause"]) for r in gauge])
+        sc = ax.scatter(x, y, c=np.log10(np.clip(g, 1e-6, 1e6)), cmap="coolwarm", vmin=-3,
+                        vmax=3, s=80)
+        ax.scatter(x[failed], y[failed], marker="x", color="k", s=80, label="monitor stopped run")
+        kk = np.geomspace(min(GAUGE_K), max(GAUGE_K), 50)
+        f0 = np.sqrt(kk / 0.04097) / (2 * np.pi)
+        for c, ls in ((0.5, "-"), (2.0, "--")):
+            ax.plot(c / (2 * np.pi * f0), kk, "k", ls=ls, lw=1, label=f"omega dt = {c:g}")
+        fig.colorbar(sc, ax=ax, label="log10 gauge envelope growth in 1 s")
+        ax.set(xscale="log", yscale="log", xlabel="dt [s]", ylabel="gauge k [N/m]",
+               title="A: gauge (moving mass 41 g)", xlim=(1.5e-4, 1.3e-2))
+        ax.legend(fontsize=7, loc="lower left")
+    for ax, gamma in zip(axes[1:], CONTACT_GAMMA):
+        sel = [r for r in contacts if r["packing_fraction"] == gamma]
+        if not sel:
+            continue
+        x = np.array([r["dt_s"] for r in sel])
+        y = np.array([r["iterations"] for r in sel])
+        ov = np.array([r["max_overlap_per_d"] for r in sel])
+        sc = ax.scatter(x, y, c=np.log10(ov), cmap="viridis", s=90, vmin=-4, vmax=-1)
+        for r in sel:
+            txt = f"{100 * r['max_overlap_per_d']:.2g}%"
+            if r["cause"]:
+                txt += " STOP"
+            ax.annotate(txt, (r["dt_s"], r["iterations"]), fontsize=7, xytext=(4, 4),
+                        textcoords="offset points")
+        fig.colorbar(sc, ax=ax, label="log10 max overlap / small diameter")
+        ax.set(xscale="log", yscale="log", xlabel="dt [s]", ylabel="solver iterations",
+               title=f"B: contacts, packing fraction {gamma:g}")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _read(path: Path) -> list[dict]:
+    if not path.exists():
+        return []
+    with open(path) as fh:
+        rows = list(csv.DictReader(fh))
+    return [{k: (v if k == "cause" else float(v)) for k, v in r.items()} for r in rows]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", type=Path, default=Path("out/stability"))
+    ap.add_argument("--only", choices=("gauge", "contacts"), default=None)
+    ap.add_argument("--drive-cm", type=float, default=1.0)
+    args = ap.parse_args()
+    args.out.mkdir(parents=True, exist_ok=True)
+    if args.only in (None, "gauge"):
+        rows = []
+        for dt in GAUGE_DT:
+            for k in GAUGE_K:
+                rows.append(gauge_point(dt, k))
+                print(rows[-1], flush=True)
+        write(rows, args.out / "stability_gauge.csv")
+    if args.only in (None, "contacts"):
+        rows = []
+        for gamma in CONTACT_GAMMA:
+            for dt in CONTACT_DT:
+                for it in CONTACT_IT:
+                    rows.append(contact_point(dt, it, gamma, args.drive_cm))
+                    print(rows[-1], flush=True)
+        write(rows, args.out / "stability_contacts.csv")
+    print("wrote", figure(_read(args.out / "stability_gauge.csv"),
+                          _read(args.out / "stability_contacts.csv"), args.out / "stability.png"))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,92 @@
+"""``dragcell sweep`` and ``dragcell report``: virtual experiments and their paper-style report.
+
+``dragcell sweep SWEEP.toml --out DIR [--workers N | --scheduler ADDRESS]`` runs every point of
+a sweep (``docs/sweeps.md``) with one progress bar, keeping ``DIR/summary.csv`` current; a
+rerun skips finished points.  It exits 0 when every point is ok and 1 when some failed (they
+are listed in the summary with their errors).  ``dragcell report DIR [DIR ...] --out
+REPORT_DIR`` writes the figures and ``index.html``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+from analysis.errors import InputError
+
+
+def register(subparsers) -> None:
+    """Add the ``sweep`` and ``report`` subcommands to ``dragcell``'s subparsers."""
+    sweep = subparsers.add_parser(
+        "sweep", help="run a sweep of DEM scenes (local processes or a Dask cluster)",
+        description="Run every point of a sweep declared in TOML (a base scene plus axes and "
+        "replicas); resumable, failure-tolerant, with a summary table kept up to date.")
+    sweep.add_argument("sweep", type=Path, help="sweep TOML file (see scenes/sweeps/)")
+    sweep.add_argument("--out", type=Path, help="output directory (rerun it to resume)")
+    sweep.add_argument("--workers", type=int, default=None, metavar="N",
+                       help="local worker processes (default: the CPUs available, "
+                       f"{_cpus()} here)")
+    sweep.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                       help="run on the Dask cluster whose scheduler is at ADDRESS "
+                       "(e.g. tcp://10.0.0.1:8786)")
+    sweep.add_argument("--keep-failed", action="store_true",
+                       help="do not rerun points an earlier run recorded as failed")
+    sweep.add_argument("--list", action="store_true",
+                       help="print the points (id and parameters) and exit")
+    sweep.add_argument("--no-progress", action="store_true", help="no progress bar")
+    sweep.set_defaults(func=sweep_command)
+    report = subparsers.add_parser(
+        "report", help="figures and an HTML page comparing sweep results with the paper",
+        description="Write PNG figures (the DEM counterparts of the paper's figures) and an "
+        "index.html with the paper-vs-DEM table from one or more sweep directories.")
+    report.add_argument("dirs", type=Path, nargs="+", metavar="DIR",
+                        help="sweep output directories (results are merged)")
+    report.add_argument("--out", type=Path, required=True, help="report directory to write")
+    report.set_defaults(func=report_command)
+
+
+def sweep_command(args: argparse.Namespace) -> int:
+    """Run a sweep (handler of ``dragcell sweep``)."""
+    from dem_cell.sweep import load_sweep, run_sweep
+
+    sweep = load_sweep(args.sweep)
+    if args.list:
+        for p in sweep.points:
+            params = ", ".join(f"{k} = {v}" for k, v in p.params.items())
+            print(f"{p.id}\tseed {p.seed}\t{params}")
+        return 0
+    if args.out is None:
+        raise InputError("--out DIR is required (the directory the sweep writes)")
+    if args.scheduler and args.workers is not None:
+        raise InputError("--workers counts local processes; with --scheduler the cluster's "
+                         "workers run the points (start them with 'dask worker ADDRESS')")
+    workers = _cpus() if args.workers is None else args.workers
+    if workers < 1:
+        raise InputError(f"--workers {workers} must be >= 1")
+    result = run_sweep(sweep, args.out, workers=workers, scheduler=args.scheduler,
+                       progress=not args.no_progress and sys.stderr.isatty(),
+                       retry_failed=not args.keep_failed)
+    print(f"sweep {sweep.name}: {result.total} points, {result.ok} ok "
+          f"({result.skipped} done before), {result.failed} failed, "
+          f"{result.wall_time:.1f} s; summary {result.out / 'summary.csv'}")
+    for pid in result.failed_points:
+        print(f"  failed: {pid} (error in {result.out / 'summary.csv'})")
+    return 1 if result.failed else 0
+
+
+def report_command(args: argparse.Namespace) -> int:
+    """Write the report (handler of ``dragcell report``)."""
+    from analysis.report import write_report
+
+    index = write_report(args.dirs, args.out)
+    print(f"wrote {index}")
+    return 0
+
+
+def _cpus() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not Linux
+        return os.cpu_count() or 1

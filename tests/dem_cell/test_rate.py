@@ -1,0 +1,42 @@
+"""Rate independence inside the quasi-static range (slow: ~10 min on one core).
+
+Same scene and seed at f and f/2 over the same plate displacement; in displacement units the
+mean and standard deviation of the gauge force must agree within 3 combined block-bootstrap
+standard errors, and both runs must report I < 1e-3.  ``benchmarks/dem_rate_independence.py``
+prints the full comparison (also the force distribution and correlation length).
+"""
+
+import numpy as np
+import pytest
+
+from analysis.io import read_series
+from dem_cell.runner import run_scene
+from dem_cell.scene import load_scene
+from dem_cell.timescales import QUASI_STATIC_LIMIT, inertial_number
+
+
+def stats(path, scene, rng):
+    s = read_series(path)
+    x = s.extra["plate_angle"] * scene.tracer_radius
+    force = s.force[x > 2 * scene.diameters[1]]  # drop the start-up transient
+    block = max(1, int(2 * scene.diameters[1] / (x[1] - x[0])))  # blocks of two diameters
+    nb = force.size // block
+    blocks = force[: nb * block].reshape(nb, block)
+    boot = blocks[rng.integers(0, nb, size=(400, nb))].reshape(400, -1)
+    return (force.mean(), boot.mean(axis=1).std(), force.std(), boot.std(axis=1).std(),
+            inertial_number(scene, force.mean()))
+
+
+@pytest.mark.slow
+def test_force_statistics_independent_of_rate(tmp_path):
+    rng = np.random.default_rng(0)
+    out = []
+    for f in (0.0025, 0.00125):
+        scene = load_scene(None, [f"drive.frequency_hz={f}", "run.revolutions=0.5",
+                                  f"output.sample_interval_s={0.01 * 0.0025 / f:g}",
+                                  "output.snapshot_interval_s=0"])
+        out.append(stats(run_scene(scene, tmp_path / f"f{f}.h5"), scene, rng))
+    (m1, dm1, s1, ds1, i1), (m2, dm2, s2, ds2, i2) = out
+    assert i1 < QUASI_STATIC_LIMIT and i2 < QUASI_STATIC_LIMIT
+    assert abs(m1 - m2) < 3 * np.hypot(dm1, dm2)
+    assert abs(s1 - s2) < 3 * np.hypot(ds1, ds2)

@@ -1,0 +1,87 @@
+"""The report of synthetic sweeps whose laws are known: figures, table verdicts, page."""
+
+from __future__ import annotations
+
+import re
+
+import pytest
+
+from analysis.errors import InputError
+from analysis.report import write_report
+from analysis.report_data import ReportData, comparison, load_points
+from analysis.report_figures import FIGURES
+
+
+def rows_of(index):
+    html = index.read_text()
+    table = html[html.index('<table id="comparison-table"'):]
+    table = table[:table.index("</table>")]
+    out = {}
+    for row in re.findall(r"<tr>(.*?)</tr>", table)[1:]:
+        cells = [re.sub("<.*?>", "", c) for c in re.findall(r"<td[^>]*>(.*?)</td>", row)]
+        out[cells[0]] = cells
+    return out
+
+
+class TestComparison:
+    def test_the_built_in_laws_are_recovered(self, synthetic_sweeps):
+        data = ReportData(load_points(synthetic_sweeps))
+        fit = data.gamma_fit
+        assert fit.gamma_c == pytest.approx(0.645, abs=0.02)
+        assert fit.beta_ci[0] < 1.53 < fit.beta_ci[1] and fit.beta_ci[1] - fit.beta_ci[0] < 1
+        (slope, err), = {(round(s, 6), round(e, 6)) for _, s, e in data.rate_slopes[:1]}
+        assert slope == pytest.approx(0.18, abs=max(3 * err, 0.05))
+        assert all(law.exponent == pytest.approx(1.5, abs=0.2) for _, law in data.size_exponents)
+
+    def test_verdicts_agree_where_the_synthetic_truth_is_the_papers(self, synthetic_sweeps):
+        rows = {r.quantity: r for r in comparison(ReportData(load_points(synthetic_sweeps)))}
+        for quantity in ("critical packing fraction γ_c", "exponent β of <F> ~ (γ − γ_c)^β",
+                         "spectral exponent (log-log slope of P(f) at high f)",
+                         "tail of P(F/<F>)", "correlation length Δx_c = v t_c",
+                         "growth of <F> with tracer diameter a", "growth of <F> with rate ω"):
+            assert rows[quantity].verdict == "agree", rows[quantity]
+        assert len(rows) == 11 and all(r.verdict in ("agree", "disagree") for r in rows.values())
+
+    def test_missing_axes_are_not_measured(self, synthetic_sweeps):
+        rows = {r.quantity: r for r in comparison(ReportData(load_points(synthetic_sweeps[1:])))}
+        assert rows["critical packing fraction γ_c"].verdict == "not measured"
+        assert "packing-fraction axis" in rows["critical packing fraction γ_c"].note
+
+
+class TestWriteReport:
+    def test_every_figure_is_drawn_or_skipped_with_a_reason(self, synthetic_report):
+        html = synthetic_report.read_text()
+        out = synthetic_report.parent
+        for spec in FIGURES:
+            if spec.name == "network":  # synthetic runs have no DEM snapshots
+                assert re.search(r'id="fig-network">.*not drawn — the runs hold no snapshots',
+                                 html)
+            else:
+                assert f'<img src="{spec.name}.png"' in html
+                assert (out / f"{spec.name}.png").stat().st_size > 5000
+        assert len(rows_of(synthetic_report)) == 11
+        assert (out / "summary-0.csv").exists() and 'href="summary-2.csv"' in html
+
+    def test_only_a_reduced_set_is_drawn_from_one_sweep(self, synthetic_sweeps, tmp_path):
+        index = write_report(synthetic_sweeps[2:], tmp_path / "r")
+        html = index.read_text()
+        assert '<img src="mean_size.png"' in html
+        assert re.search(r'id="fig-mean_gamma">.*not drawn — needs a packing-fraction', html)
+        assert not (tmp_path / "r" / "mean_gamma.png").exists()
+
+    def test_a_report_is_replaced_whole_and_other_directories_are_refused(self,
+                                                                          synthetic_sweeps,
+                                                                          tmp_path):
+        out = tmp_path / "r"
+        write_report(synthetic_sweeps[2:], out)
+        (out / "stale.png").write_bytes(b"x")
+        write_report(synthetic_sweeps[2:], out)
+        assert not (out / "stale.png").exists()
+        assert [p.name for p in tmp_path.iterdir()] == ["r"]
+        (tmp_path / "mine").mkdir()
+        (tmp_path / "mine" / "thesis.tex").write_text("x")
+        with pytest.raises(InputError, match="holds no dragcell report"):
+            write_report(synthetic_sweeps[2:], tmp_path / "mine")
+        with pytest.raises(InputError, match="not a sweep output directory"):
+            write_report([tmp_path / "mine"], tmp_path / "r2")
+        assert not (tmp_path / "r2").exists()

@@ -1,0 +1,75 @@
+"""The Dask path for real: a LocalCluster of 2 worker processes x 1 thread on 127.0.0.1."""
+
+from __future__ import annotations
+
+import time
+
+import pytest
+
+from analysis.errors import InputError
+from analysis.io import read_series
+from analysis.sweeps import read_summary
+from dem_cell.sweep import load_sweep, run_sweep
+from dem_cell.workers import dask_events
+from dragcell.cli import main
+
+distributed = pytest.importorskip("distributed")
+MODEL = 'point = "{point}"\n[set]\n"run.displacement_cm" = 5.0\n[axes]\nrate = [{rates}]\n'
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    """A scheduler and two nanny-managed worker processes on the loopback interface.
+
+    ``allowed-failures = 3`` (Dask's default, set explicitly): a task is rerun after its
+    worker dies, and marked failed (KilledWorker) when a fourth worker dies holding it.  A death
+    counts against every task the worker held, running or queued on it, so a lower limit
+    would fail innocent neighbours of a killer task.
+    """
+    import dask
+
+    with dask.config.set({"distributed.scheduler.allowed-failures": 3}):
+        with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                      host="127.0.0.1", dashboard_address="127.0.0.1:0") as lc:
+            yield lc.scheduler_address
+
+
+class TestDaskSweep:
+    def test_real_dem_points_run_on_the_cluster(self, cluster, sweep_file, tmp_path):
+        sw = load_sweep(sweep_file("[axes]\ngamma = [0.66, 0.7]\nrate = [0.01]\n"))
+        result = run_sweep(sw, tmp_path / "out", scheduler=cluster)
+        assert (result.ok, result.failed) == (2, 0)
+        for p in sw.points:  # the workers returned the files, the coordinator stored them
+            series = read_series(tmp_path / "out" / "points" / f"{p.id}.h5")
+            assert series.source == "dem" and series.force.size == 212
+        assert not list(tmp_path.glob("dragcell-point-*"))
+
+    def test_the_cli_takes_a_scheduler_and_resumes(self, cluster, sweep_file, tmp_path, capsys):
+        path = sweep_file(MODEL.format(point="model", rates="0.01, 0.02"))
+        args = ["sweep", str(path), "--out", str(tmp_path / "out"), "--scheduler", cluster]
+        assert main(args) == 0
+        assert main(args) == 0
+        assert "2 ok (2 done before)" in capsys.readouterr().out
+
+    def test_a_dead_worker_has_its_task_rerun(self, cluster, sweep_file, tmp_path):
+        sw = load_sweep(sweep_file(MODEL.format(point="sweep_points:die_once",
+                                                rates="0.01, 0.02")))
+        result = run_sweep(sw, tmp_path / "out", scheduler=cluster)
+        assert (result.ok, result.failed) == (2, 0)
+        assert len(list(tmp_path.glob("died-*"))) == 2
+
+    def test_a_task_that_keeps_killing_workers_is_recorded_failed(self, cluster, sweep_file,
+                                                                  tmp_path):
+        sw = load_sweep(sweep_file(MODEL.format(point="sweep_points:die_fast_drive",
+                                                rates="0.01, 0.04")))
+        result = run_sweep(sw, tmp_path / "out", scheduler=cluster)
+        assert result.failed_points == ("rate0.04_r0",)
+        rows = {r["point"]: r for r in read_summary(tmp_path / "out" / "summary.csv")}
+        assert rows["rate0.01_r0"]["status"] == "ok"
+        assert "KilledWorker" in rows["rate0.04_r0"]["error"]
+
+    def test_an_unreachable_scheduler_is_a_user_error(self):
+        started = time.perf_counter()
+        with pytest.raises(InputError, match="--scheduler tcp://127.0.0.1:9: cannot connect"):
+            next(dask_events([], "tcp://127.0.0.1:9", timeout=1))
+        assert time.perf_counter() - started < 20

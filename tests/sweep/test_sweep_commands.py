@@ -1,0 +1,56 @@
+"""``dragcell sweep`` and ``dragcell report`` on the command line: output and exit status."""
+
+from __future__ import annotations
+
+import pytest
+
+from dragcell.cli import main
+
+MODEL = 'point = "{point}"\n[set]\n"run.displacement_cm" = 5.0\n[axes]\nrate = [0.01, 0.04]\n'
+
+
+class TestSweepCommand:
+    def test_list_prints_the_points(self, sweep_file, capsys):
+        assert main(["sweep", str(sweep_file(MODEL.format(point="model"))), "--list"]) == 0
+        out = capsys.readouterr().out.splitlines()
+        assert [line.split("\t")[0] for line in out] == ["rate0.01_r0", "rate0.04_r0"]
+
+    def test_exit_0_when_all_ok_then_1_with_failures(self, sweep_file, tmp_path, capsys):
+        ok = sweep_file(MODEL.format(point="model"), "ok.toml")
+        assert main(["sweep", str(ok), "--out", str(tmp_path / "a"), "--workers", "2"]) == 0
+        assert "2 ok (0 done before), 0 failed" in capsys.readouterr().out
+        bad = sweep_file(MODEL.format(point="sweep_points:fail_fast_drive"), "bad.toml")
+        assert main(["sweep", str(bad), "--out", str(tmp_path / "b"), "--workers", "1"]) == 1
+        out = capsys.readouterr().out
+        assert "1 failed" in out and "failed: rate0.04_r0" in out
+
+    @pytest.mark.parametrize("args, match", [
+        (["--workers", "0"], "--workers 0 must be >= 1"),
+        (["--workers", "2", "--scheduler", "tcp://127.0.0.1:1"], "--workers counts local"),
+        ([], "--out DIR is required"),
+    ])
+    def test_user_errors_exit_2_in_one_line(self, sweep_file, tmp_path, capsys, args, match):
+        path = sweep_file(MODEL.format(point="model"))
+        out = [] if not args else ["--out", str(tmp_path / "o")]
+        assert main(["sweep", str(path), *out, *args]) == 2
+        err = capsys.readouterr().err
+        assert match in err and err.count("\n") == 1
+        assert not (tmp_path / "o").exists()
+
+    def test_a_bad_sweep_file_exits_2(self, sweep_file, tmp_path, capsys):
+        path = sweep_file("[axes]\ngamma = [0.7, 0.99]\n")
+        assert main(["sweep", str(path), "--out", str(tmp_path / "o")]) == 2
+        assert "point gamma0.99_r0" in capsys.readouterr().err
+        assert not (tmp_path / "o").exists()
+
+
+class TestReportCommand:
+    def test_report_of_a_sweep_and_of_a_non_sweep(self, sweep_file, tmp_path, capsys):
+        path = sweep_file(MODEL.format(point="model"))
+        main(["sweep", str(path), "--out", str(tmp_path / "s"), "--workers", "2"])
+        assert main(["report", str(tmp_path / "s"), "--out", str(tmp_path / "r")]) == 0
+        assert (tmp_path / "r" / "index.html").exists()
+        assert (tmp_path / "r" / "mean_rate.png").exists()
+        capsys.readouterr()
+        assert main(["report", str(tmp_path), "--out", str(tmp_path / "r2")]) == 2
+        assert "not a sweep output directory" in capsys.readouterr().err
