@@ -9,7 +9,7 @@ no traceback; anything else is a bug and keeps its traceback.
 from __future__ import annotations
 
 import argparse
-import importlib.util
+import importlib
 import sys
 import warnings
 
@@ -19,21 +19,19 @@ from analysis.errors import InputError
 def build_parser() -> argparse.ArgumentParser:
     """Build the full argument parser, with every package's subcommands."""
     from analysis import cli as analysis_cli
+    from dem_cell import cli as dem_cli
     from spring_model import cli as model_cli
+
+    from . import demo, sweep_cli
 
     parser = argparse.ArgumentParser(prog="dragcell", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    from . import demo
-
     demo.register(sub)
     model_cli.register(sub)
     analysis_cli.register(sub)
-    if importlib.util.find_spec("dem_cell.cli") is not None:
-        from dem_cell import cli as dem_cli
-
-        dem_cli.register(sub)
-        importlib.import_module("dem_cell.accuracy").register(sub)
-    importlib.import_module("dragcell.sweep_cli").register(sub)
+    dem_cli.register(sub)
+    importlib.import_module("dem_cell.accuracy").register(sub)
+    sweep_cli.register(sub)
     return parser
 
 
@@ -50,6 +48,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("dragcell: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # e.g. `dragcell analyze ... | head`: the reader has gone
+        sys.stderr.close()
+        return 0
 
 
 if __name__ == "__main__":

@@ -24,6 +24,19 @@ exponential excess (unknowns n, mean, f0) and uniform excess (n, lower, upper, f
 family with the smaller chi-square per degree of freedom is reported.  ``n`` is the effective
 number of springs, a real number.
 
+Coarse-grained estimator (``method="coarse"``)
+----------------------------------------------
+Sample-to-sample increments of a DEM or lab series are dominated by small fluctuations that
+the model does not have, so the deficit statistics above see thousands of tiny "failures".
+The coarse estimator uses only statistics at the scale of the correlation length, for an
+exponential excess law of mean m: :math:`\mathrm{Var} F = n m^2`,
+:math:`\langle F \rangle = n (f_0 + m)`, and :math:`\Delta x_c = c\, m / k_0 = c\, n m / k_{eff}`,
+where the pure number :math:`c = \Delta x_c k_0 / m` of the exponential model does not depend
+on n (the springs are independent and identical, so the normalised C(t) of the sum is that of
+one spring); it is measured once on a long model run with the same t_c estimator.
+``method="auto"`` uses the moments when fewer than 30 % of the samples show a deficit (a clean,
+finely sampled series) and the coarse estimator otherwise.
+
 Uncertainties are batch means: the series is cut into ``blocks`` contiguous pieces, every
 estimate is repeated on each, and the standard error is std / sqrt(blocks).
 
@@ -35,6 +48,7 @@ mean (:func:`spring_model.theory.mean_force`) follow the observed <F>(v).
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import asdict, dataclass
 from typing import Any
@@ -42,12 +56,12 @@ from typing import Any
 import numpy as np
 from scipy import optimize
 
-from analysis import avalanches, fits
+from analysis import avalanches, correlation, fits
 from analysis.errors import InputError
 from analysis.series import ForceSeries
 
 from . import theory
-from .model import SpringModel
+from .model import SpringModel, simulate
 from .thresholds import Exponential, LogDecay, Uniform
 
 
@@ -77,6 +91,8 @@ class Calibration:
         The microscopic decay time used [s] (the sampling interval).
     speeds : list of float
         Drive speeds of the runs [m/s].
+    method : str
+        The estimator used, ``"moments"`` or ``"coarse"``.
     """
 
     n: float
@@ -95,6 +111,7 @@ class Calibration:
     t0_err: float | None
     tau1: float | None
     speeds: list[float]
+    method: str = "moments"
 
     def model(self, v: float | None = None) -> SpringModel:
         """The calibrated model (n rounded to the nearest integer >= 1) at speed ``v`` [m/s]."""
@@ -181,7 +198,7 @@ def _fit_family(family: str, s: _Stats, scale: np.ndarray) -> tuple[np.ndarray, 
 
 def calibrate(series: list[ForceSeries], *, blocks: int = 10, resolution: float = 0.0,
               families: tuple[str, ...] = ("exponential", "uniform"),
-              tau1: float | None = None) -> Calibration:
+              tau1: float | None = None, method: str = "auto") -> Calibration:
     """Estimate n, k0, f0, the threshold law and (if rate dependent) t0 from force series.
 
     Parameters
@@ -198,6 +215,8 @@ def calibrate(series: list[ForceSeries], *, blocks: int = 10, resolution: float 
     tau1 : float, optional
         Microscopic time of the decay law [s] (not identifiable apart from t0; default the
         shortest sampling interval, as ``dragcell model`` does).
+    method : {"auto", "moments", "coarse"}
+        Estimator (see the module docstring).
     """
     if not series:
         raise InputError("calibrate needs at least one force series")
@@ -205,9 +224,18 @@ def calibrate(series: list[ForceSeries], *, blocks: int = 10, resolution: float 
         raise InputError("calibrate needs the drive speed of every series (give --speed)")
     if blocks < 4:
         raise InputError(f"blocks = {blocks} must be >= 4 for a standard error")
+    if method not in ("auto", "moments", "coarse"):
+        raise InputError(f"--method {method!r} is not one of auto, moments, coarse")
     fastest = max(series, key=lambda s: s.speed)
     k_eff, k_eff_err = _k_eff(series)
-    per_block = _block_estimates(fastest, k_eff, blocks, resolution, families)
+    if method == "auto":
+        load = k_eff * fastest.speed * fastest.dt
+        q = _stats(fastest.force, load, max(resolution, 1e-9 * load)).q
+        method = "moments" if q < 0.3 else "coarse"
+    if method == "coarse":
+        per_block = _coarse_blocks(fastest, k_eff, blocks)
+    else:
+        per_block = _block_estimates(fastest, k_eff, blocks, resolution, families)
     best = min(per_block["chi2"], key=per_block["chi2"].get)
     est, err = per_block["whole"][best], per_block["err"][best]
     names = ["mean"] if best == "exponential" else ["lower", "upper"]
@@ -219,7 +247,7 @@ def calibrate(series: list[ForceSeries], *, blocks: int = 10, resolution: float 
         f0_err=err[1], law=_spec(best, f0, law_params), law_params=law_params,
         law_params_err=dict(zip(names, err[2:].tolist(), strict=True)),
         chi2=per_block["chi2"], t0=None, t0_err=None, tau1=None,
-        speeds=sorted(float(s.speed) for s in series))
+        speeds=sorted(float(s.speed) for s in series), method=method)
     return _fit_decay(cal, series, tau1)
 
 
@@ -254,6 +282,35 @@ def _block_estimates(s: ForceSeries, k_eff: float, blocks: int, resolution: floa
         out["err"][fam] = reps.std(axis=0, ddof=1) / math.sqrt(blocks)
         out["chi2"][fam] = chi2
     return out
+
+
+@functools.lru_cache(maxsize=1)
+def _coarse_constant() -> float:
+    """c = dx_c k0 / m of the exponential-threshold model, measured once (about 1e5 cycles).
+
+    Deterministic (fixed seed); its own statistical error is about 1 %.
+    """
+    model = SpringModel(n=4, k0=1.0, v=1.0, thresholds=Exponential(1.0))
+    run = simulate(model, duration=2.5e4, sample_dt=0.02, seed=12345)
+    corr = correlation.autocorrelation(run.series.force, run.series.dt, max_lag=2000)
+    return float(correlation.correlation_time(corr).t_c)  # v = k0 = m = 1
+
+
+def _coarse(force: np.ndarray, dt: float, speed: float, k_eff: float) -> np.ndarray:
+    corr = correlation.autocorrelation(force, dt, max_lag=min(force.size // 2, 200000))
+    dxc = correlation.correlation_time(corr).t_c * speed
+    std, mean = force.std(), force.mean()
+    n = (dxc * k_eff / (_coarse_constant() * std)) ** 2
+    m = std / math.sqrt(n)
+    return np.array([n, mean / n - m, m])
+
+
+def _coarse_blocks(s: ForceSeries, k_eff: float, blocks: int) -> dict[str, dict]:
+    whole = _coarse(s.force, s.dt, s.speed, k_eff)
+    reps = np.array([_coarse(p, s.dt, s.speed, k_eff) for p in np.array_split(s.force, blocks)])
+    err = reps.std(axis=0, ddof=1) / math.sqrt(blocks)
+    return {"whole": {"exponential": whole}, "err": {"exponential": err},
+            "chi2": {"exponential": float("nan")}}
 
 
 def _spec(family: str, f0: float, p: dict[str, float]) -> str:

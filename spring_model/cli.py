@@ -41,6 +41,12 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="microscopic time of the decay law [s] (default: sampling interval)")
     c.add_argument("--simulate", type=Path, default=None, metavar="MODEL.h5",
                    help="also simulate the calibrated model like the fastest run")
+    c.add_argument("--method", choices=("auto", "moments", "coarse"), default="auto",
+                   help="estimator: sample-scale moments, or coarse (mean, std, dx_c) for "
+                        "noisy DEM/lab series; auto picks by the fraction of deficit samples")
+    c.add_argument("--per-run", action="store_true",
+                   help="calibrate every file on its own and write a table (JSON + CSV) and a "
+                        "plot of the parameters against packing fraction and tracer size")
     c.add_argument("--seed", type=int, default=0)
     c.set_defaults(func=_run_calibrate)
 
@@ -101,9 +107,6 @@ def _run_model(args: argparse.Namespace) -> int:
 
 
 def _run_calibrate(args: argparse.Namespace) -> int:
-    import json
-    import os
-
     from analysis.io import read_series
 
     from .calibrate import calibrate
@@ -111,15 +114,19 @@ def _run_calibrate(args: argparse.Namespace) -> int:
     if args.out.suffix != ".json":
         raise InputError(f"--out {args.out}: expected a .json file name")
     series = [read_series(p, speed=args.speed, force_unit=args.force_unit) for p in args.files]
-    cal = calibrate(series, blocks=args.blocks, resolution=args.resolution, tau1=args.tau1)
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = args.out.with_name(args.out.name + ".part")
-    tmp.write_text(json.dumps({**cal.to_dict(), "inputs": [str(p) for p in args.files]},
-                              indent=2))
-    os.replace(tmp, args.out)
+    opts = {"blocks": args.blocks, "resolution": args.resolution, "tau1": args.tau1,
+            "method": args.method}
+    if args.per_run:
+        rows = [{"input": str(p), **_run_axes(s), **calibrate([s], **opts).to_dict()}
+                for p, s in zip(args.files, series, strict=True)]
+        for path in _write_table(args.out, rows):
+            print(f"wrote {path}")
+        return 0
+    cal = calibrate(series, **opts)
+    _write_json(args.out, {**cal.to_dict(), "inputs": [str(p) for p in args.files]})
     print(f"n = {cal.n:.3g} +- {cal.n_err:.2g}, k_eff = {cal.k_eff:.4g} N/m, k0 = "
           f"{cal.k0:.4g} N/m, f0 = {cal.f0:.3g} +- {cal.f0_err:.2g} N, thresholds {cal.law}"
-          + (f", t0 = {cal.t0:.3g} s" if cal.t0 else "") + f"\nwrote {args.out}")
+          + (f", t0 = {cal.t0:.3g} s" if cal.t0 else "") + f" ({cal.method})\nwrote {args.out}")
     if args.simulate is not None:
         ref = max(series, key=lambda s: s.speed)
         run = simulate(cal.model(ref.speed), duration=ref.duration, sample_dt=ref.dt,
@@ -127,6 +134,73 @@ def _run_calibrate(args: argparse.Namespace) -> int:
         print(f"wrote {write_run(args.simulate, run)} (calibrated model at v = "
               f"{ref.speed:.4g} m/s)")
     return 0
+
+
+def _run_axes(series) -> dict:
+    """Packing fraction and tracer diameter of a DEM run (None for other sources)."""
+    p = series.parameters
+    return {"gamma": p.get("packing_fraction"), "tracer_diameter_m": p.get("tracer_diameter_m")}
+
+
+def _write_json(path: Path, obj) -> None:
+    import json
+    import os
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".part")
+    tmp.write_text(json.dumps(obj, indent=2))
+    os.replace(tmp, path)
+
+
+def _write_table(out: Path, rows: list[dict]) -> list[Path]:
+    """Per-run calibrations as JSON, CSV and a plot against gamma and tracer size."""
+    import csv
+    import io
+    import os
+
+    _write_json(out, rows)
+    cols = ["input", "gamma", "tracer_diameter_m", "method", "n", "n_err", "k_eff", "k0",
+            "f0", "f0_err", "law"]
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=cols, extrasaction="ignore")
+    writer.writeheader()
+    writer.writerows(rows)
+    csv_path = out.with_suffix(".csv")
+    tmp = csv_path.with_name(csv_path.name + ".part")
+    tmp.write_text(buf.getvalue())
+    os.replace(tmp, csv_path)
+    written = [out, csv_path]
+    fig = _calibration_figure(rows)
+    if fig is not None:
+        png = out.with_suffix(".png")
+        fig.savefig(png, dpi=110)
+        written.append(png)
+    return written
+
+
+def _calibration_figure(rows: list[dict]):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    axes_keys = [(k, lab) for k, lab in (("gamma", "packing fraction gamma"),
+                                         ("tracer_diameter_m", "tracer diameter a [m]"))
+                 if len({r[k] for r in rows if r[k] is not None}) >= 2]
+    if not axes_keys:
+        return None
+    fig = Figure(figsize=(10, 3.5 * len(axes_keys)), layout="constrained")
+    FigureCanvasAgg(fig)
+    grid = fig.subplots(len(axes_keys), 3, squeeze=False)
+    for (key, label), row_axes in zip(axes_keys, grid, strict=True):
+        pts = sorted((r for r in rows if r[key] is not None), key=lambda r: r[key])
+        x = [r[key] for r in pts]
+        row_axes[0].errorbar(x, [r["n"] for r in pts], [r["n_err"] for r in pts], fmt="o")
+        row_axes[0].set(xlabel=label, ylabel="effective springs n")
+        row_axes[1].plot(x, [r["k_eff"] for r in pts], "s")
+        row_axes[1].set(xlabel=label, ylabel="k_eff [N/m]")
+        mean_g = [r["f0"] + next(iter(r["law_params"].values())) for r in pts]
+        row_axes[2].plot(x, mean_g, "^")
+        row_axes[2].set(xlabel=label, ylabel="mean threshold f0 + m [N]")
+    return fig
 
 
 def _run_figures(args: argparse.Namespace) -> int:

@@ -175,6 +175,16 @@ class TestCalibrateCompare:
         assert res["ks_force"] < 0.05 and res["log_spectral_distance"] < 0.16
         assert (tmp_path / "cmp.png").stat().st_size > 10_000
 
+    def test_per_run_table(self, tmp_path, capsys):
+        files = []
+        for v in ("5e-4", "1e-3"):
+            files.append(str(tmp_path / f"v{v}.h5"))
+            main(["model", *SMALL, "--v", v, "--out", files[-1]])
+        assert main(["calibrate", *files, "--per-run", "--out", str(tmp_path / "t.json")]) == 0
+        rows = json.loads((tmp_path / "t.json").read_text())
+        assert [r["input"] for r in rows] == files and rows[0]["gamma"] is None
+        assert (tmp_path / "t.csv").read_text().startswith("input,gamma,")
+
 
 class TestDemo:
     def test_model_part(self, tmp_path, capsys):

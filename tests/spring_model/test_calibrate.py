@@ -49,6 +49,19 @@ class TestRecovery:
             assert within(cal.law_params["upper"], cal.law_params_err["upper"], law.g1 - f0)
         assert cal.t0 is None  # no rate dependence without decay
 
+    def test_coarse_estimator(self):
+        # The coarse estimator (mean, std, dx_c, k_eff) must also recover an exponential
+        # model, within 3 stated standard errors.
+        law, f0, n, k0 = Exponential(0.05), 0.01, 12, 0.8
+        cal = calibrate(runs(law, f0, n=n, k0=k0), method="coarse")
+        assert cal.method == "coarse"
+        assert within(cal.n, cal.n_err, n)
+        assert within(cal.f0, cal.f0_err, f0)
+        assert within(cal.law_params["mean"], cal.law_params_err["mean"], 0.05)
+
+    def test_auto_picks_moments_on_clean_series(self):
+        assert calibrate(runs(Exponential(0.05), 0.0, cycles=500)).method == "moments"
+
     def test_decay_amplitude(self):
         # t0 enters only through A = 1/ln(1 + t0/tau1), so A is what the mean force's slope
         # in ln v identifies; with tau1 given, A must come back within 15% (the moment
