@@ -14,7 +14,7 @@ discretisation bias, with the block standard error of that difference as its noi
 Cost is CPU time of this process (``time.process_time``), robust to a shared machine.
 
 Writes ``OUT/spring_accuracy.csv`` and ``OUT/spring_accuracy.png`` (error / noise and absolute
-error against wall cost per simulated second, Pareto front of the absolute errors marked).
+error against CPU cost per simulated second, Pareto front of the absolute errors marked).
 Usage:  python benchmarks/spring_accuracy.py [--out out/spring_accuracy]   (~1 min)
 """
 
@@ -66,7 +66,7 @@ def point(method: str, substeps: int, duration: float) -> dict:
     ks = float(sps.kstest(f / f.mean(), sps.gamma(MODEL.n, scale=1.0 / MODEL.n).cdf).statistic)
     # std of a std estimate from n_eff values of a Gamma(10) variable: ~ std sqrt((kurt-1)/4n)
     std_noise = std * math.sqrt((3 + 6 / MODEL.n - 1) / (4 * n_eff))
-    return {"method": method, "substeps": substeps, "duration_s": duration, "wall_s": wall,
+    return {"method": method, "substeps": substeps, "duration_s": duration, "cpu_s": wall,
             "cost_s_per_s": wall / duration, "mean": f.mean(), "mean_err": f.mean() - mean,
             "mean_noise": se, "mean_err_over_noise": abs(f.mean() - mean) / se,
             "std": f.std(), "std_err": f.std() - std, "std_noise": std_noise,
@@ -79,7 +79,7 @@ def point(method: str, substeps: int, duration: float) -> dict:
 def pareto(cost: np.ndarray, err: np.ndarray) -> np.ndarray:
     """Mask of the points no other point beats in both cost and error."""
     return np.array([not np.any((cost <= c) & (err <= e) & ((cost < c) | (err < e)))
-                     for c, e in zip(cost, err)])
+                     for c, e in zip(cost, err, strict=False)])
 
 
 def chart(rows: list[dict], path: Path) -> Path:
@@ -91,15 +91,15 @@ def chart(rows: list[dict], path: Path) -> Path:
 
     fig, axes = plt.subplots(1, 4, figsize=(17, 4.2), constrained_layout=True)
     cost = np.array([r["cost_s_per_s"] for r in rows])
-    for ax, (key, noise, name) in zip(axes, [("mean_err", "mean_noise", "<F> [N]"),
-                                             ("std_err", "std_noise", "std(F) [N]"),
-                                             ("ks", "ks_noise", "KS of P(F/<F>) [-]")]):
+    panels = [("mean_err", "mean_noise", "<F> [N]"), ("std_err", "std_noise", "std(F) [N]"),
+              ("ks", "ks_noise", "KS of P(F/<F>) [-]")]
+    for ax, (key, noise, name) in zip(axes, panels, strict=False):
         err = np.array([abs(r[key]) for r in rows])
         for m, c in (("exact", "C0"), ("stepped", "C1")):
             sel = np.array([r["method"] == m for r in rows])
             ax.errorbar(cost[sel], err[sel], yerr=[r[noise] for r in rows if r["method"] == m],
                         fmt="o", color=c, label=m, capsize=2)
-        for r, x, y in zip(rows, cost, err):
+        for r, x, y in zip(rows, cost, err, strict=False):
             tag = f"{r['duration_s']:g}s" + (f",{r['substeps']}sub" if r["substeps"] else "")
             ax.annotate(tag, (x, y), fontsize=6, xytext=(3, 2), textcoords="offset points")
         front = pareto(cost, err)

@@ -1,10 +1,10 @@
 """Stability map of the DEM: (time step x gauge stiffness) and (time step x iterations x packing).
 
-Map A (gauge): the demo cell, tracer started 0.1 mm off its rest position (so the gauge rings),
-1 s of drive at each (dt, k); the up-front check of ``load_scene`` (omega dt <= 0.5) is bypassed
-with ``dataclasses.replace`` to find where the integration itself fails.  Recorded: the gauge
-deflection's envelope growth (last 0.2 s over first 0.2 s) and the first failure monitor
-(:func:`dem_cell.observers.check`) that fires.
+Map A (gauge): the demo cell at damping ratio 0.5 (default) and 0, tracer started 0.1 mm off
+its rest position (so the gauge rings), 1 s of drive at each (dt, k); the up-front check of
+``load_scene`` (omega dt <= 0.5) is bypassed with ``dataclasses.replace`` to find where the
+integration itself fails.  Recorded: the gauge deflection's envelope growth (last 0.2 s over
+first 0.2 s) and the first failure monitor (:func:`dem_cell.observers.check`) that fires.
 
 Map B (contacts): the demo cell driven for ``--drive-cm`` of plate displacement at each
 (dt, iterations, packing fraction).  Recorded: max overlap / small diameter, kinetic energy
@@ -35,6 +35,7 @@ from dem_cell.scene import InstabilityError, load_scene
 SCENE = Path(__file__).resolve().parents[1] / "scenes" / "demo.toml"
 GAUGE_DT = (2.5e-4, 5e-4, 1e-3, 2e-3, 4e-3, 8e-3)
 GAUGE_K = (1e3, 1e4, 1e5, 1e6)
+GAUGE_ZETA = (0.5, 0.0)
 CONTACT_DT = (1e-3, 2e-3, 3e-3)
 CONTACT_IT = (1, 2, 5, 20)
 CONTACT_GAMMA = (0.70, 0.80)
@@ -59,10 +60,10 @@ class Probe:
         check(sim, b.position, ov, stretch, ke)
 
 
-def gauge_point(dt: float, k: float, seconds: float = 1.0) -> dict:
-    """One (dt, k) point of map A."""
+def gauge_point(dt: float, k: float, zeta: float = 0.5, seconds: float = 1.0) -> dict:
+    """One (dt, k, damping ratio) point of map A."""
     base = load_scene(SCENE, ["output.snapshot_interval_s=0"])
-    scene = dataclasses.replace(base, dt=dt, gauge_stiffness=k)
+    scene = dataclasses.replace(base, dt=dt, gauge_stiffness=k, gauge_damping_ratio=zeta)
     state = initial_state(base)
     pos = state.position.copy()
     pos[-1, 1] += 1e-4  # ring the gauge (tangential direction at angle 0 is +y)
@@ -76,7 +77,8 @@ def gauge_point(dt: float, k: float, seconds: float = 1.0) -> dict:
     rows = np.array(probe.rows)
     w = max(1, rows.shape[0] // 5)
     growth = float(np.abs(rows[-w:, 1]).max() / max(np.abs(rows[:w, 1]).max(), 1e-300))
-    return {"dt_s": dt, "k_N_per_m": k, "omega_dt": 2 * math.pi * scene.gauge_resonance * dt,
+    return {"dt_s": dt, "k_N_per_m": k, "damping_ratio": zeta,
+            "omega_dt": 2 * math.pi * scene.gauge_resonance * dt,
             "growth": growth, "failed_at_s": rows[-1, 0] if cause else math.nan, "cause": cause}
 
 
@@ -119,14 +121,16 @@ def figure(gauge: list[dict], contacts: list[dict], path: Path) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 1 + len(CONTACT_GAMMA), figsize=(15, 4.4),
+    fig, axes = plt.subplots(1, len(GAUGE_ZETA) + len(CONTACT_GAMMA), figsize=(20, 4.4),
                              constrained_layout=True)
-    ax = axes[0]
-    if gauge:
-        x = np.array([r["dt_s"] for r in gauge])
-        y = np.array([r["k_N_per_m"] for r in gauge])
-        g = np.array([r["growth"] for r in gauge])
-        failed = np.array([bool(r["cause"]) for r in gauge])
+    for ax, zeta in zip(axes, GAUGE_ZETA, strict=False):
+        sel = [r for r in gauge if r["damping_ratio"] == zeta]
+        if not sel:
+            continue
+        x = np.array([r["dt_s"] for r in sel])
+        y = np.array([r["k_N_per_m"] for r in sel])
+        g = np.array([r["growth"] for r in sel])
+        failed = np.array([bool(r["cause"]) for r in sel])
         sc = ax.scatter(x, y, c=np.log10(np.clip(g, 1e-6, 1e6)), cmap="coolwarm", vmin=-3,
                         vmax=3, s=80)
         ax.scatter(x[failed], y[failed], marker="x", color="k", s=80, label="monitor stopped run")
@@ -136,9 +140,9 @@ def figure(gauge: list[dict], contacts: list[dict], path: Path) -> Path:
             ax.plot(c / (2 * np.pi * f0), kk, "k", ls=ls, lw=1, label=f"omega dt = {c:g}")
         fig.colorbar(sc, ax=ax, label="log10 gauge envelope growth in 1 s")
         ax.set(xscale="log", yscale="log", xlabel="dt [s]", ylabel="gauge k [N/m]",
-               title="A: gauge (moving mass 41 g)", xlim=(1.5e-4, 1.3e-2))
+               title=f"A: gauge, damping ratio {zeta:g} (mass 41 g)", xlim=(1.5e-4, 1.3e-2))
         ax.legend(fontsize=7, loc="lower left")
-    for ax, gamma in zip(axes[1:], CONTACT_GAMMA):
+    for ax, gamma in zip(axes[len(GAUGE_ZETA):], CONTACT_GAMMA, strict=False):
         sel = [r for r in contacts if r["packing_fraction"] == gamma]
         if not sel:
             continue
@@ -177,10 +181,11 @@ def main() -> None:
     args.out.mkdir(parents=True, exist_ok=True)
     if args.only in (None, "gauge"):
         rows = []
-        for dt in GAUGE_DT:
-            for k in GAUGE_K:
-                rows.append(gauge_point(dt, k))
-                print(rows[-1], flush=True)
+        for zeta in GAUGE_ZETA:
+            for dt in GAUGE_DT:
+                for k in GAUGE_K:
+                    rows.append(gauge_point(dt, k, zeta))
+                    print(rows[-1], flush=True)
         write(rows, args.out / "stability_gauge.csv")
     if args.only in (None, "contacts"):
         rows = []

@@ -3,20 +3,25 @@
 ``dragcell accuracy SCENE.toml --out DIR`` runs the scene (same seed, hence the same prepared
 packing) at every numerical setting of :data:`POINTS` over the same plate displacement, and
 writes ``DIR/accuracy.csv`` (one row per setting) and ``DIR/accuracy.png`` (one panel per
-observable: error / noise against cost per simulated displacement, Pareto front marked).  Cost is the CPU time of the run's
-process (pymunk steps on one thread), so that a shared machine does not distort it.
+observable: error / noise against cost per simulated displacement, Pareto front marked).
+Cost is the CPU time of the run's process (pymunk steps on one thread), so that a shared machine
+does not distort it.
 
 Observables, after a start-up transient: mean <F> and std(F) of the gauge force, the KS distance
 of P(F/<F>) to the reference's, the correlation length dx_c = v t_c (exponential fit of the
 autocorrelation), the high-frequency spectral exponent in ``BAND`` (below the gauge resonance
 f0 = 24.9 Hz, above 1/t_c ~ 0.4 Hz) and the mean contact overlap (snapshots every 2 s).
 
-Noise: the reference run is cut into ``BLOCKS`` contiguous blocks; the standard error of an
-observable of a full run is std(block values) / sqrt(BLOCKS), and the noise of a *difference*
-between two independent runs is sqrt(2) times that.  For the KS distance the noise is the KS
-distance between the reference's two halves divided by sqrt(2) (two full runs have twice the
-samples of two halves).  The statistics are chaotic: runs at different settings are independent
-realisations, never compared trajectory by trajectory.
+Noise: the spread over the ``REPLICAS`` -- the default setting and three copies whose slop
+differs by 1e-5..3e-5 of itself, numerically nothing, but the dynamics are chaotic, so each is an
+independent realisation from the same packing.  The noise of a *difference* of two runs is
+sqrt(2) x their standard deviation; for the KS distance, the mean KS distance between two
+replicas.  Without replicas (``--points`` subset) it falls back to block estimates from the
+reference (``BLOCKS`` contiguous blocks; the standard error of a full run's observable is
+std(blocks) / sqrt(BLOCKS); KS: the distance between the reference's halves / sqrt(2)); those
+are also written (``*_block_noise``) and come out ~2x smaller than the replica spread on 3 cm
+of drive: neighbouring blocks are not independent.  The statistics are chaotic: runs at
+different settings are independent realisations, never compared trajectory by trajectory.
 """
 
 from __future__ import annotations
@@ -33,6 +38,7 @@ import h5py
 import numpy as np
 
 from analysis import correlation, spectra, stats
+from analysis.errors import InputError
 from analysis.io import read_series
 
 #: Numerical settings: label -> overrides.  "reference" is the fine run; "check" refines it once
@@ -50,7 +56,22 @@ POINTS: dict[str, list[str]] = {
     "it40": ["solver.iterations=40"],
     "slop1e-2": ["solver.slop_fraction=1e-2"],
     "corr0.5": ["solver.overlap_correction=0.5"],
+    # replicas: the default with a change of 1e-5..3e-5 in the slop, numerically nothing, but
+    # enough for the chaotic dynamics to give independent realisations from the same packing
+    "replica1": ["solver.slop_fraction=1.00001e-3"],
+    "replica2": ["solver.slop_fraction=1.00002e-3"],
+    "replica3": ["solver.slop_fraction=1.00003e-3"],
+    # replicas of the reference and of it40: is the reference's own spread that of the default?
+    "reference_r1": ["solver.dt_s=5e-4", "solver.iterations=40", "solver.slop_fraction=1.00001e-4"],
+    "reference_r2": ["solver.dt_s=5e-4", "solver.iterations=40", "solver.slop_fraction=1.00002e-4"],
+    "it40_r1": ["solver.iterations=40", "solver.slop_fraction=1.00001e-3"],
+    "check_r1": ["solver.dt_s=2.5e-4", "solver.iterations=40", "solver.slop_fraction=1.00001e-4"],
 }
+#: Families of replicas: mean and standard error of each observable over the family.
+FAMILIES = {"default": ("default", "replica1", "replica2", "replica3"),
+            "reference": ("reference", "reference_r1", "reference_r2"),
+            "check": ("check", "check_r1"), "it40": ("it40", "it40_r1")}
+REPLICAS = ("default", "replica1", "replica2", "replica3")
 #: Spectral band [Hz]: below f0/3 (gauge resonance 24.9 Hz) and above 1/t_c (~0.4 Hz).
 BAND = (1.0, 8.0)
 BLOCKS = 4
@@ -104,8 +125,37 @@ def read_point(path: Path, transient_m: float) -> dict:
             "cost_s_per_cm": wall / displacement_cm, "dt": s.dt, "speed": s.speed}
 
 
+def families(points: dict[str, dict]) -> dict[str, dict[str, tuple[float, float]]]:
+    """Mean and standard error of the mean of each observable over each replica family."""
+    out = {}
+    for name, labels in FAMILIES.items():
+        reps = [points[lab]["obs"] for lab in labels if lab in points]
+        if len(reps) >= 2:
+            out[name] = {k: (float(np.mean([r[k] for r in reps])),
+                             float(np.std([r[k] for r in reps], ddof=1) / math.sqrt(len(reps))))
+                         for k in reps[0]}
+    return out
+
+
+def replica_noise(points: dict[str, dict]) -> dict[str, float]:
+    """Noise of a difference between two runs from the spread of the replicas.
+
+    sqrt(2) x the standard deviation of each observable over the replicas; for the KS distance,
+    the mean KS distance between pairs of replicas (itself a difference of two runs).
+    """
+    reps = [points[r] for r in REPLICAS if r in points]
+    out = {k: math.sqrt(2) * float(np.std([p["obs"][k] for p in reps], ddof=1))
+           for k in OBSERVABLES if k != "ks"}
+    out["ks"] = float(np.mean([ks(a["force"], b["force"]) for i, a in enumerate(reps)
+                               for b in reps[i + 1:]]))
+    return out
+
+
 def noise(ref: dict) -> dict[str, float]:
-    """Noise [observable units] of the difference of one observable between two runs."""
+    """Noise [observable units] of the difference of one observable between two runs (blocks).
+
+    Underestimates the replica spread by ~2x on 3 cm of drive (the blocks are not independent).
+    """
     blocks = np.array_split(ref["force"], BLOCKS)
     vals = [observables(b, ref["dt"], ref["speed"]) for b in blocks]
     out = {k: math.sqrt(2) * float(np.std([v[k] for v in vals], ddof=1)) / math.sqrt(BLOCKS)
@@ -124,10 +174,14 @@ def ks(a: np.ndarray, b: np.ndarray) -> float:
 def table(points: dict[str, dict]) -> list[dict]:
     """One row per setting: cost, observables, errors against the reference and error / noise."""
     ref = points["reference"]
-    sigma = noise(ref)
-    chk = points.get("check")
-    if chk is not None:  # overlap noise floor: the refinement step of the reference itself
-        sigma["mean_overlap"] = abs(chk["obs"]["mean_overlap"] - ref["obs"]["mean_overlap"])
+    if sum(r in points for r in REPLICAS) >= 3:
+        sigma = replica_noise(points)
+    else:
+        sigma = noise(ref)
+        chk = points.get("check")
+        if chk is not None:  # overlap noise floor: the refinement step of the reference itself
+            sigma["mean_overlap"] = abs(chk["obs"]["mean_overlap"] - ref["obs"]["mean_overlap"])
+    block = noise(ref)
     rows = []
     for label, p in points.items():
         row = {"label": label, "overrides": " ".join(POINTS.get(label, [])),
@@ -138,6 +192,7 @@ def table(points: dict[str, dict]) -> list[dict]:
             value = ks(p["force"], ref["force"]) if k == "ks" else p["obs"][k]
             err = value if k == "ks" else value - ref["obs"][k]
             row.update({k: value, f"{k}_err": err, f"{k}_noise": sigma[k],
+                        f"{k}_block_noise": block[k],
                         f"{k}_err_over_noise": abs(err) / sigma[k] if sigma[k] > 0 else math.nan})
         rows.append(row)
     return rows
@@ -162,16 +217,19 @@ def chart(rows: list[dict], out: Path, title: str) -> Path:
     rows = [r for r in rows if r["label"] != "reference"]
     fig, axes = plt.subplots(2, 3, figsize=(13, 7.5), constrained_layout=True)
     cost = np.array([r["cost_s_per_cm"] for r in rows])
-    for ax, k in zip(axes.flat, OBSERVABLES):
+    for ax, k in zip(axes.flat, OBSERVABLES, strict=False):
         err = np.array([r[f"{k}_err_over_noise"] for r in rows])
         front = pareto(cost, np.nan_to_num(err, nan=np.inf))
-        ax.scatter(cost, err, c=["C3" if r["label"] == "default" else "C0" for r in rows])
+        colours = {"default": "C3", "check": "C2"}
+        ax.scatter(cost, err, c=[colours.get(r["label"], "C0") for r in rows])
         order = np.argsort(cost[front])
         ax.plot(cost[front][order], err[front][order], "k--", lw=1, label="Pareto front")
-        for r, c, e in zip(rows, cost, err):
+        for r, c, e in zip(rows, cost, err, strict=False):
             ax.annotate(r["label"], (c, e), fontsize=7, xytext=(3, 3), textcoords="offset points")
-        ax.axhline(1.0, color="0.5", lw=0.8, ls=":", label="noise (1 sigma)")
+        ax.axhline(1.0, color="0.5", lw=0.8, ls=":", label="noise (1 sigma); red: default, "
+                   "green: check (reference refined)")
         ax.set_xscale("log")
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
         ax.set_xlabel("cost [CPU s per cm of plate displacement]")
         ax.set_ylabel(f"|error| / noise ({k})")
         ax.set_title(k + (f", band {BAND[0]:g}-{BAND[1]:g} Hz" if k == "psd_exponent" else ""))
@@ -195,8 +253,12 @@ def write_csv(rows: list[dict], path: Path) -> Path:
 def study(scene_path, out: Path, *, labels: list[str] | None = None, displacement_cm: float = 4.0,
           transient_cm: float = 1.0, jobs: int = 1) -> list[dict]:
     """Run (or reuse) every point, then write the CSV table and the chart; returns the rows."""
-    out.mkdir(parents=True, exist_ok=True)
     labels = labels or list(POINTS)
+    unknown = [lab for lab in labels if lab not in POINTS]
+    if unknown or "reference" not in labels:
+        raise InputError(f"--points {' '.join(labels)}: unknown {unknown} or no 'reference'; "
+                         f"choose from {list(POINTS)}")
+    out.mkdir(parents=True, exist_ok=True)
     with ProcessPoolExecutor(max_workers=jobs) as pool:
         futures = {lab: pool.submit(run_point, scene_path, lab, POINTS[lab], out, displacement_cm)
                    for lab in labels}
@@ -204,6 +266,8 @@ def study(scene_path, out: Path, *, labels: list[str] | None = None, displacemen
     points = {lab: read_point(p, transient_cm / 100) for lab, p in paths.items()}
     rows = table(points)
     write_csv(rows, out / "accuracy.csv")
+    with open(out / "families.json", "w") as fh:
+        json.dump(families(points), fh, indent=1)
     chart(rows, out, f"{scene_path}: {displacement_cm:g} cm of drive, first {transient_cm:g} cm "
           "dropped; errors against the reference, in units of the noise")
     return rows
@@ -235,5 +299,9 @@ def _command(args: argparse.Namespace) -> int:
         errs = "  ".join(f"{k}={r[f'{k}_err_over_noise']:.2f}" for k in OBSERVABLES)
         print(f"{r['label']:>12}: {r['cost_s_per_cm']:.3g} s/cm (x{r['cost_ratio']:.2f})  "
               f"|err|/noise {errs}")
-    print(f"wrote {args.out / 'accuracy.csv'} and {args.out / 'accuracy.png'}")
+    fam = json.loads((args.out / "families.json").read_text())
+    for name, obs in fam.items():
+        print(f"family {name:>9}: " + "  ".join(f"{k}={m:.4g}+-{e:.2g}" for k, (m, e)
+                                               in obs.items()))
+    print(f"wrote {args.out / 'accuracy.csv'}, {args.out / 'accuracy.png'} and families.json")
     return 0

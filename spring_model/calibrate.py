@@ -114,7 +114,7 @@ class Calibration:
     method: str = "moments"
 
     def model(self, v: float | None = None) -> SpringModel:
-        """The calibrated model (n rounded to the nearest integer >= 1) at speed ``v`` [m/s]."""
+        """Build the calibrated model (n rounded to an integer >= 1) at speed ``v`` [m/s]."""
         n = max(1, int(round(self.n)))
         p, f0 = self.law_params, max(self.f0, 0.0)
         if self.law.startswith("exponential"):
@@ -286,7 +286,7 @@ def _block_estimates(s: ForceSeries, k_eff: float, blocks: int, resolution: floa
 
 @functools.lru_cache(maxsize=1)
 def _coarse_constant() -> float:
-    """c = dx_c k0 / m of the exponential-threshold model, measured once (about 1e5 cycles).
+    """Measure c = dx_c k0 / m of the exponential-threshold model once (about 1e5 cycles).
 
     Deterministic (fixed seed); its own statistical error is about 1 %.
     """

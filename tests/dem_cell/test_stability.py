@@ -1,0 +1,126 @@
+"""Both sides of the stability boundaries of docs/stability.md (benchmarks/stability_map.py).
+
+Gauge: ``load_scene`` admits omega*dt <= 0.5 and refuses beyond with a safe dt; past that check
+(``dataclasses.replace``) an undamped gauge integrates stably below omega*dt = 2 (semi-implicit
+Euler) and blows up above it, which the run's monitor stops naming omega*dt and a safe dt.
+Contacts: the overlap monitor stops a run whose overlap exceeds ``solver.max_overlap_fraction``
+and keeps the series up to the last checkpoint readable; a limit just above the run's largest
+overlap lets the same run finish.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from analysis.io import partial_path, read_series
+from dem_cell.loop import Simulation, initial_state
+from dem_cell.observers import check
+from dem_cell.runner import run_scene
+from dem_cell.scene import InstabilityError, SceneError, load_scene
+
+
+def _dt_for(scene, omega_dt: float) -> float:
+    return omega_dt / (2 * math.pi * scene.gauge_resonance)
+
+
+class _Monitor:
+    period = 5
+
+    def __call__(self, sim):
+        _, stretch = sim.gauge_reading()
+        b = sim.bodies()
+        c = sim.reader.contacts()
+        ov = float(c.overlap.max()) if c.overlap.size else 0.0
+        check(sim, b.position, ov, stretch, 0.0)
+
+
+def _rung(scene, base):
+    """Simulation of ``scene`` from ``base``'s packing with the tracer 0.1 mm off rest."""
+    state = initial_state(base)
+    pos = state.position.copy()
+    pos[-1, 1] += 1e-4
+    return Simulation(scene, dataclasses.replace(state, position=pos))
+
+
+class TestGaugeBoundary:
+    def test_load_scene_admits_omega_dt_just_below_half(self, scene_factory):
+        base = scene_factory()
+        scene = scene_factory(f"solver.dt_s={_dt_for(base, 0.49):.6g}")
+        _rung(scene, base).run(200, [_Monitor()])  # runs clean
+
+    def test_load_scene_refuses_just_above_half_with_a_safe_dt(self, scene_factory):
+        base = scene_factory()
+        with pytest.raises(SceneError, match=r"too large for the gauge .* omega\*dt = 0.51 > 0.5"
+                                             r"\); use solver.dt_s <="):
+            scene_factory(f"solver.dt_s={_dt_for(base, 0.51):.6g}")
+
+    @pytest.mark.parametrize("omega_dt", [1.8, 2.2])
+    def test_undamped_gauge_past_the_check(self, scene_factory, omega_dt):
+        base = scene_factory()
+        k = 1e5  # omega = 1.56e3 rad/s: dt ~ 1.2-1.4 ms, keeps the plate check irrelevant
+        soft = dataclasses.replace(base, gauge_stiffness=k, gauge_damping_ratio=0.0)
+        scene = dataclasses.replace(soft, dt=_dt_for(soft, omega_dt))
+        sim = _rung(scene, base)
+        if omega_dt < 2:
+            sim.run(400, [_Monitor()])  # bounded oscillation, the monitors stay quiet
+            assert abs(sim.gauge_reading()[1]) < 2e-4
+        else:
+            with pytest.raises(InstabilityError, match=r"integrated unstably \(omega\*dt = 2.20"
+                                                       r" > 0.5\); use solver.dt_s <= "):
+                sim.run(400, [_Monitor()])
+
+
+class TestOverlapBoundary:
+    @pytest.fixture(scope="class")
+    def clean(self, tiny, tmp_path_factory):
+        path = run_scene(load_scene(None, [*tiny, "run.displacement_cm=0.3",
+                                           "output.checkpoint_interval_s=0.05"]),
+                         tmp_path_factory.mktemp("ov") / "clean.h5")
+        return path, float(read_series(path).extra["max_overlap"].max())
+
+    def test_just_inside_runs_clean(self, clean, scene_factory, tmp_path):
+        _, largest = clean
+        d = scene_factory().diameters[0]
+        scene = scene_factory("run.displacement_cm=0.3", "output.checkpoint_interval_s=0.05",
+                              f"solver.max_overlap_fraction={1.05 * largest / d:.6g}")
+        run_scene(scene, tmp_path / "in.h5")
+
+    def test_just_outside_stops_with_cause_and_readable_data(self, clean, scene_factory,
+                                                              tmp_path):
+        _, largest = clean
+        d = scene_factory().diameters[0]
+        scene = scene_factory("run.displacement_cm=0.3", "output.checkpoint_interval_s=0.05",
+                              f"solver.max_overlap_fraction={0.95 * largest / d:.6g}")
+        with pytest.raises(InstabilityError, match=r"overlap .* > solver.max_overlap_fraction"
+                                                   r" .*; try solver.dt_s = .* or solver"
+                                                   r".iterations = 40"):
+            run_scene(scene, tmp_path / "out.h5")
+        s = read_series(partial_path(tmp_path / "out.h5"))
+        assert s.force.size > 0 and np.all(np.isfinite(s.force))
+        assert s.extra["max_overlap"].max() <= 0.95 * largest
+
+
+class TestIterationBoundary:
+    """Dense demo cell (gamma 0.80), heavy gauge (400 g) so dt = 10 ms is admitted: with one
+    solver iteration the overlaps grow past 5 % of a diameter within ~2.5 s (measured 6.4 %),
+    with 20 they stay at ~2.4 % over 1 cm of drive (benchmarks/stability_map.py, docs)."""
+
+    BASE = ["disks.packing_fraction=0.8", "gauge.moving_mass_g=400", "solver.dt_s=1e-2",
+            "run.displacement_cm=1", "output.snapshot_interval_s=0",
+            "output.checkpoint_interval_s=0.5", "output.sample_interval_s=0.02"]
+
+    def test_twenty_iterations_run_clean(self, tmp_path):
+        run_scene(load_scene(None, [*self.BASE, "solver.iterations=20"]), tmp_path / "in.h5")
+
+    def test_one_iteration_is_stopped_with_cause_and_readable_data(self, tmp_path):
+        scene = load_scene(None, [*self.BASE, "solver.iterations=1"])
+        with pytest.raises(InstabilityError, match=r"overlap .* small diameters > solver"
+                                                   r".max_overlap_fraction = 0.05; try solver"
+                                                   r".dt_s = 0.005 or solver.iterations = 2"):
+            run_scene(scene, tmp_path / "out.h5")
+        s = read_series(partial_path(tmp_path / "out.h5"))
+        assert s.time.size > 0 and s.extra["max_overlap"].max() <= 0.05 * scene.diameters[0]
