@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from dem_cell.loop import Simulation, initial_state
-from dem_cell.observers import check
+from dem_cell.observers import monitored
 from dem_cell.scene import InstabilityError, load_scene
 
 SCENE = Path(__file__).resolve().parents[1] / "scenes" / "demo.toml"
@@ -49,15 +49,8 @@ class Probe:
 
     def __call__(self, sim: Simulation) -> None:
         """Record one sample and raise InstabilityError when a monitor fires."""
-        _, stretch = sim.gauge_reading()
-        b = sim.bodies()
-        c = sim.reader.contacts()
-        ov = float(c.overlap.max()) if c.overlap.size else 0.0
-        n = sim.scene.count
-        mass = sim.scene.density * sim.scene.thickness * np.pi * sim.radii**2
-        ke = 0.5 * float(mass @ np.einsum("ij,ij->i", b.velocity[:n], b.velocity[:n]))
+        _, stretch, ov, ke = monitored(sim)
         self.rows.append((sim.time, stretch, ov, ke))
-        check(sim, b.position, ov, stretch, ke)
 
 
 def gauge_point(dt: float, k: float, zeta: float = 0.5, seconds: float = 1.0) -> dict:

@@ -38,20 +38,30 @@ class Sampler:
 
     def __call__(self, sim: Simulation) -> None:
         """Take one sample (and check for failure)."""
-        force, stretch = sim.gauge_reading()
-        bodies = sim.bodies()
-        contacts = sim.reader.contacts()
-        overlap = float(contacts.overlap.max()) if contacts.overlap.size else 0.0
-        n = sim.scene.count
-        mass = sim.scene.density * sim.scene.thickness * np.pi * sim.radii**2
-        ke = 0.5 * float(mass @ np.einsum("ij,ij->i", bodies.velocity[:n], bodies.velocity[:n]))
-        check(sim, bodies.position, overlap, stretch, ke)
+        force, stretch, overlap, ke = monitored(sim)
         self.writer.add_sample(time=sim.time, force=force, plate_angle=sim.plate_angle,
                                tracer_displacement=stretch,
                                contact_force=sim.tracer_contact_force(), max_overlap=overlap,
                                kinetic_energy=ke)
         if self.progress is not None:
             self.progress(sim, force)
+
+
+def monitored(sim: Simulation) -> tuple[float, float, float, float]:
+    """Read the gauge and the failure-monitor quantities, then run the monitors.
+
+    Returns gauge force [N], gauge stretch [m], largest contact overlap [m] and the disks'
+    kinetic energy [J]; raises :class:`InstabilityError` through :func:`check`.
+    """
+    force, stretch = sim.gauge_reading()
+    bodies = sim.bodies()
+    contacts = sim.reader.contacts()
+    overlap = float(contacts.overlap.max()) if contacts.overlap.size else 0.0
+    n = sim.scene.count
+    mass = sim.scene.density * sim.scene.thickness * np.pi * sim.radii**2
+    ke = 0.5 * float(mass @ np.einsum("ij,ij->i", bodies.velocity[:n], bodies.velocity[:n]))
+    check(sim, bodies.position, overlap, stretch, ke)
+    return force, stretch, overlap, ke
 
 
 class Snapshotter:

@@ -325,17 +325,18 @@ def _apply_override(table: dict, item: str, path: Path) -> None:
 def _check_keys(table: dict, source: str) -> None:
     for section, keys in table.items():
         if section not in SCHEMA:
-            hint = _did_you_mean(section, SCHEMA)
+            hint = did_you_mean(section, SCHEMA)
             raise SceneError(f"{source}: unknown section [{section}]{hint}")
         if not isinstance(keys, dict):
             raise SceneError(f"{source}: [{section}] must be a table of keys, got {keys!r}")
         for key in keys:
             if key not in SCHEMA[section]:
                 raise SceneError(f"{source}: unknown key '{section}.{key}'"
-                                 f"{_did_you_mean(key, SCHEMA[section], section)}")
+                                 f"{did_you_mean(key, SCHEMA[section], section)}")
 
 
-def _did_you_mean(word: str, options, section: str | None = None) -> str:
+def did_you_mean(word: str, options, section: str | None = None) -> str:
+    """Return ' (did you mean ...?)' for the closest option, else ' (allowed: ...)'."""
     close = difflib.get_close_matches(word, list(options), n=1, cutoff=0.5)
     if close:
         name = f"{section}.{close[0]}" if section else close[0]

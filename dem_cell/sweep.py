@@ -48,7 +48,7 @@ import numpy as np
 
 from analysis.io import partial_path, write_series
 
-from .scene import SCHEMA, InstabilityError, Scene, SceneError, load_scene
+from .scene import SCHEMA, InstabilityError, Scene, SceneError, did_you_mean, load_scene
 
 #: Axis aliases of the paper's three control parameters.
 ALIASES = {"gamma": "disks.packing_fraction", "a": "tracer.diameter_cm",
@@ -170,7 +170,7 @@ def load_sweep(path: str | Path) -> Sweep:
     src = str(path)
     for key in table:
         if key not in TOP_KEYS:
-            raise SceneError(f"{src}: unknown key '{key}'{_hint(key, TOP_KEYS)}")
+            raise SceneError(f"{src}: unknown key '{key}'{did_you_mean(key, TOP_KEYS)}")
     base = _base(table, path)
     axes = _axes(table.get("axes", {}), src)
     fixed = tuple(_override(k, v) for k, v in _flat(_table(table, "set", src)).items())
@@ -336,19 +336,10 @@ def _scene_key(key: str, where: str) -> None:
     section, _, name = key.partition(".")
     if section not in SCHEMA:
         raise SceneError(f"{where}: '{key}' is not a scene key (section.key or one of "
-                         f"{', '.join(ALIASES)}){_hint(section, SCHEMA)}")
+                         f"{', '.join(ALIASES)}){did_you_mean(section, SCHEMA)}")
     if name not in SCHEMA[section]:
         raise SceneError(f"{where}: unknown scene key '{key}'"
-                         f"{_hint(name, SCHEMA[section], section)}")
-
-
-def _hint(word: str, options, section: str | None = None) -> str:
-    import difflib
-
-    close = difflib.get_close_matches(word, list(options), n=1, cutoff=0.5)
-    if close:
-        return f" (did you mean '{f'{section}.' if section else ''}{close[0]}'?)"
-    return f" (allowed: {', '.join(options)})"
+                         f"{did_you_mean(name, SCHEMA[section], section)}")
 
 
 def _integer(table: dict, key: str, default: int, lo: int, hi: int, src: str) -> int:
