@@ -1,10 +1,10 @@
 """Model no more than a scene needs: remove or change one physical ingredient at a time.
 
 Each variant is the demo cell (seed 1, same prepared packing) over the same plate displacement
-as ``dragcell accuracy`` (4 cm, first 1 cm dropped), compared with that study's ``default`` run
-(``--base DIR``, reused, not re-run); differences are in units of the noise of a difference of
-two runs (the replica spread of :func:`dem_cell.accuracy.replica_noise`).  Cost is CPU
-seconds per cm of plate displacement.  Variants:
+as ``dragcell accuracy`` (the scene's run length, first 1 cm dropped), compared with that
+study's ``default/seed1.h5`` run (``--base DIR``, reused, not re-run); differences are in units
+of the noise of a difference of two runs (:func:`dem_cell.accuracy.difference_noise` of the
+study's default seeds).  Cost is CPU seconds per cm of plate displacement.  Variants:
 
 - ``no_spin_friction``: the plate's torque on each disk (the ``SimpleMotor``) removed;
 - ``no_wall_friction``: ``friction.disk_wall = 0``;
@@ -51,12 +51,13 @@ def _without_spin(original):
     return add
 
 
-def run(label: str, out: Path, displacement_cm: float) -> Path:
+def run(label: str, out: Path, displacement_cm: float | None) -> Path:
     """Run one variant (cached); returns its run file."""
     path = out / f"{label}.h5"
     if path.exists():
         return path
-    scene = load_scene(SCENE, [*VARIANTS[label], f"run.displacement_cm={displacement_cm}",
+    length = [f"run.displacement_cm={displacement_cm}"] if displacement_cm else []
+    scene = load_scene(SCENE, [*VARIANTS[label], *length, "run.seed=1",
                                "output.snapshot_interval_s=2.0"])
     original = drive.add_plate_friction
     if label == "no_spin_friction":
@@ -99,14 +100,15 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--base", type=Path, default=Path("out/accuracy"))
     ap.add_argument("--out", type=Path, default=Path("out/ingredients"))
-    ap.add_argument("--displacement-cm", type=float, default=4.0)
+    ap.add_argument("--displacement-cm", type=float, default=None,
+                    help="run length (default: the scene's, as dragcell accuracy)")
     ap.add_argument("--transient-cm", type=float, default=1.0)
     args = ap.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     tr = args.transient_cm / 100
-    reps = {r: accuracy.read_point(args.base / f"{r}.h5", tr) for r in accuracy.REPLICAS}
-    base = reps["default"]
-    sigma = accuracy.replica_noise(reps)
+    family = accuracy.read_family(args.base / "default", tr)
+    base = family[1]
+    sigma = accuracy.difference_noise(family)
     rows = [compare("default", base, base, sigma)]
     for label in VARIANTS:
         p = accuracy.read_point(run(label, args.out, args.displacement_cm), tr)

@@ -1,27 +1,37 @@
-"""Speed against accuracy of the DEM: a fine reference, its convergence, a grid of cheaper settings.
+"""Speed against accuracy of the DEM: seed ensembles at a fine reference and at cheaper settings.
 
-``dragcell accuracy SCENE.toml --out DIR`` runs the scene (same seed, hence the same prepared
-packing) at every numerical setting of :data:`POINTS` over the same plate displacement, and
-writes ``DIR/accuracy.csv`` (one row per setting) and ``DIR/accuracy.png`` (one panel per
-observable: error / noise against cost per simulated displacement, Pareto front marked).
-Cost is the CPU time of the run's process (pymunk steps on one thread), so that a shared machine
-does not distort it.
+``dragcell accuracy SCENE.toml --out DIR`` runs every numerical setting of :data:`POINTS` on the
+same ``--seeds`` prepared packings (seeds 1..R, each a typical run: the scene's own length unless
+``--displacement-cm`` says otherwise) and writes ``DIR/accuracy.csv`` (one row per setting; the
+same as Markdown in ``DIR/accuracy.md``),
+``DIR/accuracy.png`` (one panel per observable: bias in units of one run's noise against cost,
+Pareto front marked) and ``DIR/families.json``.  Cost is CPU time of the run's process per cm of
+plate displacement (pymunk steps on one thread), so a shared machine does not distort it.
 
-Observables, after a start-up transient: mean <F> and std(F) of the gauge force, the KS distance
-of P(F/<F>) to the reference's, the correlation length dx_c = v t_c (exponential fit of the
-autocorrelation), the high-frequency spectral exponent in ``BAND`` (below the gauge resonance
-f0 = 24.9 Hz, above 1/t_c ~ 0.4 Hz) and the mean contact overlap (snapshots every 2 s).
+Observables, after a start-up transient: mean <F> and std(F) of the gauge force, the shape of
+P(F/<F>) (KS distance), the correlation length dx_c = v t_c (exponential fit of the
+autocorrelation), the high-frequency spectral exponent in :data:`BAND` (below the gauge
+resonance f0 = 24.9 Hz, above 1/t_c ~ 0.4 Hz) and the mean contact overlap.
 
-Noise: the spread over the ``REPLICAS`` -- the default setting and three copies whose slop
-differs by 1e-5..3e-5 of itself, numerically nothing, but the dynamics are chaotic, so each is an
-independent realisation from the same packing.  The noise of a *difference* of two runs is
-sqrt(2) x their standard deviation; for the KS distance, the mean KS distance between two
-replicas.  Without replicas (``--points`` subset) it falls back to block estimates from the
-reference (``BLOCKS`` contiguous blocks; the standard error of a full run's observable is
-std(blocks) / sqrt(BLOCKS); KS: the distance between the reference's halves / sqrt(2)); those
-are also written (``*_block_noise``) and come out ~2x smaller than the replica spread on 3 cm
-of drive: neighbouring blocks are not independent.  The statistics are chaotic: runs at
-different settings are independent realisations, never compared trajectory by trajectory.
+Why ensembles.  The dynamics are chaotic: two settings give independent realisations, and one
+run of a few cm has a large, heavy-tailed spread (a rare long jam doubles <F>).  So each setting
+is judged by its *bias*: the mean over seeds of (setting - reference) on the same packing, with
+its standard error from the scatter of those paired differences.  The yardstick is the noise of
+one typical run, ``sigma``: the standard deviation of the observable over the seeds of a run at
+the shipped settings (:data:`NOISE_FAMILY`; the reference's seeds if it is not in the study).
+A setting is *within noise* for an observable when its bias is below what a user sees between
+two seeds: either resolved so (``|bias| + 2 se < sigma``) or not detected (``|bias| < 2 se``)
+with its estimate below ``sigma`` (:func:`_within`).  KS: the mean distance of each seed's
+P(F/<F>) to the reference's on the same seed, against the mean distance between two seeds
+of the noise family; within noise when that ratio is not significantly above 1
+(ratio - 2 se < 1).
+Overlap is not a statistical quantity (the rigid limit is 0): it is judged against
+:data:`OVERLAP_TOLERANCE` of a small diameter, the order of the real disks' elastic
+indentation (:func:`overlap_tolerance`).
+
+The reference is checked the same way: ``check`` halves its time step once more and must be
+within noise of it; at twice the reference's cost it gets ``--check-seeds`` seeds (its bias
+is paired on the seeds it shares with the reference).
 """
 
 from __future__ import annotations
@@ -42,60 +52,84 @@ from analysis.errors import InputError
 from analysis.io import read_series
 
 #: Numerical settings: label -> overrides.  "reference" is the fine run; "check" refines it once
-#: more (its distance from the reference must be within noise: the reference is converged).
+#: more (it must be within noise of the reference: the reference is converged).
 POINTS: dict[str, list[str]] = {
-    "reference": ["solver.dt_s=5e-4", "solver.iterations=40", "solver.slop_fraction=1e-4"],
-    "check": ["solver.dt_s=2.5e-4", "solver.iterations=40", "solver.slop_fraction=1e-4"],
+    "reference": ["solver.dt_s=2.5e-4", "solver.iterations=40", "solver.slop_fraction=1e-4"],
+    "check": ["solver.dt_s=1.25e-4", "solver.iterations=40", "solver.slop_fraction=1e-4"],
     "default": [],
-    "dt5e-4": ["solver.dt_s=5e-4"],
-    "dt2e-3": ["solver.dt_s=2e-3"],
-    "dt3e-3": ["solver.dt_s=3e-3"],
-    "it10": ["solver.iterations=10"],
-    "it5": ["solver.iterations=5"],
+    "dt5e-4_it40": ["solver.dt_s=5e-4", "solver.iterations=40", "solver.slop_fraction=1e-4"],
+    "dt1e-3_it20": ["solver.dt_s=1e-3", "solver.iterations=20"],
+    "dt1e-3_it10": ["solver.dt_s=1e-3", "solver.iterations=10"],
+    "dt1e-3_it5": ["solver.dt_s=1e-3", "solver.iterations=5"],
+    "dt2e-3_it20": ["solver.dt_s=2e-3", "solver.iterations=20"],
     "dt2e-3_it10": ["solver.dt_s=2e-3", "solver.iterations=10"],
-    "it40": ["solver.iterations=40"],
+    "dt2e-3_it5": ["solver.dt_s=2e-3", "solver.iterations=5"],
+    "dt3e-3_it10": ["solver.dt_s=3e-3", "solver.iterations=10"],
+    "dt3e-3_it5": ["solver.dt_s=3e-3", "solver.iterations=5"],
     "slop1e-2": ["solver.slop_fraction=1e-2"],
     "corr0.5": ["solver.overlap_correction=0.5"],
-    # replicas: the default with a change of 1e-5..3e-5 in the slop, numerically nothing, but
-    # enough for the chaotic dynamics to give independent realisations from the same packing
-    "replica1": ["solver.slop_fraction=1.00001e-3"],
-    "replica2": ["solver.slop_fraction=1.00002e-3"],
-    "replica3": ["solver.slop_fraction=1.00003e-3"],
-    # replicas of the reference and of it40: is the reference's own spread that of the default?
-    "reference_r1": ["solver.dt_s=5e-4", "solver.iterations=40", "solver.slop_fraction=1.00001e-4"],
-    "reference_r2": ["solver.dt_s=5e-4", "solver.iterations=40", "solver.slop_fraction=1.00002e-4"],
-    "it40_r1": ["solver.iterations=40", "solver.slop_fraction=1.00001e-3"],
-    "check_r1": ["solver.dt_s=2.5e-4", "solver.iterations=40", "solver.slop_fraction=1.00001e-4"],
 }
-#: Families of replicas: mean and standard error of each observable over the family.
-FAMILIES = {"default": ("default", "replica1", "replica2", "replica3"),
-            "reference": ("reference", "reference_r1", "reference_r2"),
-            "check": ("check", "check_r1"), "it40": ("it40", "it40_r1")}
-REPLICAS = ("default", "replica1", "replica2", "replica3")
+REFERENCE, CHECK = "reference", "check"
+#: The costly refinements, run first; the check gets only ``--check-seeds`` seeds.
+FINE = (REFERENCE, CHECK)
+#: Whose seed-to-seed spread is the noise of a typical run: a run at the shipped settings.
+NOISE_FAMILY = "default"
 #: Spectral band [Hz]: below f0/3 (gauge resonance 24.9 Hz) and above 1/t_c (~0.4 Hz).
 BAND = (1.0, 8.0)
-BLOCKS = 4
 OBSERVABLES = ("mean", "std", "ks", "dx_c", "psd_exponent", "mean_overlap")
+STATISTICAL = ("mean", "std", "dx_c", "psd_exponent")
 UNITS = {"mean": "N", "std": "N", "ks": "-", "dx_c": "m", "psd_exponent": "-",
          "mean_overlap": "m"}
+#: Mean overlap allowed, in small diameters (see :func:`overlap_tolerance`).
+OVERLAP_TOLERANCE = 1e-3
 
 
-def run_point(scene_path, label: str, overrides: list[str], out_dir: Path,
-              displacement_cm: float) -> Path:
-    """Run one setting (cached: an existing complete file is reused); return the run file."""
+def overlap_tolerance(small_diameter: float) -> float:
+    """Overlap a rigid-disk solver may leave [m]: ``OVERLAP_TOLERANCE`` small diameters.
+
+    The real disks are soft: photoelastic polymer of Young's modulus E ~ 4 MPa (PSM-4 class,
+    an assumption like the density), 6.6 mm thick, carrying chain forces F ~ 0.1 N.  A 2D
+    (line) Hertz contact indents by ~ (F / (pi E* t)) (2 ln(4R/b) + 1) ~ 2e-6 m x 5 ~ 1e-5 m,
+    i.e. ~1e-3 of a diameter: an overlap below that is inside the physics the rigid model
+    already leaves out.
+    """
+    return OVERLAP_TOLERANCE * small_diameter
+
+
+def run_point(scene_path, label: str, overrides: list[str], seed: int, out_dir: Path,
+              displacement_cm: float | None) -> Path:
+    """Run one setting on one seed (cached: an existing complete file is reused)."""
     from .runner import run_scene
     from .scene import load_scene
 
-    path = out_dir / f"{label}.h5"
-    if path.exists():
-        return path
-    extra = [f"run.displacement_cm={displacement_cm}", "output.snapshot_interval_s=2.0"]
+    path = out_dir / label / f"seed{seed}.h5"
+    extra = [f"run.seed={seed}", "output.snapshot_interval_s=2.0"]
+    if displacement_cm:
+        extra.append(f"run.displacement_cm={displacement_cm}")
     scene = load_scene(scene_path, [*overrides, *extra])
+    if path.exists():
+        _check_cached(path, scene)
+        return path
+    path.parent.mkdir(parents=True, exist_ok=True)
     start = time.process_time()  # CPU seconds: robust to a shared machine (pymunk is serial)
-    run_scene(scene, path)
-    with h5py.File(path, "a") as h5:
+    part = run_scene(scene, path.with_suffix(".tmp.h5"))
+    with h5py.File(part, "a") as h5:
         h5.attrs["accuracy_cpu_s"] = time.process_time() - start
+    part.rename(path)  # complete with its cost, or not there at all
     return path
+
+
+def _check_cached(path: Path, scene) -> None:
+    """Refuse a cached run made from another scene (e.g. before the defaults changed)."""
+    with h5py.File(path, "r") as h5:
+        stored = json.loads(h5.attrs["parameters"])["scene"]
+    wanted = json.loads(json.dumps(scene.table))
+    for section, keys in wanted.items():
+        for key, value in keys.items():
+            old = stored.get(section, {}).get(key)
+            if old != value:
+                raise InputError(f"{path}: cached run has {section}.{key} = {old!r}, this study "
+                                 f"asks for {value!r}; delete it or choose another --out")
 
 
 def observables(force: np.ndarray, dt: float, speed: float) -> dict[str, float]:
@@ -117,53 +151,12 @@ def read_point(path: Path, transient_m: float) -> dict:
         snaps = h5["snapshots"]
         overlaps = [snaps[k]["contact_overlap"][()] for k in snaps
                     if snaps[k].attrs["time"] * s.speed > transient_m]
-        wall = float(h5.attrs.get("accuracy_cpu_s", meta["wall_time_s"]))
+        cpu = float(h5.attrs.get("accuracy_cpu_s", meta["wall_time_s"]))
     ov = np.concatenate(overlaps) if overlaps else np.zeros(0)
     obs["mean_overlap"] = float(ov.mean()) if ov.size else math.nan
     displacement_cm = 100 * float(x[-1])
-    return {"force": force, "obs": obs, "wall_s": wall, "steps": meta["steps"],
-            "cost_s_per_cm": wall / displacement_cm, "dt": s.dt, "speed": s.speed}
-
-
-def families(points: dict[str, dict]) -> dict[str, dict[str, tuple[float, float]]]:
-    """Mean and standard error of the mean of each observable over each replica family."""
-    out = {}
-    for name, labels in FAMILIES.items():
-        reps = [points[lab]["obs"] for lab in labels if lab in points]
-        if len(reps) >= 2:
-            out[name] = {k: (float(np.mean([r[k] for r in reps])),
-                             float(np.std([r[k] for r in reps], ddof=1) / math.sqrt(len(reps))))
-                         for k in reps[0]}
-    return out
-
-
-def replica_noise(points: dict[str, dict]) -> dict[str, float]:
-    """Noise of a difference between two runs from the spread of the replicas.
-
-    sqrt(2) x the standard deviation of each observable over the replicas; for the KS distance,
-    the mean KS distance between pairs of replicas (itself a difference of two runs).
-    """
-    reps = [points[r] for r in REPLICAS if r in points]
-    out = {k: math.sqrt(2) * float(np.std([p["obs"][k] for p in reps], ddof=1))
-           for k in OBSERVABLES if k != "ks"}
-    out["ks"] = float(np.mean([ks(a["force"], b["force"]) for i, a in enumerate(reps)
-                               for b in reps[i + 1:]]))
-    return out
-
-
-def noise(ref: dict) -> dict[str, float]:
-    """Noise [observable units] of the difference of one observable between two runs (blocks).
-
-    Underestimates the replica spread by ~2x on 3 cm of drive (the blocks are not independent).
-    """
-    blocks = np.array_split(ref["force"], BLOCKS)
-    vals = [observables(b, ref["dt"], ref["speed"]) for b in blocks]
-    out = {k: math.sqrt(2) * float(np.std([v[k] for v in vals], ddof=1)) / math.sqrt(BLOCKS)
-           for k in ("mean", "std", "dx_c", "psd_exponent")}
-    half = ref["force"].size // 2
-    out["ks"] = ks(ref["force"][:half], ref["force"][half:]) / math.sqrt(2)
-    out["mean_overlap"] = math.nan  # set from the check run (no block split of snapshots)
-    return out
+    return {"force": force, "obs": obs, "cpu_s": cpu, "steps": meta["steps"],
+            "cost_s_per_cm": cpu / displacement_cm, "dt": s.dt, "speed": s.speed}
 
 
 def ks(a: np.ndarray, b: np.ndarray) -> float:
@@ -171,31 +164,123 @@ def ks(a: np.ndarray, b: np.ndarray) -> float:
     return float(stats.ks_distance(a, b).statistic)
 
 
-def table(points: dict[str, dict]) -> list[dict]:
-    """One row per setting: cost, observables, errors against the reference and error / noise."""
-    ref = points["reference"]
-    if sum(r in points for r in REPLICAS) >= 3:
-        sigma = replica_noise(points)
-    else:
-        sigma = noise(ref)
-        chk = points.get("check")
-        if chk is not None:  # overlap noise floor: the refinement step of the reference itself
-            sigma["mean_overlap"] = abs(chk["obs"]["mean_overlap"] - ref["obs"]["mean_overlap"])
-    block = noise(ref)
+def run_noise(family: dict[int, dict]) -> dict[str, float]:
+    """Noise of one typical run: std of each observable over one family's seeds.
+
+    KS: the mean distance between the P(F/<F>) of two different seeds.
+    """
+    runs = [family[s] for s in sorted(family)]
+    if len(runs) < 3:
+        raise InputError(f"--seeds {len(runs)}: the noise of a run needs >= 3 seeds")
+    out = {k: float(np.std([r["obs"][k] for r in runs], ddof=1)) for k in STATISTICAL}
+    out["ks"] = float(np.mean([ks(a["force"], b["force"]) for i, a in enumerate(runs)
+                               for b in runs[i + 1:]]))
+    return out
+
+
+def read_family(directory: Path, transient_m: float) -> dict[int, dict]:
+    """Every ``seed<N>.h5`` of one setting's directory of a study, by seed."""
+    paths = {int(p.stem[4:]): p for p in Path(directory).glob("seed*.h5")
+             if p.stem[4:].isdigit()}
+    if not paths:
+        raise InputError(f"{directory}: no seed*.h5 runs; run dragcell accuracy first")
+    return {s: read_point(paths[s], transient_m) for s in sorted(paths)}
+
+
+def family_stats(family: dict[int, dict]) -> dict[str, tuple[float, float]]:
+    """Mean and standard error of the mean of each observable over a family's seeds."""
+    runs = list(family.values())
+    return {k: (float(np.mean([r["obs"][k] for r in runs])),
+                float(np.std([r["obs"][k] for r in runs], ddof=1) / math.sqrt(len(runs))))
+            for k in runs[0]["obs"]}
+
+
+def difference_noise(family: dict[int, dict]) -> dict[str, float]:
+    """Noise of a difference between two single runs: sqrt(2) x :func:`run_noise`.
+
+    KS is already a distance between two runs, so it is not scaled; the overlap is not a
+    statistical quantity (nan).
+    """
+    sigma = run_noise(family)
+    out = {k: math.sqrt(2) * sigma[k] for k in STATISTICAL}
+    return {**out, "ks": sigma["ks"], "mean_overlap": math.nan}
+
+
+def table(runs: dict[str, dict[int, dict]], small_diameter: float) -> list[dict]:
+    """One row per setting: cost, family means, paired bias against the reference, verdicts.
+
+    ``runs[label][seed]`` is :func:`read_point`'s record.  Columns per observable ``k``: ``k``
+    (family mean), ``k_bias`` and ``k_se`` (mean and standard error of the paired differences
+    to the reference), ``k_noise`` (one run's noise: the seed-to-seed spread of
+    :data:`NOISE_FAMILY`, or of the reference without it), ``k_err_over_noise`` =
+    |bias| / noise, ``k_se_over_noise`` and ``k_ok``.  For ``ks`` the bias is the mean KS
+    distance to the reference seed by seed and ``err_over_noise`` its ratio to the mean
+    distance between two seeds; for ``mean_overlap`` the value itself over the tolerance.
+    """
+    ref = runs[REFERENCE]
+    typical = runs.get(NOISE_FAMILY, {})
+    sigma = run_noise(typical if len(typical) >= 3 else ref)
+    tol = overlap_tolerance(small_diameter)
+    base = runs.get("default")
+    base_cost = np.mean([r["cost_s_per_cm"] for r in base.values()]) if base else math.nan
     rows = []
-    for label, p in points.items():
-        row = {"label": label, "overrides": " ".join(POINTS.get(label, [])),
-               "cpu_s": p["wall_s"], "steps": p["steps"], "cost_s_per_cm": p["cost_s_per_cm"],
-               "cost_ratio": p["cost_s_per_cm"] / points["default"]["cost_s_per_cm"]
-               if "default" in points else math.nan}
-        for k in OBSERVABLES:
-            value = ks(p["force"], ref["force"]) if k == "ks" else p["obs"][k]
-            err = value if k == "ks" else value - ref["obs"][k]
-            row.update({k: value, f"{k}_err": err, f"{k}_noise": sigma[k],
-                        f"{k}_block_noise": block[k],
-                        f"{k}_err_over_noise": abs(err) / sigma[k] if sigma[k] > 0 else math.nan})
+    for label, fam in runs.items():
+        seeds = sorted(set(fam) & set(ref))
+        cost = float(np.mean([r["cost_s_per_cm"] for r in fam.values()]))
+        row = {"label": label, "overrides": " ".join(POINTS.get(label, [])), "seeds": len(fam),
+               "cpu_s": float(sum(r["cpu_s"] for r in fam.values())),
+               "cost_s_per_cm": cost, "cost_ratio": cost / base_cost}
+        for k in STATISTICAL:
+            d = np.array([fam[s]["obs"][k] - ref[s]["obs"][k] for s in seeds])
+            bias, se = _mean_se(d) if label != REFERENCE else (0.0, 0.0)
+            row.update({k: float(np.mean([r["obs"][k] for r in fam.values()])), f"{k}_bias": bias,
+                        f"{k}_se": se, f"{k}_noise": sigma[k],
+                        f"{k}_err_over_noise": abs(bias) / sigma[k],
+                        f"{k}_se_over_noise": se / sigma[k],
+                        f"{k}_ucb_over_noise": (abs(bias) + 2 * se) / sigma[k],
+                        f"{k}_ok": _within(bias, se, sigma[k])})
+        if label == REFERENCE:
+            dist, se = sigma["ks"], 0.0
+        else:
+            dist, se = _mean_se(np.array([ks(fam[s]["force"], ref[s]["force"]) for s in seeds]))
+        row.update({"ks": dist, "ks_bias": dist, "ks_se": se, "ks_noise": sigma["ks"],
+                    "ks_err_over_noise": dist / sigma["ks"], "ks_se_over_noise": se / sigma["ks"],
+                    "ks_ucb_over_noise": (dist + 2 * se) / sigma["ks"],
+                    "ks_ok": label == REFERENCE or bool(dist - 2 * se < sigma["ks"])})
+        ov = np.array([r["obs"]["mean_overlap"] for r in fam.values()])
+        ov_ref = np.array([fam[s]["obs"]["mean_overlap"] - ref[s]["obs"]["mean_overlap"]
+                           for s in seeds])
+        row.update({"mean_overlap": float(ov.mean()),
+                    "mean_overlap_bias": float(ov_ref.mean()) if label != REFERENCE else 0.0,
+                    "mean_overlap_se": float(ov.std(ddof=1) / math.sqrt(ov.size))
+                    if ov.size > 1 else math.nan,
+                    "mean_overlap_noise": tol, "mean_overlap_err_over_noise": ov.mean() / tol,
+                    "mean_overlap_se_over_noise": 0.0,
+                    "mean_overlap_ucb_over_noise": ov.mean() / tol,
+                    "mean_overlap_ok": bool(ov.mean() < tol)})
+        row["within_noise"] = all(row[f"{k}_ok"] for k in OBSERVABLES)
         rows.append(row)
     return rows
+
+
+def _within(bias: float, se: float, sigma: float) -> bool:
+    """Bias below one run's noise: resolved so, or undetected with its estimate below it.
+
+    Either the 2-standard-error bound ``|bias| + 2 se`` is below ``sigma``, or the bias is not
+    significant (``|bias| < 2 se``) and its estimate is below ``sigma``.  With R seeds the
+    standard error is ~ sqrt(2/R) sigma, so R = 8 cannot resolve a bound below sigma; the
+    second clause is then the claim the data support, and the CSV keeps the bound
+    (``*_ucb_over_noise``) to say how far it goes.
+    """
+    if not math.isfinite(se):
+        return False
+    return bool(abs(bias) + 2 * se < sigma or (abs(bias) < 2 * se and abs(bias) < sigma))
+
+
+def _mean_se(d: np.ndarray) -> tuple[float, float]:
+    if d.size < 2:
+        return (float(d.mean()) if d.size else math.nan), math.nan
+    return float(d.mean()), float(d.std(ddof=1) / math.sqrt(d.size))
 
 
 def pareto(cost: np.ndarray, err: np.ndarray) -> np.ndarray:
@@ -207,34 +292,48 @@ def pareto(cost: np.ndarray, err: np.ndarray) -> np.ndarray:
     return keep
 
 
+def front_choice(rows: list[dict]) -> dict | None:
+    """Return the cheapest setting within noise on every observable (reference excluded)."""
+    ok = [r for r in rows if r["within_noise"] and r["label"] not in FINE]
+    return min(ok, key=lambda r: r["cost_s_per_cm"]) if ok else None
+
+
 def chart(rows: list[dict], out: Path, title: str) -> Path:
-    """Error / noise against cost, one panel per observable, Pareto front joined; returns path."""
+    """|bias| / noise against cost, one panel per observable, front joined; returns path.
+
+    Filled markers: within noise on that observable; error bars: one standard error.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    rows = [r for r in rows if r["label"] != "reference"]
+    rows = [r for r in rows if r["label"] != REFERENCE]
     fig, axes = plt.subplots(2, 3, figsize=(13, 7.5), constrained_layout=True)
     cost = np.array([r["cost_s_per_cm"] for r in rows])
-    for ax, k in zip(axes.flat, OBSERVABLES, strict=False):
+    colours = {"default": "C3", CHECK: "C2"}
+    for ax, k in zip(axes.flat, OBSERVABLES, strict=True):
         err = np.array([r[f"{k}_err_over_noise"] for r in rows])
+        se = np.array([r[f"{k}_se_over_noise"] for r in rows])
         front = pareto(cost, np.nan_to_num(err, nan=np.inf))
-        colours = {"default": "C3", "check": "C2"}
-        ax.scatter(cost, err, c=[colours.get(r["label"], "C0") for r in rows])
+        for r, c, e, s in zip(rows, cost, err, se, strict=True):
+            col = colours.get(r["label"], "C0")
+            ax.errorbar(c, e, yerr=s, fmt="o", color=col, mfc=col if r[f"{k}_ok"] else "white",
+                        ms=6, capsize=2)
+            ax.annotate(r["label"], (c, e), fontsize=7, xytext=(3, 3), textcoords="offset points")
         order = np.argsort(cost[front])
         ax.plot(cost[front][order], err[front][order], "k--", lw=1, label="Pareto front")
-        for r, c, e in zip(rows, cost, err, strict=False):
-            ax.annotate(r["label"], (c, e), fontsize=7, xytext=(3, 3), textcoords="offset points")
-        ax.axhline(1.0, color="0.5", lw=0.8, ls=":", label="noise (1 sigma); red: default, "
-                   "green: check (reference refined)")
+        ax.axhline(1.0, color="0.5", lw=0.8, ls=":",
+                   label="tolerance" if k == "mean_overlap" else "noise of one run")
         ax.set_xscale("log")
         ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
         ax.set_xlabel("cost [CPU s per cm of plate displacement]")
-        ax.set_ylabel(f"|error| / noise ({k})")
+        ylabel = {"ks": "KS to reference / KS between reference seeds",
+                  "mean_overlap": f"mean overlap / {OVERLAP_TOLERANCE:g} d"}
+        ax.set_ylabel(ylabel.get(k, f"|bias| / noise of one run ({k})"))
         ax.set_title(k + (f", band {BAND[0]:g}-{BAND[1]:g} Hz" if k == "psd_exponent" else ""))
-    axes.flat[0].legend(fontsize=7)
-    fig.suptitle(title)
+        ax.legend(fontsize=7)
+    fig.suptitle(title + "\nred: default, green: reference refined; filled: within noise")
     path = out / "accuracy.png"
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -242,7 +341,7 @@ def chart(rows: list[dict], out: Path, title: str) -> Path:
 
 
 def write_csv(rows: list[dict], path: Path) -> Path:
-    """Write the table (SI units; ``*_err_over_noise`` dimensionless)."""
+    """Write the table (SI units; ``*_over_noise`` dimensionless)."""
     with open(path, "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
         w.writeheader()
@@ -250,26 +349,70 @@ def write_csv(rows: list[dict], path: Path) -> Path:
     return path
 
 
-def study(scene_path, out: Path, *, labels: list[str] | None = None, displacement_cm: float = 4.0,
-          transient_cm: float = 1.0, jobs: int = 1) -> list[dict]:
-    """Run (or reuse) every point, then write the CSV table and the chart; returns the rows."""
+def markdown(rows: list[dict]) -> str:
+    """Return the table as Markdown: family means, bias / noise (+- se) per observable."""
+    head = ("| setting | seeds | CPU s / cm | cost | <F> [mN] | std [mN] | KS ratio | dx_c [mm] "
+            "| exponent | overlap [um] | within noise |")
+    lines = [head, "|" + "---|" * 11]
+    scale = {"mean": 1e3, "std": 1e3, "ks": 1.0, "dx_c": 1e3, "psd_exponent": 1.0,
+             "mean_overlap": 1e6}
+    for r in rows:
+        cells = [r["label"] + (f" ({r['overrides']})" if r["overrides"] else ""), str(r["seeds"]),
+                 f"{r['cost_s_per_cm']:.3g}", f"{r['cost_ratio']:.2f}"]
+        for k in OBSERVABLES:
+            value = f"{scale[k] * r[k]:.3g}"
+            if r["label"] != REFERENCE and k != "mean_overlap":
+                mark = "" if r[f"{k}_ok"] else " **x**"
+                value += (f" ({r[f'{k}_err_over_noise']:.2f} +- "
+                          f"{r[f'{k}_se_over_noise']:.2f}{mark})")
+            elif k == "mean_overlap":
+                value += f" ({r['mean_overlap_err_over_noise']:.2f} tol.)"
+            cells.append(value)
+        cells.append("yes" if r["within_noise"] else "no")
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def study(scene_path, out: Path, *, labels: list[str] | None = None, seeds: int = 8,
+          check_seeds: int = 4, displacement_cm: float | None = None, transient_cm: float = 1.0,
+          jobs: int = 1) -> list[dict]:
+    """Run (or reuse) every point on every seed, write the CSV, chart and families; return rows."""
+    from .scene import load_scene
+
     labels = labels or list(POINTS)
     unknown = [lab for lab in labels if lab not in POINTS]
-    if unknown or "reference" not in labels:
+    if unknown or REFERENCE not in labels:
         raise InputError(f"--points {' '.join(labels)}: unknown {unknown} or no 'reference'; "
                          f"choose from {list(POINTS)}")
+    if not 3 <= seeds <= 1000:
+        raise InputError(f"--seeds {seeds}: must be in [3, 1000] (the noise needs 3 seeds)")
+    if not 3 <= check_seeds <= seeds:
+        raise InputError(f"--check-seeds {check_seeds}: must be in [3, --seeds = {seeds}]")
+    scene = load_scene(scene_path)
     out.mkdir(parents=True, exist_ok=True)
+    # the expensive points first, so the pool's last tasks are short ones
+    # reference and check are the costliest settings and go first; the check, twice the cost
+    # of the reference, gets check_seeds seeds (enough to see a bias on paired seeds)
+    tasks = [(lab, s) for lab in sorted(labels, key=lambda lab: lab not in FINE)
+             for s in range(1, (check_seeds if lab == CHECK else seeds) + 1)]
     with ProcessPoolExecutor(max_workers=jobs) as pool:
-        futures = {lab: pool.submit(run_point, scene_path, lab, POINTS[lab], out, displacement_cm)
-                   for lab in labels}
-        paths = {lab: f.result() for lab, f in futures.items()}
-    points = {lab: read_point(p, transient_cm / 100) for lab, p in paths.items()}
-    rows = table(points)
+        futures = {t: pool.submit(run_point, scene_path, t[0], POINTS[t[0]], t[1], out,
+                                  displacement_cm) for t in tasks}
+        paths = {t: f.result() for t, f in futures.items()}
+    runs: dict[str, dict[int, dict]] = {lab: {} for lab in labels}
+    for (lab, s), p in paths.items():
+        runs[lab][s] = read_point(p, transient_cm / 100)
+    rows = table(runs, scene.diameters[0])
     write_csv(rows, out / "accuracy.csv")
+    (out / "accuracy.md").write_text(markdown(rows))
+    fams = {r["label"]: {k: (r[k], r[f"{k}_bias"], r[f"{k}_se"]) for k in OBSERVABLES}
+            for r in rows}
     with open(out / "families.json", "w") as fh:
-        json.dump(families(points), fh, indent=1)
-    chart(rows, out, f"{scene_path}: {displacement_cm:g} cm of drive, first {transient_cm:g} cm "
-          "dropped; errors against the reference, in units of the noise")
+        json.dump({"columns": ["family mean", "bias vs reference", "standard error"],
+                   "families": fams}, fh, indent=1)
+    length = f"{displacement_cm:g} cm" if displacement_cm else "the scene's run length"
+    chart(rows, out, f"{scene_path}: {seeds} seeds x {length}, first {transient_cm:g} cm "
+          "dropped; bias against the reference on the same seeds")
     return rows
 
 
@@ -286,22 +429,29 @@ def register(sub) -> None:
     p.add_argument("scene", type=Path, help="scene TOML (e.g. scenes/demo.toml)")
     p.add_argument("--out", type=Path, required=True, help="directory for runs, CSV and PNG")
     p.add_argument("--points", nargs="*", default=None, help=f"subset of {list(POINTS)}")
-    p.add_argument("--displacement-cm", type=float, default=4.0)
+    p.add_argument("--seeds", type=int, default=8, help="seeds per setting (>= 3)")
+    p.add_argument("--check-seeds", type=int, default=4,
+                   help="seeds of the reference's check (costly; <= --seeds)")
+    p.add_argument("--displacement-cm", type=float, default=None,
+                   help="run length (default: the scene's own)")
     p.add_argument("--transient-cm", type=float, default=1.0)
     p.add_argument("--jobs", type=int, default=1, help="DEM runs in parallel")
     p.set_defaults(func=_command)
 
 
 def _command(args: argparse.Namespace) -> int:
-    rows = study(args.scene, args.out, labels=args.points, displacement_cm=args.displacement_cm,
-                 transient_cm=args.transient_cm, jobs=args.jobs)
+    rows = study(args.scene, args.out, labels=args.points, seeds=args.seeds,
+                 check_seeds=args.check_seeds,
+                 displacement_cm=args.displacement_cm, transient_cm=args.transient_cm,
+                 jobs=args.jobs)
     for r in rows:
-        errs = "  ".join(f"{k}={r[f'{k}_err_over_noise']:.2f}" for k in OBSERVABLES)
+        errs = "  ".join(f"{k}={r[f'{k}_err_over_noise']:.2f}{'' if r[f'{k}_ok'] else '!'}"
+                         for k in OBSERVABLES)
         print(f"{r['label']:>12}: {r['cost_s_per_cm']:.3g} s/cm (x{r['cost_ratio']:.2f})  "
-              f"|err|/noise {errs}")
-    fam = json.loads((args.out / "families.json").read_text())
-    for name, obs in fam.items():
-        print(f"family {name:>9}: " + "  ".join(f"{k}={m:.4g}+-{e:.2g}" for k, (m, e)
-                                               in obs.items()))
-    print(f"wrote {args.out / 'accuracy.csv'}, {args.out / 'accuracy.png'} and families.json")
+              f"|bias|/noise {errs}")
+    best = front_choice(rows)
+    print("cheapest setting within noise on every observable: "
+          + (f"{best['label']} ({best['overrides'] or 'defaults'}, x{best['cost_ratio']:.2f})"
+             if best else "none"))
+    print(f"wrote {args.out / 'accuracy.csv'}, accuracy.md, accuracy.png and families.json")
     return 0

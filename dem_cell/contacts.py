@@ -24,8 +24,11 @@ _BF, _AF = pb.BodyFields, pb.ArbiterFields
 BODY_FIELDS = _BF.BODY_ID | _BF.POSITION | _BF.ANGLE | _BF.VELOCITY | _BF.ANGULAR_VELOCITY
 ARBITER_FIELDS = (_AF.BODY_A_ID | _AF.BODY_B_ID | _AF.TOTAL_IMPULSE | _AF.NORMAL
                   | _AF.CONTACT_COUNT | _AF.POINT_A_1 | _AF.POINT_B_1 | _AF.DISTANCE_1)
+#: What the per-sample overlap monitor needs: no ids, no impulses, no sorting.
+OVERLAP_FIELDS = _AF.CONTACT_COUNT | _AF.DISTANCE_1
 _BODY_LAYOUT = pb.get_body_layout(BODY_FIELDS)
 _ARB_LAYOUT = pb.get_arbiter_layout(ARBITER_FIELDS)
+_OVERLAP_LAYOUT = pb.get_arbiter_layout(OVERLAP_FIELDS)
 
 
 @dataclass(frozen=True)
@@ -150,6 +153,21 @@ class Reader:
         force = -_col(rec, lay, _AF.TOTAL_IMPULSE) / self.dt
         overlap = -_col(rec, lay, _AF.DISTANCE_1)[:, 0]
         return _canonical(a[has], b[has], point[has], normal[has], force[has], overlap[has])
+
+    def max_overlap(self) -> float:
+        """Largest penetration depth of the last step [m] (0 without contacts).
+
+        The monitor reads this every sample; two fields instead of :meth:`contacts`' eight,
+        and no mapping or sorting of the network.
+        """
+        self._buf.clear()
+        pb.get_space_arbiters(self.space, OVERLAP_FIELDS, self._buf)
+        ints = np.frombuffer(self._buf.int_buf(), dtype=np.uintp)
+        rec = np.frombuffer(self._buf.float_buf())
+        lay = _OVERLAP_LAYOUT
+        has = ints.reshape(-1, lay.int_stride)[:, lay[_AF.CONTACT_COUNT][0]] > 0
+        depth = -rec.reshape(-1, lay.float_stride)[:, lay[_AF.DISTANCE_1][0]][has]
+        return float(depth.max()) if depth.size else 0.0
 
     def _index(self, ids: np.ndarray, point: np.ndarray | None = None) -> np.ndarray:
         """Our index for each pymunk body id (walls resolved by the contact point)."""

@@ -55,8 +55,7 @@ def monitored(sim: Simulation) -> tuple[float, float, float, float]:
     """
     force, stretch = sim.gauge_reading()
     bodies = sim.bodies()
-    contacts = sim.reader.contacts()
-    overlap = float(contacts.overlap.max()) if contacts.overlap.size else 0.0
+    overlap = sim.reader.max_overlap()
     n = sim.scene.count
     mass = sim.scene.density * sim.scene.thickness * np.pi * sim.radii**2
     ke = 0.5 * float(mass @ np.einsum("ij,ij->i", bodies.velocity[:n], bodies.velocity[:n]))

@@ -95,6 +95,8 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "gravity_m_s2": Key("gravity", 9.81, **_POS),
     },
     "solver": {
+        # dt 1 ms with 20 iterations: the cheapest setting within the noise of one run on every
+        # observable of the accuracy study (docs/accuracy.md)
         "dt_s": Key("dt", 1e-3, **_POS, hi=0.1),
         "iterations": Key("iterations", 20, kind="int", lo=1, hi=10000),
         "slop_fraction": Key("slop_fraction", 1e-3, lo=0.0, hi=0.1,

@@ -91,24 +91,23 @@ def script(scene, state, kn: float, dt: float) -> list[str]:
 
 
 def compare(npz: Path, accuracy_dir: Path, transient_cm: float = 1.0) -> dict:
-    """LAMMPS observables against the DEM default replicas (same window, same analysis)."""
+    """LAMMPS observables against the DEM's default seeds of ``dragcell accuracy``."""
     from dem_cell import accuracy
 
     d = np.load(npz)
     speed = 2 * math.pi * 0.0025 * 0.0675  # scenes/demo.toml drive at the tracer
     f = d["force"][d["time"] * speed > transient_cm / 100]
     lam = accuracy.observables(f, float(d["time"][1] - d["time"][0]), speed)
-    reps = {r: accuracy.read_point(accuracy_dir / f"{r}.h5", transient_cm / 100)
-            for r in accuracy.REPLICAS}
+    reps = accuracy.read_family(accuracy_dir / "default", transient_cm / 100)
     out = {"lammps": lam, "lammps_cpu_s_per_cm": float(d["cpu_s"]) / (100 * d["time"][-1] * speed),
            "ks_to_dem": [accuracy.ks(f, p["force"]) for p in reps.values()],
-           "dem_family": accuracy.families(reps)["default"]}
+           "dem_family": accuracy.family_stats(reps)}
     for k, v in lam.items():
         m, e = out["dem_family"][k]
-        sd = e * math.sqrt(len(reps))  # single-run spread of the DEM replicas
+        sd = e * math.sqrt(len(reps))  # single-run spread over the DEM seeds
         print(f"{k:>13}: LAMMPS {v:.4g}   DEM {m:.4g} +- {e:.2g} (single-run spread {sd:.2g})"
               f"  -> {(v - m) / math.hypot(sd, e):+.1f} sigma")
-    print(f"KS(LAMMPS, DEM replica) = {np.round(out['ks_to_dem'], 3).tolist()}")
+    print(f"KS(LAMMPS, DEM seed) = {np.round(out['ks_to_dem'], 3).tolist()}")
     return out
 
 
@@ -121,7 +120,7 @@ def main() -> None:
     ap.add_argument("--displacement-cm", type=float, default=2.0)
     ap.add_argument("--sample", type=float, default=0.02, help="sample interval [s]")
     ap.add_argument("--compare", type=Path, default=None, metavar="ACCURACY_DIR",
-                    help="compare an existing OUT/lammps.npz with the DEM replicas there")
+                    help="compare an existing OUT/lammps.npz with the DEM default seeds there")
     args = ap.parse_args()
     if args.compare is not None:
         compare(args.out / "lammps.npz", args.compare)

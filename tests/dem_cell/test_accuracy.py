@@ -1,14 +1,21 @@
-"""The error-against-cost study's bookkeeping (the DEM runs themselves are in the benchmark)."""
+"""The error-against-cost study's bookkeeping (the DEM runs themselves are in the study)."""
 
 from __future__ import annotations
 
+import json
 import math
 
+import h5py
 import numpy as np
 import pytest
+from scipy.signal import lfilter
+from scipy.stats import norm
 
 from dem_cell import accuracy
+from dem_cell.scene import load_scene
 from dragcell.cli import build_parser
+
+SMALL = 7.44e-3  # small diameter [m]
 
 
 class TestPareto:
@@ -19,46 +26,137 @@ class TestPareto:
         assert accuracy.pareto(cost, err).tolist() == [True, True, True, False, False]
 
 
-def _point(rng, mean, n=4000, dt=0.02, speed=1e-3):
-    force = mean * (1 + 0.3 * rng.standard_normal(n))
+def _run(rng, mean, *, n=3000, dt=0.02, speed=1e-3, cost=1.0, overlap=1e-6, shape="normal"):
+    # AR(1) with a 0.2 s correlation time, so that dx_c is defined as for a DEM series
+    phi = math.exp(-dt / 0.2)
+    noise = lfilter([math.sqrt(1 - phi**2)], [1, -phi], rng.standard_normal(n))
+    if shape == "exp":  # same correlations, exponential marginal of unit variance
+        noise = -np.log(norm.sf(noise)) - 1.0
+    force = mean * (1 + 0.3 * noise)
     obs = accuracy.observables(force, dt, speed)
-    obs["mean_overlap"] = 1e-6
-    return {"force": force, "obs": obs, "wall_s": 1.0, "steps": n, "cost_s_per_cm": 1.0,
+    obs["mean_overlap"] = overlap
+    return {"force": force, "obs": obs, "cpu_s": cost, "steps": n, "cost_s_per_cm": cost,
             "dt": dt, "speed": speed}
 
 
-class TestTable:
-    def test_errors_are_in_units_of_the_replica_spread(self):
-        rng = np.random.default_rng(3)
-        points = {"reference": _point(rng, 0.1)}
-        points.update({r: _point(rng, 0.1) for r in accuracy.REPLICAS})
-        points["biased"] = _point(rng, 0.2)
-        rows = {r["label"]: r for r in accuracy.table(points)}
-        sigma = math.sqrt(2) * np.std([points[r]["obs"]["mean"] for r in accuracy.REPLICAS],
-                                      ddof=1)
-        assert rows["biased"]["mean_noise"] == pytest.approx(sigma)
-        assert rows["biased"]["mean_err_over_noise"] > 20  # a 100 % bias on white noise
-        assert rows["reference"]["mean_err"] == 0.0
-        assert rows["biased"]["cost_ratio"] == 1.0
+def _family(rng, seeds=12, **kw):
+    return {s: _run(rng, **kw) for s in range(1, seeds + 1)}
 
-    def test_block_noise_of_white_noise_matches_its_standard_error(self):
-        rng = np.random.default_rng(4)
-        ref = _point(rng, 0.1, n=40000)
-        se = 0.3 * 0.1 / math.sqrt(ref["force"].size)
-        # sqrt(2) x the standard error, estimated from 4 blocks (relative error ~ 40 %)
-        assert accuracy.noise(ref)["mean"] == pytest.approx(math.sqrt(2) * se, rel=0.8)
+
+@pytest.fixture(scope="module")
+def rows():
+    rng = np.random.default_rng(3)
+    # a run-to-run spread of the mean like the DEM's: each seed's level varies by 10 %
+    levels = 0.1 * (1 + 0.1 * rng.standard_normal(12))
+    runs = {"reference": {s: _run(rng, levels[s - 1], cost=4.0) for s in range(1, 13)},
+            "default": {s: _run(rng, levels[s - 1] * (1 + 0.1 * rng.standard_normal()))
+                        for s in range(1, 13)},
+            "biased": _family(rng, mean=0.2, cost=0.5),
+            "other_shape": {s: _run(rng, levels[s - 1], shape="exp", cost=0.3)
+                            for s in range(1, 13)},
+            "soft": _family(rng, mean=0.1, overlap=2 * accuracy.overlap_tolerance(SMALL),
+                            cost=0.2)}
+    return runs, {r["label"]: r for r in accuracy.table(runs, SMALL)}
+
+
+class TestTable:
+    def test_noise_is_the_seed_to_seed_spread_at_the_shipped_settings(self, rows):
+        runs, table = rows
+        sigma = np.std([r["obs"]["mean"] for r in runs["default"].values()], ddof=1)
+        assert table["biased"]["mean_noise"] == pytest.approx(sigma, rel=1e-12)
+
+    def test_without_the_default_the_reference_spread_is_the_noise(self, rows):
+        runs = {k: v for k, v in rows[0].items() if k != "default"}
+        row = {r["label"]: r for r in accuracy.table(runs, SMALL)}["biased"]
+        sigma = np.std([r["obs"]["mean"] for r in runs["reference"].values()], ddof=1)
+        assert row["mean_noise"] == pytest.approx(sigma, rel=1e-12)
+
+    def test_an_unbiased_family_is_within_noise(self, rows):
+        # default: same levels, an independent 10 % scatter: bias ~ 0 +- 0.03 sigma-units
+        row = rows[1]["default"]
+        assert row["mean_ok"] and row["std_ok"] and row["mean_overlap_ok"]
+        assert row["mean_bias"] == pytest.approx(0.0, abs=4 * row["mean_se"])
+
+    def test_a_100_percent_bias_is_found(self, rows):
+        row = rows[1]["biased"]
+        # true bias 0.1 N against a seed-to-seed noise of ~0.01 N; 4 standard errors
+        assert row["mean_bias"] == pytest.approx(0.1, abs=4 * row["mean_se"])
+        assert row["mean_err_over_noise"] > 5 and not row["mean_ok"] and not row["within_noise"]
+
+    def test_ks_tells_shapes_apart(self, rows):
+        table = rows[1]
+        # same Gaussian shape: as close to the reference as two reference seeds are (~1);
+        # exponential against Gaussian marginals: KS ~ 0.1 against a null of ~0.04
+        assert table["default"]["ks_ok"] and table["default"]["ks_err_over_noise"] < 1.5
+        assert not table["other_shape"]["ks_ok"] and table["other_shape"]["ks_err_over_noise"] > 2
+
+    def test_overlap_is_judged_against_the_tolerance(self, rows):
+        row = rows[1]["soft"]
+        assert row["mean_overlap_err_over_noise"] == pytest.approx(2.0)
+        assert not row["mean_overlap_ok"]
+
+    def test_front_choice_is_the_cheapest_setting_within_noise(self, rows):
+        # "soft" and "other_shape" are cheaper but fail overlap and KS; "biased" fails <F>
+        assert accuracy.front_choice(list(rows[1].values()))["label"] == "default"
+
+    def test_cost_ratio_is_relative_to_the_default(self, rows):
+        assert rows[1]["reference"]["cost_ratio"] == pytest.approx(4.0)
+
+    def test_too_few_reference_seeds_is_an_input_error(self):
+        rng = np.random.default_rng(5)
+        with pytest.raises(accuracy.InputError, match="needs >= 3 seeds"):
+            accuracy.table({"reference": _family(rng, seeds=2, mean=0.1)}, SMALL)
+
+
+def test_overlap_tolerance_is_a_thousandth_of_a_diameter():
+    assert accuracy.overlap_tolerance(SMALL) == pytest.approx(SMALL * 1e-3)
+    assert math.isclose(accuracy.OVERLAP_TOLERANCE, 1e-3)
 
 
 class TestCommand:
     def test_registered(self):
         args = build_parser().parse_args(["accuracy", "scenes/demo.toml", "--out", "x",
-                                          "--points", "reference", "default"])
+                                          "--points", "reference", "default", "--seeds", "5"])
         assert args.func is accuracy._command and args.points == ["reference", "default"]
+        assert args.seeds == 5 and args.check_seeds == 4
 
-    def test_unknown_point_is_a_one_line_error(self, tmp_path, capsys):
+    @pytest.mark.parametrize("extra, message", [
+        (["--points", "reference", "fast"], "unknown ['fast']"),
+        (["--seeds", "2"], "--seeds 2: must be in [3, 1000]"),
+        (["--seeds", "3", "--check-seeds", "5"], "--check-seeds 5: must be in [3, --seeds = 3]"),
+    ])
+    def test_bad_arguments_are_one_line_errors(self, tmp_path, capsys, extra, message):
         from dragcell.cli import main
 
-        assert main(["accuracy", "scenes/demo.toml", "--out", str(tmp_path / "a"),
-                     "--points", "reference", "fast"]) == 2
-        assert "unknown ['fast']" in capsys.readouterr().err
+        assert main(["accuracy", "scenes/demo.toml", "--out", str(tmp_path / "a"), *extra]) == 2
+        err = capsys.readouterr().err
+        assert message in err and err.count("\n") == 1
         assert not (tmp_path / "a").exists()
+
+
+class TestCache:
+    """A cached run is reused only if it was made from the scene the study asks for."""
+
+    def _cache(self, tmp_path, label, table):
+        path = tmp_path / label / "seed1.h5"
+        path.parent.mkdir()
+        with h5py.File(path, "w") as h5:
+            h5.attrs["parameters"] = json.dumps({"scene": table})
+        return path
+
+    def _scene(self, label):
+        return load_scene("scenes/demo.toml", [*accuracy.POINTS[label], "run.seed=1",
+                                               "output.snapshot_interval_s=2.0"])
+
+    def test_same_scene_is_reused(self, tmp_path):
+        table = json.loads(json.dumps(self._scene("reference").table))
+        path = self._cache(tmp_path, "reference", table)
+        assert accuracy.run_point("scenes/demo.toml", "reference", accuracy.POINTS["reference"],
+                                  1, tmp_path, None) == path
+
+    def test_other_settings_are_refused(self, tmp_path):
+        table = json.loads(json.dumps(self._scene("reference").table))
+        self._cache(tmp_path, "default", table)  # e.g. made before the defaults changed
+        with pytest.raises(accuracy.InputError, match="cached run has solver.dt_s = 0.00025"):
+            accuracy.run_point("scenes/demo.toml", "default", accuracy.POINTS["default"], 1,
+                               tmp_path, None)

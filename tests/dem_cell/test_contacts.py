@@ -86,3 +86,18 @@ class TestContactForces:
             contact_f.append(sim.tracer_contact_force())
         assert np.mean(gauge_f) > 0
         assert np.mean(contact_f) == pytest.approx(np.mean(gauge_f), rel=0.02)
+
+
+def test_overlaps_match_the_geometry(scene_factory):
+    """Truth: for two disks the penetration depth is r_i + r_j - |x_i - x_j| (to round-off),
+    and the monitor's two-field read finds the same largest depth as the full network."""
+    scene = scene_factory()
+    sim = Simulation(scene)
+    sim.run(800)
+    c, b = sim.reader.contacts(), sim.bodies()
+    pair = (c.body_a >= 0) & (c.body_b >= 0) & (c.body_b < scene.count)
+    i, j = c.body_a[pair], c.body_b[pair]
+    depth = sim.radii[i] + sim.radii[j] - np.linalg.norm(b.position[i] - b.position[j], axis=1)
+    assert pair.sum() > 50
+    np.testing.assert_allclose(c.overlap[pair], depth, rtol=0, atol=1e-12)
+    assert sim.reader.max_overlap() == c.overlap.max()
