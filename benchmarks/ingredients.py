@@ -1,10 +1,12 @@
 """Model no more than a scene needs: remove or change one physical ingredient at a time.
 
-Each variant is the demo cell (seed 1, same prepared packing) over the same plate displacement
-as ``dragcell accuracy`` (the scene's run length, first 1 cm dropped), compared with that
-study's ``default/seed1.h5`` run (``--base DIR``, reused, not re-run); differences are in units
-of the noise of a difference of two runs (:func:`dem_cell.accuracy.difference_noise` of the
-study's default seeds).  Cost is CPU seconds per cm of plate displacement.  Variants:
+Each variant is the demo cell on seeds 1..``--seeds`` (the same prepared packings as
+``dragcell accuracy``) over the same plate displacement (the scene's run length, first 1 cm
+dropped), compared seed by seed with that study's ``default/seed*.h5`` runs (``--base DIR``,
+reused, not re-run) by :func:`dem_cell.accuracy.table`: the paired bias in units of the noise
+of one run (the default seeds' spread), and the verdict "within noise" -- an ingredient whose
+removal stays within noise on every observable does not change the answer.  Cost is CPU
+seconds per cm of plate displacement.  Variants:
 
 - ``no_spin_friction``: the plate's torque on each disk (the ``SimpleMotor``) removed;
 - ``no_wall_friction``: ``friction.disk_wall = 0``;
@@ -14,8 +16,9 @@ study's default seeds).  Cost is CPU seconds per cm of plate displacement.  Vari
   reduced to 20 ms by point sampling and by 20 ms block averaging, to show what averaging the
   gauge signal changes.
 
-Writes ``OUT/ingredients.csv``.  Usage:
-``python benchmarks/ingredients.py --base out/accuracy --out out/ingredients`` (~4 CPU min).
+Writes ``OUT/ingredients.csv`` and ``OUT/ingredients.md``.  Usage:
+``python benchmarks/ingredients.py --base out/accuracy --out out/ingredients --jobs 2``
+(~25 CPU min for 4 seeds).
 """
 
 from __future__ import annotations
@@ -23,10 +26,10 @@ from __future__ import annotations
 import argparse
 import csv
 import time
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import h5py
-import numpy as np
 import pymunk
 
 from dem_cell import accuracy, drive
@@ -34,6 +37,7 @@ from dem_cell.runner import run_scene
 from dem_cell.scene import load_scene
 
 SCENE = Path(__file__).resolve().parents[1] / "scenes" / "demo.toml"
+SMALL_DIAMETER = load_scene(SCENE).diameters[0]
 VARIANTS = {
     "no_spin_friction": [],
     "no_wall_friction": ["friction.disk_wall=0"],
@@ -51,40 +55,27 @@ def _without_spin(original):
     return add
 
 
-def run(label: str, out: Path, displacement_cm: float | None) -> Path:
-    """Run one variant (cached); returns its run file."""
-    path = out / f"{label}.h5"
+def run(label: str, out: Path, displacement_cm: float | None, seed: int) -> Path:
+    """Run one variant on one seed (cached); returns its run file."""
+    path = out / label / f"seed{seed}.h5"
     if path.exists():
         return path
+    path.parent.mkdir(parents=True, exist_ok=True)
     length = [f"run.displacement_cm={displacement_cm}"] if displacement_cm else []
-    scene = load_scene(SCENE, [*VARIANTS[label], *length, "run.seed=1",
+    scene = load_scene(SCENE, [*VARIANTS[label], *length, f"run.seed={seed}",
                                "output.snapshot_interval_s=2.0"])
     original = drive.add_plate_friction
     if label == "no_spin_friction":
         drive.add_plate_friction = _without_spin(original)
     start = time.process_time()
     try:
-        run_scene(scene, path)
+        done = run_scene(scene, path.with_suffix(".tmp.h5"))
     finally:
         drive.add_plate_friction = original
-    with h5py.File(path, "a") as h5:
+    with h5py.File(done, "a") as h5:
         h5.attrs["accuracy_cpu_s"] = time.process_time() - start
+    done.rename(path)  # complete with its cost, or not there at all
     return path
-
-
-def compare(label: str, p: dict, base: dict, sigma: dict) -> dict:
-    """One row: observable changes against the default run, in units of the noise."""
-    row = {"variant": label, "cost_s_per_cm": p["cost_s_per_cm"],
-           "cost_ratio": p["cost_s_per_cm"] / base["cost_s_per_cm"]}
-    for k in accuracy.OBSERVABLES:
-        if k == "ks":
-            value = accuracy.ks(p["force"], base["force"])
-            delta = value
-        else:
-            value, delta = p["obs"][k], p["obs"][k] - base["obs"][k]
-        row.update({k: value, f"{k}_change": delta,
-                    f"{k}_over_noise": abs(delta) / sigma[k] if sigma[k] > 0 else np.nan})
-    return row
 
 
 def reduced(p: dict, factor: int, mode: str) -> dict:
@@ -100,30 +91,37 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--base", type=Path, default=Path("out/accuracy"))
     ap.add_argument("--out", type=Path, default=Path("out/ingredients"))
+    ap.add_argument("--seeds", type=int, default=4, help="seeds per variant (1..N)")
+    ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--displacement-cm", type=float, default=None,
                     help="run length (default: the scene's, as dragcell accuracy)")
     ap.add_argument("--transient-cm", type=float, default=1.0)
     args = ap.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     tr = args.transient_cm / 100
-    family = accuracy.read_family(args.base / "default", tr)
-    base = family[1]
-    sigma = accuracy.difference_noise(family)
-    rows = [compare("default", base, base, sigma)]
-    for label in VARIANTS:
-        p = accuracy.read_point(run(label, args.out, args.displacement_cm), tr)
-        rows.append(compare(label, p, base, sigma))
-        if label == "sample_5ms":
-            for mode in ("points", "means"):
-                rows.append(compare(f"sample_5ms->20ms_{mode}", reduced(p, 4, mode), base,
-                                    sigma))
-        print({k: (f"{v:.3g}" if isinstance(v, float) else v) for k, v in rows[-1].items()},
-              flush=True)
+    default = accuracy.read_family(args.base / "default", tr)
+    with ProcessPoolExecutor(max_workers=args.jobs) as pool:
+        futures = {(lab, s): pool.submit(run, lab, args.out, args.displacement_cm, s)
+                   for lab in VARIANTS for s in range(1, args.seeds + 1)}
+        paths = {key: f.result() for key, f in futures.items()}
+    # the default family is both the reference (paired bias) and the noise of one run
+    runs = {"reference": default, "default": default}
+    for (lab, s), path in paths.items():
+        runs.setdefault(lab, {})[s] = accuracy.read_point(path, tr)
+    for mode in ("points", "means"):
+        runs[f"sample_5ms->20ms_{mode}"] = {s: reduced(p, 4, mode)
+                                            for s, p in runs["sample_5ms"].items()}
+    rows = [r for r in accuracy.table(runs, SMALL_DIAMETER) if r["label"] != "reference"]
+    for r in rows:
+        print(f"{r['label']:>24}: x{r['cost_ratio']:.2f}  " + "  ".join(
+            f"{k}={r[f'{k}_err_over_noise']:.2f}+-{r[f'{k}_se_over_noise']:.2f}"
+            f"{'' if r[f'{k}_ok'] else '!'}" for k in accuracy.OBSERVABLES), flush=True)
     with open(args.out / "ingredients.csv", "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)
-    print(f"wrote {args.out / 'ingredients.csv'}")
+    (args.out / "ingredients.md").write_text(accuracy.markdown(rows))
+    print(f"wrote {args.out / 'ingredients.csv'} and ingredients.md")
 
 
 if __name__ == "__main__":

@@ -69,6 +69,9 @@ POINTS: dict[str, list[str]] = {
     "slop1e-2": ["solver.slop_fraction=1e-2"],
     "corr0.5": ["solver.overlap_correction=0.5"],
 }
+#: The settings a bare ``dragcell accuracy`` runs (the rest only with ``--points``).
+STUDY = ("reference", "check", "default", "dt5e-4_it40", "dt1e-3_it10", "dt1e-3_it5",
+         "dt2e-3_it20", "dt2e-3_it10", "dt2e-3_it5", "dt3e-3_it10", "dt3e-3_it5")
 REFERENCE, CHECK = "reference", "check"
 #: The costly refinements, run first; the check gets only ``--check-seeds`` seeds.
 FINE = (REFERENCE, CHECK)
@@ -193,17 +196,6 @@ def family_stats(family: dict[int, dict]) -> dict[str, tuple[float, float]]:
     return {k: (float(np.mean([r["obs"][k] for r in runs])),
                 float(np.std([r["obs"][k] for r in runs], ddof=1) / math.sqrt(len(runs))))
             for k in runs[0]["obs"]}
-
-
-def difference_noise(family: dict[int, dict]) -> dict[str, float]:
-    """Noise of a difference between two single runs: sqrt(2) x :func:`run_noise`.
-
-    KS is already a distance between two runs, so it is not scaled; the overlap is not a
-    statistical quantity (nan).
-    """
-    sigma = run_noise(family)
-    out = {k: math.sqrt(2) * sigma[k] for k in STATISTICAL}
-    return {**out, "ks": sigma["ks"], "mean_overlap": math.nan}
 
 
 def table(runs: dict[str, dict[int, dict]], small_diameter: float) -> list[dict]:
@@ -379,13 +371,17 @@ def study(scene_path, out: Path, *, labels: list[str] | None = None, seeds: int 
     """Run (or reuse) every point on every seed, write the CSV, chart and families; return rows."""
     from .scene import load_scene
 
-    labels = labels or list(POINTS)
+    labels = labels or list(STUDY)
     unknown = [lab for lab in labels if lab not in POINTS]
     if unknown or REFERENCE not in labels:
         raise InputError(f"--points {' '.join(labels)}: unknown {unknown} or no 'reference'; "
                          f"choose from {list(POINTS)}")
     if not 3 <= seeds <= 1000:
         raise InputError(f"--seeds {seeds}: must be in [3, 1000] (the noise needs 3 seeds)")
+    if jobs < 1:
+        raise InputError(f"--jobs {jobs}: must be >= 1")
+    if not 0 <= transient_cm < 1e4:
+        raise InputError(f"--transient-cm {transient_cm:g}: must be in [0, 1e4)")
     if not 3 <= check_seeds <= seeds:
         raise InputError(f"--check-seeds {check_seeds}: must be in [3, --seeds = {seeds}]")
     scene = load_scene(scene_path)
@@ -428,7 +424,8 @@ def register(sub) -> None:
                        description=__doc__.splitlines()[0])
     p.add_argument("scene", type=Path, help="scene TOML (e.g. scenes/demo.toml)")
     p.add_argument("--out", type=Path, required=True, help="directory for runs, CSV and PNG")
-    p.add_argument("--points", nargs="*", default=None, help=f"subset of {list(POINTS)}")
+    p.add_argument("--points", nargs="*", default=None,
+                   help=f"settings to run (default: {' '.join(STUDY)}); any of {list(POINTS)}")
     p.add_argument("--seeds", type=int, default=8, help="seeds per setting (>= 3)")
     p.add_argument("--check-seeds", type=int, default=4,
                    help="seeds of the reference's check (costly; <= --seeds)")

@@ -124,6 +124,8 @@ class TestCommand:
         (["--points", "reference", "fast"], "unknown ['fast']"),
         (["--seeds", "2"], "--seeds 2: must be in [3, 1000]"),
         (["--seeds", "3", "--check-seeds", "5"], "--check-seeds 5: must be in [3, --seeds = 3]"),
+        (["--jobs", "0"], "--jobs 0: must be >= 1"),
+        (["--transient-cm", "-1"], "--transient-cm -1: must be in [0, 1e4)"),
     ])
     def test_bad_arguments_are_one_line_errors(self, tmp_path, capsys, extra, message):
         from dragcell.cli import main
@@ -160,3 +162,8 @@ class TestCache:
         with pytest.raises(accuracy.InputError, match="cached run has solver.dt_s = 0.00025"):
             accuracy.run_point("scenes/demo.toml", "default", accuracy.POINTS["default"], 1,
                                tmp_path, None)
+
+
+def test_the_study_runs_known_settings_with_reference_and_check():
+    assert set(accuracy.STUDY) <= set(accuracy.POINTS)
+    assert accuracy.STUDY[:2] == (accuracy.REFERENCE, accuracy.CHECK)
