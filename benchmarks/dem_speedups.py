@@ -13,7 +13,7 @@ the ratios share the machine's load.  Variants:
   friction scheme could save;
 - reading the contact network: ``pymunk.batch`` against a Python loop over the arbiters.
 
-Usage: python benchmarks/dem_speedups.py [--steps 1500] [--warmup-cm 2]   (~5 min, one core
+Usage: python benchmarks/dem_speedups.py [--steps 1500] [--warmup-cm 2]   (~2-3 min, one core
 but for the threaded variant)
 """
 
@@ -109,14 +109,9 @@ def main() -> None:
     sim = Simulation(scene, state)
     sim.run(10)
     reps = 20
-    t0 = time.perf_counter()
-    for _ in range(reps):
-        k = sim.reader.contacts().body_a.size
-    batch = (time.perf_counter() - t0) / reps
-    t0 = time.perf_counter()
-    for _ in range(reps):
-        python_contacts(sim)
-    loop = (time.perf_counter() - t0) / reps
+    k = sim.reader.contacts().body_a.size
+    batch = _time(sim.reader.contacts, reps)
+    loop = _time(lambda: python_contacts(sim), reps)
     print(f"  contact network ({k} contacts): pymunk.batch {1e3 * batch:.2f} ms, Python loop "
           f"{1e3 * loop:.2f} ms per read: ratio {loop / batch:.1f}x; monitor's two-field read "
           f"{1e3 * _time(sim.reader.max_overlap, reps):.2f} ms", flush=True)

@@ -386,9 +386,9 @@ def study(scene_path, out: Path, *, labels: list[str] | None = None, seeds: int 
         raise InputError(f"--check-seeds {check_seeds}: must be in [3, --seeds = {seeds}]")
     scene = load_scene(scene_path)
     out.mkdir(parents=True, exist_ok=True)
-    # the expensive points first, so the pool's last tasks are short ones
-    # reference and check are the costliest settings and go first; the check, twice the cost
-    # of the reference, gets check_seeds seeds (enough to see a bias on paired seeds)
+    # reference and check are the costliest settings and go first (the pool's last tasks are
+    # then short ones); the check, twice the reference's cost, gets check_seeds seeds
+    # (enough to see a bias on paired seeds)
     tasks = [(lab, s) for lab in sorted(labels, key=lambda lab: lab not in FINE)
              for s in range(1, (check_seeds if lab == CHECK else seeds) + 1)]
     with ProcessPoolExecutor(max_workers=jobs) as pool:
