@@ -25,15 +25,12 @@ from __future__ import annotations
 
 import argparse
 import csv
-import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-import h5py
 import pymunk
 
 from dem_cell import accuracy, drive
-from dem_cell.runner import run_scene
 from dem_cell.scene import load_scene
 
 SCENE = Path(__file__).resolve().parents[1] / "scenes" / "demo.toml"
@@ -56,26 +53,14 @@ def _without_spin(original):
 
 
 def run(label: str, out: Path, displacement_cm: float | None, seed: int) -> Path:
-    """Run one variant on one seed (cached); returns its run file."""
-    path = out / label / f"seed{seed}.h5"
-    if path.exists():
-        return path
-    path.parent.mkdir(parents=True, exist_ok=True)
-    length = [f"run.displacement_cm={displacement_cm}"] if displacement_cm else []
-    scene = load_scene(SCENE, [*VARIANTS[label], *length, f"run.seed={seed}",
-                               "output.snapshot_interval_s=2.0"])
+    """Run one variant on one seed (cached, as ``dragcell accuracy`` runs its settings)."""
     original = drive.add_plate_friction
     if label == "no_spin_friction":
         drive.add_plate_friction = _without_spin(original)
-    start = time.process_time()
     try:
-        done = run_scene(scene, path.with_suffix(".tmp.h5"))
+        return accuracy.run_point(SCENE, label, VARIANTS[label], seed, out, displacement_cm)
     finally:
         drive.add_plate_friction = original
-    with h5py.File(done, "a") as h5:
-        h5.attrs["accuracy_cpu_s"] = time.process_time() - start
-    done.rename(path)  # complete with its cost, or not there at all
-    return path
 
 
 def reduced(p: dict, factor: int, mode: str) -> dict:
