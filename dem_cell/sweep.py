@@ -16,9 +16,14 @@ A sweep file (see ``docs/sweeps.md`` and ``scenes/sweeps/``)::
     a = [0.744, 1.93]                # alias of tracer.diameter_cm
     "drive.frequency_hz" = [0.00125, 0.0025, 0.005, 0.01]
 
+    [zip]                            # lists of one length varied together: one more axis
+    "gauge.stiffness_N_per_m" = [1000.0, 4000.0]
+    "gauge.moving_mass_g" = [4.0, 16.0]
+
 Axis names are scene keys (``section.key``) or the aliases ``gamma``
 (``disks.packing_fraction``), ``a`` (``tracer.diameter_cm``) and ``rate``
-(``drive.frequency_hz``).  The points are the Cartesian product of the axes times the replicas.
+(``drive.frequency_hz``).  The points are the Cartesian product of the axes (the ``[zip]``
+lists counting as one axis whose i-th value sets every key's i-th value) times the replicas.
 Point ids are built from the axis values alone (``a1.93_rate0.005_r1``), so they do not change
 when values are added to an axis and a rerun into the same directory skips what is done.
 
@@ -56,7 +61,7 @@ ALIASES = {"gamma": "disks.packing_fraction", "a": "tracer.diameter_cm",
            "rate": "drive.frequency_hz"}
 #: Top-level keys of a sweep file.
 TOP_KEYS = ("name", "description", "base", "replicas", "seed", "transient_cm", "point", "set",
-            "axes")
+            "axes", "zip")
 #: Built-in point functions.
 POINTS = {"dem": "dem_cell.sweep:dem_point", "model": "dem_cell.sweep:model_point"}
 #: Largest number of points a sweep may declare.
@@ -113,6 +118,8 @@ class Sweep:
         Base scene file (absolute).
     axes : tuple of (str, tuple)
         Scene key -> values, in declaration order.
+    zipped : tuple of (str, tuple)
+        Scene key -> values of the ``[zip]`` table (one length; varied together).
     fixed : tuple of str
         Overrides from ``[set]``.
     replicas, seed : int
@@ -137,11 +144,18 @@ class Sweep:
     transient: float
     point: str
     points: tuple[Point, ...]
+    zipped: tuple[tuple[str, tuple[Any, ...]], ...] = ()
+
+    @property
+    def keys(self) -> list[str]:
+        """Every varied scene key: the axes, then the zipped keys."""
+        return [k for k, _ in (*self.axes, *self.zipped)]
 
     def declaration(self) -> dict[str, Any]:
         """Return the resolved declaration, as written to ``DIR/sweep.json``."""
         return {"name": self.name, "description": self.description, "source": str(self.source),
                 "base": str(self.base), "axes": {k: list(v) for k, v in self.axes},
+                "zip": {k: list(v) for k, v in self.zipped},
                 "fixed": list(self.fixed), "replicas": self.replicas, "seed": self.seed,
                 "transient_m": self.transient, "point_function": self.point,
                 "points": [{"point": p.id, "replica": p.replica, "seed": p.seed,
@@ -174,21 +188,22 @@ def load_sweep(path: str | Path) -> Sweep:
             raise SceneError(f"{src}: unknown key '{key}'{did_you_mean(key, TOP_KEYS)}")
     base = _base(table, path)
     axes = _axes(table.get("axes", {}), src)
+    zipped = _zipped(table.get("zip", {}), src, dict(axes))
     fixed = tuple(_override(k, v) for k, v in _flat(_table(table, "set", src)).items())
     for item in fixed:
         _scene_key(item.split("=", 1)[0], f"{src}: [set]")
     replicas = _integer(table, "replicas", 1, 1, 10_000, src)
     seed = _integer(table, "seed", 0, 0, 2**63 - 1, src)
-    if replicas > 1 and "run.seed" in dict(axes):
+    if replicas > 1 and "run.seed" in dict(axes) | dict(zipped):
         raise SceneError(f"{src}: replicas = {replicas} with a run.seed axis; give the seeds "
                          "on the axis or use replicas, not both")
     transient = _number(table, "transient_cm", 0.0, src) * 1e-2
     point = resolve_point_name(table.get("point", "dem"), src)
     info = dict(name=str(table.get("name", path.stem)),
                 description=str(table.get("description", "")))
-    points = _points(axes, fixed, replicas, seed, base, point, transient, src)
+    points = _points(axes, zipped, fixed, replicas, seed, base, point, transient, src)
     return Sweep(path, text, base=base, axes=axes, fixed=fixed, replicas=replicas, seed=seed,
-                 transient=transient, point=point, points=points, **info)
+                 transient=transient, point=point, points=points, zipped=zipped, **info)
 
 
 def replica_seed(root: int, replica: int) -> int:
@@ -319,13 +334,13 @@ def _flat(table: dict, prefix: str = "") -> dict[str, Any]:
     return out
 
 
-def _axes(table: Any, src: str) -> tuple[tuple[str, tuple[Any, ...]], ...]:
+def _axes(table: Any, src: str, section: str = "axes") -> tuple[tuple[str, tuple[Any, ...]], ...]:
     if not isinstance(table, dict):
-        raise SceneError(f"{src}: [axes] must be a table of lists, got {table!r}")
+        raise SceneError(f"{src}: [{section}] must be a table of lists, got {table!r}")
     axes: dict[str, tuple[Any, ...]] = {}
     for name, values in _flat(table).items():
         key = ALIASES.get(name, name)
-        where = f"{src}: axes.{name}"
+        where = f"{src}: {section}.{name}"
         _scene_key(key, where)
         if key in axes:
             raise SceneError(f"{where}: {key} is given twice (once by its alias)")
@@ -339,6 +354,18 @@ def _axes(table: Any, src: str) -> tuple[tuple[str, tuple[Any, ...]], ...]:
             raise SceneError(f"{where} = {values!r} repeats a value (to 6 significant digits)")
         axes[key] = tuple(values)
     return tuple(axes.items())
+
+
+def _zipped(table: Any, src: str, axes: dict[str, Any]) -> tuple[tuple[str, tuple[Any, ...]], ...]:
+    zipped = _axes(table, src, "zip")
+    lengths = {len(values) for _, values in zipped}
+    if len(lengths) > 1:
+        raise SceneError(f"{src}: [zip] lists have lengths {sorted(lengths)}; they are varied "
+                         "together, so they must have one length")
+    for key, _ in zipped:
+        if key in axes:
+            raise SceneError(f"{src}: zip.{key} is also an axis; give it in one table")
+    return zipped
 
 
 def _scene_key(key: str, where: str) -> None:
@@ -392,10 +419,12 @@ def _labels(keys: list[str]) -> dict[str, str]:
     return {k: (n if counts[n] == 1 else k.replace(".", "-")) for k, n in names.items()}
 
 
-def _points(axes, fixed, replicas, seed, base, point, transient, src) -> tuple[Point, ...]:
-    keys = [k for k, _ in axes]
+def _points(axes, zipped, fixed, replicas, seed, base, point, transient, src
+            ) -> tuple[Point, ...]:
+    keys = [k for k, _ in (*axes, *zipped)]
     labels = _labels(keys)
-    combos = list(product(*(values for _, values in axes)))
+    rows = list(zip(*(values for _, values in zipped), strict=True)) if zipped else [()]
+    combos = [c + r for c in product(*(values for _, values in axes)) for r in rows]
     if len(combos) * replicas > MAX_POINTS:
         raise SceneError(f"{src}: {len(combos) * replicas} points; at most {MAX_POINTS}")
     out = []
@@ -491,7 +520,7 @@ def run_sweep(sweep: Sweep, out: str | Path, *, workers: int = 1, scheduler: str
     todo = [p for p in sweep.points if status[p.id] == "pending"]
     skipped = len(sweep.points) - len(todo)
     by_id = {p.id: p for p in sweep.points}
-    axes = [k for k, _ in sweep.axes]
+    axes = sweep.keys
     decl = {p["point"]: p for p in sweep.declaration()["points"]}
 
     def table() -> None:

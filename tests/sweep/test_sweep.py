@@ -60,7 +60,24 @@ class TestLoadSweep:
         sw = load_sweep(sweep_file('[set]\n"tracer.diameter_cm" = 1.61\n[axes]\nrate = [0.01]\n'))
         assert sw.points[0].scene["tracer"]["diameter_cm"] == 1.61
 
+    def test_zipped_keys_vary_together_as_one_axis(self, sweep_file):
+        sw = load_sweep(sweep_file('[axes]\nrate = [0.01, 0.02]\n[zip]\n'
+                                   '"gauge.stiffness_N_per_m" = [1000.0, 4000.0, 8000.0]\n'
+                                   '"gauge.moving_mass_g" = [4.0, 16.0, 32.0]\n'))
+        # 2 rates x 3 zipped pairs, not 2 x 3 x 3: the i-th values go together
+        assert len(sw.points) == 6
+        pairs = {(p.scene["gauge"]["stiffness_N_per_m"], p.scene["gauge"]["moving_mass_g"])
+                 for p in sw.points}
+        assert pairs == {(1000.0, 4.0), (4000.0, 16.0), (8000.0, 32.0)}
+        assert sw.points[0].id == "rate0.01_stiffness_N_per_m1000_moving_mass_g4_r0"
+        assert sw.keys == ["drive.frequency_hz", "gauge.stiffness_N_per_m",
+                           "gauge.moving_mass_g"]
+        assert sw.declaration()["zip"]["gauge.moving_mass_g"] == [4.0, 16.0, 32.0]
+
     @pytest.mark.parametrize("body, match", [
+        ('[zip]\n"gauge.stiffness_N_per_m" = [1000.0, 2000.0]\n"gauge.moving_mass_g" = [4.0]\n',
+         r"\[zip\] lists have lengths \[1, 2\]"),
+        ('[axes]\nrate = [0.01]\n[zip]\nrate = [0.02]\n', "also an axis"),
         ("replica = 2\n", "unknown key 'replica'.*did you mean 'replicas'"),
         ("[axes]\n\"disks.packing_frac\" = [0.7]\n", "did you mean 'disks.packing_fraction'"),
         ("[axes]\ngama = [0.7]\n", "'gama' is not a scene key"),
@@ -102,6 +119,15 @@ class TestRunSweep:
         assert series.speed == pytest.approx(sw.points[0].scene["drive"]["frequency_hz"]
                                              * 2 * 3.141592653589793 * 0.045)
         assert not list((tmp_path / "out" / "points").glob("*.part"))
+
+    def test_zipped_keys_are_summary_columns_with_their_own_values(self, sweep_file, tmp_path):
+        sw = load_sweep(model_sweep(sweep_file, 'rate = [0.01]\n[zip]\n'
+                                    '"gauge.stiffness_N_per_m" = [1000.0, 4000.0]\n'
+                                    '"gauge.moving_mass_g" = [4.0, 16.0]\n'))
+        run_sweep(sw, tmp_path / "out", workers=1)
+        rows = read_summary(tmp_path / "out" / "summary.csv")
+        assert [(r["gauge.stiffness_N_per_m"], r["gauge.moving_mass_g"]) for r in rows] == [
+            (1000.0, 4.0), (4000.0, 16.0)]
 
     def test_rerun_skips_finished_points_and_runs_only_new_ones(self, sweep_file, tmp_path):
         out = tmp_path / "out"
