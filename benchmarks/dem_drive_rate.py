@@ -25,6 +25,7 @@ from dem_cell.scene import load_scene
 
 PAPER = Path(__file__).parents[1] / "scenes" / "paper.toml"
 BEFORE = ["drive.frequency_hz=0.001", "gauge.moving_mass_g=40", "output.sample_interval_s=0.02",
+          "friction.substrate=0.3",
           "output.sample_displacement_mm=0"]
 
 

@@ -68,11 +68,15 @@ def label(rate: float) -> str:
     return f"f{1e3 * rate:g}mHz"
 
 
-def families(rates, gauge=GAUGE, reference_gauge=REFERENCE_GAUGE) -> dict[str, list[str]]:
-    """Label -> overrides: every rate with ``gauge``; the lowest also with ``reference_gauge``."""
-    out = {label(r): [f"drive.frequency_hz={r:.12g}", *gauge] for r in sorted(rates)}
+def families(rates, gauge=GAUGE, reference_gauge=REFERENCE_GAUGE, fixed=()
+             ) -> dict[str, list[str]]:
+    """Label -> overrides: every rate with ``gauge``; the lowest also with ``reference_gauge``.
+
+    ``fixed`` overrides (the study's scene changes) follow the rate in every family.
+    """
+    out = {label(r): [f"drive.frequency_hz={r:.12g}", *fixed, *gauge] for r in sorted(rates)}
     low = min(rates)
-    out[label(low) + CHECK] = [f"drive.frequency_hz={low:.12g}", *reference_gauge]
+    out[label(low) + CHECK] = [f"drive.frequency_hz={low:.12g}", *fixed, *reference_gauge]
     return out
 
 
@@ -506,7 +510,7 @@ def collapse(runs: dict[str, dict[int, dict]], diameter: float, path: Path, titl
 
 
 def study(scene_path, out: Path, *, rates=RATES, gauge=GAUGE, reference_gauge=REFERENCE_GAUGE,
-          seeds: int = 6,
+          fixed=(), seeds: int = 6,
           displacement_cm: float = DISPLACEMENT_CM, transient_cm: float = TRANSIENT_CM,
           sample_mm: float = SAMPLE_MM, jobs: int = 1) -> list[dict]:
     """Run (or reuse) every family, write the tables and charts.
@@ -525,7 +529,7 @@ def study(scene_path, out: Path, *, rates=RATES, gauge=GAUGE, reference_gauge=RE
     if not 0 <= transient_cm < displacement_cm:
         raise InputError(f"--transient-cm {transient_cm:g}: must be in [0, --displacement-cm = "
                          f"{displacement_cm:g})")
-    fams = families(rates, gauge, reference_gauge)
+    fams = families(rates, gauge, reference_gauge, fixed)
     paths = run_all(scene_path, out, fams, seeds, displacement_cm=displacement_cm,
                     sample_mm=sample_mm, jobs=jobs)
     runs = read_runs(paths, mean_diameter(load_scene(scene_path)), transient_cm)
@@ -574,6 +578,8 @@ def register(sub) -> None:
     p.add_argument("--reference-gauge", nargs="*", default=list(REFERENCE_GAUGE),
                    metavar="SECTION.KEY=VALUE", help="gauge of the lowest rate's check (default "
                    f"{' '.join(REFERENCE_GAUGE)})")
+    p.add_argument("--set", nargs="*", default=[], metavar="SECTION.KEY=VALUE", dest="fixed",
+                   help="scene overrides of every run (default none)")
     p.add_argument("--seeds", type=int, default=6, help="seeds per rate (>= 3, default 6)")
     p.add_argument("--displacement-cm", type=float, default=DISPLACEMENT_CM,
                    help=f"plate displacement per run (default {DISPLACEMENT_CM:g})")
@@ -587,7 +593,8 @@ def register(sub) -> None:
 
 def _command(args: argparse.Namespace) -> int:
     rows, ranged = study(args.scene, args.out, rates=args.rates, gauge=args.gauge,
-                         reference_gauge=args.reference_gauge, seeds=args.seeds,
+                         reference_gauge=args.reference_gauge, fixed=args.fixed,
+                         seeds=args.seeds,
                          displacement_cm=args.displacement_cm, transient_cm=args.transient_cm,
                          sample_mm=args.sample_displacement_mm, jobs=args.jobs)
     for r in sorted(rows, key=lambda r: r["frequency_hz"]):

@@ -117,9 +117,10 @@ class TestVerdict:
 
 class TestMeasuredLimit:
     def at(self, factor, *extra):
+        # the study's own scene: the paper cell at the plate friction it was measured with
         return load_scene("scenes/paper.toml",
                           [f"drive.frequency_hz={factor * timescales.MEASURED_FREQUENCY!r}",
-                           *extra])
+                           "friction.substrate=0.3", *extra])
 
     def test_silent_just_inside_warns_just_outside(self):
         assert timescales.quasi_static_warning(self.at(1 - 1e-9)) is None
