@@ -1,0 +1,89 @@
+"""The pieces a results page is assembled from, and the small statistics they share.
+
+Every part of the programme (:mod:`experiments.results`) is a function of the finished points
+of its sweeps that returns a :class:`Section`: a Markdown body, figures (matplotlib ``Figure``
+objects drawn without pyplot, saved by the page) and rows of the paper-vs-DEM table
+(:class:`analysis.report_data.Row`).  A section whose sweep is missing or unfinished still
+returns one, saying so, so the page always shows what has and has not been measured.
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from dataclasses import dataclass, field
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from analysis.report_data import Row, RunPoint
+
+#: One gram-force [N]: the paper's force unit.
+GF = 9.80665e-3
+
+
+@dataclass(frozen=True)
+class Section:
+    """One part of the results page.
+
+    Attributes
+    ----------
+    title : str
+        Heading of the section.
+    body : str
+        Markdown below the heading (tables, numbers, the criterion of every verdict).
+    figures : tuple of (str, Figure)
+        File stem (``docs/results/<stem>.png``) and figure, in page order.
+    rows : tuple of Row
+        Rows this section adds to the paper-vs-DEM table.
+    """
+
+    title: str
+    body: str
+    figures: tuple[tuple[str, Figure], ...] = field(default=())
+    rows: tuple[Row, ...] = field(default=())
+
+
+def finished(points: list[RunPoint], sweep: str | None = None) -> list[RunPoint]:
+    """Return the points with a complete run file (of one sweep, if named)."""
+    return [p for p in points if p.status == "ok" and (sweep is None or p.sweep == sweep)]
+
+
+def progress(points: list[RunPoint], sweep: str) -> str:
+    """``"k of n points finished"`` for one sweep (the page says what it rests on)."""
+    mine = [p for p in points if p.sweep == sweep]
+    return f"{len(finished(mine))} of {len(mine)} points finished"
+
+
+def by_value(points: list[RunPoint], key: str) -> dict[float, list[RunPoint]]:
+    """Points grouped by the scene value of ``section.key``, sorted by value."""
+    groups: dict[float, list[RunPoint]] = defaultdict(list)
+    for p in points:
+        groups[p.value(key)].append(p)
+    return dict(sorted(groups.items()))
+
+
+def mean_sem(values) -> tuple[float, float]:
+    """Mean and standard error of the mean over independent values (NaN error for one)."""
+    v = np.asarray(values, float)
+    if v.size < 2:
+        return float(v.mean()) if v.size else float("nan"), float("nan")
+    return float(v.mean()), float(v.std(ddof=1) / np.sqrt(v.size))
+
+
+def figure(rows: int = 1, cols: int = 1, size=(5.5, 3.8)) -> tuple[Figure, np.ndarray]:
+    """Return a pyplot-free figure and its axes array (always 2-d)."""
+    fig = Figure(figsize=size, layout="constrained")
+    return fig, np.atleast_2d(fig.subplots(rows, cols, squeeze=False))
+
+
+def note_on(ax, text: str) -> None:
+    """Write ``text`` on the axes, where a reader of the figure alone will see it."""
+    ax.text(0.02, 0.98, text, transform=ax.transAxes, va="top", ha="left", fontsize=8,
+            color="#a00", bbox=dict(boxstyle="round", fc="white", ec="#a00", alpha=0.9))
+
+
+def md_table(header: list[str], rows: list[list[str]]) -> str:
+    """Return a Markdown table."""
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    return "\n".join(lines)
