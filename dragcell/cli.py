@@ -22,7 +22,7 @@ def build_parser() -> argparse.ArgumentParser:
     from dem_cell import cli as dem_cli
     from spring_model import cli as model_cli
 
-    from . import demo, sweep_cli
+    from . import demo, results_cli, sweep_cli
 
     parser = argparse.ArgumentParser(prog="dragcell", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
@@ -33,6 +33,7 @@ def build_parser() -> argparse.ArgumentParser:
     importlib.import_module("dem_cell.accuracy").register(sub)
     importlib.import_module("dem_cell.rate").register(sub)
     sweep_cli.register(sub)
+    results_cli.register(sub)
     return parser
 
 

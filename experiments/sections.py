@@ -51,6 +51,8 @@ def finished(points: list[RunPoint], sweep: str | None = None) -> list[RunPoint]
 def progress(points: list[RunPoint], sweep: str) -> str:
     """``"k of n points finished"`` for one sweep (the page says what it rests on)."""
     mine = [p for p in points if p.sweep == sweep]
+    if not mine:
+        return f"sweep {sweep} not run yet"
     return f"{len(finished(mine))} of {len(mine)} points finished"
 
 

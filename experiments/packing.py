@@ -1,0 +1,205 @@
+"""Results of the packing-fraction sweep and of the plate-friction fit, as page sections.
+
+:func:`packing_section` holds the paper's transition (Sec. III.B.1, Fig. 16) against the
+alternatives the data might prefer (:func:`analysis.transition.compare_transition`) and tests
+"close to zero below gamma_c" as a number (:func:`analysis.transition.below_floor`);
+:func:`friction_section` shows the fit of the one parameter the paper does not give
+(:func:`experiments.friction.fit_plate_friction`).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from analysis.report_data import PAPER, Row, RunPoint
+from analysis.transition import below_floor, compare_transition
+from dem_cell.scene import load_scene
+
+from .friction import PAPER_REFERENCE_GF, fit_plate_friction
+from .sections import GF, Section, by_value, figure, finished, md_table, mean_sem, note_on, progress
+
+GAMMA, MU = "disks.packing_fraction", "friction.substrate"
+#: The shipped paper cell, whose plate friction the fit sets.
+PAPER_SCENE = Path(__file__).parents[1] / "scenes" / "paper.toml"
+#: The paper's <F> at gamma_c at its reference rate: Eq. 3 at r = 0 (the constant 2.502
+#: times f2(5e-4) / 14.51), the force its own data call "close to zero" below gamma_c [gf].
+PAPER_FLOOR_GF = (22.802 + 2.588 * np.log10(PAPER["omega0"])) * 2.502 / 14.51
+#: Fewest packing fractions with finished points for a transition fit (compare_transition).
+MIN_GAMMAS = 6
+
+
+def replica_means(points: list[RunPoint], key: str) -> tuple[np.ndarray, ...]:
+    """Per value of ``key``: the value, <F> mean and its standard error over replicas [N].
+
+    A value with one replica gets that run's batch-means error instead.
+    """
+    x, mean, err = [], [], []
+    for value, group in by_value(points, key).items():
+        m, e = mean_sem([p.summary["mean"] for p in group])
+        if len(group) == 1:
+            e = group[0].stat("mean")[1]
+        x.append(value), mean.append(m), err.append(e)
+    return np.array(x, float), np.array(mean), np.array(err)
+
+
+def friction_section(points: list[RunPoint]) -> Section:
+    """Return the section on mu_b, fitted to the paper's <F> at its reference point."""
+    title = "The one unknown: the plate friction mu_b"
+    done = finished(points, "friction")
+    if len({p.value(MU) for p in done}) < 2:
+        return Section(title, f"Not measured yet ({progress(points, 'friction')}).")
+    mu = np.array([p.value(MU) for p in done])
+    force = np.array([p.summary["mean"] for p in done])
+    seeds = np.array([p.record.get("seed", p.value("run.seed")) for p in done])
+    fit = fit_plate_friction(mu, force, seeds, PAPER_REFERENCE_GF * GF)
+    rows = []
+    for value, group in by_value(done, MU).items():
+        m, e = mean_sem([p.summary["mean"] / GF for p in group])
+        w, we = mean_sem([p.summary["std"] / p.summary["mean"] for p in group])
+        rows.append([f"{value:g}", str(len(group)), f"{m:.2f} ± {e:.2f}", f"{w:.2f} ± {we:.2f}"])
+    lo, hi = fit.ci
+    shipped = load_scene(PAPER_SCENE).mu_substrate
+    body = "\n\n".join([
+        f"The paper does not give the friction between disks and plate, and in the DEM it sets "
+        f"the force scale.  Paired scan at the reference point (gamma = 0.754, a = 1.25 cm, "
+        f"10 mHz; the same {fit.n_packings} packings at every mu_b), "
+        f"{progress(points, 'friction')}:",
+        md_table(["mu_b", "runs", "<F> [gf]", "std(F)/<F>"], rows),
+        f"**mu_b = {fit.mu_b:.3f}, 95 % interval [{lo:.3f}, {hi:.3f}]** (Student's t over the "
+        f"{fit.n_packings} packings, each interpolated where its <F> crosses the paper's "
+        f"{PAPER_REFERENCE_GF:.1f} gf, Eq. 3 at omega = 5e-4 Hz)"
+        + (" -- an extrapolation beyond the scan." if fit.extrapolated else ".")
+        + f"  Per packing: {', '.join(f'{v:.3f}' for v in fit.per_packing)}.  Sensitivity "
+        f"d ln<F>/d ln mu_b = {fit.exponent:.2f} ± {fit.exponent_err:.2f} over the scan.  "
+        f"`scenes/paper.toml` ships mu_b = {shipped:g}, the fit rounded; the rate study "
+        "(docs/rate.md) ran at mu_b = 0.3, before this fit.",
+    ])
+    fig, ax = figure()
+    ax = ax[0, 0]
+    ax.plot(mu, force / GF, "o", color="0.7", ms=4, label="one packing")
+    x, m, e = replica_means(done, MU)
+    ax.errorbar(x, m / GF, e / GF, fmt="o-", color="C0", capsize=3, label="mean ± se")
+    ax.axhline(PAPER_REFERENCE_GF, color="C3", ls="--", label="paper, Eq. 3")
+    ax.axvspan(lo, hi, color="C2", alpha=0.2, label=f"fitted mu_b, 95 % [{lo:.2f}, {hi:.2f}]")
+    ax.set(xlabel="plate friction mu_b [-]", ylabel="<F> [gf]",
+           title="<F> at the reference point against mu_b")
+    fig.legend(loc="outside lower center", ncols=2, fontsize=8)
+    return Section(title, body, (("friction", fig),))
+
+
+def packing_section(points: list[RunPoint]) -> Section:
+    """Return the section on <F>(gamma): the paper's transition against its alternatives."""
+    title = "Packing fraction: is there a transition at gamma_c?"
+    done = finished(points, "packing")
+    state = progress(points, "packing")
+    gammas = {p.value(GAMMA) for p in done}
+    if len(gammas) < MIN_GAMMAS:
+        why = f"needs finished points at >= {MIN_GAMMAS} packing fractions ({state})"
+        return Section(title, f"Not measured yet: {why}.",
+                       rows=(Row("critical packing fraction γ_c", "0.645", "—", "not measured",
+                                 why),
+                             Row("exponent β", "1.53", "—", "not measured", why)))
+    g, m, e = replica_means(done, GAMMA)
+    cmp = compare_transition(g, m, e, n_boot=400, seed=0)
+    paper_fit = cmp.paper
+    gc, gc_ci = paper_fit.gamma_c, paper_fit.gamma_c_ci
+    floor = below_floor(g, m, gc, PAPER_FLOOR_GF * GF, sigma=e) if np.sum(g < gc) else None
+    floor_paper = below_floor(g, m, PAPER["gamma_c"], PAPER_FLOOR_GF * GF, sigma=e)
+    table = []
+    for value, group in by_value(done, GAMMA).items():
+        f = [p.summary["mean"] / GF for p in group]
+        mm, ee = mean_sem(f)
+        w, _ = mean_sem([p.summary["std"] / p.summary["mean"] for p in group])
+        table.append([f"{value:.3g}", str(len(group)), f"{mm:.2f} ± {ee:.2f}" if len(f) > 1
+                      else f"{mm:.2f}", ", ".join(f"{v:.2f}" for v in f), f"{w:.2f}"])
+    models = md_table(["model", "k", "χ²", "ΔAICc", "Akaike weight"],
+                      [[f.name, str(f.k), f"{f.chi2:.1f}", f"{f.delta_aicc:.1f}",
+                        f"{f.weight:.2f}"] for f in cmp.models])
+    rows = _packing_rows(cmp, floor_paper, floor)
+    body = "\n\n".join([
+        f"Sweep `scenes/sweeps/packing.toml` ({state}): a = 1.25 cm, 10 mHz, mu_b = 0.39, "
+        "40 cm analysed per run.  <F> per packing fraction (gf; mean ± standard error over "
+        "replicas, the replicas' own values beside it):",
+        md_table(["gamma", "runs", "<F> [gf]", "replicas [gf]", "std/<F>"], table),
+        "The paper's law (linear below gamma_c, F_c + d (gamma - gamma_c)^beta above) against "
+        "the alternatives, ranked by AICc on the replica means weighted by their standard "
+        f"errors ({cmp.criterion}):",
+        models,
+        f"Preferred: **{cmp.preferred}** (runner-up {cmp.runner_up}, ΔAICc = {cmp.delta:.1f}, "
+        f"{'decisive' if cmp.decisive else 'not decisive'}); transition against no transition: "
+        f"**{cmp.transition}** (ΔAICc = {cmp.transition_delta:.1f}); BIC prefers "
+        f"{cmp.bic_preferred}; χ²/dof of the preferred model {cmp.chi2_dof:.2f}"
+        + (" (above 2: the standard errors understate the scatter, every Δ is overstated)"
+           if cmp.chi2_dof > 2 else "") + ".",
+        f"The paper's law fitted: gamma_c = {gc:.3f}, 95 % bootstrap [{gc_ci[0]:.3f}, "
+        f"{gc_ci[1]:.3f}]; beta = {paper_fit.beta:.2f} [{paper_fit.beta_ci[0]:.2f}, "
+        f"{paper_fit.beta_ci[1]:.2f}] (paper: 0.645 and 1.53).",
+        "**Close to zero below gamma_c**, against the paper's own <F> at gamma_c "
+        f"({PAPER_FLOOR_GF:.2f} gf, Eq. 3 at r = 0): below the paper's gamma_c, "
+        f"{floor_paper.verdict}"
+        + (f"; below the DEM's gamma_c, {floor.verdict}" if floor is not None else "") + ".",
+    ])
+    return Section(title, body, (("packing", _packing_figure(done, g, m, e, cmp)),), rows)
+
+
+def _packing_rows(cmp, floor_paper, floor) -> tuple[Row, ...]:
+    p = cmp.paper
+    decided = cmp.transition == "transition"
+    inside = p.gamma_c_ci[0] <= PAPER["gamma_c"] <= p.gamma_c_ci[1]
+    note = (f"the paper's law fitted, 95 % case-bootstrap interval; transition vs none by "
+            f"AICc: {cmp.transition} (Δ = {cmp.transition_delta:.1f}); agree if a transition "
+            "is decisive and the paper's value lies in the interval")
+    gamma_row = Row("critical packing fraction γ_c", "0.645",
+                    f"{p.gamma_c:.3f} [{p.gamma_c_ci[0]:.3f}, {p.gamma_c_ci[1]:.3f}]",
+                    "inconclusive" if not decided else ("agree" if inside else "disagree"), note)
+    b_inside = p.beta_ci[0] <= PAPER["beta"] <= p.beta_ci[1]
+    beta_row = Row("exponent β", "1.53", f"{p.beta:.2f} [{p.beta_ci[0]:.2f}, {p.beta_ci[1]:.2f}]",
+                   "inconclusive" if not decided else ("agree" if b_inside else "disagree"),
+                   "same fit and criterion as γ_c")
+    model_row = Row("form of <F>(γ)", "linear, then F_c + d (γ - γ_c)^β",
+                    f"{cmp.preferred} (ΔAICc to {cmp.runner_up} {cmp.delta:.1f})",
+                    "agree" if cmp.preferred == "power_law" and cmp.decisive else
+                    ("inconclusive" if not cmp.decisive else "disagree"),
+                    "AICc over line, exponential, jump, power law, offset power law; "
+                    "decisive at ΔAICc > 4")
+    test = floor if floor is not None else floor_paper
+    floor_row = Row("<F> close to zero below γ_c", f"yes (below {PAPER_FLOOR_GF:.2f} gf)",
+                    f"{test.mean / GF:.2f} ± {test.stderr / GF:.2f} gf ({test.count} points "
+                    f"below {test.gamma_c:.3f})",
+                    {True: "agree", False: "disagree", None: "inconclusive"}[test.close_to_zero],
+                    test.criterion)
+    return gamma_row, beta_row, model_row, floor_row
+
+
+def _packing_figure(done, g, m, e, cmp):
+    fig, axes = figure(1, 2, size=(10, 4.2))
+    ax, axl = axes[0]
+    gam = np.array([p.value(GAMMA) for p in done])
+    force = np.array([p.summary["mean"] for p in done]) / GF
+    grid = np.linspace(g.min(), g.max(), 300)
+    lo, hi = cmp.paper.gamma_c_ci
+    for a in (ax, axl):
+        a.plot(gam, force, "o", color="0.75", ms=3.5, label="one replica", zorder=1)
+        a.errorbar(g, m / GF, e / GF, fmt="o", color="k", capsize=2, ms=4,
+                   label="mean ± se", zorder=3)
+        for fit, style in zip(cmp.models[:3], ("-", "--", ":"), strict=False):
+            a.plot(grid, fit.predict(grid) / GF, style, lw=1.4,
+                   label=f"{fit.name} (ΔAICc {fit.delta_aicc:.1f})", zorder=2)
+        if np.isfinite(lo) and np.isfinite(hi):
+            a.axvspan(lo, hi, color="C2", alpha=0.15, label="γ_c 95 % (paper's law)")
+        a.axvline(PAPER["gamma_c"], color="C3", lw=1, ls="-.", label="paper γ_c = 0.645")
+        a.set(xlabel="packing fraction γ [-]", ylabel="<F> [gf]")
+    ax.set_title("(a) mean drag against γ")
+    axl.set_yscale("log")
+    axl.set_title("(b) the same, log scale")
+    if cmp.transition != "transition":
+        note_on(ax, f"{cmp.transition}: no decisive transition "
+                f"(ΔAICc {cmp.transition_delta:.1f}, needs > 4)")
+    elif not cmp.decisive:
+        note_on(ax, f"a transition, but its form is not decided "
+                f"({cmp.preferred} vs {cmp.runner_up}: ΔAICc {cmp.delta:.1f} ≤ 4)")
+    handles, labels = ax.get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncols=4, fontsize=8)
+    return fig

@@ -1,0 +1,84 @@
+from pathlib import Path
+
+import numpy as np
+
+from analysis.report_data import RunPoint
+from experiments.packing import PAPER_FLOOR_GF, friction_section, packing_section
+from experiments.sections import GF
+
+GAMMAS = np.round(np.linspace(0.56, 0.80, 13), 3)
+
+
+def point(sweep, i, scene, mean, std=None):
+    record = {"scene": scene, "seed": i % 3, "summary": {"mean": mean, "std": std or mean / 2}}
+    return RunPoint(sweep, f"p{i}", "ok", record, Path("none.h5"), 0.0)
+
+
+def packing_points(law, noise=0.03, seed=0):
+    """Three replicas per gamma, each <F> = law(gamma) [gf] times a lognormal scatter."""
+    rng = np.random.default_rng(seed)
+    return [point("packing", 3 * k + r, {"disks": {"packing_fraction": float(g)}},
+                  law(g) * GF * float(np.exp(rng.normal(0, noise))))
+            for k, g in enumerate(GAMMAS) for r in range(3)]
+
+
+def paper_law(g):
+    # the paper's Eq. 3 shape at its reference rate: linear from ~0 to F_c below gamma_c, then
+    # F_c + d r^1.529 above (F in gf, F_c = 2.46 gf)
+    r = (g - 0.645) / 0.645
+    return np.where(g < 0.645, 0.3 + (PAPER_FLOOR_GF - 0.3) * (g - 0.56) / 0.085,
+                    PAPER_FLOOR_GF * (1 + 174.91 / 2.502 * np.clip(r, 0, None) ** 1.529))
+
+
+def rows(section):
+    return {r.quantity: r for r in section.rows}
+
+
+def test_the_paper_law_is_found_with_its_gamma_c_and_beta_and_a_floor_below_it():
+    # 3 % scatter per replica: gamma_c's bootstrap interval is ~0.01 wide, and 0.645 must lie
+    # in it; the force below gamma_c (<= 2.46 gf, mean ~1.4) is below the paper's floor
+    sec = packing_section(packing_points(paper_law))
+    r = rows(sec)
+    assert r["critical packing fraction γ_c"].verdict == "agree"
+    assert r["exponent β"].verdict == "agree"
+    assert r["<F> close to zero below γ_c"].verdict == "agree"
+    assert "transition" in sec.body and sec.figures[0][0] == "packing"
+
+
+def test_a_straight_line_is_no_transition_and_the_verdicts_say_inconclusive():
+    # no transition in the data: the AICc comparison cannot call one, so gamma_c and beta
+    # are inconclusive (never "agree"), and the figure carries the note
+    sec = packing_section(packing_points(lambda g: 2 + 60 * (g - 0.56), noise=0.03))
+    r = rows(sec)
+    assert r["critical packing fraction γ_c"].verdict == "inconclusive"
+    assert r["exponent β"].verdict == "inconclusive"
+    fig = sec.figures[0][1]
+    assert any("no decisive transition" in t.get_text() for ax in fig.axes for t in ax.texts)
+
+
+def test_a_force_far_above_the_floor_below_gamma_c_disagrees_with_close_to_zero():
+    # the same law lifted by 5 gf everywhere: below gamma_c the mean (~6.4 gf) is far above
+    # the paper's 2.46 gf floor
+    sec = packing_section(packing_points(lambda g: paper_law(g) + 5.0))
+    assert rows(sec)["<F> close to zero below γ_c"].verdict == "disagree"
+
+
+def test_too_few_packing_fractions_are_not_measured():
+    few = [p for p in packing_points(paper_law) if p.value("disks.packing_fraction") < 0.65]
+    sec = packing_section(few)
+    assert {r.verdict for r in sec.rows} == {"not measured"}
+
+
+def test_the_friction_section_recovers_a_known_mu_b():
+    # packing s gives <F> = 13.8 gf (mu_b / 0.42) c_s, c_s = 0.9, 1.0, 1.1: a power law, so the
+    # log-log interpolation is exact and packing s crosses at 0.42 / c_s; the mean of the
+    # three is 0.42 (1/0.9 + 1 + 1/1.1) / 3 = 0.4228
+    scale = (0.9, 1.0, 1.1)
+    pts = [point("friction", 4 * s + k, {"friction": {"substrate": mu}},
+                 13.8 * GF * mu / 0.42 * scale[s])
+           for s in range(3) for k, mu in enumerate((0.3, 0.4, 0.5, 0.6))]
+    for k, p in enumerate(pts):
+        p.record["seed"] = k // 4
+    sec = friction_section(pts)
+    assert "**mu_b = 0.423," in sec.body
+    assert "Per packing: 0.467, 0.420, 0.382" in sec.body

@@ -1,0 +1,69 @@
+import pytest
+
+from analysis.errors import InputError
+from dem_cell.sweep import load_sweep, run_sweep
+from experiments.results import GENERATOR, write_results
+
+TINY = """\
+[cell]
+inner_radius_cm = 3.0
+outer_radius_cm = 6.0
+[disks]
+packing_fraction = 0.70
+[tracer]
+radius_cm = 4.5
+[pin]
+radius_cm = 4.5
+[drive]
+frequency_hz = 0.01
+[output]
+sample_interval_s = 0.01
+"""
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    """A runs directory with a three-point "packing" sweep of the model stand-in."""
+    root = tmp_path_factory.mktemp("programme")
+    (root / "tiny.toml").write_text(TINY)
+    (root / "packing.toml").write_text(
+        'name = "packing"\nbase = "tiny.toml"\npoint = "model"\n[set]\n'
+        '"run.displacement_cm" = 5.0\n[axes]\ngamma = [0.64, 0.68, 0.72]\n')
+    run_sweep(load_sweep(root / "packing.toml"), root / "runs" / "packing", workers=1)
+    return root / "runs"
+
+
+def test_the_page_shows_what_ran_what_did_not_and_the_files_it_rests_on(runs, tmp_path):
+    out = tmp_path / "results"
+    page = write_results(runs, out, sections=("packing:friction_section",
+                                              "packing:packing_section")).read_text()
+    assert page.startswith(GENERATOR)
+    # three packing fractions are too few for a transition: said in the table, not fitted
+    assert "| critical packing fraction γ_c | 0.645 | — | **not measured** |" in page
+    assert "| packing | gamma sweep | 3 of 3 |" in page
+    assert "| tracer | tracer-size sweep | not run | — |" in page
+    assert "sweep friction not run yet" in page
+    assert (out / "packing-summary.csv").read_text().startswith("point,status")
+    assert (out / "report" / "index.html").is_file()
+    # a second run replaces the first whole, and leaves no temporary directory behind
+    write_results(runs, out, sections=("packing:packing_section",))
+    assert "plate friction" not in (out / "results.md").read_text()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["results"]
+
+
+def test_a_directory_that_is_not_a_results_page_is_never_replaced(runs, tmp_path):
+    (tmp_path / "mine").mkdir()
+    (tmp_path / "mine" / "notes.txt").write_text("keep")
+    with pytest.raises(InputError, match="not a results directory"):
+        write_results(runs, tmp_path / "mine", sections=())
+    assert (tmp_path / "mine" / "notes.txt").read_text() == "keep"
+    with pytest.raises(InputError, match="no such runs directory"):
+        write_results(tmp_path / "nope", tmp_path / "r", sections=())
+
+
+def test_the_command_fails_in_one_line_on_a_missing_runs_directory(tmp_path, capsys):
+    from dragcell.cli import main
+
+    assert main(["results", str(tmp_path / "nope"), "--out", str(tmp_path / "r")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "no such runs directory" in err
