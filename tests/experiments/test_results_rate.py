@@ -1,0 +1,165 @@
+import ast
+import csv
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+from analysis.io import write_series
+from analysis.report_data import PAPER, PAPER_RATE_PER_DECADE
+from analysis.series import ForceSeries
+from experiments import results_rate as rr
+
+RADIUS = 0.1795  # tracer radius of the paper cell [m]
+QS = (1e-3, 2.5e-3, 5e-3, 1e-2)  # the rates the law is fitted on [Hz]
+FAST = (2e-2, 4e-2)
+
+
+def write_study(root: Path, growth: float, *, fast=True, seeds=6, jump=1.5, noise=0.01, seed=0):
+    """A rate study on disk: <F>(f, s) = F_s (1 + growth log10(f / 1 mHz)) in the range.
+
+    Each run: 14 cm of drive sampled every 0.09 mm, the first 2 cm a start-up at a force
+    that grows with the rate (so a transient left in would fake a growth); then gamma noise
+    of mean 1 (cv 0.5) on the run's level, which carries its own 1 % run-to-run scatter.
+    With ``fast``, rates above 10 mHz jump by ``jump`` and a reference-gauge family sits at
+    3x.  Returns {(label, seed): post-transient forces} for independent checks.
+    """
+    rng = np.random.default_rng(seed)
+    level = 0.1 * np.exp(rng.normal(0, 0.2, seeds))  # the packing spread, ~20 %
+    kept = {}
+    families = [(f"f{1e3 * f:g}mHz", f) for f in (*QS, *(FAST if fast else ()))]
+    families += [("f1mHz_reference_gauge", 1e-3)] if fast else []
+    for label, f in families:
+        factor = 3.0 if "reference" in label else jump if f > 1e-2 else 1.0
+        v = 2 * math.pi * f * RADIUS
+        t = np.arange(1, 1557) * 9e-5 / v
+        for s in range(seeds):
+            mean = level[s] * factor * (1 + growth * math.log10(f / 1e-3))
+            mean *= 1 + rng.normal(0, noise)
+            force = mean * rng.gamma(4.0, 0.25, t.size)
+            start = v * t <= 0.02
+            force[start] = 10 * level[s] * f / 1e-3
+            meta = {"scene": {"friction": {"substrate": 0.3}}}
+            write_series(root / label / f"seed{s + 1}.h5",
+                         ForceSeries(t, force, v, source="dem", parameters=meta))
+            kept[label, s + 1] = force[~start]
+    return kept
+
+
+@pytest.fixture(scope="module")
+def studies(tmp_path_factory):
+    out = {}
+    # only "ten" carries the faster rates and the gauge check (file writes dominate the time)
+    for name, g in (("flat", 0.0), ("ten", 0.10), ("paper", 0.177), ("law", None)):
+        root = tmp_path_factory.mktemp(name)
+        if g is None:
+            write_exact_law(root)
+        else:
+            out[name + "_kept"] = write_study(root, g, fast=name == "ten")
+        out[name] = root
+    return out
+
+
+def write_exact_law(root: Path):
+    """Runs whose means follow the paper's f2 exactly (constant force after the start-up)."""
+    a, b = PAPER["f2"]
+    for f in QS:
+        v = 2 * math.pi * f * RADIUS
+        t = np.arange(1, 1557) * 9e-5 / v
+        for s, scale in enumerate((0.005, 0.007, 0.006)):
+            force = np.full(t.size, scale * (a + b * math.log10(f)))
+            force[v * t <= 0.02] = 0.0
+            write_series(root / f"f{1e3 * f:g}mHz" / f"seed{s + 1}.h5",
+                         ForceSeries(t, force, v, source="dem"))
+
+
+class TestReadRateMeans:
+    def test_means_are_those_of_the_samples_past_the_transient(self, studies):
+        # the truth is the mean of the forces the writer put after 2 cm, computed here
+        m = rr.read_rate_means(studies["ten"])
+        assert m.rates == pytest.approx([*QS, *FAST], rel=1e-12)
+        kept = studies["ten_kept"]
+        for i, f in enumerate(m.rates):
+            truth = [kept[f"f{1e3 * f:g}mHz", s].mean() for s in m.seeds]
+            assert m.mean[i] == pytest.approx(truth, rel=1e-12)
+        assert m.seeds == (1, 2, 3, 4, 5, 6) and m.mu_b == 0.3
+
+    def test_the_transient_is_the_rate_studys(self):
+        # dem_cell.rate is read as text: importing it builds the pymunk layer (~10 s)
+        src = Path(rr.__file__).parents[1] / "dem_cell" / "rate.py"
+        for node in ast.parse(src.read_text()).body:
+            if isinstance(node, ast.Assign) and isinstance(node.targets[0], ast.Tuple):
+                names = [n.id for n in node.targets[0].elts]
+                if "TRANSIENT_CM" in names:
+                    value = ast.literal_eval(node.value)[names.index("TRANSIENT_CM")]
+        assert rr.TRANSIENT_M == pytest.approx(value / 100, rel=1e-12)
+
+
+class TestGrowthPerDecade:
+    def test_an_exact_logarithmic_law_gives_its_relative_slope_at_the_reference(self, studies):
+        # y_s = f2(f)/f2(1 mHz) is linear in log10 f with slope b / f2(1 mHz) on every packing
+        g = rr.growth_per_decade(rr.read_rate_means(studies["law"]))
+        a, b = PAPER["f2"]
+        assert g.growth == pytest.approx(b / (a + b * math.log10(1e-3)), rel=1e-9)
+        assert g.growth == pytest.approx(rr.paper_growth(1e-3), rel=1e-9)
+        assert g.se < 1e-9
+
+    @pytest.mark.parametrize("name, truth", [("flat", 0.0), ("ten", 0.10), ("paper", 0.177)])
+    def test_a_known_growth_is_inside_its_interval(self, studies, name, truth):
+        # per run 1 % level scatter and 1.4 % sampling noise (cv 0.5 over 1331 samples): each
+        # packing's slope has se ~0.023, six packings ~0.01, a t interval of ~+-0.025; in
+        # "ten" the 1.5x jump above 10 mHz and the 3x gauge check would move it far if included
+        g = rr.growth_per_decade(rr.read_rate_means(studies[name]))
+        assert g.ci[0] <= truth <= g.ci[1]
+        assert g.ci[1] - g.ci[0] < 0.12
+        assert g.rates == pytest.approx(QS, rel=1e-12) and len(g.seeds) == 6
+
+    def test_every_rate_sees_the_jump_beyond_the_range(self, studies):
+        # the negative control of the test above: fitted to 40 mHz, the 1.5x jump is a growth
+        # (OLS over log10 f of 1.0-1.1 up to 10 mHz and ~1.7 at 20-40 mHz: ~0.45 per decade)
+        g = rr.growth_per_decade(rr.read_rate_means(studies["ten"]), top_hz=0.04)
+        assert g.ci[0] > 0.25
+
+
+class TestSection:
+    @pytest.mark.parametrize("name, verdict", [("flat", "disagree"), ("ten", "disagree"),
+                                               ("paper", "agree")])
+    def test_verdict_is_the_paper_value_inside_the_interval(self, studies, name, verdict):
+        sec = rr.section(studies[name])
+        (row,) = sec.rows
+        assert row.verdict == verdict
+        g = rr.growth_per_decade(rr.read_rate_means(studies[name]))
+        assert f"|growth| < {g.bound:.3f}" in row.dem
+        assert f"{PAPER_RATE_PER_DECADE:.2f}" in row.paper
+
+    def test_missing_or_thin_studies_are_not_measured(self, tmp_path, studies):
+        for root in (tmp_path / "nowhere", tmp_path):
+            sec = rr.section(root)
+            assert [r.verdict for r in sec.rows] == ["not measured"] and not sec.figures
+        for label in ("f5mHz", "f10mHz"):  # two rates left in the range: no law
+            (tmp_path / "thin").mkdir(exist_ok=True)
+            (tmp_path / "thin" / label).symlink_to(studies["flat"] / label)
+        assert rr.section(tmp_path / "thin").rows[0].verdict == "not measured"
+
+    def test_cross_check_against_rate_csv(self, studies, tmp_path):
+        m = rr.read_rate_means(studies["ten"])
+        path = studies["ten"] / "rate.csv"
+        for scale, word in ((1.0, "agree"), (1.01, "differ")):
+            with open(path, "w", newline="") as fh:
+                w = csv.writer(fh)
+                w.writerow(["label", "mean"])
+                w.writerows([f"f{1e3 * f:g}mHz", scale * row.mean()]
+                            for f, row in zip(m.rates, m.mean, strict=True))
+            assert word in rr.section(studies["ten"]).body.split("Cross-check")[1]
+        path.unlink()
+
+    def test_figure_has_units_a_title_and_its_legend_off_the_axes(self, studies):
+        ((name, fig),) = rr.section(studies["ten"]).figures
+        assert name == "rate_law"
+        FigureCanvasAgg(fig).draw()
+        ax = fig.axes[0]
+        assert ax.get_title() and "[mHz]" in ax.get_xlabel() and "[gf]" in ax.get_ylabel()
+        box, legend = ax.get_window_extent(), ax.get_legend().get_window_extent()
+        assert not box.overlaps(legend)
