@@ -21,13 +21,16 @@ from .friction import PAPER_REFERENCE_GF, fit_plate_friction
 from .sections import GF, Section, by_value, figure, finished, md_table, mean_sem, note_on, progress
 
 GAMMA, MU = "disks.packing_fraction", "friction.substrate"
+#: Quantities of the table rows, as :mod:`analysis.report_data` names them.
+GAMMA_C, BETA = "critical packing fraction γ_c", "exponent β of <F> ~ (γ − γ_c)^β"
 #: The shipped paper cell, whose plate friction the fit sets.
 PAPER_SCENE = Path(__file__).parents[1] / "scenes" / "paper.toml"
 #: The paper's <F> at gamma_c at its reference rate: Eq. 3 at r = 0 (the constant 2.502
 #: times f2(5e-4) / 14.51), the force its own data call "close to zero" below gamma_c [gf].
 PAPER_FLOOR_GF = (22.802 + 2.588 * np.log10(PAPER["omega0"])) * 2.502 / 14.51
-#: Fewest packing fractions with finished points for a transition fit (compare_transition).
-MIN_GAMMAS = 6
+#: Fewest packing fractions with finished points for a transition fit: compare_transition
+#: needs 7 points, and the points here are replica means, one per packing fraction.
+MIN_GAMMAS = 7
 
 
 def replica_means(points: list[RunPoint], key: str) -> tuple[np.ndarray, ...]:
@@ -98,9 +101,8 @@ def packing_section(points: list[RunPoint]) -> Section:
     if len(gammas) < MIN_GAMMAS:
         why = f"needs finished points at >= {MIN_GAMMAS} packing fractions ({state})"
         return Section(title, f"Not measured yet: {why}.",
-                       rows=(Row("critical packing fraction γ_c", "0.645", "—", "not measured",
-                                 why),
-                             Row("exponent β", "1.53", "—", "not measured", why)))
+                       rows=(Row(GAMMA_C, "0.645", "—", "not measured", why),
+                             Row(BETA, "1.53", "—", "not measured", why)))
     g, m, e = replica_means(done, GAMMA)
     cmp = compare_transition(g, m, e, n_boot=400, seed=0)
     paper_fit = cmp.paper
@@ -151,11 +153,11 @@ def _packing_rows(cmp, floor_paper, floor) -> tuple[Row, ...]:
     note = (f"the paper's law fitted, 95 % case-bootstrap interval; transition vs none by "
             f"AICc: {cmp.transition} (Δ = {cmp.transition_delta:.1f}); agree if a transition "
             "is decisive and the paper's value lies in the interval")
-    gamma_row = Row("critical packing fraction γ_c", "0.645",
+    gamma_row = Row(GAMMA_C, "0.645",
                     f"{p.gamma_c:.3f} [{p.gamma_c_ci[0]:.3f}, {p.gamma_c_ci[1]:.3f}]",
                     "inconclusive" if not decided else ("agree" if inside else "disagree"), note)
     b_inside = p.beta_ci[0] <= PAPER["beta"] <= p.beta_ci[1]
-    beta_row = Row("exponent β", "1.53", f"{p.beta:.2f} [{p.beta_ci[0]:.2f}, {p.beta_ci[1]:.2f}]",
+    beta_row = Row(BETA, "1.53", f"{p.beta:.2f} [{p.beta_ci[0]:.2f}, {p.beta_ci[1]:.2f}]",
                    "inconclusive" if not decided else ("agree" if b_inside else "disagree"),
                    "same fit and criterion as γ_c")
     model_row = Row("form of <F>(γ)", "linear, then F_c + d (γ - γ_c)^β",

@@ -40,7 +40,7 @@ def test_the_paper_law_is_found_with_its_gamma_c_and_beta_and_a_floor_below_it()
     sec = packing_section(packing_points(paper_law))
     r = rows(sec)
     assert r["critical packing fraction γ_c"].verdict == "agree"
-    assert r["exponent β"].verdict == "agree"
+    assert r["exponent β of <F> ~ (γ − γ_c)^β"].verdict == "agree"
     assert r["<F> close to zero below γ_c"].verdict == "agree"
     assert "transition" in sec.body and sec.figures[0][0] == "packing"
 
@@ -51,7 +51,7 @@ def test_a_straight_line_is_no_transition_and_the_verdicts_say_inconclusive():
     sec = packing_section(packing_points(lambda g: 2 + 60 * (g - 0.56), noise=0.03))
     r = rows(sec)
     assert r["critical packing fraction γ_c"].verdict == "inconclusive"
-    assert r["exponent β"].verdict == "inconclusive"
+    assert r["exponent β of <F> ~ (γ − γ_c)^β"].verdict == "inconclusive"
     fig = sec.figures[0][1]
     assert any("no decisive transition" in t.get_text() for ax in fig.axes for t in ax.texts)
 
