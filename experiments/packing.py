@@ -33,6 +33,13 @@ PAPER_FLOOR_GF = (22.802 + 2.588 * np.log10(PAPER["omega0"])) * 2.502 / 14.51
 MIN_GAMMAS = 7
 
 
+def paper_eq3_gf(gamma) -> np.ndarray:
+    """Return the paper's Eq. 3 at its reference rate, for gamma >= gamma_c [gf]."""
+    r = (np.asarray(gamma, float) - PAPER["gamma_c"]) / PAPER["gamma_c"]
+    f2 = 22.802 + 2.588 * np.log10(PAPER["omega0"])
+    return f2 * (2.502 + 174.91 * np.clip(r, 0, None) ** 1.529) / 14.51
+
+
 def replica_means(points: list[RunPoint], key: str) -> tuple[np.ndarray, ...]:
     """Per value of ``key``: the value, <F> mean and its standard error over replicas [N].
 
@@ -192,6 +199,9 @@ def _packing_figure(done, g, m, e, cmp):
         if np.isfinite(lo) and np.isfinite(hi):
             a.axvspan(lo, hi, color="C2", alpha=0.15, label="γ_c 95 % (paper's law)")
         a.axvline(PAPER["gamma_c"], color="C3", lw=1, ls="-.", label="paper γ_c = 0.645")
+        above = grid[grid >= PAPER["gamma_c"]]
+        a.plot(above, paper_eq3_gf(above), color="C3", lw=2.5, alpha=0.45,
+               label="paper Eq. 3 (ω = 5e-4 Hz)", zorder=1)
         a.set(xlabel="packing fraction γ [-]", ylabel="<F> [gf]")
     ax.set_title("(a) mean drag against γ")
     axl.set_yscale("log")

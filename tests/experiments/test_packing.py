@@ -1,6 +1,7 @@
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from analysis.report_data import RunPoint
 from experiments.packing import PAPER_FLOOR_GF, friction_section, packing_section
@@ -82,3 +83,12 @@ def test_the_friction_section_recovers_a_known_mu_b():
     sec = friction_section(pts)
     assert "**mu_b = 0.423," in sec.body
     assert "Per packing: 0.467, 0.420, 0.382" in sec.body
+
+
+def test_the_drawn_paper_law_is_eq3_at_its_ends():
+    from experiments.friction import PAPER_REFERENCE_GF
+    from experiments.packing import paper_eq3_gf
+
+    # Eq. 3 at r = 0 is the floor F_c, and at gamma = 0.754 the reference force of the mu_b fit
+    assert paper_eq3_gf(0.645) == pytest.approx(PAPER_FLOOR_GF, rel=1e-12)
+    assert paper_eq3_gf(0.754) == pytest.approx(PAPER_REFERENCE_GF, rel=1e-12)
