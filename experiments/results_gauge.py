@@ -1,0 +1,454 @@
+"""What k_eff measures in the DEM: the force chains' stiffness or the gauge's.
+
+Geng & Behringer (Sec. III.A.3, Eq. 2; Sec. IV) read k_eff = (peak avalanche rate dF/dt) / v
+as the collective stiffness of the force chains, because their gauge is much stiffer than the
+chains.  The DEM's disks are rigid, so its k_eff can only come from the gauge spring and the
+contact solver.  The gauge sweep scans the gauge stiffness k (moving mass in step, so the
+resonance does not move) on the same packings; :func:`section` measures k_eff per run, fits
+k_eff = A k^q and says which one k_eff follows.
+
+k_eff is the paper's and the repository's one definition (:func:`analysis.avalanches.rate_peak`,
+as in ``dragcell analyze`` and :func:`spring_model.calibrate.calibrate`): the peak of the
+distribution of event rates (size / duration, located as the half-sample mode of ln rate) over
+the drive speed.  With one speed per run the paper's least-squares slope of the peak against v
+reduces to the ratio peak / v, which is what ``calibrate`` does for a single series.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+from scipy.stats import t as student_t
+
+from analysis import avalanches
+from analysis.errors import InputError
+from analysis.exponents import PowerLawInterval, power_law_interval
+from analysis.report_data import Row, RunPoint
+
+from .sections import GF, Section, by_value, figure, finished, md_table, mean_sem, note_on, progress
+
+SWEEP = "gauge"
+#: Scene keys of the scanned gauge: its stiffness [N/m] and moving mass [g].
+STIFFNESS, MASS = "gauge.stiffness_N_per_m", "gauge.moving_mass_g"
+#: Event kinds: releases (the paper's avalanches, its Fig. 12) and build-ups.
+KINDS = ("release", "buildup")
+KIND_LABEL = {"release": "releases (force drops)", "buildup": "build-ups (force rises)"}
+#: Confidence level of every interval in this section [-].
+LEVEL = 0.95
+TITLE = "What k_eff measures: the gauge-stiffness scan"
+PAPER_CLAIM = ("k_eff = (peak dF/dt)/v is the stiffness of the force chains, independent of "
+               "the (much stiffer) gauge")
+
+
+@dataclass(frozen=True)
+class GaugeRun:
+    """The gauge-sweep numbers of one run.
+
+    Attributes
+    ----------
+    point : str
+        Point id.
+    replica : int
+        Replica (packing) index; the same packings are used at every stiffness.
+    stiffness : float
+        Gauge stiffness k [N/m].
+    k_eff : dict of str -> float
+        ``"release"`` / ``"buildup"``: peak event rate over the drive speed [N/m] (NaN when the
+        series has no such event).
+    mean : float
+        Mean drag <F> [N].
+    cv : float
+        std(F) / <F> [-].
+    releases_per_cm : float
+        Number of releases per cm of analysed drive [1/cm].
+    """
+
+    point: str
+    replica: int
+    stiffness: float
+    k_eff: dict[str, float]
+    mean: float
+    cv: float
+    releases_per_cm: float
+
+
+@dataclass(frozen=True)
+class Slope:
+    """Common slope of y against x with one intercept per group (paired design).
+
+    Attributes
+    ----------
+    slope, err : float
+        dy/dx and its standard error [unit of y / unit of x] (NaN error without residual dof).
+    dof : int
+        Residual degrees of freedom, runs - groups - 1 [-].
+    half_width : float
+        Half-width of the ``LEVEL`` interval, t_dof * err [unit of y / unit of x].
+    """
+
+    slope: float
+    err: float
+    dof: int
+    half_width: float
+
+    @property
+    def within_noise(self) -> bool:
+        """Whether the interval contains 0 (False when it cannot be formed)."""
+        return bool(np.isfinite(self.half_width) and abs(self.slope) <= self.half_width)
+
+
+def k_eff_of(force: ArrayLike, dt: float, speed: float, kind: str = "release") -> float:
+    """Return the paper's k_eff of one series: peak event rate over the drive speed.
+
+    Parameters
+    ----------
+    force : (n,) array_like
+        Gauge force [N].
+    dt : float
+        Sampling interval [s].
+    speed : float
+        Drive speed at the tracer [m/s], > 0.
+    kind : {"release", "buildup"}
+        Force drops (the paper's avalanches) or rises.
+
+    Returns
+    -------
+    float
+        :func:`analysis.avalanches.rate_peak` / ``speed`` [N/m]; NaN when there is no event.
+
+    Examples
+    --------
+    >>> round(k_eff_of([0.0, 0.1, 0.2, 0.1, 0.0, 0.1], 0.01, 0.5, "buildup"), 9)
+    20.0
+    """
+    av = avalanches.find_avalanches(force, dt, kind=kind)
+    return avalanches.rate_peak(av) / speed if av.count else math.nan
+
+
+def measure(point: RunPoint) -> GaugeRun:
+    """Measure k_eff (releases and build-ups), <F>, std/<F> and releases per cm of one run.
+
+    Parameters
+    ----------
+    point : RunPoint
+        A finished point of the gauge sweep (its series has a known drive speed).
+
+    Returns
+    -------
+    GaugeRun
+    """
+    s = point.series()
+    if s.speed is None:
+        raise InputError(f"{point.id}: the run file has no drive speed, k_eff needs one")
+    mean = float(s.force.mean())
+    drive_cm = 100 * s.duration * s.speed
+    return GaugeRun(point.id, _replica(point), float(point.value(STIFFNESS)),
+                    {kind: k_eff_of(s.force, s.dt, s.speed, kind) for kind in KINDS},
+                    mean, float(s.force.std() / mean) if mean else math.nan,
+                    point.releases().count / drive_cm)
+
+
+def stiffness_exponent(stiffness: ArrayLike, k_eff: ArrayLike) -> PowerLawInterval:
+    """Fit k_eff = A k^q to the per-stiffness means and give the interval of q.
+
+    Parameters
+    ----------
+    stiffness : (m,) array_like
+        Distinct gauge stiffnesses k [N/m], at least 3.
+    k_eff : (m,) array_like
+        Replica mean of k_eff at each k [N/m], > 0.
+
+    Returns
+    -------
+    PowerLawInterval
+        ``exponent_ci`` is the ``LEVEL`` Student-t interval of q (m - 2 dof) from the scatter
+        of the means about the power law.
+
+    Notes
+    -----
+    The means are fitted unweighted: the replicas are the same packings at every k (common
+    random numbers), so they are not independent cases (:func:`power_law_interval`), and a
+    standard error from two replicas is too rough to weight by.
+
+    Examples
+    --------
+    >>> k = np.array([1e3, 2e3, 4e3, 8e3])
+    >>> r = stiffness_exponent(k, 0.1 * k * np.array([1.02, 0.97, 1.01, 0.99]))
+    >>> r.exponent_ci[0] < 1 < r.exponent_ci[1]
+    True
+    """
+    return power_law_interval(stiffness, k_eff, level=LEVEL, n_boot=0)
+
+
+def paired_slope(x: ArrayLike, y: ArrayLike, group: ArrayLike) -> Slope:
+    """Fit y = a_g + b x: one slope, one intercept per group (e.g. per packing).
+
+    Parameters
+    ----------
+    x, y : (n,) array_like
+        Abscissa and ordinate of every run [any units].
+    group : (n,) array_like
+        Label of each run's group (its packing); x and y are centred within each group.
+
+    Returns
+    -------
+    Slope
+        b with its standard error from the within-group residuals, n - groups - 1 dof.
+
+    Notes
+    -----
+    The gauge sweep puts the same packings at every k, so a packing's offset is common to its
+    runs; removing it (the fixed-effects estimator) leaves the scatter that is not shared, the
+    noise against which a change with k is judged.
+
+    Examples
+    --------
+    >>> s = paired_slope([0, 1, 2, 0, 1, 2], [1.0, 1.5, 2.0, 3.0, 3.5, 4.0], [0, 0, 0, 1, 1, 1])
+    >>> round(s.slope, 12), s.dof
+    (0.5, 3)
+    """
+    x, y, g = (np.asarray(v) for v in (x, y, group))
+    xc, yc = x.astype(float).copy(), y.astype(float).copy()
+    for label in np.unique(g):
+        sel = g == label
+        xc[sel] -= xc[sel].mean()
+        yc[sel] -= yc[sel].mean()
+    sxx = float(np.sum(xc * xc))
+    if sxx == 0:
+        raise InputError("paired_slope needs x to vary within at least one group")
+    b = float(np.sum(xc * yc) / sxx)
+    dof = int(x.size - np.unique(g).size - 1)
+    if dof < 1:
+        return Slope(b, math.nan, max(dof, 0), math.nan)
+    err = math.sqrt(float(np.sum((yc - b * xc) ** 2)) / dof / sxx)
+    return Slope(b, err, dof, float(student_t.ppf(0.5 + LEVEL / 2, dof) * err))
+
+
+def follows(ci: tuple[float, float]) -> str:
+    """Classify an interval of q: ``"gauge"``, ``"medium"`` or ``"open"``.
+
+    ``"gauge"`` when it contains 1 and not 0 (k_eff ~ k), ``"medium"`` when it contains 0 and
+    not 1 (k_eff independent of k), ``"open"`` otherwise (both, or neither).
+
+    Examples
+    --------
+    >>> follows((0.8, 1.1)), follows((-0.2, 0.3)), follows((-0.5, 1.5)), follows((0.3, 0.6))
+    ('gauge', 'medium', 'open', 'open')
+    """
+    has1, has0 = ci[0] <= 1 <= ci[1], ci[0] <= 0 <= ci[1]
+    return "gauge" if has1 and not has0 else "medium" if has0 and not has1 else "open"
+
+
+def section(points: list[RunPoint]) -> Section:
+    """Build the gauge-stiffness part of the results page from the gauge sweep's points.
+
+    Parameters
+    ----------
+    points : list of RunPoint
+        Points of any sweeps; those of the ``"gauge"`` sweep are used.
+
+    Returns
+    -------
+    Section
+        A table of k_eff, k_eff/k, <F>, std/<F> and releases per cm against k, the fit of q,
+        the figure ``keff_gauge`` and one verdict row per event kind.
+    """
+    mine = [p for p in points if p.sweep == SWEEP]
+    done = finished(mine)
+    levels = {k: [measure(p) for p in ps] for k, ps in by_value(done, STIFFNESS).items()}
+    if len(levels) < 2:
+        return _missing(mine, done, levels)
+    fits = {kind: _fit(levels, kind) for kind in KINDS}
+    rows = tuple(_row(kind, fits[kind]) for kind in KINDS)
+    runs = [r for rs in levels.values() for r in rs]
+    slopes = {name: paired_slope(np.log([r.stiffness for r in runs]),
+                                 [getattr(r, name) for r in runs], [r.replica for r in runs])
+              for name in ("mean", "cv", "releases_per_cm")}
+    body = "\n\n".join([_conditions(mine, done), _table(levels), _fit_text(fits),
+                        _slope_text(slopes, runs, levels), _criterion()])
+    return Section(TITLE, body, (("keff_gauge", _figure(levels, fits)),), rows)
+
+
+def _replica(p: RunPoint) -> int:
+    rep = p.record.get("replica")
+    return int(rep) if rep is not None else int(p.value("run.seed") or 0)
+
+
+def _fit(levels: dict[float, list[GaugeRun]], kind: str) -> PowerLawInterval | str:
+    """Fit the power law of one kind, or say why there is none."""
+    k, m = [], []
+    for stiffness, runs in levels.items():
+        mean, _ = mean_sem([v for r in runs if np.isfinite(v := r.k_eff[kind])])
+        if np.isfinite(mean) and mean > 0:
+            k.append(stiffness)
+            m.append(mean)
+    if len(k) < 3:
+        return f"only {len(k)} stiffness value(s) with {kind}s; an interval of q needs 3"
+    return stiffness_exponent(k, m)
+
+
+def _finding(fit: PowerLawInterval) -> tuple[str, str, str]:
+    """(verdict, DEM text, interpretation sentence) of a fit of q."""
+    q, (lo, hi) = fit.fit.exponent, fit.exponent_ci
+    qtext = f"q = {q:.2f}, {100 * LEVEL:.0f}% [{lo:.2f}, {hi:.2f}]"
+    kind = follows(fit.exponent_ci)
+    if kind == "gauge":
+        return ("disagree", f"k_eff follows the gauge stiffness ({qtext}), so the DEM's k_eff is "
+                "the gauge's, not the chains'",
+                "The ramps are the gauge spring loaded at the drive speed, not a property of "
+                "the medium.")
+    if kind == "medium":
+        return ("agree", f"k_eff is independent of the gauge stiffness ({qtext}), so it is set "
+                "by the medium",
+                "With rigid disks that is the medium as simulated -- the contact solver's "
+                "compliance and the disks' rearrangements, not separated here -- not an elastic "
+                "chain stiffness.")
+    if lo <= 0 <= hi:
+        return ("inconclusive", f"k_eff ∝ k^q with {qtext}",
+                "The interval contains both 0 and 1: the scan cannot tell.")
+    return ("inconclusive", f"k_eff ∝ k^q with {qtext}",
+            "The interval excludes both 0 and 1: k_eff depends on the gauge only in part (as "
+            "a gauge in series with a compliant contact would, 1/k_eff = 1/k + 1/k_c).")
+
+
+def _row(kind: str, fit: PowerLawInterval | str) -> Row:
+    quantity = f"k_eff from {KIND_LABEL[kind]} against the gauge stiffness k"
+    crit = (f"Criterion: fit k_eff = A k^q to the replica means; q's {100 * LEVEL:.0f}% "
+            "Student-t interval containing 1 and not 0 = follows the gauge (disagree with "
+            "the paper's reading), containing 0 and not 1 = independent of the gauge (agree), "
+            "otherwise inconclusive.")
+    if isinstance(fit, str):
+        return Row(quantity, PAPER_CLAIM, "—", "inconclusive", f"{fit}. {crit}")
+    verdict, dem, why = _finding(fit)
+    return Row(quantity, PAPER_CLAIM, dem, verdict, f"{why} {crit}")
+
+
+def _missing(mine: list[RunPoint], done: list[RunPoint], levels: dict) -> Section:
+    have = ", ".join(f"{k:g}" for k in levels) or "none"
+    why = (f"needs finished points at ≥ 2 gauge stiffnesses; finished: {have} N/m "
+           f"({progress(mine, SWEEP)})" if mine else "no point of the gauge sweep was loaded")
+    rows = tuple(Row(f"k_eff from {KIND_LABEL[kind]} against the gauge stiffness k",
+                     PAPER_CLAIM, "—", "not measured", why) for kind in KINDS)
+    return Section(TITLE, f"Not measured yet: {why}.", (), rows)
+
+
+def _conditions(mine: list[RunPoint], done: list[RunPoint]) -> str:
+    p = done[0]
+    s = p.series()
+    meta = p.record.get("metadata") or {}
+    ks = sorted({q.value(STIFFNESS) for q in done})
+    ms = sorted({q.value(MASS) for q in done})
+    res = meta.get("gauge_resonance_hz")
+    return (f"Runs: {progress(mine, SWEEP)}.  The paper cell ({meta.get('count', '?')} disks, "
+            f"γ = {p.value('disks.packing_fraction')}, tracer a = {p.value('tracer.diameter_cm')}"
+            f" cm, plate friction μ_b = {p.value('friction.substrate')}, drive "
+            f"{1e3 * p.value('drive.frequency_hz'):g} mHz, v = {1e3 * s.speed:.3g} mm/s at the "
+            f"tracer); gauge stiffness k = {', '.join(f'{k:g}' for k in ks)} N/m with moving "
+            f"mass {', '.join(f'{m:g}' for m in ms)} g"
+            + (f" (resonance {res:.3g} Hz)" if res else "")
+            + f", damping ratio {p.value('gauge.damping_ratio')}; samples every "
+            f"{1e3 * s.dt:.3g} ms; {100 * s.duration * s.speed:.3g} cm of drive analysed per run "
+            f"after {100 * p.transient:.3g} cm of start-up.  k_eff = peak of the event-rate "
+            "distribution (half-sample mode of ln dF/dt, `analysis.avalanches.rate_peak`) over "
+            "v, per run; means ± standard error over replicas (the same packings at every k).")
+
+
+def _pm(values, scale: float = 1.0, digits: int = 3) -> str:
+    m, e = mean_sem([v * scale for v in values if np.isfinite(v)])
+    if not np.isfinite(m):
+        return "n/a"
+    return f"{m:.{digits}g}" + (f" ± {e:.2g}" if np.isfinite(e) else "")
+
+
+def _table(levels: dict[float, list[GaugeRun]]) -> str:
+    rows = []
+    for k, runs in levels.items():
+        rows.append([f"{k:g}", str(len(runs)),
+                     *(_pm([r.k_eff[kind] for r in runs]) for kind in KINDS),
+                     *(_pm([r.k_eff[kind] / k for r in runs]) for kind in KINDS),
+                     _pm([r.mean for r in runs], 1 / GF), _pm([r.cv for r in runs]),
+                     _pm([r.releases_per_cm for r in runs])])
+    return md_table(["k [N/m]", "runs", "k_eff releases [N/m]", "k_eff build-ups [N/m]",
+                     "k_eff/k releases", "k_eff/k build-ups", "<F> [gf]", "std(F)/<F>",
+                     "releases per cm"], rows)
+
+
+def _fit_text(fits: dict[str, PowerLawInterval | str]) -> str:
+    lines = []
+    for kind, fit in fits.items():
+        if isinstance(fit, str):
+            lines.append(f"- {KIND_LABEL[kind]}: no fit ({fit}).")
+            continue
+        verdict, dem, why = _finding(fit)
+        lines.append(f"- {KIND_LABEL[kind]}: k_eff = {fit.fit.prefactor:.3g} N/m × "
+                     f"(k / 1 N/m)^{fit.fit.exponent:.3f} ± {fit.fit.exponent_err:.2g} (s.e.); "
+                     f"{dem} (**{verdict}**).  {why}")
+    return "Fit k_eff = A k^q (least squares in ln k_eff on ln k over the replica means):\n\n" \
+        + "\n".join(lines)
+
+
+def _slope_text(slopes: dict[str, Slope], runs: list[GaugeRun], levels: dict) -> str:
+    span = math.log(max(levels) / min(levels))
+    lines = []
+    for name, label, scale, unit in (("mean", "<F>", 1 / GF, " gf"),
+                                     ("cv", "std(F)/<F>", 1.0, ""),
+                                     ("releases_per_cm", "releases per cm", 1.0, " /cm")):
+        s = slopes[name]
+        level = float(np.mean([getattr(r, name) for r in runs]))
+        if not np.isfinite(s.err):
+            lines.append(f"- {label}: slope {scale * s.slope:.3g}{unit} per unit ln k, no error "
+                         "(too few runs for residual degrees of freedom).")
+            continue
+        lines.append(f"- {label}: d/d ln k = {scale * s.slope:.3g} ± {scale * s.err:.2g}{unit} "
+                     f"({s.dof} dof), i.e. {100 * s.slope * span / level:+.2g}% over the scanned "
+                     f"factor {max(levels) / min(levels):g} in k: "
+                     + ("within noise" if s.within_noise else "**beyond noise**")
+                     + f" (|slope| {'≤' if s.within_noise else '>'} t × s.e. = "
+                     f"{scale * s.half_width:.2g}{unit}).")
+    return ("A stiffer gauge should not change the mean drag.  Change with k (common slope "
+            "against ln k with one intercept per packing, so the noise is the run-to-run "
+            f"scatter at fixed packing; within noise = the {100 * LEVEL:.0f}% interval "
+            "contains 0):\n\n" + "\n".join(lines))
+
+
+def _criterion() -> str:
+    return ("Criterion of the verdicts: the paper reads k_eff as the chains' stiffness, which "
+            "cannot depend on the gauge.  If q's 95% interval contains 1 and excludes 0, "
+            "k_eff follows the gauge (the DEM's k_eff is the gauge's: disagree with that "
+            "reading); if it contains 0 and excludes 1, it is independent of the gauge "
+            "(agree); otherwise inconclusive.")
+
+
+def _figure(levels: dict[float, list[GaugeRun]], fits: dict):
+    fig, axes = figure(size=(5.5, 4.4))
+    ax = axes[0, 0]
+    k = np.array(list(levels))
+    style = {"release": ("C0", "o", 0.96), "buildup": ("C1", "s", 1.04)}
+    for kind in KINDS:
+        color, marker, shift = style[kind]  # a small shift in k keeps the two kinds apart
+        per_run = [(r.stiffness, r.k_eff[kind]) for rs in levels.values() for r in rs]
+        ax.plot([x * shift for x, _ in per_run], [y for _, y in per_run], marker, color=color,
+                alpha=0.3, ms=4, ls="none", label=f"{KIND_LABEL[kind]}, each run")
+        stats = [mean_sem([v for r in levels[x] if np.isfinite(v := r.k_eff[kind])]) for x in k]
+        ax.errorbar(k * shift, [s[0] for s in stats], [np.nan_to_num(s[1]) for s in stats],
+                    fmt=marker, color=color, capsize=3, label=f"{KIND_LABEL[kind]}, mean ± s.e.")
+        fit = fits[kind]
+        if not isinstance(fit, str):
+            grid = np.geomspace(k.min(), k.max(), 50)
+            ax.plot(grid, fit.fit.prefactor * grid ** fit.fit.exponent, "--", color=color,
+                    label=f"fit, q = {fit.fit.exponent:.2f} [{fit.exponent_ci[0]:.2f}, "
+                          f"{fit.exponent_ci[1]:.2f}]")
+    ax.plot(k, k, ":", color="k", label="k_eff = k (gauge alone)")
+    ax.set(xscale="log", yscale="log", xlabel="gauge stiffness k [N/m]",
+           ylabel="k_eff = peak dF/dt / v [N/m]",
+           title="k_eff against the gauge stiffness (paper Eq. 2)")
+    open_fits = [kind for kind, f in fits.items()
+                 if isinstance(f, str) or _finding(f)[0] == "inconclusive"]
+    if open_fits:
+        note_on(ax, "inconclusive fit: " + ", ".join(KIND_LABEL[x].split(" (")[0]
+                                                      for x in open_fits))
+    fig.legend(loc="outside lower center", ncol=2, fontsize=7)
+    return fig

@@ -1,0 +1,178 @@
+"""The gauge-stiffness section on synthetic gauge sweeps whose k_eff law is built in.
+
+The run files written below (real HDF5 run files, read back through ``RunPoint``) hold force
+series made of up-and-down ramps: every sample of a build-up rises by K v dt (1 + 0.2 e), e
+standard normal, and the release after it falls back to the same force over as many samples,
+so the series is stationary and every event's rate is K v times a noise factor whose law does
+not depend on K.  The peak rate over v is then K times the same factor at every stiffness, so
+the true exponent of k_eff against k is that of the built-in K(k): 1 for K = 0.1 k and 0 for
+K = 80 N/m.  Each run also draws a 10 % lognormal scatter of K (seeded by replica and
+stiffness, so replicas are independent), which is what gives the fit of q a finite interval.
+"""
+
+from __future__ import annotations
+
+import doctest
+import math
+
+import numpy as np
+import pytest
+
+import experiments.results_gauge as rg
+from analysis.io import write_series
+from analysis.report_data import RunPoint
+from analysis.series import ForceSeries
+
+#: The four stiffnesses of the real scan [N/m] with the masses in step [g] (resonance fixed).
+GAUGES = ((1000.0, 4.0), (2000.0, 8.0), (4000.0, 16.0), (8000.0, 32.0))
+SAMPLES, DT, SPEED = 4000, 0.01, 2.83e-3  # [-], [s], [m/s] (a small cell at 10 mHz)
+
+
+def _ramps(seed: int, stiffness: float, k_true: float) -> ForceSeries:
+    rng = np.random.default_rng([seed, int(stiffness)])
+    k_run = k_true * math.exp(0.1 * rng.normal())
+    step = k_run * SPEED * DT
+    inc = []
+    while len(inc) < SAMPLES:
+        length = int(rng.integers(1, 6))
+        up = step * np.clip(1 + 0.2 * rng.normal(size=length), 0.2, None)
+        down = np.clip(1 + 0.2 * rng.normal(size=length), 0.2, None)
+        inc += [*up, *(-down * up.sum() / down.sum())]  # back to the base every cycle
+    force = 0.05 + np.concatenate([[0.0], np.cumsum(inc[:SAMPLES - 1])])
+    return ForceSeries(np.arange(SAMPLES) * DT, force, SPEED, "synthetic", {"k_run": k_run})
+
+
+def gauge_points(root, k_of, gauges=GAUGES, replicas=2) -> list[RunPoint]:
+    """Finished gauge-sweep points with run files on disk, as load_points returns them.
+
+    ``k_of(k)`` is the built-in K [N/m] at gauge stiffness k [N/m]; replica r is seed r.
+    """
+    points = []
+    for k, mass in gauges:
+        for r in range(replicas):
+            pid = f"stiffness_N_per_m{k:g}_moving_mass_g{mass:g}_r{r}"
+            path = write_series(root / f"{pid}.h5", _ramps(r, k, k_of(k)))
+            scene = {"gauge": {"stiffness_N_per_m": k, "moving_mass_g": mass,
+                               "damping_ratio": 0.5},
+                     "disks": {"packing_fraction": 0.754}, "tracer": {"diameter_cm": 1.25},
+                     "friction": {"substrate": 0.39}, "drive": {"frequency_hz": 0.01},
+                     "run": {"seed": r}}
+            points.append(RunPoint("gauge", pid, "ok", {"scene": scene, "replica": r}, path,
+                                   0.0))
+    return points
+
+
+@pytest.fixture(scope="module")
+def following_points(tmp_path_factory):
+    """K = 0.1 k: k_eff follows the gauge; <F> grows with k (the ramps are taller)."""
+    return gauge_points(tmp_path_factory.mktemp("following"), lambda k: 0.1 * k)
+
+
+@pytest.fixture(scope="module")
+def fixed_points(tmp_path_factory):
+    """K = 80 N/m at every k: k_eff independent of the gauge, and <F> too."""
+    return gauge_points(tmp_path_factory.mktemp("fixed"), lambda k: 80.0)
+
+
+class TestKEffOf:
+    def test_each_run_gives_its_built_in_stiffness(self, following_points):
+        # the rate noise (1 + 0.2 e, averaged over 1..5 samples) has its ln-mode within a few
+        # per cent of 1 and the half-sample mode of ~650 events scatters by ~3 %: 10 % is > 3
+        # of those combined
+        for p in following_points:
+            run = rg.measure(p)
+            truth = p.series().parameters["k_run"]
+            for kind in rg.KINDS:
+                assert run.k_eff[kind] == pytest.approx(truth, rel=0.10), (p.id, kind)
+
+    def test_no_event_gives_nan(self):
+        assert math.isnan(rg.k_eff_of(np.linspace(1.0, 0.0, 20), 0.1, 1.0, "buildup"))
+
+
+class TestSection:
+    def test_k_eff_proportional_to_k_gives_q_near_1_and_disagree(self, following_points):
+        sec = rg.section(following_points)
+        for row, kind in zip(sec.rows, rg.KINDS, strict=True):
+            # truth q = 1 exactly; the interval is a 95 % one (fixed seed: deterministic)
+            assert "follows the gauge stiffness" in row.dem, kind
+            assert row.verdict == "disagree"
+        runs = [rg.measure(p) for p in following_points]
+        levels = sorted({r.stiffness for r in runs})
+        means = [np.mean([r.k_eff["release"] for r in runs if r.stiffness == k]) for k in levels]
+        fit = rg.stiffness_exponent(levels, means)
+        lo, hi = fit.exponent_ci
+        assert lo <= 1 <= hi and lo > 0
+        # <F> grows with the ramp height ~ K ~ k: the section must not call that noise
+        assert "<F>: d/d ln k" in sec.body and "**beyond noise**" in sec.body.split("<F>:")[1]
+        assert [stem for stem, _ in sec.figures] == ["keff_gauge"]
+
+    def test_k_eff_independent_of_k_gives_q_near_0_and_agree(self, fixed_points):
+        sec = rg.section(fixed_points)
+        for row in sec.rows:
+            assert "independent of the gauge stiffness" in row.dem
+            assert row.verdict == "agree"
+        # <F> does not depend on k by construction: its slope must be within noise
+        assert sec.body.split("<F>:")[1].split("\n")[0].count("within noise") == 1
+
+    def test_ratio_column_is_k_eff_over_k(self, following_points):
+        # K = 0.1 k: the k_eff/k column must read 0.1 within the 10 % run scatter
+        sec = rg.section(following_points)
+        table = [line for line in sec.body.splitlines() if line.startswith("| 1000 |")]
+        ratio = float(table[0].split("|")[5].split("±")[0])
+        assert ratio == pytest.approx(0.1, rel=0.15)
+
+    def test_one_stiffness_is_not_measured(self, tmp_path):
+        points = gauge_points(tmp_path, lambda k: 80.0, gauges=((2000.0, 8.0),))
+        points.append(RunPoint("gauge", "k4000_r0", "pending", {"scene": {}}, tmp_path, 0.0))
+        sec = rg.section(points)
+        assert sec.figures == ()
+        assert [r.verdict for r in sec.rows] == ["not measured", "not measured"]
+        assert "finished: 2000 N/m (2 of 3 points finished)" in sec.rows[0].note
+
+    def test_no_gauge_point_is_not_measured(self):
+        other = RunPoint("packing", "x_r0", "ok", {"scene": {}}, None, 0.0)
+        pending = RunPoint("gauge", "k1000_r0", "pending", {"scene": {}}, None, 0.0)
+        for pts in ([], [other], [pending]):
+            sec = rg.section(pts)
+            assert {r.verdict for r in sec.rows} == {"not measured"}
+        assert "0 of 1 points finished" in rg.section([pending]).body
+
+
+class TestFollows:
+    @pytest.mark.parametrize("ci, kind", [((0.9, 1.2), "gauge"), ((-0.1, 0.2), "medium"),
+                                          ((-0.5, 1.5), "open"), ((0.3, 0.6), "open"),
+                                          ((1.1, 1.5), "open")])
+    def test_classes(self, ci, kind):
+        assert rg.follows(ci) == kind
+
+
+class TestPairedSlope:
+    def test_equals_least_squares_with_one_dummy_per_group(self):
+        # an independent route to the fixed-effects slope: lstsq on [x, one-hot(group)]
+        rng = np.random.default_rng(3)
+        x = np.tile(np.log([1e3, 2e3, 4e3, 8e3]), 3)
+        g = np.repeat([0, 1, 2], 4)
+        y = np.array([0.1, 0.2, 0.15])[g] + 0.01 * x + rng.normal(0, 0.004, x.size)
+        design = np.column_stack([x, np.eye(3)[g]])
+        coef, res, *_ = np.linalg.lstsq(design, y, rcond=None)
+        dof = x.size - design.shape[1]
+        cov = np.linalg.inv(design.T @ design) * res[0] / dof
+        s = rg.paired_slope(x, y, g)
+        assert s.dof == dof == 8
+        assert s.slope == pytest.approx(coef[0], rel=1e-10)
+        assert s.err == pytest.approx(math.sqrt(cov[0, 0]), rel=1e-10)
+
+    def test_interval_covers_the_true_slope_at_its_nominal_rate(self):
+        # 400 synthetic scans with true slope 0: the 95 % interval must contain 0 in
+        # 95 +- 1.1 % (binomial sd at n = 400); 3 sd below nominal is asked
+        rng = np.random.default_rng(8)
+        x = np.tile(np.log([1e3, 2e3, 4e3, 8e3]), 2)
+        g = np.repeat([0, 1], 4)
+        hits = [rg.paired_slope(x, rng.normal(0, 1, 2)[g] + rng.normal(0, 0.1, 8), g)
+                .within_noise for _ in range(400)]
+        assert np.mean(hits) >= 0.95 - 3 * 0.011
+
+
+def test_docstring_examples():
+    result = doctest.testmod(rg, optionflags=doctest.ELLIPSIS)
+    assert result.attempted > 0 and result.failed == 0
