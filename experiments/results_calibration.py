@@ -289,6 +289,7 @@ def section(points: list[RunPoint], compare_ids: tuple[str, ...] = ()) -> Sectio
             if len({c.axis for c in mine if c.ok}) >= 2:
                 figures.append((stem, _figure(mine, sym, unit)))
     parts.append(_failures(cals))
+    parts.append(_f0_note(cals))
     checks = [model_vs_dem(p, c.calibration) for p, c in _compare_points(points, cals,
                                                                          compare_ids)]
     parts.append(_check_text(checks))
@@ -360,13 +361,14 @@ def _level_table(sweep: str, cals: list[RunCalibration], sym: str, unit: str) ->
                        for c in good})
         rows.append([f"{value:g}", f"{len(good)}/{len(here)}",
                      _pm([c.calibration.n for c in good]),
+                     f"{np.median([c.calibration.n for c in good]):.3g}" if good else "n/a",
                      _pm([c.calibration.k_eff for c in good]),
                      _pm([c.calibration.k0 for c in good]),
                      _pm([c.calibration.f0 for c in good], 1 / GF),
                      _pm([c.mean_excess[0] for c in good], 1 / GF), ", ".join(laws) or "—"])
     head = f"{sym}{f' [{unit}]' if unit else ''}"
     return (f"**{sweep} sweep** (replica means ± s.e.; usable calibrations / runs):\n\n"
-            + md_table([head, "usable", "n", "k_eff [N/m]", "k0 [N/m]", "f0 [gf]",
+            + md_table([head, "usable", "n", "n (median)", "k_eff [N/m]", "k0 [N/m]", "f0 [gf]",
                         "mean excess m [gf]", "law (estimator)"], rows))
 
 
@@ -376,6 +378,22 @@ def _failures(cals: list[RunCalibration]) -> str:
         return f"All {len(cals)} calibrations are usable (finite, n and k_eff > 0)."
     lines = [f"- {c.sweep} `{c.point}`: {c.problem}" for c in bad]
     return f"{len(bad)} of {len(cals)} calibrations are not usable:\n\n" + "\n".join(lines)
+
+
+def _f0_note(cals: list[RunCalibration]) -> str:
+    """Say how often the reset force came out negative, and what that does to the model."""
+    good = [c.calibration for c in cals if c.ok]
+    neg = [c for c in good if c.f0 < 0]
+    if not neg:
+        return "Every usable calibration has f0 ≥ 0."
+    clear = sum(c.f0 < -2 * c.f0_err for c in neg)
+    return (f"f0 < 0 in {len(neg)} of {len(good)} usable calibrations ({clear} by more than two "
+            "standard errors).  A negative reset force has no meaning in the model: "
+            "`Calibration.model` raises it to 0, so the simulated model keeps n and the "
+            "threshold excess m but not the DEM's <F> = n (f0 + m).  With exponential "
+            "thresholds the model's std(F)/<F> is at most 1/sqrt(n) (at f0 = 0); f0 < 0 is the "
+            "estimator's way of fitting a DEM series whose std(F)/<F> exceeds 1/sqrt(n) for the "
+            "n that its correlation length and k_eff imply.")
 
 
 def _compare_points(points: list[RunPoint], cals: list[RunCalibration],

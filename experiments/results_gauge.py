@@ -64,6 +64,9 @@ class GaugeRun:
         std(F) / <F> [-].
     releases_per_cm : float
         Number of releases per cm of analysed drive [1/cm].
+    release_samples : float
+        Mean release duration in sampling intervals [-]: a rate peak of events one or two
+        samples long is bounded by size / dt, so this says how far the sampling may set it.
     """
 
     point: str
@@ -73,6 +76,7 @@ class GaugeRun:
     mean: float
     cv: float
     releases_per_cm: float
+    release_samples: float
 
 
 @dataclass(frozen=True)
@@ -145,10 +149,11 @@ def measure(point: RunPoint) -> GaugeRun:
         raise InputError(f"{point.id}: the run file has no drive speed, k_eff needs one")
     mean = float(s.force.mean())
     drive_cm = 100 * s.duration * s.speed
+    rel = point.releases()
     return GaugeRun(point.id, _replica(point), float(point.value(STIFFNESS)),
                     {kind: k_eff_of(s.force, s.dt, s.speed, kind) for kind in KINDS},
                     mean, float(s.force.std() / mean) if mean else math.nan,
-                    point.releases().count / drive_cm)
+                    rel.count / drive_cm, rel.mean_duration / s.dt)
 
 
 def stiffness_exponent(stiffness: ArrayLike, k_eff: ArrayLike) -> PowerLawInterval:
@@ -267,7 +272,7 @@ def section(points: list[RunPoint]) -> Section:
     slopes = {name: paired_slope(np.log([r.stiffness for r in runs]),
                                  [getattr(r, name) for r in runs], [r.replica for r in runs])
               for name in ("mean", "cv", "releases_per_cm")}
-    body = "\n\n".join([_conditions(mine, done), _table(levels), _fit_text(fits),
+    body = "\n\n".join([_conditions(mine, done), _table(levels), _fit_text(fits, runs),
                         _slope_text(slopes, runs, levels), _criterion()])
     return Section(TITLE, body, (("keff_gauge", _figure(levels, fits)),), rows)
 
@@ -336,22 +341,25 @@ def _missing(mine: list[RunPoint], done: list[RunPoint], levels: dict) -> Sectio
 
 
 def _conditions(mine: list[RunPoint], done: list[RunPoint]) -> str:
-    p = done[0]
-    s = p.series()
+    p, s = done[0], done[0].series()
     meta = p.record.get("metadata") or {}
-    ks = sorted({q.value(STIFFNESS) for q in done})
-    ms = sorted({q.value(MASS) for q in done})
     res = meta.get("gauge_resonance_hz")
-    return (f"Runs: {progress(mine, SWEEP)}.  The paper cell ({meta.get('count', '?')} disks, "
-            f"γ = {p.value('disks.packing_fraction')}, tracer a = {p.value('tracer.diameter_cm')}"
-            f" cm, plate friction μ_b = {p.value('friction.substrate')}, drive "
-            f"{1e3 * p.value('drive.frequency_hz'):g} mHz, v = {1e3 * s.speed:.3g} mm/s at the "
-            f"tracer); gauge stiffness k = {', '.join(f'{k:g}' for k in ks)} N/m with moving "
-            f"mass {', '.join(f'{m:g}' for m in ms)} g"
-            + (f" (resonance {res:.3g} Hz)" if res else "")
+    rate = p.value("drive.frequency_hz")
+
+    def listed(key: str) -> str:
+        return ", ".join(f"{v:g}" for v in sorted({q.value(key) for q in done}))
+
+    return (f"Runs: {progress(mine, SWEEP)}.  Cell: {meta.get('count', '?')} disks, "
+            f"γ = {p.value('disks.packing_fraction')}, tracer a = "
+            f"{p.value('tracer.diameter_cm')} cm, plate friction μ_b = "
+            f"{p.value('friction.substrate')}, drive "
+            f"{'?' if rate is None else f'{1e3 * rate:g}'} mHz, v = {1e3 * s.speed:.3g} mm/s at "
+            f"the tracer; gauge stiffness k = {listed(STIFFNESS)} N/m with moving mass "
+            f"{listed(MASS)} g" + (f" (resonance {res:.3g} Hz)" if res else "")
             + f", damping ratio {p.value('gauge.damping_ratio')}; samples every "
-            f"{1e3 * s.dt:.3g} ms; {100 * s.duration * s.speed:.3g} cm of drive analysed per run "
-            f"after {100 * p.transient:.3g} cm of start-up.  k_eff = peak of the event-rate "
+            f"{1e3 * s.dt:.3g} ms (Nyquist frequency {0.5 / s.dt:.3g} Hz); "
+            f"{100 * s.duration * s.speed:.3g} cm of drive analysed per run after "
+            f"{100 * p.transient:.3g} cm of start-up.  k_eff = peak of the event-rate "
             "distribution (half-sample mode of ln dF/dt, `analysis.avalanches.rate_peak`) over "
             "v, per run; means ± standard error over replicas (the same packings at every k).")
 
@@ -376,7 +384,7 @@ def _table(levels: dict[float, list[GaugeRun]]) -> str:
                      "releases per cm"], rows)
 
 
-def _fit_text(fits: dict[str, PowerLawInterval | str]) -> str:
+def _fit_text(fits: dict[str, PowerLawInterval | str], runs: list[GaugeRun]) -> str:
     lines = []
     for kind, fit in fits.items():
         if isinstance(fit, str):
@@ -386,8 +394,13 @@ def _fit_text(fits: dict[str, PowerLawInterval | str]) -> str:
         lines.append(f"- {KIND_LABEL[kind]}: k_eff = {fit.fit.prefactor:.3g} N/m × "
                      f"(k / 1 N/m)^{fit.fit.exponent:.3f} ± {fit.fit.exponent_err:.2g} (s.e.); "
                      f"{dem} (**{verdict}**).  {why}")
-    return "Fit k_eff = A k^q (least squares in ln k_eff on ln k over the replica means):\n\n" \
-        + "\n".join(lines)
+    durations = [r.release_samples for r in runs]
+    caveat = (f"Releases last {min(durations):.2g}–{max(durations):.2g} sampling intervals on "
+              "average (per run): with events that short a rate is bounded by its size over one "
+              "interval, so the sampling may set part of k_eff (not tested: every run samples "
+              "at one interval).")
+    return ("Fit k_eff = A k^q (least squares in ln k_eff on ln k over the replica means):\n\n"
+            + "\n".join(lines) + "\n\n" + caveat)
 
 
 def _slope_text(slopes: dict[str, Slope], runs: list[GaugeRun], levels: dict) -> str:

@@ -107,6 +107,15 @@ class TestCalibratePoint:
         assert rc.calibration_table([c])[0]["status"] == "non-finite"
 
 
+    def test_a_negative_reset_force_is_reported(self, points, calibrations, monkeypatch):
+        cal = calibrations[0].calibration
+        neg = dataclasses.replace(cal, f0=-3 * cal.f0_err)
+        monkeypatch.setattr(rc, "calibrate", lambda series: neg)
+        sec = rc.section(points[:1], compare_ids=("none",))
+        assert "f0 < 0 in 1 of 1 usable calibrations (1 by more than two standard errors)" \
+            in sec.body
+
+
 class TestSection:
     def test_tables_figures_and_the_model_against_its_source(self, points, calibrations):
         sec = rc.section(points)
@@ -118,8 +127,11 @@ class TestSection:
         n_mean = float(cells[2].split("±")[0])
         here = [c.calibration for c in calibrations if c.axis == 0.754 and c.sweep == "packing"]
         assert n_mean == pytest.approx(np.mean([c.n for c in here]), rel=1e-2)
-        assert float(cells[5].split("±")[0]) == pytest.approx(
+        assert float(cells[3]) == pytest.approx(np.median([c.n for c in here]), rel=1e-2)
+        assert float(cells[6].split("±")[0]) == pytest.approx(
             np.mean([c.f0 for c in here]) / rc.GF, rel=1e-2)
+        # the truth f0 = 2 mN is ~7 errors above 0: no calibration may come out negative
+        assert "Every usable calibration has f0 ≥ 0." in sec.body
         # the default comparisons are the points nearest 0.754 and 0.68, replica 0
         assert [r.quantity.split("(")[1] for r in sec.rows] == [
             "packing γ = 0.754, replica 0)", "packing γ = 0.68, replica 0)"]
@@ -145,7 +157,7 @@ class TestSection:
         assert any(name == "KS of F/<F>" and ok is False for name, _, _, ok in check.checks())
 
     def test_compare_ids_choose_the_points(self, points):
-        sec = rc.section(points, compare_ids=("diameter_cm1.93_r0", "missing"))
+        sec = rc.section(points[4:], compare_ids=("diameter_cm1.93_r0", "missing"))
         assert [r.quantity for r in sec.rows] == [
             "calibrated failure model against the DEM series (tracer a = 1.93 cm, replica 0)"]
 

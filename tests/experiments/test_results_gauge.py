@@ -85,6 +85,12 @@ class TestKEffOf:
             for kind in rg.KINDS:
                 assert run.k_eff[kind] == pytest.approx(truth, rel=0.10), (p.id, kind)
 
+    def test_release_duration_in_samples(self, following_points):
+        # every release lasts as many samples as the build-up before it, 1..5 uniformly: mean
+        # 3, sd sqrt(2) over ~650 events per run, so 0.2 is > 3.5 standard errors
+        for p in following_points:
+            assert rg.measure(p).release_samples == pytest.approx(3.0, abs=0.2)
+
     def test_no_event_gives_nan(self):
         assert math.isnan(rg.k_eff_of(np.linspace(1.0, 0.0, 20), 0.1, 1.0, "buildup"))
 
