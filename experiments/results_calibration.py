@@ -171,8 +171,9 @@ def calibrate_point(point: RunPoint, sweep_axis: str | None = None) -> RunCalibr
     """
     key = sweep_axis or SWEEPS.get(point.sweep, (GAMMA,))[0]
     rep = point.record.get("replica")
+    value = point.value(key)
     head = dict(sweep=point.sweep, point=point.id, replica=-1 if rep is None else int(rep),
-                axis=float(point.value(key)))
+                axis=math.nan if value is None else float(value))
     try:
         cal = calibrate([point.series()])
     except Exception as exc:  # any failure is a result to list, not a crash of the page
@@ -275,7 +276,8 @@ def section(points: list[RunPoint], compare_ids: tuple[str, ...] = ()) -> Sectio
         against the DEM and one verdict row per compared point.
     """
     cals = calibrate_points(points)
-    status = "; ".join(f"{s}: {progress(points, s)}" for s in SWEEPS)
+    status = "; ".join(f"{s}: {progress(points, s)}" if any(p.sweep == s for p in points)
+                       else f"{s}: not loaded" for s in SWEEPS)
     if not cals:
         return Section(TITLE, f"Not measured yet: no finished packing or tracer point "
                        f"({status}).", (), (Row("calibrated failure model against the DEM",
@@ -294,9 +296,11 @@ def section(points: list[RunPoint], compare_ids: tuple[str, ...] = ()) -> Sectio
                                                                          compare_ids)]
     parts.append(_check_text(checks))
     parts.append(_csv_block(cals))
+    why = (f"none of {', '.join(compare_ids)} is finished with a usable calibration"
+           if compare_ids else "no packing point near γ = 0.754 or 0.68 with a usable "
+           "calibration")
     rows = tuple(_check_row(c) for c in checks) or (
-        Row("calibrated failure model against the DEM", PAPER_MODEL, "—", "not measured",
-            "no packing point near γ = 0.754 or 0.68 with a usable calibration"),)
+        Row("calibrated failure model against the DEM", PAPER_MODEL, "—", "not measured", why),)
     return Section(TITLE, "\n\n".join(parts), tuple(figures), rows)
 
 

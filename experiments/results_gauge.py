@@ -267,14 +267,19 @@ def section(points: list[RunPoint]) -> Section:
     if len(levels) < 2:
         return _missing(mine, done, levels)
     fits = {kind: _fit(levels, kind) for kind in KINDS}
-    rows = tuple(_row(kind, fits[kind]) for kind in KINDS)
     runs = [r for rs in levels.values() for r in rs]
+    rows = tuple(_row(kind, fits[kind], runs) for kind in KINDS)
     slopes = {name: paired_slope(np.log([r.stiffness for r in runs]),
                                  [getattr(r, name) for r in runs], [r.replica for r in runs])
               for name in ("mean", "cv", "releases_per_cm")}
     body = "\n\n".join([_conditions(mine, done), _table(levels), _fit_text(fits, runs),
                         _slope_text(slopes, runs, levels), _criterion()])
     return Section(TITLE, body, (("keff_gauge", _figure(levels, fits)),), rows)
+
+
+def _durations(runs: list[GaugeRun]) -> str:
+    d = [r.release_samples for r in runs if np.isfinite(r.release_samples)]
+    return f"{min(d):.2g}–{max(d):.2g}" if d else "n/a"
 
 
 def _replica(p: RunPoint) -> int:
@@ -314,17 +319,22 @@ def _finding(fit: PowerLawInterval) -> tuple[str, str, str]:
     if lo <= 0 <= hi:
         return ("inconclusive", f"k_eff ∝ k^q with {qtext}",
                 "The interval contains both 0 and 1: the scan cannot tell.")
+    if lo > 1 or hi < 0:
+        return ("inconclusive", f"k_eff ∝ k^q with {qtext}",
+                "The interval lies outside [0, 1]: k_eff changes with the gauge more than a "
+                "spring in series with the gauge could make it, which neither reading explains.")
     return ("inconclusive", f"k_eff ∝ k^q with {qtext}",
             "The interval excludes both 0 and 1: k_eff depends on the gauge only in part (as "
             "a gauge in series with a compliant contact would, 1/k_eff = 1/k + 1/k_c).")
 
 
-def _row(kind: str, fit: PowerLawInterval | str) -> Row:
+def _row(kind: str, fit: PowerLawInterval | str, runs: list[GaugeRun]) -> Row:
     quantity = f"k_eff from {KIND_LABEL[kind]} against the gauge stiffness k"
     crit = (f"Criterion: fit k_eff = A k^q to the replica means; q's {100 * LEVEL:.0f}% "
             "Student-t interval containing 1 and not 0 = follows the gauge (disagree with "
             "the paper's reading), containing 0 and not 1 = independent of the gauge (agree), "
-            "otherwise inconclusive.")
+            f"otherwise inconclusive.  Releases last {_durations(runs)} samples on average, so "
+            "the sampling interval may bound the rate peak (not tested).")
     if isinstance(fit, str):
         return Row(quantity, PAPER_CLAIM, "—", "inconclusive", f"{fit}. {crit}")
     verdict, dem, why = _finding(fit)
@@ -394,8 +404,7 @@ def _fit_text(fits: dict[str, PowerLawInterval | str], runs: list[GaugeRun]) -> 
         lines.append(f"- {KIND_LABEL[kind]}: k_eff = {fit.fit.prefactor:.3g} N/m × "
                      f"(k / 1 N/m)^{fit.fit.exponent:.3f} ± {fit.fit.exponent_err:.2g} (s.e.); "
                      f"{dem} (**{verdict}**).  {why}")
-    durations = [r.release_samples for r in runs]
-    caveat = (f"Releases last {min(durations):.2g}–{max(durations):.2g} sampling intervals on "
+    caveat = (f"Releases last {_durations(runs)} sampling intervals on "
               "average (per run): with events that short a rate is bounded by its size over one "
               "interval, so the sampling may set part of k_eff (not tested: every run samples "
               "at one interval).")
