@@ -114,6 +114,8 @@ class ModelCheck:
         such samples scaled by slightly different means put their lattices apart, so that KS
         jumps by the weight of the one-sample bin (0.85 between two runs of one model).  The
         model is sampled at the DEM's interval, so the unscaled durations compare directly.
+    moments : tuple of float
+        <F> [N] and std(F)/<F> [-] of the DEM run, then of the model run.
     problem : str
         Why there is no comparison (empty otherwise).
     """
@@ -124,6 +126,7 @@ class ModelCheck:
     comparison: Comparison | None
     ks_limits: dict[str, float]
     ks_duration: float = math.nan
+    moments: tuple[float, ...] = ()
     problem: str = ""
 
     def checks(self) -> list[tuple[str, float, str, bool | None]]:
@@ -246,14 +249,16 @@ def model_vs_dem(point: RunPoint, cal: Calibration, *, seed: int = 0) -> ModelCh
                 f"thresholds {model.thresholds.spec} N")
         comp = compare(dem, run)
     except Exception as exc:  # a failed comparison is reported, not raised
-        return ModelCheck(point.id, label, "—", None, {}, f"{type(exc).__name__}: {exc}")
+        return ModelCheck(point.id, label, "—", None, {},
+                          problem=f"{type(exc).__name__}: {exc}")
     releases = [avalanches.find_avalanches(s.force, s.dt) for s in (dem, run)]
     counts = [av.count for av in releases]
     limits = {"force": _ks_limit(*(_independent(s) for s in (dem, run))),
               "size": _ks_limit(*counts), "duration": _ks_limit(*counts)}
     ks_duration = (float(ks_2samp(releases[0].duration, releases[1].duration).statistic)
                    if min(counts) else math.nan)
-    return ModelCheck(point.id, label, desc, comp, limits, ks_duration)
+    moments = tuple(x for s in (dem, run) for x in (s.force.mean(), s.force.std() / s.force.mean()))
+    return ModelCheck(point.id, label, desc, comp, limits, ks_duration, moments)
 
 
 def section(points: list[RunPoint], compare_ids: tuple[str, ...] = ()) -> Section:
@@ -447,7 +452,10 @@ def _check_text(checks: list[ModelCheck]) -> str:
             continue
         rows = [[name, f"{v:.3g}", lim, {True: "pass", False: "fail", None: "n/a"}[ok]]
                 for name, v, lim, ok in c.checks()]
-        parts.append(f"{c.label} (`{c.point}`), model {c.model}: **{c.verdict}**\n\n"
+        dm, dcv, mm, mcv = c.moments
+        parts.append(f"{c.label} (`{c.point}`), model {c.model}: **{c.verdict}**.  DEM <F> = "
+                     f"{dm / GF:.3g} gf, std(F)/<F> = {dcv:.2f}; model <F> = {mm / GF:.3g} gf, "
+                     f"std(F)/<F> = {mcv:.2f}.\n\n"
                      + md_table(["distance", "value", "criterion", ""], rows))
     return "\n\n".join(parts)
 

@@ -145,6 +145,11 @@ class TestSection:
         # the same model at another seed: shapes alike, correlation lengths alike
         assert values["KS of F/<F>"] < 0.1
         assert 0.8 < values["Δx_c(DEM)/Δx_c(model)"] < 1.25
+        # <F> = n (f0 + m) and std/<F> = sqrt(n) m / <F>: with n = 10 back exactly (rounded)
+        # and f0 + m within ~3 % (the recovery test), both moments agree within 10 %
+        dem_mean, dem_cv, model_mean, model_cv = check.moments
+        assert model_mean == pytest.approx(dem_mean, rel=0.1)
+        assert model_cv == pytest.approx(dem_cv, rel=0.1)
 
     def test_a_different_model_is_told_apart(self, points, calibrations):
         # a "DEM" run of one spring (its force a sawtooth from f0, spread over the whole range)
