@@ -120,11 +120,22 @@ def _page(sections, points, dirs, runs, rate_dir) -> str:
         "r = 17.95 cm) at the measured quasi-static rate (docs/rate.md).  Every verdict states "
         f"its criterion; a number resting on unfinished sweeps says so.  Generated {stamp}.",
         "## Paper against DEM", table,
+        "## Disagreements and open verdicts", _discussion(rows),
         *(f"## {s.title}\n\n{s.body}" + "".join(f"\n\n![{stem}]({stem}.png)"
                                                 for stem, _ in s.figures) for s in sections),
         "## Cost and how to regenerate", _cost(points, dirs), _commands(runs, rate_dir),
     ]
     return "\n\n".join(parts) + "\n"
+
+
+def _discussion(rows: list[Row]) -> str:
+    """Every verdict that is not an agreement, with its criterion and likely cause."""
+    order = ("disagree", "inconclusive", "not measured")
+    items = [f"- **{r.quantity}** ({r.verdict}; paper {r.paper}, DEM {r.dem}): {r.note}"
+             for v in order for r in rows if r.verdict == v]
+    return ("Each line repeats the table's criterion and, where one is known, the likely cause; "
+            "a cause marked \"not tested here\" is a guess this programme did not check.\n\n"
+            + ("\n".join(items) if items else "None: every claim tested agrees."))
 
 
 def _cost(points: list[RunPoint], dirs: dict[str, Path]) -> str:
