@@ -361,44 +361,52 @@ def read_table(path, *, min_columns: int = 2) -> list[np.ndarray]:
     path = Path(path)
     if not path.exists():
         raise InputError(f"{path}: no such file")
-    rows = _numeric_rows(path, min_columns)
-    width = len(rows[0])
-    for k, row in enumerate(rows):
+    numbered = _numeric_rows(path, min_columns)
+    width = len(numbered[0][1])
+    for lineno, row in numbered:
         if len(row) != width:
-            raise InputError(f"{path}: data row {k + 1} has {len(row)} columns, the first has "
-                             f"{width}")
-    arr = np.array(rows, dtype=float)
+            raise InputError(f"{path}: line {lineno} has {len(row)} columns, the first data "
+                             f"line has {width}")
+    arr = np.array([row for _, row in numbered], dtype=float)
     if not np.isfinite(arr).all():
         raise InputError(f"{path}: table has non-finite values (NaN/inf)")
     return [arr[:, j] for j in range(width)]
 
 
-def _numeric_rows(path: Path, min_columns: int) -> list[list[float]]:
+def _numeric_rows(path: Path, min_columns: int) -> list[tuple[int, list[float]]]:
+    """Return (line number in the file, numbers) of each data line; the header is skipped."""
     try:
         text = path.read_text()
     except UnicodeDecodeError:
         raise InputError(f"{path}: not a text file (and not a dragcell HDF5 file)") from None
-    lines = [ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
+    # Blank and comment lines are dropped, but messages name the line as an editor shows it.
+    lines = [(k, ln) for k, ln in enumerate(text.splitlines(), start=1)
+             if ln.strip() and not ln.lstrip().startswith("#")]
     if not lines:
         raise InputError(f"{path}: empty file")
-    delim = "," if "," in lines[0] else ("\t" if "\t" in lines[0] else " ")
-    rows = [[c for c in r if c != ""]
-            for r in csv.reader(lines, delimiter=delim, skipinitialspace=True)]
-    header = 1 if rows[0] and not _is_number(rows[0][0]) else 0
+    first = lines[0][1]
+    delim = "," if "," in first else ("\t" if "\t" in first else " ")
+    rows = [(k, _cells(ln, delim)) for k, ln in lines]
+    header = 1 if rows[0][1] and not _is_number(rows[0][1][0]) else 0
     out = []
-    for k, row in enumerate(rows[header:], start=header + 1):
+    for lineno, row in rows[header:]:
         if len(row) < min_columns or not all(_is_number(c) for c in row[:min_columns]):
-            raise InputError(f"{path}: line {k} is not {min_columns} numbers: "
+            raise InputError(f"{path}: line {lineno} is not {min_columns} numbers: "
                              f"{','.join(row)[:60]!r}")
-        out.append([float(c) for c in row if _is_number(c)])
+        out.append((lineno, [float(c) for c in row if _is_number(c)]))
     if not out:
         raise InputError(f"{path}: has a header but no data")
     return out
 
 
+def _cells(line: str, delim: str) -> list[str]:
+    """Non-empty cells of one line (each line alone, so a stray quote cannot swallow the next)."""
+    return [c for c in next(csv.reader([line], delimiter=delim, skipinitialspace=True)) if c]
+
+
 def _parse_two_columns(path: Path) -> tuple[np.ndarray, np.ndarray]:
     rows = _numeric_rows(path, 2)
-    arr = np.array([r[:2] for r in rows])
+    arr = np.array([r[:2] for _, r in rows])
     return arr[:, 0], arr[:, 1]
 
 

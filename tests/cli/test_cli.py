@@ -109,6 +109,23 @@ class TestBadInput:
         err = capsys.readouterr().err
         assert match in err and err.count("\n") == 1
 
+    @pytest.mark.parametrize("content, match", [
+        # a Markdown file (as `dragcell analyze README.md`): '#' title, blank, header, text
+        ("# title\n\n```bash\npython3 -m venv .venv\n", "line 4 is not 2 numbers"),
+        ("# from the logger\ntime_s,force\n0,1\n\n\n1,abc\n", "line 6 is not 2 numbers"),
+    ])
+    def test_csv_errors_name_the_line_of_the_file(self, tmp_path, capsys, content, match):
+        log = tmp_path / "log.md"
+        log.write_text(content)
+        assert main(["analyze", str(log)]) == 2
+        assert match in capsys.readouterr().err
+
+    def test_table_rows_of_unequal_width_name_the_line_of_the_file(self, tmp_path, capsys):
+        table = tmp_path / "t.csv"
+        table.write_text("gamma,F\n# run 2 lost\n0.7,1\n\n0.71,2,3\n")
+        assert main(["gamma-c", str(table)]) == 2
+        assert "line 5 has 3 columns" in capsys.readouterr().err
+
     def test_foreign_hdf5(self, tmp_path, capsys):
         path = tmp_path / "other.h5"
         with h5py.File(path, "w") as h5:
