@@ -413,6 +413,18 @@ def _pm(value: float, err: float, digits: int = 3) -> str:
     return f"{value:.{digits}g} ± {err:.2g}"
 
 
+def value_range(values, digits: int = 3) -> str:
+    """Return ``"lo–hi"`` of ``values`` to ``digits`` significant digits, one value if equal.
+
+    Examples
+    --------
+    >>> value_range([4.931, 4.934]), value_range([4.9, 5.1])
+    ('4.93', '4.9–5.1')
+    """
+    lo, hi = f"{min(values):.{digits}g}", f"{max(values):.{digits}g}"
+    return lo if lo == hi else f"{lo}–{hi}"
+
+
 def _mean_sem(values) -> tuple[float, float, int]:
     x = np.asarray([v for v in values if v is not None and np.isfinite(v)], dtype=float)
     if x.size == 0:
@@ -429,8 +441,7 @@ def conditions(data: ReportData) -> str:
     factor = [(p.record.get("metadata") or {}).get("quasi_static_factor") for p in data.ok]
     factor = [i for i in factor if i is not None and np.isfinite(i)]
     text = (f"These {len(data.ok)} runs: annulus gap {', '.join(f'{g:.3g}' for g in gaps)} cm "
-            f"(paper: 14.9 cm); analysed drive {min(drive):.3g}–{max(drive):.3g} disk diameters "
-            "per run")
+            f"(paper: 14.9 cm); analysed drive {value_range(drive)} disk diameters per run")
     if factor:
         slow = sum(i <= 1.0 for i in factor)
         text += (f"; {slow} of {len(factor)} runs inside the measured quasi-static range "

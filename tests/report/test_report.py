@@ -8,7 +8,7 @@ import pytest
 
 from analysis.errors import InputError
 from analysis.report import write_report
-from analysis.report_data import ReportData, comparison, load_points
+from analysis.report_data import ReportData, comparison, conditions, load_points, value_range
 from analysis.report_figures import FIGURES
 
 
@@ -46,6 +46,19 @@ class TestComparison:
         rows = {r.quantity: r for r in comparison(ReportData(load_points(synthetic_sweeps[1:])))}
         assert rows["critical packing fraction γ_c"].verdict == "not measured"
         assert "packing-fraction axis" in rows["critical packing fraction γ_c"].note
+
+
+class TestConditions:
+    @pytest.mark.parametrize("values, text", [([4.93, 4.93], "4.93"), ([4.931, 4.934], "4.93"),
+                                              ([4.9, 5.1], "4.9–5.1"), ([7.0], "7")])
+    def test_a_range_with_equal_ends_is_one_value(self, values, text):
+        assert value_range(values) == text
+
+    def test_runs_of_one_length_state_one_drive(self, synthetic_sweeps):
+        # every synthetic run drives 1 cm, so the sentence must not read "x–x"
+        text = conditions(ReportData(load_points(synthetic_sweeps[2:])))
+        drive = re.search(r"analysed drive (\S+) disk diameters", text).group(1)
+        assert "–" not in drive and float(drive) > 0
 
 
 class TestWriteReport:
