@@ -35,11 +35,15 @@ import importlib
 import inspect
 import json
 import math
+import signal
+import sys
+import threading
 import time
 import tomllib
 import warnings
 from collections import Counter
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from itertools import product
 from pathlib import Path
@@ -464,8 +468,10 @@ def run_sweep(sweep: Sweep, out: str | Path, *, workers: int = 1, scheduler: str
         Local worker processes (ignored with ``scheduler``).
     scheduler : str, optional
         Address of a Dask scheduler (``tcp://host:8786``); the points run on its workers.
-    progress : bool
-        Show one tqdm bar for the sweep (points done, ok / failed / running, ETA).
+    progress : bool or str
+        ``True`` or ``"bar"``: one tqdm bar for the sweep (points done, ok / failed / running,
+        ETA); ``"lines"``: one line on stderr per finished point (id, status, wall time), for
+        logs; ``False``: nothing.
     retry_failed : bool
         Rerun points an earlier run recorded as failed (default); else leave them failed.
 
@@ -478,13 +484,40 @@ def run_sweep(sweep: Sweep, out: str | Path, *, workers: int = 1, scheduler: str
     SceneError
         ``out`` is not a sweep directory, or holds a point of the same id run with another
         scene (the message names the point and the first key that differs).
-    """
-    from analysis.sweeps import SweepDir, summary_row, write_atomic, write_summary
+    BusyError
+        Another living sweep holds ``out`` (``out/lock``, an ``flock`` kept for the whole
+        call and dropped by the kernel when its process dies).
+    Terminated
+        The process received SIGTERM (only when called from the main thread with the default
+        SIGTERM handler): the workers were stopped and ``summary.csv`` shows the points that
+        were running as pending again.
 
-    from . import workers as backends
+    Notes
+    -----
+    Points whose worker was still running when a coordinator died (SIGKILL) keep the status
+    ``running`` in ``summary.csv`` until the next call, which derives every status from the
+    records and so runs them again.
+    """
+    from analysis.sweeps import SweepDir
 
     started = time.perf_counter()
     layout = SweepDir(Path(out))
+    _check_out(layout)  # before the lock, which would leave a file in a foreign directory
+    lock = _lock(layout.root)
+    try:
+        with _sigterm_raises():
+            return _run_locked(sweep, layout, workers, scheduler, progress, retry_failed,
+                               started)
+    finally:
+        lock.release()
+
+
+def _run_locked(sweep: Sweep, layout, workers: int, scheduler: str | None,
+                progress: bool | str, retry_failed: bool, started: float) -> SweepResult:
+    from analysis.sweeps import summary_row, write_atomic, write_summary
+
+    from . import workers as backends
+
     records = _prepare(sweep, layout)
     status = {p.id: _status(records.get(p.id), layout.run_file(p.id), retry_failed)
               for p in sweep.points}
@@ -503,7 +536,7 @@ def run_sweep(sweep: Sweep, out: str | Path, *, workers: int = 1, scheduler: str
     events = (backends.dask_events(tasks, scheduler) if scheduler
               else backends.local_events(tasks, workers))
     table()
-    bar = _Bar(sweep.name, len(sweep.points), skipped, workers, progress)
+    bar = _Progress(sweep.name, len(sweep.points), skipped, workers, progress)
     try:
         for kind, value in events:
             if kind == "threads":
@@ -518,6 +551,7 @@ def run_sweep(sweep: Sweep, out: str | Path, *, workers: int = 1, scheduler: str
                 records[point.id] = _record(point, value)
                 layout.write_record(records[point.id])
                 status[point.id] = value["status"]
+                bar.finished(value, status)
             table()
             bar.show(status)
     finally:
@@ -537,11 +571,7 @@ def _prepare(sweep: Sweep, layout) -> dict[str, dict]:
     from analysis.sweeps import write_atomic
 
     root = layout.root
-    if root.exists() and not root.is_dir():
-        raise SceneError(f"--out {root}: exists and is not a directory")
-    if root.is_dir() and any(root.iterdir()) and not layout.declaration.exists():
-        raise SceneError(f"--out {root}: is not empty and holds no sweep (no sweep.json); "
-                         "choose another directory")
+    _check_out(layout)
     if layout.declaration.exists():
         try:
             before = json.loads(layout.declaration.read_text()).get("name")
@@ -566,6 +596,58 @@ def _prepare(sweep: Sweep, layout) -> dict[str, dict]:
     write_atomic(root / "sweep.toml", sweep.text)
     write_atomic(layout.declaration, json.dumps(_jsonable(sweep.declaration()), indent=1))
     return records
+
+
+def _check_out(layout) -> None:
+    """Refuse an ``--out`` that is a file, or a non-empty directory holding no sweep."""
+    from analysis.atomic import LOCK_NAME
+
+    root = layout.root
+    if root.exists() and not root.is_dir():
+        raise SceneError(f"--out {root}: exists and is not a directory")
+    if (root.is_dir() and any(p.name != LOCK_NAME for p in root.iterdir())
+            and not layout.declaration.exists()):
+        raise SceneError(f"--out {root}: is not empty and holds no sweep (no sweep.json); "
+                         "choose another directory")
+
+
+def _lock(root: Path):
+    """Own ``root`` for this sweep, or refuse at once if another sweep is running into it."""
+    from analysis.atomic import BusyError, DirLock
+
+    try:
+        return DirLock(root)
+    except BusyError as exc:
+        raise BusyError(f"--out {exc}".replace("being written by another process",
+                                                "another sweep is running into it")) from None
+
+
+class Terminated(BaseException):  # noqa: N818 -- a signal, like KeyboardInterrupt
+    """SIGTERM arrived during :func:`run_sweep` (a BaseException, so no handler swallows it)."""
+
+
+@contextmanager
+def _sigterm_raises() -> Iterator[None]:
+    """Turn SIGTERM into :class:`Terminated`, so the sweep's cleanup runs before it exits.
+
+    The default action ends the process at once: the workers lost their coordinator and
+    ``summary.csv`` kept saying ``running``.  A second SIGTERM during the cleanup is ignored.
+    Left alone off the main thread and when someone else installed a handler.
+    """
+    if (threading.current_thread() is not threading.main_thread()
+            or signal.getsignal(signal.SIGTERM) is not signal.SIG_DFL):
+        yield
+        return
+
+    def handler(signum, frame):
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        raise Terminated(f"terminated by signal {signum}")
+
+    signal.signal(signal.SIGTERM, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 def _difference(record: dict, point: Point) -> str:
@@ -603,17 +685,28 @@ def _jsonable(obj):
     return convert(obj)
 
 
-class _Bar:
-    """The sweep's one progress bar: points done, with ok / failed / running and ETA."""
+class _Progress:
+    """The sweep's progress: a bar, a line per finished point (for logs), or nothing.
 
-    def __init__(self, name: str, total: int, done: int, workers: int, enabled: bool):
+    The bar shows points done, ok / failed / running and the ETA.
+    """
+
+    def __init__(self, name: str, total: int, done: int, workers: int, mode: bool | str):
         self.threads = workers
+        self.name, self.total, self.started = name, total, time.perf_counter()
+        self.lines = mode == "lines"
         self.bar = None
-        if enabled:
+        if mode is True or mode == "bar":
             from tqdm import tqdm
 
             self.bar = tqdm(total=total, initial=done, desc=name, unit="pt",
                             dynamic_ncols=True, smoothing=0.1)
+
+    def finished(self, outcome: dict, status: dict[str, str]) -> None:
+        if not self.lines:
+            return
+        print(point_line(self.name, outcome, status, time.perf_counter() - self.started),
+              file=sys.stderr, flush=True)
 
     def show(self, status: dict[str, str]) -> None:
         if self.bar is None:
@@ -629,3 +722,29 @@ class _Bar:
     def close(self) -> None:
         if self.bar is not None:
             self.bar.close()
+
+
+def point_line(name: str, outcome: dict, status: dict[str, str], elapsed: float) -> str:
+    """One log line for a finished point: id, status, its wall time, the sweep's progress.
+
+    Examples
+    --------
+    >>> point_line("rate", {"point": "r0", "status": "ok", "wall_time_s": 2.0},
+    ...            {"r0": "ok", "r1": "running"}, 65.0)
+    'rate: r0 ok in 2.0 s (1/2 points done, 1.1 min elapsed)'
+    """
+    counts = Counter(status.values())
+    wall = outcome.get("wall_time_s")
+    took = "" if wall is None else f" in {_duration(wall)}"
+    error = f": {outcome['error']}" if outcome.get("status") == "failed" else ""
+    return (f"{name}: {outcome['point']} {outcome['status']}{took} "
+            f"({counts['ok'] + counts['failed']}/{len(status)} points done, "
+            f"{_duration(elapsed)} elapsed){error}")
+
+
+def _duration(seconds: float) -> str:
+    if seconds < 60:
+        return f"{seconds:.1f} s"
+    if seconds < 3600:
+        return f"{seconds / 60:.1f} min"
+    return f"{seconds / 3600:.1f} h"

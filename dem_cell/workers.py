@@ -13,7 +13,9 @@ tasks to it and yield ``("start", point)`` and ``("done", outcome)`` events (and
   *suspects* and are rerun one at a time on a fresh pool, so a point that kills its worker
   alone is identified; after ``max_deaths`` such deaths it is recorded as failed.  Workers
   write run files straight into the output directory (``ID.h5.part``, renamed when done), so a
-  DEM point interrupted by a death continues from its last checkpoint.
+  DEM point interrupted by a death continues from its last checkpoint.  Each worker watches
+  the coordinator and exits the moment it is gone (:func:`watch_coordinator`), so a killed
+  coordinator leaves no worker, fork server or resource tracker behind.
 - :func:`dask_events`: a :class:`distributed.Client` connected to ``address``.  The scheduler
   reruns the task of a worker that died, up to its ``distributed.scheduler.allowed-failures``
   (default 3; then :class:`distributed.KilledWorker`, recorded as failed).  Workers may be on
@@ -25,8 +27,10 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import select
 import socket
 import tempfile
+import threading
 import time
 import traceback
 import uuid
@@ -46,6 +50,11 @@ MAX_DEATHS = 2
 
 #: Thread-count variables set to 1 in local workers (unless already set).
 SINGLE_THREAD = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+
+#: Exit status of a worker that found its coordinator gone.
+ORPHAN_EXIT = 75
+#: Polling interval of the coordinator watch where pidfd_open is missing (not Linux) [s].
+WATCH_POLL_S = 1.0
 
 Event = tuple[str, Any]
 
@@ -292,7 +301,41 @@ def _pool(workers: int) -> ProcessPoolExecutor:
     finally:
         os.environ.clear()
         os.environ.update(saved)
-    return ProcessPoolExecutor(workers, mp_context=ctx)
+    return ProcessPoolExecutor(workers, mp_context=ctx, initializer=watch_coordinator,
+                               initargs=(os.getpid(),))
+
+
+def watch_coordinator(pid: int) -> None:
+    """Worker initializer: end this process as soon as process ``pid`` (the coordinator) ends.
+
+    A worker is a child of the fork server, not of the coordinator, so ``PR_SET_PDEATHSIG``
+    would not fire, and every worker holds the task queue open, so none would ever see it
+    close: after a SIGKILL of the coordinator they ran on and then waited forever, keeping the
+    fork server and the resource tracker alive too.  A daemon thread waits on a pidfd of the
+    coordinator (Linux >= 5.3; elsewhere it polls) and calls ``os._exit``; a DEM point keeps
+    its last checkpoint, as after any kill.
+    """
+    threading.Thread(target=_exit_when_gone, args=(pid,), name="dragcell-coordinator-watch",
+                     daemon=True).start()
+
+
+def _exit_when_gone(pid: int) -> None:
+    try:
+        fd = os.pidfd_open(pid)
+    except (AttributeError, OSError):  # no pidfd here, or the coordinator has already gone
+        while _alive(pid):
+            time.sleep(WATCH_POLL_S)
+    else:
+        select.select([fd], [], [])  # readable once the process has exited
+    os._exit(ORPHAN_EXIT)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except OSError:  # gone, or the number now belongs to another user's process
+        return False
+    return True
 
 
 def _terminate(pool: ProcessPoolExecutor) -> None:

@@ -1,16 +1,19 @@
 """``dragcell sweep`` and ``dragcell report``: virtual experiments and their paper-style report.
 
 ``dragcell sweep SWEEP.toml --out DIR [--workers N | --scheduler ADDRESS]`` runs every point of
-a sweep (``docs/sweeps.md``) with one progress bar, keeping ``DIR/summary.csv`` current; a
-rerun skips finished points.  It exits 0 when every point is ok and 1 when some failed (they
-are listed in the summary with their errors).  ``dragcell report DIR [DIR ...] --out
-REPORT_DIR`` writes the figures and ``index.html``.
+a sweep (``docs/sweeps.md``) with one progress bar (one line per finished point when stderr is
+not a terminal), keeping ``DIR/summary.csv`` current; a rerun skips finished points, and a
+second sweep into a directory that a running one holds is refused.  It exits 0 when every point
+is ok and 1 when some failed (they are listed in the summary with their errors), 143 on
+SIGTERM (the workers stopped, the running points pending again).  ``dragcell report DIR
+[DIR ...] --out REPORT_DIR`` writes the figures and ``index.html``.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
 from pathlib import Path
 
@@ -36,7 +39,9 @@ def register(subparsers) -> None:
     sweep.add_argument("--list", action="store_true",
                        help="print the points (id, parameters and, for DEM points, the estimated "
                        "cost in core-hours) and the total, and exit")
-    sweep.add_argument("--no-progress", action="store_true", help="no progress bar")
+    sweep.add_argument("--no-progress", action="store_true",
+                       help="no progress bar on a terminal, and no line per finished point "
+                       "otherwise")
     sweep.set_defaults(func=sweep_command)
     report = subparsers.add_parser(
         "report", help="figures and an HTML page comparing sweep results with the paper",
@@ -50,7 +55,7 @@ def register(subparsers) -> None:
 
 def sweep_command(args: argparse.Namespace) -> int:
     """Run a sweep (handler of ``dragcell sweep``)."""
-    from dem_cell.sweep import load_sweep, run_sweep
+    from dem_cell.sweep import Terminated, load_sweep, run_sweep
 
     sweep = load_sweep(args.sweep)
     if args.list:
@@ -63,15 +68,27 @@ def sweep_command(args: argparse.Namespace) -> int:
     workers = _cpus() if args.workers is None else args.workers
     if workers < 1:
         raise InputError(f"--workers {workers} must be >= 1")
-    result = run_sweep(sweep, args.out, workers=workers, scheduler=args.scheduler,
-                       progress=not args.no_progress and sys.stderr.isatty(),
-                       retry_failed=not args.keep_failed)
+    try:
+        result = run_sweep(sweep, args.out, workers=workers, scheduler=args.scheduler,
+                           progress=_progress_mode(args.no_progress, sys.stderr.isatty()),
+                           retry_failed=not args.keep_failed)
+    except Terminated:
+        print(f"dragcell: terminated; the workers are stopped and the points that were running "
+              f"are pending in {args.out / 'summary.csv'} (rerun to resume)", file=sys.stderr)
+        return 128 + signal.SIGTERM
     print(f"sweep {sweep.name}: {result.total} points, {result.ok} ok "
           f"({result.skipped} done before), {result.failed} failed, "
           f"{result.wall_time:.1f} s; summary {result.out / 'summary.csv'}")
     for pid in result.failed_points:
         print(f"  failed: {pid} (error in {result.out / 'summary.csv'})")
     return 1 if result.failed else 0
+
+
+def _progress_mode(disabled: bool, terminal: bool) -> bool | str:
+    """Return a bar on a terminal; in a log one line per finished point, not carriage returns."""
+    if disabled:
+        return False
+    return "bar" if terminal else "lines"
 
 
 def _list(sweep) -> int:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import csv
 import os
+import time
 from pathlib import Path
 
 from dem_cell.sweep import model_point
@@ -50,4 +51,17 @@ def check_summary(scene, out):
     seen = Path(scene.source).parent / "seen.csv"
     with open(seen, "a") as fh:
         fh.write(f"{out.stem},{';'.join(f'{k}={v}' for k, v in sorted(rows.items()))}\n")
+    model_point(scene, out)
+
+
+def held(scene, out):
+    """Record this worker's pid, wait while the file ``hold`` exists, then work.
+
+    The kill tests stop the coordinator while points wait here; ``hold`` sits next to the
+    base scene, and a rerun after it is removed finishes the points.
+    """
+    here = Path(scene.source).parent
+    _marker(scene, "started").write_text(f"{os.getpid()}\n")
+    while (here / "hold").exists():
+        time.sleep(0.05)
     model_point(scene, out)
