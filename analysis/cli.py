@@ -38,19 +38,25 @@ def register(sub: argparse._SubParsersAction) -> None:
                                    "case bootstrap.")
     g.add_argument("table", type=Path, help="CSV/TXT with columns gamma, mean force "
                                             "[, sigma] (any force unit; results in that unit)")
-    g.add_argument("--n-boot", type=int, default=200, help="bootstrap resamples (200)")
-    g.add_argument("--seed", type=int, default=0)
-    g.add_argument("--json", action="store_true")
+    g.add_argument("--n-boot", type=int, default=200,
+                   help="bootstrap resamples (default 200)")
+    g.add_argument("--seed", type=int, default=0, help="seed of the bootstrap (default 0)")
+    g.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     g.set_defaults(func=_run_gamma_c)
 
-    c = sub.add_parser("compare", help="distances between two force series (e.g. DEM, model)")
+    c = sub.add_parser("compare", help="distances between two force series (e.g. DEM, model)",
+                       description="Shape distances between two force series (e.g. a DEM run "
+                                   "and its calibrated model): KS distances of F/<F> and of "
+                                   "avalanche sizes and durations, the log-spectral distance, "
+                                   "t_c and dx_c ratios; optionally an overlay figure.")
     c.add_argument("a", type=Path, help="first series (e.g. DEM.h5)")
     c.add_argument("b", type=Path, help="second series (e.g. MODEL.h5)")
     c.add_argument("--speed", type=float, default=None, help="speed [m/s] of gauge logs")
-    c.add_argument("--force-unit", default="gf", choices=sorted(FORCE_UNITS))
+    c.add_argument("--force-unit", default="gf", choices=sorted(FORCE_UNITS),
+                   help="force unit of gauge logs (default gf)")
     c.add_argument("--out", type=Path, default=None, help="write the overlay figure (PNG)")
     c.add_argument("--force", action="store_true", help="replace an existing --out")
-    c.add_argument("--json", action="store_true")
+    c.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     c.set_defaults(func=_run_compare)
 
 

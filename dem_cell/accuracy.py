@@ -436,13 +436,14 @@ def register(sub) -> None:
     p.add_argument("--out", type=Path, required=True, help="directory for runs, CSV and PNG")
     p.add_argument("--points", nargs="*", default=None,
                    help=f"settings to run (default: {' '.join(STUDY)}); any of {list(POINTS)}")
-    p.add_argument("--seeds", type=int, default=8, help="seeds per setting (>= 3)")
+    p.add_argument("--seeds", type=int, default=8, help="seeds per setting (>= 3, default 8)")
     p.add_argument("--check-seeds", type=int, default=4,
-                   help="seeds of the reference's check (costly; <= --seeds)")
+                   help="seeds of the reference's check (costly; <= --seeds; default 4)")
     p.add_argument("--displacement-cm", type=float, default=None,
                    help="run length (default: the scene's own)")
-    p.add_argument("--transient-cm", type=float, default=1.0)
-    p.add_argument("--jobs", type=int, default=1, help="DEM runs in parallel")
+    p.add_argument("--transient-cm", type=float, default=1.0,
+                   help="start-up displacement left out of the analysis [cm] (default 1)")
+    p.add_argument("--jobs", type=int, default=1, help="DEM runs in parallel (default 1)")
     p.set_defaults(func=_command)
 
 

@@ -15,6 +15,10 @@ import warnings
 
 from analysis.errors import InputError
 
+#: What ``dragcell --help`` says first (plain text: argparse shows it as written).
+DESCRIPTION = ("A virtual slow-drag experiment in a 2D granular cell: one command, with a "
+               "subcommand per job.")
+
 
 def build_parser() -> argparse.ArgumentParser:
     """Build the full argument parser, with every package's subcommands."""
@@ -24,7 +28,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     from . import demo, sweep_cli
 
-    parser = argparse.ArgumentParser(prog="dragcell", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(
+        prog="dragcell", description=DESCRIPTION,
+        epilog="'dragcell COMMAND --help' describes a command and its options.")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     demo.register(sub)
     model_cli.register(sub)

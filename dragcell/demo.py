@@ -23,11 +23,15 @@ DEMO_SPEEDS = (1.25e-4, 2.5e-4, 5e-4, 1e-3)
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``demo`` subcommand."""
-    p = sub.add_parser("demo", help="run a small model + DEM experiment and analyse it")
+    p = sub.add_parser("demo", help="run a small model + DEM experiment and analyse it",
+                       description="Run the spring-failure model at four drive speeds and a "
+                                   "short DEM run of the drag cell, write them to --out and "
+                                   "analyse each with the shared pipeline (a few minutes).")
     p.add_argument("--out", type=Path, default=Path("dragcell-demo"),
                    help="output directory (default ./dragcell-demo)")
     p.add_argument("--no-dem", action="store_true", help="skip the DEM part")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=int, default=0,
+                   help="seed of the model runs (default 0; the DEM scene has its own)")
     p.set_defaults(func=run_demo)
 
 

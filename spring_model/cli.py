@@ -22,20 +22,25 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--force", action="store_true", help="replace an existing --out")
     p.set_defaults(func=_run_model)
 
-    f = sub.add_parser("model-figures", help="write the paper's model figures (Figs. 21-29)")
+    f = sub.add_parser("model-figures", help="write the paper's model figures (Figs. 21-29)",
+                       description="Regenerate the paper's model figures (section IV, Figs. "
+                                   "21-29) from the exact model and write them as PNG files.")
     f.add_argument("--out", required=True, type=Path, help="output directory for PNGs")
-    f.add_argument("--seed", type=int, default=0)
+    f.add_argument("--seed", type=int, default=0, help="root seed of the runs (default 0)")
     f.add_argument("--quick", action="store_true", help="shorter runs (for tests)")
     f.set_defaults(func=_run_figures)
 
     c = sub.add_parser("calibrate", help="calibrate the model (n, k0, f0, thresholds, t0) "
-                                         "from force series")
+                                         "from force series",
+                       description="Estimate the spring-failure model's parameters (n, k0, "
+                                   "f0, threshold law, decay time t0) from force series with "
+                                   "known drive speeds and write them to JSON.")
     c.add_argument("files", nargs="+", type=Path, metavar="RUN",
                    help="run files or gauge logs, each with a known drive speed")
     c.add_argument("--out", required=True, type=Path, help="output JSON (CALIB.json)")
     c.add_argument("--speed", type=float, default=None, help="speed [m/s] for gauge logs")
-    c.add_argument("--force-unit", default="gf", help="force unit of gauge logs (gf)")
-    c.add_argument("--blocks", type=int, default=10, help="blocks for standard errors (10)")
+    c.add_argument("--force-unit", default="gf", help="force unit of gauge logs (default gf)")
+    c.add_argument("--blocks", type=int, default=10, help="blocks for standard errors (default 10)")
     c.add_argument("--resolution", type=float, default=0.0,
                    help="force resolution [N]: smaller sample deficits are not failures")
     c.add_argument("--tau1", type=float, default=None,
@@ -44,7 +49,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="also simulate the calibrated model like the fastest run")
     c.add_argument("--method", choices=("auto", "moments", "coarse"), default="auto",
                    help="estimator: sample-scale moments, or coarse (mean, std, dx_c) for "
-                        "noisy DEM/lab series; auto picks by the fraction of deficit samples")
+                        "noisy DEM/lab series; auto (the default) picks by the fraction of deficit "
+                        "samples")
     c.add_argument("--per-run", action="store_true",
                    help="calibrate every file on its own and write a table (JSON + CSV) and a "
                         "plot of the parameters against packing fraction and tracer size")
@@ -68,9 +74,12 @@ def add_model_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--tau1", type=float, default=None,
                    help="microscopic time of the decay [s] (default: --sample-dt)")
     p.add_argument("--decay-mode", choices=("multiplicative", "additive"),
-                   default="multiplicative", help="how the decay acts on the drawn threshold")
-    p.add_argument("--duration", type=float, default=1e5, help="recorded time [s] (1e5)")
-    p.add_argument("--sample-dt", type=float, default=0.5, help="sampling interval [s] (0.5)")
+                   default="multiplicative",
+                   help="how the decay acts on the drawn threshold (default multiplicative)")
+    p.add_argument("--duration", type=float, default=1e5,
+                   help="recorded time [s] (default 1e5)")
+    p.add_argument("--sample-dt", type=float, default=0.5,
+                   help="sampling interval [s] (default 0.5)")
     p.add_argument("--burn-in", type=float, default=None,
                    help="discarded time before t=0 [s] (default: 10 mean loading intervals)")
     p.add_argument("--seed", type=int, default=0, help="root seed (default 0)")

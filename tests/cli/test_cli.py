@@ -1,6 +1,7 @@
 """The command-line contract: outputs other tools script against, and bad input."""
 
 import json
+import re
 import subprocess
 import sys
 
@@ -218,3 +219,64 @@ class TestDemo:
         assert "DEM drag cell" in out and "dem_demo_photoelastic.png" in out
         assert (tmp_path / "dem_demo.h5").exists()
         assert (tmp_path / "dem_demo_photoelastic.png").exists()
+
+
+def _subparsers():
+    import argparse
+
+    from dragcell.cli import build_parser
+
+    action = next(a for a in build_parser()._actions
+                  if isinstance(a, argparse._SubParsersAction))
+    return action.choices
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+def _help(capsys, argv) -> str:
+    with pytest.raises(SystemExit) as exit_:
+        main([*argv, "--help"])
+    assert exit_.value.code == 0
+    return capsys.readouterr().out
+
+
+class TestHelp:
+    def test_top_level_help_is_plain_text(self, capsys):
+        text = _help(capsys, [])
+        assert "``" not in text and ":class:" not in text
+        assert "2D granular cell" in text.split("positional arguments")[0]
+
+    @pytest.mark.parametrize("command", sorted(_subparsers()))
+    def test_every_command_has_a_description_and_every_option_a_help(self, capsys, command):
+        parser = _subparsers()[command]
+        assert parser.description, f"{command} has no description"
+        text = _help(capsys, [command])
+        # argparse prints the description between the usage and the argument lists
+        head = text.split("\n\n")[1]
+        assert not head.startswith(("positional arguments", "options")), text
+        assert "``" not in text
+        for action in parser._actions:
+            if action.dest == "help":
+                continue
+            name = "/".join(action.option_strings) or action.dest
+            assert action.help, f"{command} {name} has no help"
+            default = action.default
+            if default in (None, False, []) or isinstance(default, list):
+                continue
+            # one form for every default: "(default X)", never a bare "(X)"
+            assert "default" in action.help, f"{command} {name}: default {default!r} not said"
+            for group in re.findall(r"\(([^()]*)\)", action.help):
+                bare = group.strip()
+                assert not (" " not in bare and (_is_number(bare) or bare == str(default))), \
+                    f"{command} {name}: {action.help!r}"
+
+    def test_model_duration_states_its_default_like_the_others(self, capsys):
+        text = " ".join(_help(capsys, ["model"]).split())
+        assert "recorded time [s] (default 1e5)" in text
+        assert "(default 0.5)" in text and "(1e5)" not in text
