@@ -99,7 +99,9 @@ def summarize(series: ForceSeries, *, label: str = "", band: tuple[float, float]
         Name for reports (e.g. the file name).
     band : (float, float), optional
         Frequency band [Hz] for the spectral exponent; default
-        :func:`analysis.spectra.default_band` above the correlation corner.
+        :func:`analysis.spectra.default_band` above the correlation corner and below a third
+        of the gauge resonance, when the series' parameters hold it (``gauge_resonance_hz``,
+        as DEM runs do).
     resolution : float
         Force resolution [N] of the gauge: smaller steps do not start or extend an event.
     """
@@ -109,7 +111,8 @@ def summarize(series: ForceSeries, *, label: str = "", band: tuple[float, float]
     tc = correlation.correlation_time(corr)
     spec = spectra.power_spectrum(f, dt)
     corner = tc.t_c if np.isfinite(tc.t_c) else None
-    sfit = spectra.spectral_exponent(spec, band, corner=corner)
+    sfit = spectra.spectral_exponent(spec, band, corner=corner,
+                                     resonance=gauge_resonance(series.parameters))
     length = (correlation.correlation_length(tc.t_c, series.speed)
               if series.speed is not None and np.isfinite(tc.t_c) else None)
     return RunSummary(
@@ -119,6 +122,15 @@ def summarize(series: ForceSeries, *, label: str = "", band: tuple[float, float]
         correlation_time=tc.t_c, correlation_time_err=tc.stderr, correlation_length=length,
         avalanches=_events(f, dt, "release", resolution),
         buildups=_events(f, dt, "buildup", resolution), parameters=series.parameters)
+
+
+def gauge_resonance(parameters: dict[str, Any]) -> float | None:
+    """Return the gauge resonance [Hz] a run's parameters record, or ``None`` if none is valid."""
+    value = parameters.get("gauge_resonance_hz")
+    if isinstance(value, int | float) and not isinstance(value, bool) and value > 0 \
+            and math.isfinite(value):
+        return float(value)
+    return None
 
 
 def _events(force: np.ndarray, dt: float, kind: str, resolution: float) -> EventSummary:

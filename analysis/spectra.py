@@ -22,6 +22,11 @@ from .errors import require
 
 #: Points per decade of the logarithmic binning used by :func:`spectral_exponent`.
 BINS_PER_DECADE = 10
+#: Welch resolution steps 1/(nperseg dt) above 0 Hz where the default band may start.  Below,
+#: each Hann-windowed segment's removed mean and trend add power: on a random walk +47 % at
+#: step 2, +8 % at 4, < 2 % from 8 on, where the fitted slope is within 0.015 of the exact
+#: one.  At 8 the default nperseg = 256 leaves exactly a factor 4 below Nyquist/4 (32 steps).
+FLOOR_STEPS = 8
 
 
 @dataclass(frozen=True)
@@ -118,7 +123,8 @@ def power_spectrum(force: ArrayLike, dt: float, *, nperseg: int | None = None) -
     return Spectrum(freq, psd, dt, int(nperseg))
 
 
-def default_band(spectrum: Spectrum, corner: float | None = None) -> tuple[float, float]:
+def default_band(spectrum: Spectrum, corner: float | None = None,
+                 resonance: float | None = None) -> tuple[float, float]:
     """Return the frequency band [Hz] :func:`spectral_exponent` fits when none is given.
 
     Parameters
@@ -127,30 +133,82 @@ def default_band(spectrum: Spectrum, corner: float | None = None) -> tuple[float
         The spectrum to be fitted.
     corner : float, optional
         Correlation time t_c [s] (e.g. from :func:`analysis.correlation.correlation_time`).
+    resonance : float, optional
+        Resonance f0 [Hz] of the force gauge (a DEM run stores it as ``gauge_resonance_hz``);
+        the band ends at f0/3 if that is below Nyquist/4.
 
     Returns
     -------
     (fmin, fmax) : tuple of float
-        Band [Hz]; see :func:`spectral_exponent` for the rule.
+        Band [Hz], always with fmin < fmax; see :func:`spectral_exponent` for the rule.
+
+    Warns
+    -----
+    RuntimeWarning
+        When the rule leaves less than a factor 4 (or nothing) between its lower and upper
+        limits; the message names both limits and what is fitted instead.
+
+    Examples
+    --------
+    1000 samples at 1 ms (nperseg 256): the two octaves below Nyquist/4, from 8 Welch
+    resolution steps.  8192 samples with t_c = 0.1 s: from 8 steps (above 4 corners, 6.4 Hz);
+    a gauge resonating at 300 Hz moves the top to f0/3:
+
+    >>> rng = np.random.default_rng(0)
+    >>> [round(f, 2) for f in default_band(power_spectrum(rng.normal(size=1000), 1e-3))]
+    [31.25, 125.0]
+    >>> spec = power_spectrum(rng.normal(size=2**13), 1e-3)
+    >>> [round(f, 2) for f in default_band(spec, 0.1)]
+    [7.81, 125.0]
+    >>> [round(f, 2) for f in default_band(spec, 0.1, resonance=300.0)]
+    [7.81, 100.0]
     """
-    f_nyq = 0.5 / spectrum.dt
-    fmax = f_nyq / 4
-    df = 1.0 / (spectrum.nperseg * spectrum.dt)
-    # 4 corners up, the Lorentzian's local slope is already -2 * 16/17 = -1.88.
-    lo = 4.0 / (2 * np.pi * positive(corner, "corner", "s")) if corner is not None else fmax / 10
-    # Within ~10 resolution steps of 0 the Hann kernel mixes in the removed mean.
-    fmin = max(lo, 10 * df)
-    if fmin > fmax / 4:
-        warnings.warn(f"default spectral band {fmin:.3g} .. {fmax:.3g} Hz (Nyquist/4) is narrower "
-                      f"than a factor 4; fitting {fmax / 4:.3g} .. {fmax:.3g} Hz instead, which "
-                      "may not be clear of the spectral corner or resolution",
-                      RuntimeWarning, stacklevel=3)
-        fmin = fmax / 4
-    return float(fmin), float(fmax)
+    top, upper = _band_top(spectrum.dt, resonance)
+    fmin, lower = max(_band_starts(spectrum, corner, top))
+    if fmin <= top / 4 * (1 + 1e-9):  # the resolution floor meets top/4 exactly (nperseg 256)
+        return float(fmin), float(top)
+    warnings.warn(_band_conflict(fmin, lower, top, upper), RuntimeWarning, stacklevel=3)
+    return float(top / 4), float(top)
+
+
+def _band_top(dt: float, resonance: float | None) -> tuple[float, str]:
+    """Upper end of the default band [Hz] and what sets it."""
+    top, why = 0.125 / dt, "Nyquist/4"
+    if resonance is not None and resonance / 3 < top:
+        # The gauge's own response shapes the spectrum near f0: stay a factor 3 below it.
+        top, why = resonance / 3, f"a third of the gauge resonance f0 = {resonance:.3g} Hz"
+    return top, why
+
+
+def _band_starts(spectrum: Spectrum, corner: float | None, top: float
+                 ) -> list[tuple[float, str]]:
+    """Lower limits of the default band [Hz], each with what sets it; the highest binds."""
+    steps = 1.0 / (spectrum.nperseg * spectrum.dt)
+    starts = [(FLOOR_STEPS * steps, f"{FLOOR_STEPS} Welch resolution steps")]
+    if corner is None:
+        starts.append((top / 10, "the top decade"))
+    else:
+        # 4 corners up, the Lorentzian's local slope is already -2 * 16/17 = -1.88.
+        corner = positive(corner, "corner", "s")
+        starts.append((4.0 / (2 * np.pi * corner), f"4 corners up (t_c = {corner:.3g} s)"))
+    return starts
+
+
+def _band_conflict(fmin: float, lower: str, top: float, upper: str) -> str:
+    """Word the warning for a band that does not fit: both limits, in order, and the fix."""
+    fix = (f"fitting {top / 4:.3g} .. {top:.3g} Hz instead, which may not be clear of the "
+           "spectral corner or resolution")
+    if fmin < top:
+        return (f"default spectral band {fmin:.3g} .. {top:.3g} Hz (from {lower} to {upper}) "
+                f"is narrower than a factor 4; {fix}")
+    return (f"default spectral band is empty: its lower limit, {lower} = {fmin:.3g} Hz, is "
+            f"not below its upper limit, {upper} = {top:.3g} Hz (narrower than a factor 4: "
+            f"this sampling resolves nothing above the corner); {fix}")
 
 
 def spectral_exponent(spectrum: Spectrum, band: tuple[float, float] | None = None, *,
-                      corner: float | None = None) -> SpectralFit:
+                      corner: float | None = None, resonance: float | None = None
+                      ) -> SpectralFit:
     """Log-log slope d ln P / d ln f of a spectrum over a band, on logarithmic bins.
 
     Parameters
@@ -163,6 +221,9 @@ def spectral_exponent(spectrum: Spectrum, band: tuple[float, float] | None = Non
         Correlation time t_c [s], > 0; moves the default band clear of the spectral corner
         f_c = 1/(2 pi t_c) of the Lorentzian 2 t_c / (1 + (2 pi f t_c)^2).  Ignored if
         ``band`` is given.
+    resonance : float, optional
+        Resonance f0 [Hz] of the force gauge; the default band ends at f0/3 or below.
+        Ignored if ``band`` is given.
 
     Returns
     -------
@@ -178,12 +239,13 @@ def spectral_exponent(spectrum: Spectrum, band: tuple[float, float] | None = Non
 
     Notes
     -----
-    Default band: fmax = Nyquist/4 = 1/(8 dt), because closer to Nyquist the sampled spectrum
-    is bent by aliasing and by the Welch window's leakage (a sampled random walk has
-    P ~ 1/sin^2(pi f dt), whose local slope is already -1.90 at Nyquist/4).  fmin = 4 f_c =
+    Default band (:func:`default_band`): fmax = Nyquist/4 = 1/(8 dt), because closer to
+    Nyquist the sampled spectrum is bent by aliasing and by the Welch window's leakage (a
+    sampled random walk has P ~ 1/sin^2(pi f dt), whose local slope is already -1.90 at
+    Nyquist/4), and at most f0/3 when the gauge resonance f0 is given.  fmin = 4 f_c =
     4/(2 pi t_c) when ``corner`` is given, else fmax/10 (the top decade); in both cases at
-    least 10 resolution steps 10/(nperseg dt).  If that band spans less than a factor 4 the
-    function warns and fits (fmax/4, fmax) instead.
+    least ``FLOOR_STEPS`` = 8 resolution steps 8/(nperseg dt).  If that band spans less than
+    a factor 4, or fmin is not below fmax, the function warns and fits (fmax/4, fmax).
 
     The band is cut into ``BINS_PER_DECADE`` = 10 logarithmic bins per decade; in each
     non-empty bin the PSD is averaged (linearly, so the mean of the chi-square scatter is
@@ -203,7 +265,7 @@ def spectral_exponent(spectrum: Spectrum, band: tuple[float, float] | None = Non
     f_nyq = 0.5 / spectrum.dt
     given = band is not None
     if not given:
-        band = default_band(spectrum, corner)
+        band = default_band(spectrum, corner, resonance)
     require(np.shape(band) == (2,) and 0 < band[0] < band[1] <= f_nyq * (1 + 1e-12),
             f"band = {band!r} must be (fmin, fmax) with 0 < fmin < fmax <= Nyquist = "
             f"{f_nyq:g} Hz")

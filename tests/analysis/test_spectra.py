@@ -1,3 +1,5 @@
+import re
+
 import numpy as np
 import pytest
 from scipy import stats as sps
@@ -105,6 +107,50 @@ class TestDefaultBand:
         spec = power_spectrum(white(2 ** 16), 1.0)
         with pytest.warns(RuntimeWarning, match="may not be clear of the spectral corner"):
             assert default_band(spec, 3.0) == pytest.approx((0.125 / 4, 0.125))
+
+    @pytest.mark.parametrize("dt, t_c", [
+        (0.1, 4 / (2 * np.pi * 2.59e3)),  # was "2.59e+03 .. 1.25 Hz": t_c far below dt
+        (0.01, 4 / (2 * np.pi * 16.9)),   # was "16.9 .. 12.5 Hz": 4 corners above Nyquist/4
+    ])
+    def test_a_corner_above_the_top_never_gives_a_reversed_band(self, white, dt, t_c):
+        spec = power_spectrum(white(4096), dt)
+        with pytest.warns(RuntimeWarning, match="is not below its upper limit") as record:
+            lo, hi = default_band(spec, t_c)
+        assert (lo, hi) == pytest.approx((0.125 / dt / 4, 0.125 / dt)) and lo < hi
+        message = str(record[0].message)
+        assert "4 corners up" in message and "Nyquist/4" in message
+        for a, b in re.findall(r"([\d.e+-]+) \.\. ([\d.e+-]+) Hz", message):
+            assert float(a) < float(b), message
+
+    def test_short_series_fit_two_octaves_without_a_warning(self, white, recwarn):
+        # the default nperseg = 256 of a series shorter than 4096 samples used to put the
+        # resolution floor (then 10 steps) above Nyquist/16: every short series warned
+        spec = power_spectrum(white(1179), 0.008)
+        assert spec.nperseg == 256
+        assert default_band(spec) == pytest.approx((0.125 / 0.008 / 4, 0.125 / 0.008))
+        assert not recwarn.list
+
+    def test_the_band_ends_a_factor_3_below_the_gauge_resonance(self, white, recwarn):
+        spec = power_spectrum(white(2 ** 16), 1e-3)
+        assert default_band(spec, resonance=60.0) == pytest.approx((2.0, 20.0))
+        assert default_band(spec, 0.5, resonance=60.0) == pytest.approx((4 / np.pi, 20.0))
+        assert default_band(spec, resonance=1e4) == pytest.approx((12.5, 125.0))  # above
+        fit = spectral_exponent(spec, resonance=60.0)
+        assert fit.band[1] == pytest.approx(20.0)
+        assert not recwarn.list
+
+    def test_the_demo_dem_run_gets_a_proper_band(self, ou, recwarn):
+        # dragcell demo's DEM run: 1572 samples every 6 ms, t_c ~ 0.16 s, a 71 Hz gauge
+        spec = power_spectrum(ou(1572, 0.16, 0.006, seed=3), 0.006)
+        lo, hi = default_band(spec, 0.16, resonance=71.4)
+        assert hi == pytest.approx(0.125 / 0.006) and hi / lo == pytest.approx(4.0)
+        assert not recwarn.list
+
+    def test_a_gauge_below_the_resolution_says_so(self, white):
+        spec = power_spectrum(white(2 ** 12), 1e-3)  # 8 steps = 15.6 Hz
+        with pytest.warns(RuntimeWarning, match="gauge resonance f0 = 30 Hz"):
+            lo, hi = default_band(spec, resonance=30.0)
+        assert (lo, hi) == pytest.approx((2.5, 10.0))
 
     def test_bad_corner(self, white):
         with pytest.raises(InputError, match="corner = -1"):
