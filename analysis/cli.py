@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
 from .errors import InputError
@@ -125,6 +126,8 @@ def _run(args: argparse.Namespace) -> int:
                  for p in args.files]
     out = report(summaries)
     if args.json:
+        if out["refused"] is not None:  # stdout is the JSON: say it where a person reads
+            print(f"dragcell: warning: no fits across runs: {out['refused']}", file=sys.stderr)
         print(json.dumps(out, indent=2))
     else:
         for s in summaries:
@@ -162,6 +165,8 @@ def _human_fits(out: dict) -> str:
             return "n/a (needs series at >= 2 known speeds)"
         return f"{val:.4g} +- {err:.2g} N/m" if err is not None else f"{val:.4g} N/m"
 
+    if out.get("refused"):
+        return f"fits across runs (k_eff, <F> against ln v): none, since {out['refused']}"
     lines = [f"k_eff (releases) = {fmt('k_eff')}", f"k_eff (build-ups) = {fmt('k_eff_buildup')}"]
     lf = out.get("mean_vs_log_speed")
     if lf:

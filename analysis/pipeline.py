@@ -141,17 +141,79 @@ def _events(force: np.ndarray, dt: float, kind: str, resolution: float) -> Event
                         float(avalanches.rate_peak(av)))
 
 
+#: Per source, the parameters that identify a run's scene (a dotted prefix) and those in
+#: which runs of one scene may still differ (dotted keys; a trailing dot takes a whole table):
+#: the drive rate, which the cross-run fits are across, and each run's seed, length and
+#: bookkeeping.  Runs of other sources (gauge logs) carry no scene to compare.
+SCENE_PARAMETERS = {
+    "dem": ("scene.", ("scene.drive.frequency_hz", "scene.run.",
+                       "scene.output.snapshot_interval_s", "scene.output.checkpoint_interval_s")),
+    "model": ("", ("v", "duration", "sample_dt", "burn_in", "seed", "method", "path")),
+}
+
+
+def scene_of(source: str, parameters: dict[str, Any]) -> dict[str, Any] | None:
+    """Return the parameters that make a run's scene, flattened; ``None`` if not known.
+
+    Two runs of one scene at different drive rates give the same dictionary
+    (:data:`SCENE_PARAMETERS`).
+
+    Examples
+    --------
+    >>> scene_of("model", {"n": 10, "k0": 1.0, "v": 1e-3, "seed": 3})
+    {'n': 10, 'k0': 1.0}
+    """
+    if source not in SCENE_PARAMETERS:
+        return None
+    prefix, free = SCENE_PARAMETERS[source]
+    flat = _flatten(parameters)
+    return {k: v for k, v in flat.items() if k.startswith(prefix)
+            and not any(k == f or (f.endswith(".") and k.startswith(f)) for f in free)}
+
+
+def mixed_runs(summaries: list[RunSummary]) -> str | None:
+    """Say why ``summaries`` must not share a cross-run fit, or return ``None`` if they may.
+
+    A fit across runs (k_eff from rate peaks against speed, <F> against ln v) compares runs
+    that differ in the drive rate only: runs from different sources (DEM and model), or of
+    scenes that differ in anything but the rate, seed and run length, would pool unlike
+    things without a word.
+    """
+    sources = sorted({s.source for s in summaries})
+    if len(sources) > 1:
+        which = "; ".join(f"{src}: {', '.join(s.label for s in summaries if s.source == src)}"
+                          for src in sources)
+        return (f"the runs come from different sources ({which}); analyse each source's "
+                "runs on their own")
+    scenes = [scene_of(s.source, s.parameters) for s in summaries]
+    if any(sc is None for sc in scenes):
+        return None
+    for s, sc in zip(summaries[1:], scenes[1:], strict=True):
+        key = next((k for k in sorted(set(scenes[0]) | set(sc))
+                    if scenes[0].get(k) != sc.get(k)), None)
+        if key is not None:
+            return (f"the runs are of different scenes ({summaries[0].label}: {key} = "
+                    f"{scenes[0].get(key)!r}, {s.label}: {sc.get(key)!r}); fits across runs "
+                    "need runs that differ in the drive rate only")
+    return None
+
+
 def cross_run(summaries: list[RunSummary]) -> dict[str, Any]:
     """Fits across runs: k_eff (releases and build-ups) and <F> against ln v.
 
     k_eff needs at least two distinct known drive speeds; the logarithmic fit of the mean
-    force against speed needs three.  Missing inputs give ``None``.
+    force against speed needs three.  Missing inputs give ``None``.  Runs that must not be
+    pooled (:func:`mixed_runs`) give ``None`` too, and ``refused`` says why.
     """
     known = [s for s in summaries if s.speed is not None]
     speeds = np.array([s.speed for s in known])
     out: dict[str, Any] = {"k_eff": None, "k_eff_err": None, "k_eff_buildup": None,
-                           "k_eff_buildup_err": None, "mean_vs_log_speed": None}
+                           "k_eff_buildup_err": None, "mean_vs_log_speed": None,
+                           "refused": None}
     if np.unique(speeds).size < 2:
+        return out
+    out["refused"] = mixed_runs(summaries)
+    if out["refused"] is not None:
         return out
     for key, attr in (("k_eff", "avalanches"), ("k_eff_buildup", "buildups")):
         peaks = np.array([getattr(s, attr).rate_peak for s in known])
@@ -164,6 +226,16 @@ def cross_run(summaries: list[RunSummary]) -> dict[str, Any]:
         out["mean_vs_log_speed"] = {"a": lf.a, "b": lf.b, "a_err": lf.a_err, "b_err": lf.b_err,
                                     "model": "<F> = a + b ln(v / (1 m/s)) [N]"}
     return _clean(out)
+
+
+def _flatten(table: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for key, value in table.items():
+        if isinstance(value, dict):
+            out.update(_flatten(value, f"{prefix}{key}."))
+        else:
+            out[f"{prefix}{key}"] = value
+    return out
 
 
 UNITS = {"mean": "N", "std": "N", "mean_square": "N^2", "psd_exponent": "1 (d ln P/d ln f)",

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import importlib.util
+import sys
 from pathlib import Path
 
 from analysis.io import read_series
@@ -52,15 +53,39 @@ def run_demo(args: argparse.Namespace) -> int:
         print(_human(summaries[-1]))
     print(_human_fits(report(summaries)))
     print(f"  (model truth: n k0 = {10 * 1.0:g} N/m; build-up rates identify it exactly)")
+    path = None
     if not args.no_dem and importlib.util.find_spec("dem_cell.demo") is not None:
         from dem_cell.demo import run_demo as run_dem_demo
 
         print("\nDEM drag cell (short demo scene):")
-        path = run_dem_demo(args.out, progress=True)
+        # a bar only on a terminal: in a log its carriage returns are hundreds of lines
+        path = run_dem_demo(args.out, progress=sys.stderr.isatty())
         print(_human(summarize(read_series(path), label=path.name)))
         from dem_cell.photoelastic import save_photoelastic
 
         png = save_photoelastic(path, args.out / "dem_demo_photoelastic.png")
         print(f"  photoelastic image of its last snapshot: {png} (dragcell show --photoelastic)")
-    print(f"\nrun files in {args.out}/ (analyse again with: dragcell analyze {args.out}/*.h5)")
+    print(next_steps(args.out, dem=None if path is None else path.name))
     return 0
+
+
+def next_steps(out: Path, *, dem: str | None) -> str:
+    """Suggest analysing the demo's runs again, each source on its own.
+
+    Cross-run fits (k_eff, <F> against ln v) are across drive speeds of one scene; pooling the
+    DEM run with the model runs would be refused (:func:`analysis.pipeline.mixed_runs`).
+
+    Examples
+    --------
+    >>> print(next_steps(Path("d"), dem=None))
+    <BLANKLINE>
+    run files in d/; analyse them again with
+      dragcell analyze d/model_v*.h5    # the model at 4 speeds, with k_eff and <F> against ln v
+    """
+    lines = ["", f"run files in {out}/; analyse them again with",
+             f"  dragcell analyze {out}/model_v*.h5    # the model at {len(DEMO_SPEEDS)} speeds, "
+             "with k_eff and <F> against ln v"]
+    if dem is not None:
+        lines.append(f"  dragcell analyze {out}/{dem}    # the DEM run on its own (one "
+                     "speed; a DEM rate sweep: dragcell sweep)")
+    return "\n".join(lines)

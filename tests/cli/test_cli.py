@@ -212,6 +212,34 @@ class TestDemo:
         assert "k_eff (build-ups) = 10 +- 0 N/m" in out
         assert len(list(tmp_path.glob("model_v*.h5"))) == 4
 
+    def test_in_a_log_no_bar_and_commands_that_make_sense(self, tmp_path, capsys,
+                                                           monkeypatch):
+        import glob
+
+        import dem_cell.demo
+
+        real, asked = dem_cell.demo.run_demo, []
+
+        def short_dem(out, *, progress=False):  # the packaged demo over 0.2 cm
+            asked.append(progress)
+            return real(out, progress=progress, overrides=("run.revolutions=0.005",
+                                                           "output.snapshot_interval_s=0.1"))
+
+        monkeypatch.setattr(dem_cell.demo, "run_demo", short_dem)
+        assert main(["demo", "--out", str(tmp_path)]) == 0
+        captured = capsys.readouterr()
+        assert asked == [False] and "\r" not in captured.err  # capsys is not a terminal
+        suggested = [line.split("#")[0].split()[1:] for line in captured.out.splitlines()
+                     if line.strip().startswith("dragcell analyze")]
+        assert suggested == [["analyze", f"{tmp_path}/model_v*.h5"],
+                             ["analyze", f"{tmp_path}/dem_demo.h5"]]
+        for argv in suggested:
+            files = sorted(glob.glob(argv[1]))
+            assert files and main(["analyze", "--json", *files]) == 0
+            assert json.loads(capsys.readouterr().out)["refused"] is None
+        assert main(["analyze", *glob.glob(f"{tmp_path}/*.h5")]) == 0  # what it used to say
+        assert "none, since the runs come from different sources" in capsys.readouterr().out
+
     @pytest.mark.slow
     def test_with_dem(self, tmp_path, capsys):
         assert main(["demo", "--out", str(tmp_path)]) == 0

@@ -1,0 +1,117 @@
+"""The shared pipeline across runs: which runs a cross-run fit may pool."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from analysis.io import write_series
+from analysis.pipeline import cross_run, mixed_runs, scene_of, summarize
+from analysis.series import ForceSeries
+from dragcell.cli import main
+
+#: A DEM scene table as run files store it (a few sections suffice).
+SCENE = {"disks": {"packing_fraction": 0.754}, "tracer": {"diameter_cm": 1.25},
+         "drive": {"frequency_hz": 0.01}, "run": {"seed": 1, "revolutions": 0.25},
+         "output": {"snapshot_interval_s": 1.0, "sample_interval_s": 0.02}}
+
+
+def sawtooth(v: float, *, source: str, parameters: dict, seed: int = 0) -> ForceSeries:
+    """Build-ups at rate k v (k = 10 N/m) with random releases: k_eff from build-ups is 10."""
+    rng = np.random.default_rng(seed)
+    dt, force, f = 0.05 / (v * 1e3), [], 0.0
+    for _ in range(4000):
+        f = f + 10.0 * v * dt if rng.random() > 0.1 else f * rng.uniform(0.3, 0.8)
+        force.append(f)
+    return ForceSeries(dt * np.arange(len(force)), np.array(force), v, source, parameters)
+
+
+def dem(frequency: float, seed: int = 1, **changes) -> ForceSeries:
+    table = json.loads(json.dumps(SCENE))
+    table["drive"]["frequency_hz"] = frequency
+    table["run"]["seed"] = seed
+    for key, value in changes.items():
+        section, name = key.split("__")
+        table[section][name] = value
+    return sawtooth(frequency * 0.1, source="dem", parameters={"scene": table, "seed": seed},
+                    seed=seed)
+
+
+def model(v: float, n: int = 10) -> ForceSeries:
+    params = {"n": n, "k0": 10.0 / n, "v": v, "f0": 0.0, "thresholds": "exponential:0.05",
+              "decay": None, "duration": 1.0, "sample_dt": 0.05 / v, "seed": 0}
+    return sawtooth(v, source="model", parameters=params)
+
+
+def summaries(*series):
+    return [summarize(s, label=f"run{k}") for k, s in enumerate(series)]
+
+
+class TestSceneOf:
+    def test_rate_seed_and_length_are_not_part_of_the_scene(self):
+        a, b = dem(0.01, seed=1), dem(0.04, seed=7)
+        assert scene_of("dem", a.parameters) == scene_of("dem", b.parameters)
+        assert "scene.disks.packing_fraction" in scene_of("dem", a.parameters)
+        assert scene_of("model", model(1e-4).parameters) == scene_of("model",
+                                                                     model(1e-3).parameters)
+
+    def test_a_gauge_log_has_no_scene(self):
+        assert scene_of("gauge", {"path": "log.csv"}) is None
+
+
+class TestMixedRuns:
+    def test_one_scene_at_several_rates_is_pooled(self):
+        runs = summaries(dem(0.01), dem(0.02, seed=2), dem(0.04, seed=3))
+        assert mixed_runs(runs) is None
+        fits = cross_run(runs)
+        assert fits["refused"] is None and fits["k_eff_buildup"] == pytest.approx(10, rel=1e-6)
+
+    def test_dem_and_model_runs_are_not_pooled(self):
+        runs = summaries(dem(0.01), model(1e-3), model(2e-3))
+        fits = cross_run(runs)
+        assert "different sources (dem: run0; model: run1, run2)" in fits["refused"]
+        assert fits["k_eff"] is fits["k_eff_buildup"] is fits["mean_vs_log_speed"] is None
+
+    @pytest.mark.parametrize("runs, key", [
+        (lambda: [dem(0.01), dem(0.02, disks__packing_fraction=0.70)],
+         "scene.disks.packing_fraction = 0.754, run1: 0.7"),
+        (lambda: [dem(0.01), dem(0.02, output__sample_interval_s=0.01)],
+         "scene.output.sample_interval_s"),
+        (lambda: [model(1e-3), model(2e-3, n=5)], "k0 = 1.0, run1: 2.0"),
+    ])
+    def test_scenes_that_differ_in_more_than_the_rate_are_not_pooled(self, runs, key):
+        fits = cross_run(summaries(*runs()))
+        assert fits["refused"].startswith("the runs are of different scenes") and key in \
+            fits["refused"]
+        assert fits["k_eff"] is None
+
+
+class TestAnalyzeCommand:
+    @pytest.fixture
+    def files(self, tmp_path):
+        paths = {"dem": write_series(tmp_path / "dem.h5", dem(0.01))}
+        for v in (1e-3, 2e-3, 4e-3):
+            paths[v] = write_series(tmp_path / f"model_v{v:g}.h5", model(v))
+        return paths
+
+    def test_pooling_a_dem_run_with_model_runs_is_refused_in_words(self, files, capsys):
+        assert main(["analyze", *map(str, files.values())]) == 0
+        out = capsys.readouterr().out
+        assert "fits across runs (k_eff, <F> against ln v): none, since the runs come from " \
+               "different sources" in out
+        assert "k_eff (releases) =" not in out
+
+    def test_json_says_why_and_warns(self, files, capsys):
+        assert main(["analyze", "--json", *map(str, files.values())]) == 0
+        captured = capsys.readouterr()
+        out = json.loads(captured.out)
+        assert out["k_eff"] is None and "different sources" in out["refused"]
+        assert captured.err.startswith("dragcell: warning: no fits across runs: the runs come")
+
+    def test_the_model_runs_alone_are_fitted(self, files, capsys):
+        models = [str(p) for k, p in files.items() if k != "dem"]
+        assert main(["analyze", "--json", *models]) == 0
+        out = json.loads(capsys.readouterr().out)
+        assert out["refused"] is None and out["k_eff_buildup"] == pytest.approx(10, rel=1e-6)
