@@ -28,9 +28,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from .errors import InputError
+from .io import jsonable
 from .series import ForceSeries
 
 #: Leading columns of ``summary.csv``; the axis parameters follow, then the analysis results
@@ -109,7 +108,7 @@ class SweepDir:
     def write_record(self, record: dict[str, Any]) -> Path:
         """Write the record of ``record["point"]`` atomically."""
         return write_atomic(self.record_file(record["point"]),
-                            json.dumps(_jsonable(record), indent=1, sort_keys=True))
+                            json.dumps(jsonable(record), indent=1, sort_keys=True))
 
 
 def summary_row(point: dict[str, Any], record: dict[str, Any] | None, status: str
@@ -214,17 +213,3 @@ def _parse(text: str | None) -> Any:
         return float(text)
     except ValueError:
         return text
-
-
-def _jsonable(obj: Any) -> Any:
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, float | np.floating):
-        return float(obj) if math.isfinite(obj) else None
-    if isinstance(obj, np.integer):
-        return int(obj)
-    if isinstance(obj, Path):
-        return str(obj)
-    return obj

@@ -51,7 +51,7 @@ from typing import Any
 
 import numpy as np
 
-from analysis.io import partial_dir, partial_path, write_series
+from analysis.io import jsonable, partial_dir, partial_path, write_series
 
 from .scene import SCHEMA, InstabilityError, Scene, SceneError, did_you_mean, load_scene
 
@@ -594,7 +594,7 @@ def _prepare(sweep: Sweep, layout) -> dict[str, dict]:
         if p.id not in records:
             layout.run_file(p.id).unlink(missing_ok=True)
     write_atomic(root / "sweep.toml", sweep.text)
-    write_atomic(layout.declaration, json.dumps(_jsonable(sweep.declaration()), indent=1))
+    write_atomic(layout.declaration, json.dumps(jsonable(sweep.declaration()), indent=1))
     return records
 
 
@@ -677,12 +677,6 @@ def _record(point: Point, outcome: dict) -> dict:
     return {**keep, "point": point.id, "replica": point.replica, "seed": point.seed,
             "params": point.params, "scene": point.scene, "fingerprint": point.fingerprint,
             "finished": datetime.now(UTC).isoformat(timespec="seconds")}
-
-
-def _jsonable(obj):
-    from analysis.sweeps import _jsonable as convert
-
-    return convert(obj)
 
 
 class _Progress:

@@ -38,7 +38,9 @@ one spring); it is measured once on a long model run with the same t_c estimator
 finely sampled series) and the coarse estimator otherwise.
 
 Uncertainties are batch means: the series is cut into ``blocks`` contiguous pieces, every
-estimate is repeated on each, and the standard error is std / sqrt(blocks).
+estimate is repeated on each, and the standard error is std / sqrt(blocks).  k_eff is the
+exception: from three or more speeds, the standard error of its slope; from one or two, a
+bootstrap of the build-up events (``notes["k_eff_err"]`` says which).
 
 The decay time t0 (modification II) is fitted only when the runs span at least three speeds
 and the mean force grows with ln v by more than three standard errors: the calibrated model of
@@ -50,7 +52,7 @@ from __future__ import annotations
 
 import functools
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -63,6 +65,9 @@ from analysis.series import ForceSeries
 from . import theory
 from .model import SpringModel, simulate
 from .thresholds import Exponential, LogDecay, Uniform
+
+#: Bootstrap resamples of the build-up events behind the k_eff error at one or two speeds.
+K_EFF_RESAMPLES = 200
 
 
 @dataclass(frozen=True)
@@ -93,6 +98,8 @@ class Calibration:
         Drive speeds of the runs [m/s].
     method : str
         The estimator used, ``"moments"`` or ``"coarse"``.
+    notes : dict of str -> str
+        How an uncertainty was had, or why a value is NaN (``None`` in JSON), by field name.
     """
 
     n: float
@@ -112,6 +119,7 @@ class Calibration:
     tau1: float | None
     speeds: list[float]
     method: str = "moments"
+    notes: dict[str, str] = field(default_factory=dict)
 
     def model(self, v: float | None = None) -> SpringModel:
         """Build the calibrated model (n rounded to an integer >= 1) at speed ``v`` [m/s]."""
@@ -227,7 +235,7 @@ def calibrate(series: list[ForceSeries], *, blocks: int = 10, resolution: float 
     if method not in ("auto", "moments", "coarse"):
         raise InputError(f"--method {method!r} is not one of auto, moments, coarse")
     fastest = max(series, key=lambda s: s.speed)
-    k_eff, k_eff_err = _k_eff(series)
+    k_eff, k_eff_err, how = _k_eff(series)
     if method == "auto":
         load = k_eff * fastest.speed * fastest.dt
         q = _stats(fastest.force, load, max(resolution, 1e-9 * load)).q
@@ -243,24 +251,53 @@ def calibrate(series: list[ForceSeries], *, blocks: int = 10, resolution: float 
     law_params = dict(zip(names, est[2:].tolist(), strict=True))
     cal = Calibration(
         n=n, n_err=err[0], k_eff=k_eff, k_eff_err=k_eff_err, k0=k_eff / n,
-        k0_err=k_eff / n * math.hypot(err[0] / n, (k_eff_err or 0.0) / k_eff), f0=f0,
+        k0_err=k_eff / n * math.hypot(err[0] / n, k_eff_err / k_eff), f0=f0,
         f0_err=err[1], law=_spec(best, f0, law_params), law_params=law_params,
         law_params_err=dict(zip(names, err[2:].tolist(), strict=True)),
         chi2=per_block["chi2"], t0=None, t0_err=None, tau1=None,
-        speeds=sorted(float(s.speed) for s in series), method=method)
+        speeds=sorted(float(s.speed) for s in series), method=method,
+        notes={"k_eff_err": how, **per_block.get("notes", {})})
     return _fit_decay(cal, series, tau1)
 
 
-def _k_eff(series: list[ForceSeries]) -> tuple[float, float]:
-    peaks = np.array([avalanches.rate_peak(avalanches.find_avalanches(s.force, s.dt,
-                                                                      kind="buildup"))
-                      for s in series])
+def _k_eff(series: list[ForceSeries]) -> tuple[float, float, str]:
+    """Return k_eff [N/m] from the build-up rate peaks, its standard error [N/m], and how.
+
+    Three or more speeds: the standard error of the slope.  One or two, where that fit has
+    no residual (it used to report 0.0 for one noisy DEM run): a bootstrap of the build-up
+    events of every run.  Batch means would understate it: the rate peak is a mode, whose
+    error shrinks more slowly than 1/sqrt(events) (on noisy model runs, blocks gave 0.6 of
+    the seed-to-seed scatter, the bootstrap 0.9-1.04).
+    """
     speeds = np.array([s.speed for s in series])
-    if np.unique(speeds).size >= 2:
+    events = [avalanches.find_avalanches(s.force, s.dt, kind="buildup") for s in series]
+    peaks = np.array([avalanches.rate_peak(av) for av in events])
+    if np.unique(speeds).size >= 3:
         lf = avalanches.k_eff(speeds, peaks)
-        return float(lf.slope), float(lf.stderr) if np.isfinite(lf.stderr) else 0.0
-    ratio = peaks / speeds
-    return float(ratio.mean()), 0.0
+        return float(lf.slope), float(lf.stderr), (
+            f"standard error of the slope of the build-up rate peaks against v "
+            f"({speeds.size} runs)")
+    rng = np.random.default_rng(0)  # a fixed seed: the same files give the same error
+    reps = [_k_eff_estimate(speeds, np.array([avalanches.rate_peak(_resample(av, rng))
+                                              for av in events]))
+            for _ in range(K_EFF_RESAMPLES)]
+    return _k_eff_estimate(speeds, peaks), float(np.std(reps, ddof=1)), (
+        f"bootstrap of the build-up events ({K_EFF_RESAMPLES} resamples; a fit at "
+        f"{np.unique(speeds).size} speed(s) leaves no residual)")
+
+
+def _k_eff_estimate(speeds: np.ndarray, peaks: np.ndarray) -> float:
+    """Slope of the peaks [N/s] against speed [m/s], or their mean ratio at one speed."""
+    if np.unique(speeds).size >= 2:
+        return float(avalanches.k_eff(speeds, peaks).slope)
+    return float(np.mean(peaks / speeds))
+
+
+def _resample(av: avalanches.Avalanches, rng: np.random.Generator) -> avalanches.Avalanches:
+    """Draw as many events from ``av`` as it has, with replacement."""
+    idx = rng.integers(0, av.count, av.count)
+    return replace(av, **{f: getattr(av, f)[idx] for f in (
+        "start", "stop", "size", "duration", "rate", "force_start", "force_end")})
 
 
 def _block_estimates(s: ForceSeries, k_eff: float, blocks: int, resolution: float,
@@ -310,7 +347,9 @@ def _coarse_blocks(s: ForceSeries, k_eff: float, blocks: int) -> dict[str, dict]
     reps = np.array([_coarse(p, s.dt, s.speed, k_eff) for p in np.array_split(s.force, blocks)])
     err = reps.std(axis=0, ddof=1) / math.sqrt(blocks)
     return {"whole": {"exponential": whole}, "err": {"exponential": err},
-            "chi2": {"exponential": float("nan")}}
+            "chi2": {"exponential": float("nan")},
+            "notes": {"chi2": "the coarse estimator solves three statistics for three "
+                              "parameters: no residual is left for a chi-square"}}
 
 
 def _spec(family: str, f0: float, p: dict[str, float]) -> str:

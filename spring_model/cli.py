@@ -142,7 +142,8 @@ def _run_calibrate(args: argparse.Namespace) -> int:
         return 0
     cal = calibrate(series, **opts)
     _write_json(args.out, {**cal.to_dict(), "inputs": [str(p) for p in args.files]})
-    print(f"n = {cal.n:.3g} +- {cal.n_err:.2g}, k_eff = {cal.k_eff:.4g} N/m, k0 = "
+    print(f"n = {cal.n:.3g} +- {cal.n_err:.2g}, k_eff = {cal.k_eff:.4g} +- "
+          f"{cal.k_eff_err:.2g} N/m, k0 = "
           f"{cal.k0:.4g} N/m, f0 = {cal.f0:.3g} +- {cal.f0_err:.2g} N, thresholds {cal.law}"
           + (f", t0 = {cal.t0:.3g} s" if cal.t0 else "") + f" ({cal.method})\nwrote {args.out}")
     if args.simulate is not None:
@@ -164,9 +165,12 @@ def _write_json(path: Path, obj) -> None:
     import json
     import os
 
+    from analysis.io import jsonable
+
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + ".part")
-    tmp.write_text(json.dumps(obj, indent=2))
+    # NaN (an error that cannot be had, the coarse chi-square) is null: NaN is not JSON
+    tmp.write_text(json.dumps(jsonable(obj), indent=2, allow_nan=False))
     os.replace(tmp, path)
 
 

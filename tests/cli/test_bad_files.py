@@ -4,6 +4,7 @@ Each case is a file a user may really hand over: cut short by a full disk or a c
 by another tool in our format, still being written, or valid but unusual.
 """
 
+import json
 import shutil
 import subprocess
 import sys
@@ -176,3 +177,28 @@ class TestNoSilentOverwrite:
     def test_show_into_a_directory_names_a_file(self, capsys, good, tmp_path):
         one_line_error(capsys, ["show", good, "--out", tmp_path], tmp_path, "is a directory",
                        tmp_path / "figure.png")
+
+
+def test_calibrate_writes_valid_json_with_null_and_reasons(tmp_path, capsys):
+    # one noisy run at one speed: no chi-square (coarse estimator) and a stated k_eff error
+    from analysis.io import write_series
+    from analysis.series import ForceSeries
+
+    rng = np.random.default_rng(0)
+    good = tmp_path / "model.h5"
+    assert main([*MODEL, "--v", "1e-3", "--out", str(good)]) == 0
+    with h5py.File(good) as h5:
+        t, f = h5["series/time"][()], h5["series/force"][()]
+    noisy = write_series(tmp_path / "noisy.h5", ForceSeries(
+        t, f + rng.normal(0, 2e-3, f.size), 1e-3, "gauge", {"note": "model plus noise"}))
+    out = tmp_path / "c.json"
+    assert main(["calibrate", str(noisy), "--out", str(out)]) == 0
+
+    def refuse(constant):
+        raise ValueError(f"{constant} is not JSON")
+
+    cal = json.loads(out.read_text(), parse_constant=refuse)
+    assert cal["method"] == "coarse" and cal["chi2"]["exponential"] is None
+    assert "no residual" in cal["notes"]["chi2"]
+    assert cal["k_eff_err"] > 0 and "bootstrap" in cal["notes"]["k_eff_err"]
+    assert capsys.readouterr().out.count("k_eff = ") == 1

@@ -85,3 +85,32 @@ class TestBadInput:
     def test_blocks(self):
         with pytest.raises(InputError, match="blocks"):
             calibrate(runs(Exponential(0.05), 0.0, cycles=100, speeds=(1e-3,)), blocks=2)
+
+
+def noisy_run(seed: int, noise: float = 2e-3):
+    """One model run at one speed, read through a gauge with white noise [N]."""
+    from analysis.series import ForceSeries
+
+    model = SpringModel(n=10, k0=1.0, v=1e-3, thresholds=Exponential(0.05))
+    cycle = model.mean_interval()
+    s = simulate(model, duration=400 * cycle, sample_dt=cycle / 50, seed=seed).series
+    rng = np.random.default_rng(100 + seed)
+    return ForceSeries(s.time, s.force + rng.normal(0.0, noise, s.force.size), s.speed,
+                       "gauge")
+
+
+class TestKEffError:
+    def test_one_noisy_run_states_an_error_like_the_seed_to_seed_scatter(self):
+        # Truth: the scatter of k_eff over independent runs.  Its estimate from 8 runs is
+        # good to ~25 %, the bootstrap error measured at 0.9-1.04 of it: allow a factor 2.
+        cals = [calibrate([noisy_run(seed)], method="coarse") for seed in range(8)]
+        scatter = np.std([c.k_eff for c in cals], ddof=1)
+        stated = np.mean([c.k_eff_err for c in cals])
+        assert 0.5 < stated / scatter < 2, (stated, scatter)
+        assert "bootstrap" in cals[0].notes["k_eff_err"]
+        assert math.isnan(cals[0].chi2["exponential"]) and "no residual" in cals[0].notes["chi2"]
+
+    def test_an_exact_run_at_one_speed_has_no_error(self):
+        # every build-up of the model has the rate n k0 v exactly
+        cal = calibrate(runs(Exponential(0.05), 0.0, cycles=500, speeds=(1e-3,)))
+        assert cal.k_eff == pytest.approx(10.0, rel=1e-9) and cal.k_eff_err < 1e-9
