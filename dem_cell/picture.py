@@ -1,9 +1,11 @@
 """A picture of the cell at one snapshot: disks, tracer, pins and the force network.
 
-Drawn like the paper's photoelastic image (Fig. 1c): dark background, dim disks, and every
+Drawn like the paper's photoelastic image (Fig. 1c): dark background, grey disks, and every
 contact force as a bright line between the centres of the two touching bodies (to the contact
 point for a wall) whose width is proportional to the normal force; force-chain members (Peters
-et al. criterion, :mod:`dem_cell.chains`) are outlined in colour.
+et al. criterion, :mod:`dem_cell.chains`) are outlined in colour.  A key beside the cell names
+the colours and gives the line width of three forces, and an arrow in the inner ring shows
+the direction the plate drags the medium (+theta, counter-clockwise).
 """
 
 from __future__ import annotations
@@ -22,6 +24,9 @@ from analysis.io import open_run, partial_path
 
 #: Line width [points] of the largest contact force.
 MAX_WIDTH = 3.0
+#: Colours of the picture (RGBA): disks are filled and outlined so they stand out on black.
+DISK_FACE, DISK_EDGE = (0.20, 0.20, 0.24, 1.0), (0.62, 0.62, 0.70, 1.0)
+CHAIN_EDGE, TRACER, PIN, RING = (0.95, 0.55, 0.1, 1.0), "deepskyblue", "silver", "silver"
 
 
 def read_snapshot(path, index: int | None = None) -> tuple[dict[str, np.ndarray], dict, dict]:
@@ -63,9 +68,13 @@ def _thickness(h5: h5py.File) -> float:
     return float(disks.get("thickness_cm", key.default)) * key.factor
 
 
-def plot_cell(data: dict[str, np.ndarray], attrs: dict, cell: dict, ax: Axes | None = None
-              ) -> Axes:
-    """Draw one snapshot (as returned by :func:`read_snapshot`) on ``ax``; return it."""
+def plot_cell(data: dict[str, np.ndarray], attrs: dict, cell: dict, ax: Axes | None = None,
+              *, key: bool = False) -> Axes:
+    """Draw one snapshot (as returned by :func:`read_snapshot`) on ``ax``; return it.
+
+    With ``key``, a legend right of the axes names the colours and gives the line widths of
+    three normal forces (``dragcell show``; panels and movie frames have no room for it).
+    """
     if ax is None:
         import matplotlib.pyplot as plt
 
@@ -73,24 +82,59 @@ def plot_cell(data: dict[str, np.ndarray], attrs: dict, cell: dict, ax: Axes | N
     ax.set_facecolor("black")
     pos, radius, n = data["position"], data["radius"], data["position"].shape[0] - 1
     chain = data["chain"] >= 0
-    colours = np.where(chain[:, None], [0.95, 0.55, 0.1, 0.9], [0.35, 0.35, 0.4, 0.6])
-    ax.add_collection(EllipseCollection(2 * radius, 2 * radius, 0, units="xy", offsets=pos,
-                                        offset_transform=ax.transData, facecolors="none",
-                                        edgecolors=colours, linewidths=0.4))
-    ax.add_patch(Circle(pos[n], radius[n], color="deepskyblue", zorder=3))
+    edges = np.where(chain[:, None], CHAIN_EDGE, DISK_EDGE)
+    ax.add_collection(EllipseCollection(2 * radius[:n], 2 * radius[:n], 0, units="xy",
+                                        offsets=pos[:n], offset_transform=ax.transData,
+                                        facecolors=DISK_FACE, edgecolors=edges[:n],
+                                        linewidths=np.where(chain[:n], 0.9, 0.5)))
+    ax.add_patch(Circle(pos[n], radius[n], color=TRACER, zorder=3))
     for x, y, r in cell["pins"]:
-        ax.add_patch(Circle((x, y), r, color="silver", zorder=3))
+        ax.add_patch(Circle((x, y), r, color=PIN, zorder=3))
     for r in (cell["inner_radius"], cell["outer_radius"]):
-        ax.add_patch(Circle((0, 0), r, fill=False, color="silver", linewidth=1.5))
-    ax.add_collection(_force_lines(data))
+        ax.add_patch(Circle((0, 0), r, fill=False, color=RING, linewidth=1.5))
+    lines, top = _force_lines(data)
+    ax.add_collection(lines)
+    _drive_arrow(ax, cell["inner_radius"])
     lim = 1.03 * cell["outer_radius"]
     ax.set(xlim=(-lim, lim), ylim=(-lim, lim), aspect="equal", xlabel="x [m]", ylabel="y [m]",
            title=f"snapshot {attrs['index']}: t = {attrs['time']:.3g} s, "
                  f"{int(attrs['chain_count'])} force chains")
+    if key:
+        ax.legend(handles=_key(top), loc="upper left", bbox_to_anchor=(1.02, 1.0),
+                  facecolor="black", edgecolor=RING, labelcolor="white", fontsize=8)
     return ax
 
 
-def _force_lines(data: dict[str, np.ndarray]) -> LineCollection:
+def _key(top: float) -> list:
+    """Legend handles: what each colour is, and the line width of three normal forces."""
+    from matplotlib.lines import Line2D
+
+    def disk(face, edge, label, size=9):
+        return Line2D([], [], ls="none", marker="o", ms=size, mfc=face, mec=edge, label=label)
+
+    handles = [disk(TRACER, TRACER, "tracer (on the force gauge)", 11), disk(PIN, PIN, "pin"),
+               disk(DISK_FACE, DISK_EDGE, "disk"),
+               disk(DISK_FACE, CHAIN_EDGE, "force-chain member")]
+    for share in (1.0, 0.5, 0.2):  # widths are proportional to the normal force
+        handles.append(Line2D([], [], color="white", lw=MAX_WIDTH * share,
+                              label=f"contact force {1e3 * share * top:.3g} mN"))
+    return handles
+
+
+def _drive_arrow(ax: Axes, inner_radius: float) -> None:
+    """Draw a counter-clockwise arc in the inner ring: the plate drives the medium (+theta)."""
+    from matplotlib.patches import FancyArrowPatch
+
+    r = 0.6 * inner_radius
+    ends = [(r * np.cos(a), r * np.sin(a)) for a in np.radians((-70.0, 70.0))]
+    ax.add_patch(FancyArrowPatch(*ends, connectionstyle="arc3,rad=0.55", arrowstyle="-|>",
+                                 mutation_scale=14, color="white", lw=1.5, zorder=5))
+    ax.text(-0.25 * r, 0, "drive\n(+θ)", color="white", ha="center", va="center", fontsize=8,
+            zorder=5)
+
+
+def _force_lines(data: dict[str, np.ndarray]) -> tuple[LineCollection, float]:
+    """Return the contact forces as lines, and the normal force [N] drawn ``MAX_WIDTH`` wide."""
     a, b = data["contact_body_a"], data["contact_body_b"]
     fn = np.clip(data["contact_normal_force"], 0, None)
     pos, point = data["position"], data["contact_point"]
@@ -100,7 +144,7 @@ def _force_lines(data: dict[str, np.ndarray]) -> LineCollection:
     width = MAX_WIDTH * fn / top
     keep = width > 0.02
     return LineCollection(np.stack([start, end], axis=1)[keep], linewidths=width[keep],
-                          colors="white", capstyle="round", zorder=4)
+                          colors="white", capstyle="round", zorder=4), float(top)
 
 
 def save_picture(path, out, index: int | None = None) -> Path:
@@ -112,7 +156,7 @@ def save_picture(path, out, index: int | None = None) -> Path:
 
     data, attrs, cell = read_snapshot(path, index)
     fig, ax = plt.subplots(figsize=(8, 8))
-    plot_cell(data, attrs, cell, ax)
+    plot_cell(data, attrs, cell, ax, key=True)
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     try:

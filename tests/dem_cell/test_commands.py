@@ -50,6 +50,41 @@ class TestRunCommand:
         assert dragcell(["show", out, "--snapshot", "0", "--out", png]) == 0
         assert png.stat().st_size > 10_000 and png.read_bytes()[:4] == b"\x89PNG"
 
+    def test_show_has_a_key_a_force_scale_a_drive_arrow_and_visible_grains(self, tiny_toml,
+                                                                            tmp_path):
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        from matplotlib.collections import EllipseCollection
+        from matplotlib.colors import to_rgba
+        from matplotlib.patches import FancyArrowPatch
+
+        from dem_cell.picture import MAX_WIDTH, plot_cell, read_snapshot
+
+        out = tmp_path / "run.h5"
+        assert dragcell(["run", tiny_toml, "--set", "run.displacement_cm=0.2", "--out", out]) == 0
+        data, attrs, cell = read_snapshot(out)
+        fig, ax = plt.subplots()
+        plot_cell(data, attrs, cell, ax, key=True)
+        legend = ax.get_legend()
+        labels = [t.get_text() for t in legend.get_texts()]
+        assert labels[:4] == ["tracer (on the force gauge)", "pin", "disk", "force-chain member"]
+        # the force scale: the widest key line is the largest normal force, in mN
+        top = 1e3 * data["contact_normal_force"].max()
+        assert labels[4] == f"contact force {top:.3g} mN"
+        assert [h.get_linewidth() for h in legend.legend_handles[4:]] == pytest.approx(
+            [MAX_WIDTH, MAX_WIDTH / 2, MAX_WIDTH / 5])
+        arrows = [p for p in ax.patches if isinstance(p, FancyArrowPatch)]
+        assert len(arrows) == 1 and any("drive" in t.get_text() for t in ax.texts)
+        disks, = [c for c in ax.collections if isinstance(c, EllipseCollection)]
+        black = to_rgba("black")
+        assert to_rgba(ax.get_facecolor()) == black
+        luminance = disks.get_facecolors()[:, :3].mean(axis=1) * disks.get_facecolors()[:, 3]
+        edges = disks.get_edgecolors()
+        assert luminance.min() > 0.15 and (edges[:, :3].mean(axis=1) * edges[:, 3]).min() > 0.5
+        plt.close(fig)
+
     @pytest.mark.parametrize("bad, text", [
         (["--set", "disks.packing_frac=0.7"], "did you mean 'disks.packing_fraction'"),
         (["--set", "disks.packing_fraction=0.95"], "disks.packing_fraction = 0.95 is out of range"),
