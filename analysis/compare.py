@@ -114,6 +114,12 @@ def comparison_figure(a: ForceSeries, b: ForceSeries, labels: tuple[str, str]):
                                speed=s.speed if known else None)
         plots.plot_avalanches(avalanches.find_avalanches(s.force, s.dt), axes[3], lab,
                               scaled=True)
+    titles = ("force distribution, scaled by the mean",
+              "power spectrum" + (", against displacement (f/v)" if known else ""),
+              "autocorrelation" + (" against displacement" if known else ""),
+              "release avalanches, scaled by their means")
+    for k, (ax, title) in enumerate(zip(axes, titles, strict=True)):
+        ax.set_title(f"({'abcd'[k]}) {title}", fontsize=10)
     if known:
         axes[1].set_xlabel("$f/v$ [1/m]")
         axes[1].set_ylabel("$v P$ [N$^2$ m/s per Hz]")

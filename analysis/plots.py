@@ -73,7 +73,8 @@ def plot_distribution(dist: Distribution, ax: Axes | None = None, label: str | N
     x, y = dist.centers, dist.density
     if dist.scale is not None:
         xlabel = rf"${quantity}/\langle {quantity}\rangle$"
-        ylabel = rf"$P\,\langle {quantity}\rangle$"
+        # the density of the scaled variable; "P <F>" read as "P of <F>"
+        ylabel = rf"$P({quantity}/\langle {quantity}\rangle)$"
     else:
         if force_unit is not None and unit == "N":
             unit = choice(force_unit, "force_unit", tuple(FORCE_UNITS))

@@ -58,3 +58,16 @@ class TestCompare:
         with pytest.raises(InputError, match="speed"):
             log_spectral_distance(ForceSeries(s.time, s.force), s)
         assert np.isnan(compare(ForceSeries(s.time, s.force), s).log_spectral_distance)
+
+
+class TestComparisonFigure:
+    def test_every_panel_has_a_title_and_p_reads_as_a_density_of_f_over_mean(self):
+        from analysis.compare import comparison_figure
+
+        a, b = series(Exponential(0.05), 1e-3, 0, 300), series(Uniform(0.02, 0.08), 1e-3, 1, 300)
+        axes = comparison_figure(a, b, ("a.h5", "b.h5")).axes
+        titles = [ax.get_title() for ax in axes]
+        assert len(titles) == 4 and all(titles) and len(set(titles)) == 4
+        assert "distribution" in titles[0] and "spectrum" in titles[1]
+        assert axes[0].get_ylabel() == r"$P(F/\langle F\rangle)$"
+        assert not any(r"P\,\langle" in ax.get_ylabel() for ax in axes)
