@@ -398,7 +398,11 @@ def fig_spectra_gamma(d: ReportData) -> Figure:
         plots.plot_spectrum(spec, axes[0], label, force_unit="gf")
         plots.plot_spectrum(spec, axes[1], label, collapse="amplitude",
                             mean_square=float(np.mean(s.force ** 2)))
-    axes[0].legend(fontsize=7)
+    # one key outside both panels: a legend inside each covered the spectra it names
+    for ax in axes:
+        if ax.get_legend() is not None:
+            ax.get_legend().remove()
+    fig.legend(*axes[0].get_legend_handles_labels(), loc="outside right upper", fontsize=7)
     fig.suptitle(fam.label(SIZE, RATE))
     return fig
 

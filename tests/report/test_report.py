@@ -61,6 +61,19 @@ class TestConditions:
         assert "–" not in drive and float(drive) > 0
 
 
+class TestFigures:
+    def test_the_spectra_gamma_key_covers_no_data(self, synthetic_sweeps):
+        from analysis.report_figures import fig_spectra_gamma
+
+        fig = fig_spectra_gamma(ReportData(load_points(synthetic_sweeps[:1])))
+        fig.canvas.draw()
+        assert all(ax.get_legend() is None for ax in fig.axes)
+        key, = fig.legends
+        assert len(key.get_texts()) == 13  # one entry per packing fraction
+        box = key.get_window_extent()
+        assert not any(box.overlaps(ax.get_window_extent()) for ax in fig.axes)
+
+
 class TestWriteReport:
     def test_every_figure_is_drawn_or_skipped_with_a_reason(self, synthetic_report):
         html = synthetic_report.read_text()
