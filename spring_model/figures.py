@@ -9,6 +9,7 @@ force history.
 
 from __future__ import annotations
 
+import textwrap
 from pathlib import Path
 
 import matplotlib
@@ -24,6 +25,9 @@ from .thresholds import Exponential, LogDecay, Uniform  # noqa: E402
 
 SPEEDS = (2.5e-4, 5e-4, 1e-3, 2e-3)  # [m/s]
 DECAY_SPEEDS = tuple(np.logspace(-4, -2, 5))  # two decades [m/s]
+#: Fewest events at a speed for its rate peak to enter a k_eff verdict: the half-sample mode
+#: of fewer rates is set by a handful of them (the report draws no event histogram of < 5).
+MIN_EVENTS = 10
 
 
 def model_figures(out: Path, *, seed: int = 0, quick: bool = False) -> list[Path]:
@@ -135,14 +139,56 @@ def _fig24_avalanches(seed: int, cycles: int):
     return fig
 
 
+def k_eff_note(fit, truth: float, counts: list[int]) -> str | None:
+    """Say why a k_eff fit drawn against the model's truth [N/m] is not a measurement of it.
+
+    Parameters
+    ----------
+    fit : analysis.fits.LinearFit
+        Rate peaks [N/s] against speed [m/s] (:func:`analysis.avalanches.k_eff`).
+    truth : float
+        n k0 of the model [N/m].
+    counts : list of int
+        Events behind the rate peak at each speed.
+
+    Returns
+    -------
+    str or None
+        ``None`` when the truth lies inside the fit's 95 % interval (Student t with m - 2
+        degrees of freedom for m speeds) and every speed has ``MIN_EVENTS``; else why not.
+
+    Examples
+    --------
+    >>> from analysis.fits import LinearFit
+    >>> print(k_eff_note(LinearFit(57.4, 2.1, 0.0, 0.0), 10.0, [900] * 4))
+    biased: 57.4 +- 2.1 N/m, the truth 10 N/m lies outside its 95% interval (+- 9 N/m)
+    >>> k_eff_note(LinearFit(10.1, 0.2, 0.0, 0.0), 10.0, [900] * 4) is None
+    True
+    """
+    from scipy import stats as sps
+
+    if min(counts) < MIN_EVENTS:
+        return (f"inconclusive: {min(counts)} events at one speed (fewer than {MIN_EVENTS} "
+                "make its rate peak a guess)")
+    dof = len(counts) - 2
+    if dof < 1 or not np.isfinite(fit.stderr):
+        return "inconclusive: a line through two speeds has no error to judge it by"
+    half = float(sps.t.ppf(0.975, dof)) * fit.stderr
+    if abs(fit.slope - truth) <= max(half, 1e-9 * abs(truth)):  # exact fits: rounding only
+        return None
+    return (f"biased: {fit.slope:.3g} +- {fit.stderr:.2g} N/m, the truth {truth:g} N/m lies "
+            f"outside its 95% interval (+- {half:.2g} N/m)")
+
+
 def _fig25_rates(seed: int, cycles: int):
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4))
-    peaks = {"release": [], "buildup": []}
+    peaks, counts = {"release": [], "buildup": []}, {"release": [], "buildup": []}
     for k, v in enumerate(SPEEDS):
         s = _run(_exp_model(v), cycles, seed + k)
         for kind in peaks:
             av = avalanches.find_avalanches(s.force, s.dt, kind=kind)
             peaks[kind].append(avalanches.rate_peak(av))
+            counts[kind].append(av.count)
             if kind == "release":
                 d = avalanches.rate_distribution(av)
                 a.semilogx(d.centers, d.density * d.centers, "o-", ms=3, label=f"v = {v:g} m/s")
@@ -150,11 +196,22 @@ def _fig25_rates(seed: int, cycles: int):
           title="(a) release-rate distributions")
     a.legend(fontsize=8)
     v = np.array(SPEEDS)
+    notes = []
     for kind, marker in (("release", "o"), ("buildup", "s")):
         lf = avalanches.k_eff(v, np.array(peaks[kind]))
         b.plot(v, peaks[kind], marker, label=f"{kind}: k_eff = {lf.slope:.3g} +- "
                                                f"{lf.stderr:.2g} N/m")
         b.plot(v, lf.intercept + lf.slope * v, "k:", lw=0.8)
+        note = k_eff_note(lf, truth=10 * 1.0, counts=counts[kind])
+        if note is not None:
+            notes.append(f"{kind} k_eff {note}")
+    if any(n.startswith("release k_eff biased") for n in notes):
+        # the model's failures are instantaneous: a release is a drop within one sample
+        # (cycle/50 here, so ~1/v), and its rate measures the sampling, not n k0
+        notes.append("(model releases are instantaneous: their rate is a drop per sample)")
+    if notes:  # under the panel, where it hides neither points nor legend
+        b.text(0.0, -0.3, "\n".join(textwrap.fill(n, 80) for n in notes), transform=b.transAxes,
+               va="top", ha="left", fontsize=8, color="firebrick")
     b.set(xlabel="v [m/s]", ylabel="rate peak [N/s]",
           title="(b) k_eff (model truth n k0 = 10 N/m)")
     b.legend(fontsize=8)

@@ -6,7 +6,8 @@ import importlib
 import pytest
 
 MODULES = ["analysis.stats", "analysis.spectra", "analysis.correlation", "analysis.avalanches",
-           "analysis.fits", "analysis.transition", "analysis.exponents"]
+           "analysis.fits", "analysis.transition", "analysis.exponents", "analysis.io",
+           "analysis.pipeline", "analysis.report_data"]
 
 
 @pytest.mark.parametrize("name", MODULES)

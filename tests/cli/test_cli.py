@@ -308,3 +308,12 @@ class TestHelp:
         text = " ".join(_help(capsys, ["model"]).split())
         assert "recorded time [s] (default 1e5)" in text
         assert "(default 0.5)" in text and "(1e5)" not in text
+
+
+@pytest.mark.parametrize("name", ["dragcell.demo", "dem_cell.sweep"])
+def test_examples(name):
+    import doctest
+    import importlib
+
+    result = doctest.testmod(importlib.import_module(name))
+    assert result.attempted > 0 and result.failed == 0
