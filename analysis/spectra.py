@@ -202,8 +202,8 @@ def _band_conflict(fmin: float, lower: str, top: float, upper: str) -> str:
         return (f"default spectral band {fmin:.3g} .. {top:.3g} Hz (from {lower} to {upper}) "
                 f"is narrower than a factor 4; {fix}")
     return (f"default spectral band is empty: its lower limit, {lower} = {fmin:.3g} Hz, is "
-            f"not below its upper limit, {upper} = {top:.3g} Hz (narrower than a factor 4: "
-            f"this sampling resolves nothing above the corner); {fix}")
+            f"not below its upper limit, {upper} = {top:.3g} Hz, so no band is left (let alone "
+            f"one no narrower than a factor 4); {fix}")
 
 
 def spectral_exponent(spectrum: Spectrum, band: tuple[float, float] | None = None, *,

@@ -613,13 +613,17 @@ def _check_out(layout) -> None:
 
 def _lock(root: Path):
     """Own ``root`` for this sweep, or refuse at once if another sweep is running into it."""
-    from analysis.atomic import BusyError, DirLock
+    from analysis.atomic import LOCK_NAME, BusyError, DirLock
 
     try:
         return DirLock(root)
-    except BusyError as exc:
-        raise BusyError(f"--out {exc}".replace("being written by another process",
-                                                "another sweep is running into it")) from None
+    except BusyError:
+        try:  # the owner wrote its pid into the lock file
+            pid = (root / LOCK_NAME).read_text().strip() or "?"
+        except OSError:
+            pid = "?"
+        raise BusyError(f"--out {root}: another sweep is running into it (pid {pid}); wait "
+                        "for it to finish or stop it") from None
 
 
 class Terminated(BaseException):  # noqa: N818 -- a signal, like KeyboardInterrupt
