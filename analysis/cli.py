@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
 from .errors import InputError
@@ -38,19 +39,25 @@ def register(sub: argparse._SubParsersAction) -> None:
                                    "case bootstrap.")
     g.add_argument("table", type=Path, help="CSV/TXT with columns gamma, mean force "
                                             "[, sigma] (any force unit; results in that unit)")
-    g.add_argument("--n-boot", type=int, default=200, help="bootstrap resamples (200)")
-    g.add_argument("--seed", type=int, default=0)
-    g.add_argument("--json", action="store_true")
+    g.add_argument("--n-boot", type=int, default=200,
+                   help="bootstrap resamples (default 200)")
+    g.add_argument("--seed", type=int, default=0, help="seed of the bootstrap (default 0)")
+    g.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     g.set_defaults(func=_run_gamma_c)
 
-    c = sub.add_parser("compare", help="distances between two force series (e.g. DEM, model)")
+    c = sub.add_parser("compare", help="distances between two force series (e.g. DEM, model)",
+                       description="Shape distances between two force series (e.g. a DEM run "
+                                   "and its calibrated model): KS distances of F/<F> and of "
+                                   "avalanche sizes and durations, the log-spectral distance, "
+                                   "t_c and dx_c ratios; optionally an overlay figure.")
     c.add_argument("a", type=Path, help="first series (e.g. DEM.h5)")
     c.add_argument("b", type=Path, help="second series (e.g. MODEL.h5)")
     c.add_argument("--speed", type=float, default=None, help="speed [m/s] of gauge logs")
-    c.add_argument("--force-unit", default="gf", choices=sorted(FORCE_UNITS))
+    c.add_argument("--force-unit", default="gf", choices=sorted(FORCE_UNITS),
+                   help="force unit of gauge logs (default gf)")
     c.add_argument("--out", type=Path, default=None, help="write the overlay figure (PNG)")
     c.add_argument("--force", action="store_true", help="replace an existing --out")
-    c.add_argument("--json", action="store_true")
+    c.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     c.set_defaults(func=_run_compare)
 
 
@@ -119,6 +126,8 @@ def _run(args: argparse.Namespace) -> int:
                  for p in args.files]
     out = report(summaries)
     if args.json:
+        if out["refused"] is not None:  # stdout is the JSON: say it where a person reads
+            print(f"dragcell: warning: no fits across runs: {out['refused']}", file=sys.stderr)
         print(json.dumps(out, indent=2))
     else:
         for s in summaries:
@@ -156,6 +165,8 @@ def _human_fits(out: dict) -> str:
             return "n/a (needs series at >= 2 known speeds)"
         return f"{val:.4g} +- {err:.2g} N/m" if err is not None else f"{val:.4g} N/m"
 
+    if out.get("refused"):
+        return f"fits across runs (k_eff, <F> against ln v): none, since {out['refused']}"
     lines = [f"k_eff (releases) = {fmt('k_eff')}", f"k_eff (build-ups) = {fmt('k_eff_buildup')}"]
     lf = out.get("mean_vs_log_speed")
     if lf:

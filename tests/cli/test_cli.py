@@ -1,6 +1,7 @@
 """The command-line contract: outputs other tools script against, and bad input."""
 
 import json
+import re
 import subprocess
 import sys
 
@@ -109,6 +110,23 @@ class TestBadInput:
         err = capsys.readouterr().err
         assert match in err and err.count("\n") == 1
 
+    @pytest.mark.parametrize("content, match", [
+        # a Markdown file (as `dragcell analyze README.md`): '#' title, blank, header, text
+        ("# title\n\n```bash\npython3 -m venv .venv\n", "line 4 is not 2 numbers"),
+        ("# from the logger\ntime_s,force\n0,1\n\n\n1,abc\n", "line 6 is not 2 numbers"),
+    ])
+    def test_csv_errors_name_the_line_of_the_file(self, tmp_path, capsys, content, match):
+        log = tmp_path / "log.md"
+        log.write_text(content)
+        assert main(["analyze", str(log)]) == 2
+        assert match in capsys.readouterr().err
+
+    def test_table_rows_of_unequal_width_name_the_line_of_the_file(self, tmp_path, capsys):
+        table = tmp_path / "t.csv"
+        table.write_text("gamma,F\n# run 2 lost\n0.7,1\n\n0.71,2,3\n")
+        assert main(["gamma-c", str(table)]) == 2
+        assert "line 5 has 3 columns" in capsys.readouterr().err
+
     def test_foreign_hdf5(self, tmp_path, capsys):
         path = tmp_path / "other.h5"
         with h5py.File(path, "w") as h5:
@@ -194,6 +212,34 @@ class TestDemo:
         assert "k_eff (build-ups) = 10 +- 0 N/m" in out
         assert len(list(tmp_path.glob("model_v*.h5"))) == 4
 
+    def test_in_a_log_no_bar_and_commands_that_make_sense(self, tmp_path, capsys,
+                                                           monkeypatch):
+        import glob
+
+        import dem_cell.demo
+
+        real, asked = dem_cell.demo.run_demo, []
+
+        def short_dem(out, *, progress=False):  # the packaged demo over 0.2 cm
+            asked.append(progress)
+            return real(out, progress=progress, overrides=("run.revolutions=0.005",
+                                                           "output.snapshot_interval_s=0.1"))
+
+        monkeypatch.setattr(dem_cell.demo, "run_demo", short_dem)
+        assert main(["demo", "--out", str(tmp_path)]) == 0
+        captured = capsys.readouterr()
+        assert asked == [False] and "\r" not in captured.err  # capsys is not a terminal
+        suggested = [line.split("#")[0].split()[1:] for line in captured.out.splitlines()
+                     if line.strip().startswith("dragcell analyze")]
+        assert suggested == [["analyze", f"{tmp_path}/model_v*.h5"],
+                             ["analyze", f"{tmp_path}/dem_demo.h5"]]
+        for argv in suggested:
+            files = sorted(glob.glob(argv[1]))
+            assert files and main(["analyze", "--json", *files]) == 0
+            assert json.loads(capsys.readouterr().out)["refused"] is None
+        assert main(["analyze", *glob.glob(f"{tmp_path}/*.h5")]) == 0  # what it used to say
+        assert "none, since the runs come from different sources" in capsys.readouterr().out
+
     @pytest.mark.slow
     def test_with_dem(self, tmp_path, capsys):
         assert main(["demo", "--out", str(tmp_path)]) == 0
@@ -201,3 +247,73 @@ class TestDemo:
         assert "DEM drag cell" in out and "dem_demo_photoelastic.png" in out
         assert (tmp_path / "dem_demo.h5").exists()
         assert (tmp_path / "dem_demo_photoelastic.png").exists()
+
+
+def _subparsers():
+    import argparse
+
+    from dragcell.cli import build_parser
+
+    action = next(a for a in build_parser()._actions
+                  if isinstance(a, argparse._SubParsersAction))
+    return action.choices
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+def _help(capsys, argv) -> str:
+    with pytest.raises(SystemExit) as exit_:
+        main([*argv, "--help"])
+    assert exit_.value.code == 0
+    return capsys.readouterr().out
+
+
+class TestHelp:
+    def test_top_level_help_is_plain_text(self, capsys):
+        text = _help(capsys, [])
+        assert "``" not in text and ":class:" not in text
+        assert "2D granular cell" in text.split("positional arguments")[0]
+
+    @pytest.mark.parametrize("command", sorted(_subparsers()))
+    def test_every_command_has_a_description_and_every_option_a_help(self, capsys, command):
+        parser = _subparsers()[command]
+        assert parser.description, f"{command} has no description"
+        text = _help(capsys, [command])
+        # argparse prints the description between the usage and the argument lists
+        head = text.split("\n\n")[1]
+        assert not head.startswith(("positional arguments", "options")), text
+        assert "``" not in text
+        for action in parser._actions:
+            if action.dest == "help":
+                continue
+            name = "/".join(action.option_strings) or action.dest
+            assert action.help, f"{command} {name} has no help"
+            default = action.default
+            if default in (None, False, []) or isinstance(default, list):
+                continue
+            # one form for every default: "(default X)", never a bare "(X)"
+            assert "default" in action.help, f"{command} {name}: default {default!r} not said"
+            for group in re.findall(r"\(([^()]*)\)", action.help):
+                bare = group.strip()
+                assert not (" " not in bare and (_is_number(bare) or bare == str(default))), \
+                    f"{command} {name}: {action.help!r}"
+
+    def test_model_duration_states_its_default_like_the_others(self, capsys):
+        text = " ".join(_help(capsys, ["model"]).split())
+        assert "recorded time [s] (default 1e5)" in text
+        assert "(default 0.5)" in text and "(1e5)" not in text
+
+
+@pytest.mark.parametrize("name", ["dragcell.demo", "dem_cell.sweep"])
+def test_examples(name):
+    import doctest
+    import importlib
+
+    result = doctest.testmod(importlib.import_module(name))
+    assert result.attempted > 0 and result.failed == 0
