@@ -13,6 +13,9 @@ the ratios share the machine's load.  Variants:
   friction scheme could save;
 - reading the contact network: ``pymunk.batch`` against a Python loop over the arbiters.
 
+Freezing idle disks (``solver.freeze_idle``) has its own benchmark, ``dem_freeze.py``: it
+needs a settled frozen set and short alternating turns to be measured at the 1 % level.
+
 Usage: python benchmarks/dem_speedups.py [--steps 1500] [--warmup-cm 2]   (~2-3 min, one core
 but for the threaded variant)
 """

@@ -10,7 +10,7 @@ or step by step with :class:`Simulation` and observers.  See ``docs/dem_cell.md`
 """
 
 from .chains import ForceChains, force_chains, particle_stress
-from .contacts import Bodies, Contacts
+from .contacts import Bodies, Contacts, Loads
 from .loop import Simulation, State, initial_state
 from .runner import run_scene
 from .scene import (
@@ -28,7 +28,7 @@ from .timescales import (
     substrate_inertial_number,
 )
 
-__all__ = ["MAX_PACKING_FRACTION", "Bodies", "Contacts", "ForceChains", "InstabilityError",
+__all__ = ["MAX_PACKING_FRACTION", "Bodies", "Contacts", "ForceChains", "InstabilityError", "Loads",
            "Scene", "SceneError", "Simulation", "State", "force_chains", "inertial_number",
            "initial_state", "load_scene", "particle_stress", "quasi_static_factor", "run_scene",
            "scene_from_table", "substrate_froude_number", "substrate_inertial_number"]

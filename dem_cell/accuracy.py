@@ -124,15 +124,15 @@ def run_point(scene_path, label: str, overrides: list[str], seed: int, out_dir: 
 
 def _check_cached(path: Path, scene) -> None:
     """Refuse a cached run made from another scene (e.g. before the defaults changed)."""
+    from .scene import first_difference
+
     with h5py.File(path, "r") as h5:
         stored = json.loads(h5.attrs["parameters"])["scene"]
-    wanted = json.loads(json.dumps(scene.table))
-    for section, keys in wanted.items():
-        for key, value in keys.items():
-            old = stored.get(section, {}).get(key)
-            if old != value:
-                raise InputError(f"{path}: cached run has {section}.{key} = {old!r}, this study "
-                                 f"asks for {value!r}; delete it or choose another --out")
+    diff = first_difference(stored, json.loads(json.dumps(scene.table)))
+    if diff is not None:
+        section, key, old, value = diff
+        raise InputError(f"{path}: cached run has {section}.{key} = {old!r}, this study "
+                         f"asks for {value!r}; delete it or choose another --out")
 
 
 def observables(force: np.ndarray, dt: float, speed: float) -> dict[str, float]:

@@ -26,9 +26,13 @@ ARBITER_FIELDS = (_AF.BODY_A_ID | _AF.BODY_B_ID | _AF.TOTAL_IMPULSE | _AF.NORMAL
                   | _AF.CONTACT_COUNT | _AF.POINT_A_1 | _AF.POINT_B_1 | _AF.DISTANCE_1)
 #: What the per-sample overlap monitor needs: no ids, no impulses, no sorting.
 OVERLAP_FIELDS = _AF.CONTACT_COUNT | _AF.DISTANCE_1
+#: What the per-body contact loads need: no normals, no overlaps.
+LOAD_FIELDS = (_AF.BODY_A_ID | _AF.BODY_B_ID | _AF.TOTAL_IMPULSE | _AF.CONTACT_COUNT
+               | _AF.POINT_A_1 | _AF.POINT_B_1)
 _BODY_LAYOUT = pb.get_body_layout(BODY_FIELDS)
 _ARB_LAYOUT = pb.get_arbiter_layout(ARBITER_FIELDS)
 _OVERLAP_LAYOUT = pb.get_arbiter_layout(OVERLAP_FIELDS)
+_LOAD_LAYOUT = pb.get_arbiter_layout(LOAD_FIELDS)
 
 
 @dataclass(frozen=True)
@@ -84,6 +88,25 @@ class Contacts:
         return Contacts(self.body_a, self.body_b, self.point @ rot.T, self.normal @ rot.T,
                         self.force @ rot.T, self.normal_force, self.tangential_force,
                         self.overlap)
+
+
+@dataclass(frozen=True)
+class Loads:
+    """Contact load of the last step on each disk and the tracer (from disks and tracer only).
+
+    Parameters
+    ----------
+    force : (n+1, 2) ndarray
+        Net contact force [N].
+    torque : (n+1,) ndarray
+        Net contact torque about the body's centre [N m].
+    largest : (n+1,) ndarray
+        Magnitude of the largest single contact force [N].
+    """
+
+    force: np.ndarray
+    torque: np.ndarray
+    largest: np.ndarray
 
 
 def rotation(angle: float) -> np.ndarray:
@@ -168,6 +191,41 @@ class Reader:
         has = ints.reshape(-1, lay.int_stride)[:, lay[_AF.CONTACT_COUNT][0]] > 0
         depth = -rec.reshape(-1, lay.float_stride)[:, lay[_AF.DISTANCE_1][0]][has]
         return float(depth.max()) if depth.size else 0.0
+
+    def loads(self, position: np.ndarray) -> Loads:
+        """Net contact force, torque and largest contact force on every body, one batch read.
+
+        ``position`` (n+1, 2) [m] are the body centres of the same step (torque arms).  The
+        sums run over the contacts in the order of their body pair, not in pymunk's
+        pointer-hashed order, so they are the same bit for bit in every run.
+        """
+        self._buf.clear()
+        pb.get_space_arbiters(self.space, LOAD_FIELDS, self._buf)
+        lay = _LOAD_LAYOUT
+        ints = np.frombuffer(self._buf.int_buf(), dtype=np.uintp).reshape(-1, lay.int_stride)
+        rec = np.frombuffer(self._buf.float_buf()).reshape(-1, lay.float_stride)
+        has = ints[:, lay[_AF.CONTACT_COUNT][0]] > 0
+        cols = [lay[_AF.BODY_A_ID][0], lay[_AF.BODY_B_ID][0]]
+        a, b = self._index(ints[has][:, cols].ravel()).reshape(-1, 2).T
+        keep = (a >= 0) & (b >= 0)
+        a, b = a[keep], b[keep]
+        order = np.argsort(np.minimum(a, b) * self.n + np.maximum(a, b))  # one arbiter a pair
+        a, b, rec = a[order], b[order], rec[has][keep][order]
+        on_b = -_col(rec, lay, _AF.TOTAL_IMPULSE) / self.dt
+        point = 0.5 * (_col(rec, lay, _AF.POINT_A_1) + _col(rec, lay, _AF.POINT_B_1))
+        force = np.zeros((self.n, 2))
+        torque = np.zeros(self.n)
+        for idx, f in ((b, on_b), (a, -on_b)):
+            arm = point - position[idx]
+            for k in range(2):
+                force[:, k] += np.bincount(idx, f[:, k], minlength=self.n)
+            torque += np.bincount(idx, arm[:, 0] * f[:, 1] - arm[:, 1] * f[:, 0],
+                                  minlength=self.n)
+        largest = np.zeros(self.n)
+        size = np.hypot(on_b[:, 0], on_b[:, 1])
+        np.maximum.at(largest, a, size)
+        np.maximum.at(largest, b, size)
+        return Loads(force, torque, largest)
 
     def _index(self, ids: np.ndarray, point: np.ndarray | None = None) -> np.ndarray:
         """Our index for each pymunk body id (walls resolved by the contact point)."""

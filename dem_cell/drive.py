@@ -118,15 +118,23 @@ def add_lab_body(space: pymunk.Space, scene: Scene, angle: float) -> pymunk.Body
 
 
 def add_plate_friction(space: pymunk.Space, bodies: list[pymunk.Body], radii: np.ndarray,
-                       scene: Scene) -> None:
-    """Tie each disk to the plate: Coulomb force mu_b m g and torque (2/3) mu_b m g R."""
+                       scene: Scene, skip: np.ndarray | None = None
+                       ) -> list[tuple[pymunk.PivotJoint, pymunk.SimpleMotor]]:
+    """Tie each disk to the plate: Coulomb force mu_b m g and torque (2/3) mu_b m g R.
+
+    Returns each disk's (slide, spin) pair; the pairs of the disks where ``skip`` (n,) is true
+    are made but not added (frozen disks, :mod:`dem_cell.freeze`).
+    """
     plate = space.static_body
-    constraints = []
-    for body, r in zip(bodies, radii, strict=True):
+    pairs, constraints = [], []
+    for i, (body, r) in enumerate(zip(bodies, radii, strict=True)):
         f = scene.mu_substrate * body.mass * scene.gravity
         slide = pymunk.PivotJoint(plate, body, tuple(body.position), (0, 0))
         slide.max_bias, slide.max_force = 0.0, f
         spin = pymunk.SimpleMotor(plate, body, 0.0)
         spin.max_force = 2.0 / 3.0 * f * float(r)
-        constraints += (slide, spin)
+        pairs.append((slide, spin))
+        if skip is None or not skip[i]:
+            constraints += (slide, spin)
     space.add(*constraints)
+    return pairs

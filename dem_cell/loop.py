@@ -21,7 +21,7 @@ from typing import Protocol
 import numpy as np
 import pymunk
 
-from . import build, drive, gauge
+from . import build, drive, freeze, gauge
 from .contacts import Bodies, Reader
 from .scene import Scene, SceneError, check_passage, disk_mass
 
@@ -40,6 +40,11 @@ class State:
         Centres [m] and velocities [m/s] of the disks and, last, the tracer.
     angle, angular_velocity : (n+1,) ndarray
         Angles [rad] and angular velocities [rad/s].
+    frozen : (n,) ndarray of bool, optional
+        Disks out of the solver (:mod:`dem_cell.freeze`); None = none (freezing off, or a
+        checkpoint written before it existed).
+    idle : (n,) ndarray of int, optional
+        Steps each disk has been at rest and unloaded, freezing's dwell clock [steps].
     """
 
     step: int
@@ -48,6 +53,8 @@ class State:
     velocity: np.ndarray
     angle: np.ndarray
     angular_velocity: np.ndarray
+    frozen: np.ndarray | None = None
+    idle: np.ndarray | None = None
 
 
 class Observer(Protocol):
@@ -100,12 +107,15 @@ class Simulation:
         drive.add_rings(self.space, scene)
         self.lab = drive.add_lab_body(self.space, scene, -drive.plate_angle(scene, self.step))
         self.disks = _add_disks(self.space, scene, state)
-        drive.add_plate_friction(self.space, self.disks, self.radii, scene)
+        frozen = state.frozen if scene.freeze_idle else None
+        plate = drive.add_plate_friction(self.space, self.disks, self.radii, scene, skip=frozen)
         self.tracer = gauge.add_tracer(self.space, scene, self.lab)
         _set(self.tracer, state, scene.count)
-        self.reader = Reader(self.space, [*self.disks, self.tracer], self.lab,
-                             np.array(drive.pin_centres(scene)).reshape(-1, 2),
+        self.pins = np.array(drive.pin_centres(scene)).reshape(-1, 2)
+        self.reader = Reader(self.space, [*self.disks, self.tracer], self.lab, self.pins,
                              0.5 * (scene.inner_radius + scene.outer_radius), scene.dt)
+        self.freezer = (freeze.Freezer(scene, self.space, self.disks, plate, self.radii, frozen,
+                                       state.idle) if scene.freeze_idle else None)
 
     @property
     def time(self) -> float:
@@ -123,18 +133,34 @@ class Simulation:
         Each step: (1) the drive sets the lab body (rings' frame, pins, gauge anchor) to the exact
         angle ``-Omega t`` of the current time (no accumulated round-off); (2) ``space.step(dt)``
         moves the bodies, finds contacts and solves contacts, plate friction and gauge;
-        (3) the step counter advances; (4) every observer whose ``period`` divides the new step
+        (3) the step counter advances; (4) with ``solver.freeze_idle``, when
+        ``freeze_check_steps`` divides it, idle disks freeze and woken ones thaw
+        (:mod:`dem_cell.freeze`); (5) every observer whose ``period`` divides the new step
         count is called, in the order given.
         """
         space, lab, dt = self.space, self.lab, self.scene.dt
         periods = [(obs.period, obs) for obs in observers]
+        every = self.scene.freeze_check_steps if self.freezer is not None else 0
         for _ in range(steps):
             lab.angle = -drive.plate_angle(self.scene, self.step)
             space.step(dt)
             self.step += 1
+            if every and self.step % every == 0:
+                self._freeze_idle()
             for period, obs in periods:
                 if self.step % period == 0:
                     obs(self)
+
+    def _freeze_idle(self) -> None:
+        b = self.reader.bodies()
+        self.freezer.update(b, self.reader.loads(b.position), self.lab.angle, self.pins)
+
+    @property
+    def frozen(self) -> np.ndarray:
+        """Mask (n,) of the disks out of the solver (all false without freezing)."""
+        if self.freezer is None:
+            return np.zeros(self.scene.count, bool)
+        return self.freezer.frozen.copy()
 
     def bodies(self) -> Bodies:
         """Disk and tracer state in the plate frame (one batch read)."""
@@ -143,8 +169,10 @@ class Simulation:
     def state(self) -> State:
         """Return the current state, to checkpoint or to continue from."""
         b = self.bodies()
+        f = self.freezer
         return State(self.step, self.radii, b.position.copy(), b.velocity.copy(),
-                     b.angle.copy(), b.angular_velocity.copy())
+                     b.angle.copy(), b.angular_velocity.copy(),
+                     None if f is None else f.frozen.copy(), None if f is None else f.idle.copy())
 
     def gauge_reading(self) -> tuple[float, float]:
         """Gauge force [N] and tangential tracer displacement [m]."""

@@ -46,6 +46,9 @@ class Key:
     hi: float = math.inf
     lo_open: bool = False
     hint: str = ""
+    #: Added after runs were stored, with a default that reproduces them: a stored table
+    #: without the key means its default, and at its default it is left out of fingerprints.
+    late: bool = False
 
 
 _POS = dict(lo=0.0, lo_open=True)
@@ -107,6 +110,19 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "overlap_correction": Key("overlap_correction", 0.2, lo=0.0, hi=1.0, lo_open=True,
                                   hint="fraction of an overlap removed per step"),
         "max_overlap_fraction": Key("max_overlap_fraction", 0.05, **_POS, hi=1.0),
+        # idle disks leave the solver (dem_cell/freeze.py); off until it pays and is accurate
+        # (docs/dem_cell.md, Performance)
+        "freeze_idle": Key("freeze_idle", False, kind="bool", late=True,
+                           hint="freeze disks at rest and unloaded far from tracer and pins"),
+        "freeze_radius_cm": Key("freeze_radius", 5.0, 1e-2, **_POS, hi=1e3, late=True,
+                                hint="no disk this close to the tracer or a pin is frozen"),
+        "freeze_load": Key("freeze_load", 0.05, lo=0.0, hi=1.0, lo_open=True, late=True,
+                           hint="contact load, in units of the disk's plate friction mu_b m g, "
+                           "that keeps a disk in the solver or brings it back"),
+        "freeze_dwell_s": Key("freeze_dwell", 0.1, lo=0.0, hi=1e3, late=True,
+                              hint="time at rest and unloaded before a disk freezes"),
+        "freeze_check_steps": Key("freeze_check_steps", 10, kind="int", lo=1, hi=10000,
+                                  late=True, hint="steps between freeze and thaw decisions"),
     },
     "run": {
         "seed": Key("seed", 1, kind="int", lo=0, hi=2**63 - 1),
@@ -163,6 +179,11 @@ class Scene:
     dt, iterations, slop_fraction, overlap_correction, max_overlap_fraction : float, int, ...
         Time step [s]; solver iterations; allowed overlap before correction [small diameters];
         fraction of overlap removed per step [1]; overlap [small diameters] that stops the run.
+    freeze_idle, freeze_radius, freeze_load, freeze_dwell, freeze_check_steps : bool, float, ...
+        Idle disks leave the solver (:mod:`dem_cell.freeze`); never within ``freeze_radius`` [m]
+        of the tracer or a pin; a contact load above ``freeze_load`` [1] of the disk's plate
+        friction keeps it in or brings it back; it freezes after ``freeze_dwell`` [s] at rest
+        and unloaded; decisions every ``freeze_check_steps`` steps.
     seed : int
         Seed of the preparation.
     revolutions, displacement : float
@@ -211,6 +232,11 @@ class Scene:
     slop_fraction: float
     overlap_correction: float
     max_overlap_fraction: float
+    freeze_idle: bool
+    freeze_radius: float
+    freeze_load: float
+    freeze_dwell: float
+    freeze_check_steps: int
     seed: int
     revolutions: float
     displacement: float
@@ -316,6 +342,40 @@ def scene_from_table(table: dict, source: str = "<scene>") -> Scene:
     scene = _derive_sampling(scene)
     _check_numerics(scene)
     return scene
+
+
+def comparable_table(table: dict) -> dict:
+    """Return the scene table without its late keys left at their defaults (``Key.late``).
+
+    Two tables are the same scene when these agree: a run stored before a late key existed
+    compares equal to one that leaves it at its default.
+    """
+    return {section: {key: value for key, value in keys.items()
+                      if not (SCHEMA.get(section, {}).get(key, Key("", None)).late
+                              and value == _tabled(SCHEMA[section][key].default))}
+            for section, keys in table.items()}
+
+
+def first_difference(old: dict, new: dict, skip=frozenset()) -> tuple[str, str, Any, Any] | None:
+    """Return the first schema key (section, key, old value, new value) two tables differ in.
+
+    A late key missing from a table (stored before it existed) counts as its default; any
+    other missing key as None.  Keys in ``skip`` ((section, key) pairs) are not compared.
+    """
+    for section, keys in SCHEMA.items():
+        for key, spec in keys.items():
+            if (section, key) in skip:
+                continue
+            missing = _tabled(spec.default) if spec.late else None
+            was = old.get(section, {}).get(key, missing)
+            now = new.get(section, {}).get(key, missing)
+            if was != now:
+                return section, key, was, now
+    return None
+
+
+def _tabled(value: Any) -> Any:
+    return list(value) if isinstance(value, tuple) else value
 
 
 def _read_toml(path: Path) -> dict:
@@ -561,6 +621,8 @@ def _check_numerics(s: Scene) -> None:
         raise SceneError(f"{src}: friction.disk_wall = {s.mu_wall:g} needs friction.disk_disk > 0 "
                          "(pymunk multiplies per-shape friction values)")
     _check_counts(s)
+    if s.freeze_idle:
+        _check_freeze(s)
     for name in ("sample_interval", "snapshot_interval", "checkpoint_interval"):
         value = getattr(s, name)
         if value and value < s.dt:
@@ -569,3 +631,15 @@ def _check_numerics(s: Scene) -> None:
         if value and abs(value / s.dt - round(value / s.dt)) > 1e-6 * value / s.dt:
             warnings.warn(f"{src}: output.{name}_s = {value:g} is not a multiple of the step; "
                           f"using {s.steps(value) * s.dt:g} s", stacklevel=3)
+
+
+def _check_freeze(s: Scene) -> None:
+    """Pins and rings pass through a frozen disk: the tracer and pins must wake it in time."""
+    reach = max(s.tracer_diameter, s.pin_diameter if s.pin_count else 0.0) / 2 + s.diameters[1]
+    # the pins cross the plate at the drive speed of their radius between two decisions
+    travel = 2 * math.pi * s.frequency * max(s.tracer_radius, s.pin_radius) * s.dt
+    least = reach + travel * s.freeze_check_steps
+    if s.freeze_radius < least:
+        raise SceneError(f"{s.source}: solver.freeze_radius_cm = {100 * s.freeze_radius:g} "
+                         f"would let a pin reach a frozen disk (pins and rings pass through "
+                         f"frozen disks); use >= {100 * least:.3g}")

@@ -54,7 +54,16 @@ import numpy as np
 
 from analysis.io import partial_dir, partial_path, write_series
 
-from .scene import SCHEMA, InstabilityError, Scene, SceneError, did_you_mean, load_scene
+from .scene import (
+    SCHEMA,
+    InstabilityError,
+    Scene,
+    SceneError,
+    comparable_table,
+    did_you_mean,
+    first_difference,
+    load_scene,
+)
 
 #: Axis aliases of the paper's three control parameters.
 ALIASES = {"gamma": "disks.packing_fraction", "a": "tracer.diameter_cm",
@@ -437,8 +446,9 @@ def _points(axes, zipped, fixed, replicas, seed, base, point, transient, src
             overrides = (*fixed, *(_override(k, v) for k, v in params.items()),
                          *(() if "run.seed" in params else (f"run.seed={rseed}",)))
             scene = _scene(base, overrides, f"{src}: point {pid}")
-            digest = hashlib.sha256(json.dumps([scene.table, point, transient], sort_keys=True)
-                                    .encode()).hexdigest()[:16]
+            # late keys at their defaults stay out: points run before they existed still match
+            digest = hashlib.sha256(json.dumps([comparable_table(scene.table), point, transient],
+                                               sort_keys=True).encode()).hexdigest()[:16]
             out.append(Point(pid, rep, rseed, params, overrides, digest, scene.table))
     return tuple(out)
 
@@ -598,12 +608,10 @@ def _prepare(sweep: Sweep, layout) -> dict[str, dict]:
 
 
 def _difference(record: dict, point: Point) -> str:
-    old = record.get("scene") or {}
-    for section, keys in point.scene.items():
-        for key, value in keys.items():
-            was = old.get(section, {}).get(key)
-            if was != value:
-                return f"{section}.{key} = {was!r}, this sweep has {value!r}"
+    diff = first_difference(record.get("scene") or {}, point.scene)
+    if diff is not None:
+        section, key, was, value = diff
+        return f"{section}.{key} = {was!r}, this sweep has {value!r}"
     return "another point function or transient_cm"
 
 

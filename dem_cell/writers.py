@@ -24,8 +24,9 @@ id, -1 = none), ``major_stress`` [N/m], ``major_direction`` [rad], and one row p
 attrs ``time`` [s], ``step``, ``plate_angle`` [rad], ``chain_count``.  ``/snapshots`` attr
 ``count``.
 
-``/checkpoint``  the last :class:`~dem_cell.loop.State` (plate frame) and attrs ``step``,
-``n_samples``, ``n_snapshots``, ``wall_time`` [s].
+``/checkpoint``  the last :class:`~dem_cell.loop.State` (plate frame; with freezing also
+``frozen`` (n,) [1] and ``idle`` (n,) [steps]) and attrs ``step``, ``n_samples``,
+``n_snapshots``, ``wall_time`` [s].
 
 While running (crash consistency)
 ---------------------------------
@@ -67,7 +68,7 @@ from analysis.errors import InputError
 from analysis.io import open_run, partial_dir, partial_path, run_attrs
 
 from .loop import State
-from .scene import Scene, SceneError, disk_mass, scene_from_table
+from .scene import Scene, SceneError, disk_mass, first_difference, scene_from_table
 
 #: Series columns and their units.
 COLUMNS = {"time": "s", "force": "N", "plate_angle": "rad", "tracer_displacement": "m",
@@ -81,6 +82,8 @@ SNAPSHOT_UNITS = {"position": "m", "velocity": "m/s", "angle": "rad", "angular_v
                   "contact_tangential_force": "N", "contact_overlap": "m"}
 STATE_UNITS = {"radii": "m", "position": "m", "velocity": "m/s", "angle": "rad",
                "angular_velocity": "rad/s"}
+#: Freezing's part of the state (:mod:`dem_cell.freeze`), stored when it is on.
+FREEZE_UNITS = {"frozen": "1", "idle": "steps"}
 BASE, FINAL, TMP = "base.h5", "final.h5", ".tmp"
 
 
@@ -216,7 +219,8 @@ class DemWriter:
         with h5py.File(self.dir / name, "r") as h5:
             grp = h5["checkpoint"]
             a = grp.attrs
-            state = State(int(a["step"]), *(grp[k][()] for k in STATE_UNITS))
+            state = State(int(a["step"]), *(grp[k][()] for k in STATE_UNITS),
+                          *(grp[k][()] if k in grp else None for k in FREEZE_UNITS))
             return state, Counters(int(a["step"]), int(a["n_samples"]), int(a["n_snapshots"]),
                                    float(a["wall_time"]))
 
@@ -413,6 +417,9 @@ def _write_state(h5: h5py.File, state: State, c: Counters) -> None:
     grp = h5.create_group("checkpoint")
     for name, unit in STATE_UNITS.items():
         grp.create_dataset(name, data=getattr(state, name)).attrs["units"] = unit
+    for name, unit in FREEZE_UNITS.items():  # only with freezing: older files stay as they were
+        if getattr(state, name) is not None:
+            grp.create_dataset(name, data=getattr(state, name)).attrs["units"] = unit
     grp.attrs.update(step=state.step, n_samples=c.n_samples, n_snapshots=c.n_snapshots,
                      wall_time=c.wall_time)
 
@@ -459,11 +466,8 @@ def _toml_value(value: Any) -> str:
 
 def _check_same_scene(h5: h5py.File, scene: Scene, path) -> None:
     stored = json.loads(h5.attrs["parameters"])["scene"]
-    for section, keys in scene.table.items():
-        for key, value in keys.items():
-            if (section, key) in RESUMABLE:
-                continue
-            old = stored.get(section, {}).get(key)
-            if old != value:
-                raise SceneError(f"{path}: --resume with {section}.{key} = {value!r}, but the run "
-                                 f"was started with {old!r}; only the run length may change")
+    diff = first_difference(stored, scene.table, RESUMABLE)
+    if diff is not None:
+        section, key, old, value = diff
+        raise SceneError(f"{path}: --resume with {section}.{key} = {value!r}, but the run "
+                         f"was started with {old!r}; only the run length may change")
