@@ -81,7 +81,7 @@ def write_results(runs: str | Path, out: str | Path, rate_dir: str | Path | None
         for name, root in dirs.items():
             shutil.copyfile(root / "summary.csv", tmp / f"{name}-summary.csv")
         report_dirs = [dirs[n] for n in ("packing", "tracer") if n in dirs]
-        if report_dirs and finished(points):
+        if finished([p for p in points if p.sweep in ("packing", "tracer")]):
             from analysis.report import write_report
 
             write_report(report_dirs, tmp / "report")
