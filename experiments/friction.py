@@ -19,10 +19,24 @@ from numpy.typing import ArrayLike
 from scipy import stats
 
 from analysis.errors import require
+from analysis.report_data import PAPER
+
+#: The normalisation of the paper's Eq. 3 (f1 for its a = 1.25 cm tracer) [-].
+EQ3_NORM = 14.51
+
+
+def paper_eq3_gf(gamma: ArrayLike, omega: float = PAPER["omega0"]) -> np.ndarray:
+    """Return the paper's Eq. 3, ``f2(omega) f3(r) / 14.51``, for gamma >= gamma_c [gf].
+
+    ``r = (gamma - gamma_c) / gamma_c`` is clipped at 0, so below gamma_c this is F_c.
+    """
+    (c0, c1), (b0, b1, beta) = PAPER["f2"], PAPER["f3"]
+    r = np.clip((np.asarray(gamma, float) - PAPER["gamma_c"]) / PAPER["gamma_c"], 0, None)
+    return (c0 + c1 * np.log10(omega)) * (b0 + b1 * r ** beta) / EQ3_NORM
+
 
 #: The paper's Eq. 3 at its reference point gamma = 0.754, omega = 5e-4 Hz (a = 1.25 cm) [gf].
-PAPER_REFERENCE_GF = (22.802 + 2.588 * np.log10(5e-4)) * (
-    2.502 + 174.91 * ((0.754 - 0.645) / 0.645) ** 1.529) / 14.51
+PAPER_REFERENCE_GF = float(paper_eq3_gf(0.754))
 
 
 @dataclass(frozen=True)

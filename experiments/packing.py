@@ -17,7 +17,7 @@ from analysis.report_data import PAPER, Row, RunPoint
 from analysis.transition import below_floor, compare_transition
 from dem_cell.scene import load_scene
 
-from .friction import PAPER_REFERENCE_GF, fit_plate_friction
+from .friction import PAPER_REFERENCE_GF, fit_plate_friction, paper_eq3_gf
 from .sections import GF, Section, by_value, figure, finished, md_table, mean_sem, note_on, progress
 
 GAMMA, MU = "disks.packing_fraction", "friction.substrate"
@@ -27,17 +27,10 @@ GAMMA_C, BETA = "critical packing fraction γ_c", "exponent β of <F> ~ (γ − 
 PAPER_SCENE = Path(__file__).parents[1] / "scenes" / "paper.toml"
 #: The paper's <F> at gamma_c at its reference rate: Eq. 3 at r = 0 (the constant 2.502
 #: times f2(5e-4) / 14.51), the force its own data call "close to zero" below gamma_c [gf].
-PAPER_FLOOR_GF = (22.802 + 2.588 * np.log10(PAPER["omega0"])) * 2.502 / 14.51
+PAPER_FLOOR_GF = float(paper_eq3_gf(PAPER["gamma_c"]))
 #: Fewest packing fractions with finished points for a transition fit: compare_transition
 #: needs 7 points, and the points here are replica means, one per packing fraction.
 MIN_GAMMAS = 7
-
-
-def paper_eq3_gf(gamma) -> np.ndarray:
-    """Return the paper's Eq. 3 at its reference rate, for gamma >= gamma_c [gf]."""
-    r = (np.asarray(gamma, float) - PAPER["gamma_c"]) / PAPER["gamma_c"]
-    f2 = 22.802 + 2.588 * np.log10(PAPER["omega0"])
-    return f2 * (2.502 + 174.91 * np.clip(r, 0, None) ** 1.529) / 14.51
 
 
 def replica_means(points: list[RunPoint], key: str) -> tuple[np.ndarray, ...]:
