@@ -31,6 +31,9 @@ PAPER_FLOOR_GF = float(paper_eq3_gf(PAPER["gamma_c"]))
 #: Fewest packing fractions with finished points for a transition fit: compare_transition
 #: needs 7 points, and the points here are replica means, one per packing fraction.
 MIN_GAMMAS = 7
+#: Drive analysed by the first mu_b scan (17.5 cm runs, the 3.5 cm transient dropped) [m]: the
+#: page refits mu_b on this leading window of the long runs, to show what a short scan misses.
+SHORT_WINDOW_M = 0.14
 
 
 def replica_means(points: list[RunPoint], key: str) -> tuple[np.ndarray, ...]:
@@ -64,6 +67,7 @@ def friction_section(points: list[RunPoint]) -> Section:
         rows.append([f"{value:g}", str(len(group)), f"{m:.2f} ± {e:.2f}", f"{w:.2f} ± {we:.2f}"])
     lo, hi = fit.ci
     shipped = load_scene(PAPER_SCENE).mu_substrate
+    short = _short_window(done, mu, seeds)
     body = "\n\n".join([
         f"The paper does not give the friction between disks and plate, and in the DEM it sets "
         f"the force scale.  Paired scan at the reference point (gamma = 0.754, a = 1.25 cm, "
@@ -76,8 +80,9 @@ def friction_section(points: list[RunPoint]) -> Section:
         + (" -- an extrapolation beyond the scan." if fit.extrapolated else ".")
         + f"  Per packing: {', '.join(f'{v:.3f}' for v in fit.per_packing)}.  Sensitivity "
         f"d ln<F>/d ln mu_b = {fit.exponent:.2f} ± {fit.exponent_err:.2f} over the scan.  "
-        f"`scenes/paper.toml` ships mu_b = {shipped:g}, the fit rounded; the rate study "
-        "(docs/rate.md) ran at mu_b = 0.3, before this fit.",
+        f"`scenes/paper.toml` ships mu_b = {shipped:g}; the rate study (docs/rate.md) ran at "
+        "mu_b = 0.3.",
+        *([short] if short else []),
     ])
     fig, ax = figure()
     ax = ax[0, 0]
@@ -90,6 +95,40 @@ def friction_section(points: list[RunPoint]) -> Section:
            title="<F> at the reference point against mu_b")
     fig.legend(loc="outside lower center", ncols=2, fontsize=8)
     return Section(title, body, (("friction", fig),))
+
+
+def _short_window(done: list[RunPoint], mu: np.ndarray, seeds: np.ndarray) -> str | None:
+    """Return the fit redone on each run's first :data:`SHORT_WINDOW_M` of drive, as prose.
+
+    None when a run file is missing or the runs are not longer than twice the window.
+    """
+    if not all(p.path.is_file() for p in done):
+        return None
+    lengths = [p.series().duration * (p.series().speed or np.nan) for p in done]
+    if not np.all(np.asarray(lengths) > 2 * SHORT_WINDOW_M):
+        return None
+    lead = np.array([_lead_mean(p) for p in done])
+    full = np.array([p.summary["mean"] for p in done])
+    ratio, ratio_e = mean_sem(lead / full)
+    refit = fit_plate_friction(mu, lead, seeds, PAPER_REFERENCE_GF * GF)
+    return (f"**Run length.** Over the first {100 * SHORT_WINDOW_M:.0f} cm after the transient "
+            f"(all a {17.5:g} cm run analyses) <F> is {ratio:.3f} ± {ratio_e:.3f} of its mean "
+            f"over the whole {100 * min(lengths):.0f} cm (mean ± se over the "
+            f"{len(done)} runs): the drag still grows after the first scan's window.  Fitted on "
+            f"that window, the same runs give mu_b = {refit.mu_b:.3f} [{refit.ci[0]:.3f}, "
+            f"{refit.ci[1]:.3f}]; the first scan (17.5 cm runs at 0.3 .. 0.6) gave 0.386 "
+            "[0.296, 0.476], which the packing and tracer sweeps below ran at (0.39).")
+
+
+def _values(points: list[RunPoint], key: str) -> str:
+    values = sorted({p.value(key) for p in points} - {None})
+    return ", ".join(f"{v:g}" for v in values) if values else "the base scene's"
+
+
+def _lead_mean(p: RunPoint) -> float:
+    s = p.series()
+    n = int(round(SHORT_WINDOW_M / (s.speed * s.dt)))
+    return float(np.mean(s.force[:n]))
 
 
 def packing_section(points: list[RunPoint]) -> Section:
@@ -121,9 +160,9 @@ def packing_section(points: list[RunPoint]) -> Section:
                         f"{f.weight:.2f}"] for f in cmp.models])
     rows = _packing_rows(cmp, floor_paper, floor)
     body = "\n\n".join([
-        f"Sweep `scenes/sweeps/packing.toml` ({state}): a = 1.25 cm, 10 mHz, mu_b = 0.39, "
-        "40 cm analysed per run.  <F> per packing fraction (gf; mean ± standard error over "
-        "replicas, the replicas' own values beside it):",
+        f"Sweep `scenes/sweeps/packing.toml` ({state}): a = 1.25 cm, 10 mHz, mu_b = "
+        f"{_values(done, MU)}, 40 cm analysed per run.  <F> per packing fraction (gf; mean ± "
+        "standard error over replicas, the replicas' own values beside it):",
         md_table(["gamma", "runs", "<F> [gf]", "replicas [gf]", "std/<F>"], table),
         "The paper's law (linear below gamma_c, F_c + d (gamma - gamma_c)^beta above) against "
         "the alternatives, ranked by AICc on the replica means weighted by their standard "

@@ -32,10 +32,12 @@ from analysis.sweeps import read_summary
 from .sections import Section, finished, md_table
 
 #: The programme's sweeps, in page order: name -> what it measures.
-SWEEPS = {"friction": "mu_b fit", "packing": "gamma sweep", "tracer": "tracer-size sweep",
+SWEEPS = {"friction": "mu_b fit", "packing": "gamma sweep",
+          "packing_mu": "gamma sweep at the refitted mu_b", "tracer": "tracer-size sweep",
           "gauge": "k_eff against the gauge"}
 #: Section builders of the points, in page order ("module:function" in this package).
-SECTIONS = ("packing:friction_section", "packing:packing_section", "results_tracer:section",
+SECTIONS = ("packing:friction_section", "packing:packing_section", "mu_scale:section",
+            "results_tracer:section",
             "results_gauge:section", "results_calibration:section")
 #: Quantities of :func:`analysis.report_data.comparison` that a section measures better.
 REPLACED = ("critical packing fraction γ_c", "exponent β of <F> ~ (γ − γ_c)^β",
@@ -71,7 +73,7 @@ def write_results(runs: str | Path, out: str | Path, rate_dir: str | Path | None
     points = load_points(list(dirs.values())) if dirs else []
     built = [_section(spec)(points) for spec in sections]
     if rate_dir is not None:
-        built.insert(2, _section("results_rate:section")(Path(rate_dir)))
+        built.insert(min(3, len(built)), _section("results_rate:section")(Path(rate_dir)))
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
     try:

@@ -1,0 +1,131 @@
+"""What the plate friction changes: the packing sweep run at two mu_b on the same packings.
+
+The packing sweep (``scenes/sweeps/packing.toml``) ran at the first fit of mu_b; its repeat
+``packing_mu.toml`` runs at the refit, with the same seeds, so every (gamma, packing) is a
+pair.  :func:`section` reads the pairs' force ratio against gamma -- constant if mu_b only
+sets the force scale -- and refits the paper's transition on the repeat, so a reader sees
+which verdicts the choice of mu_b can move.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import stats
+
+from analysis.report_data import PAPER, RunPoint
+from analysis.transition import below_floor, compare_transition
+
+from .friction import paper_eq3_gf
+from .packing import GAMMA, MIN_GAMMAS, MU, PAPER_FLOOR_GF, replica_means
+from .sections import GF, Section, figure, finished, md_table, mean_sem, note_on, progress
+
+#: Sweep names: the packing sweep at the first fit, and its repeat at the refit.
+BASE, REPEAT = "packing", "packing_mu"
+
+
+def pair_ratios(base: list[RunPoint], repeat: list[RunPoint]) -> tuple[np.ndarray, np.ndarray]:
+    """Gamma and ``<F>(repeat) / <F>(base)`` of every (gamma, seed) finished in both [-]."""
+    first = {(p.value(GAMMA), p.record.get("seed")): p.summary["mean"] for p in base}
+    g, r = [], []
+    for p in repeat:
+        key = (p.value(GAMMA), p.record.get("seed"))
+        if key in first:
+            g.append(key[0]), r.append(p.summary["mean"] / first[key])
+    return np.array(g, float), np.array(r, float)
+
+
+def section(points: list[RunPoint]) -> Section:
+    """Return the section on the packing sweep at two mu_b."""
+    title = "What the plate friction changes: the packing sweep at two mu_b"
+    base, repeat = finished(points, BASE), finished(points, REPEAT)
+    g, ratio = pair_ratios(base, repeat)
+    if g.size < 3 or len(set(g)) < 2:
+        return Section(title, f"Not measured yet ({progress(points, REPEAT)}; needs pairs at "
+                       ">= 2 packing fractions).")
+    mu0, mu1 = _one(base, MU), _one(repeat, MU)
+    log = np.log(ratio)
+    mean, sem = mean_sem(log)
+    trend = stats.linregress(g, log)
+    scale_only = abs(trend.slope) <= 2 * trend.stderr
+    rows = []
+    for value in sorted(set(g)):
+        m, e = mean_sem(ratio[g == value])
+        rows.append([f"{value:.3g}", str(int(np.sum(g == value))),
+                     f"{m:.3f} ± {e:.3f}" if np.isfinite(e) else f"{m:.3f}"])
+    body = [
+        f"The packing sweep at mu_b = {mu1:g} (`scenes/sweeps/packing_mu.toml`, "
+        f"{progress(points, REPEAT)}) against the same packings at mu_b = {mu0:g} "
+        f"(`packing.toml`): the force ratio of each pair, <F>({mu1:g}) / <F>({mu0:g}):",
+        md_table(["gamma", "pairs", "ratio"], rows),
+        f"Over all {g.size} pairs the ratio is {np.exp(mean):.3f} (geometric mean; ln ratio "
+        f"{mean:.3f} ± {sem:.3f}); a power law <F> ~ mu_b^p through it gives p = "
+        f"{mean / np.log(mu1 / mu0):.2f} ± {sem / abs(np.log(mu1 / mu0)):.2f}.  Its trend "
+        f"with gamma, d ln(ratio)/d gamma = {trend.slope:.2f} ± {trend.stderr:.2f} "
+        "(least squares over the pairs), is "
+        + ("within 2 standard errors of zero: **mu_b sets the force scale only**, and the "
+           "shape of <F>(gamma) -- gamma_c, beta and the model ranking -- does not depend on "
+           "it at this resolution." if scale_only else
+           "beyond 2 standard errors: **mu_b changes the shape of <F>(gamma)**, not only its "
+           "scale, so gamma_c and beta below depend on the fitted mu_b."),
+    ]
+    fits = {}
+    for name, pts in ((BASE, base), (REPEAT, repeat)):
+        if len({p.value(GAMMA) for p in pts}) >= MIN_GAMMAS:
+            x, m, e = replica_means(pts, GAMMA)
+            fits[name] = (x, m, e, compare_transition(x, m, e, n_boot=400, seed=0))
+    if fits:
+        body.append("The paper's law fitted on each sweep (95 % case-bootstrap intervals; the "
+                    "transition against none and the preferred form by AICc, decisive at "
+                    "Δ > 4), and <F> below the paper's gamma_c against its floor "
+                    f"({PAPER_FLOOR_GF:.2f} gf; close to zero if mean + 2 se <= floor, not "
+                    "if mean - 2 se > floor):")
+        table = []
+        for name, (x, m, e, cmp) in fits.items():
+            p = cmp.paper
+            fl = below_floor(x, m, PAPER["gamma_c"], PAPER_FLOOR_GF * GF, sigma=e)
+            table.append([f"{_one(base if name == BASE else repeat, MU):g}",
+                          f"{p.gamma_c:.3f} [{p.gamma_c_ci[0]:.3f}, {p.gamma_c_ci[1]:.3f}]",
+                          f"{p.beta:.2f} [{p.beta_ci[0]:.2f}, {p.beta_ci[1]:.2f}]",
+                          f"{cmp.transition} (Δ {cmp.transition_delta:.1f})",
+                          f"{cmp.preferred} (Δ {cmp.delta:.1f})",
+                          f"{fl.mean / GF:.2f} ± {fl.stderr / GF:.2f} gf ({fl.count} points): "
+                          + {True: "close to zero", False: "not close to zero",
+                             None: "inconclusive"}[fl.close_to_zero]])
+        body.append(md_table(["mu_b", "γ_c", "β", "transition", "preferred form",
+                              "below γ_c = 0.645"], table))
+    fig = _figure(base, repeat, g, ratio, mu0, mu1, trend, scale_only)
+    return Section(title, "\n\n".join(body), (("packing_mu", fig),))
+
+
+def _one(points: list[RunPoint], key: str) -> float:
+    values = {p.value(key) for p in points}
+    return values.pop() if len(values) == 1 else float("nan")
+
+
+def _figure(base, repeat, g, ratio, mu0, mu1, trend, scale_only):
+    fig, axes = figure(1, 2, size=(10, 4.2))
+    ax, axr = axes[0]
+    for pts, mu, colour in ((base, mu0, "C0"), (repeat, mu1, "C1")):
+        ax.plot([p.value(GAMMA) for p in pts], [p.summary["mean"] / GF for p in pts], "o",
+                color=colour, alpha=0.3, ms=3, zorder=1)
+        x, m, e = replica_means(pts, GAMMA)
+        ax.errorbar(x, m / GF, e / GF, fmt="o-", color=colour, capsize=2, ms=4, zorder=3,
+                    label=f"mu_b = {mu:g}: mean ± se (replicas light)")
+    grid = np.linspace(PAPER["gamma_c"], max(g.max(), 0.8), 200)
+    ax.plot(grid, paper_eq3_gf(grid), color="C3", lw=2.5, alpha=0.45, zorder=2,
+            label="paper Eq. 3 (ω = 5e-4 Hz)")
+    ax.set(xlabel="packing fraction γ [-]", ylabel="<F> [gf]",
+           title="(a) <F> against γ at two plate frictions")
+    axr.plot(g, ratio, "o", color="0.6", ms=4, label="one packing")
+    xs = np.array(sorted(set(g)))
+    ms = [np.mean(ratio[g == v]) for v in xs]
+    axr.plot(xs, ms, "s", color="k", ms=5, label="mean over packings")
+    axr.plot(xs, np.exp(trend.intercept + trend.slope * xs), "-", color="C2",
+             label=f"trend: d ln(ratio)/dγ = {trend.slope:.2f} ± {trend.stderr:.2f}")
+    axr.set(xlabel="packing fraction γ [-]", ylabel=f"<F>({mu1:g}) / <F>({mu0:g}) [-]",
+            title="(b) paired force ratio")
+    if scale_only:
+        note_on(axr, "trend within 2 se of zero: a scale factor only")
+    handles = [h for a in (ax, axr) for h in a.get_legend_handles_labels()[0]]
+    fig.legend(handles=handles, loc="outside lower center", ncols=3, fontsize=8)
+    return fig
