@@ -109,15 +109,53 @@ def _short_window(done: list[RunPoint], mu: np.ndarray, seeds: np.ndarray) -> st
         return None
     lead = np.array([_lead_mean(p) for p in done])
     full = np.array([p.summary["mean"] for p in done])
-    ratio, ratio_e = mean_sem(lead / full)
+    # per run: the leading window and the three thirds, relative to the run's whole mean; the
+    # runs of one packing at several mu_b are not independent, so packings are the units
+    rel = np.array([[_lead_mean(p), *(np.mean(t) for t in np.array_split(p.series().force, 3))]
+                    for p in done]) / full[:, None]
+    units = np.array([rel[seeds == s].mean(axis=0) for s in np.unique(seeds)])
+    (ratio, ratio_e), *thirds = map(mean_sem, units.T)
+    late, late_e = mean_sem(units[:, 3] - units[:, 2])
+    trend = ("it levels off" if abs(late) <= 2 * late_e else
+             "it is still changing in the last third" if np.isfinite(late_e) else
+             "(one packing: no error)")
     refit = fit_plate_friction(mu, lead, seeds, PAPER_REFERENCE_GF * GF)
     return (f"**Run length.** Over the first {100 * SHORT_WINDOW_M:.0f} cm after the transient "
-            f"(all a {17.5:g} cm run analyses) <F> is {ratio:.3f} ± {ratio_e:.3f} of its mean "
-            f"over the whole {100 * min(lengths):.0f} cm (mean ± se over the "
-            f"{len(done)} runs): the drag still grows after the first scan's window.  Fitted on "
-            f"that window, the same runs give mu_b = {refit.mu_b:.3f} [{refit.ci[0]:.3f}, "
-            f"{refit.ci[1]:.3f}]; the first scan (17.5 cm runs at 0.3 .. 0.6) gave 0.386 "
-            "[0.296, 0.476], which the packing and tracer sweeps below ran at (0.39).")
+            f"(all a 17.5 cm run analyses) <F> is {ratio:.3f} ± {ratio_e:.3f} of its mean "
+            f"over the whole {100 * min(lengths):.0f} cm (mean ± se over the {len(units)} "
+            "packings, each averaged over its mu_b): "
+            + ("the drag still grows after the first scan's window, and "
+               if ratio + 2 * ratio_e < 1 else "")
+            + f"{trend} (the three thirds of the run: "
+            + ", ".join(f"{m:.3f} ± {e:.3f}" for m, e in thirds)
+            + f" of the whole; last minus middle {late:+.3f} ± {late_e:.3f}; criterion: "
+            "levels off if within 2 se of zero).  Fitted on that window, the same runs give "
+            f"mu_b = {refit.mu_b:.3f} [{refit.ci[0]:.3f}, {refit.ci[1]:.3f}]; the first scan "
+            "(17.5 cm runs at 0.3 .. 0.6) gave 0.386 [0.296, 0.476]: the packing, tracer and "
+            "gauge sweeps below ran at its 0.39, and the packing sweep is repeated at the "
+            "refit.")
+
+
+def _stationarity(done: list[RunPoint]) -> str:
+    """Return, as prose, <F> over each third of the runs relative to the run's whole mean."""
+    bands = ((0.0, PAPER["gamma_c"]), (PAPER["gamma_c"], 0.73), (0.73, 1.0))
+    parts = []
+    for lo, hi in bands:
+        rel = np.array([[np.mean(t) for t in np.array_split(p.series().force, 3)]
+                        / np.mean(p.series().force) for p in done
+                        if lo <= p.value(GAMMA) < hi])
+        if len(rel) < 2:
+            continue
+        late, late_e = mean_sem(rel[:, 2] - rel[:, 1])
+        band = (f"gamma < {hi:.3g}" if lo == 0 else f"gamma >= {lo:.3g}" if hi == 1
+                else f"{lo:.3g} <= gamma < {hi:.3g}")
+        parts.append(f"{band} ({len(rel)} runs): "
+                     + ", ".join(f"{m:.2f} ± {e:.2f}" for m, e in map(mean_sem, rel.T))
+                     + f"; last minus middle {late:+.3f} ± {late_e:.3f}"
+                     + (" (levels off)" if abs(late) <= 2 * late_e else " (still changing)"))
+    return ("**Stationarity.** <F> over the first, middle and last third of each run, over "
+            "its whole mean (mean ± se over runs; levels off when the last third is within "
+            "2 se of the middle one): " + "; ".join(parts) + ".")
 
 
 def _values(points: list[RunPoint], key: str) -> str:
@@ -177,6 +215,7 @@ def packing_section(points: list[RunPoint]) -> Section:
         f"The paper's law fitted: gamma_c = {gc:.3f}, 95 % bootstrap [{gc_ci[0]:.3f}, "
         f"{gc_ci[1]:.3f}]; beta = {paper_fit.beta:.2f} [{paper_fit.beta_ci[0]:.2f}, "
         f"{paper_fit.beta_ci[1]:.2f}] (paper: 0.645 and 1.53).",
+        *([_stationarity(done)] if all(p.path.is_file() for p in done) else []),
         "**Close to zero below gamma_c**, against the paper's own <F> at gamma_c "
         f"({PAPER_FLOOR_GF:.2f} gf, Eq. 3 at r = 0): below the paper's gamma_c, "
         f"{floor_paper.verdict}"
