@@ -1,4 +1,4 @@
-"""The force-series container shared by the DEM, the spring model and external gauge logs."""
+"""The force series shared by the DEM, the spring model and gauge logs, and its start-up cut."""
 
 from __future__ import annotations
 
@@ -98,3 +98,22 @@ def validate_samples(time: np.ndarray, force: np.ndarray, *, rtol: float = 1e-3)
     if lo <= 0 or hi - lo > rtol * dt:
         raise InputError("time must increase with a constant step (uniform sampling); "
                          f"steps range from {lo:g} to {hi:g} s")
+
+
+def drop_transient(series: ForceSeries, displacement: float) -> ForceSeries:
+    """Drop the samples before the medium has moved ``displacement`` [m] past the tracer.
+
+    The DEM starts from a packing at rest, so the force first builds up from zero; that
+    start-up is no part of the steady state the paper's statistics describe.  The
+    displacement is ``v t`` with the series' drive speed (unknown speed: nothing is dropped).
+    """
+    if displacement <= 0 or series.speed is None:
+        return series
+    keep = series.time >= series.time[0] + displacement / series.speed
+    if keep.sum() < 16:
+        raise InputError(f"transient_cm = {100 * displacement:g} leaves {int(keep.sum())} "
+                         f"samples of {series.time.size}; a series needs >= 16 (lengthen the "
+                         "run or lower transient_cm)")
+    extra = {k: v[keep] for k, v in series.extra.items()}
+    return ForceSeries(series.time[keep], series.force[keep], series.speed, series.source,
+                       series.parameters, extra)

@@ -1,7 +1,9 @@
-"""The experiments layer: the paper's programme run on the producers, and what it concludes.
+"""The experiments layer: sweeps, studies and reports run on the producers, and what they conclude.
 
 It sits above the producers (:mod:`dem_cell`, :mod:`spring_model`) and the analysis floor
-(:mod:`analysis`) and imports only downwards.  :mod:`experiments.friction` fits the one
-parameter the paper does not give (the plate friction mu_b); :mod:`experiments.results`
-turns the programme's sweep directories into ``docs/results/``.
+(:mod:`analysis`), imports only downwards and is used by the command line (:mod:`dragcell`).
+:mod:`experiments.sweeps` declares and runs sweeps of scenes, :mod:`experiments.report` turns
+sweep directories into the paper-vs-DEM report, :mod:`experiments.studies` holds the accuracy
+and rate studies of the DEM, :mod:`experiments.results` the paper's programme
+(``docs/results/``), and :mod:`experiments.calibration` the per-run calibration table.
 """

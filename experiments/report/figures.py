@@ -1,6 +1,6 @@
 """The report's figures: DEM counterparts of the paper's experimental figures (Figs. 1c-20).
 
-Each ``fig_*`` function takes a :class:`~analysis.report_data.ReportData` and returns a
+Each ``fig_*`` function takes a :class:`~experiments.report.families.ReportData` and returns a
 matplotlib :class:`~matplotlib.figure.Figure` (Agg canvas, no pyplot), or raises :class:`Skip`
 naming what the sweeps lack.  :data:`FIGURES` lists them with the paper figure they mirror, in
 the paper's order (figure numbers follow the order of the paper's figure environments).
@@ -16,10 +16,12 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from . import avalanches, correlation, plots, spectra, stats
-from .fits import reduced_packing
-from .report_data import GAMMA, RATE, SIZE, Family, ReportData
-from .series import FORCE_UNITS
+from analysis import avalanches, correlation, plots, spectra, stats
+from analysis.fits import reduced_packing
+from analysis.series import FORCE_UNITS
+
+from .data import GAMMA, RATE, SIZE
+from .families import Family, ReportData
 
 GF = FORCE_UNITS["gf"]
 

@@ -1,9 +1,9 @@
 """``dragcell report``: PNG figures and an ``index.html`` comparing sweep results with the paper.
 
 :func:`write_report` reads one or more sweep output directories, draws every figure of
-:data:`analysis.report_figures.FIGURES` the sweeps have the axes for (the others are listed with
+:data:`experiments.report.figures.FIGURES` the sweeps have the axes for (the others are listed with
 the reason they were skipped), builds the paper-vs-DEM table of
-:func:`analysis.report_data.comparison` and writes::
+:func:`experiments.report.verdicts.comparison` and writes::
 
     REPORT_DIR/index.html         the page: table, figures, notes, the list of points
     REPORT_DIR/<figure>.png       one image per drawn figure
@@ -27,11 +27,14 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InputError
-from .io import package_versions
-from .report_data import ReportData, Row, comparison, conditions, load_points
-from .report_figures import FIGURES, Skip
-from .sweeps import SweepDir, read_declaration
+from analysis.errors import InputError
+from analysis.io import package_versions
+from experiments.sweeps.layout import SweepDir, read_declaration
+
+from .data import load_points
+from .families import ReportData
+from .figures import FIGURES, Skip
+from .verdicts import Row, comparison, conditions
 
 #: Marker in the page's ``<meta name="generator">``; a directory holding it may be replaced.
 GENERATOR = "dragcell report"

@@ -21,8 +21,9 @@ from scipy.stats import ks_2samp
 
 from analysis import avalanches, correlation
 from analysis.compare import Comparison, compare
-from analysis.report_data import GAMMA, SIZE, TOL, Row, RunPoint
 from analysis.series import ForceSeries
+from experiments.report.data import GAMMA, SIZE, RunPoint
+from experiments.report.verdicts import TOL, Row
 from spring_model.calibrate import Calibration, calibrate
 from spring_model.model import simulate
 

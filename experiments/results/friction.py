@@ -19,7 +19,7 @@ from numpy.typing import ArrayLike
 from scipy import stats
 
 from analysis.errors import require
-from analysis.report_data import PAPER
+from experiments.report.paper import PAPER
 
 #: The normalisation of the paper's Eq. 3 (f1 for its a = 1.25 cm tracer) [-].
 EQ3_NORM = 14.51

@@ -4,7 +4,7 @@
 alternatives the data might prefer (:func:`analysis.transition.compare_transition`) and tests
 "close to zero below gamma_c" as a number (:func:`analysis.transition.below_floor`);
 :func:`friction_section` shows the fit of the one parameter the paper does not give
-(:func:`experiments.friction.fit_plate_friction`).
+(:func:`experiments.results.friction.fit_plate_friction`).
 """
 
 from __future__ import annotations
@@ -13,18 +13,20 @@ from pathlib import Path
 
 import numpy as np
 
-from analysis.report_data import PAPER, Row, RunPoint
 from analysis.transition import below_floor, compare_transition
 from dem_cell.scene import load_scene
+from experiments.report.data import RunPoint
+from experiments.report.paper import PAPER
+from experiments.report.verdicts import Row
 
 from .friction import PAPER_REFERENCE_GF, fit_plate_friction, paper_eq3_gf
 from .sections import GF, Section, by_value, figure, finished, md_table, mean_sem, note_on, progress
 
 GAMMA, MU = "disks.packing_fraction", "friction.substrate"
-#: Quantities of the table rows, as :mod:`analysis.report_data` names them.
+#: Quantities of the table rows, as :mod:`experiments.report.verdicts` names them.
 GAMMA_C, BETA = "critical packing fraction γ_c", "exponent β of <F> ~ (γ − γ_c)^β"
 #: The shipped paper cell, whose plate friction the fit sets.
-PAPER_SCENE = Path(__file__).parents[1] / "scenes" / "paper.toml"
+PAPER_SCENE = Path(__file__).parents[2] / "scenes" / "paper.toml"
 #: The paper's <F> at gamma_c at its reference rate: Eq. 3 at r = 0 (the constant 2.502
 #: times f2(5e-4) / 14.51), the force its own data call "close to zero" below gamma_c [gf].
 PAPER_FLOOR_GF = float(paper_eq3_gf(PAPER["gamma_c"]))

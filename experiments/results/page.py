@@ -2,8 +2,8 @@
 
 :func:`write_results` reads the programme's sweeps (``friction``, ``packing``, ``tracer``,
 ``gauge``: ``scenes/sweeps/*.toml``) from one runs directory and the rate study
-(``docs/rate.md``) from another, assembles one :class:`~experiments.sections.Section` per part
-of the programme, and writes::
+(``docs/rate.md``) from another, assembles one
+:class:`~experiments.results.sections.Section` per part of the programme, and writes::
 
     OUT/results.md              the page: the paper-vs-DEM table, every section, the cost of
                                 each protocol and the commands that regenerate it
@@ -26,8 +26,10 @@ from datetime import UTC, datetime
 from pathlib import Path
 
 from analysis.errors import InputError
-from analysis.report_data import ReportData, Row, RunPoint, comparison, load_points
-from analysis.sweeps import read_summary
+from experiments.report.data import RunPoint, load_points
+from experiments.report.families import ReportData
+from experiments.report.verdicts import Row, comparison
+from experiments.sweeps.layout import read_summary
 
 from .sections import Section, finished, md_table
 
@@ -35,9 +37,9 @@ from .sections import Section, finished, md_table
 SWEEPS = {"friction": "mu_b fit", "packing": "gamma sweep", "tracer": "tracer-size sweep",
           "gauge": "k_eff against the gauge"}
 #: Section builders of the points, in page order ("module:function" in this package).
-SECTIONS = ("packing:friction_section", "packing:packing_section", "results_tracer:section",
-            "results_gauge:section", "results_calibration:section")
-#: Quantities of :func:`analysis.report_data.comparison` that a section measures better.
+SECTIONS = ("packing:friction_section", "packing:packing_section", "tracer:section",
+            "gauge:section", "calibration:section")
+#: Quantities of :func:`experiments.report.verdicts.comparison` that a section measures better.
 REPLACED = ("critical packing fraction γ_c", "exponent β of <F> ~ (γ − γ_c)^β",
             "growth of <F> with tracer diameter a", "growth of <F> with rate ω")
 #: Marker line of a results page; a directory holding it may be replaced.
@@ -71,7 +73,7 @@ def write_results(runs: str | Path, out: str | Path, rate_dir: str | Path | None
     points = load_points(list(dirs.values())) if dirs else []
     built = [_section(spec)(points) for spec in sections]
     if rate_dir is not None:
-        built.insert(2, _section("results_rate:section")(Path(rate_dir)))
+        built.insert(2, _section("rate:section")(Path(rate_dir)))
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
     try:
@@ -82,7 +84,7 @@ def write_results(runs: str | Path, out: str | Path, rate_dir: str | Path | None
             shutil.copyfile(root / "summary.csv", tmp / f"{name}-summary.csv")
         report_dirs = [dirs[n] for n in ("packing", "tracer") if n in dirs]
         if finished([p for p in points if p.sweep in ("packing", "tracer")]):
-            from analysis.report import write_report
+            from experiments.report.page import write_report
 
             write_report(report_dirs, tmp / "report")
         (tmp / "results.md").write_text(_page(built, points, dirs, runs, rate_dir))

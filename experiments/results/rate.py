@@ -2,7 +2,7 @@
 
 Geng & Behringer find <F> growing slowly, as a logarithm, with the rotation rate (their
 Fig. 3b, and f2 = 22.802 + 2.588 log10(omega) of the product form, Eq. 3): a relative growth
-of :data:`~analysis.report_data.PAPER_RATE_PER_DECADE` = 0.18 <F> per decade at
+of :data:`~experiments.report.paper.PAPER_RATE_PER_DECADE` = 0.18 <F> per decade at
 omega_0 = 5e-4 Hz.  They trace it to slow relaxation (ageing) of the force network.  Rigid
 Coulomb disks have no such relaxation, so in quasi-static flow the DEM's <F> is expected not
 to grow at all; this section measures by how much it can grow.
@@ -29,7 +29,8 @@ from scipy import stats
 
 from analysis.errors import InputError, require
 from analysis.io import read_series
-from analysis.report_data import PAPER, PAPER_RATE_PER_DECADE, Row
+from experiments.report.paper import PAPER, PAPER_RATE_PER_DECADE
+from experiments.report.verdicts import Row
 
 from .sections import GF, Section, figure, md_table, note_on
 
@@ -38,10 +39,11 @@ from .sections import GF, Section, figure, md_table, note_on
 QUASI_STATIC_TOP_HZ = 1e-2
 #: Top of the range by the rate study's strict rule [Hz].
 STRICT_TOP_HZ = 2.5e-3
-#: Start-up transient of the rate study [m] (``dem_cell.rate.TRANSIENT_CM``; not imported,
-#: because importing ``dem_cell`` builds the pymunk layer, ~10 s; the tests check they agree).
+#: Start-up transient of the rate study [m] (``experiments.studies.rate.TRANSIENT_CM``; not
+#: imported, so that reading the results needs none of the study's code; the tests check they
+#: agree).
 TRANSIENT_M = 0.02
-#: The plate friction the programme fitted (``experiments.friction``) [-].
+#: The plate friction the programme fitted (``experiments.results.friction``) [-].
 PROGRAMME_MU_B = 0.39
 #: A rate family's directory: ``f<rate in mHz>mHz`` (the gauge check ``f1mHz_reference_gauge``
 #: and anything else do not match).
@@ -284,8 +286,8 @@ def _intro(means: RateMeans) -> str:
     mu = "unknown" if means.mu_b is None else f"{means.mu_b:g}"
     return (f"The rate study (`docs/rate.md`): the paper cell at plate friction mu_b = {mu} "
             f"(read from the run files; the study predates the programme's fit mu_b = "
-            f"{PROGRAMME_MU_B:g}, `experiments.friction`), {len(means.seeds)} packings, the "
-            f"same at every rate, {', '.join(f'{1e3 * r:g}' for r in means.rates)} mHz; "
+            f"{PROGRAMME_MU_B:g}, `experiments.results.friction`), {len(means.seeds)} packings, "
+            f"the same at every rate, {', '.join(f'{1e3 * r:g}' for r in means.rates)} mHz; "
             f"<F> of each run after its first {100 * TRANSIENT_M:g} cm of drive.  The law is "
             f"fitted up to {1e3 * QUASI_STATIC_TOP_HZ:g} mHz, the quasi-static range shipped "
             f"(the study's strict rule ends it at {1e3 * STRICT_TOP_HZ:g} mHz); faster rates "

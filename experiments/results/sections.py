@@ -1,9 +1,9 @@
 """The pieces a results page is assembled from, and the small statistics they share.
 
-Every part of the programme (:mod:`experiments.results`) is a function of the finished points
+Every part of the programme (:mod:`experiments.results.page`) is a function of the finished points
 of its sweeps that returns a :class:`Section`: a Markdown body, figures (matplotlib ``Figure``
 objects drawn without pyplot, saved by the page) and rows of the paper-vs-DEM table
-(:class:`analysis.report_data.Row`).  A section whose sweep is missing or unfinished still
+(:class:`experiments.report.verdicts.Row`).  A section whose sweep is missing or unfinished still
 returns one, saying so, so the page always shows what has and has not been measured.
 """
 
@@ -15,7 +15,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from matplotlib.figure import Figure
 
-from analysis.report_data import Row, RunPoint
+from experiments.report.data import RunPoint
+from experiments.report.verdicts import Row
 
 #: One gram-force [N]: the paper's force unit.
 GF = 9.80665e-3

@@ -23,9 +23,10 @@ from scipy import stats
 
 from analysis.errors import InputError, require
 from analysis.exponents import PowerLawInterval, power_law_interval
-from analysis.report_data import Row, RunPoint
 from analysis.stats import density_histogram
 from analysis.tails import tail_shape
+from experiments.report.data import RunPoint
+from experiments.report.verdicts import Row
 
 from .sections import (
     GF,

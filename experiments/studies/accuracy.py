@@ -36,7 +36,6 @@ is paired on the seeds it shares with the reference).
 
 from __future__ import annotations
 
-import argparse
 import csv
 import json
 import math
@@ -102,8 +101,8 @@ def overlap_tolerance(small_diameter: float) -> float:
 def run_point(scene_path, label: str, overrides: list[str], seed: int, out_dir: Path,
               displacement_cm: float | None, snapshot_interval_s: float = 2.0) -> Path:
     """Run one setting on one seed (cached: an existing complete file is reused)."""
-    from .runner import run_scene
-    from .scene import load_scene
+    from dem_cell.runner import run_scene
+    from dem_cell.scene import load_scene
 
     path = out_dir / label / f"seed{seed}.h5"
     extra = [f"run.seed={seed}", f"output.snapshot_interval_s={snapshot_interval_s:.12g}"]
@@ -124,7 +123,7 @@ def run_point(scene_path, label: str, overrides: list[str], seed: int, out_dir: 
 
 def _check_cached(path: Path, scene) -> None:
     """Refuse a cached run made from another scene (e.g. before the defaults changed)."""
-    from .scene import first_difference
+    from dem_cell.scene import first_difference
 
     with h5py.File(path, "r") as h5:
         stored = json.loads(h5.attrs["parameters"])["scene"]
@@ -305,13 +304,14 @@ def chart(rows: list[dict], out: Path, title: str) -> Path:
 
     Filled markers: within noise on that observable; error bars: one standard error.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    from matplotlib.ticker import NullFormatter
 
     rows = [r for r in rows if r["label"] != REFERENCE]
-    fig, axes = plt.subplots(2, 3, figsize=(13, 7.5), constrained_layout=True)
+    fig = Figure(figsize=(13, 7.5), constrained_layout=True)
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(2, 3)
     cost = np.array([r["cost_s_per_cm"] for r in rows])
     colours = {"default": "C3", CHECK: "C2"}
     for ax, k in zip(axes.flat, OBSERVABLES, strict=True):
@@ -328,7 +328,7 @@ def chart(rows: list[dict], out: Path, title: str) -> Path:
         ax.axhline(1.0, color="0.5", lw=0.8, ls=":",
                    label="tolerance" if k == "mean_overlap" else "noise of one run")
         ax.set_xscale("log")
-        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+        ax.xaxis.set_minor_formatter(NullFormatter())
         ax.set_xlabel("cost [CPU s per cm of plate displacement]")
         ylabel = {"ks": "KS to reference / KS between reference seeds",
                   "mean_overlap": f"mean overlap / {OVERLAP_TOLERANCE:g} d"}
@@ -338,7 +338,6 @@ def chart(rows: list[dict], out: Path, title: str) -> Path:
     fig.suptitle(title + "\nred: default, green: reference refined; filled: within noise")
     path = out / "accuracy.png"
     fig.savefig(path, dpi=110)
-    plt.close(fig)
     return path
 
 
@@ -379,7 +378,7 @@ def study(scene_path, out: Path, *, labels: list[str] | None = None, seeds: int 
           check_seeds: int = 4, displacement_cm: float | None = None, transient_cm: float = 1.0,
           jobs: int = 1) -> list[dict]:
     """Run (or reuse) every point on every seed, write the CSV, chart and families; return rows."""
-    from .scene import load_scene
+    from dem_cell.scene import load_scene
 
     labels = labels or list(STUDY)
     unknown = [lab for lab in labels if lab not in POINTS]
@@ -423,43 +422,6 @@ def study(scene_path, out: Path, *, labels: list[str] | None = None, seeds: int 
 
 
 def _tracer_radius(path: Path) -> float:
-    from .writers import stored_scene
+    from dem_cell.writers import stored_scene
 
     return stored_scene(path).tracer_radius
-
-
-def register(sub) -> None:
-    """Add ``dragcell accuracy`` to ``dragcell``'s subparsers."""
-    p = sub.add_parser("accuracy", help="DEM error against cost over numerical settings",
-                       description=__doc__.splitlines()[0])
-    p.add_argument("scene", type=Path, help="scene TOML (e.g. scenes/demo.toml)")
-    p.add_argument("--out", type=Path, required=True, help="directory for runs, CSV and PNG")
-    p.add_argument("--points", nargs="*", default=None,
-                   help=f"settings to run (default: {' '.join(STUDY)}); any of {list(POINTS)}")
-    p.add_argument("--seeds", type=int, default=8, help="seeds per setting (>= 3, default 8)")
-    p.add_argument("--check-seeds", type=int, default=4,
-                   help="seeds of the reference's check (costly; <= --seeds; default 4)")
-    p.add_argument("--displacement-cm", type=float, default=None,
-                   help="run length (default: the scene's own)")
-    p.add_argument("--transient-cm", type=float, default=1.0,
-                   help="start-up displacement left out of the analysis [cm] (default 1)")
-    p.add_argument("--jobs", type=int, default=1, help="DEM runs in parallel (default 1)")
-    p.set_defaults(func=_command)
-
-
-def _command(args: argparse.Namespace) -> int:
-    rows = study(args.scene, args.out, labels=args.points, seeds=args.seeds,
-                 check_seeds=args.check_seeds,
-                 displacement_cm=args.displacement_cm, transient_cm=args.transient_cm,
-                 jobs=args.jobs)
-    for r in rows:
-        errs = "  ".join(f"{k}={r[f'{k}_err_over_noise']:.2f}{'' if r[f'{k}_ok'] else '!'}"
-                         for k in OBSERVABLES)
-        print(f"{r['label']:>12}: {r['cost_s_per_cm']:.3g} s/cm (x{r['cost_ratio']:.2f})  "
-              f"|bias|/noise {errs}")
-    best = front_choice(rows)
-    print("cheapest setting within noise on every observable: "
-          + (f"{best['label']} ({best['overrides'] or 'defaults'}, x{best['cost_ratio']:.2f})"
-             if best else "none"))
-    print(f"wrote {args.out / 'accuracy.csv'}, accuracy.md, accuracy.png and families.json")
-    return 0

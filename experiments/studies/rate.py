@@ -7,26 +7,24 @@ per disk diameter), with the study's gauge (``--gauge``); the lowest rate runs o
 ``--reference-gauge`` (the gauge shipped before the study), to show what the gauge change
 alone does.  Every observable is taken in displacement units (:func:`observables`).  Each
 family is judged by its paired bias against the lowest rate in units of the noise of one run,
-as the accuracy study judges its settings (:func:`dem_cell.accuracy.table`), and each
-observable by its trend with the rate (:func:`trends`, :func:`quasi_static_range`).  Writes
-``DIR/rate.md`` (every table), ``rate.csv``, ``range.csv``, ``trends.csv``, ``rate_coarse.csv``
-(the same runs read every 4th sample), ``rate_vs_reference_gauge.csv``, ``rate.png`` and
-``rate_collapse.png``; the design and the results are in ``docs/rate.md``.
+as the accuracy study judges its settings (:func:`experiments.studies.accuracy.table`), and
+each observable by its trend with the rate (:func:`trends`, :func:`quasi_static_range`).  This
+module holds the study's design and that computation; :mod:`experiments.studies.rate_study`
+runs it and writes ``DIR/rate.md`` (every table, :mod:`~experiments.studies.rate_tables`),
+``rate.csv``, ``range.csv``, ``trends.csv``, ``rate_coarse.csv`` (the same runs read every 4th
+sample), ``rate_vs_reference_gauge.csv``, ``rate.png`` and ``rate_collapse.png``
+(:mod:`~experiments.studies.rate_charts`); the design and the results are in ``docs/rate.md``.
 """
 
 from __future__ import annotations
 
-import argparse
-import csv
 import functools
 import math
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
 
 from analysis import avalanches, correlation, spectra, tails
-from analysis.errors import InputError
 
 from . import accuracy
 
@@ -129,33 +127,6 @@ def _observe(force: np.ndarray, dt: float, speed: float, *, diameter: float) -> 
     return observables(force, dt * speed, diameter)
 
 
-def run_all(scene_path, out: Path, fams: dict[str, list[str]], seeds: int, *,
-            displacement_cm: float = DISPLACEMENT_CM, sample_mm: float = SAMPLE_MM,
-            jobs: int = 1) -> dict[tuple[str, int], Path]:
-    """Run (or reuse) every family on seeds 1..``seeds``; return {(label, seed): path}.
-
-    Every family's scene is loaded (validated) before anything runs.  The study's own families
-    go first, slowest first (the pool's last tasks are then short ones), and the gauge check
-    last: an interrupted study has its rates complete first.
-    """
-    from .scene import load_scene
-
-    common = [f"output.sample_displacement_mm={sample_mm:.12g}"]
-    tasks = []
-    for lab, over in fams.items():
-        scene = load_scene(scene_path, [*over, *common, f"run.displacement_cm={displacement_cm}"])
-        snap = scene.steps(0.01 / scene.speed) * scene.dt  # a snapshot per cm of drive
-        steps = scene.duration / scene.dt
-        tasks += [(steps, lab, [*over, *common], s, snap) for s in range(1, seeds + 1)]
-    tasks.sort(key=lambda t: (t[1].endswith(CHECK), -t[0]))
-    out.mkdir(parents=True, exist_ok=True)
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
-        futures = {(lab, s): pool.submit(accuracy.run_point, scene_path, lab, over, s, out,
-                                         displacement_cm, snap)
-                   for _, lab, over, s, snap in tasks}
-        return {k: f.result() for k, f in futures.items()}
-
-
 def read_runs(paths: dict[tuple[str, int], Path], diameter: float,
               transient_cm: float = TRANSIENT_CM) -> dict[str, dict[int, dict]]:
     """Observables of every run, ``runs[label][seed]`` (see :func:`accuracy.read_point`)."""
@@ -195,8 +166,8 @@ def rate_table(runs: dict[str, dict[int, dict]], fams: dict[str, list[str]], sce
     (I_b), ``froude_b`` = v / sqrt(mu_b g d), and, for cost, ``speedup`` = cost of the lowest
     rate with the reference gauge over this family's, both per cm of drive.
     """
-    from .scene import load_scene
-    from .timescales import inertial_number, mean_diameter, substrate_inertial_number
+    from dem_cell.scene import load_scene
+    from dem_cell.timescales import inertial_number, mean_diameter, substrate_inertial_number
 
     rates = {lab: float(over[0].split("=")[1]) for lab, over in fams.items()}
     low = min(rates.values())
@@ -313,24 +284,6 @@ def quasi_static_range(runs: dict[str, dict[int, dict]], rates: dict[str, float]
     return out
 
 
-def range_markdown(rows: list[dict]) -> str:
-    """Return :func:`quasi_static_range` as Markdown: shift at f* +- se [noise units].
-
-    Marks: none = resolved below the noise; (?) = not detected, but a shift of one run's noise
-    not excluded; **x** = a shift beyond the noise detected.
-    """
-    keys = [k for k in STATISTICAL if f"bound_{k}" in rows[0]]
-    lines = ["| top rate f* [mHz] | " + " | ".join(TITLES[k] for k in keys) + " | within |",
-             "|---|" + "---|" * (len(keys) + 1)]
-    for r in rows:
-        cells = [f"{r[f'shift_{k}']:+.2f} +- {r[f'se_{k}']:.2f}"
-                 + ("" if r[f"resolved_{k}"] else " (?)" if r[f"ok_{k}"] else " **x**")
-                 for k in keys]
-        verdict = "resolved" if r["resolved"] else "not detected" if r["within"] else "**no**"
-        lines.append(f"| {1e3 * r['frequency_hz']:g} | " + " | ".join(cells) + f" | {verdict} |")
-    return "\n".join(lines) + "\n"
-
-
 def range_end(ranged: list[dict]) -> float | None:
     """Return the last f* [Hz] of the unbroken run of ``within`` rows, None if the first fails."""
     top = None
@@ -350,263 +303,3 @@ def fastest_within(rows: list[dict]) -> dict | None:
             break
         best = row
     return best
-
-
-def markdown(rows: list[dict]) -> str:
-    """One column per family, one line per observable: mean and |bias| / noise (+- se)."""
-    scale = {"mean": 1e3, "std": 1e3, "dx_c": 1e3, "avalanche_size": 1e3,
-             "avalanche_length": 1e3, "mean_overlap": 1e6}
-    unit = {"mean": "mN", "std": "mN", "dx_c": "mm", "avalanche_size": "mN",
-            "avalanche_length": "mm", "mean_overlap": "um"}
-    order = sorted(rows, key=lambda r: (r["frequency_hz"], not r["label"].endswith(CHECK)))
-    lines = ["| | " + " | ".join(r["label"] for r in order) + " |",
-             "|---|" + "---|" * len(order)]
-
-    def line(name, cells):
-        lines.append(f"| {name} | " + " | ".join(cells) + " |")
-
-    line("gauge f0 [Hz] / band top [Hz]", [f"{r['gauge_resonance_hz']:.3g} / "
-                                           f"{r['band_top_hz']:.3g}" for r in order])
-    line("I / I_b", [f"{r['inertial_number']:.2g} / {r['substrate_number']:.2g}" for r in order])
-    line("CPU s per cm (speed-up)", [f"{r['cost_s_per_cm']:.3g} ({r['speedup']:.1f}x)"
-                                     for r in order])
-    for k in OBSERVABLES:
-        cells = []
-        for r in order:
-            value = f"{scale.get(k, 1.0) * r[k]:.3g}"
-            if k == "mean_overlap":
-                value += f" ({r['mean_overlap_err_over_noise']:.2f} tol.)"
-            elif not r["is_reference"]:
-                mark = "" if r[f"{k}_ok"] else " **x**"
-                value += f" ({r[f'{k}_err_over_noise']:.2f} +- {r[f'{k}_se_over_noise']:.2f}{mark})"
-            cells.append(value)
-        name = TITLES[k] + (f" [{unit[k]}]" if k in unit else "")
-        if k == "psd_exponent":
-            name += f", {BAND[0]:g}-{BAND[1]:g} cycles/d"
-        line(name, cells)
-    line("within noise", ["yes" if r["within_noise"] else "no" for r in order])
-    return "\n".join(lines) + "\n"
-
-
-def trend_markdown(fitted: dict[str, dict[str, float]]) -> str:
-    """Return the trends as Markdown: slope per 10 mHz in noise units, the rate each allows."""
-    lines = ["| observable | trend per 10 mHz [noise units] | 2-se bound | rate limit [mHz] |",
-             "|---|---|---|---|"]
-    for k, t in fitted.items():
-        per = 1e-2 / t["noise"]
-        lines.append(f"| {TITLES[k]} | {t['slope'] * per:+.2f} +- {t['slope_se'] * per:.2f} | "
-                     f"{(abs(t['slope']) + 2 * t['slope_se']) * per:.2f} | "
-                     f"{1e3 * t['limit_hz']:.3g} |")
-    low = min(fitted.values(), key=lambda t: t["limit_hz"])
-    name = next(k for k, t in fitted.items() if t is low)
-    lines.append(f"\nMeasured limit: {1e3 * low['limit_hz']:.3g} mHz (set by {TITLES[name]}).\n")
-    return "\n".join(lines) + "\n"
-
-
-def chart(rows: list[dict], path: Path, title: str, fitted: dict | None = None) -> Path:
-    """|bias| / noise against rate, one panel per observable, and the cost; returns ``path``.
-
-    Filled markers: within noise on that observable; error bars: one standard error; the
-    square: the lowest rate with the reference gauge (the gauge check); the dashed line:
-    the 2-standard-error bound of the linear trend (:func:`trends`), where ``fitted`` is given.
-    """
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(15, 9.5), constrained_layout=True)
-    FigureCanvasAgg(fig)
-    axes = fig.subplots(3, 4)
-    study = sorted((r for r in rows if not r["label"].endswith(CHECK)),
-                   key=lambda r: r["frequency_hz"])
-    check = [r for r in rows if r["label"].endswith(CHECK)]
-    for ax, k in zip(axes.flat, OBSERVABLES, strict=False):
-        for group, marker, colour in ((study, "o", "C0"), (check, "s", "C3")):
-            for r in group:
-                e, s = r[f"{k}_err_over_noise"], r[f"{k}_se_over_noise"]
-                ax.errorbar(1e3 * r["frequency_hz"], e, yerr=s, fmt=marker, color=colour,
-                            mfc=colour if r[f"{k}_ok"] else "white", ms=6, capsize=2)
-        ax.plot([1e3 * r["frequency_hz"] for r in study],
-                [r[f"{k}_err_over_noise"] for r in study], color="C0", lw=0.8)
-        ax.axhline(1.0, color="0.5", lw=0.8, ls=":")
-        if fitted and k in fitted:
-            t, f0 = fitted[k], study[0]["frequency_hz"]
-            grid = np.geomspace(f0, study[-1]["frequency_hz"], 50)
-            ax.plot(1e3 * grid, (abs(t["slope"]) + 2 * t["slope_se"]) * (grid - f0) / t["noise"],
-                    "k--", lw=0.8)
-            ax.text(0.03, 0.93, f"limit {1e3 * t['limit_hz']:.3g} mHz", transform=ax.transAxes,
-                    fontsize=8, va="top")
-        ax.set_xscale("log")
-        ax.set_xlabel("plate frequency [mHz]")
-        ax.set_ylabel("tolerance units" if k == "mean_overlap" else
-                      "KS / KS between seeds" if k == "ks" else "|bias| / noise of one run")
-        extra = f", {BAND[0]:g}-{BAND[1]:g} cycles/d" if k == "psd_exponent" else ""
-        ax.set_title(f"({chr(97 + OBSERVABLES.index(k))}) {TITLES[k]}{extra}", fontsize=10)
-    ax = axes.flat[len(OBSERVABLES)]
-    ax.plot([1e3 * r["frequency_hz"] for r in study], [r["cost_s_per_cm"] for r in study],
-            "o-", color="C0", label="study gauge")
-    for r in check:
-        ax.plot(1e3 * r["frequency_hz"], r["cost_s_per_cm"], "s", color="C3",
-                label="reference gauge")
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.set_xlabel("plate frequency [mHz]")
-    ax.set_ylabel("CPU s per cm of drive")
-    ax.set_title(f"({chr(97 + len(OBSERVABLES))}) cost", fontsize=10)
-    ax.legend(fontsize=8, loc="upper right")
-    ax = axes.flat[len(OBSERVABLES) + 1]
-    ax.axis("off")
-    ax.text(0.0, 0.95, "circles: study gauge, against the lowest rate\n"
-            "red square: lowest rate, reference gauge\nfilled: within the noise of one run\n"
-            "dotted line: noise of one run (overlap: tolerance)\nerror bars: one standard error\n"
-            "dashed: 2-se bound of the linear trend\n(limit: where it meets the noise)",
-            va="top", fontsize=9, transform=ax.transAxes)
-    fig.suptitle(title)
-    fig.savefig(path, dpi=100)
-    return path
-
-
-def collapse(runs: dict[str, dict[int, dict]], diameter: float, path: Path, title: str) -> Path:
-    """Seed-averaged P(q) against cycles per diameter and P(F/<F>), one curve per family.
-
-    In displacement units the spectra of two rates lie on one curve when the statistics are
-    rate independent (the paper's Fig. 6b collapse); the band of the exponent is shaded.
-    """
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(12, 4.8), constrained_layout=True)
-    FigureCanvasAgg(fig)
-    ax_s, ax_p = fig.subplots(1, 2)
-    order = sorted(runs, key=lambda lab: (float(lab[1:].split("mHz")[0]), lab))
-    colours = {lab: f"C{i}" for i, lab in enumerate(order)}
-    edges = np.linspace(0.0, 5.0, 51)
-    for lab in order:
-        psd, freq, hist = [], None, []
-        for r in runs[lab].values():
-            dx = r["dt"] * r["speed"]
-            nperseg = min(r["force"].size, max(16, int(round(SEGMENT / dx))))
-            sp = spectra.power_spectrum(r["force"], dx, nperseg=nperseg)
-            freq = sp.freq * diameter  # cycles per diameter
-            psd.append(sp.psd / diameter)  # N^2 per (cycle per diameter)
-            hist.append(np.histogram(r["force"] / r["force"].mean(), edges, density=True)[0])
-        style = "--" if lab.endswith(CHECK) else "-"
-        ax_s.loglog(freq[1:], np.mean(psd, axis=0)[1:], style, color=colours[lab], lw=1.2,
-                    label=lab)
-        centre = 0.5 * (edges[1:] + edges[:-1])
-        ax_p.semilogy(centre, np.mean(hist, axis=0), style, color=colours[lab], lw=1.2,
-                      label=lab)
-    ax_s.axvspan(*BAND, color="0.9", zorder=0, label="exponent band")
-    ax_s.set_xlabel("spatial frequency q [cycles per mean disk diameter]")
-    ax_s.set_ylabel("P(q) [N$^2$ per cycle/d]")
-    ax_s.set_title("(a) power spectrum in displacement units, seed mean", fontsize=10)
-    ax_s.legend(fontsize=7, loc="lower left")
-    ax_p.set_xlabel("F / <F>")
-    ax_p.set_ylabel("P(F/<F>)")
-    ax_p.set_title("(b) force distribution, seed mean", fontsize=10)
-    ax_p.legend(fontsize=7, loc="upper right")
-    fig.suptitle(title)
-    fig.savefig(path, dpi=100)
-    return path
-
-
-def study(scene_path, out: Path, *, rates=RATES, gauge=GAUGE, reference_gauge=REFERENCE_GAUGE,
-          fixed=(), seeds: int = 6,
-          displacement_cm: float = DISPLACEMENT_CM, transient_cm: float = TRANSIENT_CM,
-          sample_mm: float = SAMPLE_MM, jobs: int = 1) -> list[dict]:
-    """Run (or reuse) every family, write the tables and charts.
-
-    Returns the family rows (:func:`rate_table`) and the range (:func:`quasi_static_range`).
-    """
-    from .scene import load_scene
-    from .timescales import mean_diameter
-
-    if len(rates) < 2 or min(rates) <= 0:
-        raise InputError(f"--rates {' '.join(map(str, rates))}: give two or more rates > 0 Hz")
-    if not 3 <= seeds <= 1000:
-        raise InputError(f"--seeds {seeds}: must be in [3, 1000] (the noise needs 3 seeds)")
-    if jobs < 1:
-        raise InputError(f"--jobs {jobs}: must be >= 1")
-    if not 0 <= transient_cm < displacement_cm:
-        raise InputError(f"--transient-cm {transient_cm:g}: must be in [0, --displacement-cm = "
-                         f"{displacement_cm:g})")
-    fams = families(rates, gauge, reference_gauge, fixed)
-    paths = run_all(scene_path, out, fams, seeds, displacement_cm=displacement_cm,
-                    sample_mm=sample_mm, jobs=jobs)
-    runs = read_runs(paths, mean_diameter(load_scene(scene_path)), transient_cm)
-    rows = rate_table(runs, fams, scene_path)
-    accuracy.write_csv(rows, out / "rate.csv")
-    study_rates = {r["label"]: r["frequency_hz"] for r in rows
-                   if not r["label"].endswith(CHECK)}
-    fitted = trends(runs, study_rates, label(min(rates)))
-    ranged = quasi_static_range(runs, study_rates, label(min(rates)))
-    accuracy.write_csv(ranged, out / "range.csv")
-    with open(out / "trends.csv", "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(["observable", "unit", "slope_per_hz", "slope_se", "noise", "limit_hz"])
-        for k, t in fitted.items():
-            w.writerow([k, UNITS[k], t["slope"], t["slope_se"], t["noise"], t["limit_hz"]])
-    today = rate_table(runs, fams, scene_path, reference=label(min(rates)) + CHECK)
-    accuracy.write_csv(today, out / "rate_vs_reference_gauge.csv")
-    coarse = coarsen(runs, mean_diameter(load_scene(scene_path)), 4)
-    coarse_rows = rate_table(coarse, fams, scene_path)
-    accuracy.write_csv(coarse_rows, out / "rate_coarse.csv")
-    coarse_range = quasi_static_range(coarse, study_rates, label(min(rates)))
-    (out / "rate.md").write_text(markdown(rows) + "\n" + range_markdown(ranged) + "\n"
-                                 + trend_markdown(fitted)
-                                 + f"\nThe same runs read every 4th sample ({4 * sample_mm:g} mm):"
-                                 "\n\n" + markdown(coarse_rows) + "\n"
-                                 + range_markdown(coarse_range)
-                                 + "\nAgainst the lowest rate with the reference gauge (the "
-                                 "settings before the study):\n\n" + markdown(today))
-    what = (f"{scene_path}: {seeds} seeds x {displacement_cm:g} cm, first {transient_cm:g} cm "
-            f"dropped, sampled every {sample_mm:g} mm")
-    chart(rows, out / "rate.png", f"{what}; paired bias against {label(min(rates))}", fitted)
-    collapse(runs, mean_diameter(load_scene(scene_path)), out / "rate_collapse.png", what)
-    return rows, ranged
-
-
-def register(sub) -> None:
-    """Add ``dragcell rate-study`` to ``dragcell``'s subparsers."""
-    p = sub.add_parser("rate-study", help="DEM statistics against the drive rate (quasi-static "
-                       "limit)", description=__doc__.splitlines()[0])
-    p.add_argument("scene", type=Path, help="scene TOML (e.g. scenes/paper.toml)")
-    p.add_argument("--out", type=Path, required=True, help="directory for runs, CSV and PNG")
-    p.add_argument("--rates", type=float, nargs="+", default=list(RATES),
-                   help=f"plate frequencies [Hz] (default {' '.join(map(str, RATES))})")
-    p.add_argument("--gauge", nargs="*", default=list(GAUGE), metavar="SECTION.KEY=VALUE",
-                   help=f"gauge overrides of the study (default {' '.join(GAUGE)})")
-    p.add_argument("--reference-gauge", nargs="*", default=list(REFERENCE_GAUGE),
-                   metavar="SECTION.KEY=VALUE", help="gauge of the lowest rate's check (default "
-                   f"{' '.join(REFERENCE_GAUGE)})")
-    p.add_argument("--set", nargs="*", default=[], metavar="SECTION.KEY=VALUE", dest="fixed",
-                   help="scene overrides of every run (default none)")
-    p.add_argument("--seeds", type=int, default=6, help="seeds per rate (>= 3, default 6)")
-    p.add_argument("--displacement-cm", type=float, default=DISPLACEMENT_CM,
-                   help=f"plate displacement per run (default {DISPLACEMENT_CM:g})")
-    p.add_argument("--transient-cm", type=float, default=TRANSIENT_CM,
-                   help=f"start-up left out of the analysis (default {TRANSIENT_CM:g})")
-    p.add_argument("--sample-displacement-mm", type=float, default=SAMPLE_MM,
-                   help=f"plate displacement between samples (default {SAMPLE_MM:g})")
-    p.add_argument("--jobs", type=int, default=1, help="DEM runs in parallel (default 1)")
-    p.set_defaults(func=_command)
-
-
-def _command(args: argparse.Namespace) -> int:
-    rows, ranged = study(args.scene, args.out, rates=args.rates, gauge=args.gauge,
-                         reference_gauge=args.reference_gauge, fixed=args.fixed,
-                         seeds=args.seeds,
-                         displacement_cm=args.displacement_cm, transient_cm=args.transient_cm,
-                         sample_mm=args.sample_displacement_mm, jobs=args.jobs)
-    for r in sorted(rows, key=lambda r: r["frequency_hz"]):
-        bad = [k for k in OBSERVABLES if not r[f"{k}_ok"]]
-        print(f"{r['label']:>20}: {r['cost_s_per_cm']:.3g} CPU s/cm ({r['speedup']:.1f}x), "
-              f"I_b = {r['substrate_number']:.2g}, "
-              + ("within noise" if not bad else "outside noise on " + ", ".join(bad)))
-    best = fastest_within(rows)
-    print("fastest rate within noise family by family (with every slower one): "
-          + (f"{best['label']} ({best['speedup']:.1f}x cheaper per cm)" if best else "none"))
-    top = range_end(ranged)
-    print("quasi-static range (every pooled trend within noise up to f*): "
-          + (f"up to {1e3 * top:g} mHz" if top else "not even the second rate"))
-    print(f"wrote {args.out / 'rate.csv'}, rate.md and rate.png")
-    return 0

@@ -1,7 +1,7 @@
 """The on-disk layout of a sweep's output directory, shared by the runner and the report.
 
-``dragcell sweep SWEEP.toml --out DIR`` (:mod:`dem_cell.sweep`) writes, and
-``dragcell report DIR`` (:mod:`analysis.report`) reads::
+``dragcell sweep SWEEP.toml --out DIR`` (:mod:`experiments.sweeps.execution`) writes, and
+``dragcell report DIR`` (:mod:`experiments.report.page`) reads::
 
     DIR/sweep.toml        the declaration as given (text copy)
     DIR/sweep.json        the resolved declaration: axes, replicas, seeds, point ids
@@ -28,9 +28,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .errors import InputError
-from .io import jsonable
-from .series import ForceSeries
+from analysis.errors import InputError
+from analysis.io import jsonable
 
 #: Leading columns of ``summary.csv``; the axis parameters follow, then the analysis results
 #: (``SUMMARY_FIELDS``), the run diagnostics (``run.*``) and every scene key (``scene.*``).
@@ -173,25 +172,6 @@ def read_declaration(root: str | os.PathLike) -> dict[str, Any]:
         return json.loads(layout.declaration.read_text())
     except json.JSONDecodeError as exc:
         raise InputError(f"{layout.declaration}: not valid JSON ({exc})") from None
-
-
-def drop_transient(series: ForceSeries, displacement: float) -> ForceSeries:
-    """Drop the samples before the medium has moved ``displacement`` [m] past the tracer.
-
-    The DEM starts from a packing at rest, so the force first builds up from zero; that
-    start-up is no part of the steady state the paper's statistics describe.  The
-    displacement is ``v t`` with the series' drive speed (unknown speed: nothing is dropped).
-    """
-    if displacement <= 0 or series.speed is None:
-        return series
-    keep = series.time >= series.time[0] + displacement / series.speed
-    if keep.sum() < 16:
-        raise InputError(f"transient_cm = {100 * displacement:g} leaves {int(keep.sum())} "
-                         f"samples of {series.time.size}; a series needs >= 16 (lengthen the "
-                         "run or lower transient_cm)")
-    extra = {k: v[keep] for k, v in series.extra.items()}
-    return ForceSeries(series.time[keep], series.force[keep], series.speed, series.source,
-                       series.parameters, extra)
 
 
 def _cell(value: Any) -> Any:

@@ -72,7 +72,7 @@ class Task:
     overrides : tuple of str
         The point's ``section.key=value`` overrides.
     function : str
-        Point function, ``"module:function"`` (:func:`dem_cell.sweep.resolve_point`).
+        Point function, ``"module:function"`` (:func:`experiments.sweeps.points.resolve_point`).
     transient : float
         Start-up displacement left out of the analysis [m].
     out : str or None
@@ -118,8 +118,7 @@ def execute(task: Task) -> dict[str, Any]:
 
 def _discard(out: Path) -> None:
     from analysis.atomic import BusyError
-
-    from .writers import discard_unfinished
+    from dem_cell.writers import discard_unfinished
 
     try:
         discard_unfinished(out)
@@ -145,10 +144,10 @@ def failed_outcome(task: Task, error: str, **extra: Any) -> dict[str, Any]:
 def _run(task: Task) -> dict[str, Any]:
     from analysis.io import read_series
     from analysis.pipeline import summarize
-    from analysis.sweeps import drop_transient
+    from analysis.series import drop_transient
+    from dem_cell.scene import load_scene
 
-    from .scene import load_scene
-    from .sweep import resolve_point
+    from .points import resolve_point
 
     scene = load_scene(task.base, list(task.overrides))
     with _target(task) as out:
@@ -292,7 +291,8 @@ def _pool(workers: int) -> ProcessPoolExecutor:
     from multiprocessing import forkserver
 
     ctx = multiprocessing.get_context("forkserver")
-    ctx.set_forkserver_preload(["dem_cell.workers", "dem_cell.sweep", "analysis.pipeline"])
+    ctx.set_forkserver_preload(["experiments.sweeps.workers", "experiments.sweeps.points",
+                                "analysis.pipeline"])
     saved = dict(os.environ)
     try:
         for name in SINGLE_THREAD:

@@ -1,0 +1,206 @@
+"""Families of report points and the paper's laws fitted to them.
+
+:class:`ReportData` holds the finished points of the sweeps (:mod:`experiments.report.data`)
+and groups them into *families* (:class:`Family`) that vary along one control parameter with
+everything else fixed (the drive rate omega, the packing fraction gamma, the tracer diameter
+a), and fits the paper's laws to them: gamma_c and beta, <F^2> against r, <F> against ln omega
+and against a, the tail shapes and the product form (:mod:`experiments.report.product`).
+Replicas (and equal parameter sets from different directories) are averaged; the error of an
+average is the standard error over replicas, or for a single run the batch-means error of the
+series (10 contiguous blocks).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cached_property
+from typing import Any
+
+import numpy as np
+
+from analysis import fits
+from analysis.errors import InputError
+from analysis.tails import TailShape, tail_shape
+
+from .data import GAMMA, RATE, SIZE, RunPoint, unique_runs
+from .paper import PAPER
+from .product import ProductFit, fit_product
+
+#: Scene keys that do not change the physics of a point and so do not split families.
+NEUTRAL = ("run.", "output.snapshot_interval_s", "output.checkpoint_interval_s")
+LABELS = {RATE: ("f", "Hz"), GAMMA: ("γ", ""), SIZE: ("a", "cm")}
+
+
+@dataclass
+class Family:
+    """Finished points that differ only along ``axis`` (and in seed / run length)."""
+
+    axis: str
+    members: dict[float, list[RunPoint]]
+
+    @property
+    def values(self) -> np.ndarray:
+        """Distinct axis values, ascending (scene-file units)."""
+        return np.array(sorted(self.members))
+
+    @property
+    def points(self) -> list[RunPoint]:
+        """One representative point per axis value (the first replica)."""
+        return [self.members[v][0] for v in sorted(self.members)]
+
+    def fixed(self, key: str) -> Any:
+        """Value of another key, shared by the whole family."""
+        return next(iter(self.members.values()))[0].value(key)
+
+    def label(self, *keys: str) -> str:
+        """E.g. ``a = 0.744 cm, γ = 0.754`` for the given keys."""
+        return ", ".join(_fmt(k, self.fixed(k)) for k in keys if k != self.axis)
+
+    def stat(self, name: str) -> tuple[np.ndarray, np.ndarray]:
+        """Replica-averaged ``mean`` / ``std`` / ``mean_square`` per value, with errors [SI]."""
+        out = [_combine([p.stat(name) for p in self.members[v]]) for v in sorted(self.members)]
+        return np.array([o[0] for o in out]), np.array([o[1] for o in out])
+
+    def summary(self, getter) -> tuple[np.ndarray, np.ndarray]:
+        """Replica-averaged summary quantity ``getter(point)`` per value, with its error."""
+        out = []
+        for v in sorted(self.members):
+            x = np.array([getter(p) for p in self.members[v]], dtype=float)
+            x = x[np.isfinite(x)]
+            out.append((x.mean() if x.size else np.nan,
+                        x.std(ddof=1) / math.sqrt(x.size) if x.size > 1 else np.nan))
+        return np.array([o[0] for o in out]), np.array([o[1] for o in out])
+
+
+class ReportData:
+    """The finished points of the sweeps, their families and the fits the report shows."""
+
+    def __init__(self, points: list[RunPoint]):
+        self.all = points
+        self.ok = unique_runs([p for p in points if p.status == "ok"])
+        if not self.ok:
+            raise InputError("no finished point in the sweep directories (run 'dragcell sweep' "
+                             "first, or look at summary.csv for the errors)")
+
+    def families(self, axis: str, min_values: int = 2) -> list[Family]:
+        """Families along ``axis`` with at least ``min_values`` distinct values, largest first."""
+        groups: dict[tuple, dict[float, list[RunPoint]]] = {}
+        for p in self.ok:
+            groups.setdefault(_key(p, axis), {}).setdefault(p.value(axis), []).append(p)
+        fams = [Family(axis, m) for m in groups.values() if len(m) >= min_values]
+        return sorted(fams, key=lambda f: (-len(f.members), -sum(map(len, f.members.values())),
+                                           str(f.label(RATE, GAMMA, SIZE))))
+
+    def family(self, axis: str, min_values: int = 2) -> Family | None:
+        """Return the largest family along ``axis`` (``None`` if there is none)."""
+        fams = self.families(axis, min_values)
+        return fams[0] if fams else None
+
+    @cached_property
+    def gamma_fit(self) -> fits.GammaCFit | None:
+        """The paper's linear + power-law fit of <F>(gamma) on the largest gamma family.
+
+        Weighted by the batch-means errors of the runs' mean forces.
+        """
+        fam = self.family(GAMMA, 6)
+        if fam is None:
+            return None
+        pts = [p for v in fam.values for p in fam.members[v]]
+        g = np.array([p.value(GAMMA) for p in pts])
+        f, err = np.array([p.stat("mean") for p in pts]).T
+        sigma = err if np.all(np.isfinite(err) & (err > 0)) else None
+        try:
+            return fits.gamma_c_fit(g, f, sigma=sigma, n_boot=200)
+        except InputError:
+            return None
+
+    @property
+    def gamma_c(self) -> float:
+        """gamma_c of the DEM fit, else the paper's."""
+        return self.gamma_fit.gamma_c if self.gamma_fit else PAPER["gamma_c"]
+
+    @cached_property
+    def mean_square_law(self) -> fits.PowerLaw | None:
+        """Power law of <F^2> against r above gamma_c (paper Fig. 20)."""
+        fam = self.family(GAMMA, 6)
+        if fam is None or self.gamma_fit is None:
+            return None
+        ms, _ = fam.stat("mean_square")
+        r = fits.reduced_packing(fam.values, self.gamma_c)
+        keep = r > 0
+        if keep.sum() < 3:
+            return None
+        return fits.power_law_fit(r[keep], ms[keep])
+
+    @cached_property
+    def rate_slopes(self) -> list[tuple[Family, float, float]]:
+        """Per rate family (>= 3 rates): d<F>/<F> per decade of omega and its error."""
+        out = []
+        for fam in self.families(RATE, 3):
+            mean, err = fam.stat("mean")
+            sigma = err if np.all(np.isfinite(err) & (err > 0)) else None
+            lf = fits.log_fit(fam.values, mean, sigma)
+            scale = math.log(10) / float(np.mean(mean))
+            out.append((fam, lf.b * scale, lf.b_err * scale))
+        return out
+
+    @cached_property
+    def size_exponents(self) -> list[tuple[Family, fits.PowerLaw]]:
+        """Per tracer-size family (>= 3 sizes): the power law <F> ~ a^p."""
+        out = []
+        for fam in self.families(SIZE, 3):
+            mean, _ = fam.stat("mean")
+            if np.all(mean > 0):
+                out.append((fam, fits.power_law_fit(fam.values, mean)))
+        return out
+
+    @cached_property
+    def force_tails(self) -> list[TailShape]:
+        """Excess-CV tail shape of F/<F> above 1 for every finished point."""
+        out = []
+        for p in self.ok:
+            s = p.series()
+            mean = float(s.force.mean())
+            tc = p.summary.get("correlation_time")
+            block = max(1, int(round(tc / s.dt))) if tc else 1
+            if mean > 0:
+                out.append(tail_shape(s.force / mean, threshold=1.0, block=block))
+        return out
+
+    def event_tail(self, quantity: str) -> TailShape:
+        """Excess-CV tail of avalanche ``size`` or ``duration`` over its mean, pooled."""
+        pooled = [getattr(av, quantity) / getattr(av, quantity).mean()
+                  for av in (p.releases() for p in self.ok) if av.count >= 2]
+        if not pooled:
+            return TailShape(1.0, 0, math.nan, math.nan, math.nan)
+        return tail_shape(np.concatenate(pooled), threshold=1.0)
+
+    @cached_property
+    def product_fit(self) -> ProductFit | None:
+        """The paper's product form, fitted to every finished point above gamma_c."""
+        return fit_product(self.ok, self.gamma_c, self.gamma_fit is not None)
+
+
+def _key(p: RunPoint, axis: str) -> tuple:
+    items = []
+    for section, keys in sorted(p.scene.items()):
+        for name, value in sorted(keys.items()):
+            dotted = f"{section}.{name}"
+            if dotted == axis or any(dotted.startswith(n) for n in NEUTRAL):
+                continue
+            items.append((dotted, tuple(value) if isinstance(value, list) else value))
+    return tuple(items)
+
+
+def _combine(stats: list[tuple[float, float]]) -> tuple[float, float]:
+    values = np.array([s[0] for s in stats])
+    if values.size > 1:
+        return float(values.mean()), float(values.std(ddof=1) / math.sqrt(values.size))
+    return float(values[0]), float(stats[0][1])
+
+
+def _fmt(key: str, value: Any) -> str:
+    sym, unit = LABELS.get(key, (key, ""))
+    return f"{sym} = {value:g}{' ' + unit if unit else ''}" if isinstance(value, int | float) \
+        else f"{sym} = {value}"

@@ -1,0 +1,340 @@
+"""Running a sweep: the coordinator that runs every unfinished point and keeps its directory.
+
+:func:`run_sweep` takes a :class:`~experiments.sweeps.file.Sweep`, owns the output directory
+(:mod:`experiments.sweeps.layout`) for the whole call, hands the points that are not finished
+to local worker processes or a Dask cluster (:mod:`experiments.sweeps.workers`), stores each
+outcome as it arrives and keeps ``summary.csv`` current, with an optional progress bar or one
+log line per finished point.  A rerun skips what is done; SIGTERM stops the workers and leaves
+the running points pending.
+"""
+
+from __future__ import annotations
+
+import json
+import signal
+import sys
+import threading
+import time
+from collections import Counter
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+
+from analysis.io import jsonable
+from dem_cell.scene import SceneError, first_difference
+
+from . import workers as backends
+from .file import Point, Sweep
+from .layout import SweepDir, summary_row, write_atomic, write_summary
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    """What :func:`run_sweep` did.
+
+    Attributes
+    ----------
+    out : Path
+        The output directory.
+    total, ok, failed, skipped : int
+        Points declared; finished ok (including skipped ones); failed; skipped because an
+        earlier run had finished them.
+    failed_points : tuple of str
+        Ids of the failed points.
+    wall_time : float
+        Wall time of this call [s].
+    """
+
+    out: Path
+    total: int
+    ok: int
+    failed: int
+    skipped: int
+    failed_points: tuple[str, ...]
+    wall_time: float
+
+
+def run_sweep(sweep: Sweep, out: str | Path, *, workers: int = 1, scheduler: str | None = None,
+              progress: bool = False, retry_failed: bool = True) -> SweepResult:
+    """Run every point of ``sweep`` not finished in ``out``; keep ``out/summary.csv`` current.
+
+    Parameters
+    ----------
+    sweep : Sweep
+        The declaration (:func:`load_sweep`).
+    out : path-like
+        Output directory (layout in :mod:`experiments.sweeps.layout`); created if missing.  A rerun
+        into the same directory skips the finished points.
+    workers : int
+        Local worker processes (ignored with ``scheduler``).
+    scheduler : str, optional
+        Address of a Dask scheduler (``tcp://host:8786``); the points run on its workers.
+    progress : bool or str
+        ``True`` or ``"bar"``: one tqdm bar for the sweep (points done, ok / failed / running,
+        ETA); ``"lines"``: one line on stderr per finished point (id, status, wall time), for
+        logs; ``False``: nothing.
+    retry_failed : bool
+        Rerun points an earlier run recorded as failed (default); else leave them failed.
+
+    Returns
+    -------
+    SweepResult
+
+    Raises
+    ------
+    SceneError
+        ``out`` is not a sweep directory, or holds a point of the same id run with another
+        scene (the message names the point and the first key that differs).
+    BusyError
+        Another living sweep holds ``out`` (``out/lock``, an ``flock`` kept for the whole
+        call and dropped by the kernel when its process dies).
+    Terminated
+        The process received SIGTERM (only when called from the main thread with the default
+        SIGTERM handler): the workers were stopped and ``summary.csv`` shows the points that
+        were running as pending again.
+
+    Notes
+    -----
+    Points whose worker was still running when a coordinator died (SIGKILL) keep the status
+    ``running`` in ``summary.csv`` until the next call, which derives every status from the
+    records and so runs them again.
+    """
+    started = time.perf_counter()
+    layout = SweepDir(Path(out))
+    _check_out(layout)  # before the lock, which would leave a file in a foreign directory
+    lock = _lock(layout.root)
+    try:
+        with _sigterm_raises():
+            return _run_locked(sweep, layout, workers, scheduler, progress, retry_failed,
+                               started)
+    finally:
+        lock.release()
+
+
+def _run_locked(sweep: Sweep, layout, workers: int, scheduler: str | None,
+                progress: bool | str, retry_failed: bool, started: float) -> SweepResult:
+    records = _prepare(sweep, layout)
+    status = {p.id: _status(records.get(p.id), layout.run_file(p.id), retry_failed)
+              for p in sweep.points}
+    todo = [p for p in sweep.points if status[p.id] == "pending"]
+    skipped = len(sweep.points) - len(todo)
+    by_id = {p.id: p for p in sweep.points}
+    axes = sweep.keys
+    decl = {p["point"]: p for p in sweep.declaration()["points"]}
+
+    def table() -> None:
+        write_summary(layout.summary, [summary_row(decl[p.id], records.get(p.id), status[p.id])
+                                       for p in sweep.points], axes)
+
+    tasks = [backends.Task(p.id, str(sweep.base), p.overrides, sweep.point, sweep.transient,
+                           None if scheduler else str(layout.run_file(p.id))) for p in todo]
+    events = (backends.dask_events(tasks, scheduler) if scheduler
+              else backends.local_events(tasks, workers))
+    table()
+    bar = _Progress(sweep.name, len(sweep.points), skipped, workers, progress)
+    try:
+        for kind, value in events:
+            if kind == "threads":
+                bar.threads = value
+                continue
+            if kind in ("start", "queued", "pending"):
+                status[value] = {"start": "running"}.get(kind, kind)
+            else:
+                point = by_id[value["point"]]
+                if value.get("data") is not None:
+                    write_atomic(layout.run_file(point.id), value["data"])
+                records[point.id] = _record(point, value)
+                layout.write_record(records[point.id])
+                status[point.id] = value["status"]
+                bar.finished(value, status)
+            table()
+            bar.show(status)
+    finally:
+        events.close()
+        for pid, state in status.items():
+            if state in ("running", "queued"):
+                status[pid] = "pending"
+        table()
+        bar.close()
+    failed = tuple(p for p, s in status.items() if s == "failed")
+    return SweepResult(layout.root, len(sweep.points), sum(s == "ok" for s in status.values()),
+                       len(failed), skipped, failed, time.perf_counter() - started)
+
+
+def _prepare(sweep: Sweep, layout) -> dict[str, dict]:
+    """Create or check the output directory; write the declaration; return the records."""
+    root = layout.root
+    _check_out(layout)
+    if layout.declaration.exists():
+        try:
+            before = json.loads(layout.declaration.read_text()).get("name")
+        except json.JSONDecodeError:
+            before = None
+        if before != sweep.name:
+            raise SceneError(f"--out {root}: holds the sweep {before!r}, this one is "
+                             f"{sweep.name!r}; give each sweep its own directory")
+    layout.points.mkdir(parents=True, exist_ok=True)
+    records = {}
+    for p in sweep.points:
+        rec = layout.read_record(p.id)
+        if rec is None:
+            continue
+        if rec.get("fingerprint") != p.fingerprint:
+            raise SceneError(f"--out {root}: point {p.id} was run with {_difference(rec, p)}; "
+                             "use another --out or delete that point's files")
+        records[p.id] = rec
+    for p in sweep.points:  # a run file without a matching record cannot be vouched for
+        if p.id not in records:
+            layout.run_file(p.id).unlink(missing_ok=True)
+    write_atomic(root / "sweep.toml", sweep.text)
+    write_atomic(layout.declaration, json.dumps(jsonable(sweep.declaration()), indent=1))
+    return records
+
+
+def _check_out(layout) -> None:
+    """Refuse an ``--out`` that is a file, or a non-empty directory holding no sweep."""
+    from analysis.atomic import LOCK_NAME
+
+    root = layout.root
+    if root.exists() and not root.is_dir():
+        raise SceneError(f"--out {root}: exists and is not a directory")
+    if (root.is_dir() and any(p.name != LOCK_NAME for p in root.iterdir())
+            and not layout.declaration.exists()):
+        raise SceneError(f"--out {root}: is not empty and holds no sweep (no sweep.json); "
+                         "choose another directory")
+
+
+def _lock(root: Path):
+    """Own ``root`` for this sweep, or refuse at once if another sweep is running into it."""
+    from analysis.atomic import LOCK_NAME, BusyError, DirLock
+
+    try:
+        return DirLock(root)
+    except BusyError:
+        try:  # the owner wrote its pid into the lock file
+            pid = (root / LOCK_NAME).read_text().strip() or "?"
+        except OSError:
+            pid = "?"
+        raise BusyError(f"--out {root}: another sweep is running into it (pid {pid}); wait "
+                        "for it to finish or stop it") from None
+
+
+class Terminated(BaseException):  # noqa: N818 -- a signal, like KeyboardInterrupt
+    """SIGTERM arrived during :func:`run_sweep` (a BaseException, so no handler swallows it)."""
+
+
+@contextmanager
+def _sigterm_raises() -> Iterator[None]:
+    """Turn SIGTERM into :class:`Terminated`, so the sweep's cleanup runs before it exits.
+
+    The default action ends the process at once: the workers lost their coordinator and
+    ``summary.csv`` kept saying ``running``.  A second SIGTERM during the cleanup is ignored.
+    Left alone off the main thread and when someone else installed a handler.
+    """
+    if (threading.current_thread() is not threading.main_thread()
+            or signal.getsignal(signal.SIGTERM) is not signal.SIG_DFL):
+        yield
+        return
+
+    def handler(signum, frame):
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        raise Terminated(f"terminated by signal {signum}")
+
+    signal.signal(signal.SIGTERM, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
+def _difference(record: dict, point: Point) -> str:
+    diff = first_difference(record.get("scene") or {}, point.scene)
+    if diff is not None:
+        section, key, was, value = diff
+        return f"{section}.{key} = {was!r}, this sweep has {value!r}"
+    return "another point function or transient_cm"
+
+
+def _status(record: dict | None, run_file: Path, retry_failed: bool) -> str:
+    if record is None:
+        return "pending"
+    if record.get("status") == "ok" and run_file.exists():
+        return "ok"
+    if record.get("status") == "failed" and not retry_failed:
+        return "failed"
+    return "pending"
+
+
+def _record(point: Point, outcome: dict) -> dict:
+    from datetime import UTC, datetime
+
+    keep = {k: v for k, v in outcome.items() if k != "data"}
+    return {**keep, "point": point.id, "replica": point.replica, "seed": point.seed,
+            "params": point.params, "scene": point.scene, "fingerprint": point.fingerprint,
+            "finished": datetime.now(UTC).isoformat(timespec="seconds")}
+
+
+class _Progress:
+    """The sweep's progress: a bar, a line per finished point (for logs), or nothing.
+
+    The bar shows points done, ok / failed / running and the ETA.
+    """
+
+    def __init__(self, name: str, total: int, done: int, workers: int, mode: bool | str):
+        self.threads = workers
+        self.name, self.total, self.started = name, total, time.perf_counter()
+        self.lines = mode == "lines"
+        self.bar = None
+        if mode is True or mode == "bar":
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, initial=done, desc=name, unit="pt",
+                            dynamic_ncols=True, smoothing=0.1)
+
+    def finished(self, outcome: dict, status: dict[str, str]) -> None:
+        if not self.lines:
+            return
+        print(point_line(self.name, outcome, status, time.perf_counter() - self.started),
+              file=sys.stderr, flush=True)
+
+    def show(self, status: dict[str, str]) -> None:
+        if self.bar is None:
+            return
+        counts = Counter(status.values())
+        done = counts["ok"] + counts["failed"]
+        running = counts["running"] + min(counts["queued"], self.threads or counts["queued"])
+        self.bar.set_postfix_str(f"ok {counts['ok']}, failed {counts['failed']}, "
+                                 f"running {running}", refresh=False)
+        self.bar.update(done - self.bar.n)
+        self.bar.refresh()
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def point_line(name: str, outcome: dict, status: dict[str, str], elapsed: float) -> str:
+    """One log line for a finished point: id, status, its wall time, the sweep's progress.
+
+    Examples
+    --------
+    >>> point_line("rate", {"point": "r0", "status": "ok", "wall_time_s": 2.0},
+    ...            {"r0": "ok", "r1": "running"}, 65.0)
+    'rate: r0 ok in 2.0 s (1/2 points done, 1.1 min elapsed)'
+    """
+    counts = Counter(status.values())
+    wall = outcome.get("wall_time_s")
+    took = "" if wall is None else f" in {_duration(wall)}"
+    error = f": {outcome['error']}" if outcome.get("status") == "failed" else ""
+    return (f"{name}: {outcome['point']} {outcome['status']}{took} "
+            f"({counts['ok'] + counts['failed']}/{len(status)} points done, "
+            f"{_duration(elapsed)} elapsed){error}")
+
+
+def _duration(seconds: float) -> str:
+    if seconds < 60:
+        return f"{seconds:.1f} s"
+    if seconds < 3600:
+        return f"{seconds / 60:.1f} min"
+    return f"{seconds / 3600:.1f} h"
