@@ -29,6 +29,7 @@ import math
 import numpy as np
 import pymunk
 
+from .geometry import pin_centres, ring_segments
 from .scene import Scene
 
 #: Category bits: disks collide with everything; lab-frame parts never with each other.
@@ -43,30 +44,6 @@ def omega(scene: Scene) -> float:
 def plate_angle(scene: Scene, step: int) -> float:
     """Angle the plate has turned after ``step`` steps [rad]."""
     return omega(scene) * step * scene.dt
-
-
-def pin_centres(scene: Scene) -> list[tuple[float, float]]:
-    """Lab-frame centres [m] of the pins: ``pin_count`` pins ``pin_spacing`` apart."""
-    out = []
-    for k in range(scene.pin_count):
-        phi = scene.pin_angle + (k - (scene.pin_count - 1) / 2) * scene.pin_spacing
-        out.append((scene.pin_radius * math.cos(phi), scene.pin_radius * math.sin(phi)))
-    return out
-
-
-def ring_segments(scene: Scene) -> int:
-    """Segments per ring: the chord sagitta stays below 1e-3 of a small diameter."""
-    if scene.ring_segments:
-        return scene.ring_segments
-    vertex = scene.outer_radius + scene.diameters[0] / 2
-    n = math.pi * math.sqrt(vertex / (2e-3 * scene.diameters[0]))
-    return max(64, int(math.ceil(n)))
-
-
-def ring_sagitta(scene: Scene) -> float:
-    """Largest radial deviation of the ring faces from the true circles [m] (outer ring)."""
-    vertex = scene.outer_radius + scene.diameters[0] / 2
-    return vertex * (1 - math.cos(math.pi / ring_segments(scene)))
 
 
 def wall_friction(scene: Scene) -> tuple[float, float]:

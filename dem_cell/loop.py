@@ -21,7 +21,7 @@ from typing import Protocol
 import numpy as np
 import pymunk
 
-from . import build, drive, freeze, gauge
+from . import build, drive, freeze, gauge, geometry
 from .contacts import Bodies, Reader
 from .scene import Scene, SceneError, check_passage, disk_mass
 
@@ -71,9 +71,10 @@ def initial_state(scene: Scene) -> State:
     check_passage(scene)
     rng = np.random.default_rng(scene.seed)
     radii = build.disk_radii(scene.count, scene.diameters, scene.fraction_small, rng)
-    sag = drive.ring_sagitta(scene)
+    sag = geometry.ring_sagitta(scene)
     obstacles = [build.Obstacle(*gauge.rest_position(scene), scene.tracer_diameter / 2)]
-    obstacles += [build.Obstacle(x, y, scene.pin_diameter / 2) for x, y in drive.pin_centres(scene)]
+    obstacles += [build.Obstacle(x, y, scene.pin_diameter / 2)
+                  for x, y in geometry.pin_centres(scene)]
     try:
         packing = build.prepare_packing(radii, scene.inner_radius + sag,
                                         scene.outer_radius - sag, tuple(obstacles), rng)
@@ -111,7 +112,7 @@ class Simulation:
         plate = drive.add_plate_friction(self.space, self.disks, self.radii, scene, skip=frozen)
         self.tracer = gauge.add_tracer(self.space, scene, self.lab)
         _set(self.tracer, state, scene.count)
-        self.pins = np.array(drive.pin_centres(scene)).reshape(-1, 2)
+        self.pins = np.array(geometry.pin_centres(scene)).reshape(-1, 2)
         self.reader = Reader(self.space, [*self.disks, self.tracer], self.lab, self.pins,
                              0.5 * (scene.inner_radius + scene.outer_radius), scene.dt)
         self.freezer = (freeze.Freezer(scene, self.space, self.disks, plate, self.radii, frozen,

@@ -558,7 +558,7 @@ def _check_passage(s: Scene, name: str, radius: float, diameter: float) -> None:
 
 
 def _check_pins(s: Scene) -> None:
-    from .drive import pin_centres  # geometry helper shared with the builder
+    from .geometry import pin_centres  # shared with the builder
 
     src, cm, half = s.source, 100.0, s.pin_diameter / 2
     if s.pin_diameter >= s.gap or not (s.inner_radius + half < s.pin_radius

@@ -184,7 +184,7 @@ class DemWriter:
     def write_cell(self, state: State) -> None:
         """Keep the fixed geometry (radii, masses, rings, pins) for the first checkpoint."""
         s = self.scene
-        from .drive import pin_centres
+        from .geometry import pin_centres
 
         pins = np.array([(x, y, s.pin_diameter / 2) for x, y in pin_centres(s)]).reshape(-1, 3)
         self._cell = {"radius": (np.append(state.radii, s.tracer_diameter / 2), "m"),
