@@ -76,9 +76,7 @@ def plot_cell(data: dict[str, np.ndarray], attrs: dict, cell: dict, ax: Axes | N
     three normal forces (``dragcell show``; panels and movie frames have no room for it).
     """
     if ax is None:
-        import matplotlib.pyplot as plt
-
-        _, ax = plt.subplots(figsize=(8, 8))
+        ax = _figure().subplots()
     ax.set_facecolor("black")
     pos, radius, n = data["position"], data["radius"], data["position"].shape[0] - 1
     chain = data["chain"] >= 0
@@ -149,13 +147,9 @@ def _force_lines(data: dict[str, np.ndarray]) -> tuple[LineCollection, float]:
 
 def save_picture(path, out, index: int | None = None) -> Path:
     """Render snapshot ``index`` of run ``path`` to the image file ``out``; return ``out``."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     data, attrs, cell = read_snapshot(path, index)
-    fig, ax = plt.subplots(figsize=(8, 8))
+    fig = _figure()
+    ax = fig.subplots()
     plot_cell(data, attrs, cell, ax, key=True)
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -163,6 +157,14 @@ def save_picture(path, out, index: int | None = None) -> Path:
         fig.savefig(out, dpi=150, bbox_inches="tight")
     except ValueError as exc:  # unknown image format
         raise InputError(f"--out {out}: {exc}") from None
-    finally:
-        plt.close(fig)
     return out
+
+
+def _figure():
+    """Return an 8 x 8 inch figure on its own Agg canvas (no pyplot, no global backend)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(8, 8))
+    FigureCanvasAgg(fig)
+    return fig

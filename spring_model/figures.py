@@ -12,16 +12,14 @@ from __future__ import annotations
 import textwrap
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+from analysis import avalanches, fits, spectra, stats
 
-from analysis import avalanches, fits, spectra, stats  # noqa: E402
-
-from .model import SpringModel, simulate  # noqa: E402
-from .thresholds import Exponential, LogDecay, Uniform  # noqa: E402
+from .model import SpringModel, simulate
+from .thresholds import Exponential, LogDecay, Uniform
 
 SPEEDS = (2.5e-4, 5e-4, 1e-3, 2e-3)  # [m/s]
 DECAY_SPEEDS = tuple(np.logspace(-4, -2, 5))  # two decades [m/s]
@@ -43,9 +41,15 @@ def model_figures(out: Path, *, seed: int = 0, quick: bool = False) -> list[Path
         fig = make(seed=seed, cycles=cycles)
         path = out / f"fig{k}_{make.__name__.split('_', 2)[2]}.png"
         fig.savefig(path, dpi=110, bbox_inches="tight")
-        plt.close(fig)
         paths.append(path)
     return paths
+
+
+def _subplots(*args, **kwargs):
+    """``pyplot.subplots`` without pyplot: a figure on its own Agg canvas, and its axes."""
+    fig = Figure(figsize=kwargs.pop("figsize", None))
+    FigureCanvasAgg(fig)
+    return fig, fig.subplots(*args, **kwargs)
 
 
 def _run(model: SpringModel, cycles: int, seed: int):
@@ -62,7 +66,7 @@ def _exp_model(v: float, **kw) -> SpringModel:
 def _fig21_cartoon(seed: int, cycles: int):
     model = SpringModel(n=1, k0=1.0, v=1e-3, thresholds=Uniform(0.1, 0.9))
     s = simulate(model, duration=3000.0, sample_dt=1.0, seed=seed, burn_in=0.0).series
-    fig, ax = plt.subplots(figsize=(6, 3))
+    fig, ax = _subplots(figsize=(6, 3))
     ax.plot(s.time, s.force, "k-")
     ax.set(xlabel="time [s]", ylabel="spring force f [N]",
            title="Fig. 21b: one spring loads at k0 v, fails at its threshold g, resets to f0")
@@ -70,7 +74,7 @@ def _fig21_cartoon(seed: int, cycles: int):
 
 
 def _fig22_series_and_pdfs(seed: int, cycles: int):
-    fig, axes = plt.subplots(2, 2, figsize=(11, 7))
+    fig, axes = _subplots(2, 2, figsize=(11, 7))
     v = 1e-3
     for (g0, g1), off in (((0.49, 0.51), 0.0), ((0.3, 0.7), 6.0), ((0.1, 0.9), 12.0)):
         model = SpringModel(n=10, k0=1.0, v=v, thresholds=Uniform(g0, g1))
@@ -99,7 +103,7 @@ def _fig22_series_and_pdfs(seed: int, cycles: int):
 
 
 def _fig23_spectra(seed: int, cycles: int):
-    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4))
+    fig, (a, b) = _subplots(1, 2, figsize=(11, 4))
     for k, v in enumerate(SPEEDS):
         s = _run(_exp_model(v), cycles, seed + k)
         spec = spectra.power_spectrum(s.force, s.dt)
@@ -122,7 +126,7 @@ def _fig23_spectra(seed: int, cycles: int):
 
 
 def _fig24_avalanches(seed: int, cycles: int):
-    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4))
+    fig, (a, b) = _subplots(1, 2, figsize=(11, 4))
     for k, v in enumerate(SPEEDS):
         s = _run(_exp_model(v), cycles, seed + k)
         av = avalanches.find_avalanches(s.force, s.dt, kind="release")
@@ -181,7 +185,7 @@ def k_eff_note(fit, truth: float, counts: list[int]) -> str | None:
 
 
 def _fig25_rates(seed: int, cycles: int):
-    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4))
+    fig, (a, b) = _subplots(1, 2, figsize=(11, 4))
     peaks, counts = {"release": [], "buildup": []}, {"release": [], "buildup": []}
     for k, v in enumerate(SPEEDS):
         s = _run(_exp_model(v), cycles, seed + k)
@@ -228,7 +232,7 @@ def _fig27_decay_sketch(seed: int, cycles: int):
     decay = LogDecay(t0=1e6, tau1=1.0)
     tau = np.logspace(0, 5, 300)
     g = 0.5 * (1 - decay.amplitude * np.log1p(tau / decay.tau1))
-    fig, ax = plt.subplots(figsize=(6, 4))
+    fig, ax = _subplots(figsize=(6, 4))
     ax.plot(tau, g, "k-", label="threshold g(tau), drawn g = 0.5 N")
     for v, ls in ((1e-4, "--"), (1e-5, ":")):
         ax.plot(tau, 1.0 * v * tau, ls, label=f"spring load k0 v tau, v = {v:g} m/s")
@@ -243,7 +247,7 @@ def _decay_model(v: float) -> SpringModel:
 
 
 def _fig28_decay_pdfs(seed: int, cycles: int):
-    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4))
+    fig, (a, b) = _subplots(1, 2, figsize=(11, 4))
     for k, v in enumerate(DECAY_SPEEDS):
         s = _run(_decay_model(v), cycles, seed + k)
         d = stats.force_distribution(s.force)
@@ -269,7 +273,7 @@ def _mean_vs_speed_figure(seed: int, cycles: int, make, title: str):
     v = np.array(DECAY_SPEEDS)
     means = np.array([_run(make(float(x)), cycles, seed + k).force.mean()
                       for k, x in enumerate(v)])
-    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4))
+    fig, (a, b) = _subplots(1, 2, figsize=(11, 4))
     a.plot(v, means, "o")
     a.set(xlabel="v [m/s]", ylabel="<F> [N]", ylim=(0, 1.3 * means.max()), title="(a) lin")
     b.semilogx(v, means, "o")
