@@ -1,4 +1,4 @@
-"""``dragcell analyze``: the shared pipeline on run files and gauge logs."""
+"""``dragcell analyze``, ``gamma-c`` and ``compare``: the shared pipeline on series and logs."""
 
 from __future__ import annotations
 
@@ -7,11 +7,13 @@ import json
 import sys
 from pathlib import Path
 
-from .errors import InputError
-from .io import read_series, refuse_existing
-from .pipeline import RunSummary, report, summarize
-from .plots import check_image_name
-from .series import FORCE_UNITS, G_STANDARD
+from analysis.errors import InputError
+from analysis.io import read_series, refuse_existing
+from analysis.pipeline import report, summarize
+from analysis.plots import check_image_name
+from analysis.series import FORCE_UNITS
+
+from .formatting import human_fits, human_summary
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -64,8 +66,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 def _run_compare(args: argparse.Namespace) -> int:
     from dataclasses import asdict
 
-    from .compare import compare, comparison_figure
-    from .pipeline import _clean
+    from analysis.compare import compare, comparison_figure
+    from analysis.pipeline import _clean
 
     if args.out is not None:
         check_image_name(args.out)
@@ -89,8 +91,8 @@ def _run_compare(args: argparse.Namespace) -> int:
 def _run_gamma_c(args: argparse.Namespace) -> int:
     from dataclasses import asdict
 
-    from .fits import gamma_c_fit
-    from .io import read_table
+    from analysis.fits import gamma_c_fit
+    from analysis.io import read_table
 
     cols = read_table(args.table, min_columns=2)
     sigma = cols[2] if len(cols) > 2 else None
@@ -131,44 +133,7 @@ def _run(args: argparse.Namespace) -> int:
         print(json.dumps(out, indent=2))
     else:
         for s in summaries:
-            print(_human(s))
+            print(human_summary(s))
         if len(summaries) > 1 or out.get("k_eff") is not None:
-            print(_human_fits(out))
+            print(human_fits(out))
     return 0
-
-
-def _gf(newtons: float) -> str:
-    return f"{newtons:.4g} N ({newtons / (G_STANDARD * 1e-3):.4g} gf)"
-
-
-def _human(s: RunSummary) -> str:
-    speed = "unknown" if s.speed is None else f"{s.speed:.4g} m/s"
-    dxc = "n/a (speed unknown)" if s.correlation_length is None else \
-        f"{s.correlation_length:.4g} m"
-    lines = [f"{s.label}  [{s.source}; {s.n_samples} samples, dt = {s.dt:.4g} s, v = {speed}]",
-             f"  <F> = {_gf(s.mean)}   std = {_gf(s.std)}   std/<F> = {s.std / s.mean:.3g}"
-             if s.mean else f"  <F> = {_gf(s.mean)}   std = {_gf(s.std)}",
-             f"  spectrum: d ln P/d ln f = {s.psd_exponent:.3f} +- {s.psd_exponent_err:.3f} "
-             f"over {s.psd_band[0]:.3g}-{s.psd_band[1]:.3g} Hz",
-             f"  correlation: t_c = {s.correlation_time:.4g} +- {s.correlation_time_err:.2g} s, "
-             f"dx_c = {dxc}"]
-    for name, ev in (("avalanches", s.avalanches), ("build-ups", s.buildups)):
-        lines.append(f"  {name}: {ev.count}, mean size {ev.mean_size:.4g} N, mean duration "
-                     f"{ev.mean_duration:.4g} s, rate peak {ev.rate_peak:.4g} N/s")
-    return "\n".join(lines)
-
-
-def _human_fits(out: dict) -> str:
-    def fmt(key):
-        val, err = out.get(key), out.get(f"{key}_err")
-        if val is None:
-            return "n/a (needs series at >= 2 known speeds)"
-        return f"{val:.4g} +- {err:.2g} N/m" if err is not None else f"{val:.4g} N/m"
-
-    if out.get("refused"):
-        return f"fits across runs (k_eff, <F> against ln v): none, since {out['refused']}"
-    lines = [f"k_eff (releases) = {fmt('k_eff')}", f"k_eff (build-ups) = {fmt('k_eff_buildup')}"]
-    lf = out.get("mean_vs_log_speed")
-    if lf:
-        lines.append(f"<F> = {lf['a']:.4g} {lf['b']:+.4g} ln v  [N, v in m/s]")
-    return "\n".join(lines)

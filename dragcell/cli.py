@@ -1,15 +1,16 @@
 """``dragcell``: one command, with a subcommand per job.
 
-Each package contributes its subcommands through a ``register(subparsers)`` function that adds
-parsers whose ``func`` attribute is a handler ``func(args) -> int``.  User errors
+Each module of this package holds one group of subcommands and adds them through a
+``register(subparsers)`` function: parsers whose ``func`` attribute is a handler
+``func(args) -> int``, thin over the library packages.  User errors
 (:class:`analysis.errors.InputError`) are printed on one line to stderr with exit status 2 and
-no traceback; anything else is a bug and keeps its traceback.
+no traceback; anything else is a bug and keeps its traceback.  Warnings raised while a command
+runs are printed as ``dragcell: warning: MESSAGE``; importing this module changes nothing.
 """
 
 from __future__ import annotations
 
 import argparse
-import importlib
 import sys
 import warnings
 
@@ -22,32 +23,44 @@ DESCRIPTION = ("A virtual slow-drag experiment in a 2D granular cell: one comman
 
 def build_parser() -> argparse.ArgumentParser:
     """Build the full argument parser, with every package's subcommands."""
-    from analysis import cli as analysis_cli
-    from dem_cell import cli as dem_cli
-    from spring_model import cli as model_cli
-
-    from . import demo, results_cli, sweep_cli
+    from . import analyze, dem, demo, model, results, studies, sweep
 
     parser = argparse.ArgumentParser(
         prog="dragcell", description=DESCRIPTION,
         epilog="'dragcell COMMAND --help' describes a command and its options.")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     demo.register(sub)
-    model_cli.register(sub)
-    analysis_cli.register(sub)
-    dem_cli.register(sub)
-    importlib.import_module("dem_cell.accuracy").register(sub)
-    importlib.import_module("dem_cell.rate").register(sub)
-    sweep_cli.register(sub)
-    results_cli.register(sub)
+    model.register(sub)
+    analyze.register(sub)
+    dem.register(sub)
+    studies.register(sub)
+    sweep.register(sub)
+    results.register(sub)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``dragcell`` console script."""
     args = build_parser().parse_args(argv)
-    warnings.simplefilter("default")
-    warnings.formatwarning = lambda msg, cat, *a, **k: f"dragcell: warning: {msg}\n"
+    with warnings.catch_warnings():  # the filter and the printer are the command's alone
+        warnings.simplefilter("default")
+        warnings.showwarning = show_warning
+        return _run(args)
+
+
+def show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    """Print a warning raised by a command as ``dragcell: warning: MESSAGE`` on stderr.
+
+    Installed by :func:`main` for the command's run only (a :func:`warnings.showwarning`).
+    """
+    stream = sys.stderr if file is None else file
+    try:
+        stream.write(f"dragcell: warning: {message}\n")
+    except (AttributeError, OSError):  # no stderr, or it has gone (as the stdlib's printer)
+        pass
+
+
+def _run(args: argparse.Namespace) -> int:
     try:
         return int(args.func(args) or 0)
     except InputError as exc:

@@ -13,12 +13,11 @@ import sys
 from pathlib import Path
 
 from analysis.errors import InputError
-
-from .scene import load_scene
+from dem_cell.scene import load_scene
 
 
 def register(subparsers) -> None:
-    """Add the ``run`` and ``show`` subcommands to ``dragcell``'s subparsers."""
+    """Add the ``run``, ``show`` and ``movie`` subcommands to ``dragcell``'s subparsers."""
     run = subparsers.add_parser("run", help="run a DEM scene of the drag cell to an HDF5 file",
                                 description="Run a DEM scene (TOML) and write the gauge force "
                                 "series, snapshots and force chains to HDF5.")
@@ -69,7 +68,7 @@ def register(subparsers) -> None:
 
 
 def _photoelastic_options(parser: argparse.ArgumentParser, pixels: int = 1200) -> None:
-    from .photoelastic import FRINGE_CONSTANT, PIXEL_RANGE
+    from dem_cell.photoelastic import FRINGE_CONSTANT, PIXEL_RANGE
 
     parser.add_argument("--fringe-constant", type=float, default=None, metavar="F_SIGMA",
                         help="with --photoelastic: stress-optic coefficient f_sigma [N/m] "
@@ -82,7 +81,7 @@ def _photoelastic_options(parser: argparse.ArgumentParser, pixels: int = 1200) -
 
 def _photoelastic_args(args: argparse.Namespace) -> dict:
     """Pixels and fringe constant (defaults filled in); photoelastic options need the flag."""
-    from .photoelastic import FRINGE_CONSTANT
+    from dem_cell.photoelastic import FRINGE_CONSTANT
 
     names = ("pixels", "fringe_constant", "around", "radius_cm", "colour")
     given = [f"--{n.replace('_', '-')}" for n in names
@@ -96,7 +95,7 @@ def _photoelastic_args(args: argparse.Namespace) -> dict:
 
 def run_command(args: argparse.Namespace) -> int:
     """Run a scene (handler of ``dragcell run``)."""
-    from .runner import run_scene
+    from dem_cell.runner import run_scene
 
     scene = load_scene(args.scene, args.overrides)
     path = run_scene(scene, args.out, resume=args.resume, force=args.force,
@@ -109,9 +108,8 @@ def show_command(args: argparse.Namespace) -> int:
     """Draw a snapshot (handler of ``dragcell show``)."""
     from analysis.io import refuse_existing
     from analysis.plots import check_image_name
-
-    from .photoelastic import save_photoelastic
-    from .picture import save_picture
+    from dem_cell.photoelastic import save_photoelastic
+    from dem_cell.picture import save_picture
 
     check_image_name(args.out)
     refuse_existing(args.out, args.force)
@@ -128,8 +126,7 @@ def show_command(args: argparse.Namespace) -> int:
 def movie_command(args: argparse.Namespace) -> int:
     """Animate a run (handler of ``dragcell movie``)."""
     from analysis.io import refuse_existing
-
-    from .movie import write_movie
+    from dem_cell.movie import write_movie
 
     refuse_existing(args.out, args.force)
     movie = write_movie(args.run, args.out, photoelastic=args.photoelastic, fps=args.fps,

@@ -14,9 +14,11 @@ from pathlib import Path
 
 from analysis.io import read_series
 from analysis.pipeline import report, summarize
-from spring_model.cli import write_run
+from spring_model.io import write_run
 from spring_model.model import SpringModel, simulate
 from spring_model.thresholds import Exponential
+
+from .formatting import human_fits, human_summary
 
 #: Drive speeds of the model demo [m/s], spanning the paper's upper decade.
 DEMO_SPEEDS = (1.25e-4, 2.5e-4, 5e-4, 1e-3)
@@ -38,8 +40,6 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run_demo(args: argparse.Namespace) -> int:
     """Run the demo and print what it measured."""
-    from analysis.cli import _human, _human_fits
-
     args.out.mkdir(parents=True, exist_ok=True)
     print("spring-failure model: n = 10 springs, k0 = 1 N/m, exponential thresholds of mean "
           "0.05 N")
@@ -50,8 +50,8 @@ def run_demo(args: argparse.Namespace) -> int:
         run = simulate(model, duration=2000 * cycle, sample_dt=cycle / 50, seed=args.seed + k)
         path = write_run(args.out / f"model_v{v:.3g}.h5", run, force=True)
         summaries.append(summarize(read_series(path), label=path.name))
-        print(_human(summaries[-1]))
-    print(_human_fits(report(summaries)))
+        print(human_summary(summaries[-1]))
+    print(human_fits(report(summaries)))
     print(f"  (model truth: n k0 = {10 * 1.0:g} N/m; build-up rates identify it exactly)")
     path = None
     if not args.no_dem and importlib.util.find_spec("dem_cell.demo") is not None:
@@ -60,7 +60,7 @@ def run_demo(args: argparse.Namespace) -> int:
         print("\nDEM drag cell (short demo scene):")
         # a bar only on a terminal: in a log its carriage returns are hundreds of lines
         path = run_dem_demo(args.out, progress=sys.stderr.isatty())
-        print(_human(summarize(read_series(path), label=path.name)))
+        print(human_summary(summarize(read_series(path), label=path.name)))
         from dem_cell.photoelastic import save_photoelastic
 
         png = save_photoelastic(path, args.out / "dem_demo_photoelastic.png")

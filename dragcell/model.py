@@ -1,4 +1,4 @@
-"""``dragcell model`` and ``dragcell model-figures``."""
+"""``dragcell model``, ``model-figures`` and ``calibrate``: the spring-failure model."""
 
 from __future__ import annotations
 
@@ -6,10 +6,10 @@ import argparse
 from pathlib import Path
 
 from analysis.errors import InputError
-from analysis.io import refuse_existing, write_series
-
-from .model import ModelRun, SpringModel, simulate
-from .thresholds import LogDecay, parse_law
+from analysis.io import refuse_existing
+from spring_model.io import write_run
+from spring_model.model import SpringModel, simulate
+from spring_model.thresholds import LogDecay, parse_law
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -97,14 +97,6 @@ def model_from_args(args: argparse.Namespace) -> SpringModel:
                        thresholds=parse_law(args.thresholds), decay=decay)
 
 
-def write_run(path: Path, run: ModelRun, *, force: bool = False) -> Path:
-    """Write a model run: the series plus every failure event under ``/model/failures``."""
-    f = run.failures
-    return write_series(path, run.series, force=force, groups={"model/failures": {
-        "time": (f.time, "s"), "spring": (f.spring, "1"), "force": (f.force, "N"),
-        "age": (f.age, "s")}})
-
-
 def _run_model(args: argparse.Namespace) -> int:
     model = model_from_args(args)
     if args.out.suffix not in (".h5", ".hdf5"):
@@ -121,8 +113,8 @@ def _run_model(args: argparse.Namespace) -> int:
 
 def _run_calibrate(args: argparse.Namespace) -> int:
     from analysis.io import read_series
-
-    from .calibrate import calibrate
+    from experiments.calibration import run_axes, write_json, write_table
+    from spring_model.calibrate import calibrate
 
     if args.out.suffix != ".json":
         raise InputError(f"--out {args.out}: expected a .json file name")
@@ -135,13 +127,13 @@ def _run_calibrate(args: argparse.Namespace) -> int:
     opts = {"blocks": args.blocks, "resolution": args.resolution, "tau1": args.tau1,
             "method": args.method}
     if args.per_run:
-        rows = [{"input": str(p), **_run_axes(s), **calibrate([s], **opts).to_dict()}
+        rows = [{"input": str(p), **run_axes(s), **calibrate([s], **opts).to_dict()}
                 for p, s in zip(args.files, series, strict=True)]
-        for path in _write_table(args.out, rows):
+        for path in write_table(args.out, rows):
             print(f"wrote {path}")
         return 0
     cal = calibrate(series, **opts)
-    _write_json(args.out, {**cal.to_dict(), "inputs": [str(p) for p in args.files]})
+    write_json(args.out, {**cal.to_dict(), "inputs": [str(p) for p in args.files]})
     print(f"n = {cal.n:.3g} +- {cal.n_err:.2g}, k_eff = {cal.k_eff:.4g} +- "
           f"{cal.k_eff_err:.2g} N/m, k0 = "
           f"{cal.k0:.4g} N/m, f0 = {cal.f0:.3g} +- {cal.f0_err:.2g} N, thresholds {cal.law}"
@@ -155,78 +147,8 @@ def _run_calibrate(args: argparse.Namespace) -> int:
     return 0
 
 
-def _run_axes(series) -> dict:
-    """Packing fraction and tracer diameter of a DEM run (None for other sources)."""
-    p = series.parameters
-    return {"gamma": p.get("packing_fraction"), "tracer_diameter_m": p.get("tracer_diameter_m")}
-
-
-def _write_json(path: Path, obj) -> None:
-    import json
-    import os
-
-    from analysis.io import jsonable
-
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".part")
-    # NaN (an error that cannot be had, the coarse chi-square) is null: NaN is not JSON
-    tmp.write_text(json.dumps(jsonable(obj), indent=2, allow_nan=False))
-    os.replace(tmp, path)
-
-
-def _write_table(out: Path, rows: list[dict]) -> list[Path]:
-    """Per-run calibrations as JSON, CSV and a plot against gamma and tracer size."""
-    import csv
-    import io
-    import os
-
-    _write_json(out, rows)
-    cols = ["input", "gamma", "tracer_diameter_m", "method", "n", "n_err", "k_eff", "k0",
-            "f0", "f0_err", "law"]
-    buf = io.StringIO()
-    writer = csv.DictWriter(buf, fieldnames=cols, extrasaction="ignore")
-    writer.writeheader()
-    writer.writerows(rows)
-    csv_path = out.with_suffix(".csv")
-    tmp = csv_path.with_name(csv_path.name + ".part")
-    tmp.write_text(buf.getvalue())
-    os.replace(tmp, csv_path)
-    written = [out, csv_path]
-    fig = _calibration_figure(rows)
-    if fig is not None:
-        png = out.with_suffix(".png")
-        fig.savefig(png, dpi=110)
-        written.append(png)
-    return written
-
-
-def _calibration_figure(rows: list[dict]):
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    axes_keys = [(k, lab) for k, lab in (("gamma", "packing fraction gamma"),
-                                         ("tracer_diameter_m", "tracer diameter a [m]"))
-                 if len({r[k] for r in rows if r[k] is not None}) >= 2]
-    if not axes_keys:
-        return None
-    fig = Figure(figsize=(10, 3.5 * len(axes_keys)), layout="constrained")
-    FigureCanvasAgg(fig)
-    grid = fig.subplots(len(axes_keys), 3, squeeze=False)
-    for (key, label), row_axes in zip(axes_keys, grid, strict=True):
-        pts = sorted((r for r in rows if r[key] is not None), key=lambda r: r[key])
-        x = [r[key] for r in pts]
-        row_axes[0].errorbar(x, [r["n"] for r in pts], [r["n_err"] for r in pts], fmt="o")
-        row_axes[0].set(xlabel=label, ylabel="effective springs n")
-        row_axes[1].plot(x, [r["k_eff"] for r in pts], "s")
-        row_axes[1].set(xlabel=label, ylabel="k_eff [N/m]")
-        mean_g = [r["f0"] + next(iter(r["law_params"].values())) for r in pts]
-        row_axes[2].plot(x, mean_g, "^")
-        row_axes[2].set(xlabel=label, ylabel="mean threshold f0 + m [N]")
-    return fig
-
-
 def _run_figures(args: argparse.Namespace) -> int:
-    from .figures import model_figures
+    from spring_model.figures import model_figures
 
     for path in model_figures(args.out, seed=args.seed, quick=args.quick):
         print(f"wrote {path}")

@@ -20,7 +20,7 @@ def register(sub) -> None:
 
 
 def _command(args: argparse.Namespace) -> int:
-    from experiments.results import write_results
+    from experiments.results.page import write_results
 
     path = write_results(args.runs, args.out, args.rate)
     print(f"wrote {path}")

@@ -55,7 +55,8 @@ def register(subparsers) -> None:
 
 def sweep_command(args: argparse.Namespace) -> int:
     """Run a sweep (handler of ``dragcell sweep``)."""
-    from dem_cell.sweep import Terminated, load_sweep, run_sweep
+    from experiments.sweeps.execution import Terminated, run_sweep
+    from experiments.sweeps.file import load_sweep
 
     sweep = load_sweep(args.sweep)
     if args.list:
@@ -97,7 +98,7 @@ def _list(sweep) -> int:
 
     from dem_cell.cost import THROUGHPUT_ANCHORS, run_cost
     from dem_cell.scene import scene_from_table
-    from dem_cell.sweep import POINTS
+    from experiments.sweeps.points import POINTS
 
     dem = sweep.point == POINTS["dem"]
     total = 0.0
@@ -125,7 +126,7 @@ def _list(sweep) -> int:
 
 def report_command(args: argparse.Namespace) -> int:
     """Write the report (handler of ``dragcell report``)."""
-    from analysis.report import write_report
+    from experiments.report.page import write_report
 
     index = write_report(args.dirs, args.out)
     print(f"wrote {index}")
