@@ -76,7 +76,8 @@ def write_sweep(root: Path, name: str, body: str) -> Path:
 
 
 def timed_sweep(path: Path, out: Path, **kw) -> tuple[float, list[float]]:
-    from dem_cell.sweep import load_sweep, run_sweep
+    from experiments.sweeps.execution import run_sweep
+    from experiments.sweeps.file import load_sweep
 
     sweep = load_sweep(path)
     t = time.perf_counter()

@@ -11,7 +11,8 @@ the largest displacement of a disk frozen through a whole round (0 by constructi
 ``family OUT``: the accuracy check, run only if the speed pays: seeds 1..``--seeds`` of the
 paper cell with and without freezing, ``--displacement-cm`` of drive each, the first
 ``--transient-cm`` dropped, judged on the rate study's observables
-(:func:`dem_cell.rate.observables`) by :func:`dem_cell.accuracy.table` against the runs
+(:func:`experiments.studies.rate.observables`) by
+:func:`experiments.studies.accuracy.table` against the runs
 without freezing, in units of one run's noise (their seeds' spread).  One run at a time, in
 this process; runs already in OUT are reused.  Writes ``OUT/freeze.md`` and ``OUT/freeze.csv``.
 
@@ -29,11 +30,11 @@ from pathlib import Path
 
 import numpy as np
 
-from dem_cell import accuracy, rate
 from dem_cell.loop import Simulation
 from dem_cell.observers import Sampler
 from dem_cell.scene import load_scene
 from dem_cell.timescales import mean_diameter
+from experiments.studies import accuracy, rate
 
 PAPER = Path(__file__).parents[1] / "scenes" / "paper.toml"
 ON = ["solver.freeze_idle=true"]

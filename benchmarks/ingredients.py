@@ -3,10 +3,10 @@
 Each variant is the demo cell on seeds 1..``--seeds`` (the same prepared packings as
 ``dragcell accuracy``) over the same plate displacement (the scene's run length, first 1 cm
 dropped), compared seed by seed with that study's ``default/seed*.h5`` runs (``--base DIR``,
-reused, not re-run) by :func:`dem_cell.accuracy.table`: the paired bias in units of the noise
-of one run (the default seeds' spread), and the verdict "within noise" -- an ingredient whose
-removal stays within noise on every observable does not change the answer.  Cost is CPU
-seconds per cm of plate displacement.  Variants:
+reused, not re-run) by :func:`experiments.studies.accuracy.table`: the paired bias in units
+of the noise of one run (the default seeds' spread), and the verdict "within noise" -- an
+ingredient whose removal stays within noise on every observable does not change the answer.
+Cost is CPU seconds per cm of plate displacement.  Variants:
 
 - ``no_spin_friction``: the plate's torque on each disk (the ``SimpleMotor``) removed;
 - ``no_wall_friction``: ``friction.disk_wall = 0``;
@@ -30,8 +30,9 @@ from pathlib import Path
 
 import pymunk
 
-from dem_cell import accuracy, drive
+from dem_cell import drive
 from dem_cell.scene import load_scene
+from experiments.studies import accuracy
 
 SCENE = Path(__file__).resolve().parents[1] / "scenes" / "demo.toml"
 SMALL_DIAMETER = load_scene(SCENE).diameters[0]

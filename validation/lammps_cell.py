@@ -92,7 +92,7 @@ def script(scene, state, kn: float, dt: float) -> list[str]:
 
 def compare(npz: Path, accuracy_dir: Path, transient_cm: float = 1.0) -> dict:
     """LAMMPS observables against the DEM's default seeds of ``dragcell accuracy``."""
-    from dem_cell import accuracy
+    from experiments.studies import accuracy
 
     d = np.load(npz)
     speed = 2 * math.pi * 0.0025 * 0.0675  # scenes/demo.toml drive at the tracer

@@ -7,7 +7,7 @@ import pytest
 
 MODULES = ["analysis.stats", "analysis.spectra", "analysis.correlation", "analysis.avalanches",
            "analysis.fits", "analysis.transition", "analysis.exponents", "analysis.io",
-           "analysis.pipeline", "analysis.report_data"]
+           "analysis.pipeline", "experiments.report.verdicts"]
 
 
 @pytest.mark.parametrize("name", MODULES)

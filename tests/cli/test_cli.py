@@ -310,7 +310,8 @@ class TestHelp:
         assert "(default 0.5)" in text and "(1e5)" not in text
 
 
-@pytest.mark.parametrize("name", ["dragcell.demo", "dem_cell.sweep"])
+@pytest.mark.parametrize("name", ["dragcell.demo", "experiments.sweeps.file",
+                                  "experiments.sweeps.points", "experiments.sweeps.execution"])
 def test_examples(name):
     import doctest
     import importlib

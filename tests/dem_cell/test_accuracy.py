@@ -11,9 +11,10 @@ import pytest
 from scipy.signal import lfilter
 from scipy.stats import norm
 
-from dem_cell import accuracy
 from dem_cell.scene import load_scene
+from dragcell import studies
 from dragcell.cli import build_parser
+from experiments.studies import accuracy
 
 SMALL = 7.44e-3  # small diameter [m]
 
@@ -117,7 +118,7 @@ class TestCommand:
     def test_registered(self):
         args = build_parser().parse_args(["accuracy", "scenes/demo.toml", "--out", "x",
                                           "--points", "reference", "default", "--seeds", "5"])
-        assert args.func is accuracy._command and args.points == ["reference", "default"]
+        assert args.func is studies.accuracy_command and args.points == ["reference", "default"]
         assert args.seeds == 5 and args.check_seeds == 4
 
     @pytest.mark.parametrize("extra, message", [

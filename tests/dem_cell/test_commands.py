@@ -5,8 +5,8 @@ import argparse
 import pytest
 
 from analysis.io import read_series
-from dem_cell import cli
 from dem_cell.demo import run_demo
+from dragcell import dem as cli
 
 
 def dragcell(argv):

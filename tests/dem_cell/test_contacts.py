@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from dem_cell import drive, gauge
+from dem_cell import drive, gauge, geometry
 from dem_cell.contacts import OUTER_RING
 from dem_cell.loop import Simulation, State
 from dem_cell.scene import disk_mass
@@ -38,8 +38,8 @@ class TestContactForces:
         friction, so the wall alone holds the disk)."""
         scene = scene_factory("disks.count=1", "pin.count=0", "friction.substrate=0",
                               "drive.frequency_hz=1e-6")  # rings (nearly) at rest
-        r = scene.outer_radius + drive.ring_sagitta(scene) - R - 1e-6
-        n = drive.ring_segments(scene)
+        r = scene.outer_radius + geometry.ring_sagitta(scene) - R - 1e-6
+        n = geometry.ring_segments(scene)
         vertex = 2 * math.pi * round(2.0 * n / (2 * math.pi)) / n  # a polygon vertex: the
         sim = Simulation(scene, state_with(scene, [(r, vertex)]))  # ring's outermost point
         load = 0.05

@@ -6,7 +6,7 @@ import numpy as np
 import pymunk
 import pytest
 
-from dem_cell import drive
+from dem_cell import drive, geometry
 from dem_cell.loop import Simulation, State
 from dem_cell.observers import snapshot
 from dem_cell.scene import disk_mass
@@ -120,7 +120,7 @@ class TestRings:
         scene = scene_factory()
         space = pymunk.Space()
         drive.add_rings(space, scene)
-        sag = drive.ring_sagitta(scene)
+        sag = geometry.ring_sagitta(scene)
         assert sag < 1e-3 * scene.diameters[0]
         for seg in space.shapes:
             for p in (seg.a, seg.b, 0.5 * (seg.a + seg.b)):

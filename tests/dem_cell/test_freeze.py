@@ -7,7 +7,7 @@ import numpy as np
 import pymunk
 import pytest
 
-from dem_cell import accuracy, drive, gauge, rate
+from dem_cell import drive, gauge
 from dem_cell.loop import Simulation, State
 from dem_cell.runner import run_scene
 from dem_cell.scene import (
@@ -19,6 +19,7 @@ from dem_cell.scene import (
     load_scene,
 )
 from dem_cell.timescales import mean_diameter
+from experiments.studies import accuracy, rate
 
 #: The tiny cell widened to 3-8 cm (~230 disks, 2.5 cm of eligible band beside tracer and pin)
 #: with frictionless rings, so that the medium away from tracer and pin stays at rest and a
@@ -324,7 +325,8 @@ class TestFamily:
     def test_freezing_moves_no_observable_beyond_one_runs_noise(self, tiny, tmp_path):
         """Truth: the same seeds without freezing.  Four seeds of the roomy tiny cell, 3 cm of
         drive each after 0.5 cm dropped, judged as the rate study judges a rate
-        (:func:`dem_cell.accuracy.table` on :func:`dem_cell.rate.observables`).  A weak check:
+        (:func:`experiments.studies.accuracy.table` on
+        :func:`experiments.studies.rate.observables`).  A weak check:
         here the medium mobilises and only 1-11 % of the disks are frozen at the end (measured
         once: every bias within 0.7 noise units); the paper cell's family is the real one."""
         base = [*tiny, *ROOMY, "run.displacement_cm=3.5", "output.snapshot_interval_s=1"]

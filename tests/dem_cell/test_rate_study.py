@@ -10,9 +10,10 @@ import pytest
 from scipy import signal
 
 from analysis.io import read_series
-from dem_cell import rate, timescales
+from dem_cell import timescales
 from dem_cell.runner import run_scene
 from dem_cell.scene import load_scene
+from experiments.studies import rate
 
 
 @pytest.fixture

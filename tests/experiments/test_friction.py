@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from analysis.errors import InputError
-from experiments.friction import PAPER_REFERENCE_GF, fit_plate_friction
+from experiments.results.friction import PAPER_REFERENCE_GF, fit_plate_friction
 
 
 def test_the_paper_reference_force_is_its_eq3_at_the_reference_point():

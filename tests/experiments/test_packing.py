@@ -3,9 +3,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from analysis.report_data import RunPoint
-from experiments.packing import PAPER_FLOOR_GF, friction_section, packing_section
-from experiments.sections import GF
+from experiments.report.data import RunPoint
+from experiments.results.packing import PAPER_FLOOR_GF, friction_section, packing_section
+from experiments.results.sections import GF
 
 GAMMAS = np.round(np.linspace(0.56, 0.80, 13), 3)
 
@@ -86,8 +86,8 @@ def test_the_friction_section_recovers_a_known_mu_b():
 
 
 def test_the_drawn_paper_law_is_eq3_at_its_ends():
-    from experiments.friction import PAPER_REFERENCE_GF
-    from experiments.packing import paper_eq3_gf
+    from experiments.results.friction import PAPER_REFERENCE_GF
+    from experiments.results.packing import paper_eq3_gf
 
     # Eq. 3 at r = 0 is the floor F_c, and at gamma = 0.754 the reference force of the mu_b fit
     assert paper_eq3_gf(0.645) == pytest.approx(PAPER_FLOOR_GF, rel=1e-12)

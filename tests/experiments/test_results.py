@@ -1,8 +1,9 @@
 import pytest
 
 from analysis.errors import InputError
-from dem_cell.sweep import load_sweep, run_sweep
-from experiments.results import GENERATOR, write_results
+from experiments.results.page import GENERATOR, write_results
+from experiments.sweeps.execution import run_sweep
+from experiments.sweeps.file import load_sweep
 
 TINY = """\
 [cell]

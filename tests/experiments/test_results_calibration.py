@@ -15,10 +15,10 @@ import math
 import numpy as np
 import pytest
 
-import experiments.results_calibration as rc
+import experiments.results.calibration as rc
 from analysis.io import write_series
-from analysis.report_data import RunPoint
 from analysis.series import ForceSeries
+from experiments.report.data import RunPoint
 from spring_model import Exponential, SpringModel, simulate
 
 N, K0, F0, MEAN, V = 10, 2.0, 0.002, 0.01, 2.83e-3  # [-], [N/m], [N], [N], [m/s]

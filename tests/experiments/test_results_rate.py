@@ -8,9 +8,9 @@ import pytest
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 
 from analysis.io import write_series
-from analysis.report_data import PAPER, PAPER_RATE_PER_DECADE
 from analysis.series import ForceSeries
-from experiments import results_rate as rr
+from experiments.report.paper import PAPER, PAPER_RATE_PER_DECADE
+from experiments.results import rate as rr
 
 RADIUS = 0.1795  # tracer radius of the paper cell [m]
 QS = (1e-3, 2.5e-3, 5e-3, 1e-2)  # the rates the law is fitted on [Hz]
@@ -87,8 +87,8 @@ class TestReadRateMeans:
         assert m.seeds == (1, 2, 3, 4, 5, 6) and m.mu_b == 0.3
 
     def test_the_transient_is_the_rate_studys(self):
-        # dem_cell.rate is read as text: importing it builds the pymunk layer (~10 s)
-        src = Path(rr.__file__).parents[1] / "dem_cell" / "rate.py"
+        # the rate study is read as text, as when importing it built the pymunk layer (~10 s)
+        src = Path(rr.__file__).parents[1] / "studies" / "rate.py"
         for node in ast.parse(src.read_text()).body:
             if isinstance(node, ast.Assign) and isinstance(node.targets[0], ast.Tuple):
                 names = [n.id for n in node.targets[0].elts]

@@ -3,9 +3,9 @@ import pytest
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 
 from analysis.io import write_series
-from analysis.report_data import RunPoint
 from analysis.series import ForceSeries
-from experiments import results_tracer as rt
+from experiments.report.data import RunPoint
+from experiments.results import tracer as rt
 
 SIZES = (0.744, 0.876, 1.25, 1.61, 1.93)  # the paper's tracer diameters [cm]
 SCALE = (0.8, 1.0, 1.25)  # each packing's force scale, the same at every a

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from dem_cell.sweep import load_sweep, run_sweep
+from experiments.sweeps.execution import run_sweep
+from experiments.sweeps.file import load_sweep
 
 BASE = """\
 [cell]
@@ -47,6 +48,6 @@ def synthetic_sweeps(tmp_path_factory):
 @pytest.fixture(scope="session")
 def synthetic_report(synthetic_sweeps, tmp_path_factory):
     """The report of the three synthetic sweeps: its index.html."""
-    from analysis.report import write_report
+    from experiments.report.page import write_report
 
     return write_report(synthetic_sweeps, tmp_path_factory.mktemp("rep") / "report")

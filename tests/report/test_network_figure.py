@@ -7,10 +7,10 @@ from pathlib import Path
 
 import pytest
 
-from analysis.report_data import GAMMA
-from analysis.report_figures import fig_network
 from dem_cell.runner import run_scene
 from dem_cell.scene import load_scene
+from experiments.report.data import GAMMA
+from experiments.report.figures import fig_network
 
 TINY = ["cell.inner_radius_cm=3.0", "cell.outer_radius_cm=6.0", "disks.packing_fraction=0.70",
         "tracer.radius_cm=4.5", "pin.radius_cm=4.5", "drive.frequency_hz=0.01",

@@ -7,9 +7,11 @@ import re
 import pytest
 
 from analysis.errors import InputError
-from analysis.report import write_report
-from analysis.report_data import ReportData, comparison, conditions, load_points, value_range
-from analysis.report_figures import FIGURES
+from experiments.report.data import load_points
+from experiments.report.families import ReportData
+from experiments.report.figures import FIGURES
+from experiments.report.page import write_report
+from experiments.report.verdicts import comparison, conditions, value_range
 
 
 def rows_of(index):
@@ -63,7 +65,7 @@ class TestConditions:
 
 class TestFigures:
     def test_the_spectra_gamma_key_covers_no_data(self, synthetic_sweeps):
-        from analysis.report_figures import fig_spectra_gamma
+        from experiments.report.figures import fig_spectra_gamma
 
         fig = fig_spectra_gamma(ReportData(load_points(synthetic_sweeps[:1])))
         fig.canvas.draw()

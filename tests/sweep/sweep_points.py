@@ -1,9 +1,10 @@
 """Point functions for the sweep tests, importable by worker processes.
 
-Each takes ``(scene, out)`` like :func:`dem_cell.sweep.dem_point` and, unless it misbehaves on
-purpose, writes the cheap spring-model stand-in (:func:`dem_cell.sweep.model_point`).  Markers
-live next to the base scene file (``scene.source``), which the tests put in ``tmp_path``, so
-they are shared by every worker on this machine.
+Each takes ``(scene, out)`` like :func:`experiments.sweeps.points.dem_point` and, unless it
+misbehaves on purpose, writes the cheap spring-model stand-in
+(:func:`experiments.sweeps.points.model_point`).  Markers live next to the base scene file
+(``scene.source``), which the tests put in ``tmp_path``, so they are shared by every worker on
+this machine.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ import os
 import time
 from pathlib import Path
 
-from dem_cell.sweep import model_point
+from experiments.sweeps.points import model_point
 
 
 def _marker(scene, tag: str) -> Path:

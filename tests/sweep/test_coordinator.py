@@ -18,9 +18,10 @@ from pathlib import Path
 import pytest
 
 import dem_cell
-from analysis.sweeps import read_summary
-from dem_cell.sweep import load_sweep, run_sweep
 from dragcell.cli import main
+from experiments.sweeps.execution import run_sweep
+from experiments.sweeps.file import load_sweep
+from experiments.sweeps.layout import read_summary
 
 pytestmark = pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc")
 

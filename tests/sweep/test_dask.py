@@ -8,10 +8,11 @@ import pytest
 
 from analysis.errors import InputError
 from analysis.io import read_series
-from analysis.sweeps import read_summary
-from dem_cell.sweep import load_sweep, run_sweep
-from dem_cell.workers import dask_events
 from dragcell.cli import main
+from experiments.sweeps.execution import run_sweep
+from experiments.sweeps.file import load_sweep
+from experiments.sweeps.layout import read_summary
+from experiments.sweeps.workers import dask_events
 
 distributed = pytest.importorskip("distributed")
 MODEL = 'point = "{point}"\n[set]\n"run.displacement_cm" = 5.0\n[axes]\nrate = [{rates}]\n'

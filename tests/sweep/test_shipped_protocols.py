@@ -5,8 +5,8 @@ from pathlib import Path
 import pytest
 
 from dem_cell.scene import scene_from_table
-from dem_cell.sweep import load_sweep
 from dem_cell.timescales import quasi_static_factor
+from experiments.sweeps.file import load_sweep
 
 SWEEPS = sorted((Path(__file__).parents[2] / "scenes" / "sweeps").glob("*.toml"))
 

@@ -8,9 +8,11 @@ import h5py
 import pytest
 
 from analysis.io import read_series
-from analysis.sweeps import SUMMARY_FIELDS, read_summary
 from dem_cell.scene import SceneError
-from dem_cell.sweep import dem_point, load_sweep, replica_seed, run_sweep
+from experiments.sweeps.execution import run_sweep
+from experiments.sweeps.file import load_sweep, replica_seed
+from experiments.sweeps.layout import SUMMARY_FIELDS, read_summary
+from experiments.sweeps.points import dem_point
 
 #: The model stand-in over 5 cm of drive: ~1800 samples, cheap, enough events to analyse.
 MODEL = 'point = "model"\n[set]\n"run.displacement_cm" = 5.0\n'
