@@ -12,8 +12,9 @@ from __future__ import annotations
 import numpy as np
 from scipy import stats
 
-from analysis.report_data import PAPER, RunPoint
 from analysis.transition import below_floor, compare_transition
+from experiments.report.data import RunPoint
+from experiments.report.paper import PAPER
 
 from .friction import paper_eq3_gf
 from .packing import GAMMA, MIN_GAMMAS, MU, PAPER_FLOOR_GF, replica_means

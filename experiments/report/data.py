@@ -1,0 +1,115 @@
+"""The points a report is computed from: every point of one or more sweep directories.
+
+:func:`load_points` reads sweep output directories (:mod:`experiments.sweeps.layout`) into
+:class:`RunPoint` objects -- a point's record, status and, read once on demand, its analysed
+force series (start-up transient dropped) -- finished or not; :func:`unique_runs` counts a run
+that appears twice (the same scene and seed in two directories) once.  The control parameters
+are named by their scene keys :data:`RATE`, :data:`GAMMA` and :data:`SIZE`.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from analysis import avalanches as av_mod
+from analysis.io import read_series
+from analysis.series import ForceSeries, drop_transient
+from experiments.sweeps.layout import SweepDir, read_declaration
+
+#: Scene keys of the paper's control parameters: drive rate omega, packing fraction gamma,
+#: tracer diameter a.
+RATE, GAMMA, SIZE = "drive.frequency_hz", "disks.packing_fraction", "tracer.diameter_cm"
+
+
+@dataclass
+class RunPoint:
+    """One point of a sweep as the report sees it: its record and, lazily, its series."""
+
+    sweep: str
+    id: str
+    status: str
+    record: dict[str, Any]
+    path: Path
+    transient: float
+    _cache: dict[str, Any] = field(default_factory=dict, repr=False)
+
+    @property
+    def scene(self) -> dict[str, dict[str, Any]]:
+        """Full scene table (TOML units)."""
+        return self.record.get("scene") or {}
+
+    def value(self, key: str) -> Any:
+        """Scene value of ``section.key``."""
+        section, _, name = key.partition(".")
+        return self.scene.get(section, {}).get(name)
+
+    @property
+    def summary(self) -> dict[str, Any]:
+        """``RunSummary.to_dict()`` of the point (empty if it failed)."""
+        return self.record.get("summary") or {}
+
+    @property
+    def mean_diameter(self) -> float:
+        """Number-mean disk diameter [m]."""
+        small, large = self.value("disks.diameters_cm") or (0.744, 0.876)
+        frac = self.value("disks.fraction_small")
+        frac = 0.5 if frac is None else frac
+        return 1e-2 * (frac * small + (1 - frac) * large)
+
+    def series(self) -> ForceSeries:
+        """Return the analysed force series (start-up transient dropped), read once."""
+        if "series" not in self._cache:
+            self._cache["series"] = drop_transient(read_series(self.path), self.transient)
+        return self._cache["series"]
+
+    def releases(self) -> av_mod.Avalanches:
+        """Return the paper's avalanches (force drops) of the analysed series."""
+        if "releases" not in self._cache:
+            s = self.series()
+            self._cache["releases"] = av_mod.find_avalanches(s.force, s.dt)
+        return self._cache["releases"]
+
+    def stat(self, name: str) -> tuple[float, float]:
+        """(value, error) of ``mean``, ``std`` [N] or ``mean_square`` [N^2] of this run.
+
+        The error is the batch-means standard error over 10 contiguous blocks.
+        """
+        f = self.series().force
+        blocks = np.array_split(f, 10)
+        func = {"mean": np.mean, "std": np.std, "mean_square": lambda x: np.mean(x * x)}[name]
+        values = np.array([func(b) for b in blocks])
+        return float(func(f)), float(values.std(ddof=1) / math.sqrt(values.size))
+
+
+def load_points(dirs: list[str | Path]) -> list[RunPoint]:
+    """Every declared point of the sweep directories ``dirs`` (finished or not)."""
+    out = []
+    for root in dirs:
+        decl = read_declaration(root)
+        layout = SweepDir(Path(root))
+        for p in decl["points"]:
+            rec = layout.read_record(p["point"])
+            status = "pending" if rec is None else rec.get("status", "pending")
+            if status == "ok" and not layout.run_file(p["point"]).exists():
+                status = "pending"
+            record = rec or {"scene": p.get("scene"), "params": p["params"]}
+            out.append(RunPoint(decl["name"], p["point"], status, record,
+                                layout.run_file(p["point"]), decl.get("transient_m", 0.0)))
+    return out
+
+
+def unique_runs(points: list[RunPoint]) -> list[RunPoint]:
+    """Drop repeats of a run: equal scenes, seed included (e.g. in two sweeps), are one run."""
+    seen, out = set(), []
+    for p in points:
+        key = json.dumps(p.scene, sort_keys=True)
+        if key not in seen:
+            seen.add(key)
+            out.append(p)
+    return out

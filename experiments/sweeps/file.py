@@ -1,0 +1,384 @@
+"""Sweep files: a base scene plus axes, declared in TOML, read into the points they declare.
+
+A sweep file (see ``docs/sweeps.md`` and ``scenes/sweeps/``)::
+
+    name = "rate-quick"
+    base = "../demo.toml"            # scene file, relative to this file
+    replicas = 2                     # independent preparations per parameter set
+    seed = 2024                      # root seed of the replicas
+    transient_cm = 1.75              # start-up displacement left out of the analysis
+    point = "dem"                    # "dem", "model" or "package.module:function"
+
+    [set]                            # overrides applied to every point
+    "run.displacement_cm" = 4.0
+
+    [axes]                           # lists of values; the points are their product
+    a = [0.744, 1.93]                # alias of tracer.diameter_cm
+    "drive.frequency_hz" = [0.00125, 0.0025, 0.005, 0.01]
+
+    [zip]                            # lists of one length varied together: one more axis
+    "gauge.stiffness_N_per_m" = [1000.0, 4000.0]
+    "gauge.moving_mass_g" = [4.0, 16.0]
+
+Axis names are scene keys (``section.key``) or the aliases ``gamma``
+(``disks.packing_fraction``), ``a`` (``tracer.diameter_cm``) and ``rate``
+(``drive.frequency_hz``).  The points are the Cartesian product of the axes (the ``[zip]``
+lists counting as one axis whose i-th value sets every key's i-th value) times the replicas.
+Point ids are built from the axis values alone (``a1.93_rate0.005_r1``), so they do not change
+when values are added to an axis and a rerun into the same directory skips what is done.
+
+Replica ``k`` gets the preparation seed ``SeedSequence(seed, spawn_key=(k,))`` -- the same for
+every parameter set, so differences along an axis are not blurred by different packings
+(common random numbers) while replicas are independent.  :func:`load_sweep` builds and
+validates the scene of every point up front, so a bad value fails before anything runs.
+The point functions are in :mod:`experiments.sweeps.points`; :func:`run_sweep
+<experiments.sweeps.execution.run_sweep>` runs the points.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import tomllib
+import warnings
+from dataclasses import dataclass, field
+from itertools import product
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from dem_cell.scene import (
+    SCHEMA,
+    Scene,
+    SceneError,
+    comparable_table,
+    did_you_mean,
+    load_scene,
+)
+
+from .points import hashed_name, resolve_point_name
+
+#: Axis aliases of the paper's three control parameters.
+ALIASES = {"gamma": "disks.packing_fraction", "a": "tracer.diameter_cm",
+           "rate": "drive.frequency_hz"}
+#: Top-level keys of a sweep file.
+TOP_KEYS = ("name", "description", "base", "replicas", "seed", "transient_cm", "point", "set",
+            "axes", "zip")
+#: Largest number of points a sweep may declare.
+MAX_POINTS = 100_000
+
+
+@dataclass(frozen=True)
+class Point:
+    """One point of a sweep: a parameter set and a replica.
+
+    Attributes
+    ----------
+    id : str
+        Stable, human-readable id (file names in the output directory).
+    replica : int
+        Replica index [-].
+    seed : int
+        Preparation seed (``run.seed``) [-].
+    params : dict
+        Axis key -> value, in the scene file's units (cm, Hz, ...).
+    overrides : tuple of str
+        ``section.key=value`` overrides that make the point's scene from the base.
+    fingerprint : str
+        Hash of the full scene table, the point function and the transient; a rerun refuses
+        a directory whose record of this id has another fingerprint.
+    scene : dict
+        The full scene table (TOML units).
+    """
+
+    id: str
+    replica: int
+    seed: int
+    params: dict[str, Any]
+    overrides: tuple[str, ...]
+    fingerprint: str
+    scene: dict[str, dict[str, Any]] = field(repr=False, compare=False)
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """A validated sweep declaration.
+
+    Attributes
+    ----------
+    source : Path
+        The sweep file.
+    text : str
+        Its text, copied into the output directory.
+    name, description : str
+        Labels for reports.
+    base : Path
+        Base scene file (absolute).
+    axes : tuple of (str, tuple)
+        Scene key -> values, in declaration order.
+    zipped : tuple of (str, tuple)
+        Scene key -> values of the ``[zip]`` table (one length; varied together).
+    fixed : tuple of str
+        Overrides from ``[set]``.
+    replicas, seed : int
+        Replicas per parameter set and the root seed.
+    transient : float
+        Start-up displacement dropped before the analysis [m].
+    point : str
+        Point function, ``"module:function"``.
+    points : tuple of Point
+        Every point, axes varying slowest-first in declaration order, replicas fastest.
+    """
+
+    source: Path
+    text: str
+    name: str
+    description: str
+    base: Path
+    axes: tuple[tuple[str, tuple[Any, ...]], ...]
+    fixed: tuple[str, ...]
+    replicas: int
+    seed: int
+    transient: float
+    point: str
+    points: tuple[Point, ...]
+    zipped: tuple[tuple[str, tuple[Any, ...]], ...] = ()
+
+    @property
+    def keys(self) -> list[str]:
+        """Every varied scene key: the axes, then the zipped keys."""
+        return [k for k, _ in (*self.axes, *self.zipped)]
+
+    def declaration(self) -> dict[str, Any]:
+        """Return the resolved declaration, as written to ``DIR/sweep.json``."""
+        return {"name": self.name, "description": self.description, "source": str(self.source),
+                "base": str(self.base), "axes": {k: list(v) for k, v in self.axes},
+                "zip": {k: list(v) for k, v in self.zipped},
+                "fixed": list(self.fixed), "replicas": self.replicas, "seed": self.seed,
+                "transient_m": self.transient, "point_function": self.point,
+                "points": [{"point": p.id, "replica": p.replica, "seed": p.seed,
+                            "params": p.params, "fingerprint": p.fingerprint, "scene": p.scene}
+                           for p in self.points]}
+
+
+def load_sweep(path: str | Path) -> Sweep:
+    """Read and validate a sweep file; build every point's scene.
+
+    Parameters
+    ----------
+    path : path-like
+        Sweep TOML file (module docstring).
+
+    Returns
+    -------
+    Sweep
+
+    Raises
+    ------
+    SceneError
+        One line naming the file, the key or point, the value and what is allowed.
+    """
+    path = Path(path)
+    text, table = _read(path)
+    src = str(path)
+    for key in table:
+        if key not in TOP_KEYS:
+            raise SceneError(f"{src}: unknown key '{key}'{did_you_mean(key, TOP_KEYS)}")
+    base = _base(table, path)
+    axes = _axes(table.get("axes", {}), src)
+    zipped = _zipped(table.get("zip", {}), src, dict(axes))
+    fixed = tuple(_override(k, v) for k, v in _flat(_table(table, "set", src)).items())
+    for item in fixed:
+        _scene_key(item.split("=", 1)[0], f"{src}: [set]")
+    replicas = _integer(table, "replicas", 1, 1, 10_000, src)
+    seed = _integer(table, "seed", 0, 0, 2**63 - 1, src)
+    if replicas > 1 and "run.seed" in dict(axes) | dict(zipped):
+        raise SceneError(f"{src}: replicas = {replicas} with a run.seed axis; give the seeds "
+                         "on the axis or use replicas, not both")
+    transient = _number(table, "transient_cm", 0.0, src) * 1e-2
+    point = resolve_point_name(table.get("point", "dem"), src)
+    info = dict(name=str(table.get("name", path.stem)),
+                description=str(table.get("description", "")))
+    points = _points(axes, zipped, fixed, replicas, seed, base, point, transient, src)
+    return Sweep(path, text, base=base, axes=axes, fixed=fixed, replicas=replicas, seed=seed,
+                 transient=transient, point=point, points=points, zipped=zipped, **info)
+
+
+def replica_seed(root: int, replica: int) -> int:
+    """Return the preparation seed of replica ``replica`` of root seed ``root``.
+
+    It is ``SeedSequence(root, spawn_key=(replica,))`` reduced to 63 bits.
+
+    Examples
+    --------
+    >>> replica_seed(0, 0) == replica_seed(0, 0) != replica_seed(0, 1)
+    True
+    """
+    state = np.random.SeedSequence(root, spawn_key=(replica,)).generate_state(1, np.uint64)
+    return int(state[0] >> np.uint64(1))  # < 2**63, as run.seed requires
+
+
+def _read(path: Path) -> tuple[str, dict]:
+    try:
+        text = path.read_text()
+        return text, tomllib.loads(text)
+    except FileNotFoundError:
+        raise SceneError(f"{path}: no such sweep file") from None
+    except IsADirectoryError:
+        raise SceneError(f"{path}: is a directory, not a sweep file") from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise SceneError(f"{path}: not valid TOML ({exc})") from None
+
+
+def _base(table: dict, path: Path) -> Path:
+    if "base" not in table:
+        raise SceneError(f"{path}: missing key 'base' (the scene file the points start from, "
+                         "relative to the sweep file)")
+    if not isinstance(table["base"], str):
+        raise SceneError(f"{path}: base = {table['base']!r} must be a file name")
+    base = (path.parent / table["base"]).resolve()
+    if not base.is_file():
+        raise SceneError(f"{path}: base = {table['base']!r}: no such scene file ({base})")
+    return base
+
+
+def _table(table: dict, key: str, src: str) -> dict:
+    value = table.get(key, {})
+    if not isinstance(value, dict):
+        raise SceneError(f"{src}: [{key}] must be a table, got {value!r}")
+    return value
+
+
+def _flat(table: dict, prefix: str = "") -> dict[str, Any]:
+    """Nested tables to dotted keys: ``{disks: {packing_fraction: x}}`` -> ``disks.packing...``."""
+    out: dict[str, Any] = {}
+    for key, value in table.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, dict):
+            out.update(_flat(value, f"{name}."))
+        else:
+            out[name] = value
+    return out
+
+
+def _axes(table: Any, src: str, section: str = "axes") -> tuple[tuple[str, tuple[Any, ...]], ...]:
+    if not isinstance(table, dict):
+        raise SceneError(f"{src}: [{section}] must be a table of lists, got {table!r}")
+    axes: dict[str, tuple[Any, ...]] = {}
+    for name, values in _flat(table).items():
+        key = ALIASES.get(name, name)
+        where = f"{src}: {section}.{name}"
+        _scene_key(key, where)
+        if key in axes:
+            raise SceneError(f"{where}: {key} is given twice (once by its alias)")
+        if not isinstance(values, list) or not values:
+            raise SceneError(f"{where} = {values!r} must be a non-empty list of values")
+        for value in values:
+            if isinstance(value, bool) or not isinstance(value, int | float | list):
+                raise SceneError(f"{where}: value {value!r} must be a number")
+        labels = [_format(v) for v in values]
+        if len(set(labels)) != len(labels):
+            raise SceneError(f"{where} = {values!r} repeats a value (to 6 significant digits)")
+        axes[key] = tuple(values)
+    return tuple(axes.items())
+
+
+def _zipped(table: Any, src: str, axes: dict[str, Any]) -> tuple[tuple[str, tuple[Any, ...]], ...]:
+    zipped = _axes(table, src, "zip")
+    lengths = {len(values) for _, values in zipped}
+    if len(lengths) > 1:
+        raise SceneError(f"{src}: [zip] lists have lengths {sorted(lengths)}; they are varied "
+                         "together, so they must have one length")
+    for key, _ in zipped:
+        if key in axes:
+            raise SceneError(f"{src}: zip.{key} is also an axis; give it in one table")
+    return zipped
+
+
+def _scene_key(key: str, where: str) -> None:
+    section, _, name = key.partition(".")
+    if section not in SCHEMA:
+        raise SceneError(f"{where}: '{key}' is not a scene key (section.key or one of "
+                         f"{', '.join(ALIASES)}){did_you_mean(section, SCHEMA)}")
+    if name not in SCHEMA[section]:
+        raise SceneError(f"{where}: unknown scene key '{key}'"
+                         f"{did_you_mean(name, SCHEMA[section], section)}")
+
+
+def _integer(table: dict, key: str, default: int, lo: int, hi: int, src: str) -> int:
+    value = table.get(key, default)
+    if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
+        raise SceneError(f"{src}: {key} = {value!r} must be an integer in [{lo}, {hi}]")
+    return value
+
+
+def _number(table: dict, key: str, default: float, src: str) -> float:
+    value = table.get(key, default)
+    if isinstance(value, bool) or not isinstance(value, int | float) or not (
+            math.isfinite(value) and value >= 0):
+        raise SceneError(f"{src}: {key} = {value!r} must be a number >= 0")
+    return float(value)
+
+
+def _format(value: Any) -> str:
+    if isinstance(value, list):
+        return "x".join(_format(v) for v in value)
+    return str(value) if isinstance(value, int) else f"{value:.6g}"
+
+
+def _toml(value: Any) -> str:
+    if isinstance(value, list):
+        return "[" + ", ".join(_toml(v) for v in value) + "]"
+    if isinstance(value, str):
+        return json.dumps(value)
+    return repr(value)
+
+
+def _override(key: str, value: Any) -> str:
+    return f"{key}={_toml(value)}"
+
+
+def _labels(keys: list[str]) -> dict[str, str]:
+    """Short label of each axis in point ids: its alias, else its key name, else section-key."""
+    short = {v: k for k, v in ALIASES.items()}
+    names = {k: short.get(k, k.partition(".")[2]) for k in keys}
+    counts = {n: list(names.values()).count(n) for n in names.values()}
+    return {k: (n if counts[n] == 1 else k.replace(".", "-")) for k, n in names.items()}
+
+
+def _points(axes, zipped, fixed, replicas, seed, base, point, transient, src
+            ) -> tuple[Point, ...]:
+    keys = [k for k, _ in (*axes, *zipped)]
+    labels = _labels(keys)
+    rows = list(zip(*(values for _, values in zipped), strict=True)) if zipped else [()]
+    combos = [c + r for c in product(*(values for _, values in axes)) for r in rows]
+    if len(combos) * replicas > MAX_POINTS:
+        raise SceneError(f"{src}: {len(combos) * replicas} points; at most {MAX_POINTS}")
+    out = []
+    for combo in combos:
+        params = dict(zip(keys, combo, strict=True))
+        stem = "_".join(f"{labels[k]}{_format(v)}" for k, v in params.items())
+        for rep in range(replicas):
+            rseed = replica_seed(seed, rep) if "run.seed" not in params else params["run.seed"]
+            pid = f"{stem}_r{rep}" if stem else f"r{rep}"
+            overrides = (*fixed, *(_override(k, v) for k, v in params.items()),
+                         *(() if "run.seed" in params else (f"run.seed={rseed}",)))
+            scene = _scene(base, overrides, f"{src}: point {pid}")
+            # late keys at their defaults stay out: points run before they existed still match;
+            # a moved point function hashes under its old name, so its points still match too
+            digest = hashlib.sha256(json.dumps([comparable_table(scene.table), hashed_name(point),
+                                                transient], sort_keys=True).encode()
+                                    ).hexdigest()[:16]
+            out.append(Point(pid, rep, rseed, params, overrides, digest, scene.table))
+    return tuple(out)
+
+
+def _scene(base: Path, overrides: tuple[str, ...], where: str) -> Scene:
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # rounding notes repeat per point; the run warns
+            return load_scene(base, list(overrides))
+    except SceneError as exc:
+        raise SceneError(f"{where}: {exc}") from None
