@@ -9,6 +9,8 @@ which verdicts the choice of mu_b can move.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 from scipy import stats
 
@@ -17,7 +19,7 @@ from experiments.report.data import RunPoint
 from experiments.report.paper import PAPER
 
 from .friction import paper_eq3_gf
-from .packing import GAMMA, MIN_GAMMAS, MU, PAPER_FLOOR_GF, replica_means
+from .packing import GAMMA, MIN_GAMMAS, MU, PAPER_FLOOR_GF, packing_rows, replica_means
 from .sections import GF, Section, figure, finished, md_table, mean_sem, note_on, progress
 
 #: Sweep names: the packing sweep at the first fit, and its repeat at the refit.
@@ -66,8 +68,9 @@ def section(points: list[RunPoint]) -> Section:
         + ("within 2 standard errors of zero: **mu_b sets the force scale only**, and the "
            "shape of <F>(gamma) -- gamma_c, beta and the model ranking -- does not depend on "
            "it at this resolution." if scale_only else
-           "beyond 2 standard errors: **mu_b changes the shape of <F>(gamma)**, not only its "
-           "scale, so gamma_c and beta below depend on the fitted mu_b."),
+           "beyond 2 standard errors: the ratio drifts with gamma, so **mu_b changes the "
+           "shape of <F>(gamma) a little**, not only its scale; the fits below say whether "
+           "that moves a verdict."),
     ]
     fits = {}
     for name, pts in ((BASE, base), (REPEAT, repeat)):
@@ -95,7 +98,19 @@ def section(points: list[RunPoint]) -> Section:
         body.append(md_table(["mu_b", "γ_c", "β", "transition", "preferred form",
                               "below γ_c = 0.645"], table))
     fig = _figure(base, repeat, g, ratio, mu0, mu1, trend, scale_only)
-    return Section(title, "\n\n".join(body), (("packing_mu", fig),))
+    return Section(title, "\n\n".join(body), (("packing_mu", fig),), _rows(fits, mu1))
+
+
+def _rows(fits: dict, mu: float) -> tuple:
+    """Return the repeat's transition verdicts as table rows named by their mu_b."""
+    if REPEAT not in fits:
+        return ()
+    x, m, e, cmp = fits[REPEAT]
+    gc = cmp.paper.gamma_c
+    floor = (below_floor(x, m, gc, PAPER_FLOOR_GF * GF, sigma=e) if np.sum(x < gc) else None)
+    paper_floor = below_floor(x, m, PAPER["gamma_c"], PAPER_FLOOR_GF * GF, sigma=e)
+    return tuple(replace(r, quantity=f"{r.quantity}, at the refitted mu_b = {mu:g}")
+                 for r in packing_rows(cmp, paper_floor, floor))
 
 
 def _one(points: list[RunPoint], key: str) -> float:

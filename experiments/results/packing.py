@@ -198,7 +198,7 @@ def packing_section(points: list[RunPoint]) -> Section:
     models = md_table(["model", "k", "χ²", "ΔAICc", "Akaike weight"],
                       [[f.name, str(f.k), f"{f.chi2:.1f}", f"{f.delta_aicc:.1f}",
                         f"{f.weight:.2f}"] for f in cmp.models])
-    rows = _packing_rows(cmp, floor_paper, floor)
+    rows = packing_rows(cmp, floor_paper, floor)
     body = "\n\n".join([
         f"Sweep `scenes/sweeps/packing.toml` ({state}): a = 1.25 cm, 10 mHz, mu_b = "
         f"{_values(done, MU)}, 40 cm analysed per run.  <F> per packing fraction (gf; mean ± "
@@ -226,7 +226,8 @@ def packing_section(points: list[RunPoint]) -> Section:
     return Section(title, body, (("packing", _packing_figure(done, g, m, e, cmp)),), rows)
 
 
-def _packing_rows(cmp, floor_paper, floor) -> tuple[Row, ...]:
+def packing_rows(cmp, floor_paper, floor) -> tuple[Row, ...]:
+    """Return the table rows of a transition comparison: gamma_c, beta, form and floor."""
     p = cmp.paper
     decided = cmp.transition == "transition"
     inside = p.gamma_c_ci[0] <= PAPER["gamma_c"] <= p.gamma_c_ci[1]
