@@ -11,8 +11,10 @@ from .errors import InputError
 
 #: Standard gravity [m/s^2]; converts grams-force to newtons (1 gf = 9.80665e-3 N).
 G_STANDARD = 9.80665
+#: One gram-force [N] (the paper's force unit).
+GF = G_STANDARD * 1e-3
 #: Newtons per unit for the force units a user may give.
-FORCE_UNITS = {"N": 1.0, "mN": 1e-3, "gf": G_STANDARD * 1e-3, "kgf": G_STANDARD}
+FORCE_UNITS = {"N": 1.0, "mN": 1e-3, "gf": GF, "kgf": G_STANDARD}
 #: Largest force magnitude accepted [N]: squares of a long series of it still fit a double.
 MAX_FORCE = 1e100
 

@@ -20,7 +20,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from analysis.errors import InputError, require
-from analysis.series import FORCE_UNITS
+from analysis.series import GF
 
 from . import photoelastic as pe
 from .picture import plot_cell, read_snapshot
@@ -128,8 +128,7 @@ def _layout(times: np.ndarray, force: np.ndarray):
     fig = Figure(figsize=(6.4, 8.4), layout="constrained")
     FigureCanvasAgg(fig)
     ax_cell, ax_force = fig.subplots(2, 1, gridspec_kw={"height_ratios": [3.2, 1]})
-    gf = FORCE_UNITS["gf"]
-    ax_force.plot(times, force / gf, lw=0.6, color="k")
+    ax_force.plot(times, force / GF, lw=0.6, color="k")
     ax_force.set(xlabel="t [s]", ylabel="gauge force [gf]", xlim=(times[0], times[-1]))
     cursor = ax_force.axvline(times[0], color="tab:red", lw=1.2)
     return fig, ax_cell, cursor

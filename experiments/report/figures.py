@@ -18,12 +18,10 @@ from matplotlib.figure import Figure
 
 from analysis import avalanches, correlation, plots, spectra, stats
 from analysis.fits import reduced_packing
-from analysis.series import FORCE_UNITS
+from analysis.series import GF
 
 from .data import GAMMA, RATE, SIZE
 from .families import Family, ReportData
-
-GF = FORCE_UNITS["gf"]
 
 
 class Skip(Exception):  # noqa: N818 -- a signal, not an error

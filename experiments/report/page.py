@@ -29,6 +29,7 @@ import numpy as np
 
 from analysis.errors import InputError
 from analysis.io import package_versions
+from analysis.series import GF
 from experiments.sweeps.layout import SweepDir, read_declaration
 
 from .data import load_points
@@ -202,7 +203,7 @@ def _points_table(data: ReportData) -> str:
             f"<tr><td>{e(p.sweep)}</td><td>{e(p.id)}</td><td>{e(p.status)}</td>"
             f"<td>{p.value('disks.packing_fraction')}</td><td>{p.value('tracer.diameter_cm')}"
             f"</td><td>{p.value('drive.frequency_hz')}</td>"
-            f"<td>{'' if mean is None else f'{mean / 9.80665e-3:.3g}'}</td>"
+            f"<td>{'' if mean is None else f'{mean / GF:.3g}'}</td>"
             f"<td>{'' if factor is None else f'{factor:.2g}'}</td>"
             f"<td>{e(p.record.get('error') or '')}</td></tr>")
     return ('<table id="points-table"><thead><tr><th>sweep</th><th>point</th><th>status</th>'

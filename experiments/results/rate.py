@@ -29,10 +29,11 @@ from scipy import stats
 
 from analysis.errors import InputError, require
 from analysis.io import read_series
+from analysis.series import GF
 from experiments.report.paper import PAPER, PAPER_RATE_PER_DECADE
 from experiments.report.verdicts import Row
 
-from .sections import GF, Section, figure, md_table, note_on
+from .sections import Section, figure, md_table, note_on
 
 #: Top of the quasi-static range shipped by the rate study [Hz] (docs/rate.md: 10 mHz by
 #: judgement; the strict rule ends at 2.5 mHz, :data:`STRICT_TOP_HZ`).

@@ -18,9 +18,6 @@ from matplotlib.figure import Figure
 from experiments.report.data import RunPoint
 from experiments.report.verdicts import Row
 
-#: One gram-force [N]: the paper's force unit.
-GF = 9.80665e-3
-
 
 @dataclass(frozen=True)
 class Section:

@@ -23,13 +23,13 @@ from scipy import stats
 
 from analysis.errors import InputError, require
 from analysis.exponents import PowerLawInterval, power_law_interval
+from analysis.series import GF
 from analysis.stats import density_histogram
 from analysis.tails import tail_shape
 from experiments.report.data import RunPoint
 from experiments.report.verdicts import Row
 
 from .sections import (
-    GF,
     Section,
     by_value,
     figure,

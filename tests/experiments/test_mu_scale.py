@@ -2,9 +2,9 @@ from pathlib import Path
 
 import numpy as np
 
+from analysis.series import GF
 from experiments.report.data import RunPoint
 from experiments.results.mu_scale import pair_ratios, section
-from experiments.results.sections import GF
 
 GAMMAS = np.round(np.linspace(0.56, 0.80, 13), 3)
 

@@ -3,9 +3,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from analysis.series import GF
 from experiments.report.data import RunPoint
 from experiments.results.packing import PAPER_FLOOR_GF, friction_section, packing_section
-from experiments.results.sections import GF
 
 GAMMAS = np.round(np.linspace(0.56, 0.80, 13), 3)
 
