@@ -17,6 +17,7 @@ from .contacts import rotation
 from .drive import omega
 from .loop import Simulation
 from .scene import InstabilityError
+from .stability import OMEGA_DT_MAX, gauge_step
 from .writers import DemWriter
 
 
@@ -116,12 +117,12 @@ def check(sim: Simulation, position: np.ndarray, overlap: float, stretch: float,
     dt_hint = f"solver.dt_s = {s.dt / 2:.3g}"
     if not np.all(np.isfinite(position)) or not math.isfinite(stretch):
         raise InstabilityError(f"{where} positions are no longer finite (blow-up); try {dt_hint}")
-    omega_dt = 2 * math.pi * s.gauge_resonance * s.dt
-    if abs(stretch) > 0.5 * s.diameters[0] and omega_dt > 0.5:  # only reachable past load_scene
+    step = gauge_step(s.gauge_resonance, s.dt)
+    if abs(stretch) > 0.5 * s.diameters[0] and not step.stable:  # only reachable past load_scene
         raise InstabilityError(f"{where} gauge deflection {stretch:.3g} m exceeds half a disk "
                                f"diameter: the gauge spring is integrated unstably (omega*dt = "
-                               f"{omega_dt:.2f} > 0.5); use solver.dt_s <= "
-                               f"{0.2 / (2 * math.pi * s.gauge_resonance):.2g}")
+                               f"{step.omega_dt:.2f} > {OMEGA_DT_MAX:g}); use solver.dt_s <= "
+                               f"{step.safe_dt:.2g}")
     r = np.hypot(position[:, 0], position[:, 1])
     tol = 0.5 * s.diameters[0]
     if r.min() < s.inner_radius - tol or r.max() > s.outer_radius + tol:

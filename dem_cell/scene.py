@@ -21,6 +21,8 @@ from typing import Any
 
 from analysis.errors import InputError
 
+from .stability import OMEGA_DT_MAX, gauge_step
+
 #: Largest packing fraction :func:`dem_cell.build.prepare_packing` reaches for every seed tried
 #: (0.805-0.81 works for some seeds only; jamming of this mixture is at ~0.84).
 MAX_PACKING_FRACTION = 0.80
@@ -603,12 +605,12 @@ def _check_counts(s: Scene) -> None:
 
 def _check_numerics(s: Scene) -> None:
     src = s.source
-    omega_dt = 2 * math.pi * s.gauge_resonance * s.dt
-    if omega_dt > 0.5:
-        safe = 0.2 / (2 * math.pi * s.gauge_resonance)
+    step = gauge_step(s.gauge_resonance, s.dt)
+    if not step.stable:
         raise SceneError(f"{src}: solver.dt_s = {s.dt:g} is too large for the gauge (resonance "
-                         f"{s.gauge_resonance:.3g} Hz, omega*dt = {omega_dt:.2f} > 0.5); use "
-                         f"solver.dt_s <= {safe:.2g} or a softer/heavier gauge")
+                         f"{s.gauge_resonance:.3g} Hz, omega*dt = {step.omega_dt:.2f} > "
+                         f"{OMEGA_DT_MAX:g}); use solver.dt_s <= {step.safe_dt:.2g} or a "
+                         "softer/heavier gauge")
     edge = 2 * math.pi * s.frequency * s.outer_radius  # fastest plate speed, at the outer ring
     if edge * s.dt > 0.01 * s.diameters[0]:
         raise SceneError(f"{src}: the plate moves {edge * s.dt / s.diameters[0]:.3f} small "
