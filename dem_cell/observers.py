@@ -16,7 +16,7 @@ from .chains import force_chains
 from .contacts import rotation
 from .drive import omega
 from .loop import Simulation
-from .scene import InstabilityError
+from .scene import InstabilityError, disk_mass
 from .stability import OMEGA_DT_MAX, gauge_step
 from .writers import DemWriter
 
@@ -58,7 +58,7 @@ def monitored(sim: Simulation) -> tuple[float, float, float, float]:
     bodies = sim.bodies()
     overlap = sim.reader.max_overlap()
     n = sim.scene.count
-    mass = sim.scene.density * sim.scene.thickness * np.pi * sim.radii**2
+    mass = disk_mass(sim.radii, sim.scene)
     ke = 0.5 * float(mass @ np.einsum("ij,ij->i", bodies.velocity[:n], bodies.velocity[:n]))
     check(sim, bodies.position, overlap, stretch, ke)
     return force, stretch, overlap, ke
@@ -138,7 +138,7 @@ def check(sim: Simulation, position: np.ndarray, overlap: float, stretch: float,
         raise InstabilityError(f"{where} gauge deflection {stretch:.3g} m exceeds half a disk "
                                f"diameter: raise gauge.stiffness_N_per_m above "
                                f"{s.gauge_stiffness:g} or try {dt_hint}")
-    mass = s.density * s.thickness * np.pi * float(np.sum(sim.radii**2))
+    mass = float(np.sum(disk_mass(sim.radii, s)))
     # energy scale: the medium at the fastest plate speed plus the most the gauge may store
     scale = (0.5 * mass * (2 * np.pi * s.frequency * s.outer_radius) ** 2
              + 0.5 * s.gauge_stiffness * (0.5 * s.diameters[0]) ** 2)

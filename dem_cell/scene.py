@@ -286,8 +286,8 @@ class Scene:
         return max(1, int(round(interval / self.dt)))
 
 
-def disk_mass(radius: float, scene: Scene) -> float:
-    """Mass of a disk of the scene's material and thickness [kg]."""
+def disk_mass(radius, scene: Scene):
+    """Mass [kg] of a disk of radius ``radius`` [m] (a float or an array of them)."""
     return scene.density * scene.thickness * math.pi * radius**2
 
 

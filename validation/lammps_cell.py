@@ -42,8 +42,10 @@ def packing():
 
 def script(scene, state, kn: float, dt: float) -> list[str]:
     """Return the LAMMPS commands (also written to in.lammps)."""
+    from dem_cell.scene import disk_mass
+
     n = scene.count
-    m = scene.density * scene.thickness * np.pi * state.radii**2
+    m = disk_mass(state.radii, scene)
     m_eff = 0.5 * float(m.mean())
     gamma_n = 2 * math.sqrt(kn / m_eff)  # ~critical: restitution ~ 0 as in the pymunk scene
     om = 2 * math.pi * scene.frequency
