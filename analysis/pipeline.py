@@ -15,6 +15,7 @@ import numpy as np
 
 from . import avalanches, correlation, fits, spectra, stats
 from .errors import InputError
+from .io import jsonable
 from .series import ForceSeries
 
 
@@ -84,7 +85,7 @@ class RunSummary:
         """JSON-ready dictionary; NaN becomes ``None``."""
         out = asdict(self)
         out.pop("parameters")
-        return _clean(out)
+        return jsonable(out)
 
 
 def summarize(series: ForceSeries, *, label: str = "", band: tuple[float, float] | None = None,
@@ -225,7 +226,7 @@ def cross_run(summaries: list[RunSummary]) -> dict[str, Any]:
         lf = fits.log_fit(speeds, np.array([s.mean for s in known]))
         out["mean_vs_log_speed"] = {"a": lf.a, "b": lf.b, "a_err": lf.a_err, "b_err": lf.b_err,
                                     "model": "<F> = a + b ln(v / (1 m/s)) [N]"}
-    return _clean(out)
+    return jsonable(out)
 
 
 def _flatten(table: dict[str, Any], prefix: str = "") -> dict[str, Any]:
@@ -253,14 +254,3 @@ def report(summaries: list[RunSummary]) -> dict[str, Any]:
         return {**summaries[0].to_dict(), **fits_, "units": UNITS}
     return {"runs": [s.to_dict() for s in summaries], **fits_, "units": UNITS}
 
-
-def _clean(obj):
-    if isinstance(obj, dict):
-        return {k: _clean(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_clean(v) for v in obj]
-    if isinstance(obj, float | np.floating):
-        return None if not np.isfinite(obj) else float(obj)
-    if isinstance(obj, np.integer):
-        return int(obj)
-    return obj

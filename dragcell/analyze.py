@@ -67,14 +67,14 @@ def _run_compare(args: argparse.Namespace) -> int:
     from dataclasses import asdict
 
     from analysis.compare import compare, comparison_figure
-    from analysis.pipeline import _clean
+    from analysis.io import jsonable
 
     if args.out is not None:
         check_image_name(args.out)
         refuse_existing(args.out, args.force)
     a, b = (read_series(p, speed=args.speed, force_unit=args.force_unit)
             for p in (args.a, args.b))
-    res = _clean(asdict(compare(a, b)))
+    res = jsonable(asdict(compare(a, b)))
     if args.json:
         print(json.dumps(res, indent=2))
     else:

@@ -21,7 +21,6 @@ from __future__ import annotations
 import csv
 import io
 import json
-import math
 import os
 import tempfile
 from dataclasses import dataclass
@@ -175,12 +174,11 @@ def read_declaration(root: str | os.PathLike) -> dict[str, Any]:
 
 
 def _cell(value: Any) -> Any:
+    value = jsonable(value)  # NaN and infinities: None, an empty cell
     if value is None:
         return ""
-    if isinstance(value, float) and not math.isfinite(value):
-        return ""
-    if isinstance(value, list | tuple):
-        return json.dumps(list(value))
+    if isinstance(value, list):
+        return json.dumps(value)
     if isinstance(value, str):
         return " ".join(value.split())  # one line per row
     return value
