@@ -7,13 +7,15 @@ is refused while the first is alive.  Data go to a temporary name first and reac
 name with :func:`commit` (``fsync`` the file, atomic ``rename``, ``fsync`` the directory) or
 :func:`publish` (the same, but refusing to replace an existing file), as LAMMPS and GSD do for
 their restart and index files: a reader or a resumed run sees either the previous committed
-file or the next one, never a torn one.
+file or the next one, never a torn one.  Small text files (a sweep's records and tables, the
+calibration tables) are written whole with :func:`write_atomic`.
 """
 
 from __future__ import annotations
 
 import fcntl
 import os
+import tempfile
 from pathlib import Path
 
 from .errors import InputError
@@ -139,3 +141,27 @@ def publish(tmp, final, *, replace: bool = False) -> Path:
                              "it") from None
     fsync_dir(final.parent)
     return final
+
+
+def write_atomic(path: str | os.PathLike, data: str | bytes, *, durable: bool = True) -> Path:
+    """Write ``data`` to ``path`` via a temporary file in the same directory and a rename.
+
+    Readers see either the old file or the complete new one, never a partial write.  With
+    ``durable`` the data are flushed to disk (fsync) before the rename, so a power cut cannot
+    leave an empty file under the final name; the summary table, rebuilt from the records at
+    every rerun, skips that.
+    """
+    path = Path(path)
+    mode = "wb" if isinstance(data, bytes) else "w"
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, mode) as fh:
+            fh.write(data)
+            fh.flush()
+            if durable:
+                os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path

@@ -11,12 +11,12 @@ from __future__ import annotations
 import csv
 import io
 import json
-import os
 from pathlib import Path
 
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from analysis.atomic import write_atomic
 from analysis.io import jsonable
 from analysis.series import ForceSeries
 
@@ -28,12 +28,10 @@ def run_axes(series: ForceSeries) -> dict:
 
 
 def write_json(path: Path, obj) -> None:
-    """Write ``obj`` as JSON to ``path`` via ``path.part`` and a rename (NaN as null)."""
+    """Write ``obj`` as JSON to ``path`` atomically (NaN as null)."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".part")
     # NaN (an error that cannot be had, the coarse chi-square) is null: NaN is not JSON
-    tmp.write_text(json.dumps(jsonable(obj), indent=2, allow_nan=False))
-    os.replace(tmp, path)
+    write_atomic(path, json.dumps(jsonable(obj), indent=2, allow_nan=False))
 
 
 def write_table(out: Path, rows: list[dict]) -> list[Path]:
@@ -51,9 +49,7 @@ def write_table(out: Path, rows: list[dict]) -> list[Path]:
     writer.writeheader()
     writer.writerows(rows)
     csv_path = out.with_suffix(".csv")
-    tmp = csv_path.with_name(csv_path.name + ".part")
-    tmp.write_text(buf.getvalue())
-    os.replace(tmp, csv_path)
+    write_atomic(csv_path, buf.getvalue())
     written = [out, csv_path]
     fig = _calibration_figure(rows)
     if fig is not None:

@@ -21,12 +21,13 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
+from analysis.atomic import write_atomic
 from analysis.io import jsonable
 from dem_cell.scene import SceneError, first_difference
 
 from . import workers as backends
 from .file import Point, Sweep
-from .layout import SweepDir, summary_row, write_atomic, write_summary
+from .layout import SweepDir, summary_row, write_summary
 
 
 @dataclass(frozen=True)

@@ -10,10 +10,10 @@
     DIR/points/ID.json    record of a finished or failed point, written after ID.h5
 
 Every file is written under a temporary name in the same directory and renamed into place
-(:func:`write_atomic`), so a reader never sees half a file.  A point is *done* when its record
-says ``status = "ok"`` and its run file exists; a record with ``status = "failed"`` carries the
-error message instead.  Points without a record are ``pending`` (or ``running`` while a sweep
-is executing them).
+(:func:`analysis.atomic.write_atomic`), so a reader never sees half a file.  A point is *done*
+when its record says ``status = "ok"`` and its run file exists; a record with
+``status = "failed"`` carries the error message instead.  Points without a record are
+``pending`` (or ``running`` while a sweep is executing them).
 """
 
 from __future__ import annotations
@@ -22,11 +22,11 @@ import csv
 import io
 import json
 import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from analysis.atomic import write_atomic
 from analysis.errors import InputError
 from analysis.io import jsonable
 
@@ -41,30 +41,6 @@ SUMMARY_FIELDS = ("n_samples", "dt", "speed", "mean", "std", "mean_square", "psd
                     for name in ("count", "mean_size", "mean_duration", "rate_peak")))
 #: Status values of a point.
 STATUSES = ("pending", "running", "ok", "failed")
-
-
-def write_atomic(path: str | os.PathLike, data: str | bytes, *, durable: bool = True) -> Path:
-    """Write ``data`` to ``path`` via a temporary file in the same directory and a rename.
-
-    Readers see either the old file or the complete new one, never a partial write.  With
-    ``durable`` the data are flushed to disk (fsync) before the rename, so a power cut cannot
-    leave an empty file under the final name; the summary table, rebuilt from the records at
-    every rerun, skips that.
-    """
-    path = Path(path)
-    mode = "wb" if isinstance(data, bytes) else "w"
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, mode) as fh:
-            fh.write(data)
-            fh.flush()
-            if durable:
-                os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
 
 
 @dataclass(frozen=True)
