@@ -1,5 +1,8 @@
 """One-point statistics of a force series: moments, P(F), its mean-force collapse, KS distance.
 
+Also the two error bars every consumer of runs uses: :func:`mean_sem` over independent values
+(replicas, seeds) and :func:`batch_means` over contiguous blocks of one correlated series.
+
 Section III.A.1 of Geng & Behringer: the mean drag force <F>, its standard deviation, the force
 distribution P(F) and the collapse of P(F) for different drive rates and packing fractions onto
 one curve when F is divided by <F> (their Figs. 5, 17, 18).
@@ -7,6 +10,7 @@ one curve when F is divided by <F> (their Figs. 5, 17, 18).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -276,3 +280,59 @@ def half_sample_mode(values: ArrayLike) -> float:
             return float(x[1])
     # (a + b) / 2 rather than np.mean, so that equal values come back bit for bit.
     return float(0.5 * (x[0] + x[-1]))
+
+
+def mean_sem(values: ArrayLike) -> tuple[float, float]:
+    """Mean and standard error of the mean of independent values.
+
+    Parameters
+    ----------
+    values : (n,) array_like
+        The values (any unit; replicas, seeds, runs), n >= 0.
+
+    Returns
+    -------
+    tuple of float
+        The mean and ``std(ddof=1) / sqrt(n)``, in the unit of ``values``; the error is NaN for
+        fewer than two values, the mean too for none.
+
+    Examples
+    --------
+    >>> mean_sem([1.0, 2.0, 3.0])
+    (2.0, 0.5773502691896258)
+    >>> mean_sem([4.0])
+    (4.0, nan)
+    """
+    v = np.asarray(values, dtype=float)
+    if v.size < 2:
+        return (float(v.mean()) if v.size else math.nan), math.nan
+    return float(v.mean()), float(v.std(ddof=1) / math.sqrt(v.size))
+
+
+def batch_means(series: ArrayLike, blocks: int = 10, statistic=np.mean) -> tuple[float, float]:
+    """Return a statistic of a correlated series and its batch-means standard error.
+
+    Parameters
+    ----------
+    series : (n,) array_like
+        The series (any unit), n >= ``blocks``.
+    blocks : int
+        Number of contiguous blocks (:func:`numpy.array_split`: sizes differ by at most one).
+    statistic : callable
+        Array -> float, e.g. ``np.mean``, ``np.std``.
+
+    Returns
+    -------
+    tuple of float
+        ``statistic(series)`` and the standard error of the mean of its value over the blocks
+        (``std(ddof=1) / sqrt(blocks)``), valid when a block is much longer than the
+        correlation time.
+
+    Examples
+    --------
+    >>> batch_means([1.0, 1.0, 3.0, 3.0], blocks=2)
+    (2.0, 1.0)
+    """
+    x = np.asarray(series, dtype=float)
+    per_block = np.array([statistic(b) for b in np.array_split(x, blocks)])
+    return float(statistic(x)), float(per_block.std(ddof=1) / math.sqrt(per_block.size))

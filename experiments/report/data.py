@@ -10,7 +10,6 @@ are named by their scene keys :data:`RATE`, :data:`GAMMA` and :data:`SIZE`.
 from __future__ import annotations
 
 import json
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -20,6 +19,7 @@ import numpy as np
 from analysis import avalanches as av_mod
 from analysis.io import read_series
 from analysis.series import ForceSeries, drop_transient
+from analysis.stats import batch_means
 from experiments.sweeps.layout import SweepDir, read_declaration
 
 #: Scene keys of the paper's control parameters: drive rate omega, packing fraction gamma,
@@ -80,11 +80,8 @@ class RunPoint:
 
         The error is the batch-means standard error over 10 contiguous blocks.
         """
-        f = self.series().force
-        blocks = np.array_split(f, 10)
         func = {"mean": np.mean, "std": np.std, "mean_square": lambda x: np.mean(x * x)}[name]
-        values = np.array([func(b) for b in blocks])
-        return float(func(f)), float(values.std(ddof=1) / math.sqrt(values.size))
+        return batch_means(self.series().force, 10, func)
 
 
 def load_points(dirs: list[str | Path]) -> list[RunPoint]:

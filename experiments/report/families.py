@@ -21,6 +21,7 @@ import numpy as np
 
 from analysis import fits
 from analysis.errors import InputError
+from analysis.stats import mean_sem
 from analysis.tails import TailShape, tail_shape
 
 from .data import GAMMA, RATE, SIZE, RunPoint, unique_runs
@@ -67,9 +68,7 @@ class Family:
         out = []
         for v in sorted(self.members):
             x = np.array([getter(p) for p in self.members[v]], dtype=float)
-            x = x[np.isfinite(x)]
-            out.append((x.mean() if x.size else np.nan,
-                        x.std(ddof=1) / math.sqrt(x.size) if x.size > 1 else np.nan))
+            out.append(mean_sem(x[np.isfinite(x)]))
         return np.array([o[0] for o in out]), np.array([o[1] for o in out])
 
 
@@ -196,7 +195,7 @@ def _key(p: RunPoint, axis: str) -> tuple:
 def _combine(stats: list[tuple[float, float]]) -> tuple[float, float]:
     values = np.array([s[0] for s in stats])
     if values.size > 1:
-        return float(values.mean()), float(values.std(ddof=1) / math.sqrt(values.size))
+        return mean_sem(values)
     return float(values[0]), float(stats[0][1])
 
 

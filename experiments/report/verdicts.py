@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from analysis import fits
+from analysis.stats import mean_sem
 
 from .families import ReportData
 from .paper import PAPER, PAPER_RATE_PER_DECADE
@@ -55,12 +56,9 @@ def value_range(values, digits: int = 3) -> str:
     return lo if lo == hi else f"{lo}–{hi}"
 
 
-def _mean_sem(values) -> tuple[float, float, int]:
-    x = np.asarray([v for v in values if v is not None and np.isfinite(v)], dtype=float)
-    if x.size == 0:
-        return math.nan, math.nan, 0
-    sem = x.std(ddof=1) / math.sqrt(x.size) if x.size > 1 else math.nan
-    return float(x.mean()), float(sem), int(x.size)
+def _finite_mean_sem(values) -> tuple[float, float, int]:
+    x = [v for v in values if v is not None and np.isfinite(v)]
+    return *mean_sem(x), len(x)
 
 
 def conditions(data: ReportData) -> str:
@@ -141,7 +139,7 @@ def _fit_row(q: str, paper: str, dem: str, ok: bool, note: str, g: fits.GammaCFi
 
 def _row_spectrum(d: ReportData) -> Row:
     q, paper = "spectral exponent (log-log slope of P(f) at high f)", "≈ −2"
-    m, sem, n = _mean_sem(p.summary.get("psd_exponent") for p in d.ok)
+    m, sem, n = _finite_mean_sem(p.summary.get("psd_exponent") for p in d.ok)
     if n == 0:
         return _absent(q, paper, "no spectral fit succeeded")
     ok = abs(m - PAPER["psd_exponent"]) <= max(2 * sem if np.isfinite(sem) else 0,
@@ -153,7 +151,7 @@ def _row_spectrum(d: ReportData) -> Row:
 
 def _row_force_tail(d: ReportData) -> Row:
     q, paper = "tail of P(F/<F>)", "exponential"
-    m, sem, n = _mean_sem(t.cv for t in d.force_tails)
+    m, sem, n = _finite_mean_sem(t.cv for t in d.force_tails)
     if n == 0:
         return _absent(q, paper, "no run with enough samples above <F>")
     return _tail_row(q, paper, m, sem, f"mean over {n} runs of the excess CV above <F> "
@@ -186,7 +184,7 @@ def _tail_row(q: str, paper: str, cv: float, err: float, how: str) -> Row:
 
 def _row_dx_c(d: ReportData) -> Row:
     q, paper = "correlation length Δx_c = v t_c", "≈ one disk diameter (0.81 cm)"
-    m, sem, n = _mean_sem(p.summary.get("correlation_length") for p in d.ok)
+    m, sem, n = _finite_mean_sem(p.summary.get("correlation_length") for p in d.ok)
     if n == 0:
         return _absent(q, paper, "no correlation time could be fitted")
     diam = float(np.mean([p.mean_diameter for p in d.ok]))
@@ -309,7 +307,7 @@ def _weighted(values, errors) -> tuple[float, float]:
     if good.all():
         w = 1 / e ** 2
         return float((w * v).sum() / w.sum()), float(1 / math.sqrt(w.sum()))
-    return float(v.mean()), float(v.std(ddof=1) / math.sqrt(v.size)) if v.size > 1 else math.nan
+    return mean_sem(v)
 
 
 def _verdict(ok: bool) -> str:

@@ -22,12 +22,13 @@ from scipy.stats import ks_2samp
 from analysis import avalanches, correlation
 from analysis.compare import Comparison, compare
 from analysis.series import GF, ForceSeries
+from analysis.stats import mean_sem
 from experiments.report.data import GAMMA, SIZE, RunPoint
 from experiments.report.verdicts import TOL, Row
 from spring_model.calibrate import Calibration, calibrate
 from spring_model.model import simulate
 
-from .sections import Section, by_value, figure, finished, md_table, mean_sem, progress
+from .sections import Section, by_value, figure, finished, md_table, progress
 
 #: The sweeps calibrated and their axis: scene key, symbol, unit, figure stem.
 SWEEPS = {"packing": (GAMMA, "γ", "", "calibration_gamma"),

@@ -19,6 +19,7 @@ from numpy.typing import ArrayLike
 from scipy import stats
 
 from analysis.errors import require
+from analysis.stats import mean_sem
 from experiments.report.paper import PAPER
 
 #: The normalisation of the paper's Eq. 3 (f1 for its a = 1.25 cm tracer) [-].
@@ -128,7 +129,7 @@ def fit_plate_friction(mu: ArrayLike, force: ArrayLike, packing: ArrayLike,
     return FrictionFit(mu_b=mean, ci=(float(mean - half), float(mean + half)),
                        per_packing=tuple(crossings),
                        exponent=float(np.mean(exponents)),
-                       exponent_err=float(np.std(exponents, ddof=1) / np.sqrt(n)),
+                       exponent_err=mean_sem(exponents)[1],
                        target=float(target), mu_range=(lo, hi),
                        extrapolated=not lo <= mean <= hi)
 

@@ -27,10 +27,11 @@ from analysis import avalanches
 from analysis.errors import InputError
 from analysis.exponents import PowerLawInterval, power_law_interval
 from analysis.series import GF
+from analysis.stats import mean_sem
 from experiments.report.data import RunPoint
 from experiments.report.verdicts import Row
 
-from .sections import Section, by_value, figure, finished, md_table, mean_sem, note_on, progress
+from .sections import Section, by_value, figure, finished, md_table, note_on, progress
 
 SWEEP = "gauge"
 #: Scene keys of the scanned gauge: its stiffness [N/m] and moving mass [g].

@@ -13,13 +13,14 @@ import numpy as np
 from scipy import stats
 
 from analysis.series import GF
+from analysis.stats import mean_sem
 from analysis.transition import below_floor, compare_transition
 from experiments.report.data import RunPoint
 from experiments.report.paper import PAPER
 
 from .friction import paper_eq3_gf
 from .packing import GAMMA, MIN_GAMMAS, MU, PAPER_FLOOR_GF, replica_means
-from .sections import Section, figure, finished, md_table, mean_sem, note_on, progress
+from .sections import Section, figure, finished, md_table, note_on, progress
 
 #: Sweep names: the packing sweep at the first fit, and its repeat at the refit.
 BASE, REPEAT = "packing", "packing_mu"

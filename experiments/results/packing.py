@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from analysis.series import GF
+from analysis.stats import mean_sem
 from analysis.transition import below_floor, compare_transition
 from dem_cell.scene import load_scene
 from experiments.report.data import RunPoint
@@ -21,7 +22,7 @@ from experiments.report.paper import PAPER
 from experiments.report.verdicts import Row
 
 from .friction import PAPER_REFERENCE_GF, fit_plate_friction, paper_eq3_gf
-from .sections import Section, by_value, figure, finished, md_table, mean_sem, note_on, progress
+from .sections import Section, by_value, figure, finished, md_table, note_on, progress
 
 GAMMA, MU = "disks.packing_fraction", "friction.substrate"
 #: Quantities of the table rows, as :mod:`experiments.report.verdicts` names them.

@@ -30,6 +30,7 @@ from scipy import stats
 from analysis.errors import InputError, require
 from analysis.io import read_series
 from analysis.series import GF
+from analysis.stats import mean_sem
 from experiments.report.paper import PAPER, PAPER_RATE_PER_DECADE
 from experiments.report.verdicts import Row
 
@@ -199,7 +200,7 @@ def growth_per_decade(means: RateMeans, top_hz: float = QUASI_STATIC_TOP_HZ,
     y = block[:, complete] / block[0, complete]
     per_seed = np.polyfit(np.log10(rates), y, 1)[0]
     n = per_seed.size
-    mean, se = float(per_seed.mean()), float(per_seed.std(ddof=1) / math.sqrt(n))
+    mean, se = mean_sem(per_seed)
     half = float(stats.t.ppf(0.5 + level / 2, n - 1)) * se
     seeds = tuple(s for s, ok in zip(means.seeds, complete, strict=True) if ok)
     return RateGrowth(rates, seeds, per_seed, mean, se, (mean - half, mean + half), level)
@@ -423,4 +424,5 @@ def _pm(values) -> str:
         return "—"
     if v.size == 1:
         return f"{v[0]:.3g}"
-    return f"{v.mean():.3g} ± {v.std(ddof=1) / math.sqrt(v.size):.2g}"
+    m, e = mean_sem(v)
+    return f"{m:.3g} ± {e:.2g}"

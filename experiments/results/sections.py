@@ -62,14 +62,6 @@ def by_value(points: list[RunPoint], key: str) -> dict[float, list[RunPoint]]:
     return dict(sorted(groups.items()))
 
 
-def mean_sem(values) -> tuple[float, float]:
-    """Mean and standard error of the mean over independent values (NaN error for one)."""
-    v = np.asarray(values, float)
-    if v.size < 2:
-        return float(v.mean()) if v.size else float("nan"), float("nan")
-    return float(v.mean()), float(v.std(ddof=1) / np.sqrt(v.size))
-
-
 def figure(rows: int = 1, cols: int = 1, size=(5.5, 3.8)) -> tuple[Figure, np.ndarray]:
     """Return a pyplot-free figure and its axes array (always 2-d)."""
     fig = Figure(figsize=size, layout="constrained")

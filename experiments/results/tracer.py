@@ -24,7 +24,7 @@ from scipy import stats
 from analysis.errors import InputError, require
 from analysis.exponents import PowerLawInterval, power_law_interval
 from analysis.series import GF
-from analysis.stats import density_histogram
+from analysis.stats import density_histogram, mean_sem
 from analysis.tails import tail_shape
 from experiments.report.data import RunPoint
 from experiments.report.verdicts import Row
@@ -35,7 +35,6 @@ from .sections import (
     figure,
     finished,
     md_table,
-    mean_sem,
     note_on,
     progress,
 )

@@ -49,6 +49,7 @@ import numpy as np
 from analysis import correlation, spectra, stats
 from analysis.errors import InputError
 from analysis.io import read_series
+from analysis.stats import mean_sem
 
 #: Numerical settings: label -> overrides.  "reference" is the fine run; "check" refines it once
 #: more (it must be within noise of the reference: the reference is converged).
@@ -197,9 +198,7 @@ def read_family(directory: Path, transient_m: float) -> dict[int, dict]:
 def family_stats(family: dict[int, dict]) -> dict[str, tuple[float, float]]:
     """Mean and standard error of the mean of each observable over a family's seeds."""
     runs = list(family.values())
-    return {k: (float(np.mean([r["obs"][k] for r in runs])),
-                float(np.std([r["obs"][k] for r in runs], ddof=1) / math.sqrt(len(runs))))
-            for k in runs[0]["obs"]}
+    return {k: mean_sem([r["obs"][k] for r in runs]) for k in runs[0]["obs"]}
 
 
 def table(runs: dict[str, dict[int, dict]], small_diameter: float, *,
@@ -233,7 +232,7 @@ def table(runs: dict[str, dict[int, dict]], small_diameter: float, *,
                "cost_s_per_cm": cost, "cost_ratio": cost / base_cost}
         for k in statistical:
             d = np.array([fam[s]["obs"][k] - ref[s]["obs"][k] for s in seeds])
-            bias, se = _mean_se(d) if label != reference else (0.0, 0.0)
+            bias, se = mean_sem(d) if label != reference else (0.0, 0.0)
             row.update({k: float(np.mean([r["obs"][k] for r in fam.values()])), f"{k}_bias": bias,
                         f"{k}_se": se, f"{k}_noise": sigma[k],
                         f"{k}_err_over_noise": abs(bias) / sigma[k],
@@ -243,7 +242,7 @@ def table(runs: dict[str, dict[int, dict]], small_diameter: float, *,
         if label == reference:
             dist, se = sigma["ks"], 0.0
         else:
-            dist, se = _mean_se(np.array([ks(fam[s]["force"], ref[s]["force"]) for s in seeds]))
+            dist, se = mean_sem(np.array([ks(fam[s]["force"], ref[s]["force"]) for s in seeds]))
         row.update({"ks": dist, "ks_bias": dist, "ks_se": se, "ks_noise": sigma["ks"],
                     "ks_err_over_noise": dist / sigma["ks"], "ks_se_over_noise": se / sigma["ks"],
                     "ks_ucb_over_noise": (dist + 2 * se) / sigma["ks"],
@@ -251,10 +250,10 @@ def table(runs: dict[str, dict[int, dict]], small_diameter: float, *,
         ov = np.array([r["obs"]["mean_overlap"] for r in fam.values()])
         ov_ref = np.array([fam[s]["obs"]["mean_overlap"] - ref[s]["obs"]["mean_overlap"]
                            for s in seeds])
-        row.update({"mean_overlap": float(ov.mean()),
+        mean_overlap, mean_overlap_se = mean_sem(ov)
+        row.update({"mean_overlap": mean_overlap,
                     "mean_overlap_bias": float(ov_ref.mean()) if label != reference else 0.0,
-                    "mean_overlap_se": float(ov.std(ddof=1) / math.sqrt(ov.size))
-                    if ov.size > 1 else math.nan,
+                    "mean_overlap_se": mean_overlap_se,
                     "mean_overlap_noise": tol, "mean_overlap_err_over_noise": ov.mean() / tol,
                     "mean_overlap_se_over_noise": 0.0,
                     "mean_overlap_ucb_over_noise": ov.mean() / tol,
@@ -276,12 +275,6 @@ def _within(bias: float, se: float, sigma: float) -> bool:
     if not math.isfinite(se):
         return False
     return bool(abs(bias) + 2 * se < sigma or (abs(bias) < 2 * se and abs(bias) < sigma))
-
-
-def _mean_se(d: np.ndarray) -> tuple[float, float]:
-    if d.size < 2:
-        return (float(d.mean()) if d.size else math.nan), math.nan
-    return float(d.mean()), float(d.std(ddof=1) / math.sqrt(d.size))
 
 
 def pareto(cost: np.ndarray, err: np.ndarray) -> np.ndarray:

@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from analysis import avalanches, correlation, spectra, tails
+from analysis.stats import mean_sem
 
 from . import accuracy
 
@@ -232,8 +233,7 @@ def trends(runs: dict[str, dict[int, dict]], rates: dict[str, float], reference:
         d = np.array([[runs[lab][s]["obs"][k] - ref[s]["obs"][k] for lab in labels]
                       for s in seeds])  # seeds x rates
         per_seed = d @ x / (x @ x)
-        slope = float(per_seed.mean())
-        se = float(per_seed.std(ddof=1) / math.sqrt(len(seeds)))
+        slope, se = mean_sem(per_seed)
         noise = float(np.std([r["obs"][k] for r in ref.values()], ddof=1))
         bound = abs(slope) + 2 * se
         out[k] = {"slope": slope, "slope_se": se, "dof": len(seeds) - 1, "noise": noise,
