@@ -54,7 +54,6 @@ leftovers ``--resume`` removes.
 from __future__ import annotations
 
 import json
-import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -62,6 +61,7 @@ from typing import Any
 
 import h5py
 import numpy as np
+import tomli_w
 
 from analysis.atomic import LOCK_NAME, DirLock, commit, fsync_dir, publish
 from analysis.errors import InputError
@@ -446,22 +446,7 @@ def stored_scene(path) -> Scene:
 
 def scene_toml(table: dict[str, dict[str, Any]]) -> str:
     """Return the scene table as TOML text (flat sections of numbers and lists)."""
-    lines = []
-    for section, keys in table.items():
-        lines.append(f"[{section}]")
-        lines += [f"{key} = {_toml_value(value)}" for key, value in keys.items()]
-        lines.append("")
-    return "\n".join(lines)
-
-
-def _toml_value(value: Any) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, list | tuple):
-        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
-    if isinstance(value, float):
-        return repr(value) if math.isfinite(value) else "nan"
-    return repr(value)
+    return tomli_w.dumps(table)
 
 
 def _check_same_scene(h5: h5py.File, scene: Scene, path) -> None:

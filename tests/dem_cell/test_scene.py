@@ -4,6 +4,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import tomli_w
 
 from dem_cell.scene import MAX_PACKING_FRACTION, SCHEMA, SceneError, load_scene
 
@@ -102,25 +103,14 @@ class TestLoadScene:
                 value = junk[rng.integers(len(junk))]
                 if rng.random() < 0.1:
                     key = key + "x"
-                lines.setdefault(sec, []).append(f"{key} = {_toml(value)}")
-            text = "".join(f"[{s}]\n" + "\n".join(v) + "\n" for s, v in lines.items())
+                lines.setdefault(sec, {})[key] = value
+            text = tomli_w.dumps(lines)
             path = write(tmp_path, text)
             try:
                 load_scene(path)
             except SceneError as exc:
                 assert "\n" not in str(exc) and str(path) in str(exc), text
 
-
-def _toml(value) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, str):
-        return f'"{value}"'
-    if isinstance(value, float) and math.isnan(value):
-        return "nan"
-    if isinstance(value, float) and math.isinf(value):
-        return "inf"
-    return repr(value)
 
 
 class TestSizeAndPassageGuards:
