@@ -20,6 +20,7 @@ from analysis import avalanches as av_mod
 from analysis.io import read_series
 from analysis.series import ForceSeries, drop_transient
 from analysis.stats import batch_means
+from dem_cell.scene import SCHEMA
 from experiments.sweeps.layout import SweepDir, read_declaration
 
 #: Scene keys of the paper's control parameters: drive rate omega, packing fraction gamma,
@@ -49,6 +50,14 @@ class RunPoint:
         section, _, name = key.partition(".")
         return self.scene.get(section, {}).get(name)
 
+    def value_or_default(self, key: str) -> Any:
+        """Scene value of ``section.key``, the scene schema's default when it is not stored."""
+        value = self.value(key)
+        if value is None:
+            section, _, name = key.partition(".")
+            value = SCHEMA[section][name].default
+        return value
+
     @property
     def summary(self) -> dict[str, Any]:
         """``RunSummary.to_dict()`` of the point (empty if it failed)."""
@@ -57,9 +66,8 @@ class RunPoint:
     @property
     def mean_diameter(self) -> float:
         """Number-mean disk diameter [m]."""
-        small, large = self.value("disks.diameters_cm") or (0.744, 0.876)
-        frac = self.value("disks.fraction_small")
-        frac = 0.5 if frac is None else frac
+        small, large = self.value_or_default("disks.diameters_cm")
+        frac = self.value_or_default("disks.fraction_small")
         return 1e-2 * (frac * small + (1 - frac) * large)
 
     def series(self) -> ForceSeries:
