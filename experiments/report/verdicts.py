@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from enum import StrEnum
 
 import numpy as np
 
@@ -25,6 +26,15 @@ from .paper import PAPER, PAPER_RATE_PER_DECADE
 TOL = {"psd_exponent": 0.3, "tail_cv": 0.2, "dx_c_factor": 2.0}
 
 
+class Verdict(StrEnum):
+    """What a row of the table says of the paper's claim (equal to, and written as, its text)."""
+
+    AGREE = "agree"
+    DISAGREE = "disagree"
+    INCONCLUSIVE = "inconclusive"
+    NOT_MEASURED = "not measured"
+
+
 @dataclass(frozen=True)
 class Row:
     """One row of the paper-vs-DEM table."""
@@ -32,7 +42,7 @@ class Row:
     quantity: str
     paper: str
     dem: str
-    verdict: str  # "agree" | "disagree" | "inconclusive" | "not measured"
+    verdict: Verdict
     note: str
 
 
@@ -85,7 +95,7 @@ def comparison(data: ReportData) -> list[Row]:
 
 
 def _absent(quantity: str, paper: str, why: str) -> Row:
-    return Row(quantity, paper, "—", "not measured", why)
+    return Row(quantity, paper, "—", Verdict.NOT_MEASURED, why)
 
 
 def gamma_fit_problem(g: fits.GammaCFit) -> str | None:
@@ -133,7 +143,7 @@ def _row_beta(d: ReportData) -> Row:
 def _fit_row(q: str, paper: str, dem: str, ok: bool, note: str, g: fits.GammaCFit) -> Row:
     problem = gamma_fit_problem(g)
     if problem:
-        return Row(q, paper, dem, "inconclusive", f"{note} Inconclusive: {problem}.")
+        return Row(q, paper, dem, Verdict.INCONCLUSIVE, f"{note} Inconclusive: {problem}.")
     return Row(q, paper, dem, _verdict(ok), note)
 
 
@@ -204,7 +214,7 @@ def _row_mean_square(d: ReportData) -> Row:
         return _absent(q, paper, "needs ≥ 3 packing fractions above the fitted γ_c")
     problem = gamma_fit_problem(g)
     if problem:
-        return Row(q, paper, f"{_pm(law.exponent, law.exponent_err)}", "inconclusive",
+        return Row(q, paper, f"{_pm(law.exponent, law.exponent_err)}", Verdict.INCONCLUSIVE,
                    f"compared with the DEM's 2β, but the γ_c fit is inconclusive: {problem}.")
     beta_err = (g.beta_ci[1] - g.beta_ci[0]) / (2 * 1.96) if np.isfinite(g.beta_ci[0]) \
         else math.nan
@@ -280,7 +290,7 @@ def _row_product(d: ReportData) -> Row:
             "coefficient and the exponent of f3 are within 2 standard errors of the paper's.")
     problem = gamma_fit_problem(d.gamma_fit) if d.gamma_fit else "no γ_c fit"
     if problem:
-        return Row(q, paper, dem, "inconclusive", f"{note} Inconclusive: r needs γ_c, and "
+        return Row(q, paper, dem, Verdict.INCONCLUSIVE, f"{note} Inconclusive: r needs γ_c, and "
                    f"{problem}.")
     return Row(q, paper, dem, _verdict(ok), note)
 
@@ -310,5 +320,5 @@ def _weighted(values, errors) -> tuple[float, float]:
     return mean_sem(v)
 
 
-def _verdict(ok: bool) -> str:
-    return "agree" if ok else "disagree"
+def _verdict(ok: bool) -> Verdict:
+    return Verdict.AGREE if ok else Verdict.DISAGREE

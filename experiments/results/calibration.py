@@ -24,7 +24,7 @@ from analysis.compare import Comparison, compare
 from analysis.series import GF, ForceSeries
 from analysis.stats import mean_sem
 from experiments.report.data import GAMMA, SIZE, RunPoint
-from experiments.report.verdicts import TOL, Row
+from experiments.report.verdicts import TOL, Row, Verdict
 from spring_model.calibrate import Calibration, calibrate
 from spring_model.model import simulate
 
@@ -150,12 +150,12 @@ class ModelCheck:
         return [(n, v, t, ok if np.isfinite(v) else None) for n, v, t, ok in rows]
 
     @property
-    def verdict(self) -> str:
+    def verdict(self) -> Verdict:
         """``agree`` if every distance passes, ``disagree`` if one fails, else inconclusive."""
         passed = [ok for *_, ok in self.checks()]
         if not passed or any(ok is None for ok in passed):
-            return "inconclusive"
-        return "agree" if all(passed) else "disagree"
+            return Verdict.INCONCLUSIVE
+        return Verdict.AGREE if all(passed) else Verdict.DISAGREE
 
 
 def calibrate_point(point: RunPoint, sweep_axis: str | None = None) -> RunCalibration:
@@ -288,7 +288,7 @@ def section(points: list[RunPoint], compare_ids: tuple[str, ...] = ()) -> Sectio
     if not cals:
         return Section(TITLE, f"Not measured yet: no finished packing or tracer point "
                        f"({status}).", (), (Row("calibrated failure model against the DEM",
-                                                PAPER_MODEL, "—", "not measured",
+                                                PAPER_MODEL, "—", Verdict.NOT_MEASURED,
                                                 f"no finished point ({status})"),))
     parts, figures = [f"Runs: {status}.  " + _how()], []
     for sweep, (_, sym, unit, stem) in SWEEPS.items():
@@ -307,7 +307,8 @@ def section(points: list[RunPoint], compare_ids: tuple[str, ...] = ()) -> Sectio
            if compare_ids else "no packing point near γ = 0.754 or 0.68 with a usable "
            "calibration")
     rows = tuple(_check_row(c) for c in checks) or (
-        Row("calibrated failure model against the DEM", PAPER_MODEL, "—", "not measured", why),)
+        Row("calibrated failure model against the DEM", PAPER_MODEL, "—", Verdict.NOT_MEASURED,
+            why),)
     return Section(TITLE, "\n\n".join(parts), tuple(figures), rows)
 
 
@@ -465,7 +466,7 @@ def _check_text(checks: list[ModelCheck]) -> str:
 def _check_row(c: ModelCheck) -> Row:
     q = f"calibrated failure model against the DEM series ({c.label})"
     if c.comparison is None:
-        return Row(q, PAPER_MODEL, "—", "inconclusive", f"no comparison: {c.problem}")
+        return Row(q, PAPER_MODEL, "—", Verdict.INCONCLUSIVE, f"no comparison: {c.problem}")
     failed = [name for name, _, _, ok in c.checks() if ok is False]
     dem = "; ".join(f"{name} {v:.2g}" for name, v, _, _ in c.checks())
     note = (f"model {c.model}; agree when every distance passes its criterion (section text)"

@@ -29,7 +29,7 @@ from analysis.exponents import PowerLawInterval, power_law_interval
 from analysis.series import GF
 from analysis.stats import mean_sem
 from experiments.report.data import RunPoint
-from experiments.report.verdicts import Row
+from experiments.report.verdicts import Row, Verdict
 
 from .sections import Section, by_value, figure, finished, md_table, note_on, progress
 
@@ -303,30 +303,30 @@ def _fit(levels: dict[float, list[GaugeRun]], kind: str) -> PowerLawInterval | s
     return stiffness_exponent(k, m)
 
 
-def _finding(fit: PowerLawInterval) -> tuple[str, str, str]:
+def _finding(fit: PowerLawInterval) -> tuple[Verdict, str, str]:
     """(verdict, DEM text, interpretation sentence) of a fit of q."""
     q, (lo, hi) = fit.fit.exponent, fit.exponent_ci
     qtext = f"q = {q:.2f}, {100 * LEVEL:.0f}% [{lo:.2f}, {hi:.2f}]"
     kind = follows(fit.exponent_ci)
     if kind == "gauge":
-        return ("disagree", f"k_eff follows the gauge stiffness ({qtext}), so the DEM's k_eff is "
-                "the gauge's, not the chains'",
+        return (Verdict.DISAGREE, f"k_eff follows the gauge stiffness ({qtext}), so the DEM's "
+                "k_eff is the gauge's, not the chains'",
                 "The ramps are the gauge spring loaded at the drive speed, not a property of "
                 "the medium.")
     if kind == "medium":
-        return ("agree", f"k_eff is independent of the gauge stiffness ({qtext}), so it is set "
-                "by the medium",
+        return (Verdict.AGREE, f"k_eff is independent of the gauge stiffness ({qtext}), so it is "
+                "set by the medium",
                 "With rigid disks that is the medium as simulated -- the contact solver's "
                 "compliance and the disks' rearrangements, not separated here -- not an elastic "
                 "chain stiffness.")
     if lo <= 0 <= hi:
-        return ("inconclusive", f"k_eff ∝ k^q with {qtext}",
+        return (Verdict.INCONCLUSIVE, f"k_eff ∝ k^q with {qtext}",
                 "The interval contains both 0 and 1: the scan cannot tell.")
     if lo > 1 or hi < 0:
-        return ("inconclusive", f"k_eff ∝ k^q with {qtext}",
+        return (Verdict.INCONCLUSIVE, f"k_eff ∝ k^q with {qtext}",
                 "The interval lies outside [0, 1]: k_eff changes with the gauge more than a "
                 "spring in series with the gauge could make it, which neither reading explains.")
-    return ("inconclusive", f"k_eff ∝ k^q with {qtext}",
+    return (Verdict.INCONCLUSIVE, f"k_eff ∝ k^q with {qtext}",
             "The interval excludes both 0 and 1: k_eff depends on the gauge only in part (as "
             "a gauge in series with a compliant contact would, 1/k_eff = 1/k + 1/k_c).")
 
@@ -339,7 +339,7 @@ def _row(kind: str, fit: PowerLawInterval | str, runs: list[GaugeRun]) -> Row:
             f"otherwise inconclusive.  Releases last {_durations(runs)} samples on average, so "
             "the sampling interval may bound the rate peak (not tested).")
     if isinstance(fit, str):
-        return Row(quantity, PAPER_CLAIM, "—", "inconclusive", f"{fit}. {crit}")
+        return Row(quantity, PAPER_CLAIM, "—", Verdict.INCONCLUSIVE, f"{fit}. {crit}")
     verdict, dem, why = _finding(fit)
     return Row(quantity, PAPER_CLAIM, dem, verdict, f"{why} {crit}")
 
@@ -349,7 +349,7 @@ def _missing(mine: list[RunPoint], done: list[RunPoint], levels: dict) -> Sectio
     why = (f"needs finished points at ≥ 2 gauge stiffnesses; finished: {have} N/m "
            f"({progress(mine, SWEEP)})" if mine else "no point of the gauge sweep was loaded")
     rows = tuple(Row(f"k_eff from {KIND_LABEL[kind]} against the gauge stiffness k",
-                     PAPER_CLAIM, "—", "not measured", why) for kind in KINDS)
+                     PAPER_CLAIM, "—", Verdict.NOT_MEASURED, why) for kind in KINDS)
     return Section(TITLE, f"Not measured yet: {why}.", (), rows)
 
 
@@ -471,7 +471,7 @@ def _figure(levels: dict[float, list[GaugeRun]], fits: dict):
            ylabel="k_eff = peak dF/dt / v [N/m]",
            title="k_eff against the gauge stiffness (paper Eq. 2)")
     open_fits = [kind for kind, f in fits.items()
-                 if isinstance(f, str) or _finding(f)[0] == "inconclusive"]
+                 if isinstance(f, str) or _finding(f)[0] == Verdict.INCONCLUSIVE]
     if open_fits:
         note_on(ax, "inconclusive fit: " + ", ".join(KIND_LABEL[x].split(" (")[0]
                                                       for x in open_fits))

@@ -19,7 +19,7 @@ from analysis.transition import below_floor, compare_transition
 from dem_cell.scene import load_scene
 from experiments.report.data import RunPoint
 from experiments.report.paper import PAPER
-from experiments.report.verdicts import Row
+from experiments.report.verdicts import Row, Verdict
 
 from .friction import PAPER_REFERENCE_GF, fit_plate_friction, paper_eq3_gf
 from .sections import Section, by_value, figure, finished, md_table, note_on, progress
@@ -182,8 +182,8 @@ def packing_section(points: list[RunPoint]) -> Section:
     if len(gammas) < MIN_GAMMAS:
         why = f"needs finished points at >= {MIN_GAMMAS} packing fractions ({state})"
         return Section(title, f"Not measured yet: {why}.",
-                       rows=(Row(GAMMA_C, "0.645", "—", "not measured", why),
-                             Row(BETA, "1.53", "—", "not measured", why)))
+                       rows=(Row(GAMMA_C, "0.645", "—", Verdict.NOT_MEASURED, why),
+                             Row(BETA, "1.53", "—", Verdict.NOT_MEASURED, why)))
     g, m, e = replica_means(done, GAMMA)
     cmp = compare_transition(g, m, e, n_boot=400, seed=0)
     paper_fit = cmp.paper
@@ -237,24 +237,30 @@ def _packing_rows(cmp, floor_paper, floor) -> tuple[Row, ...]:
             "is decisive and the paper's value lies in the interval")
     gamma_row = Row(GAMMA_C, "0.645",
                     f"{p.gamma_c:.3f} [{p.gamma_c_ci[0]:.3f}, {p.gamma_c_ci[1]:.3f}]",
-                    "inconclusive" if not decided else ("agree" if inside else "disagree"), note)
+                    _judged(decided, inside), note)
     b_inside = p.beta_ci[0] <= PAPER["beta"] <= p.beta_ci[1]
     beta_row = Row(BETA, "1.53", f"{p.beta:.2f} [{p.beta_ci[0]:.2f}, {p.beta_ci[1]:.2f}]",
-                   "inconclusive" if not decided else ("agree" if b_inside else "disagree"),
+                   _judged(decided, b_inside),
                    "same fit and criterion as γ_c")
     model_row = Row("form of <F>(γ)", "linear, then F_c + d (γ - γ_c)^β",
                     f"{cmp.preferred} (ΔAICc to {cmp.runner_up} {cmp.delta:.1f})",
-                    "agree" if cmp.preferred == "power_law" and cmp.decisive else
-                    ("inconclusive" if not cmp.decisive else "disagree"),
+                    Verdict.AGREE if cmp.preferred == "power_law" and cmp.decisive else
+                    (Verdict.INCONCLUSIVE if not cmp.decisive else Verdict.DISAGREE),
                     "AICc over line, exponential, jump, power law, offset power law; "
                     "decisive at ΔAICc > 4")
     test = floor if floor is not None else floor_paper
     floor_row = Row("<F> close to zero below γ_c", f"yes (below {PAPER_FLOOR_GF:.2f} gf)",
                     f"{test.mean / GF:.2f} ± {test.stderr / GF:.2f} gf ({test.count} points "
                     f"below {test.gamma_c:.3f})",
-                    {True: "agree", False: "disagree", None: "inconclusive"}[test.close_to_zero],
+                    _judged(test.close_to_zero is not None, test.close_to_zero),
                     test.criterion)
     return gamma_row, beta_row, model_row, floor_row
+
+
+def _judged(decided: bool, ok: bool | None) -> Verdict:
+    if not decided:
+        return Verdict.INCONCLUSIVE
+    return Verdict.AGREE if ok else Verdict.DISAGREE
 
 
 def _packing_figure(done, g, m, e, cmp):

@@ -28,7 +28,7 @@ from pathlib import Path
 from analysis.errors import InputError
 from experiments.report.data import RunPoint, load_points
 from experiments.report.families import ReportData
-from experiments.report.verdicts import Row, comparison
+from experiments.report.verdicts import Row, Verdict, comparison
 from experiments.sweeps.layout import read_summary
 
 from .sections import Section, finished, md_table
@@ -133,7 +133,7 @@ def _page(sections, points, dirs, runs, rate_dir) -> str:
 
 def _discussion(rows: list[Row]) -> str:
     """Every verdict that is not an agreement, with its criterion and likely cause."""
-    order = ("disagree", "inconclusive", "not measured")
+    order = (Verdict.DISAGREE, Verdict.INCONCLUSIVE, Verdict.NOT_MEASURED)
     items = [f"- **{r.quantity}** ({r.verdict}; paper {r.paper}, DEM {r.dem}): {r.note}"
              for v in order for r in rows if r.verdict == v]
     return ("Each line repeats the table's criterion and, where one is known, the likely cause; "

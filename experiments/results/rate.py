@@ -32,7 +32,7 @@ from analysis.io import read_series
 from analysis.series import GF
 from analysis.stats import mean_sem
 from experiments.report.paper import PAPER, PAPER_RATE_PER_DECADE
-from experiments.report.verdicts import Row
+from experiments.report.verdicts import Row, Verdict
 
 from .sections import Section, figure, md_table, note_on
 
@@ -246,7 +246,7 @@ def section(rate_dir: Path) -> Section:
     return Section(TITLE, body, (("rate_law", _figure(means, law)),), (_row(law),))
 
 
-def _verdict(law: RateGrowth) -> tuple[str, str]:
+def _verdict(law: RateGrowth) -> tuple[Verdict, str]:
     """Return the verdict and why: the paper's value inside the interval or not.
 
     The paper's growth is tested at both references it can be quoted at (its omega_0 and the
@@ -255,10 +255,10 @@ def _verdict(law: RateGrowth) -> tuple[str, str]:
     values = (PAPER_RATE_PER_DECADE, paper_growth(law.rates[0]))
     inside = [law.ci[0] <= v <= law.ci[1] for v in values]
     if all(inside):
-        return "agree", "the paper's growth lies inside the DEM's interval"
+        return Verdict.AGREE, "the paper's growth lies inside the DEM's interval"
     if not any(inside):
-        return "disagree", "the paper's growth lies outside the DEM's interval"
-    return "inconclusive", "the interval ends between the paper's two quotable values"
+        return Verdict.DISAGREE, "the paper's growth lies outside the DEM's interval"
+    return Verdict.INCONCLUSIVE, "the interval ends between the paper's two quotable values"
 
 
 def _row(law: RateGrowth) -> Row:
@@ -281,7 +281,7 @@ def _row(law: RateGrowth) -> Row:
 def _absent(why: str) -> Row:
     return Row("growth of <F> with rate ω (quasi-static range)",
                f"logarithmic, {PAPER_RATE_PER_DECADE:.2f} <F> per decade at 5e-4 Hz", "—",
-               "not measured", why)
+               Verdict.NOT_MEASURED, why)
 
 
 def _intro(means: RateMeans) -> str:
@@ -413,7 +413,7 @@ def _figure(means: RateMeans, law: RateGrowth):
     # below the axes, so that no entry covers a point
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2, fontsize=7.5)
     verdict, _ = _verdict(law)
-    if verdict == "inconclusive":
+    if verdict == Verdict.INCONCLUSIVE:
         note_on(ax, "inconclusive: the interval ends between the paper's two values")
     return fig
 

@@ -27,7 +27,7 @@ from analysis.series import GF
 from analysis.stats import density_histogram, mean_sem
 from analysis.tails import tail_shape
 from experiments.report.data import RunPoint
-from experiments.report.verdicts import Row
+from experiments.report.verdicts import Row, Verdict
 
 from .sections import (
     Section,
@@ -161,25 +161,25 @@ def paired_trend(a_cm: ArrayLike, packing: ArrayLike, y: ArrayLike) -> PairedTre
     return PairedTrend(mean, se, tuple(slopes))
 
 
-def exponent_verdict(fit: PowerLawInterval) -> str:
+def exponent_verdict(fit: PowerLawInterval) -> Verdict:
     """Judge "faster than linear": the exponent's 95 % interval above 1, at or below, or across.
 
     Returns "agree" if the interval lies above 1, "disagree" if at or below 1, else
     "inconclusive".
     """
     lo, hi = fit.exponent_ci
-    return "agree" if lo > 1 else "disagree" if hi <= 1 else "inconclusive"
+    return Verdict.AGREE if lo > 1 else Verdict.DISAGREE if hi <= 1 else Verdict.INCONCLUSIVE
 
 
-def trend_verdict(trend: PairedTrend) -> str:
+def trend_verdict(trend: PairedTrend) -> Verdict:
     """Judge "falls with a": "agree" if the slope is negative beyond 2 se, "disagree" if positive.
 
     Within 2 se of zero (or without an error) the verdict is "inconclusive".
     """
     if not np.isfinite(trend.se):
-        return "inconclusive"
-    return ("agree" if trend.slope + 2 * trend.se < 0
-            else "disagree" if trend.slope - 2 * trend.se > 0 else "inconclusive")
+        return Verdict.INCONCLUSIVE
+    return (Verdict.AGREE if trend.slope + 2 * trend.se < 0
+            else Verdict.DISAGREE if trend.slope - 2 * trend.se > 0 else Verdict.INCONCLUSIVE)
 
 
 def section(points: list[RunPoint]) -> Section:
@@ -207,7 +207,7 @@ def section(points: list[RunPoint]) -> Section:
         why = (f"{len(groups)} tracer diameter(s) finished; the power law and the trends need "
                f">= {MIN_SIZES}")
         return Section(TITLE, f"{head}\n\nNot measured: {why}.",
-                       rows=tuple(Row(q, paper, "—", "not measured", why)
+                       rows=tuple(Row(q, paper, "—", Verdict.NOT_MEASURED, why)
                                   for q, paper in QUANTITIES.values()))
     runs = [run_stats(p) for p in done]
     sizes = np.array(sorted(groups))
@@ -331,8 +331,8 @@ def _trend_text(trends: dict[str, PairedTrend | None]) -> str:
             "kurtosis would mean flatter than Gaussian, and the table shows which.")
 
 
-def _trend_verdict(t: PairedTrend | None) -> str:
-    return "not measured" if t is None else trend_verdict(t)
+def _trend_verdict(t: PairedTrend | None) -> Verdict:
+    return Verdict.NOT_MEASURED if t is None else trend_verdict(t)
 
 
 def _exponent_row(fit: PowerLawInterval, n_sizes: int) -> Row:
@@ -349,7 +349,7 @@ def _trend_row(which: str, trends: dict[str, PairedTrend | None]) -> Row:
     q, paper = QUANTITIES[which]
     t = trends["width" if which == "width" else "kurtosis"]
     if t is None:
-        return Row(q, paper, "—", "not measured", "needs >= 2 packings at >= 3 diameters")
+        return Row(q, paper, "—", Verdict.NOT_MEASURED, "needs >= 2 packings at >= 3 diameters")
     label = "std(F)/<F>" if which == "width" else "excess kurtosis"
     return Row(q, paper, f"d({label})/d ln a = {t.slope:+.3g} ± {t.se:.2g} ({t.n} packings)",
                trend_verdict(t), f"slope against ln a per packing (the same packings at "
@@ -380,7 +380,7 @@ def _mean_figure(runs: list[RunStats], sizes, means, fit: PowerLawInterval):
     ax.set_xticks(sizes, [f"{a:g}" for a in sizes])
     ax.minorticks_off()
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2, fontsize=7.5)
-    if exponent_verdict(fit) == "inconclusive":
+    if exponent_verdict(fit) == Verdict.INCONCLUSIVE:
         _note(ax, f"inconclusive: the 95 % interval of p, [{lo:.2f}, {hi:.2f}], contains 1")
     _log_ticks(ax)
     return fig
@@ -420,7 +420,7 @@ def _pdf_figure(groups, runs: list[RunStats], sizes, widths, trend: PairedTrend 
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2, fontsize=7.5)
     if trend is None:
         _note(ax, "trend not measured: fewer than 2 packings at >= 3 diameters")
-    elif trend_verdict(trend) == "inconclusive":
+    elif trend_verdict(trend) == Verdict.INCONCLUSIVE:
         _note(ax, f"trend inconclusive: the slope is within 2 se of 0 ({trend.n} packings)")
     return fig
 
