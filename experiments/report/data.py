@@ -21,7 +21,7 @@ from analysis.io import read_series
 from analysis.series import ForceSeries, drop_transient
 from analysis.stats import batch_means
 from dem_cell.scene import SCHEMA
-from experiments.sweeps.layout import SweepDir, read_declaration
+from experiments.sweeps.layout import Status, SweepDir, read_declaration
 
 #: Scene keys of the paper's control parameters: drive rate omega, packing fraction gamma,
 #: tracer diameter a.
@@ -34,7 +34,7 @@ class RunPoint:
 
     sweep: str
     id: str
-    status: str
+    status: Status
     record: dict[str, Any]
     path: Path
     transient: float
@@ -100,9 +100,9 @@ def load_points(dirs: list[str | Path]) -> list[RunPoint]:
         layout = SweepDir(Path(root))
         for p in decl["points"]:
             rec = layout.read_record(p["point"])
-            status = "pending" if rec is None else rec.get("status", "pending")
-            if status == "ok" and not layout.run_file(p["point"]).exists():
-                status = "pending"
+            status = Status.PENDING if rec is None else Status(rec.get("status", Status.PENDING))
+            if status == Status.OK and not layout.run_file(p["point"]).exists():
+                status = Status.PENDING
             record = rec or {"scene": p.get("scene"), "params": p["params"]}
             out.append(RunPoint(decl["name"], p["point"], status, record,
                                 layout.run_file(p["point"]), decl.get("transient_m", 0.0)))

@@ -23,6 +23,7 @@ from analysis import fits
 from analysis.errors import InputError
 from analysis.stats import mean_sem
 from analysis.tails import TailShape, tail_shape
+from experiments.sweeps.layout import Status
 
 from .data import GAMMA, RATE, SIZE, RunPoint, unique_runs
 from .paper import PAPER
@@ -77,7 +78,7 @@ class ReportData:
 
     def __init__(self, points: list[RunPoint]):
         self.all = points
-        self.ok = unique_runs([p for p in points if p.status == "ok"])
+        self.ok = unique_runs([p for p in points if p.status == Status.OK])
         if not self.ok:
             raise InputError("no finished point in the sweep directories (run 'dragcell sweep' "
                              "first, or look at summary.csv for the errors)")

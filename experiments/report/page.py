@@ -30,7 +30,7 @@ import numpy as np
 from analysis.errors import InputError
 from analysis.io import package_versions
 from analysis.series import GF
-from experiments.sweeps.layout import SweepDir, read_declaration
+from experiments.sweeps.layout import Status, SweepDir, read_declaration
 
 from .data import load_points
 from .families import ReportData
@@ -147,7 +147,8 @@ def _swap(tmp: Path, out: Path) -> None:
 
 def _page(decls, data: ReportData, rows: list[Row], drawn, csvs, context: str) -> str:
     e = html.escape
-    counts = {s: sum(p.status == s for p in data.all) for s in ("ok", "failed", "pending")}
+    counts = {s: sum(p.status == s for p in data.all)
+              for s in (Status.OK, Status.FAILED, Status.PENDING)}
     sweeps = "".join(f"<li><b>{e(d['name'])}</b>: {e(d.get('description', ''))} "
                      f"({len(d['points'])} points)</li>" for d in decls)
     links = " ".join(f'<a href="{e(name)}">{e(label)} summary table (CSV)</a>'
@@ -159,7 +160,8 @@ def _page(decls, data: ReportData, rows: list[Row], drawn, csvs, context: str) -
         f"<style>{STYLE}</style></head><body>",
         "<h1>Virtual slow-drag experiment: DEM against Geng &amp; Behringer</h1>",
         f"<p>Generated {datetime.now(UTC):%Y-%m-%d %H:%M} UTC from {len(data.all)} points "
-        f"({counts['ok']} finished, {counts['failed']} failed, {counts['pending']} not run) of:"
+        f"({counts[Status.OK]} finished, {counts[Status.FAILED]} failed, "
+        f"{counts[Status.PENDING]} not run) of:"
         f"</p><ul>{sweeps}</ul><p>{links}</p>",
         '<p><a href="#comparison">Paper vs DEM</a> · <a href="#figures">Figures</a> · '
         '<a href="#points">Points</a></p>',

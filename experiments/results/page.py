@@ -29,7 +29,7 @@ from analysis.errors import InputError
 from experiments.report.data import RunPoint, load_points
 from experiments.report.families import ReportData
 from experiments.report.verdicts import Row, Verdict, comparison
-from experiments.sweeps.layout import read_summary
+from experiments.sweeps.layout import Status, read_summary
 
 from .sections import Section, finished, md_table
 
@@ -148,7 +148,7 @@ def _cost(points: list[RunPoint], dirs: dict[str, Path]) -> str:
             rows.append([name, what, "not run", "—"])
             continue
         summary = read_summary(dirs[name] / "summary.csv")
-        done = [r for r in summary if r["status"] == "ok"]
+        done = [r for r in summary if r["status"] == Status.OK]
         hours = sum(float(r["wall_time_s"] or 0) for r in done) / 3600
         rows.append([name, what, f"{len(done)} of {len(summary)}", f"{hours:.2f}"])
     return ("Core-hours are the finished points' wall time on this 2-core machine (one point "

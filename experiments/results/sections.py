@@ -17,6 +17,7 @@ from matplotlib.figure import Figure
 
 from experiments.report.data import RunPoint
 from experiments.report.verdicts import Row
+from experiments.sweeps.layout import Status
 
 
 @dataclass(frozen=True)
@@ -43,7 +44,7 @@ class Section:
 
 def finished(points: list[RunPoint], sweep: str | None = None) -> list[RunPoint]:
     """Return the points with a complete run file (of one sweep, if named)."""
-    return [p for p in points if p.status == "ok" and (sweep is None or p.sweep == sweep)]
+    return [p for p in points if p.status == Status.OK and (sweep is None or p.sweep == sweep)]
 
 
 def progress(points: list[RunPoint], sweep: str) -> str:

@@ -26,8 +26,9 @@ from analysis.io import jsonable
 from dem_cell.scene import SceneError, first_difference
 
 from . import workers as backends
+from .events import EventKind
 from .file import Point, Sweep
-from .layout import SweepDir, summary_row, write_summary
+from .layout import Status, SweepDir, summary_row, write_summary
 
 
 @dataclass(frozen=True)
@@ -113,12 +114,17 @@ def run_sweep(sweep: Sweep, out: str | Path, *, workers: int = 1, scheduler: str
         lock.release()
 
 
+#: The status a point takes at an event about it.
+_POINT_STATUS = {EventKind.START: Status.RUNNING, EventKind.QUEUED: Status.QUEUED,
+                 EventKind.PENDING: Status.PENDING}
+
+
 def _run_locked(sweep: Sweep, layout, workers: int, scheduler: str | None,
                 progress: bool | str, retry_failed: bool, started: float) -> SweepResult:
     records = _prepare(sweep, layout)
     status = {p.id: _status(records.get(p.id), layout.run_file(p.id), retry_failed)
               for p in sweep.points}
-    todo = [p for p in sweep.points if status[p.id] == "pending"]
+    todo = [p for p in sweep.points if status[p.id] == Status.PENDING]
     skipped = len(sweep.points) - len(todo)
     by_id = {p.id: p for p in sweep.points}
     axes = sweep.keys
@@ -136,11 +142,11 @@ def _run_locked(sweep: Sweep, layout, workers: int, scheduler: str | None,
     bar = _Progress(sweep.name, len(sweep.points), skipped, workers, progress)
     try:
         for kind, value in events:
-            if kind == "threads":
+            if kind == EventKind.THREADS:
                 bar.threads = value
                 continue
-            if kind in ("start", "queued", "pending"):
-                status[value] = {"start": "running"}.get(kind, kind)
+            if kind in _POINT_STATUS:
+                status[value] = _POINT_STATUS[kind]
             else:
                 point = by_id[value["point"]]
                 if value.get("data") is not None:
@@ -154,12 +160,13 @@ def _run_locked(sweep: Sweep, layout, workers: int, scheduler: str | None,
     finally:
         events.close()
         for pid, state in status.items():
-            if state in ("running", "queued"):
-                status[pid] = "pending"
+            if state in (Status.RUNNING, Status.QUEUED):
+                status[pid] = Status.PENDING
         table()
         bar.close()
-    failed = tuple(p for p, s in status.items() if s == "failed")
-    return SweepResult(layout.root, len(sweep.points), sum(s == "ok" for s in status.values()),
+    failed = tuple(p for p, s in status.items() if s == Status.FAILED)
+    return SweepResult(layout.root, len(sweep.points),
+                       sum(s == Status.OK for s in status.values()),
                        len(failed), skipped, failed, time.perf_counter() - started)
 
 
@@ -257,14 +264,14 @@ def _difference(record: dict, point: Point) -> str:
     return "another point function or transient_cm"
 
 
-def _status(record: dict | None, run_file: Path, retry_failed: bool) -> str:
+def _status(record: dict | None, run_file: Path, retry_failed: bool) -> Status:
     if record is None:
-        return "pending"
-    if record.get("status") == "ok" and run_file.exists():
-        return "ok"
-    if record.get("status") == "failed" and not retry_failed:
-        return "failed"
-    return "pending"
+        return Status.PENDING
+    if record.get("status") == Status.OK and run_file.exists():
+        return Status.OK
+    if record.get("status") == Status.FAILED and not retry_failed:
+        return Status.FAILED
+    return Status.PENDING
 
 
 def _record(point: Point, outcome: dict) -> dict:
@@ -293,19 +300,20 @@ class _Progress:
             self.bar = tqdm(total=total, initial=done, desc=name, unit="pt",
                             dynamic_ncols=True, smoothing=0.1)
 
-    def finished(self, outcome: dict, status: dict[str, str]) -> None:
+    def finished(self, outcome: dict, status: dict[str, Status]) -> None:
         if not self.lines:
             return
         print(point_line(self.name, outcome, status, time.perf_counter() - self.started),
               file=sys.stderr, flush=True)
 
-    def show(self, status: dict[str, str]) -> None:
+    def show(self, status: dict[str, Status]) -> None:
         if self.bar is None:
             return
         counts = Counter(status.values())
-        done = counts["ok"] + counts["failed"]
-        running = counts["running"] + min(counts["queued"], self.threads or counts["queued"])
-        self.bar.set_postfix_str(f"ok {counts['ok']}, failed {counts['failed']}, "
+        done = counts[Status.OK] + counts[Status.FAILED]
+        running = counts[Status.RUNNING] + min(counts[Status.QUEUED],
+                                                self.threads or counts[Status.QUEUED])
+        self.bar.set_postfix_str(f"ok {counts[Status.OK]}, failed {counts[Status.FAILED]}, "
                                  f"running {running}", refresh=False)
         self.bar.update(done - self.bar.n)
         self.bar.refresh()
@@ -315,7 +323,7 @@ class _Progress:
             self.bar.close()
 
 
-def point_line(name: str, outcome: dict, status: dict[str, str], elapsed: float) -> str:
+def point_line(name: str, outcome: dict, status: dict[str, Status], elapsed: float) -> str:
     """One log line for a finished point: id, status, its wall time, the sweep's progress.
 
     Examples
@@ -327,9 +335,9 @@ def point_line(name: str, outcome: dict, status: dict[str, str], elapsed: float)
     counts = Counter(status.values())
     wall = outcome.get("wall_time_s")
     took = "" if wall is None else f" in {_duration(wall)}"
-    error = f": {outcome['error']}" if outcome.get("status") == "failed" else ""
+    error = f": {outcome['error']}" if outcome.get("status") == Status.FAILED else ""
     return (f"{name}: {outcome['point']} {outcome['status']}{took} "
-            f"({counts['ok'] + counts['failed']}/{len(status)} points done, "
+            f"({counts[Status.OK] + counts[Status.FAILED]}/{len(status)} points done, "
             f"{_duration(elapsed)} elapsed){error}")
 
 

@@ -23,6 +23,7 @@ import io
 import json
 import os
 from dataclasses import dataclass
+from enum import StrEnum
 from pathlib import Path
 from typing import Any
 
@@ -39,8 +40,17 @@ SUMMARY_FIELDS = ("n_samples", "dt", "speed", "mean", "std", "mean_square", "psd
                   "correlation_time_err", "correlation_length",
                   *(f"{kind}_{name}" for kind in ("avalanches", "buildups")
                     for name in ("count", "mean_size", "mean_duration", "rate_peak")))
-#: Status values of a point.
-STATUSES = ("pending", "running", "ok", "failed")
+
+
+class Status(StrEnum):
+    """Status of a point: its record says ``ok`` or ``failed``, ``summary.csv`` any of these."""
+
+    PENDING = "pending"
+    #: Handed to a Dask cluster, not known to run yet.
+    QUEUED = "queued"
+    RUNNING = "running"
+    OK = "ok"
+    FAILED = "failed"
 
 
 @dataclass(frozen=True)
@@ -85,7 +95,7 @@ class SweepDir:
                             json.dumps(jsonable(record), indent=1, sort_keys=True))
 
 
-def summary_row(point: dict[str, Any], record: dict[str, Any] | None, status: str
+def summary_row(point: dict[str, Any], record: dict[str, Any] | None, status: Status
                 ) -> dict[str, Any]:
     """One ``summary.csv`` row of a point of ``sweep.json`` and its record (or none)."""
     row: dict[str, Any] = {"point": point["point"], "status": status,

@@ -45,6 +45,9 @@ from typing import Any
 
 from analysis.errors import InputError
 
+from .events import EventKind
+from .layout import Status
+
 #: Deaths of a worker while it ran a point alone before the point is recorded as failed.
 MAX_DEATHS = 2
 
@@ -56,7 +59,7 @@ ORPHAN_EXIT = 75
 #: Polling interval of the coordinator watch where pidfd_open is missing (not Linux) [s].
 WATCH_POLL_S = 1.0
 
-Event = tuple[str, Any]
+Event = tuple[EventKind, Any]
 
 
 @dataclass(frozen=True)
@@ -105,9 +108,9 @@ def execute(task: Task) -> dict[str, Any]:
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
-            outcome.update(_run(task), status="ok")
+            outcome.update(_run(task), status=Status.OK)
         except Exception as exc:  # any failure of the point is recorded, not raised
-            outcome.update(status="failed", error=one_line(exc),
+            outcome.update(status=Status.FAILED, error=one_line(exc),
                            traceback=traceback.format_exc())
             if task.out is not None:
                 _discard(task.out)
@@ -137,7 +140,7 @@ def one_line(exc: BaseException | Warning | str) -> str:
 
 def failed_outcome(task: Task, error: str, **extra: Any) -> dict[str, Any]:
     """Outcome of a point that could not be run at all (its worker died, the task was lost)."""
-    return {"point": task.point, "status": "failed", "error": error, "data": None,
+    return {"point": task.point, "status": Status.FAILED, "error": error, "data": None,
             "warnings": [], "wall_time_s": None, **extra}
 
 
@@ -205,14 +208,15 @@ def local_events(tasks: Iterable[Task], workers: int, *, max_deaths: int = MAX_D
         while pending or suspects or running:
             batch = _to_submit(pending, suspects, running, isolated, workers)
             for k, task in enumerate(batch):
-                yield "start", task.point  # the summary says running before the worker starts
+                # the summary says running before the worker starts
+                yield EventKind.START, task.point
                 try:
                     running[pool.submit(execute, task)] = task
                 except BrokenProcessPool:  # a worker died since the last wait: not these tasks
                     for back in reversed(batch[k:]):
                         (suspects if back.point in isolated else pending).appendleft(back)
                         isolated.discard(back.point)
-                    yield "pending", task.point
+                    yield EventKind.PENDING, task.point
                     if not running:
                         _terminate(pool)
                         pool = _pool(workers)
@@ -228,7 +232,7 @@ def local_events(tasks: Iterable[Task], workers: int, *, max_deaths: int = MAX_D
                 if isinstance(fut.exception(), BrokenProcessPool):
                     broken.append(task)
                 else:
-                    yield "done", {**_result(fut, task), "attempts": attempts[task.point]}
+                    yield EventKind.DONE, {**_result(fut, task), "attempts": attempts[task.point]}
             if not broken:
                 continue
             _terminate(pool)
@@ -236,7 +240,7 @@ def local_events(tasks: Iterable[Task], workers: int, *, max_deaths: int = MAX_D
                 running.pop(fut)
                 isolated.discard(task.point)
                 if fut.done() and not fut.cancelled() and fut.exception() is None:
-                    yield "done", {**fut.result(), "attempts": attempts[task.point]}
+                    yield EventKind.DONE, {**fut.result(), "attempts": attempts[task.point]}
                 else:
                     broken.append(task)
             pool = _pool(workers)
@@ -266,7 +270,7 @@ def _after_break(broken: list[Task], suspects: deque, deaths: Counter, attempts:
         if alone:
             deaths[task.point] += 1
         if deaths[task.point] >= max_deaths:
-            yield "done", failed_outcome(
+            yield EventKind.DONE, failed_outcome(
                 task, f"the worker process died {deaths[task.point]} times while running this "
                 "point alone (crash, os._exit or out of memory)", attempts=attempts[task.point])
         else:
@@ -375,13 +379,13 @@ def dask_events(tasks: Iterable[Task], address: str, *, timeout: float = 30.0
             raise InputError(f"--scheduler {address}: no worker joined within {timeout:g} s "
                              f"({one_line(exc)}); start some with 'dask worker {address}'"
                              ) from None
-        yield "threads", sum(client.nthreads().values())
+        yield EventKind.THREADS, sum(client.nthreads().values())
         token = uuid.uuid4().hex[:8]
         futures = {client.submit(execute, t, key=f"dragcell-{t.point}-{token}", pure=False): t
                    for t in tasks}
         try:
             for task in tasks:
-                yield "queued", task.point
+                yield EventKind.QUEUED, task.point
             for fut in as_completed(futures, loop=client.loop):
                 task = futures[fut]
                 try:
@@ -390,6 +394,6 @@ def dask_events(tasks: Iterable[Task], address: str, *, timeout: float = 30.0
                     outcome = failed_outcome(task, f"the cluster could not run the point: "
                                              f"{one_line(exc)}")
                 fut.release()
-                yield "done", outcome
+                yield EventKind.DONE, outcome
         finally:
             client.cancel(list(futures))
