@@ -15,6 +15,7 @@ import math
 import tomllib
 import warnings
 from dataclasses import dataclass, field
+from enum import StrEnum
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -36,6 +37,16 @@ class InstabilityError(SceneError):
     """The integration failed (overlap, escape, blow-up); the message names a setting that works."""
 
 
+class KeyKind(StrEnum):
+    """Type of a scene key's TOML value."""
+
+    FLOAT = "float"
+    INT = "int"
+    BOOL = "bool"
+    #: A list of floats (e.g. the two disk diameters).
+    FLOATS = "floats"
+
+
 @dataclass(frozen=True)
 class Key:
     """Schema entry of one TOML key: field name, default, SI factor, kind and range."""
@@ -43,7 +54,7 @@ class Key:
     name: str
     default: Any
     factor: float = 1.0
-    kind: str = "float"  # float | int | bool | floats
+    kind: KeyKind = KeyKind.FLOAT
     lo: float = -math.inf
     hi: float = math.inf
     lo_open: bool = False
@@ -59,17 +70,17 @@ SCHEMA: dict[str, dict[str, Key]] = {
     "cell": {
         "inner_radius_cm": Key("inner_radius", 10.5, 1e-2, **_POS),
         "outer_radius_cm": Key("outer_radius", 25.4, 1e-2, **_POS),
-        "ring_segments": Key("ring_segments", 0, kind="int", lo=0, hi=100000,
+        "ring_segments": Key("ring_segments", 0, kind=KeyKind.INT, lo=0, hi=100000,
                              hint="0 = automatic (chord sagitta < 1e-4 of a small diameter)"),
     },
     "disks": {
-        "diameters_cm": Key("diameters", (0.744, 0.876), 1e-2, kind="floats", **_POS),
+        "diameters_cm": Key("diameters", (0.744, 0.876), 1e-2, kind=KeyKind.FLOATS, **_POS),
         "fraction_small": Key("fraction_small", 0.5, lo=0.0, hi=1.0),
         "thickness_cm": Key("thickness", 0.66, 1e-2, **_POS),
         "density_kg_m3": Key("density", 1200.0, **_POS),
         "packing_fraction": Key("packing_fraction", 0.754, lo=0.0, hi=MAX_PACKING_FRACTION,
                                 lo_open=True),
-        "count": Key("count", 0, kind="int", lo=0, hi=200000,
+        "count": Key("count", 0, kind=KeyKind.INT, lo=0, hi=200000,
                      hint="0 = derived from packing_fraction"),
     },
     "tracer": {
@@ -85,7 +96,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "moving_mass_g": Key("gauge_mass", 4.0, 1e-3, lo=0.0),
     },
     "pin": {
-        "count": Key("pin_count", 1, kind="int", lo=0, hi=16),
+        "count": Key("pin_count", 1, kind=KeyKind.INT, lo=0, hi=16),
         "diameter_cm": Key("pin_diameter", 1.25, 1e-2, **_POS),
         "radius_cm": Key("pin_radius", 17.95, 1e-2, **_POS),
         "angle_deg": Key("pin_angle", 180.0, math.pi / 180, lo=-360, hi=360),
@@ -106,7 +117,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
         # dt 1 ms with 20 iterations: the cheapest setting within the noise of one run on every
         # observable of the accuracy study (docs/accuracy.md)
         "dt_s": Key("dt", 1e-3, **_POS, hi=0.1),
-        "iterations": Key("iterations", 20, kind="int", lo=1, hi=10000),
+        "iterations": Key("iterations", 20, kind=KeyKind.INT, lo=1, hi=10000),
         "slop_fraction": Key("slop_fraction", 1e-3, lo=0.0, hi=0.1,
                              hint="allowed overlap before correction, in small diameters"),
         "overlap_correction": Key("overlap_correction", 0.2, lo=0.0, hi=1.0, lo_open=True,
@@ -114,7 +125,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "max_overlap_fraction": Key("max_overlap_fraction", 0.05, **_POS, hi=1.0),
         # idle disks leave the solver (dem_cell/freeze.py); off until it pays and is accurate
         # (docs/dem_cell.md, Performance)
-        "freeze_idle": Key("freeze_idle", False, kind="bool", late=True,
+        "freeze_idle": Key("freeze_idle", False, kind=KeyKind.BOOL, late=True,
                            hint="freeze disks at rest and unloaded far from tracer and pins"),
         "freeze_radius_cm": Key("freeze_radius", 5.0, 1e-2, **_POS, hi=1e3, late=True,
                                 hint="no disk this close to the tracer or a pin is frozen"),
@@ -123,11 +134,11 @@ SCHEMA: dict[str, dict[str, Key]] = {
                            "that keeps a disk in the solver or brings it back"),
         "freeze_dwell_s": Key("freeze_dwell", 0.1, lo=0.0, hi=1e3, late=True,
                               hint="time at rest and unloaded before a disk freezes"),
-        "freeze_check_steps": Key("freeze_check_steps", 10, kind="int", lo=1, hi=10000,
+        "freeze_check_steps": Key("freeze_check_steps", 10, kind=KeyKind.INT, lo=1, hi=10000,
                                   late=True, hint="steps between freeze and thaw decisions"),
     },
     "run": {
-        "seed": Key("seed", 1, kind="int", lo=0, hi=2**63 - 1),
+        "seed": Key("seed", 1, kind=KeyKind.INT, lo=0, hi=2**63 - 1),
         "revolutions": Key("revolutions", 1.0, lo=0.0, hi=1e6),
         "displacement_cm": Key("displacement", 0.0, 1e-2, lo=0.0, hi=1e9,
                                hint="plate displacement at the tracer radius; > 0 overrides "
@@ -434,18 +445,18 @@ def did_you_mean(word: str, options, section: str | None = None) -> str:
 
 
 def _convert(raw: Any, spec: Key, where: str) -> Any:
-    if spec.kind == "floats":
+    if spec.kind == KeyKind.FLOATS:
         if not isinstance(raw, list | tuple) or len(raw) != 2:
             raise SceneError(f"{where} = {raw!r} must be a list of two numbers [small, large]")
         vals = tuple(_number(v, spec, where) * spec.factor for v in raw)
         if vals[0] > vals[1]:
             raise SceneError(f"{where} = {list(raw)} must list the small diameter first")
         return vals
-    if spec.kind == "bool":
+    if spec.kind == KeyKind.BOOL:
         if not isinstance(raw, bool):
             raise SceneError(f"{where} = {raw!r} must be true or false")
         return raw
-    if spec.kind == "int":
+    if spec.kind == KeyKind.INT:
         if isinstance(raw, bool) or not isinstance(raw, int):
             raise SceneError(f"{where} = {raw!r} must be an integer in [{spec.lo:g}, {spec.hi:g}]")
         _range(raw, spec, where)
