@@ -143,18 +143,32 @@ def publish(tmp, final, *, replace: bool = False) -> Path:
     return final
 
 
+def _umask() -> int:
+    """Return the process's umask, read without changing it (Linux), else the usual 022."""
+    try:
+        with open("/proc/self/status") as fh:
+            for line in fh:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError):
+        pass
+    return 0o022
+
+
 def write_atomic(path: str | os.PathLike, data: str | bytes, *, durable: bool = True) -> Path:
     """Write ``data`` to ``path`` via a temporary file in the same directory and a rename.
 
     Readers see either the old file or the complete new one, never a partial write.  With
     ``durable`` the data are flushed to disk (fsync) before the rename, so a power cut cannot
     leave an empty file under the final name; the summary table, rebuilt from the records at
-    every rerun, skips that.
+    every rerun, skips that.  The file gets the mode ``open`` would give it (0666 less the
+    umask), not the temporary file's 0600.
     """
     path = Path(path)
     mode = "wb" if isinstance(data, bytes) else "w"
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
+        os.fchmod(fd, 0o666 & ~_umask())
         with os.fdopen(fd, mode) as fh:
             fh.write(data)
             fh.flush()
