@@ -11,7 +11,7 @@ the check blows up (docs/stability.md).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 #: Largest omega*dt of the gauge a scene may have [-].
 OMEGA_DT_MAX = 0.5
@@ -19,25 +19,12 @@ OMEGA_DT_MAX = 0.5
 OMEGA_DT_SAFE = 0.2
 
 
-@dataclass(frozen=True)
-class GaugeStep:
-    """The gauge's step against the rule.
-
-    Attributes
-    ----------
-    omega_dt : float
-        ``2 pi f dt`` of the gauge [-].
-    safe_dt : float
-        The step to suggest instead [s] (``omega*dt`` = :data:`OMEGA_DT_SAFE`).
-    """
+class GaugeStep(NamedTuple):
+    """``omega_dt`` = 2 pi f dt [-], ``stable`` (admitted) and the ``safe_dt`` to suggest [s]."""
 
     omega_dt: float
+    stable: bool
     safe_dt: float
-
-    @property
-    def stable(self) -> bool:
-        """Whether the step is admitted (``omega*dt <=`` :data:`OMEGA_DT_MAX`)."""
-        return self.omega_dt <= OMEGA_DT_MAX
 
 
 def gauge_step(resonance_hz: float, dt: float) -> GaugeStep:
@@ -50,4 +37,4 @@ def gauge_step(resonance_hz: float, dt: float) -> GaugeStep:
     (0.628, False, 0.000318)
     """
     omega = 2 * math.pi * resonance_hz
-    return GaugeStep(omega * dt, OMEGA_DT_SAFE / omega)
+    return GaugeStep(omega * dt, omega * dt <= OMEGA_DT_MAX, OMEGA_DT_SAFE / omega)
