@@ -10,7 +10,6 @@ are named by their scene keys :data:`RATE`, :data:`GAMMA` and :data:`SIZE`.
 from __future__ import annotations
 
 import json
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -20,7 +19,9 @@ import numpy as np
 from analysis import avalanches as av_mod
 from analysis.io import read_series
 from analysis.series import ForceSeries, drop_transient
-from experiments.sweeps.layout import SweepDir, read_declaration
+from analysis.stats import batch_means
+from dem_cell.scene import SCHEMA
+from experiments.sweeps.layout import Status, SweepDir, read_declaration
 
 #: Scene keys of the paper's control parameters: drive rate omega, packing fraction gamma,
 #: tracer diameter a.
@@ -33,7 +34,7 @@ class RunPoint:
 
     sweep: str
     id: str
-    status: str
+    status: Status
     record: dict[str, Any]
     path: Path
     transient: float
@@ -49,6 +50,14 @@ class RunPoint:
         section, _, name = key.partition(".")
         return self.scene.get(section, {}).get(name)
 
+    def value_or_default(self, key: str) -> Any:
+        """Scene value of ``section.key``, the scene schema's default when it is not stored."""
+        value = self.value(key)
+        if value is None:
+            section, _, name = key.partition(".")
+            value = SCHEMA[section][name].default
+        return value
+
     @property
     def summary(self) -> dict[str, Any]:
         """``RunSummary.to_dict()`` of the point (empty if it failed)."""
@@ -57,9 +66,8 @@ class RunPoint:
     @property
     def mean_diameter(self) -> float:
         """Number-mean disk diameter [m]."""
-        small, large = self.value("disks.diameters_cm") or (0.744, 0.876)
-        frac = self.value("disks.fraction_small")
-        frac = 0.5 if frac is None else frac
+        small, large = self.value_or_default("disks.diameters_cm")
+        frac = self.value_or_default("disks.fraction_small")
         return 1e-2 * (frac * small + (1 - frac) * large)
 
     def series(self) -> ForceSeries:
@@ -80,11 +88,8 @@ class RunPoint:
 
         The error is the batch-means standard error over 10 contiguous blocks.
         """
-        f = self.series().force
-        blocks = np.array_split(f, 10)
         func = {"mean": np.mean, "std": np.std, "mean_square": lambda x: np.mean(x * x)}[name]
-        values = np.array([func(b) for b in blocks])
-        return float(func(f)), float(values.std(ddof=1) / math.sqrt(values.size))
+        return batch_means(self.series().force, 10, func)
 
 
 def load_points(dirs: list[str | Path]) -> list[RunPoint]:
@@ -95,9 +100,9 @@ def load_points(dirs: list[str | Path]) -> list[RunPoint]:
         layout = SweepDir(Path(root))
         for p in decl["points"]:
             rec = layout.read_record(p["point"])
-            status = "pending" if rec is None else rec.get("status", "pending")
-            if status == "ok" and not layout.run_file(p["point"]).exists():
-                status = "pending"
+            status = Status.PENDING if rec is None else Status(rec.get("status", Status.PENDING))
+            if status == Status.OK and not layout.run_file(p["point"]).exists():
+                status = Status.PENDING
             record = rec or {"scene": p.get("scene"), "params": p["params"]}
             out.append(RunPoint(decl["name"], p["point"], status, record,
                                 layout.run_file(p["point"]), decl.get("transient_m", 0.0)))

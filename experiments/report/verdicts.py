@@ -12,16 +12,27 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from enum import StrEnum
 
 import numpy as np
 
 from analysis import fits
+from analysis.stats import mean_sem
 
 from .families import ReportData
 from .paper import PAPER, PAPER_RATE_PER_DECADE
 
 #: Tolerances of the verdicts (the paper's own wording: "~ -2", "roughly exponential", ...).
 TOL = {"psd_exponent": 0.3, "tail_cv": 0.2, "dx_c_factor": 2.0}
+
+
+class Verdict(StrEnum):
+    """What a row of the table says of the paper's claim (equal to, and written as, its text)."""
+
+    AGREE = "agree"
+    DISAGREE = "disagree"
+    INCONCLUSIVE = "inconclusive"
+    NOT_MEASURED = "not measured"
 
 
 @dataclass(frozen=True)
@@ -31,7 +42,7 @@ class Row:
     quantity: str
     paper: str
     dem: str
-    verdict: str  # "agree" | "disagree" | "inconclusive" | "not measured"
+    verdict: Verdict
     note: str
 
 
@@ -55,12 +66,9 @@ def value_range(values, digits: int = 3) -> str:
     return lo if lo == hi else f"{lo}–{hi}"
 
 
-def _mean_sem(values) -> tuple[float, float, int]:
-    x = np.asarray([v for v in values if v is not None and np.isfinite(v)], dtype=float)
-    if x.size == 0:
-        return math.nan, math.nan, 0
-    sem = x.std(ddof=1) / math.sqrt(x.size) if x.size > 1 else math.nan
-    return float(x.mean()), float(sem), int(x.size)
+def _finite_mean_sem(values) -> tuple[float, float, int]:
+    x = [v for v in values if v is not None and np.isfinite(v)]
+    return *mean_sem(x), len(x)
 
 
 def conditions(data: ReportData) -> str:
@@ -87,7 +95,7 @@ def comparison(data: ReportData) -> list[Row]:
 
 
 def _absent(quantity: str, paper: str, why: str) -> Row:
-    return Row(quantity, paper, "—", "not measured", why)
+    return Row(quantity, paper, "—", Verdict.NOT_MEASURED, why)
 
 
 def gamma_fit_problem(g: fits.GammaCFit) -> str | None:
@@ -135,13 +143,13 @@ def _row_beta(d: ReportData) -> Row:
 def _fit_row(q: str, paper: str, dem: str, ok: bool, note: str, g: fits.GammaCFit) -> Row:
     problem = gamma_fit_problem(g)
     if problem:
-        return Row(q, paper, dem, "inconclusive", f"{note} Inconclusive: {problem}.")
+        return Row(q, paper, dem, Verdict.INCONCLUSIVE, f"{note} Inconclusive: {problem}.")
     return Row(q, paper, dem, _verdict(ok), note)
 
 
 def _row_spectrum(d: ReportData) -> Row:
     q, paper = "spectral exponent (log-log slope of P(f) at high f)", "≈ −2"
-    m, sem, n = _mean_sem(p.summary.get("psd_exponent") for p in d.ok)
+    m, sem, n = _finite_mean_sem(p.summary.get("psd_exponent") for p in d.ok)
     if n == 0:
         return _absent(q, paper, "no spectral fit succeeded")
     ok = abs(m - PAPER["psd_exponent"]) <= max(2 * sem if np.isfinite(sem) else 0,
@@ -153,7 +161,7 @@ def _row_spectrum(d: ReportData) -> Row:
 
 def _row_force_tail(d: ReportData) -> Row:
     q, paper = "tail of P(F/<F>)", "exponential"
-    m, sem, n = _mean_sem(t.cv for t in d.force_tails)
+    m, sem, n = _finite_mean_sem(t.cv for t in d.force_tails)
     if n == 0:
         return _absent(q, paper, "no run with enough samples above <F>")
     return _tail_row(q, paper, m, sem, f"mean over {n} runs of the excess CV above <F> "
@@ -186,7 +194,7 @@ def _tail_row(q: str, paper: str, cv: float, err: float, how: str) -> Row:
 
 def _row_dx_c(d: ReportData) -> Row:
     q, paper = "correlation length Δx_c = v t_c", "≈ one disk diameter (0.81 cm)"
-    m, sem, n = _mean_sem(p.summary.get("correlation_length") for p in d.ok)
+    m, sem, n = _finite_mean_sem(p.summary.get("correlation_length") for p in d.ok)
     if n == 0:
         return _absent(q, paper, "no correlation time could be fitted")
     diam = float(np.mean([p.mean_diameter for p in d.ok]))
@@ -206,7 +214,7 @@ def _row_mean_square(d: ReportData) -> Row:
         return _absent(q, paper, "needs ≥ 3 packing fractions above the fitted γ_c")
     problem = gamma_fit_problem(g)
     if problem:
-        return Row(q, paper, f"{_pm(law.exponent, law.exponent_err)}", "inconclusive",
+        return Row(q, paper, f"{_pm(law.exponent, law.exponent_err)}", Verdict.INCONCLUSIVE,
                    f"compared with the DEM's 2β, but the γ_c fit is inconclusive: {problem}.")
     beta_err = (g.beta_ci[1] - g.beta_ci[0]) / (2 * 1.96) if np.isfinite(g.beta_ci[0]) \
         else math.nan
@@ -282,7 +290,7 @@ def _row_product(d: ReportData) -> Row:
             "coefficient and the exponent of f3 are within 2 standard errors of the paper's.")
     problem = gamma_fit_problem(d.gamma_fit) if d.gamma_fit else "no γ_c fit"
     if problem:
-        return Row(q, paper, dem, "inconclusive", f"{note} Inconclusive: r needs γ_c, and "
+        return Row(q, paper, dem, Verdict.INCONCLUSIVE, f"{note} Inconclusive: r needs γ_c, and "
                    f"{problem}.")
     return Row(q, paper, dem, _verdict(ok), note)
 
@@ -309,8 +317,8 @@ def _weighted(values, errors) -> tuple[float, float]:
     if good.all():
         w = 1 / e ** 2
         return float((w * v).sum() / w.sum()), float(1 / math.sqrt(w.sum()))
-    return float(v.mean()), float(v.std(ddof=1) / math.sqrt(v.size)) if v.size > 1 else math.nan
+    return mean_sem(v)
 
 
-def _verdict(ok: bool) -> str:
-    return "agree" if ok else "disagree"
+def _verdict(ok: bool) -> Verdict:
+    return Verdict.AGREE if ok else Verdict.DISAGREE

@@ -17,9 +17,7 @@ from matplotlib.figure import Figure
 
 from experiments.report.data import RunPoint
 from experiments.report.verdicts import Row
-
-#: One gram-force [N]: the paper's force unit.
-GF = 9.80665e-3
+from experiments.sweeps.layout import Status
 
 
 @dataclass(frozen=True)
@@ -46,7 +44,7 @@ class Section:
 
 def finished(points: list[RunPoint], sweep: str | None = None) -> list[RunPoint]:
     """Return the points with a complete run file (of one sweep, if named)."""
-    return [p for p in points if p.status == "ok" and (sweep is None or p.sweep == sweep)]
+    return [p for p in points if p.status == Status.OK and (sweep is None or p.sweep == sweep)]
 
 
 def progress(points: list[RunPoint], sweep: str) -> str:
@@ -63,14 +61,6 @@ def by_value(points: list[RunPoint], key: str) -> dict[float, list[RunPoint]]:
     for p in points:
         groups[p.value(key)].append(p)
     return dict(sorted(groups.items()))
-
-
-def mean_sem(values) -> tuple[float, float]:
-    """Mean and standard error of the mean over independent values (NaN error for one)."""
-    v = np.asarray(values, float)
-    if v.size < 2:
-        return float(v.mean()) if v.size else float("nan"), float("nan")
-    return float(v.mean()), float(v.std(ddof=1) / np.sqrt(v.size))
 
 
 def figure(rows: int = 1, cols: int = 1, size=(5.5, 3.8)) -> tuple[Figure, np.ndarray]:

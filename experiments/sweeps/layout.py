@@ -10,10 +10,10 @@
     DIR/points/ID.json    record of a finished or failed point, written after ID.h5
 
 Every file is written under a temporary name in the same directory and renamed into place
-(:func:`write_atomic`), so a reader never sees half a file.  A point is *done* when its record
-says ``status = "ok"`` and its run file exists; a record with ``status = "failed"`` carries the
-error message instead.  Points without a record are ``pending`` (or ``running`` while a sweep
-is executing them).
+(:func:`analysis.atomic.write_atomic`), so a reader never sees half a file.  A point is *done*
+when its record says ``status = "ok"`` and its run file exists; a record with
+``status = "failed"`` carries the error message instead.  Points without a record are
+``pending`` (or ``running`` while a sweep is executing them).
 """
 
 from __future__ import annotations
@@ -21,13 +21,13 @@ from __future__ import annotations
 import csv
 import io
 import json
-import math
 import os
-import tempfile
 from dataclasses import dataclass
+from enum import StrEnum
 from pathlib import Path
 from typing import Any
 
+from analysis.atomic import write_atomic
 from analysis.errors import InputError
 from analysis.io import jsonable
 
@@ -40,32 +40,17 @@ SUMMARY_FIELDS = ("n_samples", "dt", "speed", "mean", "std", "mean_square", "psd
                   "correlation_time_err", "correlation_length",
                   *(f"{kind}_{name}" for kind in ("avalanches", "buildups")
                     for name in ("count", "mean_size", "mean_duration", "rate_peak")))
-#: Status values of a point.
-STATUSES = ("pending", "running", "ok", "failed")
 
 
-def write_atomic(path: str | os.PathLike, data: str | bytes, *, durable: bool = True) -> Path:
-    """Write ``data`` to ``path`` via a temporary file in the same directory and a rename.
+class Status(StrEnum):
+    """Status of a point: its record says ``ok`` or ``failed``, ``summary.csv`` any of these."""
 
-    Readers see either the old file or the complete new one, never a partial write.  With
-    ``durable`` the data are flushed to disk (fsync) before the rename, so a power cut cannot
-    leave an empty file under the final name; the summary table, rebuilt from the records at
-    every rerun, skips that.
-    """
-    path = Path(path)
-    mode = "wb" if isinstance(data, bytes) else "w"
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, mode) as fh:
-            fh.write(data)
-            fh.flush()
-            if durable:
-                os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    PENDING = "pending"
+    #: Handed to a Dask cluster, not known to run yet.
+    QUEUED = "queued"
+    RUNNING = "running"
+    OK = "ok"
+    FAILED = "failed"
 
 
 @dataclass(frozen=True)
@@ -110,7 +95,7 @@ class SweepDir:
                             json.dumps(jsonable(record), indent=1, sort_keys=True))
 
 
-def summary_row(point: dict[str, Any], record: dict[str, Any] | None, status: str
+def summary_row(point: dict[str, Any], record: dict[str, Any] | None, status: Status
                 ) -> dict[str, Any]:
     """One ``summary.csv`` row of a point of ``sweep.json`` and its record (or none)."""
     row: dict[str, Any] = {"point": point["point"], "status": status,
@@ -175,12 +160,11 @@ def read_declaration(root: str | os.PathLike) -> dict[str, Any]:
 
 
 def _cell(value: Any) -> Any:
+    value = jsonable(value)  # NaN and infinities: None, an empty cell
     if value is None:
         return ""
-    if isinstance(value, float) and not math.isfinite(value):
-        return ""
-    if isinstance(value, list | tuple):
-        return json.dumps(list(value))
+    if isinstance(value, list):
+        return json.dumps(value)
     if isinstance(value, str):
         return " ".join(value.split())  # one line per row
     return value
