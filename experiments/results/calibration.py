@@ -410,24 +410,28 @@ def _f0_note(cals: list[RunCalibration]) -> str:
 
 def _compare_points(points: list[RunPoint], cals: list[RunCalibration],
                     compare_ids: tuple[str, ...]) -> list[tuple[RunPoint, RunCalibration]]:
-    by_id = {c.point: c for c in cals if c.ok}
-    done = {p.id: p for p in finished(points)}
+    # point ids are unique within a sweep only (packing and packing_mu share them)
+    by_id = {(c.sweep, c.point): c for c in cals if c.ok}
+    done = {(p.sweep, p.id): p for p in finished(points)}
     if compare_ids:
-        chosen = [i for i in compare_ids if i in done]
+        chosen = [min((k for k in done if k[1] == i), key=lambda k: k[0] != "packing")
+                  for i in compare_ids if any(k[1] == i for k in done)]
     else:
-        packing = [by_id[p.id] for p in finished(points, "packing") if p.id in by_id]
+        packing = [by_id[("packing", p.id)] for p in finished(points, "packing")
+                   if ("packing", p.id) in by_id]
         chosen = []
         for target in COMPARE_GAMMAS:
             near = [c for c in packing if abs(c.axis - target) <= COMPARE_REACH
-                    and c.point not in chosen]
+                    and (c.sweep, c.point) not in chosen]
             if near:  # nearest first, replica 0 before the others at one distance
-                chosen.append(min(near, key=lambda c: (abs(c.axis - target), c.replica != 0,
-                                                       c.replica)).point)
+                best = min(near, key=lambda c: (abs(c.axis - target), c.replica != 0,
+                                                c.replica))
+                chosen.append((best.sweep, best.point))
     out = []
-    for i in chosen:
-        cal = by_id.get(i) or calibrate_point(done[i])
+    for key in chosen:
+        cal = by_id.get(key) or calibrate_point(done[key])
         if cal.ok:
-            out.append((done[i], cal))
+            out.append((done[key], cal))
     return out
 
 

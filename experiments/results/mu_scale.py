@@ -67,9 +67,10 @@ def section(points: list[RunPoint]) -> Section:
         f"{mean / np.log(mu1 / mu0):.2f} ± {sem / abs(np.log(mu1 / mu0)):.2f}.  Its trend "
         f"with gamma, d ln(ratio)/d gamma = {trend.slope:.2f} ± {trend.stderr:.2f} "
         "(least squares over the pairs), is "
-        + ("within 2 standard errors of zero: **mu_b sets the force scale only**, and the "
-           "shape of <F>(gamma) -- gamma_c, beta and the model ranking -- does not depend on "
-           "it at this resolution." if scale_only else
+        + ("within 2 standard errors of zero: **mu_b sets the force scale only** at this "
+           "resolution, so where the two sweeps' fits below differ (a ΔAICc on either side "
+           "of 4, say), the difference is the replicas' noise, not the friction." if scale_only
+           else
            "beyond 2 standard errors: the ratio drifts with gamma, so **mu_b changes the "
            "shape of <F>(gamma) a little**, not only its scale; the fits below say whether "
            "that moves a verdict."),
