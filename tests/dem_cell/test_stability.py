@@ -74,14 +74,16 @@ class TestGaugeBoundary:
                 sim.run(400, [_Monitor()])
 
 
-class TestOverlapBoundary:
-    @pytest.fixture(scope="class")
-    def clean(self, tiny, tmp_path_factory):
-        path = run_scene(load_scene(None, [*tiny, "run.displacement_cm=0.3",
-                                           "output.checkpoint_interval_s=0.05"]),
-                         tmp_path_factory.mktemp("ov") / "clean.h5")
-        return path, float(read_series(path).extra["max_overlap"].max())
+@pytest.fixture(scope="module")
+def clean(tiny, tmp_path_factory):
+    """One clean run of the boundary tests' scene, and its largest overlap [m]."""
+    path = run_scene(load_scene(None, [*tiny, "run.displacement_cm=0.3",
+                                       "output.checkpoint_interval_s=0.05"]),
+                     tmp_path_factory.mktemp("ov") / "clean.h5")
+    return path, float(read_series(path).extra["max_overlap"].max())
 
+
+class TestOverlapBoundary:
     def test_just_inside_runs_clean(self, clean, scene_factory, tmp_path):
         _, largest = clean
         d = scene_factory().diameters[0]
