@@ -18,31 +18,49 @@ MODEL = 'point = "{point}"\n[set]\n"run.displacement_cm" = 5.0\n[axes]\nrate = [
 
 
 @pytest.fixture(scope="module")
-def cluster():
+def worker_tmp(tmp_path_factory):
+    """The workers' temporary directory (their ``TMPDIR``), inside pytest's own.
+
+    A worker puts each point's run file in a ``dragcell-point-*`` directory there; a worker
+    killed mid-point cannot remove its directory, which would otherwise stay in the system's
+    temporary directory after every run of these tests.
+    """
+    return tmp_path_factory.mktemp("worker-tmp")
+
+
+@pytest.fixture(scope="module")
+def cluster(tmp_path_factory, worker_tmp):
     """A scheduler and two nanny-managed worker processes on the loopback interface.
 
     ``allowed-failures = 3`` (Dask's default, set explicitly): a task is rerun after its
     worker dies, and marked failed (KilledWorker) when a fourth worker dies holding it.  A death
     counts against every task the worker held, running or queued on it, so a lower limit
-    would fail innocent neighbours of a killer task.
+    would fail innocent neighbours of a killer task.  The scheduler's and workers' scratch
+    space (Dask's ``dask-scratch-space``) and the workers' temporary files go to pytest's
+    temporary directory, not the system's.
     """
     import dask
 
-    with dask.config.set({"distributed.scheduler.allowed-failures": 3}):
+    with dask.config.set({"distributed.scheduler.allowed-failures": 3,
+                          "temporary-directory": str(tmp_path_factory.mktemp("dask"))}):
         with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                      host="127.0.0.1", dashboard_address="127.0.0.1:0") as lc:
+                                      host="127.0.0.1", dashboard_address="127.0.0.1:0",
+                                      env={"TMPDIR": str(worker_tmp)}) as lc:
             yield lc.scheduler_address
 
 
 class TestDaskSweep:
-    def test_real_dem_points_run_on_the_cluster(self, cluster, sweep_file, tmp_path):
+    def test_real_dem_points_run_on_the_cluster(self, cluster, sweep_file, tmp_path,
+                                                worker_tmp):
         sw = load_sweep(sweep_file("[axes]\ngamma = [0.66, 0.7]\nrate = [0.01]\n"))
+        before = set(worker_tmp.iterdir())  # a killed worker's, if a test of that ran first
         result = run_sweep(sw, tmp_path / "out", scheduler=cluster)
         assert (result.ok, result.failed) == (2, 0)
         for p in sw.points:  # the workers returned the files, the coordinator stored them
             series = read_series(tmp_path / "out" / "points" / f"{p.id}.h5")
             assert series.source == "dem" and series.force.size == 212
         assert not list(tmp_path.glob("dragcell-point-*"))
+        assert set(worker_tmp.iterdir()) == before  # and the workers removed theirs
 
     def test_the_cli_takes_a_scheduler_and_resumes(self, cluster, sweep_file, tmp_path, capsys):
         path = sweep_file(MODEL.format(point="model", rates="0.01, 0.02"))
