@@ -29,28 +29,16 @@ def dragcell(argv):
     return main([str(a) for a in argv])
 
 
-@pytest.fixture(scope="module")
-def tiny_toml(tmp_path_factory, tiny):
-    path = tmp_path_factory.mktemp("scene") / "tiny.toml"
-    sections = {}
-    for item in tiny:
-        key, value = item.split("=", 1)
-        sec, name = key.split(".", 1)
-        sections.setdefault(sec, []).append(f"{name} = {value}")
-    path.write_text("".join(f"[{s}]\n" + "\n".join(v) + "\n" for s, v in sections.items()))
-    return path
-
-
 class TestRunCommand:
-    def test_run_then_show(self, tiny_toml, tmp_path, capsys):
+    def test_run_then_show(self, tiny_scene, tmp_path, capsys):
         out = tmp_path / "run.h5"
-        assert dragcell(["run", tiny_toml, "--set", "run.displacement_cm=0.2", "--out", out]) == 0
+        assert dragcell(["run", tiny_scene, "--set", "run.displacement_cm=0.2", "--out", out]) == 0
         assert out.exists() and read_series(out).source == "dem"
         png = tmp_path / "cell.png"
         assert dragcell(["show", out, "--snapshot", "0", "--out", png]) == 0
         assert png.stat().st_size > 10_000 and png.read_bytes()[:4] == b"\x89PNG"
 
-    def test_show_has_a_key_a_force_scale_a_drive_arrow_and_visible_grains(self, tiny_toml,
+    def test_show_has_a_key_a_force_scale_a_drive_arrow_and_visible_grains(self, tiny_scene,
                                                                             tmp_path):
         import matplotlib
 
@@ -63,7 +51,7 @@ class TestRunCommand:
         from dem_cell.picture import MAX_WIDTH, plot_cell, read_snapshot
 
         out = tmp_path / "run.h5"
-        assert dragcell(["run", tiny_toml, "--set", "run.displacement_cm=0.2", "--out", out]) == 0
+        assert dragcell(["run", tiny_scene, "--set", "run.displacement_cm=0.2", "--out", out]) == 0
         data, attrs, cell = read_snapshot(out)
         fig, ax = plt.subplots()
         plot_cell(data, attrs, cell, ax, key=True)
@@ -91,16 +79,16 @@ class TestRunCommand:
         (["--set", "tracer.diameter_cm=4"], "tracer.diameter_cm = 4 is wider than the annulus gap"),
         (["--set", "disks.packing_fraction=0.79", "--set", "pin.count=0"], "could not be prepared"),
     ])
-    def test_bad_input_exit_2_one_line_no_file(self, tiny_toml, tmp_path, capsys, bad, text):
+    def test_bad_input_exit_2_one_line_no_file(self, tiny_scene, tmp_path, capsys, bad, text):
         out = tmp_path / "bad.h5"
-        assert dragcell(["run", tiny_toml, *bad, "--out", out]) == 2
+        assert dragcell(["run", tiny_scene, *bad, "--out", out]) == 2
         err = capsys.readouterr().err.strip().splitlines()
-        assert len(err) == 1 and text in err[0] and str(tiny_toml) in err[0]
+        assert len(err) == 1 and text in err[0] and str(tiny_scene) in err[0]
         assert list(tmp_path.iterdir()) == []
 
-    def test_show_bad_snapshot_index(self, tiny_toml, tmp_path, capsys):
+    def test_show_bad_snapshot_index(self, tiny_scene, tmp_path, capsys):
         out = tmp_path / "run.h5"
-        dragcell(["run", tiny_toml, "--set", "run.displacement_cm=0.2", "--out", out])
+        dragcell(["run", tiny_scene, "--set", "run.displacement_cm=0.2", "--out", out])
         capsys.readouterr()
         assert dragcell(["show", out, "--snapshot", "7", "--out", tmp_path / "x.png"]) == 2
         assert "--snapshot 7 is out of range" in capsys.readouterr().err

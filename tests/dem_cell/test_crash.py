@@ -21,7 +21,6 @@ import h5py
 import numpy as np
 import pytest
 
-import dem_cell
 from analysis.io import partial_dir, partial_path, read_series
 
 #: On the tiny scene: a write-heavy run, ~460 pwrite64, 4 pieces, snapshots inside and across.
@@ -43,8 +42,8 @@ def _need_strace() -> str:
     return exe
 
 
-def _run(out: Path, overrides: list[str], *extra: str, strace: list[str] | None = None):
-    scene = Path(dem_cell.__file__).parent / "default.toml"
+def _run(out: Path, scene: Path, overrides: list[str], *extra: str,
+         strace: list[str] | None = None):
     args = [*(strace or []), *DRAGCELL, "run", str(scene), "--out", str(out), "--no-progress",
             *extra]
     for item in overrides:
@@ -61,27 +60,26 @@ def contents(path) -> dict[str, np.ndarray]:
 
 
 @pytest.fixture(scope="module")
-def reference(tmp_path_factory, tiny):
+def reference(tmp_path_factory, tiny_scene):
     """An uninterrupted run and how many of each traced syscall it makes."""
     exe = _need_strace()
-    overrides = [*tiny, *OVERRIDES]
     path = tmp_path_factory.mktemp("ref") / "run.h5"
     log = path.with_name("calls.txt")
-    done = _run(path, overrides, strace=[exe, "-f", "-qq", "-o", str(log), "-e",
-                              "trace=pwrite64,rename,link"])
+    done = _run(path, tiny_scene, OVERRIDES, strace=[exe, "-f", "-qq", "-o", str(log), "-e",
+                                                     "trace=pwrite64,rename,link"])
     assert done.returncode == 0, done.stderr
     calls = [line.split("(")[0].split()[-1] for line in log.read_text().splitlines()]
     counts = {name: calls.count(name) for name in ("pwrite64", "rename", "link")}
-    return (exe, overrides), contents(path), counts
+    return (exe, tiny_scene, OVERRIDES), contents(path), counts
 
 
 def _kill_and_resume(tmp_path: Path, tool: tuple, syscall: str, when: int, ref: dict) -> None:
-    exe, overrides = tool
+    exe, scene, overrides = tool
     out = tmp_path / f"{syscall}-{when}" / "run.h5"
     out.parent.mkdir()
     inject = f"inject={syscall}:signal=SIGKILL:when={when}"
-    killed = _run(out, overrides, strace=[exe, "-f", "-o", os.devnull, "-e", f"trace={syscall}",
-                                          "-e", inject])
+    killed = _run(out, scene, overrides, strace=[exe, "-f", "-o", os.devnull,
+                                                 "-e", f"trace={syscall}", "-e", inject])
     assert killed.returncode != 0, f"{syscall} #{when} was not reached: nothing was tested"
     head = partial_path(out)
     if head.exists() and not out.exists():  # what is left is readable: a prefix of the run
@@ -92,7 +90,7 @@ def _kill_and_resume(tmp_path: Path, tool: tuple, syscall: str, when: int, ref: 
         if force.size >= 16:
             with pytest.warns(UserWarning, match="incomplete"):
                 assert read_series(head).time.size == force.size
-    resumed = _run(out, overrides, "--resume")
+    resumed = _run(out, scene, overrides, "--resume")
     assert resumed.returncode == 0, f"{syscall} #{when}: {resumed.stderr}"
     assert not head.exists() and not partial_dir(out).exists()
     got = contents(out)

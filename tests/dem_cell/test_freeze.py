@@ -40,9 +40,9 @@ class Tracker:
 
 
 @pytest.fixture(scope="module")
-def running(tiny):
+def running(tiny_scene):
     """A roomy tiny cell with freezing, 300 steps in (most of the frozen set formed)."""
-    scene = load_scene(None, [*tiny, *ROOMY, *FREEZE])
+    scene = load_scene(tiny_scene, [*ROOMY, *FREEZE])
     sim = Simulation(scene)
     sim.run(300)
     return sim
@@ -222,16 +222,16 @@ def pair_forces(sim):
 
 
 class TestNetwork:
-    def test_snapshots_hold_every_contact_the_full_solver_loads(self, tiny):
+    def test_snapshots_hold_every_contact_the_full_solver_loads(self, tiny_scene):
         """Truth: the same state run without freezing.  Over one decision interval (the two
         runs agree to round-off), every contact of the run without freezing above freeze_load
         of the smaller capacity of its disks is in the network of the run with it."""
-        on_scene = load_scene(None, [*tiny, *ROOMY, *FREEZE])
+        on_scene = load_scene(tiny_scene, [*ROOMY, *FREEZE])
         sim = Simulation(on_scene)
         sim.run(300)
         state = sim.state()
         on = Simulation(on_scene, state)
-        off = Simulation(load_scene(None, [*tiny, *ROOMY]), state)
+        off = Simulation(load_scene(tiny_scene, ROOMY), state)
         for s in (on, off):
             s.run(on_scene.freeze_check_steps)
         assert on.frozen.sum() >= 20
@@ -321,17 +321,17 @@ class TestResume:
 
 @pytest.mark.slow
 class TestFamily:
-    def test_freezing_moves_no_observable_beyond_one_runs_noise(self, tiny, tmp_path):
+    def test_freezing_moves_no_observable_beyond_one_runs_noise(self, tiny_scene, tmp_path):
         """Truth: the same seeds without freezing.  Four seeds of the roomy tiny cell, 3 cm of
         drive each after 0.5 cm dropped, judged as the rate study judges a rate
         (:func:`dem_cell.accuracy.table` on :func:`dem_cell.rate.observables`).  A weak check:
         here the medium mobilises and only 1-11 % of the disks are frozen at the end (measured
         once: every bias within 0.7 noise units); the paper cell's family is the real one."""
-        base = [*tiny, *ROOMY, "run.displacement_cm=3.5", "output.snapshot_interval_s=1"]
+        base = [*ROOMY, "run.displacement_cm=3.5", "output.snapshot_interval_s=1"]
         fams = {"off": base, "on": [*base, *FREEZE]}
-        paths = {(lab, s): accuracy.run_point(None, lab, over, s, tmp_path, None, 1.0)
+        paths = {(lab, s): accuracy.run_point(tiny_scene, lab, over, s, tmp_path, None, 1.0)
                  for lab, over in fams.items() for s in range(1, 5)}
-        scene = load_scene(None, base)
+        scene = load_scene(tiny_scene, base)
         runs = rate.read_runs(paths, mean_diameter(scene), transient_cm=0.5)
         rows = accuracy.table(runs, scene.diameters[0], reference="off", noise_family="off",
                               statistical=rate.STATISTICAL, cost_base="off", overrides=fams)

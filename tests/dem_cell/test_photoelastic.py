@@ -198,10 +198,10 @@ class TestRender:
 
 
 @pytest.fixture(scope="module")
-def tiny_run(tmp_path_factory, tiny):
+def tiny_run(tmp_path_factory, tiny_scene):
     from dem_cell.scene import load_scene
 
-    scene = load_scene(None, [*tiny, "run.displacement_cm=0.3", "output.snapshot_interval_s=0.3"])
+    scene = load_scene(tiny_scene, ["run.displacement_cm=0.3", "output.snapshot_interval_s=0.3"])
     return run_scene(scene, tmp_path_factory.mktemp("pe") / "tiny.h5")
 
 

@@ -16,10 +16,10 @@ from dem_cell.scene import load_scene
 
 
 @pytest.fixture
-def in_displacement(scene_factory, tiny):
-    """The tiny scene without its time sampling, so a displacement can be set."""
-    base = [o for o in tiny if not o.startswith("output.sample_interval_s")]
-    return lambda *overrides: scene_factory(*overrides, base=base)
+def in_displacement(scene_factory):
+    """The tiny scene sampled in displacement (0.09 mm, as the packaged default scene), so a
+    displacement can be set."""
+    return lambda *overrides: scene_factory("output.sample_displacement_mm=0.09", *overrides)
 
 
 class TestDisplacementSampling:

@@ -25,11 +25,11 @@ def contents(path):
 
 
 @pytest.fixture(scope="module")
-def finished(tmp_path_factory, tiny):
+def finished(tmp_path_factory, tiny_scene):
     """One complete tiny run (shared by the read-only tests)."""
     from dem_cell.scene import load_scene
 
-    scene = load_scene(None, tiny)
+    scene = load_scene(tiny_scene)
     path = tmp_path_factory.mktemp("run") / "run.h5"
     return scene, run_scene(scene, path)
 

@@ -75,10 +75,10 @@ class TestGaugeBoundary:
 
 
 @pytest.fixture(scope="module")
-def clean(tiny, tmp_path_factory):
+def clean(tiny_scene, tmp_path_factory):
     """One clean run of the boundary tests' scene, and its largest overlap [m]."""
-    path = run_scene(load_scene(None, [*tiny, "run.displacement_cm=0.3",
-                                       "output.checkpoint_interval_s=0.05"]),
+    path = run_scene(load_scene(tiny_scene, ["run.displacement_cm=0.3",
+                                             "output.checkpoint_interval_s=0.05"]),
                      tmp_path_factory.mktemp("ov") / "clean.h5")
     return path, float(read_series(path).extra["max_overlap"].max())
 

@@ -1,31 +1,17 @@
+import shutil
+
 import pytest
 
 from analysis.errors import InputError
 from dem_cell.sweep import load_sweep, run_sweep
 from experiments.results import GENERATOR, write_results
 
-TINY = """\
-[cell]
-inner_radius_cm = 3.0
-outer_radius_cm = 6.0
-[disks]
-packing_fraction = 0.70
-[tracer]
-radius_cm = 4.5
-[pin]
-radius_cm = 4.5
-[drive]
-frequency_hz = 0.01
-[output]
-sample_interval_s = 0.01
-"""
-
 
 @pytest.fixture(scope="module")
-def runs(tmp_path_factory):
+def runs(tmp_path_factory, tiny_scene):
     """A runs directory with a three-point "packing" sweep of the model stand-in."""
     root = tmp_path_factory.mktemp("programme")
-    (root / "tiny.toml").write_text(TINY)
+    shutil.copyfile(tiny_scene, root / "tiny.toml")
     (root / "packing.toml").write_text(
         'name = "packing"\nbase = "tiny.toml"\npoint = "model"\n[set]\n'
         '"run.displacement_cm" = 5.0\n[axes]\ngamma = [0.64, 0.68, 0.72]\n')

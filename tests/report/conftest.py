@@ -2,37 +2,30 @@
 
 from __future__ import annotations
 
+import shutil
+
 import pytest
 
 from dem_cell.sweep import load_sweep, run_sweep
 
-BASE = """\
-[cell]
-inner_radius_cm = 3.0
-outer_radius_cm = 6.0
-[tracer]
-radius_cm = 4.5
-[pin]
-radius_cm = 4.5
-[run]
-displacement_cm = 1.0
-"""
+#: Set in every sweep on the tiny base scene: 1 cm of drive (the synthetic point ignores it).
+RUN = '"run.displacement_cm" = 1.0\n'
 SWEEPS = {
-    "packing": '[set]\n"tracer.diameter_cm" = 1.25\n"drive.frequency_hz" = 5e-4\n[axes]\n'
+    "packing": f'[set]\n{RUN}"tracer.diameter_cm" = 1.25\n"drive.frequency_hz" = 5e-4\n[axes]\n'
                "gamma = [0.56, 0.58, 0.60, 0.62, 0.64, 0.66, 0.68, 0.70, 0.72, 0.74, 0.76, 0.78,"
                " 0.80]\n",
-    "rate": '[set]\n"disks.packing_fraction" = 0.754\n[axes]\na = [0.744, 1.93]\n'
+    "rate": f'[set]\n{RUN}"disks.packing_fraction" = 0.754\n[axes]\na = [0.744, 1.93]\n'
             "rate = [1.25e-4, 2.5e-4, 5e-4, 1e-3, 2e-3]\n",
-    "tracer": '[set]\n"disks.packing_fraction" = 0.754\n"drive.frequency_hz" = 5e-4\n[axes]\n'
-              "a = [0.744, 0.876, 1.25, 1.61, 1.93]\n",
+    "tracer": f'[set]\n{RUN}"disks.packing_fraction" = 0.754\n"drive.frequency_hz" = 5e-4\n'
+              "[axes]\na = [0.744, 0.876, 1.25, 1.61, 1.93]\n",
 }
 
 
 @pytest.fixture(scope="session")
-def synthetic_sweeps(tmp_path_factory):
+def synthetic_sweeps(tmp_path_factory, tiny_scene):
     """Output directories of the three synthetic sweeps (point ``report_points:synthetic``)."""
     root = tmp_path_factory.mktemp("synthetic")
-    (root / "base.toml").write_text(BASE)
+    shutil.copyfile(tiny_scene, root / "base.toml")
     dirs = []
     for name, body in SWEEPS.items():
         path = root / f"{name}.toml"

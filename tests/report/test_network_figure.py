@@ -12,10 +12,8 @@ from analysis.report_figures import fig_network
 from dem_cell.runner import run_scene
 from dem_cell.scene import load_scene
 
-TINY = ["cell.inner_radius_cm=3.0", "cell.outer_radius_cm=6.0", "disks.packing_fraction=0.70",
-        "tracer.radius_cm=4.5", "pin.radius_cm=4.5", "drive.frequency_hz=0.01",
-        "output.snapshot_interval_s=0.2", "output.checkpoint_interval_s=0.5",
-        "run.displacement_cm=0.2"]
+#: On the tiny scene: 0.2 cm of drive with a snapshot every 0.2 s (three).
+OVERRIDES = ["output.snapshot_interval_s=0.2", "run.displacement_cm=0.2"]
 
 
 @dataclass
@@ -44,8 +42,8 @@ class Data:
 
 
 @pytest.mark.filterwarnings("ignore:.*not quasi-static")
-def test_network_figure_gains_a_photoelastic_panel(tmp_path):
-    run = run_scene(load_scene(None, TINY), tmp_path / "tiny.h5")
+def test_network_figure_gains_a_photoelastic_panel(tmp_path, tiny_scene):
+    run = run_scene(load_scene(tiny_scene, OVERRIDES), tmp_path / "tiny.h5")
     fig = fig_network(Data([Point(run, g) for g in (0.66, 0.68, 0.70)]))
     axes = fig.axes
     assert len(axes) == 4 and not axes[0].images and len(axes[-1].images) == 1
