@@ -14,3 +14,9 @@ TINY_SCENE = Path(__file__).resolve().parents[1] / "scenes" / "tiny.toml"
 def tiny_scene() -> Path:
     """Path of the tiny test scene (``scenes/tiny.toml``); vary it with overrides."""
     return TINY_SCENE
+
+
+# --doctest-modules would collect every conftest.py as a module too; outside a package they
+# are all named "conftest", and collecting one after another directory's was loaded fails with
+# "import file mismatch".  They hold no docstring examples.
+collect_ignore_glob = ["conftest.py", "*/conftest.py"]
