@@ -19,8 +19,9 @@ def samples(values, name: str, *, min_size: int = 2) -> np.ndarray:
     # One pass over the data; np.isfinite(arr).all() is ~10 ms for 10^7 samples.
     if not np.isfinite(arr).all():
         bad = np.flatnonzero(~np.isfinite(arr))
-        require(False, f"{name} has {bad.size} non-finite value(s) (NaN/inf), first at index "
-                       f"{bad[0]}")
+        require(
+            False, f"{name} has {bad.size} non-finite value(s) (NaN/inf), first at index {bad[0]}"
+        )
     return arr
 
 
@@ -30,8 +31,10 @@ def positive(value, name: str, unit: str = "") -> float:
         out = float(value)
     except (TypeError, ValueError):
         out = float("nan")
-    require(np.isfinite(out) and out > 0,
-            f"{name} = {value!r} must be a finite number > 0{' ' + unit if unit else ''}")
+    require(
+        np.isfinite(out) and out > 0,
+        f"{name} = {value!r} must be a finite number > 0{' ' + unit if unit else ''}",
+    )
     return out
 
 

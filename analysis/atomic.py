@@ -74,8 +74,10 @@ def _lock(path: Path) -> int:
         except BlockingIOError:
             pid = os.read(fd, 32).decode(errors="replace").strip() or "?"
             os.close(fd)
-            raise BusyError(f"{path.parent}: being written by another process (pid {pid}); "
-                             "wait for it to finish or stop it") from None
+            raise BusyError(
+                f"{path.parent}: being written by another process (pid {pid}); "
+                "wait for it to finish or stop it"
+            ) from None
         try:
             same = os.stat(path).st_ino == os.fstat(fd).st_ino
         except FileNotFoundError:
@@ -137,8 +139,9 @@ def publish(tmp, final, *, replace: bool = False) -> Path:
         try:
             os.link(tmp, final)
         except FileExistsError:
-            raise InputError(f"{final}: exists; choose another name or add --force to replace "
-                             "it") from None
+            raise InputError(
+                f"{final}: exists; choose another name or add --force to replace it"
+            ) from None
     fsync_dir(final.parent)
     return final
 

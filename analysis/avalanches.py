@@ -102,8 +102,9 @@ class Histogram2D:
     scaled: bool = False
 
 
-def find_avalanches(force: ArrayLike, dt: float, *, kind: str = "release", resolution: float = 0.0
-                    ) -> Avalanches:
+def find_avalanches(
+    force: ArrayLike, dt: float, *, kind: str = "release", resolution: float = 0.0
+) -> Avalanches:
     """Find the maximal monotonic runs of a force series.
 
     Parameters
@@ -142,8 +143,10 @@ def find_avalanches(force: ArrayLike, dt: float, *, kind: str = "release", resol
     f = samples(force, "force")
     dt = positive(dt, "dt", "s")
     kind = choice(kind, "kind", ("release", "buildup"))
-    require(np.isfinite(resolution) and resolution >= 0,
-            f"resolution = {resolution!r} must be a finite number >= 0 N")
+    require(
+        np.isfinite(resolution) and resolution >= 0,
+        f"resolution = {resolution!r} must be a finite number >= 0 N",
+    )
     step = np.diff(f)
     active = step < -resolution if kind == "release" else step > resolution
     # +1 where a run of active steps begins, -1 just after it ends (padding closes both ends).
@@ -155,8 +158,9 @@ def find_avalanches(force: ArrayLike, dt: float, *, kind: str = "release", resol
     return Avalanches(start, stop, size, duration, size / duration, f0, f1, kind, dt)
 
 
-def size_distribution(av: Avalanches, *, bins: str | int | ArrayLike = "auto",
-                      scaled: bool = False) -> Distribution:
+def size_distribution(
+    av: Avalanches, *, bins: str | int | ArrayLike = "auto", scaled: bool = False
+) -> Distribution:
     """Distribution of avalanche sizes P(dF) (paper Figs. 9a, 25a).
 
     Parameters
@@ -183,8 +187,9 @@ def size_distribution(av: Avalanches, *, bins: str | int | ArrayLike = "auto",
     return density_histogram(av.size, bins=bins, scaled=scaled, name="avalanche sizes")
 
 
-def duration_distribution(av: Avalanches, *, bins: str | int | ArrayLike | None = None,
-                          scaled: bool = False) -> Distribution:
+def duration_distribution(
+    av: Avalanches, *, bins: str | int | ArrayLike | None = None, scaled: bool = False
+) -> Distribution:
     """Distribution of avalanche durations P(dt) (paper Figs. 9b, 25b).
 
     Parameters
@@ -218,8 +223,9 @@ def duration_distribution(av: Avalanches, *, bins: str | int | ArrayLike | None 
     return density_histogram(av.duration, bins=bins, scaled=scaled, name="avalanche durations")
 
 
-def rate_distribution(av: Avalanches, *, bins: str | int | ArrayLike = "auto",
-                      scaled: bool = False) -> Distribution:
+def rate_distribution(
+    av: Avalanches, *, bins: str | int | ArrayLike = "auto", scaled: bool = False
+) -> Distribution:
     """Distribution of avalanche rates dF/dt (paper Figs. 12a, 26a).
 
     Parameters
@@ -246,8 +252,9 @@ def rate_distribution(av: Avalanches, *, bins: str | int | ArrayLike = "auto",
     return density_histogram(av.rate, bins=bins, scaled=scaled, name="avalanche rates")
 
 
-def size_duration_histogram(av: Avalanches, *, bins: int | tuple | None = None,
-                            scaled: bool = False) -> Histogram2D:
+def size_duration_histogram(
+    av: Avalanches, *, bins: int | tuple | None = None, scaled: bool = False
+) -> Histogram2D:
     """Joint distribution of avalanche size and duration (paper Fig. 11).
 
     Parameters
@@ -278,10 +285,11 @@ def size_duration_histogram(av: Avalanches, *, bins: int | tuple | None = None,
     if scaled:
         size, duration = size / size.mean(), duration / duration.mean()
     if bins is None:
-        bins = [_capped(np.histogram_bin_edges(size, "auto")),
-                _capped(_duration_edges(av) / (av.mean_duration if scaled else 1.0))]
-    density, size_edges, duration_edges = np.histogram2d(size, duration, bins=bins,
-                                                         density=True)
+        bins = [
+            _capped(np.histogram_bin_edges(size, "auto")),
+            _capped(_duration_edges(av) / (av.mean_duration if scaled else 1.0)),
+        ]
+    density, size_edges, duration_edges = np.histogram2d(size, duration, bins=bins, density=True)
     return Histogram2D(size_edges, duration_edges, density, scaled)
 
 
@@ -348,15 +356,18 @@ def k_eff(speeds: ArrayLike, peak_rates: ArrayLike) -> LinearFit:
     """
     v = samples(speeds, "speeds")
     r = samples(peak_rates, "peak_rates")
-    require(v.size == r.size, f"speeds and peak_rates must have equal lengths, got {v.size} "
-                              f"and {r.size}")
+    require(
+        v.size == r.size,
+        f"speeds and peak_rates must have equal lengths, got {v.size} and {r.size}",
+    )
     require(bool(np.all(v > 0)), f"speeds must be > 0 m/s, min is {v.min():g}")
     require(np.unique(v).size >= 2, "speeds must hold at least 2 distinct values")
     fit = _sps.linregress(v, r)
     if v.size == 2:
         return LinearFit(float(fit.slope), np.nan, float(fit.intercept), np.nan)
-    return LinearFit(float(fit.slope), float(fit.stderr), float(fit.intercept),
-                     float(fit.intercept_stderr))
+    return LinearFit(
+        float(fit.slope), float(fit.stderr), float(fit.intercept), float(fit.intercept_stderr)
+    )
 
 
 def _duration_edges(av: Avalanches) -> np.ndarray:

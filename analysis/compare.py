@@ -79,8 +79,9 @@ def log_spectral_distance(a: ForceSeries, b: ForceSeries, *, points: int = 30) -
 def compare(a: ForceSeries, b: ForceSeries) -> Comparison:
     """All distances of :class:`Comparison` between series ``a`` and ``b``."""
     av = [avalanches.find_avalanches(s.force, s.dt, kind="release") for s in (a, b)]
-    tc = [correlation.correlation_time(correlation.autocorrelation(s.force, s.dt)).t_c
-          for s in (a, b)]
+    tc = [
+        correlation.correlation_time(correlation.autocorrelation(s.force, s.dt)).t_c for s in (a, b)
+    ]
     known = a.speed is not None and b.speed is not None
     return Comparison(
         ks_force=stats.ks_distance(a.force, b.force).statistic,
@@ -88,7 +89,8 @@ def compare(a: ForceSeries, b: ForceSeries) -> Comparison:
         ks_avalanche_size=stats.ks_distance(av[0].size, av[1].size).statistic,
         ks_avalanche_duration=stats.ks_distance(av[0].duration, av[1].duration).statistic,
         t_c_ratio=tc[0] / tc[1],
-        dx_c_ratio=(tc[0] * a.speed) / (tc[1] * b.speed) if known else None)
+        dx_c_ratio=(tc[0] * a.speed) / (tc[1] * b.speed) if known else None,
+    )
 
 
 def comparison_figure(a: ForceSeries, b: ForceSeries, labels: tuple[str, str]):
@@ -103,28 +105,36 @@ def comparison_figure(a: ForceSeries, b: ForceSeries, labels: tuple[str, str]):
     axes = fig.subplots(2, 2).ravel()
     known = a.speed is not None and b.speed is not None  # collapse both or neither
     for s, lab in zip((a, b), labels, strict=True):
-        plots.plot_distribution(stats.force_distribution(s.force, scaled=True), axes[0], lab,
-                                logy=True)
+        plots.plot_distribution(
+            stats.force_distribution(s.force, scaled=True), axes[0], lab, logy=True
+        )
         spec = spectra.power_spectrum(s.force, s.dt)
         if known:
             plots.plot_spectrum(spec, axes[1], lab, collapse="rate", omega0=s.speed)
         else:
             plots.plot_spectrum(spec, axes[1], lab)
-        plots.plot_correlation(correlation.autocorrelation(s.force, s.dt), axes[2], lab,
-                               speed=s.speed if known else None)
-        plots.plot_avalanches(avalanches.find_avalanches(s.force, s.dt), axes[3], lab,
-                              scaled=True)
-    titles = ("force distribution, scaled by the mean",
-              "power spectrum" + (", against displacement (f/v)" if known else ""),
-              "autocorrelation" + (" against displacement" if known else ""),
-              "release avalanches, scaled by their means")
+        plots.plot_correlation(
+            correlation.autocorrelation(s.force, s.dt),
+            axes[2],
+            lab,
+            speed=s.speed if known else None,
+        )
+        plots.plot_avalanches(avalanches.find_avalanches(s.force, s.dt), axes[3], lab, scaled=True)
+    titles = (
+        "force distribution, scaled by the mean",
+        "power spectrum" + (", against displacement (f/v)" if known else ""),
+        "autocorrelation" + (" against displacement" if known else ""),
+        "release avalanches, scaled by their means",
+    )
     for k, (ax, title) in enumerate(zip(axes, titles, strict=True)):
         ax.set_title(f"({'abcd'[k]}) {title}", fontsize=10)
     if known:
         axes[1].set_xlabel("$f/v$ [1/m]")
         axes[1].set_ylabel("$v P$ [N$^2$ m/s per Hz]")
-        dx_c = [correlation.correlation_time(correlation.autocorrelation(s.force, s.dt)).t_c
-                * s.speed for s in (a, b)]
+        dx_c = [
+            correlation.correlation_time(correlation.autocorrelation(s.force, s.dt)).t_c * s.speed
+            for s in (a, b)
+        ]
         if np.isfinite(dx_c).any():  # an undetermined t_c leaves the automatic range
             axes[2].set_xlim(0, 10 * np.nanmax(dx_c))
     return fig

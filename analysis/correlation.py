@@ -109,8 +109,10 @@ def autocorrelation(force: ArrayLike, dt: float, *, max_lag: int | None = None) 
     dt = positive(dt, "dt", "s")
     n = x.size
     max_lag = n // 2 if max_lag is None else max_lag
-    require(isinstance(max_lag, (int, np.integer)) and 2 <= max_lag <= n - 1,
-            f"max_lag = {max_lag!r} must be an integer in [2, {n - 1}] samples")
+    require(
+        isinstance(max_lag, (int, np.integer)) and 2 <= max_lag <= n - 1,
+        f"max_lag = {max_lag!r} must be an integer in [2, {n - 1}] samples",
+    )
     x = x - x.mean()
     nfft = sfft.next_fast_len(2 * n - 1, real=True)
     power = np.abs(sfft.rfft(x, nfft))
@@ -120,8 +122,9 @@ def autocorrelation(force: ArrayLike, dt: float, *, max_lag: int | None = None) 
     return Correlation(np.arange(max_lag + 1) * dt, acov / acov[0], float(acov[0]), n)
 
 
-def correlation_time(corr: Correlation, *, window: float | tuple[float, float] | None = None
-                     ) -> ExpFit:
+def correlation_time(
+    corr: Correlation, *, window: float | tuple[float, float] | None = None
+) -> ExpFit:
     """Fit C(t) = A_0 exp(-t/t_c) over the initial decay of an autocorrelation.
 
     Parameters
@@ -164,18 +167,25 @@ def correlation_time(corr: Correlation, *, window: float | tuple[float, float] |
     if window is None:
         below = np.flatnonzero(c < DECAY_LEVEL)
         if below.size == 0:
-            warnings.warn(f"C(t) stays above 1/e up to the last lag {lag[-1]:g} s; t_c is "
-                          "undetermined (series too short or max_lag too small)",
-                          RuntimeWarning, stacklevel=2)
+            warnings.warn(
+                f"C(t) stays above 1/e up to the last lag {lag[-1]:g} s; t_c is "
+                "undetermined (series too short or max_lag too small)",
+                RuntimeWarning,
+                stacklevel=2,
+            )
             return ExpFit(np.nan, np.nan, np.nan, (float(lag[0]), float(lag[-1])))
         sel = slice(0, max(below[0], 2) + 1)
     else:
-        require(np.shape(window) in ((), (2,)), f"window = {window!r} must be t_hi or "
-                "(t_lo, t_hi) in s")
+        require(
+            np.shape(window) in ((), (2,)), f"window = {window!r} must be t_hi or (t_lo, t_hi) in s"
+        )
         lo, hi = (0.0, window) if np.ndim(window) == 0 else window
         sel = (lag >= lo) & (lag <= hi)
-        require(np.count_nonzero(sel) >= 3, f"window = {window!r} s holds "
-                f"{np.count_nonzero(sel)} lags (step {lag[1] - lag[0]:g} s), needs at least 3")
+        require(
+            np.count_nonzero(sel) >= 3,
+            f"window = {window!r} s holds "
+            f"{np.count_nonzero(sel)} lags (step {lag[1] - lag[0]:g} s), needs at least 3",
+        )
     t, y = lag[sel], c[sel]
     guess = max(t[-1] - t[0], lag[1] - lag[0])
     (amp, t_c), cov = curve_fit(_exp, t, y, p0=(1.0, guess), bounds=(0, np.inf))

@@ -50,9 +50,16 @@ class PowerLawInterval:
     n_boot: int
 
 
-def power_law_interval(x: ArrayLike, y: ArrayLike, *, sigma: ArrayLike | None = None,
-                       x_min: float | None = None, level: float = 0.95, n_boot: int = 200,
-                       seed: int = 0) -> PowerLawInterval:
+def power_law_interval(
+    x: ArrayLike,
+    y: ArrayLike,
+    *,
+    sigma: ArrayLike | None = None,
+    x_min: float | None = None,
+    level: float = 0.95,
+    n_boot: int = 200,
+    seed: int = 0,
+) -> PowerLawInterval:
     """Fit y = A x^p and give the exponent's confidence interval (e.g. <F> against a).
 
     Parameters
@@ -101,16 +108,23 @@ def power_law_interval(x: ArrayLike, y: ArrayLike, *, sigma: ArrayLike | None = 
     y = samples(y, "y")
     require(x.size == y.size, f"x and y must have equal lengths, got {x.size} and {y.size}")
     require(0 < level < 1, f"level = {level!r} must be in (0, 1)")
-    require(isinstance(n_boot, (int, np.integer)) and n_boot >= 0,
-            f"n_boot = {n_boot!r} must be an integer >= 0")
+    require(
+        isinstance(n_boot, (int, np.integer)) and n_boot >= 0,
+        f"n_boot = {n_boot!r} must be an integer >= 0",
+    )
     s = None if sigma is None else np.broadcast_to(np.asarray(sigma, float), x.shape).copy()
     keep = np.ones(x.size, bool) if x_min is None else x >= x_min
     x, y, s = x[keep], y[keep], None if s is None else s[keep]
-    require(np.unique(x).size >= 3, f"{np.unique(x).size} distinct x above x_min; the "
-                                    "interval needs at least 3")
+    require(
+        np.unique(x).size >= 3,
+        f"{np.unique(x).size} distinct x above x_min; the interval needs at least 3",
+    )
     fit = power_law_fit(x, y, sigma=s)
-    chi2_dof = (float(np.sum((np.log(y / (fit.prefactor * x ** fit.exponent)) * y / s) ** 2)
-                      / (x.size - 2)) if s is not None else float("nan"))
+    chi2_dof = (
+        float(np.sum((np.log(y / (fit.prefactor * x**fit.exponent)) * y / s) ** 2) / (x.size - 2))
+        if s is not None
+        else float("nan")
+    )
     err = fit.exponent_err * (np.sqrt(max(1.0, chi2_dof)) if s is not None else 1.0)
     half = student_t.ppf(0.5 + level / 2, x.size - 2) * err
     boot, used = _bootstrap(x, y, s, level, n_boot, seed)
@@ -124,8 +138,7 @@ def _bootstrap(x, y, s, level, n_boot, seed):
     for _ in range(n_boot):  # few points: a Python loop over resamples is cheap
         idx = rng.integers(0, x.size, x.size)
         if np.unique(x[idx]).size >= 3:
-            exps.append(power_law_fit(x[idx], y[idx],
-                                      sigma=None if s is None else s[idx]).exponent)
+            exps.append(power_law_fit(x[idx], y[idx], sigma=None if s is None else s[idx]).exponent)
     if len(exps) < 10:
         return (float("nan"), float("nan")), len(exps)
     lo, hi = np.percentile(exps, [50 - 50 * level, 50 + 50 * level])

@@ -163,8 +163,9 @@ def log_fit(x: ArrayLike, y: ArrayLike, sigma: ArrayLike | None = None) -> LogFi
     return LogFit(a, b, a_err, b_err)
 
 
-def power_law_fit(x: ArrayLike, y: ArrayLike, *, x_min: float | None = None,
-                  sigma: ArrayLike | None = None) -> PowerLaw:
+def power_law_fit(
+    x: ArrayLike, y: ArrayLike, *, x_min: float | None = None, sigma: ArrayLike | None = None
+) -> PowerLaw:
     """Fit y = A x^p above a crossover, e.g. <F> or <F^2> against r (paper Figs. 16b, 20).
 
     Parameters
@@ -199,12 +200,12 @@ def power_law_fit(x: ArrayLike, y: ArrayLike, *, x_min: float | None = None,
     keep = np.ones(x.size, bool) if x_min is None else x >= x_min
     require(keep.sum() >= 2, f"x_min = {x_min!r} leaves {keep.sum()} point(s), needs >= 2")
     x, y = x[keep], y[keep]
-    require(bool(np.all(x > 0) and np.all(y > 0)),
-            "x and y must be > 0 above x_min for a power-law fit")
+    require(
+        bool(np.all(x > 0) and np.all(y > 0)), "x and y must be > 0 above x_min for a power-law fit"
+    )
     sigma = None if sigma is None else sigma[keep] / y
     (ln_a, p), (ln_a_err, p_err) = _line(np.log(x), np.log(y), sigma)
-    return PowerLaw(float(np.exp(ln_a)), p, float(np.exp(ln_a) * ln_a_err), p_err,
-                    float(x.min()))
+    return PowerLaw(float(np.exp(ln_a)), p, float(np.exp(ln_a) * ln_a_err), p_err, float(x.min()))
 
 
 def reduced_packing(gamma: ArrayLike, gamma_c: float) -> float | np.ndarray:
@@ -232,8 +233,14 @@ def reduced_packing(gamma: ArrayLike, gamma_c: float) -> float | np.ndarray:
     return float(r) if r.ndim == 0 else r
 
 
-def gamma_c_fit(gamma: ArrayLike, force: ArrayLike, *, sigma: ArrayLike | None = None,
-                n_boot: int = 200, seed: int = 0) -> GammaCFit:
+def gamma_c_fit(
+    gamma: ArrayLike,
+    force: ArrayLike,
+    *,
+    sigma: ArrayLike | None = None,
+    n_boot: int = 200,
+    seed: int = 0,
+) -> GammaCFit:
     """Fit the paper's linear-then-power-law law of <F>(gamma) and locate gamma_c.
 
     Parameters
@@ -282,10 +289,15 @@ def gamma_c_fit(gamma: ArrayLike, force: ArrayLike, *, sigma: ArrayLike | None =
     (0.645, 1.53)
     """
     g, f, sigma = _xy(gamma, force, sigma, names=("gamma", "force"))
-    require(np.unique(g).size >= 6, f"gamma has {np.unique(g).size} distinct values, the "
-                                    "five-parameter gamma_c fit needs at least 6")
-    require(isinstance(n_boot, (int, np.integer)) and n_boot >= 0,
-            f"n_boot = {n_boot!r} must be an integer >= 0")
+    require(
+        np.unique(g).size >= 6,
+        f"gamma has {np.unique(g).size} distinct values, the "
+        "five-parameter gamma_c fit needs at least 6",
+    )
+    require(
+        isinstance(n_boot, (int, np.integer)) and n_boot >= 0,
+        f"n_boot = {n_boot!r} must be an integer >= 0",
+    )
     w = np.ones_like(f) if sigma is None else 1.0 / sigma
     best = _gamma_c_single(g, f, w)
     rng = np.random.default_rng(seed)
@@ -298,9 +310,18 @@ def gamma_c_fit(gamma: ArrayLike, force: ArrayLike, *, sigma: ArrayLike | None =
     ci = np.percentile(boot, [2.5, 97.5], axis=0) if boot.size else np.full((2, 2), np.nan)
     gc, beta, f_c, slope, d = best
     rms = float(np.sqrt(np.mean((_piecewise(best, g) - f) ** 2)))
-    return GammaCFit(float(gc), float(beta), float(d), float(slope), float(f_c - slope * gc),
-                     float(f_c), (float(ci[0, 0]), float(ci[1, 0])),
-                     (float(ci[0, 1]), float(ci[1, 1])), rms, len(boot))
+    return GammaCFit(
+        float(gc),
+        float(beta),
+        float(d),
+        float(slope),
+        float(f_c - slope * gc),
+        float(f_c),
+        (float(ci[0, 0]), float(ci[1, 0])),
+        (float(ci[0, 1]), float(ci[1, 1])),
+        rms,
+        len(boot),
+    )
 
 
 def gamma_c_grid(gamma: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -320,7 +341,7 @@ def _gamma_c_single(g, f, w) -> np.ndarray:
     """Grid search plus refinement; returns (gamma_c, beta, F_c, slope, d)."""
     u, gcs, betas = gamma_c_grid(g)
     w2 = w * w
-    below = np.minimum(g - gcs[:, None], 0)                              # (C, n)
+    below = np.minimum(g - gcs[:, None], 0)  # (C, n)
     above = np.maximum(g - gcs[:, None], 0)[:, None, :] ** betas[:, None]  # (C, B, n)
     # Normal equations of the basis (1, below, above) from sums, cheaper than the design.
     aw = above * w2
@@ -328,18 +349,24 @@ def _gamma_c_single(g, f, w) -> np.ndarray:
     s_a, s_ab, s_aa = aw.sum(-1), np.einsum("cbn,cn->cb", aw, below), (aw * above).sum(-1)
     one = np.ones_like(s_a)
     s_b, s_bb = s_b[:, None] * one, s_bb[:, None] * one
-    normal = np.stack([np.stack([w2.sum() * one, s_b, s_a], -1),
-                       np.stack([s_b, s_bb, s_ab], -1),
-                       np.stack([s_a, s_ab, s_aa], -1)], -2)                 # (C, B, 3, 3)
-    rhs = np.stack([(f @ w2) * one, s_bf[:, None] * one, aw @ f], -1)      # (C, B, 3)
+    normal = np.stack(
+        [
+            np.stack([w2.sum() * one, s_b, s_a], -1),
+            np.stack([s_b, s_bb, s_ab], -1),
+            np.stack([s_a, s_ab, s_aa], -1),
+        ],
+        -2,
+    )  # (C, B, 3, 3)
+    rhs = np.stack([(f @ w2) * one, s_bf[:, None] * one, aw @ f], -1)  # (C, B, 3)
     coef = np.linalg.solve(normal, rhs[..., None])[..., 0]
     rss = (f * f) @ w2 - np.sum(coef * rhs, axis=-1)
     i, j = np.unravel_index(np.argmin(rss), rss.shape)
     start = np.array([gcs[i], betas[j], *coef[i, j]])
     lower = [u[1], BETA_RANGE[0], -np.inf, -np.inf, -np.inf]
     upper = [u[-2], BETA_RANGE[1], np.inf, np.inf, np.inf]
-    res = least_squares(lambda p: (_piecewise(p, g) - f) * w, start, bounds=(lower, upper),
-                        x_scale="jac")
+    res = least_squares(
+        lambda p: (_piecewise(p, g) - f) * w, start, bounds=(lower, upper), x_scale="jac"
+    )
     return res.x
 
 
@@ -353,8 +380,14 @@ def _line(u, y, sigma):
     with warnings.catch_warnings():
         # 2 points and no sigma: curve_fit warns and returns an infinite covariance.
         warnings.simplefilter("ignore", OptimizeWarning)
-        coef, cov = curve_fit(lambda t, c0, c1: c0 + c1 * t, u, y, p0=(0.0, 0.0), sigma=sigma,
-                              absolute_sigma=sigma is not None)
+        coef, cov = curve_fit(
+            lambda t, c0, c1: c0 + c1 * t,
+            u,
+            y,
+            p0=(0.0, 0.0),
+            sigma=sigma,
+            absolute_sigma=sigma is not None,
+        )
     err = np.sqrt(np.diag(cov))
     err[~np.isfinite(err)] = np.nan
     return (float(coef[0]), float(coef[1])), (float(err[0]), float(err[1]))
@@ -363,8 +396,10 @@ def _line(u, y, sigma):
 def _xy(x, y, sigma, names=("x", "y")):
     x = samples(x, names[0])
     y = samples(y, names[1])
-    require(x.size == y.size, f"{names[0]} and {names[1]} must have equal lengths, got "
-                              f"{x.size} and {y.size}")
+    require(
+        x.size == y.size,
+        f"{names[0]} and {names[1]} must have equal lengths, got {x.size} and {y.size}",
+    )
     if sigma is not None:
         sigma = np.broadcast_to(np.asarray(sigma, dtype=float), x.shape).copy()
         require(bool(np.all(np.isfinite(sigma) & (sigma > 0))), "sigma must be finite and > 0")

@@ -73,11 +73,16 @@ def refuse_existing(path: Path, force: bool) -> None:
 
 def run_attrs(source: str, parameters: dict[str, Any]) -> dict[str, Any]:
     """Root attributes of a new run file (module docstring), ``complete = False``."""
-    return {"format": FORMAT, "schema_version": SCHEMA_VERSION, "source": source,
-            "package_version": package_versions()["dragcell"],
-            "versions": json.dumps(package_versions()),
-            "parameters": json.dumps(parameters, sort_keys=True, default=_jsonable),
-            "created": datetime.now(UTC).isoformat(timespec="seconds"), "complete": False}
+    return {
+        "format": FORMAT,
+        "schema_version": SCHEMA_VERSION,
+        "source": source,
+        "package_version": package_versions()["dragcell"],
+        "versions": json.dumps(package_versions()),
+        "parameters": json.dumps(parameters, sort_keys=True, default=_jsonable),
+        "created": datetime.now(UTC).isoformat(timespec="seconds"),
+        "complete": False,
+    }
 
 
 def _create_exclusive(tmp: Path) -> h5py.File:
@@ -127,8 +132,16 @@ class RunWriter:
         Replace an existing ``path`` when the run is complete (otherwise that is an error).
     """
 
-    def __init__(self, path, *, source: str, parameters: dict[str, Any],
-                 columns: dict[str, str], speed: float | None = None, force: bool = False):
+    def __init__(
+        self,
+        path,
+        *,
+        source: str,
+        parameters: dict[str, Any],
+        columns: dict[str, str],
+        speed: float | None = None,
+        force: bool = False,
+    ):
         self.path = Path(path)
         self.tmp = partial_path(self.path)
         self.force = force
@@ -141,8 +154,7 @@ class RunWriter:
         grp = self.h5.create_group("series")
         grp.attrs["speed"] = np.nan if speed is None else float(speed)
         for name, unit in columns.items():
-            ds = grp.create_dataset(name, shape=(0,), maxshape=(None,), dtype="f8",
-                                    chunks=(65536,))
+            ds = grp.create_dataset(name, shape=(0,), maxshape=(None,), dtype="f8", chunks=(65536,))
             ds.attrs["units"] = unit
 
     @property
@@ -184,16 +196,27 @@ class RunWriter:
         self.tmp.unlink(missing_ok=True)
 
 
-def write_series(path, series: ForceSeries, *, groups: dict[str, dict[str, tuple]] | None = None,
-                 force: bool = False) -> Path:
+def write_series(
+    path,
+    series: ForceSeries,
+    *,
+    groups: dict[str, dict[str, tuple]] | None = None,
+    force: bool = False,
+) -> Path:
     """Write a finished series (and optional extra groups) in one go.
 
     ``groups`` maps a group name to ``{dataset: (array, units)}``; an existing ``path`` is
     replaced only with ``force``.
     """
     columns = {"time": "s", "force": "N", **{k: "" for k in series.extra}}
-    w = RunWriter(path, source=series.source, parameters=series.parameters, columns=columns,
-                  speed=series.speed, force=force)
+    w = RunWriter(
+        path,
+        source=series.source,
+        parameters=series.parameters,
+        columns=columns,
+        speed=series.speed,
+        force=force,
+    )
     try:
         w.append(time=series.time, force=series.force, **series.extra)
         for gname, datasets in (groups or {}).items():
@@ -223,7 +246,7 @@ def read_series(path, *, speed: float | None = None, force_unit: str = "gf") -> 
     if not path.exists():
         raise InputError(f"{path}: no such file")
     if path.is_dir():
-        hint = (f"; read {path.name[:-2]} instead" if path.name.endswith(".part.d") else "")
+        hint = f"; read {path.name[:-2]} instead" if path.name.endswith(".part.d") else ""
         raise InputError(f"{path}: is a directory, not a run file or gauge log{hint}")
     if h5py.is_hdf5(path):
         return _read_run(path).with_speed(speed)
@@ -235,8 +258,7 @@ def _check_ours(h5: h5py.File, path) -> None:
         raise InputError(f"{path}: not a dragcell run file (no format='{FORMAT}' attribute)")
     version = int(h5.attrs.get("schema_version", -1))
     if version != SCHEMA_VERSION:
-        raise InputError(f"{path}: schema version {version}, this dragcell reads "
-                         f"{SCHEMA_VERSION}")
+        raise InputError(f"{path}: schema version {version}, this dragcell reads {SCHEMA_VERSION}")
 
 
 @contextmanager
@@ -249,11 +271,13 @@ def open_run(path) -> Iterator[h5py.File]:
     try:
         h5 = h5py.File(path, "r")
     except BlockingIOError:
-        raise InputError(f"{path}: being written by a running process; wait for it to "
-                         "finish") from None
+        raise InputError(
+            f"{path}: being written by a running process; wait for it to finish"
+        ) from None
     except OSError as exc:
-        raise InputError(f"{path}: not a readable HDF5 file, truncated or damaged "
-                         f"({_h5_reason(exc)})") from None
+        raise InputError(
+            f"{path}: not a readable HDF5 file, truncated or damaged ({_h5_reason(exc)})"
+        ) from None
     with h5:
         _check_ours(h5, path)
         try:
@@ -271,16 +295,16 @@ def _read_run(path: Path) -> ForceSeries:
     with open_run(path) as h5:
         grp = h5.get("series")
         if not isinstance(grp, h5py.Group):
-            raise InputError(f"{path}: no /series group (a run file holds /series/time and "
-                             "/series/force)")
+            raise InputError(
+                f"{path}: no /series group (a run file holds /series/time and /series/force)"
+            )
         for name in ("time", "force"):
             if not isinstance(grp.get(name), h5py.Dataset):
                 raise InputError(f"{path}: no /series/{name} dataset")
             unit = grp[name].attrs.get("units")
             expected = "s" if name == "time" else "N"
             if unit != expected:
-                raise InputError(f"{path}: series/{name} has units {unit!r}, expected "
-                                 f"{expected!r}")
+                raise InputError(f"{path}: series/{name} has units {unit!r}, expected {expected!r}")
         for name, ds in grp.items():
             if not isinstance(ds, h5py.Dataset) or not np.issubdtype(ds.dtype, np.number):
                 kind = ds.dtype if isinstance(ds, h5py.Dataset) else "a group"
@@ -291,12 +315,20 @@ def _read_run(path: Path) -> ForceSeries:
         source = str(h5.attrs.get("source", "unknown"))
         complete = bool(h5.attrs.get("complete", False))
     if not complete:
-        warnings.warn(f"{path}: run is incomplete; reading the {cols['time'].size} samples "
-                      "written so far", stacklevel=2)
+        warnings.warn(
+            f"{path}: run is incomplete; reading the {cols['time'].size} samples written so far",
+            stacklevel=2,
+        )
     time, force = cols.pop("time"), cols.pop("force")
     try:
-        return ForceSeries(time, force, None if np.isnan(stored) else stored, source,
-                           {**params, "path": str(path)}, cols)
+        return ForceSeries(
+            time,
+            force,
+            None if np.isnan(stored) else stored,
+            source,
+            {**params, "path": str(path)},
+            cols,
+        )
     except InputError as exc:
         raise InputError(f"{path}: {exc}") from None
 
@@ -365,8 +397,9 @@ def read_table(path, *, min_columns: int = 2) -> list[np.ndarray]:
     width = len(numbered[0][1])
     for lineno, row in numbered:
         if len(row) != width:
-            raise InputError(f"{path}: line {lineno} has {len(row)} columns, the first data "
-                             f"line has {width}")
+            raise InputError(
+                f"{path}: line {lineno} has {len(row)} columns, the first data line has {width}"
+            )
     arr = np.array([row for _, row in numbered], dtype=float)
     if not np.isfinite(arr).all():
         raise InputError(f"{path}: table has non-finite values (NaN/inf)")
@@ -380,8 +413,11 @@ def _numeric_rows(path: Path, min_columns: int) -> list[tuple[int, list[float]]]
     except UnicodeDecodeError:
         raise InputError(f"{path}: not a text file (and not a dragcell HDF5 file)") from None
     # Blank and comment lines are dropped, but messages name the line as an editor shows it.
-    lines = [(k, ln) for k, ln in enumerate(text.splitlines(), start=1)
-             if ln.strip() and not ln.lstrip().startswith("#")]
+    lines = [
+        (k, ln)
+        for k, ln in enumerate(text.splitlines(), start=1)
+        if ln.strip() and not ln.lstrip().startswith("#")
+    ]
     if not lines:
         raise InputError(f"{path}: empty file")
     first = lines[0][1]
@@ -391,8 +427,9 @@ def _numeric_rows(path: Path, min_columns: int) -> list[tuple[int, list[float]]]
     out = []
     for lineno, row in rows[header:]:
         if len(row) < min_columns or not all(_is_number(c) for c in row[:min_columns]):
-            raise InputError(f"{path}: line {lineno} is not {min_columns} numbers: "
-                             f"{','.join(row)[:60]!r}")
+            raise InputError(
+                f"{path}: line {lineno} is not {min_columns} numbers: {','.join(row)[:60]!r}"
+            )
         out.append((lineno, [float(c) for c in row if _is_number(c)]))
     if not out:
         raise InputError(f"{path}: has a header but no data")

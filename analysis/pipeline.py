@@ -88,8 +88,13 @@ class RunSummary:
         return jsonable(out)
 
 
-def summarize(series: ForceSeries, *, label: str = "", band: tuple[float, float] | None = None,
-              resolution: float = 0.0) -> RunSummary:
+def summarize(
+    series: ForceSeries,
+    *,
+    label: str = "",
+    band: tuple[float, float] | None = None,
+    resolution: float = 0.0,
+) -> RunSummary:
     """Run the whole single-series analysis on ``series``.
 
     Parameters
@@ -112,24 +117,44 @@ def summarize(series: ForceSeries, *, label: str = "", band: tuple[float, float]
     tc = correlation.correlation_time(corr)
     spec = spectra.power_spectrum(f, dt)
     corner = tc.t_c if np.isfinite(tc.t_c) else None
-    sfit = spectra.spectral_exponent(spec, band, corner=corner,
-                                     resonance=gauge_resonance(series.parameters))
-    length = (correlation.correlation_length(tc.t_c, series.speed)
-              if series.speed is not None and np.isfinite(tc.t_c) else None)
+    sfit = spectra.spectral_exponent(
+        spec, band, corner=corner, resonance=gauge_resonance(series.parameters)
+    )
+    length = (
+        correlation.correlation_length(tc.t_c, series.speed)
+        if series.speed is not None and np.isfinite(tc.t_c)
+        else None
+    )
     return RunSummary(
-        label=label, source=series.source, n_samples=f.size, dt=dt, speed=series.speed,
-        mean=mom.mean, std=mom.std, mean_square=mom.mean_square,
-        psd_exponent=sfit.exponent, psd_exponent_err=sfit.stderr, psd_band=sfit.band,
-        correlation_time=tc.t_c, correlation_time_err=tc.stderr, correlation_length=length,
+        label=label,
+        source=series.source,
+        n_samples=f.size,
+        dt=dt,
+        speed=series.speed,
+        mean=mom.mean,
+        std=mom.std,
+        mean_square=mom.mean_square,
+        psd_exponent=sfit.exponent,
+        psd_exponent_err=sfit.stderr,
+        psd_band=sfit.band,
+        correlation_time=tc.t_c,
+        correlation_time_err=tc.stderr,
+        correlation_length=length,
         avalanches=_events(f, dt, "release", resolution),
-        buildups=_events(f, dt, "buildup", resolution), parameters=series.parameters)
+        buildups=_events(f, dt, "buildup", resolution),
+        parameters=series.parameters,
+    )
 
 
 def gauge_resonance(parameters: dict[str, Any]) -> float | None:
     """Return the gauge resonance [Hz] a run's parameters record, or ``None`` if none is valid."""
     value = parameters.get("gauge_resonance_hz")
-    if isinstance(value, int | float) and not isinstance(value, bool) and value > 0 \
-            and math.isfinite(value):
+    if (
+        isinstance(value, int | float)
+        and not isinstance(value, bool)
+        and value > 0
+        and math.isfinite(value)
+    ):
         return float(value)
     return None
 
@@ -138,8 +163,12 @@ def _events(force: np.ndarray, dt: float, kind: str, resolution: float) -> Event
     av = avalanches.find_avalanches(force, dt, kind=kind, resolution=resolution)
     if av.size.size == 0:
         return EventSummary(0, math.nan, math.nan, math.nan)
-    return EventSummary(int(av.size.size), float(av.size.mean()), float(av.duration.mean()),
-                        float(avalanches.rate_peak(av)))
+    return EventSummary(
+        int(av.size.size),
+        float(av.size.mean()),
+        float(av.duration.mean()),
+        float(avalanches.rate_peak(av)),
+    )
 
 
 #: Per source, the parameters that identify a run's scene (a dotted prefix) and those in
@@ -147,8 +176,15 @@ def _events(force: np.ndarray, dt: float, kind: str, resolution: float) -> Event
 #: the drive rate, which the cross-run fits are across, and each run's seed, length and
 #: bookkeeping.  Runs of other sources (gauge logs) carry no scene to compare.
 SCENE_PARAMETERS = {
-    "dem": ("scene.", ("scene.drive.frequency_hz", "scene.run.",
-                       "scene.output.snapshot_interval_s", "scene.output.checkpoint_interval_s")),
+    "dem": (
+        "scene.",
+        (
+            "scene.drive.frequency_hz",
+            "scene.run.",
+            "scene.output.snapshot_interval_s",
+            "scene.output.checkpoint_interval_s",
+        ),
+    ),
     "model": ("", ("v", "duration", "sample_dt", "burn_in", "seed", "method", "path")),
 }
 
@@ -168,8 +204,12 @@ def scene_of(source: str, parameters: dict[str, Any]) -> dict[str, Any] | None:
         return None
     prefix, free = SCENE_PARAMETERS[source]
     flat = _flatten(parameters)
-    return {k: v for k, v in flat.items() if k.startswith(prefix)
-            and not any(k == f or (f.endswith(".") and k.startswith(f)) for f in free)}
+    return {
+        k: v
+        for k, v in flat.items()
+        if k.startswith(prefix)
+        and not any(k == f or (f.endswith(".") and k.startswith(f)) for f in free)
+    }
 
 
 def mixed_runs(summaries: list[RunSummary]) -> str | None:
@@ -182,20 +222,26 @@ def mixed_runs(summaries: list[RunSummary]) -> str | None:
     """
     sources = sorted({s.source for s in summaries})
     if len(sources) > 1:
-        which = "; ".join(f"{src}: {', '.join(s.label for s in summaries if s.source == src)}"
-                          for src in sources)
-        return (f"the runs come from different sources ({which}); analyse each source's "
-                "runs on their own")
+        which = "; ".join(
+            f"{src}: {', '.join(s.label for s in summaries if s.source == src)}" for src in sources
+        )
+        return (
+            f"the runs come from different sources ({which}); analyse each source's "
+            "runs on their own"
+        )
     scenes = [scene_of(s.source, s.parameters) for s in summaries]
     if any(sc is None for sc in scenes):
         return None
     for s, sc in zip(summaries[1:], scenes[1:], strict=True):
-        key = next((k for k in sorted(set(scenes[0]) | set(sc))
-                    if scenes[0].get(k) != sc.get(k)), None)
+        key = next(
+            (k for k in sorted(set(scenes[0]) | set(sc)) if scenes[0].get(k) != sc.get(k)), None
+        )
         if key is not None:
-            return (f"the runs are of different scenes ({summaries[0].label}: {key} = "
-                    f"{scenes[0].get(key)!r}, {s.label}: {sc.get(key)!r}); fits across runs "
-                    "need runs that differ in the drive rate only")
+            return (
+                f"the runs are of different scenes ({summaries[0].label}: {key} = "
+                f"{scenes[0].get(key)!r}, {s.label}: {sc.get(key)!r}); fits across runs "
+                "need runs that differ in the drive rate only"
+            )
     return None
 
 
@@ -208,9 +254,14 @@ def cross_run(summaries: list[RunSummary]) -> dict[str, Any]:
     """
     known = [s for s in summaries if s.speed is not None]
     speeds = np.array([s.speed for s in known])
-    out: dict[str, Any] = {"k_eff": None, "k_eff_err": None, "k_eff_buildup": None,
-                           "k_eff_buildup_err": None, "mean_vs_log_speed": None,
-                           "refused": None}
+    out: dict[str, Any] = {
+        "k_eff": None,
+        "k_eff_err": None,
+        "k_eff_buildup": None,
+        "k_eff_buildup_err": None,
+        "mean_vs_log_speed": None,
+        "refused": None,
+    }
     if np.unique(speeds).size < 2:
         return out
     out["refused"] = mixed_runs(summaries)
@@ -224,8 +275,13 @@ def cross_run(summaries: list[RunSummary]) -> dict[str, Any]:
             out[key], out[f"{key}_err"] = lf.slope, lf.stderr
     if np.unique(speeds).size >= 3:
         lf = fits.log_fit(speeds, np.array([s.mean for s in known]))
-        out["mean_vs_log_speed"] = {"a": lf.a, "b": lf.b, "a_err": lf.a_err, "b_err": lf.b_err,
-                                    "model": "<F> = a + b ln(v / (1 m/s)) [N]"}
+        out["mean_vs_log_speed"] = {
+            "a": lf.a,
+            "b": lf.b,
+            "a_err": lf.a_err,
+            "b_err": lf.b_err,
+            "model": "<F> = a + b ln(v / (1 m/s)) [N]",
+        }
     return jsonable(out)
 
 
@@ -239,10 +295,22 @@ def _flatten(table: dict[str, Any], prefix: str = "") -> dict[str, Any]:
     return out
 
 
-UNITS = {"mean": "N", "std": "N", "mean_square": "N^2", "psd_exponent": "1 (d ln P/d ln f)",
-         "psd_band": "Hz", "correlation_time": "s", "correlation_length": "m", "dt": "s",
-         "speed": "m/s", "mean_size": "N", "mean_duration": "s", "rate_peak": "N/s",
-         "k_eff": "N/m", "k_eff_buildup": "N/m"}
+UNITS = {
+    "mean": "N",
+    "std": "N",
+    "mean_square": "N^2",
+    "psd_exponent": "1 (d ln P/d ln f)",
+    "psd_band": "Hz",
+    "correlation_time": "s",
+    "correlation_length": "m",
+    "dt": "s",
+    "speed": "m/s",
+    "mean_size": "N",
+    "mean_duration": "s",
+    "rate_peak": "N/s",
+    "k_eff": "N/m",
+    "k_eff_buildup": "N/m",
+}
 
 
 def report(summaries: list[RunSummary]) -> dict[str, Any]:
@@ -253,4 +321,3 @@ def report(summaries: list[RunSummary]) -> dict[str, Any]:
     if len(summaries) == 1:
         return {**summaries[0].to_dict(), **fits_, "units": UNITS}
     return {"runs": [s.to_dict() for s in summaries], **fits_, "units": UNITS}
-

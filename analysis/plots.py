@@ -39,9 +39,17 @@ def new_axes() -> Axes:
     return fig.add_subplot()
 
 
-def plot_distribution(dist: Distribution, ax: Axes | None = None, label: str | None = None, *,
-                      logy: bool = False, quantity: str = "F", unit: str = "N",
-                      force_unit: str | None = None, **kw) -> Axes:
+def plot_distribution(
+    dist: Distribution,
+    ax: Axes | None = None,
+    label: str | None = None,
+    *,
+    logy: bool = False,
+    quantity: str = "F",
+    unit: str = "N",
+    force_unit: str | None = None,
+    **kw,
+) -> Axes:
     r"""Plot a probability density, raw or collapsed (paper Figs. 5, 9, 17, 18).
 
     Parameters
@@ -87,9 +95,17 @@ def plot_distribution(dist: Distribution, ax: Axes | None = None, label: str | N
     return _legend(ax, label)
 
 
-def plot_spectrum(spec: Spectrum, ax: Axes | None = None, label: str | None = None, *,
-                  collapse: str | None = None, omega0: float | None = None,
-                  mean_square: float | None = None, force_unit: str = "N", **kw) -> Axes:
+def plot_spectrum(
+    spec: Spectrum,
+    ax: Axes | None = None,
+    label: str | None = None,
+    *,
+    collapse: str | None = None,
+    omega0: float | None = None,
+    mean_square: float | None = None,
+    force_unit: str = "N",
+    **kw,
+) -> Axes:
     """Plot a power spectrum on log-log axes, raw or collapsed (paper Figs. 6, 19, 24).
 
     Parameters
@@ -136,8 +152,14 @@ def plot_spectrum(spec: Spectrum, ax: Axes | None = None, label: str | None = No
     return _legend(ax, label)
 
 
-def plot_correlation(corr: Correlation, ax: Axes | None = None, label: str | None = None, *,
-                     speed: float | None = None, **kw) -> Axes:
+def plot_correlation(
+    corr: Correlation,
+    ax: Axes | None = None,
+    label: str | None = None,
+    *,
+    speed: float | None = None,
+    **kw,
+) -> Axes:
     """Plot C(t), or C against the medium displacement v t if ``speed`` is given (Fig. 7).
 
     Parameters
@@ -168,9 +190,18 @@ def plot_correlation(corr: Correlation, ax: Axes | None = None, label: str | Non
     return _legend(ax, label)
 
 
-def plot_avalanches(av: Avalanches, ax: Axes | None = None, label: str | None = None, *,
-                    quantity: str = "size", scaled: bool = False, bins=None, logy: bool = True,
-                    force_unit: str | None = None, **kw) -> Axes:
+def plot_avalanches(
+    av: Avalanches,
+    ax: Axes | None = None,
+    label: str | None = None,
+    *,
+    quantity: str = "size",
+    scaled: bool = False,
+    bins=None,
+    logy: bool = True,
+    force_unit: str | None = None,
+    **kw,
+) -> Axes:
     """Plot the size, duration or rate distribution of avalanches (Figs. 9, 12a, 25, 26a).
 
     Parameters
@@ -199,16 +230,32 @@ def plot_avalanches(av: Avalanches, ax: Axes | None = None, label: str | None = 
     Axes
     """
     quantity = choice(quantity, "quantity", ("size", "duration", "rate"))
-    func, symbol, unit = {"size": (size_distribution, r"\Delta F", "N"),
-                          "duration": (duration_distribution, r"\Delta t", "s"),
-                          "rate": (rate_distribution, r"\Delta F/\Delta t", "N/s")}[quantity]
+    func, symbol, unit = {
+        "size": (size_distribution, r"\Delta F", "N"),
+        "duration": (duration_distribution, r"\Delta t", "s"),
+        "rate": (rate_distribution, r"\Delta F/\Delta t", "N/s"),
+    }[quantity]
     dist = func(av, scaled=scaled) if bins is None else func(av, bins=bins, scaled=scaled)
-    return plot_distribution(dist, ax, label, logy=logy, quantity=symbol, unit=unit,
-                             force_unit=force_unit if quantity == "size" else None, **kw)
+    return plot_distribution(
+        dist,
+        ax,
+        label,
+        logy=logy,
+        quantity=symbol,
+        unit=unit,
+        force_unit=force_unit if quantity == "size" else None,
+        **kw,
+    )
 
 
-def plot_histogram2d(hist: Histogram2D, ax: Axes | None = None, label: str | None = None, *,
-                     cmap: str = "gray_r", **kw) -> Axes:
+def plot_histogram2d(
+    hist: Histogram2D,
+    ax: Axes | None = None,
+    label: str | None = None,
+    *,
+    cmap: str = "gray_r",
+    **kw,
+) -> Axes:
     """Greyscale map of the size-duration density, size up, duration across (Fig. 11).
 
     Parameters
@@ -242,8 +289,14 @@ def plot_histogram2d(hist: Histogram2D, ax: Axes | None = None, label: str | Non
     return ax
 
 
-def plot_k_eff(speeds: ArrayLike, peak_rates: ArrayLike, fit: LinearFit | None = None,
-               ax: Axes | None = None, label: str | None = None, **kw) -> Axes:
+def plot_k_eff(
+    speeds: ArrayLike,
+    peak_rates: ArrayLike,
+    fit: LinearFit | None = None,
+    ax: Axes | None = None,
+    label: str | None = None,
+    **kw,
+) -> Axes:
     """Plot rate peaks against drive speed with the k_eff line (paper Figs. 12b, 26b).
 
     Parameters
@@ -271,8 +324,12 @@ def plot_k_eff(speeds: ArrayLike, peak_rates: ArrayLike, fit: LinearFit | None =
     ax.plot(v, r, label=label, **{"marker": "o", "ls": "none", **kw})
     grid = np.linspace(0.0, v.max() * 1.05, 50)
     err = "" if np.isnan(fit.stderr) else rf" $\pm$ {fit.stderr:.3g}"
-    ax.plot(grid, fit.intercept + fit.slope * grid, "k--",
-            label=rf"$k_{{eff}}$ = {fit.slope:.3g}{err} N/m")
+    ax.plot(
+        grid,
+        fit.intercept + fit.slope * grid,
+        "k--",
+        label=rf"$k_{{eff}}$ = {fit.slope:.3g}{err} N/m",
+    )
     ax.set(xlabel="$v$ [m/s]", ylabel=r"rate peak $\Delta F/\Delta t$ [N/s]")
     ax.legend()
     return ax
@@ -292,9 +349,13 @@ def check_image_name(path, option: str = "--out") -> None:
 
     path = Path(path)
     if path.is_dir():
-        raise InputError(f"{option} {path}: is a directory; give an image file name such as "
-                         f"{path / 'figure.png'}")
+        raise InputError(
+            f"{option} {path}: is a directory; give an image file name such as "
+            f"{path / 'figure.png'}"
+        )
     formats = FigureCanvasBase.get_supported_filetypes()
     if path.suffix.lstrip(".").lower() not in formats:
-        raise InputError(f"{option} {path}: unknown image format {path.suffix or '(none)'!r}; "
-                         f"use one of {', '.join('.' + f for f in sorted(formats))}")
+        raise InputError(
+            f"{option} {path}: unknown image format {path.suffix or '(none)'!r}; "
+            f"use one of {', '.join('.' + f for f in sorted(formats))}"
+        )

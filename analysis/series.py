@@ -82,24 +82,30 @@ def validate_samples(time: np.ndarray, force: np.ndarray, *, rtol: float = 1e-3)
         Naming the first problem found.
     """
     if time.ndim != 1 or force.ndim != 1 or time.shape != force.shape:
-        raise InputError(f"time and force must be 1-D of equal length, got {time.shape} "
-                         f"and {force.shape}")
+        raise InputError(
+            f"time and force must be 1-D of equal length, got {time.shape} and {force.shape}"
+        )
     if time.size < 16:
         raise InputError(f"a force series needs at least 16 samples, got {time.size}")
     for name, arr in (("time", time), ("force", force)):
         if not np.isfinite(arr).all():
             bad = np.flatnonzero(~np.isfinite(arr))
-            raise InputError(f"{name} has {bad.size} non-finite value(s) (NaN/inf), first at "
-                             f"sample {bad[0]}")
+            raise InputError(
+                f"{name} has {bad.size} non-finite value(s) (NaN/inf), first at sample {bad[0]}"
+            )
     big = float(np.max(np.abs(force)))
     if big > MAX_FORCE:
-        raise InputError(f"force reaches {big:.3g} N, beyond {MAX_FORCE:g} N (its moments and "
-                         "spectrum would overflow); check the force unit")
+        raise InputError(
+            f"force reaches {big:.3g} N, beyond {MAX_FORCE:g} N (its moments and "
+            "spectrum would overflow); check the force unit"
+        )
     steps = np.diff(time)
     lo, hi, dt = steps.min(), steps.max(), steps[0]
     if lo <= 0 or hi - lo > rtol * dt:
-        raise InputError("time must increase with a constant step (uniform sampling); "
-                         f"steps range from {lo:g} to {hi:g} s")
+        raise InputError(
+            "time must increase with a constant step (uniform sampling); "
+            f"steps range from {lo:g} to {hi:g} s"
+        )
 
 
 def drop_transient(series: ForceSeries, displacement: float) -> ForceSeries:
@@ -113,9 +119,12 @@ def drop_transient(series: ForceSeries, displacement: float) -> ForceSeries:
         return series
     keep = series.time >= series.time[0] + displacement / series.speed
     if keep.sum() < 16:
-        raise InputError(f"transient_cm = {100 * displacement:g} leaves {int(keep.sum())} "
-                         f"samples of {series.time.size}; a series needs >= 16 (lengthen the "
-                         "run or lower transient_cm)")
+        raise InputError(
+            f"transient_cm = {100 * displacement:g} leaves {int(keep.sum())} "
+            f"samples of {series.time.size}; a series needs >= 16 (lengthen the "
+            "run or lower transient_cm)"
+        )
     extra = {k: v[keep] for k, v in series.extra.items()}
-    return ForceSeries(series.time[keep], series.force[keep], series.speed, series.source,
-                       series.parameters, extra)
+    return ForceSeries(
+        series.time[keep], series.force[keep], series.speed, series.source, series.parameters, extra
+    )

@@ -116,15 +116,25 @@ def power_spectrum(force: ArrayLike, dt: float, *, nperseg: int | None = None) -
     dt = positive(dt, "dt", "s")
     if nperseg is None:
         nperseg = min(f.size, 256) if f.size < 2048 else 2 ** int(np.log2(f.size / 8))
-    require(isinstance(nperseg, (int, np.integer)) and 16 <= nperseg <= f.size,
-            f"nperseg = {nperseg!r} must be an integer in [16, {f.size}] (the series length)")
-    freq, psd = signal.welch(f, fs=1.0 / dt, window="hann", nperseg=int(nperseg),
-                             detrend="constant", return_onesided=True, scaling="density")
+    require(
+        isinstance(nperseg, (int, np.integer)) and 16 <= nperseg <= f.size,
+        f"nperseg = {nperseg!r} must be an integer in [16, {f.size}] (the series length)",
+    )
+    freq, psd = signal.welch(
+        f,
+        fs=1.0 / dt,
+        window="hann",
+        nperseg=int(nperseg),
+        detrend="constant",
+        return_onesided=True,
+        scaling="density",
+    )
     return Spectrum(freq, psd, dt, int(nperseg))
 
 
-def default_band(spectrum: Spectrum, corner: float | None = None,
-                 resonance: float | None = None) -> tuple[float, float]:
+def default_band(
+    spectrum: Spectrum, corner: float | None = None, resonance: float | None = None
+) -> tuple[float, float]:
     """Return the frequency band [Hz] :func:`spectral_exponent` fits when none is given.
 
     Parameters
@@ -180,8 +190,7 @@ def _band_top(dt: float, resonance: float | None) -> tuple[float, str]:
     return top, why
 
 
-def _band_starts(spectrum: Spectrum, corner: float | None, top: float
-                 ) -> list[tuple[float, str]]:
+def _band_starts(spectrum: Spectrum, corner: float | None, top: float) -> list[tuple[float, str]]:
     """Lower limits of the default band [Hz], each with what sets it; the highest binds."""
     steps = 1.0 / (spectrum.nperseg * spectrum.dt)
     starts = [(FLOOR_STEPS * steps, f"{FLOOR_STEPS} Welch resolution steps")]
@@ -196,19 +205,29 @@ def _band_starts(spectrum: Spectrum, corner: float | None, top: float
 
 def _band_conflict(fmin: float, lower: str, top: float, upper: str) -> str:
     """Word the warning for a band that does not fit: both limits, in order, and the fix."""
-    fix = (f"fitting {top / 4:.3g} .. {top:.3g} Hz instead, which may not be clear of the "
-           "spectral corner or resolution")
+    fix = (
+        f"fitting {top / 4:.3g} .. {top:.3g} Hz instead, which may not be clear of the "
+        "spectral corner or resolution"
+    )
     if fmin < top:
-        return (f"default spectral band {fmin:.3g} .. {top:.3g} Hz (from {lower} to {upper}) "
-                f"is narrower than a factor 4; {fix}")
-    return (f"default spectral band is empty: its lower limit, {lower} = {fmin:.3g} Hz, is "
-            f"not below its upper limit, {upper} = {top:.3g} Hz, so no band is left (let alone "
-            f"one no narrower than a factor 4); {fix}")
+        return (
+            f"default spectral band {fmin:.3g} .. {top:.3g} Hz (from {lower} to {upper}) "
+            f"is narrower than a factor 4; {fix}"
+        )
+    return (
+        f"default spectral band is empty: its lower limit, {lower} = {fmin:.3g} Hz, is "
+        f"not below its upper limit, {upper} = {top:.3g} Hz, so no band is left (let alone "
+        f"one no narrower than a factor 4); {fix}"
+    )
 
 
-def spectral_exponent(spectrum: Spectrum, band: tuple[float, float] | None = None, *,
-                      corner: float | None = None, resonance: float | None = None
-                      ) -> SpectralFit:
+def spectral_exponent(
+    spectrum: Spectrum,
+    band: tuple[float, float] | None = None,
+    *,
+    corner: float | None = None,
+    resonance: float | None = None,
+) -> SpectralFit:
     """Log-log slope d ln P / d ln f of a spectrum over a band, on logarithmic bins.
 
     Parameters
@@ -266,14 +285,17 @@ def spectral_exponent(spectrum: Spectrum, band: tuple[float, float] | None = Non
     given = band is not None
     if not given:
         band = default_band(spectrum, corner, resonance)
-    require(np.shape(band) == (2,) and 0 < band[0] < band[1] <= f_nyq * (1 + 1e-12),
-            f"band = {band!r} must be (fmin, fmax) with 0 < fmin < fmax <= Nyquist = "
-            f"{f_nyq:g} Hz")
+    require(
+        np.shape(band) == (2,) and 0 < band[0] < band[1] <= f_nyq * (1 + 1e-12),
+        f"band = {band!r} must be (fmin, fmax) with 0 < fmin < fmax <= Nyquist = {f_nyq:g} Hz",
+    )
     band = (float(band[0]), float(band[1]))
     lnf, lnp = _log_binned(spectrum, *band)
     if lnf.size < 3:
-        message = (f"band = ({band[0]:g}, {band[1]:g}) Hz holds {lnf.size} non-empty log bins "
-                   "of the spectrum, needs at least 3")
+        message = (
+            f"band = ({band[0]:g}, {band[1]:g}) Hz holds {lnf.size} non-empty log bins "
+            "of the spectrum, needs at least 3"
+        )
         require(not given, message + " (widen it)")
         # Default band on a very short series: no exponent, but no error for the pipeline.
         warnings.warn(message + "; exponent is NaN", RuntimeWarning, stacklevel=2)
@@ -327,8 +349,7 @@ def collapse_by_rate(spectrum: Spectrum, omega0: float) -> tuple[np.ndarray, np.
     return spectrum.freq / omega0, spectrum.psd * omega0
 
 
-def collapse_by_amplitude(spectrum: Spectrum, mean_square: float
-                          ) -> tuple[np.ndarray, np.ndarray]:
+def collapse_by_amplitude(spectrum: Spectrum, mean_square: float) -> tuple[np.ndarray, np.ndarray]:
     """Rescale a spectrum by the mean square amplitude: y = P / <F^2> (paper Fig. 19b).
 
     Parameters

@@ -118,8 +118,13 @@ def moments(force: ArrayLike) -> Moments:
     return Moments(mean, float(np.std(f)), mean_square, int(f.size))
 
 
-def density_histogram(values: ArrayLike, *, bins: str | int | ArrayLike = "auto",
-                      scaled: bool = False, name: str = "values") -> Distribution:
+def density_histogram(
+    values: ArrayLike,
+    *,
+    bins: str | int | ArrayLike = "auto",
+    scaled: bool = False,
+    name: str = "values",
+) -> Distribution:
     """Histogram any sample as a probability density (the worker behind every P(x) here).
 
     Parameters
@@ -159,8 +164,9 @@ def density_histogram(values: ArrayLike, *, bins: str | int | ArrayLike = "auto"
     return Distribution(0.5 * (edges[1:] + edges[:-1]), density, edges, scale)
 
 
-def force_distribution(force: ArrayLike, *, bins: str | int | ArrayLike = "auto",
-                       scaled: bool = False) -> Distribution:
+def force_distribution(
+    force: ArrayLike, *, bins: str | int | ArrayLike = "auto", scaled: bool = False
+) -> Distribution:
     """Histogram the force, P(F), or its mean-force collapse P(F/<F>) <F>.
 
     Parameters
@@ -230,12 +236,16 @@ def _check_bins(bins):
         require(bins in BIN_RULES, f"bins = {bins!r} is not one of {', '.join(BIN_RULES)}")
         return bins
     if np.ndim(bins) == 0:
-        require(isinstance(bins, (int, np.integer)) and bins >= 1,
-                f"bins = {bins!r} must be a bin rule, an integer >= 1 or increasing edges")
+        require(
+            isinstance(bins, (int, np.integer)) and bins >= 1,
+            f"bins = {bins!r} must be a bin rule, an integer >= 1 or increasing edges",
+        )
         return int(bins)
     edges = np.asarray(bins, dtype=float)
-    require(edges.ndim == 1 and edges.size >= 2 and bool(np.all(np.diff(edges) > 0)),
-            f"bins edges {edges.tolist()[:6]} must be 1-D, at least 2 long and increasing")
+    require(
+        edges.ndim == 1 and edges.size >= 2 and bool(np.all(np.diff(edges) > 0)),
+        f"bins edges {edges.tolist()[:6]} must be 1-D, at least 2 long and increasing",
+    )
     return edges
 
 
@@ -270,8 +280,8 @@ def half_sample_mode(values: ArrayLike) -> float:
     x = np.sort(samples(values, "values", min_size=1))
     while x.size > 3:
         h = (x.size + 1) // 2
-        i = int(np.argmin(x[h - 1:] - x[: x.size - h + 1]))
-        x = x[i:i + h]
+        i = int(np.argmin(x[h - 1 :] - x[: x.size - h + 1]))
+        x = x[i : i + h]
     if x.size == 3:
         lower, upper = x[1] - x[0], x[2] - x[1]
         if lower != upper:

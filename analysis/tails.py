@@ -49,8 +49,14 @@ class TailShape:
     cv_err: float
 
 
-def tail_shape(values: ArrayLike, *, threshold: float | None = None, block: int = 1,
-               n_boot: int = 200, seed: int = 0) -> TailShape:
+def tail_shape(
+    values: ArrayLike,
+    *,
+    threshold: float | None = None,
+    block: int = 1,
+    n_boot: int = 200,
+    seed: int = 0,
+) -> TailShape:
     """Coefficient of variation of the excess over ``threshold`` (1 = exponential tail).
 
     Parameters
@@ -90,16 +96,25 @@ def tail_shape(values: ArrayLike, *, threshold: float | None = None, block: int 
     """
     x = samples(values, "values")
     u = float(np.mean(x)) if threshold is None else float(threshold)
-    require(isinstance(block, int | np.integer) and block >= 1, f"block = {block!r} must be "
-            "an integer >= 1")
-    require(isinstance(n_boot, int | np.integer) and n_boot >= 2, f"n_boot = {n_boot!r} must "
-            "be an integer >= 2")
+    require(
+        isinstance(block, int | np.integer) and block >= 1,
+        f"block = {block!r} must be an integer >= 1",
+    )
+    require(
+        isinstance(n_boot, int | np.integer) and n_boot >= 2,
+        f"n_boot = {n_boot!r} must be an integer >= 2",
+    )
     excess = x[x > u] - u
     if excess.size < MIN_TAIL:
         return TailShape(u, int(excess.size), float("nan"), float("nan"), float("nan"))
     cv = _cv(excess)
-    return TailShape(u, int(excess.size), float(excess.mean()), cv,
-                     _boot_err(x, u, int(block), int(n_boot), seed))
+    return TailShape(
+        u,
+        int(excess.size),
+        float(excess.mean()),
+        cv,
+        _boot_err(x, u, int(block), int(n_boot), seed),
+    )
 
 
 def _cv(excess: np.ndarray) -> float:

@@ -174,8 +174,9 @@ class FloorTest:
     criterion: str
 
 
-def compare_transition(gamma: ArrayLike, force: ArrayLike, sigma: ArrayLike, *,
-                       n_boot: int = 200, seed: int = 0) -> TransitionComparison:
+def compare_transition(
+    gamma: ArrayLike, force: ArrayLike, sigma: ArrayLike, *, n_boot: int = 200, seed: int = 0
+) -> TransitionComparison:
     """Fit no-transition, jump and power-law models to <F>(gamma) and rank them by AICc.
 
     Parameters
@@ -241,35 +242,78 @@ def compare_transition(gamma: ArrayLike, force: ArrayLike, sigma: ArrayLike, *,
     >>> cmp.transition, cmp.model("line").delta_aicc > 100
     ('transition', True)
     """
-    require(sigma is not None, "sigma (the standard errors of force [N]) is required: the "
-            "information criteria weigh residuals by it")
+    require(
+        sigma is not None,
+        "sigma (the standard errors of force [N]) is required: the "
+        "information criteria weigh residuals by it",
+    )
     g, f, s = _inputs(gamma, force, sigma)
     n = g.size
     w = 1.0 / s
     paper = gamma_c_fit(g, f, sigma=s, n_boot=n_boot, seed=seed)
     offset, off_ci = _offset_with_ci(g, f, w, n_boot, seed)
-    params = {"line": _line(g, f, w), "exponential": _exponential(g, f, w),
-              "jump": _jump(g, f, w), "offset_power_law": offset,
-              "power_law": {"gamma_c": paper.gamma_c, "beta": paper.beta, "F_c": paper.F_c,
-                            "slope": paper.slope, "d": paper.d}}
-    fits = _rank([(name, p, _K[name], float(np.sum(((_MODELS[name](p, g) - f) * w) ** 2)))
-                  for name, p in params.items()], n)
+    params = {
+        "line": _line(g, f, w),
+        "exponential": _exponential(g, f, w),
+        "jump": _jump(g, f, w),
+        "offset_power_law": offset,
+        "power_law": {
+            "gamma_c": paper.gamma_c,
+            "beta": paper.beta,
+            "F_c": paper.F_c,
+            "slope": paper.slope,
+            "d": paper.d,
+        },
+    }
+    fits = _rank(
+        [
+            (name, p, _K[name], float(np.sum(((_MODELS[name](p, g) - f) * w) ** 2)))
+            for name, p in params.items()
+        ],
+        n,
+    )
     best, second = fits[0], fits[1]
-    t_delta = (min(m.aicc for m in fits if m.name in NO_TRANSITION)
-               - min(m.aicc for m in fits if m.name in TRANSITION))
-    verdict = ("transition" if t_delta > DECISIVE_DELTA else
-               "no transition" if t_delta < -DECISIVE_DELTA else "inconclusive")
-    criterion = (f"smallest AICc preferred; decisive if the runner-up is > {DECISIVE_DELTA:g} "
-                 "above it; transition if the best transition model beats the best smooth "
-                 f"one by > {DECISIVE_DELTA:g}")
+    t_delta = min(m.aicc for m in fits if m.name in NO_TRANSITION) - min(
+        m.aicc for m in fits if m.name in TRANSITION
+    )
+    verdict = (
+        "transition"
+        if t_delta > DECISIVE_DELTA
+        else "no transition"
+        if t_delta < -DECISIVE_DELTA
+        else "inconclusive"
+    )
+    criterion = (
+        f"smallest AICc preferred; decisive if the runner-up is > {DECISIVE_DELTA:g} "
+        "above it; transition if the best transition model beats the best smooth "
+        f"one by > {DECISIVE_DELTA:g}"
+    )
     return TransitionComparison(
-        fits, best.name, second.name, second.delta_aicc, second.delta_aicc > DECISIVE_DELTA,
-        float(t_delta), verdict, min(fits, key=lambda m: m.bic).name, paper, off_ci[0],
-        off_ci[1], n, best.chi2 / max(n - best.k, 1), criterion)
+        fits,
+        best.name,
+        second.name,
+        second.delta_aicc,
+        second.delta_aicc > DECISIVE_DELTA,
+        float(t_delta),
+        verdict,
+        min(fits, key=lambda m: m.bic).name,
+        paper,
+        off_ci[0],
+        off_ci[1],
+        n,
+        best.chi2 / max(n - best.k, 1),
+        criterion,
+    )
 
 
-def below_floor(gamma: ArrayLike, force: ArrayLike, gamma_c: float, floor: float, *,
-                sigma: ArrayLike | None = None) -> FloorTest:
+def below_floor(
+    gamma: ArrayLike,
+    force: ArrayLike,
+    gamma_c: float,
+    floor: float,
+    *,
+    sigma: ArrayLike | None = None,
+) -> FloorTest:
     """Test "the force is close to zero below gamma_c": the mean <F> there against a floor.
 
     Parameters
@@ -314,21 +358,28 @@ def below_floor(gamma: ArrayLike, force: ArrayLike, gamma_c: float, floor: float
     gamma_c, floor = positive(gamma_c, "gamma_c"), positive(floor, "floor", "[N]")
     low = g < gamma_c
     m = int(low.sum())
-    require(m >= (1 if s is not None else 2), f"{m} point(s) below gamma_c = {gamma_c:g}; the "
-            f"test needs {'1' if s is not None else '2 (or sigma)'}")
+    require(
+        m >= (1 if s is not None else 2),
+        f"{m} point(s) below gamma_c = {gamma_c:g}; the "
+        f"test needs {'1' if s is not None else '2 (or sigma)'}",
+    )
     mean = float(f[low].mean())
-    se = float(np.sqrt(np.sum(s[low] ** 2)) / m if s is not None
-               else f[low].std(ddof=1) / np.sqrt(m))
+    se = float(
+        np.sqrt(np.sum(s[low] ** 2)) / m if s is not None else f[low].std(ddof=1) / np.sqrt(m)
+    )
     hi, lo = mean + FLOOR_Z * se, mean - FLOOR_Z * se
     close = True if hi <= floor else False if lo > floor else None
     word = {True: "close to zero", False: "not close to zero", None: "inconclusive"}[close]
     criterion = "close to zero if mean + 2 SE <= floor; not if mean - 2 SE > floor"
-    verdict = (f"{word}: mean <F> below gamma_c = {gamma_c:g} is {mean:.3g} +- {se:.2g} N "
-               f"({m} points) against the floor {floor:.3g} N ({criterion})")
+    verdict = (
+        f"{word}: mean <F> below gamma_c = {gamma_c:g} is {mean:.3g} +- {se:.2g} N "
+        f"({m} points) against the floor {floor:.3g} N ({criterion})"
+    )
     return FloorTest(gamma_c, m, mean, se, floor, close, verdict, criterion)
 
 
 # --- models -----------------------------------------------------------------------------
+
 
 def _p_line(p, g):
     return p["c0"] + p["c1"] * g
@@ -353,12 +404,18 @@ def _p_offset(p, g):
     return p["F0"] + p["d"] * np.maximum(g - p["gamma_c"], 0) ** p["beta"]
 
 
-_MODELS = {"line": _p_line, "exponential": _p_exp, "jump": _p_jump, "power_law": _p_paper,
-           "offset_power_law": _p_offset}
+_MODELS = {
+    "line": _p_line,
+    "exponential": _p_exp,
+    "jump": _p_jump,
+    "power_law": _p_paper,
+    "offset_power_law": _p_offset,
+}
 _K = {"line": 2, "exponential": 3, "jump": 5, "power_law": 5, "offset_power_law": 4}
 
 
 # --- fits ---------------------------------------------------------------------------------
+
 
 def _two(h, f, w2):
     """Weighted least squares of f on (1, h), vectorised over h's leading axes."""
@@ -383,11 +440,18 @@ def _exponential(g, f, w):
     b = EXP_RATE_GRID / span
     c0, c1, rss = _two(np.exp(b[:, None] * (g - mid)), f, w * w)
     i = int(np.argmin(rss))
-    res = least_squares(lambda p: (p[0] + p[1] * np.exp(p[2] * (g - mid)) - f) * w,
-                        [c0[i], c1[i], b[i]], x_scale="jac",
-                        bounds=([-np.inf, -np.inf, b.min()], [np.inf, np.inf, b.max()]))
-    return {"c": float(res.x[0]), "A": float(res.x[1]), "b": float(res.x[2]),
-            "gamma_mid": float(mid)}
+    res = least_squares(
+        lambda p: (p[0] + p[1] * np.exp(p[2] * (g - mid)) - f) * w,
+        [c0[i], c1[i], b[i]],
+        x_scale="jac",
+        bounds=([-np.inf, -np.inf, b.min()], [np.inf, np.inf, b.max()]),
+    )
+    return {
+        "c": float(res.x[0]),
+        "A": float(res.x[1]),
+        "b": float(res.x[2]),
+        "gamma_mid": float(mid),
+    }
 
 
 def _jump(g, f, w):
@@ -399,9 +463,16 @@ def _jump(g, f, w):
         b0, b1, r_hi = _two(g[~lo], f[~lo], w[~lo] ** 2)
         if r_lo + r_hi < best[0]:
             gc = 0.5 * (u[j - 1] + u[j])
-            best = (r_lo + r_hi, {"gamma_c": float(gc), "below_F": float(a0 + a1 * gc),
-                                  "below_slope": float(a1), "above_F": float(b0 + b1 * gc),
-                                  "above_slope": float(b1)})
+            best = (
+                r_lo + r_hi,
+                {
+                    "gamma_c": float(gc),
+                    "below_F": float(a0 + a1 * gc),
+                    "below_slope": float(a1),
+                    "above_F": float(b0 + b1 * gc),
+                    "above_slope": float(b1),
+                },
+            )
     return best[1]
 
 
@@ -413,9 +484,11 @@ def _offset_single(g, f, w):
     i, j = np.unravel_index(np.argmin(rss), rss.shape)
     start = [gcs[i], betas[j], c0[i, j], c1[i, j]]
     res = least_squares(
-        lambda p: (p[2] + p[3] * np.maximum(g - p[0], 0) ** p[1] - f) * w, start,
+        lambda p: (p[2] + p[3] * np.maximum(g - p[0], 0) ** p[1] - f) * w,
+        start,
         bounds=([u[1], BETA_RANGE[0], -np.inf, -np.inf], [u[-2], BETA_RANGE[1], np.inf, np.inf]),
-        x_scale="jac")
+        x_scale="jac",
+    )
     return res.x
 
 
@@ -437,19 +510,22 @@ def _rank(rows, n):
     aicc = np.array([c + 2 * k + 2 * k * (k + 1) / (n - k - 1) for _, _, k, c in rows])
     delta = aicc - aicc.min()
     weight = np.exp(-delta / 2) / np.exp(-delta / 2).sum()
-    fits = [ModelFit(name, p, k, c, float(a), float(c + k * np.log(n)), float(dl), float(wt))
-            for (name, p, k, c), a, dl, wt in zip(rows, aicc, delta, weight, strict=True)]
+    fits = [
+        ModelFit(name, p, k, c, float(a), float(c + k * np.log(n)), float(dl), float(wt))
+        for (name, p, k, c), a, dl, wt in zip(rows, aicc, delta, weight, strict=True)
+    ]
     return tuple(sorted(fits, key=lambda m: m.aicc))
 
 
 def _inputs(gamma, force, sigma, min_points=7):
     g = samples(gamma, "gamma", min_size=min_points)
     f = samples(force, "force", min_size=min_points)
-    require(g.size == f.size, f"gamma and force must have equal lengths, got {g.size} and "
-                              f"{f.size}")
+    require(g.size == f.size, f"gamma and force must have equal lengths, got {g.size} and {f.size}")
     if min_points >= 7:
-        require(np.unique(g).size >= 6, f"gamma has {np.unique(g).size} distinct values, the "
-                                        "transition models need at least 6")
+        require(
+            np.unique(g).size >= 6,
+            f"gamma has {np.unique(g).size} distinct values, the transition models need at least 6",
+        )
     if sigma is None:
         return g, f, None
     s = np.broadcast_to(np.asarray(sigma, dtype=float), g.shape).copy()

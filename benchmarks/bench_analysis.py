@@ -25,9 +25,12 @@ def main() -> None:
         "moments + P(F)": lambda: (stats.moments(f), stats.force_distribution(f, scaled=True)),
         "Welch spectrum": lambda: spectra.power_spectrum(f, dt),
         "autocorrelation + t_c": lambda: correlation.correlation_time(
-            correlation.autocorrelation(f, dt)),
-        "avalanches + build-ups": lambda: [avalanches.rate_peak(
-            avalanches.find_avalanches(f, dt, kind=k)) for k in ("release", "buildup")],
+            correlation.autocorrelation(f, dt)
+        ),
+        "avalanches + build-ups": lambda: [
+            avalanches.rate_peak(avalanches.find_avalanches(f, dt, kind=k))
+            for k in ("release", "buildup")
+        ],
     }
     for name, job in parts.items():
         t = time.perf_counter()
@@ -35,8 +38,10 @@ def main() -> None:
         print(f"{name:>24}: {time.perf_counter() - t:6.2f} s")
     t = time.perf_counter()
     summarize(series)
-    print(f"{'whole pipeline':>24}: {time.perf_counter() - t:6.2f} s for {f.size:.3g} samples "
-          "(target < 5 s)")
+    print(
+        f"{'whole pipeline':>24}: {time.perf_counter() - t:6.2f} s for {f.size:.3g} samples "
+        "(target < 5 s)"
+    )
 
 
 if __name__ == "__main__":

@@ -45,34 +45,43 @@ def main() -> None:
         walls.append(time.perf_counter() - t)
     t_exact = min(walls)
     f = run.series.force
-    print(f"event-driven: {f.size:.3g} samples, {run.failures.time.size:.3g} failures, "
-          f"{t_exact:.2f} s wall (best of 3; all: {', '.join(f'{w:.2f}' for w in walls)})")
-    print(f"  <F> = {f.mean():.5f} N, exact {exact_mean:.5f} N, error "
-          f"{f.mean() - exact_mean:+.2e} N (statistical error {block_error(f):.1e} N)")
+    print(
+        f"event-driven: {f.size:.3g} samples, {run.failures.time.size:.3g} failures, "
+        f"{t_exact:.2f} s wall (best of 3; all: {', '.join(f'{w:.2f}' for w in walls)})"
+    )
+    print(
+        f"  <F> = {f.mean():.5f} N, exact {exact_mean:.5f} N, error "
+        f"{f.mean() - exact_mean:+.2e} N (statistical error {block_error(f):.1e} N)"
+    )
 
     n_short = int(args.stepped_samples)
     sigma = block_error(f)
     per_step = {}
     for substeps in (1, 10):
         t = time.perf_counter()
-        s = simulate_stepped(model, duration=(n_short - 1) * dt, sample_dt=dt,
-                             substeps=substeps, seed=1)
+        s = simulate_stepped(
+            model, duration=(n_short - 1) * dt, sample_dt=dt, substeps=substeps, seed=1
+        )
         wall = time.perf_counter() - t
         scaled = wall * n_samples / n_short
         bias = s.force.mean() - exact_mean
-        print(f"time-stepped, step = dt/{substeps}: {wall:.2f} s for {n_short:.2g} samples -> "
-              f"{scaled:.1f} s scaled to {n_samples:.2g}; <F> error {bias:+.2e} N "
-              f"(statistical {block_error(s.force):.1e} N; expected bias ~ -n k0 v step/2 = "
-              f"{-10 * dt / substeps / 2:.1e} N)")
+        print(
+            f"time-stepped, step = dt/{substeps}: {wall:.2f} s for {n_short:.2g} samples -> "
+            f"{scaled:.1f} s scaled to {n_samples:.2g}; <F> error {bias:+.2e} N "
+            f"(statistical {block_error(s.force):.1e} N; expected bias ~ -n k0 v step/2 = "
+            f"{-10 * dt / substeps / 2:.1e} N)"
+        )
         print(f"  speed-up of event-driven: {scaled / t_exact:.0f}x")
         per_step[substeps] = wall / (n_short * substeps)
     # Equal accuracy: the loop's bias n k0 v h / 2 must not exceed the exact run's own
     # statistical error sigma, i.e. h <= 2 sigma / (n k0 v).
     need = int(np.ceil(model.n * model.k0 * model.v * dt / (2 * sigma)))
     cost = per_step[10] * n_samples * need
-    print(f"equal accuracy (|bias| <= statistical error {sigma:.1e} N) needs step <= dt/{need}: "
-          f"time-stepped ~{cost:.0f} s vs event-driven {t_exact:.2f} s -> "
-          f"{cost / t_exact:.0f}x")
+    print(
+        f"equal accuracy (|bias| <= statistical error {sigma:.1e} N) needs step <= dt/{need}: "
+        f"time-stepped ~{cost:.0f} s vs event-driven {t_exact:.2f} s -> "
+        f"{cost / t_exact:.0f}x"
+    )
 
 
 if __name__ == "__main__":

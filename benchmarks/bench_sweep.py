@@ -85,8 +85,10 @@ def timed_sweep(path: Path, out: Path, **kw) -> tuple[float, list[float]]:
     elapsed = time.perf_counter() - t
     if result.failed:
         raise SystemExit(f"{result.failed} points failed in {out}")
-    inside = [json.loads((out / "points" / f"{p.id}.json").read_text())["wall_time_s"]
-              for p in sweep.points]
+    inside = [
+        json.loads((out / "points" / f"{p.id}.json").read_text())["wall_time_s"]
+        for p in sweep.points
+    ]
     return elapsed, inside
 
 
@@ -103,9 +105,16 @@ def efficiency(root: Path, points: int, repeats: int) -> dict:
         a, in1 = timed_sweep(path, root / f"w1-{k}", workers=1)
         b, in2 = timed_sweep(path, root / f"w2-{k}", workers=2)
         t1, t2 = min(t1, a), min(t2, b)
-    return {"points": points, "repeats": repeats, "T1_s": t1, "T2_s": t2,
-            "efficiency": t1 / (2 * t2), "point_s_1worker": statistics.median(in1),
-            "point_s_2workers": statistics.median(in2), "speedup": t1 / t2}
+    return {
+        "points": points,
+        "repeats": repeats,
+        "T1_s": t1,
+        "T2_s": t2,
+        "efficiency": t1 / (2 * t2),
+        "point_s_1worker": statistics.median(in1),
+        "point_s_2workers": statistics.median(in2),
+        "speedup": t1 / t2,
+    }
 
 
 def overhead(root: Path, tasks: int) -> dict:
@@ -116,8 +125,13 @@ def overhead(root: Path, tasks: int) -> dict:
     path = write_sweep(root, "trivial", f'point = "model"\n[axes]\nrate = [{rates}]\n')
     local, local_in = timed_sweep(path, root / "local", workers=2)
     with dask.config.set({"distributed.scheduler.allowed-failures": 3}):
-        with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                          dashboard_address="127.0.0.1:0") as cluster:
+        with LocalCluster(
+            n_workers=2,
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address="127.0.0.1:0",
+        ) as cluster:
             with Client(cluster.scheduler_address) as client:
                 client.submit(abs, -1).result()  # warm up
                 t = time.perf_counter()
@@ -125,12 +139,19 @@ def overhead(root: Path, tasks: int) -> dict:
                     client.submit(abs, -k, pure=False).result()
                 roundtrip = (time.perf_counter() - t) / 50
             dask_t, dask_in = timed_sweep(path, root / "dask", scheduler=cluster.scheduler_address)
-    per = {name: (elapsed * 2 - sum(inside)) / tasks
-           for name, elapsed, inside in (("local", local, local_in), ("dask", dask_t, dask_in))}
-    return {"tasks": tasks, "task_work_s": statistics.median(dask_in),
-            "local_elapsed_s": local, "dask_elapsed_s": dask_t,
-            "overhead_per_task_local_s": per["local"], "overhead_per_task_dask_s": per["dask"],
-            "dask_roundtrip_noop_s": roundtrip}
+    per = {
+        name: (elapsed * 2 - sum(inside)) / tasks
+        for name, elapsed, inside in (("local", local, local_in), ("dask", dask_t, dask_in))
+    }
+    return {
+        "tasks": tasks,
+        "task_work_s": statistics.median(dask_in),
+        "local_elapsed_s": local,
+        "dask_elapsed_s": dask_t,
+        "overhead_per_task_local_s": per["local"],
+        "overhead_per_task_dask_s": per["dask"],
+        "dask_roundtrip_noop_s": roundtrip,
+    }
 
 
 def main() -> None:
@@ -148,19 +169,25 @@ def main() -> None:
         after = machine_ceiling()
         ovh = overhead(root, args.trivial)
     ceiling = 0.5 * (before + after)
-    print(f"machine ceiling (busy loop, 2 processes vs 1): {100 * before:.0f}% before, "
-          f"{100 * after:.0f}% after the DEM sweeps")
-    print(f"parallel efficiency, {eff['points']} DEM points, best of {eff['repeats']}: "
-          f"T1 = {eff['T1_s']:.1f} s, T2 = {eff['T2_s']:.1f} s, speed-up {eff['speedup']:.2f}, "
-          f"efficiency {100 * eff['efficiency']:.0f}% (target >= 90%); "
-          f"{100 * eff['efficiency'] / ceiling:.0f}% of the machine ceiling; median point "
-          f"{eff['point_s_1worker']:.2f} s alone, {eff['point_s_2workers']:.2f} s with 2 workers")
+    print(
+        f"machine ceiling (busy loop, 2 processes vs 1): {100 * before:.0f}% before, "
+        f"{100 * after:.0f}% after the DEM sweeps"
+    )
+    print(
+        f"parallel efficiency, {eff['points']} DEM points, best of {eff['repeats']}: "
+        f"T1 = {eff['T1_s']:.1f} s, T2 = {eff['T2_s']:.1f} s, speed-up {eff['speedup']:.2f}, "
+        f"efficiency {100 * eff['efficiency']:.0f}% (target >= 90%); "
+        f"{100 * eff['efficiency'] / ceiling:.0f}% of the machine ceiling; median point "
+        f"{eff['point_s_1worker']:.2f} s alone, {eff['point_s_2workers']:.2f} s with 2 workers"
+    )
     point = eff["point_s_1worker"]
     for name in ("local", "dask"):
         o = ovh[f"overhead_per_task_{name}_s"]
-        print(f"{name:5s} overhead per task: {1e3 * o:.0f} ms ({100 * o / point:.1f}% of a "
-              f"{point:.1f} s DEM point; {ovh['tasks']} tasks of ~{1e3 * ovh['task_work_s']:.0f}"
-              f" ms work)")
+        print(
+            f"{name:5s} overhead per task: {1e3 * o:.0f} ms ({100 * o / point:.1f}% of a "
+            f"{point:.1f} s DEM point; {ovh['tasks']} tasks of ~{1e3 * ovh['task_work_s']:.0f}"
+            f" ms work)"
+        )
     print(f"bare Dask round trip of a no-op task: {1e3 * ovh['dask_roundtrip_noop_s']:.1f} ms")
     print(json.dumps({"machine_ceiling": ceiling, **eff, **ovh}))
 

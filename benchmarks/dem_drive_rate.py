@@ -24,9 +24,13 @@ from dem_cell.observers import Sampler
 from dem_cell.scene import load_scene
 
 PAPER = Path(__file__).parents[1] / "scenes" / "paper.toml"
-BEFORE = ["drive.frequency_hz=0.001", "gauge.moving_mass_g=40", "output.sample_interval_s=0.02",
-          "friction.substrate=0.3",
-          "output.sample_displacement_mm=0"]
+BEFORE = [
+    "drive.frequency_hz=0.001",
+    "gauge.moving_mass_g=40",
+    "output.sample_interval_s=0.02",
+    "friction.substrate=0.3",
+    "output.sample_displacement_mm=0",
+]
 
 
 class _Sink:
@@ -48,8 +52,10 @@ def main() -> None:
     ap.add_argument("--warmup-cm", type=float, default=2.0)
     args = ap.parse_args()
     after = load_scene(PAPER)
-    scenes = {"before (1 mHz, 40 g gauge)": load_scene(PAPER, BEFORE),
-              f"after (paper.toml, {1e3 * after.frequency:g} mHz)": after}
+    scenes = {
+        "before (1 mHz, 40 g gauge)": load_scene(PAPER, BEFORE),
+        f"after (paper.toml, {1e3 * after.frequency:g} mHz)": after,
+    }
     runs = {}
     for name, scene in scenes.items():
         sim = Simulation(scene)
@@ -65,9 +71,12 @@ def main() -> None:
         wall = statistics.median(walls[name]) / args.steps  # s per step
         per_cm[name] = wall / (scene.speed * scene.dt) / 100
         rev = wall / (scene.frequency * scene.dt) / 60
-        print(f"{name:32s} {1 / wall:6.0f} steps/s  {per_cm[name]:7.2f} s wall per cm  "
-              f"{rev:6.1f} min per revolution  (rounds: "
-              + ", ".join(f"{args.steps / w:.0f}" for w in walls[name]) + " steps/s)")
+        print(
+            f"{name:32s} {1 / wall:6.0f} steps/s  {per_cm[name]:7.2f} s wall per cm  "
+            f"{rev:6.1f} min per revolution  (rounds: "
+            + ", ".join(f"{args.steps / w:.0f}" for w in walls[name])
+            + " steps/s)"
+        )
     before, now = per_cm.values()
     print(f"wall time per cm of drive: {before / now:.1f}x lower after")
 

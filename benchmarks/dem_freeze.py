@@ -66,10 +66,13 @@ def speed(args: argparse.Namespace) -> None:
     # not physics: the settled frozen set kept as it is, no decisions -- what freezing would
     # give if deciding cost nothing and no disk ever had to wake
     sims["fixed"] = Simulation(replace(on, freeze_check_steps=10**9), sims["on"].state())
-    print(f"paper cell, {off.count} disks, {1e3 * off.frequency:g} mHz, dt {off.dt:g} s, "
-          f"{off.iterations} it.; warm-up {args.warmup_cm:g} cm, settle {settle} steps; "
-          f"freezing: {' '.join([*ON, *args.set])}; {args.rounds} turns of {args.steps} steps "
-          "each, in alternation", flush=True)
+    print(
+        f"paper cell, {off.count} disks, {1e3 * off.frequency:g} mHz, dt {off.dt:g} s, "
+        f"{off.iterations} it.; warm-up {args.warmup_cm:g} cm, settle {settle} steps; "
+        f"freezing: {' '.join([*ON, *args.set])}; {args.rounds} turns of {args.steps} steps "
+        "each, in alternation",
+        flush=True,
+    )
     cpu = {k: np.zeros(args.rounds) for k in sims}
     wall = {k: np.zeros(args.rounds) for k in sims}
     frozen = np.zeros(args.rounds)
@@ -78,22 +81,36 @@ def speed(args: argparse.Namespace) -> None:
             cpu[name][r], wall[name][r] = timed(sim, args.steps)
         frozen[r] = sims["on"].frozen.mean()
     blocks = max(1, args.rounds // 10)
-    print(f"steps/s without freezing: {args.steps * args.rounds / cpu['off'].sum():.0f} CPU, "
-          f"{args.steps * args.rounds / wall['off'].sum():.0f} wall")
-    for name, label in (("on", "with freezing"),
-                        ("fixed", "frozen set held, no decisions (not physics)")):
+    print(
+        f"steps/s without freezing: {args.steps * args.rounds / cpu['off'].sum():.0f} CPU, "
+        f"{args.steps * args.rounds / wall['off'].sum():.0f} wall"
+    )
+    for name, label in (
+        ("on", "with freezing"),
+        ("fixed", "frozen set held, no decisions (not physics)"),
+    ):
         for kind, data in (("CPU", cpu), ("wall", wall)):
             whole = data["off"].sum() / data[name].sum()
-            per = [a.sum() / b.sum() for a, b in zip(np.array_split(data["off"], blocks),
-                                                     np.array_split(data[name], blocks),
-                                                     strict=True)]
+            per = [
+                a.sum() / b.sum()
+                for a, b in zip(
+                    np.array_split(data["off"], blocks),
+                    np.array_split(data[name], blocks),
+                    strict=True,
+                )
+            ]
             q = np.percentile(per, [25, 50, 75])
-            print(f"  {label:44s} steps/s ratio ({kind:4s}) {whole:.3f}; {blocks} blocks: "
-                  f"median {q[1]:.3f}, quartiles {q[0]:.3f}-{q[2]:.3f}", flush=True)
+            print(
+                f"  {label:44s} steps/s ratio ({kind:4s}) {whole:.3f}; {blocks} blocks: "
+                f"median {q[1]:.3f}, quartiles {q[0]:.3f}-{q[2]:.3f}",
+                flush=True,
+            )
     kept, moved = still_frozen(sims["on"], 200)
-    print(f"fraction of disks frozen: {frozen.mean():.3f} (first turn {frozen[0]:.3f}, last "
-          f"{frozen[-1]:.3f}); {kept} disks frozen at every decision of 200 more steps moved "
-          f"at most {moved:.3g} m")
+    print(
+        f"fraction of disks frozen: {frozen.mean():.3f} (first turn {frozen[0]:.3f}, last "
+        f"{frozen[-1]:.3f}); {kept} disks frozen at every decision of 200 more steps moved "
+        f"at most {moved:.3g} m"
+    )
 
 
 class _Tracker:
@@ -124,13 +141,23 @@ def family(args: argparse.Namespace) -> None:
     for seed in range(1, args.seeds + 1):
         for lab, over in fams.items():
             t0 = time.perf_counter()
-            paths[(lab, seed)] = accuracy.run_point(PAPER, lab, [*over, *common], seed, args.out,
-                                                    args.displacement_cm, snap)
-            print(f"  {lab} seed {seed}: {paths[(lab, seed)]} ({time.perf_counter() - t0:.0f} s)",
-                  flush=True)
+            paths[(lab, seed)] = accuracy.run_point(
+                PAPER, lab, [*over, *common], seed, args.out, args.displacement_cm, snap
+            )
+            print(
+                f"  {lab} seed {seed}: {paths[(lab, seed)]} ({time.perf_counter() - t0:.0f} s)",
+                flush=True,
+            )
     runs = rate.read_runs(paths, mean_diameter(scene), args.transient_cm)
-    rows = accuracy.table(runs, scene.diameters[0], reference="off", noise_family="off",
-                          statistical=rate.STATISTICAL, cost_base="off", overrides=fams)
+    rows = accuracy.table(
+        runs,
+        scene.diameters[0],
+        reference="off",
+        noise_family="off",
+        statistical=rate.STATISTICAL,
+        cost_base="off",
+        overrides=fams,
+    )
     accuracy.write_csv(rows, args.out / "freeze.csv")
     text = markdown(rows, args)
     (args.out / "freeze.md").write_text(text)
@@ -141,14 +168,29 @@ def markdown(rows: list[dict], args: argparse.Namespace) -> str:
     """Per observable: the two family means and the paired bias in one run's noise."""
     on = next(r for r in rows if r["label"] == "on")
     off = next(r for r in rows if r["label"] == "off")
-    scale = {"mean": 1e3, "std": 1e3, "dx_c": 1e3, "avalanche_size": 1e3,
-             "avalanche_length": 1e3, "mean_overlap": 1e6}
-    unit = {"mean": "mN", "std": "mN", "dx_c": "mm", "avalanche_size": "mN",
-            "avalanche_length": "mm", "mean_overlap": "um"}
-    lines = [f"Paper cell, seeds 1-{args.seeds}, {args.displacement_cm:g} cm each, first "
-             f"{args.transient_cm:g} cm dropped; freezing: {' '.join([*ON, *args.set])}.", "",
-             "| observable | without | with | bias / noise (+- se) | within noise |",
-             "|---|---|---|---|---|"]
+    scale = {
+        "mean": 1e3,
+        "std": 1e3,
+        "dx_c": 1e3,
+        "avalanche_size": 1e3,
+        "avalanche_length": 1e3,
+        "mean_overlap": 1e6,
+    }
+    unit = {
+        "mean": "mN",
+        "std": "mN",
+        "dx_c": "mm",
+        "avalanche_size": "mN",
+        "avalanche_length": "mm",
+        "mean_overlap": "um",
+    }
+    lines = [
+        f"Paper cell, seeds 1-{args.seeds}, {args.displacement_cm:g} cm each, first "
+        f"{args.transient_cm:g} cm dropped; freezing: {' '.join([*ON, *args.set])}.",
+        "",
+        "| observable | without | with | bias / noise (+- se) | within noise |",
+        "|---|---|---|---|---|",
+    ]
     for k in rate.OBSERVABLES:
         name = rate.TITLES[k] + (f" [{unit[k]}]" if k in unit else "")
         if k == "mean_overlap":
@@ -158,11 +200,16 @@ def markdown(rows: list[dict], args: argparse.Namespace) -> str:
         else:
             judged = f"{on[f'{k}_bias'] / on[f'{k}_noise']:+.2f} +- {on[f'{k}_se_over_noise']:.2f}"
         x = scale.get(k, 1.0)
-        lines.append(f"| {name} | {x * off[k]:.4g} | {x * on[k]:.4g} | {judged} | "
-                     f"{'yes' if on[f'{k}_ok'] else '**no**'} |")
-    lines += ["", f"CPU s per cm: without {off['cost_s_per_cm']:.3g}, with "
-              f"{on['cost_s_per_cm']:.3g} (ratio {off['cost_s_per_cm'] / on['cost_s_per_cm']:.3f})"
-              f"; within noise on every observable: {'yes' if on['within_noise'] else 'no'}"]
+        lines.append(
+            f"| {name} | {x * off[k]:.4g} | {x * on[k]:.4g} | {judged} | "
+            f"{'yes' if on[f'{k}_ok'] else '**no**'} |"
+        )
+    lines += [
+        "",
+        f"CPU s per cm: without {off['cost_s_per_cm']:.3g}, with "
+        f"{on['cost_s_per_cm']:.3g} (ratio {off['cost_s_per_cm'] / on['cost_s_per_cm']:.3f})"
+        f"; within noise on every observable: {'yes' if on['within_noise'] else 'no'}",
+    ]
     return "\n".join(lines) + "\n"
 
 
@@ -176,8 +223,13 @@ def main() -> None:
     fp.add_argument("--displacement-cm", type=float, default=rate.DISPLACEMENT_CM)
     fp.add_argument("--transient-cm", type=float, default=rate.TRANSIENT_CM)
     for p in (ap, sp, fp):
-        p.add_argument("--set", nargs="*", default=[], metavar="SECTION.KEY=VALUE",
-                       help="overrides of the freezing runs (default none)")
+        p.add_argument(
+            "--set",
+            nargs="*",
+            default=[],
+            metavar="SECTION.KEY=VALUE",
+            help="overrides of the freezing runs (default none)",
+        )
     for p in (ap, sp):
         p.add_argument("--steps", type=int, default=20)
         p.add_argument("--rounds", type=int, default=100)

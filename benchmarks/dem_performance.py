@@ -20,9 +20,13 @@ from dem_cell.scene import load_scene
 
 CELLS = {
     "paper (gamma 0.754)": [],
-    "1500 disks (gamma 0.75)": ["cell.inner_radius_cm=8.5", "cell.outer_radius_cm=20.0",
-                                "disks.packing_fraction=0.75", "tracer.radius_cm=14.25",
-                                "pin.radius_cm=14.25"],
+    "1500 disks (gamma 0.75)": [
+        "cell.inner_radius_cm=8.5",
+        "cell.outer_radius_cm=20.0",
+        "disks.packing_fraction=0.75",
+        "tracer.radius_cm=14.25",
+        "pin.radius_cm=14.25",
+    ],
     "demo (default.toml)": None,
 }
 
@@ -54,11 +58,17 @@ def measure(overrides: list[str] | None, steps: int, warmup: float) -> dict:
     wall = time.perf_counter() - t0
     rate = steps / wall
     contacts = sim.reader.contacts().body_a.size
-    return {"disks": scene.count, "contacts": contacts, "steps_per_s": rate,
-            "wall_per_sim_s": 1 / (rate * scene.dt),
-            "wall_per_rev_min": 1 / (rate * scene.dt * scene.frequency) / 60,
-            "outside_step": 1 - inside[0] / wall, "dt": scene.dt, "f": scene.frequency,
-            "iterations": scene.iterations}
+    return {
+        "disks": scene.count,
+        "contacts": contacts,
+        "steps_per_s": rate,
+        "wall_per_sim_s": 1 / (rate * scene.dt),
+        "wall_per_rev_min": 1 / (rate * scene.dt * scene.frequency) / 60,
+        "outside_step": 1 - inside[0] / wall,
+        "dt": scene.dt,
+        "f": scene.frequency,
+        "iterations": scene.iterations,
+    }
 
 
 def main() -> None:
@@ -68,12 +78,14 @@ def main() -> None:
     args = parser.parse_args()
     for name, overrides in CELLS.items():
         r = measure(overrides, args.steps, args.warmup_cm / 100)
-        print(f"{name:26s} N={r['disks']:5d} contacts={r['contacts']:5d} "
-              f"{r['steps_per_s']:7.0f} steps/s  "
-              f"{r['wall_per_sim_s']:6.2f} s wall per sim s  "
-              f"{r['wall_per_rev_min']:6.1f} min per revolution "
-              f"(f={r['f']:g} Hz, dt={r['dt']:g} s, "
-              f"{r['iterations']} it.)  outside space.step: {100 * r['outside_step']:.1f}%")
+        print(
+            f"{name:26s} N={r['disks']:5d} contacts={r['contacts']:5d} "
+            f"{r['steps_per_s']:7.0f} steps/s  "
+            f"{r['wall_per_sim_s']:6.2f} s wall per sim s  "
+            f"{r['wall_per_rev_min']:6.1f} min per revolution "
+            f"(f={r['f']:g} Hz, dt={r['dt']:g} s, "
+            f"{r['iterations']} it.)  outside space.step: {100 * r['outside_step']:.1f}%"
+        )
 
 
 if __name__ == "__main__":

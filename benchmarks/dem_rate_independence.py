@@ -54,9 +54,19 @@ def analyse(path: Path, scene) -> dict:
     block = max(1, int(4 * corr / dx))
     m, dm, sd, dsd = block_stats(force, block, np.random.default_rng(0))
     hist, edges = np.histogram(force / m, bins=np.linspace(0, 3, 13), density=True)
-    return {"f": scene.frequency, "v": scene.speed, "mean": m, "mean_err": dm, "std": sd,
-            "std_err": dsd, "corr_length": corr, "I": inertial_number(scene, m),
-            "hist": hist.tolist(), "edges": edges.tolist(), "samples": int(force.size)}
+    return {
+        "f": scene.frequency,
+        "v": scene.speed,
+        "mean": m,
+        "mean_err": dm,
+        "std": sd,
+        "std_err": dsd,
+        "corr_length": corr,
+        "I": inertial_number(scene, m),
+        "hist": hist.tolist(),
+        "edges": edges.tolist(),
+        "samples": int(force.size),
+    }
 
 
 def main() -> None:
@@ -68,18 +78,27 @@ def main() -> None:
     args.out.mkdir(parents=True, exist_ok=True)
     results = []
     for f in (args.frequency, args.frequency / 2):
-        scene = load_scene(None, [f"drive.frequency_hz={f}", f"run.revolutions={args.revolutions}",
-                                  f"output.sample_interval_s={0.01 * 0.0025 / f:.6g}",
-                                  "output.snapshot_interval_s=0"])
+        scene = load_scene(
+            None,
+            [
+                f"drive.frequency_hz={f}",
+                f"run.revolutions={args.revolutions}",
+                f"output.sample_interval_s={0.01 * 0.0025 / f:.6g}",
+                "output.snapshot_interval_s=0",
+            ],
+        )
         path = args.out / f"rate_{f:g}.h5"
         if not path.exists():
             run_scene(scene, path)
         results.append(analyse(path, scene))
         r = results[-1]
-        print(f"f = {f:g} Hz (v = {1e3 * r['v']:.3g} mm/s, I = {r['I']:.2g}): <F> = "
-              f"{1e3 * r['mean']:.2f} +- {1e3 * r['mean_err']:.2f} mN, std = {1e3 * r['std']:.2f} "
-              f"+- {1e3 * r['std_err']:.2f} mN, corr. length = {1e3 * r['corr_length']:.2f} mm, "
-              f"{r['samples']} samples", flush=True)
+        print(
+            f"f = {f:g} Hz (v = {1e3 * r['v']:.3g} mm/s, I = {r['I']:.2g}): <F> = "
+            f"{1e3 * r['mean']:.2f} +- {1e3 * r['mean_err']:.2f} mN, std = {1e3 * r['std']:.2f} "
+            f"+- {1e3 * r['std_err']:.2f} mN, corr. length = {1e3 * r['corr_length']:.2f} mm, "
+            f"{r['samples']} samples",
+            flush=True,
+        )
     a, b = results
     for key in ("mean", "std"):
         z = (a[key] - b[key]) / np.hypot(a[key + "_err"], b[key + "_err"])

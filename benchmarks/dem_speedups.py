@@ -50,9 +50,16 @@ def python_contacts(sim: Simulation) -> int:
     def add(arb: pymunk.Arbiter) -> None:
         cps = arb.contact_point_set
         a, b = arb.shapes
-        rows.append((id(a.body), id(b.body), *arb.total_impulse, *cps.normal,
-                     *(cps.points[0].point_a if cps.points else (0, 0)),
-                     cps.points[0].distance if cps.points else 0.0))
+        rows.append(
+            (
+                id(a.body),
+                id(b.body),
+                *arb.total_impulse,
+                *cps.normal,
+                *(cps.points[0].point_a if cps.points else (0, 0)),
+                cps.points[0].distance if cps.points else 0.0,
+            )
+        )
 
     for body in [*sim.disks, sim.tracer]:
         body.each_arbiter(add)  # each disk-disk contact twice, as a naive reader would
@@ -71,12 +78,14 @@ def main() -> None:
     d = mean_diameter(scene)
     n = args.steps
     base = rate(Simulation(scene, state), n)
-    print(f"paper cell, {scene.count} disks, dt={scene.dt:g} s, {scene.iterations} it.: "
-          f"shipped (bounding-box tree) {base:.0f} steps/s", flush=True)
+    print(
+        f"paper cell, {scene.count} disks, dt={scene.dt:g} s, {scene.iterations} it.: "
+        f"shipped (bounding-box tree) {base:.0f} steps/s",
+        flush=True,
+    )
 
     def report(label: str, value: float, extra: str = "") -> None:
-        print(f"  {label:44s} {value:6.0f} steps/s  ratio {value / base:5.2f}x {extra}",
-              flush=True)
+        print(f"  {label:44s} {value:6.0f} steps/s  ratio {value / base:5.2f}x {extra}", flush=True)
 
     for cells in (1.0, 1.5, 2.0):
         sim = Simulation(scene, state)
@@ -101,12 +110,14 @@ def main() -> None:
     finally:
         pymunk.Space = original
     same = np.array_equal(finals[0], finals[1])
-    report("threaded solver, 2 threads", value,
-           f"(two runs bit-identical: {'yes' if same else 'no'})")
+    report(
+        "threaded solver, 2 threads", value, f"(two runs bit-identical: {'yes' if same else 'no'})"
+    )
 
     sim = Simulation(scene, state)
-    sim.space.remove(*[c for c in sim.space.constraints
-                       if isinstance(c, pymunk.PivotJoint | pymunk.SimpleMotor)])
+    sim.space.remove(
+        *[c for c in sim.space.constraints if isinstance(c, pymunk.PivotJoint | pymunk.SimpleMotor)]
+    )
     report("no plate-friction constraints (not physics)", rate(sim, n))
 
     sim = Simulation(scene, state)
@@ -115,9 +126,12 @@ def main() -> None:
     k = sim.reader.contacts().body_a.size
     batch = _time(sim.reader.contacts, reps)
     loop = _time(lambda: python_contacts(sim), reps)
-    print(f"  contact network ({k} contacts): pymunk.batch {1e3 * batch:.2f} ms, Python loop "
-          f"{1e3 * loop:.2f} ms per read: ratio {loop / batch:.1f}x; monitor's two-field read "
-          f"{1e3 * _time(sim.reader.max_overlap, reps):.2f} ms", flush=True)
+    print(
+        f"  contact network ({k} contacts): pymunk.batch {1e3 * batch:.2f} ms, Python loop "
+        f"{1e3 * loop:.2f} ms per read: ratio {loop / batch:.1f}x; monitor's two-field read "
+        f"{1e3 * _time(sim.reader.max_overlap, reps):.2f} ms",
+        flush=True,
+    )
 
 
 def _time(func, reps: int) -> float:

@@ -50,6 +50,7 @@ def _without_spin(original):
     def add(space, bodies, radii, scene):
         original(space, bodies, radii, scene)
         space.remove(*[c for c in space.constraints if isinstance(c, pymunk.SimpleMotor)])
+
     return add
 
 
@@ -79,29 +80,43 @@ def main() -> None:
     ap.add_argument("--out", type=Path, default=Path("out/ingredients"))
     ap.add_argument("--seeds", type=int, default=4, help="seeds per variant (1..N)")
     ap.add_argument("--jobs", type=int, default=1)
-    ap.add_argument("--displacement-cm", type=float, default=None,
-                    help="run length (default: the scene's, as dragcell accuracy)")
+    ap.add_argument(
+        "--displacement-cm",
+        type=float,
+        default=None,
+        help="run length (default: the scene's, as dragcell accuracy)",
+    )
     ap.add_argument("--transient-cm", type=float, default=1.0)
     args = ap.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     tr = args.transient_cm / 100
     default = accuracy.read_family(args.base / "default", tr)
     with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-        futures = {(lab, s): pool.submit(run, lab, args.out, args.displacement_cm, s)
-                   for lab in VARIANTS for s in range(1, args.seeds + 1)}
+        futures = {
+            (lab, s): pool.submit(run, lab, args.out, args.displacement_cm, s)
+            for lab in VARIANTS
+            for s in range(1, args.seeds + 1)
+        }
         paths = {key: f.result() for key, f in futures.items()}
     # the default family is both the reference (paired bias) and the noise of one run
     runs = {"reference": default, "default": default}
     for (lab, s), path in paths.items():
         runs.setdefault(lab, {})[s] = accuracy.read_point(path, tr)
     for mode in ("points", "means"):
-        runs[f"sample_5ms->20ms_{mode}"] = {s: reduced(p, 4, mode)
-                                            for s, p in runs["sample_5ms"].items()}
+        runs[f"sample_5ms->20ms_{mode}"] = {
+            s: reduced(p, 4, mode) for s, p in runs["sample_5ms"].items()
+        }
     rows = [r for r in accuracy.table(runs, SMALL_DIAMETER) if r["label"] != "reference"]
     for r in rows:
-        print(f"{r['label']:>24}: x{r['cost_ratio']:.2f}  " + "  ".join(
-            f"{k}={r[f'{k}_err_over_noise']:.2f}+-{r[f'{k}_se_over_noise']:.2f}"
-            f"{'' if r[f'{k}_ok'] else '!'}" for k in accuracy.OBSERVABLES), flush=True)
+        print(
+            f"{r['label']:>24}: x{r['cost_ratio']:.2f}  "
+            + "  ".join(
+                f"{k}={r[f'{k}_err_over_noise']:.2f}+-{r[f'{k}_se_over_noise']:.2f}"
+                f"{'' if r[f'{k}_ok'] else '!'}"
+                for k in accuracy.OBSERVABLES
+            ),
+            flush=True,
+        )
     with open(args.out / "ingredients.csv", "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
         w.writeheader()

@@ -42,10 +42,20 @@ def synthetic_snapshot(rng: np.random.Generator) -> tuple[dict, dict]:
     angle = rng.uniform(0, 2 * np.pi, body.size)
     normal = -np.column_stack([np.cos(angle), np.sin(angle)])  # disk = body b: load at -normal
     force = (0.5 * rng.random(body.size))[:, None] * normal
-    data = {"position": pos, "radius": radius, "contact_body_a": np.full(body.size, -1),
-            "contact_body_b": body, "contact_normal": normal, "contact_force": force}
-    cell = {"inner_radius": scene.inner_radius, "outer_radius": scene.outer_radius,
-            "pins": np.zeros((0, 3)), "thickness": scene.thickness}
+    data = {
+        "position": pos,
+        "radius": radius,
+        "contact_body_a": np.full(body.size, -1),
+        "contact_body_b": body,
+        "contact_normal": normal,
+        "contact_force": force,
+    }
+    cell = {
+        "inner_radius": scene.inner_radius,
+        "outer_radius": scene.outer_radius,
+        "pins": np.zeros((0, 3)),
+        "thickness": scene.thickness,
+    }
     return data, cell
 
 
@@ -65,19 +75,31 @@ def main() -> None:
     args = ap.parse_args()
     data, cell = synthetic_snapshot(np.random.default_rng(0))
     n = args.pixels
-    loads = rim_loads(data["contact_body_a"], data["contact_body_b"], data["contact_normal"],
-                      data["contact_force"])
+    loads = rim_loads(
+        data["contact_body_a"],
+        data["contact_body_b"],
+        data["contact_normal"],
+        data["contact_force"],
+    )
     kmax = np.bincount(loads.body).max()
-    print(f"{data['position'].shape[0] - 1} disks and the tracer, {loads.body.size} rim loads "
-          f"(<= {kmax} per disk), {n} x {n} px, best of {args.repeat}")
+    print(
+        f"{data['position'].shape[0] - 1} disks and the tracer, {loads.body.size} rim loads "
+        f"(<= {kmax} per disk), {n} x {n} px, best of {args.repeat}"
+    )
     cases = {
         "render (monochrome intensity)": lambda: render(
-            data["position"], data["radius"], loads, thickness=cell["thickness"],
-            window=cell_window(cell), pixels=n),
+            data["position"],
+            data["radius"],
+            loads,
+            thickness=cell["thickness"],
+            window=cell_window(cell),
+            pixels=n,
+        ),
         "snapshot_image (lab picture)": lambda: snapshot_image(data, cell, pixels=n),
         "snapshot_image --colour": lambda: snapshot_image(data, cell, pixels=n, colour=True),
         "3 cm crop around the tracer": lambda: snapshot_image(
-            data, cell, pixels=n, window=tracer_window(data, 0.03)),
+            data, cell, pixels=n, window=tracer_window(data, 0.03)
+        ),
     }
     for name, fn in cases.items():
         print(f"  {name:32s} {best(fn, args.repeat):6.2f} s")

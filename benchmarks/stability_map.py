@@ -70,15 +70,28 @@ def gauge_point(dt: float, k: float, zeta: float = 0.5, seconds: float = 1.0) ->
     rows = np.array(probe.rows)
     w = max(1, rows.shape[0] // 5)
     growth = float(np.abs(rows[-w:, 1]).max() / max(np.abs(rows[:w, 1]).max(), 1e-300))
-    return {"dt_s": dt, "k_N_per_m": k, "damping_ratio": zeta,
-            "omega_dt": 2 * math.pi * scene.gauge_resonance * dt,
-            "growth": growth, "failed_at_s": rows[-1, 0] if cause else math.nan, "cause": cause}
+    return {
+        "dt_s": dt,
+        "k_N_per_m": k,
+        "damping_ratio": zeta,
+        "omega_dt": 2 * math.pi * scene.gauge_resonance * dt,
+        "growth": growth,
+        "failed_at_s": rows[-1, 0] if cause else math.nan,
+        "cause": cause,
+    }
 
 
 def contact_point(dt: float, iterations: int, gamma: float, drive_cm: float) -> dict:
     """One (dt, iterations, gamma) point of map B."""
-    scene = load_scene(SCENE, [f"solver.dt_s={dt}", f"solver.iterations={iterations}",
-                               f"disks.packing_fraction={gamma}", "output.snapshot_interval_s=0"])
+    scene = load_scene(
+        SCENE,
+        [
+            f"solver.dt_s={dt}",
+            f"solver.iterations={iterations}",
+            f"disks.packing_fraction={gamma}",
+            "output.snapshot_interval_s=0",
+        ],
+    )
     sim = Simulation(scene)
     probe = Probe(max(1, round(0.02 / dt)))
     steps = int(round(drive_cm / 100 / scene.speed / dt))
@@ -91,12 +104,17 @@ def contact_point(dt: float, iterations: int, gamma: float, drive_cm: float) -> 
     b = sim.bodies()
     speed = np.hypot(*b.velocity[: scene.count].T)
     held = speed < 1e-3 * scene.speed
-    return {"dt_s": dt, "iterations": iterations, "packing_fraction": gamma,
-            "max_overlap_per_d": float(rows[:, 2].max() / scene.diameters[0]),
-            "late_ke_J": float(rows[rows.shape[0] // 2:, 3].max()),
-            "creep_median_m_s": float(np.median(speed[held])) if held.any() else math.nan,
-            "at_rest_fraction": float(np.mean(speed < 1e-9)),
-            "failed_at_s": rows[-1, 0] if cause else math.nan, "cause": cause}
+    return {
+        "dt_s": dt,
+        "iterations": iterations,
+        "packing_fraction": gamma,
+        "max_overlap_per_d": float(rows[:, 2].max() / scene.diameters[0]),
+        "late_ke_J": float(rows[rows.shape[0] // 2 :, 3].max()),
+        "creep_median_m_s": float(np.median(speed[held])) if held.any() else math.nan,
+        "at_rest_fraction": float(np.mean(speed < 1e-9)),
+        "failed_at_s": rows[-1, 0] if cause else math.nan,
+        "cause": cause,
+    }
 
 
 def write(rows: list[dict], path: Path) -> None:
@@ -114,8 +132,9 @@ def figure(gauge: list[dict], contacts: list[dict], path: Path) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, len(GAUGE_ZETA) + len(CONTACT_GAMMA), figsize=(20, 4.4),
-                             constrained_layout=True)
+    fig, axes = plt.subplots(
+        1, len(GAUGE_ZETA) + len(CONTACT_GAMMA), figsize=(20, 4.4), constrained_layout=True
+    )
     for ax, zeta in zip(axes, GAUGE_ZETA, strict=False):
         sel = [r for r in gauge if r["damping_ratio"] == zeta]
         if not sel:
@@ -124,18 +143,25 @@ def figure(gauge: list[dict], contacts: list[dict], path: Path) -> Path:
         y = np.array([r["k_N_per_m"] for r in sel])
         g = np.array([r["growth"] for r in sel])
         failed = np.array([bool(r["cause"]) for r in sel])
-        sc = ax.scatter(x, y, c=np.log10(np.clip(g, 1e-6, 1e6)), cmap="coolwarm", vmin=-3,
-                        vmax=3, s=80)
+        sc = ax.scatter(
+            x, y, c=np.log10(np.clip(g, 1e-6, 1e6)), cmap="coolwarm", vmin=-3, vmax=3, s=80
+        )
         ax.scatter(x[failed], y[failed], marker="x", color="k", s=80, label="monitor stopped run")
         kk = np.geomspace(min(GAUGE_K), max(GAUGE_K), 50)
         f0 = np.sqrt(kk / 0.04097) / (2 * np.pi)
         for c, ls in ((0.5, "-"), (2.0, "--")):
             ax.plot(c / (2 * np.pi * f0), kk, "k", ls=ls, lw=1, label=f"omega dt = {c:g}")
         fig.colorbar(sc, ax=ax, label="log10 gauge envelope growth in 1 s")
-        ax.set(xscale="log", yscale="log", xlabel="dt [s]", ylabel="gauge k [N/m]",
-               title=f"A: gauge, damping ratio {zeta:g} (mass 41 g)", xlim=(1.5e-4, 1.3e-2))
+        ax.set(
+            xscale="log",
+            yscale="log",
+            xlabel="dt [s]",
+            ylabel="gauge k [N/m]",
+            title=f"A: gauge, damping ratio {zeta:g} (mass 41 g)",
+            xlim=(1.5e-4, 1.3e-2),
+        )
         ax.legend(fontsize=7, loc="lower left")
-    for ax, gamma in zip(axes[len(GAUGE_ZETA):], CONTACT_GAMMA, strict=False):
+    for ax, gamma in zip(axes[len(GAUGE_ZETA) :], CONTACT_GAMMA, strict=False):
         sel = [r for r in contacts if r["packing_fraction"] == gamma]
         if not sel:
             continue
@@ -147,11 +173,21 @@ def figure(gauge: list[dict], contacts: list[dict], path: Path) -> Path:
             txt = f"{100 * r['max_overlap_per_d']:.2g}%"
             if r["cause"]:
                 txt += " STOP"
-            ax.annotate(txt, (r["dt_s"], r["iterations"]), fontsize=7, xytext=(4, 4),
-                        textcoords="offset points")
+            ax.annotate(
+                txt,
+                (r["dt_s"], r["iterations"]),
+                fontsize=7,
+                xytext=(4, 4),
+                textcoords="offset points",
+            )
         fig.colorbar(sc, ax=ax, label="log10 max overlap / small diameter")
-        ax.set(xscale="log", yscale="log", xlabel="dt [s]", ylabel="solver iterations",
-               title=f"B: contacts, packing fraction {gamma:g}")
+        ax.set(
+            xscale="log",
+            yscale="log",
+            xlabel="dt [s]",
+            ylabel="solver iterations",
+            title=f"B: contacts, packing fraction {gamma:g}",
+        )
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
@@ -188,8 +224,14 @@ def main() -> None:
                     rows.append(contact_point(dt, it, gamma, args.drive_cm))
                     print(rows[-1], flush=True)
         write(rows, args.out / "stability_contacts.csv")
-    print("wrote", figure(_read(args.out / "stability_gauge.csv"),
-                          _read(args.out / "stability_contacts.csv"), args.out / "stability.png"))
+    print(
+        "wrote",
+        figure(
+            _read(args.out / "stability_gauge.csv"),
+            _read(args.out / "stability_contacts.csv"),
+            args.out / "stability.png",
+        ),
+    )
 
 
 if __name__ == "__main__":

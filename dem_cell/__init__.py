@@ -14,12 +14,12 @@ from .contacts import Bodies, Contacts, Loads
 from .loop import Simulation, State, initial_state
 from .runner import run_scene
 from .scene import (
-                    MAX_PACKING_FRACTION,
-                    InstabilityError,
-                    Scene,
-                    SceneError,
-                    load_scene,
-                    scene_from_table,
+    MAX_PACKING_FRACTION,
+    InstabilityError,
+    Scene,
+    SceneError,
+    load_scene,
+    scene_from_table,
 )
 from .timescales import (
     inertial_number,
@@ -28,7 +28,25 @@ from .timescales import (
     substrate_inertial_number,
 )
 
-__all__ = ["MAX_PACKING_FRACTION", "Bodies", "Contacts", "ForceChains", "InstabilityError", "Loads",
-           "Scene", "SceneError", "Simulation", "State", "force_chains", "inertial_number",
-           "initial_state", "load_scene", "particle_stress", "quasi_static_factor", "run_scene",
-           "scene_from_table", "substrate_froude_number", "substrate_inertial_number"]
+__all__ = [
+    "MAX_PACKING_FRACTION",
+    "Bodies",
+    "Contacts",
+    "ForceChains",
+    "InstabilityError",
+    "Loads",
+    "Scene",
+    "SceneError",
+    "Simulation",
+    "State",
+    "force_chains",
+    "inertial_number",
+    "initial_state",
+    "load_scene",
+    "particle_stress",
+    "quasi_static_factor",
+    "run_scene",
+    "scene_from_table",
+    "substrate_froude_number",
+    "substrate_inertial_number",
+]

@@ -71,16 +71,22 @@ class Packing:
     min_gap: float
 
 
-def disk_radii(count: int, diameters: tuple[float, float], fraction_small: float,
-               rng: np.random.Generator) -> np.ndarray:
+def disk_radii(
+    count: int, diameters: tuple[float, float], fraction_small: float, rng: np.random.Generator
+) -> np.ndarray:
     """Radii [m] of a bidisperse mix: round(count*fraction_small) small disks, in random order."""
     n_small = int(round(count * fraction_small))
     radii = np.where(np.arange(count) < n_small, diameters[0] / 2, diameters[1] / 2)
     return rng.permutation(radii)
 
 
-def prepare_packing(radii: np.ndarray, inner: float, outer: float,
-                    obstacles: tuple[Obstacle, ...], rng: np.random.Generator) -> Packing:
+def prepare_packing(
+    radii: np.ndarray,
+    inner: float,
+    outer: float,
+    obstacles: tuple[Obstacle, ...],
+    rng: np.random.Generator,
+) -> Packing:
     """Place disks of the given radii in the annulus ``inner < r < outer`` without overlaps.
 
     Parameters
@@ -108,29 +114,42 @@ def prepare_packing(radii: np.ndarray, inner: float, outer: float,
         if left == 0:
             gap = _min_gap(pos, radii, inner, outer, obstacles)
             return Packing(pos, radii.copy(), target, gap)
-    raise SceneError(f"packing fraction {target:.4f} could not be prepared without overlaps in "
-                     f"{ATTEMPTS} attempts (largest overlap left {left:.2e} m); lower it or "
-                     "widen the annulus (narrow cells jam earlier; the paper's cell reaches 0.80)")
+    raise SceneError(
+        f"packing fraction {target:.4f} could not be prepared without overlaps in "
+        f"{ATTEMPTS} attempts (largest overlap left {left:.2e} m); lower it or "
+        "widen the annulus (narrow cells jam earlier; the paper's cell reaches 0.80)"
+    )
 
 
 def _grow(pos, radii, target, inner, outer, obstacles) -> float:
     """Grow radii stage by stage to the target, relaxing each time; return the overlap left."""
     for stage in [s for s in _STAGES if s < target] + [target]:
         final = stage == target
-        left = _relax(pos, radii * np.sqrt(stage / target) * (1 + GAP), inner, outer, obstacles,
-                      _FINAL_SWEEPS if final else _SWEEPS)
+        left = _relax(
+            pos,
+            radii * np.sqrt(stage / target) * (1 + GAP),
+            inner,
+            outer,
+            obstacles,
+            _FINAL_SWEEPS if final else _SWEEPS,
+        )
     return left
 
 
-def _random_positions(n: int, inner: float, outer: float, rng: np.random.Generator
-                      ) -> np.ndarray:
+def _random_positions(n: int, inner: float, outer: float, rng: np.random.Generator) -> np.ndarray:
     r = np.sqrt(rng.uniform(inner**2, outer**2, n))
     phi = rng.uniform(0, 2 * np.pi, n)
     return np.column_stack([r * np.cos(phi), r * np.sin(phi)])
 
 
-def _relax(pos: np.ndarray, rad: np.ndarray, inner: float, outer: float,
-           obstacles: tuple[Obstacle, ...], sweeps: int) -> float:
+def _relax(
+    pos: np.ndarray,
+    rad: np.ndarray,
+    inner: float,
+    outer: float,
+    obstacles: tuple[Obstacle, ...],
+    sweeps: int,
+) -> float:
     """Remove overlaps in place; return the largest overlap left (0 if none).
 
     An L-BFGS minimisation of the harmonic overlap energy does the bulk of the work; Jacobi
@@ -160,9 +179,14 @@ def _minimise(pos, rad, inner, outer, obstacles, skin, rounds: int = 6) -> None:
         for _ in range(rounds):
             pairs = _pairs(pos, rad, skin)
             x0 = pos.ravel().copy()
-            res = minimize(_energy, x0, jac=True, method="L-BFGS-B",
-                           args=(rad, pairs, inner, outer, obstacles),
-                           options={"maxiter": 2000, "gtol": 1e-14, "ftol": 1e-30})
+            res = minimize(
+                _energy,
+                x0,
+                jac=True,
+                method="L-BFGS-B",
+                args=(rad, pairs, inner, outer, obstacles),
+                options={"maxiter": 2000, "gtol": 1e-14, "ftol": 1e-30},
+            )
             moved = np.max(np.abs(res.x - x0))
             pos[:] = res.x.reshape(pos.shape)
             if moved < skin / 2:

@@ -52,8 +52,14 @@ class ForceChains:
     count: int
 
 
-def particle_stress(positions: np.ndarray, radii: np.ndarray, body_a: np.ndarray,
-                    body_b: np.ndarray, point: np.ndarray, force: np.ndarray) -> np.ndarray:
+def particle_stress(
+    positions: np.ndarray,
+    radii: np.ndarray,
+    body_a: np.ndarray,
+    body_b: np.ndarray,
+    point: np.ndarray,
+    force: np.ndarray,
+) -> np.ndarray:
     """Per-particle 2D stress tensors [N/m], compression positive.
 
     Parameters
@@ -85,8 +91,14 @@ def particle_stress(positions: np.ndarray, radii: np.ndarray, body_a: np.ndarray
     return sigma / (np.pi * radii**2)[:, None, None]
 
 
-def force_chains(positions: np.ndarray, radii: np.ndarray, body_a: np.ndarray,
-                 body_b: np.ndarray, point: np.ndarray, force: np.ndarray) -> ForceChains:
+def force_chains(
+    positions: np.ndarray,
+    radii: np.ndarray,
+    body_a: np.ndarray,
+    body_b: np.ndarray,
+    point: np.ndarray,
+    force: np.ndarray,
+) -> ForceChains:
     """Identify force chains by the Peters et al. (2005) criterion (module docstring).
 
     Parameters are as for :func:`particle_stress`.
@@ -121,8 +133,9 @@ def _link(positions, body_a, body_b, candidate, major, direction) -> ForceChains
     branch = positions[b] - positions[a]
     branch /= np.maximum(np.linalg.norm(branch, axis=1), 1e-300)[:, None]
     cos_min = np.cos(ANGLE) - 1e-12
-    aligned = ((np.abs(np.einsum("ij,ij->i", branch, direction[a])) >= cos_min)
-               & (np.abs(np.einsum("ij,ij->i", branch, direction[b])) >= cos_min))
+    aligned = (np.abs(np.einsum("ij,ij->i", branch, direction[a])) >= cos_min) & (
+        np.abs(np.einsum("ij,ij->i", branch, direction[b])) >= cos_min
+    )
     a, b = a[aligned], b[aligned]
     graph = coo_matrix((np.ones(a.size), (a, b)), shape=(n, n))
     _, label = connected_components(graph, directed=False)

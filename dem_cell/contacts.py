@@ -22,13 +22,27 @@ INNER_RING, OUTER_RING, FIRST_PIN = -1, -2, -3
 
 _BF, _AF = pb.BodyFields, pb.ArbiterFields
 BODY_FIELDS = _BF.BODY_ID | _BF.POSITION | _BF.ANGLE | _BF.VELOCITY | _BF.ANGULAR_VELOCITY
-ARBITER_FIELDS = (_AF.BODY_A_ID | _AF.BODY_B_ID | _AF.TOTAL_IMPULSE | _AF.NORMAL
-                  | _AF.CONTACT_COUNT | _AF.POINT_A_1 | _AF.POINT_B_1 | _AF.DISTANCE_1)
+ARBITER_FIELDS = (
+    _AF.BODY_A_ID
+    | _AF.BODY_B_ID
+    | _AF.TOTAL_IMPULSE
+    | _AF.NORMAL
+    | _AF.CONTACT_COUNT
+    | _AF.POINT_A_1
+    | _AF.POINT_B_1
+    | _AF.DISTANCE_1
+)
 #: What the per-sample overlap monitor needs: no ids, no impulses, no sorting.
 OVERLAP_FIELDS = _AF.CONTACT_COUNT | _AF.DISTANCE_1
 #: What the per-body contact loads need: no normals, no overlaps.
-LOAD_FIELDS = (_AF.BODY_A_ID | _AF.BODY_B_ID | _AF.TOTAL_IMPULSE | _AF.CONTACT_COUNT
-               | _AF.POINT_A_1 | _AF.POINT_B_1)
+LOAD_FIELDS = (
+    _AF.BODY_A_ID
+    | _AF.BODY_B_ID
+    | _AF.TOTAL_IMPULSE
+    | _AF.CONTACT_COUNT
+    | _AF.POINT_A_1
+    | _AF.POINT_B_1
+)
 _BODY_LAYOUT = pb.get_body_layout(BODY_FIELDS)
 _ARB_LAYOUT = pb.get_arbiter_layout(ARBITER_FIELDS)
 _OVERLAP_LAYOUT = pb.get_arbiter_layout(OVERLAP_FIELDS)
@@ -85,9 +99,16 @@ class Contacts:
     def rotated(self, angle: float) -> Contacts:
         """Return the network with every vector rotated by ``angle`` [rad] (plate -> lab)."""
         rot = rotation(angle)
-        return Contacts(self.body_a, self.body_b, self.point @ rot.T, self.normal @ rot.T,
-                        self.force @ rot.T, self.normal_force, self.tangential_force,
-                        self.overlap)
+        return Contacts(
+            self.body_a,
+            self.body_b,
+            self.point @ rot.T,
+            self.normal @ rot.T,
+            self.force @ rot.T,
+            self.normal_force,
+            self.tangential_force,
+            self.overlap,
+        )
 
 
 @dataclass(frozen=True)
@@ -134,8 +155,15 @@ class Reader:
         Time step [s] (impulse -> force).
     """
 
-    def __init__(self, space: pymunk.Space, dynamic: list[pymunk.Body], lab: pymunk.Body,
-                 pins: np.ndarray, ring_split: float, dt: float):
+    def __init__(
+        self,
+        space: pymunk.Space,
+        dynamic: list[pymunk.Body],
+        lab: pymunk.Body,
+        pins: np.ndarray,
+        ring_split: float,
+        dt: float,
+    ):
         self.space, self.lab, self.pins, self.split, self.dt = space, lab, pins, ring_split, dt
         self.n = len(dynamic)
         self._buf = pb.Buffer()
@@ -155,9 +183,12 @@ class Reader:
         order = np.empty(self.n, dtype=np.intp)
         order[keep[keep >= 0]] = np.flatnonzero(keep >= 0)
         rec = rec[order]
-        return Bodies(_col(rec, _BODY_LAYOUT, _BF.POSITION), _col(rec, _BODY_LAYOUT, _BF.VELOCITY),
-                      _col(rec, _BODY_LAYOUT, _BF.ANGLE)[:, 0],
-                      _col(rec, _BODY_LAYOUT, _BF.ANGULAR_VELOCITY)[:, 0])
+        return Bodies(
+            _col(rec, _BODY_LAYOUT, _BF.POSITION),
+            _col(rec, _BODY_LAYOUT, _BF.VELOCITY),
+            _col(rec, _BODY_LAYOUT, _BF.ANGLE)[:, 0],
+            _col(rec, _BODY_LAYOUT, _BF.ANGULAR_VELOCITY)[:, 0],
+        )
 
     def contacts(self) -> Contacts:
         """Every touching pair of the last step (plate frame), forces from impulses."""
@@ -219,8 +250,7 @@ class Reader:
             arm = point - position[idx]
             for k in range(2):
                 force[:, k] += np.bincount(idx, f[:, k], minlength=self.n)
-            torque += np.bincount(idx, arm[:, 0] * f[:, 1] - arm[:, 1] * f[:, 0],
-                                  minlength=self.n)
+            torque += np.bincount(idx, arm[:, 0] * f[:, 1] - arm[:, 1] * f[:, 0], minlength=self.n)
         largest = np.zeros(self.n)
         size = np.hypot(on_b[:, 0], on_b[:, 1])
         np.maximum.at(largest, a, size)
@@ -234,8 +264,9 @@ class Reader:
         out = np.where(self._ids[pos] == ids, self._sorted[pos], -999).astype(np.int64)
         if point is not None:
             radius = np.hypot(point[:, 0], point[:, 1])
-            out[ids == self._static] = np.where(radius[ids == self._static] < self.split,
-                                                INNER_RING, OUTER_RING)
+            out[ids == self._static] = np.where(
+                radius[ids == self._static] < self.split, INNER_RING, OUTER_RING
+            )
             on_lab = ids == self._lab
             if on_lab.any() and self.pins.size:
                 lab_pts = point[on_lab] @ rotation(-self.lab.angle).T
@@ -259,10 +290,18 @@ def _canonical(a, b, point, normal, force, overlap) -> Contacts:
     order = np.lexsort(keys)  # ties (two ring segments meeting at a vertex) broken by value
     a, b, point, normal, force = a[order], b[order], point[order], normal[order], force[order]
     tangent = np.column_stack([-normal[:, 1], normal[:, 0]])
-    return Contacts(a, b, point, normal, force, np.einsum("ij,ij->i", force, normal),
-                    np.einsum("ij,ij->i", force, tangent), overlap[order])
+    return Contacts(
+        a,
+        b,
+        point,
+        normal,
+        force,
+        np.einsum("ij,ij->i", force, normal),
+        np.einsum("ij,ij->i", force, tangent),
+        overlap[order],
+    )
 
 
 def _col(rec: np.ndarray, layout: pb.Layout, fld) -> np.ndarray:
     offset, size = layout[fld]
-    return rec[:, offset:offset + size]
+    return rec[:, offset : offset + size]

@@ -94,9 +94,13 @@ def add_lab_body(space: pymunk.Space, scene: Scene, angle: float) -> pymunk.Body
     return body
 
 
-def add_plate_friction(space: pymunk.Space, bodies: list[pymunk.Body], radii: np.ndarray,
-                       scene: Scene, skip: np.ndarray | None = None
-                       ) -> list[tuple[pymunk.PivotJoint, pymunk.SimpleMotor]]:
+def add_plate_friction(
+    space: pymunk.Space,
+    bodies: list[pymunk.Body],
+    radii: np.ndarray,
+    scene: Scene,
+    skip: np.ndarray | None = None,
+) -> list[tuple[pymunk.PivotJoint, pymunk.SimpleMotor]]:
     """Tie each disk to the plate: Coulomb force mu_b m g and torque (2/3) mu_b m g R.
 
     Returns each disk's (slide, spin) pair; the pairs of the disks where ``skip`` (n,) is true

@@ -89,9 +89,16 @@ class Freezer:
         Steps each disk has been at rest and unloaded (default zero).
     """
 
-    def __init__(self, scene: Scene, space: pymunk.Space, disks: list[pymunk.Body],
-                 plate: list[tuple[pymunk.PivotJoint, pymunk.SimpleMotor]], radii: np.ndarray,
-                 frozen: np.ndarray | None = None, idle: np.ndarray | None = None):
+    def __init__(
+        self,
+        scene: Scene,
+        space: pymunk.Space,
+        disks: list[pymunk.Body],
+        plate: list[tuple[pymunk.PivotJoint, pymunk.SimpleMotor]],
+        radii: np.ndarray,
+        frozen: np.ndarray | None = None,
+        idle: np.ndarray | None = None,
+    ):
         n = len(disks)
         self.scene, self.space, self.disks, self.plate = scene, space, disks, plate
         self.radii = radii
@@ -130,11 +137,14 @@ class Freezer:
             near |= np.hypot(*(pos - centre).T) < s.freeze_radius
         r = np.hypot(pos[:, 0], pos[:, 1])
         walls = (r - s.inner_radius < self.margin) | (s.outer_radius - r < self.margin)
-        still = ((np.hypot(*bodies.velocity[:n].T) < self.rest)
-                 & (np.abs(bodies.angular_velocity[:n]) * self.radii < self.rest))
-        loaded = ((loads.largest[:n] > self.force_limit)
-                  | (np.hypot(*loads.force[:n].T) > self.force_limit)
-                  | (np.abs(loads.torque[:n]) > self.torque_limit))
+        still = (np.hypot(*bodies.velocity[:n].T) < self.rest) & (
+            np.abs(bodies.angular_velocity[:n]) * self.radii < self.rest
+        )
+        loaded = (
+            (loads.largest[:n] > self.force_limit)
+            | (np.hypot(*loads.force[:n].T) > self.force_limit)
+            | (np.abs(loads.torque[:n]) > self.torque_limit)
+        )
         thaw = self.frozen & (near | loaded)
         quiet = ~self.frozen & ~near & ~walls & still & ~loaded
         self.idle = np.where(quiet, self.idle + self.every, 0)

@@ -32,8 +32,10 @@ LEVER = 1.0
 
 def rest_position(scene: Scene) -> tuple[float, float]:
     """Lab-frame centre of the unloaded tracer [m]."""
-    return (scene.tracer_radius * math.cos(scene.tracer_angle),
-            scene.tracer_radius * math.sin(scene.tracer_angle))
+    return (
+        scene.tracer_radius * math.cos(scene.tracer_angle),
+        scene.tracer_radius * math.sin(scene.tracer_angle),
+    )
 
 
 def directions(scene: Scene) -> tuple[tuple[float, float], tuple[float, float]]:
@@ -56,8 +58,10 @@ def add_tracer(space: pymunk.Space, scene: Scene, lab: pymunk.Body) -> pymunk.Bo
     shape.elasticity = math.sqrt(scene.restitution)
     shape.filter = pymunk.ShapeFilter(categories=DISK_CATEGORY, mask=DISK_CATEGORY | WALL_CATEGORY)
     damping = 2 * scene.gauge_damping_ratio * math.sqrt(scene.gauge_stiffness * tracer.mass)
-    springs = [pymunk.DampedSpring(lab, tracer, anchor, (0, 0), LEVER, scene.gauge_stiffness,
-                                   damping) for anchor in anchors(scene)]
+    springs = [
+        pymunk.DampedSpring(lab, tracer, anchor, (0, 0), LEVER, scene.gauge_stiffness, damping)
+        for anchor in anchors(scene)
+    ]
     space.add(tracer, shape, *springs)
     return tracer
 

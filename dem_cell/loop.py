@@ -73,14 +73,17 @@ def initial_state(scene: Scene) -> State:
     radii = build.disk_radii(scene.count, scene.diameters, scene.fraction_small, rng)
     sag = geometry.ring_sagitta(scene)
     obstacles = [build.Obstacle(*gauge.rest_position(scene), scene.tracer_diameter / 2)]
-    obstacles += [build.Obstacle(x, y, scene.pin_diameter / 2)
-                  for x, y in geometry.pin_centres(scene)]
+    obstacles += [
+        build.Obstacle(x, y, scene.pin_diameter / 2) for x, y in geometry.pin_centres(scene)
+    ]
     try:
-        packing = build.prepare_packing(radii, scene.inner_radius + sag,
-                                        scene.outer_radius - sag, tuple(obstacles), rng)
+        packing = build.prepare_packing(
+            radii, scene.inner_radius + sag, scene.outer_radius - sag, tuple(obstacles), rng
+        )
     except SceneError as exc:
-        raise SceneError(f"{scene.source}: disks.packing_fraction = {scene.packing_fraction:.4g}: "
-                         f"{exc}") from None
+        raise SceneError(
+            f"{scene.source}: disks.packing_fraction = {scene.packing_fraction:.4g}: {exc}"
+        ) from None
     n = scene.count
     position = np.vstack([packing.positions, gauge.rest_position(scene)])
     spin = np.zeros(n + 1)
@@ -113,10 +116,19 @@ class Simulation:
         self.tracer = gauge.add_tracer(self.space, scene, self.lab)
         _set(self.tracer, state, scene.count)
         self.pins = np.array(geometry.pin_centres(scene)).reshape(-1, 2)
-        self.reader = Reader(self.space, [*self.disks, self.tracer], self.lab, self.pins,
-                             0.5 * (scene.inner_radius + scene.outer_radius), scene.dt)
-        self.freezer = (freeze.Freezer(scene, self.space, self.disks, plate, self.radii, frozen,
-                                       state.idle) if scene.freeze_idle else None)
+        self.reader = Reader(
+            self.space,
+            [*self.disks, self.tracer],
+            self.lab,
+            self.pins,
+            0.5 * (scene.inner_radius + scene.outer_radius),
+            scene.dt,
+        )
+        self.freezer = (
+            freeze.Freezer(scene, self.space, self.disks, plate, self.radii, frozen, state.idle)
+            if scene.freeze_idle
+            else None
+        )
 
     @property
     def time(self) -> float:
@@ -171,9 +183,16 @@ class Simulation:
         """Return the current state, to checkpoint or to continue from."""
         b = self.bodies()
         f = self.freezer
-        return State(self.step, self.radii, b.position.copy(), b.velocity.copy(),
-                     b.angle.copy(), b.angular_velocity.copy(),
-                     None if f is None else f.frozen.copy(), None if f is None else f.idle.copy())
+        return State(
+            self.step,
+            self.radii,
+            b.position.copy(),
+            b.velocity.copy(),
+            b.angle.copy(),
+            b.angular_velocity.copy(),
+            None if f is None else f.frozen.copy(),
+            None if f is None else f.idle.copy(),
+        )
 
     def gauge_reading(self) -> tuple[float, float]:
         """Gauge force [N] and tangential tracer displacement [m]."""
@@ -204,8 +223,9 @@ def _space(scene: Scene) -> pymunk.Space:
 def _add_disks(space: pymunk.Space, scene: Scene, state: State) -> list[pymunk.Body]:
     mu, _ = drive.wall_friction(scene)
     e = math.sqrt(scene.restitution)
-    flt = pymunk.ShapeFilter(categories=drive.DISK_CATEGORY,
-                             mask=drive.DISK_CATEGORY | drive.WALL_CATEGORY)
+    flt = pymunk.ShapeFilter(
+        categories=drive.DISK_CATEGORY, mask=drive.DISK_CATEGORY | drive.WALL_CATEGORY
+    )
     bodies, items = [], []
     for i, r in enumerate(state.radii):
         m = disk_mass(float(r), scene)

@@ -53,8 +53,16 @@ class Movie:
     writer: str
 
 
-def write_movie(run, out, *, photoelastic: bool = False, fps: float = 4.0, pixels: int = 600,
-                fringe_constant: float = pe.FRINGE_CONSTANT, progress: bool = False) -> Movie:
+def write_movie(
+    run,
+    out,
+    *,
+    photoelastic: bool = False,
+    fps: float = 4.0,
+    pixels: int = 600,
+    fringe_constant: float = pe.FRINGE_CONSTANT,
+    progress: bool = False,
+) -> Movie:
     """Animate every snapshot of ``run`` into ``out`` (``.gif`` or ``.mp4``).
 
     Parameters
@@ -81,8 +89,10 @@ def write_movie(run, out, *, photoelastic: bool = False, fps: float = 4.0, pixel
     """
     out = Path(out)
     writer_name = _writer_name(out)
-    require(FPS_RANGE[0] <= fps <= FPS_RANGE[1],
-            f"--fps {fps:g} is out of range ({FPS_RANGE[0]:g}..{FPS_RANGE[1]:g})")
+    require(
+        FPS_RANGE[0] <= fps <= FPS_RANGE[1],
+        f"--fps {fps:g} is out of range ({FPS_RANGE[0]:g}..{FPS_RANGE[1]:g})",
+    )
     pe.check_options(None, pixels=pixels, fringe_constant=fringe_constant)
     count, times, force = _run_contents(run)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -109,8 +119,10 @@ def _writer_name(out: Path) -> str:
     require(suffix in WRITERS, f"--out {out}: unknown animation type (allowed: .gif, .mp4)")
     name = WRITERS[suffix]
     if not animation.writers.is_available(name):
-        raise InputError(f"--out {out}: writing {suffix} needs {name} on PATH, which this "
-                         "machine lacks; use a .gif name (written with Pillow)")
+        raise InputError(
+            f"--out {out}: writing {suffix} needs {name} on PATH, which this "
+            "machine lacks; use a .gif name (written with Pillow)"
+        )
     return name
 
 
@@ -119,8 +131,7 @@ def _run_contents(run) -> tuple[int, np.ndarray, np.ndarray]:
     read_snapshot(run, 0)  # one-line errors for a missing, foreign or snapshot-less file
     path = Path(run) if Path(run).exists() else Path(f"{run}.part")
     with h5py.File(path, "r") as h5:
-        return (int(h5["snapshots"].attrs["count"]), h5["series/time"][()],
-                h5["series/force"][()])
+        return (int(h5["snapshots"].attrs["count"]), h5["series/time"][()], h5["series/force"][()])
 
 
 def _layout(times: np.ndarray, force: np.ndarray):
@@ -139,8 +150,11 @@ def _draw_frame(ax, data, attrs, cell, photoelastic, pixels, fringe_constant) ->
     if photoelastic:
         image = pe.snapshot_image(data, cell, pixels=pixels, fringe_constant=fringe_constant)
         pe.plot_photoelastic(image, ax)
-        ax.set_title(f"snapshot {attrs['index']}: t = {attrs['time']:.3g} s "
-                     f"(f_sigma = {fringe_constant:g} N/m)", fontsize=10)
+        ax.set_title(
+            f"snapshot {attrs['index']}: t = {attrs['time']:.3g} s "
+            f"(f_sigma = {fringe_constant:g} N/m)",
+            fontsize=10,
+        )
     else:
         plot_cell(data, attrs, cell, ax)
 

@@ -40,10 +40,15 @@ class Sampler:
     def __call__(self, sim: Simulation) -> None:
         """Take one sample (and check for failure)."""
         force, stretch, overlap, ke = monitored(sim)
-        self.writer.add_sample(time=sim.time, force=force, plate_angle=sim.plate_angle,
-                               tracer_displacement=stretch,
-                               contact_force=sim.tracer_contact_force(), max_overlap=overlap,
-                               kinetic_energy=ke)
+        self.writer.add_sample(
+            time=sim.time,
+            force=force,
+            plate_angle=sim.plate_angle,
+            tracer_displacement=stretch,
+            contact_force=sim.tracer_contact_force(),
+            max_overlap=overlap,
+            kinetic_energy=ke,
+        )
         if self.progress is not None:
             self.progress(sim, force)
 
@@ -95,22 +100,31 @@ def snapshot(sim: Simulation) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
     vel = (b.velocity + swirl) @ rot.T
     radius = np.append(sim.radii, sim.scene.tracer_diameter / 2)
     chains = force_chains(pos, radius, c.body_a, c.body_b, c.point, c.force)
-    data = {"position": pos, "velocity": vel, "angle": b.angle + theta,
-            "angular_velocity": b.angular_velocity + omega(sim.scene), "radius": radius,
-            "chain": chains.chain.astype(np.int32), "major_stress": chains.major_stress,
-            "major_direction": chains.major_direction,
-            "contact_body_a": c.body_a.astype(np.int32),
-            "contact_body_b": c.body_b.astype(np.int32),
-            "contact_point": c.point, "contact_normal": c.normal, "contact_force": c.force,
-            "contact_normal_force": c.normal_force, "contact_tangential_force": c.tangential_force,
-            "contact_overlap": c.overlap}
-    attrs = {"time": sim.time, "step": sim.step, "plate_angle": theta,
-             "chain_count": chains.count}
+    data = {
+        "position": pos,
+        "velocity": vel,
+        "angle": b.angle + theta,
+        "angular_velocity": b.angular_velocity + omega(sim.scene),
+        "radius": radius,
+        "chain": chains.chain.astype(np.int32),
+        "major_stress": chains.major_stress,
+        "major_direction": chains.major_direction,
+        "contact_body_a": c.body_a.astype(np.int32),
+        "contact_body_b": c.body_b.astype(np.int32),
+        "contact_point": c.point,
+        "contact_normal": c.normal,
+        "contact_force": c.force,
+        "contact_normal_force": c.normal_force,
+        "contact_tangential_force": c.tangential_force,
+        "contact_overlap": c.overlap,
+    }
+    attrs = {"time": sim.time, "step": sim.step, "plate_angle": theta, "chain_count": chains.count}
     return data, attrs
 
 
-def check(sim: Simulation, position: np.ndarray, overlap: float, stretch: float,
-          kinetic_energy: float) -> None:
+def check(
+    sim: Simulation, position: np.ndarray, overlap: float, stretch: float, kinetic_energy: float
+) -> None:
     """Stop the run when the integration has failed, naming the cause and a working setting."""
     s = sim.scene
     where = f"{s.source}: at t = {sim.time:.4g} s"
@@ -119,31 +133,43 @@ def check(sim: Simulation, position: np.ndarray, overlap: float, stretch: float,
         raise InstabilityError(f"{where} positions are no longer finite (blow-up); try {dt_hint}")
     step = gauge_step(s.gauge_resonance, s.dt)
     if abs(stretch) > 0.5 * s.diameters[0] and not step.stable:  # only reachable past load_scene
-        raise InstabilityError(f"{where} gauge deflection {stretch:.3g} m exceeds half a disk "
-                               f"diameter: the gauge spring is integrated unstably (omega*dt = "
-                               f"{step.omega_dt:.2f} > {OMEGA_DT_MAX:g}); use solver.dt_s <= "
-                               f"{step.safe_dt:.2g}")
+        raise InstabilityError(
+            f"{where} gauge deflection {stretch:.3g} m exceeds half a disk "
+            f"diameter: the gauge spring is integrated unstably (omega*dt = "
+            f"{step.omega_dt:.2f} > {OMEGA_DT_MAX:g}); use solver.dt_s <= "
+            f"{step.safe_dt:.2g}"
+        )
     r = np.hypot(position[:, 0], position[:, 1])
     tol = 0.5 * s.diameters[0]
     if r.min() < s.inner_radius - tol or r.max() > s.outer_radius + tol:
-        raise InstabilityError(f"{where} a disk left the annulus (r = {r.min():.4g}..{r.max():.4g}"
-                               f" m); the solver let it tunnel through a ring: try {dt_hint} or "
-                               f"solver.iterations = {2 * s.iterations}")
+        raise InstabilityError(
+            f"{where} a disk left the annulus (r = {r.min():.4g}..{r.max():.4g}"
+            f" m); the solver let it tunnel through a ring: try {dt_hint} or "
+            f"solver.iterations = {2 * s.iterations}"
+        )
     if overlap > s.max_overlap_fraction * s.diameters[0]:
-        raise InstabilityError(f"{where} overlap {overlap:.3g} m = {overlap / s.diameters[0]:.3g} "
-                               f"small diameters > solver.max_overlap_fraction = "
-                               f"{s.max_overlap_fraction:g}; try {dt_hint} or solver.iterations "
-                               f"= {2 * s.iterations}")
+        raise InstabilityError(
+            f"{where} overlap {overlap:.3g} m = {overlap / s.diameters[0]:.3g} "
+            f"small diameters > solver.max_overlap_fraction = "
+            f"{s.max_overlap_fraction:g}; try {dt_hint} or solver.iterations "
+            f"= {2 * s.iterations}"
+        )
     if abs(stretch) > 0.5 * s.diameters[0]:
-        raise InstabilityError(f"{where} gauge deflection {stretch:.3g} m exceeds half a disk "
-                               f"diameter: raise gauge.stiffness_N_per_m above "
-                               f"{s.gauge_stiffness:g} or try {dt_hint}")
+        raise InstabilityError(
+            f"{where} gauge deflection {stretch:.3g} m exceeds half a disk "
+            f"diameter: raise gauge.stiffness_N_per_m above "
+            f"{s.gauge_stiffness:g} or try {dt_hint}"
+        )
     mass = float(np.sum(disk_mass(sim.radii, s)))
     # energy scale: the medium at the fastest plate speed plus the most the gauge may store
-    scale = (0.5 * mass * (2 * np.pi * s.frequency * s.outer_radius) ** 2
-             + 0.5 * s.gauge_stiffness * (0.5 * s.diameters[0]) ** 2)
+    scale = (
+        0.5 * mass * (2 * np.pi * s.frequency * s.outer_radius) ** 2
+        + 0.5 * s.gauge_stiffness * (0.5 * s.diameters[0]) ** 2
+    )
     if kinetic_energy > 10 * scale:
-        raise InstabilityError(f"{where} kinetic energy relative to the plate ({kinetic_energy:.3g}"
-                               f" J) exceeds 10x the drive and gauge energy ({scale:.3g} J): the "
-                               f"contact solver is unstable; try {dt_hint} or solver.iterations "
-                               f"= {2 * s.iterations}")
+        raise InstabilityError(
+            f"{where} kinetic energy relative to the plate ({kinetic_energy:.3g}"
+            f" J) exceeds 10x the drive and gauge energy ({scale:.3g} J): the "
+            f"contact solver is unstable; try {dt_hint} or solver.iterations "
+            f"= {2 * s.iterations}"
+        )

@@ -65,8 +65,9 @@ class RimLoads:
 
     def total(self, count: int) -> np.ndarray:
         """Sum of the forces on each of ``count`` disks, (count, 2) [N]."""
-        return np.stack([np.bincount(self.body, self.force[:, i], minlength=count)
-                         for i in (0, 1)], axis=1)
+        return np.stack(
+            [np.bincount(self.body, self.force[:, i], minlength=count) for i in (0, 1)], axis=1
+        )
 
 
 @dataclass(frozen=True)
@@ -111,8 +112,9 @@ class Photoelastic:
     fringe_constant: float
 
 
-def rim_loads(body_a: np.ndarray, body_b: np.ndarray, normal: np.ndarray,
-              force: np.ndarray) -> RimLoads:
+def rim_loads(
+    body_a: np.ndarray, body_b: np.ndarray, normal: np.ndarray, force: np.ndarray
+) -> RimLoads:
     """Each stored contact as one load on each disk it touches.
 
     Parameters
@@ -136,13 +138,16 @@ def rim_loads(body_a: np.ndarray, body_b: np.ndarray, normal: np.ndarray,
     which lies midway into the overlap: the Flamant solution needs the load on the boundary.
     """
     on_a = body_a >= 0
-    return RimLoads(np.concatenate([body_b, body_a[on_a]]).astype(np.intp),
-                    np.concatenate([-normal, normal[on_a]]),
-                    np.concatenate([force, -force[on_a]]))
+    return RimLoads(
+        np.concatenate([body_b, body_a[on_a]]).astype(np.intp),
+        np.concatenate([-normal, normal[on_a]]),
+        np.concatenate([force, -force[on_a]]),
+    )
 
 
-def disk_stress(points: np.ndarray, direction: np.ndarray, force: np.ndarray, radius: float,
-                thickness: float) -> Stress:
+def disk_stress(
+    points: np.ndarray, direction: np.ndarray, force: np.ndarray, radius: float, thickness: float
+) -> Stress:
     """Stress in a disk loaded by point forces on its rim.
 
     Parameters
@@ -179,12 +184,24 @@ def disk_stress(points: np.ndarray, direction: np.ndarray, force: np.ndarray, ra
     True
     """
     points, direction, force = (np.asarray(a, float) for a in (points, direction, force))
-    return _stress(points[..., None, 0], points[..., None, 1], radius * direction[:, 0],
-                   radius * direction[:, 1], force[:, 0], force[:, 1], radius, thickness)
+    return _stress(
+        points[..., None, 0],
+        points[..., None, 1],
+        radius * direction[:, 0],
+        radius * direction[:, 1],
+        force[:, 0],
+        force[:, 1],
+        radius,
+        thickness,
+    )
 
 
-def intensity(difference: np.ndarray, thickness: float, fringe_constant: float = FRINGE_CONSTANT,
-              wavelengths: tuple[float, ...] | None = None) -> np.ndarray:
+def intensity(
+    difference: np.ndarray,
+    thickness: float,
+    fringe_constant: float = FRINGE_CONSTANT,
+    wavelengths: tuple[float, ...] | None = None,
+) -> np.ndarray:
     """Dark-field circular-polariscope intensity ``sin^2(pi t (sigma_1 - sigma_2) / f_sigma)``.
 
     Parameters
@@ -211,10 +228,17 @@ def intensity(difference: np.ndarray, thickness: float, fringe_constant: float =
     return np.sin(np.pi * order[..., None] * scale) ** 2
 
 
-def render(position: np.ndarray, radius: np.ndarray, loads: RimLoads, *, thickness: float,
-           window: tuple[float, float, float, float], pixels: int,
-           fringe_constant: float = FRINGE_CONSTANT,
-           wavelengths: tuple[float, ...] | None = None) -> Photoelastic:
+def render(
+    position: np.ndarray,
+    radius: np.ndarray,
+    loads: RimLoads,
+    *,
+    thickness: float,
+    window: tuple[float, float, float, float],
+    pixels: int,
+    fringe_constant: float = FRINGE_CONSTANT,
+    wavelengths: tuple[float, ...] | None = None,
+) -> Photoelastic:
     """Polariscope image of disks loaded on their rims.
 
     Parameters
@@ -253,16 +277,28 @@ def render(position: np.ndarray, radius: np.ndarray, loads: RimLoads, *, thickne
     h = (x1 - x0) / pixels
     shape = (pixels, pixels) if wavelengths is None else (pixels, pixels, len(wavelengths))
     image, owner = np.zeros(shape, np.float32), np.full((pixels, pixels), -1, dtype=np.intp)
-    disks = np.flatnonzero((position[:, 0] + radius > x0) & (position[:, 0] - radius < x1)
-                           & (position[:, 1] + radius > y0) & (position[:, 1] - radius < y1))
+    disks = np.flatnonzero(
+        (position[:, 0] + radius > x0)
+        & (position[:, 0] - radius < x1)
+        & (position[:, 1] + radius > y0)
+        & (position[:, 1] - radius < y1)
+    )
     if disks.size:
         side = int(np.ceil(2 * radius[disks].max() / h)) + 2
         direction, force = _padded(loads, disks, position.shape[0])
         parts = max(1, -(-disks.size * side * side * direction.shape[1] // CHUNK))
         for part in np.array_split(np.arange(disks.size), parts):
             idx = disks[part]
-            rows, cols, who, diff = _patches(position[idx], radius[idx], direction[part],
-                                             force[part], thickness, (x0, y1, h), side, pixels)
+            rows, cols, who, diff = _patches(
+                position[idx],
+                radius[idx],
+                direction[part],
+                force[part],
+                thickness,
+                (x0, y1, h),
+                side,
+                pixels,
+            )
             image[rows, cols] = intensity(diff, thickness, fringe_constant, wavelengths)
             owner[rows, cols] = idx[who]
     return Photoelastic(image, tuple(window), owner, fringe_constant)
@@ -281,8 +317,13 @@ def _patches(centre, radius, direction, force, thickness, grid, side, pixels):
     r, d, f = radius[:, None, None, None], direction[:, None, None], force[:, None, None]
     s = _stress(px, py, r * d[..., 0], r * d[..., 1], f[..., 0], f[..., 1], r, thickness)
     rows, cols = np.broadcast_arrays(row[:, :, None], col[:, None, :])
-    keep = ((px[..., 0] ** 2 + py[..., 0] ** 2 < r[..., 0] ** 2) & (rows >= 0) & (rows < pixels)
-            & (cols >= 0) & (cols < pixels))
+    keep = (
+        (px[..., 0] ** 2 + py[..., 0] ** 2 < r[..., 0] ** 2)
+        & (rows >= 0)
+        & (rows < pixels)
+        & (cols >= 0)
+        & (cols < pixels)
+    )
     who = np.broadcast_to(np.arange(centre.shape[0])[:, None, None], keep.shape)
     return rows[keep], cols[keep], who[keep], s.difference[keep]
 
@@ -310,8 +351,7 @@ def _stress(px, py, lx, ly, fx, fy, radius, thickness) -> Stress:
     c = -2.0 / (np.pi * thickness) * (fx * dx + fy * dy) / (rho2 * rho2)
     inward = -(fx * lx + fy * ly) / radius  # N_k, as (lx, ly) = R * direction
     iso = (inward / (2 * np.pi * radius * thickness)).sum(axis=-1)
-    return Stress((c * dx * dx).sum(-1) + iso, (c * dy * dy).sum(-1) + iso,
-                  (c * dx * dy).sum(-1))
+    return Stress((c * dx * dx).sum(-1) + iso, (c * dy * dy).sum(-1) + iso, (c * dx * dy).sum(-1))
 
 
 def cell_window(cell: dict) -> tuple[float, float, float, float]:
@@ -326,9 +366,15 @@ def tracer_window(data: dict, radius: float) -> tuple[float, float, float, float
     return (x - radius, x + radius, y - radius, y + radius)
 
 
-def snapshot_image(data: dict, cell: dict, *, window=None, pixels: int = 1200,
-                   fringe_constant: float = FRINGE_CONSTANT, colour: bool = False
-                   ) -> Photoelastic:
+def snapshot_image(
+    data: dict,
+    cell: dict,
+    *,
+    window=None,
+    pixels: int = 1200,
+    fringe_constant: float = FRINGE_CONSTANT,
+    colour: bool = False,
+) -> Photoelastic:
     """Render one snapshot (from :func:`~dem_cell.picture.read_snapshot`) as the lab sees it.
 
     Parameters
@@ -351,11 +397,22 @@ def snapshot_image(data: dict, cell: dict, *, window=None, pixels: int = 1200,
         blue), ring walls and pins in grey, the plate black.
     """
     window = cell_window(cell) if window is None else window
-    loads = rim_loads(data["contact_body_a"], data["contact_body_b"], data["contact_normal"],
-                      data["contact_force"])
-    pe = render(data["position"], data["radius"], loads, thickness=cell["thickness"],
-                window=window, pixels=pixels, fringe_constant=fringe_constant,
-                wavelengths=WHITE_LIGHT if colour else None)
+    loads = rim_loads(
+        data["contact_body_a"],
+        data["contact_body_b"],
+        data["contact_normal"],
+        data["contact_force"],
+    )
+    pe = render(
+        data["position"],
+        data["radius"],
+        loads,
+        thickness=cell["thickness"],
+        window=window,
+        pixels=pixels,
+        fringe_constant=fringe_constant,
+        wavelengths=WHITE_LIGHT if colour else None,
+    )
     rgb = pe.image if colour else np.repeat(pe.image[..., None], 3, axis=2)
     _draw_lab(rgb, pe, data, cell)
     return Photoelastic(rgb, pe.extent, pe.owner, fringe_constant)
@@ -370,8 +427,9 @@ def _draw_lab(rgb: np.ndarray, pe: Photoelastic, data: dict, cell: dict) -> None
     y = (y1 - (np.arange(n) + 0.5) * h)[:, None]
     r = np.hypot(x, y)
     inner, outer = cell["inner_radius"], cell["outer_radius"]
-    rgb[((r > inner - RING_WIDTH) & (r < inner)) | ((r > outer) & (r < outer + RING_WIDTH))] = \
+    rgb[((r > inner - RING_WIDTH) & (r < inner)) | ((r > outer) & (r < outer + RING_WIDTH))] = (
         RING_GREY
+    )
     for px, py, pr in cell["pins"]:
         rgb[np.hypot(x - px, y - py) < pr] = PIN_GREY
     (tx, ty), tr = data["position"][-1], data["radius"][-1]
@@ -386,9 +444,17 @@ def plot_photoelastic(pe: Photoelastic, ax: Axes) -> Axes:
     return ax
 
 
-def save_photoelastic(path, out, index: int | None = None, *, pixels: int = 1200,
-                      fringe_constant: float = FRINGE_CONSTANT, around: str | None = None,
-                      radius_cm: float | None = None, colour: bool = False) -> Path:
+def save_photoelastic(
+    path,
+    out,
+    index: int | None = None,
+    *,
+    pixels: int = 1200,
+    fringe_constant: float = FRINGE_CONSTANT,
+    around: str | None = None,
+    radius_cm: float | None = None,
+    colour: bool = False,
+) -> Path:
     """Render snapshot ``index`` of run ``path`` to the PNG ``out`` (N x N pixels); return it.
 
     Bad options raise :class:`~analysis.errors.InputError` naming the option and its range, and
@@ -399,40 +465,60 @@ def save_photoelastic(path, out, index: int | None = None, *, pixels: int = 1200
     from .picture import read_snapshot
 
     out = Path(out)
-    check_options(out, pixels=pixels, fringe_constant=fringe_constant, around=around,
-                  radius_cm=radius_cm)
+    check_options(
+        out, pixels=pixels, fringe_constant=fringe_constant, around=around, radius_cm=radius_cm
+    )
     data, attrs, cell = read_snapshot(path, index)
     window = None if around is None else tracer_window(data, radius_cm / 100)
-    pe = snapshot_image(data, cell, window=window, pixels=pixels,
-                        fringe_constant=fringe_constant, colour=colour)
+    pe = snapshot_image(
+        data, cell, window=window, pixels=pixels, fringe_constant=fringe_constant, colour=colour
+    )
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_name(f".{out.name}.part")
     try:
-        imsave(tmp, np.clip(pe.image, 0, 1), format="png", metadata={
-            "Description": f"dragcell photoelastic image: snapshot {attrs['index']}, "
-                           f"t = {attrs['time']:.6g} s, f_sigma = {fringe_constant:g} N/m, "
-                           f"extent [m] = {tuple(round(v, 6) for v in pe.extent)}"})
+        imsave(
+            tmp,
+            np.clip(pe.image, 0, 1),
+            format="png",
+            metadata={
+                "Description": f"dragcell photoelastic image: snapshot {attrs['index']}, "
+                f"t = {attrs['time']:.6g} s, f_sigma = {fringe_constant:g} N/m, "
+                f"extent [m] = {tuple(round(v, 6) for v in pe.extent)}"
+            },
+        )
         os.replace(tmp, out)
     finally:
         tmp.unlink(missing_ok=True)
     return out
 
 
-def check_options(out: Path | None, *, pixels: int, fringe_constant: float,
-                  around: str | None = None, radius_cm: float | None = None) -> None:
+def check_options(
+    out: Path | None,
+    *,
+    pixels: int,
+    fringe_constant: float,
+    around: str | None = None,
+    radius_cm: float | None = None,
+) -> None:
     """One-line :class:`~analysis.errors.InputError` for a bad ``show --photoelastic`` option."""
     lo, hi = PIXEL_RANGE
     require(lo <= pixels <= hi, f"--pixels {pixels} is out of range ({lo}..{hi})")
-    require(bool(np.isfinite(fringe_constant)) and fringe_constant > 0,
-            f"--fringe-constant {fringe_constant:g} must be a positive number [N/m] "
-            f"(default {FRINGE_CONSTANT:g})")
+    require(
+        bool(np.isfinite(fringe_constant)) and fringe_constant > 0,
+        f"--fringe-constant {fringe_constant:g} must be a positive number [N/m] "
+        f"(default {FRINGE_CONSTANT:g})",
+    )
     require(around in (None, "tracer"), f"--around {around!r} is unknown (allowed: tracer)")
     if around is not None:
         require(radius_cm is not None, "--around tracer needs --radius-cm R (0 < R <= 100 cm)")
-        require(bool(np.isfinite(radius_cm)) and 0 < radius_cm <= 100,
-                f"--radius-cm {radius_cm:g} is out of range (0 < R <= 100 cm)")
+        require(
+            bool(np.isfinite(radius_cm)) and 0 < radius_cm <= 100,
+            f"--radius-cm {radius_cm:g} is out of range (0 < R <= 100 cm)",
+        )
     elif radius_cm is not None:
         raise InputError("--radius-cm needs --around tracer")
     if out is not None:
-        require(out.suffix.lower() == ".png",
-                f"--out {out}: a photoelastic image is written as PNG (use a .png name)")
+        require(
+            out.suffix.lower() == ".png",
+            f"--out {out}: a photoelastic image is written as PNG (use a .png name)",
+        )

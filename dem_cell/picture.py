@@ -45,17 +45,19 @@ def read_snapshot(path, index: int | None = None) -> tuple[dict[str, np.ndarray]
             raise InputError(f"{target}: not a DEM run (no /snapshots or /cell group)")
         count = int(h5["snapshots"].attrs.get("count", 0))
         if count == 0:
-            raise InputError(f"{target}: has no snapshots (output.snapshot_interval_s = 0 or "
-                             "the run was too short)")
+            raise InputError(
+                f"{target}: has no snapshots (output.snapshot_interval_s = 0 or "
+                "the run was too short)"
+            )
         k = count - 1 if index is None else index
         if not -count <= k < count:
-            raise InputError(f"--snapshot {index} is out of range (the run has {count}: "
-                             f"0..{count - 1})")
+            raise InputError(
+                f"--snapshot {index} is out of range (the run has {count}: 0..{count - 1})"
+            )
         grp = h5["snapshots"][f"{k % count:05d}"]
         data = {name: grp[name][()] for name in grp}
         attrs = dict(grp.attrs) | {"index": k % count}
-        cell = dict(h5["cell"].attrs) | {"pins": h5["cell/pins"][()],
-                                         "thickness": _thickness(h5)}
+        cell = dict(h5["cell"].attrs) | {"pins": h5["cell/pins"][()], "thickness": _thickness(h5)}
     return data, attrs, cell
 
 
@@ -68,8 +70,14 @@ def _thickness(h5: h5py.File) -> float:
     return float(disks.get("thickness_cm", key.default)) * key.factor
 
 
-def plot_cell(data: dict[str, np.ndarray], attrs: dict, cell: dict, ax: Axes | None = None,
-              *, key: bool = False) -> Axes:
+def plot_cell(
+    data: dict[str, np.ndarray],
+    attrs: dict,
+    cell: dict,
+    ax: Axes | None = None,
+    *,
+    key: bool = False,
+) -> Axes:
     """Draw one snapshot (as returned by :func:`read_snapshot`) on ``ax``; return it.
 
     With ``key``, a legend right of the axes names the colours and gives the line widths of
@@ -81,10 +89,19 @@ def plot_cell(data: dict[str, np.ndarray], attrs: dict, cell: dict, ax: Axes | N
     pos, radius, n = data["position"], data["radius"], data["position"].shape[0] - 1
     chain = data["chain"] >= 0
     edges = np.where(chain[:, None], CHAIN_EDGE, DISK_EDGE)
-    ax.add_collection(EllipseCollection(2 * radius[:n], 2 * radius[:n], 0, units="xy",
-                                        offsets=pos[:n], offset_transform=ax.transData,
-                                        facecolors=DISK_FACE, edgecolors=edges[:n],
-                                        linewidths=np.where(chain[:n], 0.9, 0.5)))
+    ax.add_collection(
+        EllipseCollection(
+            2 * radius[:n],
+            2 * radius[:n],
+            0,
+            units="xy",
+            offsets=pos[:n],
+            offset_transform=ax.transData,
+            facecolors=DISK_FACE,
+            edgecolors=edges[:n],
+            linewidths=np.where(chain[:n], 0.9, 0.5),
+        )
+    )
     ax.add_patch(Circle(pos[n], radius[n], color=TRACER, zorder=3))
     for x, y, r in cell["pins"]:
         ax.add_patch(Circle((x, y), r, color=PIN, zorder=3))
@@ -94,12 +111,25 @@ def plot_cell(data: dict[str, np.ndarray], attrs: dict, cell: dict, ax: Axes | N
     ax.add_collection(lines)
     _drive_arrow(ax, cell["inner_radius"])
     lim = 1.03 * cell["outer_radius"]
-    ax.set(xlim=(-lim, lim), ylim=(-lim, lim), aspect="equal", xlabel="x [m]", ylabel="y [m]",
-           title=f"snapshot {attrs['index']}: t = {attrs['time']:.3g} s, "
-                 f"{int(attrs['chain_count'])} force chains")
+    ax.set(
+        xlim=(-lim, lim),
+        ylim=(-lim, lim),
+        aspect="equal",
+        xlabel="x [m]",
+        ylabel="y [m]",
+        title=f"snapshot {attrs['index']}: t = {attrs['time']:.3g} s, "
+        f"{int(attrs['chain_count'])} force chains",
+    )
     if key:
-        ax.legend(handles=_key(top), loc="upper left", bbox_to_anchor=(1.02, 1.0),
-                  facecolor="black", edgecolor=RING, labelcolor="white", fontsize=8)
+        ax.legend(
+            handles=_key(top),
+            loc="upper left",
+            bbox_to_anchor=(1.02, 1.0),
+            facecolor="black",
+            edgecolor=RING,
+            labelcolor="white",
+            fontsize=8,
+        )
     return ax
 
 
@@ -110,12 +140,22 @@ def _key(top: float) -> list:
     def disk(face, edge, label, size=9):
         return Line2D([], [], ls="none", marker="o", ms=size, mfc=face, mec=edge, label=label)
 
-    handles = [disk(TRACER, TRACER, "tracer (on the force gauge)", 11), disk(PIN, PIN, "pin"),
-               disk(DISK_FACE, DISK_EDGE, "disk"),
-               disk(DISK_FACE, CHAIN_EDGE, "force-chain member")]
+    handles = [
+        disk(TRACER, TRACER, "tracer (on the force gauge)", 11),
+        disk(PIN, PIN, "pin"),
+        disk(DISK_FACE, DISK_EDGE, "disk"),
+        disk(DISK_FACE, CHAIN_EDGE, "force-chain member"),
+    ]
     for share in (1.0, 0.5, 0.2):  # widths are proportional to the normal force
-        handles.append(Line2D([], [], color="white", lw=MAX_WIDTH * share,
-                              label=f"contact force {1e3 * share * top:.3g} mN"))
+        handles.append(
+            Line2D(
+                [],
+                [],
+                color="white",
+                lw=MAX_WIDTH * share,
+                label=f"contact force {1e3 * share * top:.3g} mN",
+            )
+        )
     return handles
 
 
@@ -125,10 +165,20 @@ def _drive_arrow(ax: Axes, inner_radius: float) -> None:
 
     r = 0.6 * inner_radius
     ends = [(r * np.cos(a), r * np.sin(a)) for a in np.radians((-70.0, 70.0))]
-    ax.add_patch(FancyArrowPatch(*ends, connectionstyle="arc3,rad=0.55", arrowstyle="-|>",
-                                 mutation_scale=14, color="white", lw=1.5, zorder=5))
-    ax.text(-0.25 * r, 0, "drive\n(+θ)", color="white", ha="center", va="center", fontsize=8,
-            zorder=5)
+    ax.add_patch(
+        FancyArrowPatch(
+            *ends,
+            connectionstyle="arc3,rad=0.55",
+            arrowstyle="-|>",
+            mutation_scale=14,
+            color="white",
+            lw=1.5,
+            zorder=5,
+        )
+    )
+    ax.text(
+        -0.25 * r, 0, "drive\n(+θ)", color="white", ha="center", va="center", fontsize=8, zorder=5
+    )
 
 
 def _force_lines(data: dict[str, np.ndarray]) -> tuple[LineCollection, float]:
@@ -141,8 +191,13 @@ def _force_lines(data: dict[str, np.ndarray]) -> tuple[LineCollection, float]:
     top = fn.max() if fn.size and fn.max() > 0 else 1.0
     width = MAX_WIDTH * fn / top
     keep = width > 0.02
-    return LineCollection(np.stack([start, end], axis=1)[keep], linewidths=width[keep],
-                          colors="white", capstyle="round", zorder=4), float(top)
+    return LineCollection(
+        np.stack([start, end], axis=1)[keep],
+        linewidths=width[keep],
+        colors="white",
+        capstyle="round",
+        zorder=4,
+    ), float(top)
 
 
 def save_picture(path, out, index: int | None = None) -> Path:

@@ -30,8 +30,15 @@ from .timescales import (
 from .writers import DemWriter
 
 
-def run_scene(scene: Scene, out, *, resume: bool = False, progress: bool = False,
-              stop_after: int | None = None, force: bool = False) -> Path:
+def run_scene(
+    scene: Scene,
+    out,
+    *,
+    resume: bool = False,
+    progress: bool = False,
+    stop_after: int | None = None,
+    force: bool = False,
+) -> Path:
     """Run ``scene`` and write ``out`` (HDF5); return the path written.
 
     Parameters
@@ -85,10 +92,12 @@ def _start(writer: DemWriter, scene: Scene):
         state, counters = writer.checkpoint()
         if state.step > total_steps(scene):  # it would end longer than asked
             done = 100 * state.step * scene.dt * scene.speed
-            raise SceneError(f"{writer.head}: --resume asks for "
-                             f"{100 * scene.duration * scene.speed:.3g} "
-                             f"cm of drive but the run has done {done:.3g} cm; resume with "
-                             f"run.displacement_cm >= {done:.3g}")
+            raise SceneError(
+                f"{writer.head}: --resume asks for "
+                f"{100 * scene.duration * scene.speed:.3g} "
+                f"cm of drive but the run has done {done:.3g} cm; resume with "
+                f"run.displacement_cm >= {done:.3g}"
+            )
         return state, counters.wall_time
     state = initial_state(scene)
     writer.write_cell(state)
@@ -122,8 +131,13 @@ def _loop(writer, scene, state, wall0, n_ck, progress, stop_after) -> Path:
         if bar is not None:
             bar.close()
     wall = wall0 + time.perf_counter() - started
-    meta = metadata(writer, scene, sim.step, wall, (sim.step - steps0) /
-                    max(time.perf_counter() - started, 1e-9))
+    meta = metadata(
+        writer,
+        scene,
+        sim.step,
+        wall,
+        (sim.step - steps0) / max(time.perf_counter() - started, 1e-9),
+    )
     return writer.close(complete=True, metadata=meta)
 
 
@@ -133,26 +147,36 @@ def total_steps(scene: Scene) -> int:
     return sample * max(16, int(round(scene.duration / scene.dt / sample)))
 
 
-def metadata(writer: DemWriter, scene: Scene, steps: int, wall: float, rate: float
-             ) -> dict[str, Any]:
+def metadata(
+    writer: DemWriter, scene: Scene, steps: int, wall: float, rate: float
+) -> dict[str, Any]:
     """Run diagnostics; warns when the gauge was too soft for the mean drag."""
     force = writer.samples("force")
     mean = float(force.mean()) if force.size else math.nan
     deflection = abs(mean) / scene.gauge_stiffness / scene.diameters[0]
-    meta = {"wall_time_s": wall, "steps": steps, "steps_per_second": rate,
-            "simulated_time_s": steps * scene.dt, "count": scene.count,
-            "packing_fraction": scene.packing_fraction, "mean_force_N": mean,
-            "std_force_N": float(force.std()) if force.size else math.nan,
-            "inertial_number": inertial_number(scene, mean),
-            "substrate_inertial_number": substrate_inertial_number(scene),
-            "substrate_froude_number": substrate_froude_number(scene),
-            "quasi_static_factor": quasi_static_factor(scene),
-            "max_overlap_m": float(np.max(writer.samples("max_overlap"), initial=0.0)),
-            "gauge_deflection_per_small_diameter": deflection,
-            "gauge_resonance_hz": scene.gauge_resonance}
+    meta = {
+        "wall_time_s": wall,
+        "steps": steps,
+        "steps_per_second": rate,
+        "simulated_time_s": steps * scene.dt,
+        "count": scene.count,
+        "packing_fraction": scene.packing_fraction,
+        "mean_force_N": mean,
+        "std_force_N": float(force.std()) if force.size else math.nan,
+        "inertial_number": inertial_number(scene, mean),
+        "substrate_inertial_number": substrate_inertial_number(scene),
+        "substrate_froude_number": substrate_froude_number(scene),
+        "quasi_static_factor": quasi_static_factor(scene),
+        "max_overlap_m": float(np.max(writer.samples("max_overlap"), initial=0.0)),
+        "gauge_deflection_per_small_diameter": deflection,
+        "gauge_resonance_hz": scene.gauge_resonance,
+    }
     if deflection > 0.02:
-        warnings.warn(f"{scene.source}: mean gauge deflection is {100 * deflection:.2g}% of a "
-                      "small diameter (> 2%); raise gauge.stiffness_N_per_m", stacklevel=3)
+        warnings.warn(
+            f"{scene.source}: mean gauge deflection is {100 * deflection:.2g}% of a "
+            "small diameter (> 2%); raise gauge.stiffness_N_per_m",
+            stacklevel=3,
+        )
     return meta
 
 
@@ -160,9 +184,13 @@ def _bar(scene: Scene, total: int, done: int):
     from tqdm import tqdm
 
     revs = total * scene.dt * scene.frequency
-    return tqdm(total=revs, initial=done * scene.dt * scene.frequency, unit="rev",
-                bar_format="{l_bar}{bar}| {n:.3f}/{total:.3f} rev [{elapsed}<{remaining}"
-                "{postfix}]", dynamic_ncols=True)
+    return tqdm(
+        total=revs,
+        initial=done * scene.dt * scene.frequency,
+        unit="rev",
+        bar_format="{l_bar}{bar}| {n:.3f}/{total:.3f} rev [{elapsed}<{remaining}{postfix}]",
+        dynamic_ncols=True,
+    )
 
 
 def _updater(bar, scene: Scene):
@@ -173,7 +201,9 @@ def _updater(bar, scene: Scene):
         if rev - state["last"] > 1e-3 * bar.total or sim.step % 50 == 0:
             bar.update(rev - state["last"])
             state["last"] = rev
-            bar.set_postfix_str(f"x = {100 * scene.speed * sim.time:.1f} cm, F = {1e3 * force:.1f}"
-                                " mN", refresh=False)
+            bar.set_postfix_str(
+                f"x = {100 * scene.speed * sim.time:.1f} cm, F = {1e3 * force:.1f} mN",
+                refresh=False,
+            )
 
     return update

@@ -70,18 +70,26 @@ SCHEMA: dict[str, dict[str, Key]] = {
     "cell": {
         "inner_radius_cm": Key("inner_radius", 10.5, 1e-2, **_POS),
         "outer_radius_cm": Key("outer_radius", 25.4, 1e-2, **_POS),
-        "ring_segments": Key("ring_segments", 0, kind=KeyKind.INT, lo=0, hi=100000,
-                             hint="0 = automatic (chord sagitta < 1e-4 of a small diameter)"),
+        "ring_segments": Key(
+            "ring_segments",
+            0,
+            kind=KeyKind.INT,
+            lo=0,
+            hi=100000,
+            hint="0 = automatic (chord sagitta < 1e-4 of a small diameter)",
+        ),
     },
     "disks": {
         "diameters_cm": Key("diameters", (0.744, 0.876), 1e-2, kind=KeyKind.FLOATS, **_POS),
         "fraction_small": Key("fraction_small", 0.5, lo=0.0, hi=1.0),
         "thickness_cm": Key("thickness", 0.66, 1e-2, **_POS),
         "density_kg_m3": Key("density", 1200.0, **_POS),
-        "packing_fraction": Key("packing_fraction", 0.754, lo=0.0, hi=MAX_PACKING_FRACTION,
-                                lo_open=True),
-        "count": Key("count", 0, kind=KeyKind.INT, lo=0, hi=200000,
-                     hint="0 = derived from packing_fraction"),
+        "packing_fraction": Key(
+            "packing_fraction", 0.754, lo=0.0, hi=MAX_PACKING_FRACTION, lo_open=True
+        ),
+        "count": Key(
+            "count", 0, kind=KeyKind.INT, lo=0, hi=200000, hint="0 = derived from packing_fraction"
+        ),
     },
     "tracer": {
         "diameter_cm": Key("tracer_diameter", 1.25, 1e-2, **_POS),
@@ -118,40 +126,93 @@ SCHEMA: dict[str, dict[str, Key]] = {
         # observable of the accuracy study (docs/accuracy.md)
         "dt_s": Key("dt", 1e-3, **_POS, hi=0.1),
         "iterations": Key("iterations", 20, kind=KeyKind.INT, lo=1, hi=10000),
-        "slop_fraction": Key("slop_fraction", 1e-3, lo=0.0, hi=0.1,
-                             hint="allowed overlap before correction, in small diameters"),
-        "overlap_correction": Key("overlap_correction", 0.2, lo=0.0, hi=1.0, lo_open=True,
-                                  hint="fraction of an overlap removed per step"),
+        "slop_fraction": Key(
+            "slop_fraction",
+            1e-3,
+            lo=0.0,
+            hi=0.1,
+            hint="allowed overlap before correction, in small diameters",
+        ),
+        "overlap_correction": Key(
+            "overlap_correction",
+            0.2,
+            lo=0.0,
+            hi=1.0,
+            lo_open=True,
+            hint="fraction of an overlap removed per step",
+        ),
         "max_overlap_fraction": Key("max_overlap_fraction", 0.05, **_POS, hi=1.0),
         # idle disks leave the solver (dem_cell/freeze.py); off until it pays and is accurate
         # (docs/dem_cell.md, Performance)
-        "freeze_idle": Key("freeze_idle", False, kind=KeyKind.BOOL, late=True,
-                           hint="freeze disks at rest and unloaded far from tracer and pins"),
-        "freeze_radius_cm": Key("freeze_radius", 5.0, 1e-2, **_POS, hi=1e3, late=True,
-                                hint="no disk this close to the tracer or a pin is frozen"),
-        "freeze_load": Key("freeze_load", 0.05, lo=0.0, hi=1.0, lo_open=True, late=True,
-                           hint="contact load, in units of the disk's plate friction mu_b m g, "
-                           "that keeps a disk in the solver or brings it back"),
-        "freeze_dwell_s": Key("freeze_dwell", 0.1, lo=0.0, hi=1e3, late=True,
-                              hint="time at rest and unloaded before a disk freezes"),
-        "freeze_check_steps": Key("freeze_check_steps", 10, kind=KeyKind.INT, lo=1, hi=10000,
-                                  late=True, hint="steps between freeze and thaw decisions"),
+        "freeze_idle": Key(
+            "freeze_idle",
+            False,
+            kind=KeyKind.BOOL,
+            late=True,
+            hint="freeze disks at rest and unloaded far from tracer and pins",
+        ),
+        "freeze_radius_cm": Key(
+            "freeze_radius",
+            5.0,
+            1e-2,
+            **_POS,
+            hi=1e3,
+            late=True,
+            hint="no disk this close to the tracer or a pin is frozen",
+        ),
+        "freeze_load": Key(
+            "freeze_load",
+            0.05,
+            lo=0.0,
+            hi=1.0,
+            lo_open=True,
+            late=True,
+            hint="contact load, in units of the disk's plate friction mu_b m g, "
+            "that keeps a disk in the solver or brings it back",
+        ),
+        "freeze_dwell_s": Key(
+            "freeze_dwell",
+            0.1,
+            lo=0.0,
+            hi=1e3,
+            late=True,
+            hint="time at rest and unloaded before a disk freezes",
+        ),
+        "freeze_check_steps": Key(
+            "freeze_check_steps",
+            10,
+            kind=KeyKind.INT,
+            lo=1,
+            hi=10000,
+            late=True,
+            hint="steps between freeze and thaw decisions",
+        ),
     },
     "run": {
         "seed": Key("seed", 1, kind=KeyKind.INT, lo=0, hi=2**63 - 1),
         "revolutions": Key("revolutions", 1.0, lo=0.0, hi=1e6),
-        "displacement_cm": Key("displacement", 0.0, 1e-2, lo=0.0, hi=1e9,
-                               hint="plate displacement at the tracer radius; > 0 overrides "
-                               "run.revolutions"),
+        "displacement_cm": Key(
+            "displacement",
+            0.0,
+            1e-2,
+            lo=0.0,
+            hi=1e9,
+            hint="plate displacement at the tracer radius; > 0 overrides run.revolutions",
+        ),
     },
     "output": {
         "sample_interval_s": Key("sample_interval", 0.02, **_POS),
-        "sample_displacement_mm": Key("sample_displacement", 0.0, 1e-3, lo=0.0, hi=1e6,
-                                      hint="plate displacement at the tracer radius between "
-                                      "samples; > 0 replaces sample_interval_s (a --set of "
-                                      "either one switches to it)"),
-        "snapshot_interval_s": Key("snapshot_interval", 5.0, lo=0.0,
-                                   hint="0 = no snapshots"),
+        "sample_displacement_mm": Key(
+            "sample_displacement",
+            0.0,
+            1e-3,
+            lo=0.0,
+            hi=1e6,
+            hint="plate displacement at the tracer radius between "
+            "samples; > 0 replaces sample_interval_s (a --set of "
+            "either one switches to it)",
+        ),
+        "snapshot_interval_s": Key("snapshot_interval", 5.0, lo=0.0, hint="0 = no snapshots"),
         "checkpoint_interval_s": Key("checkpoint_interval", 20.0, **_POS),
     },
 }
@@ -307,8 +368,9 @@ def default_scene_path() -> Path:
     return Path(str(resources.files("dem_cell") / "default.toml"))
 
 
-def load_scene(path: str | Path | None = None, overrides: list[str] | tuple[str, ...] = ()
-               ) -> Scene:
+def load_scene(
+    path: str | Path | None = None, overrides: list[str] | tuple[str, ...] = ()
+) -> Scene:
     """Read, override, validate and convert a TOML scene.
 
     Parameters
@@ -327,11 +389,16 @@ def load_scene(path: str | Path | None = None, overrides: list[str] | tuple[str,
     path = Path(path) if path is not None else default_scene_path()
     table = _read_toml(path)
     given = table.get("output", {})
-    if isinstance(given, dict) and given.get("sample_displacement_mm") and (
-            "sample_interval_s" in given):
-        raise SceneError(f"{path}: output.sample_interval_s and output.sample_displacement_mm "
-                         "are both set; keep one (output.sample_displacement_mm = 0 samples "
-                         "in time)")
+    if (
+        isinstance(given, dict)
+        and given.get("sample_displacement_mm")
+        and ("sample_interval_s" in given)
+    ):
+        raise SceneError(
+            f"{path}: output.sample_interval_s and output.sample_displacement_mm "
+            "are both set; keep one (output.sample_displacement_mm = 0 samples "
+            "in time)"
+        )
     for item in overrides:
         _apply_override(table, item, path)
     return scene_from_table(table, str(path))
@@ -363,10 +430,17 @@ def comparable_table(table: dict) -> dict:
     Two tables are the same scene when these agree: a run stored before a late key existed
     compares equal to one that leaves it at its default.
     """
-    return {section: {key: value for key, value in keys.items()
-                      if not (SCHEMA.get(section, {}).get(key, Key("", None)).late
-                              and value == _tabled(SCHEMA[section][key].default))}
-            for section, keys in table.items()}
+    return {
+        section: {
+            key: value
+            for key, value in keys.items()
+            if not (
+                SCHEMA.get(section, {}).get(key, Key("", None)).late
+                and value == _tabled(SCHEMA[section][key].default)
+            )
+        }
+        for section, keys in table.items()
+    }
 
 
 def first_difference(old: dict, new: dict, skip=frozenset()) -> tuple[str, str, Any, Any] | None:
@@ -431,8 +505,10 @@ def _check_keys(table: dict, source: str) -> None:
             raise SceneError(f"{source}: [{section}] must be a table of keys, got {keys!r}")
         for key in keys:
             if key not in SCHEMA[section]:
-                raise SceneError(f"{source}: unknown key '{section}.{key}'"
-                                 f"{did_you_mean(key, SCHEMA[section], section)}")
+                raise SceneError(
+                    f"{source}: unknown key '{section}.{key}'"
+                    f"{did_you_mean(key, SCHEMA[section], section)}"
+                )
 
 
 def did_you_mean(word: str, options, section: str | None = None) -> str:
@@ -487,21 +563,28 @@ def _allowed(spec: Key) -> str:
 
 def _derive_count(scene: Scene) -> Scene:
     d_small, d_large = scene.diameters
-    mean_area = math.pi / 4 * (scene.fraction_small * d_small**2
-                               + (1 - scene.fraction_small) * d_large**2)
+    mean_area = (
+        math.pi / 4 * (scene.fraction_small * d_small**2 + (1 - scene.fraction_small) * d_large**2)
+    )
     if scene.count:
         gamma = scene.count * mean_area / scene.annulus_area
         if gamma > MAX_PACKING_FRACTION:
-            raise SceneError(f"{scene.source}: disks.count = {scene.count} gives packing "
-                             f"fraction {gamma:.3f} > {MAX_PACKING_FRACTION} (the largest the "
-                             "preparation reaches)")
+            raise SceneError(
+                f"{scene.source}: disks.count = {scene.count} gives packing "
+                f"fraction {gamma:.3f} > {MAX_PACKING_FRACTION} (the largest the "
+                "preparation reaches)"
+            )
         from dataclasses import replace
+
         return replace(scene, packing_fraction=gamma)
     count = int(round(scene.packing_fraction * scene.annulus_area / mean_area))
     if count < 1:
-        raise SceneError(f"{scene.source}: disks.packing_fraction = {scene.packing_fraction} "
-                         "gives no disk in this cell")
+        raise SceneError(
+            f"{scene.source}: disks.packing_fraction = {scene.packing_fraction} "
+            "gives no disk in this cell"
+        )
     from dataclasses import replace
+
     return replace(scene, count=count)
 
 
@@ -518,12 +601,16 @@ def _derive_sampling(scene: Scene) -> Scene:
     per_step = scene.speed * scene.dt
     steps = max(1, round(scene.sample_displacement / per_step))
     realised = steps * per_step
-    if abs(realised - scene.sample_displacement) > (SAMPLE_DISPLACEMENT_TOLERANCE
-                                                    * scene.sample_displacement):
-        warnings.warn(f"{scene.source}: output.sample_displacement_mm = "
-                      f"{1e3 * scene.sample_displacement:g} is {steps} step(s) of "
-                      f"{1e3 * per_step:.3g} mm at this drive; sampling every "
-                      f"{1e3 * realised:.3g} mm", stacklevel=4)
+    if abs(realised - scene.sample_displacement) > (
+        SAMPLE_DISPLACEMENT_TOLERANCE * scene.sample_displacement
+    ):
+        warnings.warn(
+            f"{scene.source}: output.sample_displacement_mm = "
+            f"{1e3 * scene.sample_displacement:g} is {steps} step(s) of "
+            f"{1e3 * per_step:.3g} mm at this drive; sampling every "
+            f"{1e3 * realised:.3g} mm",
+            stacklevel=4,
+        )
     return replace(scene, sample_interval=steps * scene.dt)
 
 
@@ -531,19 +618,27 @@ def _check_geometry(s: Scene) -> None:
     src = s.source
     cm = 100.0
     if s.inner_radius >= s.outer_radius:
-        raise SceneError(f"{src}: cell.inner_radius_cm = {s.inner_radius * cm:g} must be smaller "
-                         f"than cell.outer_radius_cm = {s.outer_radius * cm:g}")
+        raise SceneError(
+            f"{src}: cell.inner_radius_cm = {s.inner_radius * cm:g} must be smaller "
+            f"than cell.outer_radius_cm = {s.outer_radius * cm:g}"
+        )
     if s.gap < 3 * s.diameters[1]:
-        raise SceneError(f"{src}: the annulus gap ({s.gap * cm:.3g} cm) must hold at least 3 "
-                         f"large disks ({3 * s.diameters[1] * cm:.3g} cm)")
+        raise SceneError(
+            f"{src}: the annulus gap ({s.gap * cm:.3g} cm) must hold at least 3 "
+            f"large disks ({3 * s.diameters[1] * cm:.3g} cm)"
+        )
     if s.tracer_diameter >= s.gap:
-        raise SceneError(f"{src}: tracer.diameter_cm = {s.tracer_diameter * cm:g} is wider than "
-                         f"the annulus gap ({s.gap * cm:.3g} cm)")
+        raise SceneError(
+            f"{src}: tracer.diameter_cm = {s.tracer_diameter * cm:g} is wider than "
+            f"the annulus gap ({s.gap * cm:.3g} cm)"
+        )
     half = s.tracer_diameter / 2
     if not (s.inner_radius + half < s.tracer_radius < s.outer_radius - half):
-        raise SceneError(f"{src}: tracer.radius_cm = {s.tracer_radius * cm:g} puts the tracer "
-                         f"outside the annulus (allowed ({(s.inner_radius + half) * cm:.4g}, "
-                         f"{(s.outer_radius - half) * cm:.4g}) cm for this diameter)")
+        raise SceneError(
+            f"{src}: tracer.radius_cm = {s.tracer_radius * cm:g} puts the tracer "
+            f"outside the annulus (allowed ({(s.inner_radius + half) * cm:.4g}, "
+            f"{(s.outer_radius - half) * cm:.4g}) cm for this diameter)"
+        )
     if s.pin_count:
         _check_pins(s)
 
@@ -564,32 +659,43 @@ def _check_passage(s: Scene, name: str, radius: float, diameter: float) -> None:
     inside = radius - diameter / 2 - s.inner_radius
     outside = s.outer_radius - radius - diameter / 2
     if max(inside, outside) < s.diameters[0]:
-        raise SceneError(f"{s.source}: {name}.diameter_cm = {diameter * cm:g} at {name}."
-                         f"radius_cm = {radius * cm:g} leaves free widths of {inside * cm:.3g} "
-                         f"and {outside * cm:.3g} cm beside it, less than a small disk "
-                         f"({s.diameters[0] * cm:.3g} cm): the medium cannot pass it")
+        raise SceneError(
+            f"{s.source}: {name}.diameter_cm = {diameter * cm:g} at {name}."
+            f"radius_cm = {radius * cm:g} leaves free widths of {inside * cm:.3g} "
+            f"and {outside * cm:.3g} cm beside it, less than a small disk "
+            f"({s.diameters[0] * cm:.3g} cm): the medium cannot pass it"
+        )
 
 
 def _check_pins(s: Scene) -> None:
     from .geometry import pin_centres  # shared with the builder
 
     src, cm, half = s.source, 100.0, s.pin_diameter / 2
-    if s.pin_diameter >= s.gap or not (s.inner_radius + half < s.pin_radius
-                                       < s.outer_radius - half):
-        raise SceneError(f"{src}: pin.radius_cm = {s.pin_radius * cm:g} with pin.diameter_cm = "
-                         f"{s.pin_diameter * cm:g} does not fit in the annulus "
-                         f"({s.inner_radius * cm:g}-{s.outer_radius * cm:g} cm)")
+    if s.pin_diameter >= s.gap or not (
+        s.inner_radius + half < s.pin_radius < s.outer_radius - half
+    ):
+        raise SceneError(
+            f"{src}: pin.radius_cm = {s.pin_radius * cm:g} with pin.diameter_cm = "
+            f"{s.pin_diameter * cm:g} does not fit in the annulus "
+            f"({s.inner_radius * cm:g}-{s.outer_radius * cm:g} cm)"
+        )
     centres = pin_centres(s)
-    tracer = (s.tracer_radius * math.cos(s.tracer_angle),
-              s.tracer_radius * math.sin(s.tracer_angle))
+    tracer = (
+        s.tracer_radius * math.cos(s.tracer_angle),
+        s.tracer_radius * math.sin(s.tracer_angle),
+    )
     for k, (x, y) in enumerate(centres):
         if math.dist((x, y), tracer) < half + s.tracer_diameter / 2 + s.diameters[1]:
-            raise SceneError(f"{src}: pin {k} (pin.angle_deg = {math.degrees(s.pin_angle):g}) "
-                             "is within a disk diameter of the tracer; move it to the far side")
+            raise SceneError(
+                f"{src}: pin {k} (pin.angle_deg = {math.degrees(s.pin_angle):g}) "
+                "is within a disk diameter of the tracer; move it to the far side"
+            )
         for x2, y2 in centres[:k]:
             if math.dist((x, y), (x2, y2)) < s.pin_diameter:
-                raise SceneError(f"{src}: pin.spacing_deg = {math.degrees(s.pin_spacing):g} "
-                                 "makes the pins overlap")
+                raise SceneError(
+                    f"{src}: pin.spacing_deg = {math.degrees(s.pin_spacing):g} "
+                    "makes the pins overlap"
+                )
 
 
 #: Largest step count of one run (weeks of CPU time at the speeds pymunk reaches here).
@@ -601,49 +707,67 @@ MAX_SAMPLES = 1e8
 def _check_counts(s: Scene) -> None:
     steps, samples = s.duration / s.dt, s.duration / s.sample_interval
     if steps > MAX_STEPS:
-        raise SceneError(f"{s.source}: solver.dt_s = {s.dt:g} gives {steps:.3g} steps for this "
-                         f"{s.duration:.3g} s run (more than {MAX_STEPS:.0e}, weeks of CPU time); "
-                         "raise solver.dt_s or shorten the run")
+        raise SceneError(
+            f"{s.source}: solver.dt_s = {s.dt:g} gives {steps:.3g} steps for this "
+            f"{s.duration:.3g} s run (more than {MAX_STEPS:.0e}, weeks of CPU time); "
+            "raise solver.dt_s or shorten the run"
+        )
     if samples > MAX_SAMPLES:
-        raise SceneError(f"{s.source}: output.sample_interval_s = {s.sample_interval:g} gives "
-                         f"{samples:.3g} samples (more than {MAX_SAMPLES:.0e}); raise it")
+        raise SceneError(
+            f"{s.source}: output.sample_interval_s = {s.sample_interval:g} gives "
+            f"{samples:.3g} samples (more than {MAX_SAMPLES:.0e}); raise it"
+        )
     if round(samples) < 16:  # the runner would otherwise stretch the run to 16 samples
-        raise SceneError(f"{s.source}: output.sample_interval_s = {s.sample_interval:g} gives "
-                         f"{samples:.3g} samples over the {s.duration:.3g} s run, fewer than the "
-                         f"16 a force series needs; use output.sample_interval_s <= "
-                         f"{s.duration / 16:.3g} or a longer run")
+        raise SceneError(
+            f"{s.source}: output.sample_interval_s = {s.sample_interval:g} gives "
+            f"{samples:.3g} samples over the {s.duration:.3g} s run, fewer than the "
+            f"16 a force series needs; use output.sample_interval_s <= "
+            f"{s.duration / 16:.3g} or a longer run"
+        )
 
 
 def _check_numerics(s: Scene) -> None:
     src = s.source
     step = gauge_step(s.gauge_resonance, s.dt)
     if not step.stable:
-        raise SceneError(f"{src}: solver.dt_s = {s.dt:g} is too large for the gauge (resonance "
-                         f"{s.gauge_resonance:.3g} Hz, omega*dt = {step.omega_dt:.2f} > "
-                         f"{OMEGA_DT_MAX:g}); use solver.dt_s <= {step.safe_dt:.2g} or a "
-                         "softer/heavier gauge")
+        raise SceneError(
+            f"{src}: solver.dt_s = {s.dt:g} is too large for the gauge (resonance "
+            f"{s.gauge_resonance:.3g} Hz, omega*dt = {step.omega_dt:.2f} > "
+            f"{OMEGA_DT_MAX:g}); use solver.dt_s <= {step.safe_dt:.2g} or a "
+            "softer/heavier gauge"
+        )
     edge = 2 * math.pi * s.frequency * s.outer_radius  # fastest plate speed, at the outer ring
     if edge * s.dt > 0.01 * s.diameters[0]:
-        raise SceneError(f"{src}: the plate moves {edge * s.dt / s.diameters[0]:.3f} small "
-                         f"diameters per step at the outer ring (> 0.01); lower solver.dt_s below "
-                         f"{0.01 * s.diameters[0] / edge:.2g} or drive.frequency_hz")
+        raise SceneError(
+            f"{src}: the plate moves {edge * s.dt / s.diameters[0]:.3f} small "
+            f"diameters per step at the outer ring (> 0.01); lower solver.dt_s below "
+            f"{0.01 * s.diameters[0] / edge:.2g} or drive.frequency_hz"
+        )
     if s.duration <= 0:
-        raise SceneError(f"{src}: run.revolutions = 0 and run.displacement_cm = 0 give an empty "
-                         "run; set one of them > 0")
+        raise SceneError(
+            f"{src}: run.revolutions = 0 and run.displacement_cm = 0 give an empty "
+            "run; set one of them > 0"
+        )
     if s.mu_disk == 0 and s.mu_wall > 0:
-        raise SceneError(f"{src}: friction.disk_wall = {s.mu_wall:g} needs friction.disk_disk > 0 "
-                         "(pymunk multiplies per-shape friction values)")
+        raise SceneError(
+            f"{src}: friction.disk_wall = {s.mu_wall:g} needs friction.disk_disk > 0 "
+            "(pymunk multiplies per-shape friction values)"
+        )
     _check_counts(s)
     if s.freeze_idle:
         _check_freeze(s)
     for name in ("sample_interval", "snapshot_interval", "checkpoint_interval"):
         value = getattr(s, name)
         if value and value < s.dt:
-            raise SceneError(f"{src}: output.{name}_s = {value:g} is shorter than solver.dt_s = "
-                             f"{s.dt:g}")
+            raise SceneError(
+                f"{src}: output.{name}_s = {value:g} is shorter than solver.dt_s = {s.dt:g}"
+            )
         if value and abs(value / s.dt - round(value / s.dt)) > 1e-6 * value / s.dt:
-            warnings.warn(f"{src}: output.{name}_s = {value:g} is not a multiple of the step; "
-                          f"using {s.steps(value) * s.dt:g} s", stacklevel=3)
+            warnings.warn(
+                f"{src}: output.{name}_s = {value:g} is not a multiple of the step; "
+                f"using {s.steps(value) * s.dt:g} s",
+                stacklevel=3,
+            )
 
 
 def _check_freeze(s: Scene) -> None:
@@ -653,6 +777,8 @@ def _check_freeze(s: Scene) -> None:
     travel = 2 * math.pi * s.frequency * max(s.tracer_radius, s.pin_radius) * s.dt
     least = reach + travel * s.freeze_check_steps
     if s.freeze_radius < least:
-        raise SceneError(f"{s.source}: solver.freeze_radius_cm = {100 * s.freeze_radius:g} "
-                         f"would let a pin reach a frozen disk (pins and rings pass through "
-                         f"frozen disks); use >= {100 * least:.3g}")
+        raise SceneError(
+            f"{s.source}: solver.freeze_radius_cm = {100 * s.freeze_radius:g} "
+            f"would let a pin reach a frozen disk (pins and rings pass through "
+            f"frozen disks); use >= {100 * least:.3g}"
+        )

@@ -66,8 +66,9 @@ def substrate_inertial_number(scene: Scene) -> float:
     d = mean_diameter(scene)
     if scene.mu_substrate == 0:
         return math.inf
-    return scene.speed / scene.tracer_diameter * d / math.sqrt(scene.mu_substrate
-                                                               * scene.gravity * d)
+    return (
+        scene.speed / scene.tracer_diameter * d / math.sqrt(scene.mu_substrate * scene.gravity * d)
+    )
 
 
 def substrate_froude_number(scene: Scene) -> float:
@@ -83,8 +84,10 @@ def quasi_static_factor(scene: Scene) -> float:
     The larger of ``I_b / LIMIT_SUBSTRATE_NUMBER`` and ``Fr_b / LIMIT_FROUDE``: both numbers
     are proportional to the drive speed, so this is also the factor to lower the rate by.
     """
-    return max(substrate_inertial_number(scene) / LIMIT_SUBSTRATE_NUMBER,
-               substrate_froude_number(scene) / LIMIT_FROUDE)
+    return max(
+        substrate_inertial_number(scene) / LIMIT_SUBSTRATE_NUMBER,
+        substrate_froude_number(scene) / LIMIT_FROUDE,
+    )
 
 
 def quasi_static_warning(scene: Scene) -> str | None:
@@ -92,7 +95,9 @@ def quasi_static_warning(scene: Scene) -> str | None:
     factor = quasi_static_factor(scene)
     if factor <= 1.0 + 1e-9:  # a scene at the measured limit itself is inside it
         return None
-    return (f"{scene.source}: drive.frequency_hz = {scene.frequency:g} is beyond the measured "
-            f"quasi-static range (I_b = {substrate_inertial_number(scene):.2g}, Fr_b = "
-            f"{substrate_froude_number(scene):.2g}; limits {LIMIT_SUBSTRATE_NUMBER:.2g}, "
-            f"{LIMIT_FROUDE:.2g}, docs/rate.md); lower it by about {factor:.2g}x")
+    return (
+        f"{scene.source}: drive.frequency_hz = {scene.frequency:g} is beyond the measured "
+        f"quasi-static range (I_b = {substrate_inertial_number(scene):.2g}, Fr_b = "
+        f"{substrate_froude_number(scene):.2g}; limits {LIMIT_SUBSTRATE_NUMBER:.2g}, "
+        f"{LIMIT_FROUDE:.2g}, docs/rate.md); lower it by about {factor:.2g}x"
+    )

@@ -71,17 +71,42 @@ from .loop import State
 from .scene import Scene, SceneError, disk_mass, first_difference, scene_from_table
 
 #: Series columns and their units.
-COLUMNS = {"time": "s", "force": "N", "plate_angle": "rad", "tracer_displacement": "m",
-           "contact_force": "N", "max_overlap": "m", "kinetic_energy": "J"}
+COLUMNS = {
+    "time": "s",
+    "force": "N",
+    "plate_angle": "rad",
+    "tracer_displacement": "m",
+    "contact_force": "N",
+    "max_overlap": "m",
+    "kinetic_energy": "J",
+}
 #: Scene keys that may differ when a run is resumed (its length only).
 RESUMABLE = {("run", "revolutions"), ("run", "displacement_cm")}
-SNAPSHOT_UNITS = {"position": "m", "velocity": "m/s", "angle": "rad", "angular_velocity": "rad/s",
-                  "radius": "m", "chain": "1", "major_stress": "N/m", "major_direction": "rad",
-                  "contact_body_a": "1", "contact_body_b": "1", "contact_point": "m",
-                  "contact_normal": "1", "contact_force": "N", "contact_normal_force": "N",
-                  "contact_tangential_force": "N", "contact_overlap": "m"}
-STATE_UNITS = {"radii": "m", "position": "m", "velocity": "m/s", "angle": "rad",
-               "angular_velocity": "rad/s"}
+SNAPSHOT_UNITS = {
+    "position": "m",
+    "velocity": "m/s",
+    "angle": "rad",
+    "angular_velocity": "rad/s",
+    "radius": "m",
+    "chain": "1",
+    "major_stress": "N/m",
+    "major_direction": "rad",
+    "contact_body_a": "1",
+    "contact_body_b": "1",
+    "contact_point": "m",
+    "contact_normal": "1",
+    "contact_force": "N",
+    "contact_normal_force": "N",
+    "contact_tangential_force": "N",
+    "contact_overlap": "m",
+}
+STATE_UNITS = {
+    "radii": "m",
+    "position": "m",
+    "velocity": "m/s",
+    "angle": "rad",
+    "angular_velocity": "rad/s",
+}
 #: Freezing's part of the state (:mod:`dem_cell.freeze`), stored when it is on.
 FREEZE_UNITS = {"frozen": "1", "idle": "steps"}
 BASE, FINAL, TMP = "base.h5", "final.h5", ".tmp"
@@ -134,8 +159,7 @@ class DemWriter:
         if resume and not (self.head.exists() or self.dir.exists() or self.path.exists()):
             raise InputError(f"--resume: no unfinished run {self.head} to continue")
         if not resume and self.path.exists() and not force:
-            raise SceneError(f"{self.path}: exists; choose another --out, delete it or add "
-                             "--force")
+            raise SceneError(f"{self.path}: exists; choose another --out, delete it or add --force")
         self._lock = DirLock(self.dir)
         try:
             self._open(resume)
@@ -145,22 +169,30 @@ class DemWriter:
 
     def _open(self, resume: bool) -> None:
         base = self.dir / BASE
-        if resume and self.path.exists() and (not base.exists() or _same(self.path,
-                                                                          self.dir / FINAL)):
+        if (
+            resume
+            and self.path.exists()
+            and (not base.exists() or _same(self.path, self.dir / FINAL))
+        ):
             self._remove_pieces()
             self.finished = True
             return
         if resume and self.path.exists() and not self.force:
-            raise SceneError(f"{self.path}: exists; add --force to replace it when the resumed "
-                             "run completes")
+            raise SceneError(
+                f"{self.path}: exists; add --force to replace it when the resumed run completes"
+            )
         if not resume and (base.exists() or self.head.exists()) and not self.force:
-            raise SceneError(f"{self.head}: an unfinished run is there; continue it with "
-                             "--resume or start over with --force")
+            raise SceneError(
+                f"{self.head}: an unfinished run is there; continue it with "
+                "--resume or start over with --force"
+            )
         if not resume or not base.exists():
             if resume and self.head.exists():
-                raise SceneError(f"{self.head}: cannot be resumed (no committed checkpoint in "
-                                 f"{self.dir}; written by an older dragcell?); start over with "
-                                 "--force")
+                raise SceneError(
+                    f"{self.head}: cannot be resumed (no committed checkpoint in "
+                    f"{self.dir}; written by an older dragcell?); start over with "
+                    "--force"
+                )
             self._wipe()  # nothing committed: a fresh start is what a resume would do
             return
         with h5py.File(base, "r") as h5:
@@ -187,10 +219,11 @@ class DemWriter:
         from .geometry import pin_centres
 
         pins = np.array([(x, y, s.pin_diameter / 2) for x, y in pin_centres(s)]).reshape(-1, 3)
-        self._cell = {"radius": (np.append(state.radii, s.tracer_diameter / 2), "m"),
-                      "mass": (np.array([disk_mass(r, s) for r in state.radii]
-                                        + [s.tracer_mass]), "kg"),
-                      "pins": (pins, "m")}
+        self._cell = {
+            "radius": (np.append(state.radii, s.tracer_diameter / 2), "m"),
+            "mass": (np.array([disk_mass(r, s) for r in state.radii] + [s.tracer_mass]), "kg"),
+            "pins": (pins, "m"),
+        }
 
     def add_sample(self, **values: float) -> None:
         """Buffer one sample of every column (written at the next :meth:`write_checkpoint`)."""
@@ -219,10 +252,14 @@ class DemWriter:
         with h5py.File(self.dir / name, "r") as h5:
             grp = h5["checkpoint"]
             a = grp.attrs
-            state = State(int(a["step"]), *(grp[k][()] for k in STATE_UNITS),
-                          *(grp[k][()] if k in grp else None for k in FREEZE_UNITS))
-            return state, Counters(int(a["step"]), int(a["n_samples"]), int(a["n_snapshots"]),
-                                   float(a["wall_time"]))
+            state = State(
+                int(a["step"]),
+                *(grp[k][()] for k in STATE_UNITS),
+                *(grp[k][()] if k in grp else None for k in FREEZE_UNITS),
+            )
+            return state, Counters(
+                int(a["step"]), int(a["n_samples"]), int(a["n_snapshots"]), float(a["wall_time"])
+            )
 
     def samples(self, name: str) -> np.ndarray:
         """One series column as committed so far (excluding buffered samples)."""
@@ -279,8 +316,9 @@ class DemWriter:
             for name, (data, unit) in self._cell.items():
                 grp.create_dataset(name, data=data).attrs["units"] = unit
             s = self.scene
-            grp.attrs.update(inner_radius=s.inner_radius, outer_radius=s.outer_radius,
-                             count=s.count, units="m")
+            grp.attrs.update(
+                inner_radius=s.inner_radius, outer_radius=s.outer_radius, count=s.count, units="m"
+            )
             _write_state(h5, state, self._counters)
         commit(tmp, self.dir / BASE)
         self.resumable = True
@@ -290,12 +328,14 @@ class DemWriter:
         n = len(self._pending["time"])
         grp = h5.create_group("series")
         for name, unit in COLUMNS.items():
-            grp.create_dataset(name, data=np.array(self._pending[name], dtype="f8"),
-                               maxshape=(None,)).attrs["units"] = unit
+            grp.create_dataset(
+                name, data=np.array(self._pending[name], dtype="f8"), maxshape=(None,)
+            ).attrs["units"] = unit
             self._pending[name].clear()
         c = self._counters
-        self._counters = Counters(state.step, c.n_samples + n, c.n_snapshots + len(names),
-                                  wall_time)
+        self._counters = Counters(
+            state.step, c.n_samples + n, c.n_snapshots + len(names), wall_time
+        )
         _write_state(h5, state, self._counters)
         h5.close()
         self._seg = None
@@ -322,8 +362,9 @@ class DemWriter:
             snaps = h5.create_group("snapshots")
             for k, (_, names) in enumerate(self._segments):
                 for name in names:
-                    snaps[name] = h5py.ExternalLink(f"{self.dir.name}/{_seg_name(k)}",
-                                                    f"snapshots/{name}")
+                    snaps[name] = h5py.ExternalLink(
+                        f"{self.dir.name}/{_seg_name(k)}", f"snapshots/{name}"
+                    )
             snaps.attrs["count"] = self._counters.n_snapshots
         commit(tmp, self.head)
 
@@ -335,21 +376,27 @@ class DemWriter:
             if virtual and n:
                 layout, at = h5py.VirtualLayout(shape=(n,), dtype="f8"), 0
                 for k, (m, _) in enumerate(self._segments):
-                    layout[at:at + m] = h5py.VirtualSource(f"{self.dir.name}/{_seg_name(k)}",
-                                                           f"series/{name}", shape=(m,))
+                    layout[at : at + m] = h5py.VirtualSource(
+                        f"{self.dir.name}/{_seg_name(k)}", f"series/{name}", shape=(m,)
+                    )
                     at += m
                 # a missing piece reads as NaN (refused by the reader), never as zeros
                 ds = grp.create_virtual_dataset(name, layout, fillvalue=np.nan)
             else:
-                ds = grp.create_dataset(name, data=self.samples(name) if n else np.empty(0),
-                                        maxshape=(None,), chunks=(65536,))
+                ds = grp.create_dataset(
+                    name,
+                    data=self.samples(name) if n else np.empty(0),
+                    maxshape=(None,),
+                    chunks=(65536,),
+                )
             ds.attrs["units"] = unit
 
     def _write_final(self, metadata: dict[str, Any]) -> None:
         with h5py.File(self.dir / FINAL, "w") as h5:
             self._root(h5)  # the parameters of the scene as run (its length may have changed)
-            h5.attrs.update(complete=True, run_metadata=json.dumps(metadata, sort_keys=True,
-                                                                   default=float))
+            h5.attrs.update(
+                complete=True, run_metadata=json.dumps(metadata, sort_keys=True, default=float)
+            )
             with h5py.File(self.dir / BASE, "r") as base:
                 h5.attrs["created"] = base.attrs["created"]
                 base.copy("cell", h5)
@@ -420,19 +467,28 @@ def _write_state(h5: h5py.File, state: State, c: Counters) -> None:
     for name, unit in FREEZE_UNITS.items():  # only with freezing: older files stay as they were
         if getattr(state, name) is not None:
             grp.create_dataset(name, data=getattr(state, name)).attrs["units"] = unit
-    grp.attrs.update(step=state.step, n_samples=c.n_samples, n_snapshots=c.n_snapshots,
-                     wall_time=c.wall_time)
+    grp.attrs.update(
+        step=state.step, n_samples=c.n_samples, n_snapshots=c.n_snapshots, wall_time=c.wall_time
+    )
 
 
 def run_parameters(scene: Scene) -> dict[str, Any]:
     """Return the JSON ``parameters`` of a run: the scene table plus derived numbers."""
     from .timescales import substrate_inertial_number
 
-    return {"scene": scene.table, "scene_source": scene.source, "seed": scene.seed,
-            "count": scene.count, "packing_fraction": scene.packing_fraction,
-            "speed_m_s": scene.speed, "gauge_resonance_hz": scene.gauge_resonance,
-            "tracer_mass_kg": scene.tracer_mass, "tracer_diameter_m": scene.tracer_diameter,
-            "dt_s": scene.dt, "substrate_inertial_number": substrate_inertial_number(scene)}
+    return {
+        "scene": scene.table,
+        "scene_source": scene.source,
+        "seed": scene.seed,
+        "count": scene.count,
+        "packing_fraction": scene.packing_fraction,
+        "speed_m_s": scene.speed,
+        "gauge_resonance_hz": scene.gauge_resonance,
+        "tracer_mass_kg": scene.tracer_mass,
+        "tracer_diameter_m": scene.tracer_diameter,
+        "dt_s": scene.dt,
+        "substrate_inertial_number": substrate_inertial_number(scene),
+    }
 
 
 def stored_scene(path) -> Scene:
@@ -454,5 +510,7 @@ def _check_same_scene(h5: h5py.File, scene: Scene, path) -> None:
     diff = first_difference(stored, scene.table, RESUMABLE)
     if diff is not None:
         section, key, old, value = diff
-        raise SceneError(f"{path}: --resume with {section}.{key} = {value!r}, but the run "
-                         f"was started with {old!r}; only the run length may change")
+        raise SceneError(
+            f"{path}: --resume with {section}.{key} = {value!r}, but the run "
+            f"was started with {old!r}; only the run length may change"
+        )

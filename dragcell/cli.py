@@ -17,8 +17,9 @@ import warnings
 from analysis.errors import InputError
 
 #: What ``dragcell --help`` says first (plain text: argparse shows it as written).
-DESCRIPTION = ("A virtual slow-drag experiment in a 2D granular cell: one command, with a "
-               "subcommand per job.")
+DESCRIPTION = (
+    "A virtual slow-drag experiment in a 2D granular cell: one command, with a subcommand per job."
+)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -26,8 +27,10 @@ def build_parser() -> argparse.ArgumentParser:
     from . import analyze, dem, demo, model, results, studies, sweep
 
     parser = argparse.ArgumentParser(
-        prog="dragcell", description=DESCRIPTION,
-        epilog="'dragcell COMMAND --help' describes a command and its options.")
+        prog="dragcell",
+        description=DESCRIPTION,
+        epilog="'dragcell COMMAND --help' describes a command and its options.",
+    )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     demo.register(sub)
     model.register(sub)

@@ -18,48 +18,98 @@ from dem_cell.scene import load_scene
 
 def register(subparsers) -> None:
     """Add the ``run``, ``show`` and ``movie`` subcommands to ``dragcell``'s subparsers."""
-    run = subparsers.add_parser("run", help="run a DEM scene of the drag cell to an HDF5 file",
-                                description="Run a DEM scene (TOML) and write the gauge force "
-                                "series, snapshots and force chains to HDF5.")
+    run = subparsers.add_parser(
+        "run",
+        help="run a DEM scene of the drag cell to an HDF5 file",
+        description="Run a DEM scene (TOML) and write the gauge force "
+        "series, snapshots and force chains to HDF5.",
+    )
     run.add_argument("scene", type=Path, help="scene TOML file (see scenes/)")
-    run.add_argument("--set", dest="overrides", action="append", default=[],
-                     metavar="SECTION.KEY=VALUE", help="override a scene key (repeatable)")
+    run.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="SECTION.KEY=VALUE",
+        help="override a scene key (repeatable)",
+    )
     run.add_argument("--out", type=Path, required=True, help="run file to write (HDF5)")
-    run.add_argument("--resume", action="store_true",
-                     help="continue the interrupted run OUT.part from its last checkpoint")
-    run.add_argument("--force", action="store_true",
-                     help="start over although an unfinished run OUT.part is there, and replace "
-                     "an existing OUT when the run completes")
+    run.add_argument(
+        "--resume",
+        action="store_true",
+        help="continue the interrupted run OUT.part from its last checkpoint",
+    )
+    run.add_argument(
+        "--force",
+        action="store_true",
+        help="start over although an unfinished run OUT.part is there, and replace "
+        "an existing OUT when the run completes",
+    )
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
     run.set_defaults(func=run_command)
-    show = subparsers.add_parser("show", help="draw the cell and force network of a DEM run",
-                                 description="Draw disks, tracer, pins and the contact force "
-                                 "network (line width ~ force) of one snapshot.")
+    show = subparsers.add_parser(
+        "show",
+        help="draw the cell and force network of a DEM run",
+        description="Draw disks, tracer, pins and the contact force "
+        "network (line width ~ force) of one snapshot.",
+    )
     show.add_argument("run", type=Path, help="DEM run file (.h5 or .h5.part)")
-    show.add_argument("--snapshot", type=int, default=None, metavar="K",
-                      help="snapshot index (default: the last; negative counts from the end)")
-    show.add_argument("--out", type=Path, required=True,
-                      help="image file (.png, .pdf, .svg; .png with --photoelastic)")
-    show.add_argument("--photoelastic", action="store_true",
-                      help="dark-field circular-polariscope image of every disk from its "
-                      "contact forces (docs/photoelastic.md)")
+    show.add_argument(
+        "--snapshot",
+        type=int,
+        default=None,
+        metavar="K",
+        help="snapshot index (default: the last; negative counts from the end)",
+    )
+    show.add_argument(
+        "--out",
+        type=Path,
+        required=True,
+        help="image file (.png, .pdf, .svg; .png with --photoelastic)",
+    )
+    show.add_argument(
+        "--photoelastic",
+        action="store_true",
+        help="dark-field circular-polariscope image of every disk from its "
+        "contact forces (docs/photoelastic.md)",
+    )
     _photoelastic_options(show)
-    show.add_argument("--around", default=None, metavar="tracer",
-                      help="with --photoelastic: crop a square around the tracer")
-    show.add_argument("--radius-cm", type=float, default=None, metavar="R",
-                      help="half-width of the --around crop [cm]")
-    show.add_argument("--colour", "--color", dest="colour", action="store_true",
-                      help="with --photoelastic: white light as three wavelengths (RGB)")
+    show.add_argument(
+        "--around",
+        default=None,
+        metavar="tracer",
+        help="with --photoelastic: crop a square around the tracer",
+    )
+    show.add_argument(
+        "--radius-cm",
+        type=float,
+        default=None,
+        metavar="R",
+        help="half-width of the --around crop [cm]",
+    )
+    show.add_argument(
+        "--colour",
+        "--color",
+        dest="colour",
+        action="store_true",
+        help="with --photoelastic: white light as three wavelengths (RGB)",
+    )
     show.add_argument("--force", action="store_true", help="replace an existing --out")
     show.set_defaults(func=show_command)
-    movie = subparsers.add_parser("movie", help="animate every snapshot of a DEM run",
-                                  description="Every snapshot as one animation (GIF via "
-                                  "Pillow, MP4 via ffmpeg if installed), the gauge force "
-                                  "series below with a cursor at the snapshot's time.")
+    movie = subparsers.add_parser(
+        "movie",
+        help="animate every snapshot of a DEM run",
+        description="Every snapshot as one animation (GIF via "
+        "Pillow, MP4 via ffmpeg if installed), the gauge force "
+        "series below with a cursor at the snapshot's time.",
+    )
     movie.add_argument("run", type=Path, help="DEM run file (.h5 or .h5.part)")
     movie.add_argument("--out", type=Path, required=True, help="animation (.gif or .mp4)")
-    movie.add_argument("--photoelastic", action="store_true",
-                       help="frames are polariscope images instead of the force network")
+    movie.add_argument(
+        "--photoelastic",
+        action="store_true",
+        help="frames are polariscope images instead of the force network",
+    )
     movie.add_argument("--fps", type=float, default=4.0, help="frames per second (default 4)")
     _photoelastic_options(movie, pixels=600)
     movie.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -70,12 +120,22 @@ def register(subparsers) -> None:
 def _photoelastic_options(parser: argparse.ArgumentParser, pixels: int = 1200) -> None:
     from dem_cell.photoelastic import FRINGE_CONSTANT, PIXEL_RANGE
 
-    parser.add_argument("--fringe-constant", type=float, default=None, metavar="F_SIGMA",
-                        help="with --photoelastic: stress-optic coefficient f_sigma [N/m] "
-                        f"(default {FRINGE_CONSTANT:g}, a PSM-4-class polymer)")
-    parser.add_argument("--pixels", type=int, default=None, metavar="N",
-                        help=f"with --photoelastic: image side [px] ({PIXEL_RANGE[0]}.."
-                        f"{PIXEL_RANGE[1]}, default {pixels})")
+    parser.add_argument(
+        "--fringe-constant",
+        type=float,
+        default=None,
+        metavar="F_SIGMA",
+        help="with --photoelastic: stress-optic coefficient f_sigma [N/m] "
+        f"(default {FRINGE_CONSTANT:g}, a PSM-4-class polymer)",
+    )
+    parser.add_argument(
+        "--pixels",
+        type=int,
+        default=None,
+        metavar="N",
+        help=f"with --photoelastic: image side [px] ({PIXEL_RANGE[0]}.."
+        f"{PIXEL_RANGE[1]}, default {pixels})",
+    )
     parser.set_defaults(default_pixels=pixels)
 
 
@@ -84,13 +144,17 @@ def _photoelastic_args(args: argparse.Namespace) -> dict:
     from dem_cell.photoelastic import FRINGE_CONSTANT
 
     names = ("pixels", "fringe_constant", "around", "radius_cm", "colour")
-    given = [f"--{n.replace('_', '-')}" for n in names
-             if getattr(args, n, None) not in (None, False)]
+    given = [
+        f"--{n.replace('_', '-')}" for n in names if getattr(args, n, None) not in (None, False)
+    ]
     if given and not args.photoelastic:
         raise InputError(f"{given[0]} needs --photoelastic")
-    return {"pixels": args.default_pixels if args.pixels is None else args.pixels,
-            "fringe_constant": FRINGE_CONSTANT if args.fringe_constant is None
-            else args.fringe_constant}
+    return {
+        "pixels": args.default_pixels if args.pixels is None else args.pixels,
+        "fringe_constant": FRINGE_CONSTANT
+        if args.fringe_constant is None
+        else args.fringe_constant,
+    }
 
 
 def run_command(args: argparse.Namespace) -> int:
@@ -98,8 +162,13 @@ def run_command(args: argparse.Namespace) -> int:
     from dem_cell.runner import run_scene
 
     scene = load_scene(args.scene, args.overrides)
-    path = run_scene(scene, args.out, resume=args.resume, force=args.force,
-                     progress=not args.no_progress and sys.stderr.isatty())
+    path = run_scene(
+        scene,
+        args.out,
+        resume=args.resume,
+        force=args.force,
+        progress=not args.no_progress and sys.stderr.isatty(),
+    )
     print(f"wrote {path}")
     return 0
 
@@ -115,8 +184,15 @@ def show_command(args: argparse.Namespace) -> int:
     refuse_existing(args.out, args.force)
     options = _photoelastic_args(args)
     if args.photoelastic:
-        out = save_photoelastic(args.run, args.out, args.snapshot, around=args.around,
-                                radius_cm=args.radius_cm, colour=args.colour, **options)
+        out = save_photoelastic(
+            args.run,
+            args.out,
+            args.snapshot,
+            around=args.around,
+            radius_cm=args.radius_cm,
+            colour=args.colour,
+            **options,
+        )
     else:
         out = save_picture(args.run, args.out, args.snapshot)
     print(f"wrote {out}")
@@ -129,8 +205,13 @@ def movie_command(args: argparse.Namespace) -> int:
     from dem_cell.movie import write_movie
 
     refuse_existing(args.out, args.force)
-    movie = write_movie(args.run, args.out, photoelastic=args.photoelastic, fps=args.fps,
-                        progress=not args.no_progress and sys.stderr.isatty(),
-                        **_photoelastic_args(args))
+    movie = write_movie(
+        args.run,
+        args.out,
+        photoelastic=args.photoelastic,
+        fps=args.fps,
+        progress=not args.no_progress and sys.stderr.isatty(),
+        **_photoelastic_args(args),
+    )
     print(f"wrote {movie.path} ({movie.frames} frames, {movie.writer})")
     return 0

@@ -26,23 +26,33 @@ DEMO_SPEEDS = (1.25e-4, 2.5e-4, 5e-4, 1e-3)
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``demo`` subcommand."""
-    p = sub.add_parser("demo", help="run a small model + DEM experiment and analyse it",
-                       description="Run the spring-failure model at four drive speeds and a "
-                                   "short DEM run of the drag cell, write them to --out and "
-                                   "analyse each with the shared pipeline (a few minutes).")
-    p.add_argument("--out", type=Path, default=Path("dragcell-demo"),
-                   help="output directory (default ./dragcell-demo)")
+    p = sub.add_parser(
+        "demo",
+        help="run a small model + DEM experiment and analyse it",
+        description="Run the spring-failure model at four drive speeds and a "
+        "short DEM run of the drag cell, write them to --out and "
+        "analyse each with the shared pipeline (a few minutes).",
+    )
+    p.add_argument(
+        "--out",
+        type=Path,
+        default=Path("dragcell-demo"),
+        help="output directory (default ./dragcell-demo)",
+    )
     p.add_argument("--no-dem", action="store_true", help="skip the DEM part")
-    p.add_argument("--seed", type=int, default=0,
-                   help="seed of the model runs (default 0; the DEM scene has its own)")
+    p.add_argument(
+        "--seed",
+        type=int,
+        default=0,
+        help="seed of the model runs (default 0; the DEM scene has its own)",
+    )
     p.set_defaults(func=run_demo)
 
 
 def run_demo(args: argparse.Namespace) -> int:
     """Run the demo and print what it measured."""
     args.out.mkdir(parents=True, exist_ok=True)
-    print("spring-failure model: n = 10 springs, k0 = 1 N/m, exponential thresholds of mean "
-          "0.05 N")
+    print("spring-failure model: n = 10 springs, k0 = 1 N/m, exponential thresholds of mean 0.05 N")
     summaries = []
     for k, v in enumerate(DEMO_SPEEDS):
         model = SpringModel(n=10, k0=1.0, v=v, thresholds=Exponential(0.05))
@@ -82,10 +92,15 @@ def next_steps(out: Path, *, dem: str | None) -> str:
     run files in d/; analyse them again with
       dragcell analyze d/model_v*.h5    # the model at 4 speeds, with k_eff and <F> against ln v
     """
-    lines = ["", f"run files in {out}/; analyse them again with",
-             f"  dragcell analyze {out}/model_v*.h5    # the model at {len(DEMO_SPEEDS)} speeds, "
-             "with k_eff and <F> against ln v"]
+    lines = [
+        "",
+        f"run files in {out}/; analyse them again with",
+        f"  dragcell analyze {out}/model_v*.h5    # the model at {len(DEMO_SPEEDS)} speeds, "
+        "with k_eff and <F> against ln v",
+    ]
     if dem is not None:
-        lines.append(f"  dragcell analyze {out}/{dem}    # the DEM run on its own (one "
-                     "speed; a DEM rate sweep: dragcell sweep)")
+        lines.append(
+            f"  dragcell analyze {out}/{dem}    # the DEM run on its own (one "
+            "speed; a DEM rate sweep: dragcell sweep)"
+        )
     return "\n".join(lines)

@@ -13,23 +13,28 @@ def _gf(newtons: float) -> str:
 def human_summary(s: RunSummary) -> str:
     """Describe one run's summary: forces in N and gf, spectrum, correlation, events."""
     speed = "unknown" if s.speed is None else f"{s.speed:.4g} m/s"
-    dxc = "n/a (speed unknown)" if s.correlation_length is None else \
-        f"{s.correlation_length:.4g} m"
-    lines = [f"{s.label}  [{s.source}; {s.n_samples} samples, dt = {s.dt:.4g} s, v = {speed}]",
-             f"  <F> = {_gf(s.mean)}   std = {_gf(s.std)}   std/<F> = {s.std / s.mean:.3g}"
-             if s.mean else f"  <F> = {_gf(s.mean)}   std = {_gf(s.std)}",
-             f"  spectrum: d ln P/d ln f = {s.psd_exponent:.3f} +- {s.psd_exponent_err:.3f} "
-             f"over {s.psd_band[0]:.3g}-{s.psd_band[1]:.3g} Hz",
-             f"  correlation: t_c = {s.correlation_time:.4g} +- {s.correlation_time_err:.2g} s, "
-             f"dx_c = {dxc}"]
+    dxc = "n/a (speed unknown)" if s.correlation_length is None else f"{s.correlation_length:.4g} m"
+    lines = [
+        f"{s.label}  [{s.source}; {s.n_samples} samples, dt = {s.dt:.4g} s, v = {speed}]",
+        f"  <F> = {_gf(s.mean)}   std = {_gf(s.std)}   std/<F> = {s.std / s.mean:.3g}"
+        if s.mean
+        else f"  <F> = {_gf(s.mean)}   std = {_gf(s.std)}",
+        f"  spectrum: d ln P/d ln f = {s.psd_exponent:.3f} +- {s.psd_exponent_err:.3f} "
+        f"over {s.psd_band[0]:.3g}-{s.psd_band[1]:.3g} Hz",
+        f"  correlation: t_c = {s.correlation_time:.4g} +- {s.correlation_time_err:.2g} s, "
+        f"dx_c = {dxc}",
+    ]
     for name, ev in (("avalanches", s.avalanches), ("build-ups", s.buildups)):
-        lines.append(f"  {name}: {ev.count}, mean size {ev.mean_size:.4g} N, mean duration "
-                     f"{ev.mean_duration:.4g} s, rate peak {ev.rate_peak:.4g} N/s")
+        lines.append(
+            f"  {name}: {ev.count}, mean size {ev.mean_size:.4g} N, mean duration "
+            f"{ev.mean_duration:.4g} s, rate peak {ev.rate_peak:.4g} N/s"
+        )
     return "\n".join(lines)
 
 
 def human_fits(out: dict) -> str:
     """Describe the fits across runs of :func:`analysis.pipeline.report` (k_eff, <F>(ln v))."""
+
     def fmt(key):
         val, err = out.get(key), out.get(f"{key}_err")
         if val is None:

@@ -8,14 +8,26 @@ from pathlib import Path
 
 def register(sub) -> None:
     """Add ``dragcell results`` to ``dragcell``'s subparsers."""
-    p = sub.add_parser("results", help="the paper's programme: results page from its sweeps",
-                       description="Write docs/results-style results (results.md, figures, "
-                       "summaries, the sweep report) from the programme's sweep directories.")
-    p.add_argument("runs", type=Path, help="directory holding the sweeps friction/, packing/, "
-                   "tracer/, gauge/ (missing ones are shown as not run)")
+    p = sub.add_parser(
+        "results",
+        help="the paper's programme: results page from its sweeps",
+        description="Write docs/results-style results (results.md, figures, "
+        "summaries, the sweep report) from the programme's sweep directories.",
+    )
+    p.add_argument(
+        "runs",
+        type=Path,
+        help="directory holding the sweeps friction/, packing/, "
+        "tracer/, gauge/ (missing ones are shown as not run)",
+    )
     p.add_argument("--out", type=Path, required=True, help="output directory (e.g. docs/results)")
-    p.add_argument("--rate", type=Path, default=None, metavar="DIR",
-                   help="the rate study's directory (dragcell rate-study --out DIR)")
+    p.add_argument(
+        "--rate",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="the rate study's directory (dragcell rate-study --out DIR)",
+    )
     p.set_defaults(func=_command)
 
 

@@ -23,32 +23,56 @@ from analysis.errors import InputError
 def register(subparsers) -> None:
     """Add the ``sweep`` and ``report`` subcommands to ``dragcell``'s subparsers."""
     sweep = subparsers.add_parser(
-        "sweep", help="run a sweep of DEM scenes (local processes or a Dask cluster)",
+        "sweep",
+        help="run a sweep of DEM scenes (local processes or a Dask cluster)",
         description="Run every point of a sweep declared in TOML (a base scene plus axes and "
-        "replicas); resumable, failure-tolerant, with a summary table kept up to date.")
+        "replicas); resumable, failure-tolerant, with a summary table kept up to date.",
+    )
     sweep.add_argument("sweep", type=Path, help="sweep TOML file (see scenes/sweeps/)")
     sweep.add_argument("--out", type=Path, help="output directory (rerun it to resume)")
-    sweep.add_argument("--workers", type=int, default=None, metavar="N",
-                       help="local worker processes (default: the CPUs available, "
-                       f"{_cpus()} here)")
-    sweep.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                       help="run on the Dask cluster whose scheduler is at ADDRESS "
-                       "(e.g. tcp://10.0.0.1:8786)")
-    sweep.add_argument("--keep-failed", action="store_true",
-                       help="do not rerun points an earlier run recorded as failed")
-    sweep.add_argument("--list", action="store_true",
-                       help="print the points (id, parameters and, for DEM points, the estimated "
-                       "cost in core-hours) and the total, and exit")
-    sweep.add_argument("--no-progress", action="store_true",
-                       help="no progress bar on a terminal, and no line per finished point "
-                       "otherwise")
+    sweep.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        metavar="N",
+        help=f"local worker processes (default: the CPUs available, {_cpus()} here)",
+    )
+    sweep.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="run on the Dask cluster whose scheduler is at ADDRESS (e.g. tcp://10.0.0.1:8786)",
+    )
+    sweep.add_argument(
+        "--keep-failed",
+        action="store_true",
+        help="do not rerun points an earlier run recorded as failed",
+    )
+    sweep.add_argument(
+        "--list",
+        action="store_true",
+        help="print the points (id, parameters and, for DEM points, the estimated "
+        "cost in core-hours) and the total, and exit",
+    )
+    sweep.add_argument(
+        "--no-progress",
+        action="store_true",
+        help="no progress bar on a terminal, and no line per finished point otherwise",
+    )
     sweep.set_defaults(func=sweep_command)
     report = subparsers.add_parser(
-        "report", help="figures and an HTML page comparing sweep results with the paper",
+        "report",
+        help="figures and an HTML page comparing sweep results with the paper",
         description="Write PNG figures (the DEM counterparts of the paper's figures) and an "
-        "index.html with the paper-vs-DEM table from one or more sweep directories.")
-    report.add_argument("dirs", type=Path, nargs="+", metavar="DIR",
-                        help="sweep output directories (results are merged)")
+        "index.html with the paper-vs-DEM table from one or more sweep directories.",
+    )
+    report.add_argument(
+        "dirs",
+        type=Path,
+        nargs="+",
+        metavar="DIR",
+        help="sweep output directories (results are merged)",
+    )
     report.add_argument("--out", type=Path, required=True, help="report directory to write")
     report.set_defaults(func=report_command)
 
@@ -64,22 +88,34 @@ def sweep_command(args: argparse.Namespace) -> int:
     if args.out is None:
         raise InputError("--out DIR is required (the directory the sweep writes)")
     if args.scheduler and args.workers is not None:
-        raise InputError("--workers counts local processes; with --scheduler the cluster's "
-                         "workers run the points (start them with 'dask worker ADDRESS')")
+        raise InputError(
+            "--workers counts local processes; with --scheduler the cluster's "
+            "workers run the points (start them with 'dask worker ADDRESS')"
+        )
     workers = _cpus() if args.workers is None else args.workers
     if workers < 1:
         raise InputError(f"--workers {workers} must be >= 1")
     try:
-        result = run_sweep(sweep, args.out, workers=workers, scheduler=args.scheduler,
-                           progress=_progress_mode(args.no_progress, sys.stderr.isatty()),
-                           retry_failed=not args.keep_failed)
+        result = run_sweep(
+            sweep,
+            args.out,
+            workers=workers,
+            scheduler=args.scheduler,
+            progress=_progress_mode(args.no_progress, sys.stderr.isatty()),
+            retry_failed=not args.keep_failed,
+        )
     except Terminated:
-        print(f"dragcell: terminated; the workers are stopped and the points that were running "
-              f"are pending in {args.out / 'summary.csv'} (rerun to resume)", file=sys.stderr)
+        print(
+            f"dragcell: terminated; the workers are stopped and the points that were running "
+            f"are pending in {args.out / 'summary.csv'} (rerun to resume)",
+            file=sys.stderr,
+        )
         return 128 + signal.SIGTERM
-    print(f"sweep {sweep.name}: {result.total} points, {result.ok} ok "
-          f"({result.skipped} done before), {result.failed} failed, "
-          f"{result.wall_time:.1f} s; summary {result.out / 'summary.csv'}")
+    print(
+        f"sweep {sweep.name}: {result.total} points, {result.ok} ok "
+        f"({result.skipped} done before), {result.failed} failed, "
+        f"{result.wall_time:.1f} s; summary {result.out / 'summary.csv'}"
+    )
     for pid in result.failed_points:
         print(f"  failed: {pid} (error in {result.out / 'summary.csv'})")
     return 1 if result.failed else 0
@@ -110,17 +146,23 @@ def _list(sweep) -> int:
                 warnings.simplefilter("ignore")  # load_sweep validated it; notes would repeat
                 cost = run_cost(scene_from_table(p.scene, f"{sweep.source}: point {p.id}"))
             total += cost.core_hours
-            line += (f"\t{cost.steps} steps, {cost.disks} disks, "
-                     f"~{cost.core_hours:.2g} core-h (estimate)")
+            line += (
+                f"\t{cost.steps} steps, {cost.disks} disks, "
+                f"~{cost.core_hours:.2g} core-h (estimate)"
+            )
         print(line)
     if dem:
         (n1, r1), (n2, r2) = THROUGHPUT_ANCHORS
-        print(f"total\t{len(sweep.points)} points, ~{total:.3g} core-hours (estimate: exact "
-              f"steps at a modelled {r1:g} steps/s for {n1} disks .. {r2:g} for {n2} on one core, "
-              "dem_cell/cost.py; preparation and I/O not counted)")
+        print(
+            f"total\t{len(sweep.points)} points, ~{total:.3g} core-hours (estimate: exact "
+            f"steps at a modelled {r1:g} steps/s for {n1} disks .. {r2:g} for {n2} on one core, "
+            "dem_cell/cost.py; preparation and I/O not counted)"
+        )
     else:
-        print(f"total\t{len(sweep.points)} points (cost not estimated for point function "
-              f"{sweep.point})")
+        print(
+            f"total\t{len(sweep.points)} points (cost not estimated for point function "
+            f"{sweep.point})"
+        )
     return 0
 
 

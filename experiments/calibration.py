@@ -42,8 +42,19 @@ def write_table(out: Path, rows: list[dict]) -> list[Path]:
     the tracer size takes two or more values).  Returns the paths written.
     """
     write_json(out, rows)
-    cols = ["input", "gamma", "tracer_diameter_m", "method", "n", "n_err", "k_eff", "k0",
-            "f0", "f0_err", "law"]
+    cols = [
+        "input",
+        "gamma",
+        "tracer_diameter_m",
+        "method",
+        "n",
+        "n_err",
+        "k_eff",
+        "k0",
+        "f0",
+        "f0_err",
+        "law",
+    ]
     buf = io.StringIO()
     writer = csv.DictWriter(buf, fieldnames=cols, extrasaction="ignore")
     writer.writeheader()
@@ -61,9 +72,14 @@ def write_table(out: Path, rows: list[dict]) -> list[Path]:
 
 def _calibration_figure(rows: list[dict]) -> Figure | None:
 
-    axes_keys = [(k, lab) for k, lab in (("gamma", "packing fraction gamma"),
-                                         ("tracer_diameter_m", "tracer diameter a [m]"))
-                 if len({r[k] for r in rows if r[k] is not None}) >= 2]
+    axes_keys = [
+        (k, lab)
+        for k, lab in (
+            ("gamma", "packing fraction gamma"),
+            ("tracer_diameter_m", "tracer diameter a [m]"),
+        )
+        if len({r[k] for r in rows if r[k] is not None}) >= 2
+    ]
     if not axes_keys:
         return None
     fig = Figure(figsize=(10, 3.5 * len(axes_keys)), layout="constrained")

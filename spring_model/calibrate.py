@@ -130,14 +130,23 @@ class Calibration:
         else:
             law = Uniform(f0 + p["lower"], f0 + p["upper"])
         decay = None if self.t0 is None else LogDecay(self.t0, self.tau1)
-        return SpringModel(n=n, k0=self.k_eff / n, v=v or max(self.speeds), f0=f0,
-                           thresholds=law, decay=decay)
+        return SpringModel(
+            n=n, k0=self.k_eff / n, v=v or max(self.speeds), f0=f0, thresholds=law, decay=decay
+        )
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dictionary, with the units of every field."""
         out = asdict(self)
-        out["units"] = {"n": "1", "k_eff": "N/m", "k0": "N/m", "f0": "N", "law_params": "N",
-                        "t0": "s", "tau1": "s", "speeds": "m/s"}
+        out["units"] = {
+            "n": "1",
+            "k_eff": "N/m",
+            "k0": "N/m",
+            "f0": "N",
+            "law_params": "N",
+            "t0": "s",
+            "tau1": "s",
+            "speeds": "m/s",
+        }
         return out
 
 
@@ -157,8 +166,14 @@ def _stats(force: np.ndarray, load: float, tol: float) -> _Stats:
     x = load - np.diff(force)
     x = np.where(x > tol, x, 0.0)
     c = x - x.mean()
-    return _Stats(q=float(np.mean(x > 0)), k2=float(np.mean(c * c)), k3=float(np.mean(c**3)),
-                  mean=float(force.mean()), var=float(force.var()), load=load)
+    return _Stats(
+        q=float(np.mean(x > 0)),
+        k2=float(np.mean(c * c)),
+        k3=float(np.mean(c**3)),
+        mean=float(force.mean()),
+        var=float(force.var()),
+        load=load,
+    )
 
 
 def _predict(family: str, n: float, f0: float, theta: np.ndarray, load: float) -> np.ndarray:
@@ -169,13 +184,15 @@ def _predict(family: str, n: float, f0: float, theta: np.ndarray, load: float) -
         a, b = theta
         m1, m2, m3 = (a + b) / 2, (a * a + a * b + b * b) / 3, (a + b) * (a * a + b * b) / 4
     p = load / (n * m1)
-    return np.array([
-        1 - (1 - min(p, 1.0)) ** n,
-        n * (p * m2 - p * p * m1 * m1),
-        n * (p * m3 - 3 * p * p * m1 * m2 + 2 * p**3 * m1**3),
-        n * f0 + n * m2 / (2 * m1),
-        n * (m3 / (3 * m1) - m2 * m2 / (4 * m1 * m1)),
-    ])
+    return np.array(
+        [
+            1 - (1 - min(p, 1.0)) ** n,
+            n * (p * m2 - p * p * m1 * m1),
+            n * (p * m3 - 3 * p * p * m1 * m2 + 2 * p**3 * m1**3),
+            n * f0 + n * m2 / (2 * m1),
+            n * (m3 / (3 * m1) - m2 * m2 / (4 * m1 * m1)),
+        ]
+    )
 
 
 def _fit_family(family: str, s: _Stats, scale: np.ndarray) -> tuple[np.ndarray, float]:
@@ -192,10 +209,11 @@ def _fit_family(family: str, s: _Stats, scale: np.ndarray) -> tuple[np.ndarray, 
             theta = np.array([theta[0], theta[0] + theta[1]])  # lower, lower + width
         return (_predict(family, n, f0, theta, s.load) - obs) / scale
 
-    z0 = np.r_[math.log(n0), max(s.mean / n0 - m0, 0.0), np.log(theta0 if family ==
-                                                                 "exponential" else
-                                                                 [theta0[0], theta0[1]
-                                                                  - theta0[0]])]
+    z0 = np.r_[
+        math.log(n0),
+        max(s.mean / n0 - m0, 0.0),
+        np.log(theta0 if family == "exponential" else [theta0[0], theta0[1] - theta0[0]]),
+    ]
     sol = optimize.least_squares(resid, z0, method="lm", x_scale="jac")
     n, f0, theta = math.exp(sol.x[0]), sol.x[1], np.exp(sol.x[2:])
     if family == "uniform":
@@ -204,9 +222,15 @@ def _fit_family(family: str, s: _Stats, scale: np.ndarray) -> tuple[np.ndarray, 
     return np.r_[n, f0, theta], float(np.sum(sol.fun**2) / dof)
 
 
-def calibrate(series: list[ForceSeries], *, blocks: int = 10, resolution: float = 0.0,
-              families: tuple[str, ...] = ("exponential", "uniform"),
-              tau1: float | None = None, method: str = "auto") -> Calibration:
+def calibrate(
+    series: list[ForceSeries],
+    *,
+    blocks: int = 10,
+    resolution: float = 0.0,
+    families: tuple[str, ...] = ("exponential", "uniform"),
+    tau1: float | None = None,
+    method: str = "auto",
+) -> Calibration:
     """Estimate n, k0, f0, the threshold law and (if rate dependent) t0 from force series.
 
     Parameters
@@ -250,13 +274,25 @@ def calibrate(series: list[ForceSeries], *, blocks: int = 10, resolution: float 
     n, f0 = est[0], est[1]
     law_params = dict(zip(names, est[2:].tolist(), strict=True))
     cal = Calibration(
-        n=n, n_err=err[0], k_eff=k_eff, k_eff_err=k_eff_err, k0=k_eff / n,
-        k0_err=k_eff / n * math.hypot(err[0] / n, k_eff_err / k_eff), f0=f0,
-        f0_err=err[1], law=_spec(best, f0, law_params), law_params=law_params,
+        n=n,
+        n_err=err[0],
+        k_eff=k_eff,
+        k_eff_err=k_eff_err,
+        k0=k_eff / n,
+        k0_err=k_eff / n * math.hypot(err[0] / n, k_eff_err / k_eff),
+        f0=f0,
+        f0_err=err[1],
+        law=_spec(best, f0, law_params),
+        law_params=law_params,
         law_params_err=dict(zip(names, err[2:].tolist(), strict=True)),
-        chi2=per_block["chi2"], t0=None, t0_err=None, tau1=None,
-        speeds=sorted(float(s.speed) for s in series), method=method,
-        notes={"k_eff_err": how, **per_block.get("notes", {})})
+        chi2=per_block["chi2"],
+        t0=None,
+        t0_err=None,
+        tau1=None,
+        speeds=sorted(float(s.speed) for s in series),
+        method=method,
+        notes={"k_eff_err": how, **per_block.get("notes", {})},
+    )
     return _fit_decay(cal, series, tau1)
 
 
@@ -274,16 +310,29 @@ def _k_eff(series: list[ForceSeries]) -> tuple[float, float, str]:
     peaks = np.array([avalanches.rate_peak(av) for av in events])
     if np.unique(speeds).size >= 3:
         lf = avalanches.k_eff(speeds, peaks)
-        return float(lf.slope), float(lf.stderr), (
-            f"standard error of the slope of the build-up rate peaks against v "
-            f"({speeds.size} runs)")
+        return (
+            float(lf.slope),
+            float(lf.stderr),
+            (
+                f"standard error of the slope of the build-up rate peaks against v "
+                f"({speeds.size} runs)"
+            ),
+        )
     rng = np.random.default_rng(0)  # a fixed seed: the same files give the same error
-    reps = [_k_eff_estimate(speeds, np.array([avalanches.rate_peak(_resample(av, rng))
-                                              for av in events]))
-            for _ in range(K_EFF_RESAMPLES)]
-    return _k_eff_estimate(speeds, peaks), float(np.std(reps, ddof=1)), (
-        f"bootstrap of the build-up events ({K_EFF_RESAMPLES} resamples; a fit at "
-        f"{np.unique(speeds).size} speed(s) leaves no residual)")
+    reps = [
+        _k_eff_estimate(
+            speeds, np.array([avalanches.rate_peak(_resample(av, rng)) for av in events])
+        )
+        for _ in range(K_EFF_RESAMPLES)
+    ]
+    return (
+        _k_eff_estimate(speeds, peaks),
+        float(np.std(reps, ddof=1)),
+        (
+            f"bootstrap of the build-up events ({K_EFF_RESAMPLES} resamples; a fit at "
+            f"{np.unique(speeds).size} speed(s) leaves no residual)"
+        ),
+    )
 
 
 def _k_eff_estimate(speeds: np.ndarray, peaks: np.ndarray) -> float:
@@ -296,25 +345,34 @@ def _k_eff_estimate(speeds: np.ndarray, peaks: np.ndarray) -> float:
 def _resample(av: avalanches.Avalanches, rng: np.random.Generator) -> avalanches.Avalanches:
     """Draw as many events from ``av`` as it has, with replacement."""
     idx = rng.integers(0, av.count, av.count)
-    return replace(av, **{f: getattr(av, f)[idx] for f in (
-        "start", "stop", "size", "duration", "rate", "force_start", "force_end")})
+    return replace(
+        av,
+        **{
+            f: getattr(av, f)[idx]
+            for f in ("start", "stop", "size", "duration", "rate", "force_start", "force_end")
+        },
+    )
 
 
-def _block_estimates(s: ForceSeries, k_eff: float, blocks: int, resolution: float,
-                     families) -> dict[str, dict]:
+def _block_estimates(
+    s: ForceSeries, k_eff: float, blocks: int, resolution: float, families
+) -> dict[str, dict]:
     load = k_eff * s.speed * s.dt
     tol = max(resolution, 1e-9 * load)
     pieces = np.array_split(s.force, blocks)
     block_stats = [_stats(p, load, tol) for p in pieces]
-    scale = np.array([np.std([getattr(b, k) for b in block_stats], ddof=1)
-                      for k in ("q", "k2", "k3", "mean", "var")]) / math.sqrt(blocks)
+    scale = np.array(
+        [
+            np.std([getattr(b, k) for b in block_stats], ddof=1)
+            for k in ("q", "k2", "k3", "mean", "var")
+        ]
+    ) / math.sqrt(blocks)
     scale = np.where(scale > 0, scale, 1e-12)
     whole = _stats(s.force, load, tol)
     out: dict[str, dict] = {"whole": {}, "err": {}, "chi2": {}}
     for fam in families:
         est, chi2 = _fit_family(fam, whole, scale)
-        reps = np.array([_fit_family(fam, b, scale * math.sqrt(blocks))[0]
-                         for b in block_stats])
+        reps = np.array([_fit_family(fam, b, scale * math.sqrt(blocks))[0] for b in block_stats])
         out["whole"][fam] = est
         out["err"][fam] = reps.std(axis=0, ddof=1) / math.sqrt(blocks)
         out["chi2"][fam] = chi2
@@ -346,10 +404,15 @@ def _coarse_blocks(s: ForceSeries, k_eff: float, blocks: int) -> dict[str, dict]
     whole = _coarse(s.force, s.dt, s.speed, k_eff)
     reps = np.array([_coarse(p, s.dt, s.speed, k_eff) for p in np.array_split(s.force, blocks)])
     err = reps.std(axis=0, ddof=1) / math.sqrt(blocks)
-    return {"whole": {"exponential": whole}, "err": {"exponential": err},
-            "chi2": {"exponential": float("nan")},
-            "notes": {"chi2": "the coarse estimator solves three statistics for three "
-                              "parameters: no residual is left for a chi-square"}}
+    return {
+        "whole": {"exponential": whole},
+        "err": {"exponential": err},
+        "chi2": {"exponential": float("nan")},
+        "notes": {
+            "chi2": "the coarse estimator solves three statistics for three "
+            "parameters: no residual is left for a chi-square"
+        },
+    }
 
 
 def _spec(family: str, f0: float, p: dict[str, float]) -> str:
@@ -358,8 +421,7 @@ def _spec(family: str, f0: float, p: dict[str, float]) -> str:
     return f"uniform:{f0 + p['lower']:.6g},{f0 + p['upper']:.6g}"
 
 
-def _fit_decay(cal: Calibration, series: list[ForceSeries], tau1: float | None
-               ) -> Calibration:
+def _fit_decay(cal: Calibration, series: list[ForceSeries], tau1: float | None) -> Calibration:
     speeds = np.array([s.speed for s in series])
     if np.unique(speeds).size < 3:
         return cal
@@ -375,19 +437,33 @@ def _fit_decay(cal: Calibration, series: list[ForceSeries], tau1: float | None
         # excess, since the fastest run only shows thresholds already decayed somewhat
         law = _scaled_law(base, math.exp(z[1]))
         decay = LogDecay(tau1 * math.exp(z[0]), tau1)
-        return np.array([theory.mean_force(SpringModel(base.n, base.k0, float(v), base.f0,
-                                                       law, decay)) for v in speeds])
+        return np.array(
+            [
+                theory.mean_force(SpringModel(base.n, base.k0, float(v), base.f0, law, decay))
+                for v in speeds
+            ]
+        )
 
-    sol = optimize.least_squares(lambda z: predict(z) - means, x0=[math.log(1e4), 0.3],
-                                 bounds=([math.log(10.0), -3.0], [math.log(1e15), 3.0]))
+    sol = optimize.least_squares(
+        lambda z: predict(z) - means,
+        x0=[math.log(1e4), 0.3],
+        bounds=([math.log(10.0), -3.0], [math.log(1e15), 3.0]),
+    )
     jac = sol.jac
-    cov = np.linalg.pinv(jac.T @ jac) * max(np.sum(sol.fun**2) / max(len(means) - 2, 1),
-                                            1e-300)
+    cov = np.linalg.pinv(jac.T @ jac) * max(np.sum(sol.fun**2) / max(len(means) - 2, 1), 1e-300)
     t0 = tau1 * math.exp(sol.x[0])
     t0_err = t0 * math.sqrt(max(cov[0, 0], 0.0))
     law = _scaled_law(base, math.exp(sol.x[1]))
-    return Calibration(**{**asdict(cal), "t0": t0, "t0_err": t0_err, "tau1": tau1,
-                          "law": law.spec, "law_params": _law_params(law, base.f0)})
+    return Calibration(
+        **{
+            **asdict(cal),
+            "t0": t0,
+            "t0_err": t0_err,
+            "tau1": tau1,
+            "law": law.spec,
+            "law_params": _law_params(law, base.f0),
+        }
+    )
 
 
 def _scaled_law(model: SpringModel, c: float):

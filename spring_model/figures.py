@@ -33,9 +33,17 @@ def model_figures(out: Path, *, seed: int = 0, quick: bool = False) -> list[Path
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     cycles = 300 if quick else 4000  # mean loading cycles per spring in each run
-    makers = [_fig21_cartoon, _fig22_series_and_pdfs, _fig23_spectra, _fig24_avalanches,
-              _fig25_rates, _fig26_no_decay, _fig27_decay_sketch, _fig28_decay_pdfs,
-              _fig29_decay_mean]
+    makers = [
+        _fig21_cartoon,
+        _fig22_series_and_pdfs,
+        _fig23_spectra,
+        _fig24_avalanches,
+        _fig25_rates,
+        _fig26_no_decay,
+        _fig27_decay_sketch,
+        _fig28_decay_pdfs,
+        _fig29_decay_mean,
+    ]
     paths = []
     for k, make in enumerate(makers, start=21):
         fig = make(seed=seed, cycles=cycles)
@@ -68,8 +76,11 @@ def _fig21_cartoon(seed: int, cycles: int):
     s = simulate(model, duration=3000.0, sample_dt=1.0, seed=seed, burn_in=0.0).series
     fig, ax = _subplots(figsize=(6, 3))
     ax.plot(s.time, s.force, "k-")
-    ax.set(xlabel="time [s]", ylabel="spring force f [N]",
-           title="Fig. 21b: one spring loads at k0 v, fails at its threshold g, resets to f0")
+    ax.set(
+        xlabel="time [s]",
+        ylabel="spring force f [N]",
+        title="Fig. 21b: one spring loads at k0 v, fails at its threshold g, resets to f0",
+    )
     return fig
 
 
@@ -80,8 +91,9 @@ def _fig22_series_and_pdfs(seed: int, cycles: int):
         model = SpringModel(n=10, k0=1.0, v=v, thresholds=Uniform(g0, g1))
         s = simulate(model, duration=5000.0, sample_dt=5.0, seed=seed, burn_in=0.0).series
         axes[0, 0].plot(s.time, s.force + off, lw=0.8, label=f"[g0, g1] = [{g0}, {g1}] N")
-    axes[0, 0].set(xlabel="time [s]", ylabel="F + offset [N]",
-                   title="(a) uniform thresholds, narrow to wide")
+    axes[0, 0].set(
+        xlabel="time [s]", ylabel="F + offset [N]", title="(a) uniform thresholds, narrow to wide"
+    )
     axes[0, 0].legend(fontsize=8)
     s = _run(SpringModel(n=10, k0=1.0, v=v, thresholds=Uniform(0.1, 0.9)), cycles, seed)
     d = stats.force_distribution(s.force)
@@ -94,8 +106,7 @@ def _fig22_series_and_pdfs(seed: int, cycles: int):
         s = _run(_exp_model(v, n=n), cycles, seed + n)
         d = stats.force_distribution(s.force, scaled=True)
         axes[1, 1].semilogy(d.centers, d.density, "o-", ms=3, label=f"n = {n}")
-    axes[1, 1].set(xlabel="F/<F>", ylabel="P(F/<F>)",
-                   title="(d) exponential thresholds, several n")
+    axes[1, 1].set(xlabel="F/<F>", ylabel="P(F/<F>)", title="(d) exponential thresholds, several n")
     axes[1, 1].legend(fontsize=8)
     fig.suptitle("Fig. 22: force series and force distributions of the model")
     fig.tight_layout()
@@ -116,8 +127,7 @@ def _fig23_spectra(seed: int, cycles: int):
     y_anchor = np.interp(xr[0], x[keep], y[keep])
     b.loglog(xr, 3 * y_anchor * (xr / xr[0]) ** -2.0, "k--", label="slope -2")
     a.set(xlabel="f [Hz]", ylabel="P [N$^2$/Hz]", title="(a) power spectra")
-    b.set(xlabel="f / v [1/m]", ylabel="v P [N$^2$ m/(Hz s)]",
-          title="(b) collapse by drive rate")
+    b.set(xlabel="f / v [1/m]", ylabel="v P [N$^2$ m/(Hz s)]", title="(b) collapse by drive rate")
     for ax in (a, b):
         ax.legend(fontsize=8)
     fig.suptitle("Fig. 23: model power spectra")
@@ -172,16 +182,20 @@ def k_eff_note(fit, truth: float, counts: list[int]) -> str | None:
     from scipy import stats as sps
 
     if min(counts) < MIN_EVENTS:
-        return (f"inconclusive: {min(counts)} events at one speed (fewer than {MIN_EVENTS} "
-                "make its rate peak a guess)")
+        return (
+            f"inconclusive: {min(counts)} events at one speed (fewer than {MIN_EVENTS} "
+            "make its rate peak a guess)"
+        )
     dof = len(counts) - 2
     if dof < 1 or not np.isfinite(fit.stderr):
         return "inconclusive: a line through two speeds has no error to judge it by"
     half = float(sps.t.ppf(0.975, dof)) * fit.stderr
     if abs(fit.slope - truth) <= max(half, 1e-9 * abs(truth)):  # exact fits: rounding only
         return None
-    return (f"biased: {fit.slope:.3g} +- {fit.stderr:.2g} N/m, the truth {truth:g} N/m lies "
-            f"outside its 95% interval (+- {half:.2g} N/m)")
+    return (
+        f"biased: {fit.slope:.3g} +- {fit.stderr:.2g} N/m, the truth {truth:g} N/m lies "
+        f"outside its 95% interval (+- {half:.2g} N/m)"
+    )
 
 
 def _fig25_rates(seed: int, cycles: int):
@@ -196,15 +210,19 @@ def _fig25_rates(seed: int, cycles: int):
             if kind == "release":
                 d = avalanches.rate_distribution(av)
                 a.semilogx(d.centers, d.density * d.centers, "o-", ms=3, label=f"v = {v:g} m/s")
-    a.set(xlabel="avalanche rate [N/s]", ylabel="rate x P(rate)",
-          title="(a) release-rate distributions")
+    a.set(
+        xlabel="avalanche rate [N/s]",
+        ylabel="rate x P(rate)",
+        title="(a) release-rate distributions",
+    )
     a.legend(fontsize=8)
     v = np.array(SPEEDS)
     notes = []
     for kind, marker in (("release", "o"), ("buildup", "s")):
         lf = avalanches.k_eff(v, np.array(peaks[kind]))
-        b.plot(v, peaks[kind], marker, label=f"{kind}: k_eff = {lf.slope:.3g} +- "
-                                               f"{lf.stderr:.2g} N/m")
+        b.plot(
+            v, peaks[kind], marker, label=f"{kind}: k_eff = {lf.slope:.3g} +- {lf.stderr:.2g} N/m"
+        )
         b.plot(v, lf.intercept + lf.slope * v, "k:", lw=0.8)
         note = k_eff_note(lf, truth=10 * 1.0, counts=counts[kind])
         if note is not None:
@@ -214,10 +232,17 @@ def _fig25_rates(seed: int, cycles: int):
         # (cycle/50 here, so ~1/v), and its rate measures the sampling, not n k0
         notes.append("(model releases are instantaneous: their rate is a drop per sample)")
     if notes:  # under the panel, where it hides neither points nor legend
-        b.text(0.0, -0.3, "\n".join(textwrap.fill(n, 80) for n in notes), transform=b.transAxes,
-               va="top", ha="left", fontsize=8, color="firebrick")
-    b.set(xlabel="v [m/s]", ylabel="rate peak [N/s]",
-          title="(b) k_eff (model truth n k0 = 10 N/m)")
+        b.text(
+            0.0,
+            -0.3,
+            "\n".join(textwrap.fill(n, 80) for n in notes),
+            transform=b.transAxes,
+            va="top",
+            ha="left",
+            fontsize=8,
+            color="firebrick",
+        )
+    b.set(xlabel="v [m/s]", ylabel="rate peak [N/s]", title="(b) k_eff (model truth n k0 = 10 N/m)")
     b.legend(fontsize=8)
     fig.suptitle("Fig. 25: avalanche rates and the force-chain force constant")
     fig.tight_layout()
@@ -236,8 +261,13 @@ def _fig27_decay_sketch(seed: int, cycles: int):
     ax.plot(tau, g, "k-", label="threshold g(tau), drawn g = 0.5 N")
     for v, ls in ((1e-4, "--"), (1e-5, ":")):
         ax.plot(tau, 1.0 * v * tau, ls, label=f"spring load k0 v tau, v = {v:g} m/s")
-    ax.set(xscale="log", ylim=(0, 0.6), xlabel="spring age tau [s]", ylabel="force [N]",
-           title="Fig. 27: slower loading fails at a lower (decayed) threshold")
+    ax.set(
+        xscale="log",
+        ylim=(0, 0.6),
+        xlabel="spring age tau [s]",
+        ylabel="force [N]",
+        title="Fig. 27: slower loading fails at a lower (decayed) threshold",
+    )
     ax.legend(fontsize=8)
     return fig
 
@@ -264,22 +294,26 @@ def _fig28_decay_pdfs(seed: int, cycles: int):
 
 
 def _fig29_decay_mean(seed: int, cycles: int):
-    return _mean_vs_speed_figure(seed, cycles, _decay_model,
-                                 "Fig. 29: decaying thresholds -- <F> grows like ln v")
+    return _mean_vs_speed_figure(
+        seed, cycles, _decay_model, "Fig. 29: decaying thresholds -- <F> grows like ln v"
+    )
 
 
 def _mean_vs_speed_figure(seed: int, cycles: int, make, title: str):
     make = make or _exp_model
     v = np.array(DECAY_SPEEDS)
-    means = np.array([_run(make(float(x)), cycles, seed + k).force.mean()
-                      for k, x in enumerate(v)])
+    means = np.array([_run(make(float(x)), cycles, seed + k).force.mean() for k, x in enumerate(v)])
     fig, (a, b) = _subplots(1, 2, figsize=(11, 4))
     a.plot(v, means, "o")
     a.set(xlabel="v [m/s]", ylabel="<F> [N]", ylim=(0, 1.3 * means.max()), title="(a) lin")
     b.semilogx(v, means, "o")
     lf = fits.log_fit(v, means)
-    b.semilogx(v, lf.a + lf.b * np.log(v), "k--",
-               label=f"<F> = {lf.a:.3g} + ({lf.b:.3g} +- {lf.b_err:.2g}) ln v")
+    b.semilogx(
+        v,
+        lf.a + lf.b * np.log(v),
+        "k--",
+        label=f"<F> = {lf.a:.3g} + ({lf.b:.3g} +- {lf.b_err:.2g}) ln v",
+    )
     b.set(xlabel="v [m/s]", ylabel="<F> [N]", title="(b) log-lin")
     b.legend(fontsize=8)
     fig.suptitle(title)

@@ -61,8 +61,9 @@ class SpringModel:
         for name in ("k0", "v"):
             val = getattr(self, name)
             if not (math.isfinite(val) and val > 0):
-                raise InputError(f"--{name} = {val} must be > 0 "
-                                 f"({'N/m' if name == 'k0' else 'm/s'})")
+                raise InputError(
+                    f"--{name} = {val} must be > 0 ({'N/m' if name == 'k0' else 'm/s'})"
+                )
         if not (math.isfinite(self.f0) and self.f0 >= 0):
             raise InputError(f"--f0 = {self.f0} must be >= 0 N")
         self.thresholds.mean(self.f0)  # raises if the law lies entirely below f0
@@ -78,9 +79,14 @@ class SpringModel:
 
     def as_dict(self) -> dict[str, Any]:
         """All parameters, JSON-ready, for provenance."""
-        return {"n": int(self.n), "k0": self.k0, "v": self.v, "f0": self.f0,
-                "thresholds": self.thresholds.spec,
-                "decay": None if self.decay is None else self.decay.as_dict()}
+        return {
+            "n": int(self.n),
+            "k0": self.k0,
+            "v": self.v,
+            "f0": self.f0,
+            "thresholds": self.thresholds.spec,
+            "decay": None if self.decay is None else self.decay.as_dict(),
+        }
 
 
 @dataclass(frozen=True)
@@ -137,8 +143,9 @@ def failure_ages(model: SpringModel, g: np.ndarray) -> np.ndarray:
     return d.tau1 * np.maximum(u - 1.0, 0.0)
 
 
-def _spring_events(model: SpringModel, rng: np.random.Generator, t_start: float,
-                   t_end: float) -> tuple[np.ndarray, np.ndarray]:
+def _spring_events(
+    model: SpringModel, rng: np.random.Generator, t_start: float, t_end: float
+) -> tuple[np.ndarray, np.ndarray]:
     """Failure times and ages of one spring over [t_start, t_end], drawn in chunks."""
     times, ages, t = [], [], t_start
     chunk = max(64, int(1.2 * (t_end - t_start) / model.mean_interval()) + 64)
@@ -154,8 +161,14 @@ def _spring_events(model: SpringModel, rng: np.random.Generator, t_start: float,
     return tt[keep], aa[keep]
 
 
-def simulate(model: SpringModel, *, duration: float, sample_dt: float,
-             seed: int | np.random.SeedSequence = 0, burn_in: float | None = None) -> ModelRun:
+def simulate(
+    model: SpringModel,
+    *,
+    duration: float,
+    sample_dt: float,
+    seed: int | np.random.SeedSequence = 0,
+    burn_in: float | None = None,
+) -> ModelRun:
     r"""Simulate the model exactly and sample the summed force on a uniform grid.
 
     Parameters
@@ -192,8 +205,9 @@ def simulate(model: SpringModel, *, duration: float, sample_dt: float,
     n_samples = int(math.floor(duration / sample_dt + 1e-9)) + 1
     t_end = (n_samples - 1) * sample_dt
     seq = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
-    per_spring = [_spring_events(model, np.random.default_rng(s), t_start, t_end)
-                  for s in seq.spawn(model.n)]
+    per_spring = [
+        _spring_events(model, np.random.default_rng(s), t_start, t_end) for s in seq.spawn(model.n)
+    ]
     times = np.concatenate([e[0] for e in per_spring])
     ages = np.concatenate([e[1] for e in per_spring])
     spring = np.repeat(np.arange(model.n), [e[0].size for e in per_spring])
@@ -209,11 +223,19 @@ def simulate(model: SpringModel, *, duration: float, sample_dt: float,
     force = model.n * model.f0 + model.k0 * model.v * (offset[k + 1] + model.n * t)
 
     recorded = times >= 0.0
-    params = {**model.as_dict(), "duration": duration, "sample_dt": sample_dt,
-              "burn_in": -t_start, "seed": _seed_repr(seed), "method": "event-driven exact"}
+    params = {
+        **model.as_dict(),
+        "duration": duration,
+        "sample_dt": sample_dt,
+        "burn_in": -t_start,
+        "seed": _seed_repr(seed),
+        "method": "event-driven exact",
+    }
     series = ForceSeries(t, force, model.v, "model", params)
-    return ModelRun(series, Failures(times[recorded], spring[recorded],
-                                     force_at_failure[recorded], ages[recorded]))
+    return ModelRun(
+        series,
+        Failures(times[recorded], spring[recorded], force_at_failure[recorded], ages[recorded]),
+    )
 
 
 def _last_event_index(times: np.ndarray, dt: float, n_samples: int) -> np.ndarray:
@@ -231,14 +253,19 @@ def _check_grid(duration: float, sample_dt: float, model: SpringModel) -> None:
     if not (math.isfinite(sample_dt) and sample_dt > 0):
         raise InputError(f"--sample-dt = {sample_dt} must be > 0 s")
     if not (math.isfinite(duration) and duration >= 15 * sample_dt):
-        raise InputError(f"--duration = {duration} s must cover at least 16 samples of "
-                         f"--sample-dt = {sample_dt} s")
+        raise InputError(
+            f"--duration = {duration} s must cover at least 16 samples of "
+            f"--sample-dt = {sample_dt} s"
+        )
     if duration / sample_dt > 2e8:
-        raise InputError(f"--duration / --sample-dt = {duration / sample_dt:.3g} samples; at "
-                         "most 2e8 fit in memory")
+        raise InputError(
+            f"--duration / --sample-dt = {duration / sample_dt:.3g} samples; at "
+            "most 2e8 fit in memory"
+        )
     if model.decay is not None and model.decay.t0 <= sample_dt:
-        raise InputError(f"--t0 = {model.decay.t0:g} s must exceed one sample "
-                         f"(--sample-dt = {sample_dt:g} s)")
+        raise InputError(
+            f"--t0 = {model.decay.t0:g} s must exceed one sample (--sample-dt = {sample_dt:g} s)"
+        )
 
 
 def _seed_repr(seed) -> Any:

@@ -20,9 +20,15 @@ from analysis.series import ForceSeries
 from .model import SpringModel
 
 
-def simulate_stepped(model: SpringModel, *, duration: float, sample_dt: float,
-                     substeps: int = 1, seed: int = 0, burn_in: float | None = None
-                     ) -> ForceSeries:
+def simulate_stepped(
+    model: SpringModel,
+    *,
+    duration: float,
+    sample_dt: float,
+    substeps: int = 1,
+    seed: int = 0,
+    burn_in: float | None = None,
+) -> ForceSeries:
     """Time-stepped simulation [N vs s] on the same grid and seeds as ``simulate``.
 
     Thresholds are drawn from the same per-spring streams (children of
@@ -53,6 +59,16 @@ def simulate_stepped(model: SpringModel, *, duration: float, sample_dt: float,
             age[i] = 0.0
             g[i] = draw[i]()
     t = np.arange(n_samples) * sample_dt
-    return ForceSeries(t, out, model.v, "model",
-                       {**model.as_dict(), "method": f"time-stepped, {substeps} substeps",
-                        "sample_dt": sample_dt, "duration": duration, "seed": seed})
+    return ForceSeries(
+        t,
+        out,
+        model.v,
+        "model",
+        {
+            **model.as_dict(),
+            "method": f"time-stepped, {substeps} substeps",
+            "sample_dt": sample_dt,
+            "duration": duration,
+            "seed": seed,
+        },
+    )

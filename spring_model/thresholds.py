@@ -67,8 +67,7 @@ class Uniform(ThresholdLaw):
         if not (math.isfinite(self.g0) and math.isfinite(self.g1)) or self.g0 < 0:
             raise InputError(f"uniform thresholds need finite 0 <= g0, got g0={self.g0}")
         if self.g1 < self.g0:
-            raise InputError(f"uniform thresholds need g1 >= g0, got g0={self.g0} > "
-                             f"g1={self.g1}")
+            raise InputError(f"uniform thresholds need g1 >= g0, got g0={self.g0} > g1={self.g1}")
 
     @property
     def spec(self) -> str:  # noqa: D102
@@ -77,8 +76,10 @@ class Uniform(ThresholdLaw):
     def _bounds(self, floor: float) -> tuple[float, float]:
         lo = max(self.g0, floor)
         if lo >= self.g1 and not (self.g0 == self.g1 and floor < self.g0):
-            raise InputError(f"uniform thresholds [{self.g0:g}, {self.g1:g}] lie entirely at "
-                             f"or below f0 = {floor:g} N; every spring would fail at once")
+            raise InputError(
+                f"uniform thresholds [{self.g0:g}, {self.g1:g}] lie entirely at "
+                f"or below f0 = {floor:g} N; every spring would fail at once"
+            )
         return lo, self.g1
 
     def ppf(self, u, floor=-np.inf):  # noqa: D102
@@ -222,8 +223,10 @@ class LogDecay:
         if not (math.isfinite(self.tau1) and self.tau1 > 0):
             raise InputError(f"tau1 = {self.tau1} must be a positive time [s]")
         if not (math.isfinite(self.t0) and self.t0 > self.tau1):
-            raise InputError(f"t0 = {self.t0:g} s must exceed tau1 = {self.tau1:g} s (one "
-                             "sample): the threshold would have decayed before the first step")
+            raise InputError(
+                f"t0 = {self.t0:g} s must exceed tau1 = {self.tau1:g} s (one "
+                "sample): the threshold would have decayed before the first step"
+            )
 
     @property
     def amplitude(self) -> float:
@@ -260,7 +263,10 @@ def parse_law(text: str) -> ThresholdLaw:
     except (ValueError, TypeError) as exc:
         if isinstance(exc, InputError):
             raise
-        raise InputError(f"--thresholds {text!r}: expected uniform:G0,G1, exponential:MEAN"
-                         "[,OFFSET] or scipy:NAME:key=value,...") from None
-    raise InputError(f"--thresholds: unknown threshold law {name!r} (allowed: uniform, "
-                     "exponential, scipy)")
+        raise InputError(
+            f"--thresholds {text!r}: expected uniform:G0,G1, exponential:MEAN"
+            "[,OFFSET] or scipy:NAME:key=value,..."
+        ) from None
+    raise InputError(
+        f"--thresholds: unknown threshold law {name!r} (allowed: uniform, exponential, scipy)"
+    )

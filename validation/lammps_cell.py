@@ -50,45 +50,69 @@ def script(scene, state, kn: float, dt: float) -> list[str]:
     gamma_n = 2 * math.sqrt(kn / m_eff)  # ~critical: restitution ~ 0 as in the pymunk scene
     om = 2 * math.pi * scene.frequency
     u0 = 0.01 * scene.speed
-    xt, yt = scene.tracer_radius * math.cos(scene.tracer_angle), \
-        scene.tracer_radius * math.sin(scene.tracer_angle)
+    xt, yt = (
+        scene.tracer_radius * math.cos(scene.tracer_angle),
+        scene.tracer_radius * math.sin(scene.tracer_angle),
+    )
     r_out = scene.outer_radius
-    lines = ["units si", "dimension 2", "atom_style sphere", "boundary f f p",
-             "atom_modify map array", "comm_modify vel yes", "newton off",
-             f"region box block {-r_out - 0.01} {r_out + 0.01} {-r_out - 0.01} {r_out + 0.01}"
-             " -0.01 0.01", "create_box 3 box"]
+    lines = [
+        "units si",
+        "dimension 2",
+        "atom_style sphere",
+        "boundary f f p",
+        "atom_modify map array",
+        "comm_modify vel yes",
+        "newton off",
+        f"region box block {-r_out - 0.01} {r_out + 0.01} {-r_out - 0.01} {r_out + 0.01}"
+        " -0.01 0.01",
+        "create_box 3 box",
+    ]
     for i in range(n):
         x, y = state.position[i]
         lines.append(f"create_atoms 1 single {x:.17g} {y:.17g} 0")
     lines.append(f"create_atoms 2 single {xt:.17g} {yt:.17g} 0")
-    px, py = scene.pin_radius * math.cos(scene.pin_angle), \
-        scene.pin_radius * math.sin(scene.pin_angle)
+    px, py = (
+        scene.pin_radius * math.cos(scene.pin_angle),
+        scene.pin_radius * math.sin(scene.pin_angle),
+    )
     lines.append(f"create_atoms 3 single {px:.17g} {py:.17g} 0")
     for i in range(n):
-        lines += [f"set atom {i + 1} diameter {2 * state.radii[i]:.17g}",
-                  f"set atom {i + 1} mass {m[i]:.17g}"]
-    lines += [f"set atom {n + 1} diameter {scene.tracer_diameter:.17g}",
-              f"set atom {n + 1} mass {scene.tracer_mass:.17g}",
-              f"set atom {n + 2} diameter {scene.pin_diameter:.17g}", f"set atom {n + 2} mass 1.0",
-              "group disks type 1", "group tracer type 2", "group pin type 3",
-              f"pair_style gran/hooke/history {kn} NULL {gamma_n:.6g} NULL {MU} 1",
-              "pair_coeff * *", "neighbor 0.002 bin", "neigh_modify delay 0 exclude type 3 3",
-              f"region outer cylinder z 0 0 {scene.outer_radius} -1 1 side in",
-              f"region inner cylinder z 0 0 {scene.inner_radius} -1 1 side out",
-              f"fix wo disks wall/gran/region hooke/history {kn} NULL {gamma_n:.6g} NULL {MU} 1"
-              " region outer",
-              f"fix wi disks wall/gran/region hooke/history {kn} NULL {gamma_n:.6g} NULL {MU} 1"
-              " region inner",
-              "fix nve disks nve/sphere", "fix nvt tracer nve", "fix 2d all enforce2d",
-              f"variable ux atom vx+{om:.17g}*y", f"variable uy atom vy-{om:.17g}*x",
-              f"variable un atom sqrt(v_ux^2+v_uy^2+{u0 * u0:.17g})",
-              f"variable fx atom -{MU_B * G:.17g}*mass*v_ux/v_un",
-              f"variable fy atom -{MU_B * G:.17g}*mass*v_uy/v_un",
-              "fix plate disks addforce v_fx v_fy 0.0",
-              f"fix gauge tracer spring tether {K_GAUGE} {xt:.17g} {yt:.17g} NULL 0.0",
-              f"fix damp tracer viscous "
-              f"{2 * ZETA * math.sqrt(K_GAUGE * scene.tracer_mass):.6g}",
-              f"timestep {dt}", "thermo 0"]
+        lines += [
+            f"set atom {i + 1} diameter {2 * state.radii[i]:.17g}",
+            f"set atom {i + 1} mass {m[i]:.17g}",
+        ]
+    lines += [
+        f"set atom {n + 1} diameter {scene.tracer_diameter:.17g}",
+        f"set atom {n + 1} mass {scene.tracer_mass:.17g}",
+        f"set atom {n + 2} diameter {scene.pin_diameter:.17g}",
+        f"set atom {n + 2} mass 1.0",
+        "group disks type 1",
+        "group tracer type 2",
+        "group pin type 3",
+        f"pair_style gran/hooke/history {kn} NULL {gamma_n:.6g} NULL {MU} 1",
+        "pair_coeff * *",
+        "neighbor 0.002 bin",
+        "neigh_modify delay 0 exclude type 3 3",
+        f"region outer cylinder z 0 0 {scene.outer_radius} -1 1 side in",
+        f"region inner cylinder z 0 0 {scene.inner_radius} -1 1 side out",
+        f"fix wo disks wall/gran/region hooke/history {kn} NULL {gamma_n:.6g} NULL {MU} 1"
+        " region outer",
+        f"fix wi disks wall/gran/region hooke/history {kn} NULL {gamma_n:.6g} NULL {MU} 1"
+        " region inner",
+        "fix nve disks nve/sphere",
+        "fix nvt tracer nve",
+        "fix 2d all enforce2d",
+        f"variable ux atom vx+{om:.17g}*y",
+        f"variable uy atom vy-{om:.17g}*x",
+        f"variable un atom sqrt(v_ux^2+v_uy^2+{u0 * u0:.17g})",
+        f"variable fx atom -{MU_B * G:.17g}*mass*v_ux/v_un",
+        f"variable fy atom -{MU_B * G:.17g}*mass*v_uy/v_un",
+        "fix plate disks addforce v_fx v_fy 0.0",
+        f"fix gauge tracer spring tether {K_GAUGE} {xt:.17g} {yt:.17g} NULL 0.0",
+        f"fix damp tracer viscous {2 * ZETA * math.sqrt(K_GAUGE * scene.tracer_mass):.6g}",
+        f"timestep {dt}",
+        "thermo 0",
+    ]
     return lines
 
 
@@ -101,14 +125,19 @@ def compare(npz: Path, accuracy_dir: Path, transient_cm: float = 1.0) -> dict:
     f = d["force"][d["time"] * speed > transient_cm / 100]
     lam = accuracy.observables(f, float(d["time"][1] - d["time"][0]), speed)
     reps = accuracy.read_family(accuracy_dir / "default", transient_cm / 100)
-    out = {"lammps": lam, "lammps_cpu_s_per_cm": float(d["cpu_s"]) / (100 * d["time"][-1] * speed),
-           "ks_to_dem": [accuracy.ks(f, p["force"]) for p in reps.values()],
-           "dem_family": accuracy.family_stats(reps)}
+    out = {
+        "lammps": lam,
+        "lammps_cpu_s_per_cm": float(d["cpu_s"]) / (100 * d["time"][-1] * speed),
+        "ks_to_dem": [accuracy.ks(f, p["force"]) for p in reps.values()],
+        "dem_family": accuracy.family_stats(reps),
+    }
     for k, v in lam.items():
         m, e = out["dem_family"][k]
         sd = e * math.sqrt(len(reps))  # single-run spread over the DEM seeds
-        print(f"{k:>13}: LAMMPS {v:.4g}   DEM {m:.4g} +- {e:.2g} (single-run spread {sd:.2g})"
-              f"  -> {(v - m) / math.hypot(sd, e):+.1f} sigma")
+        print(
+            f"{k:>13}: LAMMPS {v:.4g}   DEM {m:.4g} +- {e:.2g} (single-run spread {sd:.2g})"
+            f"  -> {(v - m) / math.hypot(sd, e):+.1f} sigma"
+        )
     print(f"KS(LAMMPS, DEM seed) = {np.round(out['ks_to_dem'], 3).tolist()}")
     return out
 
@@ -121,8 +150,13 @@ def main() -> None:
     ap.add_argument("--dt", type=float, default=3e-5, help="time step [s]")
     ap.add_argument("--displacement-cm", type=float, default=2.0)
     ap.add_argument("--sample", type=float, default=0.02, help="sample interval [s]")
-    ap.add_argument("--compare", type=Path, default=None, metavar="ACCURACY_DIR",
-                    help="compare an existing OUT/lammps.npz with the DEM default seeds there")
+    ap.add_argument(
+        "--compare",
+        type=Path,
+        default=None,
+        metavar="ACCURACY_DIR",
+        help="compare an existing OUT/lammps.npz with the DEM default seeds there",
+    )
     args = ap.parse_args()
     if args.compare is not None:
         compare(args.out / "lammps.npz", args.compare)
@@ -149,11 +183,20 @@ def main() -> None:
         times.append((k + 1) * every * args.dt)
         force.append(K_GAUGE * (float(x[i, 1]) - yt))
         if k % 50 == 0:
-            print(f"t = {times[-1]:.2f} s  F = {1e3 * force[-1]:.1f} mN  "
-                  f"CPU {time.process_time() - start:.0f} s", flush=True)
+            print(
+                f"t = {times[-1]:.2f} s  F = {1e3 * force[-1]:.1f} mN  "
+                f"CPU {time.process_time() - start:.0f} s",
+                flush=True,
+            )
     cpu = time.process_time() - start
-    np.savez(args.out / "lammps.npz", time=np.array(times), force=np.array(force), cpu_s=cpu,
-             kn=args.kn, dt=args.dt)
+    np.savez(
+        args.out / "lammps.npz",
+        time=np.array(times),
+        force=np.array(force),
+        cpu_s=cpu,
+        kn=args.kn,
+        dt=args.dt,
+    )
     print(f"CPU {cpu:.0f} s for {times[-1]:.1f} simulated s ({cpu / times[-1]:.1f} CPU s per s)")
 
 

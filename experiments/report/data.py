@@ -104,8 +104,16 @@ def load_points(dirs: list[str | Path]) -> list[RunPoint]:
             if status == Status.OK and not layout.run_file(p["point"]).exists():
                 status = Status.PENDING
             record = rec or {"scene": p.get("scene"), "params": p["params"]}
-            out.append(RunPoint(decl["name"], p["point"], status, record,
-                                layout.run_file(p["point"]), decl.get("transient_m", 0.0)))
+            out.append(
+                RunPoint(
+                    decl["name"],
+                    p["point"],
+                    status,
+                    record,
+                    layout.run_file(p["point"]),
+                    decl.get("transient_m", 0.0),
+                )
+            )
     return out
 
 

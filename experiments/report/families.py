@@ -80,8 +80,10 @@ class ReportData:
         self.all = points
         self.ok = unique_runs([p for p in points if p.status == Status.OK])
         if not self.ok:
-            raise InputError("no finished point in the sweep directories (run 'dragcell sweep' "
-                             "first, or look at summary.csv for the errors)")
+            raise InputError(
+                "no finished point in the sweep directories (run 'dragcell sweep' "
+                "first, or look at summary.csv for the errors)"
+            )
 
     def families(self, axis: str, min_values: int = 2) -> list[Family]:
         """Families along ``axis`` with at least ``min_values`` distinct values, largest first."""
@@ -89,8 +91,14 @@ class ReportData:
         for p in self.ok:
             groups.setdefault(_key(p, axis), {}).setdefault(p.value(axis), []).append(p)
         fams = [Family(axis, m) for m in groups.values() if len(m) >= min_values]
-        return sorted(fams, key=lambda f: (-len(f.members), -sum(map(len, f.members.values())),
-                                           str(f.label(RATE, GAMMA, SIZE))))
+        return sorted(
+            fams,
+            key=lambda f: (
+                -len(f.members),
+                -sum(map(len, f.members.values())),
+                str(f.label(RATE, GAMMA, SIZE)),
+            ),
+        )
 
     def family(self, axis: str, min_values: int = 2) -> Family | None:
         """Return the largest family along ``axis`` (``None`` if there is none)."""
@@ -170,8 +178,11 @@ class ReportData:
 
     def event_tail(self, quantity: str) -> TailShape:
         """Excess-CV tail of avalanche ``size`` or ``duration`` over its mean, pooled."""
-        pooled = [getattr(av, quantity) / getattr(av, quantity).mean()
-                  for av in (p.releases() for p in self.ok) if av.count >= 2]
+        pooled = [
+            getattr(av, quantity) / getattr(av, quantity).mean()
+            for av in (p.releases() for p in self.ok)
+            if av.count >= 2
+        ]
         if not pooled:
             return TailShape(1.0, 0, math.nan, math.nan, math.nan)
         return tail_shape(np.concatenate(pooled), threshold=1.0)
@@ -202,5 +213,8 @@ def _combine(stats: list[tuple[float, float]]) -> tuple[float, float]:
 
 def _fmt(key: str, value: Any) -> str:
     sym, unit = LABELS.get(key, (key, ""))
-    return f"{sym} = {value:g}{' ' + unit if unit else ''}" if isinstance(value, int | float) \
+    return (
+        f"{sym} = {value:g}{' ' + unit if unit else ''}"
+        if isinstance(value, int | float)
         else f"{sym} = {value}"
+    )

@@ -87,8 +87,7 @@ def fig_network(d: ReportData) -> Figure:
         except Exception as exc:  # not a DEM run, or no snapshot
             raise Skip(f"the runs hold no snapshots to draw ({exc})") from None
         plot_cell(data, attrs, cell, ax)
-        ax.set_title(f"γ = {p.value(GAMMA):g}: {int(attrs['chain_count'])} chains",
-                     fontsize=10)
+        ax.set_title(f"γ = {p.value(GAMMA):g}: {int(attrs['chain_count'])} chains", fontsize=10)
     # the densest run once more, as a polariscope shows it: what the paper's Fig. 1c is
     plot_photoelastic(snapshot_image(data, cell, pixels=800), axes[-1])
     axes[-1].set_title(f"γ = {pts[-1].value(GAMMA):g}: photoelastic (dark field)", fontsize=10)
@@ -116,8 +115,9 @@ def fig_mean_rate(d: ReportData) -> Figure:
                 ax.errorbar(fam.values, y / GF, err / GF, marker="o", capsize=2, label=label)
                 if log:
                     ax.set_xscale("log")
-    for ax, (name, log) in zip(axes, [("<F>", False), ("<F>", True), ("std(F)", False),
-                                      ("std(F)", True)], strict=True):
+    for ax, (name, log) in zip(
+        axes, [("<F>", False), ("<F>", True), ("std(F)", False), ("std(F)", True)], strict=True
+    ):
         ax.set(xlabel="ω = f [Hz]" + (" (log)" if log else ""), ylabel=f"{name} [gf]")
     axes[0].legend(fontsize=7)
     return fig
@@ -127,11 +127,13 @@ def _pdfs(ax_raw, ax_scaled, fam: Family, key: str) -> None:
     for p in fam.points:
         f = p.series().force
         label = _val(key, p.value(key))
-        plots.plot_distribution(stats.force_distribution(f, bins=30), ax_raw, label,
-                                force_unit="gf", ms=2)
+        plots.plot_distribution(
+            stats.force_distribution(f, bins=30), ax_raw, label, force_unit="gf", ms=2
+        )
         if f.mean() > 0:
-            plots.plot_distribution(stats.force_distribution(f, bins=30, scaled=True), ax_scaled,
-                                    label, logy=True, ms=2)
+            plots.plot_distribution(
+                stats.force_distribution(f, bins=30, scaled=True), ax_scaled, label, logy=True, ms=2
+            )
     ax_raw.legend(fontsize=7)
     ax_scaled.legend(fontsize=7)
 
@@ -158,8 +160,9 @@ def fig_spectra_rate(d: ReportData) -> Figure:
         spec = spectra.power_spectrum(s.force, s.dt)
         label = _val(RATE, p.value(RATE))
         plots.plot_spectrum(spec, axes[0], label, force_unit="gf")
-        plots.plot_spectrum(spec, axes[1], label, collapse="rate", omega0=p.value(RATE),
-                            force_unit="gf")
+        plots.plot_spectrum(
+            spec, axes[1], label, collapse="rate", omega0=p.value(RATE), force_unit="gf"
+        )
     _slope_guide(axes[0])
     axes[0].legend(fontsize=7)
     fig.suptitle(fam.label(SIZE, GAMMA))
@@ -253,8 +256,9 @@ def fig_avalanche_rates(d: ReportData) -> Figure:
         av = p.releases()
         if av.count < 5:
             continue
-        plots.plot_avalanches(av, axes[0], _val(RATE, p.value(RATE)), quantity="rate",
-                              logy=False, ms=2)
+        plots.plot_avalanches(
+            av, axes[0], _val(RATE, p.value(RATE)), quantity="rate", logy=False, ms=2
+        )
         speeds.append(p.series().speed)
         peaks.append(avalanches.rate_peak(av))
     if len(speeds) < 2:
@@ -267,8 +271,9 @@ def fig_avalanche_rates(d: ReportData) -> Figure:
 def fig_series_gamma(d: ReportData) -> Figure:
     """Force series at three packing fractions (paper Fig. 13)."""
     fam = _need(d.family(GAMMA, 2), "a packing-fraction axis")
-    return _series_panels(fam, GAMMA, f"force series at three packing fractions "
-                                      f"({fam.label(SIZE, RATE)})")
+    return _series_panels(
+        fam, GAMMA, f"force series at three packing fractions ({fam.label(SIZE, RATE)})"
+    )
 
 
 def fig_mean_gamma(d: ReportData) -> Figure:
@@ -279,11 +284,13 @@ def fig_mean_gamma(d: ReportData) -> Figure:
         raise Skip("the γ_c fit failed")
     mean, err = fam.stat("mean")
     fig, axes = _figure(1, 2)
-    axes[0].errorbar(fam.values, mean / GF, err / GF, marker="o", ls="none", capsize=2,
-                     label="DEM")
+    axes[0].errorbar(fam.values, mean / GF, err / GF, marker="o", ls="none", capsize=2, label="DEM")
     grid = np.linspace(fam.values.min(), fam.values.max(), 200)
-    model = g.F_c + g.slope * np.minimum(grid - g.gamma_c, 0) + g.d * np.maximum(
-        grid - g.gamma_c, 0) ** g.beta
+    model = (
+        g.F_c
+        + g.slope * np.minimum(grid - g.gamma_c, 0)
+        + g.d * np.maximum(grid - g.gamma_c, 0) ** g.beta
+    )
     axes[0].plot(grid, model / GF, "k-", label=f"fit: γ_c = {g.gamma_c:.3g}, β = {g.beta:.3g}")
     axes[0].axvline(g.gamma_c, color="0.5", ls=":")
     axes[0].axvline(0.645, color="C3", ls=":", label="paper γ_c = 0.645")
@@ -323,9 +330,15 @@ def fig_pdf_all(d: ReportData) -> Figure:
         for p in fam.points:
             f = p.series().force
             if f.mean() > 0:
-                plots.plot_distribution(stats.force_distribution(f, bins=30, scaled=True),
-                                        axes[0], _val(key, p.value(key)), logy=True,
-                                        marker=marker, ms=3, mfc="none" if key == GAMMA else None)
+                plots.plot_distribution(
+                    stats.force_distribution(f, bins=30, scaled=True),
+                    axes[0],
+                    _val(key, p.value(key)),
+                    logy=True,
+                    marker=marker,
+                    ms=3,
+                    mfc="none" if key == GAMMA else None,
+                )
     axes[0].plot(np.linspace(0, 5, 50), np.exp(-np.linspace(0, 5, 50)), "k:", label="exp(−x)")
     axes[0].legend(fontsize=6, ncol=2)
     return fig
@@ -346,14 +359,29 @@ def fig_product(d: ReportData) -> Figure:
     axes[0].loglog(pred / GF, f / GF, "o", ms=4)
     lim = [min(pred.min(), f.min()) / GF, max(pred.max(), f.max()) / GF]
     axes[0].plot(lim, lim, "k-", lw=0.8)
-    axes[0].set(xlabel="product-form fit [gf]", ylabel="DEM <F> [gf]",
-                title=f"rms misfit {100 * fit.rms:.2g}%")
+    axes[0].set(
+        xlabel="product-form fit [gf]",
+        ylabel="DEM <F> [gf]",
+        title=f"rms misfit {100 * fit.rms:.2g}%",
+    )
     pr = fit.params
-    factors = {"a": (a, a / fit.a_ref, lambda x: x ** pr["p"], "a [cm]", "f1(a)/f1(a_ref)"),
-               "omega": (w, np.log10(w / fit.omega_ref), lambda x: 1 + pr["b"] * x, "ω [Hz]",
-                         "f2(ω)/f2(ω_ref)"),
-               "r": (r, r, lambda x: 1 + pr["d"] * np.clip(x, 0, None) ** pr["beta"],
-                     "r = (γ − γ_c)/γ_c", "f3(r)")}
+    factors = {
+        "a": (a, a / fit.a_ref, lambda x: x ** pr["p"], "a [cm]", "f1(a)/f1(a_ref)"),
+        "omega": (
+            w,
+            np.log10(w / fit.omega_ref),
+            lambda x: 1 + pr["b"] * x,
+            "ω [Hz]",
+            "f2(ω)/f2(ω_ref)",
+        ),
+        "r": (
+            r,
+            r,
+            lambda x: 1 + pr["d"] * np.clip(x, 0, None) ** pr["beta"],
+            "r = (γ − γ_c)/γ_c",
+            "f3(r)",
+        ),
+    }
     for ax, name in zip(axes[1:], fit.fitted, strict=True):
         x, arg, func, xlabel, ylabel = factors[name]
         full = np.array([factors[n][2](factors[n][1]) for n in fit.fitted])
@@ -377,11 +405,12 @@ def fig_mean_size(d: ReportData) -> Figure:
     ax = axes[0]
     for fam in fams:
         mean, err = fam.stat("mean")
-        ax.errorbar(fam.values, mean / GF, err / GF, marker="o", capsize=2,
-                    label=fam.label(RATE, GAMMA))
+        ax.errorbar(
+            fam.values, mean / GF, err / GF, marker="o", capsize=2, label=fam.label(RATE, GAMMA)
+        )
     for fam, law in d.size_exponents:
         aa = np.linspace(fam.values.min(), fam.values.max(), 50)
-        ax.plot(aa, law.prefactor * aa ** law.exponent / GF, "k--", lw=0.8)
+        ax.plot(aa, law.prefactor * aa**law.exponent / GF, "k--", lw=0.8)
     ax.set(xlabel="tracer diameter a [cm]", ylabel="<F> [gf]")
     ax.legend(fontsize=7, title="dashed: a^p fits", title_fontsize=7)
     return fig
@@ -396,8 +425,9 @@ def fig_spectra_gamma(d: ReportData) -> Figure:
         spec = spectra.power_spectrum(s.force, s.dt)
         label = _val(GAMMA, p.value(GAMMA))
         plots.plot_spectrum(spec, axes[0], label, force_unit="gf")
-        plots.plot_spectrum(spec, axes[1], label, collapse="amplitude",
-                            mean_square=float(np.mean(s.force ** 2)))
+        plots.plot_spectrum(
+            spec, axes[1], label, collapse="amplitude", mean_square=float(np.mean(s.force**2))
+        )
     # one key outside both panels: a legend inside each covered the spectra it names
     for ax in axes:
         if ax.get_legend() is not None:
@@ -418,51 +448,108 @@ def fig_mean_square(d: ReportData) -> Figure:
     up = r > 0
     fig, axes = _figure(1, 1, (5.5, 4.0))
     ax = axes[0]
-    ax.errorbar(r[up], ms[up] / GF ** 2, err[up] / GF ** 2, marker="o", ls="none", capsize=2,
-                label="DEM")
+    ax.errorbar(
+        r[up], ms[up] / GF**2, err[up] / GF**2, marker="o", ls="none", capsize=2, label="DEM"
+    )
     rr = np.geomspace(r[up].min(), r[up].max(), 50)
-    ax.plot(rr, law.prefactor * rr ** law.exponent / GF ** 2, "k-",
-            label=f"fit: exponent {law.exponent:.3g} (2β = {2 * g.beta:.3g})")
+    ax.plot(
+        rr,
+        law.prefactor * rr**law.exponent / GF**2,
+        "k-",
+        label=f"fit: exponent {law.exponent:.3g} (2β = {2 * g.beta:.3g})",
+    )
     ax.set(xscale="log", yscale="log", xlabel="r = (γ − γ_c)/γ_c", ylabel="<F²> [gf²]")
     ax.legend(fontsize=7)
     return fig
 
 
 FIGURES = [
-    FigureSpec("network", "Fig. 1c", "force network of the cell at three packing fractions "
-               "(line width ∝ contact normal force; force-chain members outlined), and the "
-               "densest as a dark-field polariscope shows it", fig_network),
+    FigureSpec(
+        "network",
+        "Fig. 1c",
+        "force network of the cell at three packing fractions "
+        "(line width ∝ contact normal force; force-chain members outlined), and the "
+        "densest as a dark-field polariscope shows it",
+        fig_network,
+    ),
     FigureSpec("series_rate", "Fig. 2", "force time series at three drive rates", fig_series_rate),
-    FigureSpec("mean_rate", "Figs. 3, 4", "<F> and std(F) against the rate, linear and log-lin, "
-               "one curve per tracer size", fig_mean_rate),
-    FigureSpec("pdf_rate", "Fig. 5", "P(F) and the collapse P(F/<F>) across rates, smallest and "
-               "largest tracer", fig_pdf_rate),
-    FigureSpec("spectra_rate", "Fig. 6", "power spectra across rates and their collapse "
-               "ω₀P against f/ω₀", fig_spectra_rate),
-    FigureSpec("correlation", "Fig. 7", "C(t) across rates and its collapse C(Δx), Δx = v t",
-               fig_correlation),
-    FigureSpec("avalanches", "Fig. 9", "avalanche size and duration distributions, raw and "
-               "scaled by their means (log-lin)", fig_avalanches),
-    FigureSpec("avalanche_means", "Fig. 10", "mean avalanche size and duration, and their "
-               "ratio, against the rate", fig_avalanche_means),
-    FigureSpec("size_duration", "Fig. 11", "2D size-duration histograms at three rates",
-               fig_size_duration),
-    FigureSpec("avalanche_rates", "Fig. 12", "avalanche-rate distributions and k_eff from their "
-               "peaks", fig_avalanche_rates),
-    FigureSpec("series_gamma", "Fig. 13", "force time series at three packing fractions",
-               fig_series_gamma),
-    FigureSpec("mean_gamma", "Fig. 14", "<F>(γ) with the fitted γ_c, and <F> − F_c against r "
-               "on log-log axes", fig_mean_gamma),
-    FigureSpec("pdf_gamma", "Fig. 15", "P(F) and P(F/<F>) across packing fractions",
-               fig_pdf_gamma),
-    FigureSpec("pdf_all", "Fig. 16", "P(F/<F>) across rates (filled) and packing fractions "
-               "(open) together", fig_pdf_all),
-    FigureSpec("product", "Fig. 17", "the product form F = f1(a) f2(ω) f3(r) fitted to every "
-               "run above γ_c, and each factor", fig_product),
-    FigureSpec("mean_size", "Fig. 18", "<F> against the tracer diameter at each rate",
-               fig_mean_size),
-    FigureSpec("spectra_gamma", "Fig. 19", "power spectra across packing fractions and their "
-               "collapse P/<F²>", fig_spectra_gamma),
-    FigureSpec("mean_square", "Fig. 20", "<F²> against the reduced packing fraction",
-               fig_mean_square),
+    FigureSpec(
+        "mean_rate",
+        "Figs. 3, 4",
+        "<F> and std(F) against the rate, linear and log-lin, one curve per tracer size",
+        fig_mean_rate,
+    ),
+    FigureSpec(
+        "pdf_rate",
+        "Fig. 5",
+        "P(F) and the collapse P(F/<F>) across rates, smallest and largest tracer",
+        fig_pdf_rate,
+    ),
+    FigureSpec(
+        "spectra_rate",
+        "Fig. 6",
+        "power spectra across rates and their collapse ω₀P against f/ω₀",
+        fig_spectra_rate,
+    ),
+    FigureSpec(
+        "correlation",
+        "Fig. 7",
+        "C(t) across rates and its collapse C(Δx), Δx = v t",
+        fig_correlation,
+    ),
+    FigureSpec(
+        "avalanches",
+        "Fig. 9",
+        "avalanche size and duration distributions, raw and scaled by their means (log-lin)",
+        fig_avalanches,
+    ),
+    FigureSpec(
+        "avalanche_means",
+        "Fig. 10",
+        "mean avalanche size and duration, and their ratio, against the rate",
+        fig_avalanche_means,
+    ),
+    FigureSpec(
+        "size_duration", "Fig. 11", "2D size-duration histograms at three rates", fig_size_duration
+    ),
+    FigureSpec(
+        "avalanche_rates",
+        "Fig. 12",
+        "avalanche-rate distributions and k_eff from their peaks",
+        fig_avalanche_rates,
+    ),
+    FigureSpec(
+        "series_gamma", "Fig. 13", "force time series at three packing fractions", fig_series_gamma
+    ),
+    FigureSpec(
+        "mean_gamma",
+        "Fig. 14",
+        "<F>(γ) with the fitted γ_c, and <F> − F_c against r on log-log axes",
+        fig_mean_gamma,
+    ),
+    FigureSpec("pdf_gamma", "Fig. 15", "P(F) and P(F/<F>) across packing fractions", fig_pdf_gamma),
+    FigureSpec(
+        "pdf_all",
+        "Fig. 16",
+        "P(F/<F>) across rates (filled) and packing fractions (open) together",
+        fig_pdf_all,
+    ),
+    FigureSpec(
+        "product",
+        "Fig. 17",
+        "the product form F = f1(a) f2(ω) f3(r) fitted to every run above γ_c, and each factor",
+        fig_product,
+    ),
+    FigureSpec(
+        "mean_size", "Fig. 18", "<F> against the tracer diameter at each rate", fig_mean_size
+    ),
+    FigureSpec(
+        "spectra_gamma",
+        "Fig. 19",
+        "power spectra across packing fractions and their collapse P/<F²>",
+        fig_spectra_gamma,
+    ),
+    FigureSpec(
+        "mean_square", "Fig. 20", "<F²> against the reduced packing fraction", fig_mean_square
+    ),
 ]

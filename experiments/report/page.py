@@ -104,8 +104,9 @@ def _check_out(out: Path) -> None:
     if out.is_dir() and any(out.iterdir()):
         index = out / "index.html"
         if not (index.exists() and GENERATOR in index.read_text(errors="replace")[:2000]):
-            raise InputError(f"--out {out}: is not empty and holds no dragcell report; choose "
-                             "another directory")
+            raise InputError(
+                f"--out {out}: is not empty and holds no dragcell report; choose another directory"
+            )
 
 
 def _draw(data: ReportData, tmp: Path) -> list[tuple]:
@@ -147,14 +148,19 @@ def _swap(tmp: Path, out: Path) -> None:
 
 def _page(decls, data: ReportData, rows: list[Row], drawn, csvs, context: str) -> str:
     e = html.escape
-    counts = {s: sum(p.status == s for p in data.all)
-              for s in (Status.OK, Status.FAILED, Status.PENDING)}
-    sweeps = "".join(f"<li><b>{e(d['name'])}</b>: {e(d.get('description', ''))} "
-                     f"({len(d['points'])} points)</li>" for d in decls)
-    links = " ".join(f'<a href="{e(name)}">{e(label)} summary table (CSV)</a>'
-                     for label, name in csvs)
+    counts = {
+        s: sum(p.status == s for p in data.all) for s in (Status.OK, Status.FAILED, Status.PENDING)
+    }
+    sweeps = "".join(
+        f"<li><b>{e(d['name'])}</b>: {e(d.get('description', ''))} ({len(d['points'])} points)</li>"
+        for d in decls
+    )
+    links = " ".join(
+        f'<a href="{e(name)}">{e(label)} summary table (CSV)</a>' for label, name in csvs
+    )
     parts = [
-        "<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
+        "<!DOCTYPE html>",
+        '<html lang="en"><head><meta charset="utf-8">',
         f'<meta name="generator" content="{GENERATOR} {e(package_versions()["dragcell"])}">',
         "<title>Virtual slow drag: DEM against Geng &amp; Behringer</title>",
         f"<style>{STYLE}</style></head><body>",
@@ -165,33 +171,49 @@ def _page(decls, data: ReportData, rows: list[Row], drawn, csvs, context: str) -
         f"</p><ul>{sweeps}</ul><p>{links}</p>",
         '<p><a href="#comparison">Paper vs DEM</a> · <a href="#figures">Figures</a> · '
         '<a href="#points">Points</a></p>',
-        '<h2 id="comparison">Paper vs DEM</h2>', f"<p>{e(context)}</p>", _table(rows),
+        '<h2 id="comparison">Paper vs DEM</h2>',
+        f"<p>{e(context)}</p>",
+        _table(rows),
         "<p>Errors are standard errors (between replicas, or batch means of one run) unless an "
         "interval is given.  Forces in the figures are in grams-force (gf = 9.80665 mN), as in "
         "the paper; DEM rates f are plate frequencies, the counterpart of the paper's ω.</p>",
-        '<h2 id="figures">Figures</h2>', *(_figure_html(*item) for item in drawn),
-        '<h2 id="points">Points</h2>', _points_table(data), CHECK, "</body></html>"]
+        '<h2 id="figures">Figures</h2>',
+        *(_figure_html(*item) for item in drawn),
+        '<h2 id="points">Points</h2>',
+        _points_table(data),
+        CHECK,
+        "</body></html>",
+    ]
     return "\n".join(parts) + "\n"
 
 
 def _table(rows: list[Row]) -> str:
     e = html.escape
-    body = "".join(f"<tr><td>{e(r.quantity)}</td><td>{e(r.paper)}</td><td>{e(r.dem)}</td>"
-                   f'<td class="{r.verdict.replace(" ", "-")}">{e(r.verdict)}</td>'
-                   f"<td>{e(r.note)}</td></tr>" for r in rows)
-    return ('<table id="comparison-table"><thead><tr><th>quantity</th><th>paper</th>'
-            "<th>DEM (uncertainty)</th><th>verdict</th><th>criterion and notes</th></tr>"
-            f"</thead><tbody>{body}</tbody></table>")
+    body = "".join(
+        f"<tr><td>{e(r.quantity)}</td><td>{e(r.paper)}</td><td>{e(r.dem)}</td>"
+        f'<td class="{r.verdict.replace(" ", "-")}">{e(r.verdict)}</td>'
+        f"<td>{e(r.note)}</td></tr>"
+        for r in rows
+    )
+    return (
+        '<table id="comparison-table"><thead><tr><th>quantity</th><th>paper</th>'
+        "<th>DEM (uncertainty)</th><th>verdict</th><th>criterion and notes</th></tr>"
+        f"</thead><tbody>{body}</tbody></table>"
+    )
 
 
 def _figure_html(spec, name: str | None, reason: str) -> str:
     e = html.escape
     if name is None:
-        return (f'<p class="skipped" id="fig-{spec.name}">{e(spec.paper)} ({e(spec.caption)}): '
-                f"not drawn — {e(reason)}.</p>")
-    return (f'<figure id="fig-{spec.name}"><img src="{e(name)}" alt="{e(spec.caption)}">'
-            f"<figcaption>DEM counterpart of the paper's {e(spec.paper)}: {e(spec.caption)}."
-            "</figcaption></figure>")
+        return (
+            f'<p class="skipped" id="fig-{spec.name}">{e(spec.paper)} ({e(spec.caption)}): '
+            f"not drawn — {e(reason)}.</p>"
+        )
+    return (
+        f'<figure id="fig-{spec.name}"><img src="{e(name)}" alt="{e(spec.caption)}">'
+        f"<figcaption>DEM counterpart of the paper's {e(spec.paper)}: {e(spec.caption)}."
+        "</figcaption></figure>"
+    )
 
 
 def _points_table(data: ReportData) -> str:
@@ -207,8 +229,12 @@ def _points_table(data: ReportData) -> str:
             f"</td><td>{p.value('drive.frequency_hz')}</td>"
             f"<td>{'' if mean is None else f'{mean / GF:.3g}'}</td>"
             f"<td>{'' if factor is None else f'{factor:.2g}'}</td>"
-            f"<td>{e(p.record.get('error') or '')}</td></tr>")
-    return ('<table id="points-table"><thead><tr><th>sweep</th><th>point</th><th>status</th>'
-            "<th>γ</th><th>a [cm]</th><th>f [Hz]</th><th>&lt;F&gt; [gf]</th>"
-            "<th>drive / quasi-static limit</th><th>error</th></tr></thead><tbody>"
-            + "".join(rows) + "</tbody></table>")
+            f"<td>{e(p.record.get('error') or '')}</td></tr>"
+        )
+    return (
+        '<table id="points-table"><thead><tr><th>sweep</th><th>point</th><th>status</th>'
+        "<th>γ</th><th>a [cm]</th><th>f [Hz]</th><th>&lt;F&gt; [gf]</th>"
+        "<th>drive / quasi-static limit</th><th>error</th></tr></thead><tbody>"
+        + "".join(rows)
+        + "</tbody></table>"
+    )

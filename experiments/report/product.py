@@ -51,17 +51,24 @@ class ProductFit:
 
     def predict(self, a, omega, r) -> np.ndarray:
         """Return the fitted <F> [N] at diameters a [cm], rates omega [Hz], reduced r [-]."""
-        return _product(self.params, np.asarray(a, float) / self.a_ref,
-                        np.log10(np.asarray(omega, float) / self.omega_ref), np.asarray(r, float))
+        return _product(
+            self.params,
+            np.asarray(a, float) / self.a_ref,
+            np.log10(np.asarray(omega, float) / self.omega_ref),
+            np.asarray(r, float),
+        )
 
 
 def _product(p: dict[str, float], a_rel, log_w, r) -> np.ndarray:
-    return (p["K"] * a_rel ** p["p"] * (1 + p["b"] * log_w)
-            * (1 + p["d"] * np.clip(r, 0, None) ** p["beta"]))
+    return (
+        p["K"]
+        * a_rel ** p["p"]
+        * (1 + p["b"] * log_w)
+        * (1 + p["d"] * np.clip(r, 0, None) ** p["beta"])
+    )
 
 
-def fit_product(points: list[RunPoint], gamma_c: float, gamma_fitted: bool
-                ) -> ProductFit | None:
+def fit_product(points: list[RunPoint], gamma_c: float, gamma_fitted: bool) -> ProductFit | None:
     """Fit the product form to the ``points`` above ``gamma_c`` (None: too few to fit).
 
     The a and omega factors are fitted where the points have >= 2 of their values, the r
@@ -77,11 +84,17 @@ def fit_product(points: list[RunPoint], gamma_c: float, gamma_fitted: bool
     a_ref = 1.25 if 1.25 in a else float(np.median(a))
     values, counts = np.unique(w, return_counts=True)
     w_ref = PAPER["omega0"] if PAPER["omega0"] in w else float(values[np.argmax(counts)])
-    fitted = tuple(name for name, x in (("a", a), ("omega", w), ("r", r))
-                   if np.unique(x).size >= (3 if name == "r" else 2)
-                   and (name != "r" or gamma_fitted))
-    names = ["K", *(["p"] if "a" in fitted else []), *(["b"] if "omega" in fitted else []),
-             *(["d", "beta"] if "r" in fitted else [])]
+    fitted = tuple(
+        name
+        for name, x in (("a", a), ("omega", w), ("r", r))
+        if np.unique(x).size >= (3 if name == "r" else 2) and (name != "r" or gamma_fitted)
+    )
+    names = [
+        "K",
+        *(["p"] if "a" in fitted else []),
+        *(["b"] if "omega" in fitted else []),
+        *(["d", "beta"] if "r" in fitted else []),
+    ]
     if len(above) < len(names) + 1:
         return None
     base = {"K": float(np.median(f)), "p": 0.0, "b": 0.0, "d": 0.0, "beta": 1.0}
@@ -89,13 +102,22 @@ def fit_product(points: list[RunPoint], gamma_c: float, gamma_fitted: bool
     args = (a / a_ref, np.log10(w / w_ref), r)
 
     def resid(z):
-        return np.log(np.clip(_product({**base, **dict(zip(names, z, strict=True))}, *args),
-                              1e-300, None)) - np.log(f)
+        return np.log(
+            np.clip(_product({**base, **dict(zip(names, z, strict=True))}, *args), 1e-300, None)
+        ) - np.log(f)
 
-    lo = [1e-12 if n in ("K", "d") else (-0.99 / max(1e-9, np.abs(args[1]).max()) if n == "b"
-                                         else (0.05 if n == "beta" else -10)) for n in names]
-    hi = [np.inf if n in ("K", "d") else (0.99 / max(1e-9, np.abs(args[1]).max()) if n == "b"
-                                          else 10) for n in names]
+    lo = [
+        1e-12
+        if n in ("K", "d")
+        else (
+            -0.99 / max(1e-9, np.abs(args[1]).max()) if n == "b" else (0.05 if n == "beta" else -10)
+        )
+        for n in names
+    ]
+    hi = [
+        np.inf if n in ("K", "d") else (0.99 / max(1e-9, np.abs(args[1]).max()) if n == "b" else 10)
+        for n in names
+    ]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         res = least_squares(resid, np.clip(x0, lo, hi), bounds=(lo, hi))
@@ -106,7 +128,10 @@ def fit_product(points: list[RunPoint], gamma_c: float, gamma_fitted: bool
         errs = np.sqrt(np.clip(np.diag(cov), 0, None))
     except np.linalg.LinAlgError:
         errs = np.full(len(names), np.nan)
-    errors = {n: (float(e) if n != "K" else float(e * params["K"])) for n, e in zip(names, errs,
-                                                                                     strict=True)}
-    return ProductFit(params, errors, a_ref, w_ref, gamma_c, above,
-                      float(np.sqrt(np.mean(res.fun ** 2))), fitted)
+    errors = {
+        n: (float(e) if n != "K" else float(e * params["K"]))
+        for n, e in zip(names, errs, strict=True)
+    }
+    return ProductFit(
+        params, errors, a_ref, w_ref, gamma_c, above, float(np.sqrt(np.mean(res.fun**2))), fitted
+    )

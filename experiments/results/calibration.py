@@ -31,8 +31,10 @@ from spring_model.model import simulate
 from .sections import Section, by_value, figure, finished, md_table, progress
 
 #: The sweeps calibrated and their axis: scene key, symbol, unit, figure stem.
-SWEEPS = {"packing": (GAMMA, "γ", "", "calibration_gamma"),
-          "tracer": (SIZE, "a", "cm", "calibration_a")}
+SWEEPS = {
+    "packing": (GAMMA, "γ", "", "calibration_gamma"),
+    "tracer": (SIZE, "a", "cm", "calibration_a"),
+}
 #: Default model-against-DEM points: packing fractions [-] (the paper's reference point, and
 #: one in the steep part of <F>(gamma)), and how far the nearest finished one may lie [-].
 COMPARE_GAMMAS, COMPARE_REACH = (0.754, 0.68), 0.02
@@ -46,8 +48,10 @@ SPECTRAL_MAX = 0.2
 #: Largest factor between the two correlation lengths (the report's Delta x_c tolerance) [-].
 DXC_FACTOR = TOL["dx_c_factor"]
 TITLE = "The failure model calibrated on the DEM runs"
-PAPER_MODEL = ("the failure model with exponential thresholds reproduces P(F/<F>), the "
-               "spectrum and the avalanche distributions (Sec. IV)")
+PAPER_MODEL = (
+    "the failure model with exponential thresholds reproduces P(F/<F>), the "
+    "spectrum and the avalanche distributions (Sec. IV)"
+)
 
 
 @dataclass(frozen=True)
@@ -138,15 +142,33 @@ class ModelCheck:
             return []
         lim = self.ks_limits
         dxc = math.nan if c.dx_c_ratio is None else c.dx_c_ratio
-        rows = [("KS of F/<F>", c.ks_force, f"≤ {lim['force']:.3f}", c.ks_force <= lim["force"]),
-                ("spectral distance [decades]", c.log_spectral_distance, f"≤ {SPECTRAL_MAX}",
-                 c.log_spectral_distance <= SPECTRAL_MAX),
-                ("KS of release size/mean", c.ks_avalanche_size, f"≤ {lim['size']:.3f}",
-                 c.ks_avalanche_size <= lim["size"]),
-                ("KS of release duration [s]", self.ks_duration,
-                 f"≤ {lim['duration']:.3f}", self.ks_duration <= lim["duration"]),
-                ("Δx_c(DEM)/Δx_c(model)", dxc, f"in [1/{DXC_FACTOR:g}, {DXC_FACTOR:g}]",
-                 1 / DXC_FACTOR <= dxc <= DXC_FACTOR)]
+        rows = [
+            ("KS of F/<F>", c.ks_force, f"≤ {lim['force']:.3f}", c.ks_force <= lim["force"]),
+            (
+                "spectral distance [decades]",
+                c.log_spectral_distance,
+                f"≤ {SPECTRAL_MAX}",
+                c.log_spectral_distance <= SPECTRAL_MAX,
+            ),
+            (
+                "KS of release size/mean",
+                c.ks_avalanche_size,
+                f"≤ {lim['size']:.3f}",
+                c.ks_avalanche_size <= lim["size"],
+            ),
+            (
+                "KS of release duration [s]",
+                self.ks_duration,
+                f"≤ {lim['duration']:.3f}",
+                self.ks_duration <= lim["duration"],
+            ),
+            (
+                "Δx_c(DEM)/Δx_c(model)",
+                dxc,
+                f"in [1/{DXC_FACTOR:g}, {DXC_FACTOR:g}]",
+                1 / DXC_FACTOR <= dxc <= DXC_FACTOR,
+            ),
+        ]
         return [(n, v, t, ok if np.isfinite(v) else None) for n, v, t, ok in rows]
 
     @property
@@ -177,13 +199,18 @@ def calibrate_point(point: RunPoint, sweep_axis: str | None = None) -> RunCalibr
     key = sweep_axis or SWEEPS.get(point.sweep, (GAMMA,))[0]
     rep = point.record.get("replica")
     value = point.value(key)
-    head = dict(sweep=point.sweep, point=point.id, replica=-1 if rep is None else int(rep),
-                axis=math.nan if value is None else float(value))
+    head = dict(
+        sweep=point.sweep,
+        point=point.id,
+        replica=-1 if rep is None else int(rep),
+        axis=math.nan if value is None else float(value),
+    )
     try:
         cal = calibrate([point.series()])
     except Exception as exc:  # any failure is a result to list, not a crash of the page
-        return RunCalibration(**head, calibration=None,
-                              problem=f"{type(exc).__name__}: {exc}".splitlines()[0])
+        return RunCalibration(
+            **head, calibration=None, problem=f"{type(exc).__name__}: {exc}".splitlines()[0]
+        )
     values = {"n": cal.n, "k_eff": cal.k_eff, "f0": cal.f0, **cal.law_params}
     bad = [name for name, v in values.items() if not np.isfinite(v)]
     if bad:
@@ -247,18 +274,25 @@ def model_vs_dem(point: RunPoint, cal: Calibration, *, seed: int = 0) -> ModelCh
     try:
         model = cal.model(dem.speed)
         run = simulate(model, duration=dem.duration, sample_dt=dem.dt, seed=seed).series
-        desc = (f"n = {model.n}, k0 = {model.k0:.3g} N/m, f0 = {model.f0 / GF:.3g} gf, "
-                f"thresholds {model.thresholds.spec} N")
+        desc = (
+            f"n = {model.n}, k0 = {model.k0:.3g} N/m, f0 = {model.f0 / GF:.3g} gf, "
+            f"thresholds {model.thresholds.spec} N"
+        )
         comp = compare(dem, run)
     except Exception as exc:  # a failed comparison is reported, not raised
-        return ModelCheck(point.id, label, "—", None, {},
-                          problem=f"{type(exc).__name__}: {exc}")
+        return ModelCheck(point.id, label, "—", None, {}, problem=f"{type(exc).__name__}: {exc}")
     releases = [avalanches.find_avalanches(s.force, s.dt) for s in (dem, run)]
     counts = [av.count for av in releases]
-    limits = {"force": _ks_limit(*(_independent(s) for s in (dem, run))),
-              "size": _ks_limit(*counts), "duration": _ks_limit(*counts)}
-    ks_duration = (float(ks_2samp(releases[0].duration, releases[1].duration).statistic)
-                   if min(counts) else math.nan)
+    limits = {
+        "force": _ks_limit(*(_independent(s) for s in (dem, run))),
+        "size": _ks_limit(*counts),
+        "duration": _ks_limit(*counts),
+    }
+    ks_duration = (
+        float(ks_2samp(releases[0].duration, releases[1].duration).statistic)
+        if min(counts)
+        else math.nan
+    )
     moments = tuple(x for s in (dem, run) for x in (s.force.mean(), s.force.std() / s.force.mean()))
     return ModelCheck(point.id, label, desc, comp, limits, ks_duration, moments)
 
@@ -283,13 +317,25 @@ def section(points: list[RunPoint], compare_ids: tuple[str, ...] = ()) -> Sectio
         against the DEM and one verdict row per compared point.
     """
     cals = calibrate_points(points)
-    status = "; ".join(f"{s}: {progress(points, s)}" if any(p.sweep == s for p in points)
-                       else f"{s}: not loaded" for s in SWEEPS)
+    status = "; ".join(
+        f"{s}: {progress(points, s)}" if any(p.sweep == s for p in points) else f"{s}: not loaded"
+        for s in SWEEPS
+    )
     if not cals:
-        return Section(TITLE, f"Not measured yet: no finished packing or tracer point "
-                       f"({status}).", (), (Row("calibrated failure model against the DEM",
-                                                PAPER_MODEL, "—", Verdict.NOT_MEASURED,
-                                                f"no finished point ({status})"),))
+        return Section(
+            TITLE,
+            f"Not measured yet: no finished packing or tracer point ({status}).",
+            (),
+            (
+                Row(
+                    "calibrated failure model against the DEM",
+                    PAPER_MODEL,
+                    "—",
+                    Verdict.NOT_MEASURED,
+                    f"no finished point ({status})",
+                ),
+            ),
+        )
     parts, figures = [f"Runs: {status}.  " + _how()], []
     for sweep, (_, sym, unit, stem) in SWEEPS.items():
         mine = [c for c in cals if c.sweep == sweep]
@@ -299,23 +345,28 @@ def section(points: list[RunPoint], compare_ids: tuple[str, ...] = ()) -> Sectio
                 figures.append((stem, _figure(mine, sym, unit)))
     parts.append(_failures(cals))
     parts.append(_f0_note(cals))
-    checks = [model_vs_dem(p, c.calibration) for p, c in _compare_points(points, cals,
-                                                                         compare_ids)]
+    checks = [model_vs_dem(p, c.calibration) for p, c in _compare_points(points, cals, compare_ids)]
     parts.append(_check_text(checks))
     parts.append(_csv_block(cals))
-    why = (f"none of {', '.join(compare_ids)} is finished with a usable calibration"
-           if compare_ids else "no packing point near γ = 0.754 or 0.68 with a usable "
-           "calibration")
+    why = (
+        f"none of {', '.join(compare_ids)} is finished with a usable calibration"
+        if compare_ids
+        else "no packing point near γ = 0.754 or 0.68 with a usable calibration"
+    )
     rows = tuple(_check_row(c) for c in checks) or (
-        Row("calibrated failure model against the DEM", PAPER_MODEL, "—", Verdict.NOT_MEASURED,
-            why),)
+        Row(
+            "calibrated failure model against the DEM", PAPER_MODEL, "—", Verdict.NOT_MEASURED, why
+        ),
+    )
     return Section(TITLE, "\n\n".join(parts), tuple(figures), rows)
 
 
 def _label(p: RunPoint) -> str:
     key, sym, unit, _ = SWEEPS.get(p.sweep, (GAMMA, "γ", "", ""))
-    return (f"{p.sweep} {sym} = {p.value(key):g}{' ' + unit if unit else ''}, replica "
-            f"{p.record.get('replica', '?')}")
+    return (
+        f"{p.sweep} {sym} = {p.value(key):g}{' ' + unit if unit else ''}, replica "
+        f"{p.record.get('replica', '?')}"
+    )
 
 
 def _independent(s: ForceSeries) -> float:
@@ -331,30 +382,43 @@ def _ks_limit(n: float, m: float) -> float:
 
 def _flat(c: RunCalibration) -> dict:
     gamma = c.axis if c.sweep == "packing" else math.nan
-    row = {"sweep": c.sweep, "point": c.point, "replica": c.replica, "gamma": gamma,
-           "a_cm": c.axis if c.sweep == "tracer" else math.nan,
-           "status": "ok" if c.ok else "failed" if c.calibration is None else "non-finite",
-           "problem": c.problem}
+    row = {
+        "sweep": c.sweep,
+        "point": c.point,
+        "replica": c.replica,
+        "gamma": gamma,
+        "a_cm": c.axis if c.sweep == "tracer" else math.nan,
+        "status": "ok" if c.ok else "failed" if c.calibration is None else "non-finite",
+        "problem": c.problem,
+    }
     cal = c.calibration
     names = ("n", "n_err", "k_eff", "k_eff_err", "k0", "k0_err", "f0", "f0_err")
-    row.update(method=cal.method if cal else "", law=cal.law if cal else "",
-               **{k: float(getattr(cal, k)) if cal else math.nan for k in names})
+    row.update(
+        method=cal.method if cal else "",
+        law=cal.law if cal else "",
+        **{k: float(getattr(cal, k)) if cal else math.nan for k in names},
+    )
     m, e = c.mean_excess
-    row.update(mean_excess=m, mean_excess_err=e,
-               chi2=min(cal.chi2.values()) if cal and cal.chi2 else math.nan)
+    row.update(
+        mean_excess=m,
+        mean_excess_err=e,
+        chi2=min(cal.chi2.values()) if cal and cal.chi2 else math.nan,
+    )
     return row
 
 
 def _how() -> str:
-    return ("Each run's analysed series (start-up transient dropped; `dragcell calibrate "
-            "--per-run` reads the whole file, transient included) is calibrated on its own "
-            "with `spring_model.calibrate.calibrate` at its default options: k_eff = n k0 is "
-            "the build-up rate peak over v (one speed per run), and n, f0 and the threshold "
-            "excess come from the method of moments or, on noisy series where more than 30 % "
-            "of the samples show a deficit, from the coarse estimator (mean, variance and "
-            "Δx_c).  Errors of one run are batch means over 10 blocks (k_eff of one run has "
-            "none: it is one ratio); the tables give mean ± standard error over replicas.  "
-            "Forces in gf (1 gf = 9.80665 mN).")
+    return (
+        "Each run's analysed series (start-up transient dropped; `dragcell calibrate "
+        "--per-run` reads the whole file, transient included) is calibrated on its own "
+        "with `spring_model.calibrate.calibrate` at its default options: k_eff = n k0 is "
+        "the build-up rate peak over v (one speed per run), and n, f0 and the threshold "
+        "excess come from the method of moments or, on noisy series where more than 30 % "
+        "of the samples show a deficit, from the coarse estimator (mean, variance and "
+        "Δx_c).  Errors of one run are batch means over 10 blocks (k_eff of one run has "
+        "none: it is one ratio); the tables give mean ± standard error over replicas.  "
+        "Forces in gf (1 gf = 9.80665 mN)."
+    )
 
 
 def _pm(values, scale: float = 1.0) -> str:
@@ -369,19 +433,37 @@ def _level_table(sweep: str, cals: list[RunCalibration], sym: str, unit: str) ->
     for value in sorted({c.axis for c in cals}):
         here = [c for c in cals if c.axis == value]
         good = [c for c in here if c.ok]
-        laws = sorted({c.calibration.law.split(":")[0] + f" ({c.calibration.method})"
-                       for c in good})
-        rows.append([f"{value:g}", f"{len(good)}/{len(here)}",
-                     _pm([c.calibration.n for c in good]),
-                     f"{np.median([c.calibration.n for c in good]):.3g}" if good else "n/a",
-                     _pm([c.calibration.k_eff for c in good]),
-                     _pm([c.calibration.k0 for c in good]),
-                     _pm([c.calibration.f0 for c in good], 1 / GF),
-                     _pm([c.mean_excess[0] for c in good], 1 / GF), ", ".join(laws) or "—"])
+        laws = sorted(
+            {c.calibration.law.split(":")[0] + f" ({c.calibration.method})" for c in good}
+        )
+        rows.append(
+            [
+                f"{value:g}",
+                f"{len(good)}/{len(here)}",
+                _pm([c.calibration.n for c in good]),
+                f"{np.median([c.calibration.n for c in good]):.3g}" if good else "n/a",
+                _pm([c.calibration.k_eff for c in good]),
+                _pm([c.calibration.k0 for c in good]),
+                _pm([c.calibration.f0 for c in good], 1 / GF),
+                _pm([c.mean_excess[0] for c in good], 1 / GF),
+                ", ".join(laws) or "—",
+            ]
+        )
     head = f"{sym}{f' [{unit}]' if unit else ''}"
-    return (f"**{sweep} sweep** (replica means ± s.e.; usable calibrations / runs):\n\n"
-            + md_table([head, "usable", "n", "n (median)", "k_eff [N/m]", "k0 [N/m]", "f0 [gf]",
-                        "mean excess m [gf]", "law (estimator)"], rows))
+    return f"**{sweep} sweep** (replica means ± s.e.; usable calibrations / runs):\n\n" + md_table(
+        [
+            head,
+            "usable",
+            "n",
+            "n (median)",
+            "k_eff [N/m]",
+            "k0 [N/m]",
+            "f0 [gf]",
+            "mean excess m [gf]",
+            "law (estimator)",
+        ],
+        rows,
+    )
 
 
 def _failures(cals: list[RunCalibration]) -> str:
@@ -399,33 +481,44 @@ def _f0_note(cals: list[RunCalibration]) -> str:
     if not neg:
         return "Every usable calibration has f0 ≥ 0."
     clear = sum(c.f0 < -2 * c.f0_err for c in neg)
-    return (f"f0 < 0 in {len(neg)} of {len(good)} usable calibrations ({clear} by more than two "
-            "standard errors).  A negative reset force has no meaning in the model: "
-            "`Calibration.model` raises it to 0, so the simulated model keeps n and the "
-            "threshold excess m but not the DEM's <F> = n (f0 + m).  With exponential "
-            "thresholds the model's std(F)/<F> is at most 1/sqrt(n) (at f0 = 0); f0 < 0 is the "
-            "estimator's way of fitting a DEM series whose std(F)/<F> exceeds 1/sqrt(n) for the "
-            "n that its correlation length and k_eff imply.")
+    return (
+        f"f0 < 0 in {len(neg)} of {len(good)} usable calibrations ({clear} by more than two "
+        "standard errors).  A negative reset force has no meaning in the model: "
+        "`Calibration.model` raises it to 0, so the simulated model keeps n and the "
+        "threshold excess m but not the DEM's <F> = n (f0 + m).  With exponential "
+        "thresholds the model's std(F)/<F> is at most 1/sqrt(n) (at f0 = 0); f0 < 0 is the "
+        "estimator's way of fitting a DEM series whose std(F)/<F> exceeds 1/sqrt(n) for the "
+        "n that its correlation length and k_eff imply."
+    )
 
 
-def _compare_points(points: list[RunPoint], cals: list[RunCalibration],
-                    compare_ids: tuple[str, ...]) -> list[tuple[RunPoint, RunCalibration]]:
+def _compare_points(
+    points: list[RunPoint], cals: list[RunCalibration], compare_ids: tuple[str, ...]
+) -> list[tuple[RunPoint, RunCalibration]]:
     # point ids are unique within a sweep only (packing and packing_mu share them)
     by_id = {(c.sweep, c.point): c for c in cals if c.ok}
     done = {(p.sweep, p.id): p for p in finished(points)}
     if compare_ids:
-        chosen = [min((k for k in done if k[1] == i), key=lambda k: k[0] != "packing")
-                  for i in compare_ids if any(k[1] == i for k in done)]
+        chosen = [
+            min((k for k in done if k[1] == i), key=lambda k: k[0] != "packing")
+            for i in compare_ids
+            if any(k[1] == i for k in done)
+        ]
     else:
-        packing = [by_id[("packing", p.id)] for p in finished(points, "packing")
-                   if ("packing", p.id) in by_id]
+        packing = [
+            by_id[("packing", p.id)]
+            for p in finished(points, "packing")
+            if ("packing", p.id) in by_id
+        ]
         chosen = []
         for target in COMPARE_GAMMAS:
-            near = [c for c in packing if abs(c.axis - target) <= COMPARE_REACH
-                    and (c.sweep, c.point) not in chosen]
+            near = [
+                c
+                for c in packing
+                if abs(c.axis - target) <= COMPARE_REACH and (c.sweep, c.point) not in chosen
+            ]
             if near:  # nearest first, replica 0 before the others at one distance
-                best = min(near, key=lambda c: (abs(c.axis - target), c.replica != 0,
-                                                c.replica))
+                best = min(near, key=lambda c: (abs(c.axis - target), c.replica != 0, c.replica))
                 chosen.append((best.sweep, best.point))
     out = []
     for key in chosen:
@@ -436,20 +529,22 @@ def _compare_points(points: list[RunPoint], cals: list[RunCalibration],
 
 
 def _check_text(checks: list[ModelCheck]) -> str:
-    head = ("**The calibrated model against the DEM.**  The model calibrated on a run is "
-            "simulated at that run's speed and sampling interval for its analysed duration "
-            "(seed 0; `Calibration.model` rounds n and raises a negative f0 to 0) and compared "
-            "with `analysis.compare.compare`.  `compare` states no thresholds; the criteria "
-            "here: KS distances below the 5 % two-sample critical value "
-            f"{KS_C05} sqrt((n + m)/(n m)), with n, m the effective numbers of independent "
-            "samples T/(2 t_c) for F/<F> and the numbers of releases for their sizes (over "
-            "their mean) and durations (in seconds: the model has the DEM's sampling interval, "
-            "and `compare`'s durations over their means are whole-sample lattices that a small "
-            "difference of the means puts apart); spectral distance "
-            f"≤ {SPECTRAL_MAX} decades (what a slope difference "
-            "of 0.3, the report's spectral tolerance, gives over two decades); correlation "
-            f"lengths within a factor {DXC_FACTOR:g} (the report's tolerance).  Agree when "
-            "every criterion passes.")
+    head = (
+        "**The calibrated model against the DEM.**  The model calibrated on a run is "
+        "simulated at that run's speed and sampling interval for its analysed duration "
+        "(seed 0; `Calibration.model` rounds n and raises a negative f0 to 0) and compared "
+        "with `analysis.compare.compare`.  `compare` states no thresholds; the criteria "
+        "here: KS distances below the 5 % two-sample critical value "
+        f"{KS_C05} sqrt((n + m)/(n m)), with n, m the effective numbers of independent "
+        "samples T/(2 t_c) for F/<F> and the numbers of releases for their sizes (over "
+        "their mean) and durations (in seconds: the model has the DEM's sampling interval, "
+        "and `compare`'s durations over their means are whole-sample lattices that a small "
+        "difference of the means puts apart); spectral distance "
+        f"≤ {SPECTRAL_MAX} decades (what a slope difference "
+        "of 0.3, the report's spectral tolerance, gives over two decades); correlation "
+        f"lengths within a factor {DXC_FACTOR:g} (the report's tolerance).  Agree when "
+        "every criterion passes."
+    )
     if not checks:
         return head + "\n\nNo point to compare (none finished near γ = 0.754 or 0.68)."
     parts = [head]
@@ -457,13 +552,16 @@ def _check_text(checks: list[ModelCheck]) -> str:
         if c.comparison is None:
             parts.append(f"{c.label} (`{c.point}`): no comparison ({c.problem}).")
             continue
-        rows = [[name, f"{v:.3g}", lim, {True: "pass", False: "fail", None: "n/a"}[ok]]
-                for name, v, lim, ok in c.checks()]
+        rows = [
+            [name, f"{v:.3g}", lim, {True: "pass", False: "fail", None: "n/a"}[ok]]
+            for name, v, lim, ok in c.checks()
+        ]
         dm, dcv, mm, mcv = c.moments
-        parts.append(f"{c.label} (`{c.point}`), model {c.model}: **{c.verdict}**.  DEM <F> = "
-                     f"{dm / GF:.3g} gf, std(F)/<F> = {dcv:.2f}; model <F> = {mm / GF:.3g} gf, "
-                     f"std(F)/<F> = {mcv:.2f}.\n\n"
-                     + md_table(["distance", "value", "criterion", ""], rows))
+        parts.append(
+            f"{c.label} (`{c.point}`), model {c.model}: **{c.verdict}**.  DEM <F> = "
+            f"{dm / GF:.3g} gf, std(F)/<F> = {dcv:.2f}; model <F> = {mm / GF:.3g} gf, "
+            f"std(F)/<F> = {mcv:.2f}.\n\n" + md_table(["distance", "value", "criterion", ""], rows)
+        )
     return "\n\n".join(parts)
 
 
@@ -473,44 +571,96 @@ def _check_row(c: ModelCheck) -> Row:
         return Row(q, PAPER_MODEL, "—", Verdict.INCONCLUSIVE, f"no comparison: {c.problem}")
     failed = [name for name, _, _, ok in c.checks() if ok is False]
     dem = "; ".join(f"{name} {v:.2g}" for name, v, _, _ in c.checks())
-    note = (f"model {c.model}; agree when every distance passes its criterion (section text)"
-            + (f"; fails: {', '.join(failed)}" if failed else ""))
+    note = f"model {c.model}; agree when every distance passes its criterion (section text)" + (
+        f"; fails: {', '.join(failed)}" if failed else ""
+    )
     return Row(q, PAPER_MODEL, dem, c.verdict, note + ".")
 
 
 def _csv_block(cals: list[RunCalibration]) -> str:
-    cols = ["sweep", "point", "gamma", "a_cm", "status", "method", "n", "n_err", "k_eff",
-            "k0", "f0", "f0_err", "mean_excess", "mean_excess_err", "law", "problem"]
+    cols = [
+        "sweep",
+        "point",
+        "gamma",
+        "a_cm",
+        "status",
+        "method",
+        "n",
+        "n_err",
+        "k_eff",
+        "k0",
+        "f0",
+        "f0_err",
+        "mean_excess",
+        "mean_excess_err",
+        "law",
+        "problem",
+    ]
     lines = [",".join(cols)]
     for row in (_flat(c) for c in cals):
-        lines.append(",".join(f"{row[k]:.6g}" if isinstance(row[k], float) else
-                              f'"{row[k]}"' if "," in str(row[k]) else str(row[k])
-                              for k in cols))
-    return ("Per run (SI: N, N/m; `calibration_table` gives the same rows):\n\n```csv\n"
-            + "\n".join(lines) + "\n```")
+        lines.append(
+            ",".join(
+                f"{row[k]:.6g}"
+                if isinstance(row[k], float)
+                else f'"{row[k]}"'
+                if "," in str(row[k])
+                else str(row[k])
+                for k in cols
+            )
+        )
+    return (
+        "Per run (SI: N, N/m; `calibration_table` gives the same rows):\n\n```csv\n"
+        + "\n".join(lines)
+        + "\n```"
+    )
 
 
 def _figure(cals: list[RunCalibration], sym: str, unit: str):
     fig, axes = figure(1, 3, size=(11, 3.9))
     good = [c for c in cals if c.ok]
     values = sorted({c.axis for c in good})
-    xlabel = f"{'packing fraction' if sym == 'γ' else 'tracer diameter'} {sym}" \
-        + (f" [{unit}]" if unit else "")
-    panels = [("(a) effective springs n", "n [-]",
-               [("n", lambda c: c.calibration.n, "C0", "o", 1.0)]),
-              ("(b) collective stiffness k_eff = n k0", "k_eff [N/m]",
-               [("k_eff", lambda c: c.calibration.k_eff, "C1", "s", 1.0)]),
-              ("(c) threshold scale", "force [gf]",
-               [("reset force f0", lambda c: c.calibration.f0, "C2", "^", 1 / GF),
-                ("mean excess m", lambda c: c.mean_excess[0], "C3", "v", 1 / GF)])]
+    xlabel = f"{'packing fraction' if sym == 'γ' else 'tracer diameter'} {sym}" + (
+        f" [{unit}]" if unit else ""
+    )
+    panels = [
+        ("(a) effective springs n", "n [-]", [("n", lambda c: c.calibration.n, "C0", "o", 1.0)]),
+        (
+            "(b) collective stiffness k_eff = n k0",
+            "k_eff [N/m]",
+            [("k_eff", lambda c: c.calibration.k_eff, "C1", "s", 1.0)],
+        ),
+        (
+            "(c) threshold scale",
+            "force [gf]",
+            [
+                ("reset force f0", lambda c: c.calibration.f0, "C2", "^", 1 / GF),
+                ("mean excess m", lambda c: c.mean_excess[0], "C3", "v", 1 / GF),
+            ],
+        ),
+    ]
     for ax, (title, ylabel, series) in zip(axes[0], panels, strict=True):
         for name, get, color, marker, scale in series:
-            ax.plot([c.axis for c in good], [scale * get(c) for c in good], marker,
-                    color=color, alpha=0.3, ms=4, ls="none", label=f"{name}, each replica")
+            ax.plot(
+                [c.axis for c in good],
+                [scale * get(c) for c in good],
+                marker,
+                color=color,
+                alpha=0.3,
+                ms=4,
+                ls="none",
+                label=f"{name}, each replica",
+            )
             stats = [mean_sem([scale * get(c) for c in good if c.axis == v]) for v in values]
-            ax.errorbar(values, [s[0] for s in stats], [np.nan_to_num(s[1]) for s in stats],
-                        fmt=marker + "-", color=color, capsize=3, lw=1,
-                        label=f"{name}, mean ± s.e.")
+            ax.errorbar(
+                values,
+                [s[0] for s in stats],
+                [np.nan_to_num(s[1]) for s in stats],
+                fmt=marker + "-",
+                color=color,
+                capsize=3,
+                lw=1,
+                label=f"{name}, mean ± s.e.",
+            )
         ys = [scale * get(c) for _, get, _, _, scale in series for c in good]
         if min(ys) > 0 and max(ys) / min(ys) > 10:  # decades of range: show them evenly
             ax.set_yscale("log")

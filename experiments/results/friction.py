@@ -33,7 +33,7 @@ def paper_eq3_gf(gamma: ArrayLike, omega: float = PAPER["omega0"]) -> np.ndarray
     """
     (c0, c1), (b0, b1, beta) = PAPER["f2"], PAPER["f3"]
     r = np.clip((np.asarray(gamma, float) - PAPER["gamma_c"]) / PAPER["gamma_c"], 0, None)
-    return (c0 + c1 * np.log10(omega)) * (b0 + b1 * r ** beta) / EQ3_NORM
+    return (c0 + c1 * np.log10(omega)) * (b0 + b1 * r**beta) / EQ3_NORM
 
 
 #: The paper's Eq. 3 at its reference point gamma = 0.754, omega = 5e-4 Hz (a = 1.25 cm) [gf].
@@ -78,8 +78,9 @@ class FrictionFit:
         return len(self.per_packing)
 
 
-def fit_plate_friction(mu: ArrayLike, force: ArrayLike, packing: ArrayLike,
-                       target: float) -> FrictionFit:
+def fit_plate_friction(
+    mu: ArrayLike, force: ArrayLike, packing: ArrayLike, target: float
+) -> FrictionFit:
     """Fit mu_b so that the mean drag equals ``target``, packing by packing.
 
     Parameters
@@ -107,11 +108,15 @@ def fit_plate_friction(mu: ArrayLike, force: ArrayLike, packing: ArrayLike,
     (0.453, 1.0)
     """
     mu, force, packing = (np.asarray(x) for x in (mu, force, packing))
-    require(mu.shape == force.shape == packing.shape and mu.ndim == 1,
-            "mu, force and packing must be 1-d arrays of one length")
+    require(
+        mu.shape == force.shape == packing.shape and mu.ndim == 1,
+        "mu, force and packing must be 1-d arrays of one length",
+    )
     require(np.all(np.isfinite(mu)) and np.all(mu > 0), "mu must be finite and > 0")
-    require(np.all(np.isfinite(force)) and np.all(force > 0),
-            "force must be finite and > 0 [N] (a power law in mu_b is fitted)")
+    require(
+        np.all(np.isfinite(force)) and np.all(force > 0),
+        "force must be finite and > 0 [N] (a power law in mu_b is fitted)",
+    )
     require(np.isfinite(target) and target > 0, f"target = {target!r} must be > 0 [N]")
     labels = np.unique(packing)
     require(labels.size >= 2, "at least 2 packings are needed for an interval")
@@ -126,12 +131,16 @@ def fit_plate_friction(mu: ArrayLike, force: ArrayLike, packing: ArrayLike,
     mean = float(np.mean(crossings))
     half = stats.t.ppf(0.975, n - 1) * float(np.std(crossings, ddof=1)) / np.sqrt(n)
     lo, hi = float(mu.min()), float(mu.max())
-    return FrictionFit(mu_b=mean, ci=(float(mean - half), float(mean + half)),
-                       per_packing=tuple(crossings),
-                       exponent=float(np.mean(exponents)),
-                       exponent_err=mean_sem(exponents)[1],
-                       target=float(target), mu_range=(lo, hi),
-                       extrapolated=not lo <= mean <= hi)
+    return FrictionFit(
+        mu_b=mean,
+        ci=(float(mean - half), float(mean + half)),
+        per_packing=tuple(crossings),
+        exponent=float(np.mean(exponents)),
+        exponent_err=mean_sem(exponents)[1],
+        target=float(target),
+        mu_range=(lo, hi),
+        extrapolated=not lo <= mean <= hi,
+    )
 
 
 def _crossing(x: np.ndarray, y: np.ndarray, target: float) -> float:
@@ -144,6 +153,8 @@ def _crossing(x: np.ndarray, y: np.ndarray, target: float) -> float:
     above = np.nonzero(ys >= target)[0]
     i = int(np.clip(above[0] if above.size else xs.size - 1, 1, xs.size - 1))
     slope = (ys[i] - ys[i - 1]) / (xs[i] - xs[i - 1])
-    require(slope > 0, "<F> does not grow with mu_b where it crosses the target: no unique "
-            "mu_b matches it")
+    require(
+        slope > 0,
+        "<F> does not grow with mu_b where it crosses the target: no unique mu_b matches it",
+    )
     return float(np.exp(xs[i - 1] + (target - ys[i - 1]) / slope))

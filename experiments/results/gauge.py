@@ -42,8 +42,10 @@ KIND_LABEL = {"release": "releases (force drops)", "buildup": "build-ups (force 
 #: Confidence level of every interval in this section [-].
 LEVEL = 0.95
 TITLE = "What k_eff measures: the gauge-stiffness scan"
-PAPER_CLAIM = ("k_eff = (peak dF/dt)/v is the stiffness of the force chains, independent of "
-               "the (much stiffer) gauge")
+PAPER_CLAIM = (
+    "k_eff = (peak dF/dt)/v is the stiffness of the force chains, independent of "
+    "the (much stiffer) gauge"
+)
 
 
 @dataclass(frozen=True)
@@ -153,10 +155,16 @@ def measure(point: RunPoint) -> GaugeRun:
     mean = float(s.force.mean())
     drive_cm = 100 * s.duration * s.speed
     rel = point.releases()
-    return GaugeRun(point.id, _replica(point), float(point.value(STIFFNESS)),
-                    {kind: k_eff_of(s.force, s.dt, s.speed, kind) for kind in KINDS},
-                    mean, float(s.force.std() / mean) if mean else math.nan,
-                    rel.count / drive_cm, rel.mean_duration / s.dt)
+    return GaugeRun(
+        point.id,
+        _replica(point),
+        float(point.value(STIFFNESS)),
+        {kind: k_eff_of(s.force, s.dt, s.speed, kind) for kind in KINDS},
+        mean,
+        float(s.force.std() / mean) if mean else math.nan,
+        rel.count / drive_cm,
+        rel.mean_duration / s.dt,
+    )
 
 
 def stiffness_exponent(stiffness: ArrayLike, k_eff: ArrayLike) -> PowerLawInterval:
@@ -272,11 +280,23 @@ def section(points: list[RunPoint]) -> Section:
     fits = {kind: _fit(levels, kind) for kind in KINDS}
     runs = [r for rs in levels.values() for r in rs]
     rows = tuple(_row(kind, fits[kind], runs) for kind in KINDS)
-    slopes = {name: paired_slope(np.log([r.stiffness for r in runs]),
-                                 [getattr(r, name) for r in runs], [r.replica for r in runs])
-              for name in ("mean", "cv", "releases_per_cm")}
-    body = "\n\n".join([_conditions(mine, done), _table(levels), _fit_text(fits, runs),
-                        _slope_text(slopes, runs, levels), _criterion()])
+    slopes = {
+        name: paired_slope(
+            np.log([r.stiffness for r in runs]),
+            [getattr(r, name) for r in runs],
+            [r.replica for r in runs],
+        )
+        for name in ("mean", "cv", "releases_per_cm")
+    }
+    body = "\n\n".join(
+        [
+            _conditions(mine, done),
+            _table(levels),
+            _fit_text(fits, runs),
+            _slope_text(slopes, runs, levels),
+            _criterion(),
+        ]
+    )
     return Section(TITLE, body, (("keff_gauge", _figure(levels, fits)),), rows)
 
 
@@ -309,35 +329,51 @@ def _finding(fit: PowerLawInterval) -> tuple[Verdict, str, str]:
     qtext = f"q = {q:.2f}, {100 * LEVEL:.0f}% [{lo:.2f}, {hi:.2f}]"
     kind = follows(fit.exponent_ci)
     if kind == "gauge":
-        return (Verdict.DISAGREE, f"k_eff follows the gauge stiffness ({qtext}), so the DEM's "
-                "k_eff is the gauge's, not the chains'",
-                "The ramps are the gauge spring loaded at the drive speed, not a property of "
-                "the medium.")
+        return (
+            Verdict.DISAGREE,
+            f"k_eff follows the gauge stiffness ({qtext}), so the DEM's "
+            "k_eff is the gauge's, not the chains'",
+            "The ramps are the gauge spring loaded at the drive speed, not a property of "
+            "the medium.",
+        )
     if kind == "medium":
-        return (Verdict.AGREE, f"k_eff is independent of the gauge stiffness ({qtext}), so it is "
-                "set by the medium",
-                "With rigid disks that is the medium as simulated -- the contact solver's "
-                "compliance and the disks' rearrangements, not separated here -- not an elastic "
-                "chain stiffness.")
+        return (
+            Verdict.AGREE,
+            f"k_eff is independent of the gauge stiffness ({qtext}), so it is set by the medium",
+            "With rigid disks that is the medium as simulated -- the contact solver's "
+            "compliance and the disks' rearrangements, not separated here -- not an elastic "
+            "chain stiffness.",
+        )
     if lo <= 0 <= hi:
-        return (Verdict.INCONCLUSIVE, f"k_eff ∝ k^q with {qtext}",
-                "The interval contains both 0 and 1: the scan cannot tell.")
+        return (
+            Verdict.INCONCLUSIVE,
+            f"k_eff ∝ k^q with {qtext}",
+            "The interval contains both 0 and 1: the scan cannot tell.",
+        )
     if lo > 1 or hi < 0:
-        return (Verdict.INCONCLUSIVE, f"k_eff ∝ k^q with {qtext}",
-                "The interval lies outside [0, 1]: k_eff changes with the gauge more than a "
-                "spring in series with the gauge could make it, which neither reading explains.")
-    return (Verdict.INCONCLUSIVE, f"k_eff ∝ k^q with {qtext}",
-            "The interval excludes both 0 and 1: k_eff depends on the gauge only in part (as "
-            "a gauge in series with a compliant contact would, 1/k_eff = 1/k + 1/k_c).")
+        return (
+            Verdict.INCONCLUSIVE,
+            f"k_eff ∝ k^q with {qtext}",
+            "The interval lies outside [0, 1]: k_eff changes with the gauge more than a "
+            "spring in series with the gauge could make it, which neither reading explains.",
+        )
+    return (
+        Verdict.INCONCLUSIVE,
+        f"k_eff ∝ k^q with {qtext}",
+        "The interval excludes both 0 and 1: k_eff depends on the gauge only in part (as "
+        "a gauge in series with a compliant contact would, 1/k_eff = 1/k + 1/k_c).",
+    )
 
 
 def _row(kind: str, fit: PowerLawInterval | str, runs: list[GaugeRun]) -> Row:
     quantity = f"k_eff from {KIND_LABEL[kind]} against the gauge stiffness k"
-    crit = (f"Criterion: fit k_eff = A k^q to the replica means; q's {100 * LEVEL:.0f}% "
-            "Student-t interval containing 1 and not 0 = follows the gauge (disagree with "
-            "the paper's reading), containing 0 and not 1 = independent of the gauge (agree), "
-            f"otherwise inconclusive.  Releases last {_durations(runs)} samples on average, so "
-            "the sampling interval may bound the rate peak (not tested).")
+    crit = (
+        f"Criterion: fit k_eff = A k^q to the replica means; q's {100 * LEVEL:.0f}% "
+        "Student-t interval containing 1 and not 0 = follows the gauge (disagree with "
+        "the paper's reading), containing 0 and not 1 = independent of the gauge (agree), "
+        f"otherwise inconclusive.  Releases last {_durations(runs)} samples on average, so "
+        "the sampling interval may bound the rate peak (not tested)."
+    )
     if isinstance(fit, str):
         return Row(quantity, PAPER_CLAIM, "—", Verdict.INCONCLUSIVE, f"{fit}. {crit}")
     verdict, dem, why = _finding(fit)
@@ -346,10 +382,22 @@ def _row(kind: str, fit: PowerLawInterval | str, runs: list[GaugeRun]) -> Row:
 
 def _missing(mine: list[RunPoint], done: list[RunPoint], levels: dict) -> Section:
     have = ", ".join(f"{k:g}" for k in levels) or "none"
-    why = (f"needs finished points at ≥ 2 gauge stiffnesses; finished: {have} N/m "
-           f"({progress(mine, SWEEP)})" if mine else "no point of the gauge sweep was loaded")
-    rows = tuple(Row(f"k_eff from {KIND_LABEL[kind]} against the gauge stiffness k",
-                     PAPER_CLAIM, "—", Verdict.NOT_MEASURED, why) for kind in KINDS)
+    why = (
+        f"needs finished points at ≥ 2 gauge stiffnesses; finished: {have} N/m "
+        f"({progress(mine, SWEEP)})"
+        if mine
+        else "no point of the gauge sweep was loaded"
+    )
+    rows = tuple(
+        Row(
+            f"k_eff from {KIND_LABEL[kind]} against the gauge stiffness k",
+            PAPER_CLAIM,
+            "—",
+            Verdict.NOT_MEASURED,
+            why,
+        )
+        for kind in KINDS
+    )
     return Section(TITLE, f"Not measured yet: {why}.", (), rows)
 
 
@@ -362,19 +410,22 @@ def _conditions(mine: list[RunPoint], done: list[RunPoint]) -> str:
     def listed(key: str) -> str:
         return ", ".join(f"{v:g}" for v in sorted({q.value(key) for q in done}))
 
-    return (f"Runs: {progress(mine, SWEEP)}.  Cell: {meta.get('count', '?')} disks, "
-            f"γ = {p.value('disks.packing_fraction')}, tracer a = "
-            f"{p.value('tracer.diameter_cm')} cm, plate friction μ_b = "
-            f"{p.value('friction.substrate')}, drive "
-            f"{'?' if rate is None else f'{1e3 * rate:g}'} mHz, v = {1e3 * s.speed:.3g} mm/s at "
-            f"the tracer; gauge stiffness k = {listed(STIFFNESS)} N/m with moving mass "
-            f"{listed(MASS)} g" + (f" (resonance {res:.3g} Hz)" if res else "")
-            + f", damping ratio {p.value('gauge.damping_ratio')}; samples every "
-            f"{1e3 * s.dt:.3g} ms (Nyquist frequency {0.5 / s.dt:.3g} Hz); "
-            f"{100 * s.duration * s.speed:.3g} cm of drive analysed per run after "
-            f"{100 * p.transient:.3g} cm of start-up.  k_eff = peak of the event-rate "
-            "distribution (half-sample mode of ln dF/dt, `analysis.avalanches.rate_peak`) over "
-            "v, per run; means ± standard error over replicas (the same packings at every k).")
+    return (
+        f"Runs: {progress(mine, SWEEP)}.  Cell: {meta.get('count', '?')} disks, "
+        f"γ = {p.value('disks.packing_fraction')}, tracer a = "
+        f"{p.value('tracer.diameter_cm')} cm, plate friction μ_b = "
+        f"{p.value('friction.substrate')}, drive "
+        f"{'?' if rate is None else f'{1e3 * rate:g}'} mHz, v = {1e3 * s.speed:.3g} mm/s at "
+        f"the tracer; gauge stiffness k = {listed(STIFFNESS)} N/m with moving mass "
+        f"{listed(MASS)} g"
+        + (f" (resonance {res:.3g} Hz)" if res else "")
+        + f", damping ratio {p.value('gauge.damping_ratio')}; samples every "
+        f"{1e3 * s.dt:.3g} ms (Nyquist frequency {0.5 / s.dt:.3g} Hz); "
+        f"{100 * s.duration * s.speed:.3g} cm of drive analysed per run after "
+        f"{100 * p.transient:.3g} cm of start-up.  k_eff = peak of the event-rate "
+        "distribution (half-sample mode of ln dF/dt, `analysis.avalanches.rate_peak`) over "
+        "v, per run; means ± standard error over replicas (the same packings at every k)."
+    )
 
 
 def _pm(values, scale: float = 1.0, digits: int = 3) -> str:
@@ -387,14 +438,31 @@ def _pm(values, scale: float = 1.0, digits: int = 3) -> str:
 def _table(levels: dict[float, list[GaugeRun]]) -> str:
     rows = []
     for k, runs in levels.items():
-        rows.append([f"{k:g}", str(len(runs)),
-                     *(_pm([r.k_eff[kind] for r in runs]) for kind in KINDS),
-                     *(_pm([r.k_eff[kind] / k for r in runs]) for kind in KINDS),
-                     _pm([r.mean for r in runs], 1 / GF), _pm([r.cv for r in runs]),
-                     _pm([r.releases_per_cm for r in runs])])
-    return md_table(["k [N/m]", "runs", "k_eff releases [N/m]", "k_eff build-ups [N/m]",
-                     "k_eff/k releases", "k_eff/k build-ups", "<F> [gf]", "std(F)/<F>",
-                     "releases per cm"], rows)
+        rows.append(
+            [
+                f"{k:g}",
+                str(len(runs)),
+                *(_pm([r.k_eff[kind] for r in runs]) for kind in KINDS),
+                *(_pm([r.k_eff[kind] / k for r in runs]) for kind in KINDS),
+                _pm([r.mean for r in runs], 1 / GF),
+                _pm([r.cv for r in runs]),
+                _pm([r.releases_per_cm for r in runs]),
+            ]
+        )
+    return md_table(
+        [
+            "k [N/m]",
+            "runs",
+            "k_eff releases [N/m]",
+            "k_eff build-ups [N/m]",
+            "k_eff/k releases",
+            "k_eff/k build-ups",
+            "<F> [gf]",
+            "std(F)/<F>",
+            "releases per cm",
+        ],
+        rows,
+    )
 
 
 def _fit_text(fits: dict[str, PowerLawInterval | str], runs: list[GaugeRun]) -> str:
@@ -404,47 +472,65 @@ def _fit_text(fits: dict[str, PowerLawInterval | str], runs: list[GaugeRun]) -> 
             lines.append(f"- {KIND_LABEL[kind]}: no fit ({fit}).")
             continue
         verdict, dem, why = _finding(fit)
-        lines.append(f"- {KIND_LABEL[kind]}: k_eff = {fit.fit.prefactor:.3g} N/m × "
-                     f"(k / 1 N/m)^{fit.fit.exponent:.3f} ± {fit.fit.exponent_err:.2g} (s.e.); "
-                     f"{dem} (**{verdict}**).  {why}")
-    caveat = (f"Releases last {_durations(runs)} sampling intervals on "
-              "average (per run): with events that short a rate is bounded by its size over one "
-              "interval, so the sampling may set part of k_eff (not tested: every run samples "
-              "at one interval).")
-    return ("Fit k_eff = A k^q (least squares in ln k_eff on ln k over the replica means):\n\n"
-            + "\n".join(lines) + "\n\n" + caveat)
+        lines.append(
+            f"- {KIND_LABEL[kind]}: k_eff = {fit.fit.prefactor:.3g} N/m × "
+            f"(k / 1 N/m)^{fit.fit.exponent:.3f} ± {fit.fit.exponent_err:.2g} (s.e.); "
+            f"{dem} (**{verdict}**).  {why}"
+        )
+    caveat = (
+        f"Releases last {_durations(runs)} sampling intervals on "
+        "average (per run): with events that short a rate is bounded by its size over one "
+        "interval, so the sampling may set part of k_eff (not tested: every run samples "
+        "at one interval)."
+    )
+    return (
+        "Fit k_eff = A k^q (least squares in ln k_eff on ln k over the replica means):\n\n"
+        + "\n".join(lines)
+        + "\n\n"
+        + caveat
+    )
 
 
 def _slope_text(slopes: dict[str, Slope], runs: list[GaugeRun], levels: dict) -> str:
     span = math.log(max(levels) / min(levels))
     lines = []
-    for name, label, scale, unit in (("mean", "<F>", 1 / GF, " gf"),
-                                     ("cv", "std(F)/<F>", 1.0, ""),
-                                     ("releases_per_cm", "releases per cm", 1.0, " /cm")):
+    for name, label, scale, unit in (
+        ("mean", "<F>", 1 / GF, " gf"),
+        ("cv", "std(F)/<F>", 1.0, ""),
+        ("releases_per_cm", "releases per cm", 1.0, " /cm"),
+    ):
         s = slopes[name]
         level = float(np.mean([getattr(r, name) for r in runs]))
         if not np.isfinite(s.err):
-            lines.append(f"- {label}: slope {scale * s.slope:.3g}{unit} per unit ln k, no error "
-                         "(too few runs for residual degrees of freedom).")
+            lines.append(
+                f"- {label}: slope {scale * s.slope:.3g}{unit} per unit ln k, no error "
+                "(too few runs for residual degrees of freedom)."
+            )
             continue
-        lines.append(f"- {label}: d/d ln k = {scale * s.slope:.3g} ± {scale * s.err:.2g}{unit} "
-                     f"({s.dof} dof), i.e. {100 * s.slope * span / level:+.2g}% over the scanned "
-                     f"factor {max(levels) / min(levels):g} in k: "
-                     + ("within noise" if s.within_noise else "**beyond noise**")
-                     + f" (|slope| {'≤' if s.within_noise else '>'} t × s.e. = "
-                     f"{scale * s.half_width:.2g}{unit}).")
-    return ("A stiffer gauge should not change the mean drag.  Change with k (common slope "
-            "against ln k with one intercept per packing, so the noise is the run-to-run "
-            f"scatter at fixed packing; within noise = the {100 * LEVEL:.0f}% interval "
-            "contains 0):\n\n" + "\n".join(lines))
+        lines.append(
+            f"- {label}: d/d ln k = {scale * s.slope:.3g} ± {scale * s.err:.2g}{unit} "
+            f"({s.dof} dof), i.e. {100 * s.slope * span / level:+.2g}% over the scanned "
+            f"factor {max(levels) / min(levels):g} in k: "
+            + ("within noise" if s.within_noise else "**beyond noise**")
+            + f" (|slope| {'≤' if s.within_noise else '>'} t × s.e. = "
+            f"{scale * s.half_width:.2g}{unit})."
+        )
+    return (
+        "A stiffer gauge should not change the mean drag.  Change with k (common slope "
+        "against ln k with one intercept per packing, so the noise is the run-to-run "
+        f"scatter at fixed packing; within noise = the {100 * LEVEL:.0f}% interval "
+        "contains 0):\n\n" + "\n".join(lines)
+    )
 
 
 def _criterion() -> str:
-    return ("Criterion of the verdicts: the paper reads k_eff as the chains' stiffness, which "
-            "cannot depend on the gauge.  If q's 95% interval contains 1 and excludes 0, "
-            "k_eff follows the gauge (the DEM's k_eff is the gauge's: disagree with that "
-            "reading); if it contains 0 and excludes 1, it is independent of the gauge "
-            "(agree); otherwise inconclusive.")
+    return (
+        "Criterion of the verdicts: the paper reads k_eff as the chains' stiffness, which "
+        "cannot depend on the gauge.  If q's 95% interval contains 1 and excludes 0, "
+        "k_eff follows the gauge (the DEM's k_eff is the gauge's: disagree with that "
+        "reading); if it contains 0 and excludes 1, it is independent of the gauge "
+        "(agree); otherwise inconclusive."
+    )
 
 
 def _figure(levels: dict[float, list[GaugeRun]], fits: dict):
@@ -455,25 +541,53 @@ def _figure(levels: dict[float, list[GaugeRun]], fits: dict):
     for kind in KINDS:
         color, marker, shift = style[kind]  # a small shift in k keeps the two kinds apart
         per_run = [(r.stiffness, r.k_eff[kind]) for rs in levels.values() for r in rs]
-        ax.plot([x * shift for x, _ in per_run], [y for _, y in per_run], marker, color=color,
-                alpha=0.3, ms=4, ls="none", label=f"{KIND_LABEL[kind]}, each run")
+        ax.plot(
+            [x * shift for x, _ in per_run],
+            [y for _, y in per_run],
+            marker,
+            color=color,
+            alpha=0.3,
+            ms=4,
+            ls="none",
+            label=f"{KIND_LABEL[kind]}, each run",
+        )
         stats = [mean_sem([v for r in levels[x] if np.isfinite(v := r.k_eff[kind])]) for x in k]
-        ax.errorbar(k * shift, [s[0] for s in stats], [np.nan_to_num(s[1]) for s in stats],
-                    fmt=marker, color=color, capsize=3, label=f"{KIND_LABEL[kind]}, mean ± s.e.")
+        ax.errorbar(
+            k * shift,
+            [s[0] for s in stats],
+            [np.nan_to_num(s[1]) for s in stats],
+            fmt=marker,
+            color=color,
+            capsize=3,
+            label=f"{KIND_LABEL[kind]}, mean ± s.e.",
+        )
         fit = fits[kind]
         if not isinstance(fit, str):
             grid = np.geomspace(k.min(), k.max(), 50)
-            ax.plot(grid, fit.fit.prefactor * grid ** fit.fit.exponent, "--", color=color,
-                    label=f"fit, q = {fit.fit.exponent:.2f} [{fit.exponent_ci[0]:.2f}, "
-                          f"{fit.exponent_ci[1]:.2f}]")
+            ax.plot(
+                grid,
+                fit.fit.prefactor * grid**fit.fit.exponent,
+                "--",
+                color=color,
+                label=f"fit, q = {fit.fit.exponent:.2f} [{fit.exponent_ci[0]:.2f}, "
+                f"{fit.exponent_ci[1]:.2f}]",
+            )
     ax.plot(k, k, ":", color="k", label="k_eff = k (gauge alone)")
-    ax.set(xscale="log", yscale="log", xlabel="gauge stiffness k [N/m]",
-           ylabel="k_eff = peak dF/dt / v [N/m]",
-           title="k_eff against the gauge stiffness (paper Eq. 2)")
-    open_fits = [kind for kind, f in fits.items()
-                 if isinstance(f, str) or _finding(f)[0] == Verdict.INCONCLUSIVE]
+    ax.set(
+        xscale="log",
+        yscale="log",
+        xlabel="gauge stiffness k [N/m]",
+        ylabel="k_eff = peak dF/dt / v [N/m]",
+        title="k_eff against the gauge stiffness (paper Eq. 2)",
+    )
+    open_fits = [
+        kind
+        for kind, f in fits.items()
+        if isinstance(f, str) or _finding(f)[0] == Verdict.INCONCLUSIVE
+    ]
     if open_fits:
-        note_on(ax, "inconclusive fit: " + ", ".join(KIND_LABEL[x].split(" (")[0]
-                                                      for x in open_fits))
+        note_on(
+            ax, "inconclusive fit: " + ", ".join(KIND_LABEL[x].split(" (")[0] for x in open_fits)
+        )
     fig.legend(loc="outside lower center", ncol=2, fontsize=7)
     return fig

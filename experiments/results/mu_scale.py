@@ -45,8 +45,11 @@ def section(points: list[RunPoint]) -> Section:
     base, repeat = finished(points, BASE), finished(points, REPEAT)
     g, ratio = pair_ratios(base, repeat)
     if g.size < 3 or len(set(g)) < 2:
-        return Section(title, f"Not measured yet ({progress(points, REPEAT)}; needs pairs at "
-                       ">= 2 packing fractions).")
+        return Section(
+            title,
+            f"Not measured yet ({progress(points, REPEAT)}; needs pairs at "
+            ">= 2 packing fractions).",
+        )
     mu0, mu1 = _one(base, MU), _one(repeat, MU)
     log = np.log(ratio)
     mean, sem = mean_sem(log)
@@ -55,8 +58,13 @@ def section(points: list[RunPoint]) -> Section:
     rows = []
     for value in sorted(set(g)):
         m, e = mean_sem(ratio[g == value])
-        rows.append([f"{value:.3g}", str(int(np.sum(g == value))),
-                     f"{m:.3f} ± {e:.3f}" if np.isfinite(e) else f"{m:.3f}"])
+        rows.append(
+            [
+                f"{value:.3g}",
+                str(int(np.sum(g == value))),
+                f"{m:.3f} ± {e:.3f}" if np.isfinite(e) else f"{m:.3f}",
+            ]
+        )
     body = [
         f"The packing sweep at mu_b = {mu1:g} (`scenes/sweeps/packing_mu.toml`, "
         f"{progress(points, REPEAT)}) against the same packings at mu_b = {mu0:g} "
@@ -67,13 +75,15 @@ def section(points: list[RunPoint]) -> Section:
         f"{mean / np.log(mu1 / mu0):.2f} ± {sem / abs(np.log(mu1 / mu0)):.2f}.  Its trend "
         f"with gamma, d ln(ratio)/d gamma = {trend.slope:.2f} ± {trend.stderr:.2f} "
         "(least squares over the pairs), is "
-        + ("within 2 standard errors of zero: **mu_b sets the force scale only** at this "
-           "resolution, so where the two sweeps' fits below differ (a ΔAICc on either side "
-           "of 4, say), the difference is the replicas' noise, not the friction." if scale_only
-           else
-           "beyond 2 standard errors: the ratio drifts with gamma, so **mu_b changes the "
-           "shape of <F>(gamma) a little**, not only its scale; the fits below say whether "
-           "that moves a verdict."),
+        + (
+            "within 2 standard errors of zero: **mu_b sets the force scale only** at this "
+            "resolution, so where the two sweeps' fits below differ (a ΔAICc on either side "
+            "of 4, say), the difference is the replicas' noise, not the friction."
+            if scale_only
+            else "beyond 2 standard errors: the ratio drifts with gamma, so **mu_b changes the "
+            "shape of <F>(gamma) a little**, not only its scale; the fits below say whether "
+            "that moves a verdict."
+        ),
     ]
     fits = {}
     for name, pts in ((BASE, base), (REPEAT, repeat)):
@@ -81,25 +91,35 @@ def section(points: list[RunPoint]) -> Section:
             x, m, e = replica_means(pts, GAMMA)
             fits[name] = (x, m, e, compare_transition(x, m, e, n_boot=400, seed=0))
     if fits:
-        body.append("The paper's law fitted on each sweep (95 % case-bootstrap intervals; the "
-                    "transition against none and the preferred form by AICc, decisive at "
-                    "Δ > 4), and <F> below the paper's gamma_c against its floor "
-                    f"({PAPER_FLOOR_GF:.2f} gf; close to zero if mean + 2 se <= floor, not "
-                    "if mean - 2 se > floor):")
+        body.append(
+            "The paper's law fitted on each sweep (95 % case-bootstrap intervals; the "
+            "transition against none and the preferred form by AICc, decisive at "
+            "Δ > 4), and <F> below the paper's gamma_c against its floor "
+            f"({PAPER_FLOOR_GF:.2f} gf; close to zero if mean + 2 se <= floor, not "
+            "if mean - 2 se > floor):"
+        )
         table = []
         for name, (x, m, e, cmp) in fits.items():
             p = cmp.paper
             fl = below_floor(x, m, PAPER["gamma_c"], PAPER_FLOOR_GF * GF, sigma=e)
-            table.append([f"{_one(base if name == BASE else repeat, MU):g}",
-                          f"{p.gamma_c:.3f} [{p.gamma_c_ci[0]:.3f}, {p.gamma_c_ci[1]:.3f}]",
-                          f"{p.beta:.2f} [{p.beta_ci[0]:.2f}, {p.beta_ci[1]:.2f}]",
-                          f"{cmp.transition} (Δ {cmp.transition_delta:.1f})",
-                          f"{cmp.preferred} (Δ {cmp.delta:.1f})",
-                          f"{fl.mean / GF:.2f} ± {fl.stderr / GF:.2f} gf ({fl.count} points): "
-                          + {True: "close to zero", False: "not close to zero",
-                             None: "inconclusive"}[fl.close_to_zero]])
-        body.append(md_table(["mu_b", "γ_c", "β", "transition", "preferred form",
-                              "below γ_c = 0.645"], table))
+            table.append(
+                [
+                    f"{_one(base if name == BASE else repeat, MU):g}",
+                    f"{p.gamma_c:.3f} [{p.gamma_c_ci[0]:.3f}, {p.gamma_c_ci[1]:.3f}]",
+                    f"{p.beta:.2f} [{p.beta_ci[0]:.2f}, {p.beta_ci[1]:.2f}]",
+                    f"{cmp.transition} (Δ {cmp.transition_delta:.1f})",
+                    f"{cmp.preferred} (Δ {cmp.delta:.1f})",
+                    f"{fl.mean / GF:.2f} ± {fl.stderr / GF:.2f} gf ({fl.count} points): "
+                    + {True: "close to zero", False: "not close to zero", None: "inconclusive"}[
+                        fl.close_to_zero
+                    ],
+                ]
+            )
+        body.append(
+            md_table(
+                ["mu_b", "γ_c", "β", "transition", "preferred form", "below γ_c = 0.645"], table
+            )
+        )
     fig = _figure(base, repeat, g, ratio, mu0, mu1, trend, scale_only)
     return Section(title, "\n\n".join(body), (("packing_mu", fig),), _rows(fits, mu1))
 
@@ -110,10 +130,12 @@ def _rows(fits: dict, mu: float) -> tuple:
         return ()
     x, m, e, cmp = fits[REPEAT]
     gc = cmp.paper.gamma_c
-    floor = (below_floor(x, m, gc, PAPER_FLOOR_GF * GF, sigma=e) if np.sum(x < gc) else None)
+    floor = below_floor(x, m, gc, PAPER_FLOOR_GF * GF, sigma=e) if np.sum(x < gc) else None
     paper_floor = below_floor(x, m, PAPER["gamma_c"], PAPER_FLOOR_GF * GF, sigma=e)
-    return tuple(replace(r, quantity=f"{r.quantity}, at the refitted mu_b = {mu:g}")
-                 for r in packing_rows(cmp, paper_floor, floor))
+    return tuple(
+        replace(r, quantity=f"{r.quantity}, at the refitted mu_b = {mu:g}")
+        for r in packing_rows(cmp, paper_floor, floor)
+    )
 
 
 def _one(points: list[RunPoint], key: str) -> float:
@@ -125,24 +147,58 @@ def _figure(base, repeat, g, ratio, mu0, mu1, trend, scale_only):
     fig, axes = figure(1, 2, size=(10, 4.2))
     ax, axr = axes[0]
     for pts, mu, colour in ((base, mu0, "C0"), (repeat, mu1, "C1")):
-        ax.plot([p.value(GAMMA) for p in pts], [p.summary["mean"] / GF for p in pts], "o",
-                color=colour, alpha=0.3, ms=3, zorder=1)
+        ax.plot(
+            [p.value(GAMMA) for p in pts],
+            [p.summary["mean"] / GF for p in pts],
+            "o",
+            color=colour,
+            alpha=0.3,
+            ms=3,
+            zorder=1,
+        )
         x, m, e = replica_means(pts, GAMMA)
-        ax.errorbar(x, m / GF, e / GF, fmt="o-", color=colour, capsize=2, ms=4, zorder=3,
-                    label=f"mu_b = {mu:g}: mean ± se (replicas light)")
+        ax.errorbar(
+            x,
+            m / GF,
+            e / GF,
+            fmt="o-",
+            color=colour,
+            capsize=2,
+            ms=4,
+            zorder=3,
+            label=f"mu_b = {mu:g}: mean ± se (replicas light)",
+        )
     grid = np.linspace(PAPER["gamma_c"], max(g.max(), 0.8), 200)
-    ax.plot(grid, paper_eq3_gf(grid), color="C3", lw=2.5, alpha=0.45, zorder=2,
-            label="paper Eq. 3 (ω = 5e-4 Hz)")
-    ax.set(xlabel="packing fraction γ [-]", ylabel="<F> [gf]",
-           title="(a) <F> against γ at two plate frictions")
+    ax.plot(
+        grid,
+        paper_eq3_gf(grid),
+        color="C3",
+        lw=2.5,
+        alpha=0.45,
+        zorder=2,
+        label="paper Eq. 3 (ω = 5e-4 Hz)",
+    )
+    ax.set(
+        xlabel="packing fraction γ [-]",
+        ylabel="<F> [gf]",
+        title="(a) <F> against γ at two plate frictions",
+    )
     axr.plot(g, ratio, "o", color="0.6", ms=4, label="one packing")
     xs = np.array(sorted(set(g)))
     ms = [np.mean(ratio[g == v]) for v in xs]
     axr.plot(xs, ms, "s", color="k", ms=5, label="mean over packings")
-    axr.plot(xs, np.exp(trend.intercept + trend.slope * xs), "-", color="C2",
-             label=f"trend: d ln(ratio)/dγ = {trend.slope:.2f} ± {trend.stderr:.2f}")
-    axr.set(xlabel="packing fraction γ [-]", ylabel=f"<F>({mu1:g}) / <F>({mu0:g}) [-]",
-            title="(b) paired force ratio")
+    axr.plot(
+        xs,
+        np.exp(trend.intercept + trend.slope * xs),
+        "-",
+        color="C2",
+        label=f"trend: d ln(ratio)/dγ = {trend.slope:.2f} ± {trend.stderr:.2f}",
+    )
+    axr.set(
+        xlabel="packing fraction γ [-]",
+        ylabel=f"<F>({mu1:g}) / <F>({mu0:g}) [-]",
+        title="(b) paired force ratio",
+    )
     if scale_only:
         note_on(axr, "trend within 2 se of zero: a scale factor only")
     handles = [h for a in (ax, axr) for h in a.get_legend_handles_labels()[0]]

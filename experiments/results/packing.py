@@ -72,22 +72,24 @@ def friction_section(points: list[RunPoint]) -> Section:
     lo, hi = fit.ci
     shipped = load_scene(PAPER_SCENE).mu_substrate
     short = _short_window(done, mu, seeds)
-    body = "\n\n".join([
-        f"The paper does not give the friction between disks and plate, and in the DEM it sets "
-        f"the force scale.  Paired scan at the reference point (gamma = 0.754, a = 1.25 cm, "
-        f"10 mHz; the same {fit.n_packings} packings at every mu_b), "
-        f"{progress(points, 'friction')}:",
-        md_table(["mu_b", "runs", "<F> [gf]", "std(F)/<F>"], rows),
-        f"**mu_b = {fit.mu_b:.3f}, 95 % interval [{lo:.3f}, {hi:.3f}]** (Student's t over the "
-        f"{fit.n_packings} packings, each interpolated where its <F> crosses the paper's "
-        f"{PAPER_REFERENCE_GF:.1f} gf, Eq. 3 at omega = 5e-4 Hz)"
-        + (" -- an extrapolation beyond the scan." if fit.extrapolated else ".")
-        + f"  Per packing: {', '.join(f'{v:.3f}' for v in fit.per_packing)}.  Sensitivity "
-        f"d ln<F>/d ln mu_b = {fit.exponent:.2f} ± {fit.exponent_err:.2f} over the scan.  "
-        f"`scenes/paper.toml` ships mu_b = {shipped:g}; the rate study (docs/rate.md) ran at "
-        "mu_b = 0.3.",
-        *([short] if short else []),
-    ])
+    body = "\n\n".join(
+        [
+            f"The paper does not give the friction between disks and plate, and in the DEM it sets "
+            f"the force scale.  Paired scan at the reference point (gamma = 0.754, a = 1.25 cm, "
+            f"10 mHz; the same {fit.n_packings} packings at every mu_b), "
+            f"{progress(points, 'friction')}:",
+            md_table(["mu_b", "runs", "<F> [gf]", "std(F)/<F>"], rows),
+            f"**mu_b = {fit.mu_b:.3f}, 95 % interval [{lo:.3f}, {hi:.3f}]** (Student's t over the "
+            f"{fit.n_packings} packings, each interpolated where its <F> crosses the paper's "
+            f"{PAPER_REFERENCE_GF:.1f} gf, Eq. 3 at omega = 5e-4 Hz)"
+            + (" -- an extrapolation beyond the scan." if fit.extrapolated else ".")
+            + f"  Per packing: {', '.join(f'{v:.3f}' for v in fit.per_packing)}.  Sensitivity "
+            f"d ln<F>/d ln mu_b = {fit.exponent:.2f} ± {fit.exponent_err:.2f} over the scan.  "
+            f"`scenes/paper.toml` ships mu_b = {shipped:g}; the rate study (docs/rate.md) ran at "
+            "mu_b = 0.3.",
+            *([short] if short else []),
+        ]
+    )
     fig, ax = figure()
     ax = ax[0, 0]
     ax.plot(mu, force / GF, "o", color="0.7", ms=4, label="one packing")
@@ -95,8 +97,11 @@ def friction_section(points: list[RunPoint]) -> Section:
     ax.errorbar(x, m / GF, e / GF, fmt="o-", color="C0", capsize=3, label="mean ± se")
     ax.axhline(PAPER_REFERENCE_GF, color="C3", ls="--", label="paper, Eq. 3")
     ax.axvspan(lo, hi, color="C2", alpha=0.2, label=f"fitted mu_b, 95 % [{lo:.2f}, {hi:.2f}]")
-    ax.set(xlabel="plate friction mu_b [-]", ylabel="<F> [gf]",
-           title="<F> at the reference point against mu_b")
+    ax.set(
+        xlabel="plate friction mu_b [-]",
+        ylabel="<F> [gf]",
+        title="<F> at the reference point against mu_b",
+    )
     fig.legend(loc="outside lower center", ncols=2, fontsize=8)
     return Section(title, body, (("friction", fig),))
 
@@ -115,29 +120,45 @@ def _short_window(done: list[RunPoint], mu: np.ndarray, seeds: np.ndarray) -> st
     full = np.array([p.summary["mean"] for p in done])
     # per run: the leading window and the three thirds, relative to the run's whole mean; the
     # runs of one packing at several mu_b are not independent, so packings are the units
-    rel = np.array([[_lead_mean(p), *(np.mean(t) for t in np.array_split(p.series().force, 3))]
-                    for p in done]) / full[:, None]
+    rel = (
+        np.array(
+            [
+                [_lead_mean(p), *(np.mean(t) for t in np.array_split(p.series().force, 3))]
+                for p in done
+            ]
+        )
+        / full[:, None]
+    )
     units = np.array([rel[seeds == s].mean(axis=0) for s in np.unique(seeds)])
     (ratio, ratio_e), *thirds = map(mean_sem, units.T)
     late, late_e = mean_sem(units[:, 3] - units[:, 2])
-    trend = ("it levels off" if abs(late) <= 2 * late_e else
-             "it is still changing in the last third" if np.isfinite(late_e) else
-             "(one packing: no error)")
+    trend = (
+        "it levels off"
+        if abs(late) <= 2 * late_e
+        else "it is still changing in the last third"
+        if np.isfinite(late_e)
+        else "(one packing: no error)"
+    )
     refit = fit_plate_friction(mu, lead, seeds, PAPER_REFERENCE_GF * GF)
-    return (f"**Run length.** Over the first {100 * SHORT_WINDOW_M:.0f} cm after the transient "
-            f"(all a 17.5 cm run analyses) <F> is {ratio:.3f} ± {ratio_e:.3f} of its mean "
-            f"over the whole {100 * min(lengths):.0f} cm (mean ± se over the {len(units)} "
-            "packings, each averaged over its mu_b): "
-            + ("the drag still grows after the first scan's window, and "
-               if ratio + 2 * ratio_e < 1 else "")
-            + f"{trend} (the three thirds of the run: "
-            + ", ".join(f"{m:.3f} ± {e:.3f}" for m, e in thirds)
-            + f" of the whole; last minus middle {late:+.3f} ± {late_e:.3f}; criterion: "
-            "levels off if within 2 se of zero).  Fitted on that window, the same runs give "
-            f"mu_b = {refit.mu_b:.3f} [{refit.ci[0]:.3f}, {refit.ci[1]:.3f}]; the first scan "
-            "(17.5 cm runs at 0.3 .. 0.6) gave 0.386 [0.296, 0.476]: the packing, tracer and "
-            "gauge sweeps below ran at its 0.39, and the packing sweep is repeated at the "
-            "refit.")
+    return (
+        f"**Run length.** Over the first {100 * SHORT_WINDOW_M:.0f} cm after the transient "
+        f"(all a 17.5 cm run analyses) <F> is {ratio:.3f} ± {ratio_e:.3f} of its mean "
+        f"over the whole {100 * min(lengths):.0f} cm (mean ± se over the {len(units)} "
+        "packings, each averaged over its mu_b): "
+        + (
+            "the drag still grows after the first scan's window, and "
+            if ratio + 2 * ratio_e < 1
+            else ""
+        )
+        + f"{trend} (the three thirds of the run: "
+        + ", ".join(f"{m:.3f} ± {e:.3f}" for m, e in thirds)
+        + f" of the whole; last minus middle {late:+.3f} ± {late_e:.3f}; criterion: "
+        "levels off if within 2 se of zero).  Fitted on that window, the same runs give "
+        f"mu_b = {refit.mu_b:.3f} [{refit.ci[0]:.3f}, {refit.ci[1]:.3f}]; the first scan "
+        "(17.5 cm runs at 0.3 .. 0.6) gave 0.386 [0.296, 0.476]: the packing, tracer and "
+        "gauge sweeps below ran at its 0.39, and the packing sweep is repeated at the "
+        "refit."
+    )
 
 
 def _stationarity(done: list[RunPoint]) -> str:
@@ -145,21 +166,35 @@ def _stationarity(done: list[RunPoint]) -> str:
     bands = ((0.0, PAPER["gamma_c"]), (PAPER["gamma_c"], 0.73), (0.73, 1.0))
     parts = []
     for lo, hi in bands:
-        rel = np.array([[np.mean(t) for t in np.array_split(p.series().force, 3)]
-                        / np.mean(p.series().force) for p in done
-                        if lo <= p.value(GAMMA) < hi])
+        rel = np.array(
+            [
+                [np.mean(t) for t in np.array_split(p.series().force, 3)]
+                / np.mean(p.series().force)
+                for p in done
+                if lo <= p.value(GAMMA) < hi
+            ]
+        )
         if len(rel) < 2:
             continue
         late, late_e = mean_sem(rel[:, 2] - rel[:, 1])
-        band = (f"gamma < {hi:.3g}" if lo == 0 else f"gamma >= {lo:.3g}" if hi == 1
-                else f"{lo:.3g} <= gamma < {hi:.3g}")
-        parts.append(f"{band} ({len(rel)} runs): "
-                     + ", ".join(f"{m:.2f} ± {e:.2f}" for m, e in map(mean_sem, rel.T))
-                     + f"; last minus middle {late:+.3f} ± {late_e:.3f}"
-                     + (" (levels off)" if abs(late) <= 2 * late_e else " (still changing)"))
-    return ("**Stationarity.** <F> over the first, middle and last third of each run, over "
-            "its whole mean (mean ± se over runs; levels off when the last third is within "
-            "2 se of the middle one): " + "; ".join(parts) + ".")
+        band = (
+            f"gamma < {hi:.3g}"
+            if lo == 0
+            else f"gamma >= {lo:.3g}"
+            if hi == 1
+            else f"{lo:.3g} <= gamma < {hi:.3g}"
+        )
+        parts.append(
+            f"{band} ({len(rel)} runs): "
+            + ", ".join(f"{m:.2f} ± {e:.2f}" for m, e in map(mean_sem, rel.T))
+            + f"; last minus middle {late:+.3f} ± {late_e:.3f}"
+            + (" (levels off)" if abs(late) <= 2 * late_e else " (still changing)")
+        )
+    return (
+        "**Stationarity.** <F> over the first, middle and last third of each run, over "
+        "its whole mean (mean ± se over runs; levels off when the last third is within "
+        "2 se of the middle one): " + "; ".join(parts) + "."
+    )
 
 
 def _values(points: list[RunPoint], key: str) -> str:
@@ -181,9 +216,14 @@ def packing_section(points: list[RunPoint]) -> Section:
     gammas = {p.value(GAMMA) for p in done}
     if len(gammas) < MIN_GAMMAS:
         why = f"needs finished points at >= {MIN_GAMMAS} packing fractions ({state})"
-        return Section(title, f"Not measured yet: {why}.",
-                       rows=(Row(GAMMA_C, "0.645", "—", Verdict.NOT_MEASURED, why),
-                             Row(BETA, "1.53", "—", Verdict.NOT_MEASURED, why)))
+        return Section(
+            title,
+            f"Not measured yet: {why}.",
+            rows=(
+                Row(GAMMA_C, "0.645", "—", Verdict.NOT_MEASURED, why),
+                Row(BETA, "1.53", "—", Verdict.NOT_MEASURED, why),
+            ),
+        )
     g, m, e = replica_means(done, GAMMA)
     cmp = compare_transition(g, m, e, n_boot=400, seed=0)
     paper_fit = cmp.paper
@@ -195,36 +235,54 @@ def packing_section(points: list[RunPoint]) -> Section:
         f = [p.summary["mean"] / GF for p in group]
         mm, ee = mean_sem(f)
         w, _ = mean_sem([p.summary["std"] / p.summary["mean"] for p in group])
-        table.append([f"{value:.3g}", str(len(group)), f"{mm:.2f} ± {ee:.2f}" if len(f) > 1
-                      else f"{mm:.2f}", ", ".join(f"{v:.2f}" for v in f), f"{w:.2f}"])
-    models = md_table(["model", "k", "χ²", "ΔAICc", "Akaike weight"],
-                      [[f.name, str(f.k), f"{f.chi2:.1f}", f"{f.delta_aicc:.1f}",
-                        f"{f.weight:.2f}"] for f in cmp.models])
+        table.append(
+            [
+                f"{value:.3g}",
+                str(len(group)),
+                f"{mm:.2f} ± {ee:.2f}" if len(f) > 1 else f"{mm:.2f}",
+                ", ".join(f"{v:.2f}" for v in f),
+                f"{w:.2f}",
+            ]
+        )
+    models = md_table(
+        ["model", "k", "χ²", "ΔAICc", "Akaike weight"],
+        [
+            [f.name, str(f.k), f"{f.chi2:.1f}", f"{f.delta_aicc:.1f}", f"{f.weight:.2f}"]
+            for f in cmp.models
+        ],
+    )
     rows = packing_rows(cmp, floor_paper, floor)
-    body = "\n\n".join([
-        f"Sweep `scenes/sweeps/packing.toml` ({state}): a = 1.25 cm, 10 mHz, mu_b = "
-        f"{_values(done, MU)}, 40 cm analysed per run.  <F> per packing fraction (gf; mean ± "
-        "standard error over replicas, the replicas' own values beside it):",
-        md_table(["gamma", "runs", "<F> [gf]", "replicas [gf]", "std/<F>"], table),
-        "The paper's law (linear below gamma_c, F_c + d (gamma - gamma_c)^beta above) against "
-        "the alternatives, ranked by AICc on the replica means weighted by their standard "
-        f"errors ({cmp.criterion}):",
-        models,
-        f"Preferred: **{cmp.preferred}** (runner-up {cmp.runner_up}, ΔAICc = {cmp.delta:.1f}, "
-        f"{'decisive' if cmp.decisive else 'not decisive'}); transition against no transition: "
-        f"**{cmp.transition}** (ΔAICc = {cmp.transition_delta:.1f}); BIC prefers "
-        f"{cmp.bic_preferred}; χ²/dof of the preferred model {cmp.chi2_dof:.2f}"
-        + (" (above 2: the standard errors understate the scatter, every Δ is overstated)"
-           if cmp.chi2_dof > 2 else "") + ".",
-        f"The paper's law fitted: gamma_c = {gc:.3f}, 95 % bootstrap [{gc_ci[0]:.3f}, "
-        f"{gc_ci[1]:.3f}]; beta = {paper_fit.beta:.2f} [{paper_fit.beta_ci[0]:.2f}, "
-        f"{paper_fit.beta_ci[1]:.2f}] (paper: 0.645 and 1.53).",
-        *([_stationarity(done)] if all(p.path.is_file() for p in done) else []),
-        "**Close to zero below gamma_c**, against the paper's own <F> at gamma_c "
-        f"({PAPER_FLOOR_GF:.2f} gf, Eq. 3 at r = 0): below the paper's gamma_c, "
-        f"{floor_paper.verdict}"
-        + (f"; below the DEM's gamma_c, {floor.verdict}" if floor is not None else "") + ".",
-    ])
+    body = "\n\n".join(
+        [
+            f"Sweep `scenes/sweeps/packing.toml` ({state}): a = 1.25 cm, 10 mHz, mu_b = "
+            f"{_values(done, MU)}, 40 cm analysed per run.  <F> per packing fraction (gf; mean ± "
+            "standard error over replicas, the replicas' own values beside it):",
+            md_table(["gamma", "runs", "<F> [gf]", "replicas [gf]", "std/<F>"], table),
+            "The paper's law (linear below gamma_c, F_c + d (gamma - gamma_c)^beta above) against "
+            "the alternatives, ranked by AICc on the replica means weighted by their standard "
+            f"errors ({cmp.criterion}):",
+            models,
+            f"Preferred: **{cmp.preferred}** (runner-up {cmp.runner_up}, ΔAICc = {cmp.delta:.1f}, "
+            f"{'decisive' if cmp.decisive else 'not decisive'}); transition against no transition: "
+            f"**{cmp.transition}** (ΔAICc = {cmp.transition_delta:.1f}); BIC prefers "
+            f"{cmp.bic_preferred}; χ²/dof of the preferred model {cmp.chi2_dof:.2f}"
+            + (
+                " (above 2: the standard errors understate the scatter, every Δ is overstated)"
+                if cmp.chi2_dof > 2
+                else ""
+            )
+            + ".",
+            f"The paper's law fitted: gamma_c = {gc:.3f}, 95 % bootstrap [{gc_ci[0]:.3f}, "
+            f"{gc_ci[1]:.3f}]; beta = {paper_fit.beta:.2f} [{paper_fit.beta_ci[0]:.2f}, "
+            f"{paper_fit.beta_ci[1]:.2f}] (paper: 0.645 and 1.53).",
+            *([_stationarity(done)] if all(p.path.is_file() for p in done) else []),
+            "**Close to zero below gamma_c**, against the paper's own <F> at gamma_c "
+            f"({PAPER_FLOOR_GF:.2f} gf, Eq. 3 at r = 0): below the paper's gamma_c, "
+            f"{floor_paper.verdict}"
+            + (f"; below the DEM's gamma_c, {floor.verdict}" if floor is not None else "")
+            + ".",
+        ]
+    )
     return Section(title, body, (("packing", _packing_figure(done, g, m, e, cmp)),), rows)
 
 
@@ -233,28 +291,44 @@ def packing_rows(cmp, floor_paper, floor) -> tuple[Row, ...]:
     p = cmp.paper
     decided = cmp.transition == "transition"
     inside = p.gamma_c_ci[0] <= PAPER["gamma_c"] <= p.gamma_c_ci[1]
-    note = (f"the paper's law fitted, 95 % case-bootstrap interval; transition vs none by "
-            f"AICc: {cmp.transition} (Δ = {cmp.transition_delta:.1f}); agree if a transition "
-            "is decisive and the paper's value lies in the interval")
-    gamma_row = Row(GAMMA_C, "0.645",
-                    f"{p.gamma_c:.3f} [{p.gamma_c_ci[0]:.3f}, {p.gamma_c_ci[1]:.3f}]",
-                    _judged(decided, inside), note)
+    note = (
+        f"the paper's law fitted, 95 % case-bootstrap interval; transition vs none by "
+        f"AICc: {cmp.transition} (Δ = {cmp.transition_delta:.1f}); agree if a transition "
+        "is decisive and the paper's value lies in the interval"
+    )
+    gamma_row = Row(
+        GAMMA_C,
+        "0.645",
+        f"{p.gamma_c:.3f} [{p.gamma_c_ci[0]:.3f}, {p.gamma_c_ci[1]:.3f}]",
+        _judged(decided, inside),
+        note,
+    )
     b_inside = p.beta_ci[0] <= PAPER["beta"] <= p.beta_ci[1]
-    beta_row = Row(BETA, "1.53", f"{p.beta:.2f} [{p.beta_ci[0]:.2f}, {p.beta_ci[1]:.2f}]",
-                   _judged(decided, b_inside),
-                   "same fit and criterion as γ_c")
-    model_row = Row("form of <F>(γ)", "linear, then F_c + d (γ - γ_c)^β",
-                    f"{cmp.preferred} (ΔAICc to {cmp.runner_up} {cmp.delta:.1f})",
-                    Verdict.AGREE if cmp.preferred == "power_law" and cmp.decisive else
-                    (Verdict.INCONCLUSIVE if not cmp.decisive else Verdict.DISAGREE),
-                    "AICc over line, exponential, jump, power law, offset power law; "
-                    "decisive at ΔAICc > 4")
+    beta_row = Row(
+        BETA,
+        "1.53",
+        f"{p.beta:.2f} [{p.beta_ci[0]:.2f}, {p.beta_ci[1]:.2f}]",
+        _judged(decided, b_inside),
+        "same fit and criterion as γ_c",
+    )
+    model_row = Row(
+        "form of <F>(γ)",
+        "linear, then F_c + d (γ - γ_c)^β",
+        f"{cmp.preferred} (ΔAICc to {cmp.runner_up} {cmp.delta:.1f})",
+        Verdict.AGREE
+        if cmp.preferred == "power_law" and cmp.decisive
+        else (Verdict.INCONCLUSIVE if not cmp.decisive else Verdict.DISAGREE),
+        "AICc over line, exponential, jump, power law, offset power law; decisive at ΔAICc > 4",
+    )
     test = floor if floor is not None else floor_paper
-    floor_row = Row("<F> close to zero below γ_c", f"yes (below {PAPER_FLOOR_GF:.2f} gf)",
-                    f"{test.mean / GF:.2f} ± {test.stderr / GF:.2f} gf ({test.count} points "
-                    f"below {test.gamma_c:.3f})",
-                    _judged(test.close_to_zero is not None, test.close_to_zero),
-                    test.criterion)
+    floor_row = Row(
+        "<F> close to zero below γ_c",
+        f"yes (below {PAPER_FLOOR_GF:.2f} gf)",
+        f"{test.mean / GF:.2f} ± {test.stderr / GF:.2f} gf ({test.count} points "
+        f"below {test.gamma_c:.3f})",
+        _judged(test.close_to_zero is not None, test.close_to_zero),
+        test.criterion,
+    )
     return gamma_row, beta_row, model_row, floor_row
 
 
@@ -273,27 +347,47 @@ def _packing_figure(done, g, m, e, cmp):
     lo, hi = cmp.paper.gamma_c_ci
     for a in (ax, axl):
         a.plot(gam, force, "o", color="0.75", ms=3.5, label="one replica", zorder=1)
-        a.errorbar(g, m / GF, e / GF, fmt="o", color="k", capsize=2, ms=4,
-                   label="mean ± se", zorder=3)
+        a.errorbar(
+            g, m / GF, e / GF, fmt="o", color="k", capsize=2, ms=4, label="mean ± se", zorder=3
+        )
         for fit, style in zip(cmp.models[:3], ("-", "--", ":"), strict=False):
-            a.plot(grid, fit.predict(grid) / GF, style, lw=1.4,
-                   label=f"{fit.name} (ΔAICc {fit.delta_aicc:.1f})", zorder=2)
+            a.plot(
+                grid,
+                fit.predict(grid) / GF,
+                style,
+                lw=1.4,
+                label=f"{fit.name} (ΔAICc {fit.delta_aicc:.1f})",
+                zorder=2,
+            )
         if np.isfinite(lo) and np.isfinite(hi):
             a.axvspan(lo, hi, color="C2", alpha=0.15, label="γ_c 95 % (paper's law)")
         a.axvline(PAPER["gamma_c"], color="C3", lw=1, ls="-.", label="paper γ_c = 0.645")
         above = grid[grid >= PAPER["gamma_c"]]
-        a.plot(above, paper_eq3_gf(above), color="C3", lw=2.5, alpha=0.45,
-               label="paper Eq. 3 (ω = 5e-4 Hz)", zorder=1)
+        a.plot(
+            above,
+            paper_eq3_gf(above),
+            color="C3",
+            lw=2.5,
+            alpha=0.45,
+            label="paper Eq. 3 (ω = 5e-4 Hz)",
+            zorder=1,
+        )
         a.set(xlabel="packing fraction γ [-]", ylabel="<F> [gf]")
     ax.set_title("(a) mean drag against γ")
     axl.set_yscale("log")
     axl.set_title("(b) the same, log scale")
     if cmp.transition != "transition":
-        note_on(ax, f"{cmp.transition}: no decisive transition "
-                f"(ΔAICc {cmp.transition_delta:.1f}, needs > 4)")
+        note_on(
+            ax,
+            f"{cmp.transition}: no decisive transition "
+            f"(ΔAICc {cmp.transition_delta:.1f}, needs > 4)",
+        )
     elif not cmp.decisive:
-        note_on(ax, f"a transition, but its form is not decided "
-                f"({cmp.preferred} vs {cmp.runner_up}: ΔAICc {cmp.delta:.1f} ≤ 4)")
+        note_on(
+            ax,
+            f"a transition, but its form is not decided "
+            f"({cmp.preferred} vs {cmp.runner_up}: ΔAICc {cmp.delta:.1f} ≤ 4)",
+        )
     handles, labels = ax.get_legend_handles_labels()
     fig.legend(handles, labels, loc="outside lower center", ncols=4, fontsize=8)
     return fig

@@ -156,8 +156,9 @@ def read_rate_means(rate_dir: Path, transient: float = TRANSIENT_M) -> RateMeans
     return RateMeans(rates, seeds, mean, mu.pop() if len(mu) == 1 else None)
 
 
-def growth_per_decade(means: RateMeans, top_hz: float = QUASI_STATIC_TOP_HZ,
-                      level: float = 0.95) -> RateGrowth:
+def growth_per_decade(
+    means: RateMeans, top_hz: float = QUASI_STATIC_TOP_HZ, level: float = 0.95
+) -> RateGrowth:
     """Relative growth of <F> per decade of rate up to ``top_hz``, packing by packing.
 
     Parameters
@@ -195,8 +196,11 @@ def growth_per_decade(means: RateMeans, top_hz: float = QUASI_STATIC_TOP_HZ,
     rates, block = means.rates[inside], means.mean[inside]
     complete = np.all(np.isfinite(block), axis=0)
     require(rates.size >= 2, f"{rates.size} rate(s) up to {top_hz:g} Hz; the growth needs >= 2")
-    require(complete.sum() >= 2, f"{complete.sum()} packing(s) run at every rate up to "
-                                 f"{top_hz:g} Hz; the interval needs >= 2")
+    require(
+        complete.sum() >= 2,
+        f"{complete.sum()} packing(s) run at every rate up to "
+        f"{top_hz:g} Hz; the interval needs >= 2",
+    )
     y = block[:, complete] / block[0, complete]
     per_seed = np.polyfit(np.log10(rates), y, 1)[0]
     n = per_seed.size
@@ -233,16 +237,24 @@ def section(rate_dir: Path) -> Section:
     try:
         means = read_rate_means(Path(rate_dir))
         law = growth_per_decade(means)
-        require(law.rates.size >= 3, f"{law.rates.size} rates up to "
-                                     f"{1e3 * QUASI_STATIC_TOP_HZ:g} mHz; a law needs >= 3")
+        require(
+            law.rates.size >= 3,
+            f"{law.rates.size} rates up to {1e3 * QUASI_STATIC_TOP_HZ:g} mHz; a law needs >= 3",
+        )
     except InputError as err:
         return Section(TITLE, f"Not measured: {err}.", rows=(_absent(str(err)),))
     try:
         strict = growth_per_decade(means, STRICT_TOP_HZ)
     except InputError:
         strict = None
-    body = "\n\n".join([_intro(means), _table(means), _law_text(law, strict, means),
-                        _cross_check(Path(rate_dir), means)])
+    body = "\n\n".join(
+        [
+            _intro(means),
+            _table(means),
+            _law_text(law, strict, means),
+            _cross_check(Path(rate_dir), means),
+        ]
+    )
     return Section(TITLE, body, (("rate_law", _figure(means, law)),), (_row(law),))
 
 
@@ -265,37 +277,51 @@ def _row(law: RateGrowth) -> Row:
     verdict, why = _verdict(law)
     lo, hi = law.ci
     f_ref = 1e3 * law.rates[0]
-    dem = (f"{law.growth:+.3f} ± {law.se:.3f} <F> per decade, {100 * law.level:.0f} % "
-           f"[{lo:+.3f}, {hi:+.3f}] ({len(law.seeds)} paired packings, "
-           f"{f_ref:g}-{1e3 * law.rates[-1]:g} mHz): |growth| < {law.bound:.3f} per decade")
-    note = (f"slope of <F>/<F>({f_ref:g} mHz) against log10 f per packing, mean and Student-t "
-            f"interval over packings; agree when the paper's value ({PAPER_RATE_PER_DECADE:.3f} "
-            f"at 5e-4 Hz, {paper_growth(law.rates[0]):.3f} relative to {f_ref:g} mHz) lies "
-            f"inside it: {why}.  Expected: no growth (rigid Coulomb disks do not age, and the "
-            "paper ascribes its growth to ageing of the force network).")
-    return Row("growth of <F> with rate ω (quasi-static range)",
-               f"logarithmic, {PAPER_RATE_PER_DECADE:.2f} <F> per decade at 5e-4 Hz",
-               dem, verdict, note)
+    dem = (
+        f"{law.growth:+.3f} ± {law.se:.3f} <F> per decade, {100 * law.level:.0f} % "
+        f"[{lo:+.3f}, {hi:+.3f}] ({len(law.seeds)} paired packings, "
+        f"{f_ref:g}-{1e3 * law.rates[-1]:g} mHz): |growth| < {law.bound:.3f} per decade"
+    )
+    note = (
+        f"slope of <F>/<F>({f_ref:g} mHz) against log10 f per packing, mean and Student-t "
+        f"interval over packings; agree when the paper's value ({PAPER_RATE_PER_DECADE:.3f} "
+        f"at 5e-4 Hz, {paper_growth(law.rates[0]):.3f} relative to {f_ref:g} mHz) lies "
+        f"inside it: {why}.  Expected: no growth (rigid Coulomb disks do not age, and the "
+        "paper ascribes its growth to ageing of the force network)."
+    )
+    return Row(
+        "growth of <F> with rate ω (quasi-static range)",
+        f"logarithmic, {PAPER_RATE_PER_DECADE:.2f} <F> per decade at 5e-4 Hz",
+        dem,
+        verdict,
+        note,
+    )
 
 
 def _absent(why: str) -> Row:
-    return Row("growth of <F> with rate ω (quasi-static range)",
-               f"logarithmic, {PAPER_RATE_PER_DECADE:.2f} <F> per decade at 5e-4 Hz", "—",
-               Verdict.NOT_MEASURED, why)
+    return Row(
+        "growth of <F> with rate ω (quasi-static range)",
+        f"logarithmic, {PAPER_RATE_PER_DECADE:.2f} <F> per decade at 5e-4 Hz",
+        "—",
+        Verdict.NOT_MEASURED,
+        why,
+    )
 
 
 def _intro(means: RateMeans) -> str:
     mu = "unknown" if means.mu_b is None else f"{means.mu_b:g}"
-    return (f"The rate study (`docs/rate.md`): the paper cell at plate friction mu_b = {mu} "
-            f"(read from the run files; the study predates the programme's fit mu_b = "
-            f"{PROGRAMME_MU_B:g}, `experiments.results.friction`), {len(means.seeds)} packings, "
-            f"the same at every rate, {', '.join(f'{1e3 * r:g}' for r in means.rates)} mHz; "
-            f"<F> of each run after its first {100 * TRANSIENT_M:g} cm of drive.  The law is "
-            f"fitted up to {1e3 * QUASI_STATIC_TOP_HZ:g} mHz, the quasi-static range shipped "
-            f"(the study's strict rule ends it at {1e3 * STRICT_TOP_HZ:g} mHz); faster rates "
-            "are shown, outside the range.  The DEM's contacts are rigid and Coulomb: they do "
-            "not age, so no growth is expected; the paper's logarithmic growth is ascribed to "
-            "slow relaxation of the force network.")
+    return (
+        f"The rate study (`docs/rate.md`): the paper cell at plate friction mu_b = {mu} "
+        f"(read from the run files; the study predates the programme's fit mu_b = "
+        f"{PROGRAMME_MU_B:g}, `experiments.results.friction`), {len(means.seeds)} packings, "
+        f"the same at every rate, {', '.join(f'{1e3 * r:g}' for r in means.rates)} mHz; "
+        f"<F> of each run after its first {100 * TRANSIENT_M:g} cm of drive.  The law is "
+        f"fitted up to {1e3 * QUASI_STATIC_TOP_HZ:g} mHz, the quasi-static range shipped "
+        f"(the study's strict rule ends it at {1e3 * STRICT_TOP_HZ:g} mHz); faster rates "
+        "are shown, outside the range.  The DEM's contacts are rigid and Coulomb: they do "
+        "not age, so no growth is expected; the paper's logarithmic growth is ascribed to "
+        "slow relaxation of the force network."
+    )
 
 
 def _table(means: RateMeans) -> str:
@@ -304,35 +330,55 @@ def _table(means: RateMeans) -> str:
     for r, m in zip(means.rates, means.mean, strict=True):
         ok = np.isfinite(m)
         rel = (m / ref)[ok & np.isfinite(ref)]
-        rows.append([f"{1e3 * r:g}", f"{ok.sum()}", _pm(m[ok] / GF),
-                     "1 (reference)" if r == means.rates[0] else _pm(rel),
-                     "yes" if r <= QUASI_STATIC_TOP_HZ * (1 + 1e-9) else "no (faster)"])
-    return md_table(["f [mHz]", "runs", "<F> [gf], mean ± se", f"<F>/<F>({1e3 * means.rates[0]:g}"
-                     " mHz), paired", "in the range"], rows)
+        rows.append(
+            [
+                f"{1e3 * r:g}",
+                f"{ok.sum()}",
+                _pm(m[ok] / GF),
+                "1 (reference)" if r == means.rates[0] else _pm(rel),
+                "yes" if r <= QUASI_STATIC_TOP_HZ * (1 + 1e-9) else "no (faster)",
+            ]
+        )
+    return md_table(
+        [
+            "f [mHz]",
+            "runs",
+            "<F> [gf], mean ± se",
+            f"<F>/<F>({1e3 * means.rates[0]:g} mHz), paired",
+            "in the range",
+        ],
+        rows,
+    )
 
 
 def _law_text(law: RateGrowth, strict: RateGrowth | None, means: RateMeans) -> str:
     verdict, why = _verdict(law)
     lo, hi = law.ci
     per_seed = ", ".join(f"{g:+.3f}" for g in law.per_seed)
-    text = (f"**Growth per decade** ({1e3 * law.rates[0]:g}-{1e3 * law.rates[-1]:g} mHz, "
-            f"packings {', '.join(map(str, law.seeds))}): per packing {per_seed}; mean "
-            f"**{law.growth:+.3f} ± {law.se:.3f}**, {100 * law.level:.0f} % interval "
-            f"[{lo:+.3f}, {hi:+.3f}] (Student's t, {len(law.seeds) - 1} dof), so |growth| < "
-            f"{law.bound:.3f} <F> per decade at {100 * law.level:.0f} %.  The paper: "
-            f"{PAPER_RATE_PER_DECADE:.3f} per decade at 5e-4 Hz, "
-            f"{paper_growth(law.rates[0]):.3f} relative to {1e3 * law.rates[0]:g} mHz (what "
-            "the paired slope measures).  Criterion: agree when the paper's value lies inside "
-            f"the interval, disagree when outside.  Verdict: **{verdict}** ({why}).")
+    text = (
+        f"**Growth per decade** ({1e3 * law.rates[0]:g}-{1e3 * law.rates[-1]:g} mHz, "
+        f"packings {', '.join(map(str, law.seeds))}): per packing {per_seed}; mean "
+        f"**{law.growth:+.3f} ± {law.se:.3f}**, {100 * law.level:.0f} % interval "
+        f"[{lo:+.3f}, {hi:+.3f}] (Student's t, {len(law.seeds) - 1} dof), so |growth| < "
+        f"{law.bound:.3f} <F> per decade at {100 * law.level:.0f} %.  The paper: "
+        f"{PAPER_RATE_PER_DECADE:.3f} per decade at 5e-4 Hz, "
+        f"{paper_growth(law.rates[0]):.3f} relative to {1e3 * law.rates[0]:g} mHz (what "
+        "the paired slope measures).  Criterion: agree when the paper's value lies inside "
+        f"the interval, disagree when outside.  Verdict: **{verdict}** ({why})."
+    )
     text += _departure(means, law)
     if strict is not None:
-        text += (f"  Up to {1e3 * STRICT_TOP_HZ:g} mHz only (the strict range): "
-                 f"{strict.growth:+.3f} ± {strict.se:.3f} per decade, [{strict.ci[0]:+.3f}, "
-                 f"{strict.ci[1]:+.3f}].")
+        text += (
+            f"  Up to {1e3 * STRICT_TOP_HZ:g} mHz only (the strict range): "
+            f"{strict.growth:+.3f} ± {strict.se:.3f} per decade, [{strict.ci[0]:+.3f}, "
+            f"{strict.ci[1]:+.3f}]."
+        )
     try:
         every = growth_per_decade(means, top_hz=float(means.rates[-1]))
-        text += (f"  Over every rate to {1e3 * every.rates[-1]:g} mHz (outside the range, for "
-                 f"information): {every.growth:+.3f} ± {every.se:.3f} per decade.")
+        text += (
+            f"  Over every rate to {1e3 * every.rates[-1]:g} mHz (outside the range, for "
+            f"information): {every.growth:+.3f} ± {every.se:.3f} per decade."
+        )
     except InputError:
         pass
     return text
@@ -353,9 +399,11 @@ def _departure(means: RateMeans, law: RateGrowth) -> str:
     if not np.any(np.isfinite(score)):
         return ""
     i = int(np.nanargmax(np.where(np.isfinite(score), score, np.nan)))
-    return (f"  Largest paired departure from {1e3 * law.rates[0]:g} mHz inside the range: "
-            f"{1e3 * law.rates[i + 1]:g} mHz at {mean[i]:.3f} ± {se[i]:.3f} "
-            f"({abs(mean[i] - 1) / se[i]:.1f} se).")
+    return (
+        f"  Largest paired departure from {1e3 * law.rates[0]:g} mHz inside the range: "
+        f"{1e3 * law.rates[i + 1]:g} mHz at {mean[i]:.3f} ± {se[i]:.3f} "
+        f"({abs(mean[i] - 1) / se[i]:.1f} se)."
+    )
 
 
 def _cross_check(rate_dir: Path, means: RateMeans) -> str:
@@ -373,9 +421,11 @@ def _cross_check(rate_dir: Path, means: RateMeans) -> str:
     if not diffs:
         return "Cross-check: rate.csv holds no mean of these families."
     worst = max(diffs)
-    return (f"Cross-check: the family means agree with the study's rate.csv to "
-            f"{worst:.1e} (relative, largest of {len(diffs)} families)"
-            + ("." if worst < 1e-6 else " -- **they differ**: the two readings disagree."))
+    return (
+        f"Cross-check: the family means agree with the study's rate.csv to "
+        f"{worst:.1e} (relative, largest of {len(diffs)} families)"
+        + ("." if worst < 1e-6 else " -- **they differ**: the two readings disagree.")
+    )
 
 
 def _figure(means: RateMeans, law: RateGrowth):
@@ -383,31 +433,70 @@ def _figure(means: RateMeans, law: RateGrowth):
     ax = axes[0, 0]
     f = 1e3 * means.rates
     top = 1e3 * QUASI_STATIC_TOP_HZ
-    ax.axvspan(f[0] / 1.15, top * 1.05, color="#dfe", zorder=0,
-               label=f"quasi-static range (≤ {top:g} mHz)")
+    ax.axvspan(
+        f[0] / 1.15, top * 1.05, color="#dfe", zorder=0, label=f"quasi-static range (≤ {top:g} mHz)"
+    )
     for j in range(len(means.seeds)):
-        ax.plot(f, means.mean[:, j] / GF, color="0.75", lw=0.8,
-                label="one packing" if j == 0 else None)
+        ax.plot(
+            f, means.mean[:, j] / GF, color="0.75", lw=0.8, label="one packing" if j == 0 else None
+        )
     ok = np.isfinite(means.mean)
     avg = np.array([m[k].mean() for m, k in zip(means.mean, ok, strict=True)]) / GF
-    err = np.array([m[k].std(ddof=1) / math.sqrt(k.sum()) if k.sum() > 1 else 0
-                    for m, k in zip(means.mean, ok, strict=True)]) / GF
+    err = (
+        np.array(
+            [
+                m[k].std(ddof=1) / math.sqrt(k.sum()) if k.sum() > 1 else 0
+                for m, k in zip(means.mean, ok, strict=True)
+            ]
+        )
+        / GF
+    )
     inside = means.rates <= QUASI_STATIC_TOP_HZ * (1 + 1e-9)
-    ax.errorbar(f[inside], avg[inside], err[inside], fmt="o", color="k", capsize=3,
-                label="mean ± se over packings")
-    ax.errorbar(f[~inside], avg[~inside], err[~inside], fmt="o", mfc="white", color="k",
-                capsize=3, label="mean, outside the range")
+    ax.errorbar(
+        f[inside],
+        avg[inside],
+        err[inside],
+        fmt="o",
+        color="k",
+        capsize=3,
+        label="mean ± se over packings",
+    )
+    ax.errorbar(
+        f[~inside],
+        avg[~inside],
+        err[~inside],
+        fmt="o",
+        mfc="white",
+        color="k",
+        capsize=3,
+        label="mean, outside the range",
+    )
     grid = np.geomspace(f[0], f[-1], 50)
     a, b = PAPER["f2"]
     paper = avg[0] * (a + b * np.log10(1e-3 * grid)) / (a + b * np.log10(means.rates[0]))
-    ax.plot(grid, paper, "--", color="#c30", label=f"paper's f2, scaled to the DEM at "
-            f"{f[0]:g} mHz ({paper_growth(means.rates[0]):.2f} per decade)")
+    ax.plot(
+        grid,
+        paper,
+        "--",
+        color="#c30",
+        label=f"paper's f2, scaled to the DEM at "
+        f"{f[0]:g} mHz ({paper_growth(means.rates[0]):.2f} per decade)",
+    )
     fit = grid[grid <= top * (1 + 1e-9)]
-    ax.plot(fit, avg[0] * (1 + law.growth * np.log10(fit / f[0])), "-", color="#06c",
-            label=f"DEM: {law.growth:+.3f} ± {law.se:.3f} per decade (paired)")
-    ax.set(xscale="log", xlabel="plate rotation rate f [mHz]", ylabel="<F> [gf]",
-           title=f"Mean drag against rate, {len(means.seeds)} packings "
-                 f"(μ_b = {means.mu_b if means.mu_b is not None else '?'})")
+    ax.plot(
+        fit,
+        avg[0] * (1 + law.growth * np.log10(fit / f[0])),
+        "-",
+        color="#06c",
+        label=f"DEM: {law.growth:+.3f} ± {law.se:.3f} per decade (paired)",
+    )
+    ax.set(
+        xscale="log",
+        xlabel="plate rotation rate f [mHz]",
+        ylabel="<F> [gf]",
+        title=f"Mean drag against rate, {len(means.seeds)} packings "
+        f"(μ_b = {means.mu_b if means.mu_b is not None else '?'})",
+    )
     ax.set_xticks(f, [f"{x:g}" for x in f], minor=False)
     ax.xaxis.set_minor_locator(NullLocator())
     # below the axes, so that no entry covers a point

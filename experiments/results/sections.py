@@ -71,8 +71,17 @@ def figure(rows: int = 1, cols: int = 1, size=(5.5, 3.8)) -> tuple[Figure, np.nd
 
 def note_on(ax, text: str) -> None:
     """Write ``text`` on the axes, where a reader of the figure alone will see it."""
-    ax.text(0.02, 0.98, text, transform=ax.transAxes, va="top", ha="left", fontsize=8,
-            color="#a00", bbox=dict(boxstyle="round", fc="white", ec="#a00", alpha=0.9))
+    ax.text(
+        0.02,
+        0.98,
+        text,
+        transform=ax.transAxes,
+        va="top",
+        ha="left",
+        fontsize=8,
+        color="#a00",
+        bbox=dict(boxstyle="round", fc="white", ec="#a00", alpha=0.9),
+    )
 
 
 def md_table(header: list[str], rows: list[list[str]]) -> str:

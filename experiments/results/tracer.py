@@ -45,10 +45,14 @@ MIN_SIZES = 3
 TITLE = "Mean drag and P(F/<F>) against the tracer diameter (paper Figs. 5, 18)"
 QUANTITIES = {
     "exponent": ("exponent p of <F> ~ a^p", "faster than linear (p > 1), Fig. 18"),
-    "width": ("width std(F)/<F> of P(F/<F>) against a",
-              "narrower for larger a (fewer very small forces, Fig. 5)"),
-    "gauss": ("Gaussianity of P(F/<F>) against a (excess kurtosis)",
-              "closer to Gaussian for larger a (Fig. 5; Sec. IV: a sum of chains)"),
+    "width": (
+        "width std(F)/<F> of P(F/<F>) against a",
+        "narrower for larger a (fewer very small forces, Fig. 5)",
+    ),
+    "gauss": (
+        "Gaussianity of P(F/<F>) against a (excess kurtosis)",
+        "closer to Gaussian for larger a (Fig. 5; Sec. IV: a sum of chains)",
+    ),
 }
 
 
@@ -115,9 +119,14 @@ def run_stats(p: RunPoint) -> RunStats:
     require(mean > 0, f"{p.id}: <F> = {mean:g} N is not positive; P(F/<F>) is undefined")
     tc, dt = p.summary.get("correlation_time"), p.series().dt
     block = max(1, int(round(tc / dt))) if tc and np.isfinite(tc) else 1
-    return RunStats(float(p.value(SIZE)), _packing(p), mean, float(f.std() / mean),
-                    float(stats.kurtosis(f)),
-                    tail_shape(f / mean, threshold=1.0, block=block, n_boot=2).cv)
+    return RunStats(
+        float(p.value(SIZE)),
+        _packing(p),
+        mean,
+        float(f.std() / mean),
+        float(stats.kurtosis(f)),
+        tail_shape(f / mean, threshold=1.0, block=block, n_boot=2).cv,
+    )
 
 
 def paired_trend(a_cm: ArrayLike, packing: ArrayLike, y: ArrayLike) -> PairedTrend:
@@ -155,8 +164,9 @@ def paired_trend(a_cm: ArrayLike, packing: ArrayLike, y: ArrayLike) -> PairedTre
         sel = (k == label) & np.isfinite(v)
         if np.unique(a[sel]).size >= 3:
             slopes.append(float(np.polyfit(np.log(a[sel]), v[sel], 1)[0]))
-    require(len(slopes) >= 2, f"{len(slopes)} packing(s) at >= 3 diameters; a paired trend "
-                              "needs >= 2")
+    require(
+        len(slopes) >= 2, f"{len(slopes)} packing(s) at >= 3 diameters; a paired trend needs >= 2"
+    )
     mean, se = mean_sem(slopes)
     return PairedTrend(mean, se, tuple(slopes))
 
@@ -178,8 +188,13 @@ def trend_verdict(trend: PairedTrend) -> Verdict:
     """
     if not np.isfinite(trend.se):
         return Verdict.INCONCLUSIVE
-    return (Verdict.AGREE if trend.slope + 2 * trend.se < 0
-            else Verdict.DISAGREE if trend.slope - 2 * trend.se > 0 else Verdict.INCONCLUSIVE)
+    return (
+        Verdict.AGREE
+        if trend.slope + 2 * trend.se < 0
+        else Verdict.DISAGREE
+        if trend.slope - 2 * trend.se > 0
+        else Verdict.INCONCLUSIVE
+    )
 
 
 def section(points: list[RunPoint]) -> Section:
@@ -204,25 +219,44 @@ def section(points: list[RunPoint]) -> Section:
     groups = by_value(done, SIZE)
     head = f"Sweep `{SWEEP}`: {progress(points, SWEEP)}.{rate_note}"
     if len(groups) < MIN_SIZES:
-        why = (f"{len(groups)} tracer diameter(s) finished; the power law and the trends need "
-               f">= {MIN_SIZES}")
-        return Section(TITLE, f"{head}\n\nNot measured: {why}.",
-                       rows=tuple(Row(q, paper, "—", Verdict.NOT_MEASURED, why)
-                                  for q, paper in QUANTITIES.values()))
+        why = (
+            f"{len(groups)} tracer diameter(s) finished; the power law and the trends need "
+            f">= {MIN_SIZES}"
+        )
+        return Section(
+            TITLE,
+            f"{head}\n\nNot measured: {why}.",
+            rows=tuple(
+                Row(q, paper, "—", Verdict.NOT_MEASURED, why) for q, paper in QUANTITIES.values()
+            ),
+        )
     runs = [run_stats(p) for p in done]
     sizes = np.array(sorted(groups))
     used, balance = _balanced(runs, sizes)
-    table = {name: [mean_sem([getattr(r, name) for r in used if r.a_cm == a]) for a in sizes]
-             for name in ("mean", "width", "kurtosis", "tail_cv")}
+    table = {
+        name: [mean_sem([getattr(r, name) for r in used if r.a_cm == a]) for a in sizes]
+        for name in ("mean", "width", "kurtosis", "tail_cv")
+    }
     fit = _exponent(sizes, table["mean"])
     trends = {name: _trend(runs, name) for name in ("width", "kurtosis", "tail_cv", "mean_log")}
     counts = {a: sum(r.a_cm == a for r in used) for a in sizes}
-    body = "\n\n".join([head, _table(sizes, counts, table) + balance,
-                        _fit_text(fit, trends["mean_log"]), _trend_text(trends)])
-    figures = (("mean_size", _mean_figure(runs, sizes, table["mean"], fit)),
-               ("pdf_size", _pdf_figure(groups, runs, sizes, table["width"], trends["width"])))
-    rows = (_exponent_row(fit, sizes.size), _trend_row("width", trends),
-            _trend_row("gauss", trends))
+    body = "\n\n".join(
+        [
+            head,
+            _table(sizes, counts, table) + balance,
+            _fit_text(fit, trends["mean_log"]),
+            _trend_text(trends),
+        ]
+    )
+    figures = (
+        ("mean_size", _mean_figure(runs, sizes, table["mean"], fit)),
+        ("pdf_size", _pdf_figure(groups, runs, sizes, table["width"], trends["width"])),
+    )
+    rows = (
+        _exponent_row(fit, sizes.size),
+        _trend_row("width", trends),
+        _trend_row("gauss", trends),
+    )
     return Section(TITLE, body, figures, rows)
 
 
@@ -237,8 +271,10 @@ def _one_rate(points: list[RunPoint]) -> tuple[list[RunPoint], str]:
     if len(rates) <= 1:
         return points, ""
     rate = rates.most_common(1)[0][0]
-    return ([p for p in points if p.value(RATE) == rate],
-            f"  Several rates finished; only f = {rate:g} Hz is used.")
+    return (
+        [p for p in points if p.value(RATE) == rate],
+        f"  Several rates finished; only f = {rate:g} Hz is used.",
+    )
 
 
 def _balanced(runs: list[RunStats], sizes: np.ndarray) -> tuple[list[RunStats], str]:
@@ -249,12 +285,18 @@ def _balanced(runs: list[RunStats], sizes: np.ndarray) -> tuple[list[RunStats], 
     """
     common = set.intersection(*({r.packing for r in runs if r.a_cm == a} for a in sizes))
     if not common:
-        return runs, ("\n\nNo packing has finished at every a yet: the means are over "
-                      "different packings and carry their spread.")
+        return runs, (
+            "\n\nNo packing has finished at every a yet: the means are over "
+            "different packings and carry their spread."
+        )
     used = [r for r in runs if r.packing in common]
     left = len(runs) - len(used)
-    return used, (f"\n\n{left} run(s) left out of the means until their packing has finished "
-                  "at every a (the paired trends use them)." if left else "")
+    return used, (
+        f"\n\n{left} run(s) left out of the means until their packing has finished "
+        "at every a (the paired trends use them)."
+        if left
+        else ""
+    )
 
 
 def _exponent(sizes: np.ndarray, means: list[tuple[float, float]]) -> PowerLawInterval:
@@ -279,56 +321,95 @@ def _trend(runs: list[RunStats], name: str) -> PairedTrend | None:
 
 
 def _table(sizes, counts, table) -> str:
-    rows = [[f"{a:g}", f"{counts[a]}", _pm(table["mean"][i], scale=1 / GF),
-             _pm(table["width"][i]), _pm(table["kurtosis"][i]), _pm(table["tail_cv"][i])]
-            for i, a in enumerate(sizes)]
-    return ("Per tracer diameter, mean ± standard error over replicas (each replica one "
-            "packing, the same packings at every a):\n\n"
-            + md_table(["a [cm]", "runs", "<F> [gf]", "std(F)/<F>",
-                        "excess kurtosis (Gaussian 0, exponential 6)",
-                        "tail CV above <F> (exponential 1, Gaussian 0.76)"], rows))
+    rows = [
+        [
+            f"{a:g}",
+            f"{counts[a]}",
+            _pm(table["mean"][i], scale=1 / GF),
+            _pm(table["width"][i]),
+            _pm(table["kurtosis"][i]),
+            _pm(table["tail_cv"][i]),
+        ]
+        for i, a in enumerate(sizes)
+    ]
+    return (
+        "Per tracer diameter, mean ± standard error over replicas (each replica one "
+        "packing, the same packings at every a):\n\n"
+        + md_table(
+            [
+                "a [cm]",
+                "runs",
+                "<F> [gf]",
+                "std(F)/<F>",
+                "excess kurtosis (Gaussian 0, exponential 6)",
+                "tail CV above <F> (exponential 1, Gaussian 0.76)",
+            ],
+            rows,
+        )
+    )
 
 
 def _fit_text(fit: PowerLawInterval, paired: PairedTrend | None) -> str:
     lo, hi = fit.exponent_ci
     blo, bhi = fit.exponent_boot_ci
-    text = (f"**Power law** <F> ~ a^p through the replica means, its error from their scatter "
-            "about the line (the packing-to-packing spread is common to every a and cannot "
-            f"move p, so it is not used as a weight): p = {fit.fit.exponent:.3f}, "
-            f"{100 * fit.level:.0f} % interval [{lo:.3f}, {hi:.3f}]"
-            f" (Student's t on m - 2 dof); case bootstrap [{blo:.3f}, {bhi:.3f}].  Criterion: "
-            "agree when the interval lies above 1 (faster than linear), disagree when it lies "
-            "at or below 1, inconclusive when it contains 1.  Verdict: "
-            f"**{exponent_verdict(fit)}**.")
+    text = (
+        f"**Power law** <F> ~ a^p through the replica means, its error from their scatter "
+        "about the line (the packing-to-packing spread is common to every a and cannot "
+        f"move p, so it is not used as a weight): p = {fit.fit.exponent:.3f}, "
+        f"{100 * fit.level:.0f} % interval [{lo:.3f}, {hi:.3f}]"
+        f" (Student's t on m - 2 dof); case bootstrap [{blo:.3f}, {bhi:.3f}].  Criterion: "
+        "agree when the interval lies above 1 (faster than linear), disagree when it lies "
+        "at or below 1, inconclusive when it contains 1.  Verdict: "
+        f"**{exponent_verdict(fit)}**."
+    )
     if paired is not None:
         half = stats.t.ppf(0.975, paired.n - 1) * paired.se
-        text += (f"  Paired cross-check (slope of ln <F> against ln a per packing): "
-                 f"p = {paired.slope:.3f} ± {paired.se:.3f} ({paired.n} packings, 95 % "
-                 f"[{paired.slope - half:.3f}, {paired.slope + half:.3f}]).")
+        text += (
+            f"  Paired cross-check (slope of ln <F> against ln a per packing): "
+            f"p = {paired.slope:.3f} ± {paired.se:.3f} ({paired.n} packings, 95 % "
+            f"[{paired.slope - half:.3f}, {paired.slope + half:.3f}])."
+        )
     return text
 
 
 def _trend_text(trends: dict[str, PairedTrend | None]) -> str:
     parts = []
-    for name, label in (("width", "std(F)/<F>"), ("kurtosis", "excess kurtosis"),
-                        ("tail_cv", "tail CV")):
+    for name, label in (
+        ("width", "std(F)/<F>"),
+        ("kurtosis", "excess kurtosis"),
+        ("tail_cv", "tail CV"),
+    ):
         t = trends[name]
-        parts.append(f"d({label})/d ln a = " + (
-            "not measured (fewer than 2 packings at >= 3 diameters)" if t is None else
-            f"{t.slope:+.3g} ± {t.se:.2g} ({t.n} packings: "
-            + ", ".join(f"{s:+.3g}" for s in t.per_packing) + ")"))
+        parts.append(
+            f"d({label})/d ln a = "
+            + (
+                "not measured (fewer than 2 packings at >= 3 diameters)"
+                if t is None
+                else f"{t.slope:+.3g} ± {t.se:.2g} ({t.n} packings: "
+                + ", ".join(f"{s:+.3g}" for s in t.per_packing)
+                + ")"
+            )
+        )
     n = next((t.n for t in trends.values() if t is not None), 0)
-    level = (f"; with {n} packings, ±2 se is a {100 * (1 - 2 * stats.t.sf(2, n - 1)):.0f} % "
-             "interval (Student's t), not 95 %") if n >= 2 else ""
-    return ("**Shape of P(F/<F>) against a**, each packing's least-squares slope against ln a, "
-            "then their mean ± standard error: " + "; ".join(parts) + ".  Criterion (width: "
-            "narrower for larger a; kurtosis: closer to Gaussian for larger a): agree when the "
-            "slope is negative beyond 2 standard errors, disagree when positive beyond 2, "
-            f"inconclusive otherwise{level}.  Verdicts: width **"
-            f"{_trend_verdict(trends['width'])}**, kurtosis **"
-            f"{_trend_verdict(trends['kurtosis'])}**.  The excess kurtosis tends to 0 from "
-            "above as the distribution becomes Gaussian; a negative slope with a negative "
-            "kurtosis would mean flatter than Gaussian, and the table shows which.")
+    level = (
+        (
+            f"; with {n} packings, ±2 se is a {100 * (1 - 2 * stats.t.sf(2, n - 1)):.0f} % "
+            "interval (Student's t), not 95 %"
+        )
+        if n >= 2
+        else ""
+    )
+    return (
+        "**Shape of P(F/<F>) against a**, each packing's least-squares slope against ln a, "
+        "then their mean ± standard error: " + "; ".join(parts) + ".  Criterion (width: "
+        "narrower for larger a; kurtosis: closer to Gaussian for larger a): agree when the "
+        "slope is negative beyond 2 standard errors, disagree when positive beyond 2, "
+        f"inconclusive otherwise{level}.  Verdicts: width **"
+        f"{_trend_verdict(trends['width'])}**, kurtosis **"
+        f"{_trend_verdict(trends['kurtosis'])}**.  The excess kurtosis tends to 0 from "
+        "above as the distribution becomes Gaussian; a negative slope with a negative "
+        "kurtosis would mean flatter than Gaussian, and the table shows which."
+    )
 
 
 def _trend_verdict(t: PairedTrend | None) -> Verdict:
@@ -338,11 +419,16 @@ def _trend_verdict(t: PairedTrend | None) -> Verdict:
 def _exponent_row(fit: PowerLawInterval, n_sizes: int) -> Row:
     q, paper = QUANTITIES["exponent"]
     lo, hi = fit.exponent_ci
-    return Row(q, paper, f"p = {fit.fit.exponent:.3g} [{lo:.3g}, {hi:.3g}] (95 %, {n_sizes} "
-               "diameters, replica means)",
-               exponent_verdict(fit), "power law through the replica means at each a; agree "
-               "when the 95 % interval lies above 1, disagree when at or below 1, "
-               "inconclusive when it contains 1.")
+    return Row(
+        q,
+        paper,
+        f"p = {fit.fit.exponent:.3g} [{lo:.3g}, {hi:.3g}] (95 %, {n_sizes} "
+        "diameters, replica means)",
+        exponent_verdict(fit),
+        "power law through the replica means at each a; agree "
+        "when the 95 % interval lies above 1, disagree when at or below 1, "
+        "inconclusive when it contains 1.",
+    )
 
 
 def _trend_row(which: str, trends: dict[str, PairedTrend | None]) -> Row:
@@ -351,11 +437,16 @@ def _trend_row(which: str, trends: dict[str, PairedTrend | None]) -> Row:
     if t is None:
         return Row(q, paper, "—", Verdict.NOT_MEASURED, "needs >= 2 packings at >= 3 diameters")
     label = "std(F)/<F>" if which == "width" else "excess kurtosis"
-    return Row(q, paper, f"d({label})/d ln a = {t.slope:+.3g} ± {t.se:.2g} ({t.n} packings)",
-               trend_verdict(t), f"slope against ln a per packing (the same packings at "
-               f"every a), mean ± se over packings; agree when negative beyond 2 se, "
-               f"disagree when positive beyond 2 se (with {t.n} packings 2 se is not a 95 % "
-               "interval).")
+    return Row(
+        q,
+        paper,
+        f"d({label})/d ln a = {t.slope:+.3g} ± {t.se:.2g} ({t.n} packings)",
+        trend_verdict(t),
+        f"slope against ln a per packing (the same packings at "
+        f"every a), mean ± se over packings; agree when negative beyond 2 se, "
+        f"disagree when positive beyond 2 se (with {t.n} packings 2 se is not a 95 % "
+        "interval).",
+    )
 
 
 def _mean_figure(runs: list[RunStats], sizes, means, fit: PowerLawInterval):
@@ -363,20 +454,41 @@ def _mean_figure(runs: list[RunStats], sizes, means, fit: PowerLawInterval):
     ax = axes[0, 0]
     for k, label in enumerate(sorted({r.packing for r in runs})):
         mine = sorted((r.a_cm, r.mean) for r in runs if r.packing == label)
-        ax.plot(*np.array(mine).T / [[1], [GF]], "o-", color="0.75", ms=3, lw=0.7,
-                label="one packing" if k == 0 else None)
+        ax.plot(
+            *np.array(mine).T / [[1], [GF]],
+            "o-",
+            color="0.75",
+            ms=3,
+            lw=0.7,
+            label="one packing" if k == 0 else None,
+        )
     f = np.array([m for m, _ in means]) / GF
     err = np.nan_to_num(np.array([e for _, e in means]) / GF)
     ax.errorbar(sizes, f, err, fmt="o", color="k", capsize=3, label="mean ± se over packings")
     grid = np.geomspace(sizes[0], sizes[-1], 50)
     lo, hi = fit.exponent_ci
-    ax.plot(grid, fit.fit.prefactor * grid ** fit.fit.exponent / GF, "-", color="#06c",
-            label=f"fit: p = {fit.fit.exponent:.2f} [{lo:.2f}, {hi:.2f}] (95 %)")
+    ax.plot(
+        grid,
+        fit.fit.prefactor * grid**fit.fit.exponent / GF,
+        "-",
+        color="#06c",
+        label=f"fit: p = {fit.fit.exponent:.2f} [{lo:.2f}, {hi:.2f}] (95 %)",
+    )
     mid = math.exp(np.log(sizes).mean())
-    ax.plot(grid, math.exp(np.log(f).mean()) * grid / mid, ":", color="#c30",
-            label="slope 1 (linear), for reference")
-    ax.set(xscale="log", yscale="log", xlabel="tracer diameter a [cm]", ylabel="<F> [gf]",
-           title="Mean drag against tracer diameter")
+    ax.plot(
+        grid,
+        math.exp(np.log(f).mean()) * grid / mid,
+        ":",
+        color="#c30",
+        label="slope 1 (linear), for reference",
+    )
+    ax.set(
+        xscale="log",
+        yscale="log",
+        xlabel="tracer diameter a [cm]",
+        ylabel="<F> [gf]",
+        title="Mean drag against tracer diameter",
+    )
     ax.set_xticks(sizes, [f"{a:g}" for a in sizes])
     ax.minorticks_off()
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2, fontsize=7.5)
@@ -389,32 +501,54 @@ def _mean_figure(runs: list[RunStats], sizes, means, fit: PowerLawInterval):
 def _pdf_figure(groups, runs: list[RunStats], sizes, widths, trend: PairedTrend | None):
     fig, axes = figure(1, 2, size=(10.0, 4.6))
     ax = axes[0, 0]
-    scaled = {a: np.concatenate([p.series().force / p.series().force.mean() for p in groups[a]])
-              for a in sizes}
+    scaled = {
+        a: np.concatenate([p.series().force / p.series().force.mean() for p in groups[a]])
+        for a in sizes
+    }
     top = max(float(np.quantile(x, 0.9995)) for x in scaled.values())
     edges = np.linspace(0.0, top, 61)
     # viridis from small (dark) to large tracers
-    colours = [colormaps["viridis"](0.85 * i / max(1, sizes.size - 1))
-               for i in range(sizes.size)]
+    colours = [colormaps["viridis"](0.85 * i / max(1, sizes.size - 1)) for i in range(sizes.size)]
     for a, c in zip(sizes, colours, strict=True):
         d = density_histogram(scaled[a], bins=edges)
         keep = d.density > 0
         ax.plot(d.centers[keep], d.density[keep], "-", color=c, label=f"a = {a:g} cm")
     ax.plot(edges, np.exp(-edges), ":", color="0.4", label="exp(-x), for reference")
-    ax.set(yscale="log", xlabel="F/<F> [-]", ylabel="P(F/<F>) [-]",
-           title="(a) P(F/<F>), replicas pooled")
+    ax.set(
+        yscale="log",
+        xlabel="F/<F> [-]",
+        ylabel="P(F/<F>) [-]",
+        title="(a) P(F/<F>), replicas pooled",
+    )
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=3, fontsize=7.5)
     ax = axes[0, 1]
     for k, label in enumerate(sorted({r.packing for r in runs})):
         mine = sorted((r.a_cm, r.width) for r in runs if r.packing == label)
-        ax.plot(*np.array(mine).T, "o-", color="0.75", ms=3, lw=0.7,
-                label="one packing" if k == 0 else None)
+        ax.plot(
+            *np.array(mine).T,
+            "o-",
+            color="0.75",
+            ms=3,
+            lw=0.7,
+            label="one packing" if k == 0 else None,
+        )
     w = np.array([m for m, _ in widths])
-    ax.errorbar(sizes, w, np.nan_to_num([e for _, e in widths]), fmt="o", color="k",
-                capsize=3, label="mean ± se over packings")
+    ax.errorbar(
+        sizes,
+        w,
+        np.nan_to_num([e for _, e in widths]),
+        fmt="o",
+        color="k",
+        capsize=3,
+        label="mean ± se over packings",
+    )
     slope = "" if trend is None else f": slope vs ln a {trend.slope:+.3f} ± {trend.se:.3f}"
-    ax.set(xscale="log", xlabel="tracer diameter a [cm]", ylabel="std(F)/<F> [-]",
-           title=f"(b) width of P(F/<F>){slope}")
+    ax.set(
+        xscale="log",
+        xlabel="tracer diameter a [cm]",
+        ylabel="std(F)/<F> [-]",
+        title=f"(b) width of P(F/<F>){slope}",
+    )
     ax.set_xticks(sizes, [f"{a:g}" for a in sizes])
     ax.minorticks_off()
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2, fontsize=7.5)

@@ -70,8 +70,19 @@ POINTS: dict[str, list[str]] = {
     "corr0.5": ["solver.overlap_correction=0.5"],
 }
 #: The settings a bare ``dragcell accuracy`` runs (the rest only with ``--points``).
-STUDY = ("reference", "check", "default", "dt5e-4_it40", "dt1e-3_it10", "dt1e-3_it5",
-         "dt2e-3_it20", "dt2e-3_it10", "dt2e-3_it5", "dt3e-3_it10", "dt3e-3_it5")
+STUDY = (
+    "reference",
+    "check",
+    "default",
+    "dt5e-4_it40",
+    "dt1e-3_it10",
+    "dt1e-3_it5",
+    "dt2e-3_it20",
+    "dt2e-3_it10",
+    "dt2e-3_it5",
+    "dt3e-3_it10",
+    "dt3e-3_it5",
+)
 REFERENCE, CHECK = "reference", "check"
 #: The costly refinements, run first; the check gets only ``--check-seeds`` seeds.
 FINE = (REFERENCE, CHECK)
@@ -81,8 +92,7 @@ NOISE_FAMILY = "default"
 BAND = (1.0, 8.0)
 OBSERVABLES = ("mean", "std", "ks", "dx_c", "psd_exponent", "mean_overlap")
 STATISTICAL = ("mean", "std", "dx_c", "psd_exponent")
-UNITS = {"mean": "N", "std": "N", "ks": "-", "dx_c": "m", "psd_exponent": "-",
-         "mean_overlap": "m"}
+UNITS = {"mean": "N", "std": "N", "ks": "-", "dx_c": "m", "psd_exponent": "-", "mean_overlap": "m"}
 #: Mean overlap allowed, in small diameters (see :func:`overlap_tolerance`).
 OVERLAP_TOLERANCE = 1e-3
 
@@ -99,8 +109,15 @@ def overlap_tolerance(small_diameter: float) -> float:
     return OVERLAP_TOLERANCE * small_diameter
 
 
-def run_point(scene_path, label: str, overrides: list[str], seed: int, out_dir: Path,
-              displacement_cm: float | None, snapshot_interval_s: float = 2.0) -> Path:
+def run_point(
+    scene_path,
+    label: str,
+    overrides: list[str],
+    seed: int,
+    out_dir: Path,
+    displacement_cm: float | None,
+    snapshot_interval_s: float = 2.0,
+) -> Path:
     """Run one setting on one seed (cached: an existing complete file is reused)."""
     from dem_cell.runner import run_scene
     from dem_cell.scene import load_scene
@@ -131,16 +148,22 @@ def _check_cached(path: Path, scene) -> None:
     diff = first_difference(stored, json.loads(json.dumps(scene.table)))
     if diff is not None:
         section, key, old, value = diff
-        raise InputError(f"{path}: cached run has {section}.{key} = {old!r}, this study "
-                         f"asks for {value!r}; delete it or choose another --out")
+        raise InputError(
+            f"{path}: cached run has {section}.{key} = {old!r}, this study "
+            f"asks for {value!r}; delete it or choose another --out"
+        )
 
 
 def observables(force: np.ndarray, dt: float, speed: float) -> dict[str, float]:
     """<F>, std, dx_c [m] and spectral exponent in :data:`BAND` of one force segment [N]."""
     tc = correlation.correlation_time(correlation.autocorrelation(force, dt)).t_c
     fit = spectra.spectral_exponent(spectra.power_spectrum(force, dt), BAND)
-    return {"mean": float(force.mean()), "std": float(force.std()),
-            "dx_c": float(tc * speed), "psd_exponent": float(fit.exponent)}
+    return {
+        "mean": float(force.mean()),
+        "std": float(force.std()),
+        "dx_c": float(tc * speed),
+        "psd_exponent": float(fit.exponent),
+    }
 
 
 def read_point(path: Path, transient_m: float, observe=observables) -> dict:
@@ -156,14 +179,24 @@ def read_point(path: Path, transient_m: float, observe=observables) -> dict:
     with h5py.File(path, "r") as h5:
         meta = json.loads(h5.attrs["run_metadata"])
         snaps = h5["snapshots"]
-        overlaps = [snaps[k]["contact_overlap"][()] for k in snaps
-                    if snaps[k].attrs["time"] * s.speed > transient_m]
+        overlaps = [
+            snaps[k]["contact_overlap"][()]
+            for k in snaps
+            if snaps[k].attrs["time"] * s.speed > transient_m
+        ]
         cpu = float(h5.attrs.get("accuracy_cpu_s", meta["wall_time_s"]))
     ov = np.concatenate(overlaps) if overlaps else np.zeros(0)
     obs["mean_overlap"] = float(ov.mean()) if ov.size else math.nan
     displacement_cm = 100 * float(x[-1])
-    return {"force": force, "obs": obs, "cpu_s": cpu, "steps": meta["steps"],
-            "cost_s_per_cm": cpu / displacement_cm, "dt": s.dt, "speed": s.speed}
+    return {
+        "force": force,
+        "obs": obs,
+        "cpu_s": cpu,
+        "steps": meta["steps"],
+        "cost_s_per_cm": cpu / displacement_cm,
+        "dt": s.dt,
+        "speed": s.speed,
+    }
 
 
 def ks(a: np.ndarray, b: np.ndarray) -> float:
@@ -171,8 +204,9 @@ def ks(a: np.ndarray, b: np.ndarray) -> float:
     return float(stats.ks_distance(a, b).statistic)
 
 
-def run_noise(family: dict[int, dict], statistical: tuple[str, ...] = STATISTICAL
-              ) -> dict[str, float]:
+def run_noise(
+    family: dict[int, dict], statistical: tuple[str, ...] = STATISTICAL
+) -> dict[str, float]:
     """Noise of one typical run: std of each observable over one family's seeds.
 
     KS: the mean distance between the P(F/<F>) of two different seeds.
@@ -181,15 +215,15 @@ def run_noise(family: dict[int, dict], statistical: tuple[str, ...] = STATISTICA
     if len(runs) < 3:
         raise InputError(f"--seeds {len(runs)}: the noise of a run needs >= 3 seeds")
     out = {k: float(np.std([r["obs"][k] for r in runs], ddof=1)) for k in statistical}
-    out["ks"] = float(np.mean([ks(a["force"], b["force"]) for i, a in enumerate(runs)
-                               for b in runs[i + 1:]]))
+    out["ks"] = float(
+        np.mean([ks(a["force"], b["force"]) for i, a in enumerate(runs) for b in runs[i + 1 :]])
+    )
     return out
 
 
 def read_family(directory: Path, transient_m: float) -> dict[int, dict]:
     """Every ``seed<N>.h5`` of one setting's directory of a study, by seed."""
-    paths = {int(p.stem[4:]): p for p in Path(directory).glob("seed*.h5")
-             if p.stem[4:].isdigit()}
+    paths = {int(p.stem[4:]): p for p in Path(directory).glob("seed*.h5") if p.stem[4:].isdigit()}
     if not paths:
         raise InputError(f"{directory}: no seed*.h5 runs; run dragcell accuracy first")
     return {s: read_point(paths[s], transient_m) for s in sorted(paths)}
@@ -201,10 +235,16 @@ def family_stats(family: dict[int, dict]) -> dict[str, tuple[float, float]]:
     return {k: mean_sem([r["obs"][k] for r in runs]) for k in runs[0]["obs"]}
 
 
-def table(runs: dict[str, dict[int, dict]], small_diameter: float, *,
-          reference: str = REFERENCE, noise_family: str = NOISE_FAMILY,
-          statistical: tuple[str, ...] = STATISTICAL, cost_base: str = "default",
-          overrides: dict[str, list[str]] = POINTS) -> list[dict]:
+def table(
+    runs: dict[str, dict[int, dict]],
+    small_diameter: float,
+    *,
+    reference: str = REFERENCE,
+    noise_family: str = NOISE_FAMILY,
+    statistical: tuple[str, ...] = STATISTICAL,
+    cost_base: str = "default",
+    overrides: dict[str, list[str]] = POINTS,
+) -> list[dict]:
     """One row per setting: cost, family means, paired bias against the reference, verdicts.
 
     ``runs[label][seed]`` is :func:`read_point`'s record.  Columns per observable ``k``: ``k``
@@ -227,37 +267,62 @@ def table(runs: dict[str, dict[int, dict]], small_diameter: float, *,
     for label, fam in runs.items():
         seeds = sorted(set(fam) & set(ref))
         cost = float(np.mean([r["cost_s_per_cm"] for r in fam.values()]))
-        row = {"label": label, "overrides": " ".join(overrides.get(label, [])),
-               "seeds": len(fam), "cpu_s": float(sum(r["cpu_s"] for r in fam.values())),
-               "cost_s_per_cm": cost, "cost_ratio": cost / base_cost}
+        row = {
+            "label": label,
+            "overrides": " ".join(overrides.get(label, [])),
+            "seeds": len(fam),
+            "cpu_s": float(sum(r["cpu_s"] for r in fam.values())),
+            "cost_s_per_cm": cost,
+            "cost_ratio": cost / base_cost,
+        }
         for k in statistical:
             d = np.array([fam[s]["obs"][k] - ref[s]["obs"][k] for s in seeds])
             bias, se = mean_sem(d) if label != reference else (0.0, 0.0)
-            row.update({k: float(np.mean([r["obs"][k] for r in fam.values()])), f"{k}_bias": bias,
-                        f"{k}_se": se, f"{k}_noise": sigma[k],
-                        f"{k}_err_over_noise": abs(bias) / sigma[k],
-                        f"{k}_se_over_noise": se / sigma[k],
-                        f"{k}_ucb_over_noise": (abs(bias) + 2 * se) / sigma[k],
-                        f"{k}_ok": _within(bias, se, sigma[k])})
+            row.update(
+                {
+                    k: float(np.mean([r["obs"][k] for r in fam.values()])),
+                    f"{k}_bias": bias,
+                    f"{k}_se": se,
+                    f"{k}_noise": sigma[k],
+                    f"{k}_err_over_noise": abs(bias) / sigma[k],
+                    f"{k}_se_over_noise": se / sigma[k],
+                    f"{k}_ucb_over_noise": (abs(bias) + 2 * se) / sigma[k],
+                    f"{k}_ok": _within(bias, se, sigma[k]),
+                }
+            )
         if label == reference:
             dist, se = sigma["ks"], 0.0
         else:
             dist, se = mean_sem(np.array([ks(fam[s]["force"], ref[s]["force"]) for s in seeds]))
-        row.update({"ks": dist, "ks_bias": dist, "ks_se": se, "ks_noise": sigma["ks"],
-                    "ks_err_over_noise": dist / sigma["ks"], "ks_se_over_noise": se / sigma["ks"],
-                    "ks_ucb_over_noise": (dist + 2 * se) / sigma["ks"],
-                    "ks_ok": label == reference or bool(dist - 2 * se < sigma["ks"])})
+        row.update(
+            {
+                "ks": dist,
+                "ks_bias": dist,
+                "ks_se": se,
+                "ks_noise": sigma["ks"],
+                "ks_err_over_noise": dist / sigma["ks"],
+                "ks_se_over_noise": se / sigma["ks"],
+                "ks_ucb_over_noise": (dist + 2 * se) / sigma["ks"],
+                "ks_ok": label == reference or bool(dist - 2 * se < sigma["ks"]),
+            }
+        )
         ov = np.array([r["obs"]["mean_overlap"] for r in fam.values()])
-        ov_ref = np.array([fam[s]["obs"]["mean_overlap"] - ref[s]["obs"]["mean_overlap"]
-                           for s in seeds])
+        ov_ref = np.array(
+            [fam[s]["obs"]["mean_overlap"] - ref[s]["obs"]["mean_overlap"] for s in seeds]
+        )
         mean_overlap, mean_overlap_se = mean_sem(ov)
-        row.update({"mean_overlap": mean_overlap,
-                    "mean_overlap_bias": float(ov_ref.mean()) if label != reference else 0.0,
-                    "mean_overlap_se": mean_overlap_se,
-                    "mean_overlap_noise": tol, "mean_overlap_err_over_noise": ov.mean() / tol,
-                    "mean_overlap_se_over_noise": 0.0,
-                    "mean_overlap_ucb_over_noise": ov.mean() / tol,
-                    "mean_overlap_ok": bool(ov.mean() < tol)})
+        row.update(
+            {
+                "mean_overlap": mean_overlap,
+                "mean_overlap_bias": float(ov_ref.mean()) if label != reference else 0.0,
+                "mean_overlap_se": mean_overlap_se,
+                "mean_overlap_noise": tol,
+                "mean_overlap_err_over_noise": ov.mean() / tol,
+                "mean_overlap_se_over_noise": 0.0,
+                "mean_overlap_ucb_over_noise": ov.mean() / tol,
+                "mean_overlap_ok": bool(ov.mean() < tol),
+            }
+        )
         row["within_noise"] = all(row[f"{k}_ok"] for k in (*statistical, "ks", "mean_overlap"))
         rows.append(row)
     return rows
@@ -313,18 +378,33 @@ def chart(rows: list[dict], out: Path, title: str) -> Path:
         front = pareto(cost, np.nan_to_num(err, nan=np.inf))
         for r, c, e, s in zip(rows, cost, err, se, strict=True):
             col = colours.get(r["label"], "C0")
-            ax.errorbar(c, e, yerr=s, fmt="o", color=col, mfc=col if r[f"{k}_ok"] else "white",
-                        ms=6, capsize=2)
+            ax.errorbar(
+                c,
+                e,
+                yerr=s,
+                fmt="o",
+                color=col,
+                mfc=col if r[f"{k}_ok"] else "white",
+                ms=6,
+                capsize=2,
+            )
             ax.annotate(r["label"], (c, e), fontsize=7, xytext=(3, 3), textcoords="offset points")
         order = np.argsort(cost[front])
         ax.plot(cost[front][order], err[front][order], "k--", lw=1, label="Pareto front")
-        ax.axhline(1.0, color="0.5", lw=0.8, ls=":",
-                   label="tolerance" if k == "mean_overlap" else "noise of one run")
+        ax.axhline(
+            1.0,
+            color="0.5",
+            lw=0.8,
+            ls=":",
+            label="tolerance" if k == "mean_overlap" else "noise of one run",
+        )
         ax.set_xscale("log")
         ax.xaxis.set_minor_formatter(NullFormatter())
         ax.set_xlabel("cost [CPU s per cm of plate displacement]")
-        ylabel = {"ks": "KS to reference / KS between reference seeds",
-                  "mean_overlap": f"mean overlap / {OVERLAP_TOLERANCE:g} d"}
+        ylabel = {
+            "ks": "KS to reference / KS between reference seeds",
+            "mean_overlap": f"mean overlap / {OVERLAP_TOLERANCE:g} d",
+        }
         ax.set_ylabel(ylabel.get(k, f"|bias| / noise of one run ({k})"))
         ax.set_title(k + (f", band {BAND[0]:g}-{BAND[1]:g} Hz" if k == "psd_exponent" else ""))
         ax.legend(fontsize=7)
@@ -345,20 +425,31 @@ def write_csv(rows: list[dict], path: Path) -> Path:
 
 def markdown(rows: list[dict]) -> str:
     """Return the table as Markdown: family means, bias / noise (+- se) per observable."""
-    head = ("| setting | seeds | CPU s / cm | cost | <F> [mN] | std [mN] | KS ratio | dx_c [mm] "
-            "| exponent | overlap [um] | within noise |")
+    head = (
+        "| setting | seeds | CPU s / cm | cost | <F> [mN] | std [mN] | KS ratio | dx_c [mm] "
+        "| exponent | overlap [um] | within noise |"
+    )
     lines = [head, "|" + "---|" * 11]
-    scale = {"mean": 1e3, "std": 1e3, "ks": 1.0, "dx_c": 1e3, "psd_exponent": 1.0,
-             "mean_overlap": 1e6}
+    scale = {
+        "mean": 1e3,
+        "std": 1e3,
+        "ks": 1.0,
+        "dx_c": 1e3,
+        "psd_exponent": 1.0,
+        "mean_overlap": 1e6,
+    }
     for r in rows:
-        cells = [r["label"] + (f" ({r['overrides']})" if r["overrides"] else ""), str(r["seeds"]),
-                 f"{r['cost_s_per_cm']:.3g}", f"{r['cost_ratio']:.2f}"]
+        cells = [
+            r["label"] + (f" ({r['overrides']})" if r["overrides"] else ""),
+            str(r["seeds"]),
+            f"{r['cost_s_per_cm']:.3g}",
+            f"{r['cost_ratio']:.2f}",
+        ]
         for k in OBSERVABLES:
             value = f"{scale[k] * r[k]:.3g}"
             if r["label"] != REFERENCE and k != "mean_overlap":
                 mark = "" if r[f"{k}_ok"] else " **x**"
-                value += (f" ({r[f'{k}_err_over_noise']:.2f} +- "
-                          f"{r[f'{k}_se_over_noise']:.2f}{mark})")
+                value += f" ({r[f'{k}_err_over_noise']:.2f} +- {r[f'{k}_se_over_noise']:.2f}{mark})"
             elif k == "mean_overlap":
                 value += f" ({r['mean_overlap_err_over_noise']:.2f} tol.)"
             cells.append(value)
@@ -367,17 +458,27 @@ def markdown(rows: list[dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def study(scene_path, out: Path, *, labels: list[str] | None = None, seeds: int = 8,
-          check_seeds: int = 4, displacement_cm: float | None = None, transient_cm: float = 1.0,
-          jobs: int = 1) -> list[dict]:
+def study(
+    scene_path,
+    out: Path,
+    *,
+    labels: list[str] | None = None,
+    seeds: int = 8,
+    check_seeds: int = 4,
+    displacement_cm: float | None = None,
+    transient_cm: float = 1.0,
+    jobs: int = 1,
+) -> list[dict]:
     """Run (or reuse) every point on every seed, write the CSV, chart and families; return rows."""
     from dem_cell.scene import load_scene
 
     labels = labels or list(STUDY)
     unknown = [lab for lab in labels if lab not in POINTS]
     if unknown or REFERENCE not in labels:
-        raise InputError(f"--points {' '.join(labels)}: unknown {unknown} or no 'reference'; "
-                         f"choose from {list(POINTS)}")
+        raise InputError(
+            f"--points {' '.join(labels)}: unknown {unknown} or no 'reference'; "
+            f"choose from {list(POINTS)}"
+        )
     if not 3 <= seeds <= 1000:
         raise InputError(f"--seeds {seeds}: must be in [3, 1000] (the noise needs 3 seeds)")
     if jobs < 1:
@@ -391,11 +492,16 @@ def study(scene_path, out: Path, *, labels: list[str] | None = None, seeds: int 
     # reference and check are the costliest settings and go first (the pool's last tasks are
     # then short ones); the check, twice the reference's cost, gets check_seeds seeds
     # (enough to see a bias on paired seeds)
-    tasks = [(lab, s) for lab in sorted(labels, key=lambda lab: lab not in FINE)
-             for s in range(1, (check_seeds if lab == CHECK else seeds) + 1)]
+    tasks = [
+        (lab, s)
+        for lab in sorted(labels, key=lambda lab: lab not in FINE)
+        for s in range(1, (check_seeds if lab == CHECK else seeds) + 1)
+    ]
     with ProcessPoolExecutor(max_workers=jobs) as pool:
-        futures = {t: pool.submit(run_point, scene_path, t[0], POINTS[t[0]], t[1], out,
-                                  displacement_cm) for t in tasks}
+        futures = {
+            t: pool.submit(run_point, scene_path, t[0], POINTS[t[0]], t[1], out, displacement_cm)
+            for t in tasks
+        }
         paths = {t: f.result() for t, f in futures.items()}
     runs: dict[str, dict[int, dict]] = {lab: {} for lab in labels}
     for (lab, s), p in paths.items():
@@ -403,14 +509,22 @@ def study(scene_path, out: Path, *, labels: list[str] | None = None, seeds: int 
     rows = table(runs, scene.diameters[0])
     write_csv(rows, out / "accuracy.csv")
     (out / "accuracy.md").write_text(markdown(rows))
-    fams = {r["label"]: {k: (r[k], r[f"{k}_bias"], r[f"{k}_se"]) for k in OBSERVABLES}
-            for r in rows}
+    fams = {
+        r["label"]: {k: (r[k], r[f"{k}_bias"], r[f"{k}_se"]) for k in OBSERVABLES} for r in rows
+    }
     with open(out / "families.json", "w") as fh:
-        json.dump({"columns": ["family mean", "bias vs reference", "standard error"],
-                   "families": fams}, fh, indent=1)
+        json.dump(
+            {"columns": ["family mean", "bias vs reference", "standard error"], "families": fams},
+            fh,
+            indent=1,
+        )
     length = f"{displacement_cm:g} cm" if displacement_cm else "the scene's run length"
-    chart(rows, out, f"{scene_path}: {seeds} seeds x {length}, first {transient_cm:g} cm "
-          "dropped; bias against the reference on the same seeds")
+    chart(
+        rows,
+        out,
+        f"{scene_path}: {seeds} seeds x {length}, first {transient_cm:g} cm "
+        "dropped; bias against the reference on the same seeds",
+    )
     return rows
 
 

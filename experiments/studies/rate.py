@@ -50,16 +50,41 @@ BAND = (1.0, 4.0)
 SEGMENT = 0.04
 #: Run plan: drive, start-up dropped, sample spacing [cm, cm, mm].
 DISPLACEMENT_CM, TRANSIENT_CM, SAMPLE_MM = 14.0, 2.0, 0.09
-STATISTICAL = ("mean", "std", "dx_c", "tail_decay", "tail_cv", "avalanche_size",
-               "avalanche_length", "psd_exponent")
+STATISTICAL = (
+    "mean",
+    "std",
+    "dx_c",
+    "tail_decay",
+    "tail_cv",
+    "avalanche_size",
+    "avalanche_length",
+    "psd_exponent",
+)
 OBSERVABLES = (*STATISTICAL, "ks", "mean_overlap")
-UNITS = {"mean": "N", "std": "N", "dx_c": "m", "tail_decay": "-", "tail_cv": "-",
-         "avalanche_size": "N", "avalanche_length": "m", "psd_exponent": "-", "ks": "-",
-         "mean_overlap": "m"}
-TITLES = {"mean": "<F>", "std": "std(F)", "dx_c": "dx_c", "tail_decay": "tail decay of F/<F>",
-          "tail_cv": "tail CV (1 = exponential)", "avalanche_size": "mean avalanche size",
-          "avalanche_length": "mean avalanche length", "psd_exponent": "spectral exponent",
-          "ks": "KS of P(F/<F>)", "mean_overlap": "mean overlap"}
+UNITS = {
+    "mean": "N",
+    "std": "N",
+    "dx_c": "m",
+    "tail_decay": "-",
+    "tail_cv": "-",
+    "avalanche_size": "N",
+    "avalanche_length": "m",
+    "psd_exponent": "-",
+    "ks": "-",
+    "mean_overlap": "m",
+}
+TITLES = {
+    "mean": "<F>",
+    "std": "std(F)",
+    "dx_c": "dx_c",
+    "tail_decay": "tail decay of F/<F>",
+    "tail_cv": "tail CV (1 = exponential)",
+    "avalanche_size": "mean avalanche size",
+    "avalanche_length": "mean avalanche length",
+    "psd_exponent": "spectral exponent",
+    "ks": "KS of P(F/<F>)",
+    "mean_overlap": "mean overlap",
+}
 
 
 def label(rate: float) -> str:
@@ -67,8 +92,7 @@ def label(rate: float) -> str:
     return f"f{1e3 * rate:g}mHz"
 
 
-def families(rates, gauge=GAUGE, reference_gauge=REFERENCE_GAUGE, fixed=()
-             ) -> dict[str, list[str]]:
+def families(rates, gauge=GAUGE, reference_gauge=REFERENCE_GAUGE, fixed=()) -> dict[str, list[str]]:
     """Label -> overrides: every rate with ``gauge``; the lowest also with ``reference_gauge``.
 
     ``fixed`` overrides (the study's scene changes) follow the rate in every family.
@@ -79,8 +103,9 @@ def families(rates, gauge=GAUGE, reference_gauge=REFERENCE_GAUGE, fixed=()
     return out
 
 
-def observables(force: np.ndarray, dx: float, diameter: float, *, band=BAND,
-                segment: float = SEGMENT) -> dict[str, float]:
+def observables(
+    force: np.ndarray, dx: float, diameter: float, *, band=BAND, segment: float = SEGMENT
+) -> dict[str, float]:
     """Observables of one force series sampled in plate displacement.
 
     Parameters
@@ -118,18 +143,25 @@ def observables(force: np.ndarray, dx: float, diameter: float, *, band=BAND,
     nperseg = min(force.size, max(16, int(round(segment / dx))))
     psd = spectra.power_spectrum(force, dx, nperseg=nperseg)
     fit = spectra.spectral_exponent(psd, (band[0] / diameter, band[1] / diameter))
-    return {"mean": mean, "std": float(force.std()), "dx_c": float(dx_c),
-            "tail_decay": tail.decay, "tail_cv": tail.cv,
-            "avalanche_size": float(av.size.mean()), "avalanche_length": float(av.duration.mean()),
-            "psd_exponent": float(fit.exponent)}
+    return {
+        "mean": mean,
+        "std": float(force.std()),
+        "dx_c": float(dx_c),
+        "tail_decay": tail.decay,
+        "tail_cv": tail.cv,
+        "avalanche_size": float(av.size.mean()),
+        "avalanche_length": float(av.duration.mean()),
+        "psd_exponent": float(fit.exponent),
+    }
 
 
 def _observe(force: np.ndarray, dt: float, speed: float, *, diameter: float) -> dict:
     return observables(force, dt * speed, diameter)
 
 
-def read_runs(paths: dict[tuple[str, int], Path], diameter: float,
-              transient_cm: float = TRANSIENT_CM) -> dict[str, dict[int, dict]]:
+def read_runs(
+    paths: dict[tuple[str, int], Path], diameter: float, transient_cm: float = TRANSIENT_CM
+) -> dict[str, dict[int, dict]]:
     """Observables of every run, ``runs[label][seed]`` (see :func:`accuracy.read_point`)."""
     observe = functools.partial(_observe, diameter=diameter)
     runs: dict[str, dict[int, dict]] = {}
@@ -138,8 +170,9 @@ def read_runs(paths: dict[tuple[str, int], Path], diameter: float,
     return runs
 
 
-def coarsen(runs: dict[str, dict[int, dict]], diameter: float, every: int
-            ) -> dict[str, dict[int, dict]]:
+def coarsen(
+    runs: dict[str, dict[int, dict]], diameter: float, every: int
+) -> dict[str, dict[int, dict]]:
     """Return the same runs read every ``every``-th sample, as a slower gauge logger would.
 
     Observables are recomputed from the records' forces; the contact overlap, read from the
@@ -149,14 +182,20 @@ def coarsen(runs: dict[str, dict[int, dict]], diameter: float, every: int
     for lab, fam in runs.items():
         for s, r in fam.items():
             force, dt = r["force"][::every], every * r["dt"]
-            obs = {**observables(force, dt * r["speed"], diameter),
-                   "mean_overlap": r["obs"]["mean_overlap"]}
+            obs = {
+                **observables(force, dt * r["speed"], diameter),
+                "mean_overlap": r["obs"]["mean_overlap"],
+            }
             out.setdefault(lab, {})[s] = {**r, "force": force, "dt": dt, "obs": obs}
     return out
 
 
-def rate_table(runs: dict[str, dict[int, dict]], fams: dict[str, list[str]], scene_path,
-               reference: str | None = None) -> list[dict]:
+def rate_table(
+    runs: dict[str, dict[int, dict]],
+    fams: dict[str, list[str]],
+    scene_path,
+    reference: str | None = None,
+) -> list[dict]:
     """Rows of :func:`accuracy.table` against ``reference``, plus rate, gauge and numbers.
 
     ``reference`` defaults to the lowest rate with the study's gauge; its seeds' spread is the
@@ -174,25 +213,39 @@ def rate_table(runs: dict[str, dict[int, dict]], fams: dict[str, list[str]], sce
     low = min(rates.values())
     today = label(low) + CHECK
     ref = reference or label(low)
-    rows = accuracy.table(runs, load_scene(scene_path).diameters[0], reference=ref,
-                          noise_family=ref, statistical=STATISTICAL, cost_base=today,
-                          overrides=fams)
+    rows = accuracy.table(
+        runs,
+        load_scene(scene_path).diameters[0],
+        reference=ref,
+        noise_family=ref,
+        statistical=STATISTICAL,
+        cost_base=today,
+        overrides=fams,
+    )
     for row in rows:
         scene = load_scene(scene_path, fams[row["label"]])
         d = mean_diameter(scene)
         top = BAND[1] * scene.speed / d
-        row.update({"frequency_hz": rates[row["label"]], "speed_m_s": scene.speed,
-                    "gauge_resonance_hz": scene.gauge_resonance, "band_top_hz": top,
-                    "gauge_clear": bool(top <= scene.gauge_resonance / 3),
-                    "inertial_number": inertial_number(scene, row["mean"]),
-                    "substrate_number": substrate_inertial_number(scene),
-                    "froude_b": scene.speed / math.sqrt(scene.mu_substrate * scene.gravity * d),
-                    "speedup": 1.0 / row["cost_ratio"], "is_reference": row["label"] == ref})
+        row.update(
+            {
+                "frequency_hz": rates[row["label"]],
+                "speed_m_s": scene.speed,
+                "gauge_resonance_hz": scene.gauge_resonance,
+                "band_top_hz": top,
+                "gauge_clear": bool(top <= scene.gauge_resonance / 3),
+                "inertial_number": inertial_number(scene, row["mean"]),
+                "substrate_number": substrate_inertial_number(scene),
+                "froude_b": scene.speed / math.sqrt(scene.mu_substrate * scene.gravity * d),
+                "speedup": 1.0 / row["cost_ratio"],
+                "is_reference": row["label"] == ref,
+            }
+        )
     return rows
 
 
-def trends(runs: dict[str, dict[int, dict]], rates: dict[str, float], reference: str
-           ) -> dict[str, dict[str, float]]:
+def trends(
+    runs: dict[str, dict[int, dict]], rates: dict[str, float], reference: str
+) -> dict[str, dict[str, float]]:
     """Linear trend of each observable with the rate, bounded, and the rate it allows.
 
     Parameters
@@ -230,19 +283,26 @@ def trends(runs: dict[str, dict[int, dict]], rates: dict[str, float], reference:
     x = np.array([rates[lab] - f_ref for lab in labels])
     out = {}
     for k in STATISTICAL:
-        d = np.array([[runs[lab][s]["obs"][k] - ref[s]["obs"][k] for lab in labels]
-                      for s in seeds])  # seeds x rates
+        d = np.array(
+            [[runs[lab][s]["obs"][k] - ref[s]["obs"][k] for lab in labels] for s in seeds]
+        )  # seeds x rates
         per_seed = d @ x / (x @ x)
         slope, se = mean_sem(per_seed)
         noise = float(np.std([r["obs"][k] for r in ref.values()], ddof=1))
         bound = abs(slope) + 2 * se
-        out[k] = {"slope": slope, "slope_se": se, "dof": len(seeds) - 1, "noise": noise,
-                  "limit_hz": f_ref + noise / bound if bound > 0 else math.inf}
+        out[k] = {
+            "slope": slope,
+            "slope_se": se,
+            "dof": len(seeds) - 1,
+            "noise": noise,
+            "limit_hz": f_ref + noise / bound if bound > 0 else math.inf,
+        }
     return out
 
 
-def quasi_static_range(runs: dict[str, dict[int, dict]], rates: dict[str, float],
-                       reference: str) -> list[dict]:
+def quasi_static_range(
+    runs: dict[str, dict[int, dict]], rates: dict[str, float], reference: str
+) -> list[dict]:
     """For each candidate top rate f*, the trend bounds fitted to the rates up to f* only.
 
     Returns one row per rate above the reference, ascending: ``frequency_hz`` (f*) and, for
@@ -275,9 +335,15 @@ def quasi_static_range(runs: dict[str, dict[int, dict]], rates: dict[str, float]
             shift = v["slope"] * (top - f_ref) / v["noise"]
             se = v["slope_se"] * (top - f_ref) / v["noise"]
             resolved = abs(shift) + 2 * se < 1.0
-            row.update({f"shift_{k}": shift, f"se_{k}": se, f"bound_{k}": abs(shift) + 2 * se,
-                        f"resolved_{k}": bool(resolved),
-                        f"ok_{k}": bool(resolved or abs(shift) <= z * se)})
+            row.update(
+                {
+                    f"shift_{k}": shift,
+                    f"se_{k}": se,
+                    f"bound_{k}": abs(shift) + 2 * se,
+                    f"resolved_{k}": bool(resolved),
+                    f"ok_{k}": bool(resolved or abs(shift) <= z * se),
+                }
+            )
         row["within"] = all(row[f"ok_{k}"] for k in t)
         row["resolved"] = all(row[f"resolved_{k}"] for k in t)
         out.append(row)
@@ -297,8 +363,9 @@ def range_end(ranged: list[dict]) -> float | None:
 def fastest_within(rows: list[dict]) -> dict | None:
     """Return the fastest study-gauge family that, with every slower one, is within noise."""
     best = None
-    for row in sorted((r for r in rows if not r["label"].endswith(CHECK)),
-                      key=lambda r: r["frequency_hz"]):
+    for row in sorted(
+        (r for r in rows if not r["label"].endswith(CHECK)), key=lambda r: r["frequency_hz"]
+    ):
         if not (row["within_noise"] and row["gauge_clear"]):
             break
         best = row

@@ -24,37 +24,71 @@ def chart(rows: list[dict], path: Path, title: str, fitted: dict | None = None) 
     fig = Figure(figsize=(15, 9.5), constrained_layout=True)
     FigureCanvasAgg(fig)
     axes = fig.subplots(3, 4)
-    study = sorted((r for r in rows if not r["label"].endswith(CHECK)),
-                   key=lambda r: r["frequency_hz"])
+    study = sorted(
+        (r for r in rows if not r["label"].endswith(CHECK)), key=lambda r: r["frequency_hz"]
+    )
     check = [r for r in rows if r["label"].endswith(CHECK)]
     for ax, k in zip(axes.flat, OBSERVABLES, strict=False):
         for group, marker, colour in ((study, "o", "C0"), (check, "s", "C3")):
             for r in group:
                 e, s = r[f"{k}_err_over_noise"], r[f"{k}_se_over_noise"]
-                ax.errorbar(1e3 * r["frequency_hz"], e, yerr=s, fmt=marker, color=colour,
-                            mfc=colour if r[f"{k}_ok"] else "white", ms=6, capsize=2)
-        ax.plot([1e3 * r["frequency_hz"] for r in study],
-                [r[f"{k}_err_over_noise"] for r in study], color="C0", lw=0.8)
+                ax.errorbar(
+                    1e3 * r["frequency_hz"],
+                    e,
+                    yerr=s,
+                    fmt=marker,
+                    color=colour,
+                    mfc=colour if r[f"{k}_ok"] else "white",
+                    ms=6,
+                    capsize=2,
+                )
+        ax.plot(
+            [1e3 * r["frequency_hz"] for r in study],
+            [r[f"{k}_err_over_noise"] for r in study],
+            color="C0",
+            lw=0.8,
+        )
         ax.axhline(1.0, color="0.5", lw=0.8, ls=":")
         if fitted and k in fitted:
             t, f0 = fitted[k], study[0]["frequency_hz"]
             grid = np.geomspace(f0, study[-1]["frequency_hz"], 50)
-            ax.plot(1e3 * grid, (abs(t["slope"]) + 2 * t["slope_se"]) * (grid - f0) / t["noise"],
-                    "k--", lw=0.8)
-            ax.text(0.03, 0.93, f"limit {1e3 * t['limit_hz']:.3g} mHz", transform=ax.transAxes,
-                    fontsize=8, va="top")
+            ax.plot(
+                1e3 * grid,
+                (abs(t["slope"]) + 2 * t["slope_se"]) * (grid - f0) / t["noise"],
+                "k--",
+                lw=0.8,
+            )
+            ax.text(
+                0.03,
+                0.93,
+                f"limit {1e3 * t['limit_hz']:.3g} mHz",
+                transform=ax.transAxes,
+                fontsize=8,
+                va="top",
+            )
         ax.set_xscale("log")
         ax.set_xlabel("plate frequency [mHz]")
-        ax.set_ylabel("tolerance units" if k == "mean_overlap" else
-                      "KS / KS between seeds" if k == "ks" else "|bias| / noise of one run")
+        ax.set_ylabel(
+            "tolerance units"
+            if k == "mean_overlap"
+            else "KS / KS between seeds"
+            if k == "ks"
+            else "|bias| / noise of one run"
+        )
         extra = f", {BAND[0]:g}-{BAND[1]:g} cycles/d" if k == "psd_exponent" else ""
         ax.set_title(f"({chr(97 + OBSERVABLES.index(k))}) {TITLES[k]}{extra}", fontsize=10)
     ax = axes.flat[len(OBSERVABLES)]
-    ax.plot([1e3 * r["frequency_hz"] for r in study], [r["cost_s_per_cm"] for r in study],
-            "o-", color="C0", label="study gauge")
+    ax.plot(
+        [1e3 * r["frequency_hz"] for r in study],
+        [r["cost_s_per_cm"] for r in study],
+        "o-",
+        color="C0",
+        label="study gauge",
+    )
     for r in check:
-        ax.plot(1e3 * r["frequency_hz"], r["cost_s_per_cm"], "s", color="C3",
-                label="reference gauge")
+        ax.plot(
+            1e3 * r["frequency_hz"], r["cost_s_per_cm"], "s", color="C3", label="reference gauge"
+        )
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel("plate frequency [mHz]")
@@ -63,11 +97,17 @@ def chart(rows: list[dict], path: Path, title: str, fitted: dict | None = None) 
     ax.legend(fontsize=8, loc="upper right")
     ax = axes.flat[len(OBSERVABLES) + 1]
     ax.axis("off")
-    ax.text(0.0, 0.95, "circles: study gauge, against the lowest rate\n"
-            "red square: lowest rate, reference gauge\nfilled: within the noise of one run\n"
-            "dotted line: noise of one run (overlap: tolerance)\nerror bars: one standard error\n"
-            "dashed: 2-se bound of the linear trend\n(limit: where it meets the noise)",
-            va="top", fontsize=9, transform=ax.transAxes)
+    ax.text(
+        0.0,
+        0.95,
+        "circles: study gauge, against the lowest rate\n"
+        "red square: lowest rate, reference gauge\nfilled: within the noise of one run\n"
+        "dotted line: noise of one run (overlap: tolerance)\nerror bars: one standard error\n"
+        "dashed: 2-se bound of the linear trend\n(limit: where it meets the noise)",
+        va="top",
+        fontsize=9,
+        transform=ax.transAxes,
+    )
     fig.suptitle(title)
     fig.savefig(path, dpi=100)
     return path
@@ -98,11 +138,11 @@ def collapse(runs: dict[str, dict[int, dict]], diameter: float, path: Path, titl
             psd.append(sp.psd / diameter)  # N^2 per (cycle per diameter)
             hist.append(np.histogram(r["force"] / r["force"].mean(), edges, density=True)[0])
         style = "--" if lab.endswith(CHECK) else "-"
-        ax_s.loglog(freq[1:], np.mean(psd, axis=0)[1:], style, color=colours[lab], lw=1.2,
-                    label=lab)
+        ax_s.loglog(
+            freq[1:], np.mean(psd, axis=0)[1:], style, color=colours[lab], lw=1.2, label=lab
+        )
         centre = 0.5 * (edges[1:] + edges[:-1])
-        ax_p.semilogy(centre, np.mean(hist, axis=0), style, color=colours[lab], lw=1.2,
-                      label=lab)
+        ax_p.semilogy(centre, np.mean(hist, axis=0), style, color=colours[lab], lw=1.2, label=lab)
     ax_s.axvspan(*BAND, color="0.9", zorder=0, label="exponent band")
     ax_s.set_xlabel("spatial frequency q [cycles per mean disk diameter]")
     ax_s.set_ylabel("P(q) [N$^2$ per cycle/d]")

@@ -37,9 +37,16 @@ from .rate_charts import chart, collapse
 from .rate_tables import markdown, range_markdown, trend_markdown
 
 
-def run_all(scene_path, out: Path, fams: dict[str, list[str]], seeds: int, *,
-            displacement_cm: float = DISPLACEMENT_CM, sample_mm: float = SAMPLE_MM,
-            jobs: int = 1) -> dict[tuple[str, int], Path]:
+def run_all(
+    scene_path,
+    out: Path,
+    fams: dict[str, list[str]],
+    seeds: int,
+    *,
+    displacement_cm: float = DISPLACEMENT_CM,
+    sample_mm: float = SAMPLE_MM,
+    jobs: int = 1,
+) -> dict[tuple[str, int], Path]:
     """Run (or reuse) every family on seeds 1..``seeds``; return {(label, seed): path}.
 
     Every family's scene is loaded (validated) before anything runs.  The study's own families
@@ -58,16 +65,29 @@ def run_all(scene_path, out: Path, fams: dict[str, list[str]], seeds: int, *,
     tasks.sort(key=lambda t: (t[1].endswith(CHECK), -t[0]))
     out.mkdir(parents=True, exist_ok=True)
     with ProcessPoolExecutor(max_workers=jobs) as pool:
-        futures = {(lab, s): pool.submit(accuracy.run_point, scene_path, lab, over, s, out,
-                                         displacement_cm, snap)
-                   for _, lab, over, s, snap in tasks}
+        futures = {
+            (lab, s): pool.submit(
+                accuracy.run_point, scene_path, lab, over, s, out, displacement_cm, snap
+            )
+            for _, lab, over, s, snap in tasks
+        }
         return {k: f.result() for k, f in futures.items()}
 
 
-def study(scene_path, out: Path, *, rates=RATES, gauge=GAUGE, reference_gauge=REFERENCE_GAUGE,
-          fixed=(), seeds: int = 6,
-          displacement_cm: float = DISPLACEMENT_CM, transient_cm: float = TRANSIENT_CM,
-          sample_mm: float = SAMPLE_MM, jobs: int = 1) -> list[dict]:
+def study(
+    scene_path,
+    out: Path,
+    *,
+    rates=RATES,
+    gauge=GAUGE,
+    reference_gauge=REFERENCE_GAUGE,
+    fixed=(),
+    seeds: int = 6,
+    displacement_cm: float = DISPLACEMENT_CM,
+    transient_cm: float = TRANSIENT_CM,
+    sample_mm: float = SAMPLE_MM,
+    jobs: int = 1,
+) -> list[dict]:
     """Run (or reuse) every family, write the tables and charts.
 
     Returns the family rows (:func:`rate_table`) and the range (:func:`quasi_static_range`).
@@ -82,16 +102,24 @@ def study(scene_path, out: Path, *, rates=RATES, gauge=GAUGE, reference_gauge=RE
     if jobs < 1:
         raise InputError(f"--jobs {jobs}: must be >= 1")
     if not 0 <= transient_cm < displacement_cm:
-        raise InputError(f"--transient-cm {transient_cm:g}: must be in [0, --displacement-cm = "
-                         f"{displacement_cm:g})")
+        raise InputError(
+            f"--transient-cm {transient_cm:g}: must be in [0, --displacement-cm = "
+            f"{displacement_cm:g})"
+        )
     fams = families(rates, gauge, reference_gauge, fixed)
-    paths = run_all(scene_path, out, fams, seeds, displacement_cm=displacement_cm,
-                    sample_mm=sample_mm, jobs=jobs)
+    paths = run_all(
+        scene_path,
+        out,
+        fams,
+        seeds,
+        displacement_cm=displacement_cm,
+        sample_mm=sample_mm,
+        jobs=jobs,
+    )
     runs = read_runs(paths, mean_diameter(load_scene(scene_path)), transient_cm)
     rows = rate_table(runs, fams, scene_path)
     accuracy.write_csv(rows, out / "rate.csv")
-    study_rates = {r["label"]: r["frequency_hz"] for r in rows
-                   if not r["label"].endswith(CHECK)}
+    study_rates = {r["label"]: r["frequency_hz"] for r in rows if not r["label"].endswith(CHECK)}
     fitted = trends(runs, study_rates, label(min(rates)))
     ranged = quasi_static_range(runs, study_rates, label(min(rates)))
     accuracy.write_csv(ranged, out / "range.csv")
@@ -106,15 +134,24 @@ def study(scene_path, out: Path, *, rates=RATES, gauge=GAUGE, reference_gauge=RE
     coarse_rows = rate_table(coarse, fams, scene_path)
     accuracy.write_csv(coarse_rows, out / "rate_coarse.csv")
     coarse_range = quasi_static_range(coarse, study_rates, label(min(rates)))
-    (out / "rate.md").write_text(markdown(rows) + "\n" + range_markdown(ranged) + "\n"
-                                 + trend_markdown(fitted)
-                                 + f"\nThe same runs read every 4th sample ({4 * sample_mm:g} mm):"
-                                 "\n\n" + markdown(coarse_rows) + "\n"
-                                 + range_markdown(coarse_range)
-                                 + "\nAgainst the lowest rate with the reference gauge (the "
-                                 "settings before the study):\n\n" + markdown(today))
-    what = (f"{scene_path}: {seeds} seeds x {displacement_cm:g} cm, first {transient_cm:g} cm "
-            f"dropped, sampled every {sample_mm:g} mm")
+    (out / "rate.md").write_text(
+        markdown(rows)
+        + "\n"
+        + range_markdown(ranged)
+        + "\n"
+        + trend_markdown(fitted)
+        + f"\nThe same runs read every 4th sample ({4 * sample_mm:g} mm):"
+        "\n\n"
+        + markdown(coarse_rows)
+        + "\n"
+        + range_markdown(coarse_range)
+        + "\nAgainst the lowest rate with the reference gauge (the "
+        "settings before the study):\n\n" + markdown(today)
+    )
+    what = (
+        f"{scene_path}: {seeds} seeds x {displacement_cm:g} cm, first {transient_cm:g} cm "
+        f"dropped, sampled every {sample_mm:g} mm"
+    )
     chart(rows, out / "rate.png", f"{what}; paired bias against {label(min(rates))}", fitted)
     collapse(runs, mean_diameter(load_scene(scene_path)), out / "rate_collapse.png", what)
     return rows, ranged

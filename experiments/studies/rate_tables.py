@@ -12,12 +12,16 @@ def range_markdown(rows: list[dict]) -> str:
     not excluded; **x** = a shift beyond the noise detected.
     """
     keys = [k for k in STATISTICAL if f"bound_{k}" in rows[0]]
-    lines = ["| top rate f* [mHz] | " + " | ".join(TITLES[k] for k in keys) + " | within |",
-             "|---|" + "---|" * (len(keys) + 1)]
+    lines = [
+        "| top rate f* [mHz] | " + " | ".join(TITLES[k] for k in keys) + " | within |",
+        "|---|" + "---|" * (len(keys) + 1),
+    ]
     for r in rows:
-        cells = [f"{r[f'shift_{k}']:+.2f} +- {r[f'se_{k}']:.2f}"
-                 + ("" if r[f"resolved_{k}"] else " (?)" if r[f"ok_{k}"] else " **x**")
-                 for k in keys]
+        cells = [
+            f"{r[f'shift_{k}']:+.2f} +- {r[f'se_{k}']:.2f}"
+            + ("" if r[f"resolved_{k}"] else " (?)" if r[f"ok_{k}"] else " **x**")
+            for k in keys
+        ]
         verdict = "resolved" if r["resolved"] else "not detected" if r["within"] else "**no**"
         lines.append(f"| {1e3 * r['frequency_hz']:g} | " + " | ".join(cells) + f" | {verdict} |")
     return "\n".join(lines) + "\n"
@@ -25,22 +29,37 @@ def range_markdown(rows: list[dict]) -> str:
 
 def markdown(rows: list[dict]) -> str:
     """One column per family, one line per observable: mean and |bias| / noise (+- se)."""
-    scale = {"mean": 1e3, "std": 1e3, "dx_c": 1e3, "avalanche_size": 1e3,
-             "avalanche_length": 1e3, "mean_overlap": 1e6}
-    unit = {"mean": "mN", "std": "mN", "dx_c": "mm", "avalanche_size": "mN",
-            "avalanche_length": "mm", "mean_overlap": "um"}
+    scale = {
+        "mean": 1e3,
+        "std": 1e3,
+        "dx_c": 1e3,
+        "avalanche_size": 1e3,
+        "avalanche_length": 1e3,
+        "mean_overlap": 1e6,
+    }
+    unit = {
+        "mean": "mN",
+        "std": "mN",
+        "dx_c": "mm",
+        "avalanche_size": "mN",
+        "avalanche_length": "mm",
+        "mean_overlap": "um",
+    }
     order = sorted(rows, key=lambda r: (r["frequency_hz"], not r["label"].endswith(CHECK)))
-    lines = ["| | " + " | ".join(r["label"] for r in order) + " |",
-             "|---|" + "---|" * len(order)]
+    lines = ["| | " + " | ".join(r["label"] for r in order) + " |", "|---|" + "---|" * len(order)]
 
     def line(name, cells):
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
 
-    line("gauge f0 [Hz] / band top [Hz]", [f"{r['gauge_resonance_hz']:.3g} / "
-                                           f"{r['band_top_hz']:.3g}" for r in order])
+    line(
+        "gauge f0 [Hz] / band top [Hz]",
+        [f"{r['gauge_resonance_hz']:.3g} / {r['band_top_hz']:.3g}" for r in order],
+    )
     line("I / I_b", [f"{r['inertial_number']:.2g} / {r['substrate_number']:.2g}" for r in order])
-    line("CPU s per cm (speed-up)", [f"{r['cost_s_per_cm']:.3g} ({r['speedup']:.1f}x)"
-                                     for r in order])
+    line(
+        "CPU s per cm (speed-up)",
+        [f"{r['cost_s_per_cm']:.3g} ({r['speedup']:.1f}x)" for r in order],
+    )
     for k in OBSERVABLES:
         cells = []
         for r in order:
@@ -61,13 +80,17 @@ def markdown(rows: list[dict]) -> str:
 
 def trend_markdown(fitted: dict[str, dict[str, float]]) -> str:
     """Return the trends as Markdown: slope per 10 mHz in noise units, the rate each allows."""
-    lines = ["| observable | trend per 10 mHz [noise units] | 2-se bound | rate limit [mHz] |",
-             "|---|---|---|---|"]
+    lines = [
+        "| observable | trend per 10 mHz [noise units] | 2-se bound | rate limit [mHz] |",
+        "|---|---|---|---|",
+    ]
     for k, t in fitted.items():
         per = 1e-2 / t["noise"]
-        lines.append(f"| {TITLES[k]} | {t['slope'] * per:+.2f} +- {t['slope_se'] * per:.2f} | "
-                     f"{(abs(t['slope']) + 2 * t['slope_se']) * per:.2f} | "
-                     f"{1e3 * t['limit_hz']:.3g} |")
+        lines.append(
+            f"| {TITLES[k]} | {t['slope'] * per:+.2f} +- {t['slope_se'] * per:.2f} | "
+            f"{(abs(t['slope']) + 2 * t['slope_se']) * per:.2f} | "
+            f"{1e3 * t['limit_hz']:.3g} |"
+        )
     low = min(fitted.values(), key=lambda t: t["limit_hz"])
     name = next(k for k, t in fitted.items() if t is low)
     lines.append(f"\nMeasured limit: {1e3 * low['limit_hz']:.3g} mHz (set by {TITLES[name]}).\n")

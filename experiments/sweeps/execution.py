@@ -57,8 +57,15 @@ class SweepResult:
     wall_time: float
 
 
-def run_sweep(sweep: Sweep, out: str | Path, *, workers: int = 1, scheduler: str | None = None,
-              progress: bool = False, retry_failed: bool = True) -> SweepResult:
+def run_sweep(
+    sweep: Sweep,
+    out: str | Path,
+    *,
+    workers: int = 1,
+    scheduler: str | None = None,
+    progress: bool = False,
+    retry_failed: bool = True,
+) -> SweepResult:
     """Run every point of ``sweep`` not finished in ``out``; keep ``out/summary.csv`` current.
 
     Parameters
@@ -108,22 +115,32 @@ def run_sweep(sweep: Sweep, out: str | Path, *, workers: int = 1, scheduler: str
     lock = _lock(layout.root)
     try:
         with _sigterm_raises():
-            return _run_locked(sweep, layout, workers, scheduler, progress, retry_failed,
-                               started)
+            return _run_locked(sweep, layout, workers, scheduler, progress, retry_failed, started)
     finally:
         lock.release()
 
 
 #: The status a point takes at an event about it.
-_POINT_STATUS = {EventKind.START: Status.RUNNING, EventKind.QUEUED: Status.QUEUED,
-                 EventKind.PENDING: Status.PENDING}
+_POINT_STATUS = {
+    EventKind.START: Status.RUNNING,
+    EventKind.QUEUED: Status.QUEUED,
+    EventKind.PENDING: Status.PENDING,
+}
 
 
-def _run_locked(sweep: Sweep, layout, workers: int, scheduler: str | None,
-                progress: bool | str, retry_failed: bool, started: float) -> SweepResult:
+def _run_locked(
+    sweep: Sweep,
+    layout,
+    workers: int,
+    scheduler: str | None,
+    progress: bool | str,
+    retry_failed: bool,
+    started: float,
+) -> SweepResult:
     records = _prepare(sweep, layout)
-    status = {p.id: _status(records.get(p.id), layout.run_file(p.id), retry_failed)
-              for p in sweep.points}
+    status = {
+        p.id: _status(records.get(p.id), layout.run_file(p.id), retry_failed) for p in sweep.points
+    }
     todo = [p for p in sweep.points if status[p.id] == Status.PENDING]
     skipped = len(sweep.points) - len(todo)
     by_id = {p.id: p for p in sweep.points}
@@ -131,13 +148,28 @@ def _run_locked(sweep: Sweep, layout, workers: int, scheduler: str | None,
     decl = {p["point"]: p for p in sweep.declaration()["points"]}
 
     def table() -> None:
-        write_summary(layout.summary, [summary_row(decl[p.id], records.get(p.id), status[p.id])
-                                       for p in sweep.points], axes)
+        write_summary(
+            layout.summary,
+            [summary_row(decl[p.id], records.get(p.id), status[p.id]) for p in sweep.points],
+            axes,
+        )
 
-    tasks = [backends.Task(p.id, str(sweep.base), p.overrides, sweep.point, sweep.transient,
-                           None if scheduler else str(layout.run_file(p.id))) for p in todo]
-    events = (backends.dask_events(tasks, scheduler) if scheduler
-              else backends.local_events(tasks, workers))
+    tasks = [
+        backends.Task(
+            p.id,
+            str(sweep.base),
+            p.overrides,
+            sweep.point,
+            sweep.transient,
+            None if scheduler else str(layout.run_file(p.id)),
+        )
+        for p in todo
+    ]
+    events = (
+        backends.dask_events(tasks, scheduler)
+        if scheduler
+        else backends.local_events(tasks, workers)
+    )
     table()
     bar = _Progress(sweep.name, len(sweep.points), skipped, workers, progress)
     try:
@@ -165,9 +197,15 @@ def _run_locked(sweep: Sweep, layout, workers: int, scheduler: str | None,
         table()
         bar.close()
     failed = tuple(p for p, s in status.items() if s == Status.FAILED)
-    return SweepResult(layout.root, len(sweep.points),
-                       sum(s == Status.OK for s in status.values()),
-                       len(failed), skipped, failed, time.perf_counter() - started)
+    return SweepResult(
+        layout.root,
+        len(sweep.points),
+        sum(s == Status.OK for s in status.values()),
+        len(failed),
+        skipped,
+        failed,
+        time.perf_counter() - started,
+    )
 
 
 def _prepare(sweep: Sweep, layout) -> dict[str, dict]:
@@ -180,8 +218,10 @@ def _prepare(sweep: Sweep, layout) -> dict[str, dict]:
         except json.JSONDecodeError:
             before = None
         if before != sweep.name:
-            raise SceneError(f"--out {root}: holds the sweep {before!r}, this one is "
-                             f"{sweep.name!r}; give each sweep its own directory")
+            raise SceneError(
+                f"--out {root}: holds the sweep {before!r}, this one is "
+                f"{sweep.name!r}; give each sweep its own directory"
+            )
     layout.points.mkdir(parents=True, exist_ok=True)
     records = {}
     for p in sweep.points:
@@ -189,8 +229,10 @@ def _prepare(sweep: Sweep, layout) -> dict[str, dict]:
         if rec is None:
             continue
         if rec.get("fingerprint") != p.fingerprint:
-            raise SceneError(f"--out {root}: point {p.id} was run with {_difference(rec, p)}; "
-                             "use another --out or delete that point's files")
+            raise SceneError(
+                f"--out {root}: point {p.id} was run with {_difference(rec, p)}; "
+                "use another --out or delete that point's files"
+            )
         records[p.id] = rec
     for p in sweep.points:  # a run file without a matching record cannot be vouched for
         if p.id not in records:
@@ -207,10 +249,15 @@ def _check_out(layout) -> None:
     root = layout.root
     if root.exists() and not root.is_dir():
         raise SceneError(f"--out {root}: exists and is not a directory")
-    if (root.is_dir() and any(p.name != LOCK_NAME for p in root.iterdir())
-            and not layout.declaration.exists()):
-        raise SceneError(f"--out {root}: is not empty and holds no sweep (no sweep.json); "
-                         "choose another directory")
+    if (
+        root.is_dir()
+        and any(p.name != LOCK_NAME for p in root.iterdir())
+        and not layout.declaration.exists()
+    ):
+        raise SceneError(
+            f"--out {root}: is not empty and holds no sweep (no sweep.json); "
+            "choose another directory"
+        )
 
 
 def _lock(root: Path):
@@ -224,8 +271,10 @@ def _lock(root: Path):
             pid = (root / LOCK_NAME).read_text().strip() or "?"
         except OSError:
             pid = "?"
-        raise BusyError(f"--out {root}: another sweep is running into it (pid {pid}); wait "
-                        "for it to finish or stop it") from None
+        raise BusyError(
+            f"--out {root}: another sweep is running into it (pid {pid}); wait "
+            "for it to finish or stop it"
+        ) from None
 
 
 class Terminated(BaseException):  # noqa: N818 -- a signal, like KeyboardInterrupt
@@ -240,8 +289,10 @@ def _sigterm_raises() -> Iterator[None]:
     ``summary.csv`` kept saying ``running``.  A second SIGTERM during the cleanup is ignored.
     Left alone off the main thread and when someone else installed a handler.
     """
-    if (threading.current_thread() is not threading.main_thread()
-            or signal.getsignal(signal.SIGTERM) is not signal.SIG_DFL):
+    if (
+        threading.current_thread() is not threading.main_thread()
+        or signal.getsignal(signal.SIGTERM) is not signal.SIG_DFL
+    ):
         yield
         return
 
@@ -278,9 +329,16 @@ def _record(point: Point, outcome: dict) -> dict:
     from datetime import UTC, datetime
 
     keep = {k: v for k, v in outcome.items() if k != "data"}
-    return {**keep, "point": point.id, "replica": point.replica, "seed": point.seed,
-            "params": point.params, "scene": point.scene, "fingerprint": point.fingerprint,
-            "finished": datetime.now(UTC).isoformat(timespec="seconds")}
+    return {
+        **keep,
+        "point": point.id,
+        "replica": point.replica,
+        "seed": point.seed,
+        "params": point.params,
+        "scene": point.scene,
+        "fingerprint": point.fingerprint,
+        "finished": datetime.now(UTC).isoformat(timespec="seconds"),
+    }
 
 
 class _Progress:
@@ -297,24 +355,31 @@ class _Progress:
         if mode is True or mode == "bar":
             from tqdm import tqdm
 
-            self.bar = tqdm(total=total, initial=done, desc=name, unit="pt",
-                            dynamic_ncols=True, smoothing=0.1)
+            self.bar = tqdm(
+                total=total, initial=done, desc=name, unit="pt", dynamic_ncols=True, smoothing=0.1
+            )
 
     def finished(self, outcome: dict, status: dict[str, Status]) -> None:
         if not self.lines:
             return
-        print(point_line(self.name, outcome, status, time.perf_counter() - self.started),
-              file=sys.stderr, flush=True)
+        print(
+            point_line(self.name, outcome, status, time.perf_counter() - self.started),
+            file=sys.stderr,
+            flush=True,
+        )
 
     def show(self, status: dict[str, Status]) -> None:
         if self.bar is None:
             return
         counts = Counter(status.values())
         done = counts[Status.OK] + counts[Status.FAILED]
-        running = counts[Status.RUNNING] + min(counts[Status.QUEUED],
-                                                self.threads or counts[Status.QUEUED])
-        self.bar.set_postfix_str(f"ok {counts[Status.OK]}, failed {counts[Status.FAILED]}, "
-                                 f"running {running}", refresh=False)
+        running = counts[Status.RUNNING] + min(
+            counts[Status.QUEUED], self.threads or counts[Status.QUEUED]
+        )
+        self.bar.set_postfix_str(
+            f"ok {counts[Status.OK]}, failed {counts[Status.FAILED]}, running {running}",
+            refresh=False,
+        )
         self.bar.update(done - self.bar.n)
         self.bar.refresh()
 
@@ -336,9 +401,11 @@ def point_line(name: str, outcome: dict, status: dict[str, Status], elapsed: flo
     wall = outcome.get("wall_time_s")
     took = "" if wall is None else f" in {_duration(wall)}"
     error = f": {outcome['error']}" if outcome.get("status") == Status.FAILED else ""
-    return (f"{name}: {outcome['point']} {outcome['status']}{took} "
-            f"({counts[Status.OK] + counts[Status.FAILED]}/{len(status)} points done, "
-            f"{_duration(elapsed)} elapsed){error}")
+    return (
+        f"{name}: {outcome['point']} {outcome['status']}{took} "
+        f"({counts[Status.OK] + counts[Status.FAILED]}/{len(status)} points done, "
+        f"{_duration(elapsed)} elapsed){error}"
+    )
 
 
 def _duration(seconds: float) -> str:

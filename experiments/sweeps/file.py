@@ -61,11 +61,24 @@ from dem_cell.scene import (
 from .points import hashed_name, resolve_point_name
 
 #: Axis aliases of the paper's three control parameters.
-ALIASES = {"gamma": "disks.packing_fraction", "a": "tracer.diameter_cm",
-           "rate": "drive.frequency_hz"}
+ALIASES = {
+    "gamma": "disks.packing_fraction",
+    "a": "tracer.diameter_cm",
+    "rate": "drive.frequency_hz",
+}
 #: Top-level keys of a sweep file.
-TOP_KEYS = ("name", "description", "base", "replicas", "seed", "transient_cm", "point", "set",
-            "axes", "zip")
+TOP_KEYS = (
+    "name",
+    "description",
+    "base",
+    "replicas",
+    "seed",
+    "transient_cm",
+    "point",
+    "set",
+    "axes",
+    "zip",
+)
 #: Largest number of points a sweep may declare.
 MAX_POINTS = 100_000
 
@@ -153,14 +166,30 @@ class Sweep:
 
     def declaration(self) -> dict[str, Any]:
         """Return the resolved declaration, as written to ``DIR/sweep.json``."""
-        return {"name": self.name, "description": self.description, "source": str(self.source),
-                "base": str(self.base), "axes": {k: list(v) for k, v in self.axes},
-                "zip": {k: list(v) for k, v in self.zipped},
-                "fixed": list(self.fixed), "replicas": self.replicas, "seed": self.seed,
-                "transient_m": self.transient, "point_function": self.point,
-                "points": [{"point": p.id, "replica": p.replica, "seed": p.seed,
-                            "params": p.params, "fingerprint": p.fingerprint, "scene": p.scene}
-                           for p in self.points]}
+        return {
+            "name": self.name,
+            "description": self.description,
+            "source": str(self.source),
+            "base": str(self.base),
+            "axes": {k: list(v) for k, v in self.axes},
+            "zip": {k: list(v) for k, v in self.zipped},
+            "fixed": list(self.fixed),
+            "replicas": self.replicas,
+            "seed": self.seed,
+            "transient_m": self.transient,
+            "point_function": self.point,
+            "points": [
+                {
+                    "point": p.id,
+                    "replica": p.replica,
+                    "seed": p.seed,
+                    "params": p.params,
+                    "fingerprint": p.fingerprint,
+                    "scene": p.scene,
+                }
+                for p in self.points
+            ],
+        }
 
 
 def load_sweep(path: str | Path) -> Sweep:
@@ -195,15 +224,30 @@ def load_sweep(path: str | Path) -> Sweep:
     replicas = _integer(table, "replicas", 1, 1, 10_000, src)
     seed = _integer(table, "seed", 0, 0, 2**63 - 1, src)
     if replicas > 1 and "run.seed" in dict(axes) | dict(zipped):
-        raise SceneError(f"{src}: replicas = {replicas} with a run.seed axis; give the seeds "
-                         "on the axis or use replicas, not both")
+        raise SceneError(
+            f"{src}: replicas = {replicas} with a run.seed axis; give the seeds "
+            "on the axis or use replicas, not both"
+        )
     transient = _number(table, "transient_cm", 0.0, src) * 1e-2
     point = resolve_point_name(table.get("point", "dem"), src)
-    info = dict(name=str(table.get("name", path.stem)),
-                description=str(table.get("description", "")))
+    info = dict(
+        name=str(table.get("name", path.stem)), description=str(table.get("description", ""))
+    )
     points = _points(axes, zipped, fixed, replicas, seed, base, point, transient, src)
-    return Sweep(path, text, base=base, axes=axes, fixed=fixed, replicas=replicas, seed=seed,
-                 transient=transient, point=point, points=points, zipped=zipped, **info)
+    return Sweep(
+        path,
+        text,
+        base=base,
+        axes=axes,
+        fixed=fixed,
+        replicas=replicas,
+        seed=seed,
+        transient=transient,
+        point=point,
+        points=points,
+        zipped=zipped,
+        **info,
+    )
 
 
 def replica_seed(root: int, replica: int) -> int:
@@ -234,8 +278,10 @@ def _read(path: Path) -> tuple[str, dict]:
 
 def _base(table: dict, path: Path) -> Path:
     if "base" not in table:
-        raise SceneError(f"{path}: missing key 'base' (the scene file the points start from, "
-                         "relative to the sweep file)")
+        raise SceneError(
+            f"{path}: missing key 'base' (the scene file the points start from, "
+            "relative to the sweep file)"
+        )
     if not isinstance(table["base"], str):
         raise SceneError(f"{path}: base = {table['base']!r} must be a file name")
     base = (path.parent / table["base"]).resolve()
@@ -289,8 +335,10 @@ def _zipped(table: Any, src: str, axes: dict[str, Any]) -> tuple[tuple[str, tupl
     zipped = _axes(table, src, "zip")
     lengths = {len(values) for _, values in zipped}
     if len(lengths) > 1:
-        raise SceneError(f"{src}: [zip] lists have lengths {sorted(lengths)}; they are varied "
-                         "together, so they must have one length")
+        raise SceneError(
+            f"{src}: [zip] lists have lengths {sorted(lengths)}; they are varied "
+            "together, so they must have one length"
+        )
     for key, _ in zipped:
         if key in axes:
             raise SceneError(f"{src}: zip.{key} is also an axis; give it in one table")
@@ -300,11 +348,14 @@ def _zipped(table: Any, src: str, axes: dict[str, Any]) -> tuple[tuple[str, tupl
 def _scene_key(key: str, where: str) -> None:
     section, _, name = key.partition(".")
     if section not in SCHEMA:
-        raise SceneError(f"{where}: '{key}' is not a scene key (section.key or one of "
-                         f"{', '.join(ALIASES)}){did_you_mean(section, SCHEMA)}")
+        raise SceneError(
+            f"{where}: '{key}' is not a scene key (section.key or one of "
+            f"{', '.join(ALIASES)}){did_you_mean(section, SCHEMA)}"
+        )
     if name not in SCHEMA[section]:
-        raise SceneError(f"{where}: unknown scene key '{key}'"
-                         f"{did_you_mean(name, SCHEMA[section], section)}")
+        raise SceneError(
+            f"{where}: unknown scene key '{key}'{did_you_mean(name, SCHEMA[section], section)}"
+        )
 
 
 def _integer(table: dict, key: str, default: int, lo: int, hi: int, src: str) -> int:
@@ -316,8 +367,11 @@ def _integer(table: dict, key: str, default: int, lo: int, hi: int, src: str) ->
 
 def _number(table: dict, key: str, default: float, src: str) -> float:
     value = table.get(key, default)
-    if isinstance(value, bool) or not isinstance(value, int | float) or not (
-            math.isfinite(value) and value >= 0):
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, int | float)
+        or not (math.isfinite(value) and value >= 0)
+    ):
         raise SceneError(f"{src}: {key} = {value!r} must be a number >= 0")
     return float(value)
 
@@ -348,8 +402,7 @@ def _labels(keys: list[str]) -> dict[str, str]:
     return {k: (n if counts[n] == 1 else k.replace(".", "-")) for k, n in names.items()}
 
 
-def _points(axes, zipped, fixed, replicas, seed, base, point, transient, src
-            ) -> tuple[Point, ...]:
+def _points(axes, zipped, fixed, replicas, seed, base, point, transient, src) -> tuple[Point, ...]:
     keys = [k for k, _ in (*axes, *zipped)]
     labels = _labels(keys)
     rows = list(zip(*(values for _, values in zipped), strict=True)) if zipped else [()]
@@ -363,14 +416,19 @@ def _points(axes, zipped, fixed, replicas, seed, base, point, transient, src
         for rep in range(replicas):
             rseed = replica_seed(seed, rep) if "run.seed" not in params else params["run.seed"]
             pid = f"{stem}_r{rep}" if stem else f"r{rep}"
-            overrides = (*fixed, *(_override(k, v) for k, v in params.items()),
-                         *(() if "run.seed" in params else (f"run.seed={rseed}",)))
+            overrides = (
+                *fixed,
+                *(_override(k, v) for k, v in params.items()),
+                *(() if "run.seed" in params else (f"run.seed={rseed}",)),
+            )
             scene = _scene(base, overrides, f"{src}: point {pid}")
             # late keys at their defaults stay out: points run before they existed still match;
             # a moved point function hashes under its old name, so its points still match too
-            digest = hashlib.sha256(json.dumps([comparable_table(scene.table), hashed_name(point),
-                                                transient], sort_keys=True).encode()
-                                    ).hexdigest()[:16]
+            digest = hashlib.sha256(
+                json.dumps(
+                    [comparable_table(scene.table), hashed_name(point), transient], sort_keys=True
+                ).encode()
+            ).hexdigest()[:16]
             out.append(Point(pid, rep, rseed, params, overrides, digest, scene.table))
     return tuple(out)
 

@@ -35,11 +35,26 @@ from analysis.io import jsonable
 #: (``SUMMARY_FIELDS``), the run diagnostics (``run.*``) and every scene key (``scene.*``).
 SUMMARY_COLUMNS = ("point", "status", "replica", "seed", "wall_time_s", "attempts", "error")
 #: RunSummary numbers in ``summary.csv``, flattened (``avalanches.count`` -> ``avalanches_count``).
-SUMMARY_FIELDS = ("n_samples", "dt", "speed", "mean", "std", "mean_square", "psd_exponent",
-                  "psd_exponent_err", "psd_band_lo", "psd_band_hi", "correlation_time",
-                  "correlation_time_err", "correlation_length",
-                  *(f"{kind}_{name}" for kind in ("avalanches", "buildups")
-                    for name in ("count", "mean_size", "mean_duration", "rate_peak")))
+SUMMARY_FIELDS = (
+    "n_samples",
+    "dt",
+    "speed",
+    "mean",
+    "std",
+    "mean_square",
+    "psd_exponent",
+    "psd_exponent_err",
+    "psd_band_lo",
+    "psd_band_hi",
+    "correlation_time",
+    "correlation_time_err",
+    "correlation_length",
+    *(
+        f"{kind}_{name}"
+        for kind in ("avalanches", "buildups")
+        for name in ("count", "mean_size", "mean_duration", "rate_peak")
+    ),
+)
 
 
 class Status(StrEnum):
@@ -91,19 +106,29 @@ class SweepDir:
 
     def write_record(self, record: dict[str, Any]) -> Path:
         """Write the record of ``record["point"]`` atomically."""
-        return write_atomic(self.record_file(record["point"]),
-                            json.dumps(jsonable(record), indent=1, sort_keys=True))
+        return write_atomic(
+            self.record_file(record["point"]),
+            json.dumps(jsonable(record), indent=1, sort_keys=True),
+        )
 
 
-def summary_row(point: dict[str, Any], record: dict[str, Any] | None, status: Status
-                ) -> dict[str, Any]:
+def summary_row(
+    point: dict[str, Any], record: dict[str, Any] | None, status: Status
+) -> dict[str, Any]:
     """One ``summary.csv`` row of a point of ``sweep.json`` and its record (or none)."""
-    row: dict[str, Any] = {"point": point["point"], "status": status,
-                           "replica": point["replica"], "seed": point["seed"]}
+    row: dict[str, Any] = {
+        "point": point["point"],
+        "status": status,
+        "replica": point["replica"],
+        "seed": point["seed"],
+    }
     row.update(point["params"])
     record = record or {}
-    row.update(wall_time_s=record.get("wall_time_s"), attempts=record.get("attempts"),
-               error=record.get("error", ""))
+    row.update(
+        wall_time_s=record.get("wall_time_s"),
+        attempts=record.get("attempts"),
+        error=record.get("error", ""),
+    )
     row.update(flatten_summary(record.get("summary") or {}))
     for key, value in sorted((record.get("metadata") or {}).items()):
         if isinstance(value, int | float) and not isinstance(value, bool):
@@ -125,11 +150,11 @@ def flatten_summary(summary: dict[str, Any]) -> dict[str, Any]:
     return {name: flat.get(name) for name in SUMMARY_FIELDS}
 
 
-def write_summary(path: str | os.PathLike, rows: list[dict[str, Any]], axes: list[str]
-                  ) -> Path:
+def write_summary(path: str | os.PathLike, rows: list[dict[str, Any]], axes: list[str]) -> Path:
     """Write ``summary.csv`` atomically: fixed columns, then axes, results, run.*, scene.*."""
-    extra = sorted({k for r in rows for k in r} - set(SUMMARY_COLUMNS) - set(axes)
-                   - set(SUMMARY_FIELDS))
+    extra = sorted(
+        {k for r in rows for k in r} - set(SUMMARY_COLUMNS) - set(axes) - set(SUMMARY_FIELDS)
+    )
     run_cols = [k for k in extra if k.startswith("run.")]
     scene_cols = [k for k in extra if not k.startswith("run.")]
     columns = [*SUMMARY_COLUMNS, *axes, *SUMMARY_FIELDS, *run_cols, *scene_cols]
@@ -151,8 +176,10 @@ def read_declaration(root: str | os.PathLike) -> dict[str, Any]:
     """Read ``DIR/sweep.json``; raise :class:`InputError` if ``root`` is not a sweep output."""
     layout = SweepDir(Path(root))
     if not layout.declaration.exists():
-        raise InputError(f"{root}: not a sweep output directory (no sweep.json; make one with "
-                         "'dragcell sweep SWEEP.toml --out DIR')")
+        raise InputError(
+            f"{root}: not a sweep output directory (no sweep.json; make one with "
+            "'dragcell sweep SWEEP.toml --out DIR')"
+        )
     try:
         return json.loads(layout.declaration.read_text())
     except json.JSONDecodeError as exc:

@@ -21,13 +21,14 @@ from analysis.io import partial_dir, partial_path, write_series
 from dem_cell.scene import InstabilityError, Scene, SceneError
 
 #: Built-in point functions: the sweep file's short name -> ``module:function``.
-POINTS = {"dem": "experiments.sweeps.points:dem_point",
-          "model": "experiments.sweeps.points:model_point"}
+POINTS = {
+    "dem": "experiments.sweeps.points:dem_point",
+    "model": "experiments.sweeps.points:model_point",
+}
 #: Names of the built-in point functions before they moved here -> today's names.  Sweep
 #: directories written before the move hold them (``sweep.json``, and in every point's
 #: fingerprint).
-MOVED = {"dem_cell.sweep:dem_point": POINTS["dem"],
-         "dem_cell.sweep:model_point": POINTS["model"]}
+MOVED = {"dem_cell.sweep:dem_point": POINTS["dem"], "dem_cell.sweep:model_point": POINTS["model"]}
 _HASHED = {new: old for old, new in MOVED.items()}
 
 PointFunction = Callable[[Scene, Path], None]
@@ -71,8 +72,9 @@ def resolve_point_name(name: Any, src: str = "<sweep>") -> str:
     if isinstance(name, str) and name in MOVED:
         return MOVED[name]
     if not isinstance(name, str) or name.count(":") != 1:
-        raise SceneError(f"{src}: point = {name!r} must be 'dem', 'model' or "
-                         "'package.module:function'")
+        raise SceneError(
+            f"{src}: point = {name!r} must be 'dem', 'model' or 'package.module:function'"
+        )
     try:
         func = resolve_point(name)
     except (ImportError, AttributeError) as exc:
@@ -82,8 +84,9 @@ def resolve_point_name(name: Any, src: str = "<sweep>") -> str:
     try:
         inspect.signature(func).bind("scene", "out")
     except (TypeError, ValueError):  # ValueError: a builtin without a signature
-        raise SceneError(f"{src}: point = {name!r} does not take (scene, out) as a point "
-                         "function must") from None
+        raise SceneError(
+            f"{src}: point = {name!r} does not take (scene, out) as a point function must"
+        ) from None
     return name
 
 
@@ -104,8 +107,7 @@ def dem_point(scene: Scene, out: Path) -> None:
         except (InstabilityError, BusyError):
             raise
         except Exception as exc:  # a damaged or foreign .part: start again
-            warnings.warn(f"{part}: cannot resume ({exc}); starting the point afresh",
-                          stacklevel=2)
+            warnings.warn(f"{part}: cannot resume ({exc}); starting the point afresh", stacklevel=2)
         run_scene(scene, out, force=True)
         return
     run_scene(scene, out)
@@ -123,8 +125,8 @@ def model_point(scene: Scene, out: Path) -> None:
     from spring_model import Exponential, SpringModel, simulate
 
     mean = 0.01
-    model = SpringModel(n=10, k0=mean / scene.diameters[0], v=scene.speed,
-                        thresholds=Exponential(mean))
-    run = simulate(model, duration=scene.duration, sample_dt=scene.sample_interval,
-                   seed=scene.seed)
+    model = SpringModel(
+        n=10, k0=mean / scene.diameters[0], v=scene.speed, thresholds=Exponential(mean)
+    )
+    run = simulate(model, duration=scene.duration, sample_dt=scene.sample_interval, seed=scene.seed)
     write_series(out, run.series, force=True)

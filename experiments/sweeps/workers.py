@@ -103,15 +103,21 @@ def execute(task: Task) -> dict[str, Any]:
         and ``data`` (the run file's bytes when ``task.out`` is ``None``).
     """
     started = time.perf_counter()
-    outcome: dict[str, Any] = {"point": task.point, "host": socket.gethostname(),
-                               "pid": os.getpid(), "data": None, "error": ""}
+    outcome: dict[str, Any] = {
+        "point": task.point,
+        "host": socket.gethostname(),
+        "pid": os.getpid(),
+        "data": None,
+        "error": "",
+    }
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
             outcome.update(_run(task), status=Status.OK)
         except Exception as exc:  # any failure of the point is recorded, not raised
-            outcome.update(status=Status.FAILED, error=one_line(exc),
-                           traceback=traceback.format_exc())
+            outcome.update(
+                status=Status.FAILED, error=one_line(exc), traceback=traceback.format_exc()
+            )
             if task.out is not None:
                 _discard(task.out)
     outcome["warnings"] = list(dict.fromkeys(one_line(w.message) for w in caught))
@@ -140,8 +146,15 @@ def one_line(exc: BaseException | Warning | str) -> str:
 
 def failed_outcome(task: Task, error: str, **extra: Any) -> dict[str, Any]:
     """Outcome of a point that could not be run at all (its worker died, the task was lost)."""
-    return {"point": task.point, "status": Status.FAILED, "error": error, "data": None,
-            "warnings": [], "wall_time_s": None, **extra}
+    return {
+        "point": task.point,
+        "status": Status.FAILED,
+        "error": error,
+        "data": None,
+        "warnings": [],
+        "wall_time_s": None,
+        **extra,
+    }
 
 
 def _run(task: Task) -> dict[str, Any]:
@@ -191,8 +204,9 @@ def _metadata(path: Path) -> dict[str, Any]:
     return json.loads(text) if text else {}
 
 
-def local_events(tasks: Iterable[Task], workers: int, *, max_deaths: int = MAX_DEATHS
-                 ) -> Iterator[Event]:
+def local_events(
+    tasks: Iterable[Task], workers: int, *, max_deaths: int = MAX_DEATHS
+) -> Iterator[Event]:
     """Run ``tasks`` on ``workers`` local processes; yield start and done events.
 
     A point that was running when a worker died is rerun alone on a fresh pool; each death
@@ -249,8 +263,9 @@ def local_events(tasks: Iterable[Task], workers: int, *, max_deaths: int = MAX_D
         _terminate(pool)
 
 
-def _to_submit(pending: deque, suspects: deque, running: dict, isolated: set[str],
-               workers: int) -> list[Task]:
+def _to_submit(
+    pending: deque, suspects: deque, running: dict, isolated: set[str], workers: int
+) -> list[Task]:
     """Suspects go one at a time on an otherwise idle pool; the rest fill every worker."""
     if isolated:
         return []
@@ -263,16 +278,23 @@ def _to_submit(pending: deque, suspects: deque, running: dict, isolated: set[str
     return [pending.popleft() for _ in range(min(workers - len(running), len(pending)))]
 
 
-def _after_break(broken: list[Task], suspects: deque, deaths: Counter, attempts: Counter,
-                 max_deaths: int) -> Iterator[Event]:
+def _after_break(
+    broken: list[Task], suspects: deque, deaths: Counter, attempts: Counter, max_deaths: int
+) -> Iterator[Event]:
     alone = len(broken) == 1
     for task in broken:
         if alone:
             deaths[task.point] += 1
         if deaths[task.point] >= max_deaths:
-            yield EventKind.DONE, failed_outcome(
-                task, f"the worker process died {deaths[task.point]} times while running this "
-                "point alone (crash, os._exit or out of memory)", attempts=attempts[task.point])
+            yield (
+                EventKind.DONE,
+                failed_outcome(
+                    task,
+                    f"the worker process died {deaths[task.point]} times while running this "
+                    "point alone (crash, os._exit or out of memory)",
+                    attempts=attempts[task.point],
+                ),
+            )
         else:
             suspects.append(task)
 
@@ -295,8 +317,9 @@ def _pool(workers: int) -> ProcessPoolExecutor:
     from multiprocessing import forkserver
 
     ctx = multiprocessing.get_context("forkserver")
-    ctx.set_forkserver_preload(["experiments.sweeps.workers", "experiments.sweeps.points",
-                                "analysis.pipeline"])
+    ctx.set_forkserver_preload(
+        ["experiments.sweeps.workers", "experiments.sweeps.points", "analysis.pipeline"]
+    )
     saved = dict(os.environ)
     try:
         for name in SINGLE_THREAD:
@@ -305,8 +328,9 @@ def _pool(workers: int) -> ProcessPoolExecutor:
     finally:
         os.environ.clear()
         os.environ.update(saved)
-    return ProcessPoolExecutor(workers, mp_context=ctx, initializer=watch_coordinator,
-                               initargs=(os.getpid(),))
+    return ProcessPoolExecutor(
+        workers, mp_context=ctx, initializer=watch_coordinator, initargs=(os.getpid(),)
+    )
 
 
 def watch_coordinator(pid: int) -> None:
@@ -319,8 +343,9 @@ def watch_coordinator(pid: int) -> None:
     coordinator (Linux >= 5.3; elsewhere it polls) and calls ``os._exit``; a DEM point keeps
     its last checkpoint, as after any kill.
     """
-    threading.Thread(target=_exit_when_gone, args=(pid,), name="dragcell-coordinator-watch",
-                     daemon=True).start()
+    threading.Thread(
+        target=_exit_when_gone, args=(pid,), name="dragcell-coordinator-watch", daemon=True
+    ).start()
 
 
 def _exit_when_gone(pid: int) -> None:
@@ -353,8 +378,7 @@ def _terminate(pool: ProcessPoolExecutor) -> None:
         proc.join(timeout=5)
 
 
-def dask_events(tasks: Iterable[Task], address: str, *, timeout: float = 30.0
-                ) -> Iterator[Event]:
+def dask_events(tasks: Iterable[Task], address: str, *, timeout: float = 30.0) -> Iterator[Event]:
     """Run ``tasks`` on the Dask cluster at ``address``; yield start and done events.
 
     Raises
@@ -365,8 +389,9 @@ def dask_events(tasks: Iterable[Task], address: str, *, timeout: float = 30.0
     try:
         from distributed import Client, as_completed
     except ImportError:
-        raise InputError("--scheduler needs dask.distributed: pip install 'dragcell[sweep]'"
-                         ) from None
+        raise InputError(
+            "--scheduler needs dask.distributed: pip install 'dragcell[sweep]'"
+        ) from None
     tasks = list(tasks)
     try:
         client = Client(address, timeout=timeout, set_as_default=False)
@@ -376,13 +401,16 @@ def dask_events(tasks: Iterable[Task], address: str, *, timeout: float = 30.0
         try:
             client.wait_for_workers(1, timeout=timeout)
         except (TimeoutError, OSError) as exc:
-            raise InputError(f"--scheduler {address}: no worker joined within {timeout:g} s "
-                             f"({one_line(exc)}); start some with 'dask worker {address}'"
-                             ) from None
+            raise InputError(
+                f"--scheduler {address}: no worker joined within {timeout:g} s "
+                f"({one_line(exc)}); start some with 'dask worker {address}'"
+            ) from None
         yield EventKind.THREADS, sum(client.nthreads().values())
         token = uuid.uuid4().hex[:8]
-        futures = {client.submit(execute, t, key=f"dragcell-{t.point}-{token}", pure=False): t
-                   for t in tasks}
+        futures = {
+            client.submit(execute, t, key=f"dragcell-{t.point}-{token}", pure=False): t
+            for t in tasks
+        }
         try:
             for task in tasks:
                 yield EventKind.QUEUED, task.point
@@ -391,8 +419,9 @@ def dask_events(tasks: Iterable[Task], address: str, *, timeout: float = 30.0
                 try:
                     outcome = fut.result()
                 except Exception as exc:  # KilledWorker, lost data, unpicklable result
-                    outcome = failed_outcome(task, f"the cluster could not run the point: "
-                                             f"{one_line(exc)}")
+                    outcome = failed_outcome(
+                        task, f"the cluster could not run the point: {one_line(exc)}"
+                    )
                 fut.release()
                 yield EventKind.DONE, outcome
         finally:

@@ -7,8 +7,9 @@ import pytest
 from scipy.signal import lfilter
 
 
-def make_ou(n: int, tau: float, dt: float, var: float = 1.0, mean: float = 0.0,
-            seed: int = 0) -> np.ndarray:
+def make_ou(
+    n: int, tau: float, dt: float, var: float = 1.0, mean: float = 0.0, seed: int = 0
+) -> np.ndarray:
     """Ornstein-Uhlenbeck series sampled exactly: the AR(1) x_{k+1} = phi x_k + e_k.
 
     phi = exp(-dt/tau), e_k ~ N(0, var (1 - phi^2)), x_0 ~ N(0, var) (stationary start), so
@@ -16,7 +17,7 @@ def make_ou(n: int, tau: float, dt: float, var: float = 1.0, mean: float = 0.0,
     """
     rng = np.random.default_rng(seed)
     phi = np.exp(-dt / tau)
-    e = rng.normal(size=n) * np.sqrt(var * (1 - phi ** 2))
+    e = rng.normal(size=n) * np.sqrt(var * (1 - phi**2))
     e[0] = rng.normal() * np.sqrt(var)
     return mean + lfilter([1.0], [1.0, -phi], e)
 
@@ -28,7 +29,7 @@ def ar1_psd(freq, tau: float, dt: float, var: float = 1.0) -> np.ndarray:
     S(f) = 2 dt var (1 - phi^2) / |1 - phi e^{-i 2 pi f dt}|^2.
     """
     phi = np.exp(-dt / tau)
-    return 2 * dt * var * (1 - phi ** 2) / np.abs(1 - phi * np.exp(-2j * np.pi * freq * dt)) ** 2
+    return 2 * dt * var * (1 - phi**2) / np.abs(1 - phi * np.exp(-2j * np.pi * freq * dt)) ** 2
 
 
 @pytest.fixture
@@ -40,16 +41,20 @@ def ou():
 @pytest.fixture
 def white():
     """Factory: Gaussian white noise of standard deviation ``sd``."""
+
     def make(n: int, sd: float = 1.0, mean: float = 0.0, seed: int = 0) -> np.ndarray:
         return mean + sd * np.random.default_rng(seed).normal(size=n)
+
     return make
 
 
 @pytest.fixture
 def random_walk():
     """Factory: cumulative sum of unit Gaussian steps (P ~ 1/sin^2(pi f dt) ~ f^-2)."""
+
     def make(n: int, seed: int = 0) -> np.ndarray:
         return np.cumsum(np.random.default_rng(seed).normal(size=n))
+
     return make
 
 

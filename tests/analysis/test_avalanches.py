@@ -93,9 +93,14 @@ class TestFindAvalanches:
         av = find_avalanches(np.arange(10.0), 1.0)
         assert av.count == 0 and np.isnan(av.mean_size)
 
-    @pytest.mark.parametrize("kw, match", [({"kind": "drop"}, "kind = 'drop'"),
-                                           ({"resolution": -1.0}, "resolution = -1.0"),
-                                           ({"dt": 0}, "dt = 0")])
+    @pytest.mark.parametrize(
+        "kw, match",
+        [
+            ({"kind": "drop"}, "kind = 'drop'"),
+            ({"resolution": -1.0}, "resolution = -1.0"),
+            ({"dt": 0}, "dt = 0"),
+        ],
+    )
     def test_bad_parameters(self, kw, match):
         with pytest.raises(InputError, match=match):
             find_avalanches(HAND, **{"dt": 1.0, **kw})
@@ -110,8 +115,8 @@ def exponential_drops(n_events=20_000, mean_size=2.0, seed=2):
     rng = np.random.default_rng(seed)
     sizes = rng.exponential(mean_size, n_events)
     f = np.zeros(2 * n_events + 1)
-    f[1::2] = sizes          # rise from 0 to s ...
-    return f, sizes          # ... then drop back to 0: one release of size s each
+    f[1::2] = sizes  # rise from 0 to s ...
+    return f, sizes  # ... then drop back to 0: one release of size s each
 
 
 class TestSizeDistribution:
@@ -151,7 +156,7 @@ class TestDurationDistribution:
         # density at k dt is that probability / dt.  ~250000 runs: 10 % at k <= 6 (>= 500
         # runs per bin, Poisson <= 4.5 %).
         q, dt = 0.6, 0.01
-        steps = np.where(np.random.default_rng(3).random(10 ** 6) < q, -1.0, 1.0)
+        steps = np.where(np.random.default_rng(3).random(10**6) < q, -1.0, 1.0)
         d = duration_distribution(find_avalanches(np.r_[0.0, steps.cumsum()], dt))
         k = np.rint(d.centers[:6] / dt)
         np.testing.assert_allclose(d.density[:6] * dt, (1 - q) * q ** (k - 1), rtol=0.1)
@@ -217,8 +222,12 @@ class TestRatePeak:
         # mode returns S up to the rounding of the computed rates (~1e-13).
         s, dt = 10.0 * 2e-3, 0.01
         rng = np.random.default_rng(5)
-        teeth = [(s if rng.random() < 0.7 else s * rng.uniform(0.2, 0.95)) * dt
-                 * np.arange(rng.integers(5, 200)) for _ in range(400)]
+        teeth = [
+            (s if rng.random() < 0.7 else s * rng.uniform(0.2, 0.95))
+            * dt
+            * np.arange(rng.integers(5, 200))
+            for _ in range(400)
+        ]
         av = find_avalanches(np.concatenate(teeth), dt, kind="buildup")
         assert av.count == 400
         assert np.median(av.rate) < s * (1 + 1e-9)  # a plain median would not single it out
@@ -240,16 +249,16 @@ class TestKEff:
         fit = k_eff(v, r)
         assert fit.slope == pytest.approx(k, abs=3 * fit.stderr)
         assert fit.intercept == pytest.approx(b, abs=3 * fit.intercept_stderr)
-        assert fit.stderr == pytest.approx(sigma / np.sqrt(np.sum((v - v.mean()) ** 2)),
-                                           rel=0.5)
+        assert fit.stderr == pytest.approx(sigma / np.sqrt(np.sum((v - v.mean()) ** 2)), rel=0.5)
 
     def test_from_sawtooth_series(self):
         # End to end: build-up peaks at three speeds give k_eff = n k0 (paper Sec. IV).
         n_k0, dt = 10.0, 0.01
         t = np.arange(20_000) * dt
         speeds = np.array([1e-3, 2e-3, 5e-3])
-        peaks = [rate_peak(find_avalanches(n_k0 * v * (t % 1.7), dt, kind="buildup"))
-                 for v in speeds]
+        peaks = [
+            rate_peak(find_avalanches(n_k0 * v * (t % 1.7), dt, kind="buildup")) for v in speeds
+        ]
         assert k_eff(speeds, peaks).slope == pytest.approx(n_k0, rel=1e-9)
 
     def test_two_points_have_nan_errors(self):
@@ -257,11 +266,16 @@ class TestKEff:
         assert fit.slope == pytest.approx(2.0) and fit.intercept == pytest.approx(1.0)
         assert np.isnan(fit.stderr) and np.isnan(fit.intercept_stderr)
 
-    @pytest.mark.parametrize("v, r, match", [([1.0], [1.0], "speeds has 1 value"),
-                                             ([1.0, 1.0], [1.0, 2.0], "2 distinct"),
-                                             ([1.0, -1.0], [1.0, 2.0], "speeds must be > 0"),
-                                             ([1.0, 2.0, 3.0], [1.0, 2.0], "equal lengths"),
-                                             ([1.0, 2.0], [1.0, np.nan], "peak_rates has 1")])
+    @pytest.mark.parametrize(
+        "v, r, match",
+        [
+            ([1.0], [1.0], "speeds has 1 value"),
+            ([1.0, 1.0], [1.0, 2.0], "2 distinct"),
+            ([1.0, -1.0], [1.0, 2.0], "speeds must be > 0"),
+            ([1.0, 2.0, 3.0], [1.0, 2.0], "equal lengths"),
+            ([1.0, 2.0], [1.0, np.nan], "peak_rates has 1"),
+        ],
+    )
     def test_bad_input(self, v, r, match):
         with pytest.raises(InputError, match=match):
             k_eff(v, r)

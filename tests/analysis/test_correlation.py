@@ -37,16 +37,21 @@ class TestAutocorrelation:
         # Truth C(k) = exp(-k dt/tau).  For n/tau = 5e4 independent stretches the Bartlett
         # standard error of each C(k) is <~ sqrt(2 tau/T) = 0.006; 0.03 is 5 sigma.
         tau, dt = 20.0, 1.0
-        corr = autocorrelation(ou(10 ** 6, tau, dt, var=3.0, seed=1), dt, max_lag=100)
+        corr = autocorrelation(ou(10**6, tau, dt, var=3.0, seed=1), dt, max_lag=100)
         np.testing.assert_allclose(corr.c, np.exp(-corr.lag / tau), atol=0.03)
         assert corr.variance == pytest.approx(3.0, rel=0.05)  # var of var: ~sqrt(2 tau/T)
 
     def test_default_max_lag(self, white):
         assert autocorrelation(white(1001), 1.0).lag.size == 501  # n // 2 + 1 lags
 
-    @pytest.mark.parametrize("kw, match", [({"max_lag": 1}, "max_lag = 1"),
-                                           ({"max_lag": 100}, "max_lag = 100"),
-                                           ({"dt": -1.0}, "dt = -1.0")])
+    @pytest.mark.parametrize(
+        "kw, match",
+        [
+            ({"max_lag": 1}, "max_lag = 1"),
+            ({"max_lag": 100}, "max_lag = 100"),
+            ({"dt": -1.0}, "dt = -1.0"),
+        ],
+    )
     def test_bad_parameters(self, white, kw, match):
         with pytest.raises(InputError, match=match):
             autocorrelation(white(100), **{"dt": 1.0, **kw})
@@ -79,8 +84,10 @@ class TestCorrelationTime:
         # within [0.65, 1.5] of it (+-3 sigma), far tighter than the ~15x underestimate of
         # the bare least-squares error.
         tau = 20.0
-        fits = [correlation_time(autocorrelation(ou(20_000, tau, 1.0, seed=s), 1.0,
-                                                 max_lag=400)) for s in range(40)]
+        fits = [
+            correlation_time(autocorrelation(ou(20_000, tau, 1.0, seed=s), 1.0, max_lag=400))
+            for s in range(40)
+        ]
         t_c = np.array([f.t_c for f in fits])
         ratio = np.mean([f.stderr for f in fits]) / np.std(t_c, ddof=1)
         assert 0.65 < ratio < 1.5
@@ -89,16 +96,17 @@ class TestCorrelationTime:
 
     def test_exact_exponential(self):
         lag = np.arange(200) * 0.5
-        fit = correlation_time(Correlation(lag, 0.9 * np.exp(-lag / 7.3), 1.0, 10 ** 9))
+        fit = correlation_time(Correlation(lag, 0.9 * np.exp(-lag / 7.3), 1.0, 10**9))
         assert fit.t_c == pytest.approx(7.3, rel=1e-6)
         assert fit.amplitude == pytest.approx(0.9, rel=1e-6)
 
     def test_explicit_window(self):
         lag = np.arange(100) * 1.0
         c = np.where(lag < 10, np.exp(-lag / 4.0), 0.5 * np.exp(-lag / 4.0))  # kink at 10 s
-        assert correlation_time(Correlation(lag, c, 1.0, 10 ** 9), window=8.0).t_c == \
-            pytest.approx(4.0, rel=1e-6)
-        fit = correlation_time(Correlation(lag, c, 1.0, 10 ** 9), window=(12.0, 30.0))
+        assert correlation_time(Correlation(lag, c, 1.0, 10**9), window=8.0).t_c == pytest.approx(
+            4.0, rel=1e-6
+        )
+        fit = correlation_time(Correlation(lag, c, 1.0, 10**9), window=(12.0, 30.0))
         assert fit.t_c == pytest.approx(4.0, rel=1e-6) and fit.window == (12.0, 30.0)
 
     def test_short_correlation_uses_three_lags(self, white):
@@ -136,9 +144,10 @@ class TestCorrelationLength:
     def test_nan_passes_through(self):
         assert np.isnan(correlation_length(np.nan, 1.0))
 
-    @pytest.mark.parametrize("t_c, speed, match", [(1.0, 0.0, "speed = 0.0"),
-                                                   (1.0, None, "speed = None"),
-                                                   (-1.0, 1.0, "t_c = -1.0")])
+    @pytest.mark.parametrize(
+        "t_c, speed, match",
+        [(1.0, 0.0, "speed = 0.0"), (1.0, None, "speed = None"), (-1.0, 1.0, "t_c = -1.0")],
+    )
     def test_bad_input(self, t_c, speed, match):
         with pytest.raises(InputError, match=match):
             correlation_length(t_c, speed)
@@ -148,8 +157,8 @@ class TestLagToDisplacement:
     def test_collapse_of_rate_invariant_signal(self, ou):
         # The same sample path read at two drive speeds: C against v t coincides (Fig. 7b).
         x = ou(5000, 10.0, 1.0, seed=6)
-        a = autocorrelation(x, 2.0, max_lag=100)   # v = 1 mm/s, dt = 2 s
-        b = autocorrelation(x, 0.5, max_lag=100)   # v = 4 mm/s, dt = 0.5 s
+        a = autocorrelation(x, 2.0, max_lag=100)  # v = 1 mm/s, dt = 2 s
+        b = autocorrelation(x, 0.5, max_lag=100)  # v = 4 mm/s, dt = 0.5 s
         np.testing.assert_allclose(lag_to_displacement(a, 1e-3), lag_to_displacement(b, 4e-3))
         np.testing.assert_allclose(a.c, b.c)
 

@@ -5,9 +5,18 @@ import importlib
 
 import pytest
 
-MODULES = ["analysis.stats", "analysis.spectra", "analysis.correlation", "analysis.avalanches",
-           "analysis.fits", "analysis.transition", "analysis.exponents", "analysis.io",
-           "analysis.pipeline", "experiments.report.verdicts"]
+MODULES = [
+    "analysis.stats",
+    "analysis.spectra",
+    "analysis.correlation",
+    "analysis.avalanches",
+    "analysis.fits",
+    "analysis.transition",
+    "analysis.exponents",
+    "analysis.io",
+    "analysis.pipeline",
+    "experiments.report.verdicts",
+]
 
 
 @pytest.mark.parametrize("name", MODULES)

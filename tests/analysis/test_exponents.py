@@ -11,7 +11,7 @@ P = 1.5  # truth exponent
 
 def draw(seed, rel=0.05):
     """<F> = 0.05 a^1.5 N with 5 % lognormal scatter: Gaussian residuals in ln y, as fitted."""
-    return 0.05 * A ** P * np.exp(np.random.default_rng(seed).normal(0, rel, A.size))
+    return 0.05 * A**P * np.exp(np.random.default_rng(seed).normal(0, rel, A.size))
 
 
 class TestPowerLawInterval:
@@ -19,8 +19,10 @@ class TestPowerLawInterval:
         # 200 seeds: a 95 % interval covers the truth in 190 +- 3.1 (binomial sd); accept
         # [181, 199], i.e. +-3 sd (a z = 1.96 interval at 13 dof would give ~93 %, a
         # wrongly-sized one far less or all 200)
-        hits = sum(lo <= P <= hi for lo, hi in
-                   (power_law_interval(A, draw(s), n_boot=0).exponent_ci for s in range(200)))
+        hits = sum(
+            lo <= P <= hi
+            for lo, hi in (power_law_interval(A, draw(s), n_boot=0).exponent_ci for s in range(200))
+        )
         assert 181 <= hits <= 199
 
     def test_sigma_given_matches_scatter_interval_size(self):
@@ -33,8 +35,10 @@ class TestPowerLawInterval:
         sp = rel / np.sqrt(np.sum((u - u.mean()) ** 2))
         half = 0.5 * (r.exponent_ci[1] - r.exponent_ci[0])
         from scipy.stats import t
-        assert half == pytest.approx(t.ppf(0.975, A.size - 2) * sp
-                                     * np.sqrt(max(1, r.chi2_dof)), rel=1e-6)
+
+        assert half == pytest.approx(
+            t.ppf(0.975, A.size - 2) * sp * np.sqrt(max(1, r.chi2_dof)), rel=1e-6
+        )
         assert 0.3 < r.chi2_dof < 2.2  # chi2(13)/13 within its 99 % range
 
     def test_understated_sigma_inflates(self):
@@ -58,7 +62,7 @@ class TestPowerLawInterval:
         assert hits >= 16
 
     def test_noiseless_is_exact(self):
-        r = power_law_interval(A, 0.05 * A ** P, n_boot=20)
+        r = power_law_interval(A, 0.05 * A**P, n_boot=20)
         assert r.fit.exponent == pytest.approx(P, abs=1e-9)
         assert r.exponent_boot_ci == pytest.approx((P, P), abs=1e-9)
 

@@ -10,8 +10,9 @@ GAMMA_C, BETA = 0.645, 1.53  # the paper's values (Sec. III.B.1)
 def piecewise(g, gamma_c=GAMMA_C, beta=BETA, slope=0.5, intercept=-0.2, d=60.0):
     """Truth: the paper's law, linear below gamma_c, F_c + d (g - gamma_c)^beta above."""
     f_c = slope * gamma_c + intercept
-    return np.where(g < gamma_c, slope * g + intercept,
-                    f_c + d * np.clip(g - gamma_c, 0, None) ** beta)
+    return np.where(
+        g < gamma_c, slope * g + intercept, f_c + d * np.clip(g - gamma_c, 0, None) ** beta
+    )
 
 
 def line_errors(u, sigma):
@@ -48,12 +49,16 @@ class TestLogFit:
         assert (fit.a, fit.b) == pytest.approx((2.0, 1.0))
         assert np.isnan(fit.a_err) and np.isnan(fit.b_err)
 
-    @pytest.mark.parametrize("x, y, kw, match", [
-        ([0.0, 1.0, 2.0], [1.0, 2.0, 3.0], {}, "x must be > 0"),
-        ([1.0, 2.0], [1.0, 2.0, 3.0], {}, "equal lengths"),
-        ([1.0, 2.0, np.nan], [1.0, 2.0, 3.0], {}, "x has 1 non-finite"),
-        ([1.0, 2.0, 3.0], [1.0, 2.0, 3.0], {"sigma": 0.0}, "sigma must be finite and > 0"),
-        ([1.0], [1.0], {}, "x has 1 value")])
+    @pytest.mark.parametrize(
+        "x, y, kw, match",
+        [
+            ([0.0, 1.0, 2.0], [1.0, 2.0, 3.0], {}, "x must be > 0"),
+            ([1.0, 2.0], [1.0, 2.0, 3.0], {}, "equal lengths"),
+            ([1.0, 2.0, np.nan], [1.0, 2.0, 3.0], {}, "x has 1 non-finite"),
+            ([1.0, 2.0, 3.0], [1.0, 2.0, 3.0], {"sigma": 0.0}, "sigma must be finite and > 0"),
+            ([1.0], [1.0], {}, "x has 1 value"),
+        ],
+    )
     def test_bad_input(self, x, y, kw, match):
         with pytest.raises(InputError, match=match):
             log_fit(x, y, **kw)
@@ -65,7 +70,7 @@ class TestPowerLawFit:
         # noise, i.e. sigma_ln = 0.03; absolute errors are then the closed-form ones.
         r = np.geomspace(1e-3, 0.5, 30)
         noise = np.exp(np.random.default_rng(2).normal(0, 0.03, r.size))
-        y = np.where(r < 0.02, 3 * 0.02 ** 1.53, 3 * r ** 1.53) * noise
+        y = np.where(r < 0.02, 3 * 0.02**1.53, 3 * r**1.53) * noise
         fit = power_law_fit(r, y, x_min=0.02, sigma=0.03 * y)
         u = np.log(r[r >= 0.02])
         ln_a_err, p_err = line_errors(u, 0.03)
@@ -79,13 +84,17 @@ class TestPowerLawFit:
 
     def test_exact(self):
         x = np.array([1.0, 2.0, 4.0, 8.0])
-        fit = power_law_fit(x, 5.0 * x ** -0.5)
+        fit = power_law_fit(x, 5.0 * x**-0.5)
         assert (fit.prefactor, fit.exponent) == pytest.approx((5.0, -0.5))
 
-    @pytest.mark.parametrize("x, y, kw, match", [
-        ([1.0, 2.0, 3.0], [1.0, 2.0, 3.0], {"x_min": 2.5}, "leaves 1 point"),
-        ([1.0, 2.0, 3.0], [1.0, -2.0, 3.0], {}, "must be > 0"),
-        ([-1.0, 2.0, 3.0], [1.0, 2.0, 3.0], {}, "must be > 0")])
+    @pytest.mark.parametrize(
+        "x, y, kw, match",
+        [
+            ([1.0, 2.0, 3.0], [1.0, 2.0, 3.0], {"x_min": 2.5}, "leaves 1 point"),
+            ([1.0, 2.0, 3.0], [1.0, -2.0, 3.0], {}, "must be > 0"),
+            ([-1.0, 2.0, 3.0], [1.0, 2.0, 3.0], {}, "must be > 0"),
+        ],
+    )
     def test_bad_input(self, x, y, kw, match):
         with pytest.raises(InputError, match=match):
             power_law_fit(x, y, **kw)
@@ -113,7 +122,7 @@ class TestGammaCFit:
         assert fit.beta_ci[0] <= BETA <= fit.beta_ci[1]
         assert fit.gamma_c_ci[0] <= fit.gamma_c <= fit.gamma_c_ci[1]
         assert fit.gamma_c == pytest.approx(GAMMA_C, abs=0.01)  # CI half-width ~0.01
-        assert fit.beta == pytest.approx(BETA, abs=0.2)         # CI half-width ~0.15
+        assert fit.beta == pytest.approx(BETA, abs=0.2)  # CI half-width ~0.15
         assert fit.F_c == pytest.approx(fit.slope * fit.gamma_c + fit.intercept)
         # rms of 26 residuals of N(0, 0.03) with 5 fitted parameters: 0.03 sqrt(21/26) +- 15 %
         assert fit.residual_rms == pytest.approx(0.03 * np.sqrt(21 / 26), rel=0.3)
@@ -143,15 +152,21 @@ class TestGammaCFit:
         for k in range(10):
             f = piecewise(self.gamma) + np.random.default_rng(100 + k).normal(0, 0.03, 26)
             fit = gamma_c_fit(self.gamma, f, n_boot=60, seed=k)
-            hits += [fit.gamma_c_ci[0] <= GAMMA_C <= fit.gamma_c_ci[1],
-                     fit.beta_ci[0] <= BETA <= fit.beta_ci[1]]
+            hits += [
+                fit.gamma_c_ci[0] <= GAMMA_C <= fit.gamma_c_ci[1],
+                fit.beta_ci[0] <= BETA <= fit.beta_ci[1],
+            ]
         assert np.all(hits >= 7)
 
-    @pytest.mark.parametrize("g, f, kw, match", [
-        (np.linspace(0.5, 0.8, 5), np.ones(5), {}, "5 distinct values"),
-        (np.linspace(0.5, 0.8, 8), np.ones(8), {"n_boot": -1}, "n_boot = -1"),
-        (np.linspace(0.5, 0.8, 8), np.r_[np.ones(7), np.nan], {}, "force has 1 non-finite"),
-        (np.linspace(0.5, 0.8, 8), np.ones(7), {}, "equal lengths")])
+    @pytest.mark.parametrize(
+        "g, f, kw, match",
+        [
+            (np.linspace(0.5, 0.8, 5), np.ones(5), {}, "5 distinct values"),
+            (np.linspace(0.5, 0.8, 8), np.ones(8), {"n_boot": -1}, "n_boot = -1"),
+            (np.linspace(0.5, 0.8, 8), np.r_[np.ones(7), np.nan], {}, "force has 1 non-finite"),
+            (np.linspace(0.5, 0.8, 8), np.ones(7), {}, "equal lengths"),
+        ],
+    )
     def test_bad_input(self, g, f, kw, match):
         with pytest.raises(InputError, match=match):
             gamma_c_fit(g, f, **kw)

@@ -33,8 +33,11 @@ class TestWriteSeries:
     def test_an_existing_result_is_kept_unless_forced(self, tmp_path):
         out = tmp_path / "run.h5"
         write_series(out, _series(1.0))
-        with pytest.raises(InputError, match=r"run.h5: exists; choose another name or add "
-                                             r"--force"):
+        with pytest.raises(
+            InputError,
+            match=r"run.h5: exists; choose another name or add "
+            r"--force",
+        ):
             write_series(out, _series(2.0))
         assert read_series(out).force[0] == 1.0 and not partial_path(out).exists()
         write_series(out, _series(2.0), force=True)

@@ -13,9 +13,13 @@ from analysis.series import ForceSeries
 from dragcell.cli import main
 
 #: A DEM scene table as run files store it (a few sections suffice).
-SCENE = {"disks": {"packing_fraction": 0.754}, "tracer": {"diameter_cm": 1.25},
-         "drive": {"frequency_hz": 0.01}, "run": {"seed": 1, "revolutions": 0.25},
-         "output": {"snapshot_interval_s": 1.0, "sample_interval_s": 0.02}}
+SCENE = {
+    "disks": {"packing_fraction": 0.754},
+    "tracer": {"diameter_cm": 1.25},
+    "drive": {"frequency_hz": 0.01},
+    "run": {"seed": 1, "revolutions": 0.25},
+    "output": {"snapshot_interval_s": 1.0, "sample_interval_s": 0.02},
+}
 
 
 def sawtooth(v: float, *, source: str, parameters: dict, seed: int = 0) -> ForceSeries:
@@ -35,13 +39,23 @@ def dem(frequency: float, seed: int = 1, **changes) -> ForceSeries:
     for key, value in changes.items():
         section, name = key.split("__")
         table[section][name] = value
-    return sawtooth(frequency * 0.1, source="dem", parameters={"scene": table, "seed": seed},
-                    seed=seed)
+    return sawtooth(
+        frequency * 0.1, source="dem", parameters={"scene": table, "seed": seed}, seed=seed
+    )
 
 
 def model(v: float, n: int = 10) -> ForceSeries:
-    params = {"n": n, "k0": 10.0 / n, "v": v, "f0": 0.0, "thresholds": "exponential:0.05",
-              "decay": None, "duration": 1.0, "sample_dt": 0.05 / v, "seed": 0}
+    params = {
+        "n": n,
+        "k0": 10.0 / n,
+        "v": v,
+        "f0": 0.0,
+        "thresholds": "exponential:0.05",
+        "decay": None,
+        "duration": 1.0,
+        "sample_dt": 0.05 / v,
+        "seed": 0,
+    }
     return sawtooth(v, source="model", parameters=params)
 
 
@@ -54,8 +68,9 @@ class TestSceneOf:
         a, b = dem(0.01, seed=1), dem(0.04, seed=7)
         assert scene_of("dem", a.parameters) == scene_of("dem", b.parameters)
         assert "scene.disks.packing_fraction" in scene_of("dem", a.parameters)
-        assert scene_of("model", model(1e-4).parameters) == scene_of("model",
-                                                                     model(1e-3).parameters)
+        assert scene_of("model", model(1e-4).parameters) == scene_of(
+            "model", model(1e-3).parameters
+        )
 
     def test_a_gauge_log_has_no_scene(self):
         assert scene_of("gauge", {"path": "log.csv"}) is None
@@ -74,17 +89,26 @@ class TestMixedRuns:
         assert "different sources (dem: run0; model: run1, run2)" in fits["refused"]
         assert fits["k_eff"] is fits["k_eff_buildup"] is fits["mean_vs_log_speed"] is None
 
-    @pytest.mark.parametrize("runs, key", [
-        (lambda: [dem(0.01), dem(0.02, disks__packing_fraction=0.70)],
-         "scene.disks.packing_fraction = 0.754, run1: 0.7"),
-        (lambda: [dem(0.01), dem(0.02, output__sample_interval_s=0.01)],
-         "scene.output.sample_interval_s"),
-        (lambda: [model(1e-3), model(2e-3, n=5)], "k0 = 1.0, run1: 2.0"),
-    ])
+    @pytest.mark.parametrize(
+        "runs, key",
+        [
+            (
+                lambda: [dem(0.01), dem(0.02, disks__packing_fraction=0.70)],
+                "scene.disks.packing_fraction = 0.754, run1: 0.7",
+            ),
+            (
+                lambda: [dem(0.01), dem(0.02, output__sample_interval_s=0.01)],
+                "scene.output.sample_interval_s",
+            ),
+            (lambda: [model(1e-3), model(2e-3, n=5)], "k0 = 1.0, run1: 2.0"),
+        ],
+    )
     def test_scenes_that_differ_in_more_than_the_rate_are_not_pooled(self, runs, key):
         fits = cross_run(summaries(*runs()))
-        assert fits["refused"].startswith("the runs are of different scenes") and key in \
-            fits["refused"]
+        assert (
+            fits["refused"].startswith("the runs are of different scenes")
+            and key in fits["refused"]
+        )
         assert fits["k_eff"] is None
 
 
@@ -99,8 +123,10 @@ class TestAnalyzeCommand:
     def test_pooling_a_dem_run_with_model_runs_is_refused_in_words(self, files, capsys):
         assert main(["analyze", *map(str, files.values())]) == 0
         out = capsys.readouterr().out
-        assert "fits across runs (k_eff, <F> against ln v): none, since the runs come from " \
-               "different sources" in out
+        assert (
+            "fits across runs (k_eff, <F> against ln v): none, since the runs come from "
+            "different sources" in out
+        )
         assert "k_eff (releases) =" not in out
 
     def test_json_says_why_and_warns(self, files, capsys):

@@ -18,7 +18,7 @@ from analysis.stats import force_distribution  # noqa: E402
 
 @pytest.fixture
 def series(ou):
-    return ou(2 ** 14, 5.0, 0.01, var=0.04, mean=1.0, seed=0)
+    return ou(2**14, 5.0, 0.01, var=0.04, mean=1.0, seed=0)
 
 
 @pytest.fixture(autouse=True)
@@ -61,7 +61,7 @@ class TestPlotSpectrum:
         ax = plots.plot_spectrum(spec, collapse="rate", omega0=5e-4)
         np.testing.assert_allclose(ax.get_lines()[0].get_xdata(), spec.freq[1:] / 5e-4)
         assert "omega_0" in ax.get_xlabel() and "[N$^2$]" in ax.get_ylabel()
-        ax = plots.plot_spectrum(spec, collapse="amplitude", mean_square=np.mean(series ** 2))
+        ax = plots.plot_spectrum(spec, collapse="amplitude", mean_square=np.mean(series**2))
         assert "[1/Hz]" in ax.get_ylabel()
 
     def test_missing_scale(self, series):
@@ -81,8 +81,9 @@ class TestPlotCorrelation:
 
 
 class TestPlotAvalanches:
-    @pytest.mark.parametrize("quantity, unit", [("size", "[N]"), ("duration", "[s]"),
-                                                ("rate", "[N/s]")])
+    @pytest.mark.parametrize(
+        "quantity, unit", [("size", "[N]"), ("duration", "[s]"), ("rate", "[N/s]")]
+    )
     def test_quantities(self, series, quantity, unit):
         av = find_avalanches(series, 0.01)
         ax = plots.plot_avalanches(av, quantity=quantity)

@@ -34,17 +34,17 @@ class TestPowerSpectrum:
         # ~16000 Welch points, each scattering by 1/sqrt(15) ~ 26 %, is good to ~0.3 %
         # (neighbouring Hann bins are correlated); 2 % is a safe margin.
         dt, sd = 2e-3, 1.5
-        spec = power_spectrum(white(2 ** 18, sd, mean=7.0, seed=1), dt)
-        assert np.mean(spec.psd[1:-1]) == pytest.approx(2 * sd ** 2 * dt, rel=0.02)
+        spec = power_spectrum(white(2**18, sd, mean=7.0, seed=1), dt)
+        assert np.mean(spec.psd[1:-1]) == pytest.approx(2 * sd**2 * dt, rel=0.02)
         # and the scatter of single points is the chi-square one of ~15 averaged segments
-        rel = spec.psd[1:-1] / (2 * sd ** 2 * dt)
+        rel = spec.psd[1:-1] / (2 * sd**2 * dt)
         assert np.std(rel) == pytest.approx(1 / np.sqrt(15), rel=0.15)
 
     def test_parseval(self, white):
         # Sum of the PSD times df is the variance (paper Eq. 4).  Per-segment mean removal
         # loses ~1/nperseg of it and the Hann-weighted variance estimate differs from np.var
         # by ~sqrt(2/n) ~ 0.3 %: 1 % tolerance.
-        x = white(2 ** 18, 3.0, mean=-2.0, seed=2)
+        x = white(2**18, 3.0, mean=-2.0, seed=2)
         spec = power_spectrum(x, 0.01)
         assert np.sum(spec.psd) * spec.freq[1] == pytest.approx(np.var(x), rel=0.01)
 
@@ -55,7 +55,7 @@ class TestPowerSpectrum:
         # far less; 1.5 %.  Log-binned ratios with >= 100 points each (scatter <= 2.6 %):
         # within 15 %, > 5 sigma.
         tau, dt = 0.5, 1e-3
-        spec = power_spectrum(ou(2 ** 20, tau, dt, var=2.0, seed=3), dt)
+        spec = power_spectrum(ou(2**20, tau, dt, var=2.0, seed=3), dt)
         band = (spec.freq >= 0.1 / (2 * np.pi * tau)) & (spec.freq > 0)
         ratio = spec.psd[band] / ar1_spectrum(spec.freq[band], tau, dt, var=2.0)
         assert np.mean(ratio) == pytest.approx(1.0, abs=0.015)
@@ -75,10 +75,15 @@ class TestPowerSpectrum:
         assert spec.freq[1] == pytest.approx(1 / (512 * 0.5))
         assert (spec.dt, spec.nperseg) == (0.5, 512)
 
-    @pytest.mark.parametrize("kw, match", [({"nperseg": 8}, "nperseg = 8"),
-                                           ({"nperseg": 5000}, "nperseg = 5000"),
-                                           ({"dt": 0.0}, "dt = 0.0"),
-                                           ({"dt": np.nan}, "dt = nan")])
+    @pytest.mark.parametrize(
+        "kw, match",
+        [
+            ({"nperseg": 8}, "nperseg = 8"),
+            ({"nperseg": 5000}, "nperseg = 5000"),
+            ({"dt": 0.0}, "dt = 0.0"),
+            ({"dt": np.nan}, "dt = nan"),
+        ],
+    )
     def test_bad_parameters(self, white, kw, match):
         with pytest.raises(InputError, match=match):
             power_spectrum(white(4096), **{"dt": 1.0, **kw})
@@ -92,7 +97,7 @@ class TestPowerSpectrum:
 
 class TestDefaultBand:
     def test_rules(self, white):
-        spec = power_spectrum(white(2 ** 16), 1e-3)
+        spec = power_spectrum(white(2**16), 1e-3)
         nyq = 500.0
         assert default_band(spec) == pytest.approx((nyq / 40, nyq / 4))
         assert default_band(spec, 0.1) == pytest.approx((4 / (2 * np.pi * 0.1), nyq / 4))
@@ -104,14 +109,17 @@ class TestDefaultBand:
             assert default_band(spec) == pytest.approx((0.125 / 4, 0.125))
 
     def test_fallback_when_corner_near_nyquist(self, white):
-        spec = power_spectrum(white(2 ** 16), 1.0)
+        spec = power_spectrum(white(2**16), 1.0)
         with pytest.warns(RuntimeWarning, match="may not be clear of the spectral corner"):
             assert default_band(spec, 3.0) == pytest.approx((0.125 / 4, 0.125))
 
-    @pytest.mark.parametrize("dt, t_c", [
-        (0.1, 4 / (2 * np.pi * 2.59e3)),  # was "2.59e+03 .. 1.25 Hz": t_c far below dt
-        (0.01, 4 / (2 * np.pi * 16.9)),   # was "16.9 .. 12.5 Hz": 4 corners above Nyquist/4
-    ])
+    @pytest.mark.parametrize(
+        "dt, t_c",
+        [
+            (0.1, 4 / (2 * np.pi * 2.59e3)),  # was "2.59e+03 .. 1.25 Hz": t_c far below dt
+            (0.01, 4 / (2 * np.pi * 16.9)),  # was "16.9 .. 12.5 Hz": 4 corners above Nyquist/4
+        ],
+    )
     def test_a_corner_above_the_top_never_gives_a_reversed_band(self, white, dt, t_c):
         spec = power_spectrum(white(4096), dt)
         with pytest.warns(RuntimeWarning, match="is not below its upper limit") as record:
@@ -131,7 +139,7 @@ class TestDefaultBand:
         assert not recwarn.list
 
     def test_the_band_ends_a_factor_3_below_the_gauge_resonance(self, white, recwarn):
-        spec = power_spectrum(white(2 ** 16), 1e-3)
+        spec = power_spectrum(white(2**16), 1e-3)
         assert default_band(spec, resonance=60.0) == pytest.approx((2.0, 20.0))
         assert default_band(spec, 0.5, resonance=60.0) == pytest.approx((4 / np.pi, 20.0))
         assert default_band(spec, resonance=1e4) == pytest.approx((12.5, 125.0))  # above
@@ -147,7 +155,7 @@ class TestDefaultBand:
         assert not recwarn.list
 
     def test_a_gauge_below_the_resolution_says_so(self, white):
-        spec = power_spectrum(white(2 ** 12), 1e-3)  # 8 steps = 15.6 Hz
+        spec = power_spectrum(white(2**12), 1e-3)  # 8 steps = 15.6 Hz
         with pytest.warns(RuntimeWarning, match="gauge resonance f0 = 30 Hz"):
             lo, hi = default_band(spec, resonance=30.0)
         assert (lo, hi) == pytest.approx((2.5, 10.0))
@@ -160,13 +168,13 @@ class TestDefaultBand:
 class TestSpectralExponent:
     def test_white_noise_is_flat(self, white):
         # Truth 0; binned-point scatter gives stderr ~0.01, allow 4 stderr + 0.01.
-        fit = spectral_exponent(power_spectrum(white(2 ** 18, seed=4), 1.0))
+        fit = spectral_exponent(power_spectrum(white(2**18, seed=4), 1.0))
         assert abs(fit.exponent) < 4 * fit.stderr + 0.01
 
     def test_random_walk(self, random_walk):
         # Truth: a sampled random walk has P ~ 1/sin^2(pi f dt), whose slope on the default
         # bins (the top decade below Nyquist/4) is computed exactly by the reference; ~ -1.97.
-        spec = power_spectrum(random_walk(2 ** 20, seed=5), 1.0)
+        spec = power_spectrum(random_walk(2**20, seed=5), 1.0)
         fit = spectral_exponent(spec)
         f = spec.freq[1:]
         exact = _binned_slope(f, 1 / np.sin(np.pi * f) ** 2, fit.band)
@@ -178,7 +186,7 @@ class TestSpectralExponent:
         # Truth: the exact AR(1) spectrum fitted on the same bins (-1.987 here); the band
         # starts at 4 corners.  Scatter between seeds was ~0.006 ~ stderr: allow 4 stderr.
         tau, dt = 0.5, 1e-3
-        spec = power_spectrum(ou(2 ** 20, tau, dt, seed=6), dt)
+        spec = power_spectrum(ou(2**20, tau, dt, seed=6), dt)
         fit = spectral_exponent(spec, corner=tau)
         assert fit.band[0] == pytest.approx(4 / (2 * np.pi * tau))
         assert fit.band[1] == pytest.approx(125.0)
@@ -195,8 +203,9 @@ class TestSpectralExponent:
         assert fit.exponent == pytest.approx(-1.5, abs=1e-3)
         assert fit.band == (0.5, 40.0) and fit.n_bins == 20
 
-    @pytest.mark.parametrize("band", [(10.0, 1.0), (0.0, 1.0), (1.0, 1e4), (1.0,), 5.0,
-                                      (np.nan, 2.0)])
+    @pytest.mark.parametrize(
+        "band", [(10.0, 1.0), (0.0, 1.0), (1.0, 1e4), (1.0,), 5.0, (np.nan, 2.0)]
+    )
     def test_bad_band(self, white, band):
         spec = power_spectrum(white(4096), 1e-3)
         with pytest.raises(InputError, match="band = "):
@@ -219,7 +228,7 @@ class TestCollapseByRate:
     def test_rate_invariant_signal_collapses(self, ou):
         # A signal that depends on time only through omega0 t: the same OU sample path read
         # at two rates, i.e. dt scaled by 1/omega0.  The collapse makes the two identical.
-        x = ou(2 ** 14, 10.0, 1.0, seed=7)
+        x = ou(2**14, 10.0, 1.0, seed=7)
         a, b = power_spectrum(x, 1.0 / 2e-4), power_spectrum(x, 1.0 / 5e-4)
         xa, ya = collapse_by_rate(a, 2e-4)
         xb, yb = collapse_by_rate(b, 5e-4)
@@ -234,7 +243,7 @@ class TestCollapseByRate:
 class TestCollapseByAmplitude:
     def test_scaled_copies_collapse(self, ou):
         # Spectra of a*x at different amplitudes a coincide once divided by <F^2> (Fig. 19b).
-        x = ou(2 ** 14, 5.0, 1.0, mean=3.0, seed=8)
+        x = ou(2**14, 5.0, 1.0, mean=3.0, seed=8)
         out = []
         for a in (1.0, 7.0):
             spec = power_spectrum(a * x, 1.0)
@@ -242,7 +251,7 @@ class TestCollapseByAmplitude:
         np.testing.assert_allclose(out[0], out[1], rtol=1e-10)
 
     def test_variance_normalisation_integrates_to_one(self, white):
-        x = white(2 ** 16, 2.0, seed=9)
+        x = white(2**16, 2.0, seed=9)
         f, y = collapse_by_amplitude(power_spectrum(x, 0.1), np.var(x))
         assert np.sum(y) * f[1] == pytest.approx(1.0, rel=0.01)  # Parseval, as above
 

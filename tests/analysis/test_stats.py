@@ -28,11 +28,16 @@ class TestMoments:
         # <F^2> = std^2 + <F>^2 exactly (up to rounding) for any sample.
         f = np.random.default_rng(0).exponential(3.0, 1000) + 2.0
         m = moments(f)
-        assert m.mean_square == pytest.approx(m.std ** 2 + m.mean ** 2, rel=1e-12)
+        assert m.mean_square == pytest.approx(m.std**2 + m.mean**2, rel=1e-12)
 
-    @pytest.mark.parametrize("bad, match", [([1.0, np.nan, 2.0], "force has 1 non-finite"),
-                                            ([1.0], "force has 1 value"),
-                                            (np.ones((2, 3)), "force must be 1-D")])
+    @pytest.mark.parametrize(
+        "bad, match",
+        [
+            ([1.0, np.nan, 2.0], "force has 1 non-finite"),
+            ([1.0], "force has 1 value"),
+            (np.ones((2, 3)), "force must be 1-D"),
+        ],
+    )
     def test_bad_input(self, bad, match):
         with pytest.raises(InputError, match=match):
             moments(bad)
@@ -54,8 +59,9 @@ class TestDensityHistogram:
         v = np.r_[np.full(600, 2.0), np.linspace(0, 10, 400)]
         assert density_histogram(v).centers.size > 5
 
-    @pytest.mark.parametrize("bins, match", [("fdx", "bins = 'fdx'"), (0, "bins = 0"),
-                                             ([0, 2, 1], "increasing")])
+    @pytest.mark.parametrize(
+        "bins, match", [("fdx", "bins = 'fdx'"), (0, "bins = 0"), ([0, 2, 1], "increasing")]
+    )
     def test_bad_bins(self, bins, match):
         with pytest.raises(InputError, match=match):
             density_histogram([1.0, 2.0, 3.0], bins=bins)
@@ -141,8 +147,9 @@ class TestHalfSampleMode:
         # Gamma(k=5, theta=1) has mode (k - 1) theta = 4 and mean 5.  Over 20 seeds the
         # estimator scattered by 0.21 at n = 10^5, so the mean of 5 seeds has a spread of ~0.1;
         # 0.35 is ~3.5 sigma and still excludes the mean.
-        est = [half_sample_mode(np.random.default_rng(s).gamma(5.0, 1.0, 100_000))
-               for s in range(5)]
+        est = [
+            half_sample_mode(np.random.default_rng(s).gamma(5.0, 1.0, 100_000)) for s in range(5)
+        ]
         assert np.mean(est) == pytest.approx(4.0, abs=0.35)
 
     def test_small_samples(self):

@@ -19,8 +19,9 @@ TRUTHS = {
     "line": lambda g: 0.01 + 0.3 * (g - 0.56),
     "exponential": lambda g: 0.002 + 0.01 * np.exp(15 * (g - 0.68)),
     "jump": lambda g: np.where(g < 0.67, 0.005 + 0.02 * (g - 0.67), 0.03 + 0.5 * (g - 0.67)),
-    "power_law": lambda g: np.where(g < 0.645, 0.01 + 0.1 * (g - 0.645),
-                                    0.01 + 3.0 * np.clip(g - 0.645, 0, None) ** 1.53),
+    "power_law": lambda g: np.where(
+        g < 0.645, 0.01 + 0.1 * (g - 0.645), 0.01 + 3.0 * np.clip(g - 0.645, 0, None) ** 1.53
+    ),
     "offset_power_law": lambda g: 0.003 + 3.0 * np.clip(g - 0.645, 0, None) ** 1.53,
 }
 
@@ -32,8 +33,10 @@ def draw(name, seed, sigma=SIGMA):
 @pytest.fixture(scope="module")
 def outcomes():
     """Every truth x seed compared once (no bootstrap), shared by the tests below."""
-    return {name: [compare_transition(GAMMA, draw(name, s), SIGMA, n_boot=0)
-                   for s in range(SEEDS)] for name in TRUTHS}
+    return {
+        name: [compare_transition(GAMMA, draw(name, s), SIGMA, n_boot=0) for s in range(SEEDS)]
+        for name in TRUTHS
+    }
 
 
 class TestCompareTransition:
@@ -70,7 +73,7 @@ class TestCompareTransition:
         m, n = r.models[0], GAMMA.size
         assert m.aicc == pytest.approx(m.chi2 + 2 * m.k + 2 * m.k * (m.k + 1) / (n - m.k - 1))
         resid = (m.predict(GAMMA) - draw("power_law", 0)) / SIGMA
-        assert m.chi2 == pytest.approx(np.sum(resid ** 2), rel=1e-9)
+        assert m.chi2 == pytest.approx(np.sum(resid**2), rel=1e-9)
 
     def test_parameters_within_bootstrap_interval(self):
         # paper law, truth gamma_c = 0.645, beta = 1.53: each 95 % interval holds the truth

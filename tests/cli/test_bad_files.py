@@ -50,14 +50,20 @@ def one_line_error(capsys, argv, *needles):
 def truncated(good, tmp_path):
     path = tmp_path / "cut.h5"
     data = good.read_bytes()
-    path.write_bytes(data[:len(data) // 2])
+    path.write_bytes(data[: len(data) // 2])
     return path
 
 
 class TestTruncated:
-    @pytest.mark.parametrize("command", [
-        ["analyze", "{f}"], ["show", "{f}", "--out", "{d}/x.png"],
-        ["calibrate", "{f}", "--out", "{d}/c.json"], ["compare", "{f}", "{good}"]])
+    @pytest.mark.parametrize(
+        "command",
+        [
+            ["analyze", "{f}"],
+            ["show", "{f}", "--out", "{d}/x.png"],
+            ["calibrate", "{f}", "--out", "{d}/c.json"],
+            ["compare", "{f}", "{good}"],
+        ],
+    )
     def test_every_reader_says_truncated(self, capsys, truncated, good, tmp_path, command):
         argv = [a.format(f=truncated, d=tmp_path, good=good) for a in command]
         one_line_error(capsys, argv, truncated, "truncated or damaged")
@@ -84,8 +90,9 @@ class TestMalformed:
         one_line_error(capsys, ["analyze", bad], bad, "series/force holds", "not numbers")
 
     def test_malformed_parameters_json(self, capsys, good, tmp_path):
-        bad = _variant(good, tmp_path, "bad.h5",
-                       lambda h5: h5.attrs.__setitem__("parameters", "{not json"))
+        bad = _variant(
+            good, tmp_path, "bad.h5", lambda h5: h5.attrs.__setitem__("parameters", "{not json")
+        )
         one_line_error(capsys, ["analyze", bad], bad, "'parameters' is not valid JSON")
 
     def test_bad_series_names_the_file(self, capsys, good, tmp_path):
@@ -104,14 +111,24 @@ class TestMalformed:
         rows = [f"{0.5 * i},{1e308 if i == 3 else 1 + np.sin(i):.6g}" for i in range(64)]
         log.write_text("time_s,force\n" + "\n".join(rows))
         with np.errstate(all="raise"):  # no overflow on the way to the message
-            one_line_error(capsys, ["analyze", log, "--speed", "1e-3", "--json"], log,
-                           "force reaches 9.81e+305 N", "check the force unit")
+            one_line_error(
+                capsys,
+                ["analyze", log, "--speed", "1e-3", "--json"],
+                log,
+                "force reaches 9.81e+305 N",
+                "check the force unit",
+            )
 
 
 class TestCompare:
     def test_unknown_figure_format_refused_before_any_work(self, capsys, good, tmp_path):
-        one_line_error(capsys, ["compare", good, good, "--out", tmp_path / "o.xyz"],
-                       "o.xyz", "unknown image format '.xyz'", ".png")
+        one_line_error(
+            capsys,
+            ["compare", good, good, "--out", tmp_path / "o.xyz"],
+            "o.xyz",
+            "unknown image format '.xyz'",
+            ".png",
+        )
 
     def test_run_file_against_a_gauge_log_without_speed(self, capsys, good, tmp_path):
         """Two valid files, one speed unknown: both spectra stay in frequency (no mixed axes)."""
@@ -120,8 +137,7 @@ class TestCompare:
         log = tmp_path / "log.csv"
         np.savetxt(log, np.c_[t, f], delimiter=",", header="time_s,force", comments="")
         out = tmp_path / "overlay.png"
-        assert main(["compare", str(good), str(log), "--force-unit", "N", "--out",
-                     str(out)]) == 0
+        assert main(["compare", str(good), str(log), "--force-unit", "N", "--out", str(out)]) == 0
         assert out.stat().st_size > 0
 
 
@@ -135,8 +151,9 @@ class TestBeingWritten:
             print("open", flush=True)
             sys.stdin.read()
         """)
-        proc = subprocess.Popen([sys.executable, "-c", holder], stdin=subprocess.PIPE,
-                                stdout=subprocess.PIPE, text=True)
+        proc = subprocess.Popen(
+            [sys.executable, "-c", holder], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True
+        )
         try:
             assert proc.stdout.readline().strip() == "open"
             for argv in (["analyze", part], ["show", part, "--out", tmp_path / "x.png"]):
@@ -152,8 +169,7 @@ class TestNoSilentOverwrite:
         out = tmp_path / "run.h5"
         shutil.copy(good, out)
         before = out.read_bytes()
-        one_line_error(capsys, [*MODEL, "--seed", "3", "--out", out], out, "exists",
-                       "--force")
+        one_line_error(capsys, [*MODEL, "--seed", "3", "--out", out], out, "exists", "--force")
         assert out.read_bytes() == before
         assert main([*MODEL, "--seed", "3", "--out", str(out), "--force"]) == 0
         assert out.read_bytes() != before
@@ -161,22 +177,33 @@ class TestNoSilentOverwrite:
     def test_calibrate_simulate_over_an_existing_file(self, capsys, good, tmp_path):
         sim = tmp_path / "sim.h5"
         sim.write_text("keep")
-        one_line_error(capsys, ["calibrate", good, "--out", tmp_path / "c.json", "--simulate",
-                                sim], sim, "exists")
+        one_line_error(
+            capsys,
+            ["calibrate", good, "--out", tmp_path / "c.json", "--simulate", sim],
+            sim,
+            "exists",
+        )
         assert sim.read_text() == "keep" and not (tmp_path / "c.json").exists()
 
     def test_calibrate_json_and_compare_and_show(self, capsys, good, tmp_path):
-        for name, argv in (("c.json", ["calibrate", good, "--out"]),
-                           ("o.png", ["compare", good, good, "--out"]),
-                           ("s.png", ["show", good, "--out"])):
+        for name, argv in (
+            ("c.json", ["calibrate", good, "--out"]),
+            ("o.png", ["compare", good, good, "--out"]),
+            ("s.png", ["show", good, "--out"]),
+        ):
             target = tmp_path / name
             target.write_text("keep")
             one_line_error(capsys, [*argv, target], target, "exists")
             assert target.read_text() == "keep"
 
     def test_show_into_a_directory_names_a_file(self, capsys, good, tmp_path):
-        one_line_error(capsys, ["show", good, "--out", tmp_path], tmp_path, "is a directory",
-                       tmp_path / "figure.png")
+        one_line_error(
+            capsys,
+            ["show", good, "--out", tmp_path],
+            tmp_path,
+            "is a directory",
+            tmp_path / "figure.png",
+        )
 
 
 def test_calibrate_writes_valid_json_with_null_and_reasons(tmp_path, capsys):
@@ -189,8 +216,12 @@ def test_calibrate_writes_valid_json_with_null_and_reasons(tmp_path, capsys):
     assert main([*MODEL, "--v", "1e-3", "--out", str(good)]) == 0
     with h5py.File(good) as h5:
         t, f = h5["series/time"][()], h5["series/force"][()]
-    noisy = write_series(tmp_path / "noisy.h5", ForceSeries(
-        t, f + rng.normal(0, 2e-3, f.size), 1e-3, "gauge", {"note": "model plus noise"}))
+    noisy = write_series(
+        tmp_path / "noisy.h5",
+        ForceSeries(
+            t, f + rng.normal(0, 2e-3, f.size), 1e-3, "gauge", {"note": "model plus noise"}
+        ),
+    )
     out = tmp_path / "c.json"
     assert main(["calibrate", str(noisy), "--out", str(out)]) == 0
 

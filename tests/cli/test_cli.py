@@ -12,8 +12,18 @@ import pytest
 from analysis.series import G_STANDARD
 from dragcell.cli import main
 
-SMALL = ["--n", "10", "--k0", "1", "--thresholds", "exponential:0.05", "--duration", "5000",
-         "--sample-dt", "0.5"]
+SMALL = [
+    "--n",
+    "10",
+    "--k0",
+    "1",
+    "--thresholds",
+    "exponential:0.05",
+    "--duration",
+    "5000",
+    "--sample-dt",
+    "0.5",
+]
 
 
 def run_json(capsys, *argv):
@@ -62,8 +72,9 @@ class TestModelAndAnalyze:
         res = run_json(capsys, str(log))
         assert res["correlation_length"] is None
         # grams-force by default: 5 gf = 5 * 9.80665e-3 N (to the 0.1 sigma-of-mean level)
-        assert res["mean"] == pytest.approx(5 * G_STANDARD * 1e-3, abs=4 * G_STANDARD * 1e-3
-                                            / np.sqrt(t.size))
+        assert res["mean"] == pytest.approx(
+            5 * G_STANDARD * 1e-3, abs=4 * G_STANDARD * 1e-3 / np.sqrt(t.size)
+        )
 
     def test_gauge_log_equals_run_file(self, tmp_path, capsys):
         # The same series as HDF5 (N) and as a CSV in N must give identical statistics.
@@ -82,13 +93,16 @@ class TestModelAndAnalyze:
 
 
 class TestBadInput:
-    @pytest.mark.parametrize("args, match", [
-        (["--thresholds", "weibull:1"], "unknown threshold law"),
-        (["--k0", "-1"], "k0"),
-        (["--v=-1e-3"], "--v"),
-        (["--thresholds", "uniform:0.9,0.1"], "g1 >= g0"),
-        (["--t0", "0.5", "--sample-dt", "0.5"], "t0"),
-    ])
+    @pytest.mark.parametrize(
+        "args, match",
+        [
+            (["--thresholds", "weibull:1"], "unknown threshold law"),
+            (["--k0", "-1"], "k0"),
+            (["--v=-1e-3"], "--v"),
+            (["--thresholds", "uniform:0.9,0.1"], "g1 >= g0"),
+            (["--t0", "0.5", "--sample-dt", "0.5"], "t0"),
+        ],
+    )
     def test_model(self, tmp_path, capsys, args, match):
         out = tmp_path / "x.h5"
         assert main(["model", *args, "--out", str(out)]) == 2
@@ -96,13 +110,18 @@ class TestBadInput:
         assert match in err and err.count("\n") == 1 and "Traceback" not in err
         assert list(tmp_path.iterdir()) == []
 
-    @pytest.mark.parametrize("content, match", [
-        ("", "empty"),
-        ("time_s,force\n", "no data"),
-        ("time_s,force\n0,1\n1,abc\n", "line 3"),
-        ("time_s,force\n" + "".join(f"{k},{'nan' if k == 7 else 1}\n" for k in range(40)),
-         "non-finite"),
-    ])
+    @pytest.mark.parametrize(
+        "content, match",
+        [
+            ("", "empty"),
+            ("time_s,force\n", "no data"),
+            ("time_s,force\n0,1\n1,abc\n", "line 3"),
+            (
+                "time_s,force\n" + "".join(f"{k},{'nan' if k == 7 else 1}\n" for k in range(40)),
+                "non-finite",
+            ),
+        ],
+    )
     def test_csv(self, tmp_path, capsys, content, match):
         log = tmp_path / "log.csv"
         log.write_text(content)
@@ -110,11 +129,14 @@ class TestBadInput:
         err = capsys.readouterr().err
         assert match in err and err.count("\n") == 1
 
-    @pytest.mark.parametrize("content, match", [
-        # a Markdown file (as `dragcell analyze README.md`): '#' title, blank, header, text
-        ("# title\n\n```bash\npython3 -m venv .venv\n", "line 4 is not 2 numbers"),
-        ("# from the logger\ntime_s,force\n0,1\n\n\n1,abc\n", "line 6 is not 2 numbers"),
-    ])
+    @pytest.mark.parametrize(
+        "content, match",
+        [
+            # a Markdown file (as `dragcell analyze README.md`): '#' title, blank, header, text
+            ("# title\n\n```bash\npython3 -m venv .venv\n", "line 4 is not 2 numbers"),
+            ("# from the logger\ntime_s,force\n0,1\n\n\n1,abc\n", "line 6 is not 2 numbers"),
+        ],
+    )
     def test_csv_errors_name_the_line_of_the_file(self, tmp_path, capsys, content, match):
         log = tmp_path / "log.md"
         log.write_text(content)
@@ -135,11 +157,22 @@ class TestBadInput:
         assert "not a dragcell run file" in capsys.readouterr().err
 
     def test_exit_code_and_no_traceback_in_a_real_process(self, tmp_path):
-        proc = subprocess.run([sys.executable, "-m", "dragcell.cli", "model", "--k0", "-2",
-                               "--out", str(tmp_path / "x.h5")], capture_output=True, text=True)
+        proc = subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "dragcell.cli",
+                "model",
+                "--k0",
+                "-2",
+                "--out",
+                str(tmp_path / "x.h5"),
+            ],
+            capture_output=True,
+            text=True,
+        )
         assert proc.returncode == 2
-        assert proc.stderr.strip().startswith("dragcell: error:") and "Traceback" not in \
-            proc.stderr
+        assert proc.stderr.strip().startswith("dragcell: error:") and "Traceback" not in proc.stderr
 
 
 class TestModelFigures:
@@ -159,8 +192,9 @@ class TestGammaC:
         gamma = np.linspace(0.56, 0.76, 21)
         r = np.clip((gamma - 0.645) / 0.645, 0, None)
         f2 = (22.802 + 2.588 * np.log(5e-4)) / 14.51
-        force = f2 * (2.502 + 174.91 * r**1.529) + np.where(gamma < 0.645,
-                                                            8.0 * (gamma - 0.645), 0.0)
+        force = f2 * (2.502 + 174.91 * r**1.529) + np.where(
+            gamma < 0.645, 8.0 * (gamma - 0.645), 0.0
+        )
         force *= 1 + 0.02 * rng.standard_normal(gamma.size)
         table = tmp_path / "fg.csv"
         np.savetxt(table, np.c_[gamma, force], delimiter=",", header="gamma,F_gf")
@@ -177,16 +211,32 @@ class TestCalibrateCompare:
         files = []
         for v in ("5e-4", "1e-3"):
             files.append(str(tmp_path / f"v{v}.h5"))
-            assert main(["model", *SMALL, "--duration", "2e5", "--v", v, "--f0", "0.01",
-                         "--out", files[-1]]) == 0
+            assert (
+                main(
+                    [
+                        "model",
+                        *SMALL,
+                        "--duration",
+                        "2e5",
+                        "--v",
+                        v,
+                        "--f0",
+                        "0.01",
+                        "--out",
+                        files[-1],
+                    ]
+                )
+                == 0
+            )
         calib, sim = tmp_path / "calib.json", tmp_path / "sim.h5"
         assert main(["calibrate", *files, "--out", str(calib), "--simulate", str(sim)]) == 0
         cal = json.loads(calib.read_text())
         assert cal["units"]["k_eff"] == "N/m" and cal["law"].startswith("exponential")
         assert abs(cal["n"] - 10) < 3 * cal["n_err"]  # 3 standard errors
         capsys.readouterr()
-        assert main(["compare", files[1], str(sim), "--json", "--out",
-                     str(tmp_path / "cmp.png")]) == 0
+        assert (
+            main(["compare", files[1], str(sim), "--json", "--out", str(tmp_path / "cmp.png")]) == 0
+        )
         res = json.loads(capsys.readouterr().out.split("\nwrote")[0])
         # the calibrated model reproduces its source within statistical distances
         # (statistical levels: see tests/analysis/test_compare.py)
@@ -212,8 +262,7 @@ class TestDemo:
         assert "k_eff (build-ups) = 10 +- 0 N/m" in out
         assert len(list(tmp_path.glob("model_v*.h5"))) == 4
 
-    def test_in_a_log_no_bar_and_commands_that_make_sense(self, tmp_path, capsys,
-                                                           monkeypatch):
+    def test_in_a_log_no_bar_and_commands_that_make_sense(self, tmp_path, capsys, monkeypatch):
         import glob
 
         import dem_cell.demo
@@ -222,17 +271,25 @@ class TestDemo:
 
         def short_dem(out, *, progress=False):  # the packaged demo over 0.2 cm
             asked.append(progress)
-            return real(out, progress=progress, overrides=("run.revolutions=0.005",
-                                                           "output.snapshot_interval_s=0.1"))
+            return real(
+                out,
+                progress=progress,
+                overrides=("run.revolutions=0.005", "output.snapshot_interval_s=0.1"),
+            )
 
         monkeypatch.setattr(dem_cell.demo, "run_demo", short_dem)
         assert main(["demo", "--out", str(tmp_path)]) == 0
         captured = capsys.readouterr()
         assert asked == [False] and "\r" not in captured.err  # capsys is not a terminal
-        suggested = [line.split("#")[0].split()[1:] for line in captured.out.splitlines()
-                     if line.strip().startswith("dragcell analyze")]
-        assert suggested == [["analyze", f"{tmp_path}/model_v*.h5"],
-                             ["analyze", f"{tmp_path}/dem_demo.h5"]]
+        suggested = [
+            line.split("#")[0].split()[1:]
+            for line in captured.out.splitlines()
+            if line.strip().startswith("dragcell analyze")
+        ]
+        assert suggested == [
+            ["analyze", f"{tmp_path}/model_v*.h5"],
+            ["analyze", f"{tmp_path}/dem_demo.h5"],
+        ]
         for argv in suggested:
             files = sorted(glob.glob(argv[1]))
             assert files and main(["analyze", "--json", *files]) == 0
@@ -254,8 +311,7 @@ def _subparsers():
 
     from dragcell.cli import build_parser
 
-    action = next(a for a in build_parser()._actions
-                  if isinstance(a, argparse._SubParsersAction))
+    action = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
     return action.choices
 
 
@@ -301,8 +357,9 @@ class TestHelp:
             assert "default" in action.help, f"{command} {name}: default {default!r} not said"
             for group in re.findall(r"\(([^()]*)\)", action.help):
                 bare = group.strip()
-                assert not (" " not in bare and (_is_number(bare) or bare == str(default))), \
+                assert not (" " not in bare and (_is_number(bare) or bare == str(default))), (
                     f"{command} {name}: {action.help!r}"
+                )
 
     def test_model_duration_states_its_default_like_the_others(self, capsys):
         text = " ".join(_help(capsys, ["model"]).split())
@@ -310,8 +367,15 @@ class TestHelp:
         assert "(default 0.5)" in text and "(1e5)" not in text
 
 
-@pytest.mark.parametrize("name", ["dragcell.demo", "experiments.sweeps.file",
-                                  "experiments.sweeps.points", "experiments.sweeps.execution"])
+@pytest.mark.parametrize(
+    "name",
+    [
+        "dragcell.demo",
+        "experiments.sweeps.file",
+        "experiments.sweeps.points",
+        "experiments.sweeps.execution",
+    ],
+)
 def test_examples(name):
     import doctest
     import importlib

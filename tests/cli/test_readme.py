@@ -19,8 +19,9 @@ class TestReadme:
     def test_the_commands_say_how_to_reach_the_venvs_dragcell(self):
         commands = section("Commands")
         block = code_blocks(commands)[0]
-        lines = [ln.strip() for ln in block.splitlines() if ln.strip()
-                 and not ln.strip().startswith("#")]
+        lines = [
+            ln.strip() for ln in block.splitlines() if ln.strip() and not ln.strip().startswith("#")
+        ]
         assert lines[0] == "source .venv/bin/activate"
         assert "source .venv/bin/activate" in commands.split("```bash")[0]  # said in words
         assert lines[1].startswith("dragcell ")
@@ -30,7 +31,8 @@ class TestReadme:
         assert first == [
             "python3 -m venv .venv && .venv/bin/pip install -e . && .venv/bin/dragcell demo",
             "python3 -m venv .venv && .venv/bin/pip install -e '.[test]' && "
-            ".venv/bin/python -m pytest"]
+            ".venv/bin/python -m pytest",
+        ]
 
     def test_every_debian_package_the_ci_installs_is_named(self):
         ci = (ROOT / ".ci" / "run").read_text()
@@ -43,8 +45,14 @@ class TestReadme:
     def test_every_command_shown_exists(self):
         from dragcell.cli import build_parser
 
-        names = set(re.findall(r"^dragcell ([a-z-]+)", "\n".join(
-            ln.strip() for b in code_blocks(section("Commands")) for ln in b.splitlines()),
-            flags=re.M))
+        names = set(
+            re.findall(
+                r"^dragcell ([a-z-]+)",
+                "\n".join(
+                    ln.strip() for b in code_blocks(section("Commands")) for ln in b.splitlines()
+                ),
+                flags=re.M,
+            )
+        )
         known = set(build_parser()._subparsers._group_actions[0].choices)
         assert names and names <= known, names - known

@@ -36,8 +36,15 @@ def _run(rng, mean, *, n=3000, dt=0.02, speed=1e-3, cost=1.0, overlap=1e-6, shap
     force = mean * (1 + 0.3 * noise)
     obs = accuracy.observables(force, dt, speed)
     obs["mean_overlap"] = overlap
-    return {"force": force, "obs": obs, "cpu_s": cost, "steps": n, "cost_s_per_cm": cost,
-            "dt": dt, "speed": speed}
+    return {
+        "force": force,
+        "obs": obs,
+        "cpu_s": cost,
+        "steps": n,
+        "cost_s_per_cm": cost,
+        "dt": dt,
+        "speed": speed,
+    }
 
 
 def _family(rng, seeds=12, **kw):
@@ -49,14 +56,15 @@ def rows():
     rng = np.random.default_rng(3)
     # a run-to-run spread of the mean like the DEM's: each seed's level varies by 10 %
     levels = 0.1 * (1 + 0.1 * rng.standard_normal(12))
-    runs = {"reference": {s: _run(rng, levels[s - 1], cost=4.0) for s in range(1, 13)},
-            "default": {s: _run(rng, levels[s - 1] * (1 + 0.1 * rng.standard_normal()))
-                        for s in range(1, 13)},
-            "biased": _family(rng, mean=0.2, cost=0.5),
-            "other_shape": {s: _run(rng, levels[s - 1], shape="exp", cost=0.3)
-                            for s in range(1, 13)},
-            "soft": _family(rng, mean=0.1, overlap=2 * accuracy.overlap_tolerance(SMALL),
-                            cost=0.2)}
+    runs = {
+        "reference": {s: _run(rng, levels[s - 1], cost=4.0) for s in range(1, 13)},
+        "default": {
+            s: _run(rng, levels[s - 1] * (1 + 0.1 * rng.standard_normal())) for s in range(1, 13)
+        },
+        "biased": _family(rng, mean=0.2, cost=0.5),
+        "other_shape": {s: _run(rng, levels[s - 1], shape="exp", cost=0.3) for s in range(1, 13)},
+        "soft": _family(rng, mean=0.1, overlap=2 * accuracy.overlap_tolerance(SMALL), cost=0.2),
+    }
     return runs, {r["label"]: r for r in accuracy.table(runs, SMALL)}
 
 
@@ -116,18 +124,35 @@ def test_overlap_tolerance_is_a_thousandth_of_a_diameter():
 
 class TestCommand:
     def test_registered(self):
-        args = build_parser().parse_args(["accuracy", "scenes/demo.toml", "--out", "x",
-                                          "--points", "reference", "default", "--seeds", "5"])
+        args = build_parser().parse_args(
+            [
+                "accuracy",
+                "scenes/demo.toml",
+                "--out",
+                "x",
+                "--points",
+                "reference",
+                "default",
+                "--seeds",
+                "5",
+            ]
+        )
         assert args.func is studies.accuracy_command and args.points == ["reference", "default"]
         assert args.seeds == 5 and args.check_seeds == 4
 
-    @pytest.mark.parametrize("extra, message", [
-        (["--points", "reference", "fast"], "unknown ['fast']"),
-        (["--seeds", "2"], "--seeds 2: must be in [3, 1000]"),
-        (["--seeds", "3", "--check-seeds", "5"], "--check-seeds 5: must be in [3, --seeds = 3]"),
-        (["--jobs", "0"], "--jobs 0: must be >= 1"),
-        (["--transient-cm", "-1"], "--transient-cm -1: must be in [0, 1e4)"),
-    ])
+    @pytest.mark.parametrize(
+        "extra, message",
+        [
+            (["--points", "reference", "fast"], "unknown ['fast']"),
+            (["--seeds", "2"], "--seeds 2: must be in [3, 1000]"),
+            (
+                ["--seeds", "3", "--check-seeds", "5"],
+                "--check-seeds 5: must be in [3, --seeds = 3]",
+            ),
+            (["--jobs", "0"], "--jobs 0: must be >= 1"),
+            (["--transient-cm", "-1"], "--transient-cm -1: must be in [0, 1e4)"),
+        ],
+    )
     def test_bad_arguments_are_one_line_errors(self, tmp_path, capsys, extra, message):
         from dragcell.cli import main
 
@@ -148,21 +173,28 @@ class TestCache:
         return path
 
     def _scene(self, label):
-        return load_scene("scenes/demo.toml", [*accuracy.POINTS[label], "run.seed=1",
-                                               "output.snapshot_interval_s=2.0"])
+        return load_scene(
+            "scenes/demo.toml",
+            [*accuracy.POINTS[label], "run.seed=1", "output.snapshot_interval_s=2.0"],
+        )
 
     def test_same_scene_is_reused(self, tmp_path):
         table = json.loads(json.dumps(self._scene("reference").table))
         path = self._cache(tmp_path, "reference", table)
-        assert accuracy.run_point("scenes/demo.toml", "reference", accuracy.POINTS["reference"],
-                                  1, tmp_path, None) == path
+        assert (
+            accuracy.run_point(
+                "scenes/demo.toml", "reference", accuracy.POINTS["reference"], 1, tmp_path, None
+            )
+            == path
+        )
 
     def test_other_settings_are_refused(self, tmp_path):
         table = json.loads(json.dumps(self._scene("reference").table))
         self._cache(tmp_path, "default", table)  # e.g. made before the defaults changed
         with pytest.raises(accuracy.InputError, match="cached run has solver.dt_s = 0.00025"):
-            accuracy.run_point("scenes/demo.toml", "default", accuracy.POINTS["default"], 1,
-                               tmp_path, None)
+            accuracy.run_point(
+                "scenes/demo.toml", "default", accuracy.POINTS["default"], 1, tmp_path, None
+            )
 
 
 def test_the_study_runs_known_settings_with_reference_and_check():

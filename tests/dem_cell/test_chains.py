@@ -39,8 +39,14 @@ class TestForceChains:
         x1, a1, b1, p1, f1 = column(3, y=0.0, force=2.0)
         x2, a2, b2, p2, f2 = column(5, y=4.0, start=3, force=2.0)
         x = np.vstack([x1, x2, [[10.0, 10.0]]])
-        out = force_chains(x, np.full(9, 0.5), np.concatenate([a1, a2]), np.concatenate([b1, b2]),
-                           np.vstack([p1, p2]), np.vstack([f1, f2]))
+        out = force_chains(
+            x,
+            np.full(9, 0.5),
+            np.concatenate([a1, a2]),
+            np.concatenate([b1, b2]),
+            np.vstack([p1, p2]),
+            np.vstack([f1, f2]),
+        )
         assert out.count == 2
         np.testing.assert_array_equal(out.chain, [1, 1, 1, 0, 0, 0, 0, 0, -1])
 
@@ -60,8 +66,9 @@ class TestForceChains:
         f = np.vstack([f, [[0.0, 1.0]]])
         a, b = np.append(a, 5), np.append(b, -3)  # wall above holds it
         pts, f = np.vstack([pts, [[2.0, 1.5]]]), np.vstack([f, [[0.0, 1.0]]])
-        out = force_chains(np.vstack([x, side, [[9.0, 9.0]], [[9.0, -9.0]]]), np.full(8, 0.5),
-                           a, b, pts, f)
+        out = force_chains(
+            np.vstack([x, side, [[9.0, 9.0]], [[9.0, -9.0]]]), np.full(8, 0.5), a, b, pts, f
+        )
         assert out.chain[5] == -1 and out.count == 1
 
     @pytest.mark.parametrize("angle", [0.3, 1.2, 2.5])

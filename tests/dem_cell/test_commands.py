@@ -24,8 +24,10 @@ def dragcell(argv):
                 return ns.func(ns)
             except InputError as exc:
                 import sys
+
                 print(f"dragcell: error: {exc}", file=sys.stderr)
                 return 2
+
     return main([str(a) for a in argv])
 
 
@@ -38,8 +40,9 @@ class TestRunCommand:
         assert dragcell(["show", out, "--snapshot", "0", "--out", png]) == 0
         assert png.stat().st_size > 10_000 and png.read_bytes()[:4] == b"\x89PNG"
 
-    def test_show_has_a_key_a_force_scale_a_drive_arrow_and_visible_grains(self, tiny_scene,
-                                                                            tmp_path):
+    def test_show_has_a_key_a_force_scale_a_drive_arrow_and_visible_grains(
+        self, tiny_scene, tmp_path
+    ):
         import matplotlib
 
         matplotlib.use("Agg")
@@ -62,10 +65,11 @@ class TestRunCommand:
         top = 1e3 * data["contact_normal_force"].max()
         assert labels[4] == f"contact force {top:.3g} mN"
         assert [h.get_linewidth() for h in legend.legend_handles[4:]] == pytest.approx(
-            [MAX_WIDTH, MAX_WIDTH / 2, MAX_WIDTH / 5])
+            [MAX_WIDTH, MAX_WIDTH / 2, MAX_WIDTH / 5]
+        )
         arrows = [p for p in ax.patches if isinstance(p, FancyArrowPatch)]
         assert len(arrows) == 1 and any("drive" in t.get_text() for t in ax.texts)
-        disks, = [c for c in ax.collections if isinstance(c, EllipseCollection)]
+        (disks,) = [c for c in ax.collections if isinstance(c, EllipseCollection)]
         black = to_rgba("black")
         assert to_rgba(ax.get_facecolor()) == black
         luminance = disks.get_facecolors()[:, :3].mean(axis=1) * disks.get_facecolors()[:, 3]
@@ -73,12 +77,24 @@ class TestRunCommand:
         assert luminance.min() > 0.15 and (edges[:, :3].mean(axis=1) * edges[:, 3]).min() > 0.5
         plt.close(fig)
 
-    @pytest.mark.parametrize("bad, text", [
-        (["--set", "disks.packing_frac=0.7"], "did you mean 'disks.packing_fraction'"),
-        (["--set", "disks.packing_fraction=0.95"], "disks.packing_fraction = 0.95 is out of range"),
-        (["--set", "tracer.diameter_cm=4"], "tracer.diameter_cm = 4 is wider than the annulus gap"),
-        (["--set", "disks.packing_fraction=0.79", "--set", "pin.count=0"], "could not be prepared"),
-    ])
+    @pytest.mark.parametrize(
+        "bad, text",
+        [
+            (["--set", "disks.packing_frac=0.7"], "did you mean 'disks.packing_fraction'"),
+            (
+                ["--set", "disks.packing_fraction=0.95"],
+                "disks.packing_fraction = 0.95 is out of range",
+            ),
+            (
+                ["--set", "tracer.diameter_cm=4"],
+                "tracer.diameter_cm = 4 is wider than the annulus gap",
+            ),
+            (
+                ["--set", "disks.packing_fraction=0.79", "--set", "pin.count=0"],
+                "could not be prepared",
+            ),
+        ],
+    )
     def test_bad_input_exit_2_one_line_no_file(self, tiny_scene, tmp_path, capsys, bad, text):
         out = tmp_path / "bad.h5"
         assert dragcell(["run", tiny_scene, *bad, "--out", out]) == 2

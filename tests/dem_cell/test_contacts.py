@@ -36,8 +36,9 @@ class TestContactForces:
     def test_disk_pressed_on_ring_reports_the_load(self, scene_factory):
         """Truth: static balance, normal contact force = applied radial load F (no plate
         friction, so the wall alone holds the disk)."""
-        scene = scene_factory("disks.count=1", "pin.count=0", "friction.substrate=0",
-                              "drive.frequency_hz=1e-6")  # rings (nearly) at rest
+        scene = scene_factory(
+            "disks.count=1", "pin.count=0", "friction.substrate=0", "drive.frequency_hz=1e-6"
+        )  # rings (nearly) at rest
         r = scene.outer_radius + geometry.ring_sagitta(scene) - R - 1e-6
         n = geometry.ring_segments(scene)
         vertex = 2 * math.pi * round(2.0 * n / (2 * math.pi)) / n  # a polygon vertex: the

@@ -14,8 +14,7 @@ class TestStepsPerSecond:
     def test_power_law_between_them(self):
         # a power law maps the geometric mean of the disk counts to that of the rates
         (n1, r1), (n2, r2) = THROUGHPUT_ANCHORS
-        assert steps_per_second(math.sqrt(n1 * n2)) == pytest.approx(math.sqrt(r1 * r2),
-                                                                     rel=1e-12)
+        assert steps_per_second(math.sqrt(n1 * n2)) == pytest.approx(math.sqrt(r1 * r2), rel=1e-12)
 
     def test_rejects_no_disks(self):
         with pytest.raises(InputError, match="disks"):

@@ -44,8 +44,9 @@ class TestPlateFriction:
         expected = r0 * np.array([math.cos(phi), math.sin(phi)])
         assert np.linalg.norm(data["position"][0] - expected) < 1e-12  # 1e-10 of a diameter
         w = drive.omega(scene)
-        np.testing.assert_allclose(data["velocity"][0], w * np.array([-expected[1], expected[0]]),
-                                   atol=1e-14)
+        np.testing.assert_allclose(
+            data["velocity"][0], w * np.array([-expected[1], expected[0]]), atol=1e-14
+        )
         assert data["angular_velocity"][0] == pytest.approx(w, abs=1e-15)
 
     @pytest.mark.parametrize("ratio", [0.2, 0.9, 0.999])
@@ -87,8 +88,9 @@ class TestPlateFriction:
             space.step(scene.dt)
             speeds.append(body.velocity.length)
         k = int(n_star / 2)
-        assert speeds[k - 1] == pytest.approx(v0 - scene.mu_substrate * scene.gravity * k
-                                              * scene.dt, rel=1e-9)
+        assert speeds[k - 1] == pytest.approx(
+            v0 - scene.mu_substrate * scene.gravity * k * scene.dt, rel=1e-9
+        )
         assert speeds[int(n_star)] == 0.0 or speeds[int(n_star)] < v0 / n_star
         assert speeds[-1] == 0.0
 

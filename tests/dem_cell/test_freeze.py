@@ -24,8 +24,12 @@ from experiments.studies import accuracy, rate
 #: The tiny cell widened to 3-8 cm (~230 disks, 2.5 cm of eligible band beside tracer and pin)
 #: with frictionless rings, so that the medium away from tracer and pin stays at rest and a
 #: steady share of it freezes.
-ROOMY = ["cell.outer_radius_cm=8.0", "tracer.radius_cm=5.5", "pin.radius_cm=5.5",
-         "friction.disk_wall=0"]
+ROOMY = [
+    "cell.outer_radius_cm=8.0",
+    "tracer.radius_cm=5.5",
+    "pin.radius_cm=5.5",
+    "friction.disk_wall=0",
+]
 FREEZE = ["solver.freeze_idle=true", "solver.freeze_radius_cm=2", "solver.freeze_dwell_s=0.02"]
 R = 0.00372  # small-disk radius [m]
 
@@ -53,35 +57,49 @@ def contents(path):
     """Every dataset of a run file, as {name: array} (as in test_runner)."""
     out = {}
     with h5py.File(path, "r") as h5:
-        h5.visititems(lambda name, obj: out.__setitem__(name, obj[()])
-                      if isinstance(obj, h5py.Dataset) else None)
+        h5.visititems(
+            lambda name, obj: (
+                out.__setitem__(name, obj[()]) if isinstance(obj, h5py.Dataset) else None
+            )
+        )
     return out
 
 
 def capacity(sim):
     """Plate-friction capacity mu_b m g of every disk [N]."""
-    return np.array([sim.scene.mu_substrate * disk_mass(r, sim.scene) * sim.scene.gravity
-                     for r in sim.radii])
+    return np.array(
+        [sim.scene.mu_substrate * disk_mass(r, sim.scene) * sim.scene.gravity for r in sim.radii]
+    )
 
 
 class TestScene:
     def test_off_by_default_and_declared_with_ranges(self):
         scene = load_scene(None)
         assert scene.freeze_idle is False
-        for key in ("freeze_idle", "freeze_radius_cm", "freeze_load", "freeze_dwell_s",
-                    "freeze_check_steps"):
+        for key in (
+            "freeze_idle",
+            "freeze_radius_cm",
+            "freeze_load",
+            "freeze_dwell_s",
+            "freeze_check_steps",
+        ):
             assert SCHEMA["solver"][key].hint and SCHEMA["solver"][key].late
 
     def test_a_radius_a_pin_could_cross_is_refused(self, scene_factory):
-        with pytest.raises(SceneError, match=r"solver.freeze_radius_cm = 1 would let a pin "
-                           r"reach a frozen disk .*; use >= 1\.5$"):
+        with pytest.raises(
+            SceneError,
+            match=r"solver.freeze_radius_cm = 1 would let a pin "
+            r"reach a frozen disk .*; use >= 1\.5$",
+        ):
             scene_factory("solver.freeze_idle=true", "solver.freeze_radius_cm=1")
         scene_factory("solver.freeze_radius_cm=1")  # irrelevant while freezing is off
 
     def test_late_keys_at_their_defaults_compare_as_absent(self, scene_factory):
         table = scene_factory().table
-        old = {s: {k: v for k, v in keys.items() if not k.startswith("freeze")}
-               for s, keys in table.items()}
+        old = {
+            s: {k: v for k, v in keys.items() if not k.startswith("freeze")}
+            for s, keys in table.items()
+        }
         assert comparable_table(table) == comparable_table(old) == old
         on = scene_factory("solver.freeze_idle=true").table
         assert comparable_table(on) != comparable_table(old)
@@ -147,8 +165,16 @@ def pushed_pair(scene_factory, dwell="10", frozen=True):
     r = scene.tracer_radius
     pos = np.array([[0.0, r], [-(2 * R - 1e-6), r], gauge.rest_position(scene)])
     spin = np.array([0.0, 0.0, -drive.omega(scene)])
-    state = State(0, np.full(2, R), pos, np.zeros((3, 2)), np.zeros(3), spin,
-                  frozen=np.array([frozen, False]), idle=np.zeros(2, int))
+    state = State(
+        0,
+        np.full(2, R),
+        pos,
+        np.zeros((3, 2)),
+        np.zeros(3),
+        spin,
+        frozen=np.array([frozen, False]),
+        idle=np.zeros(2, int),
+    )
     return Simulation(scene, state)
 
 
@@ -208,9 +234,16 @@ def line(scene_factory, k=6, freezing=True):
     pos = [[-0.015 + i * (2 * R - 1e-6), scene.tracer_radius] for i in range(k)]
     spin = np.append(np.zeros(k), -drive.omega(scene))
     frozen = np.arange(k) > 0 if freezing else None
-    state = State(0, np.full(k, R), np.array([*pos, gauge.rest_position(scene)]),
-                  np.zeros((k + 1, 2)), np.zeros(k + 1), spin, frozen=frozen,
-                  idle=None if frozen is None else np.zeros(k, int))
+    state = State(
+        0,
+        np.full(k, R),
+        np.array([*pos, gauge.rest_position(scene)]),
+        np.zeros((k + 1, 2)),
+        np.zeros(k + 1),
+        spin,
+        frozen=frozen,
+        idle=None if frozen is None else np.zeros(k, int),
+    )
     return Simulation(scene, state)
 
 
@@ -218,8 +251,10 @@ def pair_forces(sim):
     """{(a, b): |force| / capacity} of the disk-disk contacts."""
     c, cap = sim.reader.contacts(), capacity(sim)[0]
     keep = (c.body_a >= 0) & (c.body_b < sim.scene.count)
-    return {(int(a), int(b)): float(np.hypot(*f)) / cap
-            for a, b, f in zip(c.body_a[keep], c.body_b[keep], c.force[keep], strict=True)}
+    return {
+        (int(a), int(b)): float(np.hypot(*f)) / cap
+        for a, b, f in zip(c.body_a[keep], c.body_b[keep], c.force[keep], strict=True)
+    }
 
 
 class TestNetwork:
@@ -241,11 +276,11 @@ class TestNetwork:
         have = set(zip(c_on.body_a.tolist(), c_on.body_b.tolist(), strict=True))
         n = on_scene.count
         inner = (c_off.body_a >= 0) & (c_off.body_b < n)
-        small = np.minimum(limit[np.where(inner, c_off.body_a, 0)],
-                           limit[np.where(inner, c_off.body_b, 0)])
+        small = np.minimum(
+            limit[np.where(inner, c_off.body_a, 0)], limit[np.where(inner, c_off.body_b, 0)]
+        )
         loaded = inner & (np.hypot(*c_off.force.T) > small)
-        pairs = set(zip(c_off.body_a[loaded].tolist(), c_off.body_b[loaded].tolist(),
-                        strict=True))
+        pairs = set(zip(c_off.body_a[loaded].tolist(), c_off.body_b[loaded].tolist(), strict=True))
         assert len(pairs) > 20 and pairs <= have
 
     def test_a_load_crosses_a_frozen_line_one_disk_per_decision(self, scene_factory):
@@ -303,8 +338,11 @@ class TestResume:
             with h5py.File(piece, "a") as h5:
                 if "parameters" in h5.attrs:
                     params = json.loads(h5.attrs["parameters"])
-                    params["scene"]["solver"] = {k: v for k, v in params["scene"]["solver"]
-                                                 .items() if not k.startswith("freeze")}
+                    params["scene"]["solver"] = {
+                        k: v
+                        for k, v in params["scene"]["solver"].items()
+                        if not k.startswith("freeze")
+                    }
                     h5.attrs["parameters"] = json.dumps(params)
                 if "checkpoint" in h5:
                     assert "frozen" not in h5["checkpoint"]
@@ -331,13 +369,22 @@ class TestFamily:
         once: every bias within 0.7 noise units); the paper cell's family is the real one."""
         base = [*ROOMY, "run.displacement_cm=3.5", "output.snapshot_interval_s=1"]
         fams = {"off": base, "on": [*base, *FREEZE]}
-        paths = {(lab, s): accuracy.run_point(tiny_scene, lab, over, s, tmp_path, None, 1.0)
-                 for lab, over in fams.items() for s in range(1, 5)}
+        paths = {
+            (lab, s): accuracy.run_point(tiny_scene, lab, over, s, tmp_path, None, 1.0)
+            for lab, over in fams.items()
+            for s in range(1, 5)
+        }
         scene = load_scene(tiny_scene, base)
         runs = rate.read_runs(paths, mean_diameter(scene), transient_cm=0.5)
-        rows = accuracy.table(runs, scene.diameters[0], reference="off", noise_family="off",
-                              statistical=rate.STATISTICAL, cost_base="off", overrides=fams)
+        rows = accuracy.table(
+            runs,
+            scene.diameters[0],
+            reference="off",
+            noise_family="off",
+            statistical=rate.STATISTICAL,
+            cost_base="off",
+            overrides=fams,
+        )
         on = next(r for r in rows if r["label"] == "on")
         bad = [k for k in (*rate.STATISTICAL, "ks") if not on[f"{k}_ok"]]
         assert not bad, {k: (on[f"{k}_err_over_noise"], on[f"{k}_se_over_noise"]) for k in bad}
-

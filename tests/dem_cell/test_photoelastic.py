@@ -35,8 +35,9 @@ ROT90 = np.array([[0.0, -1.0], [1.0, 0.0]])
 
 def diametral(p: float) -> RimLoads:
     """Two opposite loads P squeezing disk 0 along y (on the disk: down at the top, up below)."""
-    return RimLoads(np.array([0, 0]), np.array([[0.0, 1.0], [0.0, -1.0]]),
-                    np.array([[0.0, -p], [0.0, p]]))
+    return RimLoads(
+        np.array([0, 0]), np.array([[0.0, 1.0], [0.0, -1.0]]), np.array([[0.0, -p], [0.0, p]])
+    )
 
 
 def balanced(rng: np.random.Generator, k: int = 5) -> RimLoads:
@@ -58,10 +59,14 @@ def frocht(p: float, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarr
     sec. 41.  Written out independently of the superposition that the renderer uses.
     """
     s = 2 * p / (np.pi * D * T)
-    unloaded = (s * ((D**2 - 4 * x**2) / (D**2 + 4 * x**2)) ** 2,
-                -s * (4 * D**4 / (D**2 + 4 * x**2) ** 2 - 1))
-    loaded = (np.full_like(y, s),
-              -2 * p / (np.pi * T) * (2 / (D - 2 * y) + 2 / (D + 2 * y) - 1 / D))
+    unloaded = (
+        s * ((D**2 - 4 * x**2) / (D**2 + 4 * x**2)) ** 2,
+        -s * (4 * D**4 / (D**2 + 4 * x**2) ** 2 - 1),
+    )
+    loaded = (
+        np.full_like(y, s),
+        -2 * p / (np.pi * T) * (2 / (D - 2 * y) + 2 / (D + 2 * y) - 1 / D),
+    )
     return unloaded, loaded
 
 
@@ -97,8 +102,9 @@ class TestDiskStress:
         n = np.column_stack([np.cos(theta), np.sin(theta)])
         n = n[np.min(np.linalg.norm(n[:, None] - loads.direction, axis=2), axis=1) > 0.01]
         s = disk_stress(R * n, loads.direction, loads.force, R, T)
-        traction = np.column_stack([s.xx * n[:, 0] + s.xy * n[:, 1],
-                                    s.xy * n[:, 0] + s.yy * n[:, 1]])
+        traction = np.column_stack(
+            [s.xx * n[:, 0] + s.xy * n[:, 1], s.xy * n[:, 0] + s.yy * n[:, 1]]
+        )
         scale = np.abs(loads.force).sum() / (np.pi * D * T)
         # exact boundary condition of the superposition (away from the load points, where the
         # stress saturates inside CORE); 1e-8 of the stress scale covers the rounding of terms
@@ -116,8 +122,7 @@ class TestDiskStress:
         sa = np.stack([[a.xx, a.xy], [a.xy, a.yy]]).transpose(2, 0, 1)
         sb = np.stack([[b.xx, b.xy], [b.xy, b.yy]]).transpose(2, 0, 1)
         # isotropy of linear elasticity: sigma(R x; R F) = R sigma(x; F) R^T, to rounding
-        np.testing.assert_allclose(sb, rot @ sa @ rot.T, rtol=1e-9,
-                                   atol=1e-9 * np.abs(sa).max())
+        np.testing.assert_allclose(sb, rot @ sa @ rot.T, rtol=1e-9, atol=1e-9 * np.abs(sa).max())
         np.testing.assert_allclose(b.difference, a.difference, rtol=1e-9)
 
 
@@ -143,8 +148,14 @@ class TestIntensity:
 
 
 def render_one(loads: RimLoads, pixels: int, half: float = 1.04 * R):
-    return render(np.zeros((1, 2)), np.array([R]), loads, thickness=T,
-                  window=(-half, half, -half, half), pixels=pixels)
+    return render(
+        np.zeros((1, 2)),
+        np.array([R]),
+        loads,
+        thickness=T,
+        window=(-half, half, -half, half),
+        pixels=pixels,
+    )
 
 
 def count_maxima(profile: np.ndarray) -> int:
@@ -181,8 +192,14 @@ class TestRender:
 
     def test_disk_without_force_is_dark(self):
         loads = diametral(1.0)
-        pe = render(np.array([[0.0, 0.0], [3 * R, 0.0]]), np.array([R, R]), loads, thickness=T,
-                    window=(-R, 4 * R, -2.5 * R, 2.5 * R), pixels=300)
+        pe = render(
+            np.array([[0.0, 0.0], [3 * R, 0.0]]),
+            np.array([R, R]),
+            loads,
+            thickness=T,
+            window=(-R, 4 * R, -2.5 * R, 2.5 * R),
+            pixels=300,
+        )
         assert np.all(pe.image[pe.owner == 1] == 0)  # exactly: no load, no stress
         assert (pe.owner == 1).sum() > 1000 and pe.image[pe.owner == 0].max() > 0.5
 
@@ -223,8 +240,12 @@ class TestStoredContacts:
 
     def test_load_points_sit_at_the_stored_contact_points(self, tiny_run):
         data, _, _ = read_snapshot(tiny_run)
-        loads = rim_loads(data["contact_body_a"], data["contact_body_b"],
-                          data["contact_normal"], data["contact_force"])
+        loads = rim_loads(
+            data["contact_body_a"],
+            data["contact_body_b"],
+            data["contact_normal"],
+            data["contact_force"],
+        )
         point = data["position"][loads.body] + data["radius"][loads.body, None] * loads.direction
         on_a = data["contact_body_a"] >= 0
         stored = np.concatenate([data["contact_point"], data["contact_point"][on_a]])
@@ -246,8 +267,12 @@ class TestStoredContacts:
         assert free, "the snapshot should hold disks without contacts"
         for i in free:
             assert np.all(pe.image[pe.owner == i] == 0)
-        loads = rim_loads(data["contact_body_a"], data["contact_body_b"],
-                          data["contact_normal"], data["contact_force"])
+        loads = rim_loads(
+            data["contact_body_a"],
+            data["contact_body_b"],
+            data["contact_normal"],
+            data["contact_force"],
+        )
         # 1e-6 N gives ~1e-5 fringe at f_sigma = 5 N/m, I ~ 1e-9: still far above float32's
         # smallest number, so every disk loaded that much must show
         pushed = np.bincount(loads.body, np.linalg.norm(loads.force, axis=1), n + 1) > 1e-6
@@ -258,8 +283,9 @@ class TestStoredContacts:
 
 class TestMovie:
     @pytest.mark.parametrize("photoelastic", [False, True])
-    def test_one_frame_per_snapshot_cursor_at_snapshot_times(self, tiny_run, tmp_path,
-                                                           photoelastic):
+    def test_one_frame_per_snapshot_cursor_at_snapshot_times(
+        self, tiny_run, tmp_path, photoelastic
+    ):
         out = tmp_path / "cell.gif"
         movie = write_movie(tiny_run, out, photoelastic=photoelastic, pixels=120)
         with h5py.File(tiny_run) as h5:
@@ -301,20 +327,40 @@ class TestShowCommand:
         with Image.open(out) as im:
             assert im.size == (150, 150)
         crop = tmp_path / "crop.png"
-        assert dragcell(["show", tiny_run, "--photoelastic", "--around", "tracer",
-                         "--radius-cm", 1.5, "--colour", "--pixels", 64, "--out", crop]) == 0
+        assert (
+            dragcell(
+                [
+                    "show",
+                    tiny_run,
+                    "--photoelastic",
+                    "--around",
+                    "tracer",
+                    "--radius-cm",
+                    1.5,
+                    "--colour",
+                    "--pixels",
+                    64,
+                    "--out",
+                    crop,
+                ]
+            )
+            == 0
+        )
         with Image.open(crop) as im:
             assert im.size == (64, 64)
 
-    @pytest.mark.parametrize("args, text", [
-        (["--pixels", 8], "--pixels 8 is out of range (16..4096)"),
-        (["--around", "pin", "--radius-cm", 2], "--around 'pin' is unknown (allowed: tracer)"),
-        (["--around", "tracer"], "--around tracer needs --radius-cm"),
-        (["--around", "tracer", "--radius-cm", -1], "--radius-cm -1 is out of range"),
-        (["--fringe-constant", -3], "--fringe-constant -3 must be a positive number"),
-        (["--snapshot", 99], "--snapshot 99 is out of range"),
-        (["--out-suffix", ".jpg"], "is written as PNG"),
-    ])
+    @pytest.mark.parametrize(
+        "args, text",
+        [
+            (["--pixels", 8], "--pixels 8 is out of range (16..4096)"),
+            (["--around", "pin", "--radius-cm", 2], "--around 'pin' is unknown (allowed: tracer)"),
+            (["--around", "tracer"], "--around tracer needs --radius-cm"),
+            (["--around", "tracer", "--radius-cm", -1], "--radius-cm -1 is out of range"),
+            (["--fringe-constant", -3], "--fringe-constant -3 must be a positive number"),
+            (["--snapshot", 99], "--snapshot 99 is out of range"),
+            (["--out-suffix", ".jpg"], "is written as PNG"),
+        ],
+    )
     def test_bad_option_one_line_exit_2_no_file(self, tiny_run, tmp_path, capsys, args, text):
         out = tmp_path / "pe.png"
         if args[0] == "--out-suffix":
@@ -324,11 +370,16 @@ class TestShowCommand:
         assert len(err) == 1 and text in err[0]
         assert list(tmp_path.iterdir()) == []
 
-    @pytest.mark.parametrize("command, args", [
-        ("show", ["--around", "tracer", "--radius-cm", 2]), ("show", ["--colour"]),
-        ("show", ["--pixels", 100]), ("movie", ["--fringe-constant", 50])])
-    def test_photoelastic_options_need_the_flag(self, tiny_run, tmp_path, capsys, command,
-                                                args):
+    @pytest.mark.parametrize(
+        "command, args",
+        [
+            ("show", ["--around", "tracer", "--radius-cm", 2]),
+            ("show", ["--colour"]),
+            ("show", ["--pixels", 100]),
+            ("movie", ["--fringe-constant", 50]),
+        ],
+    )
+    def test_photoelastic_options_need_the_flag(self, tiny_run, tmp_path, capsys, command, args):
         out = tmp_path / ("x.png" if command == "show" else "x.gif")
         assert dragcell([command, tiny_run, *args, "--out", out]) == 2
         assert f"{args[0]} needs --photoelastic" in capsys.readouterr().err

@@ -24,8 +24,13 @@ def stats(path, scene, rng):
     nb = force.size // block
     blocks = force[: nb * block].reshape(nb, block)
     boot = blocks[rng.integers(0, nb, size=(400, nb))].reshape(400, -1)
-    return (force.mean(), boot.mean(axis=1).std(), force.std(), boot.std(axis=1).std(),
-            quasi_static_factor(scene))
+    return (
+        force.mean(),
+        boot.mean(axis=1).std(),
+        force.std(),
+        boot.std(axis=1).std(),
+        quasi_static_factor(scene),
+    )
 
 
 @pytest.mark.slow
@@ -34,8 +39,10 @@ def test_force_statistics_independent_of_rate(tmp_path):
     out = []
     f = load_scene(None).frequency
     for rate in (f, f / 2):
-        scene = load_scene(None, [f"drive.frequency_hz={rate!r}", "run.revolutions=0.5",
-                                  "output.snapshot_interval_s=0"])
+        scene = load_scene(
+            None,
+            [f"drive.frequency_hz={rate!r}", "run.revolutions=0.5", "output.snapshot_interval_s=0"],
+        )
         assert scene.sample_displacement > 0  # the same samples per diameter at both rates
         out.append(stats(run_scene(scene, tmp_path / f"f{rate}.h5"), scene, rng))
     (m1, dm1, s1, ds1, i1), (m2, dm2, s2, ds2, i2) = out

@@ -40,9 +40,12 @@ class TestDisplacementSampling:
         # the k-th sample sits k whole sample periods into the drive: k n v dt, to 1e-12 m
         for f, n in ((0.01, 8), (0.02, 4)):
             mm = 8 * in_displacement("drive.frequency_hz=0.01").speed * 1e-3 * 1e3
-            scene = in_displacement(f"drive.frequency_hz={f}",
-                                  f"output.sample_displacement_mm={mm!r}",
-                                  "run.displacement_cm=0.2", "output.snapshot_interval_s=0")
+            scene = in_displacement(
+                f"drive.frequency_hz={f}",
+                f"output.sample_displacement_mm={mm!r}",
+                "run.displacement_cm=0.2",
+                "output.snapshot_interval_s=0",
+            )
             s = read_series(run_scene(scene, tmp_path / f"f{f}.h5"))
             x = s.extra["plate_angle"] * scene.tracer_radius
             k = np.arange(1, x.size + 1)
@@ -97,12 +100,21 @@ class TestObservables:
 class TestVerdict:
     @staticmethod
     def row(mhz, ok=True, clear=True, check=False):
-        return {"label": rate.label(mhz * 1e-3) + (rate.CHECK if check else ""),
-                "frequency_hz": mhz * 1e-3, "within_noise": ok, "gauge_clear": clear}
+        return {
+            "label": rate.label(mhz * 1e-3) + (rate.CHECK if check else ""),
+            "frequency_hz": mhz * 1e-3,
+            "within_noise": ok,
+            "gauge_clear": clear,
+        }
 
     def test_fastest_rate_needs_every_slower_one_within(self):
-        rows = [self.row(1), self.row(2.5), self.row(5, ok=False), self.row(10),
-                self.row(1, ok=False, check=True)]
+        rows = [
+            self.row(1),
+            self.row(2.5),
+            self.row(5, ok=False),
+            self.row(10),
+            self.row(1, ok=False, check=True),
+        ]
         assert rate.fastest_within(rows)["label"] == "f2.5mHz"
 
     def test_a_band_past_the_gauge_ends_the_range(self):
@@ -112,16 +124,23 @@ class TestVerdict:
     def test_families_share_one_gauge_but_the_check(self):
         fams = rate.families((4e-2, 1e-3), ("gauge.moving_mass_g=4",))
         assert list(fams) == ["f1mHz", "f40mHz", "f1mHz_reference_gauge"]
-        assert fams["f1mHz_reference_gauge"] == ["drive.frequency_hz=0.001",
-                                                 "gauge.moving_mass_g=40"]
+        assert fams["f1mHz_reference_gauge"] == [
+            "drive.frequency_hz=0.001",
+            "gauge.moving_mass_g=40",
+        ]
 
 
 class TestMeasuredLimit:
     def at(self, factor, *extra):
         # the study's own scene: the paper cell at the plate friction it was measured with
-        return load_scene("scenes/paper.toml",
-                          [f"drive.frequency_hz={factor * timescales.MEASURED_FREQUENCY!r}",
-                           "friction.substrate=0.3", *extra])
+        return load_scene(
+            "scenes/paper.toml",
+            [
+                f"drive.frequency_hz={factor * timescales.MEASURED_FREQUENCY!r}",
+                "friction.substrate=0.3",
+                *extra,
+            ],
+        )
 
     def test_silent_just_inside_warns_just_outside(self):
         assert timescales.quasi_static_warning(self.at(1 - 1e-9)) is None
@@ -135,9 +154,13 @@ class TestMeasuredLimit:
 
     def test_a_run_beyond_the_range_warns_before_it_starts(self, scene_factory, tmp_path):
         # the tiny cell at 0.2 Hz drives 56 mm/s at its tracer, beyond the measured limit
-        scene = scene_factory("drive.frequency_hz=0.2", "solver.dt_s=2.5e-4",
-                              "output.sample_interval_s=0.002", "output.snapshot_interval_s=0",
-                              "run.displacement_cm=0.3")
+        scene = scene_factory(
+            "drive.frequency_hz=0.2",
+            "solver.dt_s=2.5e-4",
+            "output.sample_interval_s=0.002",
+            "output.snapshot_interval_s=0",
+            "run.displacement_cm=0.3",
+        )
         with pytest.warns(UserWarning, match="beyond the measured quasi-static range"):
             run_scene(scene, tmp_path / "fast.h5")
 
@@ -160,9 +183,18 @@ class TestTrends:
         rng = np.random.default_rng(seed)
         rates = {rate.label(f): f for f in rate.RATES}
         offset = rng.normal(0.0, noise, seeds)
-        out = {lab: {s + 1: {"obs": {k: 1.0 + slope * f + offset[s] + rng.normal(0.0, noise)
-                                     for k in rate.STATISTICAL}}
-                     for s in range(seeds)} for lab, f in rates.items()}
+        out = {
+            lab: {
+                s + 1: {
+                    "obs": {
+                        k: 1.0 + slope * f + offset[s] + rng.normal(0.0, noise)
+                        for k in rate.STATISTICAL
+                    }
+                }
+                for s in range(seeds)
+            }
+            for lab, f in rates.items()
+        }
         return out, rates
 
     def test_a_known_slope_is_recovered_within_its_error(self):

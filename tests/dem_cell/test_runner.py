@@ -17,9 +17,11 @@ def contents(path):
     """Every dataset of a run file except the wall-clock bits, as {name: array}."""
     out = {}
     with h5py.File(path, "r") as h5:
+
         def visit(name, obj):
             if isinstance(obj, h5py.Dataset):
                 out[name] = obj[()]
+
         h5.visititems(visit)
     return out
 
@@ -49,8 +51,13 @@ class TestRunFile:
         _, path = finished
         with h5py.File(path, "r") as h5:
             missing = []
-            h5.visititems(lambda n, o: missing.append(n) if isinstance(o, h5py.Dataset)
-                          and "units" not in o.attrs else None)
+            h5.visititems(
+                lambda n, o: (
+                    missing.append(n)
+                    if isinstance(o, h5py.Dataset) and "units" not in o.attrs
+                    else None
+                )
+            )
             assert missing == []
             snap = h5["snapshots/00000"]
             assert set(snap) == set(SNAPSHOT_UNITS)
@@ -63,8 +70,15 @@ class TestRunFile:
             assert h5.attrs["complete"] and h5.attrs["seed"] == scene.seed
             assert "[disks]" in h5.attrs["scene_toml"]
             assert json.loads(h5.attrs["versions"])["pymunk"].startswith("7.")
-        for key in ("wall_time_s", "steps", "steps_per_second", "inertial_number",
-                    "substrate_inertial_number", "max_overlap_m", "gauge_resonance_hz"):
+        for key in (
+            "wall_time_s",
+            "steps",
+            "steps_per_second",
+            "inertial_number",
+            "substrate_inertial_number",
+            "max_overlap_m",
+            "gauge_resonance_hz",
+        ):
             assert key in meta
         samples = read_series(path).time.size  # the run length is rounded to whole samples
         assert meta["steps"] == samples * scene.steps(scene.sample_interval)
@@ -98,8 +112,9 @@ class TestRunFile:
             t = g.attrs["time"]
         drive_dir = np.array([0.0, 1.0])  # tracer at angle 0: drive along +y in the lab
         k = int(np.argmin(np.abs(s.time - t)))
-        assert on_tracer.sum(axis=0) @ drive_dir == pytest.approx(s.extra["contact_force"][k],
-                                                                  rel=1e-9)
+        assert on_tracer.sum(axis=0) @ drive_dir == pytest.approx(
+            s.extra["contact_force"][k], rel=1e-9
+        )
 
 
 class TestResume:
@@ -127,8 +142,7 @@ class TestResume:
         assert partial_path(tmp_path / "r.h5").exists()
 
     def test_resume_may_extend_the_run(self, scene_factory, tmp_path):
-        short = run_scene(scene_factory("run.displacement_cm=0.3"), tmp_path / "r.h5",
-                          stop_after=1)
+        short = run_scene(scene_factory("run.displacement_cm=0.3"), tmp_path / "r.h5", stop_after=1)
         scene = scene_factory()
         longer = run_scene(scene, tmp_path / "r.h5", resume=True)
         assert short.name == "r.h5.part"
@@ -146,16 +160,20 @@ class TestDeterminism:
         b = contents(run_scene(scene, tmp_path / "b.h5"))
         for name in a:
             np.testing.assert_array_equal(a[name], b[name], err_msg=name)
-        c = contents(run_scene(scene_factory("run.displacement_cm=0.2", "run.seed=2"),
-                               tmp_path / "c.h5"))
+        c = contents(
+            run_scene(scene_factory("run.displacement_cm=0.2", "run.seed=2"), tmp_path / "c.h5")
+        )
         assert not np.array_equal(a["series/force"], c["series/force"])
 
 
 class TestFailures:
     def test_instability_stops_with_a_hint_and_keeps_the_file(self, scene_factory, tmp_path):
         scene = scene_factory("solver.max_overlap_fraction=1e-9")
-        with pytest.raises(InstabilityError, match=r"overlap .* small diameters > solver"
-                                                   r".max_overlap_fraction = 1e-09; try solver"):
+        with pytest.raises(
+            InstabilityError,
+            match=r"overlap .* small diameters > solver"
+            r".max_overlap_fraction = 1e-09; try solver",
+        ):
             run_scene(scene, tmp_path / "bad.h5")
         kept = partial_path(tmp_path / "bad.h5")
         with h5py.File(kept, "r") as h5:
@@ -186,8 +204,11 @@ class TestOwnership:
         before = contents(partial_path(out))
         first = DemWriter(out, scene_factory(), resume=True)  # holds the lock, as a live run
         for kwargs in ({"resume": True}, {"force": True}):
-            with pytest.raises(BusyError, match=r"r.h5.part.d: being written by another "
-                                                r"process \(pid \d+\)"):
+            with pytest.raises(
+                BusyError,
+                match=r"r.h5.part.d: being written by another "
+                r"process \(pid \d+\)",
+            ):
                 run_scene(scene_factory(), out, **kwargs)
         first.close(complete=False)
         after = contents(partial_path(out))
@@ -221,8 +242,10 @@ class TestOwnership:
     def test_force_starts_over_and_replaces(self, scene_factory, tmp_path):
         out = tmp_path / "r.h5"
         run_scene(scene_factory("run.displacement_cm=0.3"), out, stop_after=1)
-        with pytest.raises(SceneError, match="unfinished run is there; continue it with "
-                                             "--resume or start over with --force"):
+        with pytest.raises(
+            SceneError,
+            match="unfinished run is there; continue it with --resume or start over with --force",
+        ):
             run_scene(scene_factory(), out)
         run_scene(scene_factory(), out, force=True)
         run_scene(scene_factory("run.seed=2"), out, force=True)
@@ -247,8 +270,11 @@ class TestOwnership:
 class TestResumeLength:
     def test_a_shorter_length_than_already_run_is_refused(self, scene_factory, tmp_path):
         run_scene(scene_factory(), tmp_path / "r.h5", stop_after=2)  # 1 s = 0.28 cm done
-        with pytest.raises(SceneError, match=r"asks for 0.2 cm of drive but the run has done "
-                                             r"0.28\d* cm; resume with run.displacement_cm >="):
+        with pytest.raises(
+            SceneError,
+            match=r"asks for 0.2 cm of drive but the run has done "
+            r"0.28\d* cm; resume with run.displacement_cm >=",
+        ):
             run_scene(scene_factory("run.displacement_cm=0.2"), tmp_path / "r.h5", resume=True)
         assert partial_path(tmp_path / "r.h5").exists()
 

@@ -52,30 +52,41 @@ class TestLoadScene:
 
     def test_gamma_out_of_range_names_file_field_value_range(self, tmp_path):
         path = write(tmp_path, "[disks]\npacking_fraction = 0.9\n")
-        with pytest.raises(SceneError, match=re.escape(
+        with pytest.raises(
+            SceneError,
+            match=re.escape(
                 f"{path}: disks.packing_fraction = 0.9 is out of range (allowed (0, "
-                f"{MAX_PACKING_FRACTION:g}]")):
+                f"{MAX_PACKING_FRACTION:g}]"
+            ),
+        ):
             load_scene(path)
 
     def test_tracer_wider_than_gap(self, tmp_path):
         path = write(tmp_path, "[tracer]\ndiameter_cm = 16\n")
-        with pytest.raises(SceneError, match=re.escape(
-                f"{path}: tracer.diameter_cm = 16 is wider than the annulus gap (14.9 cm)")):
+        with pytest.raises(
+            SceneError,
+            match=re.escape(
+                f"{path}: tracer.diameter_cm = 16 is wider than the annulus gap (14.9 cm)"
+            ),
+        ):
             load_scene(path)
 
-    @pytest.mark.parametrize("text, field", [
-        ("[gauge]\nstiffness_N_per_m = nan\n", "gauge.stiffness_N_per_m = nan must be finite"),
-        ("[disks]\nthickness_cm = -1\n", "disks.thickness_cm = -1 is out of range"),
-        ("[solver]\niterations = 2.5\n", "solver.iterations = 2.5 must be an integer"),
-        ("[drive]\nfrequency_hz = 'fast'\n", "drive.frequency_hz = 'fast' must be a number"),
-        ("[run]\nseed = true\n", "run.seed = True must be an integer"),
-        ("[disks]\ndiameters_cm = [0.9, 0.7]\n", "must list the small diameter first"),
-        ("[cell]\ninner_radius_cm = 30\n", "must be smaller than cell.outer_radius_cm"),
-        ("[solver]\ndt_s = 0.05\n", "too large for the gauge"),
-        ("[pin]\nangle_deg = 2\n", "within a disk diameter of the tracer"),
-        ("disks = 3\n", "[disks] must be a table"),
-        ("[disks\n", "not valid TOML"),
-    ])
+    @pytest.mark.parametrize(
+        "text, field",
+        [
+            ("[gauge]\nstiffness_N_per_m = nan\n", "gauge.stiffness_N_per_m = nan must be finite"),
+            ("[disks]\nthickness_cm = -1\n", "disks.thickness_cm = -1 is out of range"),
+            ("[solver]\niterations = 2.5\n", "solver.iterations = 2.5 must be an integer"),
+            ("[drive]\nfrequency_hz = 'fast'\n", "drive.frequency_hz = 'fast' must be a number"),
+            ("[run]\nseed = true\n", "run.seed = True must be an integer"),
+            ("[disks]\ndiameters_cm = [0.9, 0.7]\n", "must list the small diameter first"),
+            ("[cell]\ninner_radius_cm = 30\n", "must be smaller than cell.outer_radius_cm"),
+            ("[solver]\ndt_s = 0.05\n", "too large for the gauge"),
+            ("[pin]\nangle_deg = 2\n", "within a disk diameter of the tracer"),
+            ("disks = 3\n", "[disks] must be a table"),
+            ("[disks\n", "not valid TOML"),
+        ],
+    )
     def test_bad_values_are_one_line_errors(self, tmp_path, text, field):
         with pytest.raises(SceneError) as info:
             load_scene(write(tmp_path, text))
@@ -112,7 +123,6 @@ class TestLoadScene:
                 assert "\n" not in str(exc) and str(path) in str(exc), text
 
 
-
 class TestSizeAndPassageGuards:
     """Scenes that validation used to pass and that then ran for ever or failed elsewhere."""
 
@@ -123,24 +133,37 @@ class TestSizeAndPassageGuards:
 
     def test_absurd_sample_count_is_refused(self, scene_factory):
         with pytest.raises(SceneError, match=r"gives 1e\+09 samples \(more than 1e\+08\)"):
-            scene_factory("run.displacement_cm=0", "run.revolutions=1e5",
-                          "output.sample_interval_s=0.01", "output.checkpoint_interval_s=1")
+            scene_factory(
+                "run.displacement_cm=0",
+                "run.revolutions=1e5",
+                "output.sample_interval_s=0.01",
+                "output.checkpoint_interval_s=1",
+            )
 
     def test_a_sample_interval_longer_than_the_run_is_refused(self, scene_factory):
-        with pytest.raises(SceneError, match=r"output.sample_interval_s = 100 gives 0.0212 "
-                                             r"samples over the 2.12 s run.*<= 0.133"):
+        with pytest.raises(
+            SceneError,
+            match=r"output.sample_interval_s = 100 gives 0.0212 "
+            r"samples over the 2.12 s run.*<= 0.133",
+        ):
             scene_factory("output.sample_interval_s=100")
 
     def test_a_tracer_that_blocks_the_gap_is_refused_before_preparing(self, scene_factory):
         from dem_cell.loop import initial_state
 
-        with pytest.raises(SceneError, match=r"tracer.diameter_cm = 2.5 at tracer.radius_cm = "
-                                             r"4.5 leaves free widths of 0.25 and 0.25 cm"):
+        with pytest.raises(
+            SceneError,
+            match=r"tracer.diameter_cm = 2.5 at tracer.radius_cm = "
+            r"4.5 leaves free widths of 0.25 and 0.25 cm",
+        ):
             initial_state(scene_factory("tracer.diameter_cm=2.5", "pin.count=0"))
 
     def test_a_pin_that_blocks_the_gap_is_refused_before_preparing(self, scene_factory):
         from dem_cell.loop import initial_state
 
-        with pytest.raises(SceneError, match=r"pin.diameter_cm = 2.5 at pin.radius_cm = 4.5 "
-                                             r"leaves free widths"):
+        with pytest.raises(
+            SceneError,
+            match=r"pin.diameter_cm = 2.5 at pin.radius_cm = 4.5 "
+            r"leaves free widths",
+        ):
             initial_state(scene_factory("pin.diameter_cm=2.5"))

@@ -54,8 +54,11 @@ class TestGaugeBoundary:
 
     def test_load_scene_refuses_just_above_half_with_a_safe_dt(self, scene_factory):
         base = scene_factory()
-        with pytest.raises(SceneError, match=r"too large for the gauge .* omega\*dt = 0.51 > 0.5"
-                                             r"\); use solver.dt_s <="):
+        with pytest.raises(
+            SceneError,
+            match=r"too large for the gauge .* omega\*dt = 0.51 > 0.5"
+            r"\); use solver.dt_s <=",
+        ):
             scene_factory(f"solver.dt_s={_dt_for(base, 0.51):.6g}")
 
     @pytest.mark.parametrize("omega_dt", [1.8, 2.2])
@@ -69,17 +72,21 @@ class TestGaugeBoundary:
             sim.run(400, [_Monitor()])  # bounded oscillation, the monitors stay quiet
             assert abs(sim.gauge_reading()[1]) < 2e-4
         else:
-            with pytest.raises(InstabilityError, match=r"integrated unstably \(omega\*dt = 2.20"
-                                                       r" > 0.5\); use solver.dt_s <= "):
+            with pytest.raises(
+                InstabilityError,
+                match=r"integrated unstably \(omega\*dt = 2.20"
+                r" > 0.5\); use solver.dt_s <= ",
+            ):
                 sim.run(400, [_Monitor()])
 
 
 @pytest.fixture(scope="module")
 def clean(tiny_scene, tmp_path_factory):
     """One clean run of the boundary tests' scene, and its largest overlap [m]."""
-    path = run_scene(load_scene(tiny_scene, ["run.displacement_cm=0.3",
-                                             "output.checkpoint_interval_s=0.05"]),
-                     tmp_path_factory.mktemp("ov") / "clean.h5")
+    path = run_scene(
+        load_scene(tiny_scene, ["run.displacement_cm=0.3", "output.checkpoint_interval_s=0.05"]),
+        tmp_path_factory.mktemp("ov") / "clean.h5",
+    )
     return path, float(read_series(path).extra["max_overlap"].max())
 
 
@@ -87,19 +94,27 @@ class TestOverlapBoundary:
     def test_just_inside_runs_clean(self, clean, scene_factory, tmp_path):
         _, largest = clean
         d = scene_factory().diameters[0]
-        scene = scene_factory("run.displacement_cm=0.3", "output.checkpoint_interval_s=0.05",
-                              f"solver.max_overlap_fraction={1.05 * largest / d:.6g}")
+        scene = scene_factory(
+            "run.displacement_cm=0.3",
+            "output.checkpoint_interval_s=0.05",
+            f"solver.max_overlap_fraction={1.05 * largest / d:.6g}",
+        )
         run_scene(scene, tmp_path / "in.h5")
 
-    def test_just_outside_stops_with_cause_and_readable_data(self, clean, scene_factory,
-                                                              tmp_path):
+    def test_just_outside_stops_with_cause_and_readable_data(self, clean, scene_factory, tmp_path):
         _, largest = clean
         d = scene_factory().diameters[0]
-        scene = scene_factory("run.displacement_cm=0.3", "output.checkpoint_interval_s=0.05",
-                              f"solver.max_overlap_fraction={0.95 * largest / d:.6g}")
-        with pytest.raises(InstabilityError, match=r"overlap .* > solver.max_overlap_fraction"
-                                                   r" .*; try solver.dt_s = .* or solver"
-                                                   r".iterations = 40"):
+        scene = scene_factory(
+            "run.displacement_cm=0.3",
+            "output.checkpoint_interval_s=0.05",
+            f"solver.max_overlap_fraction={0.95 * largest / d:.6g}",
+        )
+        with pytest.raises(
+            InstabilityError,
+            match=r"overlap .* > solver.max_overlap_fraction"
+            r" .*; try solver.dt_s = .* or solver"
+            r".iterations = 40",
+        ):
             run_scene(scene, tmp_path / "out.h5")
         s = read_series(partial_path(tmp_path / "out.h5"))
         assert s.force.size > 0 and np.all(np.isfinite(s.force))
@@ -113,19 +128,28 @@ class TestIterationBoundary:
 
     # at the demo cell's rate when the map was made (2.5 mHz): dt = 10 ms keeps the plate's
     # step at the outer ring below 1 % of a small diameter only that slowly
-    BASE = ["disks.packing_fraction=0.8", "gauge.moving_mass_g=400", "solver.dt_s=1e-2",
-            "drive.frequency_hz=0.0025",
-            "run.displacement_cm=1", "output.snapshot_interval_s=0",
-            "output.checkpoint_interval_s=0.5", "output.sample_interval_s=0.02"]
+    BASE = [
+        "disks.packing_fraction=0.8",
+        "gauge.moving_mass_g=400",
+        "solver.dt_s=1e-2",
+        "drive.frequency_hz=0.0025",
+        "run.displacement_cm=1",
+        "output.snapshot_interval_s=0",
+        "output.checkpoint_interval_s=0.5",
+        "output.sample_interval_s=0.02",
+    ]
 
     def test_twenty_iterations_run_clean(self, tmp_path):
         run_scene(load_scene(None, [*self.BASE, "solver.iterations=20"]), tmp_path / "in.h5")
 
     def test_one_iteration_is_stopped_with_cause_and_readable_data(self, tmp_path):
         scene = load_scene(None, [*self.BASE, "solver.iterations=1"])
-        with pytest.raises(InstabilityError, match=r"overlap .* small diameters > solver"
-                                                   r".max_overlap_fraction = 0.05; try solver"
-                                                   r".dt_s = 0.005 or solver.iterations = 2"):
+        with pytest.raises(
+            InstabilityError,
+            match=r"overlap .* small diameters > solver"
+            r".max_overlap_fraction = 0.05; try solver"
+            r".dt_s = 0.005 or solver.iterations = 2",
+        ):
             run_scene(scene, tmp_path / "out.h5")
         s = read_series(partial_path(tmp_path / "out.h5"))
         assert s.time.size > 0 and s.extra["max_overlap"].max() <= 0.05 * scene.diameters[0]

@@ -26,8 +26,7 @@ def test_an_exact_power_law_is_inverted_exactly_and_its_exponent_found():
 
 def test_a_crossing_outside_the_scan_is_flagged_as_extrapolated():
     mu = np.repeat([0.3, 0.4], 2)
-    fit = fit_plate_friction(mu, 0.1 * mu / 0.3 * np.tile([1.0, 1.1], 2), np.tile([1, 2], 2),
-                             0.3)
+    fit = fit_plate_friction(mu, 0.1 * mu / 0.3 * np.tile([1.0, 1.1], 2), np.tile([1, 2], 2), 0.3)
     assert fit.extrapolated and fit.mu_b > 0.4
 
 
@@ -49,12 +48,17 @@ def test_the_interval_covers_the_truth_at_its_nominal_rate():
     assert covered / 400 >= 0.88
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    (dict(mu=[0.3, 0.4], force=[0.1, 0.2], packing=[1, 1]), "at least 2 packings"),
-    (dict(mu=[0.3, 0.3, 0.3, 0.4], force=[0.1] * 4, packing=[1, 1, 2, 2]), "fewer than 2 mu_b"),
-    (dict(mu=[0.3, 0.4, 0.3, 0.4], force=[0.1, -0.1, 0.1, 0.2], packing=[1, 1, 2, 2]),
-     "force must be finite and > 0"),
-])
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        (dict(mu=[0.3, 0.4], force=[0.1, 0.2], packing=[1, 1]), "at least 2 packings"),
+        (dict(mu=[0.3, 0.3, 0.3, 0.4], force=[0.1] * 4, packing=[1, 1, 2, 2]), "fewer than 2 mu_b"),
+        (
+            dict(mu=[0.3, 0.4, 0.3, 0.4], force=[0.1, -0.1, 0.1, 0.2], packing=[1, 1, 2, 2]),
+            "force must be finite and > 0",
+        ),
+    ],
+)
 def test_bad_scans_fail_in_one_line(kwargs, match):
     with pytest.raises(InputError, match=match):
         fit_plate_friction(kwargs["mu"], kwargs["force"], kwargs["packing"], 0.135)

@@ -18,8 +18,11 @@ def sweep(name, mu, law, noise=0.05, seed=0):
     for k, g in enumerate(GAMMAS):
         for r in range(3):
             scene = {"disks": {"packing_fraction": float(g)}, "friction": {"substrate": mu}}
-            record = {"scene": scene, "seed": r,
-                      "summary": {"mean": law(g) * GF * factor[k, r], "std": 1.0}}
+            record = {
+                "scene": scene,
+                "seed": r,
+                "summary": {"mean": law(g) * GF * factor[k, r], "std": 1.0},
+            }
             out.append(RunPoint(name, f"{name}{k}_{r}", "ok", record, Path("none.h5"), 0.0))
     return out
 
@@ -55,8 +58,7 @@ def test_a_ratio_that_grows_with_gamma_is_called_a_change_of_shape():
     # ratio from 0.6 at gamma 0.56 to 1.0 at 0.80 (a slope d ln r / d gamma ~ 2.1) with 5 %
     # unpaired scatter: the trend is ~20 standard errors from zero
     base = sweep("packing", 0.39, law, seed=1)
-    repeat = sweep("packing_mu", 0.31, lambda g: law(g) * (0.6 + 0.4 * (g - 0.56) / 0.24),
-                   seed=2)
+    repeat = sweep("packing_mu", 0.31, lambda g: law(g) * (0.6 + 0.4 * (g - 0.56) / 0.24), seed=2)
     s = section(base + repeat)
     assert "changes the shape" in s.body
 

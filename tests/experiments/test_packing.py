@@ -18,17 +18,27 @@ def point(sweep, i, scene, mean, std=None):
 def packing_points(law, noise=0.03, seed=0):
     """Three replicas per gamma, each <F> = law(gamma) [gf] times a lognormal scatter."""
     rng = np.random.default_rng(seed)
-    return [point("packing", 3 * k + r, {"disks": {"packing_fraction": float(g)}},
-                  law(g) * GF * float(np.exp(rng.normal(0, noise))))
-            for k, g in enumerate(GAMMAS) for r in range(3)]
+    return [
+        point(
+            "packing",
+            3 * k + r,
+            {"disks": {"packing_fraction": float(g)}},
+            law(g) * GF * float(np.exp(rng.normal(0, noise))),
+        )
+        for k, g in enumerate(GAMMAS)
+        for r in range(3)
+    ]
 
 
 def paper_law(g):
     # the paper's Eq. 3 shape at its reference rate: linear from ~0 to F_c below gamma_c, then
     # F_c + d r^1.529 above (F in gf, F_c = 2.46 gf)
     r = (g - 0.645) / 0.645
-    return np.where(g < 0.645, 0.3 + (PAPER_FLOOR_GF - 0.3) * (g - 0.56) / 0.085,
-                    PAPER_FLOOR_GF * (1 + 174.91 / 2.502 * np.clip(r, 0, None) ** 1.529))
+    return np.where(
+        g < 0.645,
+        0.3 + (PAPER_FLOOR_GF - 0.3) * (g - 0.56) / 0.085,
+        PAPER_FLOOR_GF * (1 + 174.91 / 2.502 * np.clip(r, 0, None) ** 1.529),
+    )
 
 
 def rows(section):
@@ -75,9 +85,13 @@ def test_the_friction_section_recovers_a_known_mu_b():
     # log-log interpolation is exact and packing s crosses at 0.42 / c_s; the mean of the
     # three is 0.42 (1/0.9 + 1 + 1/1.1) / 3 = 0.4228
     scale = (0.9, 1.0, 1.1)
-    pts = [point("friction", 4 * s + k, {"friction": {"substrate": mu}},
-                 13.8 * GF * mu / 0.42 * scale[s])
-           for s in range(3) for k, mu in enumerate((0.3, 0.4, 0.5, 0.6))]
+    pts = [
+        point(
+            "friction", 4 * s + k, {"friction": {"substrate": mu}}, 13.8 * GF * mu / 0.42 * scale[s]
+        )
+        for s in range(3)
+        for k, mu in enumerate((0.3, 0.4, 0.5, 0.6))
+    ]
     for k, p in enumerate(pts):
         p.record["seed"] = k // 4
     sec = friction_section(pts)

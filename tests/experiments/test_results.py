@@ -15,15 +15,17 @@ def runs(tmp_path_factory, tiny_scene):
     shutil.copyfile(tiny_scene, root / "tiny.toml")
     (root / "packing.toml").write_text(
         'name = "packing"\nbase = "tiny.toml"\npoint = "model"\n[set]\n'
-        '"run.displacement_cm" = 5.0\n[axes]\ngamma = [0.64, 0.68, 0.72]\n')
+        '"run.displacement_cm" = 5.0\n[axes]\ngamma = [0.64, 0.68, 0.72]\n'
+    )
     run_sweep(load_sweep(root / "packing.toml"), root / "runs" / "packing", workers=1)
     return root / "runs"
 
 
 def test_the_page_shows_what_ran_what_did_not_and_the_files_it_rests_on(runs, tmp_path):
     out = tmp_path / "results"
-    page = write_results(runs, out, sections=("packing:friction_section",
-                                              "packing:packing_section")).read_text()
+    page = write_results(
+        runs, out, sections=("packing:friction_section", "packing:packing_section")
+    ).read_text()
     assert page.startswith(GENERATOR)
     # three packing fractions are too few for a transition: said in the table, not fitted
     assert "| critical packing fraction γ_c | 0.645 | — | **not measured** |" in page

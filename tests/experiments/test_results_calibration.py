@@ -30,21 +30,24 @@ TRANSIENT = 0.005  # start-up drive dropped by RunPoint.series() [m]
 def _point(root, sweep: str, value: float, replica: int) -> RunPoint:
     # 600 loading cycles per spring, 50 samples a cycle: ~10 % of the samples hold a failure,
     # so calibrate's "auto" takes the moment estimator, whose errors are batch means
-    run = simulate(TRUTH, duration=600 * CYCLE, sample_dt=CYCLE / 50, seed=100 + replica
-                   + int(1000 * value)).series
+    run = simulate(
+        TRUTH, duration=600 * CYCLE, sample_dt=CYCLE / 50, seed=100 + replica + int(1000 * value)
+    ).series
     key = {"packing": ("disks", "packing_fraction"), "tracer": ("tracer", "diameter_cm")}
     section, name = key[sweep]
     pid = f"{name}{value:g}_r{replica}"
     path = write_series(root / f"{sweep}_{pid}.h5", run)
-    return RunPoint(sweep, pid, "ok", {"scene": {section: {name: value}}, "replica": replica},
-                    path, TRANSIENT)
+    return RunPoint(
+        sweep, pid, "ok", {"scene": {section: {name: value}}, "replica": replica}, path, TRANSIENT
+    )
 
 
 @pytest.fixture(scope="module")
 def points(tmp_path_factory):
     root = tmp_path_factory.mktemp("model_runs")
-    return ([_point(root, "packing", g, r) for g in (0.68, 0.754) for r in (0, 1)]
-            + [_point(root, "tracer", a, 0) for a in (1.25, 1.93)])
+    return [_point(root, "packing", g, r) for g in (0.68, 0.754) for r in (0, 1)] + [
+        _point(root, "tracer", a, 0) for a in (1.25, 1.93)
+    ]
 
 
 @pytest.fixture(scope="module")
@@ -89,8 +92,14 @@ class TestCalibratePoint:
         # a staircase that only falls has no build-up, so k_eff (the build-up peak) is undefined
         force = np.repeat(np.linspace(1.0, 0.5, 20), 5)
         path = write_series(tmp_path / "down.h5", ForceSeries(np.arange(100) * 0.1, force, V))
-        p = RunPoint("packing", "gamma0.7_r0", "ok",
-                     {"scene": {"disks": {"packing_fraction": 0.7}}, "replica": 0}, path, 0.0)
+        p = RunPoint(
+            "packing",
+            "gamma0.7_r0",
+            "ok",
+            {"scene": {"disks": {"packing_fraction": 0.7}}, "replica": 0},
+            path,
+            0.0,
+        )
         c = rc.calibrate_point(p)
         assert not c.ok and c.calibration is None
         assert c.problem.startswith("InputError") and "buildup" in c.problem
@@ -106,14 +115,14 @@ class TestCalibratePoint:
         assert not c.ok and c.problem == "not finite: n"
         assert rc.calibration_table([c])[0]["status"] == "non-finite"
 
-
     def test_a_negative_reset_force_is_reported(self, points, calibrations, monkeypatch):
         cal = calibrations[0].calibration
         neg = dataclasses.replace(cal, f0=-3 * cal.f0_err)
         monkeypatch.setattr(rc, "calibrate", lambda series: neg)
         sec = rc.section(points[:1], compare_ids=("none",))
-        assert "f0 < 0 in 1 of 1 usable calibrations (1 by more than two standard errors)" \
-            in sec.body
+        assert (
+            "f0 < 0 in 1 of 1 usable calibrations (1 by more than two standard errors)" in sec.body
+        )
 
 
 class TestSection:
@@ -129,12 +138,15 @@ class TestSection:
         assert n_mean == pytest.approx(np.mean([c.n for c in here]), rel=1e-2)
         assert float(cells[3]) == pytest.approx(np.median([c.n for c in here]), rel=1e-2)
         assert float(cells[6].split("±")[0]) == pytest.approx(
-            np.mean([c.f0 for c in here]) / rc.GF, rel=1e-2)
+            np.mean([c.f0 for c in here]) / rc.GF, rel=1e-2
+        )
         # the truth f0 = 2 mN is ~7 errors above 0: no calibration may come out negative
         assert "Every usable calibration has f0 ≥ 0." in sec.body
         # the default comparisons are the points nearest 0.754 and 0.68, replica 0
         assert [r.quantity.split("(")[1] for r in sec.rows] == [
-            "packing γ = 0.754, replica 0)", "packing γ = 0.68, replica 0)"]
+            "packing γ = 0.754, replica 0)",
+            "packing γ = 0.68, replica 0)",
+        ]
         for row in sec.rows:
             assert row.verdict == "agree", row
 
@@ -156,15 +168,17 @@ class TestSection:
         # against the ten-spring model (near-Gaussian F/<F>): the comparison must fail on it
         one = SpringModel(n=1, k0=N * K0, v=V, f0=F0, thresholds=Exponential(MEAN, offset=F0))
         run = simulate(one, duration=600 * CYCLE, sample_dt=CYCLE / 50, seed=3).series
-        check = rc.model_vs_dem(dataclasses.replace(points[0], _cache={"series": run}),
-                                calibrations[0].calibration)
+        check = rc.model_vs_dem(
+            dataclasses.replace(points[0], _cache={"series": run}), calibrations[0].calibration
+        )
         assert check.verdict == "disagree"
         assert any(name == "KS of F/<F>" and ok is False for name, _, _, ok in check.checks())
 
     def test_compare_ids_choose_the_points(self, points):
         sec = rc.section(points[4:], compare_ids=("diameter_cm1.93_r0", "missing"))
         assert [r.quantity for r in sec.rows] == [
-            "calibrated failure model against the DEM series (tracer a = 1.93 cm, replica 0)"]
+            "calibrated failure model against the DEM series (tracer a = 1.93 cm, replica 0)"
+        ]
 
     def test_nothing_finished_is_not_measured(self):
         pending = RunPoint("packing", "gamma0.7_r0", "pending", {"scene": {}}, None, 0.0)

@@ -38,7 +38,7 @@ def _ramps(seed: int, stiffness: float, k_true: float) -> ForceSeries:
         up = step * np.clip(1 + 0.2 * rng.normal(size=length), 0.2, None)
         down = np.clip(1 + 0.2 * rng.normal(size=length), 0.2, None)
         inc += [*up, *(-down * up.sum() / down.sum())]  # back to the base every cycle
-    force = 0.05 + np.concatenate([[0.0], np.cumsum(inc[:SAMPLES - 1])])
+    force = 0.05 + np.concatenate([[0.0], np.cumsum(inc[: SAMPLES - 1])])
     return ForceSeries(np.arange(SAMPLES) * DT, force, SPEED, "synthetic", {"k_run": k_run})
 
 
@@ -52,13 +52,15 @@ def gauge_points(root, k_of, gauges=GAUGES, replicas=2) -> list[RunPoint]:
         for r in range(replicas):
             pid = f"stiffness_N_per_m{k:g}_moving_mass_g{mass:g}_r{r}"
             path = write_series(root / f"{pid}.h5", _ramps(r, k, k_of(k)))
-            scene = {"gauge": {"stiffness_N_per_m": k, "moving_mass_g": mass,
-                               "damping_ratio": 0.5},
-                     "disks": {"packing_fraction": 0.754}, "tracer": {"diameter_cm": 1.25},
-                     "friction": {"substrate": 0.39}, "drive": {"frequency_hz": 0.01},
-                     "run": {"seed": r}}
-            points.append(RunPoint("gauge", pid, "ok", {"scene": scene, "replica": r}, path,
-                                   0.0))
+            scene = {
+                "gauge": {"stiffness_N_per_m": k, "moving_mass_g": mass, "damping_ratio": 0.5},
+                "disks": {"packing_fraction": 0.754},
+                "tracer": {"diameter_cm": 1.25},
+                "friction": {"substrate": 0.39},
+                "drive": {"frequency_hz": 0.01},
+                "run": {"seed": r},
+            }
+            points.append(RunPoint("gauge", pid, "ok", {"scene": scene, "replica": r}, path, 0.0))
     return points
 
 
@@ -145,9 +147,16 @@ class TestSection:
 
 
 class TestFollows:
-    @pytest.mark.parametrize("ci, kind", [((0.9, 1.2), "gauge"), ((-0.1, 0.2), "medium"),
-                                          ((-0.5, 1.5), "open"), ((0.3, 0.6), "open"),
-                                          ((1.1, 1.5), "open")])
+    @pytest.mark.parametrize(
+        "ci, kind",
+        [
+            ((0.9, 1.2), "gauge"),
+            ((-0.1, 0.2), "medium"),
+            ((-0.5, 1.5), "open"),
+            ((0.3, 0.6), "open"),
+            ((1.1, 1.5), "open"),
+        ],
+    )
     def test_classes(self, ci, kind):
         assert rg.follows(ci) == kind
 
@@ -174,8 +183,10 @@ class TestPairedSlope:
         rng = np.random.default_rng(8)
         x = np.tile(np.log([1e3, 2e3, 4e3, 8e3]), 2)
         g = np.repeat([0, 1], 4)
-        hits = [rg.paired_slope(x, rng.normal(0, 1, 2)[g] + rng.normal(0, 0.1, 8), g)
-                .within_noise for _ in range(400)]
+        hits = [
+            rg.paired_slope(x, rng.normal(0, 1, 2)[g] + rng.normal(0, 0.1, 8), g).within_noise
+            for _ in range(400)
+        ]
         assert np.mean(hits) >= 0.95 - 3 * 0.011
 
 

@@ -42,8 +42,10 @@ def write_study(root: Path, growth: float, *, fast=True, seeds=6, jump=1.5, nois
             start = v * t <= 0.02
             force[start] = 10 * level[s] * f / 1e-3
             meta = {"scene": {"friction": {"substrate": 0.3}}}
-            write_series(root / label / f"seed{s + 1}.h5",
-                         ForceSeries(t, force, v, source="dem", parameters=meta))
+            write_series(
+                root / label / f"seed{s + 1}.h5",
+                ForceSeries(t, force, v, source="dem", parameters=meta),
+            )
             kept[label, s + 1] = force[~start]
     return kept
 
@@ -71,8 +73,10 @@ def write_exact_law(root: Path):
         for s, scale in enumerate((0.005, 0.007, 0.006)):
             force = np.full(t.size, scale * (a + b * math.log10(f)))
             force[v * t <= 0.02] = 0.0
-            write_series(root / f"f{1e3 * f:g}mHz" / f"seed{s + 1}.h5",
-                         ForceSeries(t, force, v, source="dem"))
+            write_series(
+                root / f"f{1e3 * f:g}mHz" / f"seed{s + 1}.h5",
+                ForceSeries(t, force, v, source="dem"),
+            )
 
 
 class TestReadRateMeans:
@@ -124,8 +128,9 @@ class TestGrowthPerDecade:
 
 
 class TestSection:
-    @pytest.mark.parametrize("name, verdict", [("flat", "disagree"), ("ten", "disagree"),
-                                               ("paper", "agree")])
+    @pytest.mark.parametrize(
+        "name, verdict", [("flat", "disagree"), ("ten", "disagree"), ("paper", "agree")]
+    )
     def test_verdict_is_the_paper_value_inside_the_interval(self, studies, name, verdict):
         sec = rr.section(studies[name])
         (row,) = sec.rows
@@ -150,8 +155,10 @@ class TestSection:
             with open(path, "w", newline="") as fh:
                 w = csv.writer(fh)
                 w.writerow(["label", "mean"])
-                w.writerows([f"f{1e3 * f:g}mHz", scale * row.mean()]
-                            for f, row in zip(m.rates, m.mean, strict=True))
+                w.writerows(
+                    [f"f{1e3 * f:g}mHz", scale * row.mean()]
+                    for f, row in zip(m.rates, m.mean, strict=True)
+                )
             assert word in rr.section(studies["ten"]).body.split("Cross-check")[1]
         path.unlink()
 

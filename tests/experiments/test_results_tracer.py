@@ -27,22 +27,29 @@ def make_points(root, *, p=1.5, shape=narrowing, scatter=0.05, sizes=SIZES, seed
     points = []
     for k, scale in enumerate(SCALE, start=1):
         for a in sizes:
-            level = 0.05 * scale * a ** p * np.exp(rng.normal(0, scatter))
+            level = 0.05 * scale * a**p * np.exp(rng.normal(0, scatter))
             force = level * rng.gamma(shape(a), 1 / shape(a), N)
             path = root / f"a{a}_r{k}.h5"
-            write_series(path, ForceSeries(np.arange(1, N + 1) * 0.01, force, 0.01,
-                                           source="dem"))
-            scene = {"tracer": {"diameter_cm": a}, "run": {"seed": 100 + k},
-                     "drive": {"frequency_hz": 0.005}}
-            points.append(RunPoint("tracer", path.stem, "ok", {"scene": scene, "summary": {}},
-                                   path, 0.0))
+            write_series(path, ForceSeries(np.arange(1, N + 1) * 0.01, force, 0.01, source="dem"))
+            scene = {
+                "tracer": {"diameter_cm": a},
+                "run": {"seed": 100 + k},
+                "drive": {"frequency_hz": 0.005},
+            }
+            points.append(
+                RunPoint("tracer", path.stem, "ok", {"scene": scene, "summary": {}}, path, 0.0)
+            )
     return points
 
 
 @pytest.fixture(scope="module")
 def sweeps(tmp_path_factory):
-    cases = {"fast": dict(p=1.5), "linear": dict(p=1.0), "slow": dict(p=0.5),
-             "widening": dict(p=1.5, shape=lambda a: 16.0 * (0.744 / a) ** 2)}
+    cases = {
+        "fast": dict(p=1.5),
+        "linear": dict(p=1.0),
+        "slow": dict(p=0.5),
+        "widening": dict(p=1.5, shape=lambda a: 16.0 * (0.744 / a) ** 2),
+    }
     return {name: make_points(tmp_path_factory.mktemp(name), **kw) for name, kw in cases.items()}
 
 
@@ -81,8 +88,9 @@ class TestPairedTrend:
         # truth: the least-squares slope of 1/sqrt(k(a)) against ln a; each run's width has
         # sd ~0.5 %, a packing's slope ~0.006, three packings ~0.0035: 0.02 is over 5 sd
         runs = [rt.run_stats(p) for p in sweeps["fast"]]
-        t = rt.paired_trend([r.a_cm for r in runs], [r.packing for r in runs],
-                            [r.width for r in runs])
+        t = rt.paired_trend(
+            [r.a_cm for r in runs], [r.packing for r in runs], [r.width for r in runs]
+        )
         a = np.array(SIZES)
         truth = np.polyfit(np.log(a), 1 / np.sqrt(narrowing(a)), 1)[0]
         assert t.slope == pytest.approx(truth, abs=0.02)
@@ -108,8 +116,11 @@ class TestSection:
         # be 11 % low there and pull p down by ~0.1 (to 1.38 on these data); over the two
         # packings common to every a it is not: 5 %/sqrt(2) noise on each mean over an ln a
         # spread of 0.8 gives se(p) ~ 0.044, and 0.09 is 2 se
-        pts = [p for p in sweeps["fast"] if not (p.value(rt.SIZE) == 1.93 and
-                                                 p.value("run.seed") == 103)]
+        pts = [
+            p
+            for p in sweeps["fast"]
+            if not (p.value(rt.SIZE) == 1.93 and p.value("run.seed") == 103)
+        ]
         sec = rt.section(pts)
         row = rows(sec)[rt.QUANTITIES["exponent"][0]]
         lo, hi = (float(x) for x in row.dem.split("[")[1].split("]")[0].split(","))

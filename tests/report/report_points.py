@@ -26,19 +26,33 @@ PER_LENGTH = 40  # samples per OU correlation length l
 def mean_force(gamma: float, a_cm: float, f_hz: float) -> float:
     """The built-in <F> [N]."""
     dg = gamma - 0.645
-    g = 0.2 + dg if dg < 0 else 0.2 + 100 * dg ** 1.53
+    g = 0.2 + dg if dg < 0 else 0.2 + 100 * dg**1.53
     return 9.80665e-3 * (a_cm / 1.25) ** 1.5 * (1 + 0.18 * np.log10(f_hz / 5e-4)) * g
 
 
 def synthetic(scene, out):
-    rng = np.random.default_rng(scene.seed + int(1e6 * scene.packing_fraction)
-                                + int(1e4 * scene.tracer_diameter) + int(1e9 * scene.frequency))
+    rng = np.random.default_rng(
+        scene.seed
+        + int(1e6 * scene.packing_fraction)
+        + int(1e4 * scene.tracer_diameter)
+        + int(1e9 * scene.frequency)
+    )
     phi = np.exp(-1.0 / PER_LENGTH)
-    xy = [lfilter([np.sqrt(1 - phi ** 2)], [1, -phi], rng.normal(size=N_SAMPLES + 2000))[2000:]
-          for _ in range(2)]
+    xy = [
+        lfilter([np.sqrt(1 - phi**2)], [1, -phi], rng.normal(size=N_SAMPLES + 2000))[2000:]
+        for _ in range(2)
+    ]
     shape = 0.5 * (xy[0] ** 2 + xy[1] ** 2)
     length = 2 * 0.5 * (scene.diameters[0] + scene.diameters[1])
     dt = length / PER_LENGTH / scene.speed
     force = mean_force(scene.packing_fraction, 100 * scene.tracer_diameter, scene.frequency) * shape
-    write_series(out, ForceSeries(np.arange(N_SAMPLES) * dt, force, scene.speed, "synthetic",
-                                  {"law": "tests/report/report_points.py"}))
+    write_series(
+        out,
+        ForceSeries(
+            np.arange(N_SAMPLES) * dt,
+            force,
+            scene.speed,
+            "synthetic",
+            {"law": "tests/report/report_points.py"},
+        ),
+    )

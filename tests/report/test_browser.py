@@ -20,9 +20,16 @@ from urllib.parse import unquote, urlparse
 import pytest
 
 BROWSERS = ("chromium", "chromium-browser", "google-chrome")
-FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
-         "--disable-background-networking", "--disable-component-update", "--disable-sync",
-         "--hide-scrollbars"]
+FLAGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--hide-scrollbars",
+]
 
 
 def browser() -> str:
@@ -32,13 +39,20 @@ def browser() -> str:
             return path
     if os.environ.get("DRAGCELL_REQUIRE_BROWSER"):
         pytest.fail("DRAGCELL_REQUIRE_BROWSER is set (as in .ci/run) but no Chromium is on PATH")
-    pytest.skip("no Chromium found (looked for chromium, chromium-browser, google-chrome on "
-                "PATH); install Debian's 'chromium' package -- .ci/run does")
+    pytest.skip(
+        "no Chromium found (looked for chromium, chromium-browser, google-chrome on "
+        "PATH); install Debian's 'chromium' package -- .ci/run does"
+    )
 
 
 def run_browser(exe: str, profile: Path, *args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([exe, *FLAGS, f"--user-data-dir={profile}", *args],
-                          capture_output=True, text=True, timeout=120, check=False)
+    return subprocess.run(
+        [exe, *FLAGS, f"--user-data-dir={profile}", *args],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
 
 
 class Links(HTMLParser):
@@ -57,11 +71,15 @@ class Links(HTMLParser):
 
 
 class TestReportInBrowser:
-    def test_images_load_links_resolve_and_the_table_is_there(self, synthetic_report,
-                                                              tmp_path):
+    def test_images_load_links_resolve_and_the_table_is_there(self, synthetic_report, tmp_path):
         exe = browser()
-        done = run_browser(exe, tmp_path / "profile", "--virtual-time-budget=5000",
-                           "--dump-dom", synthetic_report.as_uri())
+        done = run_browser(
+            exe,
+            tmp_path / "profile",
+            "--virtual-time-budget=5000",
+            "--dump-dom",
+            synthetic_report.as_uri(),
+        )
         dom = done.stdout
         assert done.returncode == 0 and "<body" in dom, done.stderr[-2000:]
         parser = Links()
@@ -79,15 +97,20 @@ class TestReportInBrowser:
                 assert (root / unquote(url.path)).is_file(), f"broken link {href}"
             if url.fragment:
                 assert url.fragment in parser.ids, f"broken anchor {href}"
-        table = dom[dom.index('id="comparison-table"'):]
+        table = dom[dom.index('id="comparison-table"') :]
         assert table.count("<tr>") >= 12  # header + 11 claims
         assert "γ_c" in table and "agree" in table
 
     def test_the_page_renders(self, synthetic_report, tmp_path):
         exe = browser()
         shot = tmp_path / "page.png"
-        done = run_browser(exe, tmp_path / "profile", "--window-size=1200,2000",
-                           f"--screenshot={shot}", synthetic_report.as_uri())
+        done = run_browser(
+            exe,
+            tmp_path / "profile",
+            "--window-size=1200,2000",
+            f"--screenshot={shot}",
+            synthetic_report.as_uri(),
+        )
         assert done.returncode == 0 and shot.exists(), done.stderr[-2000:]
         from matplotlib.image import imread
 

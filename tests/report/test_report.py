@@ -16,8 +16,8 @@ from experiments.report.verdicts import comparison, conditions, value_range
 
 def rows_of(index):
     html = index.read_text()
-    table = html[html.index('<table id="comparison-table"'):]
-    table = table[:table.index("</table>")]
+    table = html[html.index('<table id="comparison-table"') :]
+    table = table[: table.index("</table>")]
     out = {}
     for row in re.findall(r"<tr>(.*?)</tr>", table)[1:]:
         cells = [re.sub("<.*?>", "", c) for c in re.findall(r"<td[^>]*>(.*?)</td>", row)]
@@ -31,16 +31,21 @@ class TestComparison:
         fit = data.gamma_fit
         assert fit.gamma_c == pytest.approx(0.645, abs=0.02)
         assert fit.beta_ci[0] < 1.53 < fit.beta_ci[1] and fit.beta_ci[1] - fit.beta_ci[0] < 1
-        (slope, err), = {(round(s, 6), round(e, 6)) for _, s, e in data.rate_slopes[:1]}
+        ((slope, err),) = {(round(s, 6), round(e, 6)) for _, s, e in data.rate_slopes[:1]}
         assert slope == pytest.approx(0.18, abs=max(3 * err, 0.05))
         assert all(law.exponent == pytest.approx(1.5, abs=0.2) for _, law in data.size_exponents)
 
     def test_verdicts_agree_where_the_synthetic_truth_is_the_papers(self, synthetic_sweeps):
         rows = {r.quantity: r for r in comparison(ReportData(load_points(synthetic_sweeps)))}
-        for quantity in ("critical packing fraction γ_c", "exponent β of <F> ~ (γ − γ_c)^β",
-                         "spectral exponent (log-log slope of P(f) at high f)",
-                         "tail of P(F/<F>)", "correlation length Δx_c = v t_c",
-                         "growth of <F> with tracer diameter a", "growth of <F> with rate ω"):
+        for quantity in (
+            "critical packing fraction γ_c",
+            "exponent β of <F> ~ (γ − γ_c)^β",
+            "spectral exponent (log-log slope of P(f) at high f)",
+            "tail of P(F/<F>)",
+            "correlation length Δx_c = v t_c",
+            "growth of <F> with tracer diameter a",
+            "growth of <F> with rate ω",
+        ):
             assert rows[quantity].verdict == "agree", rows[quantity]
         assert len(rows) == 11 and all(r.verdict in ("agree", "disagree") for r in rows.values())
 
@@ -51,8 +56,10 @@ class TestComparison:
 
 
 class TestConditions:
-    @pytest.mark.parametrize("values, text", [([4.93, 4.93], "4.93"), ([4.931, 4.934], "4.93"),
-                                              ([4.9, 5.1], "4.9–5.1"), ([7.0], "7")])
+    @pytest.mark.parametrize(
+        "values, text",
+        [([4.93, 4.93], "4.93"), ([4.931, 4.934], "4.93"), ([4.9, 5.1], "4.9–5.1"), ([7.0], "7")],
+    )
     def test_a_range_with_equal_ends_is_one_value(self, values, text):
         assert value_range(values) == text
 
@@ -70,7 +77,7 @@ class TestFigures:
         fig = fig_spectra_gamma(ReportData(load_points(synthetic_sweeps[:1])))
         fig.canvas.draw()
         assert all(ax.get_legend() is None for ax in fig.axes)
-        key, = fig.legends
+        (key,) = fig.legends
         assert len(key.get_texts()) == 13  # one entry per packing fraction
         box = key.get_window_extent()
         assert not any(box.overlaps(ax.get_window_extent()) for ax in fig.axes)
@@ -82,8 +89,7 @@ class TestWriteReport:
         out = synthetic_report.parent
         for spec in FIGURES:
             if spec.name == "network":  # synthetic runs have no DEM snapshots
-                assert re.search(r'id="fig-network">.*not drawn — the runs hold no snapshots',
-                                 html)
+                assert re.search(r'id="fig-network">.*not drawn — the runs hold no snapshots', html)
             else:
                 assert f'<img src="{spec.name}.png"' in html
                 assert (out / f"{spec.name}.png").stat().st_size > 5000
@@ -97,9 +103,9 @@ class TestWriteReport:
         assert re.search(r'id="fig-mean_gamma">.*not drawn — needs a packing-fraction', html)
         assert not (tmp_path / "r" / "mean_gamma.png").exists()
 
-    def test_a_report_is_replaced_whole_and_other_directories_are_refused(self,
-                                                                          synthetic_sweeps,
-                                                                          tmp_path):
+    def test_a_report_is_replaced_whole_and_other_directories_are_refused(
+        self, synthetic_sweeps, tmp_path
+    ):
         out = tmp_path / "r"
         write_report(synthetic_sweeps[2:], out)
         (out / "stale.png").write_bytes(b"x")

@@ -13,12 +13,15 @@ from analysis.tails import tail_shape
 
 
 class TestTailShape:
-    @pytest.mark.parametrize("draw, cv", [
-        (lambda rng, n: rng.exponential(3.0, n), 1.0),                       # memoryless
-        (lambda rng, n: rng.normal(0.0, 1.0, n), np.sqrt(np.pi / 2 - 1)),    # half-normal
-        (lambda rng, n: rng.uniform(0.0, 2.0, n), 1 / np.sqrt(3)),           # U(0, 1) excess
-        (lambda rng, n: 1 + rng.pareto(5.0, n), np.sqrt(5 / 3)),             # Lomax, alpha = 5
-    ])
+    @pytest.mark.parametrize(
+        "draw, cv",
+        [
+            (lambda rng, n: rng.exponential(3.0, n), 1.0),  # memoryless
+            (lambda rng, n: rng.normal(0.0, 1.0, n), np.sqrt(np.pi / 2 - 1)),  # half-normal
+            (lambda rng, n: rng.uniform(0.0, 2.0, n), 1 / np.sqrt(3)),  # U(0, 1) excess
+            (lambda rng, n: 1 + rng.pareto(5.0, n), np.sqrt(5 / 3)),  # Lomax, alpha = 5
+        ],
+    )
     def test_excess_cv_matches_theory(self, draw, cv):
         x = draw(np.random.default_rng(3), 200_000)
         t = tail_shape(x, threshold=float(np.median(x)) if cv > 1.1 else None, n_boot=20)

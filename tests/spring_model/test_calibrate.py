@@ -28,11 +28,14 @@ def within(est, err, truth, k=3.0):
 
 
 class TestRecovery:
-    @pytest.mark.parametrize("law, f0, family", [
-        (Exponential(0.05), 0.01, "exponential"),
-        (Uniform(0.03, 0.09), 0.01, "uniform"),
-        (Exponential(0.3), 0.0, "exponential"),
-    ])
+    @pytest.mark.parametrize(
+        "law, f0, family",
+        [
+            (Exponential(0.05), 0.01, "exponential"),
+            (Uniform(0.03, 0.09), 0.01, "uniform"),
+            (Exponential(0.3), 0.0, "exponential"),
+        ],
+    )
     def test_parameters_within_stated_errors(self, law, f0, family):
         n, k0 = 12, 0.8
         cal = calibrate(runs(law, f0, n=n, k0=k0))
@@ -67,8 +70,9 @@ class TestRecovery:
         # in ln v identifies; with tau1 given, A must come back within 15% (the moment
         # estimators of n and f0 are biased by the decay itself, which this budget covers).
         decay = LogDecay(1e6, 1.0)
-        series = runs(Exponential(0.5), 0.0, cycles=1000, decay=decay,
-                      speeds=np.logspace(-4, -2, 5))
+        series = runs(
+            Exponential(0.5), 0.0, cycles=1000, decay=decay, speeds=np.logspace(-4, -2, 5)
+        )
         cal = calibrate(series, tau1=1.0)
         assert cal.t0 is not None
         assert 1 / math.log1p(cal.t0) == pytest.approx(decay.amplitude, rel=0.15)
@@ -95,8 +99,7 @@ def noisy_run(seed: int, noise: float = 2e-3):
     cycle = model.mean_interval()
     s = simulate(model, duration=400 * cycle, sample_dt=cycle / 50, seed=seed).series
     rng = np.random.default_rng(100 + seed)
-    return ForceSeries(s.time, s.force + rng.normal(0.0, noise, s.force.size), s.speed,
-                       "gauge")
+    return ForceSeries(s.time, s.force + rng.normal(0.0, noise, s.force.size), s.speed, "gauge")
 
 
 class TestKEffError:

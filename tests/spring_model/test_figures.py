@@ -17,13 +17,16 @@ class TestKEffNote:
         result = doctest.testmod(figures)
         assert result.attempted > 0 and result.failed == 0
 
-    @pytest.mark.parametrize("fit, counts, start", [
-        (LinearFit(57.5, 2.1, 0.0, 0.0), [900] * 4, "biased"),    # the figure's releases
-        (LinearFit(12.0, 0.4, 0.0, 0.0), [900] * 4, "biased"),    # 5 stderr, t(2) = 4.3
-        (LinearFit(11.5, 0.4, 0.0, 0.0), [900] * 4, None),        # 3.75 stderr: inside
-        (LinearFit(10.0, 0.1, 0.0, 0.0), [900, 900, 4, 900], "inconclusive: 4 events"),
-        (LinearFit(10.0, float("nan"), 0.0, 0.0), [900] * 2, "inconclusive: a line through"),
-    ])
+    @pytest.mark.parametrize(
+        "fit, counts, start",
+        [
+            (LinearFit(57.5, 2.1, 0.0, 0.0), [900] * 4, "biased"),  # the figure's releases
+            (LinearFit(12.0, 0.4, 0.0, 0.0), [900] * 4, "biased"),  # 5 stderr, t(2) = 4.3
+            (LinearFit(11.5, 0.4, 0.0, 0.0), [900] * 4, None),  # 3.75 stderr: inside
+            (LinearFit(10.0, 0.1, 0.0, 0.0), [900, 900, 4, 900], "inconclusive: 4 events"),
+            (LinearFit(10.0, float("nan"), 0.0, 0.0), [900] * 2, "inconclusive: a line through"),
+        ],
+    )
     def test_verdicts(self, fit, counts, start):
         note = figures.k_eff_note(fit, 10.0, counts)
         assert note is None if start is None else note.startswith(start)

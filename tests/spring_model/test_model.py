@@ -30,11 +30,14 @@ LAWS = {
 
 class TestRenewalMean:
     # The closed form E[g^2]/(2 E[g]) is written out here independently of spring_model.theory.
-    @pytest.mark.parametrize("law, expected", [
-        (Uniform(0.1, 0.9), (0.01 + 0.09 + 0.81) / 3 / (2 * 0.5)),
-        (Exponential(0.5), 2 * 0.25 / (2 * 0.5)),
-        (Exponential(0.3, offset=0.2), (0.04 + 2 * 0.2 * 0.3 + 2 * 0.09) / (2 * 0.5)),
-    ])
+    @pytest.mark.parametrize(
+        "law, expected",
+        [
+            (Uniform(0.1, 0.9), (0.01 + 0.09 + 0.81) / 3 / (2 * 0.5)),
+            (Exponential(0.5), 2 * 0.25 / (2 * 0.5)),
+            (Exponential(0.3, offset=0.2), (0.04 + 2 * 0.2 * 0.3 + 2 * 0.09) / (2 * 0.5)),
+        ],
+    )
     def test_theory_closed_form(self, law, expected):
         model = SpringModel(n=1, k0=1.0, v=1.0, thresholds=law)
         assert theory.mean_force(model) == pytest.approx(expected, rel=1e-12)
@@ -52,8 +55,12 @@ class TestRenewalMean:
         # For exponential thresholds of mean m (f0 = 0) one spring has E[f^2] = E[g^3]/(3E[g])
         # = 2 m^2 and E[f] = m, so Var f = m^2; n independent springs: std = sqrt(n) m.
         m, n = 0.5, 10
-        run = simulate(SpringModel(n=n, k0=1.0, v=1.0, thresholds=Exponential(m)),
-                       duration=4e4, sample_dt=0.05, seed=5)
+        run = simulate(
+            SpringModel(n=n, k0=1.0, v=1.0, thresholds=Exponential(m)),
+            duration=4e4,
+            sample_dt=0.05,
+            seed=5,
+        )
         x = run.series.force
         sq_err = block_error((x - x.mean()) ** 2)
         # 4 standard errors of the block estimate of the variance
@@ -61,8 +68,7 @@ class TestRenewalMean:
 
 
 class TestStationaryDistribution:
-    @pytest.mark.parametrize("law, spacing", [(Uniform(0.1, 0.9), 2.0),
-                                              (Exponential(0.5), 3.0)])
+    @pytest.mark.parametrize("law, spacing", [(Uniform(0.1, 0.9), 2.0), (Exponential(0.5), 3.0)])
     def test_one_spring_ks(self, law, spacing):
         # Samples spaced by >= 2 maximal cycles (uniform) or 6 mean cycles (exponential) are
         # practically independent, so the KS p-value is meaningful; reject only at p < 1e-3.
@@ -116,11 +122,13 @@ class TestDecay:
 
     @pytest.mark.parametrize("mode", ["multiplicative", "additive"])
     def test_mean_matches_renewal_quadrature(self, mode):
-        model = SpringModel(n=10, k0=1.0, v=1.0, thresholds=Exponential(0.5),
-                            decay=LogDecay(1e3, 0.01, mode))
+        model = SpringModel(
+            n=10, k0=1.0, v=1.0, thresholds=Exponential(0.5), decay=LogDecay(1e3, 0.01, mode)
+        )
         run = simulate(model, duration=2e4, sample_dt=0.05, seed=4)
         assert abs(run.series.force.mean() - theory.mean_force(model)) < 4 * block_error(
-            run.series.force)
+            run.series.force
+        )
 
     def test_mean_grows_linearly_in_log_v_over_two_decades(self):
         # Modification II: <F> = a + b ln v.  First-order expansion of the renewal mean gives
@@ -130,11 +138,11 @@ class TestDecay:
         decay = LogDecay(t0=1e4, tau1=1e-3)
         means, truth = [], []
         for k, v in enumerate(speeds):
-            model = SpringModel(n=10, k0=1.0, v=float(v), thresholds=Exponential(0.5),
-                                decay=decay)
+            model = SpringModel(n=10, k0=1.0, v=float(v), thresholds=Exponential(0.5), decay=decay)
             mean_interval = 0.5 / v
-            run = simulate(model, duration=4000 * mean_interval, sample_dt=mean_interval / 20,
-                           seed=k)
+            run = simulate(
+                model, duration=4000 * mean_interval, sample_dt=mean_interval / 20, seed=k
+            )
             means.append(run.series.force.mean())
             truth.append(theory.mean_force(model))
             assert abs(means[-1] - truth[-1]) < 4 * block_error(run.series.force)
@@ -159,20 +167,29 @@ class TestReproducibility:
     def test_streams_are_per_spring(self):
         # Adding a spring must not change the failures of the existing ones.
         law = Exponential(0.05)
-        a = simulate(SpringModel(n=3, thresholds=law), duration=1e4, sample_dt=1.0, seed=1,
-                     burn_in=100.0)
-        b = simulate(SpringModel(n=4, thresholds=law), duration=1e4, sample_dt=1.0, seed=1,
-                     burn_in=100.0)
+        a = simulate(
+            SpringModel(n=3, thresholds=law), duration=1e4, sample_dt=1.0, seed=1, burn_in=100.0
+        )
+        b = simulate(
+            SpringModel(n=4, thresholds=law), duration=1e4, sample_dt=1.0, seed=1, burn_in=100.0
+        )
         for i in range(3):
-            np.testing.assert_array_equal(a.failures.time[a.failures.spring == i],
-                                          b.failures.time[b.failures.spring == i])
+            np.testing.assert_array_equal(
+                a.failures.time[a.failures.spring == i], b.failures.time[b.failures.spring == i]
+            )
 
 
 class TestBadInput:
-    @pytest.mark.parametrize("kwargs, match", [
-        ({"k0": -1.0}, "k0"), ({"v": 0.0}, "v"), ({"n": 0}, "n"), ({"f0": -0.1}, "f0"),
-        ({"thresholds": Uniform(0.1, 0.2), "f0": 0.5}, "f0"),
-    ])
+    @pytest.mark.parametrize(
+        "kwargs, match",
+        [
+            ({"k0": -1.0}, "k0"),
+            ({"v": 0.0}, "v"),
+            ({"n": 0}, "n"),
+            ({"f0": -0.1}, "f0"),
+            ({"thresholds": Uniform(0.1, 0.2), "f0": 0.5}, "f0"),
+        ],
+    )
     def test_model_parameters(self, kwargs, match):
         with pytest.raises(InputError, match=match):
             SpringModel(**kwargs)

@@ -14,21 +14,25 @@ class TestParseLaw:
         law = parse_law("scipy:gamma:a=2,scale=0.1")
         assert law.mean() == pytest.approx(0.2)
 
-    @pytest.mark.parametrize("text, match", [
-        ("weibull:1", "unknown threshold law 'weibull'"),
-        ("uniform:0.1", "expected uniform"),
-        ("uniform:0.9,0.1", "g1 >= g0"),
-        ("exponential:-1", "MEAN > 0"),
-        ("scipy:nosuch:a=1", "no distribution"),
-    ])
+    @pytest.mark.parametrize(
+        "text, match",
+        [
+            ("weibull:1", "unknown threshold law 'weibull'"),
+            ("uniform:0.1", "expected uniform"),
+            ("uniform:0.9,0.1", "g1 >= g0"),
+            ("exponential:-1", "MEAN > 0"),
+            ("scipy:nosuch:a=1", "no distribution"),
+        ],
+    )
     def test_bad(self, text, match):
         with pytest.raises(InputError, match=match):
             parse_law(text)
 
 
 class TestTruncatedSampling:
-    @pytest.mark.parametrize("law", [Uniform(0.1, 0.9), Exponential(0.3, 0.05),
-                                     ScipyLaw(stats.lognorm(0.5, scale=0.3))])
+    @pytest.mark.parametrize(
+        "law", [Uniform(0.1, 0.9), Exponential(0.3, 0.05), ScipyLaw(stats.lognorm(0.5, scale=0.3))]
+    )
     def test_draws_follow_conditioned_law(self, law):
         # Draws conditioned on g > floor must follow sf(g)/sf(floor): KS at p > 1e-3 on 2e4 iid
         # draws (a false alarm 1 time in 1000).

@@ -25,8 +25,10 @@ from experiments.sweeps.layout import read_summary
 
 pytestmark = pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc")
 
-HELD = ('point = "sweep_points:held"\n[set]\n"run.displacement_cm" = 5.0\n'
-        "[axes]\nrate = [0.01, 0.02, 0.03]\n")
+HELD = (
+    'point = "sweep_points:held"\n[set]\n"run.displacement_cm" = 5.0\n'
+    "[axes]\nrate = [0.01, 0.02, 0.03]\n"
+)
 #: Seconds to wait for the coordinator's start-up (imports, fork server) on a loaded machine.
 START_S = 120
 #: Seconds a killed coordinator's processes may take to exit: the watch is a pidfd, so at once,
@@ -75,22 +77,42 @@ class Sweeps:
     def __init__(self, tmp_path: Path, path: Path):
         self.tmp, self.path, self.procs = tmp_path, path, []
         root = Path(dem_cell.__file__).resolve().parents[1]
-        self.env = {**os.environ, "PYTHONPATH": os.pathsep.join(
-            [str(root), str(Path(__file__).parent), os.environ.get("PYTHONPATH", "")])}
+        self.env = {
+            **os.environ,
+            "PYTHONPATH": os.pathsep.join(
+                [str(root), str(Path(__file__).parent), os.environ.get("PYTHONPATH", "")]
+            ),
+        }
 
     def spawn(self) -> subprocess.Popen:
-        proc = subprocess.Popen([sys.executable, "-m", "dragcell.cli", "sweep", str(self.path),
-                                 "--out", str(self.tmp / "out"), "--workers", "2"],
-                                cwd=self.tmp, env=self.env, start_new_session=True,
-                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        proc = subprocess.Popen(
+            [
+                sys.executable,
+                "-m",
+                "dragcell.cli",
+                "sweep",
+                str(self.path),
+                "--out",
+                str(self.tmp / "out"),
+                "--workers",
+                "2",
+            ],
+            cwd=self.tmp,
+            env=self.env,
+            start_new_session=True,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
         self.procs.append(proc)
         return proc
 
     def start(self) -> subprocess.Popen:
         """Spawn one and wait until two of its points are in flight."""
         proc = self.spawn()
-        assert wait_for(lambda: len(list(self.tmp.glob("started-*"))) == 2, START_S), \
+        assert wait_for(lambda: len(list(self.tmp.glob("started-*"))) == 2, START_S), (
             proc.stderr.read() if proc.poll() is not None else "no point started"
+        )
         return proc
 
     def cleanup(self) -> None:
@@ -117,8 +139,9 @@ class TestKilledCoordinator:
         assert workers <= set(session(proc.pid)) and len(session(proc.pid)) >= 4
         proc.kill()
         proc.wait()
-        assert wait_for(lambda: not session(proc.pid), EXIT_S), \
+        assert wait_for(lambda: not session(proc.pid), EXIT_S), (
             f"alive after the coordinator's SIGKILL: {describe(session(proc.pid))}"
+        )
         rows = {r["point"]: r["status"] for r in read_summary(tmp_path / "out" / "summary.csv")}
         assert sorted(rows.values()) == ["pending", "running", "running"]  # stale, until ...
         (tmp_path / "hold").unlink()
@@ -141,17 +164,21 @@ class TestKilledCoordinator:
         _, err = proc.communicate(timeout=EXIT_S)
         assert proc.returncode == 128 + signal.SIGTERM
         assert "terminated" in err and "Traceback" not in err
-        assert wait_for(lambda: not session(proc.pid), EXIT_S), \
+        assert wait_for(lambda: not session(proc.pid), EXIT_S), (
             f"alive after the coordinator's SIGTERM: {describe(session(proc.pid))}"
+        )
         rows = read_summary(tmp_path / "out" / "summary.csv")
         assert {r["status"] for r in rows} == {"pending"}
 
 
 class TestProgressInALog:
-    def test_one_line_per_finished_point_when_stderr_is_not_a_terminal(self, sweep_file,
-                                                                        tmp_path, capsys):
-        path = sweep_file('point = "sweep_points:fail_fast_drive"\n[set]\n'
-                          '"run.displacement_cm" = 5.0\n[axes]\nrate = [0.01, 0.04]\n')
+    def test_one_line_per_finished_point_when_stderr_is_not_a_terminal(
+        self, sweep_file, tmp_path, capsys
+    ):
+        path = sweep_file(
+            'point = "sweep_points:fail_fast_drive"\n[set]\n'
+            '"run.displacement_cm" = 5.0\n[axes]\nrate = [0.01, 0.04]\n'
+        )
         assert main(["sweep", str(path), "--out", str(tmp_path / "out"), "--workers", "1"]) == 1
         err = capsys.readouterr().err
         assert "\r" not in err
@@ -163,8 +190,21 @@ class TestProgressInALog:
         assert lines[1].endswith("deliberate failure at f = 0.04 Hz")
 
     def test_no_progress_prints_nothing(self, sweep_file, tmp_path, capsys):
-        path = sweep_file('point = "model"\n[set]\n"run.displacement_cm" = 5.0\n'
-                          "[axes]\nrate = [0.01]\n")
-        assert main(["sweep", str(path), "--out", str(tmp_path / "out"), "--workers", "1",
-                     "--no-progress"]) == 0
+        path = sweep_file(
+            'point = "model"\n[set]\n"run.displacement_cm" = 5.0\n[axes]\nrate = [0.01]\n'
+        )
+        assert (
+            main(
+                [
+                    "sweep",
+                    str(path),
+                    "--out",
+                    str(tmp_path / "out"),
+                    "--workers",
+                    "1",
+                    "--no-progress",
+                ]
+            )
+            == 0
+        )
         assert capsys.readouterr().err == ""

@@ -42,17 +42,25 @@ def cluster(tmp_path_factory, worker_tmp):
     """
     import dask
 
-    with dask.config.set({"distributed.scheduler.allowed-failures": 3,
-                          "temporary-directory": str(tmp_path_factory.mktemp("dask"))}):
-        with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                      host="127.0.0.1", dashboard_address="127.0.0.1:0",
-                                      env={"TMPDIR": str(worker_tmp)}) as lc:
+    with dask.config.set(
+        {
+            "distributed.scheduler.allowed-failures": 3,
+            "temporary-directory": str(tmp_path_factory.mktemp("dask")),
+        }
+    ):
+        with distributed.LocalCluster(
+            n_workers=2,
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address="127.0.0.1:0",
+            env={"TMPDIR": str(worker_tmp)},
+        ) as lc:
             yield lc.scheduler_address
 
 
 class TestDaskSweep:
-    def test_real_dem_points_run_on_the_cluster(self, cluster, sweep_file, tmp_path,
-                                                worker_tmp):
+    def test_real_dem_points_run_on_the_cluster(self, cluster, sweep_file, tmp_path, worker_tmp):
         sw = load_sweep(sweep_file("[axes]\ngamma = [0.66, 0.7]\nrate = [0.01]\n"))
         before = set(worker_tmp.iterdir())  # a killed worker's, if a test of that ran first
         result = run_sweep(sw, tmp_path / "out", scheduler=cluster)
@@ -71,16 +79,17 @@ class TestDaskSweep:
         assert "2 ok (2 done before)" in capsys.readouterr().out
 
     def test_a_dead_worker_has_its_task_rerun(self, cluster, sweep_file, tmp_path):
-        sw = load_sweep(sweep_file(MODEL.format(point="sweep_points:die_once",
-                                                rates="0.01, 0.02")))
+        sw = load_sweep(sweep_file(MODEL.format(point="sweep_points:die_once", rates="0.01, 0.02")))
         result = run_sweep(sw, tmp_path / "out", scheduler=cluster)
         assert (result.ok, result.failed) == (2, 0)
         assert len(list(tmp_path.glob("died-*"))) == 2
 
-    def test_a_task_that_keeps_killing_workers_is_recorded_failed(self, cluster, sweep_file,
-                                                                  tmp_path):
-        sw = load_sweep(sweep_file(MODEL.format(point="sweep_points:die_fast_drive",
-                                                rates="0.01, 0.04")))
+    def test_a_task_that_keeps_killing_workers_is_recorded_failed(
+        self, cluster, sweep_file, tmp_path
+    ):
+        sw = load_sweep(
+            sweep_file(MODEL.format(point="sweep_points:die_fast_drive", rates="0.01, 0.04"))
+        )
         result = run_sweep(sw, tmp_path / "out", scheduler=cluster)
         assert result.failed_points == ("rate0.04_r0",)
         rows = {r["point"]: r for r in read_summary(tmp_path / "out" / "summary.csv")}

@@ -26,13 +26,16 @@ def model_sweep(make, axes: str, extra: str = "", point: str | None = None):
 
 class TestLoadSweep:
     def test_points_are_the_product_of_the_axes_times_replicas(self, sweep_file):
-        sw = load_sweep(sweep_file('replicas = 2\n[axes]\ngamma = [0.66, 0.7]\n'
-                                   '"drive.frequency_hz" = [0.01, 0.02, 0.04]\n'))
+        sw = load_sweep(
+            sweep_file(
+                "replicas = 2\n[axes]\ngamma = [0.66, 0.7]\n"
+                '"drive.frequency_hz" = [0.01, 0.02, 0.04]\n'
+            )
+        )
         assert len(sw.points) == 2 * 3 * 2
         assert sw.points[0].id == "gamma0.66_rate0.01_r0"
         assert sw.points[-1].id == "gamma0.7_rate0.04_r1"
-        assert sw.points[0].params == {"disks.packing_fraction": 0.66,
-                                       "drive.frequency_hz": 0.01}
+        assert sw.points[0].params == {"disks.packing_fraction": 0.66, "drive.frequency_hz": 0.01}
         assert len({p.id for p in sw.points}) == len(sw.points)
 
     def test_ids_do_not_depend_on_the_other_values_of_an_axis(self, sweep_file):
@@ -49,8 +52,7 @@ class TestLoadSweep:
         alias = load_sweep(sweep_file("[axes]\ngamma = [0.7]\n", "a.toml"))
         assert quoted.axes == nested.axes == alias.axes == (("disks.packing_fraction", (0.7,)),)
 
-    def test_replica_seeds_are_deterministic_independent_and_shared_across_axes(self,
-                                                                                sweep_file):
+    def test_replica_seeds_are_deterministic_independent_and_shared_across_axes(self, sweep_file):
         sw = load_sweep(sweep_file("seed = 7\nreplicas = 3\n[axes]\nrate = [0.01, 0.02]\n"))
         seeds = {(p.params["drive.frequency_hz"], p.replica): p.seed for p in sw.points}
         assert seeds[(0.01, 0)] == seeds[(0.02, 0)] == replica_seed(7, 0)
@@ -63,35 +65,46 @@ class TestLoadSweep:
         assert sw.points[0].scene["tracer"]["diameter_cm"] == 1.61
 
     def test_zipped_keys_vary_together_as_one_axis(self, sweep_file):
-        sw = load_sweep(sweep_file('[axes]\nrate = [0.01, 0.02]\n[zip]\n'
-                                   '"gauge.stiffness_N_per_m" = [1000.0, 4000.0, 8000.0]\n'
-                                   '"gauge.moving_mass_g" = [4.0, 16.0, 32.0]\n'))
+        sw = load_sweep(
+            sweep_file(
+                "[axes]\nrate = [0.01, 0.02]\n[zip]\n"
+                '"gauge.stiffness_N_per_m" = [1000.0, 4000.0, 8000.0]\n'
+                '"gauge.moving_mass_g" = [4.0, 16.0, 32.0]\n'
+            )
+        )
         # 2 rates x 3 zipped pairs, not 2 x 3 x 3: the i-th values go together
         assert len(sw.points) == 6
-        pairs = {(p.scene["gauge"]["stiffness_N_per_m"], p.scene["gauge"]["moving_mass_g"])
-                 for p in sw.points}
+        pairs = {
+            (p.scene["gauge"]["stiffness_N_per_m"], p.scene["gauge"]["moving_mass_g"])
+            for p in sw.points
+        }
         assert pairs == {(1000.0, 4.0), (4000.0, 16.0), (8000.0, 32.0)}
         assert sw.points[0].id == "rate0.01_stiffness_N_per_m1000_moving_mass_g4_r0"
-        assert sw.keys == ["drive.frequency_hz", "gauge.stiffness_N_per_m",
-                           "gauge.moving_mass_g"]
+        assert sw.keys == ["drive.frequency_hz", "gauge.stiffness_N_per_m", "gauge.moving_mass_g"]
         assert sw.declaration()["zip"]["gauge.moving_mass_g"] == [4.0, 16.0, 32.0]
 
-    @pytest.mark.parametrize("body, match", [
-        ('[zip]\n"gauge.stiffness_N_per_m" = [1000.0, 2000.0]\n"gauge.moving_mass_g" = [4.0]\n',
-         r"\[zip\] lists have lengths \[1, 2\]"),
-        ('[axes]\nrate = [0.01]\n[zip]\nrate = [0.02]\n', "also an axis"),
-        ("replica = 2\n", "unknown key 'replica'.*did you mean 'replicas'"),
-        ("[axes]\n\"disks.packing_frac\" = [0.7]\n", "did you mean 'disks.packing_fraction'"),
-        ("[axes]\ngama = [0.7]\n", "'gama' is not a scene key"),
-        ("[axes]\ngamma = 0.7\n", "axes.gamma = 0.7 must be a non-empty list"),
-        ("[axes]\ngamma = [0.7, 0.7]\n", "repeats a value"),
-        ("[axes]\ngamma = [0.7, 0.95]\n", r"point gamma0.95_r0: .*packing_fraction"),
-        ("replicas = 0\n", r"replicas = 0 must be an integer in \[1, 10000\]"),
-        ("replicas = 2\n[axes]\n\"run.seed\" = [1, 2]\n", "not both"),
-        ('point = "nosuchmodule:run"\n', "cannot be imported"),
-        ('point = "os:system"\n', "does not take \\(scene, out\\)"),
-        ("transient_cm = -1\n", "transient_cm = -1 must be a number >= 0"),
-    ])
+    @pytest.mark.parametrize(
+        "body, match",
+        [
+            (
+                '[zip]\n"gauge.stiffness_N_per_m" = [1000.0, 2000.0]\n'
+                '"gauge.moving_mass_g" = [4.0]\n',
+                r"\[zip\] lists have lengths \[1, 2\]",
+            ),
+            ("[axes]\nrate = [0.01]\n[zip]\nrate = [0.02]\n", "also an axis"),
+            ("replica = 2\n", "unknown key 'replica'.*did you mean 'replicas'"),
+            ('[axes]\n"disks.packing_frac" = [0.7]\n', "did you mean 'disks.packing_fraction'"),
+            ("[axes]\ngama = [0.7]\n", "'gama' is not a scene key"),
+            ("[axes]\ngamma = 0.7\n", "axes.gamma = 0.7 must be a non-empty list"),
+            ("[axes]\ngamma = [0.7, 0.7]\n", "repeats a value"),
+            ("[axes]\ngamma = [0.7, 0.95]\n", r"point gamma0.95_r0: .*packing_fraction"),
+            ("replicas = 0\n", r"replicas = 0 must be an integer in \[1, 10000\]"),
+            ('replicas = 2\n[axes]\n"run.seed" = [1, 2]\n', "not both"),
+            ('point = "nosuchmodule:run"\n', "cannot be imported"),
+            ('point = "os:system"\n', "does not take \\(scene, out\\)"),
+            ("transient_cm = -1\n", "transient_cm = -1 must be a number >= 0"),
+        ],
+    )
     def test_bad_declarations_fail_in_one_line_naming_the_key(self, sweep_file, body, match):
         with pytest.raises(SceneError, match=match) as err:
             load_sweep(sweep_file(body))
@@ -113,23 +126,36 @@ class TestRunSweep:
         rows = read_summary(tmp_path / "out" / "summary.csv")
         assert [r["point"] for r in rows] == [p.id for p in sw.points]
         assert {r["status"] for r in rows} == {"ok"}
-        for column in ("drive.frequency_hz", "wall_time_s", "seed", "scene.disks.packing_fraction",
-                       *SUMMARY_FIELDS):
+        for column in (
+            "drive.frequency_hz",
+            "wall_time_s",
+            "seed",
+            "scene.disks.packing_fraction",
+            *SUMMARY_FIELDS,
+        ):
             assert column in rows[0]
         assert all(r["mean"] > 0 and r["wall_time_s"] > 0 for r in rows)
         series = read_series(tmp_path / "out" / "points" / f"{sw.points[0].id}.h5")
-        assert series.speed == pytest.approx(sw.points[0].scene["drive"]["frequency_hz"]
-                                             * 2 * 3.141592653589793 * 0.045)
+        assert series.speed == pytest.approx(
+            sw.points[0].scene["drive"]["frequency_hz"] * 2 * 3.141592653589793 * 0.045
+        )
         assert not list((tmp_path / "out" / "points").glob("*.part"))
 
     def test_zipped_keys_are_summary_columns_with_their_own_values(self, sweep_file, tmp_path):
-        sw = load_sweep(model_sweep(sweep_file, 'rate = [0.01]\n[zip]\n'
-                                    '"gauge.stiffness_N_per_m" = [1000.0, 4000.0]\n'
-                                    '"gauge.moving_mass_g" = [4.0, 16.0]\n'))
+        sw = load_sweep(
+            model_sweep(
+                sweep_file,
+                "rate = [0.01]\n[zip]\n"
+                '"gauge.stiffness_N_per_m" = [1000.0, 4000.0]\n'
+                '"gauge.moving_mass_g" = [4.0, 16.0]\n',
+            )
+        )
         run_sweep(sw, tmp_path / "out", workers=1)
         rows = read_summary(tmp_path / "out" / "summary.csv")
         assert [(r["gauge.stiffness_N_per_m"], r["gauge.moving_mass_g"]) for r in rows] == [
-            (1000.0, 4.0), (4000.0, 16.0)]
+            (1000.0, 4.0),
+            (4000.0, 16.0),
+        ]
 
     def test_rerun_skips_finished_points_and_runs_only_new_ones(self, sweep_file, tmp_path):
         out = tmp_path / "out"
@@ -142,10 +168,10 @@ class TestRunSweep:
         assert (out / "points" / "rate0.01_r0.h5").stat().st_mtime_ns == mtime
         assert len(read_summary(out / "summary.csv")) == 3
 
-    def test_a_failing_point_is_recorded_and_does_not_stop_the_others(self, sweep_file,
-                                                                      tmp_path):
-        sw = load_sweep(model_sweep(sweep_file, "rate = [0.01, 0.04, 0.02]\n",
-                                    point="fail_fast_drive"))
+    def test_a_failing_point_is_recorded_and_does_not_stop_the_others(self, sweep_file, tmp_path):
+        sw = load_sweep(
+            model_sweep(sweep_file, "rate = [0.01, 0.04, 0.02]\n", point="fail_fast_drive")
+        )
         result = run_sweep(sw, tmp_path / "out", workers=2)
         assert (result.ok, result.failed, result.failed_points) == (2, 1, ("rate0.04_r0",))
         rows = {r["point"]: r for r in read_summary(tmp_path / "out" / "summary.csv")}
@@ -170,16 +196,18 @@ class TestRunSweep:
         assert len(list(tmp_path.glob("died-*"))) == 3
 
     def test_a_point_that_always_kills_its_worker_fails_alone(self, sweep_file, tmp_path):
-        sw = load_sweep(model_sweep(sweep_file, "rate = [0.01, 0.04, 0.02, 0.03]\n",
-                                    point="die_fast_drive"))
+        sw = load_sweep(
+            model_sweep(sweep_file, "rate = [0.01, 0.04, 0.02, 0.03]\n", point="die_fast_drive")
+        )
         result = run_sweep(sw, tmp_path / "out", workers=2)
         assert (result.ok, result.failed_points) == (3, ("rate0.04_r0",))
         rows = {r["point"]: r for r in read_summary(tmp_path / "out" / "summary.csv")}
         assert "worker process died 2 times" in rows["rate0.04_r0"]["error"]
 
     def test_the_summary_is_current_while_points_run(self, sweep_file, tmp_path):
-        sw = load_sweep(model_sweep(sweep_file, "rate = [0.01, 0.02, 0.03]\n",
-                                    point="check_summary"))
+        sw = load_sweep(
+            model_sweep(sweep_file, "rate = [0.01, 0.02, 0.03]\n", point="check_summary")
+        )
         run_sweep(sw, tmp_path / "out", workers=1)
         seen = [line.split(",", 1) for line in (tmp_path / "seen.csv").read_text().splitlines()]
         assert [s[0] for s in seen] == ["rate0.01_r0", "rate0.02_r0", "rate0.03_r0"]
@@ -189,11 +217,17 @@ class TestRunSweep:
     def test_a_directory_of_another_sweep_is_refused(self, sweep_file, tmp_path):
         out = tmp_path / "out"
         run_sweep(load_sweep(model_sweep(sweep_file, "rate = [0.01]\n")), out)
-        other = sweep_file('name = "sweep"\n'
-                           + MODEL.replace("[set]\n", '[set]\n"tracer.diameter_cm" = 1.61\n')
-                           + "[axes]\nrate = [0.01]\n", "other.toml")
-        with pytest.raises(SceneError, match=r"rate0.01_r0 was run with tracer.diameter_cm = "
-                                             r"1.25, this sweep has 1.61"):
+        other = sweep_file(
+            'name = "sweep"\n'
+            + MODEL.replace("[set]\n", '[set]\n"tracer.diameter_cm" = 1.61\n')
+            + "[axes]\nrate = [0.01]\n",
+            "other.toml",
+        )
+        with pytest.raises(
+            SceneError,
+            match=r"rate0.01_r0 was run with tracer.diameter_cm = "
+            r"1.25, this sweep has 1.61",
+        ):
             run_sweep(load_sweep(other), out)
         renamed = sweep_file('name = "other"\n' + MODEL + "[axes]\nrate = [0.01]\n", "o2.toml")
         with pytest.raises(SceneError, match="holds the sweep 'sweep', this one is 'other'"):

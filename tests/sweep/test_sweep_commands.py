@@ -24,8 +24,15 @@ class TestSweepCommand:
         path = sweep_file(MODEL.format(point="dem"))
         assert main(["sweep", str(path), "--list"]) == 0
         out = capsys.readouterr().out.splitlines()
-        costs = [run_cost(load_scene(path.parent / "tiny.toml", [
-            "run.displacement_cm=5.0", f"drive.frequency_hz={f}"])) for f in (0.01, 0.04)]
+        costs = [
+            run_cost(
+                load_scene(
+                    path.parent / "tiny.toml",
+                    ["run.displacement_cm=5.0", f"drive.frequency_hz={f}"],
+                )
+            )
+            for f in (0.01, 0.04)
+        ]
         for line, cost in zip(out[:2], costs, strict=True):
             assert f"\t{cost.steps} steps, {cost.disks} disks" in line and "estimate" in line
         total = sum(c.core_hours for c in costs)
@@ -40,11 +47,14 @@ class TestSweepCommand:
         out = capsys.readouterr().out
         assert "1 failed" in out and "failed: rate0.04_r0" in out
 
-    @pytest.mark.parametrize("args, match", [
-        (["--workers", "0"], "--workers 0 must be >= 1"),
-        (["--workers", "2", "--scheduler", "tcp://127.0.0.1:1"], "--workers counts local"),
-        ([], "--out DIR is required"),
-    ])
+    @pytest.mark.parametrize(
+        "args, match",
+        [
+            (["--workers", "0"], "--workers 0 must be >= 1"),
+            (["--workers", "2", "--scheduler", "tcp://127.0.0.1:1"], "--workers counts local"),
+            ([], "--out DIR is required"),
+        ],
+    )
     def test_user_errors_exit_2_in_one_line(self, sweep_file, tmp_path, capsys, args, match):
         path = sweep_file(MODEL.format(point="model"))
         out = [] if not args else ["--out", str(tmp_path / "o")]
