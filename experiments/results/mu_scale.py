@@ -199,8 +199,14 @@ def _figure(base, repeat, g, ratio, mu0, mu1, trend, scale_only):
         ylabel=f"<F>({mu1:g}) / <F>({mu0:g}) [-]",
         title="(b) paired force ratio",
     )
-    if scale_only:
-        note_on(axr, "trend within 2 se of zero: a scale factor only")
+    lo, hi = axr.get_ylim()
+    axr.set_ylim(lo, hi + 0.2 * (hi - lo))  # headroom: the note must not cover a point
+    note_on(
+        axr,
+        "trend within 2 se of zero: a scale factor only"
+        if scale_only
+        else "trend beyond 2 se: the ratio drifts with γ",
+    )
     handles = [h for a in (ax, axr) for h in a.get_legend_handles_labels()[0]]
     fig.legend(handles=handles, loc="outside lower center", ncols=3, fontsize=8)
     return fig
