@@ -9,9 +9,11 @@ file ``hold`` exists, so the coordinator is killed with points in flight.
 from __future__ import annotations
 
 import os
+import shutil
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -77,8 +79,13 @@ class Sweeps:
     def __init__(self, tmp_path: Path, path: Path):
         self.tmp, self.path, self.procs = tmp_path, path, []
         root = Path(dem_cell.__file__).resolve().parents[1]
+        # a temporary directory of their own, removed by cleanup(): a SIGKILLed coordinator
+        # cannot remove the one its process pool makes (multiprocessing's pymp-*).  Not in
+        # tmp_path: the fork server's socket path there would be too long for AF_UNIX.
+        self.tmpdir = tempfile.mkdtemp(prefix="dragcell-test-")
         self.env = {
             **os.environ,
+            "TMPDIR": self.tmpdir,
             "PYTHONPATH": os.pathsep.join(
                 [str(root), str(Path(__file__).parent), os.environ.get("PYTHONPATH", "")]
             ),
@@ -121,6 +128,7 @@ class Sweeps:
                 os.kill(pid, signal.SIGKILL)
             proc.kill()
             proc.communicate()
+        shutil.rmtree(self.tmpdir, ignore_errors=True)
 
 
 @pytest.fixture
