@@ -1,21 +1,20 @@
-"""Running sweep points: the task a worker executes, on local processes or a Dask cluster.
+"""Running sweep points: the task a worker executes, on a Dask cluster, local or remote.
 
 :func:`execute` runs one point -- builds its scene, calls the point function, analyses the run
 file with :func:`analysis.pipeline.summarize` -- and returns an *outcome* dict; it never raises
-for a failing point, it reports ``status = "failed"`` and the error instead.  Two backends feed
-tasks to it and yield ``("start", point)`` and ``("done", outcome)`` events (and
-``("pending", point)`` for a start taken back, ``("queued", point)`` for a task handed to Dask,
-``("threads", n)`` for the size of a cluster):
+for a failing point, it reports ``status = "failed"`` and the error instead.  Both backends
+hand the tasks to a :class:`distributed.Client` and share :func:`client_events`, which yields
+``("start", point)`` and ``("done", outcome)`` events (``("queued", point)`` for a task handed
+to a cluster all at once, ``("threads", n)`` for the size of a remote cluster):
 
-- :func:`local_events`: a :class:`concurrent.futures.ProcessPoolExecutor` of ``workers``
-  processes (forkserver), never more tasks in flight than workers.  A worker that dies (a
-  crash, ``os._exit``, the OOM killer) breaks the pool: the points that were running become
-  *suspects* and are rerun one at a time on a fresh pool, so a point that kills its worker
-  alone is identified; after ``max_deaths`` such deaths it is recorded as failed.  Workers
-  write run files straight into the output directory (``ID.h5.part``, renamed when done), so a
-  DEM point interrupted by a death continues from its last checkpoint.  Each worker watches
-  the coordinator and exits the moment it is gone (:func:`watch_coordinator`), so a killed
-  coordinator leaves no worker, fork server or resource tracker behind.
+- :func:`local_events`: a :class:`distributed.LocalCluster` of ``workers`` nanny-managed
+  processes of one thread each, started for the call and closed after it; never more tasks in
+  flight than workers, so a point is ``running`` exactly while a worker holds it.  The
+  scheduler reruns the task of a worker that died on a fresh worker, as on a cluster (below).
+  Workers write run files straight into the output directory
+  (``ID.h5.part``, renamed when done), so a DEM point interrupted by a death continues from its
+  last checkpoint.  A worker process exits the moment its parent, the coordinator, is gone
+  (Dask watches the parent through a pipe), so a killed coordinator leaves no worker behind.
 - :func:`dask_events`: a :class:`distributed.Client` connected to ``address``.  The scheduler
   reruns the task of a worker that died, up to its ``distributed.scheduler.allowed-failures``
   (default 3; then :class:`distributed.KilledWorker`, recorded as failed).  Workers may be on
@@ -25,36 +24,26 @@ tasks to it and yield ``("start", point)`` and ``("done", outcome)`` events (and
 
 from __future__ import annotations
 
-import multiprocessing
+import logging
 import os
-import select
 import socket
 import tempfile
-import threading
 import time
 import traceback
 import uuid
 import warnings
-from collections import Counter, deque
+from collections import deque
 from collections.abc import Iterable, Iterator
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-from concurrent.futures.process import BrokenProcessPool
+from contextlib import ExitStack
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from analysis.errors import InputError
 
-#: Deaths of a worker while it ran a point alone before the point is recorded as failed.
-MAX_DEATHS = 2
-
-#: Thread-count variables set to 1 in local workers (unless already set).
-SINGLE_THREAD = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
-
-#: Exit status of a worker that found its coordinator gone.
-ORPHAN_EXIT = 75
-#: Polling interval of the coordinator watch where pidfd_open is missing (not Linux) [s].
-WATCH_POLL_S = 1.0
+#: Transitions the local scheduler remembers (Dask's default is 1000); the ``attempts`` of a
+#: point are counted from them.
+TRANSITION_LOG = 100_000
 
 Event = tuple[str, Any]
 
@@ -188,165 +177,99 @@ def _metadata(path: Path) -> dict[str, Any]:
     return json.loads(text) if text else {}
 
 
-def local_events(tasks: Iterable[Task], workers: int, *, max_deaths: int = MAX_DEATHS
-                 ) -> Iterator[Event]:
-    """Run ``tasks`` on ``workers`` local processes; yield start and done events.
+def local_events(tasks: Iterable[Task], workers: int) -> Iterator[Event]:
+    """Run ``tasks`` on a LocalCluster of ``workers`` processes; yield start and done events.
 
-    A point that was running when a worker died is rerun alone on a fresh pool; each death
-    while it ran alone counts, and at ``max_deaths`` it is reported as failed (module
-    docstring).  The outcome's ``attempts`` counts the runs started for the point.
+    The cluster (processes of one thread, no dashboard, logs silenced below CRITICAL, scratch
+    space in a temporary directory removed afterwards) lives for this call; its scheduler
+    takes ``distributed.scheduler.allowed-failures`` from the Dask configuration.  Workers
+    run single-threaded BLAS (``OMP/OPENBLAS/MKL_NUM_THREADS=1`` unless set: Dask's nanny sets
+    them before it spawns).
     """
-    pending, suspects = deque(tasks), deque()
-    deaths, attempts = Counter(), Counter()
-    isolated: set[str] = set()  # suspects now running alone
-    pool = _pool(workers)
-    running: dict[Any, Task] = {}
+    from distributed import Client, LocalCluster
+
+    tasks = list(tasks)
+    if not tasks:  # everything done before: no cluster to start
+        return
+    with ExitStack() as stack:
+        scratch = stack.enter_context(tempfile.TemporaryDirectory(prefix="dragcell-dask-"))
+        import dask
+
+        with dask.config.set({"distributed.admin.low-level-log-length": TRANSITION_LOG}):
+            cluster = stack.enter_context(LocalCluster(
+                n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                dashboard_address=None, silence_logs=logging.CRITICAL, memory_limit=0,
+                local_directory=scratch))
+        client = stack.enter_context(Client(cluster, set_as_default=False))
+        client.wait_for_workers(workers)
+        yield from client_events(client, tasks, window=workers)
+
+
+def client_events(client, tasks: list[Task], window: int | None = None) -> Iterator[Event]:
+    """Run ``tasks`` through ``client``; yield start (or queued) and done events.
+
+    With ``window``, at most that many tasks are submitted at a time, each announced by a
+    ``start`` event just before it is handed over; without, every task is submitted at once
+    and announced as ``queued``.  The outcome's ``attempts`` counts the times the scheduler
+    gave the task to a worker.  Closing the generator cancels whatever is still in flight.
+    """
+    from distributed import as_completed
+
+    token = uuid.uuid4().hex[:8]
+    todo, futures = deque(tasks), {}
+    flight = as_completed(loop=client.loop)
+
+    def submit(task: Task):
+        fut = client.submit(execute, task, key=f"dragcell-{task.point}-{token}", pure=False)
+        futures[fut] = task
+        flight.add(fut)
+
     try:
-        while pending or suspects or running:
-            batch = _to_submit(pending, suspects, running, isolated, workers)
-            for k, task in enumerate(batch):
-                yield "start", task.point  # the summary says running before the worker starts
-                try:
-                    running[pool.submit(execute, task)] = task
-                except BrokenProcessPool:  # a worker died since the last wait: not these tasks
-                    for back in reversed(batch[k:]):
-                        (suspects if back.point in isolated else pending).appendleft(back)
-                        isolated.discard(back.point)
-                    yield "pending", task.point
-                    if not running:
-                        _terminate(pool)
-                        pool = _pool(workers)
-                    break
-                attempts[task.point] += 1
-            if not running:
-                continue
-            done, _ = wait(running, return_when=FIRST_COMPLETED)
-            broken = []
-            for fut in done:
-                task = running.pop(fut)
-                isolated.discard(task.point)
-                if isinstance(fut.exception(), BrokenProcessPool):
-                    broken.append(task)
-                else:
-                    yield "done", {**_result(fut, task), "attempts": attempts[task.point]}
-            if not broken:
-                continue
-            _terminate(pool)
-            for fut, task in list(running.items()):  # the rest of the pool went down too
-                running.pop(fut)
-                isolated.discard(task.point)
-                if fut.done() and not fut.cancelled() and fut.exception() is None:
-                    yield "done", {**fut.result(), "attempts": attempts[task.point]}
-                else:
-                    broken.append(task)
-            pool = _pool(workers)
-            yield from _after_break(broken, suspects, deaths, attempts, max_deaths)
-    finally:
-        _terminate(pool)
-
-
-def _to_submit(pending: deque, suspects: deque, running: dict, isolated: set[str],
-               workers: int) -> list[Task]:
-    """Suspects go one at a time on an otherwise idle pool; the rest fill every worker."""
-    if isolated:
-        return []
-    if suspects:
-        if running:
-            return []
-        task = suspects.popleft()
-        isolated.add(task.point)
-        return [task]
-    return [pending.popleft() for _ in range(min(workers - len(running), len(pending)))]
-
-
-def _after_break(broken: list[Task], suspects: deque, deaths: Counter, attempts: Counter,
-                 max_deaths: int) -> Iterator[Event]:
-    alone = len(broken) == 1
-    for task in broken:
-        if alone:
-            deaths[task.point] += 1
-        if deaths[task.point] >= max_deaths:
-            yield "done", failed_outcome(
-                task, f"the worker process died {deaths[task.point]} times while running this "
-                "point alone (crash, os._exit or out of memory)", attempts=attempts[task.point])
+        if window is None:
+            for task in todo:
+                submit(task)
+            for task in todo:
+                yield "queued", task.point
+            todo.clear()
         else:
-            suspects.append(task)
-
-
-def _result(fut, task: Task) -> dict[str, Any]:
-    exc = fut.exception()
-    if exc is None:
-        return fut.result()
-    return failed_outcome(task, f"the task could not be run: {one_line(exc)}")
-
-
-def _pool(workers: int) -> ProcessPoolExecutor:
-    """Start a pool of forkserver processes with single-threaded BLAS (as Dask's nanny does).
-
-    Multithreaded OpenBLAS makes the small L-BFGS-B problems of the packing preparation tens
-    of times slower, and ``workers`` processes each with a thread per core oversubscribe the
-    machine.  The variables are set (unless the user set them) only while the fork server
-    starts: it and every worker forked from it keep them, the caller's environment does not.
-    """
-    from multiprocessing import forkserver
-
-    ctx = multiprocessing.get_context("forkserver")
-    ctx.set_forkserver_preload(["experiments.sweeps.workers", "experiments.sweeps.points",
-                                "analysis.pipeline"])
-    saved = dict(os.environ)
-    try:
-        for name in SINGLE_THREAD:
-            os.environ.setdefault(name, "1")
-        forkserver.ensure_running()
+            for _ in range(min(window, len(todo))):
+                yield "start", todo[0].point  # the summary says running before the worker starts
+                submit(todo.popleft())
+        for fut in flight:
+            task = futures.pop(fut)
+            yield "done", _outcome(client, fut, task)
+            fut.release()
+            if todo:
+                yield "start", todo[0].point
+                submit(todo.popleft())
     finally:
-        os.environ.clear()
-        os.environ.update(saved)
-    return ProcessPoolExecutor(workers, mp_context=ctx, initializer=watch_coordinator,
-                               initargs=(os.getpid(),))
+        if futures:
+            client.cancel(list(futures))
 
 
-def watch_coordinator(pid: int) -> None:
-    """Worker initializer: end this process as soon as process ``pid`` (the coordinator) ends.
+def _outcome(client, fut, task: Task) -> dict[str, Any]:
+    """Return the outcome of a finished future and how often it was given to a worker."""
+    from distributed import KilledWorker
 
-    A worker is a child of the fork server, not of the coordinator, so ``PR_SET_PDEATHSIG``
-    would not fire, and every worker holds the task queue open, so none would ever see it
-    close: after a SIGKILL of the coordinator they ran on and then waited forever, keeping the
-    fork server and the resource tracker alive too.  A daemon thread waits on a pidfd of the
-    coordinator (Linux >= 5.3; elsewhere it polls) and calls ``os._exit``; a DEM point keeps
-    its last checkpoint, as after any kill.
-    """
-    threading.Thread(target=_exit_when_gone, args=(pid,), name="dragcell-coordinator-watch",
-                     daemon=True).start()
-
-
-def _exit_when_gone(pid: int) -> None:
     try:
-        fd = os.pidfd_open(pid)
-    except (AttributeError, OSError):  # no pidfd here, or the coordinator has already gone
-        while _alive(pid):
-            time.sleep(WATCH_POLL_S)
-    else:
-        select.select([fd], [], [])  # readable once the process has exited
-    os._exit(ORPHAN_EXIT)
+        outcome = fut.result()
+    except KilledWorker as exc:
+        deaths = exc.allowed_failures + 1
+        return failed_outcome(task, f"KilledWorker: the worker process died {deaths} times "
+                              "while it held this point (a crash, os._exit or out of memory)",
+                              attempts=deaths)
+    except Exception as exc:  # lost data, unpicklable result
+        outcome = failed_outcome(task, f"the cluster could not run the point: {one_line(exc)}")
+    return {**outcome, "attempts": max(1, _starts(client, fut.key))}
 
 
-def _alive(pid: int) -> bool:
+def _starts(client, key) -> int:
+    """How many times the scheduler sent ``key`` to a worker (0 if its log has forgotten)."""
     try:
-        os.kill(pid, 0)
-    except OSError:  # gone, or the number now belongs to another user's process
-        return False
-    return True
-
-
-def _terminate(pool: ProcessPoolExecutor) -> None:
-    """Shut the pool down now, ending the worker processes this pool started."""
-    procs = list((getattr(pool, "_processes", None) or {}).values())
-    pool.shutdown(wait=False, cancel_futures=True)
-    for proc in procs:
-        if proc.is_alive():
-            proc.terminate()
-    for proc in procs:
-        proc.join(timeout=5)
+        story = client.story(key, on_error="ignore")
+    except Exception:  # an old scheduler, a lost connection: the count is only informative
+        return 0
+    return sum(1 for entry in story if entry[0] == "scheduler" and entry[3] == "processing")
 
 
 def dask_events(tasks: Iterable[Task], address: str, *, timeout: float = 30.0
@@ -359,7 +282,7 @@ def dask_events(tasks: Iterable[Task], address: str, *, timeout: float = 30.0
         The scheduler cannot be reached, or no worker joins within ``timeout`` seconds.
     """
     try:
-        from distributed import Client, as_completed
+        from distributed import Client
     except ImportError:
         raise InputError("--scheduler needs dask.distributed: pip install 'dragcell[sweep]'"
                          ) from None
@@ -376,20 +299,4 @@ def dask_events(tasks: Iterable[Task], address: str, *, timeout: float = 30.0
                              f"({one_line(exc)}); start some with 'dask worker {address}'"
                              ) from None
         yield "threads", sum(client.nthreads().values())
-        token = uuid.uuid4().hex[:8]
-        futures = {client.submit(execute, t, key=f"dragcell-{t.point}-{token}", pure=False): t
-                   for t in tasks}
-        try:
-            for task in tasks:
-                yield "queued", task.point
-            for fut in as_completed(futures, loop=client.loop):
-                task = futures[fut]
-                try:
-                    outcome = fut.result()
-                except Exception as exc:  # KilledWorker, lost data, unpicklable result
-                    outcome = failed_outcome(task, f"the cluster could not run the point: "
-                                             f"{one_line(exc)}")
-                fut.release()
-                yield "done", outcome
-        finally:
-            client.cancel(list(futures))
+        yield from client_events(client, tasks)

@@ -1,9 +1,10 @@
-"""Sweep declaration (load_sweep) and execution (run_sweep) on local worker processes."""
+"""Sweep declaration (load_sweep) and execution (run_sweep) on a local Dask cluster."""
 
 from __future__ import annotations
 
 import json
 
+import dask
 import h5py
 import pytest
 
@@ -172,7 +173,10 @@ class TestRunSweep:
     def test_a_point_that_always_kills_its_worker_fails_alone(self, sweep_file, tmp_path):
         sw = load_sweep(model_sweep(sweep_file, "rate = [0.01, 0.04, 0.02, 0.03]\n",
                                     point="die_fast_drive"))
-        result = run_sweep(sw, tmp_path / "out", workers=2)
+        # the local cluster takes Dask's limit (default 3 failures, a 4th death fails the
+        # point); 1 keeps this test short
+        with dask.config.set({"distributed.scheduler.allowed-failures": 1}):
+            result = run_sweep(sw, tmp_path / "out", workers=2)
         assert (result.ok, result.failed_points) == (3, ("rate0.04_r0",))
         rows = {r["point"]: r for r in read_summary(tmp_path / "out" / "summary.csv")}
         assert "worker process died 2 times" in rows["rate0.04_r0"]["error"]
