@@ -281,11 +281,8 @@ def dask_events(tasks: Iterable[Task], address: str, *, timeout: float = 30.0
     InputError
         The scheduler cannot be reached, or no worker joins within ``timeout`` seconds.
     """
-    try:
-        from distributed import Client
-    except ImportError:
-        raise InputError("--scheduler needs dask.distributed: pip install 'dragcell[sweep]'"
-                         ) from None
+    from distributed import Client
+
     tasks = list(tasks)
     try:
         client = Client(address, timeout=timeout, set_as_default=False)
