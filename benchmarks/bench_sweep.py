@@ -3,13 +3,14 @@
 1. Parallel efficiency.  The same sweep of ``--points`` real DEM points (the tiny cell of the
    tests, ``--displacement`` cm of drive each, all of equal cost) runs with 1 and with 2 local
    workers, best of ``--repeats``; efficiency = T1 / (2 T2) (target >= 90 %), wall times
-   including the pool start.  The machine's own ceiling is measured
+   including the start of the sweep's LocalCluster.  The machine's own ceiling is measured
    alongside: a pure-Python busy loop in 1 and in 2 processes, whose ratio is what any 2-way
    parallel job can get right now (other users' load lowers it).
 2. Per-task overhead.  ``--trivial`` cheap points (the spring-model stand-in, ~0.1 s of work)
-   run on the local pool and on a Dask LocalCluster (2 worker processes x 1 thread on
-   127.0.0.1).  Overhead per task = (elapsed x workers - sum of the in-task wall times) / tasks:
-   everything that is not the point's own work (scheduling, pickling, shipping the run file
+   run with ``--workers 2`` (the sweep's own LocalCluster, its start and close included) and
+   with ``--scheduler`` on a running LocalCluster (2 worker processes x 1 thread on
+   127.0.0.1).  Overhead per task = (elapsed x workers - sum of the in-task wall times) /
+   tasks: everything that is not the point's own work (scheduling, pickling, shipping the run file
    back, records and summary rewrites).  Also the bare Dask round trip of a no-op task.
 
 Usage: python benchmarks/bench_sweep.py [--points 8] [--displacement 6] [--trivial 40]

@@ -2,10 +2,10 @@
 
 :func:`run_sweep` takes a :class:`~experiments.sweeps.file.Sweep`, owns the output directory
 (:mod:`experiments.sweeps.layout`) for the whole call, hands the points that are not finished
-to local worker processes or a Dask cluster (:mod:`experiments.sweeps.workers`), stores each
-outcome as it arrives and keeps ``summary.csv`` current, with an optional progress bar or one
-log line per finished point.  A rerun skips what is done; SIGTERM stops the workers and leaves
-the running points pending.
+to a Dask cluster, one started locally for the call or a running one
+(:mod:`experiments.sweeps.workers`), stores each outcome as it arrives and keeps
+``summary.csv`` current, with an optional progress bar or one log line per finished point.
+A rerun skips what is done; SIGTERM stops the workers and leaves the running points pending.
 """
 
 from __future__ import annotations
@@ -67,7 +67,8 @@ def run_sweep(sweep: Sweep, out: str | Path, *, workers: int = 1, scheduler: str
         Output directory (layout in :mod:`experiments.sweeps.layout`); created if missing.  A rerun
         into the same directory skips the finished points.
     workers : int
-        Local worker processes (ignored with ``scheduler``).
+        Worker processes of the local Dask cluster started for this call (ignored with
+        ``scheduler``).
     scheduler : str, optional
         Address of a Dask scheduler (``tcp://host:8786``); the points run on its workers.
     progress : bool or str
