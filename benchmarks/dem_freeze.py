@@ -168,22 +168,7 @@ def markdown(rows: list[dict], args: argparse.Namespace) -> str:
     """Per observable: the two family means and the paired bias in one run's noise."""
     on = next(r for r in rows if r["label"] == "on")
     off = next(r for r in rows if r["label"] == "off")
-    scale = {
-        "mean": 1e3,
-        "std": 1e3,
-        "dx_c": 1e3,
-        "avalanche_size": 1e3,
-        "avalanche_length": 1e3,
-        "mean_overlap": 1e6,
-    }
-    unit = {
-        "mean": "mN",
-        "std": "mN",
-        "dx_c": "mm",
-        "avalanche_size": "mN",
-        "avalanche_length": "mm",
-        "mean_overlap": "um",
-    }
+    scale, unit = rate.DISPLAY_SCALE, rate.DISPLAY_UNIT
     lines = [
         f"Paper cell, seeds 1-{args.seeds}, {args.displacement_cm:g} cm each, first "
         f"{args.transient_cm:g} cm dropped; freezing: {' '.join([*ON, *args.set])}.",

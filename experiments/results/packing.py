@@ -116,19 +116,11 @@ def _short_window(done: list[RunPoint], mu: np.ndarray, seeds: np.ndarray) -> st
     lengths = [p.series().duration * (p.series().speed or np.nan) for p in done]
     if not np.all(np.asarray(lengths) > 2 * SHORT_WINDOW_M):
         return None
-    lead = np.array([_lead_mean(p) for p in done])
     full = np.array([p.summary["mean"] for p in done])
     # per run: the leading window and the three thirds, relative to the run's whole mean; the
     # runs of one packing at several mu_b are not independent, so packings are the units
-    rel = (
-        np.array(
-            [
-                [_lead_mean(p), *(np.mean(t) for t in np.array_split(p.series().force, 3))]
-                for p in done
-            ]
-        )
-        / full[:, None]
-    )
+    rel = np.array([[_lead_mean(p) / f, *_thirds(p)] for p, f in zip(done, full, strict=True)])
+    lead = rel[:, 0] * full
     units = np.array([rel[seeds == s].mean(axis=0) for s in np.unique(seeds)])
     (ratio, ratio_e), *thirds = map(mean_sem, units.T)
     late, late_e = mean_sem(units[:, 3] - units[:, 2])
@@ -166,14 +158,7 @@ def _stationarity(done: list[RunPoint]) -> str:
     bands = ((0.0, PAPER["gamma_c"]), (PAPER["gamma_c"], 0.73), (0.73, 1.0))
     parts = []
     for lo, hi in bands:
-        rel = np.array(
-            [
-                [np.mean(t) for t in np.array_split(p.series().force, 3)]
-                / np.mean(p.series().force)
-                for p in done
-                if lo <= p.value(GAMMA) < hi
-            ]
-        )
+        rel = np.array([_thirds(p) for p in done if lo <= p.value(GAMMA) < hi])
         if len(rel) < 2:
             continue
         late, late_e = mean_sem(rel[:, 2] - rel[:, 1])
@@ -195,6 +180,12 @@ def _stationarity(done: list[RunPoint]) -> str:
         "its whole mean (mean ± se over runs; levels off when the last third is within "
         "2 se of the middle one): " + "; ".join(parts) + "."
     )
+
+
+def _thirds(p: RunPoint) -> list[float]:
+    """<F> over the first, middle and last third of the analysed run, over its whole mean."""
+    f = p.series().force
+    return [float(np.mean(t) / np.mean(f)) for t in np.array_split(f, 3)]
 
 
 def _values(points: list[RunPoint], key: str) -> str:

@@ -85,6 +85,23 @@ TITLES = {
     "ks": "KS of P(F/<F>)",
     "mean_overlap": "mean overlap",
 }
+#: Display factor and unit of the dimensional observables in the tables (SI -> mN, mm, um).
+DISPLAY_SCALE = {
+    "mean": 1e3,
+    "std": 1e3,
+    "dx_c": 1e3,
+    "avalanche_size": 1e3,
+    "avalanche_length": 1e3,
+    "mean_overlap": 1e6,
+}
+DISPLAY_UNIT = {
+    "mean": "mN",
+    "std": "mN",
+    "dx_c": "mm",
+    "avalanche_size": "mN",
+    "avalanche_length": "mm",
+    "mean_overlap": "um",
+}
 
 
 def label(rate: float) -> str:

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .rate import BAND, CHECK, OBSERVABLES, STATISTICAL, TITLES
+from .rate import BAND, CHECK, DISPLAY_SCALE, DISPLAY_UNIT, OBSERVABLES, STATISTICAL, TITLES
 
 
 def range_markdown(rows: list[dict]) -> str:
@@ -29,22 +29,7 @@ def range_markdown(rows: list[dict]) -> str:
 
 def markdown(rows: list[dict]) -> str:
     """One column per family, one line per observable: mean and |bias| / noise (+- se)."""
-    scale = {
-        "mean": 1e3,
-        "std": 1e3,
-        "dx_c": 1e3,
-        "avalanche_size": 1e3,
-        "avalanche_length": 1e3,
-        "mean_overlap": 1e6,
-    }
-    unit = {
-        "mean": "mN",
-        "std": "mN",
-        "dx_c": "mm",
-        "avalanche_size": "mN",
-        "avalanche_length": "mm",
-        "mean_overlap": "um",
-    }
+    scale, unit = DISPLAY_SCALE, DISPLAY_UNIT
     order = sorted(rows, key=lambda r: (r["frequency_hz"], not r["label"].endswith(CHECK)))
     lines = ["| | " + " | ".join(r["label"] for r in order) + " |", "|---|" + "---|" * len(order)]
 
