@@ -449,19 +449,24 @@ def _trend_row(which: str, trends: dict[str, PairedTrend | None]) -> Row:
     )
 
 
-def _mean_figure(runs: list[RunStats], sizes, means, fit: PowerLawInterval):
-    fig, axes = figure(1, 1, size=(6.0, 5.0))
-    ax = axes[0, 0]
+def _packings_behind(ax, runs: list[RunStats], value) -> None:
+    """Draw ``value(run)`` against a for each packing, light, behind the means."""
     for k, label in enumerate(sorted({r.packing for r in runs})):
-        mine = sorted((r.a_cm, r.mean) for r in runs if r.packing == label)
+        mine = sorted((r.a_cm, value(r)) for r in runs if r.packing == label)
         ax.plot(
-            *np.array(mine).T / [[1], [GF]],
+            *np.array(mine).T,
             "o-",
             color="0.75",
             ms=3,
             lw=0.7,
             label="one packing" if k == 0 else None,
         )
+
+
+def _mean_figure(runs: list[RunStats], sizes, means, fit: PowerLawInterval):
+    fig, axes = figure(1, 1, size=(6.0, 5.0))
+    ax = axes[0, 0]
+    _packings_behind(ax, runs, lambda r: r.mean / GF)
     f = np.array([m for m, _ in means]) / GF
     err = np.nan_to_num(np.array([e for _, e in means]) / GF)
     ax.errorbar(sizes, f, err, fmt="o", color="k", capsize=3, label="mean ± se over packings")
@@ -522,16 +527,7 @@ def _pdf_figure(groups, runs: list[RunStats], sizes, widths, trend: PairedTrend 
     )
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=3, fontsize=7.5)
     ax = axes[0, 1]
-    for k, label in enumerate(sorted({r.packing for r in runs})):
-        mine = sorted((r.a_cm, r.width) for r in runs if r.packing == label)
-        ax.plot(
-            *np.array(mine).T,
-            "o-",
-            color="0.75",
-            ms=3,
-            lw=0.7,
-            label="one packing" if k == 0 else None,
-        )
+    _packings_behind(ax, runs, lambda r: r.width)
     w = np.array([m for m, _ in widths])
     ax.errorbar(
         sizes,
