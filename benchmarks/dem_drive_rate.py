@@ -54,13 +54,13 @@ def main() -> None:
     after = load_scene(PAPER)
     scenes = {
         "before (1 mHz, 40 g gauge)": load_scene(PAPER, BEFORE),
-        f"after (paper.toml, {1e3 * after.frequency:g} mHz)": after,
+        f"after (paper.toml, {1e3 * after.drive.frequency:g} mHz)": after,
     }
     runs = {}
     for name, scene in scenes.items():
         sim = Simulation(scene)
-        sampler = Sampler(scene.steps(scene.sample_interval), _Sink())
-        sim.run(int(args.warmup_cm / 100 / (scene.speed * scene.dt)), [sampler])
+        sampler = Sampler(scene.steps(scene.output.sample_interval), _Sink())
+        sim.run(int(args.warmup_cm / 100 / (scene.speed * scene.solver.dt)), [sampler])
         runs[name] = (sim, sampler)
     walls: dict[str, list[float]] = {k: [] for k in scenes}
     for _ in range(args.rounds):
@@ -69,8 +69,8 @@ def main() -> None:
     per_cm = {}
     for name, scene in scenes.items():
         wall = statistics.median(walls[name]) / args.steps  # s per step
-        per_cm[name] = wall / (scene.speed * scene.dt) / 100
-        rev = wall / (scene.frequency * scene.dt) / 60
+        per_cm[name] = wall / (scene.speed * scene.solver.dt) / 100
+        rev = wall / (scene.drive.frequency * scene.solver.dt) / 60
         print(
             f"{name:32s} {1 / wall:6.0f} steps/s  {per_cm[name]:7.2f} s wall per cm  "
             f"{rev:6.1f} min per revolution  (rounds: "

@@ -47,7 +47,7 @@ class _Sink:
 
 def timed(sim: Simulation, steps: int) -> tuple[float, float]:
     """CPU and wall seconds of ``steps`` more steps of ``sim`` with a real run's sampler."""
-    sampler = Sampler(sim.scene.steps(sim.scene.sample_interval), _Sink())
+    sampler = Sampler(sim.scene.steps(sim.scene.output.sample_interval), _Sink())
     cpu, wall = time.process_time(), time.perf_counter()
     sim.run(steps, [sampler])
     return time.process_time() - cpu, time.perf_counter() - wall
@@ -57,7 +57,7 @@ def speed(args: argparse.Namespace) -> None:
     off = load_scene(PAPER)
     on = load_scene(PAPER, [*ON, *args.set])
     warm = Simulation(off)
-    warm.run(int(args.warmup_cm / 100 / (off.speed * off.dt)))
+    warm.run(int(args.warmup_cm / 100 / (off.speed * off.solver.dt)))
     state = warm.state()
     sims = {"off": Simulation(off, state), "on": Simulation(on, state)}
     settle = off.steps(args.settle_s)
@@ -65,10 +65,13 @@ def speed(args: argparse.Namespace) -> None:
         sim.run(settle)
     # not physics: the settled frozen set kept as it is, no decisions -- what freezing would
     # give if deciding cost nothing and no disk ever had to wake
-    sims["fixed"] = Simulation(replace(on, freeze_check_steps=10**9), sims["on"].state())
+    sims["fixed"] = Simulation(
+        replace(on, solver=replace(on.solver, freeze_check_steps=10**9)), sims["on"].state()
+    )
     print(
-        f"paper cell, {off.count} disks, {1e3 * off.frequency:g} mHz, dt {off.dt:g} s, "
-        f"{off.iterations} it.; warm-up {args.warmup_cm:g} cm, settle {settle} steps; "
+        f"paper cell, {off.disks.count} disks, {1e3 * off.drive.frequency:g} mHz, "
+        f"dt {off.solver.dt:g} s, "
+        f"{off.solver.iterations} it.; warm-up {args.warmup_cm:g} cm, settle {settle} steps; "
         f"freezing: {' '.join([*ON, *args.set])}; {args.rounds} turns of {args.steps} steps "
         "each, in alternation",
         flush=True,
@@ -117,7 +120,7 @@ class _Tracker:
     """Disks frozen at every freezing decision seen (period: the decision interval)."""
 
     def __init__(self, sim: Simulation):
-        self.period, self.kept = sim.scene.freeze_check_steps, sim.frozen
+        self.period, self.kept = sim.scene.solver.freeze_check_steps, sim.frozen
 
     def __call__(self, sim: Simulation) -> None:
         self.kept &= sim.frozen
@@ -136,7 +139,7 @@ def family(args: argparse.Namespace) -> None:
     fams = {"off": [], "on": [*ON, *args.set]}
     common = [f"output.sample_displacement_mm={rate.SAMPLE_MM:g}"]
     scene = load_scene(PAPER, common)
-    snap = scene.steps(0.01 / scene.speed) * scene.dt  # a snapshot per cm, as the rate study
+    snap = scene.steps(0.01 / scene.speed) * scene.solver.dt  # a snapshot per cm, as the rate study
     paths = {}
     for seed in range(1, args.seeds + 1):
         for lab, over in fams.items():
@@ -151,7 +154,7 @@ def family(args: argparse.Namespace) -> None:
     runs = rate.read_runs(paths, mean_diameter(scene), args.transient_cm)
     rows = accuracy.table(
         runs,
-        scene.diameters[0],
+        scene.disks.diameters[0],
         reference="off",
         noise_family="off",
         statistical=rate.STATISTICAL,

@@ -42,8 +42,8 @@ def measure(overrides: list[str] | None, steps: int, warmup: float) -> dict:
     path = None if overrides is None else Path(__file__).parents[1] / "scenes" / "paper.toml"
     scene = load_scene(path, overrides or [])
     sim = Simulation(scene)
-    sampler = Sampler(scene.steps(scene.sample_interval), _Sink())
-    sim.run(int(warmup / scene.speed / scene.dt), [sampler])  # reach steady drag
+    sampler = Sampler(scene.steps(scene.output.sample_interval), _Sink())
+    sim.run(int(warmup / scene.speed / scene.solver.dt), [sampler])  # reach steady drag
     inside = [0.0]
     step = sim.space.step
 
@@ -59,15 +59,15 @@ def measure(overrides: list[str] | None, steps: int, warmup: float) -> dict:
     rate = steps / wall
     contacts = sim.reader.contacts().body_a.size
     return {
-        "disks": scene.count,
+        "disks": scene.disks.count,
         "contacts": contacts,
         "steps_per_s": rate,
-        "wall_per_sim_s": 1 / (rate * scene.dt),
-        "wall_per_rev_min": 1 / (rate * scene.dt * scene.frequency) / 60,
+        "wall_per_sim_s": 1 / (rate * scene.solver.dt),
+        "wall_per_rev_min": 1 / (rate * scene.solver.dt * scene.drive.frequency) / 60,
         "outside_step": 1 - inside[0] / wall,
-        "dt": scene.dt,
-        "f": scene.frequency,
-        "iterations": scene.iterations,
+        "dt": scene.solver.dt,
+        "f": scene.drive.frequency,
+        "iterations": scene.solver.iterations,
     }
 
 

@@ -46,8 +46,8 @@ def block_stats(force: np.ndarray, block: int, rng: np.random.Generator, n_boot:
 
 def analyse(path: Path, scene) -> dict:
     s = read_series(path)
-    x = s.extra["plate_angle"] * scene.tracer_radius
-    keep = x > 2 * scene.diameters[1]  # drop the start-up transient (first two diameters)
+    x = s.extra["plate_angle"] * scene.tracer.radius
+    keep = x > 2 * scene.disks.diameters[1]  # drop the start-up transient (first two diameters)
     force = s.force[keep]
     dx = float(np.median(np.diff(x)))
     corr = correlation_length(force, dx)
@@ -55,7 +55,7 @@ def analyse(path: Path, scene) -> dict:
     m, dm, sd, dsd = block_stats(force, block, np.random.default_rng(0))
     hist, edges = np.histogram(force / m, bins=np.linspace(0, 3, 13), density=True)
     return {
-        "f": scene.frequency,
+        "f": scene.drive.frequency,
         "v": scene.speed,
         "mean": m,
         "mean_err": dm,

@@ -73,13 +73,14 @@ def main() -> None:
     args = parser.parse_args()
     scene = load_scene(PAPER)
     warm = Simulation(scene)
-    warm.run(int(args.warmup_cm / 100 / scene.speed / scene.dt))
+    warm.run(int(args.warmup_cm / 100 / scene.speed / scene.solver.dt))
     state = warm.state()
     d = mean_diameter(scene)
     n = args.steps
     base = rate(Simulation(scene, state), n)
     print(
-        f"paper cell, {scene.count} disks, dt={scene.dt:g} s, {scene.iterations} it.: "
+        f"paper cell, {scene.disks.count} disks, dt={scene.solver.dt:g} s, "
+        f"{scene.solver.iterations} it.: "
         f"shipped (bounding-box tree) {base:.0f} steps/s",
         flush=True,
     )
@@ -89,14 +90,16 @@ def main() -> None:
 
     for cells in (1.0, 1.5, 2.0):
         sim = Simulation(scene, state)
-        sim.space.use_spatial_hash(cells * d, 4 * scene.count)
+        sim.space.use_spatial_hash(cells * d, 4 * scene.disks.count)
         report(f"spatial hash, cell {cells:g} d", rate(sim, n))
     sim = Simulation(scene, state)
     sim.space.sleep_time_threshold = 0.05
     sim.space.idle_speed_threshold = 0.01 * scene.speed
     value = rate(sim, n)
     asleep = sum(b.is_sleeping for b in sim.disks)
-    report("sleeping idle bodies", value, f"({asleep} of {scene.count} disks asleep at the end)")
+    report(
+        "sleeping idle bodies", value, f"({asleep} of {scene.disks.count} disks asleep at the end)"
+    )
 
     original = pymunk.Space
     try:

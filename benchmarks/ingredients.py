@@ -35,7 +35,7 @@ from dem_cell.scene import load_scene
 from experiments.studies import accuracy
 
 SCENE = Path(__file__).resolve().parents[1] / "scenes" / "demo.toml"
-SMALL_DIAMETER = load_scene(SCENE).diameters[0]
+SMALL_DIAMETER = load_scene(SCENE).disks.diameters[0]
 VARIANTS = {
     "no_spin_friction": [],
     "no_wall_friction": ["friction.disk_wall=0"],

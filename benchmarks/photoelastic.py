@@ -27,18 +27,18 @@ from dem_cell.scene import load_scene
 def synthetic_snapshot(rng: np.random.Generator) -> tuple[dict, dict]:
     """Paper-cell geometry with random rim loads, in the layout of ``read_snapshot``."""
     scene = load_scene(Path(__file__).parents[1] / "scenes" / "paper.toml", [])
-    step = float(np.mean(scene.diameters))
-    line = np.arange(-scene.outer_radius, scene.outer_radius, step)
-    rows = np.arange(-scene.outer_radius, scene.outer_radius, step * np.sqrt(3) / 2)
+    step = float(np.mean(scene.disks.diameters))
+    line = np.arange(-scene.cell.outer_radius, scene.cell.outer_radius, step)
+    rows = np.arange(-scene.cell.outer_radius, scene.cell.outer_radius, step * np.sqrt(3) / 2)
     x = np.concatenate([line + (k % 2) * step / 2 for k in range(rows.size)])
     y = np.repeat(rows, line.size)
     r = np.hypot(x, y)
-    fits = (r > scene.inner_radius + step / 2) & (r < scene.outer_radius - step / 2)
-    pick = rng.choice(np.flatnonzero(fits), scene.count + 1, replace=False)
+    fits = (r > scene.cell.inner_radius + step / 2) & (r < scene.cell.outer_radius - step / 2)
+    pick = rng.choice(np.flatnonzero(fits), scene.disks.count + 1, replace=False)
     pos = np.column_stack([x[pick], y[pick]])
-    radius = rng.choice(np.array(scene.diameters) / 2, scene.count + 1)
-    per = rng.integers(2, 8, scene.count + 1)
-    body = np.repeat(np.arange(scene.count + 1), per)
+    radius = rng.choice(np.array(scene.disks.diameters) / 2, scene.disks.count + 1)
+    per = rng.integers(2, 8, scene.disks.count + 1)
+    body = np.repeat(np.arange(scene.disks.count + 1), per)
     angle = rng.uniform(0, 2 * np.pi, body.size)
     normal = -np.column_stack([np.cos(angle), np.sin(angle)])  # disk = body b: load at -normal
     force = (0.5 * rng.random(body.size))[:, None] * normal
@@ -51,10 +51,10 @@ def synthetic_snapshot(rng: np.random.Generator) -> tuple[dict, dict]:
         "contact_force": force,
     }
     cell = {
-        "inner_radius": scene.inner_radius,
-        "outer_radius": scene.outer_radius,
+        "inner_radius": scene.cell.inner_radius,
+        "outer_radius": scene.cell.outer_radius,
         "pins": np.zeros((0, 3)),
-        "thickness": scene.thickness,
+        "thickness": scene.disks.thickness,
     }
     return data, cell
 

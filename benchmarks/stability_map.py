@@ -56,7 +56,11 @@ class Probe:
 def gauge_point(dt: float, k: float, zeta: float = 0.5, seconds: float = 1.0) -> dict:
     """One (dt, k, damping ratio) point of map A."""
     base = load_scene(SCENE, ["output.snapshot_interval_s=0"])
-    scene = dataclasses.replace(base, dt=dt, gauge_stiffness=k, gauge_damping_ratio=zeta)
+    scene = dataclasses.replace(
+        base,
+        solver=dataclasses.replace(base.solver, dt=dt),
+        gauge=dataclasses.replace(base.gauge, stiffness=k, damping_ratio=zeta),
+    )
     state = initial_state(base)
     pos = state.position.copy()
     pos[-1, 1] += 1e-4  # ring the gauge (tangential direction at angle 0 is +y)
@@ -102,13 +106,13 @@ def contact_point(dt: float, iterations: int, gamma: float, drive_cm: float) -> 
         cause = str(exc).split(" s ", 1)[-1]
     rows = np.array(probe.rows)
     b = sim.bodies()
-    speed = np.hypot(*b.velocity[: scene.count].T)
+    speed = np.hypot(*b.velocity[: scene.disks.count].T)
     held = speed < 1e-3 * scene.speed
     return {
         "dt_s": dt,
         "iterations": iterations,
         "packing_fraction": gamma,
-        "max_overlap_per_d": float(rows[:, 2].max() / scene.diameters[0]),
+        "max_overlap_per_d": float(rows[:, 2].max() / scene.disks.diameters[0]),
         "late_ke_J": float(rows[rows.shape[0] // 2 :, 3].max()),
         "creep_median_m_s": float(np.median(speed[held])) if held.any() else math.nan,
         "at_rest_fraction": float(np.mean(speed < 1e-9)),

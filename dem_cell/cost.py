@@ -74,7 +74,7 @@ def run_steps(scene: Scene) -> int:
     """Time steps a run of ``scene`` takes [-]: :func:`dem_cell.runner.total_steps`.
 
     The run length ``scene.duration`` (displacement / v, or revolutions / f) in steps of
-    ``scene.dt``, rounded to a whole number of force samples, at least 16 samples.
+    ``scene.solver.dt``, rounded to a whole number of force samples, at least 16 samples.
     """
     from .runner import total_steps
 
@@ -95,5 +95,5 @@ def run_cost(scene: Scene) -> RunCost:
         Steps [-], disks [-], modelled steps/s [1/s] and core-hours [h].
     """
     steps = run_steps(scene)
-    rate = steps_per_second(scene.count)
-    return RunCost(steps, scene.count, rate, steps / rate / 3600.0)
+    rate = steps_per_second(scene.disks.count)
+    return RunCost(steps, scene.disks.count, rate, steps / rate / 3600.0)

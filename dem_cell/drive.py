@@ -38,18 +38,18 @@ DISK_CATEGORY, WALL_CATEGORY = 0b01, 0b10
 
 def omega(scene: Scene) -> float:
     """Plate angular velocity 2 pi f [rad/s]."""
-    return 2 * math.pi * scene.frequency
+    return 2 * math.pi * scene.drive.frequency
 
 
 def plate_angle(scene: Scene, step: int) -> float:
     """Angle the plate has turned after ``step`` steps [rad]."""
-    return omega(scene) * step * scene.dt
+    return omega(scene) * step * scene.solver.dt
 
 
 def wall_friction(scene: Scene) -> tuple[float, float]:
     """Pymunk shape friction of (disks, walls): pymunk multiplies the two shapes' values."""
-    disk = math.sqrt(scene.mu_disk)
-    return disk, (scene.mu_wall / disk if disk else 0.0)
+    disk = math.sqrt(scene.friction.disk_disk)
+    return disk, (scene.friction.disk_wall / disk if disk else 0.0)
 
 
 def add_rings(space: pymunk.Space, scene: Scene) -> None:
@@ -59,12 +59,12 @@ def add_rings(space: pymunk.Space, scene: Scene) -> None:
     the lab-fixed rings seen from the plate.
     """
     n = ring_segments(scene)
-    thick = scene.diameters[0] / 2
+    thick = scene.disks.diameters[0] / 2
     half = math.pi / n
-    inner_vertex = (scene.inner_radius - thick) / math.cos(half)
-    outer_vertex = scene.outer_radius + thick
+    inner_vertex = (scene.cell.inner_radius - thick) / math.cos(half)
+    outer_vertex = scene.cell.outer_radius + thick
     _, mu = wall_friction(scene)
-    e = math.sqrt(scene.restitution)
+    e = math.sqrt(scene.friction.restitution)
     w = omega(scene)
     for rho in (inner_vertex, outer_vertex):
         phi = 2 * half * np.arange(n + 1)
@@ -86,8 +86,8 @@ def add_lab_body(space: pymunk.Space, scene: Scene, angle: float) -> pymunk.Body
     _, mu = wall_friction(scene)
     shapes = []
     for x, y in pin_centres(scene):
-        pin = pymunk.Circle(body, scene.pin_diameter / 2, (x, y))
-        pin.friction, pin.elasticity = mu, math.sqrt(scene.restitution)
+        pin = pymunk.Circle(body, scene.pin.diameter / 2, (x, y))
+        pin.friction, pin.elasticity = mu, math.sqrt(scene.friction.restitution)
         pin.filter = pymunk.ShapeFilter(categories=WALL_CATEGORY, mask=DISK_CATEGORY)
         shapes.append(pin)
     space.add(body, *shapes)
@@ -109,7 +109,7 @@ def add_plate_friction(
     plate = space.static_body
     pairs, constraints = [], []
     for i, (body, r) in enumerate(zip(bodies, radii, strict=True)):
-        f = scene.mu_substrate * body.mass * scene.gravity
+        f = scene.friction.substrate * body.mass * scene.friction.gravity
         slide = pymunk.PivotJoint(plate, body, tuple(body.position), (0, 0))
         slide.max_bias, slide.max_force = 0.0, f
         spin = pymunk.SimpleMotor(plate, body, 0.0)

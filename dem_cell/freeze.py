@@ -104,13 +104,13 @@ class Freezer:
         self.radii = radii
         self.mass = np.array([b.mass for b in disks])
         self.moment = np.array([b.moment for b in disks])
-        capacity = scene.mu_substrate * self.mass * scene.gravity
-        self.force_limit = scene.freeze_load * capacity
-        self.torque_limit = scene.freeze_load * 2.0 / 3.0 * capacity * radii
+        capacity = scene.friction.substrate * self.mass * scene.friction.gravity
+        self.force_limit = scene.solver.freeze_load * capacity
+        self.torque_limit = scene.solver.freeze_load * 2.0 / 3.0 * capacity * radii
         self.rest = REST_SPEED * scene.speed
         self.margin = RING_MARGIN * mean_diameter(scene)
-        self.every = scene.freeze_check_steps
-        self.dwell = int(round(scene.freeze_dwell / scene.dt))
+        self.every = scene.solver.freeze_check_steps
+        self.dwell = int(round(scene.solver.freeze_dwell / scene.solver.dt))
         self.frozen = np.zeros(n, bool) if frozen is None else np.array(frozen, bool)
         self.idle = np.zeros(n, np.int64) if idle is None else np.array(idle, np.int64)
         for i in np.flatnonzero(self.frozen):
@@ -134,9 +134,9 @@ class Freezer:
         pos = bodies.position[:n]
         near = np.zeros(n, bool)
         for centre in [bodies.position[n], *(pins @ rotation(lab_angle).T)]:
-            near |= np.hypot(*(pos - centre).T) < s.freeze_radius
+            near |= np.hypot(*(pos - centre).T) < s.solver.freeze_radius
         r = np.hypot(pos[:, 0], pos[:, 1])
-        walls = (r - s.inner_radius < self.margin) | (s.outer_radius - r < self.margin)
+        walls = (r - s.cell.inner_radius < self.margin) | (s.cell.outer_radius - r < self.margin)
         still = (np.hypot(*bodies.velocity[:n].T) < self.rest) & (
             np.abs(bodies.angular_velocity[:n]) * self.radii < self.rest
         )

@@ -33,14 +33,14 @@ LEVER = 1.0
 def rest_position(scene: Scene) -> tuple[float, float]:
     """Lab-frame centre of the unloaded tracer [m]."""
     return (
-        scene.tracer_radius * math.cos(scene.tracer_angle),
-        scene.tracer_radius * math.sin(scene.tracer_angle),
+        scene.tracer.radius * math.cos(scene.tracer.angle),
+        scene.tracer.radius * math.sin(scene.tracer.angle),
     )
 
 
 def directions(scene: Scene) -> tuple[tuple[float, float], tuple[float, float]]:
     """Lab-frame unit vectors (drive = +theta, radial) at the tracer's rest position."""
-    c, s = math.cos(scene.tracer_angle), math.sin(scene.tracer_angle)
+    c, s = math.cos(scene.tracer.angle), math.sin(scene.tracer.angle)
     return (-s, c), (c, s)
 
 
@@ -53,13 +53,13 @@ def add_tracer(space: pymunk.Space, scene: Scene, lab: pymunk.Body) -> pymunk.Bo
     tracer.position = _lab_to_plate(rest_position(scene), lab.angle)
     tracer.angle = lab.angle
     tracer.angular_velocity = -omega(scene)
-    shape = pymunk.Circle(tracer, scene.tracer_diameter / 2)
+    shape = pymunk.Circle(tracer, scene.tracer.diameter / 2)
     shape.friction, _ = wall_friction(scene)
-    shape.elasticity = math.sqrt(scene.restitution)
+    shape.elasticity = math.sqrt(scene.friction.restitution)
     shape.filter = pymunk.ShapeFilter(categories=DISK_CATEGORY, mask=DISK_CATEGORY | WALL_CATEGORY)
-    damping = 2 * scene.gauge_damping_ratio * math.sqrt(scene.gauge_stiffness * tracer.mass)
+    damping = 2 * scene.gauge.damping_ratio * math.sqrt(scene.gauge.stiffness * tracer.mass)
     springs = [
-        pymunk.DampedSpring(lab, tracer, anchor, (0, 0), LEVER, scene.gauge_stiffness, damping)
+        pymunk.DampedSpring(lab, tracer, anchor, (0, 0), LEVER, scene.gauge.stiffness, damping)
         for anchor in anchors(scene)
     ]
     space.add(tracer, shape, *springs)
@@ -76,7 +76,7 @@ def reading(scene: Scene, tracer: pymunk.Body, lab: pymunk.Body) -> tuple[float,
     """Gauge force [N] (tangential spring tension) and tangential tracer displacement [m]."""
     anchor_t = lab.local_to_world(anchors(scene)[0])
     stretch = (tracer.position - anchor_t).length - LEVER
-    return scene.gauge_stiffness * stretch, stretch
+    return scene.gauge.stiffness * stretch, stretch
 
 
 def _lab_to_plate(point: tuple[float, float], lab_angle: float) -> tuple[float, float]:

@@ -16,22 +16,22 @@ if TYPE_CHECKING:
 def pin_centres(scene: Scene) -> list[tuple[float, float]]:
     """Lab-frame centres [m] of the pins: ``pin_count`` pins ``pin_spacing`` apart."""
     out = []
-    for k in range(scene.pin_count):
-        phi = scene.pin_angle + (k - (scene.pin_count - 1) / 2) * scene.pin_spacing
-        out.append((scene.pin_radius * math.cos(phi), scene.pin_radius * math.sin(phi)))
+    for k in range(scene.pin.count):
+        phi = scene.pin.angle + (k - (scene.pin.count - 1) / 2) * scene.pin.spacing
+        out.append((scene.pin.radius * math.cos(phi), scene.pin.radius * math.sin(phi)))
     return out
 
 
 def ring_segments(scene: Scene) -> int:
     """Segments per ring: the chord sagitta stays below 1e-3 of a small diameter."""
-    if scene.ring_segments:
-        return scene.ring_segments
-    vertex = scene.outer_radius + scene.diameters[0] / 2
-    n = math.pi * math.sqrt(vertex / (2e-3 * scene.diameters[0]))
+    if scene.cell.ring_segments:
+        return scene.cell.ring_segments
+    vertex = scene.cell.outer_radius + scene.disks.diameters[0] / 2
+    n = math.pi * math.sqrt(vertex / (2e-3 * scene.disks.diameters[0]))
     return max(64, int(math.ceil(n)))
 
 
 def ring_sagitta(scene: Scene) -> float:
     """Largest radial deviation of the ring faces from the true circles [m] (outer ring)."""
-    vertex = scene.outer_radius + scene.diameters[0] / 2
+    vertex = scene.cell.outer_radius + scene.disks.diameters[0] / 2
     return vertex * (1 - math.cos(math.pi / ring_segments(scene)))

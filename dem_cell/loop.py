@@ -22,8 +22,9 @@ import numpy as np
 import pymunk
 
 from . import build, drive, freeze, gauge, geometry
+from .checks import check_passage
 from .contacts import Bodies, Reader
-from .scene import Scene, SceneError, check_passage, disk_mass
+from .scene import Scene, SceneError, disk_mass
 
 
 @dataclass(frozen=True)
@@ -67,24 +68,30 @@ class Observer(Protocol):
 
 
 def initial_state(scene: Scene) -> State:
-    """Prepare the packing (seeded by ``scene.seed``) at rest on the plate, tracer unloaded."""
+    """Prepare the packing (seeded by ``scene.run.seed``) at rest on the plate, tracer unloaded."""
     check_passage(scene)
-    rng = np.random.default_rng(scene.seed)
-    radii = build.disk_radii(scene.count, scene.diameters, scene.fraction_small, rng)
+    rng = np.random.default_rng(scene.run.seed)
+    radii = build.disk_radii(
+        scene.disks.count, scene.disks.diameters, scene.disks.fraction_small, rng
+    )
     sag = geometry.ring_sagitta(scene)
-    obstacles = [build.Obstacle(*gauge.rest_position(scene), scene.tracer_diameter / 2)]
+    obstacles = [build.Obstacle(*gauge.rest_position(scene), scene.tracer.diameter / 2)]
     obstacles += [
-        build.Obstacle(x, y, scene.pin_diameter / 2) for x, y in geometry.pin_centres(scene)
+        build.Obstacle(x, y, scene.pin.diameter / 2) for x, y in geometry.pin_centres(scene)
     ]
     try:
         packing = build.prepare_packing(
-            radii, scene.inner_radius + sag, scene.outer_radius - sag, tuple(obstacles), rng
+            radii,
+            scene.cell.inner_radius + sag,
+            scene.cell.outer_radius - sag,
+            tuple(obstacles),
+            rng,
         )
     except SceneError as exc:
         raise SceneError(
-            f"{scene.source}: disks.packing_fraction = {scene.packing_fraction:.4g}: {exc}"
+            f"{scene.source}: disks.packing_fraction = {scene.disks.packing_fraction:.4g}: {exc}"
         ) from None
-    n = scene.count
+    n = scene.disks.count
     position = np.vstack([packing.positions, gauge.rest_position(scene)])
     spin = np.zeros(n + 1)
     spin[n] = -drive.omega(scene)
@@ -99,7 +106,7 @@ class Simulation:
     scene : Scene
         The validated scene.
     state : State, optional
-        Where to start; default :func:`initial_state` (a fresh packing from ``scene.seed``).
+        Where to start; default :func:`initial_state` (a fresh packing from ``scene.run.seed``).
     """
 
     def __init__(self, scene: Scene, state: State | None = None):
@@ -111,29 +118,29 @@ class Simulation:
         drive.add_rings(self.space, scene)
         self.lab = drive.add_lab_body(self.space, scene, -drive.plate_angle(scene, self.step))
         self.disks = _add_disks(self.space, scene, state)
-        frozen = state.frozen if scene.freeze_idle else None
+        frozen = state.frozen if scene.solver.freeze_idle else None
         plate = drive.add_plate_friction(self.space, self.disks, self.radii, scene, skip=frozen)
         self.tracer = gauge.add_tracer(self.space, scene, self.lab)
-        _set(self.tracer, state, scene.count)
+        _set(self.tracer, state, scene.disks.count)
         self.pins = np.array(geometry.pin_centres(scene)).reshape(-1, 2)
         self.reader = Reader(
             self.space,
             [*self.disks, self.tracer],
             self.lab,
             self.pins,
-            0.5 * (scene.inner_radius + scene.outer_radius),
-            scene.dt,
+            0.5 * (scene.cell.inner_radius + scene.cell.outer_radius),
+            scene.solver.dt,
         )
         self.freezer = (
             freeze.Freezer(scene, self.space, self.disks, plate, self.radii, frozen, state.idle)
-            if scene.freeze_idle
+            if scene.solver.freeze_idle
             else None
         )
 
     @property
     def time(self) -> float:
         """Simulated time [s]."""
-        return self.step * self.scene.dt
+        return self.step * self.scene.solver.dt
 
     @property
     def plate_angle(self) -> float:
@@ -151,9 +158,9 @@ class Simulation:
         (:mod:`dem_cell.freeze`); (5) every observer whose ``period`` divides the new step
         count is called, in the order given.
         """
-        space, lab, dt = self.space, self.lab, self.scene.dt
+        space, lab, dt = self.space, self.lab, self.scene.solver.dt
         periods = [(obs.period, obs) for obs in observers]
-        every = self.scene.freeze_check_steps if self.freezer is not None else 0
+        every = self.scene.solver.freeze_check_steps if self.freezer is not None else 0
         for _ in range(steps):
             lab.angle = -drive.plate_angle(self.scene, self.step)
             space.step(dt)
@@ -172,7 +179,7 @@ class Simulation:
     def frozen(self) -> np.ndarray:
         """Mask (n,) of the disks out of the solver (all false without freezing)."""
         if self.freezer is None:
-            return np.zeros(self.scene.count, bool)
+            return np.zeros(self.scene.disks.count, bool)
         return self.freezer.frozen.copy()
 
     def bodies(self) -> Bodies:
@@ -207,22 +214,22 @@ class Simulation:
 
         self.tracer.each_arbiter(add)
         drive_dir = self.lab.local_to_world(gauge.directions(self.scene)[0]) - self.lab.position
-        return float(total[0].dot(drive_dir)) / self.scene.dt
+        return float(total[0].dot(drive_dir)) / self.scene.solver.dt
 
 
 def _space(scene: Scene) -> pymunk.Space:
     space = pymunk.Space()
-    space.iterations = scene.iterations
+    space.iterations = scene.solver.iterations
     space.gravity = (0.0, 0.0)
-    space.collision_slop = scene.slop_fraction * scene.diameters[0]
-    space.collision_bias = (1.0 - scene.overlap_correction) ** (1.0 / scene.dt)
+    space.collision_slop = scene.solver.slop_fraction * scene.disks.diameters[0]
+    space.collision_bias = (1.0 - scene.solver.overlap_correction) ** (1.0 / scene.solver.dt)
     # pymunk's default bounding-box tree: 40% faster than a spatial hash here (measured).
     return space
 
 
 def _add_disks(space: pymunk.Space, scene: Scene, state: State) -> list[pymunk.Body]:
     mu, _ = drive.wall_friction(scene)
-    e = math.sqrt(scene.restitution)
+    e = math.sqrt(scene.friction.restitution)
     flt = pymunk.ShapeFilter(
         categories=drive.DISK_CATEGORY, mask=drive.DISK_CATEGORY | drive.WALL_CATEGORY
     )

@@ -62,7 +62,7 @@ def monitored(sim: Simulation) -> tuple[float, float, float, float]:
     force, stretch = sim.gauge_reading()
     bodies = sim.bodies()
     overlap = sim.reader.max_overlap()
-    n = sim.scene.count
+    n = sim.scene.disks.count
     mass = disk_mass(sim.radii, sim.scene)
     ke = 0.5 * float(mass @ np.einsum("ij,ij->i", bodies.velocity[:n], bodies.velocity[:n]))
     check(sim, bodies.position, overlap, stretch, ke)
@@ -98,7 +98,7 @@ def snapshot(sim: Simulation) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
     pos = b.position @ rot.T
     swirl = omega(sim.scene) * np.column_stack([-b.position[:, 1], b.position[:, 0]])
     vel = (b.velocity + swirl) @ rot.T
-    radius = np.append(sim.radii, sim.scene.tracer_diameter / 2)
+    radius = np.append(sim.radii, sim.scene.tracer.diameter / 2)
     chains = force_chains(pos, radius, c.body_a, c.body_b, c.point, c.force)
     data = {
         "position": pos,
@@ -128,11 +128,13 @@ def check(
     """Stop the run when the integration has failed, naming the cause and a working setting."""
     s = sim.scene
     where = f"{s.source}: at t = {sim.time:.4g} s"
-    dt_hint = f"solver.dt_s = {s.dt / 2:.3g}"
+    dt_hint = f"solver.dt_s = {s.solver.dt / 2:.3g}"
     if not np.all(np.isfinite(position)) or not math.isfinite(stretch):
         raise InstabilityError(f"{where} positions are no longer finite (blow-up); try {dt_hint}")
-    step = gauge_step(s.gauge_resonance, s.dt)
-    if abs(stretch) > 0.5 * s.diameters[0] and not step.stable:  # only reachable past load_scene
+    step = gauge_step(s.gauge_resonance, s.solver.dt)
+    if (
+        abs(stretch) > 0.5 * s.disks.diameters[0] and not step.stable
+    ):  # only reachable past load_scene
         raise InstabilityError(
             f"{where} gauge deflection {stretch:.3g} m exceeds half a disk "
             f"diameter: the gauge spring is integrated unstably (omega*dt = "
@@ -140,36 +142,36 @@ def check(
             f"{step.safe_dt:.2g}"
         )
     r = np.hypot(position[:, 0], position[:, 1])
-    tol = 0.5 * s.diameters[0]
-    if r.min() < s.inner_radius - tol or r.max() > s.outer_radius + tol:
+    tol = 0.5 * s.disks.diameters[0]
+    if r.min() < s.cell.inner_radius - tol or r.max() > s.cell.outer_radius + tol:
         raise InstabilityError(
             f"{where} a disk left the annulus (r = {r.min():.4g}..{r.max():.4g}"
             f" m); the solver let it tunnel through a ring: try {dt_hint} or "
-            f"solver.iterations = {2 * s.iterations}"
+            f"solver.iterations = {2 * s.solver.iterations}"
         )
-    if overlap > s.max_overlap_fraction * s.diameters[0]:
+    if overlap > s.solver.max_overlap_fraction * s.disks.diameters[0]:
         raise InstabilityError(
-            f"{where} overlap {overlap:.3g} m = {overlap / s.diameters[0]:.3g} "
+            f"{where} overlap {overlap:.3g} m = {overlap / s.disks.diameters[0]:.3g} "
             f"small diameters > solver.max_overlap_fraction = "
-            f"{s.max_overlap_fraction:g}; try {dt_hint} or solver.iterations "
-            f"= {2 * s.iterations}"
+            f"{s.solver.max_overlap_fraction:g}; try {dt_hint} or solver.iterations "
+            f"= {2 * s.solver.iterations}"
         )
-    if abs(stretch) > 0.5 * s.diameters[0]:
+    if abs(stretch) > 0.5 * s.disks.diameters[0]:
         raise InstabilityError(
             f"{where} gauge deflection {stretch:.3g} m exceeds half a disk "
             f"diameter: raise gauge.stiffness_N_per_m above "
-            f"{s.gauge_stiffness:g} or try {dt_hint}"
+            f"{s.gauge.stiffness:g} or try {dt_hint}"
         )
     mass = float(np.sum(disk_mass(sim.radii, s)))
     # energy scale: the medium at the fastest plate speed plus the most the gauge may store
     scale = (
-        0.5 * mass * (2 * np.pi * s.frequency * s.outer_radius) ** 2
-        + 0.5 * s.gauge_stiffness * (0.5 * s.diameters[0]) ** 2
+        0.5 * mass * (2 * np.pi * s.drive.frequency * s.cell.outer_radius) ** 2
+        + 0.5 * s.gauge.stiffness * (0.5 * s.disks.diameters[0]) ** 2
     )
     if kinetic_energy > 10 * scale:
         raise InstabilityError(
             f"{where} kinetic energy relative to the plate ({kinetic_energy:.3g}"
             f" J) exceeds 10x the drive and gauge energy ({scale:.3g} J): the "
             f"contact solver is unstable; try {dt_hint} or solver.iterations "
-            f"= {2 * s.iterations}"
+            f"= {2 * s.solver.iterations}"
         )

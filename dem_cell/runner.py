@@ -91,7 +91,7 @@ def _start(writer: DemWriter, scene: Scene):
     if writer.resumable:
         state, counters = writer.checkpoint()
         if state.step > total_steps(scene):  # it would end longer than asked
-            done = 100 * state.step * scene.dt * scene.speed
+            done = 100 * state.step * scene.solver.dt * scene.speed
             raise SceneError(
                 f"{writer.head}: --resume asks for "
                 f"{100 * scene.duration * scene.speed:.3g} "
@@ -106,14 +106,14 @@ def _start(writer: DemWriter, scene: Scene):
 
 
 def _loop(writer, scene, state, wall0, n_ck, progress, stop_after) -> Path:
-    sample = scene.steps(scene.sample_interval)
-    every = sample * max(1, math.ceil(scene.steps(scene.checkpoint_interval) / sample))
+    sample = scene.steps(scene.output.sample_interval)
+    every = sample * max(1, math.ceil(scene.steps(scene.output.checkpoint_interval) / sample))
     total = total_steps(scene)
     bar = _bar(scene, total, state.step) if progress else None
     started, steps0 = time.perf_counter(), state.step
     observers: list[Any] = [Sampler(sample, writer, bar and _updater(bar, scene))]
-    if scene.snapshot_interval > 0:
-        observers.append(Snapshotter(scene.steps(scene.snapshot_interval), writer))
+    if scene.output.snapshot_interval > 0:
+        observers.append(Snapshotter(scene.steps(scene.output.snapshot_interval), writer))
     sim = Simulation(scene, state)
     try:
         while sim.step < total:
@@ -143,8 +143,8 @@ def _loop(writer, scene, state, wall0, n_ck, progress, stop_after) -> Path:
 
 def total_steps(scene: Scene) -> int:
     """Return the steps of the whole run: its duration rounded to whole samples (16 or more)."""
-    sample = scene.steps(scene.sample_interval)
-    return sample * max(16, int(round(scene.duration / scene.dt / sample)))
+    sample = scene.steps(scene.output.sample_interval)
+    return sample * max(16, int(round(scene.duration / scene.solver.dt / sample)))
 
 
 def metadata(
@@ -153,14 +153,14 @@ def metadata(
     """Run diagnostics; warns when the gauge was too soft for the mean drag."""
     force = writer.samples("force")
     mean = float(force.mean()) if force.size else math.nan
-    deflection = abs(mean) / scene.gauge_stiffness / scene.diameters[0]
+    deflection = abs(mean) / scene.gauge.stiffness / scene.disks.diameters[0]
     meta = {
         "wall_time_s": wall,
         "steps": steps,
         "steps_per_second": rate,
-        "simulated_time_s": steps * scene.dt,
-        "count": scene.count,
-        "packing_fraction": scene.packing_fraction,
+        "simulated_time_s": steps * scene.solver.dt,
+        "count": scene.disks.count,
+        "packing_fraction": scene.disks.packing_fraction,
         "mean_force_N": mean,
         "std_force_N": float(force.std()) if force.size else math.nan,
         "inertial_number": inertial_number(scene, mean),
@@ -183,10 +183,10 @@ def metadata(
 def _bar(scene: Scene, total: int, done: int):
     from tqdm import tqdm
 
-    revs = total * scene.dt * scene.frequency
+    revs = total * scene.solver.dt * scene.drive.frequency
     return tqdm(
         total=revs,
-        initial=done * scene.dt * scene.frequency,
+        initial=done * scene.solver.dt * scene.drive.frequency,
         unit="rev",
         bar_format="{l_bar}{bar}| {n:.3f}/{total:.3f} rev [{elapsed}<{remaining}{postfix}]",
         dynamic_ncols=True,
@@ -197,7 +197,7 @@ def _updater(bar, scene: Scene):
     state = {"last": bar.n}
 
     def update(sim: Simulation, force: float) -> None:
-        rev = sim.step * scene.dt * scene.frequency
+        rev = sim.step * scene.solver.dt * scene.drive.frequency
         if rev - state["last"] > 1e-3 * bar.total or sim.step % 50 == 0:
             bar.update(rev - state["last"])
             state["last"] = rev

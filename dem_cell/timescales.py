@@ -40,8 +40,8 @@ LIMIT_FROUDE = _V / math.sqrt(0.3 * 9.81 * _D)
 
 def mean_diameter(scene: Scene) -> float:
     """Number-mean disk diameter [m]."""
-    small, large = scene.diameters
-    return scene.fraction_small * small + (1 - scene.fraction_small) * large
+    small, large = scene.disks.diameters
+    return scene.disks.fraction_small * small + (1 - scene.disks.fraction_small) * large
 
 
 def inertial_number(scene: Scene, mean_force: float) -> float:
@@ -56,26 +56,35 @@ def inertial_number(scene: Scene, mean_force: float) -> float:
     """
     if mean_force <= 0:
         return math.inf
-    rate = scene.speed / scene.tracer_diameter
-    pressure = mean_force / scene.tracer_diameter
-    return rate * mean_diameter(scene) / math.sqrt(pressure / (scene.density * scene.thickness))
+    rate = scene.speed / scene.tracer.diameter
+    pressure = mean_force / scene.tracer.diameter
+    return (
+        rate
+        * mean_diameter(scene)
+        / math.sqrt(pressure / (scene.disks.density * scene.disks.thickness))
+    )
 
 
 def substrate_inertial_number(scene: Scene) -> float:
     """A-priori inertial number ``I_b = (v/a) d / sqrt(mu_b g d)`` [1] (module docstring)."""
     d = mean_diameter(scene)
-    if scene.mu_substrate == 0:
+    if scene.friction.substrate == 0:
         return math.inf
     return (
-        scene.speed / scene.tracer_diameter * d / math.sqrt(scene.mu_substrate * scene.gravity * d)
+        scene.speed
+        / scene.tracer.diameter
+        * d
+        / math.sqrt(scene.friction.substrate * scene.friction.gravity * d)
     )
 
 
 def substrate_froude_number(scene: Scene) -> float:
     """A-priori substrate Froude number ``Fr_b = v / sqrt(mu_b g d)`` [1] (module docstring)."""
-    if scene.mu_substrate == 0:
+    if scene.friction.substrate == 0:
         return math.inf
-    return scene.speed / math.sqrt(scene.mu_substrate * scene.gravity * mean_diameter(scene))
+    return scene.speed / math.sqrt(
+        scene.friction.substrate * scene.friction.gravity * mean_diameter(scene)
+    )
 
 
 def quasi_static_factor(scene: Scene) -> float:
@@ -96,7 +105,7 @@ def quasi_static_warning(scene: Scene) -> str | None:
     if factor <= 1.0 + 1e-9:  # a scene at the measured limit itself is inside it
         return None
     return (
-        f"{scene.source}: drive.frequency_hz = {scene.frequency:g} is beyond the measured "
+        f"{scene.source}: drive.frequency_hz = {scene.drive.frequency:g} is beyond the measured "
         f"quasi-static range (I_b = {substrate_inertial_number(scene):.2g}, Fr_b = "
         f"{substrate_froude_number(scene):.2g}; limits {LIMIT_SUBSTRATE_NUMBER:.2g}, "
         f"{LIMIT_FROUDE:.2g}, docs/rate.md); lower it by about {factor:.2g}x"

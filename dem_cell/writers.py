@@ -1,54 +1,11 @@
-"""The DEM run file: the shared series layout of :mod:`analysis.io`, plus cell and snapshots.
+"""The DEM run writer: :class:`DemWriter` commits samples, snapshots and checkpoints.
 
-Layout of the finished ``RUN.h5`` (schema of :class:`analysis.io.RunWriter`,
-``source = "dem"``; every dataset has ``units``)
-
-``/``  attrs ``parameters`` (JSON: scene table, seed, derived numbers), ``scene_toml`` (the full
-scene as TOML), ``seed``, ``run_metadata`` (JSON, written at close: wall time, steps,
-steps per second, inertial numbers, diagnostics).
-
-``/series``  ``time`` [s], ``force`` [N] (gauge, tangential, positive = resisting the drive),
-``plate_angle`` [rad], ``tracer_displacement`` [m] (tangential gauge deflection),
-``contact_force`` [N] (sum of the tracer's contact forces along the drive), ``max_overlap`` [m],
-``kinetic_energy`` [J] (disks, relative to the plate); attr ``speed`` = 2 pi f r_tracer [m/s].
-
-``/cell``  ``radius`` (n+1,) [m] (disks, then the tracer), ``mass`` (n+1,) [kg], ``pins`` (p, 3)
-[m] (x, y, radius, lab frame); attrs ``inner_radius``, ``outer_radius`` [m], ``count``.
-
-``/snapshots/NNNNN``  (lab frame) ``position`` (n+1, 2) [m], ``velocity`` (n+1, 2) [m/s],
-``angle`` [rad], ``angular_velocity`` [rad/s], ``radius`` [m], ``chain`` (n+1,) [1] (force-chain
-id, -1 = none), ``major_stress`` [N/m], ``major_direction`` [rad], and one row per contact:
-``contact_body_a``, ``contact_body_b`` [1] (indices; -1 inner ring, -2 outer ring, -3-k pin k),
-``contact_point`` [m], ``contact_normal`` [1] (A to B), ``contact_force`` [N] (on B by A),
-``contact_normal_force`` [N], ``contact_tangential_force`` [N], ``contact_overlap`` [m];
-attrs ``time`` [s], ``step``, ``plate_angle`` [rad], ``chain_count``.  ``/snapshots`` attr
-``count``.
-
-``/checkpoint``  the last :class:`~dem_cell.loop.State` (plate frame; with freezing also
-``frozen`` (n,) [1] and ``idle`` (n,) [steps]) and attrs ``step``, ``n_samples``,
-``n_snapshots``, ``wall_time`` [s].
-
-While running (crash consistency)
----------------------------------
-No HDF5 file is ever updated in place: a kill inside an HDF5 write can leave its internal
-B-trees unreadable.  Instead the run lives in ``RUN.h5.part.d/``, owned by the writing process
-through a ``flock`` on ``RUN.h5.part.d/lock`` (dropped by the kernel when it dies):
-
-``base.h5``  root attributes, ``/cell`` and the step-0 ``/checkpoint``;
-``seg-KKKKK.h5``  the samples and snapshots taken between checkpoints K and K+1, and the
-``/checkpoint`` at its end (counters cumulative).
-
-Each piece is written under ``NAME.tmp``, fsynced and renamed: a checkpoint is committed by that
-rename and by nothing else, so the committed run is ``base.h5`` plus the unbroken sequence
-``seg-00000.h5 ...``, whatever the moment of a kill, and ``--resume`` deletes the ``*.tmp`` left
-over and continues from the last committed checkpoint.  After every commit ``RUN.h5.part`` is
-rebuilt (also by rename) as a view of the committed run with the finished layout, its series
-virtual datasets over the segments and its snapshots external links into them, so that
-``analyze``, ``show`` and h5py read an unfinished, even a running, run as before.  At the end
-the pieces are merged into ``RUN.h5.part.d/final.h5``, hard-linked to ``RUN.h5`` (never
-replacing a file unless ``force``), and the directory is removed, ``base.h5`` before
-``final.h5``: a kill during that leaves either a resumable run or a finished ``RUN.h5`` whose
-leftovers ``--resume`` removes.
+A run lives in ``RUN.h5.part.d/`` while it runs, as a ``base.h5`` and one never-modified
+``seg-KKKKK.h5`` per checkpoint (temporary name, fsync, rename), with ``RUN.h5.part`` rebuilt
+after every commit as a readable view; at the end the pieces are merged into ``RUN.h5``.  A kill
+at any moment loses at most what followed the last checkpoint, and ``--resume`` continues from
+it.  The layout and its units are in :mod:`dem_cell.runfile`; the design, the finished layout
+and the crash tests are in ``docs/hdf5.md`` and ``docs/dem_cell.md`` ("HDF5 run file").
 """
 
 from __future__ import annotations
@@ -61,54 +18,23 @@ from typing import Any
 
 import h5py
 import numpy as np
-import tomli_w
 
 from analysis.atomic import LOCK_NAME, DirLock, commit, fsync_dir, publish
 from analysis.errors import InputError
-from analysis.io import open_run, partial_dir, partial_path, run_attrs
+from analysis.io import partial_dir, partial_path, run_attrs
 
 from .loop import State
-from .scene import Scene, SceneError, disk_mass, first_difference, scene_from_table
+from .runfile import (
+    COLUMNS,
+    FREEZE_UNITS,
+    SNAPSHOT_UNITS,
+    STATE_UNITS,
+    check_same_scene,
+    run_parameters,
+    scene_toml,
+)
+from .scene import Scene, SceneError, disk_mass
 
-#: Series columns and their units.
-COLUMNS = {
-    "time": "s",
-    "force": "N",
-    "plate_angle": "rad",
-    "tracer_displacement": "m",
-    "contact_force": "N",
-    "max_overlap": "m",
-    "kinetic_energy": "J",
-}
-#: Scene keys that may differ when a run is resumed (its length only).
-RESUMABLE = {("run", "revolutions"), ("run", "displacement_cm")}
-SNAPSHOT_UNITS = {
-    "position": "m",
-    "velocity": "m/s",
-    "angle": "rad",
-    "angular_velocity": "rad/s",
-    "radius": "m",
-    "chain": "1",
-    "major_stress": "N/m",
-    "major_direction": "rad",
-    "contact_body_a": "1",
-    "contact_body_b": "1",
-    "contact_point": "m",
-    "contact_normal": "1",
-    "contact_force": "N",
-    "contact_normal_force": "N",
-    "contact_tangential_force": "N",
-    "contact_overlap": "m",
-}
-STATE_UNITS = {
-    "radii": "m",
-    "position": "m",
-    "velocity": "m/s",
-    "angle": "rad",
-    "angular_velocity": "rad/s",
-}
-#: Freezing's part of the state (:mod:`dem_cell.freeze`), stored when it is on.
-FREEZE_UNITS = {"frozen": "1", "idle": "steps"}
 BASE, FINAL, TMP = "base.h5", "final.h5", ".tmp"
 
 
@@ -196,7 +122,7 @@ class DemWriter:
             self._wipe()  # nothing committed: a fresh start is what a resume would do
             return
         with h5py.File(base, "r") as h5:
-            _check_same_scene(h5, self.scene, self.head)
+            check_same_scene(h5, self.scene, self.head)
         for name in os.listdir(self.dir):
             if name.endswith(TMP):
                 (self.dir / name).unlink()
@@ -218,9 +144,9 @@ class DemWriter:
         s = self.scene
         from .geometry import pin_centres
 
-        pins = np.array([(x, y, s.pin_diameter / 2) for x, y in pin_centres(s)]).reshape(-1, 3)
+        pins = np.array([(x, y, s.pin.diameter / 2) for x, y in pin_centres(s)]).reshape(-1, 3)
         self._cell = {
-            "radius": (np.append(state.radii, s.tracer_diameter / 2), "m"),
+            "radius": (np.append(state.radii, s.tracer.diameter / 2), "m"),
             "mass": (np.array([disk_mass(r, s) for r in state.radii] + [s.tracer_mass]), "kg"),
             "pins": (pins, "m"),
         }
@@ -317,7 +243,10 @@ class DemWriter:
                 grp.create_dataset(name, data=data).attrs["units"] = unit
             s = self.scene
             grp.attrs.update(
-                inner_radius=s.inner_radius, outer_radius=s.outer_radius, count=s.count, units="m"
+                inner_radius=s.cell.inner_radius,
+                outer_radius=s.cell.outer_radius,
+                count=s.disks.count,
+                units="m",
             )
             _write_state(h5, state, self._counters)
         commit(tmp, self.dir / BASE)
@@ -346,7 +275,7 @@ class DemWriter:
     def _root(self, h5: h5py.File) -> None:
         """Root attributes and the empty series layout, for the scene being run."""
         h5.attrs.update(run_attrs("dem", run_parameters(self.scene)))
-        h5.attrs.update(scene_toml=scene_toml(self.scene.table), seed=self.scene.seed)
+        h5.attrs.update(scene_toml=scene_toml(self.scene.table), seed=self.scene.run.seed)
 
     def _write_head(self) -> None:
         """Rebuild ``RUN.h5.part``, the view of the committed run (module docstring)."""
@@ -431,24 +360,6 @@ class DemWriter:
         self._lock.remove()
 
 
-def discard_unfinished(path) -> None:
-    """Delete the unfinished run of ``path`` (its ``.part`` view and pieces), if any.
-
-    Raises
-    ------
-    BusyError
-        A living process is still writing it.
-    """
-    if not (partial_path(path).exists() or partial_dir(path).exists()):
-        return
-    lock = DirLock(partial_dir(path))
-    partial_path(path).unlink(missing_ok=True)
-    for name in os.listdir(lock.directory):
-        if name != LOCK_NAME:
-            (lock.directory / name).unlink()
-    lock.remove()
-
-
 def _seg_name(k: int) -> str:
     return f"seg-{k:05d}.h5"
 
@@ -470,47 +381,3 @@ def _write_state(h5: h5py.File, state: State, c: Counters) -> None:
     grp.attrs.update(
         step=state.step, n_samples=c.n_samples, n_snapshots=c.n_snapshots, wall_time=c.wall_time
     )
-
-
-def run_parameters(scene: Scene) -> dict[str, Any]:
-    """Return the JSON ``parameters`` of a run: the scene table plus derived numbers."""
-    from .timescales import substrate_inertial_number
-
-    return {
-        "scene": scene.table,
-        "scene_source": scene.source,
-        "seed": scene.seed,
-        "count": scene.count,
-        "packing_fraction": scene.packing_fraction,
-        "speed_m_s": scene.speed,
-        "gauge_resonance_hz": scene.gauge_resonance,
-        "tracer_mass_kg": scene.tracer_mass,
-        "tracer_diameter_m": scene.tracer_diameter,
-        "dt_s": scene.dt,
-        "substrate_inertial_number": substrate_inertial_number(scene),
-    }
-
-
-def stored_scene(path) -> Scene:
-    """Return the scene stored in a run file (complete or ``.part``)."""
-    path = Path(path)
-    target = path if path.exists() else partial_path(path)
-    with open_run(target) as h5:
-        params = json.loads(h5.attrs["parameters"])
-    return scene_from_table(params["scene"], str(params.get("scene_source", target)))
-
-
-def scene_toml(table: dict[str, dict[str, Any]]) -> str:
-    """Return the scene table as TOML text (flat sections of numbers and lists)."""
-    return tomli_w.dumps(table)
-
-
-def _check_same_scene(h5: h5py.File, scene: Scene, path) -> None:
-    stored = json.loads(h5.attrs["parameters"])["scene"]
-    diff = first_difference(stored, scene.table, RESUMABLE)
-    if diff is not None:
-        section, key, old, value = diff
-        raise SceneError(
-            f"{path}: --resume with {section}.{key} = {value!r}, but the run "
-            f"was started with {old!r}; only the run length may change"
-        )

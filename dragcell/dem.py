@@ -1,9 +1,10 @@
-"""``dragcell run``, ``dragcell show`` and ``dragcell movie``: the DEM subcommands.
+"""``dragcell run``, ``keys``, ``show`` and ``movie``: the DEM subcommands.
 
 ``dragcell run SCENE.toml [--set section.key=value ...] --out RUN.h5 [--resume]`` runs a scene
-with a progress bar; ``dragcell show RUN.h5 [--snapshot K] [--photoelastic] --out FILE.png``
-draws a snapshot (force network, or the polariscope image); ``dragcell movie RUN.h5 --out
-cell.gif`` animates every snapshot above the gauge force.
+with a progress bar; ``dragcell keys [SECTION]`` lists the scene keys (``docs/scene.md``);
+``dragcell show RUN.h5 [--snapshot K] [--photoelastic] --out FILE.png`` draws a snapshot (force
+network, or the polariscope image); ``dragcell movie RUN.h5 --out cell.gif`` animates every
+snapshot above the gauge force.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from dem_cell.scene import load_scene
 
 
 def register(subparsers) -> None:
-    """Add the ``run``, ``show`` and ``movie`` subcommands to ``dragcell``'s subparsers."""
+    """Add the ``run``, ``keys``, ``show`` and ``movie`` subcommands to ``dragcell``."""
     run = subparsers.add_parser(
         "run",
         help="run a DEM scene of the drag cell to an HDF5 file",
@@ -47,6 +48,13 @@ def register(subparsers) -> None:
     )
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
     run.set_defaults(func=run_command)
+    keys = subparsers.add_parser(
+        "keys",
+        help="list the scene keys: default, SI field, unit, allowed range, meaning",
+        description="Print the table of every scene key (as in docs/scene.md), or of one section.",
+    )
+    keys.add_argument("section", nargs="?", help="one section, e.g. tracer")
+    keys.set_defaults(func=keys_command)
     show = subparsers.add_parser(
         "show",
         help="draw the cell and force network of a DEM run",
@@ -115,6 +123,20 @@ def register(subparsers) -> None:
     movie.add_argument("--no-progress", action="store_true", help="no progress bar")
     movie.add_argument("--force", action="store_true", help="replace an existing --out")
     movie.set_defaults(func=movie_command)
+
+
+def keys_command(args: argparse.Namespace) -> int:
+    """Print the reference table of the scene keys (all, or one section's)."""
+    from dem_cell.scene import SCHEMA
+    from dem_cell.schema import SceneError, did_you_mean, markdown
+
+    if args.section is not None and args.section not in SCHEMA:
+        raise SceneError(
+            f"keys: unknown section '{args.section}'{did_you_mean(args.section, SCHEMA)}"
+        )
+    sections = [args.section] if args.section else list(SCHEMA)
+    print(markdown({name: SCHEMA[name] for name in sections}), end="")
+    return 0
 
 
 def _photoelastic_options(parser: argparse.ArgumentParser, pixels: int = 1200) -> None:

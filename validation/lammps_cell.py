@@ -44,17 +44,17 @@ def script(scene, state, kn: float, dt: float) -> list[str]:
     """Return the LAMMPS commands (also written to in.lammps)."""
     from dem_cell.scene import disk_mass
 
-    n = scene.count
+    n = scene.disks.count
     m = disk_mass(state.radii, scene)
     m_eff = 0.5 * float(m.mean())
     gamma_n = 2 * math.sqrt(kn / m_eff)  # ~critical: restitution ~ 0 as in the pymunk scene
-    om = 2 * math.pi * scene.frequency
+    om = 2 * math.pi * scene.drive.frequency
     u0 = 0.01 * scene.speed
     xt, yt = (
-        scene.tracer_radius * math.cos(scene.tracer_angle),
-        scene.tracer_radius * math.sin(scene.tracer_angle),
+        scene.tracer.radius * math.cos(scene.tracer.angle),
+        scene.tracer.radius * math.sin(scene.tracer.angle),
     )
-    r_out = scene.outer_radius
+    r_out = scene.cell.outer_radius
     lines = [
         "units si",
         "dimension 2",
@@ -72,8 +72,8 @@ def script(scene, state, kn: float, dt: float) -> list[str]:
         lines.append(f"create_atoms 1 single {x:.17g} {y:.17g} 0")
     lines.append(f"create_atoms 2 single {xt:.17g} {yt:.17g} 0")
     px, py = (
-        scene.pin_radius * math.cos(scene.pin_angle),
-        scene.pin_radius * math.sin(scene.pin_angle),
+        scene.pin.radius * math.cos(scene.pin.angle),
+        scene.pin.radius * math.sin(scene.pin.angle),
     )
     lines.append(f"create_atoms 3 single {px:.17g} {py:.17g} 0")
     for i in range(n):
@@ -82,9 +82,9 @@ def script(scene, state, kn: float, dt: float) -> list[str]:
             f"set atom {i + 1} mass {m[i]:.17g}",
         ]
     lines += [
-        f"set atom {n + 1} diameter {scene.tracer_diameter:.17g}",
+        f"set atom {n + 1} diameter {scene.tracer.diameter:.17g}",
         f"set atom {n + 1} mass {scene.tracer_mass:.17g}",
-        f"set atom {n + 2} diameter {scene.pin_diameter:.17g}",
+        f"set atom {n + 2} diameter {scene.pin.diameter:.17g}",
         f"set atom {n + 2} mass 1.0",
         "group disks type 1",
         "group tracer type 2",
@@ -93,8 +93,8 @@ def script(scene, state, kn: float, dt: float) -> list[str]:
         "pair_coeff * *",
         "neighbor 0.002 bin",
         "neigh_modify delay 0 exclude type 3 3",
-        f"region outer cylinder z 0 0 {scene.outer_radius} -1 1 side in",
-        f"region inner cylinder z 0 0 {scene.inner_radius} -1 1 side out",
+        f"region outer cylinder z 0 0 {scene.cell.outer_radius} -1 1 side in",
+        f"region inner cylinder z 0 0 {scene.cell.inner_radius} -1 1 side out",
         f"fix wo disks wall/gran/region hooke/history {kn} NULL {gamma_n:.6g} NULL {MU} 1"
         " region outer",
         f"fix wi disks wall/gran/region hooke/history {kn} NULL {gamma_n:.6g} NULL {MU} 1"
@@ -172,14 +172,14 @@ def main() -> None:
         lmp.command(line)
     every = int(round(args.sample / args.dt))
     n_samples = int(args.displacement_cm / 100 / scene.speed / args.sample)
-    yt = scene.tracer_radius * math.sin(scene.tracer_angle)
+    yt = scene.tracer.radius * math.sin(scene.tracer.angle)
     times, force = [], []
     start = time.process_time()
     for k in range(n_samples):
         lmp.command(f"run {every} pre no post no")
         x = lmp.numpy.extract_atom("x")
         ids = lmp.numpy.extract_atom("id")  # local order is re-sorted: find the tracer by id
-        i = int(np.flatnonzero(ids[: lmp.extract_global("nlocal")] == scene.count + 1)[0])
+        i = int(np.flatnonzero(ids[: lmp.extract_global("nlocal")] == scene.disks.count + 1)[0])
         times.append((k + 1) * every * args.dt)
         force.append(K_GAUGE * (float(x[i, 1]) - yt))
         if k % 50 == 0:

@@ -70,7 +70,7 @@ def friction_section(points: list[RunPoint]) -> Section:
         w, we = mean_sem([p.summary["std"] / p.summary["mean"] for p in group])
         rows.append([f"{value:g}", str(len(group)), f"{m:.2f} ± {e:.2f}", f"{w:.2f} ± {we:.2f}"])
     lo, hi = fit.ci
-    shipped = load_scene(PAPER_SCENE).mu_substrate
+    shipped = load_scene(PAPER_SCENE).friction.substrate
     short = _short_window(done, mu, seeds)
     body = "\n\n".join(
         [

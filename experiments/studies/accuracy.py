@@ -506,7 +506,7 @@ def study(
     runs: dict[str, dict[int, dict]] = {lab: {} for lab in labels}
     for (lab, s), p in paths.items():
         runs[lab][s] = read_point(p, transient_cm / 100)
-    rows = table(runs, scene.diameters[0])
+    rows = table(runs, scene.disks.diameters[0])
     write_csv(rows, out / "accuracy.csv")
     (out / "accuracy.md").write_text(markdown(rows))
     fams = {
@@ -529,6 +529,6 @@ def study(
 
 
 def _tracer_radius(path: Path) -> float:
-    from dem_cell.writers import stored_scene
+    from dem_cell.runfile import stored_scene
 
-    return stored_scene(path).tracer_radius
+    return stored_scene(path).tracer.radius

@@ -232,7 +232,7 @@ def rate_table(
     ref = reference or label(low)
     rows = accuracy.table(
         runs,
-        load_scene(scene_path).diameters[0],
+        load_scene(scene_path).disks.diameters[0],
         reference=ref,
         noise_family=ref,
         statistical=STATISTICAL,
@@ -252,7 +252,8 @@ def rate_table(
                 "gauge_clear": bool(top <= scene.gauge_resonance / 3),
                 "inertial_number": inertial_number(scene, row["mean"]),
                 "substrate_number": substrate_inertial_number(scene),
-                "froude_b": scene.speed / math.sqrt(scene.mu_substrate * scene.gravity * d),
+                "froude_b": scene.speed
+                / math.sqrt(scene.friction.substrate * scene.friction.gravity * d),
                 "speedup": 1.0 / row["cost_ratio"],
                 "is_reference": row["label"] == ref,
             }

@@ -59,8 +59,8 @@ def run_all(
     tasks = []
     for lab, over in fams.items():
         scene = load_scene(scene_path, [*over, *common, f"run.displacement_cm={displacement_cm}"])
-        snap = scene.steps(0.01 / scene.speed) * scene.dt  # a snapshot per cm of drive
-        steps = scene.duration / scene.dt
+        snap = scene.steps(0.01 / scene.speed) * scene.solver.dt  # a snapshot per cm of drive
+        steps = scene.duration / scene.solver.dt
         tasks += [(steps, lab, [*over, *common], s, snap) for s in range(1, seeds + 1)]
     tasks.sort(key=lambda t: (t[1].endswith(CHECK), -t[0]))
     out.mkdir(parents=True, exist_ok=True)

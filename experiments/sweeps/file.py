@@ -31,41 +31,24 @@ Replica ``k`` gets the preparation seed ``SeedSequence(seed, spawn_key=(k,))`` -
 every parameter set, so differences along an axis are not blurred by different packings
 (common random numbers) while replicas are independent.  :func:`load_sweep` builds and
 validates the scene of every point up front, so a bad value fails before anything runs.
-The point functions are in :mod:`experiments.sweeps.points`; :func:`run_sweep
+The points are built in :mod:`experiments.sweeps.grid`, the point functions are in
+:mod:`experiments.sweeps.points`; :func:`run_sweep
 <experiments.sweeps.execution.run_sweep>` runs the points.
 """
 
 from __future__ import annotations
 
-import hashlib
-import json
 import math
-import tomllib
-import warnings
-from dataclasses import dataclass, field
-from itertools import product
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
+from dem_cell.scene import SCHEMA, SceneError
+from dem_cell.schema import did_you_mean, read_toml
 
-from dem_cell.scene import (
-    SCHEMA,
-    Scene,
-    SceneError,
-    comparable_table,
-    did_you_mean,
-    load_scene,
-)
+from .grid import ALIASES, Point, build_points, override, value_label
+from .points import resolve_point_name
 
-from .points import hashed_name, resolve_point_name
-
-#: Axis aliases of the paper's three control parameters.
-ALIASES = {
-    "gamma": "disks.packing_fraction",
-    "a": "tracer.diameter_cm",
-    "rate": "drive.frequency_hz",
-}
 #: Top-level keys of a sweep file.
 TOP_KEYS = (
     "name",
@@ -79,40 +62,6 @@ TOP_KEYS = (
     "axes",
     "zip",
 )
-#: Largest number of points a sweep may declare.
-MAX_POINTS = 100_000
-
-
-@dataclass(frozen=True)
-class Point:
-    """One point of a sweep: a parameter set and a replica.
-
-    Attributes
-    ----------
-    id : str
-        Stable, human-readable id (file names in the output directory).
-    replica : int
-        Replica index [-].
-    seed : int
-        Preparation seed (``run.seed``) [-].
-    params : dict
-        Axis key -> value, in the scene file's units (cm, Hz, ...).
-    overrides : tuple of str
-        ``section.key=value`` overrides that make the point's scene from the base.
-    fingerprint : str
-        Hash of the full scene table, the point function and the transient; a rerun refuses
-        a directory whose record of this id has another fingerprint.
-    scene : dict
-        The full scene table (TOML units).
-    """
-
-    id: str
-    replica: int
-    seed: int
-    params: dict[str, Any]
-    overrides: tuple[str, ...]
-    fingerprint: str
-    scene: dict[str, dict[str, Any]] = field(repr=False, compare=False)
 
 
 @dataclass(frozen=True)
@@ -210,7 +159,7 @@ def load_sweep(path: str | Path) -> Sweep:
         One line naming the file, the key or point, the value and what is allowed.
     """
     path = Path(path)
-    text, table = _read(path)
+    text, table = read_toml(path, "sweep")
     src = str(path)
     for key in table:
         if key not in TOP_KEYS:
@@ -218,7 +167,7 @@ def load_sweep(path: str | Path) -> Sweep:
     base = _base(table, path)
     axes = _axes(table.get("axes", {}), src)
     zipped = _zipped(table.get("zip", {}), src, dict(axes))
-    fixed = tuple(_override(k, v) for k, v in _flat(_table(table, "set", src)).items())
+    fixed = tuple(override(k, v) for k, v in _flat(_table(table, "set", src)).items())
     for item in fixed:
         _scene_key(item.split("=", 1)[0], f"{src}: [set]")
     replicas = _integer(table, "replicas", 1, 1, 10_000, src)
@@ -233,7 +182,7 @@ def load_sweep(path: str | Path) -> Sweep:
     info = dict(
         name=str(table.get("name", path.stem)), description=str(table.get("description", ""))
     )
-    points = _points(axes, zipped, fixed, replicas, seed, base, point, transient, src)
+    points = build_points(axes, zipped, fixed, replicas, seed, base, point, transient, src)
     return Sweep(
         path,
         text,
@@ -248,32 +197,6 @@ def load_sweep(path: str | Path) -> Sweep:
         zipped=zipped,
         **info,
     )
-
-
-def replica_seed(root: int, replica: int) -> int:
-    """Return the preparation seed of replica ``replica`` of root seed ``root``.
-
-    It is ``SeedSequence(root, spawn_key=(replica,))`` reduced to 63 bits.
-
-    Examples
-    --------
-    >>> replica_seed(0, 0) == replica_seed(0, 0) != replica_seed(0, 1)
-    True
-    """
-    state = np.random.SeedSequence(root, spawn_key=(replica,)).generate_state(1, np.uint64)
-    return int(state[0] >> np.uint64(1))  # < 2**63, as run.seed requires
-
-
-def _read(path: Path) -> tuple[str, dict]:
-    try:
-        text = path.read_text()
-        return text, tomllib.loads(text)
-    except FileNotFoundError:
-        raise SceneError(f"{path}: no such sweep file") from None
-    except IsADirectoryError:
-        raise SceneError(f"{path}: is a directory, not a sweep file") from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise SceneError(f"{path}: not valid TOML ({exc})") from None
 
 
 def _base(table: dict, path: Path) -> Path:
@@ -324,7 +247,7 @@ def _axes(table: Any, src: str, section: str = "axes") -> tuple[tuple[str, tuple
         for value in values:
             if isinstance(value, bool) or not isinstance(value, int | float | list):
                 raise SceneError(f"{where}: value {value!r} must be a number")
-        labels = [_format(v) for v in values]
+        labels = [value_label(v) for v in values]
         if len(set(labels)) != len(labels):
             raise SceneError(f"{where} = {values!r} repeats a value (to 6 significant digits)")
         axes[key] = tuple(values)
@@ -374,69 +297,3 @@ def _number(table: dict, key: str, default: float, src: str) -> float:
     ):
         raise SceneError(f"{src}: {key} = {value!r} must be a number >= 0")
     return float(value)
-
-
-def _format(value: Any) -> str:
-    if isinstance(value, list):
-        return "x".join(_format(v) for v in value)
-    return str(value) if isinstance(value, int) else f"{value:.6g}"
-
-
-def _toml(value: Any) -> str:
-    if isinstance(value, list):
-        return "[" + ", ".join(_toml(v) for v in value) + "]"
-    if isinstance(value, str):
-        return json.dumps(value)
-    return repr(value)
-
-
-def _override(key: str, value: Any) -> str:
-    return f"{key}={_toml(value)}"
-
-
-def _labels(keys: list[str]) -> dict[str, str]:
-    """Short label of each axis in point ids: its alias, else its key name, else section-key."""
-    short = {v: k for k, v in ALIASES.items()}
-    names = {k: short.get(k, k.partition(".")[2]) for k in keys}
-    counts = {n: list(names.values()).count(n) for n in names.values()}
-    return {k: (n if counts[n] == 1 else k.replace(".", "-")) for k, n in names.items()}
-
-
-def _points(axes, zipped, fixed, replicas, seed, base, point, transient, src) -> tuple[Point, ...]:
-    keys = [k for k, _ in (*axes, *zipped)]
-    labels = _labels(keys)
-    rows = list(zip(*(values for _, values in zipped), strict=True)) if zipped else [()]
-    combos = [c + r for c in product(*(values for _, values in axes)) for r in rows]
-    if len(combos) * replicas > MAX_POINTS:
-        raise SceneError(f"{src}: {len(combos) * replicas} points; at most {MAX_POINTS}")
-    out = []
-    for combo in combos:
-        params = dict(zip(keys, combo, strict=True))
-        stem = "_".join(f"{labels[k]}{_format(v)}" for k, v in params.items())
-        for rep in range(replicas):
-            rseed = replica_seed(seed, rep) if "run.seed" not in params else params["run.seed"]
-            pid = f"{stem}_r{rep}" if stem else f"r{rep}"
-            overrides = (
-                *fixed,
-                *(_override(k, v) for k, v in params.items()),
-                *(() if "run.seed" in params else (f"run.seed={rseed}",)),
-            )
-            scene = _scene(base, overrides, f"{src}: point {pid}")
-            # late keys at their defaults stay out: points run before they existed still match;
-            # a moved point function hashes under its old name, so its points still match too
-            digest = hashlib.sha256(
-                json.dumps(
-                    [comparable_table(scene.table), hashed_name(point), transient], sort_keys=True
-                ).encode()
-            ).hexdigest()[:16]
-            out.append(Point(pid, rep, rseed, params, overrides, digest, scene.table))
-    return tuple(out)
-
-
-def _scene(base: Path, overrides: tuple[str, ...], where: str) -> Scene:
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")  # rounding notes repeat per point; the run warns
-            return load_scene(base, list(overrides))
-    except SceneError as exc:
-        raise SceneError(f"{where}: {exc}") from None

@@ -126,7 +126,9 @@ def model_point(scene: Scene, out: Path) -> None:
 
     mean = 0.01
     model = SpringModel(
-        n=10, k0=mean / scene.diameters[0], v=scene.speed, thresholds=Exponential(mean)
+        n=10, k0=mean / scene.disks.diameters[0], v=scene.speed, thresholds=Exponential(mean)
     )
-    run = simulate(model, duration=scene.duration, sample_dt=scene.sample_interval, seed=scene.seed)
+    run = simulate(
+        model, duration=scene.duration, sample_dt=scene.output.sample_interval, seed=scene.run.seed
+    )
     write_series(out, run.series, force=True)

@@ -116,7 +116,7 @@ def execute(task: Task) -> dict[str, Any]:
 
 def _discard(out: Path) -> None:
     from analysis.atomic import BusyError
-    from dem_cell.writers import discard_unfinished
+    from dem_cell.runfile import discard_unfinished
 
     try:
         discard_unfinished(out)

@@ -371,9 +371,9 @@ class TestHelp:
     "name",
     [
         "dragcell.demo",
-        "experiments.sweeps.file",
+        "experiments.sweeps.grid",
         "experiments.sweeps.points",
-        "experiments.sweeps.execution",
+        "experiments.sweeps.progress",
     ],
 )
 def test_examples(name):

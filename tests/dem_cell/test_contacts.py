@@ -24,8 +24,8 @@ def state_with(scene, disks):
 
 def upstream_line(scene, k, gap=1e-5):
     """k disks in a row just upstream (clockwise, in the plate frame) of the tracer."""
-    r, out = scene.tracer_radius, []
-    s = scene.tracer_diameter / 2 + R + gap
+    r, out = scene.tracer.radius, []
+    s = scene.tracer.diameter / 2 + R + gap
     for _ in range(k):
         out.append((r, -s / r))
         s += 2 * R + gap
@@ -39,7 +39,7 @@ class TestContactForces:
         scene = scene_factory(
             "disks.count=1", "pin.count=0", "friction.substrate=0", "drive.frequency_hz=1e-6"
         )  # rings (nearly) at rest
-        r = scene.outer_radius + geometry.ring_sagitta(scene) - R - 1e-6
+        r = scene.cell.outer_radius + geometry.ring_sagitta(scene) - R - 1e-6
         n = geometry.ring_segments(scene)
         vertex = 2 * math.pi * round(2.0 * n / (2 * math.pi)) / n  # a polygon vertex: the
         sim = Simulation(scene, state_with(scene, [(r, vertex)]))  # ring's outermost point
@@ -70,7 +70,7 @@ class TestContactForces:
             sim.run(10)
             forces.append(sim.gauge_reading()[0])
             contact.append(sim.tracer_contact_force())
-        expected = k * scene.mu_substrate * disk_mass(R, scene) * scene.gravity
+        expected = k * scene.friction.substrate * disk_mass(R, scene) * scene.friction.gravity
         assert np.mean(forces) == pytest.approx(expected, rel=0.03)
         assert np.mean(contact) == pytest.approx(expected, rel=0.03)
 
@@ -96,7 +96,7 @@ def test_overlaps_match_the_geometry(scene_factory):
     sim = Simulation(scene)
     sim.run(800)
     c, b = sim.reader.contacts(), sim.bodies()
-    pair = (c.body_a >= 0) & (c.body_b >= 0) & (c.body_b < scene.count)
+    pair = (c.body_a >= 0) & (c.body_b >= 0) & (c.body_b < scene.disks.count)
     i, j = c.body_a[pair], c.body_b[pair]
     depth = sim.radii[i] + sim.radii[j] - np.linalg.norm(b.position[i] - b.position[j], axis=1)
     assert pair.sum() > 50

@@ -39,8 +39,8 @@ class TestRunCost:
         scene = scene_factory()
         cost = run_cost(scene)
         (n1, r1), (n2, r2) = THROUGHPUT_ANCHORS
-        rate = r1 * (scene.count / n1) ** (-math.log(r1 / r2) / math.log(n2 / n1))
-        assert cost.disks == scene.count
+        rate = r1 * (scene.disks.count / n1) ** (-math.log(r1 / r2) / math.log(n2 / n1))
+        assert cost.disks == scene.disks.count
         assert cost.core_hours == pytest.approx(2120 / rate / 3600, rel=1e-12)
 
 

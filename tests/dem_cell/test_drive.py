@@ -25,7 +25,7 @@ def one_disk(scene, radius=0.004, velocity=(0.0, 0.0), spin=0.0):
 
 def lone_disk_state(scene, r, phi):
     """State of one disk at polar (r, phi), tracer at rest, nothing moving relative to the plate."""
-    pos = np.array([[r * math.cos(phi), r * math.sin(phi)], [scene.tracer_radius, 0.0]])
+    pos = np.array([[r * math.cos(phi), r * math.sin(phi)], [scene.tracer.radius, 0.0]])
     spin = np.array([0.0, -drive.omega(scene)])
     return State(0, np.array([0.00372]), pos, np.zeros((2, 2)), np.zeros(2), spin)
 
@@ -37,7 +37,7 @@ class TestPlateFriction:
         scene = scene_factory("disks.count=1", "pin.count=0", "drive.frequency_hz=0.1")
         r0, phi0 = 0.035, 2.0
         sim = Simulation(scene, lone_disk_state(scene, r0, phi0))
-        steps = int(round(5 / scene.frequency / scene.dt))
+        steps = int(round(5 / scene.drive.frequency / scene.solver.dt))
         sim.run(steps)
         data, attrs = snapshot(sim)
         phi = phi0 + attrs["plate_angle"]
@@ -53,10 +53,10 @@ class TestPlateFriction:
     def test_force_below_threshold_sticks(self, scene_factory, ratio):
         scene = scene_factory()
         space, body = one_disk(scene)
-        push = ratio * scene.mu_substrate * body.mass * scene.gravity
+        push = ratio * scene.friction.substrate * body.mass * scene.friction.gravity
         for _ in range(2000):
             body.force = (push, 0.0)
-            space.step(scene.dt)
+            space.step(scene.solver.dt)
         assert tuple(body.position) == (0.0, 0.0) and tuple(body.velocity) == (0.0, 0.0)
 
     @pytest.mark.parametrize("ratio", [1.5, 4.0])
@@ -64,12 +64,12 @@ class TestPlateFriction:
         """Truth: a = (F - mu_b m g)/m; symplectic Euler gives v exactly, x to O(dt)."""
         scene = scene_factory()
         space, body = one_disk(scene)
-        friction = scene.mu_substrate * body.mass * scene.gravity
+        friction = scene.friction.substrate * body.mass * scene.friction.gravity
         steps = 500
         for _ in range(steps):
             body.force = (0.0, ratio * friction)
-            space.step(scene.dt)
-        t = steps * scene.dt
+            space.step(scene.solver.dt)
+        t = steps * scene.solver.dt
         a = (ratio - 1) * friction / body.mass
         assert body.velocity.y == pytest.approx(a * t, rel=1e-9)
         assert body.position.y == pytest.approx(0.5 * a * t**2, rel=2 / steps)
@@ -81,15 +81,15 @@ class TestPlateFriction:
         scene = scene_factory()
         v0 = 0.02
         space, body = one_disk(scene, velocity=(v0, 0.0))
-        t_star = v0 / (scene.mu_substrate * scene.gravity)
-        n_star = t_star / scene.dt
+        t_star = v0 / (scene.friction.substrate * scene.friction.gravity)
+        n_star = t_star / scene.solver.dt
         speeds = []
         for _ in range(int(n_star) + 5):
-            space.step(scene.dt)
+            space.step(scene.solver.dt)
             speeds.append(body.velocity.length)
         k = int(n_star / 2)
         assert speeds[k - 1] == pytest.approx(
-            v0 - scene.mu_substrate * scene.gravity * k * scene.dt, rel=1e-9
+            v0 - scene.friction.substrate * scene.friction.gravity * k * scene.solver.dt, rel=1e-9
         )
         assert speeds[int(n_star)] == 0.0 or speeds[int(n_star)] < v0 / n_star
         assert speeds[-1] == 0.0
@@ -99,11 +99,13 @@ class TestPlateFriction:
         scene = scene_factory()
         radius, w0 = 0.004, 50.0
         space, body = one_disk(scene, radius=radius, spin=w0)
-        alpha = 4 / 3 * scene.mu_substrate * scene.gravity / radius
+        alpha = 4 / 3 * scene.friction.substrate * scene.friction.gravity / radius
         steps = 20
         for _ in range(steps):
-            space.step(scene.dt)
-        assert body.angular_velocity == pytest.approx(w0 - alpha * steps * scene.dt, rel=1e-9)
+            space.step(scene.solver.dt)
+        assert body.angular_velocity == pytest.approx(
+            w0 - alpha * steps * scene.solver.dt, rel=1e-9
+        )
         assert tuple(body.velocity) == (0.0, 0.0)
 
 
@@ -123,10 +125,14 @@ class TestRings:
         space = pymunk.Space()
         drive.add_rings(space, scene)
         sag = geometry.ring_sagitta(scene)
-        assert sag < 1e-3 * scene.diameters[0]
+        assert sag < 1e-3 * scene.disks.diameters[0]
         for seg in space.shapes:
             for p in (seg.a, seg.b, 0.5 * (seg.a + seg.b)):
                 r = p.length
-                face = r + seg.radius if r < scene.inner_radius else r - seg.radius
-                near = scene.inner_radius if r < scene.inner_radius else scene.outer_radius
+                face = r + seg.radius if r < scene.cell.inner_radius else r - seg.radius
+                near = (
+                    scene.cell.inner_radius
+                    if r < scene.cell.inner_radius
+                    else scene.cell.outer_radius
+                )
                 assert abs(face - near) <= sag * 1.0001

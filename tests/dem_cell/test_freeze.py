@@ -38,7 +38,7 @@ class Tracker:
     """Observer: the disks frozen at every freezing decision."""
 
     def __init__(self, sim):
-        self.period, self.kept = sim.scene.freeze_check_steps, sim.frozen
+        self.period, self.kept = sim.scene.solver.freeze_check_steps, sim.frozen
 
     def __call__(self, sim):
         self.kept &= sim.frozen
@@ -68,14 +68,17 @@ def contents(path):
 def capacity(sim):
     """Plate-friction capacity mu_b m g of every disk [N]."""
     return np.array(
-        [sim.scene.mu_substrate * disk_mass(r, sim.scene) * sim.scene.gravity for r in sim.radii]
+        [
+            sim.scene.friction.substrate * disk_mass(r, sim.scene) * sim.scene.friction.gravity
+            for r in sim.radii
+        ]
     )
 
 
 class TestScene:
     def test_off_by_default_and_declared_with_ranges(self):
         scene = load_scene(None)
-        assert scene.freeze_idle is False
+        assert scene.solver.freeze_idle is False
         for key in (
             "freeze_idle",
             "freeze_radius_cm",
@@ -162,7 +165,7 @@ def pushed_pair(scene_factory, dwell="10", frozen=True):
     it from -x with a 1 um overlap (inside the slop, so no correction pushes them apart); a
     long dwell keeps B from freezing."""
     scene = scene_factory(*ROOMY, *FREEZE, "disks.count=2", f"solver.freeze_dwell_s={dwell}")
-    r = scene.tracer_radius
+    r = scene.tracer.radius
     pos = np.array([[0.0, r], [-(2 * R - 1e-6), r], gauge.rest_position(scene)])
     spin = np.array([0.0, 0.0, -drive.omega(scene)])
     state = State(
@@ -195,7 +198,7 @@ class TestWaking:
         cap_B + 2 cap_A, more than both can hold, it then slides like any dynamic disk."""
         sim = pushed_pair(scene_factory)
         cap = capacity(sim)
-        every = sim.scene.freeze_check_steps
+        every = sim.scene.solver.freeze_check_steps
         flags = push(sim, cap[1] + 0.5 * cap[0], every)
         assert flags == [True] * (every - 1) + [False]
         a = sim.disks[0]
@@ -212,7 +215,7 @@ class TestWaking:
         sim = pushed_pair(scene_factory)
         cap = capacity(sim)
         start = tuple(sim.disks[0].position)
-        assert all(push(sim, 0.5 * sim.scene.freeze_load * cap[0], 200))
+        assert all(push(sim, 0.5 * sim.scene.solver.freeze_load * cap[0], 200))
         assert tuple(sim.disks[0].position) == start
 
     def test_an_unloaded_disk_at_rest_freezes_after_the_dwell(self, scene_factory):
@@ -221,7 +224,7 @@ class TestWaking:
         sim = pushed_pair(scene_factory, dwell="0.05", frozen=False)
         frozen = []
         for _ in range(6):
-            sim.run(sim.scene.freeze_check_steps)
+            sim.run(sim.scene.solver.freeze_check_steps)
             frozen.append(sim.frozen.tolist())
         assert frozen == [[False, False]] * 4 + [[True, True]] * 2
 
@@ -231,7 +234,7 @@ def line(scene_factory, k=6, freezing=True):
     with freezing all but the first (the one to be pushed) start frozen."""
     extra = [*FREEZE, "solver.freeze_dwell_s=10"] if freezing else []
     scene = scene_factory(*ROOMY, f"disks.count={k}", *extra)
-    pos = [[-0.015 + i * (2 * R - 1e-6), scene.tracer_radius] for i in range(k)]
+    pos = [[-0.015 + i * (2 * R - 1e-6), scene.tracer.radius] for i in range(k)]
     spin = np.append(np.zeros(k), -drive.omega(scene))
     frozen = np.arange(k) > 0 if freezing else None
     state = State(
@@ -250,7 +253,7 @@ def line(scene_factory, k=6, freezing=True):
 def pair_forces(sim):
     """{(a, b): |force| / capacity} of the disk-disk contacts."""
     c, cap = sim.reader.contacts(), capacity(sim)[0]
-    keep = (c.body_a >= 0) & (c.body_b < sim.scene.count)
+    keep = (c.body_a >= 0) & (c.body_b < sim.scene.disks.count)
     return {
         (int(a), int(b)): float(np.hypot(*f)) / cap
         for a, b, f in zip(c.body_a[keep], c.body_b[keep], c.force[keep], strict=True)
@@ -269,12 +272,12 @@ class TestNetwork:
         on = Simulation(on_scene, state)
         off = Simulation(load_scene(tiny_scene, ROOMY), state)
         for s in (on, off):
-            s.run(on_scene.freeze_check_steps)
+            s.run(on_scene.solver.freeze_check_steps)
         assert on.frozen.sum() >= 20
-        limit = on_scene.freeze_load * capacity(on)
+        limit = on_scene.solver.freeze_load * capacity(on)
         c_on, c_off = on.reader.contacts(), off.reader.contacts()
         have = set(zip(c_on.body_a.tolist(), c_on.body_b.tolist(), strict=True))
-        n = on_scene.count
+        n = on_scene.disks.count
         inner = (c_off.body_a >= 0) & (c_off.body_b < n)
         small = np.minimum(
             limit[np.where(inner, c_off.body_a, 0)], limit[np.where(inner, c_off.body_b, 0)]
@@ -298,7 +301,7 @@ class TestNetwork:
         awake = []
         for _ in range(6):
             for sim in (on, off):
-                for _ in range(on.scene.freeze_check_steps):
+                for _ in range(on.scene.solver.freeze_check_steps):
                     sim.disks[0].force = tuple(push[0])
                     sim.run(1)
             awake.append(int((~on.frozen).sum()))
@@ -306,7 +309,7 @@ class TestNetwork:
         full, frozen_run = pair_forces(off), pair_forces(on)
         for pair, value in zip([(0, 1), (1, 2), (2, 3)], [2.5, 1.5, 0.5], strict=True):
             assert full[pair] == pytest.approx(value, abs=0.05)
-        loaded = {p for p, f in full.items() if f > on.scene.freeze_load}
+        loaded = {p for p, f in full.items() if f > on.scene.solver.freeze_load}
         assert loaded <= set(frozen_run)
         b = on.bodies()
         plate = on.reader.loads(b.position).force[:6] + push  # what plate friction holds
@@ -378,7 +381,7 @@ class TestFamily:
         runs = rate.read_runs(paths, mean_diameter(scene), transient_cm=0.5)
         rows = accuracy.table(
             runs,
-            scene.diameters[0],
+            scene.disks.diameters[0],
             reference="off",
             noise_family="off",
             statistical=rate.STATISTICAL,

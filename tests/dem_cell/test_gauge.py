@@ -12,7 +12,7 @@ from dem_cell.loop import Simulation, State
 def far_disk_state(scene, offset=0.0):
     """One disk opposite the tracer; tracer displaced ``offset`` along the drive."""
     (px, py), (tx, ty) = gauge.rest_position(scene), gauge.directions(scene)[0]
-    pos = np.array([[-scene.tracer_radius, 0.0], [px + offset * tx, py + offset * ty]])
+    pos = np.array([[-scene.tracer.radius, 0.0], [px + offset * tx, py + offset * ty]])
     spin = np.array([0.0, -drive.omega(scene)])
     return State(0, np.array([0.00372]), pos, np.zeros((2, 2)), np.zeros(2), spin)
 
@@ -32,7 +32,7 @@ class TestGauge:
             sim.run(1)
         force, stretch = sim.gauge_reading()
         assert force == pytest.approx(load, rel=1e-6)
-        assert stretch == pytest.approx(load / scene.gauge_stiffness, rel=1e-6)
+        assert stretch == pytest.approx(load / scene.gauge.stiffness, rel=1e-6)
 
     def test_free_oscillation_frequency(self, scene_factory):
         """Truth: f0 = sqrt(k/m)/(2 pi), as symplectic Euler resolves it at the step dt.
@@ -49,15 +49,15 @@ class TestGauge:
         x = np.array(readings)
         up = np.flatnonzero((x[:-1] < 0) & (x[1:] >= 0))
         frac = -x[up] / (x[up + 1] - x[up])  # linear interpolation of the crossings
-        times = (up + frac) * scene.dt
+        times = (up + frac) * scene.solver.dt
         period = np.mean(np.diff(times))
-        f0 = math.sqrt(scene.gauge_stiffness / scene.tracer_mass) / (2 * math.pi)
-        resolved = math.asin(math.pi * f0 * scene.dt) / (math.pi * scene.dt)
+        f0 = math.sqrt(scene.gauge.stiffness / scene.tracer_mass) / (2 * math.pi)
+        resolved = math.asin(math.pi * f0 * scene.solver.dt) / (math.pi * scene.solver.dt)
         # 1e-3: the linear interpolation of ~140 zero crossings, not the integrator
         assert 1 / period == pytest.approx(resolved, rel=1e-3)
         assert scene.gauge_resonance == pytest.approx(f0)
         # undamped: the integrator's invariant ellipse keeps the amplitude; started at rest at
         # 1e-4 m its widest point is 1e-4 / sqrt(1 - (omega dt / 2)^2) (2e-3: ~140 periods of
         # incommensurate samples come that close to the maximum)
-        widest = 1e-4 / math.sqrt(1 - (math.pi * f0 * scene.dt) ** 2)
+        widest = 1e-4 / math.sqrt(1 - (math.pi * f0 * scene.solver.dt) ** 2)
         assert np.max(np.abs(x)) == pytest.approx(widest, rel=2e-3)

@@ -18,9 +18,9 @@ from dem_cell.timescales import quasi_static_factor
 
 def stats(path, scene, rng):
     s = read_series(path)
-    x = s.extra["plate_angle"] * scene.tracer_radius
-    force = s.force[x > 2 * scene.diameters[1]]  # drop the start-up transient
-    block = max(1, int(2 * scene.diameters[1] / (x[1] - x[0])))  # blocks of two diameters
+    x = s.extra["plate_angle"] * scene.tracer.radius
+    force = s.force[x > 2 * scene.disks.diameters[1]]  # drop the start-up transient
+    block = max(1, int(2 * scene.disks.diameters[1] / (x[1] - x[0])))  # blocks of two diameters
     nb = force.size // block
     blocks = force[: nb * block].reshape(nb, block)
     boot = blocks[rng.integers(0, nb, size=(400, nb))].reshape(400, -1)
@@ -37,13 +37,13 @@ def stats(path, scene, rng):
 def test_force_statistics_independent_of_rate(tmp_path):
     rng = np.random.default_rng(0)
     out = []
-    f = load_scene(None).frequency
+    f = load_scene(None).drive.frequency
     for rate in (f, f / 2):
         scene = load_scene(
             None,
             [f"drive.frequency_hz={rate!r}", "run.revolutions=0.5", "output.snapshot_interval_s=0"],
         )
-        assert scene.sample_displacement > 0  # the same samples per diameter at both rates
+        assert scene.output.sample_displacement > 0  # the same samples per diameter at both rates
         out.append(stats(run_scene(scene, tmp_path / f"f{rate}.h5"), scene, rng))
     (m1, dm1, s1, ds1, i1), (m2, dm2, s2, ds2, i2) = out
     assert i1 <= 1.0 and i2 <= 1.0

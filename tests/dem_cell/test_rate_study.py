@@ -28,13 +28,13 @@ class TestDisplacementSampling:
         # 8 steps of plate travel at 0.01 Hz is 4 steps at 0.02 Hz: the same samples per
         # diameter at both rates, exactly (the factors differ by powers of two only)
         slow = in_displacement("drive.frequency_hz=0.01")
-        step = slow.speed * slow.dt
+        step = slow.speed * slow.solver.dt
         mm = 8 * step * 1e3
         a = in_displacement("drive.frequency_hz=0.01", f"output.sample_displacement_mm={mm!r}")
         b = in_displacement("drive.frequency_hz=0.02", f"output.sample_displacement_mm={mm!r}")
-        assert (a.steps(a.sample_interval), b.steps(b.sample_interval)) == (8, 4)
-        d = a.diameters[0]
-        assert d / (a.sample_interval * a.speed) == d / (b.sample_interval * b.speed)
+        assert (a.steps(a.output.sample_interval), b.steps(b.output.sample_interval)) == (8, 4)
+        d = a.disks.diameters[0]
+        assert d / (a.output.sample_interval * a.speed) == d / (b.output.sample_interval * b.speed)
 
     def test_displacement_axis_of_the_series(self, in_displacement, tmp_path):
         # the k-th sample sits k whole sample periods into the drive: k n v dt, to 1e-12 m
@@ -47,14 +47,14 @@ class TestDisplacementSampling:
                 "output.snapshot_interval_s=0",
             )
             s = read_series(run_scene(scene, tmp_path / f"f{f}.h5"))
-            x = s.extra["plate_angle"] * scene.tracer_radius
+            x = s.extra["plate_angle"] * scene.tracer.radius
             k = np.arange(1, x.size + 1)
-            assert np.max(np.abs(x - k * n * scene.dt * scene.speed)) < 1e-12
-            assert x[-1] >= scene.displacement - n * scene.dt * scene.speed
+            assert np.max(np.abs(x - k * n * scene.solver.dt * scene.speed)) < 1e-12
+            assert x[-1] >= scene.run.displacement - n * scene.solver.dt * scene.speed
 
     def test_unreachable_displacement_warns_with_what_is_used(self, in_displacement):
         scene = in_displacement("drive.frequency_hz=0.01")
-        step_mm = scene.speed * scene.dt * 1e3
+        step_mm = scene.speed * scene.solver.dt * 1e3
         key = "output.sample_displacement_mm"
         with warnings.catch_warnings():
             warnings.simplefilter("error")  # 2.004 steps: within 1 %, silent
@@ -245,6 +245,6 @@ def test_the_last_sampling_override_decides(tmp_path):
     path = tmp_path / "drive.toml"
     path.write_text("[output]\nsample_displacement_mm = 0.09\n")
     timed = load_scene(path, ["output.sample_interval_s=0.01"])
-    assert (timed.sample_displacement, timed.sample_interval) == (0.0, 0.01)
+    assert (timed.output.sample_displacement, timed.output.sample_interval) == (0.0, 0.01)
     back = load_scene(path, ["output.sample_interval_s=0.01", "output.sample_displacement_mm=0.09"])
-    assert back.sample_displacement == pytest.approx(9e-5)
+    assert back.output.sample_displacement == pytest.approx(9e-5)

@@ -8,9 +8,9 @@ import pytest
 
 from analysis.errors import InputError
 from analysis.io import partial_dir, partial_path, read_series
+from dem_cell.runfile import COLUMNS, SNAPSHOT_UNITS, stored_scene
 from dem_cell.runner import run_scene
 from dem_cell.scene import InstabilityError, SceneError
-from dem_cell.writers import COLUMNS, SNAPSHOT_UNITS, stored_scene
 
 
 def contents(path):
@@ -42,10 +42,10 @@ class TestRunFile:
         s = read_series(path)
         assert s.source == "dem" and s.speed == pytest.approx(scene.speed)
         assert set(s.extra) == set(COLUMNS) - {"time", "force"}
-        np.testing.assert_allclose(np.diff(s.time), scene.sample_interval, rtol=1e-9)
-        assert s.time.size == round(scene.duration / scene.sample_interval)
+        np.testing.assert_allclose(np.diff(s.time), scene.output.sample_interval, rtol=1e-9)
+        assert s.time.size == round(scene.duration / scene.output.sample_interval)
         theta = s.extra["plate_angle"]
-        np.testing.assert_allclose(theta, 2 * np.pi * scene.frequency * s.time, rtol=1e-12)
+        np.testing.assert_allclose(theta, 2 * np.pi * scene.drive.frequency * s.time, rtol=1e-12)
 
     def test_every_dataset_has_units(self, finished):
         _, path = finished
@@ -67,7 +67,7 @@ class TestRunFile:
         scene, path = finished
         with h5py.File(path, "r") as h5:
             meta = json.loads(h5.attrs["run_metadata"])
-            assert h5.attrs["complete"] and h5.attrs["seed"] == scene.seed
+            assert h5.attrs["complete"] and h5.attrs["seed"] == scene.run.seed
             assert "[disks]" in h5.attrs["scene_toml"]
             assert json.loads(h5.attrs["versions"])["pymunk"].startswith("7.")
         for key in (
@@ -81,23 +81,23 @@ class TestRunFile:
         ):
             assert key in meta
         samples = read_series(path).time.size  # the run length is rounded to whole samples
-        assert meta["steps"] == samples * scene.steps(scene.sample_interval)
-        assert abs(meta["steps"] * scene.dt - scene.duration) <= scene.sample_interval
+        assert meta["steps"] == samples * scene.steps(scene.output.sample_interval)
+        assert abs(meta["steps"] * scene.solver.dt - scene.duration) <= scene.output.sample_interval
         assert stored_scene(path) == scene
 
     def test_disks_stay_in_annulus_and_overlaps_small(self, finished):
         """Truth: the rings confine the disks; overlaps stay below 1 % of a small diameter."""
         scene, path = finished
         s = read_series(path)
-        assert s.extra["max_overlap"].max() < 0.01 * scene.diameters[0]
+        assert s.extra["max_overlap"].max() < 0.01 * scene.disks.diameters[0]
         with h5py.File(path, "r") as h5:
             for name in h5["snapshots"]:
                 g = h5["snapshots"][name]
                 r = np.linalg.norm(g["position"][()], axis=1)
                 rad = g["radius"][()]
-                slack = 0.01 * scene.diameters[0]
-                assert np.all(r - rad > scene.inner_radius - slack)
-                assert np.all(r + rad < scene.outer_radius + slack)
+                slack = 0.01 * scene.disks.diameters[0]
+                assert np.all(r - rad > scene.cell.inner_radius - slack)
+                assert np.all(r + rad < scene.cell.outer_radius + slack)
 
     def test_snapshot_contacts_balance_on_the_tracer(self, finished):
         """The snapshot network includes the tracer's contacts, and their tangential sum is
@@ -106,7 +106,7 @@ class TestRunFile:
         s = read_series(path)
         with h5py.File(path, "r") as h5:
             g = h5["snapshots/00000"]
-            n = scene.count
+            n = scene.disks.count
             a, b, f = g["contact_body_a"][()], g["contact_body_b"][()], g["contact_force"][()]
             on_tracer = np.where((b == n)[:, None], f, 0) - np.where((a == n)[:, None], f, 0)
             t = g.attrs["time"]
@@ -146,7 +146,7 @@ class TestResume:
         scene = scene_factory()
         longer = run_scene(scene, tmp_path / "r.h5", resume=True)
         assert short.name == "r.h5.part"
-        assert read_series(longer).time.size == round(scene.duration / scene.sample_interval)
+        assert read_series(longer).time.size == round(scene.duration / scene.output.sample_interval)
 
     def test_resume_without_a_partial_file(self, scene_factory, tmp_path):
         with pytest.raises(InputError, match="no unfinished run"):
@@ -283,4 +283,4 @@ class TestResumeLength:
         longer = scene_factory("run.displacement_cm=0.6")
         out = run_scene(longer, tmp_path / "r.h5", resume=True)
         assert stored_scene(out) == longer
-        assert read_series(out).time.size == round(longer.duration / longer.sample_interval)
+        assert read_series(out).time.size == round(longer.duration / longer.output.sample_interval)

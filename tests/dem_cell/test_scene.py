@@ -20,25 +20,25 @@ def write(tmp_path, text: str) -> Path:
 class TestLoadScene:
     def test_paper_scene_is_the_apparatus(self):
         s = load_scene(SCENES / "paper.toml")
-        assert (s.inner_radius, s.outer_radius) == (0.105, 0.254)
-        assert s.diameters == (0.00744, 0.00876)
+        assert (s.cell.inner_radius, s.cell.outer_radius) == (0.105, 0.254)
+        assert s.disks.diameters == (0.00744, 0.00876)
         # N = gamma * annulus area / mean disk area, pi(R2^2-R1^2)*0.754 / 0.5187 cm^2 = 2443
-        assert s.count == 2443
+        assert s.disks.count == 2443
         # the fastest rate within the noise of one run (docs/rate.md), sampled in displacement
         assert s.speed == pytest.approx(2 * math.pi * 0.01 * 0.1795)
-        assert s.sample_interval * s.speed == pytest.approx(8 * 1e-3 * s.speed)
+        assert s.output.sample_interval * s.speed == pytest.approx(8 * 1e-3 * s.speed)
 
     @pytest.mark.parametrize("name", ["paper.toml", "small.toml", "demo.toml"])
     def test_shipped_scenes_load(self, name):
-        assert load_scene(SCENES / name).count > 0
+        assert load_scene(SCENES / name).disks.count > 0
 
     def test_default_scene_is_packaged(self):
-        assert load_scene().tracer_radius == pytest.approx(0.0675)
+        assert load_scene().tracer.radius == pytest.approx(0.0675)
 
     def test_override_parses_toml_values(self):
         s = load_scene(None, ["tracer.diameter_cm=1.61", "disks.diameters_cm=[0.7, 0.9]"])
-        assert s.tracer_diameter == pytest.approx(0.0161)
-        assert s.diameters == pytest.approx((0.007, 0.009))
+        assert s.tracer.diameter == pytest.approx(0.0161)
+        assert s.disks.diameters == pytest.approx((0.007, 0.009))
 
     def test_unknown_key_suggests(self, tmp_path):
         path = write(tmp_path, "[disks]\npacking_frac = 0.7\n")

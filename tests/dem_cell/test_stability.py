@@ -65,8 +65,10 @@ class TestGaugeBoundary:
     def test_undamped_gauge_past_the_check(self, scene_factory, omega_dt):
         base = scene_factory()
         k = 1e5  # omega = 1.56e3 rad/s: dt ~ 1.2-1.4 ms, keeps the plate check irrelevant
-        soft = dataclasses.replace(base, gauge_stiffness=k, gauge_damping_ratio=0.0)
-        scene = dataclasses.replace(soft, dt=_dt_for(soft, omega_dt))
+        gauge = dataclasses.replace(base.gauge, stiffness=k, damping_ratio=0.0)
+        soft = dataclasses.replace(base, gauge=gauge)
+        solver = dataclasses.replace(soft.solver, dt=_dt_for(soft, omega_dt))
+        scene = dataclasses.replace(soft, solver=solver)
         sim = _rung(scene, base)
         if omega_dt < 2:
             sim.run(400, [_Monitor()])  # bounded oscillation, the monitors stay quiet
@@ -93,7 +95,7 @@ def clean(tiny_scene, tmp_path_factory):
 class TestOverlapBoundary:
     def test_just_inside_runs_clean(self, clean, scene_factory, tmp_path):
         _, largest = clean
-        d = scene_factory().diameters[0]
+        d = scene_factory().disks.diameters[0]
         scene = scene_factory(
             "run.displacement_cm=0.3",
             "output.checkpoint_interval_s=0.05",
@@ -103,7 +105,7 @@ class TestOverlapBoundary:
 
     def test_just_outside_stops_with_cause_and_readable_data(self, clean, scene_factory, tmp_path):
         _, largest = clean
-        d = scene_factory().diameters[0]
+        d = scene_factory().disks.diameters[0]
         scene = scene_factory(
             "run.displacement_cm=0.3",
             "output.checkpoint_interval_s=0.05",
@@ -152,4 +154,4 @@ class TestIterationBoundary:
         ):
             run_scene(scene, tmp_path / "out.h5")
         s = read_series(partial_path(tmp_path / "out.h5"))
-        assert s.time.size > 0 and s.extra["max_overlap"].max() <= 0.05 * scene.diameters[0]
+        assert s.time.size > 0 and s.extra["max_overlap"].max() <= 0.05 * scene.disks.diameters[0]

@@ -32,10 +32,10 @@ def mean_force(gamma: float, a_cm: float, f_hz: float) -> float:
 
 def synthetic(scene, out):
     rng = np.random.default_rng(
-        scene.seed
-        + int(1e6 * scene.packing_fraction)
-        + int(1e4 * scene.tracer_diameter)
-        + int(1e9 * scene.frequency)
+        scene.run.seed
+        + int(1e6 * scene.disks.packing_fraction)
+        + int(1e4 * scene.tracer.diameter)
+        + int(1e9 * scene.drive.frequency)
     )
     phi = np.exp(-1.0 / PER_LENGTH)
     xy = [
@@ -43,9 +43,12 @@ def synthetic(scene, out):
         for _ in range(2)
     ]
     shape = 0.5 * (xy[0] ** 2 + xy[1] ** 2)
-    length = 2 * 0.5 * (scene.diameters[0] + scene.diameters[1])
+    length = 2 * 0.5 * (scene.disks.diameters[0] + scene.disks.diameters[1])
     dt = length / PER_LENGTH / scene.speed
-    force = mean_force(scene.packing_fraction, 100 * scene.tracer_diameter, scene.frequency) * shape
+    force = (
+        mean_force(scene.disks.packing_fraction, 100 * scene.tracer.diameter, scene.drive.frequency)
+        * shape
+    )
     write_series(
         out,
         ForceSeries(

@@ -18,13 +18,13 @@ from experiments.sweeps.points import model_point
 
 
 def _marker(scene, tag: str) -> Path:
-    return Path(scene.source).parent / f"{tag}-{scene.frequency:g}-{scene.seed}"
+    return Path(scene.source).parent / f"{tag}-{scene.drive.frequency:g}-{scene.run.seed}"
 
 
 def fail_fast_drive(scene, out):
     """Raise for drive.frequency_hz = 0.04, work otherwise."""
-    if scene.frequency == 0.04:
-        raise RuntimeError(f"deliberate failure at f = {scene.frequency:g} Hz")
+    if scene.drive.frequency == 0.04:
+        raise RuntimeError(f"deliberate failure at f = {scene.drive.frequency:g} Hz")
     model_point(scene, out)
 
 
@@ -39,7 +39,7 @@ def die_once(scene, out):
 
 def die_fast_drive(scene, out):
     """Kill the worker process every time for drive.frequency_hz = 0.04."""
-    if scene.frequency == 0.04:
+    if scene.drive.frequency == 0.04:
         os._exit(3)
     model_point(scene, out)
 

@@ -17,9 +17,9 @@ def test_every_point_is_quasi_static_in_the_paper_cell(path):
     for point in sweep.points:
         scene = scene_from_table(point.scene)
         # the paper's annulus (Sec. II), never a shrunken cell
-        assert (scene.inner_radius, scene.outer_radius) == (0.105, 0.254), point.id
+        assert (scene.cell.inner_radius, scene.cell.outer_radius) == (0.105, 0.254), point.id
         # inside the range docs/rate.md measured (factor <= 1): a reduced protocol has fewer
         # points and replicas, never a faster drive
         assert quasi_static_factor(scene) <= 1.0 + 1e-12, point.id
         # the same samples per diameter at every rate
-        assert scene.sample_displacement > 0, point.id
+        assert scene.output.sample_displacement > 0, point.id

@@ -11,7 +11,8 @@ import pytest
 from analysis.io import read_series
 from dem_cell.scene import SceneError
 from experiments.sweeps.execution import run_sweep
-from experiments.sweeps.file import load_sweep, replica_seed
+from experiments.sweeps.file import load_sweep
+from experiments.sweeps.grid import replica_seed
 from experiments.sweeps.layout import SUMMARY_FIELDS, read_summary
 from experiments.sweeps.points import dem_point
 

@@ -1,0 +1,126 @@
+"""What a DEM run file holds: its columns and their units, and the scene it stores.
+
+The finished layout is that of :class:`analysis.io.RunWriter` plus ``/cell``, ``/snapshots`` and
+``/checkpoint`` (``docs/dem_cell.md``, "HDF5 run file"); the tables below give every dataset's
+unit.  A run stores its full scene table (as JSON ``parameters`` and as ``scene_toml``): from it
+:func:`stored_scene` rebuilds the scene, and a resume must keep it but for the run length.
+:func:`discard_unfinished` removes an interrupted run's pieces.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+from typing import Any
+
+import h5py
+import tomli_w
+
+from analysis.atomic import LOCK_NAME, DirLock
+from analysis.io import open_run, partial_dir, partial_path
+
+from .scene import Scene, SceneError, first_difference, scene_from_table
+
+#: Series columns and their units.
+COLUMNS = {
+    "time": "s",
+    "force": "N",
+    "plate_angle": "rad",
+    "tracer_displacement": "m",
+    "contact_force": "N",
+    "max_overlap": "m",
+    "kinetic_energy": "J",
+}
+#: Scene keys that may differ when a run is resumed (its length only).
+RESUMABLE = {("run", "revolutions"), ("run", "displacement_cm")}
+SNAPSHOT_UNITS = {
+    "position": "m",
+    "velocity": "m/s",
+    "angle": "rad",
+    "angular_velocity": "rad/s",
+    "radius": "m",
+    "chain": "1",
+    "major_stress": "N/m",
+    "major_direction": "rad",
+    "contact_body_a": "1",
+    "contact_body_b": "1",
+    "contact_point": "m",
+    "contact_normal": "1",
+    "contact_force": "N",
+    "contact_normal_force": "N",
+    "contact_tangential_force": "N",
+    "contact_overlap": "m",
+}
+STATE_UNITS = {
+    "radii": "m",
+    "position": "m",
+    "velocity": "m/s",
+    "angle": "rad",
+    "angular_velocity": "rad/s",
+}
+#: Freezing's part of the state (:mod:`dem_cell.freeze`), stored when it is on.
+FREEZE_UNITS = {"frozen": "1", "idle": "steps"}
+
+
+def discard_unfinished(path) -> None:
+    """Delete the unfinished run of ``path`` (its ``.part`` view and pieces), if any.
+
+    Raises
+    ------
+    BusyError
+        A living process is still writing it.
+    """
+    if not (partial_path(path).exists() or partial_dir(path).exists()):
+        return
+    lock = DirLock(partial_dir(path))
+    partial_path(path).unlink(missing_ok=True)
+    for name in os.listdir(lock.directory):
+        if name != LOCK_NAME:
+            (lock.directory / name).unlink()
+    lock.remove()
+
+
+def run_parameters(scene: Scene) -> dict[str, Any]:
+    """Return the JSON ``parameters`` of a run: the scene table plus derived numbers."""
+    from .timescales import substrate_inertial_number
+
+    return {
+        "scene": scene.table,
+        "scene_source": scene.source,
+        "seed": scene.run.seed,
+        "count": scene.disks.count,
+        "packing_fraction": scene.disks.packing_fraction,
+        "speed_m_s": scene.speed,
+        "gauge_resonance_hz": scene.gauge_resonance,
+        "tracer_mass_kg": scene.tracer_mass,
+        "tracer_diameter_m": scene.tracer.diameter,
+        "dt_s": scene.solver.dt,
+        "substrate_inertial_number": substrate_inertial_number(scene),
+    }
+
+
+def stored_scene(path) -> Scene:
+    """Return the scene stored in a run file (complete or ``.part``)."""
+    path = Path(path)
+    target = path if path.exists() else partial_path(path)
+    with open_run(target) as h5:
+        params = json.loads(h5.attrs["parameters"])
+    return scene_from_table(params["scene"], str(params.get("scene_source", target)))
+
+
+def scene_toml(table: dict[str, dict[str, Any]]) -> str:
+    """Return the scene table as TOML text (flat sections of numbers and lists)."""
+    return tomli_w.dumps(table)
+
+
+def check_same_scene(h5: h5py.File, scene: Scene, path) -> None:
+    """Refuse to resume the run of ``h5`` with a scene that differs but in the run length."""
+    stored = json.loads(h5.attrs["parameters"])["scene"]
+    diff = first_difference(stored, scene.table, RESUMABLE)
+    if diff is not None:
+        section, key, old, value = diff
+        raise SceneError(
+            f"{path}: --resume with {section}.{key} = {value!r}, but the run "
+            f"was started with {old!r}; only the run length may change"
+        )
