@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 import experiments.results.calibration as rc
+import experiments.results.calibration_runs as rcr
 from analysis.io import write_series
 from analysis.series import ForceSeries
 from experiments.report.data import RunPoint
@@ -82,7 +83,7 @@ class TestCalibratePoint:
             seen.append(series[0])
             raise RuntimeError("stop here")
 
-        monkeypatch.setattr(rc, "calibrate", spy)
+        monkeypatch.setattr(rcr, "calibrate", spy)
         c = rc.calibrate_point(points[0])
         assert c.problem == "RuntimeError: stop here"
         # the first 5 mm of drive (1.77 s) are gone: the series starts one sample past them
@@ -110,7 +111,7 @@ class TestCalibratePoint:
 
     def test_a_non_finite_calibration_is_flagged(self, points, calibrations, monkeypatch):
         bad = dataclasses.replace(calibrations[0].calibration, n=math.nan)
-        monkeypatch.setattr(rc, "calibrate", lambda series: bad)
+        monkeypatch.setattr(rcr, "calibrate", lambda series: bad)
         c = rc.calibrate_point(points[0])
         assert not c.ok and c.problem == "not finite: n"
         assert rc.calibration_table([c])[0]["status"] == "non-finite"
@@ -118,7 +119,7 @@ class TestCalibratePoint:
     def test_a_negative_reset_force_is_reported(self, points, calibrations, monkeypatch):
         cal = calibrations[0].calibration
         neg = dataclasses.replace(cal, f0=-3 * cal.f0_err)
-        monkeypatch.setattr(rc, "calibrate", lambda series: neg)
+        monkeypatch.setattr(rcr, "calibrate", lambda series: neg)
         sec = rc.section(points[:1], compare_ids=("none",))
         assert (
             "f0 < 0 in 1 of 1 usable calibrations (1 by more than two standard errors)" in sec.body
