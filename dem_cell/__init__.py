@@ -13,14 +13,8 @@ from .chains import ForceChains, force_chains, particle_stress
 from .contacts import Bodies, Contacts, Loads
 from .loop import Simulation, State, initial_state
 from .runner import run_scene
-from .scene import (
-    MAX_PACKING_FRACTION,
-    InstabilityError,
-    Scene,
-    SceneError,
-    load_scene,
-    scene_from_table,
-)
+from .scene import InstabilityError, SceneError, load_scene, scene_from_table
+from .sections import MAX_PACKING_FRACTION, Scene
 from .timescales import (
     inertial_number,
     quasi_static_factor,

@@ -18,7 +18,7 @@ from .schema import SceneError
 from .stability import OMEGA_DT_MAX, gauge_step
 
 if TYPE_CHECKING:
-    from .scene import Scene
+    from .sections import Scene
 
 #: Largest step count of one run (weeks of CPU time at the speeds pymunk reaches here).
 MAX_STEPS = 1e10

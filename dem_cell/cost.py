@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 from analysis.errors import require
 
-from .scene import Scene
+from .sections import Scene
 
 #: Measured single-core throughputs, (disks, steps/s), of the shipped solver settings (dt 1 ms,
 #: 20 iterations) in steady drag: ``benchmarks/dem_performance.py``, table in

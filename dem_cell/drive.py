@@ -30,7 +30,7 @@ import numpy as np
 import pymunk
 
 from .geometry import pin_centres, ring_segments
-from .scene import Scene
+from .sections import Scene
 
 #: Category bits: disks collide with everything; lab-frame parts never with each other.
 DISK_CATEGORY, WALL_CATEGORY = 0b01, 0b10

@@ -56,7 +56,7 @@ import numpy as np
 import pymunk
 
 from .contacts import Bodies, Loads, rotation
-from .scene import Scene
+from .sections import Scene
 from .timescales import mean_diameter
 
 #: Distance from a ring face [mean diameters] within which a disk never freezes: the rings are

@@ -24,7 +24,7 @@ import math
 import pymunk
 
 from .drive import DISK_CATEGORY, WALL_CATEGORY, omega, wall_friction
-from .scene import Scene
+from .sections import Scene
 
 #: Distance from the tracer to each spring's anchor [m].
 LEVER = 1.0

@@ -10,7 +10,7 @@ import math
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
-    from .scene import Scene
+    from .sections import Scene
 
 
 def pin_centres(scene: Scene) -> list[tuple[float, float]]:

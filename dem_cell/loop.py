@@ -24,7 +24,8 @@ import pymunk
 from . import build, drive, freeze, gauge, geometry
 from .checks import check_passage
 from .contacts import Bodies, Reader
-from .scene import Scene, SceneError, disk_mass
+from .scene import SceneError
+from .sections import Scene, disk_mass
 
 
 @dataclass(frozen=True)

@@ -16,7 +16,8 @@ from .chains import force_chains
 from .contacts import rotation
 from .drive import omega
 from .loop import Simulation
-from .scene import InstabilityError, disk_mass
+from .scene import InstabilityError
+from .sections import disk_mass
 from .stability import OMEGA_DT_MAX, gauge_step
 from .writers import DemWriter
 

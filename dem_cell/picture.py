@@ -63,7 +63,7 @@ def read_snapshot(path, index: int | None = None) -> tuple[dict[str, np.ndarray]
 
 def _thickness(h5: h5py.File) -> float:
     """Disk thickness [m] from the stored scene (its schema default if the key is absent)."""
-    from .scene import SCHEMA
+    from .sections import SCHEMA
 
     key = SCHEMA["disks"]["thickness_cm"]
     disks = json.loads(h5.attrs.get("parameters", "{}")).get("scene", {}).get("disks", {})

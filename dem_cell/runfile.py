@@ -20,7 +20,8 @@ import tomli_w
 from analysis.atomic import LOCK_NAME, DirLock
 from analysis.io import open_run, partial_dir, partial_path
 
-from .scene import Scene, SceneError, first_difference, scene_from_table
+from .scene import SceneError, first_difference, scene_from_table
+from .sections import Scene
 
 #: Series columns and their units.
 COLUMNS = {

@@ -19,7 +19,8 @@ import numpy as np
 
 from .loop import Simulation, initial_state
 from .observers import Sampler, Snapshotter
-from .scene import Scene, SceneError
+from .scene import SceneError
+from .sections import Scene
 from .timescales import (
     inertial_number,
     quasi_static_factor,

@@ -1,117 +1,33 @@
-"""The scene: one frozen, validated description of a DEM run, loaded from TOML.
+"""Loading a scene: one frozen, validated description of a DEM run, read from TOML.
 
-:func:`load_scene` is the only way in.  It reads a TOML file (``scenes/*.toml``), applies
-``--set section.key=value`` overrides, checks every key once (type, finiteness, range, then the
-cross-field constraints of :mod:`dem_cell.checks`) and converts to SI.  Each TOML section is a
-frozen dataclass of :mod:`dem_cell.sections` whose fields are declared once (unit, default,
-range, hint, meaning); :class:`Scene` nests them (``scene.tracer.diameter``, metres).
-A TOML key that is not in SI names its unit (``tracer.diameter_cm``).  Missing keys take the
-declared defaults (the paper's apparatus); ``docs/scene.md`` tabulates them all.  Errors are one
-line: file, field, value and the allowed range or a hint.
+:func:`load_scene` is the only way in to a :class:`~dem_cell.sections.Scene`.  It reads a TOML
+file (``scenes/*.toml``), applies ``--set section.key=value`` overrides, checks every key once
+(type, finiteness, range, then the cross-field constraints of :mod:`dem_cell.checks`) and
+converts to SI.  Each TOML section is a frozen dataclass of :mod:`dem_cell.sections` whose
+fields are declared once (unit, default, range, hint, meaning); the scene nests them
+(``scene.tracer.diameter``, metres).  A TOML key that is not in SI names its unit
+(``tracer.diameter_cm``).  Missing keys take the declared defaults (the paper's apparatus);
+``docs/scene.md`` tabulates them all.  Errors are one line: file, field, value and the allowed
+range or a hint.
 """
 
 from __future__ import annotations
 
 import math
 import tomllib
-import typing
 import warnings
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import replace
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
 from . import checks
-from .schema import Key, SceneError, check_names, convert, keys_of, read_toml, tabled
-from .sections import (
-    MAX_PACKING_FRACTION,
-    Cell,
-    Disks,
-    Drive,
-    Friction,
-    Gauge,
-    Output,
-    Pin,
-    Run,
-    Solver,
-    Tracer,
-)
+from .schema import SceneError, check_names, convert, read_toml, tabled
+from .sections import MAX_PACKING_FRACTION, SCHEMA, SECTIONS, Scene
 
 
 class InstabilityError(SceneError):
     """The integration failed (overlap, escape, blow-up); the message names a setting that works."""
-
-
-@dataclass(frozen=True)
-class Scene:
-    """A validated DEM scene: one frozen section per TOML table, all quantities SI.
-
-    Parameters
-    ----------
-    cell, disks, tracer, gauge, pin, drive, friction, solver, run, output
-        The sections (:class:`Cell`, :class:`Disks`, ...), each documenting its fields.
-        ``disks.count`` is derived from ``disks.packing_fraction`` unless given (and then
-        sets it); with ``output.sample_displacement`` set, ``output.sample_interval`` is the
-        whole number of steps nearest to it at this drive.
-    source : str
-        File the scene came from.
-    table : dict
-        The TOML table after overrides and defaults, for the run metadata.
-    """
-
-    cell: Cell = field(default_factory=Cell)
-    disks: Disks = field(default_factory=Disks)
-    tracer: Tracer = field(default_factory=Tracer)
-    gauge: Gauge = field(default_factory=Gauge)
-    pin: Pin = field(default_factory=Pin)
-    drive: Drive = field(default_factory=Drive)
-    friction: Friction = field(default_factory=Friction)
-    solver: Solver = field(default_factory=Solver)
-    run: Run = field(default_factory=Run)
-    output: Output = field(default_factory=Output)
-    source: str = "<scene>"
-    table: dict = field(default_factory=dict, compare=False, repr=False)
-
-    @property
-    def speed(self) -> float:
-        """Drive speed at the tracer radius, v = 2 pi f r_tracer [m/s]."""
-        return 2 * math.pi * self.drive.frequency * self.tracer.radius
-
-    @property
-    def tracer_mass(self) -> float:
-        """Dynamic mass of the tracer: its disk plus the gauge's moving mass [kg]."""
-        return disk_mass(self.tracer.diameter / 2, self) + self.gauge.moving_mass
-
-    @property
-    def gauge_resonance(self) -> float:
-        """Undamped gauge resonance sqrt(k/m)/(2 pi) [Hz]; spectral fits must stay below it."""
-        return math.sqrt(self.gauge.stiffness / self.tracer_mass) / (2 * math.pi)
-
-    @property
-    def duration(self) -> float:
-        """Simulated time of the whole run [s]."""
-        if self.run.displacement > 0:
-            return self.run.displacement / self.speed
-        return self.run.revolutions / self.drive.frequency
-
-    def steps(self, interval: float) -> int:
-        """Return the number of time steps in ``interval`` seconds (at least one)."""
-        return max(1, int(round(interval / self.solver.dt)))
-
-
-#: Section name -> its dataclass, in the order of the :class:`Scene` fields.
-SECTIONS: dict[str, type] = {
-    f.name: typing.get_type_hints(Scene)[f.name]
-    for f in fields(Scene)
-    if f.name not in ("source", "table")
-}
-#: The TOML schema: section -> TOML key -> :class:`~dem_cell.schema.Key`.
-SCHEMA: dict[str, dict[str, Key]] = {name: keys_of(cls) for name, cls in SECTIONS.items()}
-
-
-def disk_mass(radius, scene: Scene):
-    """Mass [kg] of a disk of radius ``radius`` [m] (a float or an array of them)."""
-    return scene.disks.density * scene.disks.thickness * math.pi * radius**2
 
 
 def default_scene_path() -> Path:

@@ -1,17 +1,20 @@
-"""The sections of a scene: one frozen dataclass per TOML table, each key declared once.
+"""The scene's data: :class:`Scene` and its sections, one frozen dataclass per TOML table.
 
-Each field is declared with :func:`~dem_cell.schema.key` -- default (in the TOML unit), unit
-suffix, range, hint and meaning -- and holds SI; :class:`dem_cell.scene.Scene` nests the
-sections (``scene.tracer.diameter``).  The defaults are the paper's apparatus (Sec. II);
-``docs/scene.md`` tabulates every key.
+Each field of a section is declared once, with :func:`~dem_cell.schema.key` -- default (in the
+TOML unit), unit suffix, range, hint and meaning -- and holds SI; :class:`Scene` nests the
+sections (``scene.tracer.diameter``) and adds what spans them (drive speed, duration, gauge
+resonance).  :data:`SCHEMA` is the TOML schema the declarations give.  The defaults are the
+paper's apparatus (Sec. II); ``docs/scene.md`` tabulates every key.  Scenes are made by
+:func:`dem_cell.scene.load_scene`, which validates them.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+import typing
+from dataclasses import dataclass, field, fields
 
-from .schema import POSITIVE, documented, key
+from .schema import POSITIVE, Key, documented, key, keys_of
 
 #: Largest packing fraction :func:`dem_cell.build.prepare_packing` reaches for every seed tried
 #: (0.805-0.81 works for some seeds only; jamming of this mixture is at ~0.84).
@@ -236,3 +239,75 @@ class Output:
         5.0, "s", doc="time between contact-network snapshots", lo=0.0, hint="0 = no snapshots"
     )
     checkpoint_interval: float = key(20.0, "s", doc="time between checkpoints", **POSITIVE)
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A validated DEM scene: one frozen section per TOML table, all quantities SI.
+
+    Parameters
+    ----------
+    cell, disks, tracer, gauge, pin, drive, friction, solver, run, output
+        The sections (:class:`Cell`, :class:`Disks`, ...), each documenting its fields.
+        ``disks.count`` is derived from ``disks.packing_fraction`` unless given (and then
+        sets it); with ``output.sample_displacement`` set, ``output.sample_interval`` is the
+        whole number of steps nearest to it at this drive.
+    source : str
+        File the scene came from.
+    table : dict
+        The TOML table after overrides and defaults, for the run metadata.
+    """
+
+    cell: Cell = field(default_factory=Cell)
+    disks: Disks = field(default_factory=Disks)
+    tracer: Tracer = field(default_factory=Tracer)
+    gauge: Gauge = field(default_factory=Gauge)
+    pin: Pin = field(default_factory=Pin)
+    drive: Drive = field(default_factory=Drive)
+    friction: Friction = field(default_factory=Friction)
+    solver: Solver = field(default_factory=Solver)
+    run: Run = field(default_factory=Run)
+    output: Output = field(default_factory=Output)
+    source: str = "<scene>"
+    table: dict = field(default_factory=dict, compare=False, repr=False)
+
+    @property
+    def speed(self) -> float:
+        """Drive speed at the tracer radius, v = 2 pi f r_tracer [m/s]."""
+        return 2 * math.pi * self.drive.frequency * self.tracer.radius
+
+    @property
+    def tracer_mass(self) -> float:
+        """Dynamic mass of the tracer: its disk plus the gauge's moving mass [kg]."""
+        return disk_mass(self.tracer.diameter / 2, self) + self.gauge.moving_mass
+
+    @property
+    def gauge_resonance(self) -> float:
+        """Undamped gauge resonance sqrt(k/m)/(2 pi) [Hz]; spectral fits must stay below it."""
+        return math.sqrt(self.gauge.stiffness / self.tracer_mass) / (2 * math.pi)
+
+    @property
+    def duration(self) -> float:
+        """Simulated time of the whole run [s]."""
+        if self.run.displacement > 0:
+            return self.run.displacement / self.speed
+        return self.run.revolutions / self.drive.frequency
+
+    def steps(self, interval: float) -> int:
+        """Return the number of time steps in ``interval`` seconds (at least one)."""
+        return max(1, int(round(interval / self.solver.dt)))
+
+
+#: Section name -> its dataclass, in the order of the :class:`Scene` fields.
+SECTIONS: dict[str, type] = {
+    f.name: typing.get_type_hints(Scene)[f.name]
+    for f in fields(Scene)
+    if f.name not in ("source", "table")
+}
+#: The TOML schema: section -> TOML key -> :class:`~dem_cell.schema.Key`.
+SCHEMA: dict[str, dict[str, Key]] = {name: keys_of(cls) for name, cls in SECTIONS.items()}
+
+
+def disk_mass(radius, scene: Scene):
+    """Mass [kg] of a disk of radius ``radius`` [m] (a float or an array of them)."""
+    return scene.disks.density * scene.disks.thickness * math.pi * radius**2

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 
-from .scene import Scene
+from .sections import Scene
 
 #: Where the rate study (``docs/rate.md``) measured the quasi-static range: in the paper cell
 #: (tracer a = 1.25 cm at r = 17.95 cm, disks 0.744/0.876 cm, mu_b = 0.3, g = 9.81 m/s^2) no

@@ -33,7 +33,8 @@ from .runfile import (
     run_parameters,
     scene_toml,
 )
-from .scene import Scene, SceneError, disk_mass
+from .scene import SceneError
+from .sections import Scene, disk_mass
 
 BASE, FINAL, TMP = "base.h5", "final.h5", ".tmp"
 

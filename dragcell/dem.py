@@ -127,8 +127,8 @@ def register(subparsers) -> None:
 
 def keys_command(args: argparse.Namespace) -> int:
     """Print the reference table of the scene keys (all, or one section's)."""
-    from dem_cell.scene import SCHEMA
     from dem_cell.schema import SceneError, did_you_mean, markdown
+    from dem_cell.sections import SCHEMA
 
     if args.section is not None and args.section not in SCHEMA:
         raise SceneError(

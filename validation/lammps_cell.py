@@ -42,7 +42,7 @@ def packing():
 
 def script(scene, state, kn: float, dt: float) -> list[str]:
     """Return the LAMMPS commands (also written to in.lammps)."""
-    from dem_cell.scene import disk_mass
+    from dem_cell.sections import disk_mass
 
     n = scene.disks.count
     m = disk_mass(state.radii, scene)

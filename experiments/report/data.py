@@ -20,7 +20,7 @@ from analysis import avalanches as av_mod
 from analysis.io import read_series
 from analysis.series import ForceSeries, drop_transient
 from analysis.stats import batch_means
-from dem_cell.scene import SCHEMA
+from dem_cell.sections import SCHEMA
 from experiments.sweeps.layout import Status, SweepDir, read_declaration
 
 #: Scene keys of the paper's control parameters: drive rate omega, packing fraction gamma,

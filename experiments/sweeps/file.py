@@ -43,8 +43,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from dem_cell.scene import SCHEMA, SceneError
+from dem_cell.scene import SceneError
 from dem_cell.schema import did_you_mean, read_toml
+from dem_cell.sections import SCHEMA
 
 from .grid import ALIASES, Point, build_points, override, value_label
 from .points import resolve_point_name

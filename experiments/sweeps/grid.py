@@ -19,7 +19,8 @@ from typing import Any
 
 import numpy as np
 
-from dem_cell.scene import Scene, SceneError, comparable_table, load_scene
+from dem_cell.scene import SceneError, comparable_table, load_scene
+from dem_cell.sections import Scene
 
 from .points import hashed_name
 

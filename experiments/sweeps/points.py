@@ -18,7 +18,8 @@ from pathlib import Path
 from typing import Any
 
 from analysis.io import partial_dir, partial_path, write_series
-from dem_cell.scene import InstabilityError, Scene, SceneError
+from dem_cell.scene import InstabilityError, SceneError
+from dem_cell.sections import Scene
 
 #: Built-in point functions: the sweep file's short name -> ``module:function``.
 POINTS = {

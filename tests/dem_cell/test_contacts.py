@@ -8,7 +8,7 @@ import pytest
 from dem_cell import drive, gauge, geometry
 from dem_cell.contacts import OUTER_RING
 from dem_cell.loop import Simulation, State
-from dem_cell.scene import disk_mass
+from dem_cell.sections import disk_mass
 
 R = 0.00372  # small-disk radius [m]
 

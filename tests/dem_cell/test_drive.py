@@ -9,7 +9,7 @@ import pytest
 from dem_cell import drive, geometry
 from dem_cell.loop import Simulation, State
 from dem_cell.observers import snapshot
-from dem_cell.scene import disk_mass
+from dem_cell.sections import disk_mass
 
 
 def one_disk(scene, radius=0.004, velocity=(0.0, 0.0), spin=0.0):

@@ -10,14 +10,8 @@ import pytest
 from dem_cell import drive, gauge
 from dem_cell.loop import Simulation, State
 from dem_cell.runner import run_scene
-from dem_cell.scene import (
-    SCHEMA,
-    SceneError,
-    comparable_table,
-    disk_mass,
-    first_difference,
-    load_scene,
-)
+from dem_cell.scene import SceneError, comparable_table, first_difference, load_scene
+from dem_cell.sections import SCHEMA, disk_mass
 from dem_cell.timescales import mean_diameter
 from experiments.studies import accuracy, rate
 

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 import tomli_w
 
-from dem_cell.scene import MAX_PACKING_FRACTION, SCHEMA, SceneError, load_scene
+from dem_cell.scene import SceneError, load_scene
+from dem_cell.sections import MAX_PACKING_FRACTION, SCHEMA
 
 SCENES = Path(__file__).parents[2] / "scenes"
 

@@ -6,8 +6,9 @@ from pathlib import Path
 
 import pytest
 
-from dem_cell.scene import SCHEMA, SECTIONS, Scene, scene_from_table
+from dem_cell.scene import scene_from_table
 from dem_cell.schema import UNITS, KeyKind, key, keys_of, markdown
+from dem_cell.sections import SCHEMA, SECTIONS, Scene
 from dragcell.cli import main
 
 DOCS = Path(__file__).resolve().parents[2] / "docs" / "scene.md"
