@@ -8,14 +8,19 @@ name with :func:`commit` (``fsync`` the file, atomic ``rename``, ``fsync`` the d
 :func:`publish` (the same, but refusing to replace an existing file), as LAMMPS and GSD do for
 their restart and index files: a reader or a resumed run sees either the previous committed
 file or the next one, never a torn one.  Small text files (a sweep's records and tables, the
-calibration tables) are written whole with :func:`write_atomic`.
+calibration tables) are written whole with :func:`write_atomic`; a file another library writes
+(an image, a movie) is made under the temporary name of :func:`replacing`, and a page of many
+files (a report) in the temporary directory of :func:`replacing_dir`.
 """
 
 from __future__ import annotations
 
 import fcntl
 import os
+import shutil
 import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 from .errors import InputError
@@ -182,3 +187,39 @@ def write_atomic(path: str | os.PathLike, data: str | bytes, *, durable: bool = 
         Path(tmp).unlink(missing_ok=True)
         raise
     return path
+
+
+@contextmanager
+def replacing(path: str | os.PathLike) -> Iterator[Path]:
+    """Yield a temporary name beside ``path`` to write to; on success it replaces ``path``.
+
+    On any error, Ctrl-C included, the temporary file is removed and ``path`` is untouched.
+    """
+    path = Path(path)
+    tmp = path.with_name(f".{path.stem}.part{path.suffix}")
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+@contextmanager
+def replacing_dir(path: str | os.PathLike) -> Iterator[Path]:
+    """Yield a fresh temporary directory beside ``path``; on success it replaces ``path`` whole.
+
+    The old directory is moved aside, the new one renamed in and the old one deleted, so a
+    reader sees one complete version or the other; on any error the temporary one is removed.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", dir=path.parent))
+    try:
+        yield tmp
+        old = path.with_name(f".{path.name}.old-{tmp.name.rsplit('.', 1)[-1]}")
+        if path.exists():
+            path.rename(old)
+        tmp.rename(path)
+        shutil.rmtree(old, ignore_errors=True)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)

@@ -9,7 +9,6 @@ complete, so a bad option or an interruption leaves nothing behind.
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -19,6 +18,7 @@ from matplotlib import animation
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from analysis.atomic import replacing
 from analysis.errors import InputError, require
 from analysis.series import GF
 
@@ -96,11 +96,10 @@ def write_movie(
     pe.check_options(None, pixels=pixels, fringe_constant=fringe_constant)
     count, times, force = _run_contents(run)
     out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(f".{out.stem}.part{out.suffix}")
     fig, ax_cell, cursor = _layout(times, force)
     writer = animation.writers[writer_name](fps=fps)
     cursor_times = np.empty(count)
-    try:
+    with replacing(out) as tmp:
         with writer.saving(fig, str(tmp), dpi=100):
             for k in _progress(range(count), progress):
                 data, attrs, cell = read_snapshot(run, k)
@@ -108,9 +107,6 @@ def write_movie(
                 cursor.set_xdata([attrs["time"]] * 2)
                 cursor_times[k] = cursor.get_xdata()[0]
                 writer.grab_frame()
-        os.replace(tmp, out)
-    finally:
-        tmp.unlink(missing_ok=True)
     return Movie(out, count, cursor_times, writer_name)
 
 

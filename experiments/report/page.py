@@ -20,13 +20,13 @@ from __future__ import annotations
 
 import html
 import shutil
-import tempfile
 import warnings
 from datetime import UTC, datetime
 from pathlib import Path
 
 import numpy as np
 
+from analysis.atomic import replacing_dir
 from analysis.errors import InputError
 from analysis.io import package_versions
 from analysis.series import GF
@@ -80,9 +80,7 @@ def write_report(dirs: list[str | Path], out: str | Path) -> Path:
     _check_out(out)
     decls = [read_declaration(d) for d in dirs]
     data = ReportData(load_points(dirs))
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
-    try:
+    with replacing_dir(out) as tmp:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # fit and band notes repeat per run
             drawn = _draw(data, tmp)
@@ -91,10 +89,6 @@ def write_report(dirs: list[str | Path], out: str | Path) -> Path:
         csvs = _copy_summaries(dirs, tmp)
         page = _page(decls, data, rows, drawn, csvs, context)
         (tmp / "index.html").write_text(page, encoding="utf-8")
-        _swap(tmp, out)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
     return out / "index.html"
 
 
@@ -133,17 +127,6 @@ def _copy_summaries(dirs, tmp: Path) -> list[tuple[str, str]]:
             shutil.copyfile(src, tmp / name)
             out.append((read_declaration(d)["name"], name))
     return out
-
-
-def _swap(tmp: Path, out: Path) -> None:
-    """Put the finished report ``tmp`` at ``out``, replacing an earlier one."""
-    old = None
-    if out.exists():
-        old = out.with_name(f".{out.name}.old-{tmp.name.rsplit('.', 1)[-1]}")
-        out.rename(old)
-    tmp.rename(out)
-    if old is not None:
-        shutil.rmtree(old, ignore_errors=True)
 
 
 def _page(decls, data: ReportData, rows: list[Row], drawn, csvs, context: str) -> str:

@@ -20,11 +20,11 @@ from __future__ import annotations
 
 import importlib
 import shutil
-import tempfile
 from collections.abc import Callable
 from datetime import UTC, datetime
 from pathlib import Path
 
+from analysis.atomic import replacing_dir
 from analysis.errors import InputError
 from experiments.report.data import RunPoint, load_points
 from experiments.report.families import ReportData
@@ -94,9 +94,7 @@ def write_results(
     built = [_section(spec)(points) for spec in sections]
     if rate_dir is not None:
         built.insert(min(3, len(built)), _section("rate:section")(Path(rate_dir)))
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
-    try:
+    with replacing_dir(out) as tmp:
         for section in built:
             for stem, fig in section.figures:
                 fig.savefig(tmp / f"{stem}.png", dpi=110)
@@ -108,9 +106,6 @@ def write_results(
 
             write_report(report_dirs, tmp / "report")
         (tmp / "results.md").write_text(_page(built, points, dirs, runs, rate_dir))
-        _swap(tmp, out)
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
     return out / "results.md"
 
 
@@ -207,11 +202,3 @@ def _commands(runs: Path, rate_dir) -> str:
         + "\n".join(lines)
         + "\n```"
     )
-
-
-def _swap(tmp: Path, out: Path) -> None:
-    old = out.with_name(f".{out.name}.old")
-    if out.exists():
-        out.rename(old)
-    tmp.rename(out)
-    shutil.rmtree(old, ignore_errors=True)
