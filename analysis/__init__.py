@@ -16,9 +16,10 @@ from .avalanches import (
     size_duration_histogram,
 )
 from .correlation import autocorrelation, correlation_length, correlation_time
+from .critical import gamma_c_fit, reduced_packing
 from .errors import InputError
 from .exponents import PowerLawInterval, power_law_interval
-from .fits import gamma_c_fit, log_fit, power_law_fit, reduced_packing
+from .fits import log_fit, power_law_fit
 from .io import RunWriter, read_gauge_log, read_series, write_series
 from .pipeline import RunSummary, cross_run, report, summarize
 from .series import FORCE_UNITS, G_STANDARD, ForceSeries

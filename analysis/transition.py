@@ -11,7 +11,7 @@ the alternatives the data might prefer and ranks them by an information criterio
   transition (the line is its b -> 0 limit);
 - ``"jump"`` (k = 5): a line below gamma_c, another line above it, a step between;
 - ``"power_law"`` (k = 5): the paper's law, linear below, F_c + d (gamma - gamma_c)^beta above
-  (:func:`analysis.fits.gamma_c_fit`);
+  (:func:`analysis.critical.gamma_c_fit`);
 - ``"offset_power_law"`` (k = 4): F0 below, F0 + d (gamma - gamma_c)^beta above.
 
 :func:`below_floor` tests the paper's "close to zero below gamma_c" as a number: the mean
@@ -27,8 +27,8 @@ from numpy.typing import ArrayLike
 from scipy.optimize import least_squares
 
 from ._validate import positive, samples
+from .critical import BETA_RANGE, GammaCFit, gamma_c_fit, gamma_c_grid
 from .errors import require
-from .fits import BETA_RANGE, GammaCFit, gamma_c_fit, gamma_c_grid
 
 #: Models without a transition (the null hypotheses).
 NO_TRANSITION = ("line", "exponential")
@@ -106,7 +106,7 @@ class TransitionComparison:
     bic_preferred : str
         Name of the model with the smallest BIC (a cross-check).
     paper : GammaCFit
-        The paper's law as fitted by :func:`analysis.fits.gamma_c_fit`, with the 95 %
+        The paper's law as fitted by :func:`analysis.critical.gamma_c_fit`, with the 95 %
         bootstrap intervals of ``gamma_c`` [-] and ``beta`` [-].
     offset_gamma_c_ci, offset_beta_ci : tuple of float
         95 % case-bootstrap intervals of gamma_c [-] and beta [-] of the offset power law,
@@ -193,7 +193,7 @@ def compare_transition(
     n_boot : int
         Case-bootstrap resamples for the gamma_c and beta intervals (>= 0; 0 skips them).
     seed : int
-        Seed of the bootstrap, as in :func:`analysis.fits.gamma_c_fit`.
+        Seed of the bootstrap, as in :func:`analysis.critical.gamma_c_fit`.
 
     Returns
     -------
@@ -232,7 +232,7 @@ def compare_transition(
     41 log-spaced values in ``BETA_RANGE``), then refined by
     :func:`scipy.optimize.least_squares`.  The jump's fit depends only on which points lie
     below gamma_c, so every split is tried and gamma_c is reported at the middle of its gap.
-    The paper's law is :func:`analysis.fits.gamma_c_fit` itself.
+    The paper's law is :func:`analysis.critical.gamma_c_fit` itself.
 
     Examples
     --------

@@ -127,7 +127,7 @@ def _run_compare(args: argparse.Namespace) -> int:
 def _run_gamma_c(args: argparse.Namespace) -> int:
     from dataclasses import asdict
 
-    from analysis.fits import gamma_c_fit
+    from analysis.critical import gamma_c_fit
     from analysis.io import read_table
 
     cols = read_table(args.table, min_columns=2)

@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from analysis import fits
+from analysis import critical, fits
 from analysis.errors import InputError
 from analysis.stats import mean_sem
 from analysis.tails import TailShape, tail_shape
@@ -106,7 +106,7 @@ class ReportData:
         return fams[0] if fams else None
 
     @cached_property
-    def gamma_fit(self) -> fits.GammaCFit | None:
+    def gamma_fit(self) -> critical.GammaCFit | None:
         """The paper's linear + power-law fit of <F>(gamma) on the largest gamma family.
 
         Weighted by the batch-means errors of the runs' mean forces.
@@ -119,7 +119,7 @@ class ReportData:
         f, err = np.array([p.stat("mean") for p in pts]).T
         sigma = err if np.all(np.isfinite(err) & (err > 0)) else None
         try:
-            return fits.gamma_c_fit(g, f, sigma=sigma, n_boot=200)
+            return critical.gamma_c_fit(g, f, sigma=sigma, n_boot=200)
         except InputError:
             return None
 
@@ -135,7 +135,7 @@ class ReportData:
         if fam is None or self.gamma_fit is None:
             return None
         ms, _ = fam.stat("mean_square")
-        r = fits.reduced_packing(fam.values, self.gamma_c)
+        r = critical.reduced_packing(fam.values, self.gamma_c)
         keep = r > 0
         if keep.sum() < 3:
             return None

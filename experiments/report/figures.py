@@ -17,7 +17,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from analysis import avalanches, correlation, plots, spectra, stats
-from analysis.fits import reduced_packing
+from analysis.critical import reduced_packing
 from analysis.series import GF
 
 from .data import GAMMA, RATE, SIZE

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import least_squares
 
-from analysis import fits
+from analysis import critical
 
 from .data import GAMMA, RATE, SIZE, RunPoint
 from .paper import PAPER
@@ -79,7 +79,7 @@ def fit_product(points: list[RunPoint], gamma_c: float, gamma_fitted: bool) -> P
         return None
     a = np.array([p.value(SIZE) for p in above])
     w = np.array([p.value(RATE) for p in above])
-    r = fits.reduced_packing(np.array([p.value(GAMMA) for p in above]), gamma_c)
+    r = critical.reduced_packing(np.array([p.value(GAMMA) for p in above]), gamma_c)
     f = np.array([p.stat("mean")[0] for p in above])
     a_ref = 1.25 if 1.25 in a else float(np.median(a))
     values, counts = np.unique(w, return_counts=True)

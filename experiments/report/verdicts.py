@@ -16,7 +16,7 @@ from enum import StrEnum
 
 import numpy as np
 
-from analysis import fits
+from analysis import critical
 from analysis.stats import mean_sem
 
 from .families import ReportData
@@ -113,9 +113,9 @@ def _absent(quantity: str, paper: str, why: str) -> Row:
     return Row(quantity, paper, "—", Verdict.NOT_MEASURED, why)
 
 
-def gamma_fit_problem(g: fits.GammaCFit) -> str | None:
+def gamma_fit_problem(g: critical.GammaCFit) -> str | None:
     """Why the gamma_c fit cannot decide (``None`` when it can): degenerate or too uncertain."""
-    if min(abs(g.beta - b) / b for b in fits.BETA_RANGE) < 0.02:
+    if min(abs(g.beta - b) / b for b in critical.BETA_RANGE) < 0.02:
         return (
             f"the fit put β at its search bound ({g.beta:.2g}): the data show no power-law "
             "onset (a jump, or a straight line)"
@@ -168,7 +168,7 @@ def _row_beta(d: ReportData) -> Row:
     )
 
 
-def _fit_row(q: str, paper: str, dem: str, ok: bool, note: str, g: fits.GammaCFit) -> Row:
+def _fit_row(q: str, paper: str, dem: str, ok: bool, note: str, g: critical.GammaCFit) -> Row:
     problem = gamma_fit_problem(g)
     if problem:
         return Row(q, paper, dem, Verdict.INCONCLUSIVE, f"{note} Inconclusive: {problem}.")

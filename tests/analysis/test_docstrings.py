@@ -11,6 +11,7 @@ MODULES = [
     "analysis.correlation",
     "analysis.avalanches",
     "analysis.fits",
+    "analysis.critical",
     "analysis.transition",
     "analysis.exponents",
     "analysis.io",

@@ -1,8 +1,9 @@
 import numpy as np
 import pytest
 
+from analysis.critical import gamma_c_fit, reduced_packing
 from analysis.errors import InputError
-from analysis.fits import gamma_c_fit, log_fit, power_law_fit, reduced_packing
+from analysis.fits import log_fit, power_law_fit
 
 GAMMA_C, BETA = 0.645, 1.53  # the paper's values (Sec. III.B.1)
 
