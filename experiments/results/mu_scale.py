@@ -14,9 +14,10 @@ from dataclasses import replace
 import numpy as np
 from scipy import stats
 
+from analysis.floor import below_floor
 from analysis.series import GF
 from analysis.stats import mean_sem
-from analysis.transition import below_floor, compare_transition
+from analysis.transition import compare_transition
 from experiments.report.data import RunPoint
 from experiments.report.paper import PAPER
 

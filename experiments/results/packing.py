@@ -2,7 +2,7 @@
 
 :func:`packing_section` holds the paper's transition (Sec. III.B.1, Fig. 16) against the
 alternatives the data might prefer (:func:`analysis.transition.compare_transition`) and tests
-"close to zero below gamma_c" as a number (:func:`analysis.transition.below_floor`);
+"close to zero below gamma_c" as a number (:func:`analysis.floor.below_floor`);
 :func:`friction_section` shows the fit of the one parameter the paper does not give
 (:func:`experiments.results.friction.fit_plate_friction`).
 """
@@ -13,9 +13,10 @@ from pathlib import Path
 
 import numpy as np
 
+from analysis.floor import below_floor
 from analysis.series import GF
 from analysis.stats import mean_sem
-from analysis.transition import below_floor, compare_transition
+from analysis.transition import compare_transition
 from dem_cell.scene import load_scene
 from experiments.report.data import RunPoint
 from experiments.report.paper import PAPER

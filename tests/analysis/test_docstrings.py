@@ -13,6 +13,7 @@ MODULES = [
     "analysis.fits",
     "analysis.critical",
     "analysis.transition",
+    "analysis.floor",
     "analysis.exponents",
     "analysis.io",
     "analysis.pipeline",
