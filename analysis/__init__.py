@@ -21,8 +21,9 @@ from .errors import InputError
 from .exponents import PowerLawInterval, power_law_interval
 from .fits import log_fit, power_law_fit
 from .floor import below_floor
-from .io import RunWriter, read_gauge_log, read_series, write_series
 from .pipeline import RunSummary, cross_run, report, summarize
+from .readers import read_gauge_log, read_series
+from .runfile import RunWriter, write_series
 from .series import FORCE_UNITS, G_STANDARD, ForceSeries
 from .spectra import collapse_by_amplitude, collapse_by_rate, power_spectrum, spectral_exponent
 from .stats import force_distribution, ks_distance, moments

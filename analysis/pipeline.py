@@ -15,7 +15,7 @@ import numpy as np
 
 from . import avalanches, correlation, fits, spectra, stats
 from .errors import InputError
-from .io import jsonable
+from .jsondata import jsonable
 from .series import ForceSeries
 
 

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from analysis.io import read_series
+from analysis.readers import read_series
 from dem_cell.runner import run_scene
 from dem_cell.scene import load_scene
 from dem_cell.timescales import inertial_number

@@ -33,7 +33,7 @@ def run_demo(out_dir, *, progress: bool = False, overrides: tuple[str, ...] = ()
     Returns
     -------
     Path
-        The complete HDF5 run file, readable by :func:`analysis.io.read_series`.
+        The complete HDF5 run file, readable by :func:`analysis.readers.read_series`.
     """
     out = Path(out_dir) / DEMO_FILE
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -20,7 +20,8 @@ from matplotlib.collections import EllipseCollection, LineCollection
 from matplotlib.patches import Circle
 
 from analysis.errors import InputError
-from analysis.io import open_run, partial_path
+from analysis.readers import open_run
+from analysis.runfile import partial_path
 
 #: Line width [points] of the largest contact force.
 MAX_WIDTH = 3.0

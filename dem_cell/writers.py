@@ -1,6 +1,6 @@
-"""The DEM run file: the shared series layout of :mod:`analysis.io`, plus cell and snapshots.
+"""The DEM run file: the shared series layout of :mod:`analysis.runfile`, plus cell and snapshots.
 
-Layout of the finished ``RUN.h5`` (schema of :class:`analysis.io.RunWriter`,
+Layout of the finished ``RUN.h5`` (schema of :class:`analysis.runfile.RunWriter`,
 ``source = "dem"``; every dataset has ``units``)
 
 ``/``  attrs ``parameters`` (JSON: scene table, seed, derived numbers), ``scene_toml`` (the full
@@ -65,7 +65,8 @@ import tomli_w
 
 from analysis.atomic import LOCK_NAME, DirLock, commit, fsync_dir, publish
 from analysis.errors import InputError
-from analysis.io import open_run, partial_dir, partial_path, run_attrs
+from analysis.readers import open_run
+from analysis.runfile import partial_dir, partial_path, run_attrs
 
 from .loop import State
 from .scene import Scene, SceneError, disk_mass, first_difference, scene_from_table

@@ -8,9 +8,10 @@ import sys
 from pathlib import Path
 
 from analysis.errors import InputError
-from analysis.io import read_series, refuse_existing
 from analysis.pipeline import report, summarize
 from analysis.plots import check_image_name
+from analysis.readers import read_series
+from analysis.runfile import refuse_existing
 from analysis.series import FORCE_UNITS
 
 from .formatting import human_fits, human_summary
@@ -104,7 +105,7 @@ def _run_compare(args: argparse.Namespace) -> int:
     from dataclasses import asdict
 
     from analysis.compare import compare, comparison_figure
-    from analysis.io import jsonable
+    from analysis.jsondata import jsonable
 
     if args.out is not None:
         check_image_name(args.out)
@@ -128,7 +129,7 @@ def _run_gamma_c(args: argparse.Namespace) -> int:
     from dataclasses import asdict
 
     from analysis.critical import gamma_c_fit
-    from analysis.io import read_table
+    from analysis.readers import read_table
 
     cols = read_table(args.table, min_columns=2)
     sigma = cols[2] if len(cols) > 2 else None

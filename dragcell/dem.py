@@ -175,8 +175,8 @@ def run_command(args: argparse.Namespace) -> int:
 
 def show_command(args: argparse.Namespace) -> int:
     """Draw a snapshot (handler of ``dragcell show``)."""
-    from analysis.io import refuse_existing
     from analysis.plots import check_image_name
+    from analysis.runfile import refuse_existing
     from dem_cell.photoelastic import save_photoelastic
     from dem_cell.picture import save_picture
 
@@ -201,7 +201,7 @@ def show_command(args: argparse.Namespace) -> int:
 
 def movie_command(args: argparse.Namespace) -> int:
     """Animate a run (handler of ``dragcell movie``)."""
-    from analysis.io import refuse_existing
+    from analysis.runfile import refuse_existing
     from dem_cell.movie import write_movie
 
     refuse_existing(args.out, args.force)

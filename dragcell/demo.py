@@ -12,8 +12,8 @@ import importlib.util
 import sys
 from pathlib import Path
 
-from analysis.io import read_series
 from analysis.pipeline import report, summarize
+from analysis.readers import read_series
 from spring_model.io import write_run
 from spring_model.model import SpringModel, simulate
 from spring_model.thresholds import Exponential

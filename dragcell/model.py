@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 
 from analysis.errors import InputError
-from analysis.io import refuse_existing
+from analysis.runfile import refuse_existing
 from spring_model.io import write_run
 from spring_model.model import SpringModel, simulate
 from spring_model.thresholds import LogDecay, parse_law
@@ -180,7 +180,7 @@ def _run_model(args: argparse.Namespace) -> int:
 
 
 def _run_calibrate(args: argparse.Namespace) -> int:
-    from analysis.io import read_series
+    from analysis.readers import read_series
     from experiments.calibration import run_axes, write_json, write_table
     from spring_model.calibrate import calibrate
 

@@ -17,7 +17,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from analysis.atomic import write_atomic
-from analysis.io import jsonable
+from analysis.jsondata import jsonable
 from analysis.series import ForceSeries
 
 

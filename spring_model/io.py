@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from analysis.io import write_series
+from analysis.runfile import write_series
 
 from .model import ModelRun
 

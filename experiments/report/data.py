@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from analysis import avalanches as av_mod
-from analysis.io import read_series
+from analysis.readers import read_series
 from analysis.series import ForceSeries, drop_transient
 from analysis.stats import batch_means
 from dem_cell.scene import SCHEMA

@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from analysis.errors import InputError
-from analysis.io import package_versions
+from analysis.runfile import package_versions
 from analysis.series import GF
 from experiments.sweeps.layout import Status, SweepDir, read_declaration
 

@@ -28,7 +28,7 @@ from matplotlib.ticker import NullLocator
 from scipy import stats
 
 from analysis.errors import InputError, require
-from analysis.io import read_series
+from analysis.readers import read_series
 from analysis.series import GF
 from analysis.stats import mean_sem
 from experiments.report.paper import PAPER, PAPER_RATE_PER_DECADE

@@ -48,7 +48,7 @@ import numpy as np
 
 from analysis import correlation, spectra, stats
 from analysis.errors import InputError
-from analysis.io import read_series
+from analysis.readers import read_series
 from analysis.stats import mean_sem
 
 #: Numerical settings: label -> overrides.  "reference" is the fine run; "check" refines it once

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from analysis.atomic import write_atomic
-from analysis.io import jsonable
+from analysis.jsondata import jsonable
 from dem_cell.scene import SceneError, first_difference
 
 from . import workers as backends

@@ -29,7 +29,7 @@ from typing import Any
 
 from analysis.atomic import write_atomic
 from analysis.errors import InputError
-from analysis.io import jsonable
+from analysis.jsondata import jsonable
 
 #: Leading columns of ``summary.csv``; the axis parameters follow, then the analysis results
 #: (``SUMMARY_FIELDS``), the run diagnostics (``run.*``) and every scene key (``scene.*``).

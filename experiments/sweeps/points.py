@@ -17,7 +17,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from analysis.io import partial_dir, partial_path, write_series
+from analysis.runfile import partial_dir, partial_path, write_series
 from dem_cell.scene import InstabilityError, Scene, SceneError
 
 #: Built-in point functions: the sweep file's short name -> ``module:function``.

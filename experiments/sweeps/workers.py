@@ -147,8 +147,8 @@ def failed_outcome(task: Task, error: str, **extra: Any) -> dict[str, Any]:
 
 
 def _run(task: Task) -> dict[str, Any]:
-    from analysis.io import read_series
     from analysis.pipeline import summarize
+    from analysis.readers import read_series
     from analysis.series import drop_transient
     from dem_cell.scene import load_scene
 

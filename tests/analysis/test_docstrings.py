@@ -15,7 +15,7 @@ MODULES = [
     "analysis.transition",
     "analysis.floor",
     "analysis.exponents",
-    "analysis.io",
+    "analysis.jsondata",
     "analysis.pipeline",
     "experiments.report.verdicts",
 ]

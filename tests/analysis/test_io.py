@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from analysis.errors import InputError
-from analysis.io import partial_path, read_series, write_series
+from analysis.readers import read_series
+from analysis.runfile import partial_path, write_series
 from analysis.series import ForceSeries
 
 

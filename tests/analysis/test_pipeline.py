@@ -7,8 +7,8 @@ import json
 import numpy as np
 import pytest
 
-from analysis.io import write_series
 from analysis.pipeline import cross_run, mixed_runs, scene_of, summarize
+from analysis.runfile import write_series
 from analysis.series import ForceSeries
 from dragcell.cli import main
 

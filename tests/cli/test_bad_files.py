@@ -208,7 +208,7 @@ class TestNoSilentOverwrite:
 
 def test_calibrate_writes_valid_json_with_null_and_reasons(tmp_path, capsys):
     # one noisy run at one speed: no chi-square (coarse estimator) and a stated k_eff error
-    from analysis.io import write_series
+    from analysis.runfile import write_series
     from analysis.series import ForceSeries
 
     rng = np.random.default_rng(0)

@@ -4,7 +4,7 @@ import argparse
 
 import pytest
 
-from analysis.io import read_series
+from analysis.readers import read_series
 from dem_cell.demo import run_demo
 from dragcell import dem as cli
 

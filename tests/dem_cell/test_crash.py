@@ -21,7 +21,8 @@ import h5py
 import numpy as np
 import pytest
 
-from analysis.io import partial_dir, partial_path, read_series
+from analysis.readers import read_series
+from analysis.runfile import partial_dir, partial_path
 
 #: On the tiny scene: a write-heavy run, ~460 pwrite64, 4 pieces, snapshots inside and across.
 OVERRIDES = [

@@ -330,7 +330,7 @@ class TestResume:
     def test_a_run_stored_before_the_keys_resumes(self, scene_factory, tmp_path):
         """A run file whose scene has no freeze keys (as before they existed) is the same scene
         as one leaving them at their defaults; its checkpoint has no frozen mask."""
-        from analysis.io import partial_dir
+        from analysis.runfile import partial_dir
 
         scene = scene_factory("run.displacement_cm=0.3")
         part = run_scene(scene, tmp_path / "old.h5", stop_after=1)

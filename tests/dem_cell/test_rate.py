@@ -10,7 +10,7 @@ both runs must be inside the measured quasi-static range.  ``dragcell rate-study
 import numpy as np
 import pytest
 
-from analysis.io import read_series
+from analysis.readers import read_series
 from dem_cell.runner import run_scene
 from dem_cell.scene import load_scene
 from dem_cell.timescales import quasi_static_factor

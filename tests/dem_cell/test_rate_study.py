@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from analysis.io import read_series
+from analysis.readers import read_series
 from dem_cell import timescales
 from dem_cell.runner import run_scene
 from dem_cell.scene import load_scene

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from analysis.errors import InputError
-from analysis.io import partial_dir, partial_path, read_series
+from analysis.readers import read_series
+from analysis.runfile import partial_dir, partial_path
 from dem_cell.runner import run_scene
 from dem_cell.scene import InstabilityError, SceneError
 from dem_cell.writers import COLUMNS, SNAPSHOT_UNITS, stored_scene

@@ -16,7 +16,8 @@ import math
 import numpy as np
 import pytest
 
-from analysis.io import partial_path, read_series
+from analysis.readers import read_series
+from analysis.runfile import partial_path
 from dem_cell.loop import Simulation, initial_state
 from dem_cell.observers import check
 from dem_cell.runner import run_scene

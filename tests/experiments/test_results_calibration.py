@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 import experiments.results.calibration as rc
-from analysis.io import write_series
+from analysis.runfile import write_series
 from analysis.series import ForceSeries
 from experiments.report.data import RunPoint
 from spring_model import Exponential, SpringModel, simulate

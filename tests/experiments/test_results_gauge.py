@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 import experiments.results.gauge as rg
-from analysis.io import write_series
+from analysis.runfile import write_series
 from analysis.series import ForceSeries
 from experiments.report.data import RunPoint
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 
-from analysis.io import write_series
+from analysis.runfile import write_series
 from analysis.series import ForceSeries
 from experiments.report.paper import PAPER, PAPER_RATE_PER_DECADE
 from experiments.results import rate as rr

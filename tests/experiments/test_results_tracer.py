@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 
-from analysis.io import write_series
+from analysis.runfile import write_series
 from analysis.series import ForceSeries
 from experiments.report.data import RunPoint
 from experiments.results import tracer as rt

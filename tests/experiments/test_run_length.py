@@ -5,7 +5,7 @@ from pathlib import Path
 
 import numpy as np
 
-from analysis.io import write_series
+from analysis.runfile import write_series
 from analysis.series import ForceSeries
 from experiments.report.data import RunPoint
 from experiments.results.packing import _short_window, _stationarity

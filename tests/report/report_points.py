@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.signal import lfilter
 
-from analysis.io import write_series
+from analysis.runfile import write_series
 from analysis.series import ForceSeries
 
 N_SAMPLES = 20_000

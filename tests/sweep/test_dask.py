@@ -7,7 +7,7 @@ import time
 import pytest
 
 from analysis.errors import InputError
-from analysis.io import read_series
+from analysis.readers import read_series
 from dragcell.cli import main
 from experiments.sweeps.execution import run_sweep
 from experiments.sweeps.file import load_sweep

@@ -8,7 +8,7 @@ import dask
 import h5py
 import pytest
 
-from analysis.io import read_series
+from analysis.readers import read_series
 from dem_cell.scene import SceneError
 from experiments.sweeps.execution import run_sweep
 from experiments.sweeps.file import load_sweep, replica_seed
