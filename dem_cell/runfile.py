@@ -1,8 +1,8 @@
 """What a DEM run file holds: its columns and their units, and the scene it stores.
 
-The finished layout is that of :class:`analysis.io.RunWriter` plus ``/cell``, ``/snapshots`` and
-``/checkpoint`` (``docs/dem_cell.md``, "HDF5 run file"); the tables below give every dataset's
-unit.  A run stores its full scene table (as JSON ``parameters`` and as ``scene_toml``): from it
+The finished layout is that of :class:`analysis.runfile.RunWriter` plus ``/cell``,
+``/snapshots`` and ``/checkpoint`` (``docs/dem_cell.md``, "HDF5 run file"); the tables below
+give every dataset's unit.  A run stores its full scene table (as JSON ``parameters`` and as ``scene_toml``): from it
 :func:`stored_scene` rebuilds the scene, and a resume must keep it but for the run length.
 :func:`discard_unfinished` removes an interrupted run's pieces.
 """
@@ -18,7 +18,8 @@ import h5py
 import tomli_w
 
 from analysis.atomic import LOCK_NAME, DirLock
-from analysis.io import open_run, partial_dir, partial_path
+from analysis.readers import open_run
+from analysis.runfile import partial_dir, partial_path
 
 from .scene import SceneError, first_difference, scene_from_table
 from .sections import Scene

@@ -21,7 +21,7 @@ import numpy as np
 
 from analysis.atomic import LOCK_NAME, DirLock, commit, fsync_dir, publish
 from analysis.errors import InputError
-from analysis.io import partial_dir, partial_path, run_attrs
+from analysis.runfile import partial_dir, partial_path, run_attrs
 
 from .loop import State
 from .runfile import (

@@ -19,7 +19,7 @@ import numpy as np
 from scipy import stats
 
 from analysis.errors import require
-from analysis.io import read_series
+from analysis.readers import read_series
 from analysis.stats import mean_sem
 from experiments.report.paper import PAPER, PAPER_RATE_PER_DECADE
 from experiments.report.verdicts import Verdict

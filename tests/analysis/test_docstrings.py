@@ -11,9 +11,11 @@ MODULES = [
     "analysis.correlation",
     "analysis.avalanches",
     "analysis.fits",
+    "analysis.critical",
     "analysis.transition",
+    "analysis.floor",
     "analysis.exponents",
-    "analysis.io",
+    "analysis.jsondata",
     "analysis.pipeline",
     "experiments.report.verdicts",
 ]

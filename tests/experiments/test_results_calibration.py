@@ -17,7 +17,7 @@ import pytest
 
 import experiments.results.calibration as rc
 import experiments.results.calibration_runs as rcr
-from analysis.io import write_series
+from analysis.runfile import write_series
 from analysis.series import ForceSeries
 from experiments.report.data import RunPoint
 from spring_model import Exponential, SpringModel, simulate
