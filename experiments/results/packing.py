@@ -25,7 +25,7 @@ from .friction import PAPER_REFERENCE_GF, fit_plate_friction, paper_eq3_gf
 from .sections import Section, by_value, figure, finished, md_table, note_on, progress
 
 GAMMA, MU = "disks.packing_fraction", "friction.substrate"
-#: Quantities of the table rows, as :mod:`experiments.report.verdicts` names them.
+#: Quantities of the table rows, as :mod:`experiments.report.claims` names them.
 GAMMA_C, BETA = "critical packing fraction γ_c", "exponent β of <F> ~ (γ − γ_c)^β"
 #: The shipped paper cell, whose plate friction the fit sets.
 PAPER_SCENE = Path(__file__).parents[2] / "scenes" / "paper.toml"

@@ -26,9 +26,10 @@ from datetime import UTC, datetime
 from pathlib import Path
 
 from analysis.errors import InputError
+from experiments.report.claims import comparison
 from experiments.report.data import RunPoint, load_points
 from experiments.report.families import ReportData
-from experiments.report.verdicts import Row, Verdict, comparison
+from experiments.report.verdicts import Row, Verdict
 from experiments.sweeps.layout import Status, read_summary
 
 from .sections import Section, finished, md_table
@@ -50,7 +51,7 @@ SECTIONS = (
     "gauge:section",
     "calibration:section",
 )
-#: Quantities of :func:`experiments.report.verdicts.comparison` that a section measures better.
+#: Quantities of :func:`experiments.report.claims.comparison` that a section measures better.
 REPLACED = (
     "critical packing fraction γ_c",
     "exponent β of <F> ~ (γ − γ_c)^β",
