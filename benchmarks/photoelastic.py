@@ -20,7 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
-from dem_cell.photoelastic import cell_window, render, rim_loads, snapshot_image, tracer_window
+from dem_cell.photoelastic import render, rim_loads
+from dem_cell.polariscope import cell_window, snapshot_image, tracer_window
 from dem_cell.scene import load_scene
 
 

@@ -2,7 +2,7 @@
 
 A user watches a force chain build and fail while the force rises and drops.  Frames are the
 force-network picture of :mod:`dem_cell.picture` or the polariscope image of
-:mod:`dem_cell.photoelastic`; GIFs go through Pillow (no system codec needed), MP4 through
+:mod:`dem_cell.polariscope`; GIFs go through Pillow (no system codec needed), MP4 through
 ffmpeg when it is on ``PATH``.  The file is written under a temporary name and renamed when
 complete, so a bad option or an interruption leaves nothing behind.
 """
@@ -22,7 +22,8 @@ from matplotlib.figure import Figure
 from analysis.errors import InputError, require
 from analysis.series import GF
 
-from . import photoelastic as pe
+from . import polariscope as pe
+from .photoelastic import FRINGE_CONSTANT
 from .picture import plot_cell, read_snapshot
 
 #: Output suffixes and the matplotlib writer each needs.
@@ -60,7 +61,7 @@ def write_movie(
     photoelastic: bool = False,
     fps: float = 4.0,
     pixels: int = 600,
-    fringe_constant: float = pe.FRINGE_CONSTANT,
+    fringe_constant: float = FRINGE_CONSTANT,
     progress: bool = False,
 ) -> Movie:
     """Animate every snapshot of ``run`` into ``out`` (``.gif`` or ``.mp4``).

@@ -118,7 +118,8 @@ def register(subparsers) -> None:
 
 
 def _photoelastic_options(parser: argparse.ArgumentParser, pixels: int = 1200) -> None:
-    from dem_cell.photoelastic import FRINGE_CONSTANT, PIXEL_RANGE
+    from dem_cell.photoelastic import FRINGE_CONSTANT
+    from dem_cell.polariscope import PIXEL_RANGE
 
     parser.add_argument(
         "--fringe-constant",
@@ -177,8 +178,8 @@ def show_command(args: argparse.Namespace) -> int:
     """Draw a snapshot (handler of ``dragcell show``)."""
     from analysis.io import refuse_existing
     from analysis.plots import check_image_name
-    from dem_cell.photoelastic import save_photoelastic
     from dem_cell.picture import save_picture
+    from dem_cell.polariscope import save_photoelastic
 
     check_image_name(args.out)
     refuse_existing(args.out, args.force)

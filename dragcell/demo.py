@@ -71,7 +71,7 @@ def run_demo(args: argparse.Namespace) -> int:
         # a bar only on a terminal: in a log its carriage returns are hundreds of lines
         path = run_dem_demo(args.out, progress=sys.stderr.isatty())
         print(human_summary(summarize(read_series(path), label=path.name)))
-        from dem_cell.photoelastic import save_photoelastic
+        from dem_cell.polariscope import save_photoelastic
 
         png = save_photoelastic(path, args.out / "dem_demo_photoelastic.png")
         print(f"  photoelastic image of its last snapshot: {png} (dragcell show --photoelastic)")

@@ -74,8 +74,8 @@ def _val(key: str, value) -> str:
 def fig_network(d: ReportData) -> Figure:
     """Force network at three packing fractions (paper Fig. 1c, photoelastic image)."""
     try:
-        from dem_cell.photoelastic import plot_photoelastic, snapshot_image
         from dem_cell.picture import plot_cell, read_snapshot
+        from dem_cell.polariscope import plot_photoelastic, snapshot_image
     except ImportError:
         raise Skip("needs the dem_cell package to draw snapshots") from None
     fam = _need(d.family(GAMMA, 3), "a packing-fraction axis with ≥ 3 values")

@@ -23,9 +23,9 @@ from dem_cell.photoelastic import (
     intensity,
     render,
     rim_loads,
-    snapshot_image,
 )
 from dem_cell.picture import read_snapshot
+from dem_cell.polariscope import snapshot_image
 from dem_cell.runner import run_scene
 
 D, T = 1e-2, 6.6e-3  # disk diameter and thickness [m]
