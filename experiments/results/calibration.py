@@ -25,7 +25,8 @@ from analysis.series import GF, ForceSeries
 from analysis.stats import mean_sem
 from experiments.report.data import GAMMA, SIZE, RunPoint
 from experiments.report.verdicts import TOL, Row, Verdict
-from spring_model.calibrate import Calibration, calibrate
+from spring_model.calibrate import calibrate
+from spring_model.calibration import Calibration
 from spring_model.model import simulate
 
 from .sections import Section, by_value, figure, finished, md_table, progress
