@@ -12,7 +12,7 @@ the largest displacement of a disk frozen through a whole round (0 by constructi
 paper cell with and without freezing, ``--displacement-cm`` of drive each, the first
 ``--transient-cm`` dropped, judged on the rate study's observables
 (:func:`experiments.studies.rate.observables`) by
-:func:`experiments.studies.accuracy.table` against the runs
+:func:`experiments.studies.accuracy_design.table` against the runs
 without freezing, in units of one run's noise (their seeds' spread).  One run at a time, in
 this process; runs already in OUT are reused.  Writes ``OUT/freeze.md`` and ``OUT/freeze.csv``.
 
@@ -34,7 +34,7 @@ from dem_cell.loop import Simulation
 from dem_cell.observers import Sampler
 from dem_cell.scene import load_scene
 from dem_cell.timescales import mean_diameter
-from experiments.studies import accuracy, rate
+from experiments.studies import accuracy, accuracy_design, accuracy_tables, rate
 
 PAPER = Path(__file__).parents[1] / "scenes" / "paper.toml"
 ON = ["solver.freeze_idle=true"]
@@ -149,7 +149,7 @@ def family(args: argparse.Namespace) -> None:
                 flush=True,
             )
     runs = rate.read_runs(paths, mean_diameter(scene), args.transient_cm)
-    rows = accuracy.table(
+    rows = accuracy_design.table(
         runs,
         scene.diameters[0],
         reference="off",
@@ -158,7 +158,7 @@ def family(args: argparse.Namespace) -> None:
         cost_base="off",
         overrides=fams,
     )
-    accuracy.write_csv(rows, args.out / "freeze.csv")
+    accuracy_tables.write_csv(rows, args.out / "freeze.csv")
     text = markdown(rows, args)
     (args.out / "freeze.md").write_text(text)
     print(text)

@@ -3,7 +3,7 @@
 Each variant is the demo cell on seeds 1..``--seeds`` (the same prepared packings as
 ``dragcell accuracy``) over the same plate displacement (the scene's run length, first 1 cm
 dropped), compared seed by seed with that study's ``default/seed*.h5`` runs (``--base DIR``,
-reused, not re-run) by :func:`experiments.studies.accuracy.table`: the paired bias in units
+reused, not re-run) by :func:`experiments.studies.accuracy_design.table`: the paired bias in units
 of the noise of one run (the default seeds' spread), and the verdict "within noise" -- an
 ingredient whose removal stays within noise on every observable does not change the answer.
 Cost is CPU seconds per cm of plate displacement.  Variants:
@@ -32,7 +32,7 @@ import pymunk
 
 from dem_cell import drive
 from dem_cell.scene import load_scene
-from experiments.studies import accuracy
+from experiments.studies import accuracy, accuracy_design, accuracy_tables
 
 SCENE = Path(__file__).resolve().parents[1] / "scenes" / "demo.toml"
 SMALL_DIAMETER = load_scene(SCENE).diameters[0]
@@ -69,7 +69,7 @@ def reduced(p: dict, factor: int, mode: str) -> dict:
     """The 5 ms series reduced to ``factor`` x coarser sampling by points or block means."""
     f = p["force"][: p["force"].size // factor * factor]
     f = f[::factor] if mode == "points" else f.reshape(-1, factor).mean(axis=1)
-    obs = accuracy.observables(f, p["dt"] * factor, p["speed"])
+    obs = accuracy_design.observables(f, p["dt"] * factor, p["speed"])
     obs["mean_overlap"] = p["obs"]["mean_overlap"]
     return {**p, "force": f, "dt": p["dt"] * factor, "obs": obs}
 
@@ -106,14 +106,14 @@ def main() -> None:
         runs[f"sample_5ms->20ms_{mode}"] = {
             s: reduced(p, 4, mode) for s, p in runs["sample_5ms"].items()
         }
-    rows = [r for r in accuracy.table(runs, SMALL_DIAMETER) if r["label"] != "reference"]
+    rows = [r for r in accuracy_design.table(runs, SMALL_DIAMETER) if r["label"] != "reference"]
     for r in rows:
         print(
             f"{r['label']:>24}: x{r['cost_ratio']:.2f}  "
             + "  ".join(
                 f"{k}={r[f'{k}_err_over_noise']:.2f}+-{r[f'{k}_se_over_noise']:.2f}"
                 f"{'' if r[f'{k}_ok'] else '!'}"
-                for k in accuracy.OBSERVABLES
+                for k in accuracy_design.OBSERVABLES
             ),
             flush=True,
         )
@@ -121,7 +121,7 @@ def main() -> None:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)
-    (args.out / "ingredients.md").write_text(accuracy.markdown(rows))
+    (args.out / "ingredients.md").write_text(accuracy_tables.markdown(rows))
     print(f"wrote {args.out / 'ingredients.csv'} and ingredients.md")
 
 

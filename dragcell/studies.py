@@ -12,7 +12,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from experiments.studies import accuracy, rate, rate_study
+from experiments.studies import accuracy, accuracy_design, rate, rate_study
 
 #: What ``dragcell accuracy --help`` says first.
 ACCURACY = (
@@ -38,8 +38,8 @@ def _register_accuracy(sub) -> None:
         "--points",
         nargs="*",
         default=None,
-        help=f"settings to run (default: {' '.join(accuracy.STUDY)}); any of "
-        f"{list(accuracy.POINTS)}",
+        help=f"settings to run (default: {' '.join(accuracy_design.STUDY)}); any of "
+        f"{list(accuracy_design.POINTS)}",
     )
     p.add_argument("--seeds", type=int, default=8, help="seeds per setting (>= 3, default 8)")
     p.add_argument(
@@ -76,13 +76,13 @@ def accuracy_command(args: argparse.Namespace) -> int:
     for r in rows:
         errs = "  ".join(
             f"{k}={r[f'{k}_err_over_noise']:.2f}{'' if r[f'{k}_ok'] else '!'}"
-            for k in accuracy.OBSERVABLES
+            for k in accuracy_design.OBSERVABLES
         )
         print(
             f"{r['label']:>12}: {r['cost_s_per_cm']:.3g} s/cm (x{r['cost_ratio']:.2f})  "
             f"|bias|/noise {errs}"
         )
-    best = accuracy.front_choice(rows)
+    best = accuracy_design.front_choice(rows)
     print(
         "cheapest setting within noise on every observable: "
         + (

@@ -7,7 +7,7 @@ per disk diameter), with the study's gauge (``--gauge``); the lowest rate runs o
 ``--reference-gauge`` (the gauge shipped before the study), to show what the gauge change
 alone does.  Every observable is taken in displacement units (:func:`observables`).  Each
 family is judged by its paired bias against the lowest rate in units of the noise of one run,
-as the accuracy study judges its settings (:func:`experiments.studies.accuracy.table`), and
+as the accuracy study judges its settings (:func:`experiments.studies.accuracy_design.table`), and
 each observable by its trend with the rate (:func:`trends`, :func:`quasi_static_range`).  This
 module holds the study's design and that computation; :mod:`experiments.studies.rate_study`
 runs it and writes ``DIR/rate.md`` (every table, :mod:`~experiments.studies.rate_tables`),
@@ -27,7 +27,7 @@ import numpy as np
 from analysis import avalanches, correlation, spectra, tails
 from analysis.stats import mean_sem
 
-from . import accuracy
+from . import accuracy, accuracy_design
 
 #: The study's rates [Hz]: the shipped 1 mHz up to 40 mHz, the fastest the step check admits
 #: in the paper cell at dt = 1 ms (the plate then moves 0.0086 small diameters per step at the
@@ -213,7 +213,7 @@ def rate_table(
     scene_path,
     reference: str | None = None,
 ) -> list[dict]:
-    """Rows of :func:`accuracy.table` against ``reference``, plus rate, gauge and numbers.
+    """Rows of :func:`accuracy_design.table` against ``reference``, plus rate, gauge and numbers.
 
     ``reference`` defaults to the lowest rate with the study's gauge; its seeds' spread is the
     noise of one run either way.
@@ -230,7 +230,7 @@ def rate_table(
     low = min(rates.values())
     today = label(low) + CHECK
     ref = reference or label(low)
-    rows = accuracy.table(
+    rows = accuracy_design.table(
         runs,
         load_scene(scene_path).diameters[0],
         reference=ref,

@@ -15,7 +15,7 @@ from pathlib import Path
 
 from analysis.errors import InputError
 
-from . import accuracy
+from . import accuracy, accuracy_tables
 from .rate import (
     CHECK,
     DISPLACEMENT_CM,
@@ -118,21 +118,21 @@ def study(
     )
     runs = read_runs(paths, mean_diameter(load_scene(scene_path)), transient_cm)
     rows = rate_table(runs, fams, scene_path)
-    accuracy.write_csv(rows, out / "rate.csv")
+    accuracy_tables.write_csv(rows, out / "rate.csv")
     study_rates = {r["label"]: r["frequency_hz"] for r in rows if not r["label"].endswith(CHECK)}
     fitted = trends(runs, study_rates, label(min(rates)))
     ranged = quasi_static_range(runs, study_rates, label(min(rates)))
-    accuracy.write_csv(ranged, out / "range.csv")
+    accuracy_tables.write_csv(ranged, out / "range.csv")
     with open(out / "trends.csv", "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["observable", "unit", "slope_per_hz", "slope_se", "noise", "limit_hz"])
         for k, t in fitted.items():
             w.writerow([k, UNITS[k], t["slope"], t["slope_se"], t["noise"], t["limit_hz"]])
     today = rate_table(runs, fams, scene_path, reference=label(min(rates)) + CHECK)
-    accuracy.write_csv(today, out / "rate_vs_reference_gauge.csv")
+    accuracy_tables.write_csv(today, out / "rate_vs_reference_gauge.csv")
     coarse = coarsen(runs, mean_diameter(load_scene(scene_path)), 4)
     coarse_rows = rate_table(coarse, fams, scene_path)
-    accuracy.write_csv(coarse_rows, out / "rate_coarse.csv")
+    accuracy_tables.write_csv(coarse_rows, out / "rate_coarse.csv")
     coarse_range = quasi_static_range(coarse, study_rates, label(min(rates)))
     (out / "rate.md").write_text(
         markdown(rows)

@@ -14,7 +14,7 @@ from scipy.stats import norm
 from dem_cell.scene import load_scene
 from dragcell import studies
 from dragcell.cli import build_parser
-from experiments.studies import accuracy
+from experiments.studies import accuracy, accuracy_design
 
 SMALL = 7.44e-3  # small diameter [m]
 
@@ -24,7 +24,7 @@ class TestPareto:
         cost = np.array([1.0, 2.0, 3.0, 2.5, 4.0])
         err = np.array([5.0, 2.0, 1.0, 3.0, 1.0])
         # (2.5, 3) is beaten by (2, 2); (4, 1) by (3, 1)
-        assert accuracy.pareto(cost, err).tolist() == [True, True, True, False, False]
+        assert accuracy_design.pareto(cost, err).tolist() == [True, True, True, False, False]
 
 
 def _run(rng, mean, *, n=3000, dt=0.02, speed=1e-3, cost=1.0, overlap=1e-6, shape="normal"):
@@ -34,7 +34,7 @@ def _run(rng, mean, *, n=3000, dt=0.02, speed=1e-3, cost=1.0, overlap=1e-6, shap
     if shape == "exp":  # same correlations, exponential marginal of unit variance
         noise = -np.log(norm.sf(noise)) - 1.0
     force = mean * (1 + 0.3 * noise)
-    obs = accuracy.observables(force, dt, speed)
+    obs = accuracy_design.observables(force, dt, speed)
     obs["mean_overlap"] = overlap
     return {
         "force": force,
@@ -63,9 +63,11 @@ def rows():
         },
         "biased": _family(rng, mean=0.2, cost=0.5),
         "other_shape": {s: _run(rng, levels[s - 1], shape="exp", cost=0.3) for s in range(1, 13)},
-        "soft": _family(rng, mean=0.1, overlap=2 * accuracy.overlap_tolerance(SMALL), cost=0.2),
+        "soft": _family(
+            rng, mean=0.1, overlap=2 * accuracy_design.overlap_tolerance(SMALL), cost=0.2
+        ),
     }
-    return runs, {r["label"]: r for r in accuracy.table(runs, SMALL)}
+    return runs, {r["label"]: r for r in accuracy_design.table(runs, SMALL)}
 
 
 class TestTable:
@@ -76,7 +78,7 @@ class TestTable:
 
     def test_without_the_default_the_reference_spread_is_the_noise(self, rows):
         runs = {k: v for k, v in rows[0].items() if k != "default"}
-        row = {r["label"]: r for r in accuracy.table(runs, SMALL)}["biased"]
+        row = {r["label"]: r for r in accuracy_design.table(runs, SMALL)}["biased"]
         sigma = np.std([r["obs"]["mean"] for r in runs["reference"].values()], ddof=1)
         assert row["mean_noise"] == pytest.approx(sigma, rel=1e-12)
 
@@ -106,7 +108,7 @@ class TestTable:
 
     def test_front_choice_is_the_cheapest_setting_within_noise(self, rows):
         # "soft" and "other_shape" are cheaper but fail overlap and KS; "biased" fails <F>
-        assert accuracy.front_choice(list(rows[1].values()))["label"] == "default"
+        assert accuracy_design.front_choice(list(rows[1].values()))["label"] == "default"
 
     def test_cost_ratio_is_relative_to_the_default(self, rows):
         assert rows[1]["reference"]["cost_ratio"] == pytest.approx(4.0)
@@ -114,12 +116,12 @@ class TestTable:
     def test_too_few_reference_seeds_is_an_input_error(self):
         rng = np.random.default_rng(5)
         with pytest.raises(accuracy.InputError, match="needs >= 3 seeds"):
-            accuracy.table({"reference": _family(rng, seeds=2, mean=0.1)}, SMALL)
+            accuracy_design.table({"reference": _family(rng, seeds=2, mean=0.1)}, SMALL)
 
 
 def test_overlap_tolerance_is_a_thousandth_of_a_diameter():
-    assert accuracy.overlap_tolerance(SMALL) == pytest.approx(SMALL * 1e-3)
-    assert math.isclose(accuracy.OVERLAP_TOLERANCE, 1e-3)
+    assert accuracy_design.overlap_tolerance(SMALL) == pytest.approx(SMALL * 1e-3)
+    assert math.isclose(accuracy_design.OVERLAP_TOLERANCE, 1e-3)
 
 
 class TestCommand:
@@ -175,7 +177,7 @@ class TestCache:
     def _scene(self, label):
         return load_scene(
             "scenes/demo.toml",
-            [*accuracy.POINTS[label], "run.seed=1", "output.snapshot_interval_s=2.0"],
+            [*accuracy_design.POINTS[label], "run.seed=1", "output.snapshot_interval_s=2.0"],
         )
 
     def test_same_scene_is_reused(self, tmp_path):
@@ -183,7 +185,12 @@ class TestCache:
         path = self._cache(tmp_path, "reference", table)
         assert (
             accuracy.run_point(
-                "scenes/demo.toml", "reference", accuracy.POINTS["reference"], 1, tmp_path, None
+                "scenes/demo.toml",
+                "reference",
+                accuracy_design.POINTS["reference"],
+                1,
+                tmp_path,
+                None,
             )
             == path
         )
@@ -193,10 +200,10 @@ class TestCache:
         self._cache(tmp_path, "default", table)  # e.g. made before the defaults changed
         with pytest.raises(accuracy.InputError, match="cached run has solver.dt_s = 0.00025"):
             accuracy.run_point(
-                "scenes/demo.toml", "default", accuracy.POINTS["default"], 1, tmp_path, None
+                "scenes/demo.toml", "default", accuracy_design.POINTS["default"], 1, tmp_path, None
             )
 
 
 def test_the_study_runs_known_settings_with_reference_and_check():
-    assert set(accuracy.STUDY) <= set(accuracy.POINTS)
-    assert accuracy.STUDY[:2] == (accuracy.REFERENCE, accuracy.CHECK)
+    assert set(accuracy_design.STUDY) <= set(accuracy_design.POINTS)
+    assert accuracy_design.STUDY[:2] == (accuracy_design.REFERENCE, accuracy_design.CHECK)

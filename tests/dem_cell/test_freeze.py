@@ -19,7 +19,7 @@ from dem_cell.scene import (
     load_scene,
 )
 from dem_cell.timescales import mean_diameter
-from experiments.studies import accuracy, rate
+from experiments.studies import accuracy, accuracy_design, rate
 
 #: The tiny cell widened to 3-8 cm (~230 disks, 2.5 cm of eligible band beside tracer and pin)
 #: with frictionless rings, so that the medium away from tracer and pin stays at rest and a
@@ -363,7 +363,7 @@ class TestFamily:
     def test_freezing_moves_no_observable_beyond_one_runs_noise(self, tiny_scene, tmp_path):
         """Truth: the same seeds without freezing.  Four seeds of the roomy tiny cell, 3 cm of
         drive each after 0.5 cm dropped, judged as the rate study judges a rate
-        (:func:`experiments.studies.accuracy.table` on
+        (:func:`experiments.studies.accuracy_design.table` on
         :func:`experiments.studies.rate.observables`).  A weak check:
         here the medium mobilises and only 1-11 % of the disks are frozen at the end (measured
         once: every bias within 0.7 noise units); the paper cell's family is the real one."""
@@ -376,7 +376,7 @@ class TestFamily:
         }
         scene = load_scene(tiny_scene, base)
         runs = rate.read_runs(paths, mean_diameter(scene), transient_cm=0.5)
-        rows = accuracy.table(
+        rows = accuracy_design.table(
             runs,
             scene.diameters[0],
             reference="off",
