@@ -35,7 +35,8 @@ from experiments.sweeps.layout import Status, SweepDir, read_declaration
 from .claims import comparison, conditions
 from .data import load_points
 from .families import ReportData
-from .figures import FIGURES, Skip
+from .figures import FIGURES
+from .panels import Skip
 from .verdicts import Row
 
 #: Marker in the page's ``<meta name="generator">``; a directory holding it may be replaced.

@@ -1,0 +1,90 @@
+"""What the report's figures share: the skip signal, the figure record and the panel helpers.
+
+:class:`Skip` says what the sweeps lack for a figure, :class:`FigureSpec` is one entry of
+:data:`~experiments.report.figures.FIGURES`; :func:`figure` makes a blank Agg figure, and the
+other helpers pick a family's points and draw the panels that several figure families use
+(force series, force distributions, the axis-value labels).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from analysis import plots, stats
+from analysis.series import GF
+
+from .data import GAMMA, RATE, SIZE
+from .families import Family, ReportData
+
+
+class Skip(Exception):  # noqa: N818 -- a signal, not an error
+    """The sweeps do not hold what a figure needs; the message says what is missing."""
+
+
+@dataclass(frozen=True)
+class FigureSpec:
+    """One report figure: file stem, the paper figure it mirrors, caption and maker."""
+
+    name: str
+    paper: str
+    caption: str
+    make: Callable[[ReportData], Figure]
+
+
+def figure(rows: int = 1, cols: int = 1, size=(5.0, 3.6)) -> tuple[Figure, np.ndarray]:
+    """Return a blank Agg figure of ``rows`` x ``cols`` panels of ``size`` inches, and its axes."""
+    fig = Figure(figsize=(size[0] * cols, size[1] * rows), layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig, np.atleast_1d(fig.subplots(rows, cols, squeeze=False)).ravel()
+
+
+def need(fam: Family | None, what: str) -> Family:
+    """Return ``fam``, or raise :class:`Skip` saying the figure needs ``what``."""
+    if fam is None:
+        raise Skip(f"needs {what}")
+    return fam
+
+
+def three(fam: Family) -> list:
+    """Return the first, middle and last points of ``fam`` (all of them if fewer than three)."""
+    pts = fam.points
+    return [pts[0], pts[len(pts) // 2], pts[-1]] if len(pts) >= 3 else pts
+
+
+def series_panels(fam: Family, key: str, title: str) -> Figure:
+    """Draw the force series of three points of ``fam`` along ``key``, one panel each."""
+    pts = three(fam)
+    fig, axes = figure(len(pts), 1, (8.0, 2.0))
+    for ax, p in zip(axes, pts, strict=True):
+        s = p.series()
+        ax.plot(s.time - s.time[0], s.force / GF, lw=0.6, color="k")
+        ax.set(ylabel="F [gf]", title=f"{val(key, p.value(key))}")
+    axes[-1].set_xlabel("t [s] (after the start-up transient)")
+    fig.suptitle(title)
+    return fig
+
+
+def val(key: str, value) -> str:
+    """Return the label of one axis value, e.g. ``f = 0.01 Hz``."""
+    return {RATE: f"f = {value:g} Hz", GAMMA: f"γ = {value:g}", SIZE: f"a = {value:g} cm"}[key]
+
+
+def pdfs(ax_raw, ax_scaled, fam: Family, key: str) -> None:
+    """Draw P(F) on ``ax_raw`` and P(F/<F>) on ``ax_scaled`` for every point of ``fam``."""
+    for p in fam.points:
+        f = p.series().force
+        label = val(key, p.value(key))
+        plots.plot_distribution(
+            stats.force_distribution(f, bins=30), ax_raw, label, force_unit="gf", ms=2
+        )
+        if f.mean() > 0:
+            plots.plot_distribution(
+                stats.force_distribution(f, bins=30, scaled=True), ax_scaled, label, logy=True, ms=2
+            )
+    ax_raw.legend(fontsize=7)
+    ax_scaled.legend(fontsize=7)
