@@ -140,7 +140,8 @@ def keys_command(args: argparse.Namespace) -> int:
 
 
 def _photoelastic_options(parser: argparse.ArgumentParser, pixels: int = 1200) -> None:
-    from dem_cell.photoelastic import FRINGE_CONSTANT, PIXEL_RANGE
+    from dem_cell.photoelastic import FRINGE_CONSTANT
+    from dem_cell.polariscope import PIXEL_RANGE
 
     parser.add_argument(
         "--fringe-constant",
@@ -199,8 +200,8 @@ def show_command(args: argparse.Namespace) -> int:
     """Draw a snapshot (handler of ``dragcell show``)."""
     from analysis.plots import check_image_name
     from analysis.runfile import refuse_existing
-    from dem_cell.photoelastic import save_photoelastic
     from dem_cell.picture import save_picture
+    from dem_cell.polariscope import save_photoelastic
 
     check_image_name(args.out)
     refuse_existing(args.out, args.force)

@@ -7,11 +7,12 @@ import re
 import pytest
 
 from analysis.errors import InputError
+from experiments.report.claims import comparison, conditions
 from experiments.report.data import load_points
 from experiments.report.families import ReportData
 from experiments.report.figures import FIGURES
 from experiments.report.page import write_report
-from experiments.report.verdicts import comparison, conditions, value_range
+from experiments.report.verdicts import value_range
 
 
 def rows_of(index):
@@ -72,7 +73,7 @@ class TestConditions:
 
 class TestFigures:
     def test_the_spectra_gamma_key_covers_no_data(self, synthetic_sweeps):
-        from experiments.report.figures import fig_spectra_gamma
+        from experiments.report.packing_figures import fig_spectra_gamma
 
         fig = fig_spectra_gamma(ReportData(load_points(synthetic_sweeps[:1])))
         fig.canvas.draw()
