@@ -192,6 +192,6 @@ def study(
 
 
 def _tracer_radius(path: Path) -> float:
-    from dem_cell.writers import stored_scene
+    from dem_cell.runfile import stored_scene
 
     return stored_scene(path).tracer.radius
