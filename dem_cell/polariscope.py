@@ -9,12 +9,12 @@ paints in what the physics leaves out (the ring walls, the pins, the tracer's ou
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 
+from analysis.atomic import replacing
 from analysis.errors import InputError, require
 
 from .photoelastic import FRINGE_CONSTANT, WHITE_LIGHT, Photoelastic, render, rim_loads
@@ -150,8 +150,7 @@ def save_photoelastic(
         data, cell, window=window, pixels=pixels, fringe_constant=fringe_constant, colour=colour
     )
     out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(f".{out.name}.part")
-    try:
+    with replacing(out) as tmp:
         imsave(
             tmp,
             np.clip(pe.image, 0, 1),
@@ -162,9 +161,6 @@ def save_photoelastic(
                 f"extent [m] = {tuple(round(v, 6) for v in pe.extent)}"
             },
         )
-        os.replace(tmp, out)
-    finally:
-        tmp.unlink(missing_ok=True)
     return out
 
 
