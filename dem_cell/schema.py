@@ -102,18 +102,13 @@ def key(
     if unit and unit not in UNITS:
         raise ValueError(f"unit {unit!r} is not one of {', '.join(UNITS)}")
     factor, si = UNITS.get(unit, (1.0, "1"))
-    kind = (
-        KeyKind.BOOL
-        if isinstance(default, bool)
-        else KeyKind.INT
-        if isinstance(default, int)
-        else KeyKind.FLOATS
-        if isinstance(default, tuple)
-        else KeyKind.FLOAT
-    )
-    si_default = tuple(v * factor for v in default) if kind == KeyKind.FLOATS else default
+    kind = _kind(default)
     if kind == KeyKind.FLOAT:
         si_default = default * factor
+    elif kind == KeyKind.FLOATS:
+        si_default = tuple(v * factor for v in default)
+    else:
+        si_default = default
     spec = dict(
         default=default,
         factor=factor,
@@ -236,6 +231,14 @@ def markdown(schema: dict[str, dict[str, Key]]) -> str:
                 f"| {allowed} | {meaning} |"
             )
     return "\n".join(rows) + "\n"
+
+
+def _kind(default: Any) -> KeyKind:
+    if isinstance(default, bool):  # before int: a bool is an int
+        return KeyKind.BOOL
+    if isinstance(default, int):
+        return KeyKind.INT
+    return KeyKind.FLOATS if isinstance(default, tuple) else KeyKind.FLOAT
 
 
 def _number(raw: Any, spec: Key, where: str) -> float:

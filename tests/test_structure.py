@@ -1,0 +1,115 @@
+"""The layout the code promises (README, CONTRIBUTING): floors, no import circles, small modules.
+
+Read from the source with :mod:`ast`, imports inside functions and under ``TYPE_CHECKING``
+included: a lazy import is still a dependency, and a circle drawn only by type hints still
+ties the modules into one.
+"""
+
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+#: Package -> its floor; a module may import only from its own floor or lower ones, and the two
+#: producers on floor 2 know nothing of each other.
+FLOORS = {"analysis": 1, "dem_cell": 2, "spring_model": 2, "experiments": 3, "dragcell": 4}
+#: The size above which a module is to be split along its seams (CONTRIBUTING.md).
+MAX_LINES = 400
+
+
+def _modules() -> dict[str, Path]:
+    out = {}
+    for package in FLOORS:
+        for path in sorted((ROOT / package).rglob("*.py")):
+            parts = path.relative_to(ROOT).with_suffix("").parts
+            name = ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+            out[name] = path
+    return out
+
+
+MODULES = _modules()
+
+
+def _imports(name: str, path: Path) -> set[str]:
+    """Project modules that ``name`` imports (a package's submodule when one is named)."""
+    package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+    found = set()
+    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        if isinstance(node, ast.Import):
+            targets = [alias.name for alias in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                up = package.split(".")[: len(package.split(".")) - node.level + 1]
+                base = ".".join([*up, base] if base else up)
+            # a name that is a submodule ties to it; any other name to the module it is in
+            targets = [
+                f"{base}.{alias.name}" if f"{base}.{alias.name}" in MODULES else base
+                for alias in node.names
+            ]
+        else:
+            continue
+        for target in targets:
+            while target and target not in MODULES:
+                target = target.rpartition(".")[0]
+            if target and target != name:
+                found.add(target)
+    return found
+
+
+GRAPH = {name: _imports(name, path) for name, path in MODULES.items()}
+
+
+def _floor(module: str) -> int:
+    return FLOORS[module.split(".")[0]]
+
+
+def test_the_floors_are_known():
+    assert len(MODULES) > 50 and set(m.split(".")[0] for m in MODULES) == set(FLOORS)
+
+
+@pytest.mark.parametrize("name", sorted(MODULES))
+def test_no_import_runs_up_or_across(name):
+    for target in GRAPH[name]:
+        top, own = target.split(".")[0], name.split(".")[0]
+        assert _floor(target) < _floor(name) or top == own, f"{name} imports {target}"
+
+
+def test_no_import_circle():
+    # Tarjan's strongly connected components: every component must be a single module; a
+    # package's __init__ gathering its modules' names is not a circle unless a module of the
+    # package imports the package back
+    index, low, stack, on, circles = {}, {}, [], set(), []
+
+    def visit(v):
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on.add(v)
+        for w in GRAPH[v]:
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                component.append(w)
+                if w == v:
+                    break
+            if len(component) > 1:
+                circles.append(sorted(component))
+
+    for v in sorted(GRAPH):
+        if v not in index:
+            visit(v)
+    assert circles == []
+
+
+@pytest.mark.parametrize("name", sorted(MODULES))
+def test_modules_stay_small(name):
+    lines = len(MODULES[name].read_text().splitlines())
+    assert lines <= MAX_LINES, f"{name}: {lines} lines; split it along its seams"
