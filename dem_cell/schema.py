@@ -152,7 +152,7 @@ def documented(section: type) -> type:
 def read_toml(path: Path, what: str = "scene") -> tuple[str, dict]:
     """Return the text and the table of a TOML file, or raise a one-line :class:`SceneError`."""
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8")  # TOML is UTF-8 whatever the locale
         return text, tomllib.loads(text)
     except FileNotFoundError:
         raise SceneError(f"{path}: no such {what} file") from None
