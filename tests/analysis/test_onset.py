@@ -1,0 +1,187 @@
+"""The blocked onset analysis against synthetic sweeps with a known law, seed effect and scatter.
+
+The scatter is the DEM's, measured on the committed packing sweeps (docs/results/packing*-
+summary.csv, both plate frictions, gamma <= 0.78, seeds as blocks): 0.11 in ln <F> per packing
+about the law, 0.15 between seeds.  The law is the offset power law those sweeps prefer,
+F ~ rho + (gamma - gamma_c)^beta with gamma_c = 0.567, beta = 1.47, rho = e^-4.36 -- and the
+design is a sweep like scenes/sweeps/packing_onset.toml, thinned so each analysis is quick.
+"""
+
+import numpy as np
+import pytest
+
+from analysis.design import Scatter, design_power, measured_scatter, synthetic_runs
+from analysis.errors import InputError
+from analysis.onset import (
+    BlockedRuns,
+    blocked_runs,
+    fit_law,
+    law_log_force,
+    onset_analysis,
+    profile,
+)
+
+TRUTH = {"gamma_c": 0.567, "beta": 1.47, "log_rho": -4.36}
+PACKING_SD, SEED_SD = 0.11, 0.15
+GRID = np.round(np.concatenate([[0.44, 0.48], np.arange(0.52, 0.62, 0.01), [0.64, 0.7, 0.78]]), 3)
+
+
+def sweep(rng, law="offset_power_law", theta=TRUTH, grid=GRID, seeds=5, sd=PACKING_SD):
+    """gamma x seeds packings: ln F = law + seed effect + packing scatter (one run each)."""
+    t = [theta[k] for k in theta]
+    g = np.repeat(grid, seeds)
+    s = np.tile(np.arange(seeds), grid.size)
+    span = (grid.min(), 0.5 * (grid.min() + grid.max()))
+    y = law_log_force(law, t, g, span) - 3.0 + SEED_SD * rng.standard_normal(seeds)[s]
+    return g, np.exp(y + sd * rng.standard_normal(g.size)), s
+
+
+class TestBlockedRuns:
+    def test_factor_effect_from_shared_packings(self):
+        # two frictions on the same 12 packings: ln F(0.39) - ln F(0.34) = 0.118 exactly
+        rng = np.random.default_rng(0)
+        g, F, s = sweep(rng, seeds=3, grid=np.linspace(0.5, 0.75, 4))
+        b = blocked_runs(
+            np.r_[g, g], np.r_[F, F * np.exp(0.118)], np.r_[s, s], factor=[0.34] * 12 + [0.39] * 12
+        )
+        assert b.n == 12 and set(b.runs) == {2}
+        assert b.factor_effect["0.39"] == pytest.approx(0.118, abs=1e-12)
+        # the contrasts are exact, so the run scatter is zero to rounding
+        assert b.run_sd < 1e-12
+        order = np.lexsort((s, g))  # packings come in order of gamma, then seed
+        assert np.allclose(b.log_force, np.log(F[order]))
+
+    def test_factor_never_shared_is_refused(self):
+        with pytest.raises(InputError, match="never share a packing"):
+            blocked_runs([0.5, 0.6], [1.0, 2.0], ["a", "b"], factor=[0.3, 0.4])
+
+    def test_nonpositive_force_is_refused(self):
+        with pytest.raises(InputError, match="force must be finite and > 0"):
+            blocked_runs([0.5, 0.6], [1.0, 0.0], ["a", "a"])
+
+
+class TestFitLaw:
+    @pytest.mark.parametrize(
+        "law, theta",
+        [
+            ("offset_power_law", TRUTH),
+            ("power_law", {"gamma_c": 0.6, "beta": 1.53, "log_rho": -3.0, "kappa": 0.4}),
+            ("exponential", {"b": 12.0, "log_rho": -2.0}),
+            ("line", {"log_rho": np.log(0.05)}),
+        ],
+    )
+    def test_noise_free_law_is_recovered(self, law, theta):
+        # no scatter, seed effects only: the blocked fit must return the truth to solver
+        # precision (1e-4 relative covers the MINPACK tolerances on a 60-point problem)
+        g, F, s = sweep(np.random.default_rng(1), law, theta, sd=0.0)
+        fit = fit_law(blocked_runs(g, F, s), law)
+        for k, v in theta.items():
+            assert fit.theta[k] == pytest.approx(v, rel=1e-4, abs=1e-5), k
+        assert fit.rss < 1e-12
+
+    def test_fixed_parameter_is_held(self):
+        g, F, s = sweep(np.random.default_rng(2))
+        fit = fit_law(blocked_runs(g, F, s), "offset_power_law", fixed={"gamma_c": 0.6})
+        assert fit.theta["gamma_c"] == 0.6
+
+
+class TestProfile:
+    def test_onset_below_the_grid_is_a_bound_not_a_point(self):
+        # the truth's onset at 0.45, every gamma simulated above it: the data cannot see the
+        # flat part, so gamma_c has no point estimate, only an upper bound above 0.45
+        theta = {"gamma_c": 0.45, "beta": 1.47, "log_rho": -4.36}
+        grid = np.round(np.arange(0.56, 0.785, 0.02), 3)
+        g, F, s = sweep(np.random.default_rng(3), theta=theta, grid=grid)
+        a = onset_analysis(blocked_runs(g, F, s), n_boot=0)
+        assert a.gamma_c.open_lo and np.isnan(a.gamma_c.estimate)
+        assert a.gamma_c.text().startswith("<= ")
+        assert a.gamma_c.bound > 0.45
+        assert a.verdict in ("onset below the data", "inconclusive")
+        assert a.verdict != "transition"
+
+    def test_interval_covers_and_closes_on_the_dem_design(self):
+        g, F, s = sweep(np.random.default_rng(4))
+        iv = profile(blocked_runs(g, F, s), "offset_power_law", "gamma_c")
+        assert not (iv.open_lo or iv.open_hi)
+        assert iv.lo < TRUTH["gamma_c"] < iv.hi
+        # the power study (test below, slow) puts the half-width at ~0.01 for 5 seeds
+        assert iv.half_width < 0.03
+
+
+class TestVerdicts:
+    def test_paper_law_with_dem_scatter_is_a_transition(self):
+        # 6 sweeps here; the slow test holds the rate >= 90 % over 200
+        verdicts = [
+            onset_analysis(blocked_runs(*sweep(np.random.default_rng(10 + k))), n_boot=0).verdict
+            for k in range(6)
+        ]
+        assert verdicts.count("transition") >= 5
+
+    def test_smooth_law_is_never_a_transition(self):
+        theta = {"b": 10.45, "log_rho": -6.0}  # the exponential the pilot's runs reject
+        for k in range(6):
+            g, F, s = sweep(np.random.default_rng(20 + k), "exponential", theta)
+            assert onset_analysis(blocked_runs(g, F, s), n_boot=0).verdict != "transition"
+
+    def test_bootstrap_needs_five_seeds(self):
+        g, F, s = sweep(np.random.default_rng(5), seeds=4)
+        a = onset_analysis(blocked_runs(g, F, s), n_boot=20)
+        assert np.isnan(a.boot_gamma_c[0])
+        with pytest.raises(InputError, match="n_boot"):
+            onset_analysis(blocked_runs(g, F, s), n_boot=5)
+
+
+def unblocked(b: BlockedRuns) -> BlockedRuns:
+    """The same packings with every seed merged into one block (the replicas-as-independent
+    analysis the design rules out)."""
+    return BlockedRuns(b.gamma, b.log_force, np.zeros(b.n, dtype=int), ("all",), b.runs)
+
+
+@pytest.mark.slow
+class TestCoverage:
+    def test_coverage_over_200_sweeps_blocked_and_unblocked(self):
+        # 95 % intervals: coverage >= 90 % of 200 (a binomial at 0.95 falls below 180 with
+        # probability 3e-4); the blocked ones narrower, since the seed effect (0.15) is
+        # larger than the packing scatter (0.11) that remains
+        rng = np.random.default_rng(100)
+        cov_b, cov_u, w_b, w_u, trans = [], [], [], [], []
+        for _ in range(200):
+            b = blocked_runs(*sweep(rng))
+            for runs, cov, width in ((b, cov_b, w_b), (unblocked(b), cov_u, w_u)):
+                iv = profile(runs, "offset_power_law", "gamma_c")
+                cov.append(iv.lo <= TRUTH["gamma_c"] <= iv.hi)
+                width.append(iv.hi - iv.lo)
+            trans.append(onset_analysis(b, n_boot=0).verdict == "transition")
+        assert np.mean(cov_b) >= 0.90 and np.mean(cov_u) >= 0.90
+        assert np.median(w_b) < 0.8 * np.median(w_u)
+        assert np.mean(trans) >= 0.90
+
+    def test_smooth_law_over_200_sweeps(self):
+        rng = np.random.default_rng(200)
+        theta = {"b": 10.45, "log_rho": -6.0}
+        for _ in range(200):
+            g, F, s = sweep(rng, "exponential", theta)
+            assert onset_analysis(blocked_runs(g, F, s), n_boot=0).verdict != "transition"
+
+    def test_plan_predicts_the_width_from_a_pilot(self):
+        # a pilot like the committed one (3 seeds, 0.56 .. 0.78 by 0.02) drawn from the
+        # truth; the plan fits it and predicts the design's median half-width, which must
+        # match the width observed on sweeps drawn from the truth itself within 25 %
+        rng = np.random.default_rng(300)
+        pilot = blocked_runs(*sweep(rng, grid=np.round(np.arange(0.56, 0.785, 0.02), 3), seeds=3))
+        fit = fit_law(pilot, "offset_power_law")
+        predicted = design_power(fit, measured_scatter(pilot, fit, 40.0), GRID, 5, 40.0, n_sim=60)
+        truth_fit = fit_law(blocked_runs(*sweep(rng, sd=0.0)), "offset_power_law")
+        truth = Scatter(PACKING_SD, 0.0, SEED_SD, 40.0)
+        observed = design_power(truth_fit, truth, GRID, 5, 40.0, n_sim=60, seed=1)
+        assert predicted.gamma_c_half_width == pytest.approx(observed.gamma_c_half_width, rel=0.25)
+
+
+def test_synthetic_runs_have_the_asked_scatter():
+    # 20 seeds x 15 gamma: the packings' residual sd about the law recovers 0.11 within the
+    # chi-square spread of ~280 degrees of freedom (+-10 % at 3 sigma)
+    fit = fit_law(blocked_runs(*sweep(np.random.default_rng(6), sd=0.0)), "offset_power_law")
+    runs = synthetic_runs(
+        fit, Scatter(0.11, 0.0, 0.15, 40.0), GRID, 20, 40.0, np.random.default_rng(7)
+    )
+    assert fit_law(runs, "offset_power_law").sigma == pytest.approx(0.11, rel=0.1)
