@@ -1,4 +1,4 @@
-"""``dragcell analyze``, ``gamma-c`` and ``compare``: the shared pipeline on series and logs."""
+"""``dragcell analyze`` and ``compare``: the shared pipeline on series and logs."""
 
 from __future__ import annotations
 
@@ -60,24 +60,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.set_defaults(func=_run)
 
-    g = sub.add_parser(
-        "gamma-c",
-        help="fit gamma_c and beta to a table of (gamma, <F>)",
-        description="The paper's fit: <F> linear in gamma below gamma_c, "
-        "F_c + d (gamma - gamma_c)^beta above; 95% intervals from a "
-        "case bootstrap.",
-    )
-    g.add_argument(
-        "table",
-        type=Path,
-        help="CSV/TXT with columns gamma, mean force "
-        "[, sigma] (any force unit; results in that unit)",
-    )
-    g.add_argument("--n-boot", type=int, default=200, help="bootstrap resamples (default 200)")
-    g.add_argument("--seed", type=int, default=0, help="seed of the bootstrap (default 0)")
-    g.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    g.set_defaults(func=_run_gamma_c)
-
     c = sub.add_parser(
         "compare",
         help="distances between two force series (e.g. DEM, model)",
@@ -122,29 +104,6 @@ def _run_compare(args: argparse.Namespace) -> int:
         args.out.parent.mkdir(parents=True, exist_ok=True)
         fig.savefig(args.out, dpi=110)
         print(f"wrote {args.out}")
-    return 0
-
-
-def _run_gamma_c(args: argparse.Namespace) -> int:
-    from dataclasses import asdict
-
-    from analysis.critical import gamma_c_fit
-    from analysis.readers import read_table
-
-    cols = read_table(args.table, min_columns=2)
-    sigma = cols[2] if len(cols) > 2 else None
-    fit = gamma_c_fit(cols[0], cols[1], sigma=sigma, n_boot=args.n_boot, seed=args.seed)
-    if args.json:
-        print(json.dumps(asdict(fit), indent=2))
-    else:
-        print(
-            f"gamma_c = {fit.gamma_c:.4f}  (95% CI {fit.gamma_c_ci[0]:.4f}-"
-            f"{fit.gamma_c_ci[1]:.4f})\nbeta    = {fit.beta:.3f}  (95% CI "
-            f"{fit.beta_ci[0]:.3f}-{fit.beta_ci[1]:.3f})\n"
-            f"F = {fit.slope:.4g} gamma + {fit.intercept:.4g} below; "
-            f"{fit.F_c:.4g} + {fit.d:.4g} (gamma - gamma_c)^beta above "
-            f"(rms residual {fit.residual_rms:.3g})"
-        )
     return 0
 
 

@@ -24,7 +24,7 @@ DESCRIPTION = (
 
 def build_parser() -> argparse.ArgumentParser:
     """Build the full argument parser, with every package's subcommands."""
-    from . import analyze, dem, demo, model, results, studies, sweep
+    from . import analyze, dem, demo, model, onset, results, studies, sweep
 
     parser = argparse.ArgumentParser(
         prog="dragcell",
@@ -38,6 +38,7 @@ def build_parser() -> argparse.ArgumentParser:
     dem.register(sub)
     studies.register(sub)
     sweep.register(sub)
+    onset.register(sub)
     results.register(sub)
     return parser
 
