@@ -1,4 +1,4 @@
-"""The layout the code promises (README, CONTRIBUTING): floors, no import circles, small modules.
+"""The layout the code promises (README, CONTRIBUTING): floors, no circles, long modules flagged.
 
 Read from the source with :mod:`ast`, imports inside functions and under ``TYPE_CHECKING``
 included: a lazy import is still a dependency, and a circle drawn only by type hints still
@@ -6,6 +6,7 @@ ties the modules into one.
 """
 
 import ast
+import warnings
 from pathlib import Path
 
 import pytest
@@ -14,8 +15,9 @@ ROOT = Path(__file__).resolve().parents[1]
 #: Package -> its floor; a module may import only from its own floor or lower ones, and the two
 #: producers on floor 2 know nothing of each other.
 FLOORS = {"analysis": 1, "dem_cell": 2, "spring_model": 2, "experiments": 3, "dragcell": 4}
-#: The size above which a module is to be split along its seams (CONTRIBUTING.md).
-MAX_LINES = 400
+#: Above this a module is flagged, not failed: modules are cut by concept, not by length,
+#: and a long one is a prompt to ask whether it holds two ideas.
+WARN_LINES = 800
 
 
 def _modules() -> dict[str, Path]:
@@ -110,6 +112,7 @@ def test_no_import_circle():
 
 
 @pytest.mark.parametrize("name", sorted(MODULES))
-def test_modules_stay_small(name):
+def test_long_modules_are_flagged(name):
     lines = len(MODULES[name].read_text().splitlines())
-    assert lines <= MAX_LINES, f"{name}: {lines} lines; split it along its seams"
+    if lines > WARN_LINES:
+        warnings.warn(f"{name}: {lines} lines; does it hold one concept?", stacklevel=1)

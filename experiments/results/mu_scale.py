@@ -3,26 +3,22 @@
 The packing sweep (``scenes/sweeps/packing.toml``) ran at the first fit of mu_b; its repeat
 ``packing_mu.toml`` runs at the refit, with the same seeds, so every (gamma, packing) is a
 pair.  :func:`section` reads the pairs' force ratio against gamma -- constant if mu_b only
-sets the force scale -- and refits the paper's transition on the repeat, so a reader sees
-which verdicts the choice of mu_b can move.
+sets the force scale, the assumption under which :mod:`experiments.results.onset` fits the
+two sweeps as one experiment with mu_b as a factor.
 """
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 import numpy as np
 from scipy import stats
 
-from analysis.floor import below_floor
 from analysis.series import GF
 from analysis.stats import mean_sem
-from analysis.transition import compare_transition
 from experiments.report.data import RunPoint
 from experiments.report.paper import PAPER
 
 from .friction import paper_eq3_gf
-from .packing import GAMMA, MIN_GAMMAS, MU, PAPER_FLOOR_GF, packing_rows, replica_means
+from .packing import GAMMA, MU, replica_means
 from .sections import Section, figure, finished, md_table, note_on, progress
 
 #: Sweep names: the packing sweep at the first fit, and its repeat at the refit.
@@ -78,65 +74,16 @@ def section(points: list[RunPoint]) -> Section:
         "(least squares over the pairs), is "
         + (
             "within 2 standard errors of zero: **mu_b sets the force scale only** at this "
-            "resolution, so where the two sweeps' fits below differ (a ΔAICc on either side "
-            "of 4, say), the difference is the replicas' noise, not the friction."
+            "resolution, so the two sweeps are one experiment, analysed together with mu_b "
+            "as a factor in the onset section."
             if scale_only
             else "beyond 2 standard errors: the ratio drifts with gamma, so **mu_b changes the "
-            "shape of <F>(gamma) a little**, not only its scale; the fits below say whether "
-            "that moves a verdict."
+            "shape of <F>(gamma) a little**, not only its scale: the onset section's factor "
+            "model (mu_b scales the force) is then only an approximation."
         ),
     ]
-    fits = {}
-    for name, pts in ((BASE, base), (REPEAT, repeat)):
-        if len({p.value(GAMMA) for p in pts}) >= MIN_GAMMAS:
-            x, m, e = replica_means(pts, GAMMA)
-            fits[name] = (x, m, e, compare_transition(x, m, e, n_boot=400, seed=0))
-    if fits:
-        body.append(
-            "The paper's law fitted on each sweep (95 % case-bootstrap intervals; the "
-            "transition against none and the preferred form by AICc, decisive at "
-            "Δ > 4), and <F> below the paper's gamma_c against its floor "
-            f"({PAPER_FLOOR_GF:.2f} gf; close to zero if mean + 2 se <= floor, not "
-            "if mean - 2 se > floor):"
-        )
-        table = []
-        for name, (x, m, e, cmp) in fits.items():
-            p = cmp.paper
-            fl = below_floor(x, m, PAPER["gamma_c"], PAPER_FLOOR_GF * GF, sigma=e)
-            table.append(
-                [
-                    f"{_one(base if name == BASE else repeat, MU):g}",
-                    f"{p.gamma_c:.3f} [{p.gamma_c_ci[0]:.3f}, {p.gamma_c_ci[1]:.3f}]",
-                    f"{p.beta:.2f} [{p.beta_ci[0]:.2f}, {p.beta_ci[1]:.2f}]",
-                    f"{cmp.transition} (Δ {cmp.transition_delta:.1f})",
-                    f"{cmp.preferred} (Δ {cmp.delta:.1f})",
-                    f"{fl.mean / GF:.2f} ± {fl.stderr / GF:.2f} gf ({fl.count} points): "
-                    + {True: "close to zero", False: "not close to zero", None: "inconclusive"}[
-                        fl.close_to_zero
-                    ],
-                ]
-            )
-        body.append(
-            md_table(
-                ["mu_b", "γ_c", "β", "transition", "preferred form", "below γ_c = 0.645"], table
-            )
-        )
     fig = _figure(base, repeat, g, ratio, mu0, mu1, trend, scale_only)
-    return Section(title, "\n\n".join(body), (("packing_mu", fig),), _rows(fits, mu1))
-
-
-def _rows(fits: dict, mu: float) -> tuple:
-    """Return the repeat's transition verdicts as table rows named by their mu_b."""
-    if REPEAT not in fits:
-        return ()
-    x, m, e, cmp = fits[REPEAT]
-    gc = cmp.paper.gamma_c
-    floor = below_floor(x, m, gc, PAPER_FLOOR_GF * GF, sigma=e) if np.sum(x < gc) else None
-    paper_floor = below_floor(x, m, PAPER["gamma_c"], PAPER_FLOOR_GF * GF, sigma=e)
-    return tuple(
-        replace(r, quantity=f"{r.quantity}, at the refitted mu_b = {mu:g}")
-        for r in packing_rows(cmp, paper_floor, floor)
-    )
+    return Section(title, "\n\n".join(body), (("packing_mu", fig),))
 
 
 def _one(points: list[RunPoint], key: str) -> float:

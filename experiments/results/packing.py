@@ -1,8 +1,7 @@
 """Results of the packing-fraction sweep and of the plate-friction fit, as page sections.
 
-:func:`packing_section` holds the paper's transition (Sec. III.B.1, Fig. 16) against the
-alternatives the data might prefer (:func:`analysis.transition.compare_transition`) and tests
-"close to zero below gamma_c" as a number (:func:`analysis.floor.below_floor`);
+:func:`packing_section` describes the packing sweep (<F> per gamma, its stationarity; the
+onset is decided in :mod:`experiments.results.onset`);
 :func:`friction_section` shows the fit of the one parameter the paper does not give
 (:func:`experiments.results.friction.fit_plate_friction`).
 """
@@ -13,29 +12,18 @@ from pathlib import Path
 
 import numpy as np
 
-from analysis.floor import below_floor
 from analysis.series import GF
 from analysis.stats import mean_sem
-from analysis.transition import compare_transition
 from dem_cell.scene import load_scene
 from experiments.report.data import RunPoint
 from experiments.report.paper import PAPER
-from experiments.report.verdicts import Row, Verdict
 
-from .friction import PAPER_REFERENCE_GF, fit_plate_friction, paper_eq3_gf
-from .sections import Section, by_value, figure, finished, md_table, note_on, progress
+from .friction import PAPER_REFERENCE_GF, fit_plate_friction
+from .sections import Section, by_value, figure, finished, md_table, progress
 
 GAMMA, MU = "disks.packing_fraction", "friction.substrate"
-#: Quantities of the table rows, as :mod:`experiments.report.claims` names them.
-GAMMA_C, BETA = "critical packing fraction γ_c", "exponent β of <F> ~ (γ − γ_c)^β"
 #: The shipped paper cell, whose plate friction the fit sets.
 PAPER_SCENE = Path(__file__).parents[2] / "scenes" / "paper.toml"
-#: The paper's <F> at gamma_c at its reference rate: Eq. 3 at r = 0 (the constant 2.502
-#: times f2(5e-4) / 14.51), the force its own data call "close to zero" below gamma_c [gf].
-PAPER_FLOOR_GF = float(paper_eq3_gf(PAPER["gamma_c"]))
-#: Fewest packing fractions with finished points for a transition fit: compare_transition
-#: needs 7 points, and the points here are replica means, one per packing fraction.
-MIN_GAMMAS = 7
 #: Drive analysed by the first mu_b scan (17.5 cm runs, the 3.5 cm transient dropped) [m]: the
 #: page refits mu_b on this leading window of the long runs, to show what a short scan misses.
 SHORT_WINDOW_M = 0.14
@@ -201,27 +189,17 @@ def _lead_mean(p: RunPoint) -> float:
 
 
 def packing_section(points: list[RunPoint]) -> Section:
-    """Return the section on <F>(gamma): the paper's transition against its alternatives."""
-    title = "Packing fraction: is there a transition at gamma_c?"
+    """Return the section describing the packing sweep: <F> per gamma and its stationarity.
+
+    The onset itself is decided over every run of both packing sweeps, seeds as blocks, in
+    :mod:`experiments.results.onset`; replica means and their standard errors are shown here
+    only to describe the data.
+    """
+    title = "Packing fraction: the sweep"
     done = finished(points, "packing")
     state = progress(points, "packing")
-    gammas = {p.value(GAMMA) for p in done}
-    if len(gammas) < MIN_GAMMAS:
-        why = f"needs finished points at >= {MIN_GAMMAS} packing fractions ({state})"
-        return Section(
-            title,
-            f"Not measured yet: {why}.",
-            rows=(
-                Row(GAMMA_C, "0.645", "—", Verdict.NOT_MEASURED, why),
-                Row(BETA, "1.53", "—", Verdict.NOT_MEASURED, why),
-            ),
-        )
-    g, m, e = replica_means(done, GAMMA)
-    cmp = compare_transition(g, m, e, n_boot=400, seed=0)
-    paper_fit = cmp.paper
-    gc, gc_ci = paper_fit.gamma_c, paper_fit.gamma_c_ci
-    floor = below_floor(g, m, gc, PAPER_FLOOR_GF * GF, sigma=e) if np.sum(g < gc) else None
-    floor_paper = below_floor(g, m, PAPER["gamma_c"], PAPER_FLOOR_GF * GF, sigma=e)
+    if not done:
+        return Section(title, f"Not measured yet ({state}).")
     table = []
     for value, group in by_value(done, GAMMA).items():
         f = [p.summary["mean"] / GF for p in group]
@@ -236,150 +214,15 @@ def packing_section(points: list[RunPoint]) -> Section:
                 f"{w:.2f}",
             ]
         )
-    models = md_table(
-        ["model", "k", "χ²", "ΔAICc", "Akaike weight"],
-        [
-            [f.name, str(f.k), f"{f.chi2:.1f}", f"{f.delta_aicc:.1f}", f"{f.weight:.2f}"]
-            for f in cmp.models
-        ],
-    )
-    rows = packing_rows(cmp, floor_paper, floor)
     body = "\n\n".join(
         [
             f"Sweep `scenes/sweeps/packing.toml` ({state}): a = 1.25 cm, 10 mHz, mu_b = "
             f"{_values(done, MU)}, 40 cm analysed per run.  <F> per packing fraction (gf; mean ± "
-            "standard error over replicas, the replicas' own values beside it):",
+            "standard error over replicas, the replicas' own values beside it -- the same "
+            "seeds at every gamma, so the replicas are blocks, not independent samples; the "
+            "onset is decided over every run below):",
             md_table(["gamma", "runs", "<F> [gf]", "replicas [gf]", "std/<F>"], table),
-            "The paper's law (linear below gamma_c, F_c + d (gamma - gamma_c)^beta above) against "
-            "the alternatives, ranked by AICc on the replica means weighted by their standard "
-            f"errors ({cmp.criterion}):",
-            models,
-            f"Preferred: **{cmp.preferred}** (runner-up {cmp.runner_up}, ΔAICc = {cmp.delta:.1f}, "
-            f"{'decisive' if cmp.decisive else 'not decisive'}); transition against no transition: "
-            f"**{cmp.transition}** (ΔAICc = {cmp.transition_delta:.1f}); BIC prefers "
-            f"{cmp.bic_preferred}; χ²/dof of the preferred model {cmp.chi2_dof:.2f}"
-            + (
-                " (above 2: the standard errors understate the scatter, every Δ is overstated)"
-                if cmp.chi2_dof > 2
-                else ""
-            )
-            + ".",
-            f"The paper's law fitted: gamma_c = {gc:.3f}, 95 % bootstrap [{gc_ci[0]:.3f}, "
-            f"{gc_ci[1]:.3f}]; beta = {paper_fit.beta:.2f} [{paper_fit.beta_ci[0]:.2f}, "
-            f"{paper_fit.beta_ci[1]:.2f}] (paper: 0.645 and 1.53).",
             *([_stationarity(done)] if all(p.path.is_file() for p in done) else []),
-            "**Close to zero below gamma_c**, against the paper's own <F> at gamma_c "
-            f"({PAPER_FLOOR_GF:.2f} gf, Eq. 3 at r = 0): below the paper's gamma_c, "
-            f"{floor_paper.verdict}"
-            + (f"; below the DEM's gamma_c, {floor.verdict}" if floor is not None else "")
-            + ".",
         ]
     )
-    return Section(title, body, (("packing", _packing_figure(done, g, m, e, cmp)),), rows)
-
-
-def packing_rows(cmp, floor_paper, floor) -> tuple[Row, ...]:
-    """Return the table rows of a transition comparison: gamma_c, beta, form and floor."""
-    p = cmp.paper
-    decided = cmp.transition == "transition"
-    inside = p.gamma_c_ci[0] <= PAPER["gamma_c"] <= p.gamma_c_ci[1]
-    note = (
-        f"the paper's law fitted, 95 % case-bootstrap interval; transition vs none by "
-        f"AICc: {cmp.transition} (Δ = {cmp.transition_delta:.1f}); agree if a transition "
-        "is decisive and the paper's value lies in the interval"
-    )
-    gamma_row = Row(
-        GAMMA_C,
-        "0.645",
-        f"{p.gamma_c:.3f} [{p.gamma_c_ci[0]:.3f}, {p.gamma_c_ci[1]:.3f}]",
-        _judged(decided, inside),
-        note,
-    )
-    b_inside = p.beta_ci[0] <= PAPER["beta"] <= p.beta_ci[1]
-    beta_row = Row(
-        BETA,
-        "1.53",
-        f"{p.beta:.2f} [{p.beta_ci[0]:.2f}, {p.beta_ci[1]:.2f}]",
-        _judged(decided, b_inside),
-        "same fit and criterion as γ_c",
-    )
-    model_row = Row(
-        "form of <F>(γ)",
-        "linear, then F_c + d (γ - γ_c)^β",
-        f"{cmp.preferred} (ΔAICc to {cmp.runner_up} {cmp.delta:.1f})",
-        Verdict.AGREE
-        if cmp.preferred == "power_law" and cmp.decisive
-        else (Verdict.INCONCLUSIVE if not cmp.decisive else Verdict.DISAGREE),
-        "AICc over line, exponential, jump, power law, offset power law; decisive at ΔAICc > 4",
-    )
-    test = floor if floor is not None else floor_paper
-    floor_row = Row(
-        "<F> close to zero below γ_c",
-        f"yes (below {PAPER_FLOOR_GF:.2f} gf)",
-        f"{test.mean / GF:.2f} ± {test.stderr / GF:.2f} gf ({test.count} points "
-        f"below {test.gamma_c:.3f})",
-        _judged(test.close_to_zero is not None, test.close_to_zero),
-        test.criterion,
-    )
-    return gamma_row, beta_row, model_row, floor_row
-
-
-def _judged(decided: bool, ok: bool | None) -> Verdict:
-    if not decided:
-        return Verdict.INCONCLUSIVE
-    return Verdict.AGREE if ok else Verdict.DISAGREE
-
-
-def _packing_figure(done, g, m, e, cmp):
-    fig, axes = figure(1, 2, size=(10, 4.2))
-    ax, axl = axes[0]
-    gam = np.array([p.value(GAMMA) for p in done])
-    force = np.array([p.summary["mean"] for p in done]) / GF
-    grid = np.linspace(g.min(), g.max(), 300)
-    lo, hi = cmp.paper.gamma_c_ci
-    for a in (ax, axl):
-        a.plot(gam, force, "o", color="0.75", ms=3.5, label="one replica", zorder=1)
-        a.errorbar(
-            g, m / GF, e / GF, fmt="o", color="k", capsize=2, ms=4, label="mean ± se", zorder=3
-        )
-        for fit, style in zip(cmp.models[:3], ("-", "--", ":"), strict=False):
-            a.plot(
-                grid,
-                fit.predict(grid) / GF,
-                style,
-                lw=1.4,
-                label=f"{fit.name} (ΔAICc {fit.delta_aicc:.1f})",
-                zorder=2,
-            )
-        if np.isfinite(lo) and np.isfinite(hi):
-            a.axvspan(lo, hi, color="C2", alpha=0.15, label="γ_c 95 % (paper's law)")
-        a.axvline(PAPER["gamma_c"], color="C3", lw=1, ls="-.", label="paper γ_c = 0.645")
-        above = grid[grid >= PAPER["gamma_c"]]
-        a.plot(
-            above,
-            paper_eq3_gf(above),
-            color="C3",
-            lw=2.5,
-            alpha=0.45,
-            label="paper Eq. 3 (ω = 5e-4 Hz)",
-            zorder=1,
-        )
-        a.set(xlabel="packing fraction γ [-]", ylabel="<F> [gf]")
-    ax.set_title("(a) mean drag against γ")
-    axl.set_yscale("log")
-    axl.set_title("(b) the same, log scale")
-    if cmp.transition != "transition":
-        note_on(
-            ax,
-            f"{cmp.transition}: no decisive transition "
-            f"(ΔAICc {cmp.transition_delta:.1f}, needs > 4)",
-        )
-    elif not cmp.decisive:
-        note_on(
-            ax,
-            f"a transition, but its form is not decided "
-            f"({cmp.preferred} vs {cmp.runner_up}: ΔAICc {cmp.delta:.1f} ≤ 4)",
-        )
-    handles, labels = ax.get_legend_handles_labels()
-    fig.legend(handles, labels, loc="outside lower center", ncols=4, fontsize=8)
-    return fig
+    return Section(title, body)

@@ -39,6 +39,7 @@ SWEEPS = {
     "friction": "mu_b fit",
     "packing": "gamma sweep",
     "packing_mu": "gamma sweep at the refitted mu_b",
+    "packing_onset": "gamma sweep through the onset",
     "tracer": "tracer-size sweep",
     "gauge": "k_eff against the gauge",
 }
@@ -47,6 +48,7 @@ SECTIONS = (
     "packing:friction_section",
     "packing:packing_section",
     "mu_scale:section",
+    "onset:section",
     "tracer:section",
     "gauge:section",
     "calibration:section",
@@ -139,10 +141,10 @@ def _page(sections, points, dirs, runs, rate_dir) -> str:
         "DEM in the paper's own cell (rings 10.5 / 25.4 cm, ~2400 bidisperse disks, tracer at "
         "r = 17.95 cm) at the measured quasi-static rate (docs/rate.md).  Every verdict states "
         f"its criterion; a number resting on unfinished sweeps says so.  Generated {stamp}.",
+        "## In short",
+        _summary(rows),
         "## Paper against DEM",
         table,
-        "## Disagreements and open verdicts",
-        _discussion(rows),
         *(
             f"## {s.title}\n\n{s.body}"
             + "".join(f"\n\n![{stem}]({stem}.png)" for stem, _ in s.figures)
@@ -155,19 +157,21 @@ def _page(sections, points, dirs, runs, rate_dir) -> str:
     return "\n\n".join(parts) + "\n"
 
 
-def _discussion(rows: list[Row]) -> str:
-    """Every verdict that is not an agreement, with its criterion and likely cause."""
-    order = (Verdict.DISAGREE, Verdict.INCONCLUSIVE, Verdict.NOT_MEASURED)
-    items = [
-        f"- **{r.quantity}** ({r.verdict}; paper {r.paper}, DEM {r.dem}): {r.note}"
-        for v in order
+def _summary(rows: list[Row]) -> str:
+    """Return the verdicts counted and the claims the DEM contradicts, in a few lines."""
+    counts = {v: sum(r.verdict == v for r in rows) for v in Verdict}
+    tested = [v for v in Verdict if counts[v]]
+    head = f"Of {len(rows)} claims of the paper: " + ", ".join(f"{counts[v]} {v}" for v in tested)
+    against = [
+        f"- **{r.quantity}**: DEM {r.dem} (paper {r.paper})"
         for r in rows
-        if r.verdict == v
+        if r.verdict == Verdict.DISAGREE
     ]
     return (
-        "Each line repeats the table's criterion and, where one is known, the likely cause; "
-        'a cause marked "not tested here" is a guess this programme did not check.\n\n'
-        + ("\n".join(items) if items else "None: every claim tested agrees.")
+        head
+        + ".  Each verdict's criterion is in the table below; each disagreement's section says "
+        "what was measured about its cause, and a cause not measured is said to be untested."
+        + ("\n\nWhere the DEM disagrees:\n\n" + "\n".join(against) if against else "")
     )
 
 

@@ -45,13 +45,9 @@ def test_a_pure_scale_factor_is_recovered_and_called_scale_only():
     # p = ln 0.8 / ln(0.31/0.39) = 0.97: the power law through the ratio
     assert f"p = {np.log(0.8) / np.log(0.31 / 0.39):.2f}" in s.body
     assert s.figures[0][0] == "packing_mu"
-    # every model of the transition comparison scales with the force and the errors scale with
-    # it, so chi^2, the ranking and the (same-seed) bootstrap are unchanged: the repeat's rows
-    # must carry the base's numbers exactly
-    rows = {r.quantity: r for r in s.rows}
-    gamma_c = rows["critical packing fraction γ_c, at the refitted mu_b = 0.31"]
-    assert gamma_c.dem in s.body.split("| 0.31 |")[0]
-    assert len(rows) == 4
+    # the transition itself is judged once, over both sweeps, by the onset section
+    assert not s.rows
+    assert "one experiment" in s.body
 
 
 def test_a_ratio_that_grows_with_gamma_is_called_a_change_of_shape():

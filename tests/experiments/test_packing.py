@@ -5,7 +5,8 @@ import pytest
 
 from analysis.series import GF
 from experiments.report.data import RunPoint
-from experiments.results.packing import PAPER_FLOOR_GF, friction_section, packing_section
+from experiments.results.onset import PAPER_FLOOR_GF
+from experiments.results.packing import friction_section, packing_section
 
 GAMMAS = np.round(np.linspace(0.56, 0.80, 13), 3)
 
@@ -45,39 +46,10 @@ def rows(section):
     return {r.quantity: r for r in section.rows}
 
 
-def test_the_paper_law_is_found_with_its_gamma_c_and_beta_and_a_floor_below_it():
-    # 3 % scatter per replica: gamma_c's bootstrap interval is ~0.01 wide, and 0.645 must lie
-    # in it; the force below gamma_c (<= 2.46 gf, mean ~1.4) is below the paper's floor
+def test_the_packing_section_describes_and_leaves_the_verdicts_to_the_onset_section():
     sec = packing_section(packing_points(paper_law))
-    r = rows(sec)
-    assert r["critical packing fraction γ_c"].verdict == "agree"
-    assert r["exponent β of <F> ~ (γ − γ_c)^β"].verdict == "agree"
-    assert r["<F> close to zero below γ_c"].verdict == "agree"
-    assert "transition" in sec.body and sec.figures[0][0] == "packing"
-
-
-def test_a_straight_line_is_no_transition_and_the_verdicts_say_inconclusive():
-    # no transition in the data: the AICc comparison cannot call one, so gamma_c and beta
-    # are inconclusive (never "agree"), and the figure carries the note
-    sec = packing_section(packing_points(lambda g: 2 + 60 * (g - 0.56), noise=0.03))
-    r = rows(sec)
-    assert r["critical packing fraction γ_c"].verdict == "inconclusive"
-    assert r["exponent β of <F> ~ (γ − γ_c)^β"].verdict == "inconclusive"
-    fig = sec.figures[0][1]
-    assert any("no decisive transition" in t.get_text() for ax in fig.axes for t in ax.texts)
-
-
-def test_a_force_far_above_the_floor_below_gamma_c_disagrees_with_close_to_zero():
-    # the same law lifted by 5 gf everywhere: below gamma_c the mean (~6.4 gf) is far above
-    # the paper's 2.46 gf floor
-    sec = packing_section(packing_points(lambda g: paper_law(g) + 5.0))
-    assert rows(sec)["<F> close to zero below γ_c"].verdict == "disagree"
-
-
-def test_too_few_packing_fractions_are_not_measured():
-    few = [p for p in packing_points(paper_law) if p.value("disks.packing_fraction") < 0.65]
-    sec = packing_section(few)
-    assert {r.verdict for r in sec.rows} == {"not measured"}
+    assert not sec.rows and not sec.figures
+    assert "| 0.645 |" not in sec.body and "| 0.56 | 3 |" in sec.body
 
 
 def test_the_friction_section_recovers_a_known_mu_b():
@@ -100,8 +72,7 @@ def test_the_friction_section_recovers_a_known_mu_b():
 
 
 def test_the_drawn_paper_law_is_eq3_at_its_ends():
-    from experiments.results.friction import PAPER_REFERENCE_GF
-    from experiments.results.packing import paper_eq3_gf
+    from experiments.results.friction import PAPER_REFERENCE_GF, paper_eq3_gf
 
     # Eq. 3 at r = 0 is the floor F_c, and at gamma = 0.754 the reference force of the mu_b fit
     assert paper_eq3_gf(0.645) == pytest.approx(PAPER_FLOOR_GF, rel=1e-12)

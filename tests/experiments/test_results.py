@@ -24,11 +24,14 @@ def runs(tmp_path_factory, tiny_scene):
 def test_the_page_shows_what_ran_what_did_not_and_the_files_it_rests_on(runs, tmp_path):
     out = tmp_path / "results"
     page = write_results(
-        runs, out, sections=("packing:friction_section", "packing:packing_section")
+        runs,
+        out,
+        sections=("packing:friction_section", "packing:packing_section", "onset:section"),
     ).read_text()
     assert page.startswith(GENERATOR)
     # three packing fractions are too few for a transition: said in the table, not fitted
     assert "| critical packing fraction γ_c | 0.645 | — | **not measured** |" in page
+    assert "## In short" in page and "not measured" in page.split("## Paper against DEM")[0]
     assert "| packing | gamma sweep | 3 of 3 |" in page
     assert "| tracer | tracer-size sweep | not run | — |" in page
     assert "sweep friction not run yet" in page

@@ -1,0 +1,431 @@
+"""The onset of <F>(gamma) decided over every run of the packing sweeps, packings as blocks.
+
+The packing sweeps (``packing.toml`` at mu_b = 0.39, ``packing_mu.toml`` at 0.34 on the same
+3 seeds, ``packing_onset.toml`` from 0.40 on 5 more) are one experiment: :func:`read_runs`
+reads their finished runs -- from sweep directories or from their committed summary tables --
+and :func:`onset_section` fits them with :func:`analysis.onset.onset_analysis` (the plate
+friction a factor, each seed a block), judges the paper's gamma_c, beta, the form of the law
+and "close to zero below gamma_c", and shows the regime above the paper's range (the jamming
+upturn at 0.80) on its own row.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from scipy import stats
+
+from analysis.errors import InputError, require
+from analysis.onset import (
+    PARAMS,
+    SMOOTH,
+    TRANSITION,
+    BlockedRuns,
+    OnsetAnalysis,
+    blocked_runs,
+    law_log_force,
+    onset_analysis,
+)
+from analysis.series import GF
+from experiments.report.data import RunPoint
+from experiments.report.paper import PAPER
+from experiments.report.verdicts import Row, Verdict
+from experiments.sweeps.layout import read_summary
+
+from .friction import paper_eq3_gf
+from .sections import Section, figure, finished, md_table, note_on
+
+_GAMMA, _MU = "disks.packing_fraction", "scene.friction.substrate"
+#: The paper's range of gamma is 0.561 .. 0.761; the DEM's 0.78 belongs to it, 0.80 (the
+#: jamming upturn, <F> up by 70 %) does not and is its own regime.
+GAMMA_MAX = 0.785
+#: The paper's <F> at gamma_c, its Eq. 3 at r = 0 [gf]: what "close to zero" is held against.
+PAPER_FLOOR_GF = float(paper_eq3_gf(PAPER["gamma_c"]))
+GAMMA_C = "critical packing fraction γ_c"
+BETA = "exponent β of <F> ~ (γ − γ_c)^β"
+FORM = "form of <F>(γ)"
+FLOOR = "<F> close to zero below γ_c"
+JAM = "<F> above the paper's range (γ = 0.80)"
+
+
+@dataclass(frozen=True)
+class PackingRuns:
+    """Finished runs of the packing sweeps: one entry per run.
+
+    Attributes
+    ----------
+    gamma : (n,) ndarray
+        Packing fraction [-].
+    force : (n,) ndarray
+        <F> of the run's analysed series [N].
+    seed : (n,) ndarray of str
+        Preparation seed (the packing's block).
+    mu_b : (n,) ndarray
+        Plate friction [-].
+    sweep : (n,) ndarray of str
+        The sweep (table) each run came from.
+    """
+
+    gamma: np.ndarray
+    force: np.ndarray
+    seed: np.ndarray
+    mu_b: np.ndarray
+    sweep: np.ndarray
+
+    @property
+    def n(self) -> int:
+        """Runs [-]."""
+        return int(self.gamma.size)
+
+
+def read_runs(paths: list[str | Path]) -> PackingRuns:
+    """Read the finished runs of packing sweeps from summary tables or sweep directories.
+
+    Parameters
+    ----------
+    paths : list of path-like
+        ``summary.csv`` files (a sweep's, or a committed ``NAME-summary.csv``) or sweep
+        output directories.
+
+    Returns
+    -------
+    PackingRuns
+    """
+    cols: dict[str, list] = {k: [] for k in ("gamma", "force", "seed", "mu_b", "sweep")}
+    for p in map(Path, paths):
+        table = p / "summary.csv" if p.is_dir() else p
+        if not table.is_file():
+            raise InputError(f"{p}: no summary table (a sweep's summary.csv or its directory)")
+        rows = read_summary(table)
+        for key in (_GAMMA, "seed", "mean", _MU, "status"):
+            require(
+                not rows or key in rows[0],
+                f"{table}: no column '{key}': not the summary table of a packing sweep",
+            )
+        name = table.parent.name if table.name == "summary.csv" else table.stem
+        for r in rows:
+            if r["status"] != "ok" or r["mean"] is None:
+                continue
+            cols["gamma"].append(float(r[_GAMMA]))
+            cols["force"].append(float(r["mean"]))
+            cols["seed"].append(str(int(r["seed"])) if isinstance(r["seed"], float) else r["seed"])
+            cols["mu_b"].append(float(r[_MU]))
+            cols["sweep"].append(name.removesuffix("-summary"))
+    require(cols["gamma"], f"{', '.join(map(str, paths))}: no finished runs")
+    return PackingRuns(*(np.asarray(cols[k]) for k in cols))
+
+
+#: The packing sweeps of the programme (``scenes/sweeps/``), analysed as one experiment.
+SWEEPS = ("packing", "packing_mu", "packing_onset")
+
+
+def runs_of(points: list[RunPoint], sweeps: tuple[str, ...] = SWEEPS) -> PackingRuns:
+    """Return the finished runs of the packing sweeps among a results page's points."""
+    done = [p for p in finished(points) if p.sweep in sweeps and p.summary.get("mean")]
+    return PackingRuns(
+        np.array([float(p.value(_GAMMA)) for p in done]),
+        np.array([float(p.summary["mean"]) for p in done]),
+        np.array([str(p.record.get("seed")) for p in done]),
+        np.array([float(p.value_or_default("friction.substrate")) for p in done]),
+        np.array([p.sweep for p in done]),
+    )
+
+
+def section(points: list[RunPoint]) -> Section:
+    """Return the onset section of a results page (:func:`onset_section` of its runs)."""
+    runs = runs_of(points)
+    if runs.n == 0:
+        why = "no finished run of the packing sweeps"
+        return Section(
+            "Packing fraction: where does <F> start to rise?",
+            f"Not measured yet: {why}.",
+            rows=tuple(Row(q, p, "—", Verdict.NOT_MEASURED, why) for q, p in _PAPER_ROWS),
+        )
+    return onset_section(runs)
+
+
+def onset_section(runs: PackingRuns, *, n_boot: int = 200, seed: int = 0) -> Section:
+    """Return the section deciding the onset, with its rows of the paper-vs-DEM table."""
+    title = "Packing fraction: where does <F> start to rise?"
+    inside = runs.gamma <= GAMMA_MAX
+    blocks = blocked_runs(
+        runs.gamma[inside], runs.force[inside], runs.seed[inside], runs.mu_b[inside].astype(str)
+    )
+    distinct = np.unique(blocks.gamma).size
+    if distinct < 7 or blocks.n < 12:
+        why = f"needs >= 7 packing fractions <= {GAMMA_MAX} (has {distinct})"
+        return Section(
+            title,
+            f"Not measured yet: {why}.",
+            rows=tuple(Row(q, p, "—", Verdict.NOT_MEASURED, why) for q, p in _PAPER_ROWS),
+        )
+    a = onset_analysis(blocks, n_boot=n_boot, seed=seed)
+    rows = (
+        _row_gamma_c(a),
+        _row_beta(a),
+        _row_form(a),
+        _row_floor(a, blocks),
+        _row_jam(a, blocks, runs),
+    )
+    body = "\n\n".join(_body(a, blocks, runs, rows))
+    return Section(title, body, (("onset", _figure(a, blocks, runs)),), rows)
+
+
+_PAPER_ROWS = (
+    (GAMMA_C, "0.645"),
+    (BETA, "1.53"),
+    (FORM, "linear, then F_c + d (γ − γ_c)^β"),
+    (FLOOR, f"yes (below {PAPER_FLOOR_GF:.2f} gf)"),
+    (JAM, "outside the paper's range"),
+)
+
+
+def _decided(a: OnsetAnalysis) -> bool:
+    return a.verdict in ("transition", "onset below the data")
+
+
+def _row_gamma_c(a: OnsetAnalysis) -> Row:
+    iv, paper = a.gamma_c, PAPER["gamma_c"]
+    excluded = (not iv.open_hi and paper > iv.hi) or (not iv.open_lo and paper < iv.lo)
+    if a.verdict == "no transition":
+        verdict, why = Verdict.DISAGREE, "a smooth law is preferred decisively: no onset"
+    elif _decided(a):
+        verdict = Verdict.DISAGREE if excluded else Verdict.AGREE
+        why = "the paper's value lies " + ("outside" if excluded else "inside") + " the 95 % set"
+    else:
+        verdict, why = Verdict.INCONCLUSIVE, "transition against smooth not decisive"
+    return Row(GAMMA_C, f"{paper}", f"{iv.text()} ({a.verdict})", verdict, f"{why}; {_rule(a)}")
+
+
+def _row_beta(a: OnsetAnalysis) -> Row:
+    iv, paper = a.beta, PAPER["beta"]
+    inside = (iv.open_lo or paper >= iv.lo) and (iv.open_hi or paper <= iv.hi)
+    if not _decided(a):
+        verdict, why = Verdict.INCONCLUSIVE, "no decided onset to measure beta from"
+    else:
+        verdict = Verdict.AGREE if inside else Verdict.DISAGREE
+        why = "the paper's value lies " + ("inside" if inside else "outside") + " the 95 % set"
+    return Row(BETA, f"{paper}", iv.text(2), verdict, f"{why}; same fit as γ_c ({a.law})")
+
+
+def _row_form(a: OnsetAnalysis) -> Row:
+    best = a.fits[0]
+    runner = a.fits[1]
+    dem = (
+        f"{best.law} preferred (ΔAICc to {runner.law} {a.delta(runner.law):.1f}); transition "
+        f"against smooth: {a.preference} (Δ = {a.transition_delta:+.1f})"
+    )
+    verdict = {
+        "transition": Verdict.AGREE,
+        "smooth": Verdict.DISAGREE,
+        "inconclusive": Verdict.INCONCLUSIVE,
+    }[a.preference]
+    return Row(FORM, "linear, then F_c + d (γ − γ_c)^β", dem, verdict, _rule(a))
+
+
+def _rule(a: OnsetAnalysis) -> str:
+    return (
+        f"{a.n} packings ({a.n_blocks} seeds as blocks) at γ = {a.gamma_range[0]:.2f} .. "
+        f"{a.gamma_range[1]:.2f}; {a.criterion}"
+    )
+
+
+def _typical(a: OnsetAnalysis, law: str, g) -> np.ndarray:
+    """Return the law's <F> [N] at ``g`` for the typical seed, reference plate friction."""
+    return a.fit(law).predict(np.asarray(g, dtype=float))
+
+
+def _row_floor(a: OnsetAnalysis, b: BlockedRuns) -> Row:
+    floor = PAPER_FLOOR_GF
+    if not _decided(a) or a.gamma_c.open_lo:
+        why = (
+            "the onset is at or below the lowest γ simulated: no packing lies below it"
+            if a.gamma_c.open_lo
+            else "no decided onset"
+        )
+        return Row(FLOOR, f"yes (below {floor:.2f} gf)", "—", Verdict.INCONCLUSIVE, why)
+    below = b.gamma < a.gamma_c.lo
+    med, lo, hi = _median_ci(b.select(below))
+    verdict = (
+        Verdict.AGREE if hi <= floor else Verdict.DISAGREE if lo > floor else Verdict.INCONCLUSIVE
+    )
+    dem = (
+        f"median {med:.2f} gf, 95 % [{lo:.2f}, {hi:.2f}] over {int(below.sum())} packings "
+        f"below γ = {a.gamma_c.lo:.3f}"
+    )
+    note = (
+        "median over the packings below the 95 % set of γ_c, at the reference plate friction, "
+        "interval by a bootstrap over seeds; close to zero if the interval lies below the "
+        "paper's floor (its Eq. 3 at γ_c), not if above"
+    )
+    return Row(FLOOR, f"yes (below {floor:.2f} gf)", dem, verdict, note)
+
+
+def _median_ci(b: BlockedRuns, n_boot: int = 2000) -> tuple[float, float, float]:
+    """Median <F> [gf] of packings and its 95 % interval, seeds resampled as clusters."""
+    f = np.exp(b.log_force) / GF
+    rng = np.random.default_rng(0)
+    members = [np.flatnonzero(b.block == j) for j in range(len(b.blocks))]
+    meds = [
+        np.median(
+            f[np.concatenate([members[j] for j in rng.integers(0, len(members), len(members))])]
+        )
+        for _ in range(n_boot)
+    ]
+    lo, hi = np.percentile(meds, [2.5, 97.5])
+    return float(np.median(f)), float(lo), float(hi)
+
+
+def _row_jam(a: OnsetAnalysis, b: BlockedRuns, runs: PackingRuns) -> Row:
+    above = runs.gamma > GAMMA_MAX
+    if not above.any():
+        return Row(JAM, "outside the paper's range", "—", Verdict.NOT_MEASURED, "no run above")
+    ratio = _jam_ratios(a, b, runs)
+    med = float(np.median(ratio))
+    lo, hi = np.percentile(
+        [np.median(np.random.default_rng(k).choice(ratio, ratio.size)) for k in range(2000)],
+        [2.5, 97.5],
+    )
+    gammas = ", ".join(f"{g:.2f}" for g in np.unique(runs.gamma[above]))
+    dem = f"{med:.2f}x the law's extrapolation, 95 % [{lo:.2f}, {hi:.2f}] ({ratio.size} runs)"
+    note = (
+        f"γ = {gammas}: each run's <F> over the {a.fits[0].law} law fitted up to "
+        f"{GAMMA_MAX}, for its own seed; median and bootstrap interval.  Not a claim of the "
+        "paper: the regime where the mixture approaches jamming, kept out of the fit"
+    )
+    return Row(JAM, "outside the paper's range", dem, Verdict.NOT_MEASURED, note)
+
+
+def _jam_ratios(a: OnsetAnalysis, b: BlockedRuns, runs: PackingRuns) -> np.ndarray:
+    fit = a.fits[0]
+    above = runs.gamma > GAMMA_MAX
+    theta = [fit.theta[p] for p in PARAMS[fit.law]]
+    ref = sorted(set(runs.mu_b[runs.gamma <= GAMMA_MAX].astype(str)))[0]
+    out = []
+    for g, f, s, mu in zip(
+        runs.gamma[above], runs.force[above], runs.seed[above], runs.mu_b[above], strict=True
+    ):
+        if s not in b.blocks:
+            continue
+        effect = fit.block_effect[b.blocks.index(s)]
+        shift = b.factor_effect.get(str(mu), 0.0) if str(mu) != ref else 0.0
+        law = law_log_force(fit.law, theta, g, fit.span) + effect + shift
+        out.append(f / np.exp(law))
+    return np.array(out) if out else np.array([np.nan])
+
+
+def _body(a: OnsetAnalysis, b: BlockedRuns, runs: PackingRuns, rows) -> list[str]:
+    sweeps = ", ".join(
+        f"`{s}` ({int(np.sum(runs.sweep == s))} runs, mu_b = "
+        f"{', '.join(f'{m:g}' for m in np.unique(runs.mu_b[runs.sweep == s]))})"
+        for s in np.unique(runs.sweep)
+    )
+    laws = md_table(
+        ["law", "transition", "parameters", "k", "ΔAICc", "σ(ln <F>)"],
+        [
+            [
+                f.law,
+                "yes" if f.law in TRANSITION else "no",
+                ", ".join(f"{k} = {v:.3g}" for k, v in f.theta.items()),
+                str(f.k),
+                f"{a.delta(f.law):.1f}",
+                f"{f.sigma:.3f}",
+            ]
+            for f in a.fits
+        ],
+    )
+    factor = "; ".join(
+        f"ln <F>(mu_b = {lv}) − ln <F>(mu_b = {sorted(set(runs.mu_b.astype(str)))[0]}) = "
+        f"{v:+.3f} ± {b.factor_se.get(lv, np.nan):.3f}"
+        for lv, v in b.factor_effect.items()
+    )
+    boot = (
+        f"gamma_c [{a.boot_gamma_c[0]:.3f}, {a.boot_gamma_c[1]:.3f}], beta "
+        f"[{a.boot_beta[0]:.2f}, {a.boot_beta[1]:.2f}]; {a.boot_edge_fraction:.0%} of the "
+        "resamples put gamma_c at or below the lowest γ"
+        if np.isfinite(a.boot_gamma_c[0])
+        else f"not run: {a.n_blocks} seeds (the bootstrap needs >= 5)"
+    )
+    verdicts = md_table(
+        ["claim", "paper", "DEM", "verdict"],
+        [[r.quantity, r.paper, r.dem, f"**{r.verdict}**"] for r in rows],
+    )
+    return [
+        f"Runs: {sweeps}; {runs.n} runs in all, {int(np.sum(runs.gamma <= GAMMA_MAX))} of them "
+        f"at γ <= {GAMMA_MAX} (the paper's range, 0.561 .. 0.761, and the DEM's 0.78).  "
+        f"They are {b.n} packings: a packing is one (γ, seed), whatever mu_b it ran at, and "
+        f"its ln <F> is the mean of its runs after the mu_b effect ({factor or 'one mu_b'}; "
+        f"estimated inside packings, run scatter {b.run_sd:.3f} in ln <F>).",
+        "**Design.** Every seed is used at every γ (common random numbers), so a seed is a "
+        "block: each law below is fitted to ln <F> of every packing with a free effect per "
+        "seed, the residual variance estimated (so the spread that the replica means' "
+        "standard errors missed is in the likelihood), and ranked by AICc.  gamma_c and beta "
+        "come from the profile likelihood of the better transition law; where the 95 % set "
+        "reaches the lowest γ simulated the onset is only bounded from above.  A bootstrap "
+        "that resamples whole seeds is the cross-check.",
+        laws,
+        f"**Verdict: {a.verdict}.**  Transition against smooth: {a.preference} "
+        f"(ΔAICc = {a.transition_delta:+.1f}, decisive beyond {4:g}); the onset of the "
+        f"{a.law}: gamma_c {a.gamma_c.text()}, beta {a.beta.text(2)} "
+        f"(paper: 0.645 and 1.53).  Seed bootstrap: {boot}.",
+        verdicts,
+        "Each row's criterion is in the table at the top of the page.",
+    ]
+
+
+def _figure(a: OnsetAnalysis, b: BlockedRuns, runs: PackingRuns):
+    fig, ax = figure(1, 2, size=(10.5, 4.0))
+    left, right = ax[0, 0], ax[0, 1]
+    f = np.exp(b.log_force) / GF
+    for j in range(len(b.blocks)):
+        m = b.block == j
+        left.plot(b.gamma[m], f[m], "-", color="0.75", lw=0.7, zorder=1)
+    left.plot(b.gamma, f, "o", ms=3, color="0.35", zorder=2, label="packings (one line per seed)")
+    above = runs.gamma > GAMMA_MAX
+    if above.any():
+        ratio_ref = np.exp(-np.array([b.factor_effect.get(str(m), 0.0) for m in runs.mu_b[above]]))
+        left.plot(
+            runs.gamma[above],
+            runs.force[above] * ratio_ref / GF,
+            "^",
+            ms=4,
+            color="C4",
+            label=f"γ > {GAMMA_MAX}: its own regime, not fitted",
+        )
+    grid = np.linspace(b.gamma.min(), b.gamma.max(), 300)
+    for law, style in ((a.law, "C3-"), (min(SMOOTH, key=a.delta), "C0--")):
+        left.plot(
+            grid,
+            _typical(a, law, grid) / GF,
+            style,
+            lw=1.5,
+            label=f"{law} (ΔAICc {a.delta(law):.1f})",
+        )
+    iv = a.gamma_c
+    if not iv.open_lo and not iv.open_hi:
+        left.axvspan(iv.lo, iv.hi, color="C3", alpha=0.15, label="γ_c, 95 %")
+    left.axvline(PAPER["gamma_c"], color="k", ls=":", lw=1, label="paper γ_c = 0.645")
+    left.set_yscale("log")
+    left.set_xlabel("packing fraction γ")
+    left.set_ylabel("<F> [gf] (reference mu_b)")
+    left.set_title("(a) <F>(γ), every packing")
+    left.legend(fontsize=7, loc="lower right")
+    right.plot(iv.grid, iv.deviance, "C3.-", ms=3)
+    right.axhline(_q95(a), color="k", lw=0.8, ls="--", label="95 % threshold")
+    right.axvline(iv.edge[0], color="0.5", lw=0.8, label="lowest γ simulated")
+    right.axvline(PAPER["gamma_c"], color="k", ls=":", lw=1, label="paper γ_c")
+    right.set_ylim(0, max(4 * _q95(a), 1.0))
+    right.set_xlabel("γ_c")
+    right.set_ylabel("profile deviance (Δ rss / σ²)")
+    right.set_title(f"(b) profile of γ_c, {a.law}")
+    right.legend(fontsize=7, loc="upper right")
+    if a.verdict != "transition":
+        note_on(left, f"{a.verdict}: γ_c {iv.text()}")
+    return fig
+
+
+def _q95(a: OnsetAnalysis) -> float:
+    """Return the 95 % threshold of the profile deviance (as :func:`analysis.onset.profile`)."""
+    return float(stats.f.ppf(0.95, 1, max(a.n - a.fit(a.law).k + 1, 1)))

@@ -1,0 +1,95 @@
+"""The onset section of the results page on sweeps with a known law, seeds shared across gamma."""
+
+from pathlib import Path
+
+import numpy as np
+
+from analysis.series import GF
+from experiments.report.data import RunPoint
+from experiments.results.onset import PAPER_FLOOR_GF, onset_section, runs_of, section
+
+GAMMAS = np.round(np.concatenate([np.arange(0.50, 0.70, 0.01), np.arange(0.70, 0.785, 0.02)]), 3)
+SEEDS = 5
+
+
+def points(law, gammas=GAMMAS, noise=0.05, seed_sd=0.12, rng_seed=0, mu=0.34, sweep="packing_mu"):
+    """SEEDS packings per gamma: <F> = law(gamma) [gf] x the seed's factor x its own scatter."""
+    rng = np.random.default_rng(rng_seed)
+    seed_factor = np.exp(seed_sd * rng.standard_normal(SEEDS))
+    out = []
+    for k, g in enumerate(gammas):
+        for s in range(SEEDS):
+            scene = {"disks": {"packing_fraction": float(g)}, "friction": {"substrate": mu}}
+            mean = law(g) * GF * seed_factor[s] * np.exp(noise * rng.standard_normal())
+            record = {"scene": scene, "seed": 1000 + s, "summary": {"mean": mean, "std": 1.0}}
+            out.append(RunPoint(sweep, f"g{k}_r{s}", "ok", record, Path("none.h5"), 0.0))
+    return out
+
+
+def paper_law(g):
+    # the paper's shape: linear from 0.3 gf at 0.50 to F_c = 2.46 gf at 0.645, then
+    # F_c + d r^1.53 above (Eq. 3's amplitude), in gf
+    r = (g - 0.645) / 0.645
+    return np.where(
+        g < 0.645,
+        0.3 + (PAPER_FLOOR_GF - 0.3) * (g - 0.50) / 0.145,
+        PAPER_FLOOR_GF * (1 + 174.91 / 2.502 * np.clip(r, 0, None) ** 1.529),
+    )
+
+
+def rows(sec):
+    return {r.quantity: r for r in sec.rows}
+
+
+def test_the_paper_law_is_found_with_gamma_c_beta_and_a_floor_below_it():
+    # 5 seeds x 25 gamma with 5 % packing scatter: gamma_c's profile interval is ~0.01 wide
+    # and must hold 0.645; below it the forces (0.3 .. 2.46 gf) lie under the paper's floor
+    sec = section(points(paper_law))
+    r = rows(sec)
+    assert r["critical packing fraction γ_c"].verdict == "agree"
+    assert r["exponent β of <F> ~ (γ − γ_c)^β"].verdict == "agree"
+    assert r["form of <F>(γ)"].verdict == "agree"
+    assert r["<F> close to zero below γ_c"].verdict == "agree"
+    assert sec.figures[0][0] == "onset"
+
+
+def test_a_force_far_above_the_floor_below_gamma_c_is_not_close_to_zero():
+    sec = section(points(lambda g: paper_law(g) + 5.0))
+    assert rows(sec)["<F> close to zero below γ_c"].verdict == "disagree"
+
+
+def test_a_smooth_law_is_no_transition_and_never_agrees():
+    sec = section(points(lambda g: 0.5 * np.exp(12 * (g - 0.5))))
+    r = rows(sec)
+    assert r["critical packing fraction γ_c"].verdict != "agree"
+    assert r["form of <F>(γ)"].verdict != "agree"
+    fig = sec.figures[0][1]
+    assert any("γ_c" in t.get_text() for ax in fig.axes for t in ax.texts)
+
+
+def test_an_onset_below_the_grid_is_a_bound():
+    # the law's onset at 0.45, the grid from 0.56: the table says "<= x", never a point
+    law = lambda g: 0.2 + 60 * np.clip(g - 0.45, 0, None) ** 1.5  # noqa: E731
+    sec = section(points(law, gammas=np.round(np.arange(0.56, 0.785, 0.02), 3)))
+    gc = rows(sec)["critical packing fraction γ_c"]
+    assert gc.dem.startswith("<= ")
+    assert gc.verdict != "agree"
+
+
+def test_two_frictions_are_one_experiment_and_the_jam_is_its_own_row():
+    # the same packings at mu_b 0.39 carry <F> x 1.12 (the DEM's measured ratio); the factor
+    # is estimated inside packings to rounding, and the 0.80 runs (2x the law) get their row
+    base = points(paper_law, mu=0.34, sweep="packing_mu")
+    other = points(lambda g: 1.12 * paper_law(g), mu=0.39, sweep="packing")
+    jam = points(lambda g: 2 * paper_law(g), gammas=np.array([0.8]), sweep="packing_onset")
+    runs = runs_of(base + other + jam)
+    assert runs.n == 2 * GAMMAS.size * SEEDS + SEEDS
+    sec = onset_section(runs, n_boot=0)
+    assert "+0.113" in sec.body  # ln 1.12 = 0.1133, recovered from the pairs
+    jam_row = rows(sec)["<F> above the paper's range (γ = 0.80)"]
+    assert jam_row.dem.startswith("2.")  # ratio ~2 to the law's extrapolation
+
+
+def test_too_few_packing_fractions_are_not_measured():
+    sec = section(points(paper_law, gammas=np.array([0.6, 0.65, 0.7])))
+    assert {r.verdict for r in sec.rows} == {"not measured"}
