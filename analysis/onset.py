@@ -558,7 +558,10 @@ def profile(
     q2 = float(stats.f.ppf(0.95, 1, dof))
     q1 = float(stats.f.ppf(0.90, 1, dof))
     inside = dev <= q2
-    open_lo, open_hi = bool(inside[0]), bool(inside[-1])
+    # the global optimum beyond an edge (gamma_c below the lowest gamma: the law is then a
+    # smooth curve over the data) puts the set beyond that edge even if no grid value is in it
+    beyond_lo, beyond_hi = theta0[idx] < edge[0], theta0[idx] > edge[1]
+    open_lo, open_hi = bool(inside[0] or beyond_lo), bool(inside[-1] or beyond_hi)
     est = np.nan  # a set open on one side has a bound, not a point
     if not open_lo and not open_hi:
         inner = edge[0] < theta0[idx] < edge[1] and rss_min >= best.rss - 1e-12
@@ -586,8 +589,12 @@ def profile(
     bound = np.nan
     if open_lo and not open_hi:
         bound = crossing(q1, "hi")
+        if not np.isfinite(hi):  # no value inside the data is in the set: below its edge
+            hi = bound = float(edge[0])
     elif open_hi and not open_lo:
         bound = crossing(q1, "lo")
+        if not np.isfinite(lo):
+            lo = bound = float(edge[1])
     return Interval(name, est, lo, hi, open_lo, open_hi, float(bound), edge, grid, dev)
 
 

@@ -17,6 +17,7 @@ the verdict would be "transition", and the cost in core-hours (``experiments.pla
 from __future__ import annotations
 
 import argparse
+import json
 from pathlib import Path
 
 
@@ -38,8 +39,14 @@ def register(subparsers) -> None:
     )
     g.add_argument("--out", type=Path, help="write onset.md and onset.png into this directory")
     g.add_argument("--force", action="store_true", help="replace onset.md and onset.png")
-    g.add_argument("--n-boot", type=int, default=200, help="seed-bootstrap resamples (0, >= 20)")
+    g.add_argument(
+        "--n-boot",
+        type=int,
+        default=200,
+        help="seed-bootstrap resamples: 0, or >= 20 (default 200)",
+    )
     g.add_argument("--seed", type=int, default=0, help="seed of the bootstrap (default 0)")
+    g.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     g.set_defaults(func=_run_gamma_c)
 
     p = subparsers.add_parser(
@@ -54,7 +61,9 @@ def register(subparsers) -> None:
     p.add_argument(
         "--seeds", type=int, nargs="+", default=[3, 5, 10], help="seeds per gamma to try"
     )
-    p.add_argument("--n-sim", type=int, default=50, help="synthetic sweeps per design (>= 10)")
+    p.add_argument(
+        "--n-sim", type=int, default=50, help="synthetic sweeps per design, >= 10 (default 50)"
+    )
     p.add_argument(
         "--law",
         choices=("offset_power_law", "power_law"),
@@ -67,14 +76,15 @@ def register(subparsers) -> None:
         default=None,
         help="draw with gamma_c moved here (the law refitted to the pilot around it)",
     )
-    p.add_argument("--seed", type=int, default=0, help="seed of the synthetic sweeps")
+    p.add_argument("--seed", type=int, default=0, help="seed of the synthetic sweeps (default 0)")
     p.set_defaults(func=_run_plan)
 
 
 def _run_gamma_c(args: argparse.Namespace) -> int:
     from analysis.atomic import replacing
     from analysis.errors import InputError, require
-    from experiments.results.onset import onset_section
+    from analysis.onset import onset_analysis
+    from experiments.results.onset import enough, onset_section, packings
 
     require(args.n_boot == 0 or 20 <= args.n_boot <= 100_000, "--n-boot: 0, or 20 .. 100000")
     runs, note = _runs(args.tables)
@@ -82,11 +92,19 @@ def _run_gamma_c(args: argparse.Namespace) -> int:
         for name in ("onset.md", "onset.png"):
             if (args.out / name).exists() and not args.force:
                 raise InputError(f"{args.out / name}: exists (use --force to replace it)")
-    section = onset_section(runs, n_boot=args.n_boot, seed=args.seed)
-    for row in section.rows:
-        print(f"{row.quantity}: {row.dem}  [{row.verdict}]")
-    if note:
-        print(note)
+    blocks = packings(runs)
+    why = enough(blocks)
+    if why is not None:
+        raise InputError(f"{', '.join(map(str, args.tables))}: {why}")
+    analysis = onset_analysis(blocks, n_boot=args.n_boot, seed=args.seed)
+    section = onset_section(runs, analysis=analysis)
+    if args.json:
+        print(json.dumps(_json(analysis, note), indent=2))
+    else:
+        for row in section.rows:
+            print(f"{row.quantity}: {row.dem}  [{row.verdict}]")
+        if note:
+            print(note)
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)
         command = " ".join(["dragcell gamma-c", *map(str, args.tables), "--out", str(args.out)])
@@ -101,6 +119,38 @@ def _run_gamma_c(args: argparse.Namespace) -> int:
                 fig.savefig(tmp, dpi=130, format="png")
         print(f"wrote {args.out / 'onset.md'}")
     return 0
+
+
+def _json(a, note: str) -> dict:
+    """Return the onset analysis as plain data (null where an interval end is open)."""
+    from analysis.jsondata import jsonable
+
+    def interval(iv):
+        return {
+            "estimate": iv.estimate,
+            "lo": None if iv.open_lo else iv.lo,
+            "hi": None if iv.open_hi else iv.hi,
+            "bound": iv.bound,
+            "text": iv.text(),
+        }
+
+    return jsonable(
+        {
+            "verdict": a.verdict,
+            "preference": a.preference,
+            "transition_delta": a.transition_delta,
+            "law": a.law,
+            "gamma_c": interval(a.gamma_c),
+            "beta": interval(a.beta),
+            "boot_gamma_c": list(a.boot_gamma_c),
+            "boot_beta": list(a.boot_beta),
+            "laws": {f.law: {"theta": f.theta, "delta_aicc": a.delta(f.law)} for f in a.fits},
+            "packings": a.n,
+            "seeds": a.n_blocks,
+            "criterion": a.criterion,
+            "note": note or None,
+        }
+    )
 
 
 def _runs(paths):

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from matplotlib import ticker
 from scipy import stats
 
 from analysis.errors import InputError, require
@@ -146,22 +147,40 @@ def section(points: list[RunPoint]) -> Section:
     return onset_section(runs)
 
 
-def onset_section(runs: PackingRuns, *, n_boot: int = 200, seed: int = 0) -> Section:
-    """Return the section deciding the onset, with its rows of the paper-vs-DEM table."""
-    title = "Packing fraction: where does <F> start to rise?"
+def packings(runs: PackingRuns) -> BlockedRuns:
+    """Return the runs inside the paper's range as packings, mu_b a factor."""
     inside = runs.gamma <= GAMMA_MAX
-    blocks = blocked_runs(
+    return blocked_runs(
         runs.gamma[inside], runs.force[inside], runs.seed[inside], runs.mu_b[inside].astype(str)
     )
+
+
+def enough(blocks: BlockedRuns) -> str | None:
+    """Return why the packings are too few to decide the onset, or None."""
     distinct = np.unique(blocks.gamma).size
     if distinct < 7 or blocks.n < 12:
-        why = f"needs >= 7 packing fractions <= {GAMMA_MAX} (has {distinct})"
+        return f"needs >= 7 packing fractions <= {GAMMA_MAX} (has {distinct})"
+    return None
+
+
+def onset_section(
+    runs: PackingRuns, *, n_boot: int = 200, seed: int = 0, analysis: OnsetAnalysis | None = None
+) -> Section:
+    """Return the section deciding the onset, with its rows of the paper-vs-DEM table.
+
+    ``analysis``, if given, is :func:`analysis.onset.onset_analysis` of ``packings(runs)``
+    already computed (a caller that also prints it need not fit twice).
+    """
+    title = "Packing fraction: where does <F> start to rise?"
+    blocks = packings(runs)
+    why = enough(blocks)
+    if why is not None:
         return Section(
             title,
             f"Not measured yet: {why}.",
             rows=tuple(Row(q, p, "—", Verdict.NOT_MEASURED, why) for q, p in _PAPER_ROWS),
         )
-    a = onset_analysis(blocks, n_boot=n_boot, seed=seed)
+    a = analysis or onset_analysis(blocks, n_boot=n_boot, seed=seed)
     rows = (
         _row_gamma_c(a),
         _row_beta(a),
@@ -202,8 +221,10 @@ def _row_gamma_c(a: OnsetAnalysis) -> Row:
 def _row_beta(a: OnsetAnalysis) -> Row:
     iv, paper = a.beta, PAPER["beta"]
     inside = (iv.open_lo or paper >= iv.lo) and (iv.open_hi or paper <= iv.hi)
-    if not _decided(a):
-        verdict, why = Verdict.INCONCLUSIVE, "no decided onset to measure beta from"
+    if a.verdict != "transition":
+        # with the onset unseen, beta is the curvature of an extrapolated law, traded
+        # against gamma_c: shown, not judged
+        verdict, why = Verdict.INCONCLUSIVE, f"not judged: {a.verdict}"
     else:
         verdict = Verdict.AGREE if inside else Verdict.DISAGREE
         why = "the paper's value lies " + ("inside" if inside else "outside") + " the 95 % set"
@@ -349,8 +370,8 @@ def _body(a: OnsetAnalysis, b: BlockedRuns, runs: PackingRuns, rows) -> list[str
         else f"not run: {a.n_blocks} seeds (the bootstrap needs >= 5)"
     )
     verdicts = md_table(
-        ["claim", "paper", "DEM", "verdict"],
-        [[r.quantity, r.paper, r.dem, f"**{r.verdict}**"] for r in rows],
+        ["claim", "paper", "DEM", "verdict", "criterion / note"],
+        [[r.quantity, r.paper, r.dem, f"**{r.verdict}**", r.note] for r in rows],
     )
     return [
         f"Runs: {sweeps}; {runs.n} runs in all, {int(np.sum(runs.gamma <= GAMMA_MAX))} of them "
@@ -371,7 +392,6 @@ def _body(a: OnsetAnalysis, b: BlockedRuns, runs: PackingRuns, rows) -> list[str
         f"{a.law}: gamma_c {a.gamma_c.text()}, beta {a.beta.text(2)} "
         f"(paper: 0.645 and 1.53).  Seed bootstrap: {boot}.",
         verdicts,
-        "Each row's criterion is in the table at the top of the page.",
     ]
 
 
@@ -408,6 +428,9 @@ def _figure(a: OnsetAnalysis, b: BlockedRuns, runs: PackingRuns):
         left.axvspan(iv.lo, iv.hi, color="C3", alpha=0.15, label="γ_c, 95 %")
     left.axvline(PAPER["gamma_c"], color="k", ls=":", lw=1, label="paper γ_c = 0.645")
     left.set_yscale("log")
+    left.yaxis.set_major_locator(ticker.LogLocator(subs=(1.0, 2.0, 5.0)))
+    left.yaxis.set_major_formatter(ticker.FormatStrFormatter("%g"))
+    left.yaxis.set_minor_formatter(ticker.NullFormatter())
     left.set_xlabel("packing fraction γ")
     left.set_ylabel("<F> [gf] (reference mu_b)")
     left.set_title("(a) <F>(γ), every packing")

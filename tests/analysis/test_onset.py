@@ -109,6 +109,17 @@ class TestProfile:
 
 
 class TestVerdicts:
+    def test_an_optimum_below_the_data_is_an_open_set(self):
+        # an exponential truth that the offset power law mimics with gamma_c far below the
+        # data (seed 200's draw 0 .. 199 of the slow test found one): the gamma_c set must be
+        # open below, never a closed interval, and the verdict never "transition"
+        theta = {"b": 10.45, "log_rho": -6.0}
+        g, F, s = sweep(np.random.default_rng(31), "exponential", theta)
+        b = blocked_runs(g, F, s)
+        fit = fit_law(b, "offset_power_law", fixed={"gamma_c": 0.2})
+        iv = profile(b, "offset_power_law", "gamma_c", fit=fit)
+        assert iv.open_lo and np.isnan(iv.estimate) and np.isfinite(iv.hi)
+
     def test_paper_law_with_dem_scatter_is_a_transition(self):
         # 6 sweeps here; the slow test holds the rate >= 90 % over 200
         verdicts = [

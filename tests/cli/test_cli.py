@@ -186,24 +186,26 @@ class TestModelFigures:
 class TestGammaC:
     def test_recovers_the_papers_fit(self, tmp_path, capsys):
         # <F>(gamma) built from the paper's own fit (eq. 3 at omega_0 = 5e-4 Hz, gamma_c =
-        # 0.645, beta = 1.529) plus a linear branch below gamma_c and 2% noise; the fit must
-        # return gamma_c and beta inside its bootstrap 95% intervals.
+        # 0.645, beta = 1.529) plus a linear branch below gamma_c (from 0.29 to 0.54 gf: a
+        # mean force is positive, and the fit is of ln <F>) and 2% noise; gamma_c and beta
+        # must lie inside their 95% profile intervals.
         rng = np.random.default_rng(1)
         gamma = np.linspace(0.56, 0.76, 21)
         r = np.clip((gamma - 0.645) / 0.645, 0, None)
         f2 = (22.802 + 2.588 * np.log(5e-4)) / 14.51
         force = f2 * (2.502 + 174.91 * r**1.529) + np.where(
-            gamma < 0.645, 8.0 * (gamma - 0.645), 0.0
+            gamma < 0.645, 3.0 * (gamma - 0.645), 0.0
         )
         force *= 1 + 0.02 * rng.standard_normal(gamma.size)
         table = tmp_path / "fg.csv"
         np.savetxt(table, np.c_[gamma, force], delimiter=",", header="gamma,F_gf")
-        assert main(["gamma-c", str(table), "--json"]) == 0
+        # a plain table has no seeds: every row is one packing of one block, and it says so
+        assert main(["gamma-c", str(table), "--json", "--n-boot", "0"]) == 0
         fit = json.loads(capsys.readouterr().out)
-        lo, hi = fit["gamma_c_ci"]
+        assert fit["verdict"] == "transition" and "no seed column" in fit["note"]
+        lo, hi = fit["gamma_c"]["lo"], fit["gamma_c"]["hi"]
         assert lo <= 0.645 <= hi and hi - lo < 0.04
-        blo, bhi = fit["beta_ci"]
-        assert blo <= 1.529 <= bhi
+        assert fit["beta"]["lo"] <= 1.529 <= fit["beta"]["hi"]
 
 
 class TestCalibrateCompare:
