@@ -24,6 +24,7 @@ from typing import Any
 from . import checks
 from .schema import SceneError, check_names, convert, read_toml, tabled
 from .sections import MAX_PACKING_FRACTION, SCHEMA, SECTIONS, Scene
+from .shipped import is_scene_name, scene_path
 
 
 class InstabilityError(SceneError):
@@ -43,7 +44,9 @@ def load_scene(
     Parameters
     ----------
     path : path-like or None
-        TOML file; ``None`` takes the packaged default scene.
+        TOML file, or the name of a shipped scene (``"paper"``, ``"demo"``, ``"tiny"``: the
+        files of ``scenes/``, :func:`dem_cell.shipped.shipped_scenes`); ``None`` takes the
+        packaged default scene.
     overrides : list of str
         ``section.key=value`` strings (``--set``); the value is parsed as TOML, so
         ``tracer.diameter_cm=1.61`` and ``disks.diameters_cm=[0.744, 0.876]`` both work.
@@ -53,7 +56,11 @@ def load_scene(
     SceneError
         One line naming the file, the field, the value and the allowed range or a hint.
     """
-    path = Path(path) if path is not None else default_scene_path()
+    if path is None:
+        path = default_scene_path()
+    elif is_scene_name(path):
+        path = scene_path(str(path))
+    path = Path(path)
     _, table = read_toml(path)
     given = table.get("output", {})
     if (

@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import sys
 import warnings
+from importlib import metadata
 
 from analysis.errors import InputError
 
@@ -30,6 +31,9 @@ def build_parser() -> argparse.ArgumentParser:
         prog="dragcell",
         description=DESCRIPTION,
         epilog="'dragcell COMMAND --help' describes a command and its options.",
+    )
+    parser.add_argument(
+        "--version", action="version", version=f"dragcell {metadata.version('dragcell')}"
     )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     demo.register(sub)
