@@ -21,6 +21,7 @@ from .errors import InputError
 from .exponents import PowerLawInterval, power_law_interval
 from .fits import log_fit, power_law_fit
 from .floor import below_floor
+from .frames import to_dataframe, to_dataset
 from .pipeline import RunSummary, cross_run, report, summarize
 from .readers import read_gauge_log, read_series
 from .runfile import RunWriter, write_series
@@ -67,6 +68,8 @@ __all__ = [
     "size_distribution",
     "size_duration_histogram",
     "spectral_exponent",
+    "to_dataframe",
+    "to_dataset",
     "summarize",
     "write_series",
 ]

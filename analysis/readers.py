@@ -128,6 +128,18 @@ def _read_run(path: Path) -> ForceSeries:
         raise InputError(f"{path}: {exc}") from None
 
 
+def column_units(path) -> dict[str, str]:
+    """Return the ``units`` attribute of every ``/series`` column of run file ``path``.
+
+    ``{"time": "s", "force": "N", ...}``; a column stored without one maps to ``""``.
+    """
+    with open_run(path) as h5:
+        grp = h5.get("series")
+        if not isinstance(grp, h5py.Group):
+            raise InputError(f"{path}: no /series group")
+        return {name: str(ds.attrs.get("units", "")) for name, ds in grp.items()}
+
+
 def _parameters(h5: h5py.File, path) -> dict[str, Any]:
     try:
         params = json.loads(h5.attrs.get("parameters", "{}"))

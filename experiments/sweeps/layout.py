@@ -172,6 +172,57 @@ def read_summary(path: str | os.PathLike) -> list[dict[str, Any]]:
         return [{k: _parse(v) for k, v in row.items()} for row in csv.DictReader(fh)]
 
 
+#: Units of the ``summary.csv`` columns that carry one (``scene.*`` columns: the unit their key
+#: names, ``scene.tracer.diameter_cm`` in cm).
+SUMMARY_UNITS = {
+    "wall_time_s": "s",
+    "dt": "s",
+    "speed": "m/s",
+    "mean": "N",
+    "std": "N",
+    "mean_square": "N^2",
+    "psd_exponent": "1",
+    "psd_exponent_err": "1",
+    "psd_band_lo": "Hz",
+    "psd_band_hi": "Hz",
+    "correlation_time": "s",
+    "correlation_time_err": "s",
+    "correlation_length": "m",
+    **{
+        f"{kind}_{name}": unit
+        for kind in ("avalanches", "buildups")
+        for name, unit in (("count", "1"), ("mean_size", "N"), ("mean_duration", "s"))
+        + (("rate_peak", "N/s"),)
+    },
+}
+
+
+def summary_frame(path: str | os.PathLike):
+    """Return a sweep's ``summary.csv`` as a :class:`pandas.DataFrame`, one row per point.
+
+    Parameters
+    ----------
+    path : path-like
+        The sweep output directory, or its ``summary.csv``.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Indexed by ``point``; the columns of :func:`write_summary` (SI, as
+        :data:`SUMMARY_UNITS` says; the ``attrs["units"]`` map holds them).  Empty cells
+        (a failed or pending point's results) are NaN.
+    """
+    import pandas as pd
+
+    path = Path(path)
+    csv_path = SweepDir(path).summary if path.is_dir() else path
+    if not csv_path.is_file():
+        raise InputError(f"{path}: no summary.csv (not a sweep output directory?)")
+    df = pd.read_csv(csv_path, index_col="point")
+    df.attrs["units"] = {k: v for k, v in SUMMARY_UNITS.items() if k in df.columns}
+    return df
+
+
 def read_declaration(root: str | os.PathLike) -> dict[str, Any]:
     """Read ``DIR/sweep.json``; raise :class:`InputError` if ``root`` is not a sweep output."""
     layout = SweepDir(Path(root))
