@@ -55,6 +55,9 @@ class RunSummary:
         High-frequency log-log slope of the spectrum and its standard error [-].
     psd_band : tuple of float
         Frequency band [Hz] of that fit.
+    psd_band_note : str or None
+        Why the default band was widened (or the fit impossible): the warning
+        :func:`~analysis.spectra.spectral_exponent` issued; ``None`` when the band is the rule's.
     correlation_time, correlation_time_err : float
         t_c of the exponential fit to C(t) [s].
     correlation_length : float or None
@@ -79,6 +82,7 @@ class RunSummary:
     correlation_length: float | None
     avalanches: EventSummary
     buildups: EventSummary
+    psd_band_note: str | None = None
     parameters: dict[str, Any] = field(default_factory=dict, repr=False)
 
     def to_dict(self) -> dict[str, Any]:
@@ -142,6 +146,7 @@ def summarize(
         correlation_length=length,
         avalanches=_events(f, dt, "release", resolution),
         buildups=_events(f, dt, "buildup", resolution),
+        psd_band_note=sfit.note,
         parameters=series.parameters,
     )
 

@@ -68,12 +68,16 @@ class SpectralFit:
         (fmin, fmax) actually fitted [Hz].
     n_bins : int
         Number of logarithmic bins that entered the fit [-].
+    note : str or None
+        Why the default band was not the rule's (it was narrower than a factor 4 and was
+        widened, or too short to fit): the text of the warning issued; ``None`` otherwise.
     """
 
     exponent: float
     stderr: float
     band: tuple[float, float]
     n_bins: int
+    note: str | None = None
 
 
 def power_spectrum(force: ArrayLike, dt: float, *, nperseg: int | None = None) -> Spectrum:
@@ -173,12 +177,21 @@ def default_band(
     >>> [round(f, 2) for f in default_band(spec, 0.1, resonance=300.0)]
     [7.81, 100.0]
     """
+    band, note = _default_band(spectrum, corner, resonance)
+    if note is not None:
+        warnings.warn(note, RuntimeWarning, stacklevel=2)
+    return band
+
+
+def _default_band(
+    spectrum: Spectrum, corner: float | None, resonance: float | None
+) -> tuple[tuple[float, float], str | None]:
+    """Return the default band [Hz] and, if the rule's band was widened, why (else None)."""
     top, upper = _band_top(spectrum.dt, resonance)
     fmin, lower = max(_band_starts(spectrum, corner, top))
     if fmin <= top / 4 * (1 + 1e-9):  # the resolution floor meets top/4 exactly (nperseg 256)
-        return float(fmin), float(top)
-    warnings.warn(_band_conflict(fmin, lower, top, upper), RuntimeWarning, stacklevel=3)
-    return float(top / 4), float(top)
+        return (float(fmin), float(top)), None
+    return (float(top / 4), float(top)), _band_conflict(fmin, lower, top, upper)
 
 
 def _band_top(dt: float, resonance: float | None) -> tuple[float, str]:
@@ -282,9 +295,12 @@ def spectral_exponent(
     True
     """
     f_nyq = 0.5 / spectrum.dt
-    given = band is not None
+    given, note = band is not None, None
     if not given:
-        band = default_band(spectrum, corner, resonance)
+        # one behaviour for every caller (summarize, the CLI, sweeps): warn, and record it
+        band, note = _default_band(spectrum, corner, resonance)
+        if note is not None:
+            warnings.warn(note, RuntimeWarning, stacklevel=2)
     require(
         np.shape(band) == (2,) and 0 < band[0] < band[1] <= f_nyq * (1 + 1e-12),
         f"band = {band!r} must be (fmin, fmax) with 0 < fmin < fmax <= Nyquist = {f_nyq:g} Hz",
@@ -299,9 +315,9 @@ def spectral_exponent(
         require(not given, message + " (widen it)")
         # Default band on a very short series: no exponent, but no error for the pipeline.
         warnings.warn(message + "; exponent is NaN", RuntimeWarning, stacklevel=2)
-        return SpectralFit(np.nan, np.nan, band, int(lnf.size))
+        return SpectralFit(np.nan, np.nan, band, int(lnf.size), message + "; exponent is NaN")
     fit = _sps.linregress(lnf, lnp)
-    return SpectralFit(float(fit.slope), float(fit.stderr), band, int(lnf.size))
+    return SpectralFit(float(fit.slope), float(fit.stderr), band, int(lnf.size), note)
 
 
 def _log_binned(spectrum: Spectrum, fmin: float, fmax: float) -> tuple[np.ndarray, np.ndarray]:

@@ -20,7 +20,8 @@ def human_summary(s: RunSummary) -> str:
         if s.mean
         else f"  <F> = {_gf(s.mean)}   std = {_gf(s.std)}",
         f"  spectrum: d ln P/d ln f = {s.psd_exponent:.3f} +- {s.psd_exponent_err:.3f} "
-        f"over {s.psd_band[0]:.3g}-{s.psd_band[1]:.3g} Hz",
+        f"over {s.psd_band[0]:.3g}-{s.psd_band[1]:.3g} Hz"
+        + ("" if s.psd_band_note is None else " (default band widened: see the warning)"),
         f"  correlation: t_c = {s.correlation_time:.4g} +- {s.correlation_time_err:.2g} s, "
         f"dx_c = {dxc}",
     ]

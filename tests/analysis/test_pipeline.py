@@ -141,3 +141,38 @@ class TestAnalyzeCommand:
         assert main(["analyze", "--json", *models]) == 0
         out = json.loads(capsys.readouterr().out)
         assert out["refused"] is None and out["k_eff_buildup"] == pytest.approx(10, rel=1e-6)
+
+
+class TestBandNote:
+    """A default spectral band that must be widened: the same words from Python and the CLI."""
+
+    @pytest.fixture
+    def narrow(self, tmp_path):
+        # OU with t_c = 0.15 s at dt = 10 ms: 4 corners up (4.2 Hz) is above Nyquist/4 / 4
+        # (3.1 Hz), so the rule's band is narrower than a factor 4 and must be widened
+        rng = np.random.default_rng(1)
+        phi = np.exp(-1 / 15)
+        x = np.zeros(3000)
+        for k in range(1, x.size):
+            x[k] = phi * x[k - 1] + np.sqrt(1 - phi**2) * rng.normal()
+        series = ForceSeries(np.arange(x.size) * 1e-2, 0.05 + 0.01 * x, 1e-3, "gauge")
+        return write_series(tmp_path / "narrow.h5", series)
+
+    def test_python_warns_and_records_what_the_cli_prints(self, narrow, capsys):
+        from analysis.readers import read_series
+
+        with pytest.warns(RuntimeWarning, match="narrower than a factor 4") as caught:
+            s = summarize(read_series(narrow))
+        assert s.psd_band_note == str(caught[0].message)
+        assert s.psd_band == pytest.approx((3.125, 12.5))  # widened to (Nyquist/16, Nyquist/4)
+        assert main(["analyze", "--json", str(narrow)]) == 0
+        captured = capsys.readouterr()
+        assert json.loads(captured.out)["psd_band_note"] == s.psd_band_note
+        assert f"dragcell: warning: {s.psd_band_note}" in captured.err
+        assert main(["analyze", str(narrow)]) == 0
+        assert "default band widened" in capsys.readouterr().out
+
+    def test_a_band_that_fits_has_no_note(self, tmp_path):
+        rng = np.random.default_rng(2)
+        series = ForceSeries(np.arange(4096) * 1e-2, 1 + np.cumsum(rng.normal(size=4096)), 1e-3)
+        assert summarize(series).psd_band_note is None
