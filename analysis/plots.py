@@ -62,7 +62,8 @@ def plot_distribution(
     label : str, optional
         Legend label.
     logy : bool
-        Logarithmic density axis, which shows exponential tails as straight lines.
+        Logarithmic density axis, which shows exponential tails as straight lines; empty
+        bins are left out (a gap in the line).
     quantity : str
         Symbol of the histogrammed quantity for the axis labels (TeX allowed), e.g. ``"F"``,
         ``r"\Delta F"``, ``r"\Delta t"``.
@@ -88,6 +89,8 @@ def plot_distribution(
             unit = choice(force_unit, "force_unit", tuple(FORCE_UNITS))
             x, y = x / FORCE_UNITS[unit], y * FORCE_UNITS[unit]
         xlabel, ylabel = f"${quantity}$ [{unit}]", f"$P({quantity})$ [1/{unit}]"
+    if logy:  # an empty bin has no logarithm: a gap, not a line down to the axis
+        y = np.where(y > 0, y, np.nan)
     ax.plot(x, y, label=label, **{"marker": "o", "ms": 3, "ls": "-", **kw})
     if logy:
         ax.set_yscale("log")

@@ -58,6 +58,15 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="gauge force resolution [N]: smaller steps are flat (default 0)",
     )
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    p.add_argument(
+        "--plot",
+        type=Path,
+        default=None,
+        metavar="OUT.png",
+        help="draw the run's figure sheet (series, P(F/<F>), spectrum with its fit band, "
+        "C(dx), release sizes and durations) to this image; one FILE only",
+    )
+    p.add_argument("--force", action="store_true", help="replace an existing --plot image")
     p.set_defaults(func=_run)
 
     c = sub.add_parser(
@@ -121,6 +130,11 @@ def _run(args: argparse.Namespace) -> int:
     if args.speed is not None and not args.speed > 0:
         raise InputError(f"--speed = {args.speed} must be > 0 m/s")
     band = _parse_band(args.band)
+    if args.plot is not None:  # refuse before any work
+        if len(args.files) != 1:
+            raise InputError(f"--plot draws one run; got {len(args.files)} files")
+        check_image_name(args.plot, "--plot")
+        refuse_existing(args.plot, args.force)
     summaries = [
         summarize(
             read_series(p, speed=args.speed, force_unit=args.force_unit),
@@ -140,4 +154,19 @@ def _run(args: argparse.Namespace) -> int:
             print(human_summary(s))
         if len(summaries) > 1 or out.get("k_eff") is not None:
             print(human_fits(out))
+    if args.plot is not None:
+        _write_sheet(args, summaries[0])
     return 0
+
+
+def _write_sheet(args: argparse.Namespace, summary) -> None:
+    from analysis.atomic import replacing
+    from analysis.sheet import run_sheet
+
+    series = read_series(args.files[0], speed=args.speed, force_unit=args.force_unit)
+    fig = run_sheet(series, summary, label=args.files[0].name)
+    args.plot.parent.mkdir(parents=True, exist_ok=True)
+    with replacing(args.plot) as tmp:
+        fig.savefig(tmp, dpi=110)
+    # stdout may be the JSON object: say where the sheet went where a person reads
+    print(f"wrote {args.plot}", file=sys.stderr if args.json else sys.stdout)
