@@ -70,7 +70,8 @@ def plot_distribution(
     unit : str
         SI unit of the raw quantity, for the labels (``"N"``, ``"s"``, ``"N/s"``).
     force_unit : str, optional
-        Convert a force axis from newtons to this unit (e.g. ``"gf"``); only for ``unit="N"``.
+        Convert a force (or force-rate) axis from newtons to this unit (e.g. ``"gf"``); only
+        for ``unit="N"`` (or ``"N/s"``).
     **kw
         Passed to :meth:`Axes.plot`.
 
@@ -85,9 +86,11 @@ def plot_distribution(
         # the density of the scaled variable; "P <F>" read as "P of <F>"
         ylabel = rf"$P({quantity}/\langle {quantity}\rangle)$"
     else:
-        if force_unit is not None and unit == "N":
+        if force_unit is not None and unit in ("N", "N/s"):
+            per = unit[1:]  # "" or "/s": a force, or a force rate
             unit = choice(force_unit, "force_unit", tuple(FORCE_UNITS))
             x, y = x / FORCE_UNITS[unit], y * FORCE_UNITS[unit]
+            unit += per
         xlabel, ylabel = f"${quantity}$ [{unit}]", f"$P({quantity})$ [1/{unit}]"
     if logy:  # an empty bin has no logarithm: a gap, not a line down to the axis
         y = np.where(y > 0, y, np.nan)
@@ -224,7 +227,7 @@ def plot_avalanches(
     logy : bool
         Log density axis (default, as the paper's log-lin plots).
     force_unit : str, optional
-        Draw sizes in this force unit (e.g. ``"gf"``).
+        Draw sizes (and rates, per second) in this force unit (e.g. ``"gf"``).
     **kw
         Passed to :meth:`Axes.plot`.
 
@@ -246,7 +249,7 @@ def plot_avalanches(
         logy=logy,
         quantity=symbol,
         unit=unit,
-        force_unit=force_unit if quantity == "size" else None,
+        force_unit=force_unit if quantity != "duration" else None,
         **kw,
     )
 
@@ -257,6 +260,7 @@ def plot_histogram2d(
     label: str | None = None,
     *,
     cmap: str = "gray_r",
+    force_unit: str = "N",
     **kw,
 ) -> Axes:
     """Greyscale map of the size-duration density, size up, duration across (Fig. 11).
@@ -271,6 +275,8 @@ def plot_histogram2d(
         Used as the axes title.
     cmap : str
         Colour map; the default white-to-black matches the paper.
+    force_unit : str
+        Unit of the (unscaled) size axis and of the density (default ``"N"``; ``"gf"``).
     **kw
         Passed to :meth:`Axes.pcolormesh`.
 
@@ -279,13 +285,17 @@ def plot_histogram2d(
     Axes
     """
     ax = ax or new_axes()
-    mesh = ax.pcolormesh(hist.duration_edges, hist.size_edges, hist.density, cmap=cmap, **kw)
+    unit = choice(force_unit, "force_unit", tuple(FORCE_UNITS))
+    k = 1.0 if hist.scaled else FORCE_UNITS[unit]
+    mesh = ax.pcolormesh(
+        hist.duration_edges, hist.size_edges / k, hist.density * k, cmap=cmap, **kw
+    )
     if hist.scaled:
         ax.set(xlabel=r"$\Delta t/\overline{\Delta t}$", ylabel=r"$\Delta F/\overline{\Delta F}$")
         cbar = "density [-]"
     else:
-        ax.set(xlabel=r"$\Delta t$ [s]", ylabel=r"$\Delta F$ [N]")
-        cbar = "density [1/(N s)]"
+        ax.set(xlabel=r"$\Delta t$ [s]", ylabel=rf"$\Delta F$ [{unit}]")
+        cbar = f"density [1/({unit} s)]"
     ax.figure.colorbar(mesh, ax=ax, label=cbar)
     if label:
         ax.set_title(label)
@@ -298,6 +308,8 @@ def plot_k_eff(
     fit: LinearFit | None = None,
     ax: Axes | None = None,
     label: str | None = None,
+    *,
+    force_unit: str = "N",
     **kw,
 ) -> Axes:
     """Plot rate peaks against drive speed with the k_eff line (paper Figs. 12b, 26b).
@@ -313,7 +325,10 @@ def plot_k_eff(
     ax : Axes, optional
         Where to draw; a new figure if omitted.
     label : str, optional
-        Legend label of the points; the line is labelled with k_eff [N/m].
+        Legend label of the points; the line is labelled with k_eff [N/m] (and in
+        ``force_unit`` per mm when that is not N).
+    force_unit : str
+        Unit of the rate axis, ``force_unit``/s (default ``"N"``; the paper's ``"gf"``).
     **kw
         Passed to :meth:`Axes.plot` for the points.
 
@@ -322,18 +337,18 @@ def plot_k_eff(
     Axes
     """
     ax = ax or new_axes()
+    unit = choice(force_unit, "force_unit", tuple(FORCE_UNITS))
+    k = FORCE_UNITS[unit]
     v, r = np.asarray(speeds, dtype=float), np.asarray(peak_rates, dtype=float)
     fit = fit or k_eff(v, r)
-    ax.plot(v, r, label=label, **{"marker": "o", "ls": "none", **kw})
+    ax.plot(v, r / k, label=label, **{"marker": "o", "ls": "none", **kw})
     grid = np.linspace(0.0, v.max() * 1.05, 50)
     err = "" if np.isnan(fit.stderr) else rf" $\pm$ {fit.stderr:.3g}"
-    ax.plot(
-        grid,
-        fit.intercept + fit.slope * grid,
-        "k--",
-        label=rf"$k_{{eff}}$ = {fit.slope:.3g}{err} N/m",
-    )
-    ax.set(xlabel="$v$ [m/s]", ylabel=r"rate peak $\Delta F/\Delta t$ [N/s]")
+    text = rf"$k_{{eff}}$ = {fit.slope:.3g}{err} N/m"
+    if unit != "N":  # the slope of the drawn line, in the axis' own units
+        text += f" = {fit.slope * 1e-3 / k:.3g} {unit}/mm"
+    ax.plot(grid, (fit.intercept + fit.slope * grid) / k, "k--", label=text)
+    ax.set(xlabel="$v$ [m/s]", ylabel=rf"rate peak $\Delta F/\Delta t$ [{unit}/s]")
     ax.legend()
     return ax
 

@@ -22,6 +22,7 @@ from matplotlib.patches import Circle
 from analysis.errors import InputError
 from analysis.readers import open_run
 from analysis.runfile import partial_path
+from analysis.series import GF
 
 #: Line width [points] of the largest contact force.
 MAX_WIDTH = 3.0
@@ -154,7 +155,7 @@ def _key(top: float) -> list:
                 [],
                 color="white",
                 lw=MAX_WIDTH * share,
-                label=f"contact force {1e3 * share * top:.3g} mN",
+                label=f"contact force {share * top / GF:.3g} gf",
             )
         )
     return handles

@@ -17,6 +17,8 @@ from typing import Any
 
 import numpy as np
 
+from analysis.series import GF
+
 from .loop import Simulation, initial_state
 from .observers import Sampler, Snapshotter
 from .scene import SceneError
@@ -203,7 +205,7 @@ def _updater(bar, scene: Scene):
             bar.update(rev - state["last"])
             state["last"] = rev
             bar.set_postfix_str(
-                f"x = {100 * scene.speed * sim.time:.1f} cm, F = {1e3 * force:.1f} mN",
+                f"x = {100 * scene.speed * sim.time:.1f} cm, F = {force / GF:.1f} gf",
                 refresh=False,
             )
 

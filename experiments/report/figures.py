@@ -7,7 +7,8 @@ with the paper figure they mirror, in the paper's order (figure numbers follow t
 paper's figure environments); they are drawn in :mod:`~.rate_figures` (along the drive rate),
 :mod:`~.packing_figures` (along the packing fraction) and :mod:`~.size_figures` (the tracer size
 and the product form), with what they share in :mod:`~.panels`.
-Forces are drawn in grams-force, as in the paper, and labelled so.
+Forces are drawn in grams-force, as in the paper, and labelled so.  Draw a figure with
+:meth:`FigureSpec.draw <experiments.report.panels.FigureSpec.draw>`, which also tidies its log axes.
 """
 
 from __future__ import annotations
@@ -44,11 +45,17 @@ FIGURES = [
         "densest as a dark-field polariscope shows it",
         fig_network,
     ),
-    FigureSpec("series_rate", "Fig. 2", "force time series at three drive rates", fig_series_rate),
+    FigureSpec(
+        "series_rate",
+        "Fig. 2",
+        "force time series at up to three drive rates (the first, middle and last)",
+        fig_series_rate,
+    ),
     FigureSpec(
         "mean_rate",
         "Figs. 3, 4",
-        "<F> and std(F) against the rate, linear and log-lin, one curve per tracer size",
+        "<F> and std(F) against the rate, linear and log-lin, one curve per rate family "
+        "(its tracer size a and packing fraction γ in the legend)",
         fig_mean_rate,
     ),
     FigureSpec(
@@ -82,7 +89,10 @@ FIGURES = [
         fig_avalanche_means,
     ),
     FigureSpec(
-        "size_duration", "Fig. 11", "2D size-duration histograms at three rates", fig_size_duration
+        "size_duration",
+        "Fig. 11",
+        "2D size-duration histograms at up to three drive rates with ≥ 5 avalanches",
+        fig_size_duration,
     ),
     FigureSpec(
         "avalanche_rates",
@@ -91,7 +101,10 @@ FIGURES = [
         fig_avalanche_rates,
     ),
     FigureSpec(
-        "series_gamma", "Fig. 13", "force time series at three packing fractions", fig_series_gamma
+        "series_gamma",
+        "Fig. 13",
+        "force time series at up to three packing fractions (the first, middle and last)",
+        fig_series_gamma,
     ),
     FigureSpec(
         "mean_gamma",
@@ -103,7 +116,8 @@ FIGURES = [
     FigureSpec(
         "pdf_all",
         "Fig. 16",
-        "P(F/<F>) across rates (filled) and packing fractions (open) together",
+        "P(F/<F>) across rates (filled circles, solid lines) and packing fractions (open "
+        "squares, dashed lines) together",
         fig_pdf_all,
     ),
     FigureSpec(

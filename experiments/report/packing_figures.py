@@ -8,6 +8,7 @@ and returns a figure or raises :class:`~experiments.report.panels.Skip`.
 
 from __future__ import annotations
 
+import matplotlib
 import numpy as np
 from matplotlib.figure import Figure
 
@@ -46,9 +47,7 @@ def fig_network(d: ReportData) -> Figure:
 def fig_series_gamma(d: ReportData) -> Figure:
     """Force series at three packing fractions (paper Fig. 13)."""
     fam = need(d.family(GAMMA, 2), "a packing-fraction axis")
-    return series_panels(
-        fam, GAMMA, f"force series at three packing fractions ({fam.label(SIZE, RATE)})"
-    )
+    return series_panels(fam, GAMMA, fam.label(SIZE, RATE))
 
 
 def fig_mean_gamma(d: ReportData) -> Figure:
@@ -101,21 +100,27 @@ def fig_pdf_all(d: ReportData) -> Figure:
     if rate is None or gamma is None:
         raise Skip("needs both a drive-rate and a packing-fraction axis")
     fig, axes = figure(1, 1, (6.0, 4.4))
-    for fam, key, marker in ((rate, RATE, "o"), (gamma, GAMMA, "s")):
-        for p in fam.points:
-            f = p.series().force
-            if f.mean() > 0:
-                plots.plot_distribution(
-                    stats.force_distribution(f, bins=30, scaled=True),
-                    axes[0],
-                    val(key, p.value(key)),
-                    logy=True,
-                    marker=marker,
-                    ms=3,
-                    mfc="none" if key == GAMMA else None,
-                )
+    # two families told apart three ways at once: filled circles on solid blue-green lines
+    # (rates) against open squares on dashed orange-red lines (packing fractions)
+    styles = (
+        (rate, RATE, "viridis", dict(marker="o", ls="-", ms=3.5)),
+        (gamma, GAMMA, "autumn", dict(marker="s", ls="--", ms=4.5, mfc="white", mew=1.0)),
+    )
+    for fam, key, cmap, style in styles:
+        pts = [p for p in fam.points if p.series().force.mean() > 0]
+        colours = matplotlib.colormaps[cmap](np.linspace(0.0, 0.8, max(len(pts), 2)))
+        for p, colour in zip(pts, colours, strict=False):
+            plots.plot_distribution(
+                stats.force_distribution(p.series().force, bins=30, scaled=True),
+                axes[0],
+                val(key, p.value(key)),
+                logy=True,
+                color=colour,
+                lw=0.9,
+                **style,
+            )
     axes[0].plot(np.linspace(0, 5, 50), np.exp(-np.linspace(0, 5, 50)), "k:", label="exp(−x)")
-    axes[0].legend(fontsize=6, ncol=2)
+    axes[0].legend(fontsize=6, ncol=2, title="filled: rates; open: packing", title_fontsize=6)
     return fig
 
 

@@ -110,7 +110,7 @@ def _draw(data: ReportData, tmp: Path) -> list[tuple]:
     out = []
     for spec in FIGURES:
         try:
-            fig = spec.make(data)
+            fig = spec.draw(data)
         except (Skip, InputError, np.linalg.LinAlgError) as exc:
             out.append((spec, None, str(exc)))
             continue

@@ -35,6 +35,36 @@ class FigureSpec:
     caption: str
     make: Callable[[ReportData], Figure]
 
+    def draw(self, data: ReportData) -> Figure:
+        """Make the figure from ``data`` and tidy its log axes (:func:`tidy_log_axes`)."""
+        fig = self.make(data)
+        tidy_log_axes(fig)
+        return fig
+
+
+def tidy_log_axes(fig: Figure) -> None:
+    """Label log axes so that their tick labels never run into each other.
+
+    matplotlib labels minor ticks (2, 3, 4, 6 x 10^k) on an axis spanning less than about
+    two decades, which on a panel of these sizes smears the labels into each other.  Minor
+    labels are dropped; an axis of less than 1.5 decades is labelled at 1, 2 and 5 x 10^k,
+    one of up to 4 decades at every decade, and a wider one at every other decade or so
+    (matplotlib's own choice of at most 6 labels).
+    """
+    from matplotlib.ticker import LogFormatterSciNotation, LogLocator, NullFormatter
+
+    for ax in fig.axes:
+        for axis, lim in ((ax.xaxis, ax.get_xlim()), (ax.yaxis, ax.get_ylim())):
+            if axis.get_scale() != "log" or min(lim) <= 0:
+                continue
+            decades = abs(np.log10(lim[1] / lim[0]))
+            subs = (1.0, 2.0, 5.0) if decades < 1.5 else (1.0,)
+            axis.set_major_locator(LogLocator(subs=subs, numticks=6 if decades >= 4 else 12))
+            # label every major tick (the formatter would otherwise thin them again)
+            fmt = LogFormatterSciNotation(labelOnlyBase=False, minor_thresholds=(np.inf, np.inf))
+            axis.set_major_formatter(fmt)
+            axis.set_minor_formatter(NullFormatter())
+
 
 def figure(rows: int = 1, cols: int = 1, size=(5.0, 3.6)) -> tuple[Figure, np.ndarray]:
     """Return a blank Agg figure of ``rows`` x ``cols`` panels of ``size`` inches, and its axes."""
@@ -56,9 +86,19 @@ def three(fam: Family) -> list:
     return [pts[0], pts[len(pts) // 2], pts[-1]] if len(pts) >= 3 else pts
 
 
-def series_panels(fam: Family, key: str, title: str) -> Figure:
-    """Draw the force series of three points of ``fam`` along ``key``, one panel each."""
+#: What a family's axis is called in figure titles, in the plural.
+AXIS_NAMES = {RATE: "drive rates", GAMMA: "packing fractions", SIZE: "tracer sizes"}
+
+
+def series_panels(fam: Family, key: str, fixed: str) -> Figure:
+    """Draw the force series of three points of ``fam`` along ``key``, one panel each.
+
+    The title counts the panels drawn (and of how many points they were picked) and names
+    what ``fixed`` says is held constant, so it is true of the data whatever the sweep held.
+    """
     pts = three(fam)
+    picked = "" if len(pts) == len(fam.points) else f" (first, middle, last of {len(fam.points)})"
+    title = f"force series at {len(pts)} {AXIS_NAMES[key]}{picked}, {fixed}"
     fig, axes = figure(len(pts), 1, (8.0, 2.0))
     for ax, p in zip(axes, pts, strict=True):
         s = p.series()

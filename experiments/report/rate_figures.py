@@ -15,13 +15,13 @@ from analysis.series import GF
 
 from .data import GAMMA, RATE, SIZE
 from .families import ReportData
-from .panels import Skip, figure, need, pdfs, series_panels, three, val
+from .panels import AXIS_NAMES, Skip, figure, need, pdfs, series_panels, three, val
 
 
 def fig_series_rate(d: ReportData) -> Figure:
     """Force series at three rates (paper Fig. 2)."""
     fam = need(d.family(RATE, 2), "a drive-rate axis")
-    return series_panels(fam, RATE, f"force series at three rates ({fam.label(SIZE, GAMMA)})")
+    return series_panels(fam, RATE, fam.label(SIZE, GAMMA))
 
 
 def fig_mean_rate(d: ReportData) -> Figure:
@@ -43,7 +43,7 @@ def fig_mean_rate(d: ReportData) -> Figure:
         axes, [("<F>", False), ("<F>", True), ("std(F)", False), ("std(F)", True)], strict=True
     ):
         ax.set(xlabel="ω = f [Hz]" + (" (log)" if log else ""), ylabel=f"{name} [gf]")
-    axes[0].legend(fontsize=7)
+    axes[0].legend(fontsize=7, title="one curve per rate family", title_fontsize=7)
     return fig
 
 
@@ -152,7 +152,11 @@ def fig_size_duration(d: ReportData) -> Figure:
     fig, axes = figure(1, len(pts), (4.2, 3.4))
     for ax, p in zip(axes, pts, strict=True):
         hist = avalanches.size_duration_histogram(p.releases())
-        plots.plot_histogram2d(hist, ax, val(RATE, p.value(RATE)))
+        plots.plot_histogram2d(hist, ax, val(RATE, p.value(RATE)), force_unit="gf")
+    fig.suptitle(
+        f"avalanche size-duration density at {len(pts)} {AXIS_NAMES[RATE]} "
+        f"with ≥ 5 avalanches, {fam.label(SIZE, GAMMA)}"
+    )
     return fig
 
 
@@ -166,12 +170,18 @@ def fig_avalanche_rates(d: ReportData) -> Figure:
         if av.count < 5:
             continue
         plots.plot_avalanches(
-            av, axes[0], val(RATE, p.value(RATE)), quantity="rate", logy=False, ms=2
+            av,
+            axes[0],
+            val(RATE, p.value(RATE)),
+            quantity="rate",
+            logy=False,
+            force_unit="gf",
+            ms=2,
         )
         speeds.append(p.series().speed)
         peaks.append(avalanches.rate_peak(av))
     if len(speeds) < 2:
         raise Skip("needs two rates with avalanches")
-    plots.plot_k_eff(speeds, peaks, ax=axes[1], label=fam.label(SIZE, GAMMA))
+    plots.plot_k_eff(speeds, peaks, ax=axes[1], label=fam.label(SIZE, GAMMA), force_unit="gf")
     axes[0].legend(fontsize=7)
     return fig

@@ -5,6 +5,7 @@ import argparse
 import pytest
 
 from analysis.readers import read_series
+from analysis.series import GF
 from dem_cell.demo import run_demo
 from dragcell import dem as cli
 
@@ -61,9 +62,9 @@ class TestRunCommand:
         legend = ax.get_legend()
         labels = [t.get_text() for t in legend.get_texts()]
         assert labels[:4] == ["tracer (on the force gauge)", "pin", "disk", "force-chain member"]
-        # the force scale: the widest key line is the largest normal force, in mN
-        top = 1e3 * data["contact_normal_force"].max()
-        assert labels[4] == f"contact force {top:.3g} mN"
+        # the force scale: the widest key line is the largest normal force, in gf (as the paper)
+        top = data["contact_normal_force"].max()
+        assert labels[4] == f"contact force {top / GF:.3g} gf"
         assert [h.get_linewidth() for h in legend.legend_handles[4:]] == pytest.approx(
             [MAX_WIDTH, MAX_WIDTH / 2, MAX_WIDTH / 5]
         )
