@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from analysis.atomic import replacing
+
 from .runner import run_scene
 from .scene import load_scene
 
@@ -14,6 +16,8 @@ DEMO_FILE = "dem_demo.h5"
 #: the default spectral band, from 4 corners up to Nyquist/4, to span its factor 4
 #: (analysis.spectra.default_band); at 0.09 mm the corner came 3 % too high and warned.
 SAMPLING = ("output.sample_displacement_mm=0.0675",)
+#: Length of the scale bar of the demo picture [m].
+SCALE_BAR = 0.05
 
 
 def run_demo(out_dir, *, progress: bool = False, overrides: tuple[str, ...] = ()) -> Path:
@@ -39,3 +43,63 @@ def run_demo(out_dir, *, progress: bool = False, overrides: tuple[str, ...] = ()
     out.parent.mkdir(parents=True, exist_ok=True)
     scene = load_scene(None, [*SAMPLING, *overrides])
     return run_scene(scene, out, progress=progress, force=True)
+
+
+def picture_caption(attrs: dict, cell: dict) -> str:
+    """Return the caption of the demo picture: what each shape is, and the scale."""
+    return (
+        f"The demo cell at t = {attrs['time']:.3g} s (snapshot {attrs['index']}) through a "
+        "dark-field circular polariscope: bright fringes are stressed disks, so the lines of "
+        "light are the force chains.  Dark grey rings: the fixed walls "
+        f"(r = {100 * cell['inner_radius']:.3g} and {100 * cell['outer_radius']:.3g} cm).  "
+        "Light grey disk: the stirring pin, fixed in the lab like the tracer.  Blue outline: "
+        "the tracer on the force gauge, whose force the series records.  The plate under the "
+        f"disks turns counter-clockwise.  Scale bar {100 * SCALE_BAR:g} cm."
+    )
+
+
+def save_demo_picture(path, out) -> tuple[Path, str]:
+    """Draw the last snapshot of the demo run ``path`` with labels, a scale bar and a caption.
+
+    Returns
+    -------
+    (Path, str)
+        The PNG written to ``out`` (through a temporary name) and its caption.
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    from mpl_toolkits.axes_grid1.anchored_artists import AnchoredSizeBar
+
+    from .picture import read_snapshot
+    from .polariscope import plot_photoelastic, snapshot_image
+
+    data, attrs, cell = read_snapshot(path)
+    fig = Figure(figsize=(6.4, 7.4), layout="constrained")
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    plot_photoelastic(snapshot_image(data, cell, pixels=800), ax)
+    ax.set_axis_off()
+    arrow = dict(color="white", fontsize=9, arrowprops=dict(arrowstyle="->", color="white"))
+    (px, py, pr) = cell["pins"][0]
+    ax.annotate("pin", (px, py + pr), (px, py + 4 * pr), ha="center", **arrow)
+    (tx, ty), tr = data["position"][-1], data["radius"][-1]
+    ax.annotate("tracer (gauge)", (tx, ty - tr), (tx, ty - 4 * tr), ha="center", **arrow)
+    bar = AnchoredSizeBar(
+        ax.transData, SCALE_BAR, f"{100 * SCALE_BAR:g} cm", "lower right", color="white",
+        frameon=False, size_vertical=SCALE_BAR / 40, pad=0.4,
+    )  # fmt: skip
+    ax.add_artist(bar)
+    caption = picture_caption(attrs, cell)
+    fig.text(0.02, 0.01, _wrap(caption, 95), fontsize=8, va="bottom", ha="left")
+    fig.get_layout_engine().set(rect=(0, 0.14, 1, 0.86))  # room for the caption below
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with replacing(out) as tmp:
+        fig.savefig(tmp, dpi=130)
+    return out, caption
+
+
+def _wrap(text: str, width: int) -> str:
+    import textwrap
+
+    return "\n".join(textwrap.wrap(text, width))

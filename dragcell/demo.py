@@ -10,9 +10,12 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import sys
+import textwrap
 from pathlib import Path
 
-from analysis.pipeline import report, summarize
+import numpy as np
+
+from analysis.pipeline import RunSummary, cross_run, report, summarize
 from analysis.readers import read_series
 from spring_model.io import write_run
 from spring_model.model import SpringModel, simulate
@@ -55,14 +58,17 @@ def run_demo(args: argparse.Namespace) -> int:
     print("spring-failure model: n = 10 springs, k0 = 1 N/m, exponential thresholds of mean 0.05 N")
     summaries = []
     for k, v in enumerate(DEMO_SPEEDS):
-        model = SpringModel(n=10, k0=1.0, v=v, thresholds=Exponential(0.05))
+        model = _model(v)
         cycle = model.mean_interval()
-        run = simulate(model, duration=2000 * cycle, sample_dt=cycle / 50, seed=args.seed + k)
+        run = simulate(
+            model, duration=2000 * cycle, sample_dt=cycle / PER_CYCLE, seed=args.seed + k
+        )
         path = write_run(args.out / f"model_v{v:.3g}.h5", run, force=True)
         summaries.append(summarize(read_series(path), label=path.name))
         print(human_summary(summaries[-1]))
-    print(human_fits(report(summaries)))
-    print(f"  (model truth: n k0 = {10 * 1.0:g} N/m; build-up rates identify it exactly)")
+    fits = report(summaries)
+    print(human_fits(fits))
+    print(explain_model(summaries, fits, finer=_finer_sampling(args.seed)))
     path = None
     if not args.no_dem and importlib.util.find_spec("dem_cell.demo") is not None:
         from dem_cell.demo import run_demo as run_dem_demo
@@ -70,13 +76,139 @@ def run_demo(args: argparse.Namespace) -> int:
         print("\nDEM drag cell (short demo scene):")
         # a bar only on a terminal: in a log its carriage returns are hundreds of lines
         path = run_dem_demo(args.out, progress=sys.stderr.isatty())
-        print(human_summary(summarize(read_series(path), label=path.name)))
-        from dem_cell.polariscope import save_photoelastic
+        dem = summarize(read_series(path), label=path.name)
+        print(human_summary(dem))
+        print(explain_dem(dem))
+        from dem_cell.demo import save_demo_picture
 
-        png = save_photoelastic(path, args.out / "dem_demo_photoelastic.png")
+        png, caption = save_demo_picture(path, args.out / "dem_demo_photoelastic.png")
         print(f"  photoelastic image of its last snapshot: {png} (dragcell show --photoelastic)")
+        print(textwrap.indent(textwrap.fill(caption, 92), "    "))
     print(next_steps(args.out, dem=None if path is None else path.name))
     return 0
+
+
+#: The model of the demo: n springs of stiffness k0 [N/m], exponential thresholds of mean [N].
+N_SPRINGS, K0, THRESHOLD_MEAN = 10, 1.0, 0.05
+#: Samples per mean failure interval of the demo runs, and the finer sampling it is checked at.
+PER_CYCLE = 50
+
+
+def _model(v: float) -> SpringModel:
+    return SpringModel(n=N_SPRINGS, k0=K0, v=v, thresholds=Exponential(THRESHOLD_MEAN))
+
+
+def _finer_sampling(seed: int) -> tuple[float, float]:
+    """k_eff (releases, build-ups) [N/m] of the model at two speeds sampled twice as finely."""
+    summaries = []
+    for k, v in enumerate(DEMO_SPEEDS[1::2]):
+        model = _model(v)
+        cycle = model.mean_interval()
+        run = simulate(
+            model, duration=2000 * cycle, sample_dt=cycle / (2 * PER_CYCLE), seed=seed + k
+        )
+        summaries.append(summarize(run.series))
+    fits = cross_run(summaries)
+    return fits["k_eff"], fits["k_eff_buildup"]
+
+
+def explain_model(
+    summaries: list[RunSummary], fits: dict, *, finer: tuple[float, float] | None = None
+) -> str:
+    """Say why the two k_eff differ and how sure the <F>-against-ln v slope is.
+
+    ``finer`` is (k_eff from releases, from build-ups) [N/m] at half the sample interval.
+
+    Examples
+    --------
+    Two runs at 1 and 2 mm/s sampled every 1 s and 0.5 s (1 mm of drive per sample), releases
+    of 0.06 N lasting 1.1 samples:
+
+    >>> from analysis.pipeline import EventSummary
+    >>> def run(v, dt):
+    ...     ev = EventSummary(1000, 0.06, 1.1 * dt, 0.055 * v / 1e-3)
+    ...     return RunSummary("m", "model", 10**5, dt, v, 0.5, 0.16, 0.28, -2.0, 0.02,
+    ...                       (0.01, 0.1), 50.0, 2.0, 0.05, ev, ev)
+    >>> fits = {"k_eff": 55.0, "k_eff_buildup": 10.0,
+    ...         "mean_vs_log_speed": {"a": 0.5, "b": -0.001, "a_err": 0.03, "b_err": 0.004}}
+    >>> text = explain_model([run(1e-3, 1.0), run(2e-3, 0.5)], fits)
+    >>> print(text)  # doctest: +NORMALIZE_WHITESPACE
+      why two k_eff: the model's truth is n k0 = 10 N/m, and the build-ups, which load all
+      springs together over many samples, give it exactly.  A failure is instantaneous, so
+      a release lasts about one sample (1.1 on average here) and its rate is its size over
+      one sample interval: k_eff from releases ~ mean release size / drive per sample =
+      0.06 N / 1 mm = 60 N/m (fitted: 55 N/m).  It measures the sampling, not a stiffness.
+      <F> against ln v: slope b = -0.001 +- 0.004 N per e-fold of v, within 0.25 sigma of 0:
+      with thresholds that do not age, <F> = n E[g^2]/(2 E[g]) = 0.5 N at every speed
+      (renewal theory; measured 0.5 N).  The paper's growth of <F> with ln v needs
+      thresholds that decay with age (dragcell model --t0).
+    """
+    ev = [s.avalanches for s in summaries]
+    per_sample = float(
+        np.mean([e.mean_duration / s.dt for e, s in zip(ev, summaries, strict=True)])
+    )
+    drive = float(np.mean([s.speed * s.dt for s in summaries]))  # [m] per sample
+    size = float(np.mean([e.mean_size for e in ev]))
+    lines = [
+        f"why two k_eff: the model's truth is n k0 = {N_SPRINGS * K0:g} N/m, and the "
+        "build-ups, which load all springs together over many samples, give it exactly.  A "
+        "failure is instantaneous, so a release lasts about one sample "
+        f"({per_sample:.2g} on average here) and its rate is its size over one sample "
+        f"interval: k_eff from releases ~ mean release size / drive per sample = "
+        f"{size:.2g} N / {1e3 * drive:.2g} mm = {size / drive:.2g} N/m (fitted: "
+        f"{fits['k_eff']:.3g} N/m).  It measures the sampling, not a stiffness"
+        + (
+            "."
+            if finer is None
+            else f": sampled twice as finely, the releases give {finer[0]:.3g} N/m and the "
+            f"build-ups still {finer[1]:.3g} N/m."
+        )
+    ]
+    lf = fits.get("mean_vs_log_speed")
+    if lf:
+        truth = N_SPRINGS * THRESHOLD_MEAN  # n E[g^2] / (2 E[g]) = n m for exponential g
+        sigmas = abs(lf["b"]) / lf["b_err"] if lf["b_err"] else float("inf")
+        lines.append(
+            f"<F> against ln v: slope b = {lf['b']:.2g} +- {lf['b_err']:.2g} N per e-fold of v, "
+            f"within {sigmas:.2g} sigma of 0: with thresholds that do not age, <F> = "
+            f"n E[g^2]/(2 E[g]) = {truth:.3g} N at every speed (renewal theory; measured "
+            f"{np.mean([s.mean for s in summaries]):.3g} N).  The paper's growth of <F> "
+            "with ln v needs thresholds that decay with age (dragcell model --t0)."
+        )
+    return textwrap.indent("\n".join(textwrap.fill(t, 88) for t in lines), "  ")
+
+
+def explain_dem(s: RunSummary) -> str:
+    """Put the DEM run's spectral exponent beside the paper's -2, and say what set its band.
+
+    Examples
+    --------
+    >>> from analysis.pipeline import EventSummary
+    >>> ev = EventSummary(250, 0.014, 0.02, 0.88)
+    >>> s = RunSummary("d", "dem", 1572, 0.006, 0.0112, 0.095, 0.043, 0.011, -1.89, 0.13,
+    ...                (5.21, 20.8), 0.61, 0.31, 0.0069, ev, ev)
+    >>> print(explain_dem(s))  # doctest: +NORMALIZE_WHITESPACE
+      spectral exponent -1.89 +- 0.13: 0.85 sigma from the paper's -2 (P ~ 1/f^2 above the
+      corner f_c = 1/(2 pi t_c) = 0.26 Hz of an exponentially decaying C(t), paper Sec. III A).
+      The band starts at 5.2 Hz, set by the spectral resolution of this short run (8 Welch
+      steps), not by the corner; a longer run fits a wider band and a smaller error.
+    """
+    corner = 1.0 / (2 * np.pi * s.correlation_time)
+    sigmas = abs(s.psd_exponent + 2.0) / s.psd_exponent_err
+    by_corner = s.psd_band[0] <= 4 * corner * 1.01
+    why = (
+        "four corners up, clear of the corner"
+        if by_corner
+        else "the spectral resolution of this short run (8 Welch steps), not by the corner; a "
+        "longer run fits a wider band and a smaller error"
+    )
+    text = (
+        f"spectral exponent {s.psd_exponent:.3g} +- {s.psd_exponent_err:.2g}: {sigmas:.2g} "
+        "sigma from the paper's -2 (P ~ 1/f^2 above the corner f_c = 1/(2 pi t_c) = "
+        f"{corner:.2g} Hz of an exponentially decaying C(t), paper Sec. III A).  The band starts "
+        f"at {s.psd_band[0]:.2g} Hz, set by {why}."
+    )
+    return textwrap.indent(textwrap.fill(text, 88), "  ")
 
 
 def next_steps(out: Path, *, dem: str | None) -> str:

@@ -47,5 +47,12 @@ def human_fits(out: dict) -> str:
     lines = [f"k_eff (releases) = {fmt('k_eff')}", f"k_eff (build-ups) = {fmt('k_eff_buildup')}"]
     lf = out.get("mean_vs_log_speed")
     if lf:
-        lines.append(f"<F> = {lf['a']:.4g} {lf['b']:+.4g} ln v  [N, v in m/s]")
+
+        def pm(err):  # a fit through exactly as many points as parameters has no error
+            return "" if err is None else f" (+- {err:.2g})"
+
+        lines.append(
+            f"<F> = {lf['a']:.4g}{pm(lf.get('a_err'))} {lf['b']:+.4g}{pm(lf.get('b_err'))} "
+            "ln v  [N, v in m/s]"
+        )
     return "\n".join(lines)

@@ -262,6 +262,21 @@ class TestDemo:
         assert "k_eff (build-ups) = 10 +- 0 N/m" in out
         assert len(list(tmp_path.glob("model_v*.h5"))) == 4
 
+    def test_model_part_explains_its_numbers(self, tmp_path, capsys):
+        assert main(["demo", "--no-dem", "--out", str(tmp_path)]) == 0
+        out = " ".join(capsys.readouterr().out.split())
+        coarse = float(re.search(r"k_eff \(releases\) = ([\d.]+)", out).group(1))
+        fine = float(re.search(r"twice as finely, the releases give ([\d.]+) N/m", out).group(1))
+        # releases are instantaneous, so their rate is a size over one sample interval: half
+        # the interval, twice the rate.  Sizes shrink ~10 % and durations ~6 % at the finer
+        # sampling (measured 52 -> 118 N/m at two speeds), hence the band around 2
+        assert 1.6 < fine / coarse < 2.6
+        assert "and the build-ups still 10 N/m" in out
+        # the <F>-against-ln v slope carries its error, and the truth (no ageing: 0) is named
+        b, err = (float(x) for x in re.search(r"slope b = (\S+) \+- (\S+) N per", out).groups())
+        assert err > 0 and abs(b) < 3 * err  # constant thresholds: <F> independent of v
+        assert re.search(r"<F> = [\d.]+ \(\+- [\d.e-]+\) [+-][\d.e-]+ \(\+- [\d.e-]+\) ln v", out)
+
     def test_in_a_log_no_bar_and_commands_that_make_sense(self, tmp_path, capsys, monkeypatch):
         import glob
 
