@@ -323,5 +323,55 @@ def dask_events(tasks: Iterable[Task], address: str, *, timeout: float = 30.0) -
                 f"--scheduler {address}: no worker joined within {timeout:g} s "
                 f"({one_line(exc)}); start some with 'dask worker {address}'"
             ) from None
+        check_installs(client.run(installed_code), installed_code(), address)
         yield EventKind.THREADS, sum(client.nthreads().values())
         yield from client_events(client, tasks)
+
+
+#: The packages whose source a cluster worker must share with the coordinator.
+PACKAGES = ("analysis", "dem_cell", "spring_model", "experiments", "dragcell")
+
+
+def installed_code() -> str | None:
+    """Return a digest of the dragcell sources this process imports (``None``: not installed).
+
+    Run on each worker by :func:`dask_events`: a worker whose environment holds another
+    checkout, or none, would compute other numbers, or fail every point, under the same name.
+    """
+    import hashlib
+    import importlib.util
+
+    digest = hashlib.sha256()
+    for name in PACKAGES:
+        spec = importlib.util.find_spec(name)
+        if spec is None or not spec.submodule_search_locations:
+            return None
+        root = Path(next(iter(spec.submodule_search_locations)))
+        for path in sorted(root.rglob("*.py")):
+            digest.update(f"{name}/{path.relative_to(root)}".encode())
+            digest.update(path.read_bytes())
+    return digest.hexdigest()[:16]
+
+
+def check_installs(workers: dict[str, str | None], mine: str | None, address: str) -> None:
+    """Refuse a cluster whose workers do not run the coordinator's dragcell code, in one line.
+
+    Examples
+    --------
+    >>> check_installs({"tcp://a:1": "ab12", "tcp://b:1": "ab12"}, "ab12", "tcp://h:8786")
+    >>> check_installs({"tcp://a:1": None}, "ab12", "tcp://h:8786")
+    Traceback (most recent call last):
+    ...
+    analysis.errors.InputError: --scheduler tcp://h:8786: worker tcp://a:1 has no dragcell ...
+    """
+    for worker, code in sorted(workers.items()):
+        if code is None:
+            raise InputError(
+                f"--scheduler {address}: worker {worker} has no dragcell installed; install "
+                "it there from this clone (pip install /path/to/clone), see docs/sweeps.md"
+            )
+        if code != mine:
+            raise InputError(
+                f"--scheduler {address}: worker {worker} runs other dragcell code (sources "
+                f"{code}, here {mine}); install this clone's commit there, see docs/sweeps.md"
+            )

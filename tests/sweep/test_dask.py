@@ -101,3 +101,42 @@ class TestDaskSweep:
         with pytest.raises(InputError, match="--scheduler tcp://127.0.0.1:9: cannot connect"):
             next(dask_events([], "tcp://127.0.0.1:9", timeout=1))
         assert time.perf_counter() - started < 20
+
+
+class TestWorkerInstalls:
+    """Cluster workers must run the coordinator's code: installed from this clone."""
+
+    def test_the_clusters_workers_run_this_code(self, cluster):
+        from experiments.sweeps.workers import check_installs, installed_code
+
+        with distributed.Client(cluster, set_as_default=False) as client:
+            codes = client.run(installed_code)
+        assert len(codes) == 2 and set(codes.values()) == {installed_code()}
+        check_installs(codes, installed_code(), cluster)  # no error
+
+    def test_a_worker_without_dragcell_or_with_other_code_is_refused(self):
+        from experiments.sweeps.workers import check_installs
+
+        with pytest.raises(InputError, match="worker tcp://b:1 has no dragcell installed; install"):
+            check_installs({"tcp://a:1": "c0de", "tcp://b:1": None}, "c0de", "tcp://h:8786")
+        with pytest.raises(
+            InputError, match=r"runs other dragcell code \(sources 0ld, here c0de\)"
+        ):
+            check_installs({"tcp://a:1": "0ld"}, "c0de", "tcp://h:8786")
+
+    def test_the_digest_follows_the_source(self, tmp_path, monkeypatch):
+        from experiments.sweeps import workers
+
+        here = workers.installed_code()
+        fake = tmp_path / "fake"
+        for name in workers.PACKAGES:
+            (fake / name).mkdir(parents=True)
+            (fake / name / "__init__.py").write_text("")
+        monkeypatch.syspath_prepend(str(fake))
+        for name in workers.PACKAGES:
+            monkeypatch.delitem(__import__("sys").modules, name, raising=False)
+        import importlib
+
+        importlib.invalidate_caches()
+        other = workers.installed_code()
+        assert other is not None and other != here
