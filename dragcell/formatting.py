@@ -20,7 +20,8 @@ def human_summary(s: RunSummary) -> str:
         if s.mean
         else f"  <F> = {_gf(s.mean)}   std = {_gf(s.std)}",
         f"  spectrum: d ln P/d ln f = {s.psd_exponent:.3f} +- {s.psd_exponent_err:.3f} "
-        f"over {s.psd_band[0]:.3g}-{s.psd_band[1]:.3g} Hz",
+        f"over {s.psd_band[0]:.3g}-{s.psd_band[1]:.3g} Hz"
+        + ("" if s.psd_band_note is None else " (default band widened: see the warning)"),
         f"  correlation: t_c = {s.correlation_time:.4g} +- {s.correlation_time_err:.2g} s, "
         f"dx_c = {dxc}",
     ]
@@ -46,5 +47,12 @@ def human_fits(out: dict) -> str:
     lines = [f"k_eff (releases) = {fmt('k_eff')}", f"k_eff (build-ups) = {fmt('k_eff_buildup')}"]
     lf = out.get("mean_vs_log_speed")
     if lf:
-        lines.append(f"<F> = {lf['a']:.4g} {lf['b']:+.4g} ln v  [N, v in m/s]")
+
+        def pm(err):  # a fit through exactly as many points as parameters has no error
+            return "" if err is None else f" (+- {err:.2g})"
+
+        lines.append(
+            f"<F> = {lf['a']:.4g}{pm(lf.get('a_err'))} {lf['b']:+.4g}{pm(lf.get('b_err'))} "
+            "ln v  [N, v in m/s]"
+        )
     return "\n".join(lines)
