@@ -1,0 +1,76 @@
+import numpy as np
+import pytest
+
+from analysis.errors import InputError
+from analysis.inference import cluster_bootstrap, holm
+
+
+class TestClusterBootstrap:
+    def test_median_of_a_heavy_tailed_sample(self):
+        # Lognormal(mu = ln 0.35, sigma = 1): median exp(mu) = 0.35 exactly, mean
+        # exp(mu + 1/2) = 0.577 -- the shape of the DEM's dx_c over runs (median 0.34 d,
+        # mean 0.67 d).  54 runs on 6 seeds with a common log-offset per seed of sd 0.1.
+        rng = np.random.default_rng(3)
+        seeds = np.repeat(np.arange(6), 9)
+        x = np.exp(np.log(0.35) + rng.normal(0, 0.1, 6)[seeds] + rng.normal(0, 1.0, 54))
+        r = cluster_bootstrap(x, seeds)
+        assert r.ci[0] <= 0.35 <= r.ci[1]
+        # The interval excludes the mean of the law: the median is the robust centre the
+        # verdict can be stated on.  The sample median of 54 lognormal values has
+        # sd ~ 1.25 * 0.35 / sqrt(54) = 0.06, so the 95 % interval's upper end is ~0.47.
+        assert r.ci[1] < np.exp(np.log(0.35) + 0.5)
+        assert r.count == 54 and r.clusters == 6
+
+    def test_shared_offsets_widen_the_interval(self):
+        # When every run of a seed carries the same offset (sd 1) and the within-seed noise
+        # is small (sd 0.01), the mean's uncertainty is that of 4 offsets: se = 1/sqrt(4) =
+        # 0.5, so a 95 % interval is ~2 wide.  Treating the 40 runs as replicas would give
+        # ~0.3 (sd 1 / sqrt(40) * 2 * 1.96 ~ 0.6 at most).
+        rng = np.random.default_rng(0)
+        seeds = np.repeat(np.arange(4), 10)
+        x = rng.normal(0, 1, 4)[seeds] + rng.normal(0, 0.01, 40)
+        r = cluster_bootstrap(x, seeds, np.mean)
+        naive = 2 * 1.96 * x.std(ddof=1) / np.sqrt(40)
+        assert r.ci[1] - r.ci[0] > 1.5 * naive
+
+    def test_p_outside_matches_the_interval(self):
+        # The percentile interval at 95 % misses [lo, hi] exactly when p < 0.05.
+        rng = np.random.default_rng(1)
+        seeds = np.repeat(np.arange(6), 9)
+        x = rng.lognormal(np.log(0.34), 0.8, 54)
+        r = cluster_bootstrap(x, seeds)
+        assert r.p_outside(0.5, 2.0) < 0.05
+        assert r.ci[1] < 0.5
+        assert r.p_outside(0.1, 2.0) == 1.0
+
+    def test_one_cluster_has_no_interval(self):
+        r = cluster_bootstrap([1.0, 2.0, 3.0], [0, 0, 0])
+        assert r.estimate == 2.0 and np.isnan(r.ci[0])
+
+    def test_bad_input(self):
+        with pytest.raises(InputError, match="clusters has shape"):
+            cluster_bootstrap([1.0, 2.0], [0])
+        with pytest.raises(InputError, match="n_boot"):
+            cluster_bootstrap([1.0, 2.0], [0, 1], n_boot=10)
+
+
+class TestHolm:
+    def test_hand_computed(self):
+        # p = 0.001, 0.02, 0.03, 0.2, 0.04 (m = 5).  Sorted: 0.001, 0.02, 0.03, 0.04, 0.2;
+        # times 5, 4, 3, 2, 1: 0.005, 0.08, 0.09, 0.08, 0.2; running max: 0.005, 0.08,
+        # 0.09, 0.09, 0.2.  At alpha = 0.05 only the first survives (0.02 > 0.05 / 4), where
+        # an uncorrected 5 % rule would have rejected four.
+        h = holm([0.001, 0.02, 0.03, 0.2, 0.04])
+        np.testing.assert_allclose(h.adjusted, [0.005, 0.08, 0.09, 0.2, 0.09], rtol=1e-12)
+        assert h.reject.tolist() == [True, False, False, False, False]
+
+    def test_single_test_is_uncorrected(self):
+        h = holm([0.03])
+        assert h.adjusted.tolist() == [0.03] and h.reject.tolist() == [True]
+
+    def test_adjusted_capped_at_one(self):
+        assert holm([0.6, 0.7]).adjusted.tolist() == [1.0, 1.0]
+
+    def test_bad_input(self):
+        with pytest.raises(InputError, match="pvalues must lie"):
+            holm([0.1, 1.5])
