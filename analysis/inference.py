@@ -60,6 +60,18 @@ class ClusterEstimate:
         far = self.boot >= lo if self.estimate < lo else self.boot <= hi
         return float(min(1.0, 2 * (far.sum() + 1) / (self.boot.size + 1)))
 
+    def p_inside(self, lo: float, hi: float) -> float:
+        """Bootstrap p-value of "the statistic lies outside [lo, hi]" [-].
+
+        Twice the larger fraction of resampled statistics beyond either bound (two one-sided
+        tests: p < 1 - level exactly when the interval lies inside [lo, hi]); 1 when the
+        estimate lies outside.
+        """
+        if not lo <= self.estimate <= hi or self.boot.size == 0:
+            return 1.0
+        beyond = max((self.boot < lo).sum(), (self.boot > hi).sum())
+        return float(min(1.0, 2 * (beyond + 1) / (self.boot.size + 1)))
+
 
 def cluster_bootstrap(
     values: ArrayLike,
@@ -96,7 +108,9 @@ def cluster_bootstrap(
     Each resample draws as many clusters as there are, with replacement, and pools all runs
     of the drawn clusters (the cluster bootstrap of Davison & Hinkley 1997, Sec. 3.8; strategy
     1, resampling the top level only, which keeps the within-cluster correlation).  With few
-    clusters the interval is coarse: it takes at most C(2c - 1, c) distinct values.
+    clusters the interval is coarse (at most C(2c - 1, c) distinct resamples) and too narrow:
+    it cannot reach beyond the most extreme cluster, and it ignores the t-factor of c - 1
+    degrees of freedom, so with 3-6 clusters read it as a lower bound on the uncertainty.
 
     Examples
     --------

@@ -6,7 +6,9 @@ growth with a and omega, the product form) from a
 :class:`~experiments.report.families.ReportData`; each says "agree", "disagree",
 "inconclusive" or "not measured" and states the criterion
 (:data:`~experiments.report.verdicts.TOL`) and, for a disagreement, its possible causes
-(:data:`CAUSES`).  :func:`conditions` is the sentence on the runs behind the numbers.
+(:data:`CAUSES`).  The rows over one value per run (spectrum, tails, Delta x_c) are judged
+with the shared packings as blocks in :mod:`~experiments.report.blocked`.  :func:`conditions`
+is the sentence on the runs behind the numbers.
 """
 
 from __future__ import annotations
@@ -18,9 +20,10 @@ import numpy as np
 from analysis import critical
 from analysis.stats import mean_sem
 
+from . import blocked
 from .families import ReportData
 from .paper import PAPER, PAPER_RATE_PER_DECADE
-from .verdicts import TOL, Row, Verdict, value_range
+from .verdicts import Row, Verdict, value_range
 
 
 def _pm(value: float, err: float, digits: int = 3) -> str:
@@ -62,11 +65,11 @@ def comparison(data: ReportData) -> list[Row]:
     return [
         _row_gamma_c(data),
         _row_beta(data),
-        _row_spectrum(data),
-        _row_force_tail(data),
-        _row_event_tail(data, "size"),
-        _row_event_tail(data, "duration"),
-        _row_dx_c(data),
+        blocked.spectrum_row(data.ok),
+        blocked.force_tail_row(data.ok, CAUSES),
+        blocked.event_tail_row(data.ok, "size", CAUSES),
+        blocked.event_tail_row(data.ok, "duration", CAUSES),
+        blocked.dx_c_row(data.ok, CAUSES),
         _row_mean_square(data),
         _row_size(data),
         _row_rate(data),
@@ -138,89 +141,6 @@ def _fit_row(q: str, paper: str, dem: str, ok: bool, note: str, g: critical.Gamm
     if problem:
         return Row(q, paper, dem, Verdict.INCONCLUSIVE, f"{note} Inconclusive: {problem}.")
     return Row(q, paper, dem, _verdict(ok), note)
-
-
-def _row_spectrum(d: ReportData) -> Row:
-    q, paper = "spectral exponent (log-log slope of P(f) at high f)", "≈ −2"
-    m, sem, n = _finite_mean_sem(p.summary.get("psd_exponent") for p in d.ok)
-    if n == 0:
-        return _absent(q, paper, "no spectral fit succeeded")
-    ok = abs(m - PAPER["psd_exponent"]) <= max(
-        2 * sem if np.isfinite(sem) else 0, TOL["psd_exponent"]
-    )
-    return Row(
-        q,
-        paper,
-        f"{_pm(m, sem)} (mean of {n} runs)",
-        _verdict(ok),
-        f"agree within ±{TOL['psd_exponent']} or 2 standard errors.  Above the gauge "
-        "resonance the slope is the gauge's, not the medium's.",
-    )
-
-
-def _row_force_tail(d: ReportData) -> Row:
-    q, paper = "tail of P(F/<F>)", "exponential"
-    m, sem, n = _finite_mean_sem(t.cv for t in d.force_tails)
-    if n == 0:
-        return _absent(q, paper, "no run with enough samples above <F>")
-    return _tail_row(
-        q,
-        paper,
-        m,
-        sem,
-        f"mean over {n} runs of the excess CV above <F> (block bootstrap over correlation times)",
-    )
-
-
-def _row_event_tail(d: ReportData, quantity: str) -> Row:
-    q = f"avalanche {quantity} distribution"
-    t = d.event_tail(quantity)
-    if not np.isfinite(t.cv):
-        return _absent(q, "exponential", "too few avalanches")
-    note = f"excess CV above the mean of {t.count} pooled events scaled by their run's mean"
-    if quantity == "duration":
-        note += (
-            "; durations are whole numbers of samples, which pulls the CV of short events below 1"
-        )
-    return _tail_row(q, "exponential", t.cv, t.cv_err, note)
-
-
-def _tail_row(q: str, paper: str, cv: float, err: float, how: str) -> Row:
-    ok = abs(cv - 1) <= max(TOL["tail_cv"], 2 * err if np.isfinite(err) else 0)
-    shape = (
-        "exponential"
-        if ok
-        else ("lighter than exponential" if cv < 1 else "heavier than exponential")
-    )
-    note = (
-        f"{how}; 1 for an exponential tail, 0.76 for a Gaussian; agree within "
-        f"±{TOL['tail_cv']} or 2 standard errors."
-    )
-    if not ok:
-        note += " " + (CAUSES["light"] if cv < 1 else CAUSES["heavy"])
-    return Row(q, f"{paper} (excess CV = 1)", f"CV = {_pm(cv, err)}: {shape}", _verdict(ok), note)
-
-
-def _row_dx_c(d: ReportData) -> Row:
-    q, paper = "correlation length Δx_c = v t_c", "≈ one disk diameter (0.81 cm)"
-    m, sem, n = _finite_mean_sem(p.summary.get("correlation_length") for p in d.ok)
-    if n == 0:
-        return _absent(q, paper, "no correlation time could be fitted")
-    diam = float(np.mean([p.mean_diameter for p in d.ok]))
-    ok = diam / TOL["dx_c_factor"] <= m <= diam * TOL["dx_c_factor"]
-    note = (
-        f"agree within a factor {TOL['dx_c_factor']:g} of the mean disk diameter "
-        f"({100 * diam:.3g} cm)."
-    )
-    if not ok and m < diam:
-        note += " " + CAUSES["short_dx"]
-    return Row(
-        q,
-        paper,
-        f"{_pm(100 * m, 100 * sem)} cm = {m / diam:.2g} diameters (mean of {n} runs)",
-        _verdict(ok),
-        note,
-    )
 
 
 def _row_mean_square(d: ReportData) -> Row:

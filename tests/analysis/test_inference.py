@@ -74,3 +74,14 @@ class TestHolm:
     def test_bad_input(self):
         with pytest.raises(InputError, match="pvalues must lie"):
             holm([0.1, 1.5])
+
+
+class TestPInside:
+    def test_equivalence_matches_the_interval(self):
+        # A tight sample around 1 (sd 0.02, 60 runs on 6 seeds): its 95 % interval lies
+        # inside [0.88, 1.12], so the two one-sided tests reject "outside" at 5 %.
+        rng = np.random.default_rng(2)
+        r = cluster_bootstrap(1 + rng.normal(0, 0.02, 60), np.repeat(np.arange(6), 10), np.mean)
+        assert 0.88 < r.ci[0] and r.ci[1] < 1.12
+        assert r.p_inside(0.88, 1.12) < 0.05
+        assert r.p_inside(1.1, 1.2) == 1.0
