@@ -24,26 +24,32 @@ import math
 
 import numpy as np
 from numpy.typing import ArrayLike
+from scipy.stats import t as student_t
 
 from analysis import avalanches
 from analysis.errors import InputError
 from analysis.exponents import PowerLawInterval
 from analysis.stats import mean_sem
 from experiments.report.data import RunPoint
-from experiments.report.verdicts import Row, Verdict
+from experiments.report.verdicts import MIN_EVENT_SAMPLES, Row, Verdict
 
 from .gauge_stats import (
     KIND_LABEL,
     KINDS,
     LEVEL,
+    MASS,
     STIFFNESS,
     SWEEP,
     GaugeRun,
+    Slope,
+    blocked_exponent,
+    design_problem,
     paired_slope,
     stiffness_exponent,
 )
 from .gauge_text import (
     PAPER_CLAIM,
+    SEPARATED,
     TITLE,
     _conditions,
     _criterion,
@@ -110,6 +116,7 @@ def measure(point: RunPoint) -> GaugeRun:
         float(s.force.std() / mean) if mean else math.nan,
         rel.count / drive_cm,
         rel.mean_duration / s.dt,
+        1e-3 * float(point.value_or_default(MASS)),
     )
 
 
@@ -149,7 +156,9 @@ def section(points: list[RunPoint]) -> Section:
         return _missing(mine, done, levels)
     fits = {kind: _fit(levels, kind) for kind in KINDS}
     runs = [r for rs in levels.values() for r in rs]
-    rows = tuple(_row(kind, fits[kind], runs) for kind in KINDS)
+    paired = {kind: blocked_exponent(runs, kind) for kind in KINDS}
+    problem = design_problem(runs)
+    rows = tuple(_row(kind, fits[kind], paired[kind], problem, runs) for kind in KINDS)
     slopes = {
         name: paired_slope(
             np.log([r.stiffness for r in runs]),
@@ -162,12 +171,12 @@ def section(points: list[RunPoint]) -> Section:
         [
             _conditions(mine, done),
             _table(levels),
-            _fit_text(fits, runs),
+            _fit_text(fits, paired, problem, runs),
             _slope_text(slopes, runs, levels),
             _criterion(),
         ]
     )
-    return Section(TITLE, body, (("keff_gauge", _figure(levels, fits)),), rows)
+    return Section(TITLE, body, (("keff_gauge", _figure(levels, fits, paired, problem)),), rows)
 
 
 def _replica(p: RunPoint) -> int:
@@ -188,11 +197,12 @@ def _fit(levels: dict[float, list[GaugeRun]], kind: str) -> PowerLawInterval | s
     return stiffness_exponent(k, m)
 
 
-def _finding(fit: PowerLawInterval) -> tuple[Verdict, str, str]:
-    """(verdict, DEM text, interpretation sentence) of a fit of q."""
-    q, (lo, hi) = fit.fit.exponent, fit.exponent_ci
-    qtext = f"q = {q:.2f}, {100 * LEVEL:.0f}% [{lo:.2f}, {hi:.2f}]"
-    kind = follows(fit.exponent_ci)
+def _finding(fit: Slope) -> tuple[Verdict, str, str]:
+    """(verdict, DEM text, interpretation sentence) of the packings-as-blocks fit of q."""
+    q = fit.slope
+    lo, hi = q - fit.half_width, q + fit.half_width
+    qtext = f"q = {q:.2f}, {100 * LEVEL:.0f}% [{lo:.2f}, {hi:.2f}] (packings as blocks)"
+    kind = follows((lo, hi))
     if kind == "gauge":
         return (
             Verdict.DISAGREE,
@@ -230,48 +240,85 @@ def _finding(fit: PowerLawInterval) -> tuple[Verdict, str, str]:
     )
 
 
-def _row(kind: str, fit: PowerLawInterval | str, runs: list[GaugeRun]) -> Row:
+def _p_value(fit: Slope, verdict: Verdict) -> tuple[float, str]:
+    """p-value of the null the verdict rejects: q = 1 for "agree", q = 0 otherwise."""
+    if not np.isfinite(fit.err) or fit.err <= 0:
+        return math.nan, ""
+    q0 = 1.0 if verdict == Verdict.AGREE else 0.0
+    p = 2 * float(student_t.sf(abs(fit.slope - q0) / fit.err, fit.dof))
+    return p, f"q = {q0:g}"
+
+
+def _row(
+    kind: str,
+    fit: PowerLawInterval | str,
+    paired: Slope | None,
+    problem: str | None,
+    runs: list[GaugeRun],
+) -> Row:
     quantity = f"k_eff from {KIND_LABEL[kind]} against the gauge stiffness k"
     crit = (
-        f"Criterion: fit k_eff = A k^q to the replica means; q's {100 * LEVEL:.0f}% "
-        "Student-t interval containing 1 and not 0 = follows the gauge (disagree with "
-        "the paper's reading), containing 0 and not 1 = independent of the gauge (agree), "
-        f"otherwise inconclusive.  Releases last {_durations(runs)} samples on average, so "
-        "the sampling interval may bound the rate peak (not tested)."
+        "Criterion: fit ln k_eff = c_packing + q ln k to every run (one intercept per "
+        f"packing, the packings as blocks); q's {100 * LEVEL:.0f}% Student-t interval "
+        "containing 1 and not 0 = follows the gauge (disagree with the paper's reading), "
+        "containing 0 and not 1 = independent of the gauge (agree), otherwise inconclusive; "
+        "judged only when the scan varies the stiffness alone and resolves the releases "
+        f"(≥ {MIN_EVENT_SAMPLES} samples)."
     )
-    if isinstance(fit, str):
-        return Row(quantity, PAPER_CLAIM, "—", Verdict.INCONCLUSIVE, f"{fit}. {crit}")
-    verdict, dem, why = _finding(fit)
-    return Row(quantity, PAPER_CLAIM, dem, verdict, f"{why} {crit}")
+    if isinstance(fit, str) or paired is None:
+        why = fit if isinstance(fit, str) else "too few runs with events"
+        return Row(quantity, PAPER_CLAIM, "—", Verdict.INCONCLUSIVE, f"{why}. {crit}")
+    verdict, dem, why = _finding(paired)
+    p, null = _p_value(paired, verdict)
+    if problem:
+        return Row(
+            quantity,
+            PAPER_CLAIM,
+            f"{problem.split(':')[0]}: q = {paired.slope:.2f}, {100 * LEVEL:.0f}% "
+            f"[{paired.slope - paired.half_width:.2f}, {paired.slope + paired.half_width:.2f}]"
+            " (packings as blocks), not judged",
+            Verdict.INCONCLUSIVE,
+            f"Not judged: {problem}.  {SEPARATED}  {crit}",
+            p,
+            null,
+        )
+    return Row(quantity, PAPER_CLAIM, dem, verdict, f"{why} {crit}", p, null)
 
 
-def _fit_text(fits: dict[str, PowerLawInterval | str], runs: list[GaugeRun]) -> str:
+def _fit_text(
+    fits: dict[str, PowerLawInterval | str],
+    paired: dict[str, Slope | None],
+    problem: str | None,
+    runs: list[GaugeRun],
+) -> str:
     lines = []
     for kind, fit in fits.items():
-        if isinstance(fit, str):
+        if isinstance(fit, str) or paired[kind] is None:
             lines.append(f"- {KIND_LABEL[kind]}: no fit ({fit}).")
             continue
-        verdict, dem, why = _finding(fit)
+        verdict, dem, why = _finding(paired[kind])
+        lo, hi = fit.exponent_ci
         lines.append(
-            f"- {KIND_LABEL[kind]}: k_eff = {fit.fit.prefactor:.3g} N/m × "
-            f"(k / 1 N/m)^{fit.fit.exponent:.3f} ± {fit.fit.exponent_err:.2g} (s.e.); "
-            f"{dem} (**{verdict}**).  {why}"
+            f"- {KIND_LABEL[kind]}: through the replica means k_eff = "
+            f"{fit.fit.prefactor:.3g} N/m × (k / 1 N/m)^{fit.fit.exponent:.3f} "
+            f"({100 * LEVEL:.0f}% [{lo:.2f}, {hi:.2f}], m - 2 dof); with the packings as "
+            f"blocks {dem}"
+            + (f" (**{verdict}**).  {why}" if not problem else " (not judged, below).")
         )
     caveat = (
         f"Releases last {_durations(runs)} sampling intervals on "
         "average (per run): with events that short a rate is bounded by its size over one "
-        "interval, so the sampling may set part of k_eff (not tested: every run samples "
-        "at one interval)."
+        "interval, so the sampling may set part of k_eff."
     )
+    if problem:
+        caveat += f"  **Not judged**: {problem}.  {SEPARATED}"
     return (
-        "Fit k_eff = A k^q (least squares in ln k_eff on ln k over the replica means):\n\n"
-        + "\n".join(lines)
-        + "\n\n"
-        + caveat
+        "Fit k_eff = A k^q, through the replica means (the figure's line) and with one "
+        "intercept per packing (the verdict's):\n\n" + "\n".join(lines) + "\n\n" + caveat
     )
 
 
-def _figure(levels: dict[float, list[GaugeRun]], fits: dict):
+def _figure(levels: dict[float, list[GaugeRun]], fits: dict, paired: dict, problem):
     fig, axes = figure(size=(5.5, 4.4))
     ax = axes[0, 0]
     k = np.array(list(levels))
@@ -320,10 +367,12 @@ def _figure(levels: dict[float, list[GaugeRun]], fits: dict):
     )
     open_fits = [
         kind
-        for kind, f in fits.items()
-        if isinstance(f, str) or _finding(f)[0] == Verdict.INCONCLUSIVE
+        for kind, f in paired.items()
+        if problem or f is None or _finding(f)[0] == Verdict.INCONCLUSIVE
     ]
-    if open_fits:
+    if problem:
+        note_on(ax, "not judged: " + problem.split(",")[0])
+    elif open_fits:
         note_on(
             ax, "inconclusive fit: " + ", ".join(KIND_LABEL[x].split(" (")[0] for x in open_fits)
         )

@@ -3,7 +3,9 @@
 The scene keys of the scanned gauge, the event kinds, the confidence level and
 :class:`GaugeRun`, the numbers of one run; :func:`stiffness_exponent` fits k_eff = A k^q to the
 per-stiffness means, and :func:`paired_slope` the change of a quantity with the gauge, one
-intercept per packing (:class:`Slope`).  The section built on them is
+intercept per packing (:class:`Slope`); :func:`blocked_exponent` is that slope for ln k_eff,
+the verdicts' fit, and :func:`design_problem` says when the scan cannot separate the gauge
+stiffness from its moving mass or from the sampling.  The section built on them is
 :mod:`experiments.results.gauge`.
 """
 
@@ -18,6 +20,7 @@ from scipy.stats import t as student_t
 
 from analysis.errors import InputError
 from analysis.exponents import PowerLawInterval, power_law_interval
+from experiments.report.verdicts import MIN_EVENT_SAMPLES
 
 SWEEP = "gauge"
 #: Scene keys of the scanned gauge: its stiffness [N/m] and moving mass [g].
@@ -53,6 +56,8 @@ class GaugeRun:
     release_samples : float
         Mean release duration in sampling intervals [-]: a rate peak of events one or two
         samples long is bounded by size / dt, so this says how far the sampling may set it.
+    moving_mass : float
+        Moving mass of the gauge [kg] (NaN when the scene does not say).
     """
 
     point: str
@@ -63,6 +68,7 @@ class GaugeRun:
     cv: float
     releases_per_cm: float
     release_samples: float
+    moving_mass: float = math.nan
 
 
 @dataclass(frozen=True)
@@ -164,3 +170,68 @@ def paired_slope(x: ArrayLike, y: ArrayLike, group: ArrayLike) -> Slope:
         return Slope(b, math.nan, max(dof, 0), math.nan)
     err = math.sqrt(float(np.sum((yc - b * xc) ** 2)) / dof / sxx)
     return Slope(b, err, dof, float(student_t.ppf(0.5 + LEVEL / 2, dof) * err))
+
+
+def release_range(runs: list[GaugeRun]) -> str:
+    """``"lo–hi"`` of the runs' mean release durations in samples (``"n/a"`` without any)."""
+    d = [r.release_samples for r in runs if np.isfinite(r.release_samples)]
+    return f"{min(d):.2g}–{max(d):.2g}" if d else "n/a"
+
+
+def blocked_exponent(runs: list[GaugeRun], kind: str) -> Slope | None:
+    """Fit k_eff ~ k^q with the packings as blocks: ln k_eff on ln k, one intercept each.
+
+    Parameters
+    ----------
+    runs : list of GaugeRun
+        Every measured run of the scan.
+    kind : {"release", "buildup"}
+        Which events' k_eff.
+
+    Returns
+    -------
+    Slope or None
+        The common slope q with its standard error and ``LEVEL`` half-width from the
+        within-packing residuals (:func:`~.gauge_stats.paired_slope`); ``None`` with fewer
+        than 3 runs with that kind of event.
+
+    Notes
+    -----
+    The same packings are used at every k, so a packing's offset in ln k_eff is common to
+    its runs; the fixed-effects slope removes it rather than counting it as noise, which the
+    fit through the replica means does (its interval is the scatter of the means about the
+    line, on m - 2 dof).
+    """
+    good = [r for r in runs if np.isfinite(r.k_eff[kind]) and r.k_eff[kind] > 0]
+    if len(good) < 3 or len({r.stiffness for r in good}) < 2:
+        return None
+    return paired_slope(
+        np.log([r.stiffness for r in good]),
+        np.log([r.k_eff[kind] for r in good]),
+        [r.replica for r in good],
+    )
+
+
+def design_problem(runs: list[GaugeRun]) -> str | None:
+    """Why the scan cannot separate the gauge stiffness from the rest, or ``None``.
+
+    Two problems are checked: the moving mass changed with the stiffness (so any change of
+    k_eff is the stiffness's or the mass's), and the releases last fewer than
+    :data:`~experiments.report.verdicts.MIN_EVENT_SAMPLES` samples on average (so the rate
+    peak is bounded by size / dt, the sampling's, not the medium's).
+    """
+    parts = []
+    masses = {r.moving_mass for r in runs if np.isfinite(r.moving_mass)}
+    if len(masses) > 1:
+        parts.append(
+            f"confounded: the moving mass changed with the stiffness "
+            f"({1e3 * min(masses):g}–{1e3 * max(masses):g} g), so a change of k_eff is the "
+            "stiffness's or the mass's"
+        )
+    d = [r.release_samples for r in runs if np.isfinite(r.release_samples)]
+    if d and np.median(d) < MIN_EVENT_SAMPLES:
+        parts.append(
+            f"releases last {release_range(runs)} samples (< {MIN_EVENT_SAMPLES}), so the rate "
+            "peak is bounded by the sampling"
+        )
+    return "; ".join(parts) or None

@@ -18,7 +18,17 @@ from analysis.stats import mean_sem
 from experiments.report.data import RunPoint
 from experiments.report.verdicts import Row, Verdict
 
-from .gauge_stats import KIND_LABEL, KINDS, LEVEL, MASS, STIFFNESS, SWEEP, GaugeRun, Slope
+from .gauge_stats import (
+    KIND_LABEL,
+    KINDS,
+    LEVEL,
+    MASS,
+    STIFFNESS,
+    SWEEP,
+    GaugeRun,
+    Slope,
+    release_range,
+)
 from .sections import Section, md_table, progress
 
 TITLE = "What k_eff measures: the gauge-stiffness scan"
@@ -28,9 +38,16 @@ PAPER_CLAIM = (
 )
 
 
+#: The sweep that separates what the shipped scan confounds, and how to price it.
+SEPARATED = (
+    "`scenes/sweeps/gauge_stiffness.toml` separates them: the stiffness at a fixed moving "
+    "mass, sampled finely enough that a release spans ≥ 5 samples (its cost: `dragcell "
+    "sweep scenes/sweeps/gauge_stiffness.toml --list`; not run yet)."
+)
+
+
 def _durations(runs: list[GaugeRun]) -> str:
-    d = [r.release_samples for r in runs if np.isfinite(r.release_samples)]
-    return f"{min(d):.2g}–{max(d):.2g}" if d else "n/a"
+    return release_range(runs)
 
 
 def _missing(mine: list[RunPoint], done: list[RunPoint], levels: dict) -> Section:
@@ -153,8 +170,12 @@ def _slope_text(slopes: dict[str, Slope], runs: list[GaugeRun], levels: dict) ->
 def _criterion() -> str:
     return (
         "Criterion of the verdicts: the paper reads k_eff as the chains' stiffness, which "
-        "cannot depend on the gauge.  If q's 95% interval contains 1 and excludes 0, "
-        "k_eff follows the gauge (the DEM's k_eff is the gauge's: disagree with that "
-        "reading); if it contains 0 and excludes 1, it is independent of the gauge "
-        "(agree); otherwise inconclusive."
+        "cannot depend on the gauge.  q is fitted to every run with one intercept per "
+        "packing (the same packings at every k are blocks, not replicas).  If q's 95% "
+        "interval contains 1 and excludes 0, k_eff follows the gauge (the DEM's k_eff is the "
+        "gauge's: disagree with that reading); if it contains 0 and excludes 1, it is "
+        "independent of the gauge (agree); otherwise inconclusive.  A scan that changes the "
+        "moving mass with the stiffness, or whose releases last fewer than 5 samples, is "
+        "not judged.  The paper's k_eff is a slope of the peak rate over several speeds; "
+        "with one speed per run it is the ratio peak / v."
     )

@@ -41,6 +41,7 @@ SWEEPS = {
     "packing_mu": "gamma sweep at the refitted mu_b",
     "tracer": "tracer-size sweep",
     "gauge": "k_eff against the gauge",
+    "gauge_stiffness": "k_eff against the gauge stiffness at a fixed moving mass (not run yet)",
 }
 #: Section builders of the points, in page order ("module:function" in this package).
 SECTIONS = (

@@ -25,16 +25,20 @@ from experiments.report.data import RunPoint
 
 #: The four stiffnesses of the real scan [N/m] with the masses in step [g] (resonance fixed).
 GAUGES = ((1000.0, 4.0), (2000.0, 8.0), (4000.0, 16.0), (8000.0, 32.0))
+#: The same stiffnesses at one moving mass: what separates stiffness from mass.
+FIXED_MASS = tuple((k, 4.0) for k, _ in GAUGES)
+#: Event lengths drawn uniformly from [lo, hi) samples: resolved (mean 7) or not (mean 3).
+RESOLVED, SHORT = (5, 10), (1, 6)
 SAMPLES, DT, SPEED = 4000, 0.01, 2.83e-3  # [-], [s], [m/s] (a small cell at 10 mHz)
 
 
-def _ramps(seed: int, stiffness: float, k_true: float) -> ForceSeries:
+def _ramps(seed: int, stiffness: float, k_true: float, lengths=RESOLVED) -> ForceSeries:
     rng = np.random.default_rng([seed, int(stiffness)])
     k_run = k_true * math.exp(0.1 * rng.normal())
     step = k_run * SPEED * DT
     inc = []
     while len(inc) < SAMPLES:
-        length = int(rng.integers(1, 6))
+        length = int(rng.integers(*lengths))
         up = step * np.clip(1 + 0.2 * rng.normal(size=length), 0.2, None)
         down = np.clip(1 + 0.2 * rng.normal(size=length), 0.2, None)
         inc += [*up, *(-down * up.sum() / down.sum())]  # back to the base every cycle
@@ -42,16 +46,17 @@ def _ramps(seed: int, stiffness: float, k_true: float) -> ForceSeries:
     return ForceSeries(np.arange(SAMPLES) * DT, force, SPEED, "synthetic", {"k_run": k_run})
 
 
-def gauge_points(root, k_of, gauges=GAUGES, replicas=2) -> list[RunPoint]:
+def gauge_points(root, k_of, gauges=FIXED_MASS, replicas=2, lengths=RESOLVED) -> list[RunPoint]:
     """Finished gauge-sweep points with run files on disk, as load_points returns them.
 
     ``k_of(k)`` is the built-in K [N/m] at gauge stiffness k [N/m]; replica r is seed r.
+    By default the stiffness is scanned at one moving mass and the events are resolved.
     """
     points = []
     for k, mass in gauges:
         for r in range(replicas):
             pid = f"stiffness_N_per_m{k:g}_moving_mass_g{mass:g}_r{r}"
-            path = write_series(root / f"{pid}.h5", _ramps(r, k, k_of(k)))
+            path = write_series(root / f"{pid}.h5", _ramps(r, k, k_of(k), lengths))
             scene = {
                 "gauge": {"stiffness_N_per_m": k, "moving_mass_g": mass, "damping_ratio": 0.5},
                 "disks": {"packing_fraction": 0.754},
@@ -88,10 +93,10 @@ class TestKEffOf:
                 assert run.k_eff[kind] == pytest.approx(truth, rel=0.10), (p.id, kind)
 
     def test_release_duration_in_samples(self, following_points):
-        # every release lasts as many samples as the build-up before it, 1..5 uniformly: mean
-        # 3, sd sqrt(2) over ~650 events per run, so 0.2 is > 3.5 standard errors
+        # every release lasts as many samples as the build-up before it, 5..9 uniformly: mean
+        # 7, sd sqrt(2) over ~285 events per run (se 0.084), so 0.3 is > 3.5 standard errors
         for p in following_points:
-            assert rg.measure(p).release_samples == pytest.approx(3.0, abs=0.2)
+            assert rg.measure(p).release_samples == pytest.approx(7.0, abs=0.3)
 
     def test_no_event_gives_nan(self):
         assert math.isnan(rg.k_eff_of(np.linspace(1.0, 0.0, 20), 0.1, 1.0, "buildup"))
@@ -121,6 +126,29 @@ class TestSection:
             assert row.verdict == "agree"
         # <F> does not depend on k by construction: its slope must be within noise
         assert sec.body.split("<F>:")[1].split("\n")[0].count("within noise") == 1
+
+    def test_mass_in_step_and_short_releases_are_not_judged(self, tmp_path):
+        # The shipped scan's design: moving mass in step with k and releases of 1..5 samples.
+        # K = 80 N/m at every k, so the truth is "independent"; the row must still refuse a
+        # verdict, since such a scan could not have told stiffness from mass or sampling.
+        sec = rg.section(gauge_points(tmp_path, lambda k: 80.0, gauges=GAUGES, lengths=SHORT))
+        for row in sec.rows:
+            assert row.verdict == "inconclusive", row
+            assert row.dem.startswith("confounded: ")
+            assert "the moving mass changed with the stiffness (4–32 g)" in row.note
+            assert "samples (< 5)" in row.note and "gauge_stiffness.toml" in row.note
+        assert "**Not judged**" in sec.body
+
+    def test_blocked_exponent_removes_the_packing_offsets(self):
+        # Two packings offset by a factor e in k_eff, both exactly k^0.5: the fixed-effects
+        # slope is 0.5 with zero residual, whatever the offsets.
+        runs = [
+            rg.GaugeRun("p", r, k, {"release": c * k**0.5, "buildup": c * k**0.5}, 1, 1, 1, 7)
+            for r, c in ((0, 1.0), (1, math.e))
+            for k in (1e3, 2e3, 4e3)
+        ]
+        s = rg.blocked_exponent(runs, "release")
+        assert s.slope == pytest.approx(0.5, rel=1e-12) and s.err == pytest.approx(0, abs=1e-9)
 
     def test_ratio_column_is_k_eff_over_k(self, following_points):
         # K = 0.1 k: the k_eff/k column must read 0.1 within the 10 % run scatter
