@@ -24,6 +24,7 @@ import math
 from pathlib import Path
 
 import numpy as np
+from scipy.stats import t as student_t
 
 from analysis.errors import InputError, require
 from analysis.series import GF
@@ -105,12 +106,17 @@ def _row(law: RateGrowth) -> Row:
         f"inside it: {why}.  Expected: no growth (rigid Coulomb disks do not age, and the "
         "paper ascribes its growth to ageing of the force network)."
     )
+    paper = paper_growth(law.rates[0])
+    dof = len(law.seeds) - 1
+    p = 2 * float(student_t.sf(abs(law.growth - paper) / law.se, dof)) if law.se > 0 else np.nan
     return Row(
         "growth of <F> with rate ω (quasi-static range)",
         f"logarithmic, {PAPER_RATE_PER_DECADE:.2f} <F> per decade at 5e-4 Hz",
         dem,
         verdict,
         note,
+        p,
+        f"growth = {paper:.3f} per decade" if verdict == Verdict.DISAGREE else "",
     )
 
 

@@ -19,6 +19,7 @@ from collections import Counter
 
 import numpy as np
 from scipy import stats
+from scipy.stats import t as student_t
 
 from analysis.errors import InputError
 from analysis.exponents import PowerLawInterval
@@ -278,6 +279,18 @@ def _exponent_row(fit: PowerLawInterval, n_sizes: int) -> Row:
         "power law through the replica means at each a; agree "
         "when the 95 % interval lies above 1, disagree when at or below 1, "
         "inconclusive when it contains 1.",
+        _p_exponent(fit, n_sizes),
+        "p = 1" if exponent_verdict(fit) in (Verdict.AGREE, Verdict.DISAGREE) else "",
+    )
+
+
+def _p_exponent(fit: PowerLawInterval, n_sizes: int) -> float:
+    """Two-sided Student-t p-value of p = 1, from the interval's half-width (m - 2 dof)."""
+    lo, hi = fit.exponent_ci
+    t_crit = student_t.ppf(0.5 + fit.level / 2, n_sizes - 2)
+    err = (hi - lo) / 2 / t_crit
+    return (
+        2 * float(student_t.sf(abs(fit.fit.exponent - 1) / err, n_sizes - 2)) if err > 0 else np.nan
     )
 
 
@@ -296,6 +309,8 @@ def _trend_row(which: str, trends: dict[str, PairedTrend | None]) -> Row:
         f"every a), mean ± se over packings; agree when negative beyond 2 se, "
         f"disagree when positive beyond 2 se (with {t.n} packings 2 se is not a 95 % "
         "interval).",
+        2 * float(student_t.sf(abs(t.slope) / t.se, t.n - 1)) if t.se > 0 else np.nan,
+        "slope = 0" if trend_verdict(t) in (Verdict.AGREE, Verdict.DISAGREE) else "",
     )
 
 
