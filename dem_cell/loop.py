@@ -114,6 +114,8 @@ class Simulation:
         self.scene = scene
         state = initial_state(scene) if state is None else state
         self.step = state.step
+        #: Steps the plate has stood still (:meth:`hold`); the plate angle lags by them.
+        self.held = 0
         self.radii = state.radii
         self.space = _space(scene)
         drive.add_rings(self.space, scene)
@@ -145,8 +147,8 @@ class Simulation:
 
     @property
     def plate_angle(self) -> float:
-        """Angle the plate has turned [rad]."""
-        return drive.plate_angle(self.scene, self.step)
+        """Angle the plate has turned [rad] (holds excluded)."""
+        return drive.plate_angle(self.scene, self.step - self.held)
 
     def run(self, steps: int, observers: Sequence[Observer] = ()) -> None:
         """Advance ``steps`` time steps.
@@ -163,14 +165,42 @@ class Simulation:
         periods = [(obs.period, obs) for obs in observers]
         every = self.scene.solver.freeze_check_steps if self.freezer is not None else 0
         for _ in range(steps):
-            lab.angle = -drive.plate_angle(self.scene, self.step)
-            space.step(dt)
-            self.step += 1
-            if every and self.step % every == 0:
-                self._freeze_idle()
-            for period, obs in periods:
-                if self.step % period == 0:
-                    obs(self)
+            lab.angle = -drive.plate_angle(self.scene, self.step - self.held)
+            self._step(space, dt, every, periods)
+
+    def hold(self, steps: int, observers: Sequence[Observer] = ()) -> None:
+        """Advance ``steps`` time steps with the plate standing still (slide-hold-slide).
+
+        In the plate frame the lab-fixed parts then stop too: the lab body (pins, gauge
+        anchor) keeps its angle with zero angular velocity, the rings' surface velocity and the
+        tracer's spin are zero; each step is otherwise :meth:`run`'s.  Afterwards the drive is
+        restored and :attr:`held` counts the steps, so the next :meth:`run` resumes the plate
+        where it stopped.  A held simulation cannot be checkpointed (:meth:`state` refuses):
+        the hold is not part of :class:`State`.
+        """
+        space, lab, dt = self.space, self.lab, self.scene.solver.dt
+        periods = [(obs.period, obs) for obs in observers]
+        every = self.scene.solver.freeze_check_steps if self.freezer is not None else 0
+        rings = [(shape, shape.surface_velocity) for shape in space.static_body.shapes]
+        spin = self.tracer.angular_velocity
+        lab.angular_velocity, self.tracer.angular_velocity = 0.0, 0.0
+        for shape, _ in rings:
+            shape.surface_velocity = (0.0, 0.0)
+        for _ in range(steps):
+            self._step(space, dt, every, periods)
+            self.held += 1
+        lab.angular_velocity, self.tracer.angular_velocity = -drive.omega(self.scene), spin
+        for shape, velocity in rings:
+            shape.surface_velocity = velocity
+
+    def _step(self, space, dt, every, periods) -> None:
+        space.step(dt)
+        self.step += 1
+        if every and self.step % every == 0:
+            self._freeze_idle()
+        for period, obs in periods:
+            if self.step % period == 0:
+                obs(self)
 
     def _freeze_idle(self) -> None:
         b = self.reader.bodies()
@@ -189,6 +219,8 @@ class Simulation:
 
     def state(self) -> State:
         """Return the current state, to checkpoint or to continue from."""
+        if self.held:
+            raise RuntimeError("a simulation that held its plate has no State to resume from")
         b = self.bodies()
         f = self.freezer
         return State(

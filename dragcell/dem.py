@@ -4,7 +4,8 @@
 with a progress bar; ``dragcell keys [SECTION]`` lists the scene keys (``docs/scene.md``);
 ``dragcell show RUN.h5 [--snapshot K] [--photoelastic] --out FILE.png`` draws a snapshot (force
 network, or the polariscope image); ``dragcell movie RUN.h5 --out cell.gif`` animates every
-snapshot above the gauge force.
+snapshot above the gauge force; ``dragcell slide-hold-slide SCENE --holds T1 T2 ...
+--slide-s S --window-s W --out FILE.json [--cost]`` measures ageing (:mod:`dem_cell.hold`).
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ from dem_cell.scene import load_scene
 
 
 def register(subparsers) -> None:
-    """Add the ``run``, ``keys``, ``show`` and ``movie`` subcommands to ``dragcell``."""
+    """Add the ``run``, ``slide-hold-slide``, ``keys``, ``show`` and ``movie`` subcommands."""
     run = subparsers.add_parser(
         "run",
         help="run a DEM scene of the drag cell to an HDF5 file",
@@ -48,6 +49,29 @@ def register(subparsers) -> None:
     )
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
     run.set_defaults(func=run_command)
+    shs = subparsers.add_parser(
+        "slide-hold-slide",
+        help="ageing: hold the plate for t_w, restart, record the force peak against t_w",
+        description="Run the slide-hold-slide protocol (dem_cell.hold) on a scene and write "
+        "the restart peaks against the hold time as JSON; --cost prints the estimate only.",
+    )
+    shs.add_argument("scene", type=Path, help="scene TOML file (see scenes/)")
+    shs.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="SECTION.KEY=VALUE",
+        help="override a scene key (repeatable)",
+    )
+    shs.add_argument("--holds", type=float, nargs="+", required=True, help="hold times t_w [s]")
+    shs.add_argument("--slide-s", type=float, required=True, help="drive before the holds [s]")
+    shs.add_argument("--window-s", type=float, required=True, help="restart window [s]")
+    shs.add_argument("--sample-steps", type=int, default=10, help="steps between samples")
+    shs.add_argument("--out", type=Path, help="result JSON (required unless --cost)")
+    shs.add_argument("--cost", action="store_true", help="print the cost estimate and stop")
+    shs.add_argument("--force", action="store_true", help="replace an existing OUT")
+    shs.set_defaults(func=slide_hold_slide_command)
     keys = subparsers.add_parser(
         "keys",
         help="list the scene keys: default, SI field, unit, allowed range, meaning",
@@ -193,6 +217,52 @@ def run_command(args: argparse.Namespace) -> int:
         progress=not args.no_progress and sys.stderr.isatty(),
     )
     print(f"wrote {path}")
+    return 0
+
+
+def slide_hold_slide_command(args: argparse.Namespace) -> int:
+    """Run or price the slide-hold-slide protocol (handler of ``dragcell slide-hold-slide``)."""
+    import json
+    from dataclasses import asdict
+
+    from analysis.atomic import write_atomic
+    from analysis.jsondata import jsonable
+    from dem_cell.hold import protocol_cost, slide_hold_slide
+
+    scene = load_scene(args.scene, args.overrides)
+    cost = protocol_cost(scene, args.holds, slide=args.slide_s, window=args.window_s)
+    print(
+        f"{cost.steps} steps, {cost.disks} disks, ~{cost.core_hours:.3g} core-h "
+        "(estimate: dem_cell.cost, the sliding throughput)"
+    )
+    if args.cost:
+        return 0
+    if args.out is None:
+        raise InputError("--out is required unless --cost")
+    if args.out.exists() and not args.force:
+        raise InputError(f"{args.out} exists; use --force to replace it")
+    r = slide_hold_slide(
+        scene, args.holds, slide=args.slide_s, window=args.window_s, sample_steps=args.sample_steps
+    )
+    data = asdict(r) | {"change": r.change, "flat": r.flat, "excess": r.excess}
+    data["units"] = {
+        "hold": "s",
+        "peak": "N",
+        "steady": "N",
+        "steady_peak": "N",
+        "noise": "N",
+        "window": "s",
+        "slope": "N/decade",
+        "change": "N",
+        "excess": "N",
+    }
+    data["scene"] = str(args.scene)
+    data["overrides"] = args.overrides
+    write_atomic(args.out, json.dumps(jsonable(data), indent=1))
+    print(
+        f"wrote {args.out}: peak change over the holds {r.change:.3g} N against noise "
+        f"{r.noise:.3g} N: " + ("flat (no ageing)" if r.flat else "grows with t_w (ageing)")
+    )
     return 0
 
 
