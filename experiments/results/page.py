@@ -55,6 +55,7 @@ SECTIONS = (
     "tracer:section",
     "gauge:section",
     "calibration:section",
+    "causes:section",
 )
 #: Quantities of :func:`experiments.report.claims.comparison` that a section measures better.
 REPLACED = (
