@@ -196,7 +196,8 @@ def family_text(rows: list[Row], alpha: float = FAMILY_ALPHA) -> str:
         f"Holm's step-down correction over them (`analysis.inference.holm`, family-wise error "
         f"{100 * alpha:g} %, valid under any dependence between the rows, which share runs): "
         "a verdict that rests on rejecting its null stands when its adjusted p-value is at "
-        f"most {alpha:g}.  {fallen} of them {'falls' if fallen == 1 else 'fall'} to inconclusive under the rule.  p-values: "
+        f"most {alpha:g}.  {fallen} of them {'falls' if fallen == 1 else 'fall'} to "
+        "inconclusive under the rule.  p-values: "
         "Student t for fitted slopes and means over packings, the seed-block bootstrap for the "
         "centres over runs (resolution 1/2000, so the smallest reads ~0.001).\n\n"
         + md_table(["claim", "verdict", "null rejected", "p", "Holm p", "under Holm"], table)
