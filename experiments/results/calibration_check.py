@@ -19,7 +19,7 @@ from analysis import avalanches, correlation
 from analysis.compare import Comparison, compare
 from analysis.series import GF, ForceSeries
 from experiments.report.data import GAMMA, RunPoint
-from experiments.report.verdicts import TOL, Row, Verdict
+from experiments.report.verdicts import MIN_EVENT_SAMPLES, TOL, Row, Verdict
 from spring_model.calibration import Calibration
 from spring_model.model import simulate
 
@@ -67,6 +67,10 @@ class ModelCheck:
         <F> [N] and std(F)/<F> [-] of the DEM run, then of the model run.
     problem : str
         Why there is no comparison (empty otherwise).
+    release_samples : float
+        Mean DEM release duration in sampling intervals [-]; below
+        :data:`~experiments.report.verdicts.MIN_EVENT_SAMPLES` the durations are mostly the
+        lattice of whole samples and their KS distance is shown but not judged.
     """
 
     point: str
@@ -77,6 +81,12 @@ class ModelCheck:
     ks_duration: float = math.nan
     moments: tuple[float, ...] = ()
     problem: str = ""
+    release_samples: float = math.nan
+
+    @property
+    def durations_resolved(self) -> bool:
+        """Whether the DEM's releases last at least ``MIN_EVENT_SAMPLES`` samples on average."""
+        return not self.release_samples < MIN_EVENT_SAMPLES
 
     def checks(self) -> list[tuple[str, float, str, bool | None]]:
         """(distance, value, limit text, passed) for each criterion; passed None if NaN."""
@@ -99,11 +109,17 @@ class ModelCheck:
                 f"≤ {lim['size']:.3f}",
                 c.ks_avalanche_size <= lim["size"],
             ),
-            (
-                "KS of release duration [s]",
-                self.ks_duration,
-                f"≤ {lim['duration']:.3f}",
-                self.ks_duration <= lim["duration"],
+            *(
+                [
+                    (
+                        "KS of release duration [s]",
+                        self.ks_duration,
+                        f"≤ {lim['duration']:.3f}",
+                        self.ks_duration <= lim["duration"],
+                    )
+                ]
+                if self.durations_resolved
+                else []
             ),
             (
                 "Δx_c(DEM)/Δx_c(model)",
@@ -166,7 +182,8 @@ def model_vs_dem(point: RunPoint, cal: Calibration, *, seed: int = 0) -> ModelCh
         else math.nan
     )
     moments = tuple(x for s in (dem, run) for x in (s.force.mean(), s.force.std() / s.force.mean()))
-    return ModelCheck(point.id, label, desc, comp, limits, ks_duration, moments)
+    samples = releases[0].mean_duration / dem.dt if counts[0] else math.nan
+    return ModelCheck(point.id, label, desc, comp, limits, ks_duration, moments, "", samples)
 
 
 def _label(p: RunPoint) -> str:
@@ -234,4 +251,9 @@ def _check_row(c: ModelCheck) -> Row:
     note = f"model {c.model}; agree when every distance passes its criterion (section text)" + (
         f"; fails: {', '.join(failed)}" if failed else ""
     )
+    if not c.durations_resolved:
+        note += (
+            f"; release durations not judged: the DEM's last {c.release_samples:.2g} samples "
+            f"(< {MIN_EVENT_SAMPLES}, not measurable at this sampling; KS {c.ks_duration:.2g})"
+        )
     return Row(q, PAPER_MODEL, dem, c.verdict, note + ".")

@@ -195,3 +195,27 @@ class TestCalibrationTable:
         for row, c in zip(rows, calibrations, strict=True):
             assert row["n"] == c.calibration.n and row["k_eff"] == c.calibration.k_eff
         assert [r["a_cm"] for r in rows if r["sweep"] == "tracer"] == [1.25, 1.93]
+
+
+class TestUnresolvedDurations:
+    def test_durations_under_five_samples_are_not_judged(self):
+        # Releases of 2.9 samples (the DEM's median): their KS distance is shown in the note
+        # but not judged, so a failing duration KS cannot make the verdict.
+        from analysis.compare import compare
+        from experiments.results.calibration_check import ModelCheck, _check_row
+
+        rng = np.random.default_rng(0)
+        s = ForceSeries(np.arange(4000) * 0.01, 1 + 0.1 * rng.exponential(size=4000), 0.01)
+        comp = compare(s, s)
+        limits = {"force": 0.1, "size": 0.1, "duration": 0.1}
+        short = ModelCheck("p", "γ = 0.76", "m", comp, limits, 0.9, (1, 0.1, 1, 0.1), "", 2.9)
+        assert [n for n, *_ in short.checks()] == [
+            "KS of F/<F>",
+            "spectral distance [decades]",
+            "KS of release size/mean",
+            "Δx_c(DEM)/Δx_c(model)",
+        ]
+        assert short.verdict == "agree"
+        assert "release durations not judged: the DEM's last 2.9 samples" in _check_row(short).note
+        long = ModelCheck("p", "γ = 0.76", "m", comp, limits, 0.9, (1, 0.1, 1, 0.1), "", 7.0)
+        assert long.verdict == "disagree"
