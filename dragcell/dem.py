@@ -67,7 +67,9 @@ def register(subparsers) -> None:
     shs.add_argument("--holds", type=float, nargs="+", required=True, help="hold times t_w [s]")
     shs.add_argument("--slide-s", type=float, required=True, help="drive before the holds [s]")
     shs.add_argument("--window-s", type=float, required=True, help="restart window [s]")
-    shs.add_argument("--sample-steps", type=int, default=10, help="steps between force samples (default 10)")
+    shs.add_argument(
+        "--sample-steps", type=int, default=10, help="steps between force samples (default 10)"
+    )
     shs.add_argument("--out", type=Path, help="result JSON (required unless --cost)")
     shs.add_argument("--cost", action="store_true", help="print the cost estimate and stop")
     shs.add_argument("--force", action="store_true", help="replace an existing OUT")
