@@ -24,6 +24,7 @@ import math
 from pathlib import Path
 
 import numpy as np
+from scipy.stats import t as student_t
 
 from analysis.errors import InputError, require
 from analysis.series import GF
@@ -103,14 +104,21 @@ def _row(law: RateGrowth) -> Row:
         f"interval over packings; agree when the paper's value ({PAPER_RATE_PER_DECADE:.3f} "
         f"at 5e-4 Hz, {paper_growth(law.rates[0]):.3f} relative to {f_ref:g} mHz) lies "
         f"inside it: {why}.  Expected: no growth (rigid Coulomb disks do not age, and the "
-        "paper ascribes its growth to ageing of the force network)."
+        "paper ascribes its growth to ageing of the force network).  Cause, measured: "
+        "slide-hold-slide (section 'Causes, measured'): on the tiny scene the restart peak "
+        "does not grow with the hold time; the paper cell is priced, not run."
     )
+    paper = paper_growth(law.rates[0])
+    dof = len(law.seeds) - 1
+    p = 2 * float(student_t.sf(abs(law.growth - paper) / law.se, dof)) if law.se > 0 else np.nan
     return Row(
         "growth of <F> with rate ω (quasi-static range)",
         f"logarithmic, {PAPER_RATE_PER_DECADE:.2f} <F> per decade at 5e-4 Hz",
         dem,
         verdict,
         note,
+        p,
+        f"growth = {paper:.3f} per decade" if verdict == Verdict.DISAGREE else "",
     )
 
 
