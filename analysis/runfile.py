@@ -40,14 +40,36 @@ SCHEMA_VERSION = 1
 
 
 def package_versions() -> dict[str, str]:
-    """Versions of this package and of the libraries whose numerics shape the results."""
+    """Versions of this package and of the libraries whose numerics shape the results.
+
+    ``blas`` names the BLAS kernel each loaded BLAS library chose for this CPU (OpenBLAS picks
+    one at load time, or takes ``OPENBLAS_CORETYPE``): the packing preparation's minimiser goes
+    through it, and two kernels give packings 1e-13 m apart that the chaotic drag then
+    separates, so runs repeat exactly only under the same kernel (docs/dem_cell.md).
+    """
     out = {}
     for name in ("dragcell", "numpy", "scipy", "h5py", "pymunk"):
         try:
             out[name] = metadata.version(name)
         except metadata.PackageNotFoundError:
             out[name] = "unknown"
+    out["blas"] = blas_kernels()
     return out
+
+
+def blas_kernels() -> str:
+    """Return the loaded BLAS libraries as ``api version architecture``, ``;``-separated."""
+    import scipy.linalg  # noqa: F401  (loads scipy's own BLAS, which the minimiser uses)
+    from threadpoolctl import threadpool_info
+
+    libs = [i for i in threadpool_info() if i.get("user_api") == "blas"]
+    return (
+        "; ".join(
+            f"{i.get('internal_api', '?')} {i.get('version', '?')} {i.get('architecture', '?')}"
+            for i in libs
+        )
+        or "none loaded"
+    )
 
 
 def partial_path(path: str | os.PathLike) -> Path:

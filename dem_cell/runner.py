@@ -4,7 +4,7 @@ Checkpoints fall every ``checkpoint_interval`` (rounded up to whole samples) fro
 each one the buffered samples and the state are committed (:mod:`dem_cell.writers`: a kill at
 any moment leaves the last checkpoint intact), and the simulation is
 rebuilt from that state -- exactly what ``--resume`` does after an interruption, so a resumed run
-reproduces an uninterrupted one bit for bit (same machine and library versions).
+reproduces an uninterrupted one bit for bit (same library versions and BLAS kernel).
 """
 
 from __future__ import annotations

@@ -70,7 +70,10 @@ class TestRunFile:
             meta = json.loads(h5.attrs["run_metadata"])
             assert h5.attrs["complete"] and h5.attrs["seed"] == scene.run.seed
             assert "[disks]" in h5.attrs["scene_toml"]
-            assert json.loads(h5.attrs["versions"])["pymunk"].startswith("7.")
+            versions = json.loads(h5.attrs["versions"])
+            assert versions["pymunk"].startswith("7.")
+            # the BLAS kernel is provenance: packings repeat only under the same one
+            assert "openblas" in versions["blas"]
         for key in (
             "wall_time_s",
             "steps",
