@@ -20,6 +20,7 @@ from .critical import gamma_c_fit, reduced_packing
 from .errors import InputError
 from .exponents import PowerLawInterval, power_law_interval
 from .fits import log_fit, power_law_fit
+from .gauge import Gauge, GaugeReading, gauge_reading
 from .floor import below_floor
 from .pipeline import RunSummary, cross_run, report, summarize
 from .readers import read_gauge_log, read_series
@@ -34,6 +35,8 @@ __all__ = [
     "G_STANDARD",
     "Avalanches",
     "ForceSeries",
+    "Gauge",
+    "GaugeReading",
     "InputError",
     "PowerLawInterval",
     "RunSummary",
@@ -50,6 +53,7 @@ __all__ = [
     "duration_distribution",
     "find_avalanches",
     "force_distribution",
+    "gauge_reading",
     "gamma_c_fit",
     "k_eff",
     "ks_distance",
