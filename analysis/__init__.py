@@ -20,8 +20,8 @@ from .critical import gamma_c_fit, reduced_packing
 from .errors import InputError
 from .exponents import PowerLawInterval, power_law_interval
 from .fits import log_fit, power_law_fit
-from .gauge import Gauge, GaugeReading, gauge_reading
 from .floor import below_floor
+from .gauge import Gauge, GaugeReading, gauge_reading
 from .pipeline import RunSummary, cross_run, report, summarize
 from .readers import read_gauge_log, read_series
 from .runfile import RunWriter, write_series

@@ -94,7 +94,7 @@ class Gauge:
 
     @classmethod
     def from_parameters(cls, parameters: dict[str, Any], source: str = "run") -> Gauge:
-        """The gauge of a DEM run, from its stored ``parameters`` (``analysis.read_series``).
+        """Return the gauge of a DEM run, from its stored ``parameters`` (``read_series``).
 
         The moving mass is the run's ``tracer_mass_kg`` (tracer disk plus gauge mass, as the
         DEM's gauge carries both), k and zeta its scene's ``gauge`` table.
