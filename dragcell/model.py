@@ -87,7 +87,23 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="calibrate every file on its own and write a table (JSON + CSV) and a "
         "plot of the parameters against packing fraction and tracer size",
     )
-    c.add_argument("--seed", type=int, default=0, help="seed of --simulate (default 0)")
+    c.add_argument(
+        "--by-simulation",
+        action="store_true",
+        help="calibrate by simulation: fit n, k_eff, the mean threshold excess and f0 >= 0 "
+        "so that the model, read through the runs' gauge and sampled like them, has their "
+        "summaries (spring_model.simulated); the moment estimate is the start",
+    )
+    c.add_argument(
+        "--reps",
+        type=int,
+        default=2,
+        help="model series per run in each evaluation of --by-simulation (default 2)",
+    )
+    c.add_argument(
+        "--seed", type=int, default=0, help="seed of --simulate and --by-simulation (default 0)"
+    )
+    add_gauge_arguments(c)
     c.add_argument(
         "--force",
         action="store_true",
@@ -100,7 +116,12 @@ def add_model_arguments(p: argparse.ArgumentParser) -> None:
     """Model parameters shared by every command that simulates the model."""
     p.add_argument("--n", type=int, default=10, help="number of springs (default 10)")
     p.add_argument("--k0", type=float, default=1.0, help="spring stiffness [N/m] (default 1)")
-    p.add_argument("--v", type=float, default=1e-3, help="drive speed [m/s] (default 1e-3)")
+    p.add_argument(
+        "--v",
+        type=float,
+        default=None,
+        help="drive speed [m/s] (default 1e-3, or the --gauge-from run's speed)",
+    )
     p.add_argument("--f0", type=float, default=0.0, help="force after a reset [N] (default 0)")
     p.add_argument(
         "--thresholds",
@@ -128,7 +149,10 @@ def add_model_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--duration", type=float, default=1e5, help="recorded time [s] (default 1e5)")
     p.add_argument(
-        "--sample-dt", type=float, default=0.5, help="sampling interval [s] (default 0.5)"
+        "--sample-dt",
+        type=float,
+        default=None,
+        help="sampling interval [s] (default 0.5, or the --gauge-from run's interval)",
     )
     p.add_argument(
         "--burn-in",
@@ -137,6 +161,68 @@ def add_model_arguments(p: argparse.ArgumentParser) -> None:
         help="discarded time before t=0 [s] (default: 10 mean loading intervals)",
     )
     p.add_argument("--seed", type=int, default=0, help="root seed (default 0)")
+    add_gauge_arguments(p)
+
+
+def add_gauge_arguments(p: argparse.ArgumentParser) -> None:
+    """Add the gauge options: a DEM run's gauge, or three explicit keys."""
+    g = p.add_argument_group(
+        "gauge",
+        "read the model's chain force through a damped linear gauge, integrated exactly "
+        "(analysis.gauge), as the DEM reads its tracer's; default: no gauge (the bare sum)",
+    )
+    g.add_argument(
+        "--gauge-from",
+        type=Path,
+        default=None,
+        metavar="RUN.h5",
+        help="the gauge of this DEM run (its stored scene: tracer + gauge mass, stiffness, "
+        "damping ratio)",
+    )
+    g.add_argument("--gauge-mass-g", type=float, default=None, help="moving mass [g]")
+    g.add_argument("--gauge-stiffness", type=float, default=None, help="stiffness [N/m]")
+    g.add_argument(
+        "--gauge-damping-ratio", type=float, default=None, help="damping ratio [1] (> 0)"
+    )
+
+
+def gauge_from_args(args: argparse.Namespace):
+    """Return ``(Gauge or None, DEM run speed [m/s] or None, its sample interval [s] or None)``."""
+    from analysis.gauge import Gauge
+
+    keys = (args.gauge_mass_g, args.gauge_stiffness, args.gauge_damping_ratio)
+    given = [k is not None for k in keys]
+    if args.gauge_from is not None:
+        if any(given):
+            raise InputError(
+                "--gauge-from and --gauge-mass-g/--gauge-stiffness/--gauge-damping-ratio "
+                "exclude each other; give one"
+            )
+        from analysis.readers import read_series
+        from dem_cell.runfile import stored_scene
+
+        series = read_series(args.gauge_from)
+        if series.source != "dem":
+            raise InputError(
+                f"--gauge-from {args.gauge_from}: not a DEM run (source "
+                f"{series.source!r}); it stores no gauge"
+            )
+        scene = stored_scene(args.gauge_from)
+        gauge = Gauge(scene.tracer_mass, scene.gauge.stiffness, scene.gauge.damping_ratio)
+        return gauge, series.speed, series.dt
+    if any(given) and not all(given):
+        raise InputError(
+            "--gauge-mass-g, --gauge-stiffness and --gauge-damping-ratio go together; "
+            "give all three (or --gauge-from RUN.h5)"
+        )
+    if not any(given):
+        return None, None, None
+    for name, value in zip(("--gauge-mass-g", "--gauge-stiffness"), keys[:2], strict=True):
+        if not (value > 0 and value < float("inf")):
+            raise InputError(f"{name} = {value} must be > 0")
+    if not (0 < keys[2] <= 100):
+        raise InputError(f"--gauge-damping-ratio = {keys[2]} must be in (0, 100]")
+    return Gauge(keys[0] * 1e-3, keys[1], keys[2]), None, None
 
 
 def model_from_args(args: argparse.Namespace) -> SpringModel:
@@ -159,9 +245,14 @@ def model_from_args(args: argparse.Namespace) -> SpringModel:
 
 
 def _run_model(args: argparse.Namespace) -> int:
-    model = model_from_args(args)
     if args.out.suffix not in (".h5", ".hdf5"):
         raise InputError(f"--out {args.out}: expected a .h5 file name")
+    gauge, run_speed, run_dt = gauge_from_args(args)
+    # the model's force depends on the displacement v t, the gauge's response on time: read
+    # like a DEM run, the model takes that run's speed and sampling (0.09 mm of drive)
+    args.v = args.v if args.v is not None else run_speed or 1e-3
+    args.sample_dt = args.sample_dt if args.sample_dt is not None else run_dt or 0.5
+    model = model_from_args(args)
     refuse_existing(args.out, args.force)  # before the work, and again when publishing
     run = simulate(
         model,
@@ -169,12 +260,14 @@ def _run_model(args: argparse.Namespace) -> int:
         sample_dt=args.sample_dt,
         seed=args.seed,
         burn_in=args.burn_in,
+        gauge=gauge,
     )
     path = write_run(args.out, run, force=args.force)
     s = run.series
+    through = "" if gauge is None else f", read through a {gauge.resonance:.3g} Hz gauge"
     print(
         f"wrote {path}: {s.force.size} samples, {run.failures.time.size} failures, "
-        f"<F> = {s.force.mean():.4g} N"
+        f"<F> = {s.force.mean():.4g} N{through}"
     )
     return 0
 
@@ -183,6 +276,7 @@ def _run_calibrate(args: argparse.Namespace) -> int:
     from analysis.readers import read_series
     from experiments.calibration import run_axes, write_json, write_table
     from spring_model.calibrate import calibrate
+    from spring_model.simulated import calibrate_by_simulation
 
     if args.out.suffix != ".json":
         raise InputError(f"--out {args.out}: expected a .json file name")
@@ -198,7 +292,10 @@ def _run_calibrate(args: argparse.Namespace) -> int:
         "tau1": args.tau1,
         "method": args.method,
     }
+    gauge, _, _ = gauge_from_args(args)
     if args.per_run:
+        if args.by_simulation:
+            raise InputError("--per-run and --by-simulation exclude each other (fit one condition)")
         rows = [
             {"input": str(p), **run_axes(s), **calibrate([s], **opts).to_dict()}
             for p, s in zip(args.files, series, strict=True)
@@ -207,7 +304,18 @@ def _run_calibrate(args: argparse.Namespace) -> int:
             print(f"wrote {path}")
         return 0
     cal = calibrate(series, **opts)
-    write_json(args.out, {**cal.to_dict(), "inputs": [str(p) for p in args.files]})
+    out = {**cal.to_dict(), "inputs": [str(p) for p in args.files]}
+    ref = max(series, key=lambda s: s.speed)
+    if args.by_simulation:
+        gauge = gauge or _inputs_gauge(series, args.files)
+        fit = calibrate_by_simulation(
+            series, gauge=gauge, reps=args.reps, seed=args.seed, start=cal
+        )
+        out = {**fit.to_dict(), "inputs": [str(p) for p in args.files]}
+        model, cal = fit.model(ref.speed), fit.to_calibration()
+    elif args.simulate is not None:
+        model = cal.model(ref.speed)  # refuses f0 < 0, before anything is written
+    write_json(args.out, out)
     print(
         f"n = {cal.n:.3g} +- {cal.n_err:.2g}, k_eff = {cal.k_eff:.4g} +- "
         f"{cal.k_eff_err:.2g} N/m, k0 = "
@@ -216,15 +324,29 @@ def _run_calibrate(args: argparse.Namespace) -> int:
         + f" ({cal.method})\nwrote {args.out}"
     )
     if args.simulate is not None:
-        ref = max(series, key=lambda s: s.speed)
-        run = simulate(
-            cal.model(ref.speed), duration=ref.duration, sample_dt=ref.dt, seed=args.seed
-        )
+        run = simulate(model, duration=ref.duration, sample_dt=ref.dt, seed=args.seed, gauge=gauge)
         print(
             f"wrote {write_run(args.simulate, run, force=args.force)} (calibrated model at v = "
             f"{ref.speed:.4g} m/s)"
         )
     return 0
+
+
+def _inputs_gauge(series, files):
+    """Return the gauge the input runs share (DEM runs store theirs); ``None`` for others."""
+    from analysis.gauge import Gauge
+
+    if any(s.source != "dem" for s in series):
+        return None
+    gauges = [
+        Gauge.from_parameters(s.parameters, str(p)) for s, p in zip(series, files, strict=True)
+    ]
+    if len(set(gauges)) > 1:
+        raise InputError(
+            "the runs have different gauges; give the one to read the model through "
+            "(--gauge-from RUN.h5 or --gauge-mass-g/--gauge-stiffness/--gauge-damping-ratio)"
+        )
+    return gauges[0]
 
 
 def _run_figures(args: argparse.Namespace) -> int:

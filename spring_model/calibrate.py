@@ -81,6 +81,13 @@ def calibrate(
     names = ["mean"] if best == "exponential" else ["lower", "upper"]
     n, f0 = est[0], est[1]
     law_params = dict(zip(names, est[2:].tolist(), strict=True))
+    notes = {"k_eff_err": how, **per_block.get("notes", {})}
+    if not f0 >= 0:
+        notes["f0"] = (
+            f"the {method} estimate of f0 is {f0:.3g} N < 0 (unconstrained, as estimated; "
+            "not clipped): no spring model has it, so Calibration.model refuses it; the "
+            "calibration by simulation fits f0 >= 0 as a constraint"
+        )
     cal = Calibration(
         n=n,
         n_err=err[0],
@@ -99,7 +106,7 @@ def calibrate(
         tau1=None,
         speeds=sorted(float(s.speed) for s in series),
         method=method,
-        notes={"k_eff_err": how, **per_block.get("notes", {})},
+        notes=notes,
     )
     return fit_decay(cal, series, tau1)
 
@@ -164,5 +171,6 @@ def _resample(av: avalanches.Avalanches, rng: np.random.Generator) -> avalanches
 
 def _spec(family: str, f0: float, p: dict[str, float]) -> str:
     if family == "exponential":
-        return f"exponential:{p['mean']:.6g},{max(f0, 0.0):.6g}"
+        # thresholds f0 + Exp(mean); a negative f0 is no offset (Calibration.model refuses it)
+        return f"exponential:{p['mean']:.6g}" + (f",{f0:.6g}" if f0 >= 0 else "")
     return f"uniform:{f0 + p['lower']:.6g},{f0 + p['upper']:.6g}"

@@ -10,6 +10,8 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
+from analysis.errors import InputError
+
 from .model import SpringModel
 from .thresholds import Exponential, LogDecay, Uniform
 
@@ -66,9 +68,24 @@ class Calibration:
     notes: dict[str, str] = field(default_factory=dict)
 
     def model(self, v: float | None = None) -> SpringModel:
-        """Build the calibrated model (n rounded to an integer >= 1) at speed ``v`` [m/s]."""
+        """Build the calibrated model (n rounded to an integer >= 1) at speed ``v`` [m/s].
+
+        Raises
+        ------
+        InputError
+            If f0 < 0: a negative reset force has no spring model.  It is refused, never
+            raised to 0 (that changes <F> = n (f0 + m) behind the user's back); the
+            calibration by simulation (:mod:`spring_model.simulated`) fits with f0 >= 0 as
+            a constraint.
+        """
+        if not self.f0 >= 0:
+            raise InputError(
+                f"f0 = {self.f0:.3g} N (+- {self.f0_err:.2g}) from the {self.method} "
+                "estimator is < 0 and has no spring model; calibrate by simulation "
+                "(dragcell calibrate --by-simulation), which fits f0 >= 0 as a constraint"
+            )
         n = max(1, int(round(self.n)))
-        p, f0 = self.law_params, max(self.f0, 0.0)
+        p, f0 = self.law_params, self.f0
         if self.law.startswith("exponential"):
             law = Exponential(p["mean"], offset=f0)
         else:

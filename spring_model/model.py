@@ -22,6 +22,7 @@ import numpy as np
 from scipy.special import wrightomega
 
 from analysis.errors import InputError
+from analysis.gauge import Gauge, gauge_reading
 from analysis.series import ForceSeries
 
 from .thresholds import Exponential, LogDecay, ThresholdLaw
@@ -113,10 +114,15 @@ class Failures:
 
 @dataclass(frozen=True)
 class ModelRun:
-    """A simulated force series plus its failure events."""
+    """A simulated force series plus its failure events.
+
+    ``chain_force`` is the bare sum of the springs at the sample times [N] when ``series``
+    is that sum read through a gauge, ``None`` when the series is the bare sum itself.
+    """
 
     series: ForceSeries
     failures: Failures
+    chain_force: np.ndarray | None = None
 
 
 def failure_ages(model: SpringModel, g: np.ndarray) -> np.ndarray:
@@ -168,6 +174,7 @@ def simulate(
     sample_dt: float,
     seed: int | np.random.SeedSequence = 0,
     burn_in: float | None = None,
+    gauge: Gauge | None = None,
 ) -> ModelRun:
     r"""Simulate the model exactly and sample the summed force on a uniform grid.
 
@@ -186,6 +193,15 @@ def simulate(
         Time [s] simulated before ``t = 0`` and discarded, so the series starts near the
         stationary state rather than with every spring freshly reset.  Default: ten mean
         loading intervals.
+    gauge : analysis.gauge.Gauge, optional
+        Read the summed force through this gauge (:func:`analysis.gauge.gauge_reading`,
+        exact for the model's piecewise-linear force with jumps at the failures), as the DEM
+        reads its tracer's; ``series.force`` is then the reading and ``chain_force`` the bare
+        sum.  The gauge starts one settling time (:attr:`~analysis.gauge.Gauge.settling_time`)
+        before ``t = 0`` (the burn-in is lengthened to cover it if needed), so its start is
+        forgotten to 1e-12 in the recorded samples.  Note the time axis: the model's force
+        depends only on the displacement v t, the gauge's response on time, so to read the
+        model like a DEM run give it the run's own speed and sampling interval.
 
     Returns
     -------
@@ -204,6 +220,9 @@ def simulate(
     t_start = -(10.0 * model.mean_interval() if burn_in is None else float(burn_in))
     n_samples = int(math.floor(duration / sample_dt + 1e-9)) + 1
     t_end = (n_samples - 1) * sample_dt
+    lead = _gauge_lead(gauge, sample_dt)
+    if gauge is not None:
+        t_start = min(t_start, -(lead + 1) * sample_dt)
     seq = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
     per_spring = [
         _spring_events(model, np.random.default_rng(s), t_start, t_end) for s in seq.spawn(model.n)
@@ -216,11 +235,25 @@ def simulate(
     force_at_failure = model.f0 + model.k0 * model.v * ages
 
     total_age = np.cumsum(model.n * np.diff(times, prepend=t_start) - ages)
-    t = np.arange(n_samples) * sample_dt
-    k = _last_event_index(times, sample_dt, n_samples)
+    t = np.arange(-lead, n_samples) * sample_dt
+    k = _last_event_index(times + lead * sample_dt, sample_dt, n_samples + lead)
     # L_k - n T_k per event (index 0: the start), so that F needs one gather per sample
     offset = np.concatenate(([-model.n * t_start], total_age - model.n * times))
     force = model.n * model.f0 + model.k0 * model.v * (offset[k + 1] + model.n * t)
+    chain = None
+    if gauge is not None:
+        inside = times > t[0]
+        chain, force = (
+            force[lead:],
+            gauge_reading(
+                force,
+                sample_dt,
+                gauge,
+                jump_times=times[inside] - t[0],
+                jump_sizes=-model.k0 * model.v * ages[inside],
+            ).force[lead:],
+        )
+    t = t[lead:]
 
     recorded = times >= 0.0
     params = {
@@ -230,12 +263,26 @@ def simulate(
         "burn_in": -t_start,
         "seed": _seed_repr(seed),
         "method": "event-driven exact",
+        **({} if gauge is None else {"gauge": gauge.as_dict()}),
     }
     series = ForceSeries(t, force, model.v, "model", params)
     return ModelRun(
         series,
         Failures(times[recorded], spring[recorded], force_at_failure[recorded], ages[recorded]),
+        chain,
     )
+
+
+def _gauge_lead(gauge: Gauge | None, dt: float) -> int:
+    """Return the samples the gauge reads before t = 0 to forget its start (0 without one)."""
+    if gauge is None:
+        return 0
+    if not math.isfinite(gauge.settling_time):
+        raise InputError(
+            f"gauge damping ratio = {gauge.damping_ratio:g} never forgets the gauge's start; "
+            "give a damping ratio > 0"
+        )
+    return int(math.ceil(gauge.settling_time / dt))
 
 
 def _last_event_index(times: np.ndarray, dt: float, n_samples: int) -> np.ndarray:

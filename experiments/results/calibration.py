@@ -224,8 +224,10 @@ def _f0_note(cals: list[RunCalibration]) -> str:
     return (
         f"f0 < 0 in {len(neg)} of {len(good)} usable calibrations ({clear} by more than two "
         "standard errors).  A negative reset force has no meaning in the model: "
-        "`Calibration.model` raises it to 0, so the simulated model keeps n and the "
-        "threshold excess m but not the DEM's <F> = n (f0 + m).  With exponential "
+        "`Calibration.model` refuses it (it is not raised to 0, which would keep n and the "
+        "threshold excess m but not the DEM's <F> = n (f0 + m)), so these runs have no "
+        "simulated model from the moment estimator; the calibration by simulation "
+        "(`dragcell calibrate --by-simulation`) fits f0 ≥ 0 as a constraint.  With exponential "
         "thresholds the model's std(F)/<F> is at most 1/sqrt(n) (at f0 = 0); f0 < 0 is the "
         "estimator's way of fitting a DEM series whose std(F)/<F> exceeds 1/sqrt(n) for the "
         "n that its correlation length and k_eff imply."

@@ -192,7 +192,8 @@ def _check_text(checks: list[ModelCheck]) -> str:
     head = (
         "**The calibrated model against the DEM.**  The model calibrated on a run is "
         "simulated at that run's speed and sampling interval for its analysed duration "
-        "(seed 0; `Calibration.model` rounds n and raises a negative f0 to 0) and compared "
+        "(seed 0; `Calibration.model` rounds n and refuses a negative f0, which leaves that "
+        "run without a comparison) and compared "
         "with `analysis.compare.compare`.  `compare` states no thresholds; the criteria "
         "here: KS distances below the 5 % two-sample critical value "
         f"{KS_C05} sqrt((n + m)/(n m)), with n, m the effective numbers of independent "

@@ -1,0 +1,466 @@
+r"""Calibration by simulation: the model fitted to the pipeline's own summaries of a series.
+
+:func:`calibrate_by_simulation` fits the exponential-threshold model (modification I: n, k_eff =
+n k0, the mean threshold excess m and the reset force f0) so that the model, read through the
+same gauge and sampled like the observed series (same speed and interval), has the same
+*summaries* (:func:`summaries`): <F>, std(F), quantiles of F/<F>, the variance-normalised
+spectrum in log bins, release rate, sizes and durations, and the correlation length dx_c.
+
+Method (the method of simulated moments, or indirect inference)
+----------------------------------------------------------------
+* Start: the moment estimator (:func:`spring_model.calibrate.calibrate`), with a negative f0
+  started at 0 and n rounded.
+* Objective: :math:`Q(\theta) = \sum_i [(\bar s_i(\theta) - \bar s_i^{obs})/\sigma_i]^2`, with
+  :math:`\bar s^{obs}` the mean summaries of the K observed series, :math:`\bar s(\theta)`
+  those of R model series of each observed length, and :math:`\sigma_i` the one-series scatter
+  of summary i, measured once on model series at the start (so Q is one fixed function).
+  Every evaluation uses the same seeds (common random numbers): the thresholds are drawn by
+  inverse CDF from fixed uniforms, so Q varies smoothly with the continuous parameters.
+* Optimiser: :func:`scipy.optimize.minimize` Nelder-Mead on (ln k_eff, ln m, f0/m_start) with
+  the bound f0 >= 0 -- a constraint of the estimator, never a clip; the notes say when it is
+  active.  Nelder-Mead because the simulated Q is piecewise smooth (an event crossing a sample
+  boundary moves a summary by a step), where gradient methods stall; a simulation-based
+  inference library (sbi, ELFI) would need thousands of simulations per posterior and a
+  trained density estimator -- more than a four-parameter fit with exact, cheap simulations
+  needs.
+* n is an integer: Q is profiled over n (each n its own continuous fit) on a geometric grid
+  around the start, then by integer golden-section search to the best n.
+* Intervals: the sandwich covariance of the minimum-distance estimator,
+  :math:`(J^T W J)^{-1} J^T W \Sigma W J (J^T W J)^{-1}`, :math:`W = \mathrm{diag}(\sigma^{-2})`,
+  J the finite-difference Jacobian of the summaries (common random numbers; n by n +- a step,
+  a local continuous relaxation that is fair for n >~ 3), and
+  :math:`\Sigma = \Sigma_1 (1/K + 1/(RK))` the covariance of observed minus simulated summaries
+  from fresh model series at the best fit.  95 % intervals are +-1.96 standard errors (in ln
+  for k_eff and m; n's rounded outward; f0's cut at 0).  Pairs whose estimates correlate
+  beyond :data:`TRADE_OFF` are reported as trading off.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from scipy import optimize
+
+from analysis.errors import InputError, require
+from analysis.gauge import Gauge
+from analysis.series import ForceSeries
+from analysis.summaries import SUMMARY_NAMES, spectrum_edges, summaries
+
+from .calibrate import calibrate
+from .calibration import Calibration
+from .model import SpringModel, simulate
+from .thresholds import Exponential
+
+#: Parameters fitted.
+PARAMETERS = ("n", "k_eff", "mean_excess", "f0")
+#: |correlation| of two estimates above which they are said to trade off.
+TRADE_OFF = 0.7
+#: Relative standard error a long enough series reaches on n, k_eff and m [1].
+TARGET_PRECISION = 0.10
+#: Doublings (or halvings) of n tried beyond the start's bracket [2, n/2] before n is
+#: reported as not bracketed (Q still falling at the edge of the search).
+WIDEN = 3
+#: Value of Q for parameters whose series lacks a summary (no release, undetermined t_c).
+MISSING = 1e12
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """One fitted parameter: value, standard error and 95 % interval (SI units)."""
+
+    value: float
+    stderr: float
+    interval: tuple[float, float]
+
+
+@dataclass(frozen=True)
+class SimulatedCalibration:
+    """The model calibrated by simulation (SI units).
+
+    Attributes
+    ----------
+    parameters : dict of str -> Parameter
+        ``n`` [1], ``k_eff`` [N/m], ``mean_excess`` (m) [N], ``f0`` [N].
+    correlation : (4, 4) ndarray
+        Correlation of the estimates, in the order of :data:`PARAMETERS`.
+    trade_offs : list of (str, str, float)
+        Pairs whose estimates correlate beyond :data:`TRADE_OFF`.
+    objective : float
+        Q at the best fit [1] (~ number of summaries for a model that fits).
+    z_scores : dict of str -> float
+        Per summary, (model - observed) / its standard error at the best fit: which
+        statistic fails, and by how much.
+    observed, simulated, scatter : (d,) ndarray
+        Mean observed and simulated summaries, and the one-series scatter sigma.
+    profile : dict of int -> float
+        Q minimised at each n tried.
+    start : Calibration
+        The moment calibration the fit started from.
+    gauge : dict or None
+        The gauge the model was read through.
+    evaluations : int
+        Model simulations (of R K series each) the fit made.
+    notes : dict of str -> str
+        What was done: constraint activity, the warning of a too-short series, seeds.
+    """
+
+    parameters: dict[str, Parameter]
+    correlation: np.ndarray
+    trade_offs: list[tuple[str, str, float]]
+    objective: float
+    z_scores: dict[str, float]
+    observed: np.ndarray
+    simulated: np.ndarray
+    scatter: np.ndarray
+    profile: dict[int, float]
+    start: Calibration
+    gauge: dict[str, float] | None
+    evaluations: int
+    notes: dict[str, str] = field(default_factory=dict)
+
+    def model(self, v: float) -> SpringModel:
+        """Build the calibrated model at speed ``v`` [m/s] (f0 >= 0 by construction)."""
+        p = {k: q.value for k, q in self.parameters.items()}
+        n = int(p["n"])
+        return SpringModel(
+            n=n,
+            k0=p["k_eff"] / n,
+            v=v,
+            f0=p["f0"],
+            thresholds=Exponential(p["mean_excess"], offset=p["f0"]),
+        )
+
+    def to_calibration(self) -> Calibration:
+        """Return the result in the fields of :class:`Calibration` (method ``"simulation"``)."""
+        p = self.parameters
+        n, k_eff = p["n"], p["k_eff"]
+        k0 = k_eff.value / n.value
+        return Calibration(
+            n=n.value,
+            n_err=n.stderr,
+            k_eff=k_eff.value,
+            k_eff_err=k_eff.stderr,
+            k0=k0,
+            k0_err=k0 * math.hypot(n.stderr / n.value, k_eff.stderr / k_eff.value),
+            f0=p["f0"].value,
+            f0_err=p["f0"].stderr,
+            law=f"exponential:{p['mean_excess'].value:.6g},{p['f0'].value:.6g}",
+            law_params={"mean": p["mean_excess"].value},
+            law_params_err={"mean": p["mean_excess"].stderr},
+            chi2={"exponential": self.objective / max(len(self.observed) - 4, 1)},
+            t0=None,
+            t0_err=None,
+            tau1=None,
+            speeds=self.start.speeds,
+            method="simulation",
+            notes=self.notes,
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready: the :class:`Calibration` fields plus a ``simulation`` block."""
+        out = self.to_calibration().to_dict()
+        out["simulation"] = {
+            "parameters": {
+                k: {"value": q.value, "stderr": q.stderr, "interval_95": list(q.interval)}
+                for k, q in self.parameters.items()
+            },
+            "correlation": {
+                "order": list(PARAMETERS),
+                "matrix": self.correlation.tolist(),
+            },
+            "trade_offs": [list(t) for t in self.trade_offs],
+            "objective": self.objective,
+            "z_scores": self.z_scores,
+            "summaries": {
+                name: {"observed": o, "model": s, "scatter": d}
+                for name, o, s, d in zip(
+                    SUMMARY_NAMES, self.observed, self.simulated, self.scatter, strict=True
+                )
+            },
+            "profile_n": {str(k): v for k, v in sorted(self.profile.items())},
+            "start": {"method": self.start.method, "n": self.start.n, "f0": self.start.f0},
+            "gauge": self.gauge,
+            "evaluations": self.evaluations,
+            "units": {"k_eff": "N/m", "mean_excess": "N", "f0": "N", "n": "1"},
+        }
+        return out
+
+
+class _Simulator:
+    """Summaries of the model read like the observed series, with fixed seeds."""
+
+    def __init__(self, observed: list[ForceSeries], gauge: Gauge | None, reps: int):
+        self.lengths = [s.force.size for s in observed]
+        self.dt, self.speed = observed[0].dt, float(observed[0].speed)
+        self.edges = spectrum_edges(observed[0])
+        self.gauge, self.reps = gauge, reps
+        self.calls = 0
+
+    def model(self, n: int, k_eff: float, m: float, f0: float) -> SpringModel:
+        return SpringModel(
+            n=int(n), k0=k_eff / n, v=self.speed, f0=f0, thresholds=Exponential(m, offset=f0)
+        )
+
+    def chunks(self, params: tuple, seed: int, reps: int | None = None) -> np.ndarray:
+        """(reps * K, d) summaries of ``reps`` model series of each observed length."""
+        reps = reps or self.reps
+        sizes = self.lengths * reps
+        run = simulate(
+            self.model(*params),
+            duration=(sum(sizes) - 1) * self.dt,
+            sample_dt=self.dt,
+            seed=seed,
+            gauge=self.gauge,
+        )
+        self.calls += 1
+        cuts = np.cumsum(sizes)[:-1]
+        return np.array(
+            [
+                summaries(f, self.dt, self.speed, self.edges)
+                for f in np.split(run.series.force, cuts)
+            ]
+        )
+
+
+def calibrate_by_simulation(
+    series: list[ForceSeries],
+    *,
+    gauge: Gauge | None = None,
+    reps: int = 2,
+    seed: int = 0,
+    start: Calibration | None = None,
+    max_evaluations: int = 90,
+) -> SimulatedCalibration:
+    """Fit n, k_eff, the mean threshold excess m and f0 >= 0 by matching simulated summaries.
+
+    Parameters
+    ----------
+    series : list of ForceSeries
+        The observed series [N] (e.g. replicas of one DEM condition): one drive speed [m/s]
+        and one sampling interval [s].
+    gauge : analysis.gauge.Gauge, optional
+        The gauge the observed series were read through (a DEM run's:
+        ``Gauge.from_parameters``); the model is read through it.  ``None``: the bare sum.
+    reps : int
+        Model series simulated per observed series in each evaluation (R).
+    seed : int
+        Root seed of the common random numbers (every evaluation uses the same ones).
+    start : Calibration, optional
+        Starting point (default: :func:`spring_model.calibrate.calibrate` on ``series``).
+    max_evaluations : int
+        Nelder-Mead evaluations per value of n.
+
+    Returns
+    -------
+    SimulatedCalibration
+        Warns (``RuntimeWarning``, and says it in ``notes["length"]``) when the series are
+        too short for 10 % on n, k_eff and m, with how much more drive would do.
+    """
+    require(bool(series), "calibration by simulation needs at least one force series")
+    require(reps >= 1, f"reps = {reps} must be >= 1")
+    for s in series:
+        require(s.speed is not None, "calibration by simulation needs the drive speed (--speed)")
+        require(
+            abs(s.dt / series[0].dt - 1) < 1e-6 and abs(s.speed / series[0].speed - 1) < 1e-6,
+            "calibration by simulation needs one drive speed and one sampling interval; "
+            f"got dt {s.dt:g} s, v {s.speed:g} m/s against {series[0].dt:g}, {series[0].speed:g}",
+        )
+    start = start or calibrate(series)
+    sim = _Simulator(series, gauge, reps)
+    obs_each = np.array([summaries(s.force, s.dt, sim.speed, sim.edges) for s in series])
+    observed = obs_each.mean(axis=0)
+    k_s, m_s = start.k_eff, start.law_params.get("mean", math.nan)
+    if not (math.isfinite(k_s) and k_s > 0 and math.isfinite(m_s) and m_s > 0):
+        raise InputError(
+            f"the moment calibration gives k_eff = {k_s:.3g} N/m, m = {m_s:.3g} N: no start "
+            "for the calibration by simulation (both must be > 0)"
+        )
+    n_s = max(1, int(round(start.n))) if math.isfinite(start.n) else 1
+    f0_s = max(start.f0, 0.0) if math.isfinite(start.f0) else 0.0
+
+    def natural(n: int, x: np.ndarray) -> tuple:
+        return (n, k_s * math.exp(x[0]), m_s * math.exp(x[1]), m_s * max(x[2], 0.0))
+
+    x_start = np.array([0.0, 0.0, f0_s / m_s])
+    scatter_chunks = sim.chunks(natural(n_s, x_start), seed + 7919, max(1, 24 // len(series)))
+    scatter = np.std(scatter_chunks, axis=0, ddof=1)
+    use = np.isfinite(observed) & np.isfinite(scatter) & (scatter > 0)
+    notes = {
+        "method": "method of simulated moments: Nelder-Mead on (ln k_eff, ln m, f0/m) with "
+        "f0 >= 0 a bound, n profiled; sandwich intervals",
+        "seeds": f"common random numbers: seed {seed} for every evaluation ({reps} model "
+        f"series per observed one); scatter from seed {seed + 7919}, covariance from "
+        f"seed {seed + 104729}",
+    }
+    if not use.all():
+        notes["summaries"] = "not matched (undetermined in the data or the model): " + ", ".join(
+            n for n, u in zip(SUMMARY_NAMES, use, strict=True) if not u
+        )
+
+    def q_of(params: tuple) -> float:
+        s = sim.chunks(params, seed).mean(axis=0)[use]
+        r = (s - observed[use]) / scatter[use]
+        return float(r @ r) if np.isfinite(r).all() else MISSING
+
+    fits: dict[int, tuple[float, np.ndarray]] = {}
+
+    def fit_n(n: int) -> float:
+        if n not in fits:
+            near = min(fits, key=lambda k: abs(math.log(k / n)), default=None)
+            x0 = x_start.copy() if near is None else fits[near][1].copy()
+            if near is not None:
+                x0[1] += 0.5 * math.log(near / n)  # std ~ sqrt(n) m: keep it
+            sol = optimize.minimize(
+                lambda x: q_of(natural(n, x)),
+                x0,
+                method="Nelder-Mead",
+                bounds=[(-5, 5), (-7, 7), (0, 50)],
+                options={
+                    "maxfev": max_evaluations,
+                    "xatol": 2e-3,
+                    "fatol": 1e-2,
+                    "initial_simplex": x0 + np.vstack([np.zeros(3), 0.15 * np.eye(3)]),
+                },
+            )
+            fits[n] = (float(sol.fun), sol.x)
+        return fits[n][0]
+
+    best_n = _profile_n(fit_n, n_s)
+    if best_n > 1 and best_n in (min(fits), max(fits)):
+        notes["n"] = (
+            f"not bracketed: Q still falls at n = {best_n}, the edge of the search "
+            f"({min(fits)} .. {max(fits)}); n is at best a bound, its interval not meaningful"
+        )
+    x_best = fits[best_n][1]
+    params = natural(best_n, x_best)
+    cov_chunks = sim.chunks(params, seed + 104729, max(1, 32 // len(series)))
+    result = _intervals(sim, params, x_best, m_s, seed, use, scatter, cov_chunks, len(series))
+    parameters, corr, trade = result
+    simulated = sim.chunks(params, seed).mean(axis=0)
+    z = (simulated - observed) / (scatter * math.sqrt(1 / len(series) + 1 / (reps * len(series))))
+    if params[3] <= 1e-9 * m_s:
+        notes["f0"] = (
+            "the bound f0 >= 0 is active at the best fit: the data want f0 <= 0 (the moment "
+            f"estimate was {start.f0:.3g} N); f0 = 0 is the constrained optimum, its interval "
+            "one-sided"
+        )
+    _length_note(notes, parameters, series)
+    return SimulatedCalibration(
+        parameters=parameters,
+        correlation=corr,
+        trade_offs=trade,
+        objective=fits[best_n][0],
+        z_scores={k: float(v) for k, v, u in zip(SUMMARY_NAMES, z, use, strict=True) if u},
+        observed=observed,
+        simulated=simulated,
+        scatter=scatter,
+        profile={k: v[0] for k, v in fits.items()},
+        start=start,
+        gauge=None if gauge is None else gauge.as_dict(),
+        evaluations=sim.calls,
+        notes=notes,
+    )
+
+
+def _profile_n(fit_n, n_start: int) -> int:
+    """Integer n minimising the profiled Q: a geometric bracket, then golden-section search."""
+    grid = sorted({max(1, round(n_start * f)) for f in (0.5, 1.0, 2.0)})
+    for n in grid:
+        fit_n(n)
+    for _ in range(WIDEN):  # widen until the best is inside the bracket (or at n = 1)
+        best = min(grid, key=fit_n)
+        if best == grid[-1]:
+            grid.append(2 * best)
+        elif best == grid[0] and best > 1:
+            grid.insert(0, max(1, best // 2))
+        else:
+            break
+        fit_n(grid[-1] if best == grid[-2] else grid[0])
+    best = min(grid, key=fit_n)
+    if best in (grid[0], grid[-1]) and best > 1:
+        return best  # still at the edge: the caller notes that n is not bracketed
+    i = grid.index(best)
+    lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]
+    while hi - lo > 2:
+        a, b = lo + (hi - lo) // 3, hi - (hi - lo) // 3
+        if fit_n(a) <= fit_n(b):
+            hi = b
+        else:
+            lo = a
+    return min(range(lo, hi + 1), key=fit_n)
+
+
+def _intervals(sim, params, x, m_s, seed, use, scatter, cov_chunks, k):
+    """Sandwich standard errors, 95 % intervals and correlations at the best fit."""
+    n = params[0]
+    dn = max(1, round(0.1 * n))
+
+    def summ(nn, xx):
+        return sim.chunks((nn, *_natural_tail(xx, params, x, m_s)), seed).mean(axis=0)[use]
+
+    cols = [(summ(n + dn, x) - summ(max(1, n - dn), x)) / (n + dn - max(1, n - dn))]
+    for j in range(3):
+        h = np.zeros(3)
+        h[j] = 0.05
+        if j == 2 and x[2] < 0.05:  # at the bound: forward difference
+            cols.append((summ(n, x + h) - summ(n, x)) / 0.05)
+        else:
+            cols.append((summ(n, x + h) - summ(n, x - h)) / 0.1)
+    jac = np.column_stack(cols) / scatter[use][:, None]
+    sigma = np.cov(cov_chunks[:, use] / scatter[use], rowvar=False) * (1 / k + 1 / (sim.reps * k))
+    bread = np.linalg.pinv(jac.T @ jac)
+    cov = bread @ jac.T @ sigma @ jac @ bread
+    se = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    corr = cov / np.outer(se, se) if np.all(se > 0) else np.full_like(cov, np.nan)
+    n_se, kx, mx, fx = se
+    _, k_eff, m, f0 = params
+    parameters = {
+        "n": Parameter(
+            float(n),
+            float(n_se),
+            (max(1.0, math.floor(n - 1.96 * n_se)), math.ceil(n + 1.96 * n_se)),
+        ),
+        "k_eff": Parameter(
+            k_eff, k_eff * kx, (k_eff * math.exp(-1.96 * kx), k_eff * math.exp(1.96 * kx))
+        ),
+        "mean_excess": Parameter(m, m * mx, (m * math.exp(-1.96 * mx), m * math.exp(1.96 * mx))),
+        "f0": Parameter(f0, m_s * fx, (max(0.0, f0 - 1.96 * m_s * fx), f0 + 1.96 * m_s * fx)),
+    }
+    trade = [
+        (PARAMETERS[i], PARAMETERS[j], float(corr[i, j]))
+        for i in range(4)
+        for j in range(i + 1, 4)
+        if abs(corr[i, j]) > TRADE_OFF
+    ]
+    return parameters, corr, trade
+
+
+def _natural_tail(xx, params, x, m_s) -> tuple:
+    """(k_eff, m, f0) at transformed ``xx``, relative to the best fit ``params`` at ``x``."""
+    _, k_eff, m, _ = params
+    return (
+        k_eff * math.exp(xx[0] - x[0]),
+        m * math.exp(xx[1] - x[1]),
+        m_s * max(xx[2], 0.0),
+    )
+
+
+def _length_note(notes: dict, parameters: dict[str, Parameter], series: list[ForceSeries]):
+    """Warn, and note, when n, k_eff or m is known to worse than ``TARGET_PRECISION``."""
+    rel = {k: parameters[k].stderr / parameters[k].value for k in ("n", "k_eff", "mean_excess")}
+    worst = max(rel, key=rel.get)
+    if not rel[worst] > TARGET_PRECISION:
+        return
+    factor = (rel[worst] / TARGET_PRECISION) ** 2
+    drive = sum(s.duration * s.speed for s in series)
+    text = (
+        f"too short: {worst} is known to {100 * rel[worst]:.0f} % (standard error); about "
+        f"{factor:.2g}x more drive ({factor * drive:.3g} m over the {len(series)} series, now "
+        f"{drive:.3g} m) would bring n, k_eff and m to {100 * TARGET_PRECISION:.0f} %"
+    )
+    notes["length"] = text
+    warnings.warn(text, RuntimeWarning, stacklevel=3)

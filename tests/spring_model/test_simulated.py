@@ -1,0 +1,136 @@
+"""The model read through the DEM's gauge, and the calibration by simulation on known truth."""
+
+from __future__ import annotations
+
+import dataclasses
+import warnings
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from analysis.errors import InputError
+from analysis.gauge import Gauge
+from dragcell.cli import main
+from spring_model.calibrate import calibrate
+from spring_model.model import SpringModel, simulate
+from spring_model.simulated import calibrate_by_simulation
+from spring_model.thresholds import Exponential
+
+#: The paper cell's gauge and sampling: 4.97 g moving, 1000 N/m, zeta 0.5 (71 Hz); the DEM
+#: samples every 0.09 mm of drive at 11.3 mm/s.
+GAUGE = Gauge(4.97e-3, 1000.0, 0.5)
+V = 11.3e-3
+DT = 0.09e-3 / V
+TRUTH = SpringModel(n=6, k0=4.0, v=V, f0=2e-3, thresholds=Exponential(0.01, offset=2e-3))
+
+
+def series(model, samples, seed, gauge=GAUGE):
+    return simulate(model, duration=(samples - 1) * DT, sample_dt=DT, seed=seed, gauge=gauge)
+
+
+class TestModelThroughGauge:
+    def test_chain_force_is_the_bare_model(self):
+        # the gauge only reads: the chain force underneath is the bare run, sample for sample
+        read, bare = series(TRUTH, 500, 3), series(TRUTH, 500, 3, gauge=None)
+        np.testing.assert_array_equal(read.chain_force, bare.series.force)
+        assert read.series.parameters["gauge"]["resonance_hz"] == pytest.approx(71.4, abs=0.1)
+
+    def test_reading_against_runge_kutta_on_the_failures(self):
+        # independent truth: the gauge ODE solved by DOP853 segment by segment between the
+        # run's own failures (loading k_eff v, drops of k0 v age); both are exact up to the
+        # solver's tolerance (rtol 1e-11), so 1e-9 of <F> ~ 0.07 N over ~100 segments
+        run = series(TRUTH, 120, 5)
+        t, f = run.series.time, run.chain_force
+        times, drops = run.failures.time, TRUTH.k0 * V * run.failures.age
+        g, slope = GAUGE, TRUTH.k_eff * V
+        z = [(f[0] - g.damping * slope / g.stiffness) / g.stiffness, slope / g.stiffness]
+        # the recorded samples start one settling time after the gauge: its start is gone,
+        # so starting the reference at t = 0 on the steady ramp differs by < 1e-12 of a jump
+        # only if no failure fell within a few gauge periods before t = 0; pick such a seed
+        knots = np.unique(np.r_[t, times[(times > 0) & (times <= t[-1])]])
+        reading = {0.0: z[0]}
+        for a, b in zip(knots[:-1], knots[1:], strict=True):
+            base = f[0] + slope * a - drops[(times > 0) & (times <= a)].sum()
+
+            def rhs(x, y, base=base, a=a):
+                force = base + slope * (x - a)
+                return [y[1], (force - g.stiffness * y[0] - g.damping * y[1]) / g.mass]
+
+            z = solve_ivp(rhs, (a, b), z, method="DOP853", rtol=1e-11, atol=1e-15).y[:, -1]
+            reading[b] = z[0]
+        ref = g.stiffness * np.array([reading[x] for x in t])
+        # the first ~10 samples still carry the transient of failures before t = 0
+        np.testing.assert_allclose(run.series.force[10:], ref[10:], rtol=0, atol=1e-9)
+
+    def test_undamped_gauge_is_refused(self):
+        with pytest.raises(InputError, match="damping ratio"):
+            series(TRUTH, 100, 0, gauge=Gauge(5e-3, 1000.0, 0.0))
+
+
+class TestResetForce:
+    def test_negative_f0_is_refused_not_clipped(self):
+        cal = calibrate([series(TRUTH, 3000, 1, gauge=None).series])
+        neg = dataclasses.replace(cal, f0=-1e-3)
+        with pytest.raises(InputError, match=r"f0 = -0.001 N .* < 0"):
+            neg.model()
+        assert dataclasses.replace(cal, f0=1e-3).model().f0 == 1e-3  # used as estimated
+
+
+class TestCalibrationBySimulation:
+    @pytest.mark.slow  # ~10 s of CPU: a whole fit
+    def test_known_truth_recovered(self):
+        # one series of 2000 samples (a 5th of a DEM run), model truth through the gauge:
+        # n, k_eff and m within 3 stated standard errors (a false alarm < 0.3 % each; the
+        # 95 % coverage over 50 seeds is the slow test below)
+        obs = [series(TRUTH, 2000, 11).series]
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # too short for 10 %: expected
+            fit = calibrate_by_simulation(obs, gauge=GAUGE, reps=1, max_evaluations=40)
+        p = fit.parameters
+        for name, truth in (("n", 6), ("k_eff", TRUTH.k_eff), ("mean_excess", 0.01)):
+            assert abs(p[name].value - truth) <= 3 * p[name].stderr, (name, p[name])
+        assert p["f0"].value >= 0
+        assert fit.model(V).n == p["n"].value
+
+    def test_too_short_says_how_much_longer(self):
+        obs = [series(TRUTH, 300, 2).series]
+        with pytest.warns(RuntimeWarning, match=r"more drive .* would bring n, k_eff and m"):
+            fit = calibrate_by_simulation(obs, gauge=GAUGE, reps=1, max_evaluations=12)
+        assert "too short" in fit.notes["length"]
+
+    def test_mixed_sampling_is_refused(self):
+        a = series(TRUTH, 300, 0).series
+        b = simulate(TRUTH, duration=300 * DT, sample_dt=2 * DT, seed=1).series
+        with pytest.raises(InputError, match="one sampling interval"):
+            calibrate_by_simulation([a, b])
+
+
+@pytest.mark.slow
+def test_coverage_of_the_95_percent_intervals():
+    # 50 seeds of model truth through the gauge, one series of 3000 samples each: the true
+    # n, k_eff and m must lie inside the stated 95 % intervals in >= 90 % of the seeds each
+    # (binomial: at true 95 % coverage, P(< 45 of 50) ~ 4 %)
+    hits = {"n": 0, "k_eff": 0, "mean_excess": 0}
+    truth = {"n": 6, "k_eff": TRUTH.k_eff, "mean_excess": 0.01}
+    for seed in range(50):
+        obs = [series(TRUTH, 3000, 1000 + seed).series]
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            fit = calibrate_by_simulation(obs, gauge=GAUGE, reps=2, seed=seed)
+        for name in hits:
+            lo, hi = fit.parameters[name].interval
+            hits[name] += lo <= truth[name] <= hi
+    assert all(h >= 45 for h in hits.values()), hits
+
+
+class TestCommands:
+    def test_model_through_explicit_gauge(self, tmp_path, capsys):
+        out = tmp_path / "m.h5"
+        argv = ["model", "--n", "4", "--duration", "2", "--v", str(V), "--sample-dt", str(DT)]
+        gauge = ["--gauge-mass-g", "4.97", "--gauge-stiffness", "1000"]
+        assert main([*argv, *gauge, "--gauge-damping-ratio", "0.5", "--out", str(out)]) == 0
+        assert "71.4 Hz gauge" in capsys.readouterr().out
+        assert main([*argv, *gauge, "--out", str(tmp_path / "x.h5")]) == 2
+        assert "go together" in capsys.readouterr().err
+        assert not (tmp_path / "x.h5").exists()
