@@ -7,12 +7,15 @@ means; the time scales are compared as ratios.
 
 from __future__ import annotations
 
+import itertools
+import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.stats import ks_2samp
 
 from . import avalanches, correlation, spectra, stats
-from .errors import InputError
+from .errors import InputError, require
 from .series import ForceSeries
 
 
@@ -91,6 +94,167 @@ def compare(a: ForceSeries, b: ForceSeries) -> Comparison:
         t_c_ratio=tc[0] / tc[1],
         dx_c_ratio=(tc[0] * a.speed) / (tc[1] * b.speed) if known else None,
     )
+
+
+#: The distances of :func:`distances`, in order.
+DISTANCES = (
+    "KS of F/<F>",
+    "spectral distance [decades]",
+    "KS of release size/mean",
+    "KS of release duration [s]",
+    "|ln dx_c ratio|",
+    "|ln <F> ratio|",
+    "|ln std ratio|",
+)
+
+
+def distances(a: ForceSeries, b: ForceSeries) -> dict[str, float]:
+    """Return the distances of :data:`DISTANCES` between two series sampled alike [-].
+
+    As :func:`compare`, but release durations compared in seconds, unscaled (both series
+    share one sampling interval, and durations over their means are lattices that a small
+    difference of the means puts apart), and the scales as absolute log ratios, so that
+    every distance is >= 0 and 0 for identical series.
+    """
+    c = compare(a, b)
+    av = [avalanches.find_avalanches(s.force, s.dt, kind="release") for s in (a, b)]
+    dur = (
+        float(ks_2samp(av[0].duration, av[1].duration).statistic)
+        if min(x.count for x in av)
+        else math.nan
+    )
+    dxc = math.nan if c.dx_c_ratio is None else abs(math.log(c.dx_c_ratio))
+    values = (
+        c.ks_force,
+        c.log_spectral_distance,
+        c.ks_avalanche_size,
+        dur,
+        dxc,
+        abs(math.log(a.force.mean() / b.force.mean())),
+        abs(math.log(a.force.std() / b.force.std())),
+    )
+    return dict(zip(DISTANCES, values, strict=True))
+
+
+#: Most label permutations of the verdict's test (all of them when there are fewer).
+PERMUTATIONS = 2000
+
+
+@dataclass(frozen=True)
+class ReplicaVerdict:
+    """A model's distances to the runs of a condition against the runs' own distances.
+
+    Attributes
+    ----------
+    replica : dict of str -> ndarray
+        Per distance, its values between every pair of replicas [-].
+    model : dict of str -> ndarray
+        Per distance, its values between every model series and every replica [-].
+    rank : dict of str -> float
+        Fraction of replica distances below the median model distance [-] (~0.5 for a model
+        that is one more replica).
+    pvalue : dict of str -> float
+        Permutation p-value of the energy statistic (mean model-to-replica distance minus
+        the mean within-group distance) [-]; NaN where a distance is undetermined.
+    alpha : float
+        Level of each test: 5 % over the number of distances (Bonferroni), so that a model
+        that is one more replica fails any of them with probability <= 5 %.
+    """
+
+    replica: dict[str, np.ndarray]
+    model: dict[str, np.ndarray]
+    rank: dict[str, float]
+    pvalue: dict[str, float]
+    alpha: float
+
+    @property
+    def passed(self) -> dict[str, bool | None]:
+        """Per distance: p >= alpha (``None`` where undetermined)."""
+        return {
+            k: None if not np.isfinite(p) else bool(p >= self.alpha) for k, p in self.pvalue.items()
+        }
+
+    @property
+    def reproduces(self) -> bool | None:
+        """True if every distance passes, False if one fails, None if any is undetermined."""
+        passed = self.passed.values()
+        if any(v is False for v in passed):
+            return False
+        return None if any(v is None for v in passed) else True
+
+    def to_dict(self) -> dict:
+        """JSON-ready: per distance the replica values, model median, rank, p-value, pass."""
+        per = {
+            k: {
+                "replica_pairs": self.replica[k].tolist(),
+                "model_median": float(np.median(self.model[k])),
+                "rank": self.rank[k],
+                "pvalue": self.pvalue[k],
+                "passed": self.passed[k],
+            }
+            for k in DISTANCES
+        }
+        return {"distances": per, "alpha": self.alpha, "reproduces": self.reproduces}
+
+
+def replica_verdict(replicas: list[ForceSeries], model: list[ForceSeries]) -> ReplicaVerdict:
+    """Judge a model against the noise of one condition: its replicas' distances to each other.
+
+    Parameters
+    ----------
+    replicas : list of ForceSeries
+        Runs of one condition (other seeds, same parameters), >= 3.
+    model : list of ForceSeries
+        Model series sampled like them (same speed and interval and length), >= 2.
+
+    Returns
+    -------
+    ReplicaVerdict
+        Per distance of :data:`DISTANCES`, a permutation test of "the model series are
+        exchangeable with the replicas": the energy statistic
+        T = mean d(replica, model) - [mean d(replica pairs) + mean d(model pairs)] / 2 is
+        large when the model lies farther from the replicas than they lie from each other;
+        its p-value counts the relabellings of the pooled series with T at least as large
+        (every relabelling when there are at most :data:`PERMUTATIONS`, else that many drawn
+        with a fixed seed).
+    """
+    require(len(replicas) >= 3, f"the verdict needs >= 3 replicas, got {len(replicas)}")
+    require(len(model) >= 2, f"the verdict needs >= 2 model series, got {len(model)}")
+    pool = [*replicas, *model]
+    size, k = len(pool), len(replicas)
+    pair = {(i, j): distances(pool[i], pool[j]) for i, j in itertools.combinations(range(size), 2)}
+    labels = _relabellings(size, k)
+    rep, mod, rank, pvalue = {}, {}, {}, {}
+    for name in DISTANCES:
+        d = np.zeros((size, size))
+        for (i, j), v in pair.items():
+            d[i, j] = d[j, i] = v[name]
+        rep[name] = d[:k, :k][np.triu_indices(k, 1)]
+        mod[name] = d[:k, k:].ravel()
+        if not np.isfinite(d).all():
+            rank[name], pvalue[name] = math.nan, math.nan
+            continue
+        rank[name] = float(np.mean(rep[name] < np.median(mod[name])))
+        stats_ = np.array([_energy(d, g) for g in labels])
+        pvalue[name] = float(np.mean(stats_ >= stats_[0] - 1e-12))
+    return ReplicaVerdict(rep, mod, rank, pvalue, 0.05 / len(DISTANCES))
+
+
+def _relabellings(size: int, k: int) -> list[np.ndarray]:
+    """Boolean masks of the first group: the observed one first, then the permutations."""
+    first = np.arange(size) < k
+    if math.comb(size, k) <= PERMUTATIONS:
+        masks = [np.isin(np.arange(size), c) for c in itertools.combinations(range(size), k)]
+        return [first, *[m for m in masks if not (m == first).all()]]
+    rng = np.random.default_rng(0)  # fixed: the same runs give the same verdict
+    return [first, *[rng.permutation(first) for _ in range(PERMUTATIONS - 1)]]
+
+
+def _energy(d: np.ndarray, group: np.ndarray) -> float:
+    """Mean between-group distance minus the mean of the two within-group means."""
+    a, b = group, ~group
+    within = [d[np.ix_(g, g)][np.triu_indices(int(g.sum()), 1)].mean() for g in (a, b)]
+    return float(d[np.ix_(a, b)].mean() - 0.5 * sum(within))
 
 
 def comparison_figure(a: ForceSeries, b: ForceSeries, labels: tuple[str, str]):

@@ -95,6 +95,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         "summaries (spring_model.simulated); the moment estimate is the start",
     )
     c.add_argument(
+        "--verdict",
+        action="store_true",
+        help="with --by-simulation and >= 3 runs of one condition: simulate one new model "
+        "series per run and judge its distances to the runs against the runs' distances to "
+        "each other (analysis.compare.replica_verdict)",
+    )
+    c.add_argument(
         "--reps",
         type=int,
         default=2,
@@ -120,7 +127,7 @@ def add_model_arguments(p: argparse.ArgumentParser) -> None:
         "--v",
         type=float,
         default=None,
-        help="drive speed [m/s] (default 1e-3, or the --gauge-from run's speed)",
+        help="drive speed [m/s] (default 1e-3); with --gauge-from, that run's speed",
     )
     p.add_argument("--f0", type=float, default=0.0, help="force after a reset [N] (default 0)")
     p.add_argument(
@@ -152,7 +159,7 @@ def add_model_arguments(p: argparse.ArgumentParser) -> None:
         "--sample-dt",
         type=float,
         default=None,
-        help="sampling interval [s] (default 0.5, or the --gauge-from run's interval)",
+        help="sampling interval [s] (default 0.5); with --gauge-from, that run's",
     )
     p.add_argument(
         "--burn-in",
@@ -273,10 +280,11 @@ def _run_model(args: argparse.Namespace) -> int:
 
 
 def _run_calibrate(args: argparse.Namespace) -> int:
+    from analysis.compare import replica_verdict
     from analysis.readers import read_series
     from experiments.calibration import run_axes, write_json, write_table
     from spring_model.calibrate import calibrate
-    from spring_model.simulated import calibrate_by_simulation
+    from spring_model.simulated import calibrate_by_simulation, simulate_like
 
     if args.out.suffix != ".json":
         raise InputError(f"--out {args.out}: expected a .json file name")
@@ -293,6 +301,8 @@ def _run_calibrate(args: argparse.Namespace) -> int:
         "method": args.method,
     }
     gauge, _, _ = gauge_from_args(args)
+    if args.verdict and not (args.by_simulation and len(args.files) >= 3):
+        raise InputError("--verdict needs --by-simulation and >= 3 runs of one condition")
     if args.per_run:
         if args.by_simulation:
             raise InputError("--per-run and --by-simulation exclude each other (fit one condition)")
@@ -313,6 +323,10 @@ def _run_calibrate(args: argparse.Namespace) -> int:
         )
         out = {**fit.to_dict(), "inputs": [str(p) for p in args.files]}
         model, cal = fit.model(ref.speed), fit.to_calibration()
+        if args.verdict:
+            like = simulate_like(fit, series, gauge=gauge, seed=args.seed + 1000)
+            out["verdict"] = replica_verdict(series, like).to_dict()
+            print(f"reproduces the runs within their own scatter: {out['verdict']['reproduces']}")
     elif args.simulate is not None:
         model = cal.model(ref.speed)  # refuses f0 < 0, before anything is written
     write_json(args.out, out)

@@ -71,3 +71,27 @@ class TestComparisonFigure:
         assert "distribution" in titles[0] and "spectrum" in titles[1]
         assert axes[0].get_ylabel() == r"$P(F/\langle F\rangle)$"
         assert not any(r"P\,\langle" in ax.get_ylabel() for ax in axes)
+
+
+class TestReplicaVerdict:
+    def test_one_more_replica_passes_a_different_model_fails(self):
+        # four replicas of one model condition and six further runs of the same model: the
+        # model series are exchangeable with the replicas, so each permutation test fails
+        # with probability alpha = 0.05/7 (fixed seeds: this draw passes).  The same model
+        # with thresholds twice as large in the mean differs in <F> by ln 2 = 0.69 against a
+        # replica scatter of a few %: its T is the largest of all C(10, 4) = 210
+        # relabellings, p = 1/210 < alpha (with fewer series p could not reach alpha).
+        from analysis.compare import replica_verdict
+
+        reps = [series(Exponential(0.05), 1e-3, s, cycles=200) for s in range(4)]
+        same = [series(Exponential(0.05), 1e-3, s, cycles=200) for s in range(10, 16)]
+        v = replica_verdict(reps, same)
+        assert v.reproduces is True, v.passed
+        assert all(0.0 <= r <= 1.0 for r in v.rank.values())
+        other = [series(Exponential(0.1), 1e-3, s, cycles=200) for s in range(10, 16)]
+        w = replica_verdict(reps, other)
+        assert w.pvalue["|ln <F> ratio|"] == pytest.approx(1 / 210)
+        assert w.passed["|ln <F> ratio|"] is False and w.reproduces is False
+        assert w.to_dict()["distances"]["|ln <F> ratio|"]["model_median"] == pytest.approx(
+            np.log(2), rel=0.1
+        )

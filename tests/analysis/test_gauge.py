@@ -55,8 +55,11 @@ class TestGaugeReading:
         wd = w * math.sqrt(1 - z * z)
         t = np.arange(n) * DT
         s = np.maximum(t - 5 * DT, 0.0)
-        want = s - 2 * z / w + np.exp(-z * w * s) * (
-            2 * z / w * np.cos(wd * s) + (2 * z * z - 1) / wd * np.sin(wd * s)
+        want = (
+            s
+            - 2 * z / w
+            + np.exp(-z * w * s)
+            * (2 * z / w * np.cos(wd * s) + (2 * z * z - 1) / wd * np.sin(wd * s))
         )
         r = gauge_reading(s, DT, g)
         np.testing.assert_allclose(r.force, want, rtol=0, atol=1e-14)
