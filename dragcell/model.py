@@ -97,7 +97,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     c.add_argument(
         "--verdict",
         action="store_true",
-        help="with --by-simulation and >= 3 runs of one condition: simulate one new model "
+        help="with --by-simulation and >= 3 runs of one condition: simulate two new model "
         "series per run and judge its distances to the runs against the runs' distances to "
         "each other (analysis.compare.replica_verdict)",
     )
@@ -324,7 +324,8 @@ def _run_calibrate(args: argparse.Namespace) -> int:
         out = {**fit.to_dict(), "inputs": [str(p) for p in args.files]}
         model, cal = fit.model(ref.speed), fit.to_calibration()
         if args.verdict:
-            like = simulate_like(fit, series, gauge=gauge, seed=args.seed + 1000)
+            # two new model series per run: enough relabellings for the Bonferroni level
+            like = simulate_like(fit, series * 2, gauge=gauge, seed=args.seed + 1000)
             out["verdict"] = replica_verdict(series, like).to_dict()
             print(f"reproduces the runs within their own scatter: {out['verdict']['reproduces']}")
     elif args.simulate is not None:

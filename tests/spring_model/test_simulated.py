@@ -134,3 +134,21 @@ class TestCommands:
         assert main([*argv, *gauge, "--out", str(tmp_path / "x.h5")]) == 2
         assert "go together" in capsys.readouterr().err
         assert not (tmp_path / "x.h5").exists()
+
+    def test_calibrate_refuses_a_negative_f0_before_writing(self, tmp_path, capsys, monkeypatch):
+        import spring_model.calibrate as sc
+
+        run = tmp_path / "run.h5"
+        argv = ["model", "--n", "4", "--duration", "400", "--sample-dt", "0.5"]
+        assert main([*argv, "--out", str(run)]) == 0
+        real = sc.calibrate
+        monkeypatch.setattr(
+            sc, "calibrate", lambda s, **kw: dataclasses.replace(real(s, **kw), f0=-1e-3)
+        )
+        out, sim = tmp_path / "c.json", tmp_path / "sim.h5"
+        assert main(["calibrate", str(run), "--out", str(out), "--simulate", str(sim)]) == 2
+        err = capsys.readouterr().err
+        assert "f0 = -0.001 N" in err and "--by-simulation" in err and len(err.splitlines()) == 1
+        assert not out.exists() and not sim.exists()
+        assert main(["calibrate", str(run), "--out", str(out), "--verdict"]) == 2
+        assert "--verdict needs --by-simulation and >= 3 runs" in capsys.readouterr().err
