@@ -52,6 +52,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     c.add_argument("--out", required=True, type=Path, help="output JSON (CALIB.json)")
     c.add_argument("--speed", type=float, default=None, help="speed [m/s] for gauge logs")
+    c.add_argument(
+        "--transient-cm",
+        type=float,
+        default=0.0,
+        help="drive [cm] dropped from the start of every series (a DEM run's start-up; "
+        "the sweep's transient_cm, e.g. 3.5 for packing_onset) (default 0)",
+    )
     c.add_argument("--force-unit", default="gf", help="force unit of gauge logs (default gf)")
     c.add_argument("--blocks", type=int, default=10, help="blocks for standard errors (default 10)")
     c.add_argument(
@@ -282,6 +289,7 @@ def _run_model(args: argparse.Namespace) -> int:
 def _run_calibrate(args: argparse.Namespace) -> int:
     from analysis.compare import replica_verdict
     from analysis.readers import read_series
+    from analysis.series import drop_transient
     from experiments.calibration import run_axes, write_json, write_table
     from spring_model.calibrate import calibrate
     from spring_model.simulated import calibrate_by_simulation, simulate_like
@@ -293,7 +301,13 @@ def _run_calibrate(args: argparse.Namespace) -> int:
         outputs += [args.out.with_suffix(".csv"), args.out.with_suffix(".png")]
     for path in outputs:
         refuse_existing(path, args.force)
-    series = [read_series(p, speed=args.speed, force_unit=args.force_unit) for p in args.files]
+    if not 0 <= args.transient_cm < 1e4:
+        raise InputError(f"--transient-cm = {args.transient_cm} must be in [0, 1e4) cm")
+    cut = args.transient_cm / 100
+    series = [
+        drop_transient(read_series(p, speed=args.speed, force_unit=args.force_unit), cut)
+        for p in args.files
+    ]
     opts = {
         "blocks": args.blocks,
         "resolution": args.resolution,
