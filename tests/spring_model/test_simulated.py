@@ -108,8 +108,8 @@ class TestCalibrationBySimulation:
 
 @pytest.mark.slow
 @pytest.mark.xfail(
-    reason="k_eff's sandwich interval is too narrow: 4 of the first 6 seeds covered "
-    "(2026-12-21, docs/spring_model.md); n, m and f0 6 of 6",
+    reason="the sandwich intervals of k_eff and m are too narrow: 8 and 11 of the first 13 "
+    "seeds covered (2026-12-21, docs/spring_model.md); n and f0 13 of 13",
     strict=False,
 )
 def test_coverage_of_the_95_percent_intervals():
