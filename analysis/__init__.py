@@ -22,6 +22,7 @@ from .exponents import PowerLawInterval, power_law_interval
 from .fits import log_fit, power_law_fit
 from .floor import below_floor
 from .frames import to_dataframe, to_dataset
+from .gauge import Gauge, GaugeReading, gauge_reading
 from .pipeline import RunSummary, cross_run, report, summarize
 from .readers import read_gauge_log, read_series
 from .runfile import RunWriter, write_series
@@ -35,6 +36,8 @@ __all__ = [
     "G_STANDARD",
     "Avalanches",
     "ForceSeries",
+    "Gauge",
+    "GaugeReading",
     "InputError",
     "PowerLawInterval",
     "RunSummary",
@@ -51,6 +54,7 @@ __all__ = [
     "duration_distribution",
     "find_avalanches",
     "force_distribution",
+    "gauge_reading",
     "gamma_c_fit",
     "k_eff",
     "ks_distance",
