@@ -3,13 +3,12 @@
 :func:`read_series` is the one reader of both.  An HDF5 run file (layout in
 :mod:`analysis.runfile`) is opened by :func:`open_run`, which checks it is ours and turns every
 way it can be bad into a one-line :class:`~analysis.errors.InputError`; any other file is read
-as a gauge log (:func:`read_gauge_log`) by the numeric text-table parser that also serves
-:func:`read_table`.
+as a gauge log by :func:`analysis.gaugelog.read_gauge_log` (columns by name, with units).
+:func:`read_table` (numeric text tables) lives in :mod:`analysis.texttable`.
 """
 
 from __future__ import annotations
 
-import csv
 import json
 import warnings
 from collections.abc import Iterator
@@ -21,21 +20,35 @@ import h5py
 import numpy as np
 
 from .errors import InputError
+from .gaugelog import LogFormat, read_gauge_log
 from .runfile import FORMAT, SCHEMA_VERSION
-from .series import FORCE_UNITS, ForceSeries, validate_samples
+from .series import ForceSeries
+from .texttable import read_table
+
+__all__ = ["LogFormat", "open_run", "read_gauge_log", "read_series", "read_table"]
 
 
-def read_series(path, *, speed: float | None = None, force_unit: str = "gf") -> ForceSeries:
+def read_series(
+    path,
+    *,
+    speed: float | None = None,
+    force_unit: str | None = None,
+    log: LogFormat | None = None,
+) -> ForceSeries:
     """Read a force series from a run file (complete or ``.part``) or from a gauge log.
 
     Parameters
     ----------
     path : path-like
-        ``.h5`` run file of this project, or a CSV/TXT gauge log (see :func:`read_gauge_log`).
+        ``.h5`` run file of this project, or a CSV/TXT gauge log (see
+        :func:`analysis.gaugelog.read_gauge_log`).
     speed : float, optional
         Drive speed [m/s]; overrides the stored one.
-    force_unit : str
-        Unit of the force column of a gauge log (ignored for run files, which store newtons).
+    force_unit : str, optional
+        Unit of a gauge log's force column whose name carries none (default gf); shorthand
+        for ``log=LogFormat(force_unit=...)``.  Ignored for run files, which store newtons.
+    log : LogFormat, optional
+        Columns, units and resampling of a gauge log (ignored for run files).
     """
     path = Path(path)
     if not path.exists():
@@ -45,7 +58,11 @@ def read_series(path, *, speed: float | None = None, force_unit: str = "gf") -> 
         raise InputError(f"{path}: is a directory, not a run file or gauge log{hint}")
     if h5py.is_hdf5(path):
         return _read_run(path).with_speed(speed)
-    return read_gauge_log(path, force_unit=force_unit, speed=speed)
+    if log is None:
+        log = LogFormat(force_unit=force_unit)
+    elif force_unit is not None:
+        raise InputError("give the force unit once: in log=LogFormat(...) or force_unit")
+    return read_gauge_log(path, fmt=log, speed=speed)
 
 
 def _check_ours(h5: h5py.File, path) -> None:
@@ -148,115 +165,3 @@ def _parameters(h5: h5py.File, path) -> dict[str, Any]:
     if not isinstance(params, dict):
         raise InputError(f"{path}: attribute 'parameters' is not a JSON object")
     return params
-
-
-def read_gauge_log(path, *, force_unit: str = "gf", speed: float | None = None) -> ForceSeries:
-    """Read a gauge log: a CSV/TXT file whose first two columns are time [s] and force.
-
-    A header line is optional; separators may be commas, tabs or spaces.  Logs from a serial
-    port often have jittery time stamps: if the steps vary by more than 0.1 % but by less than
-    25 %, the force is linearly interpolated onto a uniform grid at the median step (recorded
-    in ``parameters['resampled']``); larger gaps are an error, since interpolating across them
-    would invent data.
-
-    Parameters
-    ----------
-    path : path-like
-        The log file.
-    force_unit : str
-        Unit of the force column: one of ``N``, ``mN``, ``gf`` (grams-force, the paper's unit,
-        default) or ``kgf``.
-    speed : float, optional
-        Drive speed [m/s].
-    """
-    path = Path(path)
-    if force_unit not in FORCE_UNITS:
-        raise InputError(f"--force-unit {force_unit!r} is not one of {sorted(FORCE_UNITS)}")
-    time, force = _parse_two_columns(path)
-    params: dict[str, Any] = {"path": str(path), "force_unit": force_unit, "resampled": False}
-    steps = np.diff(time)
-    if time.size >= 2 and np.all(steps > 0):
-        dt = float(np.median(steps))
-        spread = np.max(np.abs(steps - dt)) / dt
-        if 1e-3 < spread <= 0.25:
-            grid = time[0] + dt * np.arange(int(np.floor((time[-1] - time[0]) / dt)) + 1)
-            force = np.interp(grid, time, force)
-            time = grid
-            params["resampled"] = True
-    force = force * FORCE_UNITS[force_unit]
-    try:
-        validate_samples(time, force)
-    except InputError as exc:
-        raise InputError(f"{path}: {exc}") from None
-    return ForceSeries(time, force, speed, "gauge", params)
-
-
-def read_table(path, *, min_columns: int = 2) -> list[np.ndarray]:
-    """Read a numeric text table (CSV, tab or space separated; optional header, # comments).
-
-    Returns one array per column; every row must have the same number of columns, at least
-    ``min_columns``.
-    """
-    path = Path(path)
-    if not path.exists():
-        raise InputError(f"{path}: no such file")
-    numbered = _numeric_rows(path, min_columns)
-    width = len(numbered[0][1])
-    for lineno, row in numbered:
-        if len(row) != width:
-            raise InputError(
-                f"{path}: line {lineno} has {len(row)} columns, the first data line has {width}"
-            )
-    arr = np.array([row for _, row in numbered], dtype=float)
-    if not np.isfinite(arr).all():
-        raise InputError(f"{path}: table has non-finite values (NaN/inf)")
-    return [arr[:, j] for j in range(width)]
-
-
-def _numeric_rows(path: Path, min_columns: int) -> list[tuple[int, list[float]]]:
-    """Return (line number in the file, numbers) of each data line; the header is skipped."""
-    try:
-        text = path.read_text()
-    except UnicodeDecodeError:
-        raise InputError(f"{path}: not a text file (and not a dragcell HDF5 file)") from None
-    # Blank and comment lines are dropped, but messages name the line as an editor shows it.
-    lines = [
-        (k, ln)
-        for k, ln in enumerate(text.splitlines(), start=1)
-        if ln.strip() and not ln.lstrip().startswith("#")
-    ]
-    if not lines:
-        raise InputError(f"{path}: empty file")
-    first = lines[0][1]
-    delim = "," if "," in first else ("\t" if "\t" in first else " ")
-    rows = [(k, _cells(ln, delim)) for k, ln in lines]
-    header = 1 if rows[0][1] and not _is_number(rows[0][1][0]) else 0
-    out = []
-    for lineno, row in rows[header:]:
-        if len(row) < min_columns or not all(_is_number(c) for c in row[:min_columns]):
-            raise InputError(
-                f"{path}: line {lineno} is not {min_columns} numbers: {','.join(row)[:60]!r}"
-            )
-        out.append((lineno, [float(c) for c in row if _is_number(c)]))
-    if not out:
-        raise InputError(f"{path}: has a header but no data")
-    return out
-
-
-def _cells(line: str, delim: str) -> list[str]:
-    """Non-empty cells of one line (each line alone, so a stray quote cannot swallow the next)."""
-    return [c for c in next(csv.reader([line], delimiter=delim, skipinitialspace=True)) if c]
-
-
-def _parse_two_columns(path: Path) -> tuple[np.ndarray, np.ndarray]:
-    rows = _numeric_rows(path, 2)
-    arr = np.array([r[:2] for _, r in rows])
-    return arr[:, 0], arr[:, 1]
-
-
-def _is_number(s: str) -> bool:
-    try:
-        float(s)
-    except ValueError:
-        return False
-    return True

@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 from analysis.errors import InputError
+from analysis.gaugelog import TIME_UNITS, LogFormat
 from analysis.pipeline import report, summarize
 from analysis.plots import check_image_name
 from analysis.readers import read_series
@@ -31,7 +32,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         nargs="+",
         type=Path,
         metavar="FILE",
-        help="dragcell .h5 run files or CSV/TXT gauge logs (time_s, force)",
+        help="dragcell .h5 run files or CSV/TXT gauge logs (a header naming the columns: "
+        "time_s|time_ms|time_us|time, force_N|force_mN|force_gf|force_kgf|force)",
     )
     p.add_argument(
         "--speed",
@@ -39,12 +41,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=None,
         help="drive speed at the tracer [m/s], overriding the stored one",
     )
-    p.add_argument(
-        "--force-unit",
-        default="gf",
-        choices=sorted(FORCE_UNITS),
-        help="force unit of gauge logs (default gf, grams-force, as in the paper)",
-    )
+    add_log_arguments(p)
     p.add_argument(
         "--band",
         default=None,
@@ -80,16 +77,51 @@ def register(sub: argparse._SubParsersAction) -> None:
     c.add_argument("a", type=Path, help="first series (e.g. DEM.h5)")
     c.add_argument("b", type=Path, help="second series (e.g. MODEL.h5)")
     c.add_argument("--speed", type=float, default=None, help="speed [m/s] of gauge logs")
-    c.add_argument(
-        "--force-unit",
-        default="gf",
-        choices=sorted(FORCE_UNITS),
-        help="force unit of gauge logs (default gf)",
-    )
+    add_log_arguments(c)
     c.add_argument("--out", type=Path, default=None, help="write the overlay figure (PNG)")
     c.add_argument("--force", action="store_true", help="replace an existing --out")
     c.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     c.set_defaults(func=_run_compare)
+
+
+def add_log_arguments(p: argparse.ArgumentParser) -> None:
+    """Add the options that say how to read a gauge log: its columns, units and resampling."""
+    p.add_argument(
+        "--force-unit",
+        default=None,
+        choices=sorted(FORCE_UNITS),
+        help="force unit of a gauge log's force column when its name carries none (default "
+        "gf, grams-force, as in the paper); must agree with a unit in the header",
+    )
+    p.add_argument(
+        "--time-unit",
+        default=None,
+        choices=sorted(TIME_UNITS),
+        help="time unit of a gauge log's time column when its name carries none (default s)",
+    )
+    p.add_argument(
+        "--time-column", default=None, metavar="NAME", help="header name of a log's time column"
+    )
+    p.add_argument(
+        "--force-column", default=None, metavar="NAME", help="header name of a log's force column"
+    )
+    p.add_argument(
+        "--resample",
+        action="store_true",
+        help="interpolate a log with jittery time stamps (steps within 25%% of the median) "
+        "onto a uniform grid instead of refusing it",
+    )
+
+
+def log_format(args: argparse.Namespace) -> LogFormat:
+    """Return the :class:`~analysis.gaugelog.LogFormat` the log options ask for."""
+    return LogFormat(
+        time_column=args.time_column,
+        force_column=args.force_column,
+        time_unit=args.time_unit,
+        force_unit=args.force_unit,
+        resample=args.resample,
+    )
 
 
 def _run_compare(args: argparse.Namespace) -> int:
@@ -101,7 +133,7 @@ def _run_compare(args: argparse.Namespace) -> int:
     if args.out is not None:
         check_image_name(args.out)
         refuse_existing(args.out, args.force)
-    a, b = (read_series(p, speed=args.speed, force_unit=args.force_unit) for p in (args.a, args.b))
+    a, b = (read_series(p, speed=args.speed, log=log_format(args)) for p in (args.a, args.b))
     res = jsonable(asdict(compare(a, b)))
     if args.json:
         print(json.dumps(res, indent=2))
@@ -137,7 +169,7 @@ def _run(args: argparse.Namespace) -> int:
         refuse_existing(args.plot, args.force)
     summaries = [
         summarize(
-            read_series(p, speed=args.speed, force_unit=args.force_unit),
+            read_series(p, speed=args.speed, log=log_format(args)),
             label=str(p),
             band=band,
             resolution=args.resolution,

@@ -11,6 +11,8 @@ from spring_model.io import write_run
 from spring_model.model import SpringModel, simulate
 from spring_model.thresholds import LogDecay, parse_law
 
+from .analyze import add_log_arguments, log_format
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the model's subcommands."""
@@ -59,7 +61,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="drive [cm] dropped from the start of every series (a DEM run's start-up; "
         "the sweep's transient_cm, e.g. 3.5 for packing_onset) (default 0)",
     )
-    c.add_argument("--force-unit", default="gf", help="force unit of gauge logs (default gf)")
+    add_log_arguments(c)
     c.add_argument("--blocks", type=int, default=10, help="blocks for standard errors (default 10)")
     c.add_argument(
         "--resolution",
@@ -305,7 +307,7 @@ def _run_calibrate(args: argparse.Namespace) -> int:
         raise InputError(f"--transient-cm = {args.transient_cm} must be in [0, 1e4) cm")
     cut = args.transient_cm / 100
     series = [
-        drop_transient(read_series(p, speed=args.speed, force_unit=args.force_unit), cut)
+        drop_transient(read_series(p, speed=args.speed, log=log_format(args)), cut)
         for p in args.files
     ]
     opts = {

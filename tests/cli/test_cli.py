@@ -76,6 +76,21 @@ class TestModelAndAnalyze:
             5 * G_STANDARD * 1e-3, abs=4 * G_STANDARD * 1e-3 / np.sqrt(t.size)
         )
 
+    def test_a_logger_export_with_an_index_column_is_read_by_name(self, tmp_path, capsys):
+        # The log: sample index, time in ms, force in gf.  Read by position it gave
+        # dt = 1 s and <F> = the mean time stamp; by name, dt = 2 ms and <F> = 5 gf (a sine of
+        # whole periods about 5 gf, so the mean is 5 gf to rounding).
+        k = np.arange(400)
+        force = 5 + np.sin(2 * np.pi * k / 40)
+        rows = (f"{i},{2 * i},{f:.12f}" for i, f in zip(k, force, strict=True))
+        log = tmp_path / "lab.csv"
+        log.write_text("sample,time_ms,force_gf\n" + "\n".join(rows) + "\n")
+        res = run_json(capsys, str(log), "--speed", "1e-3", "--force-unit", "gf")
+        assert res["dt"] == pytest.approx(2e-3, rel=1e-12)
+        assert res["mean"] == pytest.approx(5 * G_STANDARD * 1e-3, rel=1e-9)
+        assert main(["analyze", str(log), "--force-unit", "N"]) == 2
+        assert "'force_gf' is in gf but --force-unit N" in capsys.readouterr().err
+
     def test_gauge_log_equals_run_file(self, tmp_path, capsys):
         # The same series as HDF5 (N) and as a CSV in N must give identical statistics.
         out = tmp_path / "run.h5"
@@ -132,8 +147,9 @@ class TestBadInput:
     @pytest.mark.parametrize(
         "content, match",
         [
-            # a Markdown file (as `dragcell analyze README.md`): '#' title, blank, header, text
-            ("# title\n\n```bash\npython3 -m venv .venv\n", "line 4 is not 2 numbers"),
+            # a Markdown file (as `dragcell analyze README.md`): '#' title, blank, then a line
+            # taken for a header that names no time and no force column
+            ("# title\n\n```bash\npython3 -m venv .venv\n", "line 3: the header (```bash)"),
             ("# from the logger\ntime_s,force\n0,1\n\n\n1,abc\n", "line 6 is not 2 numbers"),
         ],
     )
