@@ -15,7 +15,7 @@ from .avalanches import (
     size_distribution,
     size_duration_histogram,
 )
-from .correlation import autocorrelation, correlation_length, correlation_time
+from .correlation import autocorrelation, correlation_length, correlation_time, initial_decay
 from .critical import gamma_c_fit, reduced_packing
 from .errors import InputError
 from .exponents import PowerLawInterval, power_law_interval
@@ -56,6 +56,7 @@ __all__ = [
     "force_distribution",
     "gauge_reading",
     "gamma_c_fit",
+    "initial_decay",
     "k_eff",
     "ks_distance",
     "log_fit",

@@ -93,7 +93,9 @@ def autocorrelation(force: ArrayLike, dt: float, *, max_lag: int | None = None) 
     paper's <F(t) F(t + dt)>, mean removed), computed as the inverse FFT of |X|^2 with X the
     FFT of x zero-padded to at least 2n - 1 points, so there is no circular wrap-around.  The
     1/n normalisation (rather than 1/(n - k)) keeps C positive semi-definite and makes it the
-    exact Fourier partner of the periodogram.
+    exact Fourier partner of the periodogram.  For few lags (max_lag <= n / 16) the same sums
+    are taken block by block (:func:`_blocked_sums`): short FFTs that stay in the cache,
+    ~n log(max_lag) rather than ~n log(n) work; the two agree to rounding (~1e-15 of C(0)).
 
     Examples
     --------
@@ -114,12 +116,83 @@ def autocorrelation(force: ArrayLike, dt: float, *, max_lag: int | None = None) 
         f"max_lag = {max_lag!r} must be an integer in [2, {n - 1}] samples",
     )
     x = x - x.mean()
-    nfft = sfft.next_fast_len(2 * n - 1, real=True)
-    power = np.abs(sfft.rfft(x, nfft))
-    power *= power  # in place: at 10^7 samples each temporary costs ~0.1 s and 160 MB
-    acov = sfft.irfft(power, nfft, overwrite_x=True)[: max_lag + 1] / n
+    if max_lag <= n // 16:
+        acov = _blocked_sums(x, max_lag) / n
+    else:
+        nfft = sfft.next_fast_len(2 * n - 1, real=True)
+        power = np.abs(sfft.rfft(x, nfft))
+        power *= power  # in place: at 10^7 samples each temporary costs ~0.1 s and 160 MB
+        acov = sfft.irfft(power, nfft, overwrite_x=True)[: max_lag + 1] / n
     require(acov[0] > 0, "force is constant; its autocorrelation is undefined")
     return Correlation(np.arange(max_lag + 1) * dt, acov / acov[0], float(acov[0]), n)
+
+
+def initial_decay(force: ArrayLike, dt: float, *, first_lags: int = 1024) -> Correlation:
+    """Compute the autocorrelation over just the lags :func:`correlation_time` fits by default.
+
+    Parameters
+    ----------
+    force : (n,) array_like
+        Drag force samples [N], uniformly spaced by ``dt`` (as :func:`autocorrelation`).
+    dt : float
+        Sampling interval [s], > 0.
+    first_lags : int
+        Lags [samples] computed first, >= 2; multiplied by 8 until C falls below
+        ``DECAY_LEVEL`` or the lags reach n // 2, the default of :func:`autocorrelation`.
+        Up to 4096 lags cost the same (the blocks are at least 2^14 samples), so the default
+        takes one pass for any t_c below ~1000 samples.
+
+    Returns
+    -------
+    Correlation
+        As :func:`autocorrelation`, up to a lag past the first one below ``DECAY_LEVEL``, so
+        ``correlation_time(initial_decay(f, dt))`` equals
+        ``correlation_time(autocorrelation(f, dt))`` (to rounding) at a fraction of the cost
+        when t_c is short against the series (at 10^7 samples, t_c of tens of samples: ~10x).
+
+    Examples
+    --------
+    >>> from scipy.signal import lfilter
+    >>> x = lfilter([1], [1, -0.9], np.random.default_rng(0).normal(size=100_000))
+    >>> fit = correlation_time(initial_decay(x, 1.0))
+    >>> full = correlation_time(autocorrelation(x, 1.0))
+    >>> bool(np.isclose(fit.t_c, full.t_c, rtol=1e-9))
+    True
+    """
+    x = samples(force, "force", min_size=16)
+    half = x.size // 2
+    lags = max(2, min(int(first_lags), half))
+    while True:
+        corr = autocorrelation(x, dt, max_lag=lags)
+        if lags >= half or np.any(corr.c < DECAY_LEVEL):
+            return corr
+        lags = min(8 * lags, half)
+
+
+def _blocked_sums(x: np.ndarray, max_lag: int) -> np.ndarray:
+    """Return sum_i x_i x_{i+k} for k = 0 .. max_lag, block by block.
+
+    Block j of x (length B) is cross-correlated with x[jB : jB + B + max_lag] by an FFT of
+    length M >= B + max_lag (no wrap-around for k <= max_lag); the products are summed over
+    blocks in frequency space and transformed back once.
+    """
+    n = x.size
+    block = max(4 * max_lag, 1 << 14)
+    m = sfft.next_fast_len(block + max_lag, real=True)
+    nblocks = -(-n // block)
+    padded = np.zeros(nblocks * block + max_lag)
+    padded[:n] = x
+    total = np.zeros(m // 2 + 1, dtype=complex)
+    step = max(1, (1 << 21) // block)  # ~2M samples per pass: the spectra stay ~32 MB
+    for j0 in range(0, nblocks, step):
+        j1 = min(j0 + step, nblocks)
+        starts = np.arange(j0, j1) * block
+        heads = padded[starts[0] : starts[-1] + block].reshape(j1 - j0, block)
+        tails = np.lib.stride_tricks.sliding_window_view(padded, block + max_lag)[starts]
+        spec = sfft.rfft(tails, m, axis=1)
+        spec *= np.conj(sfft.rfft(heads, m, axis=1))
+        total += spec.sum(axis=0)
+    return sfft.irfft(total, m)[: max_lag + 1]
 
 
 def correlation_time(

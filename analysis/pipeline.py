@@ -117,8 +117,8 @@ def summarize(
     """
     f, dt = series.force, series.dt
     mom = stats.moments(f)
-    corr = correlation.autocorrelation(f, dt)
-    tc = correlation.correlation_time(corr)
+    # only the lags the default fit uses: t_c of the full C(t) at ~1/10 of its cost
+    tc = correlation.correlation_time(correlation.initial_decay(f, dt))
     spec = spectra.power_spectrum(f, dt)
     corner = tc.t_c if np.isfinite(tc.t_c) else None
     sfit = spectra.spectral_exponent(

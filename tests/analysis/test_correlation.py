@@ -9,6 +9,7 @@ from analysis.correlation import (
     autocorrelation,
     correlation_length,
     correlation_time,
+    initial_decay,
     lag_to_displacement,
 )
 from analysis.errors import InputError
@@ -63,6 +64,39 @@ class TestAutocorrelation:
     def test_nan(self):
         with pytest.raises(InputError, match="force has 1 non-finite"):
             autocorrelation(np.r_[np.ones(50), np.nan, np.zeros(49)], 1.0)
+
+
+class TestBlockedSums:
+    """Few lags (max_lag <= n/16) are summed block by block; the sums are the same."""
+
+    @pytest.mark.parametrize("n, max_lag", [(16 * 40, 40), (50_003, 2), (200_001, 3000)])
+    def test_matches_naive_sum(self, n, max_lag):
+        # 200_001 samples with 3000 lags span 12 blocks of 2^14 and a ragged last one
+        x = np.random.default_rng(n).normal(size=n).cumsum() * 1e-3 + 7.0
+        corr = autocorrelation(x, 1.0, max_lag=max_lag)
+        ref, var = naive_acf(x, max_lag)
+        # the naive dot products themselves round at ~1e-15 of C(0)
+        np.testing.assert_allclose(corr.c, ref, atol=1e-12)
+        assert corr.variance == pytest.approx(var, rel=1e-12)
+
+
+class TestInitialDecay:
+    @pytest.mark.parametrize("tau", [3.0, 2000.0])  # one pass; and past the first 1024 lags
+    def test_same_t_c_as_all_lags(self, ou, tau):
+        x = ou(400_000, tau, 1.0, seed=7)
+        full = correlation_time(autocorrelation(x, 1.0))
+        fast = initial_decay(x, 1.0)
+        assert fast.lag.size < x.size // 2 + 1  # it did stop early
+        fit = correlation_time(fast)
+        assert fit.t_c == pytest.approx(full.t_c, rel=1e-9)
+        # the fit's covariance scales with its residuals, whose last bits round differently
+        # in the two sums; 1e-6 is still 10^4 below any tolerance on stderr in these tests
+        assert fit.stderr == pytest.approx(full.stderr, rel=1e-6)
+
+    def test_grows_by_eight_until_below_one_over_e(self, ou):
+        # tau = 20 samples: C(16) ~ exp(-0.8) > 1/e, C(128) < 1/e, so 2 -> 16 -> 128 lags
+        corr = initial_decay(ou(100_000, 20.0, 1.0, seed=8), 1.0, first_lags=2)
+        assert corr.lag.size == 129 and corr.c.min() < DECAY_LEVEL
 
 
 class TestCorrelationTime:
