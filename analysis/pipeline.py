@@ -16,7 +16,7 @@ import numpy as np
 from . import avalanches, correlation, fits, spectra, stats
 from .errors import InputError
 from .jsondata import jsonable
-from .series import ForceSeries
+from .series import ForceSeries, startup_cut
 
 
 @dataclass(frozen=True)
@@ -64,6 +64,9 @@ class RunSummary:
         dx_c = v t_c [m]; ``None`` when the drive speed is unknown.
     avalanches, buildups : EventSummary
         Release and build-up event statistics.
+    transient, transient_samples : float, int
+        Start-up left out before the analysis: drive [m] and samples [-]
+        (:func:`analysis.series.startup_cut`).
     """
 
     label: str
@@ -83,6 +86,8 @@ class RunSummary:
     avalanches: EventSummary
     buildups: EventSummary
     psd_band_note: str | None = None
+    transient: float = 0.0
+    transient_samples: int = 0
     parameters: dict[str, Any] = field(default_factory=dict, repr=False)
 
     def to_dict(self) -> dict[str, Any]:
@@ -98,8 +103,9 @@ def summarize(
     label: str = "",
     band: tuple[float, float] | None = None,
     resolution: float = 0.0,
+    transient: float | None = None,
 ) -> RunSummary:
-    """Run the whole single-series analysis on ``series``.
+    """Run the whole single-series analysis on ``series``, its start-up left out.
 
     Parameters
     ----------
@@ -114,7 +120,13 @@ def summarize(
         as DEM runs do).
     resolution : float
         Force resolution [N] of the gauge: smaller steps do not start or extend an event.
+    transient : float or None
+        Start-up drive to leave out first [m] (:func:`analysis.series.startup_cut`); ``None``
+        (the default) is the rule of every command and sweep: 3.5 cm of a DEM run, nothing of
+        other series.  0 analyses every sample.
     """
+    cut = startup_cut(series, transient)
+    series = cut.series
     f, dt = series.force, series.dt
     mom = stats.moments(f)
     # only the lags the default fit uses: t_c of the full C(t) at ~1/10 of its cost
@@ -147,6 +159,8 @@ def summarize(
         avalanches=_events(f, dt, "release", resolution),
         buildups=_events(f, dt, "buildup", resolution),
         psd_band_note=sfit.note,
+        transient=cut.transient,
+        transient_samples=cut.samples,
         parameters=series.parameters,
     )
 
@@ -313,6 +327,7 @@ UNITS = {
     "mean_size": "N",
     "mean_duration": "s",
     "rate_peak": "N/s",
+    "transient": "m",
     "k_eff": "N/m",
     "k_eff_buildup": "N/m",
 }

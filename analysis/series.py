@@ -17,6 +17,12 @@ GF = G_STANDARD * 1e-3
 FORCE_UNITS = {"N": 1.0, "mN": 1e-3, "gf": GF, "kgf": G_STANDARD}
 #: Largest force magnitude accepted [N]: squares of a long series of it still fit a double.
 MAX_FORCE = 1e100
+#: Start-up drive [m] left out of a DEM run's analysis unless the caller gives another: the
+#: 3.5 cm (~4 mean diameters of the paper's 0.744/0.876 cm disks, which every shipped scene
+#: uses) that every full shipped sweep (``scenes/sweeps/*.toml``) drops.  The DEM starts from
+#: a packing at rest, so its force first builds up from zero.  Model series (already past
+#: their own burn-in) and gauge logs (the lab chose where its log starts) drop nothing.
+DEM_TRANSIENT = 0.035
 
 
 @dataclass(frozen=True)
@@ -108,6 +114,91 @@ def validate_samples(time: np.ndarray, force: np.ndarray, *, rtol: float = 1e-3)
         )
 
 
+@dataclass(frozen=True)
+class StartupCut:
+    """A series with its start-up left out, and what was left out.
+
+    Attributes
+    ----------
+    series : ForceSeries
+        The samples to analyse.
+    transient : float
+        Drive dropped [m].
+    samples : int
+        Samples dropped [-].
+    duration : float
+        Time dropped [s].
+    default : bool
+        Whether ``transient`` is the default rule (:func:`default_transient`) rather than
+        given by the caller.
+    """
+
+    series: ForceSeries
+    transient: float
+    samples: int
+    duration: float
+    default: bool
+
+    def note(self) -> str:
+        """Say in words what was dropped (one line, for the output of a command)."""
+        why = "the default for DEM runs" if self.default else "as asked"
+        if self.samples == 0:
+            return f"start-up: nothing dropped ({why}; --transient-cm sets it)"
+        return (
+            f"start-up: first {100 * self.transient:.3g} cm of drive dropped ({self.samples} "
+            f"samples, {self.duration:.4g} s; {why}; --transient-cm sets it)"
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready record: ``transient_m``, ``samples``, ``duration_s``, ``default``."""
+        return {
+            "transient_m": self.transient,
+            "samples": self.samples,
+            "duration_s": self.duration,
+            "default": self.default,
+        }
+
+
+def default_transient(series: ForceSeries) -> float:
+    """Return the start-up drive [m] the analysis drops from ``series`` by default.
+
+    ``DEM_TRANSIENT`` for DEM runs, none for other sources (model series and gauge logs).
+    """
+    return DEM_TRANSIENT if series.source == "dem" else 0.0
+
+
+def startup_cut(series: ForceSeries, transient: float | None = None) -> StartupCut:
+    """Leave out the start-up of ``series``: the one rule of every command, sweep and report.
+
+    Parameters
+    ----------
+    series : ForceSeries
+        The whole series.
+    transient : float, optional
+        Drive [m] to drop, >= 0; ``None`` takes :func:`default_transient`.  A positive value
+        needs the series' drive speed.
+
+    Returns
+    -------
+    StartupCut
+        The rest of the series and what was dropped.
+    """
+    default = transient is None
+    transient = default_transient(series) if default else float(transient)
+    if not (np.isfinite(transient) and transient >= 0):
+        raise InputError(f"--transient-cm {100 * transient:g}: must be a number >= 0")
+    if transient > 0 and series.speed is None:
+        if default:
+            return StartupCut(series, 0.0, 0, 0.0, True)
+        raise InputError(
+            f"--transient-cm {100 * transient:g} needs the drive speed of "
+            f"{series.parameters.get('path', 'the series')} (--speed)"
+        )
+    cut = drop_transient(series, transient)
+    dropped = series.time.size - cut.time.size
+    return StartupCut(cut, transient, dropped, dropped * series.dt, default)
+
+
 def drop_transient(series: ForceSeries, displacement: float) -> ForceSeries:
     """Drop the samples before the medium has moved ``displacement`` [m] past the tracer.
 
@@ -119,10 +210,12 @@ def drop_transient(series: ForceSeries, displacement: float) -> ForceSeries:
         return series
     keep = series.time >= series.time[0] + displacement / series.speed
     if keep.sum() < 16:
+        where = series.parameters.get("path")
         raise InputError(
-            f"transient_cm = {100 * displacement:g} leaves {int(keep.sum())} "
-            f"samples of {series.time.size}; a series needs >= 16 (lengthen the "
-            "run or lower transient_cm)"
+            f"{where + ': ' if where else ''}a start-up (transient_cm) of "
+            f"{100 * displacement:g} cm leaves {int(keep.sum())} samples of "
+            f"{series.time.size} ({100 * series.duration * series.speed:.3g} cm of drive); "
+            "a series needs >= 16 (lengthen the run or lower --transient-cm / transient_cm)"
         )
     extra = {k: v[keep] for k, v in series.extra.items()}
     return ForceSeries(

@@ -13,7 +13,7 @@ from analysis.pipeline import report, summarize
 from analysis.plots import check_image_name
 from analysis.readers import read_series
 from analysis.runfile import refuse_existing
-from analysis.series import FORCE_UNITS
+from analysis.series import DEM_TRANSIENT, FORCE_UNITS, StartupCut, startup_cut
 
 from .formatting import human_fits, human_summary
 
@@ -42,6 +42,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="drive speed at the tracer [m/s], overriding the stored one",
     )
     add_log_arguments(p)
+    add_transient_argument(p)
     p.add_argument(
         "--band",
         default=None,
@@ -78,6 +79,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     c.add_argument("b", type=Path, help="second series (e.g. MODEL.h5)")
     c.add_argument("--speed", type=float, default=None, help="speed [m/s] of gauge logs")
     add_log_arguments(c)
+    add_transient_argument(c)
     c.add_argument("--out", type=Path, default=None, help="write the overlay figure (PNG)")
     c.add_argument("--force", action="store_true", help="replace an existing --out")
     c.add_argument("--json", action="store_true", help="print one JSON object on stdout")
@@ -113,6 +115,31 @@ def add_log_arguments(p: argparse.ArgumentParser) -> None:
     )
 
 
+def add_transient_argument(p: argparse.ArgumentParser) -> None:
+    """Add ``--transient-cm``, the start-up drive left out of the analysis."""
+    p.add_argument(
+        "--transient-cm",
+        type=float,
+        default=None,
+        metavar="CM",
+        help=f"start-up drive left out of the analysis [cm] (default: {100 * DEM_TRANSIENT:g} "
+        "of a DEM run, as the sweeps; nothing of model runs and gauge logs)",
+    )
+
+
+def transient_m(args: argparse.Namespace) -> float | None:
+    """Return the start-up drive [m] of ``--transient-cm``; ``None``: the default rule."""
+    cm = args.transient_cm
+    if cm is not None and not (cm >= 0 and cm < 1e4):
+        raise InputError(f"--transient-cm {cm:g}: must be in [0, 1e4)")
+    return None if cm is None else cm / 100
+
+
+def analysed(args: argparse.Namespace, series) -> StartupCut:
+    """Leave out the start-up ``--transient-cm`` asks for (the default rule without it)."""
+    return startup_cut(series, transient_m(args))
+
+
 def log_format(args: argparse.Namespace) -> LogFormat:
     """Return the :class:`~analysis.gaugelog.LogFormat` the log options ask for."""
     return LogFormat(
@@ -133,11 +160,18 @@ def _run_compare(args: argparse.Namespace) -> int:
     if args.out is not None:
         check_image_name(args.out)
         refuse_existing(args.out, args.force)
-    a, b = (read_series(p, speed=args.speed, log=log_format(args)) for p in (args.a, args.b))
+    cuts = [
+        analysed(args, read_series(p, speed=args.speed, log=log_format(args)))
+        for p in (args.a, args.b)
+    ]
+    a, b = (cut.series for cut in cuts)
     res = jsonable(asdict(compare(a, b)))
     if args.json:
+        res["transient"] = {"a": cuts[0].to_dict(), "b": cuts[1].to_dict()}
         print(json.dumps(res, indent=2))
     else:
+        for path, cut in zip((args.a, args.b), cuts, strict=True):
+            print(f"{path}: {cut.note()}")
         for key, val in res.items():
             print(f"{key:>24} = {val if val is None else f'{val:.4g}'}")
     if args.out is not None:
@@ -173,6 +207,7 @@ def _run(args: argparse.Namespace) -> int:
             label=str(p),
             band=band,
             resolution=args.resolution,
+            transient=transient_m(args),
         )
         for p in args.files
     ]

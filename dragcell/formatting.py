@@ -30,6 +30,12 @@ def human_summary(s: RunSummary) -> str:
             f"  {name}: {ev.count}, mean size {ev.mean_size:.4g} N, mean duration "
             f"{ev.mean_duration:.4g} s, rate peak {ev.rate_peak:.4g} N/s"
         )
+    lines.append(
+        f"  start-up left out: {100 * s.transient:.3g} cm of drive ({s.transient_samples} "
+        "samples; --transient-cm sets it)"
+        if s.transient_samples
+        else "  start-up left out: none (--transient-cm sets it)"
+    )
     return "\n".join(lines)
 
 

@@ -11,7 +11,7 @@ from spring_model.io import write_run
 from spring_model.model import SpringModel, simulate
 from spring_model.thresholds import LogDecay, parse_law
 
-from .analyze import add_log_arguments, log_format
+from .analyze import add_log_arguments, add_transient_argument, analysed, log_format
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -54,14 +54,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     c.add_argument("--out", required=True, type=Path, help="output JSON (CALIB.json)")
     c.add_argument("--speed", type=float, default=None, help="speed [m/s] for gauge logs")
-    c.add_argument(
-        "--transient-cm",
-        type=float,
-        default=0.0,
-        help="drive [cm] dropped from the start of every series (a DEM run's start-up; "
-        "the sweep's transient_cm, e.g. 3.5 for packing_onset) (default 0)",
-    )
     add_log_arguments(c)
+    add_transient_argument(c)
     c.add_argument("--blocks", type=int, default=10, help="blocks for standard errors (default 10)")
     c.add_argument(
         "--resolution",
@@ -291,7 +285,6 @@ def _run_model(args: argparse.Namespace) -> int:
 def _run_calibrate(args: argparse.Namespace) -> int:
     from analysis.compare import replica_verdict
     from analysis.readers import read_series
-    from analysis.series import drop_transient
     from experiments.calibration import run_axes, write_json, write_table
     from spring_model.calibrate import calibrate
     from spring_model.simulated import calibrate_by_simulation, simulate_like
@@ -303,13 +296,12 @@ def _run_calibrate(args: argparse.Namespace) -> int:
         outputs += [args.out.with_suffix(".csv"), args.out.with_suffix(".png")]
     for path in outputs:
         refuse_existing(path, args.force)
-    if not 0 <= args.transient_cm < 1e4:
-        raise InputError(f"--transient-cm = {args.transient_cm} must be in [0, 1e4) cm")
-    cut = args.transient_cm / 100
-    series = [
-        drop_transient(read_series(p, speed=args.speed, log=log_format(args)), cut)
-        for p in args.files
+    cuts = [
+        analysed(args, read_series(p, speed=args.speed, log=log_format(args))) for p in args.files
     ]
+    series = [cut.series for cut in cuts]
+    for path, cut in zip(args.files, cuts, strict=True):
+        print(f"{path}: {cut.note()}")
     opts = {
         "blocks": args.blocks,
         "resolution": args.resolution,
@@ -323,8 +315,13 @@ def _run_calibrate(args: argparse.Namespace) -> int:
         if args.by_simulation:
             raise InputError("--per-run and --by-simulation exclude each other (fit one condition)")
         rows = [
-            {"input": str(p), **run_axes(s), **calibrate([s], **opts).to_dict()}
-            for p, s in zip(args.files, series, strict=True)
+            {
+                "input": str(p),
+                "transient_m": cut.transient,
+                **run_axes(cut.series),
+                **calibrate([cut.series], **opts).to_dict(),
+            }
+            for p, cut in zip(args.files, cuts, strict=True)
         ]
         for path in write_table(args.out, rows):
             print(f"wrote {path}")
@@ -346,6 +343,7 @@ def _run_calibrate(args: argparse.Namespace) -> int:
             print(f"reproduces the runs within their own scatter: {out['verdict']['reproduces']}")
     elif args.simulate is not None:
         model = cal.model(ref.speed)  # refuses f0 < 0, before anything is written
+    out["transient"] = [cut.to_dict() for cut in cuts]
     write_json(args.out, out)
     print(
         f"n = {cal.n:.3g} +- {cal.n_err:.2g}, k_eff = {cal.k_eff:.4g} +- "

@@ -18,7 +18,7 @@ import numpy as np
 
 from analysis import avalanches as av_mod
 from analysis.readers import read_series
-from analysis.series import ForceSeries, drop_transient
+from analysis.series import ForceSeries, startup_cut
 from analysis.stats import batch_means
 from dem_cell.sections import SCHEMA
 from experiments.sweeps.layout import Status, SweepDir, read_declaration
@@ -37,7 +37,7 @@ class RunPoint:
     status: Status
     record: dict[str, Any]
     path: Path
-    transient: float
+    transient: float | None
     _cache: dict[str, Any] = field(default_factory=dict, repr=False)
 
     @property
@@ -73,7 +73,7 @@ class RunPoint:
     def series(self) -> ForceSeries:
         """Return the analysed force series (start-up transient dropped), read once."""
         if "series" not in self._cache:
-            self._cache["series"] = drop_transient(read_series(self.path), self.transient)
+            self._cache["series"] = startup_cut(read_series(self.path), self.transient).series
         return self._cache["series"]
 
     def releases(self) -> av_mod.Avalanches:
@@ -111,7 +111,7 @@ def load_points(dirs: list[str | Path]) -> list[RunPoint]:
                     status,
                     record,
                     layout.run_file(p["point"]),
-                    decl.get("transient_m", 0.0),
+                    decl.get("transient_m"),
                 )
             )
     return out

@@ -149,8 +149,8 @@ def _flat(c: RunCalibration) -> dict:
 
 def _how() -> str:
     return (
-        "Each run's analysed series (start-up transient dropped; `dragcell calibrate "
-        "--per-run` reads the whole file, transient included) is calibrated on its own "
+        "Each run's analysed series (the sweep's start-up transient dropped, as "
+        "`dragcell calibrate --per-run --transient-cm` does) is calibrated on its own "
         "with `spring_model.calibrate.calibrate` at its default options: k_eff = n k0 is "
         "the build-up rate peak over v (one speed per run), and n, f0 and the threshold "
         "excess come from the method of moments or, on noisy series where more than 30 % "

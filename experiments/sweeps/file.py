@@ -6,7 +6,8 @@ A sweep file (see ``docs/sweeps.md`` and ``scenes/sweeps/``)::
     base = "../demo.toml"            # scene file, relative to this file
     replicas = 2                     # independent preparations per parameter set
     seed = 2024                      # root seed of the replicas
-    transient_cm = 1.75              # start-up displacement left out of the analysis
+    transient_cm = 1.75              # start-up drive left out of the analysis (default: the
+                                     # rule of analysis.series.startup_cut, 3.5 cm of a DEM run)
     point = "dem"                    # "dem", "model" or "package.module:function"
 
     [set]                            # overrides applied to every point
@@ -87,8 +88,9 @@ class Sweep:
         Overrides from ``[set]``.
     replicas, seed : int
         Replicas per parameter set and the root seed.
-    transient : float
-        Start-up displacement dropped before the analysis [m].
+    transient : float or None
+        Start-up drive dropped before the analysis [m]; ``None`` (no ``transient_cm``) is
+        the rule every command uses (:func:`analysis.series.startup_cut`).
     point : str
         Point function, ``"module:function"``.
     points : tuple of Point
@@ -104,7 +106,7 @@ class Sweep:
     fixed: tuple[str, ...]
     replicas: int
     seed: int
-    transient: float
+    transient: float | None
     point: str
     points: tuple[Point, ...]
     zipped: tuple[tuple[str, tuple[Any, ...]], ...] = ()
@@ -178,7 +180,7 @@ def load_sweep(path: str | Path) -> Sweep:
             f"{src}: replicas = {replicas} with a run.seed axis; give the seeds "
             "on the axis or use replicas, not both"
         )
-    transient = _number(table, "transient_cm", 0.0, src) * 1e-2
+    transient = _number(table, "transient_cm", 0.0, src) * 1e-2 if "transient_cm" in table else None
     point = resolve_point_name(table.get("point", "dem"), src)
     info = dict(
         name=str(table.get("name", path.stem)), description=str(table.get("description", ""))

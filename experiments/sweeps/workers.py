@@ -65,8 +65,9 @@ class Task:
         The point's ``section.key=value`` overrides.
     function : str
         Point function, ``"module:function"`` (:func:`experiments.sweeps.points.resolve_point`).
-    transient : float
-        Start-up displacement left out of the analysis [m].
+    transient : float or None
+        Start-up drive left out of the analysis [m]; ``None``: the default rule
+        (:func:`analysis.series.startup_cut`).
     out : str or None
         Run file to write (shared file system), or ``None`` to write into a private
         temporary directory and return the file's bytes (cluster workers).
@@ -76,7 +77,7 @@ class Task:
     base: str
     overrides: tuple[str, ...]
     function: str
-    transient: float
+    transient: float | None
     out: str | None
 
 
@@ -149,7 +150,6 @@ def failed_outcome(task: Task, error: str, **extra: Any) -> dict[str, Any]:
 def _run(task: Task) -> dict[str, Any]:
     from analysis.pipeline import summarize
     from analysis.readers import read_series
-    from analysis.series import drop_transient
     from dem_cell.scene import load_scene
 
     from .points import resolve_point
@@ -158,8 +158,8 @@ def _run(task: Task) -> dict[str, Any]:
     with _target(task) as out:
         if not out.exists():  # a run file kept from an earlier attempt is only re-analysed
             resolve_point(task.function)(scene, out)
-        series = drop_transient(read_series(out), task.transient)
-        summary = summarize(series, label=task.point).to_dict()
+        series = read_series(out)
+        summary = summarize(series, label=task.point, transient=task.transient).to_dict()
         result = {"summary": summary, "metadata": _metadata(out)}
         if task.out is None:
             result["data"] = out.read_bytes()

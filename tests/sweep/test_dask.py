@@ -61,7 +61,10 @@ def cluster(tmp_path_factory, worker_tmp):
 
 class TestDaskSweep:
     def test_real_dem_points_run_on_the_cluster(self, cluster, sweep_file, tmp_path, worker_tmp):
-        sw = load_sweep(sweep_file("[axes]\ngamma = [0.66, 0.7]\nrate = [0.01]\n"))
+        # 0.6 cm of drive: shorter than the default start-up of a DEM run, so a shorter one
+        sw = load_sweep(
+            sweep_file("transient_cm = 0.1\n[axes]\ngamma = [0.66, 0.7]\nrate = [0.01]\n")
+        )
         before = set(worker_tmp.iterdir())  # a killed worker's, if a test of that ran first
         result = run_sweep(sw, tmp_path / "out", scheduler=cluster)
         assert (result.ok, result.failed) == (2, 0)

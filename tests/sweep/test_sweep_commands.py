@@ -2,9 +2,14 @@
 
 from __future__ import annotations
 
+import json
+
 import pytest
 
+from analysis.series import DEM_TRANSIENT
 from dragcell.cli import main
+from experiments.sweeps.file import load_sweep
+from experiments.sweeps.workers import Task, execute
 
 MODEL = 'point = "{point}"\n[set]\n"run.displacement_cm" = 5.0\n[axes]\nrate = [0.01, 0.04]\n'
 
@@ -68,6 +73,34 @@ class TestSweepCommand:
         assert main(["sweep", str(path), "--out", str(tmp_path / "o")]) == 2
         assert "point gamma0.99_r0" in capsys.readouterr().err
         assert not (tmp_path / "o").exists()
+
+
+class TestOneStartUpRule:
+    def test_analyze_and_the_sweep_summary_give_one_mean(self, sweep_file, tmp_path, capsys):
+        """A DEM run file: `analyze` and the sweep's summary drop the same start-up.
+
+        Both without a transient of their own, so both take the default rule.  4 cm of drive
+        at 40 mHz (~3500 steps of the tiny cell, a few seconds) leave 0.5 cm (44 samples)
+        after the default 3.5 cm.  Before the rule, `analyze` read the ramp from F = 0 too.
+        """
+        path = sweep_file(
+            '[set]\n"run.displacement_cm" = 4.0\n"drive.frequency_hz" = 0.04\n'
+            '"output.snapshot_interval_s" = 10.0\n[axes]\ngamma = [0.7]\n'
+        )
+        sw = load_sweep(path)
+        (p,) = sw.points
+        run = tmp_path / "run.h5"
+        # the worker's path of every sweep point (run, read back, summarize), without Dask
+        outcome = execute(Task(p.id, str(sw.base), p.overrides, sw.point, sw.transient, str(run)))
+        assert outcome["status"] == "ok", outcome["error"]
+        assert main(["analyze", str(run), "--json"]) == 0
+        res = json.loads(capsys.readouterr().out)
+        assert res["mean"] == outcome["summary"]["mean"]  # one computation: equal to the bit
+        assert res["transient"] == DEM_TRANSIENT and res["transient_samples"] > 0
+        assert main(["analyze", str(run), "--json", "--transient-cm", "0"]) == 0
+        whole = json.loads(capsys.readouterr().out)
+        assert whole["transient_samples"] == 0 and whole["n_samples"] > res["n_samples"]
+        assert whole["mean"] != res["mean"]  # the ramp from rest moves <F>
 
 
 class TestReportCommand:
