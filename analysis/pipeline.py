@@ -8,12 +8,13 @@ several runs (k_eff from the rate peaks against drive speed, <F> against ln v).
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
 import numpy as np
 
-from . import avalanches, correlation, fits, spectra, stats
+from . import avalanches, correlation, fits, runlength, spectra, stats
 from .errors import InputError
 from .jsondata import jsonable
 from .series import ForceSeries, startup_cut
@@ -67,6 +68,9 @@ class RunSummary:
     transient, transient_samples : float, int
         Start-up left out before the analysis: drive [m] and samples [-]
         (:func:`analysis.series.startup_cut`).
+    notes : tuple of str
+        One line per statistic resting on too few correlation times or events, with how much
+        longer to run (:func:`analysis.runlength.length_notes`); empty if none.
     """
 
     label: str
@@ -88,6 +92,7 @@ class RunSummary:
     psd_band_note: str | None = None
     transient: float = 0.0
     transient_samples: int = 0
+    notes: tuple[str, ...] = ()
     parameters: dict[str, Any] = field(default_factory=dict, repr=False)
 
     def to_dict(self) -> dict[str, Any]:
@@ -141,6 +146,20 @@ def summarize(
         if series.speed is not None and np.isfinite(tc.t_c)
         else None
     )
+    releases, buildups = (
+        _events(f, dt, "release", resolution),
+        _events(f, dt, "buildup", resolution),
+    )
+    short = runlength.length_notes(
+        series.duration,
+        tc.t_c,
+        releases.count,
+        buildups.count,
+        speed=series.speed,
+        startup=cut.transient,
+    )
+    for note in short.notes:  # a number resting on too little says so where it is read
+        warnings.warn(f"{label}: {note}" if label else note, RuntimeWarning, stacklevel=2)
     return RunSummary(
         label=label,
         source=series.source,
@@ -156,11 +175,12 @@ def summarize(
         correlation_time=tc.t_c,
         correlation_time_err=tc.stderr,
         correlation_length=length,
-        avalanches=_events(f, dt, "release", resolution),
-        buildups=_events(f, dt, "buildup", resolution),
+        avalanches=releases,
+        buildups=buildups,
         psd_band_note=sfit.note,
         transient=cut.transient,
         transient_samples=cut.samples,
+        notes=short.notes,
         parameters=series.parameters,
     )
 

@@ -141,7 +141,8 @@ class StartupCut:
 
     def note(self) -> str:
         """Say in words what was dropped (one line, for the output of a command)."""
-        why = "the default for DEM runs" if self.default else "as asked"
+        source = self.series.source
+        why = f"the default for {source} series" if self.default else "as asked"
         if self.samples == 0:
             return f"start-up: nothing dropped ({why}; --transient-cm sets it)"
         return (

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import warnings
 from pathlib import Path
 
 from analysis.errors import InputError
@@ -13,6 +14,7 @@ from analysis.pipeline import report, summarize
 from analysis.plots import check_image_name
 from analysis.readers import read_series
 from analysis.runfile import refuse_existing
+from analysis.runlength import check_length
 from analysis.series import DEM_TRANSIENT, FORCE_UNITS, StartupCut, startup_cut
 
 from .formatting import human_fits, human_summary
@@ -140,6 +142,14 @@ def analysed(args: argparse.Namespace, series) -> StartupCut:
     return startup_cut(series, transient_m(args))
 
 
+def short_run_notes(path, cut: StartupCut) -> list[str]:
+    """Warn (stderr) where the analysed series is too short for its statistics; the notes."""
+    notes = [f"{path}: {n}" for n in check_length(cut.series, startup=cut.transient).notes]
+    for note in notes:
+        warnings.warn(note, RuntimeWarning, stacklevel=2)
+    return notes
+
+
 def log_format(args: argparse.Namespace) -> LogFormat:
     """Return the :class:`~analysis.gaugelog.LogFormat` the log options ask for."""
     return LogFormat(
@@ -165,9 +175,13 @@ def _run_compare(args: argparse.Namespace) -> int:
         for p in (args.a, args.b)
     ]
     a, b = (cut.series for cut in cuts)
+    notes = [
+        n for p, cut in zip((args.a, args.b), cuts, strict=True) for n in short_run_notes(p, cut)
+    ]
     res = jsonable(asdict(compare(a, b)))
     if args.json:
         res["transient"] = {"a": cuts[0].to_dict(), "b": cuts[1].to_dict()}
+        res["notes"] = notes
         print(json.dumps(res, indent=2))
     else:
         for path, cut in zip((args.a, args.b), cuts, strict=True):

@@ -11,7 +11,13 @@ from spring_model.io import write_run
 from spring_model.model import SpringModel, simulate
 from spring_model.thresholds import LogDecay, parse_law
 
-from .analyze import add_log_arguments, add_transient_argument, analysed, log_format
+from .analyze import (
+    add_log_arguments,
+    add_transient_argument,
+    analysed,
+    log_format,
+    short_run_notes,
+)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -302,6 +308,7 @@ def _run_calibrate(args: argparse.Namespace) -> int:
     series = [cut.series for cut in cuts]
     for path, cut in zip(args.files, cuts, strict=True):
         print(f"{path}: {cut.note()}")
+    short = [n for p, cut in zip(args.files, cuts, strict=True) for n in short_run_notes(p, cut)]
     opts = {
         "blocks": args.blocks,
         "resolution": args.resolution,
@@ -344,6 +351,12 @@ def _run_calibrate(args: argparse.Namespace) -> int:
     elif args.simulate is not None:
         model = cal.model(ref.speed)  # refuses f0 < 0, before anything is written
     out["transient"] = [cut.to_dict() for cut in cuts]
+    if short:  # the errors above rest on too little data: said next to them
+        notes = out.get("notes")
+        if isinstance(notes, dict) or notes is None:
+            out["notes"] = {**(notes or {}), "run_length": short}
+        else:
+            out["run_length_notes"] = short
     write_json(args.out, out)
     print(
         f"n = {cal.n:.3g} +- {cal.n_err:.2g}, k_eff = {cal.k_eff:.4g} +- "

@@ -26,6 +26,7 @@ class TestStartupCut:
         assert cut.default and cut.transient == DEM_TRANSIENT and cut.samples == 438
         assert cut.series.time[0] == pytest.approx(4.38)
         assert "first 3.5 cm of drive dropped (438 samples" in cut.note()
+        assert "the default for dem series" in cut.note()
 
     @pytest.mark.parametrize("source", ["model", "gauge"])
     def test_other_sources_drop_nothing_by_default(self, source):

@@ -252,6 +252,7 @@ class TestCalibrateCompare:
         cal = json.loads(calib.read_text())
         assert cal["units"]["k_eff"] == "N/m" and cal["law"].startswith("exponential")
         assert abs(cal["n"] - 10) < 3 * cal["n_err"]  # 3 standard errors
+        assert "run_length" not in cal["notes"]  # 2e5 s: thousands of t_c and of events
         capsys.readouterr()
         assert (
             main(["compare", files[1], str(sim), "--json", "--out", str(tmp_path / "cmp.png")]) == 0
@@ -260,7 +261,26 @@ class TestCalibrateCompare:
         # the calibrated model reproduces its source within statistical distances
         # (statistical levels: see tests/analysis/test_compare.py)
         assert res["ks_force"] < 0.05 and res["log_spectral_distance"] < 0.16
+        assert res["notes"] == []
         assert (tmp_path / "cmp.png").stat().st_size > 10_000
+
+    def test_a_run_too_short_to_trust_says_so(self, tmp_path, capsys):
+        # 200 s of the model: ~16 correlation times and ~30 build-ups, both far below the
+        # thresholds (analysis.runlength); before, n came with a small error and no word
+        short, long = tmp_path / "short.h5", tmp_path / "long.h5"
+        assert main(["model", *SMALL[:6], "--duration", "200", "--out", str(short)]) == 0
+        assert main(["model", *SMALL, "--out", str(long)]) == 0
+        capsys.readouterr()
+        calib = tmp_path / "c.json"
+        assert main(["calibrate", str(short), "--out", str(calib)]) == 0
+        err = capsys.readouterr().err
+        assert f"warning: {short}: t_c, dx_c and <F> rest on" in err and "x longer" in err
+        assert any("x longer" in n for n in json.loads(calib.read_text())["notes"]["run_length"])
+        assert main(["compare", str(short), str(long), "--json"]) == 0
+        out = capsys.readouterr()
+        notes = json.loads(out.out)["notes"]
+        assert notes and all(n.startswith(f"{short}: ") for n in notes)
+        assert "rest on" in out.err
 
     def test_per_run_table(self, tmp_path, capsys):
         files = []
