@@ -44,6 +44,15 @@ def register(subparsers) -> None:
         help="run on the Dask cluster whose scheduler is at ADDRESS (e.g. tcp://10.0.0.1:8786)",
     )
     sweep.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="SECTION.KEY=VALUE",
+        help="override a key of the base scene for every point (repeatable; after the file's "
+        "[set]), e.g. retarget a protocol to another cell",
+    )
+    sweep.add_argument(
         "--keep-failed",
         action="store_true",
         help="do not rerun points an earlier run recorded as failed",
@@ -82,7 +91,7 @@ def sweep_command(args: argparse.Namespace) -> int:
     from experiments.sweeps.execution import Terminated, run_sweep
     from experiments.sweeps.file import load_sweep
 
-    sweep = load_sweep(args.sweep)
+    sweep = load_sweep(args.sweep, args.overrides)
     if args.list:
         return _list(sweep)
     if args.out is None:

@@ -144,13 +144,17 @@ class Sweep:
         }
 
 
-def load_sweep(path: str | Path) -> Sweep:
+def load_sweep(path: str | Path, overrides: tuple[str, ...] | list[str] = ()) -> Sweep:
     """Read and validate a sweep file; build every point's scene.
 
     Parameters
     ----------
     path : path-like
         Sweep TOML file (module docstring).
+    overrides : sequence of str
+        ``section.key=value`` overrides of the base scene for every point (``dragcell sweep
+        --set``), after the file's ``[set]`` (replacing an entry of the same key); a key the
+        sweep varies is refused.  They enter every point's scene, so its fingerprint.
 
     Returns
     -------
@@ -173,6 +177,7 @@ def load_sweep(path: str | Path) -> Sweep:
     fixed = tuple(override(k, v) for k, v in _flat(_table(table, "set", src)).items())
     for item in fixed:
         _scene_key(item.split("=", 1)[0], f"{src}: [set]")
+    fixed = _with_overrides(fixed, overrides, dict(axes) | dict(zipped))
     replicas = _integer(table, "replicas", 1, 1, 10_000, src)
     seed = _integer(table, "seed", 0, 0, 2**63 - 1, src)
     if replicas > 1 and "run.seed" in dict(axes) | dict(zipped):
@@ -282,6 +287,20 @@ def _scene_key(key: str, where: str) -> None:
         raise SceneError(
             f"{where}: unknown scene key '{key}'{did_you_mean(name, SCHEMA[section], section)}"
         )
+
+
+def _with_overrides(fixed: tuple[str, ...], overrides, varied: dict) -> tuple[str, ...]:
+    """Return the file's ``[set]`` with the ``--set`` overrides replacing or added."""
+    for item in overrides:
+        key, eq, value = item.partition("=")
+        key = ALIASES.get(key.strip(), key.strip())
+        if not eq or not value.strip():
+            raise SceneError(f"--set {item!r}: expected SECTION.KEY=VALUE")
+        _scene_key(key, f"--set {item}")
+        if key in varied:
+            raise SceneError(f"--set {item}: {key} is an axis of the sweep; edit the sweep file")
+        fixed = (*(f for f in fixed if f.split("=", 1)[0] != key), f"{key}={value.strip()}")
+    return fixed
 
 
 def _integer(table: dict, key: str, default: int, lo: int, hi: int, src: str) -> int:

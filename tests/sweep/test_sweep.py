@@ -120,6 +120,34 @@ class TestLoadSweep:
             load_sweep(tmp_path / "missing.toml")
 
 
+class TestSetOverrides:
+    """``dragcell sweep --set``: a sweep file retargeted without editing it."""
+
+    def test_overrides_replace_the_files_set_and_reach_every_point(self, sweep_file):
+        path = model_sweep(sweep_file, "rate = [0.01, 0.02]\n")
+        plain = load_sweep(path)
+        moved = load_sweep(path, ["run.displacement_cm=2.0", "cell.outer_radius_cm=7.0"])
+        for p in moved.points:
+            assert p.scene["run"]["displacement_cm"] == 2.0  # the file's 5.0 replaced
+            assert p.scene["cell"]["outer_radius_cm"] == 7.0
+        assert "run.displacement_cm=5.0" not in moved.fixed
+        # another scene, so another fingerprint: a rerun into the first output is refused
+        assert {p.fingerprint for p in moved.points}.isdisjoint(p.fingerprint for p in plain.points)
+
+    @pytest.mark.parametrize(
+        "item, match",
+        [
+            ("rate=0.03", "drive.frequency_hz is an axis of the sweep"),
+            ("cell.outer_radius=7", "did you mean 'cell.outer_radius_cm'"),
+            ("run.displacement_cm", "expected SECTION.KEY=VALUE"),
+        ],
+    )
+    def test_bad_overrides_are_refused(self, sweep_file, item, match):
+        path = model_sweep(sweep_file, "rate = [0.01, 0.02]\n")
+        with pytest.raises(SceneError, match=match):
+            load_sweep(path, [item])
+
+
 class TestRunSweep:
     def test_every_point_runs_and_the_summary_has_every_column(self, sweep_file, tmp_path):
         sw = load_sweep(model_sweep(sweep_file, "rate = [0.01, 0.02]\n", "replicas = 2\n"))
