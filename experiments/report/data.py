@@ -18,7 +18,7 @@ import numpy as np
 
 from analysis import avalanches as av_mod
 from analysis.readers import read_series
-from analysis.series import ForceSeries, startup_cut
+from analysis.series import ForceSeries, StartupCut, startup_cut
 from analysis.stats import batch_means
 from dem_cell.sections import SCHEMA
 from experiments.sweeps.layout import Status, SweepDir, read_declaration
@@ -70,10 +70,20 @@ class RunPoint:
         frac = self.value_or_default("disks.fraction_small")
         return 1e-2 * (frac * small + (1 - frac) * large)
 
+    def startup(self) -> StartupCut:
+        """Return the run with its start-up left out, and what was left out; read once.
+
+        The sweep's ``transient_cm``, else the rule of :func:`analysis.series.startup_cut`.
+        """
+        if "cut" not in self._cache:
+            cut = startup_cut(read_series(self.path), self.transient)
+            self._cache.update(cut=cut, series=cut.series)
+        return self._cache["cut"]
+
     def series(self) -> ForceSeries:
         """Return the analysed force series (start-up transient dropped), read once."""
         if "series" not in self._cache:
-            self._cache["series"] = startup_cut(read_series(self.path), self.transient).series
+            self.startup()
         return self._cache["series"]
 
     def releases(self) -> av_mod.Avalanches:

@@ -92,7 +92,7 @@ def _conditions(mine: list[RunPoint], done: list[RunPoint]) -> str:
         + f", damping ratio {p.value('gauge.damping_ratio')}; samples every "
         f"{1e3 * s.dt:.3g} ms (Nyquist frequency {0.5 / s.dt:.3g} Hz); "
         f"{100 * s.duration * s.speed:.3g} cm of drive analysed per run after "
-        f"{100 * p.transient:.3g} cm of start-up.  k_eff = peak of the event-rate "
+        f"{100 * p.startup().transient:.3g} cm of start-up.  k_eff = peak of the event-rate "
         "distribution (half-sample mode of ln dF/dt, `analysis.avalanches.rate_peak`) over "
         "v, per run; means ± standard error over replicas (the same packings at every k)."
     )
