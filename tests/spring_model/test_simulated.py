@@ -152,8 +152,9 @@ class TestCommands:
         )
         out, sim = tmp_path / "c.json", tmp_path / "sim.h5"
         assert main(["calibrate", str(run), "--out", str(out), "--simulate", str(sim)]) == 2
-        err = capsys.readouterr().err
-        assert "f0 = -0.001 N" in err and "--by-simulation" in err and len(err.splitlines()) == 1
+        # a 400 s run is also too short to trust, which warns first (analysis.runlength)
+        err = [ln for ln in capsys.readouterr().err.splitlines() if "warning:" not in ln]
+        assert len(err) == 1 and "f0 = -0.001 N" in err[0] and "--by-simulation" in err[0]
         assert not out.exists() and not sim.exists()
         assert main(["calibrate", str(run), "--out", str(out), "--verdict"]) == 2
         assert "--verdict needs --by-simulation and >= 3 runs" in capsys.readouterr().err
