@@ -1,24 +1,34 @@
 """Owning and committing files, so that a kill at any moment leaves the old state or the new.
 
-Writers here never open an existing path for writing before they own it.  A run directory is
+Writers here never open an existing path for writing before they own it.  A directory is
 owned through :class:`DirLock`, an advisory ``flock`` on a lock file inside it: the kernel drops
 the lock when its process dies, so a killed run never leaves a stale lock, and a second process
-is refused while the first is alive.  Data go to a temporary name first and reach their final
+is refused while the first is alive.  Every command that writes an output file or folder
+``NAME`` first takes the one *run lock* of that name, :func:`run_lock` (``NAME.part.d/lock``,
+where a DEM run also keeps its pieces), so that no writer ever joins, truncates or deletes the
+output of another living one.  Data go to a temporary name first and reach their final
 name with :func:`commit` (``fsync`` the file, atomic ``rename``, ``fsync`` the directory) or
 :func:`publish` (the same, but refusing to replace an existing file), as LAMMPS and GSD do for
 their restart and index files: a reader or a resumed run sees either the previous committed
 file or the next one, never a torn one.  Small text files (a sweep's records and tables, the
 calibration tables) are written whole with :func:`write_atomic`; a file another library writes
 (an image, a movie) is made under the temporary name of :func:`replacing`, and a page of many
-files (a report) in the temporary directory of :func:`replacing_dir`.
+files (a report) in the temporary directory of :func:`replacing_dir`, which keeps every file
+of the old folder that it did not write.  A full disk or an I/O error becomes a
+:class:`StorageError` (:func:`storage_error`): one line naming the path and the free space.
 """
 
 from __future__ import annotations
 
+import errno
 import fcntl
+import hashlib
+import json
 import os
+import re
 import shutil
 import tempfile
+import warnings
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -27,10 +37,49 @@ from .errors import InputError
 
 #: Name of the lock file inside an owned directory.
 LOCK_NAME = "lock"
+#: What :func:`replacing_dir` writes into a folder: the files it made and their SHA-256.
+MANIFEST = ".dragcell-files.json"
+#: ``errno`` values that mean the storage failed, not the input: full disk, quota, I/O error.
+STORAGE_ERRNOS = frozenset({errno.ENOSPC, errno.EDQUOT, errno.EIO, errno.EFBIG})
 
 
 class BusyError(InputError):
     """What a process is told when another living one owns the path it wants to write."""
+
+
+class StorageError(InputError):
+    """The disk refused a write (full, over quota, I/O error); what was committed is safe.
+
+    The command line prints it on one line and exits with status 1 (the machine, not the
+    input, is at fault).
+    """
+
+
+def lock_dir(path: str | os.PathLike) -> Path:
+    """Return ``NAME.part.d``: the directory of the run lock of ``NAME`` (:func:`run_lock`)."""
+    path = Path(path)
+    return path.with_name(path.name + ".part.d")
+
+
+def run_lock(path: str | os.PathLike) -> DirLock:
+    """Own the output name ``path`` (a file or a folder) for writing it: the run lock.
+
+    Every writer of an output takes it before it touches anything of that name, and a DEM
+    run keeps it for its whole life (its pieces live in the same directory), so a second
+    writer of a live output is refused at once, whatever command it is.  Release it with
+    :meth:`DirLock.close`, which also removes the directory if nothing but the lock is in it.
+
+    Raises
+    ------
+    BusyError
+        Another living process writes ``path`` (the message names its pid).
+    InputError
+        ``path`` has no file name.
+    """
+    path = Path(path)
+    if path.name in ("", ".", ".."):
+        raise InputError(f"--out {str(path)!r}: needs a file name")
+    return DirLock(lock_dir(path), name=path)
 
 
 class DirLock:
@@ -47,9 +96,9 @@ class DirLock:
         Another living process owns it (the message names its pid).
     """
 
-    def __init__(self, directory):
+    def __init__(self, directory, *, name=None):
         self.directory = Path(directory)
-        self._fd = _lock(self.directory / LOCK_NAME)
+        self._fd = _lock(self.directory / LOCK_NAME, self.directory if name is None else name)
 
     def release(self) -> None:
         """Give up ownership (also what the kernel does when the process dies)."""
@@ -64,8 +113,14 @@ class DirLock:
         fsync_dir(self.directory.parent)
         self.release()
 
+    def close(self) -> None:
+        """Release; remove the directory too when nothing but the lock is left in it."""
+        if self._fd is not None and os.listdir(self.directory) == [LOCK_NAME]:
+            self.remove()
+        self.release()
 
-def _lock(path: Path) -> int:
+
+def _lock(path: Path, name) -> int:
     # The owner deletes the lock file when it finishes; a process that waited on the old inode
     # would then hold a lock nobody else can see, hence the inode check and the retry.
     for _ in range(10):
@@ -80,7 +135,7 @@ def _lock(path: Path) -> int:
             pid = os.read(fd, 32).decode(errors="replace").strip() or "?"
             os.close(fd)
             raise BusyError(
-                f"{path.parent}: being written by another process (pid {pid}); "
+                f"{name}: being written by another process (pid {pid}); "
                 "wait for it to finish or stop it"
             ) from None
         try:
@@ -147,8 +202,50 @@ def publish(tmp, final, *, replace: bool = False) -> Path:
             raise InputError(
                 f"{final}: exists; choose another name or add --force to replace it"
             ) from None
-    fsync_dir(final.parent)
+    synced(lambda: fsync_dir(final.parent), final, "syncing its directory")
     return final
+
+
+def synced(step, path, what: str) -> None:
+    """Run ``step``, a tidying or syncing step after ``path`` was published; warn if it fails.
+
+    The file is complete and has its name by then: an error here must not be reported as a
+    failure to write it.  The warning says what failed (the name's durability against a power
+    cut, or leftovers to tidy) and that the disk reported an error.
+    """
+    try:
+        step()
+    except OSError as exc:
+        warnings.warn(
+            f"{path}: complete and published, but {what} failed ({exc.strerror or exc}); "
+            "the file is whole, check the disk (an I/O error may mean it is failing)",
+            stacklevel=2,
+        )
+
+
+def storage_error(exc: BaseException, path, *, need: float | None = None, advice: str = ""):
+    """Return the one-line :class:`StorageError` for ``exc`` if the disk caused it, else None.
+
+    ``exc`` is an ``OSError`` or an HDF5 error (h5py raises ``OSError`` or ``RuntimeError``
+    whose text carries ``errno = N``); ``need`` is the space [bytes] the write still needs.
+    """
+    code = getattr(exc, "errno", None)
+    if code not in STORAGE_ERRNOS:
+        found = re.search(r"errno = (\d+)", str(exc))
+        code = int(found.group(1)) if found else code
+    if code not in STORAGE_ERRNOS:
+        return None
+    folder = Path(path).resolve().parent
+    try:
+        free = f"{_mb(shutil.disk_usage(folder).free)} free in {folder}"
+    except OSError:
+        free = f"free space in {folder} unknown"
+    needed = f"; it needs about {_mb(need)} more" if need else ""
+    return StorageError(f"{path}: {os.strerror(code).lower()} ({free}{needed}){advice}")
+
+
+def _mb(size: float) -> str:
+    return f"{size / 1e6:.3g} MB"
 
 
 def _umask() -> int:
@@ -193,29 +290,48 @@ def write_atomic(path: str | os.PathLike, data: str | bytes, *, durable: bool = 
 def replacing(path: str | os.PathLike) -> Iterator[Path]:
     """Yield a temporary name beside ``path`` to write to; on success it replaces ``path``.
 
-    On any error, Ctrl-C included, the temporary file is removed and ``path`` is untouched.
+    The run lock of ``path`` (:func:`run_lock`) is held meanwhile.  On any error, Ctrl-C
+    included, the temporary file is removed and ``path`` is untouched.
     """
     path = Path(path)
     tmp = path.with_name(f".{path.stem}.part{path.suffix}")
+    lock = run_lock(path)
     try:
         yield tmp
         os.replace(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)
+        lock.close()
 
 
 @contextmanager
-def replacing_dir(path: str | os.PathLike) -> Iterator[Path]:
-    """Yield a fresh temporary directory beside ``path``; on success it replaces ``path`` whole.
+def replacing_dir(path: str | os.PathLike, *, force: bool = False) -> Iterator[Path]:
+    """Yield a fresh temporary directory beside ``path``; on success it replaces ``path``.
 
-    The old directory is moved aside, the new one renamed in and the old one deleted, so a
-    reader sees one complete version or the other; on any error the temporary one is removed.
+    The new folder gets a manifest (:data:`MANIFEST`) of the files written into it and their
+    SHA-256.  Every file of the old folder that the old manifest does not list (a user's
+    notes) is moved into the new one, so it is never deleted; a listed file whose content
+    changed since (a user's edit) is refused unless ``force``.  An old folder without a
+    manifest (written before there was one) has only the files the new one also writes
+    replaced.  The old folder is then moved aside, the new one renamed in and the old one
+    deleted, so a reader sees one complete version or the other; the run lock of ``path`` is
+    held throughout, and on any error the temporary folder is removed.
+
+    Raises
+    ------
+    InputError
+        A file the old folder's manifest lists was edited since, and ``force`` is false.
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
+    lock = run_lock(path)
     tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", dir=path.parent))
     try:
         yield tmp
+        made = _digests(tmp)
+        if path.is_dir():
+            _keep_foreign(path, tmp, made, force)
+        (tmp / MANIFEST).write_text(json.dumps(made, indent=1, sort_keys=True))
         old = path.with_name(f".{path.name}.old-{tmp.name.rsplit('.', 1)[-1]}")
         if path.exists():
             path.rename(old)
@@ -223,3 +339,37 @@ def replacing_dir(path: str | os.PathLike) -> Iterator[Path]:
         shutil.rmtree(old, ignore_errors=True)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
+        lock.close()
+
+
+def _digests(root: Path) -> dict[str, str]:
+    """SHA-256 of every file under ``root``, by path relative to it."""
+    return {
+        str(p.relative_to(root)): hashlib.sha256(p.read_bytes()).hexdigest()
+        for p in sorted(root.rglob("*"))
+        if p.is_file() and p.name != MANIFEST
+    }
+
+
+def _keep_foreign(old: Path, new: Path, made: dict[str, str], force: bool) -> None:
+    """Move the files of ``old`` that were not written by us into ``new`` (replacing_dir)."""
+    try:
+        ours = json.loads((old / MANIFEST).read_text())
+    except (OSError, ValueError):
+        ours = None  # an older folder: what we write now is what we wrote then
+    for rel, digest in _digests(old).items():
+        if ours is None:
+            if rel in made:
+                continue
+        elif rel in ours:
+            if ours[rel] == digest or force:
+                continue
+            raise InputError(
+                f"{old / rel}: edited since it was written here; save your version under "
+                "another name or add --force to replace it"
+            )
+        if rel in made and not force:
+            raise InputError(f"{old / rel}: is not ours and would be replaced; move it first")
+        if rel not in made:
+            (new / rel).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(old / rel, new / rel)

@@ -10,16 +10,17 @@ HDF5 layout (schema 1), shared by every producer so that one reader serves all:
 and any further per-sample columns, each 1-D, resizable, with a ``units`` attribute.
 
 Producers may add groups of their own (``/model/failures``, ``/snapshots``); every dataset in
-them also carries ``units``.  A run is written to ``NAME.part`` (created exclusively) and given
+them also carries ``units``.  A writer first takes the run lock of ``NAME``
+(:func:`analysis.atomic.run_lock`, ``NAME.part.d/lock``), then writes ``NAME.part`` and gives it
 the name ``NAME`` when it is complete (:func:`analysis.atomic.publish`), so a file under the
-final name is always whole.  A DEM run keeps its committed pieces in ``NAME.part.d`` and
-``NAME.part`` is a view of them (:mod:`dem_cell.writers`) that
-:func:`analysis.readers.read_series` reads back after an interrupted run.
+final name is always whole and no two writers ever share a name.  A DEM run keeps its
+committed pieces in ``NAME.part.d`` beside the lock, and ``NAME.part`` is a view of them
+(:mod:`dem_cell.writers`) that :func:`analysis.readers.read_series` reads back after an
+interrupted run.
 """
 
 from __future__ import annotations
 
-import fcntl
 import json
 import os
 from datetime import UTC, datetime
@@ -30,7 +31,7 @@ from typing import Any
 import h5py
 import numpy as np
 
-from .atomic import publish
+from .atomic import LOCK_NAME, DirLock, lock_dir, publish, run_lock, storage_error
 from .errors import InputError
 from .jsondata import _jsonable
 from .series import ForceSeries
@@ -57,15 +58,67 @@ def partial_path(path: str | os.PathLike) -> Path:
 
 
 def partial_dir(path: str | os.PathLike) -> Path:
-    """Return the directory holding the committed pieces of an unfinished DEM run."""
-    path = Path(path)
-    return path.with_name(path.name + ".part.d")
+    """Return the directory of the run lock of ``path``, and of a DEM run's committed pieces."""
+    return lock_dir(path)
 
 
 def refuse_existing(path: Path, force: bool) -> None:
-    """Refuse to write over ``path`` unless ``force`` (checked again when publishing)."""
-    if not force and Path(path).exists():
+    """Refuse to write over ``path`` unless ``force`` (checked again when publishing).
+
+    Also refused: an empty name, and a name whose folder exists but cannot be written.
+    """
+    path = Path(path)
+    if path.name in ("", ".", ".."):
+        raise InputError(f"--out {str(path)!r}: needs a file name")
+    if not force and path.exists():
         raise InputError(f"{path}: exists; choose another name or add --force to replace it")
+    folder = path.parent
+    while not folder.exists() and folder != folder.parent:
+        folder = folder.parent
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise InputError(f"--out {path}: cannot write in {folder} (permission denied)")
+
+
+def unfinished_segments(path: str | os.PathLike) -> int:
+    """Return how many committed segments the unfinished DEM run of ``path`` holds.
+
+    0 when there is none, or when it holds only ``base.h5`` (the step-0 state, no work that a
+    fresh start would not redo exactly).
+    """
+    folder = lock_dir(path)
+    try:
+        return sum(1 for n in os.listdir(folder) if n.startswith("seg-") and n.endswith(".h5"))
+    except FileNotFoundError:
+        return 0
+
+
+def claim(path: str | os.PathLike, force: bool) -> DirLock:
+    """Take the run lock of ``path`` and clear what a dead writer left under its name.
+
+    A leftover ``NAME.part`` and pieces with no committed segment are ours to replace (their
+    writer is dead: the lock is ours); an unfinished DEM run with segments is kept unless
+    ``force``.
+
+    Raises
+    ------
+    BusyError
+        A living process writes ``path``.
+    InputError
+        An unfinished DEM run with committed work is there and ``force`` is false.
+    """
+    lock = run_lock(path)
+    segments = unfinished_segments(path)
+    if segments and not force:
+        lock.release()
+        raise InputError(
+            f"{partial_path(path)}: an unfinished DEM run with {segments} checkpoint(s) is "
+            "there; continue it with 'dragcell run ... --resume' or add --force to replace it"
+        )
+    partial_path(path).unlink(missing_ok=True)
+    for name in os.listdir(lock.directory):
+        if name != LOCK_NAME:
+            (lock.directory / name).unlink()
+    return lock
 
 
 def run_attrs(source: str, parameters: dict[str, Any]) -> dict[str, Any]:
@@ -80,34 +133,6 @@ def run_attrs(source: str, parameters: dict[str, Any]) -> dict[str, Any]:
         "created": datetime.now(UTC).isoformat(timespec="seconds"),
         "complete": False,
     }
-
-
-def _create_exclusive(tmp: Path) -> h5py.File:
-    """Create ``tmp`` without ever truncating a file that someone else may be writing.
-
-    A leftover of a killed writer is removed first, but only after taking the lock that a
-    living HDF5 writer holds on its file (``flock``).
-    """
-    busy = f"{tmp}: being written by another process; wait for it to finish or stop it"
-    for attempt in range(2):
-        if not tmp.exists():
-            try:
-                return h5py.File(tmp, "x")  # exclusive create: fails if it appeared meanwhile
-            except OSError:
-                if not tmp.exists():
-                    raise
-        if attempt:
-            break
-        fd = os.open(tmp, os.O_RDONLY)
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            raise InputError(busy) from None
-        else:
-            tmp.unlink()
-        finally:
-            os.close(fd)
-    raise InputError(busy)
 
 
 class RunWriter:
@@ -146,7 +171,12 @@ class RunWriter:
         if "time" not in columns or "force" not in columns:
             raise ValueError("columns must include 'time' and 'force'")
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self.h5 = _create_exclusive(self.tmp)
+        self._lock = claim(self.path, force)  # a live writer of this name is never joined
+        try:
+            self.h5 = h5py.File(self.tmp, "x")
+        except BaseException as exc:
+            self._lock.close()
+            raise storage_error(exc, self.tmp) or exc from None
         self.h5.attrs.update(run_attrs(source, parameters))
         grp = self.h5.create_group("series")
         grp.attrs["speed"] = np.nan if speed is None else float(speed)
@@ -177,20 +207,29 @@ class RunWriter:
 
     def close(self, complete: bool = True) -> Path:
         """Close the file; when ``complete``, mark it so and give it its final name."""
-        self.h5.attrs["complete"] = bool(complete)
-        self.h5.close()
-        if complete:
-            try:
+        try:
+            self.h5.attrs["complete"] = bool(complete)
+            self.h5.close()
+            if complete:
                 publish(self.tmp, self.path, replace=self.force)
-            finally:
-                self.tmp.unlink()
-            return self.path
-        return self.tmp
+        except BaseException as exc:
+            self.abort()
+            raise storage_error(exc, self.path) or exc from None
+        if not complete:
+            self._lock.release()
+            return self.tmp
+        self.tmp.unlink()
+        self._lock.close()
+        return self.path
 
     def abort(self) -> None:
         """Close and delete the unfinished file (for runs too short to be worth resuming)."""
-        self.h5.close()
+        try:
+            self.h5.close()
+        except (OSError, RuntimeError):  # a failed write: the file goes anyway
+            pass
         self.tmp.unlink(missing_ok=True)
+        self._lock.close()
 
 
 def write_series(
@@ -221,7 +260,7 @@ def write_series(
             for dname, (values, unit) in datasets.items():
                 grp.create_dataset(dname, data=np.asarray(values), compression="gzip")
                 grp[dname].attrs["units"] = unit
-    except BaseException:
+    except BaseException as exc:
         w.abort()
-        raise
+        raise storage_error(exc, path) or exc from None
     return w.close()

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import os
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -21,6 +22,7 @@ from analysis.atomic import LOCK_NAME, DirLock
 from analysis.readers import open_run
 from analysis.runfile import partial_dir, partial_path
 
+from .loop import State
 from .scene import SceneError, first_difference, scene_from_table
 from .sections import Scene
 
@@ -116,13 +118,59 @@ def scene_toml(table: dict[str, dict[str, Any]]) -> str:
     return tomli_w.dumps(table)
 
 
-def check_same_scene(h5: h5py.File, scene: Scene, path) -> None:
-    """Refuse to resume the run of ``h5`` with a scene that differs but in the run length."""
+def check_same_scene(h5: h5py.File, scene: Scene, path, *, finished: bool = False) -> None:
+    """Refuse to resume the run of ``h5`` with a scene that differs but in the run length.
+
+    With ``finished`` (``h5`` is the complete run) not even the length may differ: a finished
+    run is not extended.
+    """
     stored = json.loads(h5.attrs["parameters"])["scene"]
-    diff = first_difference(stored, scene.table, RESUMABLE)
+    diff = first_difference(stored, scene.table, set() if finished else RESUMABLE)
     if diff is not None:
         section, key, old, value = diff
         raise SceneError(
-            f"{path}: --resume with {section}.{key} = {value!r}, but the run "
-            f"was started with {old!r}; only the run length may change"
+            f"{path}: --resume with {section}.{key} = {value!r}, but the run was "
+            + (
+                f"finished with {old!r}; choose another --out or add --force"
+                if finished
+                else f"started with {old!r}; only the run length may change"
+            )
         )
+
+
+@dataclass(frozen=True)
+class Counters:
+    """Progress stored with a checkpoint: steps, samples and snapshots written, wall time [s]."""
+
+    step: int
+    n_samples: int
+    n_snapshots: int
+    wall_time: float
+
+
+def write_state(h5: h5py.File, state: State, c: Counters) -> None:
+    """Write the ``/checkpoint`` group: the state and the counters ``c`` (docs/hdf5.md)."""
+    grp = h5.create_group("checkpoint")
+    for name, unit in STATE_UNITS.items():
+        grp.create_dataset(name, data=getattr(state, name)).attrs["units"] = unit
+    for name, unit in FREEZE_UNITS.items():  # only with freezing: older files stay as they were
+        if getattr(state, name) is not None:
+            grp.create_dataset(name, data=getattr(state, name)).attrs["units"] = unit
+    grp.attrs.update(
+        step=state.step, n_samples=c.n_samples, n_snapshots=c.n_snapshots, wall_time=c.wall_time
+    )
+
+
+def read_state(h5: h5py.File) -> tuple[State, Counters]:
+    """Return the state and counters of the ``/checkpoint`` group of ``h5``."""
+    grp = h5["checkpoint"]
+    a = grp.attrs
+    state = State(
+        int(a["step"]),
+        *(grp[k][()] for k in STATE_UNITS),
+        *(grp[k][()] if k in grp else None for k in FREEZE_UNITS),
+    )
+    counters = Counters(
+        int(a["step"]), int(a["n_samples"]), int(a["n_snapshots"]), float(a["wall_time"])
+    )
+    return state, counters

@@ -12,41 +12,33 @@ from __future__ import annotations
 
 import json
 import os
-from dataclasses import dataclass
+import shutil
+import warnings
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
 import h5py
 import numpy as np
 
-from analysis.atomic import LOCK_NAME, DirLock, commit, fsync_dir, publish
-from analysis.errors import InputError
-from analysis.runfile import partial_dir, partial_path, run_attrs
+from analysis.atomic import LOCK_NAME, commit, fsync_dir, publish, run_lock, storage_error, synced
+from analysis.runfile import partial_dir, partial_path, run_attrs, unfinished_segments
 
 from .loop import State
 from .runfile import (
     COLUMNS,
-    FREEZE_UNITS,
     SNAPSHOT_UNITS,
-    STATE_UNITS,
+    Counters,
     check_same_scene,
+    read_state,
     run_parameters,
     scene_toml,
+    write_state,
 )
 from .scene import SceneError
 from .sections import Scene, disk_mass
 
 BASE, FINAL, TMP = "base.h5", "final.h5", ".tmp"
-
-
-@dataclass(frozen=True)
-class Counters:
-    """Progress stored with a checkpoint: steps, samples and snapshots written, wall time [s]."""
-
-    step: int
-    n_samples: int
-    n_snapshots: int
-    wall_time: float
 
 
 class DemWriter:
@@ -84,12 +76,17 @@ class DemWriter:
         self._counters = Counters(0, 0, 0, 0.0)
         self._seg: h5py.File | None = None
         if resume and not (self.head.exists() or self.dir.exists() or self.path.exists()):
-            raise InputError(f"--resume: no unfinished run {self.head} to continue")
+            # a kill before anything was committed: the fresh start is what a resume would do
+            warnings.warn(
+                f"--resume: nothing of {self.path} was committed; starting it afresh", stacklevel=3
+            )
         if not resume and self.path.exists() and not force:
             raise SceneError(f"{self.path}: exists; choose another --out, delete it or add --force")
-        self._lock = DirLock(self.dir)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._lock = run_lock(self.path)
         try:
-            self._open(resume)
+            with self._disk():
+                self._open(resume)
         except BaseException:
             self._lock.release()
             raise
@@ -101,6 +98,8 @@ class DemWriter:
             and self.path.exists()
             and (not base.exists() or _same(self.path, self.dir / FINAL))
         ):
+            with h5py.File(self.path, "r") as h5:  # finished: not even its length may differ
+                check_same_scene(h5, self.scene, self.path, finished=True)
             self._remove_pieces()
             self.finished = True
             return
@@ -108,19 +107,15 @@ class DemWriter:
             raise SceneError(
                 f"{self.path}: exists; add --force to replace it when the resumed run completes"
             )
-        if not resume and (base.exists() or self.head.exists()) and not self.force:
+        if not resume and unfinished_segments(self.path) and not self.force:
             raise SceneError(
                 f"{self.head}: an unfinished run is there; continue it with "
                 "--resume or start over with --force"
             )
         if not resume or not base.exists():
-            if resume and self.head.exists():
-                raise SceneError(
-                    f"{self.head}: cannot be resumed (no committed checkpoint in "
-                    f"{self.dir}; written by an older dragcell?); start over with "
-                    "--force"
-                )
-            self._wipe()  # nothing committed: a fresh start is what a resume would do
+            # nothing past step 0 committed (a kill or a failure before the first segment, a
+            # dead writer's .part): a fresh start is what a resume would do
+            self._wipe()
             return
         with h5py.File(base, "r") as h5:
             check_same_scene(h5, self.scene, self.head)
@@ -128,8 +123,15 @@ class DemWriter:
             if name.endswith(TMP):
                 (self.dir / name).unlink()
         while (self.dir / _seg_name(len(self._segments))).exists():
-            with h5py.File(self.dir / _seg_name(len(self._segments)), "r") as h5:
-                self._segments.append((h5["series/time"].shape[0], sorted(h5["snapshots"])))
+            name = self.dir / _seg_name(len(self._segments))
+            try:
+                with h5py.File(name, "r") as h5:
+                    self._segments.append((h5["series/time"].shape[0], sorted(h5["snapshots"])))
+            except (OSError, KeyError) as exc:  # a committed piece damaged since (disk, user)
+                raise SceneError(
+                    f"{name}: damaged ({str(exc).splitlines()[0][:80]}); the run cannot be "
+                    "resumed past it: start over with --force"
+                ) from None
         self._counters = self.checkpoint()[1]
         self.resumable = True
         self._write_head()
@@ -159,6 +161,10 @@ class DemWriter:
 
     def write_snapshot(self, data: dict[str, np.ndarray], attrs: dict[str, Any]) -> None:
         """Write snapshot number :attr:`n_snapshots` into the current piece."""
+        with self._disk():
+            self._snapshot(data, attrs)
+
+    def _snapshot(self, data: dict[str, np.ndarray], attrs: dict[str, Any]) -> None:
         grp = self._piece()["snapshots"].create_group(f"{self.n_snapshots:05d}")
         for name, values in data.items():
             ds = grp.create_dataset(name, data=values, compression="gzip", compression_opts=4)
@@ -167,26 +173,18 @@ class DemWriter:
 
     def write_checkpoint(self, state: State, wall_time: float) -> None:
         """Commit the buffered samples, the snapshots since the last checkpoint and the state."""
-        if not self.resumable:
-            self._write_base(state)
-        else:
-            self._commit_piece(state, wall_time)
-        self._write_head()
+        with self._disk():
+            if not self.resumable:
+                self._write_base(state)
+            else:
+                self._commit_piece(state, wall_time)
+            self._write_head()
 
     def checkpoint(self) -> tuple[State, Counters]:
         """Return the last committed state and counters."""
         name = _seg_name(len(self._segments) - 1) if self._segments else BASE
         with h5py.File(self.dir / name, "r") as h5:
-            grp = h5["checkpoint"]
-            a = grp.attrs
-            state = State(
-                int(a["step"]),
-                *(grp[k][()] for k in STATE_UNITS),
-                *(grp[k][()] if k in grp else None for k in FREEZE_UNITS),
-            )
-            return state, Counters(
-                int(a["step"]), int(a["n_samples"]), int(a["n_snapshots"]), float(a["wall_time"])
-            )
+            return read_state(h5)
 
     def samples(self, name: str) -> np.ndarray:
         """One series column as committed so far (excluding buffered samples)."""
@@ -206,13 +204,30 @@ class DemWriter:
             self._lock.release()
             return self.head
         try:
-            self._write_final(metadata or {})
-            publish(self.dir / FINAL, self.path, replace=self.force)
+            with self._disk(final=True):
+                self._write_final(metadata or {})
+                publish(self.dir / FINAL, self.path, replace=self.force)
         except BaseException:
             self._lock.release()
             raise
-        self._remove_pieces()
+        synced(self._remove_pieces, self.path, f"removing its pieces in {self.dir}")
+        self._lock.release()
         return self.path
+
+    @contextmanager
+    def _disk(self, *, final: bool = False):
+        """Turn a full disk or an I/O error into one line: the path, the space, what to do."""
+        if final:  # the merge needs about the committed pieces' size again; check it first
+            need = sum(os.path.getsize(self.dir / n) for n in os.listdir(self.dir))
+            if shutil.disk_usage(self.dir).free < need:
+                raise storage_error(OSError(28, ""), self.path, need=need, advice=_RESUME)
+        try:
+            yield
+        except (OSError, RuntimeError) as exc:
+            done = max(self._counters.step, 1)
+            size = sum(os.path.getsize(self.dir / n) for n in os.listdir(self.dir))
+            need = size * (2 * self.scene.duration / self.scene.solver.dt / done - 1)
+            raise storage_error(exc, self.path, need=need, advice=_RESUME) or exc from None
 
     def abort(self) -> None:
         """Delete the unfinished run (nothing worth resuming was written)."""
@@ -231,7 +246,10 @@ class DemWriter:
 
     def _drop_piece(self) -> None:
         if self._seg is not None:
-            self._seg.close()
+            try:
+                self._seg.close()
+            except (OSError, RuntimeError):  # a failed write: the piece is dropped anyway
+                pass
             self._seg = None
             (self.dir / (_seg_name(len(self._segments)) + TMP)).unlink(missing_ok=True)
 
@@ -249,7 +267,7 @@ class DemWriter:
                 count=s.disks.count,
                 units="m",
             )
-            _write_state(h5, state, self._counters)
+            write_state(h5, state, self._counters)
         commit(tmp, self.dir / BASE)
         self.resumable = True
 
@@ -266,7 +284,7 @@ class DemWriter:
         self._counters = Counters(
             state.step, c.n_samples + n, c.n_snapshots + len(names), wall_time
         )
-        _write_state(h5, state, self._counters)
+        write_state(h5, state, self._counters)
         h5.close()
         self._seg = None
         name = _seg_name(len(self._segments))
@@ -317,7 +335,7 @@ class DemWriter:
                     name,
                     data=self.samples(name) if n else np.empty(0),
                     maxshape=(None,),
-                    chunks=(65536,),
+                    chunks=(min(65536, max(n, 1)),),  # a short run gets no 512 kB chunks
                 )
             ds.attrs["units"] = unit
 
@@ -361,6 +379,10 @@ class DemWriter:
         self._lock.remove()
 
 
+#: What a storage error says to do (the committed run is intact).
+_RESUME = "; the committed run is safe: free space, then continue with --resume"
+
+
 def _seg_name(k: int) -> str:
     return f"seg-{k:05d}.h5"
 
@@ -370,15 +392,3 @@ def _same(a: Path, b: Path) -> bool:
         return os.path.samefile(a, b)
     except FileNotFoundError:
         return False
-
-
-def _write_state(h5: h5py.File, state: State, c: Counters) -> None:
-    grp = h5.create_group("checkpoint")
-    for name, unit in STATE_UNITS.items():
-        grp.create_dataset(name, data=getattr(state, name)).attrs["units"] = unit
-    for name, unit in FREEZE_UNITS.items():  # only with freezing: older files stay as they were
-        if getattr(state, name) is not None:
-            grp.create_dataset(name, data=getattr(state, name)).attrs["units"] = unit
-    grp.attrs.update(
-        step=state.step, n_samples=c.n_samples, n_snapshots=c.n_snapshots, wall_time=c.wall_time
-    )

@@ -128,9 +128,14 @@ def _run_compare(args: argparse.Namespace) -> int:
 def _run_gamma_c(args: argparse.Namespace) -> int:
     from dataclasses import asdict
 
-    from analysis.critical import gamma_c_fit
+    from analysis.critical import MIN_BOOT, gamma_c_fit
     from analysis.readers import read_table
 
+    if args.n_boot < MIN_BOOT:
+        raise InputError(
+            f"--n-boot {args.n_boot} must be >= {MIN_BOOT}: a 95 % percentile interval needs "
+            f"at least one resample beyond each of its 2.5 % tails ({MIN_BOOT} x 2.5 % = 1)"
+        )
     cols = read_table(args.table, min_columns=2)
     sigma = cols[2] if len(cols) > 2 else None
     fit = gamma_c_fit(cols[0], cols[1], sigma=sigma, n_boot=args.n_boot, seed=args.seed)

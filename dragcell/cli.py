@@ -3,8 +3,10 @@
 Each module of this package holds one group of subcommands and adds them through a
 ``register(subparsers)`` function: parsers whose ``func`` attribute is a handler
 ``func(args) -> int``, thin over the library packages.  User errors
-(:class:`analysis.errors.InputError`) are printed on one line to stderr with exit status 2 and
-no traceback; anything else is a bug and keeps its traceback.  Warnings raised while a command
+(:class:`analysis.errors.InputError`, and an output the system refuses: a read-only folder, a
+name that is a folder) are printed on one line to stderr with exit status 2 and no traceback;
+a full disk or an I/O error (:class:`analysis.atomic.StorageError`) on one line with status 1;
+anything else is a bug and keeps its traceback.  Warnings raised while a command
 runs are printed as ``dragcell: warning: MESSAGE``; importing this module changes nothing.
 """
 
@@ -14,6 +16,7 @@ import argparse
 import sys
 import warnings
 
+from analysis.atomic import StorageError, storage_error
 from analysis.errors import InputError
 
 #: What ``dragcell --help`` says first (plain text: argparse shows it as written).
@@ -66,15 +69,44 @@ def show_warning(message, category, filename, lineno, file=None, line=None) -> N
 def _run(args: argparse.Namespace) -> int:
     try:
         return int(args.func(args) or 0)
+    except StorageError as exc:
+        return _storage_exit(exc)
     except InputError as exc:
         print(f"dragcell: error: {exc}", file=sys.stderr)
         return 2
+    except (PermissionError, IsADirectoryError, NotADirectoryError, FileNotFoundError) as exc:
+        print(f"dragcell: error: {exc.filename or ''}: {exc.strerror}", file=sys.stderr)
+        return 2
+    except OSError as exc:
+        found = storage_error(exc, exc.filename or "output")
+        if found is None:
+            raise
+        return _storage_exit(found)
     except KeyboardInterrupt:
         print("dragcell: interrupted", file=sys.stderr)
         return 130
     except BrokenPipeError:  # e.g. `dragcell analyze ... | head`: the reader has gone
         sys.stderr.close()
         return 0
+
+
+def _storage_exit(exc: StorageError) -> int:
+    """Print a storage error; leave at once if HDF5 still holds a file it failed to write.
+
+    After a failed write HDF5 cannot close the file, and its own clean-up at interpreter exit
+    then crashes (a segmentation fault after the message).  Everything committed is on disk
+    by then, so nothing is lost by skipping that clean-up.
+    """
+    import os
+
+    import h5py
+
+    print(f"dragcell: error: {exc}", file=sys.stderr)
+    if h5py.h5f.get_obj_count(h5py.h5f.OBJ_ALL, h5py.h5f.OBJ_FILE):
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(1)
+    return 1
 
 
 if __name__ == "__main__":

@@ -147,7 +147,8 @@ def model_from_args(args: argparse.Namespace) -> SpringModel:
             raise InputError(
                 f"--t0 = {args.t0:g} s must exceed one sample (--sample-dt = {args.sample_dt:g} s)"
             )
-        decay = LogDecay(args.t0, args.tau1 or args.sample_dt, args.decay_mode)
+        tau1 = args.sample_dt if args.tau1 is None else args.tau1  # 0 is refused, not a default
+        decay = LogDecay(args.t0, tau1, args.decay_mode)
     return SpringModel(
         n=args.n,
         k0=args.k0,

@@ -15,6 +15,7 @@ Python loop per event.
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -25,6 +26,10 @@ from analysis.errors import InputError
 from analysis.series import ForceSeries
 
 from .thresholds import Exponential, LogDecay, ThresholdLaw
+
+#: Most springs a model may have: the paper's n is ~10, and each spring costs ~2 kB of
+#: generator state before it draws anything.
+MAX_SPRINGS = 1_000_000
 
 
 @dataclass(frozen=True)
@@ -56,8 +61,8 @@ class SpringModel:
     decay: LogDecay | None = None
 
     def __post_init__(self) -> None:
-        if not (isinstance(self.n, int | np.integer) and self.n >= 1):
-            raise InputError(f"--n = {self.n} must be an integer >= 1")
+        if not (isinstance(self.n, int | np.integer) and 1 <= self.n <= MAX_SPRINGS):
+            raise InputError(f"--n = {self.n} must be an integer in 1..{MAX_SPRINGS:.0e}")
         for name in ("k0", "v"):
             val = getattr(self, name)
             if not (math.isfinite(val) and val > 0):
@@ -201,8 +206,15 @@ def simulate(
     loading interval, which keeps its rounding error at that scale however long the run.
     """
     _check_grid(duration, sample_dt, model)
+    if burn_in is not None and not (math.isfinite(burn_in) and burn_in >= 0):
+        raise InputError(f"--burn-in = {burn_in} must be a time >= 0 s")
+    if not isinstance(seed, np.random.SeedSequence) and not (
+        isinstance(seed, int | np.integer) and seed >= 0
+    ):
+        raise InputError(f"--seed = {seed} must be an integer >= 0")
     t_start = -(10.0 * model.mean_interval() if burn_in is None else float(burn_in))
     n_samples = int(math.floor(duration / sample_dt + 1e-9)) + 1
+    _check_memory(model, n_samples, t_start, (n_samples - 1) * sample_dt)
     t_end = (n_samples - 1) * sample_dt
     seq = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
     per_spring = [
@@ -265,6 +277,22 @@ def _check_grid(duration: float, sample_dt: float, model: SpringModel) -> None:
     if model.decay is not None and model.decay.t0 <= sample_dt:
         raise InputError(
             f"--t0 = {model.decay.t0:g} s must exceed one sample (--sample-dt = {sample_dt:g} s)"
+        )
+
+
+def _check_memory(model: SpringModel, n_samples: int, t_start: float, t_end: float) -> None:
+    """Refuse a run whose arrays would not fit in half the machine's memory."""
+    events = model.n * (t_end - t_start) / model.mean_interval()  # fewer than with decay
+    need = 80.0 * events + 40.0 * n_samples + 2e3 * model.n  # ~10 f8 per event, 5 per sample
+    try:
+        have = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):  # not POSIX: no estimate to compare with
+        return
+    if need > 0.5 * have:
+        raise InputError(
+            f"--n {model.n}, --duration {t_end:g} s: about {need / 1e9:.3g} GB of failures "
+            f"and samples (~{events:.3g} events), more than half of this machine's "
+            f"{have / 1e9:.3g} GB; use fewer springs or a shorter --duration"
         )
 
 

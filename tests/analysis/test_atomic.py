@@ -4,7 +4,7 @@ import os
 
 import pytest
 
-from analysis.atomic import replacing, replacing_dir, write_atomic
+from analysis.atomic import MANIFEST, BusyError, replacing, replacing_dir, run_lock, write_atomic
 
 
 class Boom(Exception):
@@ -43,14 +43,54 @@ class TestReplacing:
         assert out.read_text() == "old" and _leftovers(tmp_path) == []
 
 
+class TestRunLock:
+    def test_a_second_writer_of_a_held_name_is_refused_and_the_lock_leaves_nothing(self, tmp_path):
+        out = tmp_path / "x.h5"
+        lock = run_lock(out)
+        with pytest.raises(
+            BusyError, match=f"x.h5: being written by another process .pid {os.getpid()}"
+        ):
+            run_lock(out)
+        with pytest.raises(BusyError), replacing(out):
+            pass
+        lock.close()
+        assert os.listdir(tmp_path) == []
+
+
 class TestReplacingDir:
-    def test_success_swaps_the_whole_directory(self, tmp_path):
+    def test_success_swaps_the_whole_directory_dropping_only_what_it_wrote(self, tmp_path):
         out = tmp_path / "report"
-        out.mkdir()
-        (out / "stale.png").write_text("old")
+        with replacing_dir(out) as tmp:
+            (tmp / "stale.png").write_text("old")
+        (out / "notes.txt").write_text("mine")  # a user's file in the folder
         with replacing_dir(out) as tmp:
             (tmp / "index.html").write_text("new")
-        assert sorted(os.listdir(out)) == ["index.html"] and _leftovers(tmp_path) == []
+        assert sorted(os.listdir(out)) == [MANIFEST, "index.html", "notes.txt"]
+        assert (out / "notes.txt").read_text() == "mine" and _leftovers(tmp_path) == []
+
+    def test_an_edited_file_is_refused_without_force_and_replaced_with_it(self, tmp_path):
+        out = tmp_path / "results"
+        for _ in range(2):  # the second run replaces its own, unedited file
+            with replacing_dir(out) as tmp:
+                (tmp / "results.md").write_text("generated")
+        (out / "results.md").write_text("generated, and my edit")
+        with pytest.raises(ValueError, match="results.md: edited since"), replacing_dir(out) as tmp:
+            (tmp / "results.md").write_text("generated again")
+        assert (out / "results.md").read_text() == "generated, and my edit"
+        with replacing_dir(out, force=True) as tmp:
+            (tmp / "results.md").write_text("generated again")
+        assert (out / "results.md").read_text() == "generated again"
+        assert _leftovers(tmp_path) == []
+
+    def test_an_older_folder_without_manifest_keeps_what_is_not_rewritten(self, tmp_path):
+        out = tmp_path / "report"
+        out.mkdir()
+        (out / "index.html").write_text("old")
+        (out / "notes.txt").write_text("mine")
+        with replacing_dir(out) as tmp:
+            (tmp / "index.html").write_text("new")
+        assert (out / "index.html").read_text() == "new"
+        assert (out / "notes.txt").read_text() == "mine"
 
     def test_failure_keeps_the_old_directory(self, tmp_path):
         out = tmp_path / "report"

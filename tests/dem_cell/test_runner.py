@@ -6,9 +6,9 @@ import h5py
 import numpy as np
 import pytest
 
-from analysis.errors import InputError
 from analysis.readers import read_series
-from analysis.runfile import partial_dir, partial_path
+from analysis.atomic import replacing, replacing_dir
+from analysis.runfile import partial_dir, partial_path, write_series
 from dem_cell.runfile import COLUMNS, SNAPSHOT_UNITS, stored_scene
 from dem_cell.runner import run_scene
 from dem_cell.scene import InstabilityError, SceneError
@@ -149,9 +149,30 @@ class TestResume:
         assert short.name == "r.h5.part"
         assert read_series(longer).time.size == round(scene.duration / scene.output.sample_interval)
 
-    def test_resume_without_a_partial_file(self, scene_factory, tmp_path):
-        with pytest.raises(InputError, match="no unfinished run"):
-            run_scene(scene_factory(), tmp_path / "none.h5", resume=True)
+    def test_resume_with_nothing_committed_starts_afresh(self, scene_factory, tmp_path):
+        """What a kill before the first checkpoint leaves (nothing, or a bare lock directory)
+        is accepted by --resume, which then does exactly what a fresh run does."""
+        scene = scene_factory("run.displacement_cm=0.2")
+        fresh = contents(run_scene(scene, tmp_path / "fresh.h5"))
+        partial_dir(tmp_path / "lock.h5").mkdir()  # a kill just after the mkdir
+        with pytest.warns(UserWarning, match="nothing of .*none.h5 was committed; starting it"):
+            none = contents(run_scene(scene, tmp_path / "none.h5", resume=True))
+        for name, got in (
+            ("none.h5", none),
+            ("lock.h5", contents(run_scene(scene, tmp_path / "lock.h5", resume=True))),
+        ):
+            for key in fresh:
+                np.testing.assert_array_equal(got[key], fresh[key], err_msg=f"{name}: {key}")
+
+    def test_resume_of_a_finished_run_with_another_scene_is_refused(self, scene_factory, tmp_path):
+        out = run_scene(scene_factory("run.displacement_cm=0.2"), tmp_path / "r.h5")
+        before = contents(out)
+        for other in ("friction.substrate=0.2", "run.displacement_cm=0.3"):
+            with pytest.raises(SceneError, match="but the run was finished with"):
+                run_scene(scene_factory("run.displacement_cm=0.2", other), out, resume=True)
+        same = run_scene(scene_factory("run.displacement_cm=0.2"), out, resume=True)
+        for key in before:
+            np.testing.assert_array_equal(contents(same)[key], before[key], err_msg=key)
 
 
 class TestDeterminism:
@@ -179,6 +200,10 @@ class TestFailures:
         kept = partial_path(tmp_path / "bad.h5")
         with h5py.File(kept, "r") as h5:
             assert "checkpoint" in h5 and not h5.attrs["complete"]
+            assert h5["series/time"].shape[0] == 0  # it failed before the first segment
+        # nothing past step 0 was kept: the corrected rerun needs no --force
+        corrected = run_scene(scene_factory("run.displacement_cm=0.2"), tmp_path / "bad.h5")
+        assert corrected == tmp_path / "bad.h5" and not kept.exists()
 
     def test_unpreparable_packing_leaves_no_file(self, scene_factory, tmp_path):
         scene = scene_factory("disks.packing_fraction=0.79", "pin.count=0")
@@ -207,10 +232,19 @@ class TestOwnership:
         for kwargs in ({"resume": True}, {"force": True}):
             with pytest.raises(
                 BusyError,
-                match=r"r.h5.part.d: being written by another "
-                r"process \(pid \d+\)",
+                match=r"r.h5: being written by another process \(pid \d+\)",
             ):
                 run_scene(scene_factory(), out, **kwargs)
+        # nor may any other writer of that name join it: a model run, an image, a folder
+        with pytest.warns(UserWarning, match="incomplete"):
+            series = read_series(partial_path(out))
+        for force in (False, True):
+            with pytest.raises(BusyError, match=r"r.h5: being written by another process"):
+                write_series(out, series, force=force)
+        for replace in (replacing, replacing_dir):
+            with pytest.raises(BusyError, match=r"r.h5: being written by another process"):
+                with replace(out):
+                    pass
         first.close(complete=False)
         after = contents(partial_path(out))
         assert after.keys() == before.keys()
