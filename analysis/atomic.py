@@ -76,10 +76,15 @@ def run_lock(path: str | os.PathLike) -> DirLock:
     InputError
         ``path`` has no file name.
     """
-    path = Path(path)
-    if path.name in ("", ".", ".."):
-        raise InputError(f"--out {str(path)!r}: needs a file name")
+    path = output_name(path)
     return DirLock(lock_dir(path), name=path)
+
+
+def output_name(path: str | os.PathLike) -> Path:
+    """Return ``path`` as a Path, refusing one without a file name (``--out ''``, ``.``)."""
+    if str(path).strip() == "" or Path(path).name in ("", ".", ".."):
+        raise InputError(f"--out {str(path)!r}: needs a file name")
+    return Path(path)
 
 
 class DirLock:

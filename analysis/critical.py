@@ -66,7 +66,8 @@ class GammaCFit:
     n_boot: int
 
 
-#: Fewest bootstrap resamples whose 2.5 and 97.5 percentiles each lie inside the sample.
+#: Fewest bootstrap resamples for a 95 % interval that ``dragcell gamma-c`` accepts: its 2.5
+#: and 97.5 percentiles then each have a resample beyond them (fewer give a meaningless CI).
 MIN_BOOT = 40
 
 
@@ -157,9 +158,8 @@ def gamma_c_fit(
         "five-parameter gamma_c fit needs at least 6",
     )
     require(
-        isinstance(n_boot, (int, np.integer)) and (n_boot == 0 or n_boot >= MIN_BOOT),
-        f"n_boot = {n_boot!r} must be 0 (no intervals) or >= {MIN_BOOT}: the 2.5 and 97.5 "
-        f"percentiles need at least one resample beyond each ({MIN_BOOT} x 2.5 % = 1)",
+        isinstance(n_boot, (int, np.integer)) and n_boot >= 0,
+        f"n_boot = {n_boot!r} must be an integer >= 0",
     )
     w = np.ones_like(f) if sigma is None else 1.0 / sigma
     best = _gamma_c_single(g, f, w)

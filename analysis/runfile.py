@@ -21,6 +21,7 @@ interrupted run.
 
 from __future__ import annotations
 
+import fcntl
 import json
 import os
 from datetime import UTC, datetime
@@ -31,13 +32,43 @@ from typing import Any
 import h5py
 import numpy as np
 
-from .atomic import LOCK_NAME, DirLock, lock_dir, publish, run_lock, storage_error
+from .atomic import (
+    LOCK_NAME,
+    BusyError,
+    DirLock,
+    lock_dir,
+    output_name,
+    publish,
+    run_lock,
+    storage_error,
+)
 from .errors import InputError
 from .jsondata import _jsonable
 from .series import ForceSeries
 
 FORMAT = "dragcell-run"
 SCHEMA_VERSION = 1
+
+
+def _unlink_unheld(head: Path, lock: DirLock) -> None:
+    """Delete a dead writer's ``NAME.part``, unless a process holds it open (HDF5's flock).
+
+    A writer of an older version, which took no run lock, is recognised by that flock.
+    """
+    try:
+        fd = os.open(head, os.O_RDONLY)
+    except FileNotFoundError:
+        return
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        lock.close()
+        raise BusyError(
+            f"{head}: being written by another process; wait for it to finish or stop it"
+        ) from None
+    finally:
+        os.close(fd)
+    head.unlink()
 
 
 def package_versions() -> dict[str, str]:
@@ -67,9 +98,7 @@ def refuse_existing(path: Path, force: bool) -> None:
 
     Also refused: an empty name, and a name whose folder exists but cannot be written.
     """
-    path = Path(path)
-    if path.name in ("", ".", ".."):
-        raise InputError(f"--out {str(path)!r}: needs a file name")
+    path = output_name(path)
     if not force and path.exists():
         raise InputError(f"{path}: exists; choose another name or add --force to replace it")
     folder = path.parent
@@ -77,6 +106,11 @@ def refuse_existing(path: Path, force: bool) -> None:
         folder = folder.parent
     if not os.access(folder, os.W_OK | os.X_OK):
         raise InputError(f"--out {path}: cannot write in {folder} (permission denied)")
+
+
+def segment_name(k: int) -> str:
+    """Return the file name of the K-th committed segment of an unfinished DEM run."""
+    return f"seg-{k:05d}.h5"
 
 
 def unfinished_segments(path: str | os.PathLike) -> int:
@@ -114,7 +148,7 @@ def claim(path: str | os.PathLike, force: bool) -> DirLock:
             f"{partial_path(path)}: an unfinished DEM run with {segments} checkpoint(s) is "
             "there; continue it with 'dragcell run ... --resume' or add --force to replace it"
         )
-    partial_path(path).unlink(missing_ok=True)
+    _unlink_unheld(partial_path(path), lock)
     for name in os.listdir(lock.directory):
         if name != LOCK_NAME:
             (lock.directory / name).unlink()

@@ -128,7 +128,14 @@ def _run_contents(run) -> tuple[int, np.ndarray, np.ndarray]:
     read_snapshot(run, 0)  # one-line errors for a missing, foreign or snapshot-less file
     path = Path(run) if Path(run).exists() else Path(f"{run}.part")
     with h5py.File(path, "r") as h5:
-        return (int(h5["snapshots"].attrs["count"]), h5["series/time"][()], h5["series/force"][()])
+        count, times = int(h5["snapshots"].attrs["count"]), h5["series/time"][()]
+        force = h5["series/force"][()]
+    if times.size < 2 or not np.isfinite(times).all():
+        raise InputError(
+            f"{path}: its force series holds {times.size} valid samples; the movie's gauge "
+            "panel needs at least 2 (is the run too short or damaged?)"
+        )
+    return count, times, force
 
 
 def _layout(times: np.ndarray, force: np.ndarray):

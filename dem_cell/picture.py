@@ -30,6 +30,20 @@ DISK_FACE, DISK_EDGE = (0.20, 0.20, 0.24, 1.0), (0.62, 0.62, 0.70, 1.0)
 CHAIN_EDGE, TRACER, PIN, RING = (0.95, 0.55, 0.1, 1.0), "deepskyblue", "silver", "silver"
 
 
+#: Snapshot datasets the pictures (force network, polariscope) are drawn from.
+DRAWN = (
+    "position",
+    "radius",
+    "chain",
+    "contact_body_a",
+    "contact_body_b",
+    "contact_point",
+    "contact_normal",
+    "contact_force",
+    "contact_normal_force",
+)
+
+
 def read_snapshot(path, index: int | None = None) -> tuple[dict[str, np.ndarray], dict, dict]:
     """Snapshot ``index`` (default: the last) of a run file: (datasets, attrs, cell info).
 
@@ -55,7 +69,16 @@ def read_snapshot(path, index: int | None = None) -> tuple[dict[str, np.ndarray]
             raise InputError(
                 f"--snapshot {index} is out of range (the run has {count}: 0..{count - 1})"
             )
-        grp = h5["snapshots"][f"{k % count:05d}"]
+        name = f"{k % count:05d}"
+        if name not in h5["snapshots"]:
+            raise InputError(f"{target}: snapshot {name} is missing (count says {count})")
+        grp = h5["snapshots"][name]
+        missing = sorted(set(DRAWN) - set(grp))
+        if missing:
+            raise InputError(
+                f"{target}: snapshot {name} has no {', '.join(missing)} (not a snapshot "
+                "written by dragcell run); nothing to draw"
+            )
         data = {name: grp[name][()] for name in grp}
         attrs = dict(grp.attrs) | {"index": k % count}
         cell = dict(h5["cell"].attrs) | {"pins": h5["cell/pins"][()], "thickness": _thickness(h5)}

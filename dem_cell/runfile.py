@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 import h5py
+import numpy as np
 import tomli_w
 
 from analysis.atomic import LOCK_NAME, DirLock
@@ -174,3 +175,26 @@ def read_state(h5: h5py.File) -> tuple[State, Counters]:
         int(a["step"]), int(a["n_samples"]), int(a["n_snapshots"]), float(a["wall_time"])
     )
     return state, counters
+
+
+def write_cell(h5: h5py.File, scene: Scene, radii) -> None:
+    """Write the ``/cell`` group: radii and masses (the tracer last), pins, ring radii [m]."""
+    from .geometry import pin_centres
+    from .sections import disk_mass
+
+    s = scene
+    pins = np.array([(x, y, s.pin.diameter / 2) for x, y in pin_centres(s)]).reshape(-1, 3)
+    cell = {
+        "radius": (np.append(radii, s.tracer.diameter / 2), "m"),
+        "mass": (np.array([disk_mass(r, s) for r in radii] + [s.tracer_mass]), "kg"),
+        "pins": (pins, "m"),
+    }
+    grp = h5.create_group("cell")
+    for name, (data, unit) in cell.items():
+        grp.create_dataset(name, data=data).attrs["units"] = unit
+    grp.attrs.update(
+        inner_radius=s.cell.inner_radius,
+        outer_radius=s.cell.outer_radius,
+        count=s.disks.count,
+        units="m",
+    )

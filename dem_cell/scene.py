@@ -142,7 +142,12 @@ def _apply_override(table: dict, item: str, path: Path) -> None:
     except tomllib.TOMLDecodeError:
         value = text.strip()
     check_names({section: {name: value}}, SCHEMA, f"{path}: --set")
-    table.setdefault(section, {})[name] = value
+    if not isinstance(table.setdefault(section, {}), dict):
+        raise SceneError(
+            f"{path}: {section} = {table[section]!r} is not a section (write [{section}] "
+            f"with its keys, e.g. {dotted.strip()} = ...)"
+        )
+    table[section][name] = value
     # the last sampling override decides: an interval samples in time, a displacement in drive
     if (section, name) == ("output", "sample_interval_s"):
         table["output"]["sample_displacement_mm"] = 0.0

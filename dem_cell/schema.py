@@ -149,9 +149,25 @@ def documented(section: type) -> type:
     return section
 
 
+#: Largest scene or sweep file read [bytes]; the shipped ones are a few kB.
+MAX_TOML_BYTES = 1_000_000
+
+
 def read_toml(path: Path, what: str = "scene") -> tuple[str, dict]:
-    """Return the text and the table of a TOML file, or raise a one-line :class:`SceneError`."""
+    """Return the text and the table of a TOML file, or raise a one-line :class:`SceneError`.
+
+    Only a regular file of at most :data:`MAX_TOML_BYTES` is read (not ``/dev/zero``, a pipe,
+    or a data file given by mistake).
+    """
     try:
+        size = path.stat().st_size
+        if path.is_file() and size > MAX_TOML_BYTES:
+            raise SceneError(
+                f"{path}: {size / 1e6:.3g} MB is no {what} file (at most "
+                f"{MAX_TOML_BYTES // 1000} kB of TOML)"
+            )
+        if path.exists() and not path.is_file() and not path.is_dir():
+            raise SceneError(f"{path}: not a regular file (a device or a pipe?), not a {what} file")
         text = path.read_text(encoding="utf-8")  # TOML is UTF-8 whatever the locale
         return text, tomllib.loads(text)
     except FileNotFoundError:

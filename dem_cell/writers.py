@@ -21,8 +21,23 @@ from typing import Any
 import h5py
 import numpy as np
 
-from analysis.atomic import LOCK_NAME, commit, fsync_dir, publish, run_lock, storage_error, synced
-from analysis.runfile import partial_dir, partial_path, run_attrs, unfinished_segments
+from analysis.atomic import (
+    LOCK_NAME,
+    commit,
+    fsync_dir,
+    output_name,
+    publish,
+    run_lock,
+    storage_error,
+    synced,
+)
+from analysis.runfile import (
+    partial_dir,
+    partial_path,
+    run_attrs,
+    segment_name,
+    unfinished_segments,
+)
 
 from .loop import State
 from .runfile import (
@@ -33,10 +48,11 @@ from .runfile import (
     read_state,
     run_parameters,
     scene_toml,
+    write_cell,
     write_state,
 )
 from .scene import SceneError
-from .sections import Scene, disk_mass
+from .sections import Scene
 
 BASE, FINAL, TMP = "base.h5", "final.h5", ".tmp"
 
@@ -67,11 +83,11 @@ class DemWriter:
 
     def __init__(self, path, scene: Scene, *, resume: bool = False, force: bool = False):
         self.scene, self.force = scene, force
-        self.path, self.head = Path(path), partial_path(path)
+        self.path, self.head = output_name(path), partial_path(path)
         self.dir = partial_dir(path)
         self.finished = self.resumable = False
         self._pending: dict[str, list[float]] = {name: [] for name in COLUMNS}
-        self._cell: dict[str, Any] = {}
+        self._radii = np.empty(0)
         self._segments: list[tuple[int, list[str]]] = []  # (samples, snapshot names) per piece
         self._counters = Counters(0, 0, 0, 0.0)
         self._seg: h5py.File | None = None
@@ -96,7 +112,7 @@ class DemWriter:
         if (
             resume
             and self.path.exists()
-            and (not base.exists() or _same(self.path, self.dir / FINAL))
+            and (not base.exists() or _exists_as(self.dir / FINAL, self.path))
         ):
             with h5py.File(self.path, "r") as h5:  # finished: not even its length may differ
                 check_same_scene(h5, self.scene, self.path, finished=True)
@@ -117,21 +133,14 @@ class DemWriter:
             # dead writer's .part): a fresh start is what a resume would do
             self._wipe()
             return
-        with h5py.File(base, "r") as h5:
+        with _intact(base) as h5:
             check_same_scene(h5, self.scene, self.head)
         for name in os.listdir(self.dir):
             if name.endswith(TMP):
                 (self.dir / name).unlink()
-        while (self.dir / _seg_name(len(self._segments))).exists():
-            name = self.dir / _seg_name(len(self._segments))
-            try:
-                with h5py.File(name, "r") as h5:
-                    self._segments.append((h5["series/time"].shape[0], sorted(h5["snapshots"])))
-            except (OSError, KeyError) as exc:  # a committed piece damaged since (disk, user)
-                raise SceneError(
-                    f"{name}: damaged ({str(exc).splitlines()[0][:80]}); the run cannot be "
-                    "resumed past it: start over with --force"
-                ) from None
+        while (self.dir / segment_name(len(self._segments))).exists():
+            with _intact(self.dir / segment_name(len(self._segments))) as h5:
+                self._segments.append((h5["series/time"].shape[0], sorted(h5["snapshots"])))
         self._counters = self.checkpoint()[1]
         self.resumable = True
         self._write_head()
@@ -144,15 +153,7 @@ class DemWriter:
 
     def write_cell(self, state: State) -> None:
         """Keep the fixed geometry (radii, masses, rings, pins) for the first checkpoint."""
-        s = self.scene
-        from .geometry import pin_centres
-
-        pins = np.array([(x, y, s.pin.diameter / 2) for x, y in pin_centres(s)]).reshape(-1, 3)
-        self._cell = {
-            "radius": (np.append(state.radii, s.tracer.diameter / 2), "m"),
-            "mass": (np.array([disk_mass(r, s) for r in state.radii] + [s.tracer_mass]), "kg"),
-            "pins": (pins, "m"),
-        }
+        self._radii = state.radii
 
     def add_sample(self, **values: float) -> None:
         """Buffer one sample of every column (written at the next :meth:`write_checkpoint`)."""
@@ -182,7 +183,7 @@ class DemWriter:
 
     def checkpoint(self) -> tuple[State, Counters]:
         """Return the last committed state and counters."""
-        name = _seg_name(len(self._segments) - 1) if self._segments else BASE
+        name = segment_name(len(self._segments) - 1) if self._segments else BASE
         with h5py.File(self.dir / name, "r") as h5:
             return read_state(h5)
 
@@ -190,7 +191,7 @@ class DemWriter:
         """One series column as committed so far (excluding buffered samples)."""
         parts = [np.empty(0)]
         for k in range(len(self._segments)):
-            with h5py.File(self.dir / _seg_name(k), "r") as h5:
+            with h5py.File(self.dir / segment_name(k), "r") as h5:
                 parts.append(h5["series"][name][()])
         return np.concatenate(parts)
 
@@ -217,16 +218,14 @@ class DemWriter:
     @contextmanager
     def _disk(self, *, final: bool = False):
         """Turn a full disk or an I/O error into one line: the path, the space, what to do."""
-        if final:  # the merge needs about the committed pieces' size again; check it first
-            need = sum(os.path.getsize(self.dir / n) for n in os.listdir(self.dir))
-            if shutil.disk_usage(self.dir).free < need:
-                raise storage_error(OSError(28, ""), self.path, need=need, advice=_RESUME)
+        if final and shutil.disk_usage(self.dir).free < (need := _size(self.dir)):
+            # the merge needs about the committed pieces' size again: said before it starts
+            raise storage_error(OSError(28, ""), self.path, need=need, advice=_RESUME)
         try:
             yield
         except (OSError, RuntimeError) as exc:
-            done = max(self._counters.step, 1)
-            size = sum(os.path.getsize(self.dir / n) for n in os.listdir(self.dir))
-            need = size * (2 * self.scene.duration / self.scene.solver.dt / done - 1)
+            done = max(self._counters.step, 1) * self.scene.solver.dt / self.scene.duration
+            need = _size(self.dir) * (2 / done - 1)  # the rest of the run, then the merge
             raise storage_error(exc, self.path, need=need, advice=_RESUME) or exc from None
 
     def abort(self) -> None:
@@ -240,7 +239,7 @@ class DemWriter:
     def _piece(self) -> h5py.File:
         if self._seg is None:
             # the directory is ours (locked), so a leftover of this name may be truncated
-            self._seg = h5py.File(self.dir / (_seg_name(len(self._segments)) + TMP), "w")
+            self._seg = h5py.File(self.dir / (segment_name(len(self._segments)) + TMP), "w")
             self._seg.create_group("snapshots")
         return self._seg
 
@@ -251,22 +250,13 @@ class DemWriter:
             except (OSError, RuntimeError):  # a failed write: the piece is dropped anyway
                 pass
             self._seg = None
-            (self.dir / (_seg_name(len(self._segments)) + TMP)).unlink(missing_ok=True)
+            (self.dir / (segment_name(len(self._segments)) + TMP)).unlink(missing_ok=True)
 
     def _write_base(self, state: State) -> None:
         tmp = self.dir / (BASE + TMP)
         with h5py.File(tmp, "w") as h5:
             self._root(h5)
-            grp = h5.create_group("cell")
-            for name, (data, unit) in self._cell.items():
-                grp.create_dataset(name, data=data).attrs["units"] = unit
-            s = self.scene
-            grp.attrs.update(
-                inner_radius=s.cell.inner_radius,
-                outer_radius=s.cell.outer_radius,
-                count=s.disks.count,
-                units="m",
-            )
+            write_cell(h5, self.scene, self._radii)
             write_state(h5, state, self._counters)
         commit(tmp, self.dir / BASE)
         self.resumable = True
@@ -287,7 +277,7 @@ class DemWriter:
         write_state(h5, state, self._counters)
         h5.close()
         self._seg = None
-        name = _seg_name(len(self._segments))
+        name = segment_name(len(self._segments))
         commit(self.dir / (name + TMP), self.dir / name)
         self._segments.append((n, names))
 
@@ -299,7 +289,7 @@ class DemWriter:
     def _write_head(self) -> None:
         """Rebuild ``RUN.h5.part``, the view of the committed run (module docstring)."""
         tmp = self.dir / ("head.h5" + TMP)
-        last = _seg_name(len(self._segments) - 1) if self._segments else BASE
+        last = segment_name(len(self._segments) - 1) if self._segments else BASE
         with h5py.File(tmp, "w") as h5:
             with h5py.File(self.dir / BASE, "r") as base:
                 h5.attrs.update(base.attrs)
@@ -311,7 +301,7 @@ class DemWriter:
             for k, (_, names) in enumerate(self._segments):
                 for name in names:
                     snaps[name] = h5py.ExternalLink(
-                        f"{self.dir.name}/{_seg_name(k)}", f"snapshots/{name}"
+                        f"{self.dir.name}/{segment_name(k)}", f"snapshots/{name}"
                     )
             snaps.attrs["count"] = self._counters.n_snapshots
         commit(tmp, self.head)
@@ -325,7 +315,7 @@ class DemWriter:
                 layout, at = h5py.VirtualLayout(shape=(n,), dtype="f8"), 0
                 for k, (m, _) in enumerate(self._segments):
                     layout[at : at + m] = h5py.VirtualSource(
-                        f"{self.dir.name}/{_seg_name(k)}", f"series/{name}", shape=(m,)
+                        f"{self.dir.name}/{segment_name(k)}", f"series/{name}", shape=(m,)
                     )
                     at += m
                 # a missing piece reads as NaN (refused by the reader), never as zeros
@@ -351,11 +341,11 @@ class DemWriter:
             self._series(h5, virtual=False)
             snaps = h5.create_group("snapshots")
             for k, (_, names) in enumerate(self._segments):
-                with h5py.File(self.dir / _seg_name(k), "r") as src:
+                with h5py.File(self.dir / segment_name(k), "r") as src:
                     for name in names:
                         src.copy(f"snapshots/{name}", snaps)
             snaps.attrs["count"] = self._counters.n_snapshots
-            last = _seg_name(len(self._segments) - 1) if self._segments else BASE
+            last = segment_name(len(self._segments) - 1) if self._segments else BASE
             with h5py.File(self.dir / last, "r") as src:
                 src.copy("checkpoint", h5)
 
@@ -383,8 +373,27 @@ class DemWriter:
 _RESUME = "; the committed run is safe: free space, then continue with --resume"
 
 
-def _seg_name(k: int) -> str:
-    return f"seg-{k:05d}.h5"
+@contextmanager
+def _intact(path: Path):
+    """Open a committed piece, refusing in one line one damaged since (by a disk, a user)."""
+    try:
+        h5 = h5py.File(path, "r")
+        h5["checkpoint"].attrs["step"]
+    except (OSError, KeyError) as exc:
+        raise SceneError(
+            f"{path}: damaged ({str(exc).splitlines()[0][:80]}); the run cannot be resumed "
+            "from it: start over with --force"
+        ) from None
+    with h5:
+        yield h5
+
+
+def _exists_as(a: Path, b: Path) -> bool:
+    return a.exists() and os.path.samefile(a, b)
+
+
+def _size(folder: Path) -> int:
+    return sum(os.path.getsize(folder / n) for n in os.listdir(folder))
 
 
 def _same(a: Path, b: Path) -> bool:

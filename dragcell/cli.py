@@ -13,6 +13,9 @@ runs are printed as ``dragcell: warning: MESSAGE``; importing this module change
 from __future__ import annotations
 
 import argparse
+import errno
+import os
+import re
 import sys
 import warnings
 
@@ -74,20 +77,41 @@ def _run(args: argparse.Namespace) -> int:
     except InputError as exc:
         print(f"dragcell: error: {exc}", file=sys.stderr)
         return 2
-    except (PermissionError, IsADirectoryError, NotADirectoryError, FileNotFoundError) as exc:
-        print(f"dragcell: error: {exc.filename or ''}: {exc.strerror}", file=sys.stderr)
-        return 2
     except OSError as exc:
-        found = storage_error(exc, exc.filename or "output")
-        if found is None:
+        found = storage_error(exc, _os_path(exc))
+        if found is not None:
+            return _storage_exit(found)
+        if getattr(exc, "errno", None) not in _REFUSED:
             raise
-        return _storage_exit(found)
+        print(f"dragcell: error: {_os_path(exc)}: {os.strerror(exc.errno)}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print("dragcell: interrupted", file=sys.stderr)
         return 130
     except BrokenPipeError:  # e.g. `dragcell analyze ... | head`: the reader has gone
         sys.stderr.close()
         return 0
+
+
+#: What the system says when a path given by the user cannot be written: a user error.
+_REFUSED = {
+    errno.EACCES,
+    errno.EPERM,
+    errno.EROFS,
+    errno.EISDIR,
+    errno.ENOTDIR,
+    errno.ENOENT,
+    errno.ENAMETOOLONG,
+    errno.EEXIST,
+}
+
+
+def _os_path(exc: OSError) -> str:
+    """Return the path an OSError is about (an HDF5 error names it ``name = '...'``)."""
+    if exc.filename:
+        return str(exc.filename)
+    found = re.search(r"name = '([^']*)'", str(exc))
+    return found.group(1) if found else "output"
 
 
 def _storage_exit(exc: StorageError) -> int:
@@ -97,8 +121,6 @@ def _storage_exit(exc: StorageError) -> int:
     then crashes (a segmentation fault after the message).  Everything committed is on disk
     by then, so nothing is lost by skipping that clean-up.
     """
-    import os
-
     import h5py
 
     print(f"dragcell: error: {exc}", file=sys.stderr)

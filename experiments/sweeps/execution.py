@@ -113,12 +113,18 @@ def run_sweep(
     started = time.perf_counter()
     layout = SweepDir(Path(out))
     _check_out(layout)  # before the lock, which would leave a file in a foreign directory
-    lock = _lock(layout.root)
+    # a scheduler is reached before the directory is touched: a wrong address leaves nothing
+    client = backends.connect(scheduler) if scheduler else None
     try:
-        with _sigterm_raises():
-            return _run_locked(sweep, layout, workers, scheduler, progress, retry_failed, started)
+        lock = _lock(layout.root)
+        try:
+            with _sigterm_raises():
+                return _run_locked(sweep, layout, workers, client, progress, retry_failed, started)
+        finally:
+            lock.release()
     finally:
-        lock.release()
+        if client is not None:
+            client.close()
 
 
 #: The status a point takes at an event about it.
@@ -133,11 +139,12 @@ def _run_locked(
     sweep: Sweep,
     layout,
     workers: int,
-    scheduler: str | None,
+    client,
     progress: bool | str,
     retry_failed: bool,
     started: float,
 ) -> SweepResult:
+    scheduler = client is not None
     records = _prepare(sweep, layout)
     status = {
         p.id: _status(records.get(p.id), layout.run_file(p.id), retry_failed) for p in sweep.points
@@ -167,9 +174,7 @@ def _run_locked(
         for p in todo
     ]
     events = (
-        backends.dask_events(tasks, scheduler)
-        if scheduler
-        else backends.local_events(tasks, workers)
+        backends.dask_events(tasks, client) if scheduler else backends.local_events(tasks, workers)
     )
     table()
     bar = Progress(sweep.name, len(sweep.points), skipped, workers, progress)

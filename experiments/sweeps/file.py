@@ -48,7 +48,7 @@ from dem_cell.schema import did_you_mean, read_toml
 from dem_cell.sections import SCHEMA
 
 from .grid import ALIASES, Point, build_points, override, value_label
-from .points import resolve_point_name
+from .points import POINTS, resolve_point_name
 
 #: Top-level keys of a sweep file.
 TOP_KEYS = (
@@ -184,6 +184,8 @@ def load_sweep(path: str | Path) -> Sweep:
         name=str(table.get("name", path.stem)), description=str(table.get("description", ""))
     )
     points = build_points(axes, zipped, fixed, replicas, seed, base, point, transient, src)
+    if point == POINTS["dem"]:
+        _check_transient(points, transient, src)
     return Sweep(
         path,
         text,
@@ -198,6 +200,21 @@ def load_sweep(path: str | Path) -> Sweep:
         zipped=zipped,
         **info,
     )
+
+
+def _check_transient(points, transient: float, src: str) -> None:
+    """Refuse a transient that leaves a DEM point fewer than 16 samples, before it runs."""
+    from dem_cell.scene import scene_from_table
+
+    for p in points:
+        scene = scene_from_table(p.scene, f"{src}: point {p.id}")
+        left = (scene.duration - transient / scene.speed) / scene.output.sample_interval
+        if left < 16:
+            raise SceneError(
+                f"{src}: transient_cm = {100 * transient:g} leaves point {p.id} "
+                f"{max(left, 0):.0f} samples of its {100 * scene.duration * scene.speed:.3g} cm "
+                "of drive; a series needs >= 16 (lower transient_cm or lengthen the run)"
+            )
 
 
 def _base(table: dict, path: Path) -> Path:
@@ -246,8 +263,11 @@ def _axes(table: Any, src: str, section: str = "axes") -> tuple[tuple[str, tuple
         if not isinstance(values, list) or not values:
             raise SceneError(f"{where} = {values!r} must be a non-empty list of values")
         for value in values:
-            if isinstance(value, bool) or not isinstance(value, int | float | list):
-                raise SceneError(f"{where}: value {value!r} must be a number")
+            items = value if isinstance(value, list) else [value]  # list-valued keys: numbers
+            if not items or any(
+                isinstance(v, bool) or not isinstance(v, int | float) for v in items
+            ):
+                raise SceneError(f"{where}: value {value!r} must be a number (or list of numbers)")
         labels = [value_label(v) for v in values]
         if len(set(labels)) != len(labels):
             raise SceneError(f"{where} = {values!r} repeats a value (to 6 significant digits)")

@@ -15,7 +15,8 @@ to a cluster all at once, ``("threads", n)`` for the size of a remote cluster):
   (``ID.h5.part``, renamed when done), so a DEM point interrupted by a death continues from its
   last checkpoint.  A worker process exits the moment its parent, the coordinator, is gone
   (Dask watches the parent through a pipe), so a killed coordinator leaves no worker behind.
-- :func:`dask_events`: a :class:`distributed.Client` connected to ``address``.  The scheduler
+- :func:`dask_events`: a :class:`distributed.Client` connected to ``address`` (:func:`connect`).
+  The scheduler
   reruns the task of a worker that died, up to its ``distributed.scheduler.allowed-failures``
   (default 3; then :class:`distributed.KilledWorker`, recorded as failed).  Workers may be on
   other machines, so each writes its run file to a private temporary directory and returns the
@@ -196,37 +197,57 @@ def _metadata(path: Path) -> dict[str, Any]:
 def local_events(tasks: Iterable[Task], workers: int) -> Iterator[Event]:
     """Run ``tasks`` on a LocalCluster of ``workers`` processes; yield start and done events.
 
-    The cluster (processes of one thread, no dashboard, logs silenced below CRITICAL, scratch
-    space in a temporary directory removed afterwards) lives for this call; its scheduler
-    takes ``distributed.scheduler.allowed-failures`` from the Dask configuration.  Workers
-    run single-threaded BLAS (``OMP/OPENBLAS/MKL_NUM_THREADS=1`` unless set: Dask's nanny sets
-    them before it spawns).
+    The cluster (:func:`local_cluster`, scratch space in a temporary directory removed
+    afterwards) lives for this call.
     """
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
     tasks = list(tasks)
     if not tasks:  # everything done before: no cluster to start
         return
     with ExitStack() as stack:
         scratch = stack.enter_context(tempfile.TemporaryDirectory(prefix="dragcell-dask-"))
-        import dask
-
-        with dask.config.set({"distributed.admin.low-level-log-length": TRANSITION_LOG}):
-            cluster = stack.enter_context(
-                LocalCluster(
-                    n_workers=workers,
-                    threads_per_worker=1,
-                    processes=True,
-                    host="127.0.0.1",
-                    dashboard_address=None,
-                    silence_logs=logging.CRITICAL,
-                    memory_limit=0,
-                    local_directory=scratch,
-                )
-            )
+        cluster = stack.enter_context(local_cluster(workers, scratch))
         client = stack.enter_context(Client(cluster, set_as_default=False))
         client.wait_for_workers(workers)
         yield from client_events(client, tasks, window=workers)
+
+
+def local_cluster(workers: int, scratch: str):
+    """Start the private LocalCluster of a local sweep: ``workers`` processes of one thread.
+
+    Only this process can use it.  Dask's protocol carries pickles, so whoever reaches the
+    scheduler runs code in the workers; the cluster therefore speaks TLS with certificates
+    made for it alone (``Security.temporary()``: a fresh CA, and every connection must present
+    a certificate it signed), on 127.0.0.1.  There is no dashboard: the scheduler's HTTP server,
+    which Dask always starts, serves no routes and listens on a free loopback port (not 8787).
+    Logs are silenced below CRITICAL; the scheduler takes ``allowed-failures`` from the Dask
+    configuration.  Workers run single-threaded BLAS (``OMP/OPENBLAS/MKL_NUM_THREADS=1``
+    unless set: Dask's nanny sets them before it spawns).
+    """
+    import dask
+    from distributed import LocalCluster
+    from distributed.security import Security
+
+    private = {
+        "distributed.admin.low-level-log-length": TRANSITION_LOG,
+        "distributed.scheduler.http.routes": [],
+        "distributed.worker.http.routes": [],
+    }
+    with dask.config.set(private):
+        return LocalCluster(
+            n_workers=workers,
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            protocol="tls://",
+            security=Security.temporary(),
+            dashboard_address="127.0.0.1:0",
+            scheduler_kwargs={"dashboard": False},
+            silence_logs=logging.CRITICAL,
+            memory_limit=0,
+            local_directory=scratch,
+        )
 
 
 def client_events(client, tasks: list[Task], window: int | None = None) -> Iterator[Event]:
@@ -300,28 +321,47 @@ def _starts(client, key) -> int:
     return sum(1 for entry in story if entry[0] == "scheduler" and entry[3] == "processing")
 
 
-def dask_events(tasks: Iterable[Task], address: str, *, timeout: float = 30.0) -> Iterator[Event]:
-    """Run ``tasks`` on the Dask cluster at ``address``; yield start and done events.
+def connect(address: str, *, timeout: float = 5.0, workers_timeout: float = 30.0):
+    """Return a ``distributed.Client`` of the scheduler at ``address`` that has a worker.
+
+    Called before the sweep touches its directory, so that a wrong address leaves nothing.
 
     Raises
     ------
     InputError
-        The scheduler cannot be reached, or no worker joins within ``timeout`` seconds.
+        ``address`` is not ``[protocol://]host:port``, the scheduler cannot be reached within
+        ``timeout`` seconds, or no worker joins within ``workers_timeout`` seconds.
     """
+    import dask
     from distributed import Client
+    from distributed.comm.addressing import parse_address, parse_host_port
 
-    tasks = list(tasks)
     try:
-        client = Client(address, timeout=timeout, set_as_default=False)
+        protocol, location = parse_address(address, strict=False)
+        host, port = parse_host_port(location)
+        if protocol not in ("tcp", "tls", "ws", "wss", "ucx") or not host or port is None:
+            raise ValueError(f"protocol {protocol!r}, host {host!r}, port {port!r}")
+    except (ValueError, TypeError) as exc:
+        raise InputError(
+            f"--scheduler {address!r}: not an address of the form tcp://HOST:PORT ({exc})"
+        ) from None
+    try:
+        with dask.config.set({"distributed.comm.timeouts.connect": f"{timeout}s"}):
+            client = Client(address, timeout=timeout, set_as_default=False)
     except (OSError, TimeoutError, ValueError) as exc:
         raise InputError(f"--scheduler {address}: cannot connect ({one_line(exc)})") from None
-    with client:
-        try:
-            client.wait_for_workers(1, timeout=timeout)
-        except (TimeoutError, OSError) as exc:
-            raise InputError(
-                f"--scheduler {address}: no worker joined within {timeout:g} s "
-                f"({one_line(exc)}); start some with 'dask worker {address}'"
-            ) from None
-        yield EventKind.THREADS, sum(client.nthreads().values())
-        yield from client_events(client, tasks)
+    try:
+        client.wait_for_workers(1, timeout=workers_timeout)
+    except (TimeoutError, OSError) as exc:
+        client.close()
+        raise InputError(
+            f"--scheduler {address}: no worker joined within {workers_timeout:g} s "
+            f"({one_line(exc)}); start some with 'dask worker {address}'"
+        ) from None
+    return client
+
+
+def dask_events(tasks: Iterable[Task], client) -> Iterator[Event]:
+    """Run ``tasks`` on the cluster of ``client`` (:func:`connect`); yield start, done events."""
+    yield EventKind.THREADS, sum(client.nthreads().values())
+    yield from client_events(client, list(tasks))

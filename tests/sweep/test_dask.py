@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import time
+import urllib.error
+import urllib.request
 
 import pytest
 
@@ -12,7 +14,7 @@ from dragcell.cli import main
 from experiments.sweeps.execution import run_sweep
 from experiments.sweeps.file import load_sweep
 from experiments.sweeps.layout import read_summary
-from experiments.sweeps.workers import dask_events
+from experiments.sweeps.workers import connect
 
 distributed = pytest.importorskip("distributed")
 MODEL = 'point = "{point}"\n[set]\n"run.displacement_cm" = 5.0\n[axes]\nrate = [{rates}]\n'
@@ -99,5 +101,52 @@ class TestDaskSweep:
     def test_an_unreachable_scheduler_is_a_user_error(self):
         started = time.perf_counter()
         with pytest.raises(InputError, match="--scheduler tcp://127.0.0.1:9: cannot connect"):
-            next(dask_events([], "tcp://127.0.0.1:9", timeout=1))
+            connect("tcp://127.0.0.1:9", timeout=1)
         assert time.perf_counter() - started < 20
+
+    def test_a_bad_or_unreachable_address_is_refused_fast_and_leaves_nothing(
+        self, tmp_path, sweep_file
+    ):
+        sw = load_sweep(sweep_file(MODEL.format(point="model", rates="0.01")))
+        for address, match in (
+            ("not a url", "not an address of the form tcp://HOST:PORT"),
+            ("tcp://127.0.0.1:1", "cannot connect"),
+        ):
+            started = time.perf_counter()
+            with pytest.raises(InputError, match=match):
+                run_sweep(sw, tmp_path / "o", scheduler=address)
+            # "a few seconds": the connect timeout is 5 s; the machine may be loaded
+            assert time.perf_counter() - started < 15, address
+            assert not (tmp_path / "o").exists(), address
+
+
+class TestLocalClusterIsPrivate:
+    def test_an_outside_client_cannot_run_code_and_there_is_no_dashboard(self, tmp_path):
+        """Dask's protocol carries pickles: whoever reaches a local sweep's scheduler runs code
+        in its workers.  An outsider on the same machine, without the cluster's certificates
+        (plain TCP, or TLS with certificates of its own), is refused at the handshake."""
+        from distributed import Client
+        from distributed.security import Security
+
+        from experiments.sweeps.workers import local_cluster
+
+        with local_cluster(1, str(tmp_path)) as cluster:
+            address = cluster.scheduler_address
+            assert address.startswith("tls://127.0.0.1:")
+            for outsider, security in (
+                (address, Security.temporary()),
+                (address.replace("tls://", "tcp://"), None),
+            ):
+                started = time.perf_counter()
+                with pytest.raises(OSError):  # CommClosedError (an OSError) at the handshake
+                    Client(outsider, timeout=5, security=security, set_as_default=False).run(
+                        lambda: "ran"
+                    )
+                assert time.perf_counter() - started < 10  # a refusal, not a timeout
+            with Client(cluster, set_as_default=False) as ours:  # the test could connect at all
+                assert ours.submit(lambda: 41 + 1).result(timeout=60) == 42
+            http = cluster.scheduler.http_server  # Dask always starts one: it must serve nothing
+            assert http.address == "127.0.0.1" and http.port != 8787
+            for route in ("/status", "/health", "/info/main/workers.html", "/json/identity.json"):
+                with pytest.raises(urllib.error.HTTPError, match="404"):
+                    urllib.request.urlopen(f"http://127.0.0.1:{http.port}{route}", timeout=5)
