@@ -27,6 +27,7 @@ import json
 import os
 import re
 import shutil
+import sys
 import tempfile
 import warnings
 from collections.abc import Iterator
@@ -249,6 +250,37 @@ def storage_error(exc: BaseException, path, *, need: float | None = None, advice
     return StorageError(f"{path}: {os.strerror(code).lower()} ({free}{needed}){advice}")
 
 
+@contextmanager
+def disk_errors(path, *, need=lambda: None, advice: str = "") -> Iterator[None]:
+    """Turn a full disk or an I/O error inside the block into one :class:`StorageError`.
+
+    ``need()`` estimates the space [bytes] still needed, ``advice`` ends the message.  HDF5
+    also fails writes where h5py cannot raise (freeing an object flushes it; h5py reports that
+    to :func:`sys.unraisablehook` and goes on): the hook is watched meanwhile, and such a
+    failure raises when the block ends.
+    """
+    caught: list[BaseException] = []
+    previous = sys.unraisablehook
+
+    def hook(unraisable) -> None:
+        if storage_error(unraisable.exc_value, path) is not None:
+            caught.append(unraisable.exc_value)
+        else:
+            previous(unraisable)
+
+    sys.unraisablehook = hook
+    try:
+        yield
+    except (OSError, RuntimeError) as exc:
+        if storage_error(exc, path) is None:
+            raise
+        caught.insert(0, exc)
+    finally:
+        sys.unraisablehook = previous
+    if caught:
+        raise storage_error(caught[0], path, need=need(), advice=advice) from None
+
+
 def _mb(size: float) -> str:
     return f"{size / 1e6:.3g} MB"
 
@@ -313,21 +345,28 @@ def replacing(path: str | os.PathLike) -> Iterator[Path]:
 def replacing_dir(path: str | os.PathLike, *, force: bool = False) -> Iterator[Path]:
     """Yield a fresh temporary directory beside ``path``; on success it replaces ``path``.
 
-    The new folder gets a manifest (:data:`MANIFEST`) of the files written into it and their
-    SHA-256.  Every file of the old folder that the old manifest does not list (a user's
-    notes) is moved into the new one, so it is never deleted; a listed file whose content
-    changed since (a user's edit) is refused unless ``force``.  An old folder without a
-    manifest (written before there was one) has only the files the new one also writes
-    replaced.  The old folder is then moved aside, the new one renamed in and the old one
-    deleted, so a reader sees one complete version or the other; the run lock of ``path`` is
-    held throughout, and on any error the temporary folder is removed.
+    A non-empty ``path`` is replaced only with ``force``, and even then no file the old folder
+    holds is lost that was not written there by this function: the new folder gets a manifest
+    (:data:`MANIFEST`) of the files written into it and their SHA-256, and every file of the
+    old folder that the old manifest does not list (a user's notes) is copied into the new
+    one.  A listed file whose content changed since (a user's edit) is replaced with a
+    warning naming it.  An old folder without a manifest (written before there was one) has
+    only the files the new one also writes replaced.  The old folder is then moved aside, the
+    new one renamed in and the old one deleted, so a reader sees one complete version or the
+    other; the run lock of ``path`` is held throughout, and on any error the temporary folder
+    is removed.
 
     Raises
     ------
     InputError
-        A file the old folder's manifest lists was edited since, and ``force`` is false.
+        ``path`` is not empty and ``force`` is false.
     """
     path = Path(path)
+    if path.is_dir() and any(path.iterdir()) and not force:
+        raise InputError(
+            f"--out {path}: holds earlier output; add --force to replace it (files you "
+            "added there are kept)"
+        )
     path.parent.mkdir(parents=True, exist_ok=True)
     lock = run_lock(path)
     tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", dir=path.parent))
@@ -335,7 +374,7 @@ def replacing_dir(path: str | os.PathLike, *, force: bool = False) -> Iterator[P
         yield tmp
         made = _digests(tmp)
         if path.is_dir():
-            _keep_foreign(path, tmp, made, force)
+            _keep_foreign(path, tmp, made)
         (tmp / MANIFEST).write_text(json.dumps(made, indent=1, sort_keys=True))
         old = path.with_name(f".{path.name}.old-{tmp.name.rsplit('.', 1)[-1]}")
         if path.exists():
@@ -356,8 +395,8 @@ def _digests(root: Path) -> dict[str, str]:
     }
 
 
-def _keep_foreign(old: Path, new: Path, made: dict[str, str], force: bool) -> None:
-    """Move the files of ``old`` that were not written by us into ``new`` (replacing_dir)."""
+def _keep_foreign(old: Path, new: Path, made: dict[str, str]) -> None:
+    """Copy the files of ``old`` that were not written by us into ``new`` (replacing_dir)."""
     try:
         ours = json.loads((old / MANIFEST).read_text())
     except (OSError, ValueError):
@@ -367,14 +406,13 @@ def _keep_foreign(old: Path, new: Path, made: dict[str, str], force: bool) -> No
             if rel in made:
                 continue
         elif rel in ours:
-            if ours[rel] == digest or force:
-                continue
-            raise InputError(
-                f"{old / rel}: edited since it was written here; save your version under "
-                "another name or add --force to replace it"
-            )
-        if rel in made and not force:
+            if ours[rel] != digest:
+                warnings.warn(
+                    f"{old / rel}: edited since it was written; replaced (--force)", stacklevel=4
+                )
+            continue
+        if rel in made:
             raise InputError(f"{old / rel}: is not ours and would be replaced; move it first")
-        if rel not in made:
+        else:
             (new / rel).parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(old / rel, new / rel)

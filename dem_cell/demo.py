@@ -16,7 +16,9 @@ DEMO_FILE = "dem_demo.h5"
 SAMPLING = ("output.sample_displacement_mm=0.0675",)
 
 
-def run_demo(out_dir, *, progress: bool = False, overrides: tuple[str, ...] = ()) -> Path:
+def run_demo(
+    out_dir, *, progress: bool = False, overrides: tuple[str, ...] = (), force: bool = False
+) -> Path:
     """Run the packaged default scene (``dem_cell/default.toml``) into ``out_dir``.
 
     It is sampled a little finer than the scene file says (:data:`SAMPLING`).
@@ -24,11 +26,14 @@ def run_demo(out_dir, *, progress: bool = False, overrides: tuple[str, ...] = ()
     Parameters
     ----------
     out_dir : path-like
-        Directory for ``dem_demo.h5`` (created; an old demo file there is replaced).
+        Directory for ``dem_demo.h5`` (created; an old demo file there is replaced only with
+        ``force``).
     progress : bool
         Show a progress bar.
     overrides : tuple of str
         ``section.key=value`` overrides of the default scene (after :data:`SAMPLING`).
+    force : bool
+        Replace an earlier ``dem_demo.h5``.
 
     Returns
     -------
@@ -38,4 +43,4 @@ def run_demo(out_dir, *, progress: bool = False, overrides: tuple[str, ...] = ()
     out = Path(out_dir) / DEMO_FILE
     out.parent.mkdir(parents=True, exist_ok=True)
     scene = load_scene(None, [*SAMPLING, *overrides])
-    return run_scene(scene, out, progress=progress, force=True)
+    return run_scene(scene, out, progress=progress, force=force)

@@ -24,6 +24,7 @@ import numpy as np
 from analysis.atomic import (
     LOCK_NAME,
     commit,
+    disk_errors,
     fsync_dir,
     output_name,
     publish,
@@ -215,18 +216,14 @@ class DemWriter:
         self._lock.release()
         return self.path
 
-    @contextmanager
     def _disk(self, *, final: bool = False):
         """Turn a full disk or an I/O error into one line: the path, the space, what to do."""
         if final and shutil.disk_usage(self.dir).free < (need := _size(self.dir)):
             # the merge needs about the committed pieces' size again: said before it starts
             raise storage_error(OSError(28, ""), self.path, need=need, advice=_RESUME)
-        try:
-            yield
-        except (OSError, RuntimeError) as exc:
-            done = max(self._counters.step, 1) * self.scene.solver.dt / self.scene.duration
-            need = _size(self.dir) * (2 / done - 1)  # the rest of the run, then the merge
-            raise storage_error(exc, self.path, need=need, advice=_RESUME) or exc from None
+        done = max(self._counters.step, 1) * self.scene.solver.dt / self.scene.duration
+        # the rest of the run, then the merge
+        return disk_errors(self.path, need=lambda: _size(self.dir) * (2 / done - 1), advice=_RESUME)
 
     def abort(self) -> None:
         """Delete the unfinished run (nothing worth resuming was written)."""

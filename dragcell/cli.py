@@ -70,20 +70,30 @@ def show_warning(message, category, filename, lineno, file=None, line=None) -> N
 
 
 def _run(args: argparse.Namespace) -> int:
+    swallowed: list[StorageError] = []
+    previous, printer = sys.unraisablehook, sys.excepthook
+
+    def hook(unraisable) -> None:
+        # HDF5 fails some writes where h5py cannot raise (an object being freed is flushed):
+        # such a failure must still fail the command, not print a traceback and go on
+        found = storage_error(unraisable.exc_value, _os_path(unraisable.exc_value))
+        if found is None:
+            previous(unraisable)
+        else:
+            swallowed.append(found)
+
+    def quiet(kind, value, tb) -> None:  # Cython prints that failure's traceback here first
+        if storage_error(value, _os_path(value)) is None:
+            printer(kind, value, tb)
+
+    sys.unraisablehook, sys.excepthook = hook, quiet
     try:
-        return int(args.func(args) or 0)
+        status = int(args.func(args) or 0)
+        return _storage_exit(swallowed[0]) if swallowed else status
     except StorageError as exc:
         return _storage_exit(exc)
     except InputError as exc:
         print(f"dragcell: error: {exc}", file=sys.stderr)
-        return 2
-    except OSError as exc:
-        found = storage_error(exc, _os_path(exc))
-        if found is not None:
-            return _storage_exit(found)
-        if getattr(exc, "errno", None) not in _REFUSED:
-            raise
-        print(f"dragcell: error: {_os_path(exc)}: {os.strerror(exc.errno)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("dragcell: interrupted", file=sys.stderr)
@@ -91,6 +101,16 @@ def _run(args: argparse.Namespace) -> int:
     except BrokenPipeError:  # e.g. `dragcell analyze ... | head`: the reader has gone
         sys.stderr.close()
         return 0
+    except OSError as exc:
+        found = storage_error(exc, _os_path(exc))
+        if found is not None:
+            return _storage_exit(found)
+        if exc.errno not in _REFUSED:
+            raise
+        print(f"dragcell: error: {_os_path(exc)}: {os.strerror(exc.errno)}", file=sys.stderr)
+        return 2
+    finally:
+        sys.unraisablehook, sys.excepthook = previous, printer
 
 
 #: What the system says when a path given by the user cannot be written: a user error.
@@ -106,25 +126,24 @@ _REFUSED = {
 }
 
 
-def _os_path(exc: OSError) -> str:
+def _os_path(exc: BaseException) -> str:
     """Return the path an OSError is about (an HDF5 error names it ``name = '...'``)."""
-    if exc.filename:
+    if getattr(exc, "filename", None):
         return str(exc.filename)
     found = re.search(r"name = '([^']*)'", str(exc))
     return found.group(1) if found else "output"
 
 
 def _storage_exit(exc: StorageError) -> int:
-    """Print a storage error; leave at once if HDF5 still holds a file it failed to write.
+    """Print a storage error; leave at once if HDF5 has been writing in this process.
 
-    After a failed write HDF5 cannot close the file, and its own clean-up at interpreter exit
-    then crashes (a segmentation fault after the message).  Everything committed is on disk
-    by then, so nothing is lost by skipping that clean-up.
+    After a failed write HDF5's state may be broken (a file it cannot close, a metadata entry
+    it cannot flush), and its own clean-up at interpreter exit then crashes: a segmentation
+    fault after the message.  Everything committed is on disk by then (fsynced), and locks
+    are the kernel's, so nothing is lost by skipping that clean-up.
     """
-    import h5py
-
     print(f"dragcell: error: {exc}", file=sys.stderr)
-    if h5py.h5f.get_obj_count(h5py.h5f.OBJ_ALL, h5py.h5f.OBJ_FILE):
+    if "h5py" in sys.modules:
         sys.stdout.flush()
         sys.stderr.flush()
         os._exit(1)

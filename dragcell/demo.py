@@ -14,6 +14,7 @@ from pathlib import Path
 
 from analysis.pipeline import report, summarize
 from analysis.readers import read_series
+from analysis.runfile import refuse_existing
 from spring_model.io import write_run
 from spring_model.model import SpringModel, simulate
 from spring_model.thresholds import Exponential
@@ -41,6 +42,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--no-dem", action="store_true", help="skip the DEM part")
     p.add_argument(
+        "--force", action="store_true", help="replace the files of an earlier demo in --out"
+    )
+    p.add_argument(
         "--seed",
         type=int,
         default=0,
@@ -49,8 +53,17 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run_demo)
 
 
+def demo_files(dem: bool) -> list[str]:
+    """Return the names of the files the demo writes into its folder."""
+    names = [f"model_v{v:.3g}.h5" for v in DEMO_SPEEDS]
+    return names + (["dem_demo.h5", "dem_demo_photoelastic.png"] if dem else [])
+
+
 def run_demo(args: argparse.Namespace) -> int:
     """Run the demo and print what it measured."""
+    dem = not args.no_dem and importlib.util.find_spec("dem_cell.demo") is not None
+    for name in demo_files(dem):  # all refused before any work, not one after another
+        refuse_existing(args.out / name, args.force)
     args.out.mkdir(parents=True, exist_ok=True)
     print("spring-failure model: n = 10 springs, k0 = 1 N/m, exponential thresholds of mean 0.05 N")
     summaries = []
@@ -58,18 +71,18 @@ def run_demo(args: argparse.Namespace) -> int:
         model = SpringModel(n=10, k0=1.0, v=v, thresholds=Exponential(0.05))
         cycle = model.mean_interval()
         run = simulate(model, duration=2000 * cycle, sample_dt=cycle / 50, seed=args.seed + k)
-        path = write_run(args.out / f"model_v{v:.3g}.h5", run, force=True)
+        path = write_run(args.out / f"model_v{v:.3g}.h5", run, force=args.force)
         summaries.append(summarize(read_series(path), label=path.name))
         print(human_summary(summaries[-1]))
     print(human_fits(report(summaries)))
     print(f"  (model truth: n k0 = {10 * 1.0:g} N/m; build-up rates identify it exactly)")
     path = None
-    if not args.no_dem and importlib.util.find_spec("dem_cell.demo") is not None:
+    if dem:
         from dem_cell.demo import run_demo as run_dem_demo
 
         print("\nDEM drag cell (short demo scene):")
         # a bar only on a terminal: in a log its carriage returns are hundreds of lines
-        path = run_dem_demo(args.out, progress=sys.stderr.isatty())
+        path = run_dem_demo(args.out, progress=sys.stderr.isatty(), force=args.force)
         print(human_summary(summarize(read_series(path), label=path.name)))
         from dem_cell.polariscope import save_photoelastic
 

@@ -34,6 +34,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     f.add_argument("--out", required=True, type=Path, help="output directory for PNGs")
     f.add_argument("--seed", type=int, default=0, help="root seed of the runs (default 0)")
     f.add_argument("--quick", action="store_true", help="shorter runs (for tests)")
+    f.add_argument("--force", action="store_true", help="replace figures already in --out")
     f.set_defaults(func=_run_figures)
 
     c = sub.add_parser(
@@ -231,6 +232,6 @@ def _run_calibrate(args: argparse.Namespace) -> int:
 def _run_figures(args: argparse.Namespace) -> int:
     from spring_model.figures import model_figures
 
-    for path in model_figures(args.out, seed=args.seed, quick=args.quick):
+    for path in model_figures(args.out, seed=args.seed, quick=args.quick, force=args.force):
         print(f"wrote {path}")
     return 0

@@ -28,12 +28,17 @@ def register(sub) -> None:
         metavar="DIR",
         help="the rate study's directory (dragcell rate-study --out DIR)",
     )
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help="replace an earlier results directory (files you added there are kept)",
+    )
     p.set_defaults(func=_command)
 
 
 def _command(args: argparse.Namespace) -> int:
     from experiments.results.page import write_results
 
-    path = write_results(args.runs, args.out, args.rate)
+    path = write_results(args.runs, args.out, args.rate, force=args.force)
     print(f"wrote {path}")
     return 0

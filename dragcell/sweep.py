@@ -74,7 +74,16 @@ def register(subparsers) -> None:
         help="sweep output directories (results are merged)",
     )
     report.add_argument("--out", type=Path, required=True, help="report directory to write")
+    report.add_argument(
+        "--force",
+        action="store_true",
+        help="replace an earlier report in --out (files you added there are kept)",
+    )
     report.set_defaults(func=report_command)
+
+
+#: Most local workers per available CPU (a point is single-threaded and CPU-bound).
+WORKERS_PER_CPU = 4
 
 
 def sweep_command(args: argparse.Namespace) -> int:
@@ -93,8 +102,12 @@ def sweep_command(args: argparse.Namespace) -> int:
             "workers run the points (start them with 'dask worker ADDRESS')"
         )
     workers = _cpus() if args.workers is None else args.workers
-    if workers < 1:
-        raise InputError(f"--workers {workers} must be >= 1")
+    most = WORKERS_PER_CPU * _cpus()
+    if not 1 <= workers <= most:
+        raise InputError(
+            f"--workers {workers} must be in 1..{most} ({WORKERS_PER_CPU} x the {_cpus()} CPUs "
+            "this process may use: each worker is a process, and more only compete for them)"
+        )
     try:
         result = run_sweep(
             sweep,
@@ -170,7 +183,7 @@ def report_command(args: argparse.Namespace) -> int:
     """Write the report (handler of ``dragcell report``)."""
     from experiments.report.page import write_report
 
-    index = write_report(args.dirs, args.out)
+    index = write_report(args.dirs, args.out, force=args.force)
     print(f"wrote {index}")
     return 0
 

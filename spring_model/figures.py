@@ -17,6 +17,8 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from analysis import avalanches, fits, spectra, stats
+from analysis.atomic import replacing
+from analysis.runfile import refuse_existing
 
 from .model import SpringModel, simulate
 from .thresholds import Exponential, LogDecay, Uniform
@@ -28,10 +30,15 @@ DECAY_SPEEDS = tuple(np.logspace(-4, -2, 5))  # two decades [m/s]
 MIN_EVENTS = 10
 
 
-def model_figures(out: Path, *, seed: int = 0, quick: bool = False) -> list[Path]:
-    """Write figures 21-29 as PNG files into ``out``; return their paths."""
+def model_figures(
+    out: Path, *, seed: int = 0, quick: bool = False, force: bool = False
+) -> list[Path]:
+    """Write figures 21-29 as PNG files into ``out``; return their paths.
+
+    An existing figure of the same name is replaced only with ``force`` (all are checked
+    before any is drawn); each is written under a temporary name first.
+    """
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
     cycles = 300 if quick else 4000  # mean loading cycles per spring in each run
     makers = [
         _fig21_cartoon,
@@ -44,12 +51,14 @@ def model_figures(out: Path, *, seed: int = 0, quick: bool = False) -> list[Path
         _fig28_decay_pdfs,
         _fig29_decay_mean,
     ]
-    paths = []
-    for k, make in enumerate(makers, start=21):
+    paths = [out / f"fig{k}_{m.__name__.split('_', 2)[2]}.png" for k, m in enumerate(makers, 21)]
+    for path in paths:
+        refuse_existing(path, force)
+    out.mkdir(parents=True, exist_ok=True)
+    for make, path in zip(makers, paths, strict=True):
         fig = make(seed=seed, cycles=cycles)
-        path = out / f"fig{k}_{make.__name__.split('_', 2)[2]}.png"
-        fig.savefig(path, dpi=110, bbox_inches="tight")
-        paths.append(path)
+        with replacing(path) as tmp:
+            fig.savefig(tmp, dpi=110, bbox_inches="tight", format="png")
     return paths
 
 

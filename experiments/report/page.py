@@ -62,7 +62,7 @@ window.addEventListener("load", function () {
 </script>"""
 
 
-def write_report(dirs: list[str | Path], out: str | Path) -> Path:
+def write_report(dirs: list[str | Path], out: str | Path, *, force: bool = False) -> Path:
     """Write the report of the sweep directories ``dirs`` to ``out``; return ``out/index.html``.
 
     Parameters
@@ -70,8 +70,11 @@ def write_report(dirs: list[str | Path], out: str | Path) -> Path:
     dirs : list of path-like
         Sweep output directories (``dragcell sweep ... --out DIR``); their points are merged.
     out : path-like
-        Report directory; replaced if it holds an earlier report, refused if it holds
-        anything else.
+        Report directory; refused if it holds anything but an earlier report, and that
+        is replaced only with ``force`` (files a user added there are kept,
+        :func:`analysis.atomic.replacing_dir`).
+    force : bool
+        Replace an earlier report.
 
     Raises
     ------
@@ -80,9 +83,11 @@ def write_report(dirs: list[str | Path], out: str | Path) -> Path:
     """
     out = Path(out)
     _check_out(out)
+    if out.is_dir() and any(out.iterdir()) and not force:  # said before the figures are drawn
+        raise InputError(f"--out {out}: holds an earlier report; add --force to replace it")
     decls = [read_declaration(d) for d in dirs]
     data = ReportData(load_points(dirs))
-    with replacing_dir(out) as tmp:
+    with replacing_dir(out, force=force) as tmp:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # fit and band notes repeat per run
             drawn = _draw(data, tmp)

@@ -68,6 +68,7 @@ def write_results(
     rate_dir: str | Path | None = None,
     *,
     sections: tuple[str, ...] = SECTIONS,
+    force: bool = False,
 ) -> Path:
     """Write the programme's results page; return ``OUT/results.md``.
 
@@ -77,11 +78,16 @@ def write_results(
         Directory holding the sweep output directories named as in :data:`SWEEPS` (missing
         ones are reported as not run).
     out : path-like
-        Output directory; refused if it exists and is not a results directory.
+        Output directory; refused if it exists and is not a results directory, and an
+        earlier results directory is replaced only with ``force`` (files a user added there
+        are kept, an edited ``results.md`` is replaced with a warning:
+        :func:`analysis.atomic.replacing_dir`).
     rate_dir : path-like, optional
         The rate study's output directory (``dragcell rate-study``), for the rate section.
     sections : tuple of str
         Section builders, ``"module:function"`` in this package (default :data:`SECTIONS`).
+    force : bool
+        Replace an earlier results directory.
     """
     runs, out = Path(runs), Path(out)
     if not runs.is_dir():
@@ -90,12 +96,14 @@ def write_results(
         raise InputError(f"{out} exists and is not a results directory; choose another --out")
     if out.exists() and GENERATOR not in (out / "results.md").read_text():
         raise InputError(f"{out}/results.md was not written by dragcell results; not replaced")
+    if out.exists() and not force:  # said before the sections are computed
+        raise InputError(f"--out {out}: holds earlier results; add --force to replace them")
     dirs = {name: runs / name for name in SWEEPS if (runs / name / "sweep.json").is_file()}
     points = load_points(list(dirs.values())) if dirs else []
     built = [_section(spec)(points) for spec in sections]
     if rate_dir is not None:
         built.insert(min(3, len(built)), _section("rate:section")(Path(rate_dir)))
-    with replacing_dir(out) as tmp:
+    with replacing_dir(out, force=force) as tmp:
         for section in built:
             for stem, fig in section.figures:
                 fig.savefig(tmp / f"{stem}.png", dpi=110)

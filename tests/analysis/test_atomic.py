@@ -58,27 +58,28 @@ class TestRunLock:
 
 
 class TestReplacingDir:
-    def test_success_swaps_the_whole_directory_dropping_only_what_it_wrote(self, tmp_path):
+    def test_an_earlier_output_is_replaced_only_with_force_and_a_users_file_is_kept(self, tmp_path):
         out = tmp_path / "report"
         with replacing_dir(out) as tmp:
             (tmp / "stale.png").write_text("old")
         (out / "notes.txt").write_text("mine")  # a user's file in the folder
-        with replacing_dir(out) as tmp:
+        with pytest.raises(ValueError, match="holds earlier output; add --force"):
+            with replacing_dir(out) as tmp:
+                raise AssertionError("refused before any work")
+        with replacing_dir(out, force=True) as tmp:
             (tmp / "index.html").write_text("new")
         assert sorted(os.listdir(out)) == [MANIFEST, "index.html", "notes.txt"]
         assert (out / "notes.txt").read_text() == "mine" and _leftovers(tmp_path) == []
 
-    def test_an_edited_file_is_refused_without_force_and_replaced_with_it(self, tmp_path):
+    def test_an_edited_file_is_replaced_with_a_warning_naming_it(self, tmp_path):
         out = tmp_path / "results"
-        for _ in range(2):  # the second run replaces its own, unedited file
-            with replacing_dir(out) as tmp:
+        for force in (False, True):  # the second run replaces its own, unedited file silently
+            with replacing_dir(out, force=force) as tmp:
                 (tmp / "results.md").write_text("generated")
         (out / "results.md").write_text("generated, and my edit")
-        with pytest.raises(ValueError, match="results.md: edited since"), replacing_dir(out) as tmp:
-            (tmp / "results.md").write_text("generated again")
-        assert (out / "results.md").read_text() == "generated, and my edit"
-        with replacing_dir(out, force=True) as tmp:
-            (tmp / "results.md").write_text("generated again")
+        with pytest.warns(UserWarning, match="results.md: edited since it was written"):
+            with replacing_dir(out, force=True) as tmp:
+                (tmp / "results.md").write_text("generated again")
         assert (out / "results.md").read_text() == "generated again"
         assert _leftovers(tmp_path) == []
 
@@ -87,7 +88,7 @@ class TestReplacingDir:
         out.mkdir()
         (out / "index.html").write_text("old")
         (out / "notes.txt").write_text("mine")
-        with replacing_dir(out) as tmp:
+        with replacing_dir(out, force=True) as tmp:
             (tmp / "index.html").write_text("new")
         assert (out / "index.html").read_text() == "new"
         assert (out / "notes.txt").read_text() == "mine"
@@ -96,7 +97,7 @@ class TestReplacingDir:
         out = tmp_path / "report"
         out.mkdir()
         (out / "index.html").write_text("old")
-        with pytest.raises(Boom), replacing_dir(out) as tmp:
+        with pytest.raises(Boom), replacing_dir(out, force=True) as tmp:
             (tmp / "index.html").write_text("half")
             raise Boom
         assert (out / "index.html").read_text() == "old" and _leftovers(tmp_path) == []

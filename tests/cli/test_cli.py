@@ -176,11 +176,20 @@ class TestBadInput:
 
 
 class TestModelFigures:
-    def test_writes_the_nine_figures(self, tmp_path, capsys):
-        assert main(["model-figures", "--quick", "--out", str(tmp_path)]) == 0
+    def test_writes_the_nine_figures_replacing_existing_ones_only_with_force(
+        self, tmp_path, capsys
+    ):
+        mine = tmp_path / "fig22_series_and_pdfs.png"
+        mine.write_bytes(b"my own figure")
+        assert main(["model-figures", "--quick", "--out", str(tmp_path)]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and "fig22_series_and_pdfs.png: exists" in err
+        assert mine.read_bytes() == b"my own figure" and sorted(tmp_path.iterdir()) == [mine]
+        assert main(["model-figures", "--quick", "--out", str(tmp_path), "--force"]) == 0
         pngs = sorted(p.name for p in tmp_path.glob("*.png"))
         assert [p[:5] for p in pngs] == [f"fig{k}" for k in range(21, 30)]
         assert all((tmp_path / p).stat().st_size > 10_000 for p in pngs)
+        assert sorted(p.name for p in tmp_path.iterdir()) == pngs  # no temporary file left
 
 
 class TestGammaC:
@@ -261,6 +270,11 @@ class TestDemo:
         # build-up rates of the model identify n k0 = 10 N/m exactly
         assert "k_eff (build-ups) = 10 +- 0 N/m" in out
         assert len(list(tmp_path.glob("model_v*.h5"))) == 4
+        before = {p: p.stat().st_mtime_ns for p in tmp_path.iterdir()}
+        assert main(["demo", "--no-dem", "--out", str(tmp_path)]) == 2  # no silent replacing
+        assert "exists; choose another name or add --force" in capsys.readouterr().err
+        assert {p: p.stat().st_mtime_ns for p in tmp_path.iterdir()} == before
+        assert main(["demo", "--no-dem", "--out", str(tmp_path), "--force"]) == 0
 
     def test_in_a_log_no_bar_and_commands_that_make_sense(self, tmp_path, capsys, monkeypatch):
         import glob
@@ -269,11 +283,12 @@ class TestDemo:
 
         real, asked = dem_cell.demo.run_demo, []
 
-        def short_dem(out, *, progress=False):  # the packaged demo over 0.2 cm
+        def short_dem(out, *, progress=False, force=False):  # the packaged demo over 0.2 cm
             asked.append(progress)
             return real(
                 out,
                 progress=progress,
+                force=force,
                 overrides=("run.revolutions=0.005", "output.snapshot_interval_s=0.1"),
             )
 

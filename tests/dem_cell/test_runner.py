@@ -6,8 +6,8 @@ import h5py
 import numpy as np
 import pytest
 
-from analysis.readers import read_series
 from analysis.atomic import replacing, replacing_dir
+from analysis.readers import read_series
 from analysis.runfile import partial_dir, partial_path, write_series
 from dem_cell.runfile import COLUMNS, SNAPSHOT_UNITS, stored_scene
 from dem_cell.runner import run_scene

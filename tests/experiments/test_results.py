@@ -34,8 +34,12 @@ def test_the_page_shows_what_ran_what_did_not_and_the_files_it_rests_on(runs, tm
     assert "sweep friction not run yet" in page
     assert (out / "packing-summary.csv").read_text().startswith("point,status")
     assert (out / "report" / "index.html").is_file()
-    # a second run replaces the first whole, and leaves no temporary directory behind
-    write_results(runs, out, sections=("packing:packing_section",))
+    # a second run replaces the first only with force, and leaves no temporary directory
+    with pytest.raises(InputError, match="holds earlier results; add --force"):
+        write_results(runs, out, sections=("packing:packing_section",))
+    (out / "results.md").write_text((out / "results.md").read_text() + "my edit\n")
+    with pytest.warns(UserWarning, match="results.md: edited since it was written"):
+        write_results(runs, out, sections=("packing:packing_section",), force=True)
     assert "plate friction" not in (out / "results.md").read_text()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["results"]
 

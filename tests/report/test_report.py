@@ -104,14 +104,21 @@ class TestWriteReport:
         assert re.search(r'id="fig-mean_gamma">.*not drawn — needs a packing-fraction', html)
         assert not (tmp_path / "r" / "mean_gamma.png").exists()
 
-    def test_a_report_is_replaced_whole_and_other_directories_are_refused(
+    def test_a_report_is_replaced_only_with_force_keeping_a_users_files(
         self, synthetic_sweeps, tmp_path
     ):
         out = tmp_path / "r"
         write_report(synthetic_sweeps[2:], out)
-        (out / "stale.png").write_bytes(b"x")
-        write_report(synthetic_sweeps[2:], out)
-        assert not (out / "stale.png").exists()
+        (out / "notes.txt").write_text("mine")
+        (out / "mean_size.png").write_bytes(b"edited")
+        before = sorted(p.name for p in out.iterdir())
+        with pytest.raises(InputError, match="holds an earlier report; add --force"):
+            write_report(synthetic_sweeps[2:], out)
+        assert sorted(p.name for p in out.iterdir()) == before
+        with pytest.warns(UserWarning, match="mean_size.png: edited since it was written"):
+            write_report(synthetic_sweeps[2:], out, force=True)
+        assert (out / "notes.txt").read_text() == "mine"  # never deleted: not ours
+        assert (out / "mean_size.png").read_bytes() != b"edited"
         assert [p.name for p in tmp_path.iterdir()] == ["r"]
         (tmp_path / "mine").mkdir()
         (tmp_path / "mine" / "thesis.tex").write_text("x")
