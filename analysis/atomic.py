@@ -282,7 +282,7 @@ def disk_errors(path, *, need=lambda: None, advice: str = "") -> Iterator[None]:
 
 
 def _mb(size: float) -> str:
-    return f"{size / 1e6:.3g} MB"
+    return f"{size / 1e9:.3g} GB" if size >= 1e9 else f"{size / 1e6:.3g} MB"
 
 
 def _umask() -> int:

@@ -19,6 +19,7 @@ from matplotlib.axes import Axes
 from matplotlib.collections import EllipseCollection, LineCollection
 from matplotlib.patches import Circle
 
+from analysis.atomic import replacing
 from analysis.errors import InputError
 from analysis.readers import open_run
 from analysis.runfile import partial_path
@@ -233,7 +234,8 @@ def save_picture(path, out, index: int | None = None) -> Path:
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     try:
-        fig.savefig(out, dpi=150, bbox_inches="tight")
+        with replacing(out) as tmp:  # under the run lock of ``out``, whole or not at all
+            fig.savefig(tmp, dpi=150, bbox_inches="tight", format=out.suffix[1:] or None)
     except ValueError as exc:  # unknown image format
         raise InputError(f"--out {out}: {exc}") from None
     return out

@@ -4,7 +4,9 @@ The finished layout is that of :class:`analysis.runfile.RunWriter` plus ``/cell`
 ``/snapshots`` and ``/checkpoint`` (``docs/dem_cell.md``, "HDF5 run file"); the tables below
 give every dataset's unit.  A run stores its full scene table (as JSON ``parameters`` and as
 ``scene_toml``): from it :func:`stored_scene` rebuilds the scene, and a resume must keep it but
-for the run length.  :func:`discard_unfinished` removes an interrupted run's pieces.
+for the run length (a finished run: not even that).  :func:`write_cell`, :func:`write_state`
+and :func:`read_state` write and read the ``/cell`` and ``/checkpoint`` groups;
+:func:`discard_unfinished` removes an interrupted run's pieces.
 """
 
 from __future__ import annotations

@@ -7,6 +7,7 @@ import json
 import sys
 from pathlib import Path
 
+from analysis.atomic import replacing
 from analysis.errors import InputError
 from analysis.pipeline import report, summarize
 from analysis.plots import check_image_name
@@ -120,7 +121,8 @@ def _run_compare(args: argparse.Namespace) -> int:
     if args.out is not None:
         fig = comparison_figure(a, b, (args.a.name, args.b.name))
         args.out.parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(args.out, dpi=110)
+        with replacing(args.out) as tmp:  # under the run lock of --out, whole or not at all
+            fig.savefig(tmp, dpi=110, format=args.out.suffix[1:] or None)
         print(f"wrote {args.out}")
     return 0
 

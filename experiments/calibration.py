@@ -16,7 +16,7 @@ from pathlib import Path
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from analysis.atomic import write_atomic
+from analysis.atomic import replacing, write_atomic
 from analysis.jsondata import jsonable
 from analysis.series import ForceSeries
 
@@ -65,7 +65,8 @@ def write_table(out: Path, rows: list[dict]) -> list[Path]:
     fig = _calibration_figure(rows)
     if fig is not None:
         png = out.with_suffix(".png")
-        fig.savefig(png, dpi=110)
+        with replacing(png) as tmp:
+            fig.savefig(tmp, dpi=110, format="png")
         written.append(png)
     return written
 

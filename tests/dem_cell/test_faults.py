@@ -92,7 +92,7 @@ class TestStorageErrors:
             ("link", "EIO", 1, "input/output error"),
             pytest.param("fsync", "EIO", 3, "input/output error", marks=pytest.mark.slow),
             pytest.param("rename", "ENOSPC", 2, "no space left", marks=pytest.mark.slow),
-            pytest.param("pwrite64", "EDQUOT", 200, "quota exceeded", marks=pytest.mark.slow),
+            pytest.param("pwrite64", "EDQUOT", 200, "disk quota exceeded", marks=pytest.mark.slow),
         ],
     )
     def test_one_line_with_the_free_space_then_resume_identical(
@@ -148,7 +148,7 @@ class TestSecondWriter:
         out = tmp_path / "x.h5"
         live = subprocess.Popen(
             [*DRAGCELL, "run", tiny_scene, "--out", out, "--no-progress"]
-            + ["--set", "run.displacement_cm=1.5"],
+            + ["--set", "run.displacement_cm=5"],
             stdout=subprocess.PIPE,
             stderr=subprocess.PIPE,
             text=True,
@@ -158,11 +158,19 @@ class TestSecondWriter:
             while not (partial_dir(out) / "base.h5").exists():  # it holds the lock by then
                 assert live.poll() is None and time.monotonic() < deadline, "no live run"
                 time.sleep(0.05)
-            model = ["model", "--duration", "100", "--out", out]
-            for extra in ([], ["--force"]):
-                refused = dragcell(*model, *extra)
-                assert refused.returncode == 2, refused.stderr
-                one_line(refused, f"{out}: being written by another process (pid {live.pid})")
+            model = [*DRAGCELL, "model", "--duration", "100", "--out", out]
+            second = [  # both at once: the live run must still be running when they try
+                subprocess.Popen([*model, *extra], stderr=subprocess.PIPE, text=True)
+                for extra in ([], ["--force"])
+            ]
+            for proc in second:
+                err = proc.communicate(timeout=300)[1]
+                assert proc.returncode == 2, err
+                one_line(
+                    subprocess.CompletedProcess([], 2, "", err),
+                    f"{out}: being written by another process (pid {live.pid})",
+                )
+            assert live.poll() is None, "the live run ended before the test: nothing was tested"
             stdout, stderr = live.communicate(timeout=600)
         finally:
             live.kill()

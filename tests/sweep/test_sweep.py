@@ -9,6 +9,7 @@ import h5py
 import pytest
 
 from analysis.readers import read_series
+from analysis.runfile import partial_dir
 from dem_cell.scene import SceneError
 from experiments.sweeps.execution import run_sweep
 from experiments.sweeps.file import load_sweep
@@ -273,7 +274,13 @@ class TestDemPoints:
         dem_point(scene, out)
         assert h5py.File(out).attrs["complete"]
         bad = tmp_path / "b.h5"
-        (tmp_path / "b.h5.part").write_bytes(b"not hdf5")
-        with pytest.warns(UserWarning, match="cannot resume"):
-            dem_point(scene, bad)
+        (tmp_path / "b.h5.part").write_bytes(b"not hdf5")  # no checkpoint: simply replaced
+        dem_point(scene, bad)
         assert h5py.File(bad).attrs["complete"]
+        cut = tmp_path / "c.h5"
+        run_scene(scene, cut, stop_after=1)
+        seg = partial_dir(cut) / "seg-00000.h5"
+        seg.write_bytes(seg.read_bytes()[:100])  # a committed piece damaged since
+        with pytest.warns(UserWarning, match="cannot resume .*seg-00000.h5: damaged"):
+            dem_point(scene, cut)
+        assert h5py.File(cut).attrs["complete"]
