@@ -127,14 +127,20 @@ def check_same_scene(h5: h5py.File, scene: Scene, path, *, finished: bool = Fals
     With ``finished`` (``h5`` is the complete run) not even the length may differ: a finished
     run is not extended.
     """
-    stored = json.loads(h5.attrs["parameters"])["scene"]
+    stored = json.loads(h5.attrs.get("parameters", "{}")).get("scene")
+    if not isinstance(stored, dict):
+        raise SceneError(
+            f"{path}: not a DEM run file, nothing to resume; choose another --out (or replace "
+            "it: without --resume, with --force)"
+        )
     diff = first_difference(stored, scene.table, set() if finished else RESUMABLE)
     if diff is not None:
         section, key, old, value = diff
         raise SceneError(
             f"{path}: --resume with {section}.{key} = {value!r}, but the run was "
             + (
-                f"finished with {old!r}; choose another --out or add --force"
+                f"finished with {old!r}; choose another --out (or replace it: without "
+                "--resume, with --force)"
                 if finished
                 else f"started with {old!r}; only the run length may change"
             )
