@@ -40,11 +40,11 @@ from .atomic import (
     output_name,
     publish,
     run_lock,
-    storage_error,
 )
 from .errors import InputError
 from .jsondata import _jsonable
 from .series import ForceSeries
+from .storage import storage_error
 
 FORMAT = "dragcell-run"
 SCHEMA_VERSION = 1

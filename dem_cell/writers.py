@@ -21,17 +21,7 @@ from typing import Any
 import h5py
 import numpy as np
 
-from analysis.atomic import (
-    LOCK_NAME,
-    commit,
-    disk_errors,
-    fsync_dir,
-    output_name,
-    publish,
-    run_lock,
-    storage_error,
-    synced,
-)
+from analysis.atomic import LOCK_NAME, commit, fsync_dir, output_name, publish, run_lock
 from analysis.runfile import (
     partial_dir,
     partial_path,
@@ -39,6 +29,7 @@ from analysis.runfile import (
     segment_name,
     unfinished_segments,
 )
+from analysis.storage import disk_errors, storage_error, synced
 
 from .loop import State
 from .runfile import (

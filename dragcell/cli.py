@@ -19,8 +19,8 @@ import re
 import sys
 import warnings
 
-from analysis.atomic import StorageError, storage_error
 from analysis.errors import InputError
+from analysis.storage import StorageError, storage_error
 
 #: What ``dragcell --help`` says first (plain text: argparse shows it as written).
 DESCRIPTION = (

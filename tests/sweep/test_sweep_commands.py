@@ -50,7 +50,7 @@ class TestSweepCommand:
     @pytest.mark.parametrize(
         "args, match",
         [
-            (["--workers", "0"], "--workers 0 must be >= 1"),
+            (["--workers", "0"], "--workers 0 must be in 1.."),
             (["--workers", "2", "--scheduler", "tcp://127.0.0.1:1"], "--workers counts local"),
             ([], "--out DIR is required"),
         ],
