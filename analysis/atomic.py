@@ -1,36 +1,79 @@
 """Owning and committing files, so that a kill at any moment leaves the old state or the new.
 
-Writers here never open an existing path for writing before they own it.  A run directory is
+Writers here never open an existing path for writing before they own it.  A directory is
 owned through :class:`DirLock`, an advisory ``flock`` on a lock file inside it: the kernel drops
 the lock when its process dies, so a killed run never leaves a stale lock, and a second process
-is refused while the first is alive.  Data go to a temporary name first and reach their final
+is refused while the first is alive.  Every command that writes an output file or folder
+``NAME`` first takes the one *run lock* of that name, :func:`run_lock` (``NAME.part.d/lock``,
+where a DEM run also keeps its pieces), so that no writer ever joins, truncates or deletes the
+output of another living one.  Data go to a temporary name first and reach their final
 name with :func:`commit` (``fsync`` the file, atomic ``rename``, ``fsync`` the directory) or
 :func:`publish` (the same, but refusing to replace an existing file), as LAMMPS and GSD do for
 their restart and index files: a reader or a resumed run sees either the previous committed
 file or the next one, never a torn one.  Small text files (a sweep's records and tables, the
 calibration tables) are written whole with :func:`write_atomic`; a file another library writes
 (an image, a movie) is made under the temporary name of :func:`replacing`, and a page of many
-files (a report) in the temporary directory of :func:`replacing_dir`.
+files (a report) in the temporary directory of :func:`replacing_dir`, which keeps every file
+of the old folder that it did not write.  A full disk or an I/O error is
+:mod:`analysis.storage`'s.
 """
 
 from __future__ import annotations
 
 import fcntl
+import hashlib
+import json
 import os
 import shutil
 import tempfile
+import warnings
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
 from .errors import InputError
+from .storage import synced
 
 #: Name of the lock file inside an owned directory.
 LOCK_NAME = "lock"
+#: What :func:`replacing_dir` writes into a folder: the files it made and their SHA-256.
+MANIFEST = ".dragcell-files.json"
 
 
 class BusyError(InputError):
     """What a process is told when another living one owns the path it wants to write."""
+
+
+def lock_dir(path: str | os.PathLike) -> Path:
+    """Return ``NAME.part.d``: the directory of the run lock of ``NAME`` (:func:`run_lock`)."""
+    path = Path(path)
+    return path.with_name(path.name + ".part.d")
+
+
+def run_lock(path: str | os.PathLike) -> DirLock:
+    """Own the output name ``path`` (a file or a folder) for writing it: the run lock.
+
+    Every writer of an output takes it before it touches anything of that name, and a DEM
+    run keeps it for its whole life (its pieces live in the same directory), so a second
+    writer of a live output is refused at once, whatever command it is.  Release it with
+    :meth:`DirLock.close`, which also removes the directory if nothing but the lock is in it.
+
+    Raises
+    ------
+    BusyError
+        Another living process writes ``path`` (the message names its pid).
+    InputError
+        ``path`` has no file name.
+    """
+    path = output_name(path)
+    return DirLock(lock_dir(path), name=path)
+
+
+def output_name(path: str | os.PathLike) -> Path:
+    """Return ``path`` as a Path, refusing one without a file name (``--out ''``, ``.``)."""
+    if str(path).strip() == "" or Path(path).name in ("", ".", ".."):
+        raise InputError(f"--out {str(path)!r}: needs a file name")
+    return Path(path)
 
 
 class DirLock:
@@ -47,9 +90,9 @@ class DirLock:
         Another living process owns it (the message names its pid).
     """
 
-    def __init__(self, directory):
+    def __init__(self, directory, *, name=None):
         self.directory = Path(directory)
-        self._fd = _lock(self.directory / LOCK_NAME)
+        self._fd = _lock(self.directory / LOCK_NAME, self.directory if name is None else name)
 
     def release(self) -> None:
         """Give up ownership (also what the kernel does when the process dies)."""
@@ -64,8 +107,14 @@ class DirLock:
         fsync_dir(self.directory.parent)
         self.release()
 
+    def close(self) -> None:
+        """Release; remove the directory too when nothing but the lock is left in it."""
+        if self._fd is not None and os.listdir(self.directory) == [LOCK_NAME]:
+            self.remove()
+        self.release()
 
-def _lock(path: Path) -> int:
+
+def _lock(path: Path, name) -> int:
     # The owner deletes the lock file when it finishes; a process that waited on the old inode
     # would then hold a lock nobody else can see, hence the inode check and the retry.
     for _ in range(10):
@@ -80,7 +129,7 @@ def _lock(path: Path) -> int:
             pid = os.read(fd, 32).decode(errors="replace").strip() or "?"
             os.close(fd)
             raise BusyError(
-                f"{path.parent}: being written by another process (pid {pid}); "
+                f"{name}: being written by another process (pid {pid}); "
                 "wait for it to finish or stop it"
             ) from None
         try:
@@ -147,7 +196,7 @@ def publish(tmp, final, *, replace: bool = False) -> Path:
             raise InputError(
                 f"{final}: exists; choose another name or add --force to replace it"
             ) from None
-    fsync_dir(final.parent)
+    synced(lambda: fsync_dir(final.parent), final, "syncing its directory")
     return final
 
 
@@ -193,29 +242,55 @@ def write_atomic(path: str | os.PathLike, data: str | bytes, *, durable: bool = 
 def replacing(path: str | os.PathLike) -> Iterator[Path]:
     """Yield a temporary name beside ``path`` to write to; on success it replaces ``path``.
 
-    On any error, Ctrl-C included, the temporary file is removed and ``path`` is untouched.
+    The run lock of ``path`` (:func:`run_lock`) is held meanwhile.  On any error, Ctrl-C
+    included, the temporary file is removed and ``path`` is untouched.
     """
     path = Path(path)
     tmp = path.with_name(f".{path.stem}.part{path.suffix}")
+    lock = run_lock(path)
     try:
         yield tmp
         os.replace(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)
+        lock.close()
 
 
 @contextmanager
-def replacing_dir(path: str | os.PathLike) -> Iterator[Path]:
-    """Yield a fresh temporary directory beside ``path``; on success it replaces ``path`` whole.
+def replacing_dir(path: str | os.PathLike, *, force: bool = False) -> Iterator[Path]:
+    """Yield a fresh temporary directory beside ``path``; on success it replaces ``path``.
 
-    The old directory is moved aside, the new one renamed in and the old one deleted, so a
-    reader sees one complete version or the other; on any error the temporary one is removed.
+    A non-empty ``path`` is replaced only with ``force``, and even then no file the old folder
+    holds is lost that was not written there by this function: the new folder gets a manifest
+    (:data:`MANIFEST`) of the files written into it and their SHA-256, and every file of the
+    old folder that the old manifest does not list (a user's notes) is copied into the new
+    one.  A listed file whose content changed since (a user's edit) is replaced with a
+    warning naming it.  An old folder without a manifest (written before there was one) has
+    only the files the new one also writes replaced.  The old folder is then moved aside, the
+    new one renamed in and the old one deleted, so a reader sees one complete version or the
+    other; the run lock of ``path`` is held throughout, and on any error the temporary folder
+    is removed.
+
+    Raises
+    ------
+    InputError
+        ``path`` is not empty and ``force`` is false.
     """
     path = Path(path)
+    if path.is_dir() and any(path.iterdir()) and not force:
+        raise InputError(
+            f"--out {path}: holds earlier output; add --force to replace it (files you "
+            "added there are kept)"
+        )
     path.parent.mkdir(parents=True, exist_ok=True)
+    lock = run_lock(path)
     tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", dir=path.parent))
     try:
         yield tmp
+        made = _digests(tmp)
+        if path.is_dir():
+            _keep_foreign(path, tmp, made)
+        (tmp / MANIFEST).write_text(json.dumps(made, indent=1, sort_keys=True))
         old = path.with_name(f".{path.name}.old-{tmp.name.rsplit('.', 1)[-1]}")
         if path.exists():
             path.rename(old)
@@ -223,3 +298,36 @@ def replacing_dir(path: str | os.PathLike) -> Iterator[Path]:
         shutil.rmtree(old, ignore_errors=True)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
+        lock.close()
+
+
+def _digests(root: Path) -> dict[str, str]:
+    """SHA-256 of every file under ``root``, by path relative to it."""
+    return {
+        str(p.relative_to(root)): hashlib.sha256(p.read_bytes()).hexdigest()
+        for p in sorted(root.rglob("*"))
+        if p.is_file() and p.name != MANIFEST
+    }
+
+
+def _keep_foreign(old: Path, new: Path, made: dict[str, str]) -> None:
+    """Copy the files of ``old`` that were not written by us into ``new`` (replacing_dir)."""
+    try:
+        ours = json.loads((old / MANIFEST).read_text())
+    except (OSError, ValueError):
+        ours = None  # an older folder: what we write now is what we wrote then
+    for rel, digest in _digests(old).items():
+        if ours is None:
+            if rel in made:
+                continue
+        elif rel in ours:
+            if ours[rel] != digest:
+                warnings.warn(
+                    f"{old / rel}: edited since it was written; replaced (--force)", stacklevel=4
+                )
+            continue
+        if rel in made:
+            raise InputError(f"{old / rel}: is not ours and would be replaced; move it first")
+        else:
+            (new / rel).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(old / rel, new / rel)

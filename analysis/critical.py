@@ -66,6 +66,11 @@ class GammaCFit:
     n_boot: int
 
 
+#: Fewest bootstrap resamples for a 95 % interval that ``dragcell gamma-c`` accepts: its 2.5
+#: and 97.5 percentiles then each have a resample beyond them (fewer give a meaningless CI).
+MIN_BOOT = 40
+
+
 def reduced_packing(gamma: ArrayLike, gamma_c: float) -> float | np.ndarray:
     """Reduced packing fraction r = (gamma - gamma_c) / gamma_c.
 

@@ -681,7 +681,8 @@ def onset_analysis(
     runs : BlockedRuns
         Packings from :func:`blocked_runs`, restricted to the range to be judged.
     n_boot : int
-        Cluster-bootstrap resamples over seeds (0 skips them; else >= 20).
+        Cluster-bootstrap resamples over seeds (0 skips them; else >= 40, so that a resample
+        lies beyond each 2.5 % tail).
     seed : int
         Seed of the bootstrap's :func:`numpy.random.default_rng`.
     points : int
@@ -702,7 +703,7 @@ def onset_analysis(
     >>> a.verdict, a.gamma_c.lo < 0.56 < a.gamma_c.hi
     ('transition', True)
     """
-    require(n_boot == 0 or n_boot >= 20, f"n_boot = {n_boot}: 0 (none) or >= 20 resamples")
+    require(n_boot == 0 or n_boot >= 40, f"n_boot = {n_boot}: 0 (none) or >= 40 resamples")
     for law in PARAMS:
         _check(runs, law)
     prob = _Problem(runs)

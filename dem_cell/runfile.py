@@ -4,23 +4,28 @@ The finished layout is that of :class:`analysis.runfile.RunWriter` plus ``/cell`
 ``/snapshots`` and ``/checkpoint`` (``docs/dem_cell.md``, "HDF5 run file"); the tables below
 give every dataset's unit.  A run stores its full scene table (as JSON ``parameters`` and as
 ``scene_toml``): from it :func:`stored_scene` rebuilds the scene, and a resume must keep it but
-for the run length.  :func:`discard_unfinished` removes an interrupted run's pieces.
+for the run length (a finished run: not even that).  :func:`write_cell`, :func:`write_state`
+and :func:`read_state` write and read the ``/cell`` and ``/checkpoint`` groups;
+:func:`discard_unfinished` removes an interrupted run's pieces.
 """
 
 from __future__ import annotations
 
 import json
 import os
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import h5py
+import numpy as np
 import tomli_w
 
 from analysis.atomic import LOCK_NAME, DirLock
 from analysis.readers import open_run
 from analysis.runfile import partial_dir, partial_path
 
+from .loop import State
 from .scene import SceneError, first_difference, scene_from_table
 from .sections import Scene
 
@@ -116,13 +121,88 @@ def scene_toml(table: dict[str, dict[str, Any]]) -> str:
     return tomli_w.dumps(table)
 
 
-def check_same_scene(h5: h5py.File, scene: Scene, path) -> None:
-    """Refuse to resume the run of ``h5`` with a scene that differs but in the run length."""
-    stored = json.loads(h5.attrs["parameters"])["scene"]
-    diff = first_difference(stored, scene.table, RESUMABLE)
+def check_same_scene(h5: h5py.File, scene: Scene, path, *, finished: bool = False) -> None:
+    """Refuse to resume the run of ``h5`` with a scene that differs but in the run length.
+
+    With ``finished`` (``h5`` is the complete run) not even the length may differ: a finished
+    run is not extended.
+    """
+    stored = json.loads(h5.attrs.get("parameters", "{}")).get("scene")
+    if not isinstance(stored, dict):
+        raise SceneError(
+            f"{path}: not a DEM run file, nothing to resume; choose another --out (or replace "
+            "it: without --resume, with --force)"
+        )
+    diff = first_difference(stored, scene.table, set() if finished else RESUMABLE)
     if diff is not None:
         section, key, old, value = diff
         raise SceneError(
-            f"{path}: --resume with {section}.{key} = {value!r}, but the run "
-            f"was started with {old!r}; only the run length may change"
+            f"{path}: --resume with {section}.{key} = {value!r}, but the run was "
+            + (
+                f"finished with {old!r}; choose another --out (or replace it: without "
+                "--resume, with --force)"
+                if finished
+                else f"started with {old!r}; only the run length may change"
+            )
         )
+
+
+@dataclass(frozen=True)
+class Counters:
+    """Progress stored with a checkpoint: steps, samples and snapshots written, wall time [s]."""
+
+    step: int
+    n_samples: int
+    n_snapshots: int
+    wall_time: float
+
+
+def write_state(h5: h5py.File, state: State, c: Counters) -> None:
+    """Write the ``/checkpoint`` group: the state and the counters ``c`` (docs/hdf5.md)."""
+    grp = h5.create_group("checkpoint")
+    for name, unit in STATE_UNITS.items():
+        grp.create_dataset(name, data=getattr(state, name)).attrs["units"] = unit
+    for name, unit in FREEZE_UNITS.items():  # only with freezing: older files stay as they were
+        if getattr(state, name) is not None:
+            grp.create_dataset(name, data=getattr(state, name)).attrs["units"] = unit
+    grp.attrs.update(
+        step=state.step, n_samples=c.n_samples, n_snapshots=c.n_snapshots, wall_time=c.wall_time
+    )
+
+
+def read_state(h5: h5py.File) -> tuple[State, Counters]:
+    """Return the state and counters of the ``/checkpoint`` group of ``h5``."""
+    grp = h5["checkpoint"]
+    a = grp.attrs
+    state = State(
+        int(a["step"]),
+        *(grp[k][()] for k in STATE_UNITS),
+        *(grp[k][()] if k in grp else None for k in FREEZE_UNITS),
+    )
+    counters = Counters(
+        int(a["step"]), int(a["n_samples"]), int(a["n_snapshots"]), float(a["wall_time"])
+    )
+    return state, counters
+
+
+def write_cell(h5: h5py.File, scene: Scene, radii) -> None:
+    """Write the ``/cell`` group: radii and masses (the tracer last), pins, ring radii [m]."""
+    from .geometry import pin_centres
+    from .sections import disk_mass
+
+    s = scene
+    pins = np.array([(x, y, s.pin.diameter / 2) for x, y in pin_centres(s)]).reshape(-1, 3)
+    cell = {
+        "radius": (np.append(radii, s.tracer.diameter / 2), "m"),
+        "mass": (np.array([disk_mass(r, s) for r in radii] + [s.tracer_mass]), "kg"),
+        "pins": (pins, "m"),
+    }
+    grp = h5.create_group("cell")
+    for name, (data, unit) in cell.items():
+        grp.create_dataset(name, data=data).attrs["units"] = unit
+    grp.attrs.update(
+        inner_radius=s.cell.inner_radius,
+        outer_radius=s.cell.outer_radius,
+        count=s.disks.count,
+        units="m",
+    )

@@ -12,41 +12,41 @@ from __future__ import annotations
 
 import json
 import os
-from dataclasses import dataclass
+import shutil
+import warnings
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
 import h5py
 import numpy as np
 
-from analysis.atomic import LOCK_NAME, DirLock, commit, fsync_dir, publish
-from analysis.errors import InputError
-from analysis.runfile import partial_dir, partial_path, run_attrs
+from analysis.atomic import LOCK_NAME, commit, fsync_dir, output_name, publish, run_lock
+from analysis.runfile import (
+    partial_dir,
+    partial_path,
+    run_attrs,
+    segment_name,
+    unfinished_segments,
+)
+from analysis.storage import disk_errors, storage_error, synced
 
 from .loop import State
 from .runfile import (
     COLUMNS,
-    FREEZE_UNITS,
     SNAPSHOT_UNITS,
-    STATE_UNITS,
+    Counters,
     check_same_scene,
+    read_state,
     run_parameters,
     scene_toml,
+    write_cell,
+    write_state,
 )
 from .scene import SceneError
-from .sections import Scene, disk_mass
+from .sections import Scene
 
 BASE, FINAL, TMP = "base.h5", "final.h5", ".tmp"
-
-
-@dataclass(frozen=True)
-class Counters:
-    """Progress stored with a checkpoint: steps, samples and snapshots written, wall time [s]."""
-
-    step: int
-    n_samples: int
-    n_snapshots: int
-    wall_time: float
 
 
 class DemWriter:
@@ -75,21 +75,26 @@ class DemWriter:
 
     def __init__(self, path, scene: Scene, *, resume: bool = False, force: bool = False):
         self.scene, self.force = scene, force
-        self.path, self.head = Path(path), partial_path(path)
+        self.path, self.head = output_name(path), partial_path(path)
         self.dir = partial_dir(path)
         self.finished = self.resumable = False
         self._pending: dict[str, list[float]] = {name: [] for name in COLUMNS}
-        self._cell: dict[str, Any] = {}
+        self._radii = np.empty(0)
         self._segments: list[tuple[int, list[str]]] = []  # (samples, snapshot names) per piece
         self._counters = Counters(0, 0, 0, 0.0)
         self._seg: h5py.File | None = None
         if resume and not (self.head.exists() or self.dir.exists() or self.path.exists()):
-            raise InputError(f"--resume: no unfinished run {self.head} to continue")
+            # a kill before anything was committed: the fresh start is what a resume would do
+            warnings.warn(
+                f"--resume: nothing of {self.path} was committed; starting it afresh", stacklevel=3
+            )
         if not resume and self.path.exists() and not force:
             raise SceneError(f"{self.path}: exists; choose another --out, delete it or add --force")
-        self._lock = DirLock(self.dir)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._lock = run_lock(self.path)
         try:
-            self._open(resume)
+            with self._disk():
+                self._open(resume)
         except BaseException:
             self._lock.release()
             raise
@@ -99,8 +104,10 @@ class DemWriter:
         if (
             resume
             and self.path.exists()
-            and (not base.exists() or _same(self.path, self.dir / FINAL))
+            and (not base.exists() or _exists_as(self.dir / FINAL, self.path))
         ):
+            with h5py.File(self.path, "r") as h5:  # finished: not even its length may differ
+                check_same_scene(h5, self.scene, self.path, finished=True)
             self._remove_pieces()
             self.finished = True
             return
@@ -108,27 +115,23 @@ class DemWriter:
             raise SceneError(
                 f"{self.path}: exists; add --force to replace it when the resumed run completes"
             )
-        if not resume and (base.exists() or self.head.exists()) and not self.force:
+        if not resume and unfinished_segments(self.path) and not self.force:
             raise SceneError(
                 f"{self.head}: an unfinished run is there; continue it with "
                 "--resume or start over with --force"
             )
         if not resume or not base.exists():
-            if resume and self.head.exists():
-                raise SceneError(
-                    f"{self.head}: cannot be resumed (no committed checkpoint in "
-                    f"{self.dir}; written by an older dragcell?); start over with "
-                    "--force"
-                )
-            self._wipe()  # nothing committed: a fresh start is what a resume would do
+            # nothing past step 0 committed (a kill or a failure before the first segment, a
+            # dead writer's .part): a fresh start is what a resume would do
+            self._wipe()
             return
-        with h5py.File(base, "r") as h5:
+        with _intact(base) as h5:
             check_same_scene(h5, self.scene, self.head)
         for name in os.listdir(self.dir):
             if name.endswith(TMP):
                 (self.dir / name).unlink()
-        while (self.dir / _seg_name(len(self._segments))).exists():
-            with h5py.File(self.dir / _seg_name(len(self._segments)), "r") as h5:
+        while (self.dir / segment_name(len(self._segments))).exists():
+            with _intact(self.dir / segment_name(len(self._segments))) as h5:
                 self._segments.append((h5["series/time"].shape[0], sorted(h5["snapshots"])))
         self._counters = self.checkpoint()[1]
         self.resumable = True
@@ -142,15 +145,7 @@ class DemWriter:
 
     def write_cell(self, state: State) -> None:
         """Keep the fixed geometry (radii, masses, rings, pins) for the first checkpoint."""
-        s = self.scene
-        from .geometry import pin_centres
-
-        pins = np.array([(x, y, s.pin.diameter / 2) for x, y in pin_centres(s)]).reshape(-1, 3)
-        self._cell = {
-            "radius": (np.append(state.radii, s.tracer.diameter / 2), "m"),
-            "mass": (np.array([disk_mass(r, s) for r in state.radii] + [s.tracer_mass]), "kg"),
-            "pins": (pins, "m"),
-        }
+        self._radii = state.radii
 
     def add_sample(self, **values: float) -> None:
         """Buffer one sample of every column (written at the next :meth:`write_checkpoint`)."""
@@ -159,6 +154,10 @@ class DemWriter:
 
     def write_snapshot(self, data: dict[str, np.ndarray], attrs: dict[str, Any]) -> None:
         """Write snapshot number :attr:`n_snapshots` into the current piece."""
+        with self._disk():
+            self._snapshot(data, attrs)
+
+    def _snapshot(self, data: dict[str, np.ndarray], attrs: dict[str, Any]) -> None:
         grp = self._piece()["snapshots"].create_group(f"{self.n_snapshots:05d}")
         for name, values in data.items():
             ds = grp.create_dataset(name, data=values, compression="gzip", compression_opts=4)
@@ -167,32 +166,24 @@ class DemWriter:
 
     def write_checkpoint(self, state: State, wall_time: float) -> None:
         """Commit the buffered samples, the snapshots since the last checkpoint and the state."""
-        if not self.resumable:
-            self._write_base(state)
-        else:
-            self._commit_piece(state, wall_time)
-        self._write_head()
+        with self._disk():
+            if not self.resumable:
+                self._write_base(state)
+            else:
+                self._commit_piece(state, wall_time)
+            self._write_head()
 
     def checkpoint(self) -> tuple[State, Counters]:
         """Return the last committed state and counters."""
-        name = _seg_name(len(self._segments) - 1) if self._segments else BASE
+        name = segment_name(len(self._segments) - 1) if self._segments else BASE
         with h5py.File(self.dir / name, "r") as h5:
-            grp = h5["checkpoint"]
-            a = grp.attrs
-            state = State(
-                int(a["step"]),
-                *(grp[k][()] for k in STATE_UNITS),
-                *(grp[k][()] if k in grp else None for k in FREEZE_UNITS),
-            )
-            return state, Counters(
-                int(a["step"]), int(a["n_samples"]), int(a["n_snapshots"]), float(a["wall_time"])
-            )
+            return read_state(h5)
 
     def samples(self, name: str) -> np.ndarray:
         """One series column as committed so far (excluding buffered samples)."""
         parts = [np.empty(0)]
         for k in range(len(self._segments)):
-            with h5py.File(self.dir / _seg_name(k), "r") as h5:
+            with h5py.File(self.dir / segment_name(k), "r") as h5:
                 parts.append(h5["series"][name][()])
         return np.concatenate(parts)
 
@@ -206,13 +197,24 @@ class DemWriter:
             self._lock.release()
             return self.head
         try:
-            self._write_final(metadata or {})
-            publish(self.dir / FINAL, self.path, replace=self.force)
+            with self._disk(final=True):
+                self._write_final(metadata or {})
+                publish(self.dir / FINAL, self.path, replace=self.force)
         except BaseException:
             self._lock.release()
             raise
-        self._remove_pieces()
+        synced(self._remove_pieces, self.path, f"removing its pieces in {self.dir}")
+        self._lock.release()
         return self.path
+
+    def _disk(self, *, final: bool = False):
+        """Turn a full disk or an I/O error into one line: the path, the space, what to do."""
+        if final and shutil.disk_usage(self.dir).free < (need := _size(self.dir)):
+            # the merge needs about the committed pieces' size again: said before it starts
+            raise storage_error(OSError(28, ""), self.path, need=need, advice=_RESUME)
+        done = max(self._counters.step, 1) * self.scene.solver.dt / self.scene.duration
+        # the rest of the run, then the merge
+        return disk_errors(self.path, need=lambda: _size(self.dir) * (2 / done - 1), advice=_RESUME)
 
     def abort(self) -> None:
         """Delete the unfinished run (nothing worth resuming was written)."""
@@ -225,31 +227,25 @@ class DemWriter:
     def _piece(self) -> h5py.File:
         if self._seg is None:
             # the directory is ours (locked), so a leftover of this name may be truncated
-            self._seg = h5py.File(self.dir / (_seg_name(len(self._segments)) + TMP), "w")
+            self._seg = h5py.File(self.dir / (segment_name(len(self._segments)) + TMP), "w")
             self._seg.create_group("snapshots")
         return self._seg
 
     def _drop_piece(self) -> None:
         if self._seg is not None:
-            self._seg.close()
+            try:
+                self._seg.close()
+            except (OSError, RuntimeError):  # a failed write: the piece is dropped anyway
+                pass
             self._seg = None
-            (self.dir / (_seg_name(len(self._segments)) + TMP)).unlink(missing_ok=True)
+            (self.dir / (segment_name(len(self._segments)) + TMP)).unlink(missing_ok=True)
 
     def _write_base(self, state: State) -> None:
         tmp = self.dir / (BASE + TMP)
         with h5py.File(tmp, "w") as h5:
             self._root(h5)
-            grp = h5.create_group("cell")
-            for name, (data, unit) in self._cell.items():
-                grp.create_dataset(name, data=data).attrs["units"] = unit
-            s = self.scene
-            grp.attrs.update(
-                inner_radius=s.cell.inner_radius,
-                outer_radius=s.cell.outer_radius,
-                count=s.disks.count,
-                units="m",
-            )
-            _write_state(h5, state, self._counters)
+            write_cell(h5, self.scene, self._radii)
+            write_state(h5, state, self._counters)
         commit(tmp, self.dir / BASE)
         self.resumable = True
 
@@ -266,10 +262,10 @@ class DemWriter:
         self._counters = Counters(
             state.step, c.n_samples + n, c.n_snapshots + len(names), wall_time
         )
-        _write_state(h5, state, self._counters)
+        write_state(h5, state, self._counters)
         h5.close()
         self._seg = None
-        name = _seg_name(len(self._segments))
+        name = segment_name(len(self._segments))
         commit(self.dir / (name + TMP), self.dir / name)
         self._segments.append((n, names))
 
@@ -281,7 +277,7 @@ class DemWriter:
     def _write_head(self) -> None:
         """Rebuild ``RUN.h5.part``, the view of the committed run (module docstring)."""
         tmp = self.dir / ("head.h5" + TMP)
-        last = _seg_name(len(self._segments) - 1) if self._segments else BASE
+        last = segment_name(len(self._segments) - 1) if self._segments else BASE
         with h5py.File(tmp, "w") as h5:
             with h5py.File(self.dir / BASE, "r") as base:
                 h5.attrs.update(base.attrs)
@@ -293,7 +289,7 @@ class DemWriter:
             for k, (_, names) in enumerate(self._segments):
                 for name in names:
                     snaps[name] = h5py.ExternalLink(
-                        f"{self.dir.name}/{_seg_name(k)}", f"snapshots/{name}"
+                        f"{self.dir.name}/{segment_name(k)}", f"snapshots/{name}"
                     )
             snaps.attrs["count"] = self._counters.n_snapshots
         commit(tmp, self.head)
@@ -307,7 +303,7 @@ class DemWriter:
                 layout, at = h5py.VirtualLayout(shape=(n,), dtype="f8"), 0
                 for k, (m, _) in enumerate(self._segments):
                     layout[at : at + m] = h5py.VirtualSource(
-                        f"{self.dir.name}/{_seg_name(k)}", f"series/{name}", shape=(m,)
+                        f"{self.dir.name}/{segment_name(k)}", f"series/{name}", shape=(m,)
                     )
                     at += m
                 # a missing piece reads as NaN (refused by the reader), never as zeros
@@ -317,7 +313,7 @@ class DemWriter:
                     name,
                     data=self.samples(name) if n else np.empty(0),
                     maxshape=(None,),
-                    chunks=(65536,),
+                    chunks=(min(65536, max(n, 1)),),  # a short run gets no 512 kB chunks
                 )
             ds.attrs["units"] = unit
 
@@ -333,11 +329,11 @@ class DemWriter:
             self._series(h5, virtual=False)
             snaps = h5.create_group("snapshots")
             for k, (_, names) in enumerate(self._segments):
-                with h5py.File(self.dir / _seg_name(k), "r") as src:
+                with h5py.File(self.dir / segment_name(k), "r") as src:
                     for name in names:
                         src.copy(f"snapshots/{name}", snaps)
             snaps.attrs["count"] = self._counters.n_snapshots
-            last = _seg_name(len(self._segments) - 1) if self._segments else BASE
+            last = segment_name(len(self._segments) - 1) if self._segments else BASE
             with h5py.File(self.dir / last, "r") as src:
                 src.copy("checkpoint", h5)
 
@@ -361,8 +357,31 @@ class DemWriter:
         self._lock.remove()
 
 
-def _seg_name(k: int) -> str:
-    return f"seg-{k:05d}.h5"
+#: What a storage error says to do (the committed run is intact).
+_RESUME = "; the committed run is safe: free space, then continue with --resume"
+
+
+@contextmanager
+def _intact(path: Path):
+    """Open a committed piece, refusing in one line one damaged since (by a disk, a user)."""
+    try:
+        h5 = h5py.File(path, "r")
+        h5["checkpoint"].attrs["step"]
+    except (OSError, KeyError) as exc:
+        raise SceneError(
+            f"{path}: damaged ({str(exc).splitlines()[0][:80]}); the run cannot be resumed "
+            "from it: start over with --force"
+        ) from None
+    with h5:
+        yield h5
+
+
+def _exists_as(a: Path, b: Path) -> bool:
+    return a.exists() and os.path.samefile(a, b)
+
+
+def _size(folder: Path) -> int:
+    return sum(os.path.getsize(folder / n) for n in os.listdir(folder))
 
 
 def _same(a: Path, b: Path) -> bool:
@@ -370,15 +389,3 @@ def _same(a: Path, b: Path) -> bool:
         return os.path.samefile(a, b)
     except FileNotFoundError:
         return False
-
-
-def _write_state(h5: h5py.File, state: State, c: Counters) -> None:
-    grp = h5.create_group("checkpoint")
-    for name, unit in STATE_UNITS.items():
-        grp.create_dataset(name, data=getattr(state, name)).attrs["units"] = unit
-    for name, unit in FREEZE_UNITS.items():  # only with freezing: older files stay as they were
-        if getattr(state, name) is not None:
-            grp.create_dataset(name, data=getattr(state, name)).attrs["units"] = unit
-    grp.attrs.update(
-        step=state.step, n_samples=c.n_samples, n_snapshots=c.n_snapshots, wall_time=c.wall_time
-    )

@@ -42,6 +42,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     f.add_argument("--out", required=True, type=Path, help="output directory for PNGs")
     f.add_argument("--seed", type=int, default=0, help="root seed of the runs (default 0)")
     f.add_argument("--quick", action="store_true", help="shorter runs (for tests)")
+    f.add_argument("--force", action="store_true", help="replace figures already in --out")
     f.set_defaults(func=_run_figures)
 
     c = sub.add_parser(
@@ -249,7 +250,8 @@ def model_from_args(args: argparse.Namespace) -> SpringModel:
             raise InputError(
                 f"--t0 = {args.t0:g} s must exceed one sample (--sample-dt = {args.sample_dt:g} s)"
             )
-        decay = LogDecay(args.t0, args.tau1 or args.sample_dt, args.decay_mode)
+        tau1 = args.sample_dt if args.tau1 is None else args.tau1  # 0 is refused, not a default
+        decay = LogDecay(args.t0, tau1, args.decay_mode)
     return SpringModel(
         n=args.n,
         k0=args.k0,
@@ -394,6 +396,6 @@ def _inputs_gauge(series, files):
 def _run_figures(args: argparse.Namespace) -> int:
     from spring_model.figures import model_figures
 
-    for path in model_figures(args.out, seed=args.seed, quick=args.quick):
+    for path in model_figures(args.out, seed=args.seed, quick=args.quick, force=args.force):
         print(f"wrote {path}")
     return 0

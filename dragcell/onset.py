@@ -43,7 +43,7 @@ def register(subparsers) -> None:
         "--n-boot",
         type=int,
         default=200,
-        help="seed-bootstrap resamples: 0, or >= 20 (default 200)",
+        help="seed-bootstrap resamples: 0 (none) or >= 40 (default 200)",
     )
     g.add_argument("--seed", type=int, default=0, help="seed of the bootstrap (default 0)")
     g.add_argument("--json", action="store_true", help="print one JSON object on stdout")
@@ -86,7 +86,11 @@ def _run_gamma_c(args: argparse.Namespace) -> int:
     from analysis.onset import onset_analysis
     from experiments.results.onset import enough, onset_section, packings
 
-    require(args.n_boot == 0 or 20 <= args.n_boot <= 100_000, "--n-boot: 0, or 20 .. 100000")
+    require(
+        args.n_boot == 0 or 40 <= args.n_boot <= 100_000,
+        f"--n-boot {args.n_boot} must be 0 (none) or >= 40 (at most 100000): a 95 % percentile "
+        "interval needs at least one resample beyond each 2.5 % tail",
+    )
     runs, note = _runs(args.tables)
     if args.out is not None:
         for name in ("onset.md", "onset.png"):

@@ -136,7 +136,7 @@ class TestVerdicts:
 
     def test_bootstrap_needs_five_seeds(self):
         g, F, s = sweep(np.random.default_rng(5), seeds=4)
-        a = onset_analysis(blocked_runs(g, F, s), n_boot=20)
+        a = onset_analysis(blocked_runs(g, F, s), n_boot=40)
         assert np.isnan(a.boot_gamma_c[0])
         with pytest.raises(InputError, match="n_boot"):
             onset_analysis(blocked_runs(g, F, s), n_boot=5)
