@@ -1,5 +1,8 @@
 """A power-law exponent with a confidence interval, e.g. <F> against the tracer size a.
 
+:func:`local_slopes` gives the log-log slope between neighbouring sizes with the packings as
+blocks, a test of "faster than linear" that assumes no power law.
+
 The paper (Fig. 18, Sec. III.B.2) reports how the mean drag grows with the tracer diameter.
 :func:`analysis.fits.power_law_fit` gives the exponent and its standard error;
 :func:`power_law_interval` turns that into a 95 % interval two ways -- the weighted
@@ -143,3 +146,91 @@ def _bootstrap(x, y, s, level, n_boot, seed):
         return (float("nan"), float("nan")), len(exps)
     lo, hi = np.percentile(exps, [50 - 50 * level, 50 + 50 * level])
     return (float(lo), float(hi)), len(exps)
+
+
+@dataclass(frozen=True)
+class LocalSlope:
+    """The log-log slope of y against x between two neighbouring x, packings as blocks.
+
+    Attributes
+    ----------
+    x_lo, x_hi : float
+        The two abscissae [unit of x].
+    slope : float
+        Mean over blocks of d ln y / d ln x between them [-].
+    lo, hi : float
+        Its Student-t interval at ``level`` over the blocks (n - 1 dof) [-]; NaN with one block.
+    n : int
+        Blocks with a value at both abscissae [-].
+    level : float
+        Confidence level [-].
+    """
+
+    x_lo: float
+    x_hi: float
+    slope: float
+    lo: float
+    hi: float
+    n: int
+    level: float
+
+
+def local_slopes(
+    x: ArrayLike, y: ArrayLike, block: ArrayLike, *, level: float = 0.95
+) -> tuple[LocalSlope, ...]:
+    """Log-log slopes between neighbouring x, each from the blocks' own pairs.
+
+    A test of "faster than linear" that assumes no power law: y grows faster than x between
+    two sizes when d ln y / d ln x > 1 there.  Each block (a packing used at every x) gives its
+    own difference, so its offset cancels, and the interval is over blocks.
+
+    Parameters
+    ----------
+    x : (n,) array_like
+        Abscissa of every run (e.g. the tracer diameter), > 0.
+    y : (n,) array_like
+        Ordinate of every run (e.g. <F>), > 0.
+    block : (n,) array_like
+        Block (packing) of every run; repeated (x, block) pairs are averaged in ln y.
+    level : float
+        Confidence level of the intervals, in (0, 1).
+
+    Returns
+    -------
+    tuple of LocalSlope
+        One per neighbouring pair of distinct x, in increasing x.
+
+    Examples
+    --------
+    >>> a = np.repeat([1.0, 2.0, 4.0], 2)
+    >>> F = np.r_[1, 1.3, 2, 2.6, 16, 20.8]  # two packings: slope 1 from 1 to 2, 3 from 2 to 4
+    >>> [round(s.slope, 6) for s in local_slopes(a, F, np.tile([0, 1], 3))]
+    [1.0, 3.0]
+    """
+    xs = samples(x, "x")
+    ys = samples(y, "y")
+    b = np.asarray(block).astype(str)
+    require(xs.size == ys.size == b.size, "x, y and block must have equal lengths")
+    require(bool(np.all(xs > 0) and np.all(ys > 0)), "x and y must be > 0 (log-log slopes)")
+    require(0 < level < 1, f"level = {level} must lie in (0, 1)")
+    cell: dict[tuple[float, str], list[float]] = {}
+    for xi, yi, bi in zip(xs, ys, b, strict=True):
+        cell.setdefault((float(xi), bi), []).append(float(np.log(yi)))
+    ux = sorted({k[0] for k in cell})
+    blocks = sorted({k[1] for k in cell})
+    out = []
+    for x0, x1 in zip(ux[:-1], ux[1:], strict=True):
+        d = [
+            (np.mean(cell[(x1, bk)]) - np.mean(cell[(x0, bk)])) / np.log(x1 / x0)
+            for bk in blocks
+            if (x0, bk) in cell and (x1, bk) in cell
+        ]
+        n = len(d)
+        m = float(np.mean(d)) if n else np.nan
+        half = (
+            float(student_t.ppf(0.5 + level / 2, n - 1) * np.std(d, ddof=1) / np.sqrt(n))
+            if n > 1
+            else np.nan
+        )
+        out.append(LocalSlope(x0, x1, m, m - half, m + half, n, level))
+    return tuple(out)

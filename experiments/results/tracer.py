@@ -22,12 +22,13 @@ from scipy import stats
 from scipy.stats import t as student_t
 
 from analysis.errors import InputError
-from analysis.exponents import PowerLawInterval
+from analysis.exponents import LocalSlope, PowerLawInterval, local_slopes
 from analysis.series import GF
 from analysis.stats import mean_sem
 from experiments.report.data import RunPoint
 from experiments.report.verdicts import Row, Verdict
 
+from .gauge_stats import Slope, paired_slope
 from .sections import (
     Section,
     by_value,
@@ -43,7 +44,6 @@ from .tracer_stats import (
     PairedTrend,
     RunStats,
     _exponent,
-    exponent_verdict,
     paired_trend,
     run_stats,
     trend_verdict,
@@ -106,6 +106,11 @@ def section(points: list[RunPoint]) -> Section:
         for name in ("mean", "width", "kurtosis", "tail_cv")
     }
     fit = _exponent(sizes, table["mean"])
+    a_run = np.array([r.a_cm for r in runs])
+    f_run = np.array([r.mean for r in runs])
+    pack = np.array([r.packing for r in runs])
+    blocked = paired_slope(np.log(a_run), np.log(f_run), pack)
+    local = local_slopes(a_run, f_run, pack)
     trends = {name: _trend(runs, name) for name in ("width", "kurtosis", "tail_cv", "mean_log")}
     counts = {a: sum(r.a_cm == a for r in used) for a in sizes}
     body = "\n\n".join(
@@ -113,6 +118,7 @@ def section(points: list[RunPoint]) -> Section:
             head,
             _table(sizes, counts, table) + balance,
             _fit_text(fit, trends["mean_log"]),
+            _local_text(blocked, local),
             _trend_text(trends),
         ]
     )
@@ -121,7 +127,7 @@ def section(points: list[RunPoint]) -> Section:
         ("pdf_size", _pdf_figure(groups, runs, sizes, table["width"], trends["width"])),
     )
     rows = (
-        _exponent_row(fit, sizes.size),
+        _exponent_row(blocked, local, sizes.size),
         _trend_row("width", trends),
         _trend_row("gauss", trends),
     )
@@ -208,10 +214,8 @@ def _fit_text(fit: PowerLawInterval, paired: PairedTrend | None) -> str:
         "about the line (the packing-to-packing spread is common to every a and cannot "
         f"move p, so it is not used as a weight): p = {fit.fit.exponent:.3f}, "
         f"{100 * fit.level:.0f} % interval [{lo:.3f}, {hi:.3f}]"
-        f" (Student's t on m - 2 dof); case bootstrap [{blo:.3f}, {bhi:.3f}].  Criterion: "
-        "agree when the interval lies above 1 (faster than linear), disagree when it lies "
-        "at or below 1, inconclusive when it contains 1.  Verdict: "
-        f"**{exponent_verdict(fit)}**."
+        f" (Student's t on m - 2 dof); case bootstrap [{blo:.3f}, {bhi:.3f}].  This fit of "
+        "the replica means describes the data; the verdict rests on the blocked fit below."
     )
     if paired is not None:
         half = stats.t.ppf(0.975, paired.n - 1) * paired.se
@@ -267,30 +271,65 @@ def _trend_verdict(t: PairedTrend | None) -> Verdict:
     return Verdict.NOT_MEASURED if t is None else trend_verdict(t)
 
 
-def _exponent_row(fit: PowerLawInterval, n_sizes: int) -> Row:
+def _exponent_row(blocked: Slope, local: tuple[LocalSlope, ...], n_sizes: int) -> Row:
+    """Return the row of the exponent of <F>(a), packings as blocks, and where it exceeds 1."""
     q, paper = QUANTITIES["exponent"]
-    lo, hi = fit.exponent_ci
+    lo, hi = blocked.slope - blocked.half_width, blocked.slope + blocked.half_width
+    verdict = (
+        Verdict.INCONCLUSIVE
+        if not np.isfinite(blocked.half_width)
+        else Verdict.AGREE
+        if lo > 1
+        else Verdict.DISAGREE
+        if hi <= 1
+        else Verdict.INCONCLUSIVE
+    )
+    faster = [s for s in local if np.isfinite(s.lo) and s.lo > 1]
+    slower = [s for s in local if np.isfinite(s.hi) and s.hi < 1]
+    where = (
+        "faster than linear between " + ", ".join(f"{s.x_lo:g}-{s.x_hi:g} cm" for s in faster)
+        if faster
+        else "no neighbouring pair of sizes shows a local slope above 1"
+    )
+    err = blocked.err
+    p_value = (
+        2 * float(student_t.sf(abs(blocked.slope - 1) / err, blocked.dof))
+        if np.isfinite(err) and err > 0
+        else np.nan
+    )
     return Row(
         q,
         paper,
-        f"p = {fit.fit.exponent:.3g} [{lo:.3g}, {hi:.3g}] (95 %, {n_sizes} "
-        "diameters, replica means)",
-        exponent_verdict(fit),
-        "power law through the replica means at each a; agree "
-        "when the 95 % interval lies above 1, disagree when at or below 1, "
-        "inconclusive when it contains 1.",
-        _p_exponent(fit, n_sizes),
-        "p = 1" if exponent_verdict(fit) in (Verdict.AGREE, Verdict.DISAGREE) else "",
+        f"p = {blocked.slope:.3g} [{lo:.3g}, {hi:.3g}] (95 %, {n_sizes} diameters, "
+        "packings as blocks)",
+        verdict,
+        "ln <F> of every run against ln a with one intercept per packing (the same packings "
+        f"at every a); agree when the 95 % interval lies above 1, disagree when at or below 1, "
+        f"inconclusive when it contains 1.  Without a power law: {where}"
+        + (
+            f"; below 1 between {', '.join(f'{s.x_lo:g}-{s.x_hi:g}' for s in slower)} cm"
+            if slower
+            else ""
+        )
+        + " (local log-log slopes, packings as blocks, Student t).",
+        p_value,
+        "p = 1" if verdict in (Verdict.AGREE, Verdict.DISAGREE) else "",
     )
 
 
-def _p_exponent(fit: PowerLawInterval, n_sizes: int) -> float:
-    """Two-sided Student-t p-value of p = 1, from the interval's half-width (m - 2 dof)."""
-    lo, hi = fit.exponent_ci
-    t_crit = student_t.ppf(0.5 + fit.level / 2, n_sizes - 2)
-    err = (hi - lo) / 2 / t_crit
+def _local_text(blocked: Slope, local: tuple[LocalSlope, ...]) -> str:
+    lo, hi = blocked.slope - blocked.half_width, blocked.slope + blocked.half_width
+    rows = [
+        [f"{s.x_lo:g} - {s.x_hi:g}", str(s.n), f"{s.slope:.2f} [{s.lo:.2f}, {s.hi:.2f}]"]
+        for s in local
+    ]
     return (
-        2 * float(student_t.sf(abs(fit.fit.exponent - 1) / err, n_sizes - 2)) if err > 0 else np.nan
+        "**The same with the packings as blocks**, the verdict's fit: ln <F> of every run "
+        f"against ln a with one intercept per packing, p = {blocked.slope:.3f}, 95 % "
+        f"[{lo:.3f}, {hi:.3f}] ({blocked.dof} dof).  Without assuming a power law, the "
+        "log-log slope between neighbouring sizes, each packing's own pair (faster than "
+        "linear where it exceeds 1):\n\n"
+        + md_table(["a [cm]", "packings", "d ln <F> / d ln a, 95 %"], rows)
     )
 
 
