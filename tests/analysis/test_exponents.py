@@ -71,3 +71,27 @@ class TestPowerLawInterval:
             power_law_interval([1.0, 1.0, 2.0, 2.0], [1.0, 1.0, 2.0, 2.0])
         with pytest.raises(InputError, match="level"):
             power_law_interval(A, draw(0), level=1.5)
+
+
+class TestLocalSlopes:
+    def test_block_offsets_cancel_and_a_kink_is_found(self):
+        # F ~ a between 0.75 and 1.25 cm, ~ a^2 above, times a packing factor (x0.6 .. x1.4)
+        # that is common to every a: each packing's own differences give the slopes exactly
+        from analysis.exponents import local_slopes
+
+        a = np.repeat([0.75, 1.0, 1.25, 1.6, 2.0], 4)
+        law = np.where(a <= 1.25, a, 1.25 * (a / 1.25) ** 2)
+        F = law * np.tile([0.6, 0.9, 1.1, 1.4], 5)
+        got = local_slopes(a, F, np.tile(["p0", "p1", "p2", "p3"], 5))
+        np.testing.assert_allclose([s.slope for s in got], [1, 1, 2, 2], rtol=1e-12)
+        assert all(s.n == 4 and s.hi - s.lo < 1e-9 for s in got)
+
+    def test_noise_gives_intervals_that_hold_the_truth(self):
+        # 5 % run noise, 6 packings: the 95 % t interval (5 dof) must hold the true slope 1.5
+        from analysis.exponents import local_slopes
+
+        rng = np.random.default_rng(3)
+        a = np.repeat([1.0, 1.5, 2.0], 6)
+        F = a**1.5 * np.exp(0.05 * rng.standard_normal(a.size)) * np.tile(np.linspace(1, 2, 6), 3)
+        for s in local_slopes(a, F, np.tile(np.arange(6), 3)):
+            assert s.lo < 1.5 < s.hi
