@@ -147,8 +147,8 @@ def blocked_runs(
     >>> g = [0.6, 0.6, 0.7, 0.7]
     >>> f = np.exp([0.0, -0.1, 1.0, 0.9])
     >>> b = blocked_runs(g, f, ["s1", "s1", "s1", "s1"], factor=[0.4, 0.3, 0.4, 0.3])
-    >>> b.n, round(b.factor_effect["0.4"], 3), np.round(b.log_force, 3).tolist()
-    (2, 0.1, [-0.05, 0.95])
+    >>> b.n, round(b.factor_effect["0.4"], 3), np.round(b.log_force, 3).tolist()  # at mu 0.3
+    (2, 0.1, [-0.1, 0.9])
     """
     g = np.asarray(gamma, dtype=float)
     f = np.asarray(force, dtype=float)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -163,9 +164,36 @@ class StartupCut:
 def default_transient(series: ForceSeries) -> float:
     """Return the start-up drive [m] the analysis drops from ``series`` by default.
 
-    ``DEM_TRANSIENT`` for DEM runs, none for other sources (model series and gauge logs).
+    ``DEM_TRANSIENT`` for DEM runs, none for other sources (model series and gauge logs).  A
+    DEM run shorter than twice that (a test or tutorial run) loses its first half instead, with
+    a warning: what is left may still hold the start-up.
     """
-    return DEM_TRANSIENT if series.source == "dem" else 0.0
+    if series.source != "dem":
+        return 0.0
+    if series.speed is None:
+        return DEM_TRANSIENT
+    return capped_transient(series.duration * series.speed, series.parameters.get("path"))
+
+
+def capped_transient(drive: float, where: str | None = None) -> float:
+    """Return the default start-up [m] of a DEM run of ``drive`` [m]: 3.5 cm, at most half.
+
+    Examples
+    --------
+    >>> capped_transient(0.40), capped_transient(0.04)
+    (0.035, 0.02)
+    """
+    if drive >= 2 * DEM_TRANSIENT:
+        return DEM_TRANSIENT
+    if where is not None:
+        warnings.warn(
+            f"{where}: {100 * drive:.3g} cm of drive is less than twice the "
+            f"{100 * DEM_TRANSIENT:g} cm start-up the analysis drops from a DEM run; the first "
+            "half is dropped instead, and the rest may still hold the start-up (run longer, or "
+            "set --transient-cm)",
+            stacklevel=3,
+        )
+    return 0.5 * drive
 
 
 def startup_cut(series: ForceSeries, transient: float | None = None) -> StartupCut:

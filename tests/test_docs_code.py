@@ -32,7 +32,8 @@ def test_the_tutorial_runs_and_draws_its_figures(tmp_path, monkeypatch):
     assert imread("tiny_sheet.png").shape[:2] == (608, 1120)  # 14 x 7.6 in at 80 dpi
     assert Path("tiny_spectrum.png").stat().st_size > 5000
     assert ns["ds"].force.dims == ("time",) and ns["df"].index.name == "time"
-    assert ns["s"].n_samples == ns["ds"].sizes["time"]  # one series, three views
+    # one series, three views: the summary's samples are the series' after the start-up
+    assert ns["s"].n_samples + ns["s"].transient_samples == ns["ds"].sizes["time"]
 
 
 def test_the_api_page_runs(tmp_path, monkeypatch):

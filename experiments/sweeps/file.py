@@ -209,16 +209,21 @@ def load_sweep(path: str | Path, overrides: tuple[str, ...] | list[str] = ()) ->
     )
 
 
-def _check_transient(points, transient: float, src: str) -> None:
-    """Refuse a transient that leaves a DEM point fewer than 16 samples, before it runs."""
+def _check_transient(points, transient: float | None, src: str) -> None:
+    """Refuse a transient that leaves a DEM point fewer than 16 samples, before it runs.
+
+    ``None`` is the analysis' default rule (:func:`analysis.series.capped_transient`).
+    """
+    from analysis.series import capped_transient
     from dem_cell.scene import scene_from_table
 
     for p in points:
         scene = scene_from_table(p.scene, f"{src}: point {p.id}")
-        left = (scene.duration - transient / scene.speed) / scene.output.sample_interval
+        drop = capped_transient(scene.duration * scene.speed) if transient is None else transient
+        left = (scene.duration - drop / scene.speed) / scene.output.sample_interval
         if left < 16:
             raise SceneError(
-                f"{src}: transient_cm = {100 * transient:g} leaves point {p.id} "
+                f"{src}: transient_cm = {100 * drop:g} leaves point {p.id} "
                 f"{max(left, 0):.0f} samples of its {100 * scene.duration * scene.speed:.3g} cm "
                 "of drive; a series needs >= 16 (lower transient_cm or lengthen the run)"
             )

@@ -80,8 +80,9 @@ class TestOneStartUpRule:
         """A DEM run file: `analyze` and the sweep's summary drop the same start-up.
 
         Both without a transient of their own, so both take the default rule.  4 cm of drive
-        at 40 mHz (~3500 steps of the tiny cell, a few seconds) leave 0.5 cm (44 samples)
-        after the default 3.5 cm.  Before the rule, `analyze` read the ramp from F = 0 too.
+        at 40 mHz (~3500 steps of the tiny cell, a few seconds) is less than twice the
+        default 3.5 cm, so the rule drops the first half (and warns).  Before the rule,
+        `analyze` read the ramp from F = 0 too.
         """
         path = sweep_file(
             '[set]\n"run.displacement_cm" = 4.0\n"drive.frequency_hz" = 0.04\n'
@@ -96,7 +97,8 @@ class TestOneStartUpRule:
         assert main(["analyze", str(run), "--json"]) == 0
         res = json.loads(capsys.readouterr().out)
         assert res["mean"] == outcome["summary"]["mean"]  # one computation: equal to the bit
-        assert res["transient"] == DEM_TRANSIENT and res["transient_samples"] > 0
+        assert res["transient"] == outcome["summary"]["transient"]
+        assert 0.019 < res["transient"] < DEM_TRANSIENT and res["transient_samples"] > 0
         assert main(["analyze", str(run), "--json", "--transient-cm", "0"]) == 0
         whole = json.loads(capsys.readouterr().out)
         assert whole["transient_samples"] == 0 and whole["n_samples"] > res["n_samples"]
