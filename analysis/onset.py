@@ -537,6 +537,9 @@ def profile(
     dof = max(runs.n - best.k + 1, 1)
     s2 = best.rss / dof
     theta0 = np.array([best.theta[p] for p in PARAMS[law]])
+    if edge[0] < theta0[idx] < edge[1]:  # a set narrower than a grid step still holds a value
+        grid = np.union1d(grid, [theta0[idx]])
+    points = grid.size
 
     cache: dict[float, float] = {}
     warm = [theta0]
