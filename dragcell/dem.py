@@ -18,6 +18,19 @@ from analysis.errors import InputError
 from dem_cell.scene import load_scene
 
 
+def _scene_arguments(parser) -> None:
+    """Add the scene file and its repeatable ``--set`` overrides, as ``run`` takes them."""
+    parser.add_argument("scene", type=Path, help="scene TOML file (see scenes/)")
+    parser.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="SECTION.KEY=VALUE",
+        help="override a scene key (repeatable)",
+    )
+
+
 def register(subparsers) -> None:
     """Add the ``run``, ``slide-hold-slide``, ``keys``, ``show`` and ``movie`` subcommands."""
     run = subparsers.add_parser(
@@ -26,15 +39,7 @@ def register(subparsers) -> None:
         description="Run a DEM scene (TOML) and write the gauge force "
         "series, snapshots and force chains to HDF5.",
     )
-    run.add_argument("scene", type=Path, help="scene TOML file (see scenes/)")
-    run.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="SECTION.KEY=VALUE",
-        help="override a scene key (repeatable)",
-    )
+    _scene_arguments(run)
     run.add_argument("--out", type=Path, required=True, help="run file to write (HDF5)")
     run.add_argument(
         "--resume",
@@ -55,15 +60,7 @@ def register(subparsers) -> None:
         description="Run the slide-hold-slide protocol (dem_cell.hold) on a scene and write "
         "the restart peaks against the hold time as JSON; --cost prints the estimate only.",
     )
-    shs.add_argument("scene", type=Path, help="scene TOML file (see scenes/)")
-    shs.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="SECTION.KEY=VALUE",
-        help="override a scene key (repeatable)",
-    )
+    _scene_arguments(shs)
     shs.add_argument("--holds", type=float, nargs="+", required=True, help="hold times t_w [s]")
     shs.add_argument("--slide-s", type=float, required=True, help="drive before the holds [s]")
     shs.add_argument("--window-s", type=float, required=True, help="restart window [s]")
