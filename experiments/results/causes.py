@@ -16,19 +16,24 @@ Two measurements the lab cannot make and the DEM can:
 
 from __future__ import annotations
 
-from collections import defaultdict
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
-from analysis.errors import InputError
+from analysis.atomic import replacing
+from analysis.errors import InputError, require
+from analysis.onset import MIN_BOOT_BLOCKS, Interval
+from analysis.percolation import span_onset
+from analysis.series import GF
 from analysis.stats import mean_sem
 from dem_cell.hold import protocol_cost
 from dem_cell.load_paths import run_load_split
 from dem_cell.scene import load_scene
 from experiments.report.data import RunPoint
 
-from .sections import Section, finished, md_table, progress
+from .sections import Section, figure, finished, md_table, note_on, progress
 
 #: The sweep whose snapshots the load split reads.
 SPLIT_SWEEP = "packing_onset"
@@ -38,32 +43,133 @@ PAPER_SCENE = Path(__file__).resolve().parents[2] / "scenes" / "paper.toml"
 TITLE = "Causes, measured: where the drag goes, and ageing"
 
 
-def split_rows(points: list[RunPoint]) -> list[list[str]]:
-    """Per packing fraction: shares of the summed drag, span fraction, cluster size."""
-    per_gamma: dict[float, list] = defaultdict(list)
-    for p in points:
+@dataclass(frozen=True)
+class SplitRuns:
+    """The load split of every finished run of the snapshot sweep: one entry per run.
+
+    Shares are of the run's summed drag over its snapshots after the start-up.
+
+    Attributes
+    ----------
+    gamma : (r,) ndarray
+        Packing fraction [-].
+    seed : (r,) ndarray of str
+        Packing (seed) of the run.
+    snapshots, spanning : (r,) ndarray of int
+        Snapshots analysed, and those in which strong chains link the tracer to a ring [-].
+    drag : (r,) ndarray
+        Mean contact drag on the tracer over the snapshots [N].
+    plate, walls, outside : (r,) ndarray
+        Shares of the drag carried by the plate friction of the pushed cluster, by the walls
+        through it, and by the disks outside it [-].
+    cluster : (r,) ndarray
+        Mean size of the pushed cluster [disks].
+    """
+
+    gamma: np.ndarray
+    seed: np.ndarray
+    snapshots: np.ndarray
+    spanning: np.ndarray
+    drag: np.ndarray
+    plate: np.ndarray
+    walls: np.ndarray
+    outside: np.ndarray
+    cluster: np.ndarray
+
+    #: Column names of the stored table, units in the names.
+    COLUMNS = (
+        ("gamma", "packing_fraction"),
+        ("seed", "seed"),
+        ("snapshots", "snapshots"),
+        ("spanning", "spanning_snapshots"),
+        ("drag", "drag_mean_N"),
+        ("plate", "plate_share"),
+        ("walls", "walls_share"),
+        ("outside", "outside_share"),
+        ("cluster", "cluster_disks"),
+    )
+
+    @property
+    def n(self) -> int:
+        """Runs [-]."""
+        return int(self.gamma.size)
+
+    def write(self, path: Path, source: str) -> None:
+        """Write the table as CSV, a comment line first naming what made it and its units."""
+        frame = pd.DataFrame({col: getattr(self, f) for f, col in self.COLUMNS})
+        with replacing(path) as tmp, open(tmp, "w", newline="") as fh:
+            fh.write(
+                f"# load split of {source} (dem_cell.load_paths, link threshold = the "
+                "snapshot's mean disk-disk contact force; snapshots after the start-up); "
+                "drag in N, shares of the summed drag, cluster in disks\n"
+            )
+            frame.to_csv(fh, index=False, float_format="%.6g")
+
+
+def read_split(path: Path) -> SplitRuns:
+    """Read a table written by :meth:`SplitRuns.write`."""
+    try:
+        frame = pd.read_csv(path, comment="#", dtype={"seed": str})
+    except (OSError, pd.errors.ParserError, UnicodeDecodeError) as exc:
+        raise InputError(f"{path}: not a load-split table ({exc.__class__.__name__})") from None
+    missing = [col for _, col in SplitRuns.COLUMNS if col not in frame.columns]
+    require(not missing, f"{path}: not a load-split table (no column {', '.join(missing)})")
+    return SplitRuns(
+        **{f: frame[col].to_numpy(str if f == "seed" else float) for f, col in SplitRuns.COLUMNS}
+    )
+
+
+def split_runs(points: list[RunPoint]) -> SplitRuns:
+    """Return the load split of every finished run among ``points`` with contact snapshots."""
+    rows = []
+    for p in finished(points):
         try:
             s = run_load_split(p.path)
+            start = float(p.startup().series.time[0])
         except InputError:
             continue
-        d = s.drag.sum()
-        if d:
-            per_gamma[p.value("disks.packing_fraction")].append(
-                (
-                    s.plate.sum() / d,
-                    (s.inner_ring + s.outer_ring + s.pins).sum() / d,
-                    s.outside.sum() / d,
-                    s.spans.mean(),
-                    s.cluster.mean(),
-                    s.time.size,
-                )
-            )
-    rows = []
-    for g, runs in sorted(per_gamma.items()):
-        cols = np.array(runs)
+        keep = s.time >= start
+        d = s.drag[keep].sum()
+        if not keep.any() or not d:
+            continue
         rows.append(
-            [f"{g:g}", str(len(runs)), str(int(cols[:, 5].sum()))]
-            + [_pm(cols[:, i], d) for i, d in ((0, 2), (1, 2), (2, 2), (3, 2), (4, 1))]
+            (
+                float(p.value("disks.packing_fraction")),
+                str(p.record.get("seed")),
+                int(keep.sum()),
+                int(s.spans[keep].sum()),
+                float(s.drag[keep].mean()),
+                float(s.plate[keep].sum() / d),
+                float((s.inner_ring + s.outer_ring + s.pins)[keep].sum() / d),
+                float(s.outside[keep].sum() / d),
+                float(s.cluster[keep].mean()),
+            )
+        )
+    cols = list(zip(*rows, strict=True)) if rows else [[]] * len(SplitRuns.COLUMNS)
+    return SplitRuns(
+        *(
+            np.array(c, dtype=str if f == "seed" else float)
+            for (f, _), c in zip(SplitRuns.COLUMNS, cols, strict=True)
+        )
+    )
+
+
+def split_rows(split: SplitRuns) -> list[list[str]]:
+    """Per packing fraction: runs, snapshots, shares of the drag, span fraction, cluster."""
+    rows = []
+    for g in np.unique(split.gamma):
+        at = split.gamma == g
+        rows.append(
+            [f"{g:g}", str(int(at.sum())), str(int(split.snapshots[at].sum()))]
+            + [
+                _pm(getattr(split, f)[at], d)
+                for f, d in (("plate", 2), ("walls", 2), ("outside", 2))
+            ]
+            + [
+                f"{split.spanning[at].sum() / split.snapshots[at].sum():.2f}",
+                _pm(split.cluster[at], 1),
+                _pm(split.drag[at] / GF, 2),
+            ]
         )
     return rows
 
@@ -73,30 +179,127 @@ def _pm(values: np.ndarray, digits: int) -> str:
     return f"{m:.{digits}f}" + (f" ± {e:.{digits}f}" if np.isfinite(e) else "")
 
 
+def network(split: SplitRuns, *, gamma_c: Interval | None = None, n_boot: int = 200):
+    """Return the contact network's onset beside gamma_c: markdown and a figure.
+
+    Parameters
+    ----------
+    split : SplitRuns
+        The load split per run.
+    gamma_c : Interval, optional
+        The onset of <F>(gamma) (:func:`analysis.onset.onset_analysis`), to set beside it.
+    n_boot : int
+        Seed-bootstrap resamples of gamma_p (0 or >= 40).
+
+    Returns
+    -------
+    text : str
+        The per-gamma table and the onset of spanning in words.
+    fig : Figure or None
+        Span fraction and shares against gamma (None when the onset cannot be fitted).
+    """
+    table = md_table(
+        [
+            "γ",
+            "runs",
+            "snapshots",
+            "plate",
+            "walls",
+            "outside disks",
+            "spans to a ring",
+            "cluster [disks]",
+            "drag [gf]",
+        ],
+        split_rows(split),
+    )
+    if np.unique(split.gamma).size < 4:
+        return table + "\n\nThe onset of spanning needs >= 4 packing fractions.", None
+    onset = span_onset(split.gamma, split.seed, split.spanning, split.snapshots, n_boot=n_boot)
+    iv = onset.gamma_p
+    lo, hi = onset.boot_interval()
+    boot = (
+        f"seed bootstrap [{lo:.3f}, {hi:.3f}]"
+        if np.isfinite(lo)
+        else "no seed bootstrap (not asked)"
+        if n_boot == 0
+        else f"no seed bootstrap ({onset.seeds} seeds; it needs >= {MIN_BOOT_BLOCKS})"
+    )
+    beside = ""
+    if gamma_c is not None:
+        beside = f"  The onset of <F>(γ) is γ_c {gamma_c.text()}: the two sets " + (
+            "overlap." if _overlap(iv, gamma_c) else "do not overlap."
+        )
+    text = (
+        f"{table}\n\nThe shares are of the drag the gauge reads: 'plate' is the plate friction "
+        "on the pushed cluster, 'walls' the rings' and pins' contacts with it (negative: the "
+        "rings hold part of the cluster against the plate, beside the tracer), 'outside "
+        "disks' what passes on to the rest of the medium.  'drag' is the mean contact force "
+        "on the tracer over the snapshots."
+        f"\n\n**Onset of spanning.** Strong chains (every contact >= the snapshot's mean "
+        "contact force) link the tracer to a ring in half the snapshots at "
+        f"**γ_p {iv.text()}** (logistic in γ fitted to {onset.runs} runs of "
+        f"{onset.seeds} seeds, quasi-binomial with dispersion {onset.dispersion:.2f}, profile "
+        f"set against F(1, runs − 2); {boot}; width {onset.width:.3f}).{beside}"
+    )
+    return text, _network_figure(split, onset, gamma_c)
+
+
+def _overlap(a: Interval, b: Interval) -> bool:
+    # an open end is no end: the set runs on beyond the data
+    lo = [-np.inf if iv.open_lo else iv.lo for iv in (a, b)]
+    hi = [np.inf if iv.open_hi else iv.hi for iv in (a, b)]
+    return bool(lo[0] <= hi[1] and lo[1] <= hi[0])
+
+
+def _network_figure(split: SplitRuns, onset, gamma_c: Interval | None):
+    fig, ax = figure(1, 2, size=(10.5, 4.0))
+    left, right = ax[0, 0], ax[0, 1]
+    per = [
+        (g, split.spanning[split.gamma == g].sum() / split.snapshots[split.gamma == g].sum())
+        for g in np.unique(split.gamma)
+    ]
+    left.plot(split.gamma, split.spanning / split.snapshots, ".", color="0.6", label="runs")
+    left.plot(*zip(*per, strict=True), "o", color="C0", label="all snapshots at γ")
+    iv = onset.gamma_p
+    if np.isfinite(onset.width):
+        g = np.linspace(split.gamma.min(), split.gamma.max(), 200)
+        centre = iv.estimate if np.isfinite(iv.estimate) else iv.bound
+        left.plot(
+            g, 1 / (1 + np.exp(-(g - centre) / onset.width)), "-", color="C0", label="logistic fit"
+        )
+    left.axvspan(iv.lo, iv.hi, color="C0", alpha=0.15, label=f"γ_p {iv.text()}"[:40])
+    if gamma_c is not None:
+        left.axvspan(gamma_c.lo, gamma_c.hi, color="C3", alpha=0.12, label="γ_c of <F>")
+    if iv.open_lo or iv.open_hi:
+        note_on(left, "γ_p only bounded: the 95 % set reaches the edge of the data")
+    left.set(
+        xlabel="packing fraction γ", ylabel="snapshots spanning tracer → ring", ylim=(-0.03, 1.03)
+    )
+    left.legend(fontsize=7, loc="upper left")
+    for f, c in (("plate", "C2"), ("walls", "C1"), ("outside", "C4")):
+        means = [getattr(split, f)[split.gamma == g].mean() for g in np.unique(split.gamma)]
+        right.plot(split.gamma, getattr(split, f), ".", color=c, alpha=0.3)
+        right.plot(np.unique(split.gamma), means, "-o", color=c, ms=3, label=f)
+    right.axhline(0, color="0.5", lw=0.5)
+    right.set(xlabel="packing fraction γ", ylabel="share of the tracer's drag")
+    right.legend(fontsize=7)
+    return fig
+
+
 def section(points: list[RunPoint]) -> Section:
     """Return the causes section: the load split of the snapshot sweep, and ageing's cost."""
-    done = finished(points, SPLIT_SWEEP)
-    rows = split_rows(done) if done else []
-    if rows:
-        split = (
+    split = split_runs([p for p in points if p.sweep == SPLIT_SWEEP])
+    fig = None
+    if split.n:
+        text, fig = network(split)
+        split_text = (
             f"`{SPLIT_SWEEP}` ({progress(points, SPLIT_SWEEP)}), per packing fraction, mean ± "
-            "se over packings of each run's shares of its summed drag:\n\n"
-            + md_table(
-                [
-                    "γ",
-                    "runs",
-                    "snapshots",
-                    "plate",
-                    "walls",
-                    "outside disks",
-                    "spans to a ring",
-                    "cluster [disks]",
-                ],
-                rows,
-            )
+            "se over packings of each run's shares of its summed drag (the onset of <F>, "
+            "γ_c, is in the onset section; `dragcell gamma-c ... --network` sets the two side "
+            f"by side):\n\n{text}"
         )
     else:
-        split = (
+        split_text = (
             f"Not measured yet: needs finished runs of `{SPLIT_SWEEP}` with snapshots "
             f"({progress(points, SPLIT_SWEEP)}); `dem_cell.load_paths.run_load_split(RUN.h5)` "
             "gives it per run."
@@ -118,7 +321,7 @@ def section(points: list[RunPoint]) -> Section:
             "load on the plate; a chain-carried one on the walls.  'Spans to a ring' is the "
             "fraction of snapshots in which the strong cluster touches a ring: its rise with γ "
             "is a microscopic candidate for γ_c.",
-            split,
+            split_text,
             "**Ageing** (`dem_cell.hold`, `dragcell slide-hold-slide`).  Drive, stop the plate "
             "for t_w, restart, record the force peak against t_w (Dieterich; Marone 1998).  The "
             "paper ascribes its 0.18 <F> per decade to ageing; rigid Coulomb contacts carry no "
@@ -130,4 +333,4 @@ def section(points: list[RunPoint]) -> Section:
             f"is {cost.steps} steps, ~{cost.core_hours:.2g} core-hours; not run yet.",
         ]
     )
-    return Section(TITLE, body)
+    return Section(TITLE, body, (("network", fig),) if fig is not None else ())

@@ -233,6 +233,37 @@ class TestGammaC:
         assert lo <= 0.645 <= hi and hi - lo < 0.04
         assert fit["beta"]["lo"] <= 1.529 <= fit["beta"]["hi"]
 
+    def test_network_table_sets_the_onset_of_spanning_beside(self, tmp_path, capsys):
+        # the same paper-law table, plus a load-split table whose spanning follows a known
+        # logistic (half the snapshots at 0.70): gamma_p must hold 0.70
+        from experiments.results.causes import SplitRuns
+
+        gamma = np.linspace(0.56, 0.76, 21)
+        r = np.clip((gamma - 0.645) / 0.645, 0, None)
+        force = 2.5 + 174.91 * r**1.529 + np.where(gamma < 0.645, 3.0 * (gamma - 0.645), 0.0)
+        table = tmp_path / "fg.csv"
+        np.savetxt(table, np.c_[gamma, force], delimiter=",", header="gamma,F_gf")
+        rng = np.random.default_rng(2)
+        g = np.repeat(gamma, 4)
+        n = np.full(g.size, 8)
+        k = rng.binomial(n, 1 / (1 + np.exp(-(g - 0.70) / 0.02)))
+        one = np.ones(g.size)
+        split = tmp_path / "load_split.csv"
+        SplitRuns(g, np.tile(np.arange(4).astype(str), 21), n, k, *(one,) * 5).write(split, "x")
+        args = ["gamma-c", str(table), "--n-boot", "0", "--network", str(split)]
+        assert main([*args, "--json"]) == 0
+        gp = json.loads(capsys.readouterr().out)["gamma_p"]
+        assert gp["lo"] <= 0.70 <= gp["hi"]
+        assert main([*args, "--out", str(tmp_path / "o")]) == 0
+        md = (tmp_path / "o" / "onset.md").read_text()
+        assert "Onset of spanning" in md and (tmp_path / "o" / "network.png").is_file()
+        # the table was given, not computed: nothing rewrites it
+        assert not (tmp_path / "o" / "load_split.csv").exists()
+        capsys.readouterr()
+        assert main(["gamma-c", str(table), "--network", str(tmp_path / "none")]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and "no such directory or table" in err
+
 
 class TestCalibrateCompare:
     def test_round_trip(self, tmp_path, capsys):
