@@ -20,7 +20,6 @@ from .critical import gamma_c_fit, reduced_packing
 from .errors import InputError
 from .exponents import PowerLawInterval, power_law_interval
 from .fits import log_fit, power_law_fit
-from .floor import below_floor
 from .frames import to_dataframe, to_dataset
 from .gauge import Gauge, GaugeReading, gauge_reading
 from .pipeline import RunSummary, cross_run, report, summarize
@@ -29,7 +28,7 @@ from .runfile import RunWriter, write_series
 from .series import FORCE_UNITS, G_STANDARD, ForceSeries
 from .spectra import collapse_by_amplitude, collapse_by_rate, power_spectrum, spectral_exponent
 from .stats import force_distribution, ks_distance, moments
-from .transition import TransitionComparison, compare_transition
+from .transition import TransitionComparison, below_floor, compare_transition
 
 __all__ = [
     "FORCE_UNITS",

@@ -13,7 +13,6 @@ MODULES = [
     "analysis.fits",
     "analysis.critical",
     "analysis.transition",
-    "analysis.floor",
     "analysis.exponents",
     "analysis.jsondata",
     "analysis.pipeline",

@@ -2,8 +2,7 @@ import numpy as np
 import pytest
 
 from analysis.errors import InputError
-from analysis.floor import below_floor
-from analysis.transition import DECISIVE_DELTA, compare_transition
+from analysis.transition import DECISIVE_DELTA, below_floor, compare_transition
 
 # 13 packing fractions from the paper's lowest to the densest the DEM prepares, as in
 # scenes/sweeps/packing.toml; forces in N (0.1 N ~ 10 gf, the paper's scale at gamma ~ 0.75).
