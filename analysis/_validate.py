@@ -42,3 +42,21 @@ def choice(value, name: str, allowed: tuple[str, ...]) -> str:
     """Return ``value`` after checking it is one of ``allowed``."""
     require(value in allowed, f"{name} = {value!r} is not one of {', '.join(map(repr, allowed))}")
     return value
+
+
+def paired(x, y, sigma, names: tuple[str, str] = ("x", "y")):
+    """Return ``x``, ``y`` as finite 1-D float arrays of equal length, and ``sigma`` per point.
+
+    ``sigma`` (the standard errors of ``y``, a scalar or one per point) is broadcast to the
+    shape of ``x`` and must be finite and > 0; ``None`` stays ``None``.
+    """
+    x = samples(x, names[0])
+    y = samples(y, names[1])
+    require(
+        x.size == y.size,
+        f"{names[0]} and {names[1]} must have equal lengths, got {x.size} and {y.size}",
+    )
+    if sigma is not None:
+        sigma = np.broadcast_to(np.asarray(sigma, dtype=float), x.shape).copy()
+        require(bool(np.all(np.isfinite(sigma) & (sigma > 0))), "sigma must be finite and > 0")
+    return x, y, sigma

@@ -16,9 +16,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy.optimize import least_squares
 
-from ._validate import positive
+from ._validate import paired, positive
 from .errors import require
-from .fits import _xy
 
 #: Bounds of the exponent beta searched by :func:`gamma_c_fit` [-].
 BETA_RANGE = (0.1, 10.0)
@@ -151,7 +150,7 @@ def gamma_c_fit(
     >>> round(fit.gamma_c, 4), round(fit.beta, 3)
     (0.645, 1.53)
     """
-    g, f, sigma = _xy(gamma, force, sigma, names=("gamma", "force"))
+    g, f, sigma = paired(gamma, force, sigma, names=("gamma", "force"))
     require(
         np.unique(g).size >= 6,
         f"gamma has {np.unique(g).size} distinct values, the "

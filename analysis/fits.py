@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy.optimize import OptimizeWarning, curve_fit
 
-from ._validate import samples
+from ._validate import paired
 from .errors import require
 
 
@@ -111,7 +111,7 @@ def log_fit(x: ArrayLike, y: ArrayLike, sigma: ArrayLike | None = None) -> LogFi
     >>> round(fit.a, 9), round(fit.b, 9)
     (2.0, 0.5)
     """
-    x, y, sigma = _xy(x, y, sigma)
+    x, y, sigma = paired(x, y, sigma)
     require(bool(np.all(x > 0)), f"x must be > 0 for a logarithmic fit, min is {x.min():g}")
     (a, b), (a_err, b_err) = _line(np.log(x), y, sigma)
     return LogFit(a, b, a_err, b_err)
@@ -150,7 +150,7 @@ def power_law_fit(
     >>> round(fit.prefactor, 9), round(fit.exponent, 9), fit.x_min
     (3.0, 1.53, 0.05)
     """
-    x, y, sigma = _xy(x, y, sigma)
+    x, y, sigma = paired(x, y, sigma)
     keep = np.ones(x.size, bool) if x_min is None else x >= x_min
     require(keep.sum() >= 2, f"x_min = {x_min!r} leaves {keep.sum()} point(s), needs >= 2")
     x, y = x[keep], y[keep]
@@ -178,16 +178,3 @@ def _line(u, y, sigma):
     err = np.sqrt(np.diag(cov))
     err[~np.isfinite(err)] = np.nan
     return (float(coef[0]), float(coef[1])), (float(err[0]), float(err[1]))
-
-
-def _xy(x, y, sigma, names=("x", "y")):
-    x = samples(x, names[0])
-    y = samples(y, names[1])
-    require(
-        x.size == y.size,
-        f"{names[0]} and {names[1]} must have equal lengths, got {x.size} and {y.size}",
-    )
-    if sigma is not None:
-        sigma = np.broadcast_to(np.asarray(sigma, dtype=float), x.shape).copy()
-        require(bool(np.all(np.isfinite(sigma) & (sigma > 0))), "sigma must be finite and > 0")
-    return x, y, sigma

@@ -1,8 +1,7 @@
 """Plain JSON data from numpy values, paths and tuples.
 
 :func:`jsonable` turns results into strict JSON data (NaN and infinities become ``null``) for
-reports and sweep records; ``_jsonable`` is the ``default`` hook with which
-:func:`analysis.runfile.run_attrs` writes the parameters of a run.
+reports, command output and sweep records.
 """
 
 from __future__ import annotations
@@ -35,13 +34,3 @@ def jsonable(obj: Any) -> Any:
     if isinstance(obj, Path):
         return str(obj)
     return obj
-
-
-def _jsonable(obj):
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, Path):
-        return str(obj)
-    raise TypeError(f"{type(obj).__name__} is not JSON-serialisable")

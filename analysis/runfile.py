@@ -42,7 +42,6 @@ from .atomic import (
     run_lock,
 )
 from .errors import InputError
-from .jsondata import _jsonable
 from .series import ForceSeries
 from .storage import storage_error
 
@@ -177,6 +176,19 @@ def claim(path: str | os.PathLike, force: bool) -> DirLock:
     return lock
 
 
+def _json_default(obj):
+    # json.dumps' hook for the parameters, not analysis.jsondata.jsonable: a hook sees only
+    # what json cannot write, so floats (NaN too) are stored as they always were and an
+    # unknown type is an error rather than a value passed on
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, Path):
+        return str(obj)
+    raise TypeError(f"{type(obj).__name__} is not JSON-serialisable")
+
+
 def run_attrs(source: str, parameters: dict[str, Any]) -> dict[str, Any]:
     """Root attributes of a new run file (module docstring), ``complete = False``."""
     return {
@@ -185,7 +197,7 @@ def run_attrs(source: str, parameters: dict[str, Any]) -> dict[str, Any]:
         "source": source,
         "package_version": package_versions()["dragcell"],
         "versions": json.dumps(package_versions()),
-        "parameters": json.dumps(parameters, sort_keys=True, default=_jsonable),
+        "parameters": json.dumps(parameters, sort_keys=True, default=_json_default),
         "created": datetime.now(UTC).isoformat(timespec="seconds"),
         "complete": False,
     }
