@@ -1,4 +1,5 @@
-"""The layout the code promises (README, CONTRIBUTING): floors, no circles, long modules flagged.
+"""The layout the code promises (README, CONTRIBUTING): floors, no circles, private names kept
+private, long modules flagged.
 
 Read from the source with :mod:`ast`, imports inside functions and under ``TYPE_CHECKING``
 included: a lazy import is still a dependency, and a circle drawn only by type hints still
@@ -18,6 +19,26 @@ FLOORS = {"analysis": 1, "dem_cell": 2, "spring_model": 2, "experiments": 3, "dr
 #: Above this a module is flagged, not failed: modules are cut by concept, not by length,
 #: and a long one is a prompt to ask whether it holds two ideas.
 WARN_LINES = 800
+#: TEMPORARY, must be empty: the private names that experiments/ imports across modules today,
+#: as (importer, module, name). They are being removed on another branch; the lead deletes this
+#: set when that branch is merged. Nothing else may be added here.
+EXPERIMENTS_PRIVATE_IMPORTS_TO_REMOVE = {
+    ("experiments.results.calibration", "experiments.results.calibration_check", "_check_row"),
+    ("experiments.results.calibration", "experiments.results.calibration_check", "_check_text"),
+    ("experiments.results.calibration", "experiments.results.calibration_figures", "_figure"),
+    ("experiments.results.gauge", "experiments.results.gauge_text", "_conditions"),
+    ("experiments.results.gauge", "experiments.results.gauge_text", "_criterion"),
+    ("experiments.results.gauge", "experiments.results.gauge_text", "_durations"),
+    ("experiments.results.gauge", "experiments.results.gauge_text", "_missing"),
+    ("experiments.results.gauge", "experiments.results.gauge_text", "_slope_text"),
+    ("experiments.results.gauge", "experiments.results.gauge_text", "_table"),
+    ("experiments.results.rate", "experiments.results.rate_figures", "_figure"),
+    ("experiments.results.rate", "experiments.results.rate_law", "_verdict"),
+    ("experiments.results.rate_figures", "experiments.results.rate_law", "_verdict"),
+    ("experiments.results.tracer", "experiments.results.tracer_figures", "_mean_figure"),
+    ("experiments.results.tracer", "experiments.results.tracer_figures", "_pdf_figure"),
+    ("experiments.results.tracer", "experiments.results.tracer_stats", "_exponent"),
+}
 
 
 def _modules() -> dict[str, Path]:
@@ -33,18 +54,28 @@ def _modules() -> dict[str, Path]:
 MODULES = _modules()
 
 
+def _from_base(package: str, node: ast.ImportFrom) -> str:
+    """The absolute module a ``from ... import`` statement names (relative levels resolved)."""
+    base = node.module or ""
+    if node.level:
+        up = package.split(".")[: len(package.split(".")) - node.level + 1]
+        base = ".".join([*up, base] if base else up)
+    return base
+
+
+def _package(name: str, path: Path) -> str:
+    return name if path.name == "__init__.py" else name.rpartition(".")[0]
+
+
 def _imports(name: str, path: Path) -> set[str]:
     """Project modules that ``name`` imports (a package's submodule when one is named)."""
-    package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+    package = _package(name, path)
     found = set()
     for node in ast.walk(ast.parse(path.read_text(), str(path))):
         if isinstance(node, ast.Import):
             targets = [alias.name for alias in node.names]
         elif isinstance(node, ast.ImportFrom):
-            base = node.module or ""
-            if node.level:
-                up = package.split(".")[: len(package.split(".")) - node.level + 1]
-                base = ".".join([*up, base] if base else up)
+            base = _from_base(package, node)
             # a name that is a submodule ties to it; any other name to the module it is in
             targets = [
                 f"{base}.{alias.name}" if f"{base}.{alias.name}" in MODULES else base
@@ -57,6 +88,29 @@ def _imports(name: str, path: Path) -> set[str]:
                 target = target.rpartition(".")[0]
             if target and target != name:
                 found.add(target)
+    return found
+
+
+def _private(alias: str) -> bool:
+    return alias.startswith("_") and not (alias.startswith("__") and alias.endswith("__"))
+
+
+def _private_imports(name: str, path: Path) -> set[tuple[str, str, str]]:
+    """(importer, module, name) of every underscore name ``name`` imports from another module.
+
+    Both ``from .x import _y`` and ``from pkg.x import _y``, lazy imports included; dunder
+    names (``__version__``) are public by convention. A private module imported whole
+    (``from . import _validate``) is the package's own plumbing, not a private name of a
+    sibling, and is left to review.
+    """
+    package = _package(name, path)
+    found = set()
+    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        if isinstance(node, ast.ImportFrom):
+            base = _from_base(package, node)
+            for alias in node.names:
+                if _private(alias.name) and f"{base}.{alias.name}" not in MODULES:
+                    found.add((name, base, alias.name))
     return found
 
 
@@ -109,6 +163,33 @@ def test_no_import_circle():
         if v not in index:
             visit(v)
     assert circles == []
+
+
+@pytest.mark.parametrize("name", sorted(MODULES))
+def test_no_private_name_is_imported_across_modules(name):
+    # what a sibling needs is public with a docstring, or the two modules were one concept
+    found = _private_imports(name, MODULES[name]) - EXPERIMENTS_PRIVATE_IMPORTS_TO_REMOVE
+    assert not found, f"{name} imports private names: {sorted(found)}"
+
+
+def test_the_private_rule_sees_both_import_forms(tmp_path):
+    # the rule itself against a known answer: relative and absolute forms found, dunders not
+    path = tmp_path / "m.py"
+    path.write_text(
+        "from .fits import _xy, line\nfrom analysis.series import _cut, __all__\n"
+        "def f():\n    from ..dem_cell.scene import _late\n"
+    )
+    assert _private_imports("analysis.m", path) == {
+        ("analysis.m", "analysis.fits", "_xy"),
+        ("analysis.m", "analysis.series", "_cut"),
+        ("analysis.m", "dem_cell.scene", "_late"),
+    }
+
+
+def test_the_temporary_exemptions_are_still_needed():
+    # an entry whose import is gone must leave the set, so that it shrinks to empty
+    found = set().union(*(_private_imports(n, p) for n, p in MODULES.items()))
+    assert EXPERIMENTS_PRIVATE_IMPORTS_TO_REMOVE <= found
 
 
 @pytest.mark.parametrize("name", sorted(MODULES))
