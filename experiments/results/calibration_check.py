@@ -20,7 +20,7 @@ from analysis.compare import Comparison, compare
 from analysis.series import GF, ForceSeries
 from experiments.report.data import GAMMA, RunPoint
 from experiments.report.verdicts import MIN_EVENT_SAMPLES, TOL, Row, Verdict
-from spring_model.calibration import Calibration
+from spring_model.calibrate import Calibration
 from spring_model.model import simulate
 
 from .calibration_runs import SWEEPS

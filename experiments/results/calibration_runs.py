@@ -15,8 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from experiments.report.data import GAMMA, SIZE, RunPoint
-from spring_model.calibrate import calibrate
-from spring_model.calibration import Calibration
+from spring_model.calibrate import Calibration, calibrate
 
 from .sections import by_value, finished
 
