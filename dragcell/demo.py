@@ -18,8 +18,7 @@ import numpy as np
 from analysis.pipeline import RunSummary, cross_run, report, summarize
 from analysis.readers import read_series
 from analysis.runfile import refuse_existing
-from spring_model.io import write_run
-from spring_model.model import SpringModel, simulate
+from spring_model.model import SpringModel, simulate, write_run
 from spring_model.thresholds import Exponential
 
 from .formatting import human_fits, human_summary

@@ -7,8 +7,7 @@ from pathlib import Path
 
 from analysis.errors import InputError
 from analysis.runfile import refuse_existing
-from spring_model.io import write_run
-from spring_model.model import SpringModel, simulate
+from spring_model.model import SpringModel, simulate, write_run
 from spring_model.thresholds import LogDecay, parse_law
 
 from .analyze import (

@@ -9,7 +9,8 @@ Because loading is linear between failures, each failure age is known in closed 
 simulation draws whole threshold sequences at once, turns them into failure times with one
 vectorised formula per spring, merges the springs' events and evaluates :math:`F` on the
 sampling grid from the merged event list -- no time step, hence no time-stepping error, and no
-Python loop per event.
+Python loop per event.  :func:`simulate` returns a :class:`ModelRun`, and :func:`write_run`
+writes it as the project's run file (:mod:`analysis.runfile`) with every failure event.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from __future__ import annotations
 import math
 import os
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -24,6 +26,7 @@ from scipy.special import wrightomega
 
 from analysis.errors import InputError
 from analysis.gauge import Gauge, gauge_reading
+from analysis.runfile import write_series
 from analysis.series import ForceSeries
 
 from .thresholds import Exponential, LogDecay, ThresholdLaw
@@ -128,6 +131,26 @@ class ModelRun:
     series: ForceSeries
     failures: Failures
     chain_force: np.ndarray | None = None
+
+
+def write_run(path: Path, run: ModelRun, *, force: bool = False) -> Path:
+    """Write a model run: the series plus every failure event under ``/model/failures``.
+
+    A run read through a gauge also stores the bare chain force at the samples
+    (``/model/chain/force`` [N]); the series' ``force`` is the gauge's reading.
+    """
+    f = run.failures
+    groups = {
+        "model/failures": {
+            "time": (f.time, "s"),
+            "spring": (f.spring, "1"),
+            "force": (f.force, "N"),
+            "age": (f.age, "s"),
+        }
+    }
+    if run.chain_force is not None:
+        groups["model/chain"] = {"force": (run.chain_force, "N")}
+    return write_series(path, run.series, force=force, groups=groups)
 
 
 def failure_ages(model: SpringModel, g: np.ndarray) -> np.ndarray:
