@@ -46,7 +46,7 @@ def block_stats(force: np.ndarray, block: int, rng: np.random.Generator, n_boot:
 
 def analyse(path: Path, scene) -> dict:
     s = read_series(path)
-    x = s.extra["plate_angle"] * scene.tracer.radius
+    x = s.extra["plate_angle"] * scene.tracer.orbit_radius
     keep = x > 2 * scene.disks.diameters[1]  # drop the start-up transient (first two diameters)
     force = s.force[keep]
     dx = float(np.median(np.diff(x)))

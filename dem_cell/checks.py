@@ -45,10 +45,10 @@ def check_geometry(s: Scene) -> None:
             f"{s.source}: tracer.diameter_cm = {tracer.diameter * _CM:g} is wider than "
             f"the annulus gap ({cell.gap * _CM:.3g} cm)"
         )
-    half = tracer.diameter / 2
-    if not (cell.inner_radius + half < tracer.radius < cell.outer_radius - half):
+    half = tracer.disk_radius
+    if not (cell.inner_radius + half < tracer.orbit_radius < cell.outer_radius - half):
         raise SceneError(
-            f"{s.source}: tracer.radius_cm = {tracer.radius * _CM:g} puts the tracer "
+            f"{s.source}: tracer.radius_cm = {tracer.orbit_radius * _CM:g} puts the tracer "
             f"outside the annulus (allowed ({(cell.inner_radius + half) * _CM:.4g}, "
             f"{(cell.outer_radius - half) * _CM:.4g}) cm for this diameter)"
         )
@@ -62,9 +62,9 @@ def check_passage(s: Scene) -> None:
     Checked where a packing is prepared, not in :func:`~dem_cell.scene.load_scene`: a sweep of
     model points may declare any tracer size, and only the DEM needs the medium to flow past it.
     """
-    _check_passage(s, "tracer", s.tracer.radius, s.tracer.diameter)
+    _check_passage(s, "tracer", s.tracer.orbit_radius, s.tracer.diameter)
     if s.pin.count:
-        _check_passage(s, "pin", s.pin.radius, s.pin.diameter)
+        _check_passage(s, "pin", s.pin.orbit_radius, s.pin.diameter)
 
 
 def check_numerics(s: Scene) -> None:
@@ -131,19 +131,22 @@ def _check_passage(s: Scene, name: str, radius: float, diameter: float) -> None:
 
 def _check_pins(s: Scene) -> None:
     cell, pin, tracer = s.cell, s.pin, s.tracer
-    half = pin.diameter / 2
+    half = pin.disk_radius
     if pin.diameter >= cell.gap or not (
-        cell.inner_radius + half < pin.radius < cell.outer_radius - half
+        cell.inner_radius + half < pin.orbit_radius < cell.outer_radius - half
     ):
         raise SceneError(
-            f"{s.source}: pin.radius_cm = {pin.radius * _CM:g} with pin.diameter_cm = "
+            f"{s.source}: pin.radius_cm = {pin.orbit_radius * _CM:g} with pin.diameter_cm = "
             f"{pin.diameter * _CM:g} does not fit in the annulus "
             f"({cell.inner_radius * _CM:g}-{cell.outer_radius * _CM:g} cm)"
         )
     centres = pin_centres(s)
-    where = (tracer.radius * math.cos(tracer.angle), tracer.radius * math.sin(tracer.angle))
+    where = (
+        tracer.orbit_radius * math.cos(tracer.angle),
+        tracer.orbit_radius * math.sin(tracer.angle),
+    )
     for k, (x, y) in enumerate(centres):
-        if math.dist((x, y), where) < half + tracer.diameter / 2 + s.disks.diameters[1]:
+        if math.dist((x, y), where) < half + tracer.disk_radius + s.disks.diameters[1]:
             raise SceneError(
                 f"{s.source}: pin {k} (pin.angle_deg = {math.degrees(pin.angle):g}) "
                 "is within a disk diameter of the tracer; move it to the far side"
@@ -184,7 +187,9 @@ def _check_freeze(s: Scene) -> None:
     pin, tracer, solver = s.pin, s.tracer, s.solver
     reach = max(tracer.diameter, pin.diameter if pin.count else 0.0) / 2 + s.disks.diameters[1]
     # the pins cross the plate at the drive speed of their radius between two decisions
-    travel = 2 * math.pi * s.drive.frequency * max(tracer.radius, pin.radius) * solver.dt
+    travel = (
+        2 * math.pi * s.drive.frequency * max(tracer.orbit_radius, pin.orbit_radius) * solver.dt
+    )
     least = reach + travel * solver.freeze_check_steps
     if solver.freeze_radius < least:
         raise SceneError(

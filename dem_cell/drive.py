@@ -86,7 +86,7 @@ def add_lab_body(space: pymunk.Space, scene: Scene, angle: float) -> pymunk.Body
     _, mu = wall_friction(scene)
     shapes = []
     for x, y in pin_centres(scene):
-        pin = pymunk.Circle(body, scene.pin.diameter / 2, (x, y))
+        pin = pymunk.Circle(body, scene.pin.disk_radius, (x, y))
         pin.friction, pin.elasticity = mu, math.sqrt(scene.friction.restitution)
         pin.filter = pymunk.ShapeFilter(categories=WALL_CATEGORY, mask=DISK_CATEGORY)
         shapes.append(pin)

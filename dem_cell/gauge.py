@@ -33,8 +33,8 @@ LEVER = 1.0
 def rest_position(scene: Scene) -> tuple[float, float]:
     """Lab-frame centre of the unloaded tracer [m]."""
     return (
-        scene.tracer.radius * math.cos(scene.tracer.angle),
-        scene.tracer.radius * math.sin(scene.tracer.angle),
+        scene.tracer.orbit_radius * math.cos(scene.tracer.angle),
+        scene.tracer.orbit_radius * math.sin(scene.tracer.angle),
     )
 
 
@@ -53,7 +53,7 @@ def add_tracer(space: pymunk.Space, scene: Scene, lab: pymunk.Body) -> pymunk.Bo
     tracer.position = _lab_to_plate(rest_position(scene), lab.angle)
     tracer.angle = lab.angle
     tracer.angular_velocity = -omega(scene)
-    shape = pymunk.Circle(tracer, scene.tracer.diameter / 2)
+    shape = pymunk.Circle(tracer, scene.tracer.disk_radius)
     shape.friction, _ = wall_friction(scene)
     shape.elasticity = math.sqrt(scene.friction.restitution)
     shape.filter = pymunk.ShapeFilter(categories=DISK_CATEGORY, mask=DISK_CATEGORY | WALL_CATEGORY)

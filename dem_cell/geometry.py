@@ -18,7 +18,7 @@ def pin_centres(scene: Scene) -> list[tuple[float, float]]:
     out = []
     for k in range(scene.pin.count):
         phi = scene.pin.angle + (k - (scene.pin.count - 1) / 2) * scene.pin.spacing
-        out.append((scene.pin.radius * math.cos(phi), scene.pin.radius * math.sin(phi)))
+        out.append((scene.pin.orbit_radius * math.cos(phi), scene.pin.orbit_radius * math.sin(phi)))
     return out
 
 

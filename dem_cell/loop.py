@@ -76,9 +76,9 @@ def initial_state(scene: Scene) -> State:
         scene.disks.count, scene.disks.diameters, scene.disks.fraction_small, rng
     )
     sag = geometry.ring_sagitta(scene)
-    obstacles = [build.Obstacle(*gauge.rest_position(scene), scene.tracer.diameter / 2)]
+    obstacles = [build.Obstacle(*gauge.rest_position(scene), scene.tracer.disk_radius)]
     obstacles += [
-        build.Obstacle(x, y, scene.pin.diameter / 2) for x, y in geometry.pin_centres(scene)
+        build.Obstacle(x, y, scene.pin.disk_radius) for x, y in geometry.pin_centres(scene)
     ]
     try:
         packing = build.prepare_packing(

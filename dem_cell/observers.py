@@ -99,7 +99,7 @@ def snapshot(sim: Simulation) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
     pos = b.position @ rot.T
     swirl = omega(sim.scene) * np.column_stack([-b.position[:, 1], b.position[:, 0]])
     vel = (b.velocity + swirl) @ rot.T
-    radius = np.append(sim.radii, sim.scene.tracer.diameter / 2)
+    radius = np.append(sim.radii, sim.scene.tracer.disk_radius)
     chains = force_chains(pos, radius, c.body_a, c.body_b, c.point, c.force)
     data = {
         "position": pos,

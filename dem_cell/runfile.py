@@ -191,9 +191,9 @@ def write_cell(h5: h5py.File, scene: Scene, radii) -> None:
     from .sections import disk_mass
 
     s = scene
-    pins = np.array([(x, y, s.pin.diameter / 2) for x, y in pin_centres(s)]).reshape(-1, 3)
+    pins = np.array([(x, y, s.pin.disk_radius) for x, y in pin_centres(s)]).reshape(-1, 3)
     cell = {
-        "radius": (np.append(radii, s.tracer.diameter / 2), "m"),
+        "radius": (np.append(radii, s.tracer.disk_radius), "m"),
         "mass": (np.array([disk_mass(r, s) for r in radii] + [s.tracer_mass]), "kg"),
         "pins": (pins, "m"),
     }

@@ -88,13 +88,16 @@ def key(
     lo_open: bool = False,
     hint: str = "",
     late: bool = False,
+    toml: str = "",
 ) -> Any:
     """Declare a section field: its TOML default, unit suffix (a key of :data:`UNITS`) and range.
 
     The kind follows the default (bool, int, float or a tuple of floats); the field's own
     default is the SI value, so a section built with no arguments is the declared default.
     ``hint`` is added to the range in error messages; ``doc`` (the hint if not given) is the
-    key's meaning in the reference table.
+    key's meaning in the reference table.  ``toml`` is the TOML name before its unit suffix
+    when it is not the field's name: a field renamed for clarity keeps the key that scene
+    files, stored runs and fingerprints use.
     """
     doc = doc or hint
     if not doc:
@@ -121,6 +124,7 @@ def key(
         hint=hint,
         doc=doc,
         late=late,
+        stem=toml,
     )
     return dataclasses.field(default=si_default, metadata={_META: spec})
 
@@ -132,8 +136,8 @@ def keys_of(section: type) -> dict[str, Key]:
         if _META not in f.metadata:
             continue
         spec = dict(f.metadata[_META])
-        suffix = spec.pop("suffix")
-        toml = f"{f.name}_{suffix}" if suffix else f.name
+        suffix, stem = spec.pop("suffix"), spec.pop("stem") or f.name
+        toml = f"{stem}_{suffix}" if suffix else stem
         out[toml] = Key(f.name, toml, **spec)
     return out
 

@@ -78,8 +78,16 @@ class Tracer:
     """The tracer disk held by the gauge."""
 
     diameter: float = key(1.25, "cm", doc="tracer diameter a", **POSITIVE)
-    radius: float = key(17.95, "cm", doc="radial position of its centre", **POSITIVE)
+    # where the tracer is, not how big: the field says so, the TOML key stays radius_cm
+    orbit_radius: float = key(
+        17.95, "cm", doc="radial position of its centre", toml="radius", **POSITIVE
+    )
     angle: float = key(0.0, "deg", doc="polar angle in the lab frame", lo=-360, hi=360)
+
+    @property
+    def disk_radius(self) -> float:
+        """Radius of the tracer disk, a / 2 [m]."""
+        return self.diameter / 2
 
 
 @documented
@@ -101,9 +109,17 @@ class Pin:
 
     count: int = key(1, doc="number of pins", lo=0, hi=16)
     diameter: float = key(1.25, "cm", doc="pin diameter", **POSITIVE)
-    radius: float = key(17.95, "cm", doc="radial position of the pins", **POSITIVE)
+    # the pins' position, as the tracer's: the TOML key stays radius_cm
+    orbit_radius: float = key(
+        17.95, "cm", doc="radial position of the pins", toml="radius", **POSITIVE
+    )
     angle: float = key(180.0, "deg", doc="polar angle of the first pin", lo=-360, hi=360)
     spacing: float = key(10.0, "deg", doc="angular spacing between pins", lo=0.0, hi=180.0)
+
+    @property
+    def disk_radius(self) -> float:
+        """Radius of each pin disk [m]."""
+        return self.diameter / 2
 
 
 @documented
@@ -274,12 +290,12 @@ class Scene:
     @property
     def speed(self) -> float:
         """Drive speed at the tracer radius, v = 2 pi f r_tracer [m/s]."""
-        return 2 * math.pi * self.drive.frequency * self.tracer.radius
+        return 2 * math.pi * self.drive.frequency * self.tracer.orbit_radius
 
     @property
     def tracer_mass(self) -> float:
         """Dynamic mass of the tracer: its disk plus the gauge's moving mass [kg]."""
-        return disk_mass(self.tracer.diameter / 2, self) + self.gauge.moving_mass
+        return disk_mass(self.tracer.disk_radius, self) + self.gauge.moving_mass
 
     @property
     def gauge_resonance(self) -> float:

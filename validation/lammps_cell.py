@@ -51,8 +51,8 @@ def script(scene, state, kn: float, dt: float) -> list[str]:
     om = 2 * math.pi * scene.drive.frequency
     u0 = 0.01 * scene.speed
     xt, yt = (
-        scene.tracer.radius * math.cos(scene.tracer.angle),
-        scene.tracer.radius * math.sin(scene.tracer.angle),
+        scene.tracer.orbit_radius * math.cos(scene.tracer.angle),
+        scene.tracer.orbit_radius * math.sin(scene.tracer.angle),
     )
     r_out = scene.cell.outer_radius
     lines = [
@@ -72,8 +72,8 @@ def script(scene, state, kn: float, dt: float) -> list[str]:
         lines.append(f"create_atoms 1 single {x:.17g} {y:.17g} 0")
     lines.append(f"create_atoms 2 single {xt:.17g} {yt:.17g} 0")
     px, py = (
-        scene.pin.radius * math.cos(scene.pin.angle),
-        scene.pin.radius * math.sin(scene.pin.angle),
+        scene.pin.orbit_radius * math.cos(scene.pin.angle),
+        scene.pin.orbit_radius * math.sin(scene.pin.angle),
     )
     lines.append(f"create_atoms 3 single {px:.17g} {py:.17g} 0")
     for i in range(n):
@@ -172,7 +172,7 @@ def main() -> None:
         lmp.command(line)
     every = int(round(args.sample / args.dt))
     n_samples = int(args.displacement_cm / 100 / scene.speed / args.sample)
-    yt = scene.tracer.radius * math.sin(scene.tracer.angle)
+    yt = scene.tracer.orbit_radius * math.sin(scene.tracer.angle)
     times, force = [], []
     start = time.process_time()
     for k in range(n_samples):

@@ -194,4 +194,4 @@ def study(
 def _tracer_radius(path: Path) -> float:
     from dem_cell.runfile import stored_scene
 
-    return stored_scene(path).tracer.radius
+    return stored_scene(path).tracer.orbit_radius

@@ -24,8 +24,8 @@ def state_with(scene, disks):
 
 def upstream_line(scene, k, gap=1e-5):
     """k disks in a row just upstream (clockwise, in the plate frame) of the tracer."""
-    r, out = scene.tracer.radius, []
-    s = scene.tracer.diameter / 2 + R + gap
+    r, out = scene.tracer.orbit_radius, []
+    s = scene.tracer.disk_radius + R + gap
     for _ in range(k):
         out.append((r, -s / r))
         s += 2 * R + gap

@@ -25,7 +25,7 @@ def one_disk(scene, radius=0.004, velocity=(0.0, 0.0), spin=0.0):
 
 def lone_disk_state(scene, r, phi):
     """State of one disk at polar (r, phi), tracer at rest, nothing moving relative to the plate."""
-    pos = np.array([[r * math.cos(phi), r * math.sin(phi)], [scene.tracer.radius, 0.0]])
+    pos = np.array([[r * math.cos(phi), r * math.sin(phi)], [scene.tracer.orbit_radius, 0.0]])
     spin = np.array([0.0, -drive.omega(scene)])
     return State(0, np.array([0.00372]), pos, np.zeros((2, 2)), np.zeros(2), spin)
 

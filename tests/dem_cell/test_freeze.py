@@ -159,7 +159,7 @@ def pushed_pair(scene_factory, dwell="10", frozen=True):
     it from -x with a 1 um overlap (inside the slop, so no correction pushes them apart); a
     long dwell keeps B from freezing."""
     scene = scene_factory(*ROOMY, *FREEZE, "disks.count=2", f"solver.freeze_dwell_s={dwell}")
-    r = scene.tracer.radius
+    r = scene.tracer.orbit_radius
     pos = np.array([[0.0, r], [-(2 * R - 1e-6), r], gauge.rest_position(scene)])
     spin = np.array([0.0, 0.0, -drive.omega(scene)])
     state = State(
@@ -228,7 +228,7 @@ def line(scene_factory, k=6, freezing=True):
     with freezing all but the first (the one to be pushed) start frozen."""
     extra = [*FREEZE, "solver.freeze_dwell_s=10"] if freezing else []
     scene = scene_factory(*ROOMY, f"disks.count={k}", *extra)
-    pos = [[-0.015 + i * (2 * R - 1e-6), scene.tracer.radius] for i in range(k)]
+    pos = [[-0.015 + i * (2 * R - 1e-6), scene.tracer.orbit_radius] for i in range(k)]
     spin = np.append(np.zeros(k), -drive.omega(scene))
     frozen = np.arange(k) > 0 if freezing else None
     state = State(

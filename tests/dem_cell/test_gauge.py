@@ -12,7 +12,7 @@ from dem_cell.loop import Simulation, State
 def far_disk_state(scene, offset=0.0):
     """One disk opposite the tracer; tracer displaced ``offset`` along the drive."""
     (px, py), (tx, ty) = gauge.rest_position(scene), gauge.directions(scene)[0]
-    pos = np.array([[-scene.tracer.radius, 0.0], [px + offset * tx, py + offset * ty]])
+    pos = np.array([[-scene.tracer.orbit_radius, 0.0], [px + offset * tx, py + offset * ty]])
     spin = np.array([0.0, -drive.omega(scene)])
     return State(0, np.array([0.00372]), pos, np.zeros((2, 2)), np.zeros(2), spin)
 

@@ -18,7 +18,7 @@ from dem_cell.timescales import quasi_static_factor
 
 def stats(path, scene, rng):
     s = read_series(path)
-    x = s.extra["plate_angle"] * scene.tracer.radius
+    x = s.extra["plate_angle"] * scene.tracer.orbit_radius
     force = s.force[x > 2 * scene.disks.diameters[1]]  # drop the start-up transient
     block = max(1, int(2 * scene.disks.diameters[1] / (x[1] - x[0])))  # blocks of two diameters
     nb = force.size // block

@@ -47,7 +47,7 @@ class TestDisplacementSampling:
                 "output.snapshot_interval_s=0",
             )
             s = read_series(run_scene(scene, tmp_path / f"f{f}.h5"))
-            x = s.extra["plate_angle"] * scene.tracer.radius
+            x = s.extra["plate_angle"] * scene.tracer.orbit_radius
             k = np.arange(1, x.size + 1)
             assert np.max(np.abs(x - k * n * scene.solver.dt * scene.speed)) < 1e-12
             assert x[-1] >= scene.run.displacement - n * scene.solver.dt * scene.speed

@@ -34,7 +34,7 @@ class TestLoadScene:
         assert load_scene(SCENES / name).disks.count > 0
 
     def test_default_scene_is_packaged(self):
-        assert load_scene().tracer.radius == pytest.approx(0.0675)
+        assert load_scene().tracer.orbit_radius == pytest.approx(0.0675)
 
     def test_override_parses_toml_values(self):
         s = load_scene(None, ["tracer.diameter_cm=1.61", "disks.diameters_cm=[0.7, 0.9]"])

@@ -15,15 +15,33 @@ DOCS = Path(__file__).resolve().parents[2] / "docs" / "scene.md"
 #: Filled from other keys by scene_from_table (disks.count from packing_fraction, the sample
 #: interval from sample_displacement when that is set), so a bare section cannot know them.
 DERIVED = {("disks", "count"), ("disks", "packing_fraction"), ("output", "sample_interval")}
+#: Fields renamed for clarity that keep the TOML name of stored runs (``key(toml=...)``): the
+#: tracer's and the pins' position on their orbit, not the size of the disk.
+RENAMED = {("tracer", "orbit_radius"): "radius", ("pin", "orbit_radius"): "radius"}
 
 
 class TestDeclarations:
     def test_toml_name_is_field_and_unit(self):
         for section, keys in SCHEMA.items():
             for toml, spec in keys.items():
-                suffix = toml[len(spec.name) + 1 :]
-                assert toml == spec.name or (toml.startswith(spec.name + "_") and suffix in UNITS)
+                stem = RENAMED.get((section, spec.name), spec.name)
+                suffix = toml[len(stem) + 1 :]
+                assert toml == stem or (toml.startswith(stem + "_") and suffix in UNITS)
                 assert spec.factor == UNITS.get(suffix, (1.0, "1"))[0], (section, toml)
+
+    def test_a_renamed_field_keeps_its_toml_key(self):
+        # the scene file, the stored table (so the fingerprints) and the errors still say
+        # radius_cm; only the Python field is orbit_radius: 12 cm in the file is 0.12 m there
+        scene = scene_from_table({"tracer": {"radius_cm": 12.0}, "pin": {"radius_cm": 20.0}})
+        assert (scene.tracer.orbit_radius, scene.pin.orbit_radius) == pytest.approx((0.12, 0.2))
+        assert scene.table["tracer"]["radius_cm"] == 12.0
+        assert "orbit_radius_cm" not in SCHEMA["tracer"] and "radius_cm" in SCHEMA["pin"]
+
+    def test_disk_radius_is_half_the_diameter(self):
+        # the size, apart from the position: a 1.61 cm tracer is 0.805 cm across its centre
+        scene = scene_from_table({"tracer": {"diameter_cm": 1.61}, "pin": {"diameter_cm": 2.0}})
+        assert scene.tracer.disk_radius == pytest.approx(0.00805, rel=1e-15)
+        assert scene.pin.disk_radius == pytest.approx(0.01, rel=1e-15)
 
     def test_section_defaults_are_the_paper_apparatus_in_si(self):
         # Sec. II of the paper, in SI: disks 0.744 / 0.876 cm, rings 10.5 / 25.4 cm, tracer at
@@ -31,7 +49,7 @@ class TestDeclarations:
         scene = Scene()
         assert scene.disks.diameters == pytest.approx((0.00744, 0.00876), rel=1e-15)
         assert (scene.cell.inner_radius, scene.cell.outer_radius) == pytest.approx((0.105, 0.254))
-        assert scene.tracer.radius == pytest.approx(0.1795, rel=1e-15)
+        assert scene.tracer.orbit_radius == pytest.approx(0.1795, rel=1e-15)
         assert scene.pin.angle == pytest.approx(math.pi, rel=1e-15)
         assert scene.gauge.moving_mass == pytest.approx(4e-3, rel=1e-15)
 
