@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import warnings
+from collections.abc import Iterable
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
@@ -210,54 +211,59 @@ def _events(force: np.ndarray, dt: float, kind: str, resolution: float) -> Event
     )
 
 
-#: Per source, the parameters that identify a run's scene (a dotted prefix) and those in
-#: which runs of one scene may still differ (dotted keys; a trailing dot takes a whole table):
-#: the drive rate, which the cross-run fits are across, and each run's seed, length and
-#: bookkeeping.  Runs of other sources (gauge logs) carry no scene to compare.
-SCENE_PARAMETERS = {
-    "dem": (
-        "scene.",
-        (
-            "scene.drive.frequency_hz",
-            "scene.run.",
-            "scene.output.snapshot_interval_s",
-            "scene.output.checkpoint_interval_s",
-        ),
-    ),
-    "model": ("", ("v", "duration", "sample_dt", "burn_in", "seed", "method", "path")),
-}
+@dataclass(frozen=True)
+class SceneIdentity:
+    """Which parameters of a producer's runs make the scene, and which may differ within it.
 
+    The cross-run fits compare runs of one scene at several drive rates.  What makes a scene
+    is the producer's knowledge, not the analysis's: each producer hands its identity over as
+    data (``dem_cell.runfile.SCENE_IDENTITY``, ``spring_model.model.SCENE_IDENTITY``), and
+    the caller passes them on to :func:`report`, :func:`cross_run` and :func:`mixed_runs`.
 
-def scene_of(source: str, parameters: dict[str, Any]) -> dict[str, Any] | None:
-    """Return the parameters that make a run's scene, flattened; ``None`` if not known.
-
-    Two runs of one scene at different drive rates give the same dictionary
-    (:data:`SCENE_PARAMETERS`).
+    Attributes
+    ----------
+    source : str
+        The run source it describes (the run file's ``source``: ``"dem"``, ``"model"``).
+    prefix : str
+        Dotted prefix of the flattened run parameters that describe the scene (``""``: all).
+    free : tuple of str
+        Dotted keys in which runs of one scene may still differ (a trailing dot takes a whole
+        table): the drive rate, which the cross-run fits are across, and each run's seed,
+        length and bookkeeping.
 
     Examples
     --------
-    >>> scene_of("model", {"n": 10, "k0": 1.0, "v": 1e-3, "seed": 3})
+    >>> model = SceneIdentity("model", "", ("v", "seed"))
+    >>> model.of({"n": 10, "k0": 1.0, "v": 1e-3, "seed": 3})
     {'n': 10, 'k0': 1.0}
     """
-    if source not in SCENE_PARAMETERS:
-        return None
-    prefix, free = SCENE_PARAMETERS[source]
-    flat = _flatten(parameters)
-    return {
-        k: v
-        for k, v in flat.items()
-        if k.startswith(prefix)
-        and not any(k == f or (f.endswith(".") and k.startswith(f)) for f in free)
-    }
+
+    source: str
+    prefix: str
+    free: tuple[str, ...]
+
+    def of(self, parameters: dict[str, Any]) -> dict[str, Any]:
+        """Return the parameters that make a run's scene, flattened to dotted keys.
+
+        Two runs of one scene at different drive rates give the same dictionary.
+        """
+        return {
+            k: v
+            for k, v in _flatten(parameters).items()
+            if k.startswith(self.prefix)
+            and not any(k == f or (f.endswith(".") and k.startswith(f)) for f in self.free)
+        }
 
 
-def mixed_runs(summaries: list[RunSummary]) -> str | None:
+def mixed_runs(summaries: list[RunSummary], identities: Iterable[SceneIdentity]) -> str | None:
     """Say why ``summaries`` must not share a cross-run fit, or return ``None`` if they may.
 
     A fit across runs (k_eff from rate peaks against speed, <F> against ln v) compares runs
     that differ in the drive rate only: runs from different sources (DEM and model), or of
     scenes that differ in anything but the rate, seed and run length, would pool unlike
-    things without a word.
+    things without a word.  ``identities`` say what makes each producer's scene
+    (:class:`SceneIdentity`); runs of a source without one (gauge logs) carry no scene to
+    compare.
     """
     sources = sorted({s.source for s in summaries})
     if len(sources) > 1:
@@ -268,9 +274,10 @@ def mixed_runs(summaries: list[RunSummary]) -> str | None:
             f"the runs come from different sources ({which}); analyse each source's "
             "runs on their own"
         )
-    scenes = [scene_of(s.source, s.parameters) for s in summaries]
-    if any(sc is None for sc in scenes):
+    identity = next((i for i in identities if i.source == sources[0]), None)
+    if identity is None:
         return None
+    scenes = [identity.of(s.parameters) for s in summaries]
     for s, sc in zip(summaries[1:], scenes[1:], strict=True):
         key = next(
             (k for k in sorted(set(scenes[0]) | set(sc)) if scenes[0].get(k) != sc.get(k)), None
@@ -284,12 +291,13 @@ def mixed_runs(summaries: list[RunSummary]) -> str | None:
     return None
 
 
-def cross_run(summaries: list[RunSummary]) -> dict[str, Any]:
+def cross_run(summaries: list[RunSummary], identities: Iterable[SceneIdentity]) -> dict[str, Any]:
     """Fits across runs: k_eff (releases and build-ups) and <F> against ln v.
 
     k_eff needs at least two distinct known drive speeds; the logarithmic fit of the mean
     force against speed needs three.  Missing inputs give ``None``.  Runs that must not be
-    pooled (:func:`mixed_runs`) give ``None`` too, and ``refused`` says why.
+    pooled (:func:`mixed_runs`, by the producers' ``identities``) give ``None`` too, and
+    ``refused`` says why.
     """
     known = [s for s in summaries if s.speed is not None]
     speeds = np.array([s.speed for s in known])
@@ -303,7 +311,7 @@ def cross_run(summaries: list[RunSummary]) -> dict[str, Any]:
     }
     if np.unique(speeds).size < 2:
         return out
-    out["refused"] = mixed_runs(summaries)
+    out["refused"] = mixed_runs(summaries, identities)
     if out["refused"] is not None:
         return out
     for key, attr in (("k_eff", "avalanches"), ("k_eff_buildup", "buildups")):
@@ -353,11 +361,14 @@ UNITS = {
 }
 
 
-def report(summaries: list[RunSummary]) -> dict[str, Any]:
-    """Build the ``dragcell analyze --json`` object: one run at top level, or ``runs`` + fits."""
+def report(summaries: list[RunSummary], identities: Iterable[SceneIdentity]) -> dict[str, Any]:
+    """Build the ``dragcell analyze --json`` object: one run at top level, or ``runs`` + fits.
+
+    ``identities`` is passed on to :func:`cross_run`: what makes each producer's scene.
+    """
     if not summaries:
         raise InputError("no series to analyse")
-    fits_ = cross_run(summaries)
+    fits_ = cross_run(summaries, identities)
     if len(summaries) == 1:
         return {**summaries[0].to_dict(), **fits_, "units": UNITS}
     return {"runs": [s.to_dict() for s in summaries], **fits_, "units": UNITS}

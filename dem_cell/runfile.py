@@ -22,6 +22,7 @@ import numpy as np
 import tomli_w
 
 from analysis.atomic import LOCK_NAME, DirLock
+from analysis.pipeline import SceneIdentity
 from analysis.readers import open_run
 from analysis.runfile import partial_dir, partial_path
 
@@ -41,6 +42,19 @@ COLUMNS = {
 }
 #: Scene keys that may differ when a run is resumed (its length only).
 RESUMABLE = {("run", "revolutions"), ("run", "displacement_cm")}
+#: What makes a DEM run's scene for the fits across runs (:class:`analysis.pipeline.SceneIdentity`):
+#: the stored scene table (:func:`run_parameters`), but for the drive rate the fits are across,
+#: the run table (seed, length) and the output intervals that do not change what is simulated.
+SCENE_IDENTITY = SceneIdentity(
+    "dem",
+    "scene.",
+    (
+        "scene.drive.frequency_hz",
+        "scene.run.",
+        "scene.output.snapshot_interval_s",
+        "scene.output.checkpoint_interval_s",
+    ),
+)
 SNAPSHOT_UNITS = {
     "position": "m",
     "velocity": "m/s",

@@ -17,8 +17,13 @@ from analysis.readers import read_series
 from analysis.runfile import refuse_existing
 from analysis.runlength import check_length
 from analysis.series import DEM_TRANSIENT, FORCE_UNITS, StartupCut, startup_cut
+from dem_cell.runfile import SCENE_IDENTITY as DEM_SCENE
+from spring_model.model import SCENE_IDENTITY as MODEL_SCENE
 
 from .formatting import human_fits, human_summary
+
+#: What makes a run's scene for the fits across runs, as each producer declares it.
+SCENES = (DEM_SCENE, MODEL_SCENE)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -227,7 +232,7 @@ def _run(args: argparse.Namespace) -> int:
         )
         for p in args.files
     ]
-    out = report(summaries)
+    out = report(summaries, SCENES)
     if args.json:
         if out["refused"] is not None:  # stdout is the JSON: say it where a person reads
             print(f"dragcell: warning: no fits across runs: {out['refused']}", file=sys.stderr)

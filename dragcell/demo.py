@@ -21,6 +21,7 @@ from analysis.runfile import refuse_existing
 from spring_model.model import SpringModel, simulate, write_run
 from spring_model.thresholds import Exponential
 
+from .analyze import SCENES
 from .formatting import human_fits, human_summary
 
 #: Drive speeds of the model demo [m/s], spanning the paper's upper decade.
@@ -78,7 +79,7 @@ def run_demo(args: argparse.Namespace) -> int:
         path = write_run(args.out / f"model_v{v:.3g}.h5", run, force=args.force)
         summaries.append(summarize(read_series(path), label=path.name))
         print(human_summary(summaries[-1]))
-    fits = report(summaries)
+    fits = report(summaries, SCENES)
     print(human_fits(fits))
     print(explain_model(summaries, fits, finer=_finer_sampling(args.seed)))
     path = None
@@ -120,7 +121,7 @@ def _finer_sampling(seed: int) -> tuple[float, float]:
             model, duration=2000 * cycle, sample_dt=cycle / (2 * PER_CYCLE), seed=seed + k
         )
         summaries.append(summarize(run.series))
-    fits = cross_run(summaries)
+    fits = cross_run(summaries, SCENES)
     return fits["k_eff"], fits["k_eff_buildup"]
 
 

@@ -26,6 +26,7 @@ from scipy.special import wrightomega
 
 from analysis.errors import InputError
 from analysis.gauge import Gauge, gauge_reading
+from analysis.pipeline import SceneIdentity
 from analysis.runfile import write_series
 from analysis.series import ForceSeries
 
@@ -34,6 +35,12 @@ from .thresholds import Exponential, LogDecay, ThresholdLaw
 #: Most springs a model may have: the paper's n is ~10, and each spring costs ~2 kB of
 #: generator state before it draws anything.
 MAX_SPRINGS = 1_000_000
+#: What makes a model run's "scene" for the fits across runs
+#: (:class:`analysis.pipeline.SceneIdentity`): every parameter of :func:`simulate` but the drive
+#: speed the fits are across, the run's length, sampling, seed, method and file.
+SCENE_IDENTITY = SceneIdentity(
+    "model", "", ("v", "duration", "sample_dt", "burn_in", "seed", "method", "path")
+)
 
 
 @dataclass(frozen=True)

@@ -192,6 +192,22 @@ def test_the_temporary_exemptions_are_still_needed():
     assert EXPERIMENTS_PRIVATE_IMPORTS_TO_REMOVE <= found
 
 
+def test_analysis_names_no_scene_key():
+    # floor 1 knows no producer's scene: which keys make a DEM scene is dem_cell's data
+    # (dem_cell.runfile.SCENE_IDENTITY), handed to the pipeline by the caller
+    from dem_cell.sections import SCHEMA
+
+    keys = {f"{section}.{name}" for section, names in SCHEMA.items() for name in names}
+    found = sorted(
+        (name, k)
+        for name, path in MODULES.items()
+        if name.split(".")[0] == "analysis"
+        for k in keys
+        if k in path.read_text()
+    )
+    assert found == []
+
+
 @pytest.mark.parametrize("name", sorted(MODULES))
 def test_long_modules_are_flagged(name):
     lines = len(MODULES[name].read_text().splitlines())

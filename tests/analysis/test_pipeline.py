@@ -7,10 +7,15 @@ import json
 import numpy as np
 import pytest
 
-from analysis.pipeline import cross_run, mixed_runs, scene_of, summarize
+from analysis.pipeline import cross_run, mixed_runs, summarize
 from analysis.runfile import write_series
 from analysis.series import ForceSeries
+from dem_cell.runfile import SCENE_IDENTITY as DEM
 from dragcell.cli import main
+from spring_model.model import SCENE_IDENTITY as MODEL
+
+#: What the producers say makes their scenes, as the command line passes it.
+SCENES = (DEM, MODEL)
 
 #: A DEM scene table as run files store it (a few sections suffice).
 SCENE = {
@@ -63,29 +68,35 @@ def summaries(*series):
     return [summarize(s, label=f"run{k}") for k, s in enumerate(series)]
 
 
-class TestSceneOf:
+class TestSceneIdentity:
     def test_rate_seed_and_length_are_not_part_of_the_scene(self):
         a, b = dem(0.01, seed=1), dem(0.04, seed=7)
-        assert scene_of("dem", a.parameters) == scene_of("dem", b.parameters)
-        assert "scene.disks.packing_fraction" in scene_of("dem", a.parameters)
-        assert scene_of("model", model(1e-4).parameters) == scene_of(
-            "model", model(1e-3).parameters
-        )
+        assert DEM.of(a.parameters) == DEM.of(b.parameters)
+        assert "scene.disks.packing_fraction" in DEM.of(a.parameters)
+        assert MODEL.of(model(1e-4).parameters) == MODEL.of(model(1e-3).parameters)
 
-    def test_a_gauge_log_has_no_scene(self):
-        assert scene_of("gauge", {"path": "log.csv"}) is None
+    def test_gauge_logs_have_no_scene_to_compare(self):
+        # no producer declares one: two logs of unlike things are pooled, as before
+        logs = [sawtooth(v, source="gauge", parameters={"path": f"{v}.csv"}) for v in (1, 2)]
+        assert mixed_runs(summaries(*logs), SCENES) is None
+
+    def test_without_the_producers_identity_no_scene_is_compared(self):
+        # the analysis knows no scene key of its own: the rule is the producer's data
+        runs = summaries(dem(0.01), dem(0.02, disks__packing_fraction=0.70))
+        assert mixed_runs(runs, ()) is None
+        assert "different scenes" in mixed_runs(runs, SCENES)
 
 
 class TestMixedRuns:
     def test_one_scene_at_several_rates_is_pooled(self):
         runs = summaries(dem(0.01), dem(0.02, seed=2), dem(0.04, seed=3))
-        assert mixed_runs(runs) is None
-        fits = cross_run(runs)
+        assert mixed_runs(runs, SCENES) is None
+        fits = cross_run(runs, SCENES)
         assert fits["refused"] is None and fits["k_eff_buildup"] == pytest.approx(10, rel=1e-6)
 
     def test_dem_and_model_runs_are_not_pooled(self):
         runs = summaries(dem(0.01), model(1e-3), model(2e-3))
-        fits = cross_run(runs)
+        fits = cross_run(runs, SCENES)
         assert "different sources (dem: run0; model: run1, run2)" in fits["refused"]
         assert fits["k_eff"] is fits["k_eff_buildup"] is fits["mean_vs_log_speed"] is None
 
@@ -104,7 +115,7 @@ class TestMixedRuns:
         ],
     )
     def test_scenes_that_differ_in_more_than_the_rate_are_not_pooled(self, runs, key):
-        fits = cross_run(summaries(*runs()))
+        fits = cross_run(summaries(*runs()), SCENES)
         assert (
             fits["refused"].startswith("the runs are of different scenes")
             and key in fits["refused"]
