@@ -13,9 +13,9 @@ import math
 import warnings
 from typing import TYPE_CHECKING
 
+from .gauge import OMEGA_DT_MAX, gauge_step
 from .geometry import pin_centres
 from .schema import SceneError
-from .stability import OMEGA_DT_MAX, gauge_step
 
 if TYPE_CHECKING:
     from .sections import Scene

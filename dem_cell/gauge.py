@@ -15,11 +15,20 @@ tangential spring's tension ``k (|T - A_t| - LEVER)``: positive when the medium 
 along the drive, i.e. when the drag resists the motion of the medium past it.  The gauge's free
 oscillation has frequency ``sqrt(k/m)/(2 pi)`` (``Scene.gauge_resonance``): spectra are only
 meaningful well below it.
+
+The gauge's time-step rule, shared by the scene check and the run's monitor: the spring of
+resonance ``f`` integrated with step ``dt`` by semi-implicit Euler stays bounded up to
+``omega*dt = 2``; :func:`dem_cell.scene.load_scene` admits ``omega*dt <= 0.5``
+(:data:`OMEGA_DT_MAX`, a margin that keeps the spring's phase error small) and suggests a step
+of ``omega*dt = 0.2`` (:data:`OMEGA_DT_SAFE`) when it refuses one; the monitor
+(:func:`dem_cell.observers.check`) names the same numbers when a run that got past the check
+blows up (:func:`gauge_step`, docs/stability.md).
 """
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import pymunk
 
@@ -28,6 +37,31 @@ from .sections import Scene
 
 #: Distance from the tracer to each spring's anchor [m].
 LEVER = 1.0
+#: Largest omega*dt of the gauge a scene may have [-].
+OMEGA_DT_MAX = 0.5
+#: omega*dt of the step suggested instead of a refused one [-].
+OMEGA_DT_SAFE = 0.2
+
+
+class GaugeStep(NamedTuple):
+    """``omega_dt`` = 2 pi f dt [-], ``stable`` (admitted) and the ``safe_dt`` to suggest [s]."""
+
+    omega_dt: float
+    stable: bool
+    safe_dt: float
+
+
+def gauge_step(resonance_hz: float, dt: float) -> GaugeStep:
+    """Check the step ``dt`` [s] of a gauge of resonance ``resonance_hz`` [Hz].
+
+    Examples
+    --------
+    >>> step = gauge_step(100.0, 1e-3)
+    >>> round(step.omega_dt, 3), step.stable, round(step.safe_dt, 6)
+    (0.628, False, 0.000318)
+    """
+    w = 2 * math.pi * resonance_hz  # not drive.omega, the plate's angular speed
+    return GaugeStep(w * dt, w * dt <= OMEGA_DT_MAX, OMEGA_DT_SAFE / w)
 
 
 def rest_position(scene: Scene) -> tuple[float, float]:

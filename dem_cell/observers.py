@@ -15,10 +15,10 @@ import numpy as np
 from .chains import force_chains
 from .contacts import rotation
 from .drive import omega
+from .gauge import OMEGA_DT_MAX, gauge_step
 from .loop import Simulation
 from .scene import InstabilityError
 from .sections import disk_mass
-from .stability import OMEGA_DT_MAX, gauge_step
 from .writers import DemWriter
 
 
