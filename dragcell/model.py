@@ -393,7 +393,7 @@ def _inputs_gauge(series, files):
 
 
 def _run_figures(args: argparse.Namespace) -> int:
-    from spring_model.figures import model_figures
+    from spring_model.paper_figures import model_figures
 
     for path in model_figures(args.out, seed=args.seed, quick=args.quick, force=args.force):
         print(f"wrote {path}")

@@ -8,7 +8,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import pytest  # noqa: E402
 
-import spring_model.figures as figures  # noqa: E402
+import spring_model.paper_figures as figures  # noqa: E402
 from analysis.fits import LinearFit  # noqa: E402
 
 
