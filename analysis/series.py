@@ -1,4 +1,13 @@
-"""The force series shared by the DEM, the spring model and gauge logs, and its start-up cut."""
+"""The force series shared by the DEM, the spring model and gauge logs, and its start-up cut.
+
+:class:`ForceSeries` is what every producer and reader hands to the pipeline: uniform sample
+times [s], the force [N], the drive speed [m/s] when known, the run's source and parameters,
+and any further columns (:func:`validate_samples` holds them to a uniform grid).  The force
+units a user may give (:data:`FORCE_UNITS`, grams-force as the paper's) are converted here.
+:func:`startup_cut` is the one rule of how much start-up drive is left out before any
+statistic (:data:`DEM_TRANSIENT` of a DEM run, nothing of model runs and gauge logs unless
+asked), with the cut and its reason in a :class:`StartupCut`.
+"""
 
 from __future__ import annotations
 

@@ -1,4 +1,11 @@
-"""A short DEM run for ``dragcell demo``: the packaged small scene, a minute or so of wall time."""
+"""A short DEM run for ``dragcell demo``: the packaged small scene, a minute or so of wall time.
+
+:func:`run_demo` runs the packaged default scene (``dem_cell/default.toml``), sampled a little
+more finely than the scene (:data:`SAMPLING`), into the demo folder;
+:func:`save_demo_picture` draws its last snapshot through the polariscope with the tracer and
+pin labelled, a true scale bar (:data:`SCALE_BAR`) and the caption of
+:func:`picture_caption`.
+"""
 
 from __future__ import annotations
 
