@@ -22,7 +22,7 @@ from .exponents import PowerLawInterval, power_law_interval
 from .fits import log_fit, power_law_fit
 from .frames import to_dataframe, to_dataset
 from .gauge import Gauge, GaugeReading, gauge_reading
-from .pipeline import RunSummary, cross_run, report, summarize
+from .pipeline import RunSummary, SceneIdentity, cross_run, report, summarize
 from .readers import read_gauge_log, read_series
 from .runfile import RunWriter, write_series
 from .series import FORCE_UNITS, G_STANDARD, ForceSeries
@@ -41,6 +41,7 @@ __all__ = [
     "PowerLawInterval",
     "RunSummary",
     "RunWriter",
+    "SceneIdentity",
     "TransitionComparison",
     "autocorrelation",
     "below_floor",
