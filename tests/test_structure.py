@@ -23,9 +23,6 @@ WARN_LINES = 800
 #: as (importer, module, name). They are being removed on another branch; the lead deletes this
 #: set when that branch is merged. Nothing else may be added here.
 EXPERIMENTS_PRIVATE_IMPORTS_TO_REMOVE = {
-    ("experiments.results.calibration", "experiments.results.calibration_check", "_check_row"),
-    ("experiments.results.calibration", "experiments.results.calibration_check", "_check_text"),
-    ("experiments.results.calibration", "experiments.results.calibration_figures", "_figure"),
     ("experiments.results.gauge", "experiments.results.gauge_text", "_conditions"),
     ("experiments.results.gauge", "experiments.results.gauge_text", "_criterion"),
     ("experiments.results.gauge", "experiments.results.gauge_text", "_durations"),

@@ -16,7 +16,6 @@ import numpy as np
 import pytest
 
 import experiments.results.calibration as rc
-import experiments.results.calibration_runs as rcr
 from analysis.runfile import write_series
 from analysis.series import ForceSeries
 from experiments.report.data import RunPoint
@@ -83,7 +82,7 @@ class TestCalibratePoint:
             seen.append(series[0])
             raise RuntimeError("stop here")
 
-        monkeypatch.setattr(rcr, "calibrate", spy)
+        monkeypatch.setattr(rc, "calibrate", spy)
         c = rc.calibrate_point(points[0])
         assert c.problem == "RuntimeError: stop here"
         # the first 5 mm of drive (1.77 s) are gone: the series starts one sample past them
@@ -111,7 +110,7 @@ class TestCalibratePoint:
 
     def test_a_non_finite_calibration_is_flagged(self, points, calibrations, monkeypatch):
         bad = dataclasses.replace(calibrations[0].calibration, n=math.nan)
-        monkeypatch.setattr(rcr, "calibrate", lambda series: bad)
+        monkeypatch.setattr(rc, "calibrate", lambda series: bad)
         c = rc.calibrate_point(points[0])
         assert not c.ok and c.problem == "not finite: n"
         assert rc.calibration_table([c])[0]["status"] == "non-finite"
@@ -119,7 +118,7 @@ class TestCalibratePoint:
     def test_a_negative_reset_force_is_reported(self, points, calibrations, monkeypatch):
         cal = calibrations[0].calibration
         neg = dataclasses.replace(cal, f0=-3 * cal.f0_err)
-        monkeypatch.setattr(rcr, "calibrate", lambda series: neg)
+        monkeypatch.setattr(rc, "calibrate", lambda series: neg)
         sec = rc.section(points[:1], compare_ids=("none",))
         assert (
             "f0 < 0 in 1 of 1 usable calibrations (1 by more than two standard errors)" in sec.body
@@ -202,7 +201,7 @@ class TestUnresolvedDurations:
         # Releases of 2.9 samples (the DEM's median): their KS distance is shown in the note
         # but not judged, so a failing duration KS cannot make the verdict.
         from analysis.compare import compare
-        from experiments.results.calibration_check import ModelCheck, _check_row
+        from experiments.results.calibration import ModelCheck, check_row
 
         rng = np.random.default_rng(0)
         s = ForceSeries(np.arange(4000) * 0.01, 1 + 0.1 * rng.exponential(size=4000), 0.01)
@@ -216,6 +215,6 @@ class TestUnresolvedDurations:
             "Δx_c(DEM)/Δx_c(model)",
         ]
         assert short.verdict == "agree"
-        assert "release durations not judged: the DEM's last 2.9 samples" in _check_row(short).note
+        assert "release durations not judged: the DEM's last 2.9 samples" in check_row(short).note
         long = ModelCheck("p", "γ = 0.76", "m", comp, limits, 0.9, (1, 0.1, 1, 0.1), "", 7.0)
         assert long.verdict == "disagree"
