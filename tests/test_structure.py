@@ -23,18 +23,9 @@ WARN_LINES = 800
 #: as (importer, module, name). They are being removed on another branch; the lead deletes this
 #: set when that branch is merged. Nothing else may be added here.
 EXPERIMENTS_PRIVATE_IMPORTS_TO_REMOVE = {
-    ("experiments.results.gauge", "experiments.results.gauge_text", "_conditions"),
-    ("experiments.results.gauge", "experiments.results.gauge_text", "_criterion"),
-    ("experiments.results.gauge", "experiments.results.gauge_text", "_durations"),
-    ("experiments.results.gauge", "experiments.results.gauge_text", "_missing"),
-    ("experiments.results.gauge", "experiments.results.gauge_text", "_slope_text"),
-    ("experiments.results.gauge", "experiments.results.gauge_text", "_table"),
     ("experiments.results.rate", "experiments.results.rate_figures", "_figure"),
     ("experiments.results.rate", "experiments.results.rate_law", "_verdict"),
     ("experiments.results.rate_figures", "experiments.results.rate_law", "_verdict"),
-    ("experiments.results.tracer", "experiments.results.tracer_figures", "_mean_figure"),
-    ("experiments.results.tracer", "experiments.results.tracer_figures", "_pdf_figure"),
-    ("experiments.results.tracer", "experiments.results.tracer_stats", "_exponent"),
 }
 
 

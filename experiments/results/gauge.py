@@ -13,14 +13,18 @@ distribution of event rates (size / duration, located as the half-sample mode of
 the drive speed.  With one speed per run the paper's least-squares slope of the peak against v
 reduces to the ratio peak / v, which is what ``calibrate`` does for a single series.
 
-This module measures each run and reads the fit of q (verdicts, rows, the ``keff_gauge``
-figure); the scan's keys, record and fits are in :mod:`~.gauge_stats`, the rest of the
-section's prose in :mod:`~.gauge_text`.
+The module holds the scan's scene keys and event kinds, :class:`GaugeRun` (the numbers of
+one run, :func:`measure`), the fits the verdicts rest on (:func:`stiffness_exponent`, k_eff =
+A k^q over the per-stiffness means; :func:`paired_slope`, the change of a quantity with the
+gauge with one intercept per packing, :class:`Slope`; :func:`blocked_exponent`, that slope for
+ln k_eff), :func:`design_problem` (when the scan cannot separate the gauge stiffness from its
+moving mass or from the sampling), the section's prose and tables, and :func:`section`.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -28,37 +32,377 @@ from scipy.stats import t as student_t
 
 from analysis import avalanches
 from analysis.errors import InputError
-from analysis.exponents import PowerLawInterval
+from analysis.exponents import PowerLawInterval, power_law_interval
+from analysis.series import GF
 from analysis.stats import mean_sem
 from experiments.report.data import RunPoint
 from experiments.report.verdicts import MIN_EVENT_SAMPLES, Row, Verdict
 
-from .gauge_stats import (
-    KIND_LABEL,
-    KINDS,
-    LEVEL,
-    MASS,
-    STIFFNESS,
-    SWEEP,
-    GaugeRun,
-    Slope,
-    blocked_exponent,
-    design_problem,
-    paired_slope,
-    stiffness_exponent,
+from .sections import Section, by_value, figure, finished, md_table, note_on, progress
+
+SWEEP = "gauge"
+#: Scene keys of the scanned gauge: its stiffness [N/m] and moving mass [g].
+STIFFNESS, MASS = "gauge.stiffness_N_per_m", "gauge.moving_mass_g"
+#: Event kinds: releases (the paper's avalanches, its Fig. 12) and build-ups.
+KINDS = ("release", "buildup")
+KIND_LABEL = {"release": "releases (force drops)", "buildup": "build-ups (force rises)"}
+#: Confidence level of every interval in this section [-].
+LEVEL = 0.95
+
+
+@dataclass(frozen=True)
+class GaugeRun:
+    """The gauge-sweep numbers of one run.
+
+    Attributes
+    ----------
+    point : str
+        Point id.
+    replica : int
+        Replica (packing) index; the same packings are used at every stiffness.
+    stiffness : float
+        Gauge stiffness k [N/m].
+    k_eff : dict of str -> float
+        ``"release"`` / ``"buildup"``: peak event rate over the drive speed [N/m] (NaN when the
+        series has no such event).
+    mean : float
+        Mean drag <F> [N].
+    cv : float
+        std(F) / <F> [-].
+    releases_per_cm : float
+        Number of releases per cm of analysed drive [1/cm].
+    release_samples : float
+        Mean release duration in sampling intervals [-]: a rate peak of events one or two
+        samples long is bounded by size / dt, so this says how far the sampling may set it.
+    moving_mass : float
+        Moving mass of the gauge [kg] (NaN when the scene does not say).
+    """
+
+    point: str
+    replica: int
+    stiffness: float
+    k_eff: dict[str, float]
+    mean: float
+    cv: float
+    releases_per_cm: float
+    release_samples: float
+    moving_mass: float = math.nan
+
+
+@dataclass(frozen=True)
+class Slope:
+    """Common slope of y against x with one intercept per group (paired design).
+
+    Attributes
+    ----------
+    slope, err : float
+        dy/dx and its standard error [unit of y / unit of x] (NaN error without residual dof).
+    dof : int
+        Residual degrees of freedom, runs - groups - 1 [-].
+    half_width : float
+        Half-width of the ``LEVEL`` interval, t_dof * err [unit of y / unit of x].
+    """
+
+    slope: float
+    err: float
+    dof: int
+    half_width: float
+
+    @property
+    def within_noise(self) -> bool:
+        """Whether the interval contains 0 (False when it cannot be formed)."""
+        return bool(np.isfinite(self.half_width) and abs(self.slope) <= self.half_width)
+
+
+def stiffness_exponent(stiffness: ArrayLike, k_eff: ArrayLike) -> PowerLawInterval:
+    """Fit k_eff = A k^q to the per-stiffness means and give the interval of q.
+
+    Parameters
+    ----------
+    stiffness : (m,) array_like
+        Distinct gauge stiffnesses k [N/m], at least 3.
+    k_eff : (m,) array_like
+        Replica mean of k_eff at each k [N/m], > 0.
+
+    Returns
+    -------
+    PowerLawInterval
+        ``exponent_ci`` is the ``LEVEL`` Student-t interval of q (m - 2 dof) from the scatter
+        of the means about the power law.
+
+    Notes
+    -----
+    The means are fitted unweighted: the replicas are the same packings at every k (common
+    random numbers), so they are not independent cases (:func:`power_law_interval`), and a
+    standard error from two replicas is too rough to weight by.
+
+    Examples
+    --------
+    >>> k = np.array([1e3, 2e3, 4e3, 8e3])
+    >>> r = stiffness_exponent(k, 0.1 * k * np.array([1.02, 0.97, 1.01, 0.99]))
+    >>> r.exponent_ci[0] < 1 < r.exponent_ci[1]
+    True
+    """
+    return power_law_interval(stiffness, k_eff, level=LEVEL, n_boot=0)
+
+
+def paired_slope(x: ArrayLike, y: ArrayLike, group: ArrayLike) -> Slope:
+    """Fit y = a_g + b x: one slope, one intercept per group (e.g. per packing).
+
+    Parameters
+    ----------
+    x, y : (n,) array_like
+        Abscissa and ordinate of every run [any units].
+    group : (n,) array_like
+        Label of each run's group (its packing); x and y are centred within each group.
+
+    Returns
+    -------
+    Slope
+        b with its standard error from the within-group residuals, n - groups - 1 dof.
+
+    Notes
+    -----
+    The gauge sweep puts the same packings at every k, so a packing's offset is common to its
+    runs; removing it (the fixed-effects estimator) leaves the scatter that is not shared, the
+    noise against which a change with k is judged.
+
+    Examples
+    --------
+    >>> s = paired_slope([0, 1, 2, 0, 1, 2], [1.0, 1.5, 2.0, 3.0, 3.5, 4.0], [0, 0, 0, 1, 1, 1])
+    >>> round(s.slope, 12), s.dof
+    (0.5, 3)
+    """
+    x, y, g = (np.asarray(v) for v in (x, y, group))
+    xc, yc = x.astype(float).copy(), y.astype(float).copy()
+    for label in np.unique(g):
+        sel = g == label
+        xc[sel] -= xc[sel].mean()
+        yc[sel] -= yc[sel].mean()
+    sxx = float(np.sum(xc * xc))
+    if sxx == 0:
+        raise InputError("paired_slope needs x to vary within at least one group")
+    b = float(np.sum(xc * yc) / sxx)
+    dof = int(x.size - np.unique(g).size - 1)
+    if dof < 1:
+        return Slope(b, math.nan, max(dof, 0), math.nan)
+    err = math.sqrt(float(np.sum((yc - b * xc) ** 2)) / dof / sxx)
+    return Slope(b, err, dof, float(student_t.ppf(0.5 + LEVEL / 2, dof) * err))
+
+
+def release_range(runs: list[GaugeRun]) -> str:
+    """``"lo–hi"`` of the runs' mean release durations in samples (``"n/a"`` without any)."""
+    d = [r.release_samples for r in runs if np.isfinite(r.release_samples)]
+    return f"{min(d):.2g}–{max(d):.2g}" if d else "n/a"
+
+
+def blocked_exponent(runs: list[GaugeRun], kind: str) -> Slope | None:
+    """Fit k_eff ~ k^q with the packings as blocks: ln k_eff on ln k, one intercept each.
+
+    Parameters
+    ----------
+    runs : list of GaugeRun
+        Every measured run of the scan.
+    kind : {"release", "buildup"}
+        Which events' k_eff.
+
+    Returns
+    -------
+    Slope or None
+        The common slope q with its standard error and ``LEVEL`` half-width from the
+        within-packing residuals (:func:`paired_slope`); ``None`` with fewer
+        than 3 runs with that kind of event.
+
+    Notes
+    -----
+    The same packings are used at every k, so a packing's offset in ln k_eff is common to
+    its runs; the fixed-effects slope removes it rather than counting it as noise, which the
+    fit through the replica means does (its interval is the scatter of the means about the
+    line, on m - 2 dof).
+    """
+    good = [r for r in runs if np.isfinite(r.k_eff[kind]) and r.k_eff[kind] > 0]
+    if len(good) < 3 or len({r.stiffness for r in good}) < 2:
+        return None
+    return paired_slope(
+        np.log([r.stiffness for r in good]),
+        np.log([r.k_eff[kind] for r in good]),
+        [r.replica for r in good],
+    )
+
+
+def design_problem(runs: list[GaugeRun]) -> str | None:
+    """Why the scan cannot separate the gauge stiffness from the rest, or ``None``.
+
+    Two problems are checked: the moving mass changed with the stiffness (so any change of
+    k_eff is the stiffness's or the mass's), and the releases last fewer than
+    :data:`~experiments.report.verdicts.MIN_EVENT_SAMPLES` samples on average (so the rate
+    peak is bounded by size / dt, the sampling's, not the medium's).
+    """
+    parts = []
+    masses = {r.moving_mass for r in runs if np.isfinite(r.moving_mass)}
+    if len(masses) > 1:
+        parts.append(
+            f"confounded: the moving mass changed with the stiffness "
+            f"({1e3 * min(masses):g}–{1e3 * max(masses):g} g), so a change of k_eff is the "
+            "stiffness's or the mass's"
+        )
+    d = [r.release_samples for r in runs if np.isfinite(r.release_samples)]
+    if d and np.median(d) < MIN_EVENT_SAMPLES:
+        parts.append(
+            f"releases last {release_range(runs)} samples (< {MIN_EVENT_SAMPLES}), so the rate "
+            "peak is bounded by the sampling"
+        )
+    return "; ".join(parts) or None
+
+
+TITLE = "What k_eff measures: the gauge-stiffness scan"
+PAPER_CLAIM = (
+    "k_eff = (peak dF/dt)/v is the stiffness of the force chains, independent of "
+    "the (much stiffer) gauge"
 )
-from .gauge_text import (
-    PAPER_CLAIM,
-    SEPARATED,
-    TITLE,
-    _conditions,
-    _criterion,
-    _durations,
-    _missing,
-    _slope_text,
-    _table,
+
+
+#: The sweep that separates what the shipped scan confounds, and how to price it.
+SEPARATED = (
+    "`scenes/sweeps/gauge_stiffness.toml` separates them: the stiffness at a fixed moving "
+    "mass, sampled finely enough that a release spans ≥ 5 samples (its cost: `dragcell "
+    "sweep scenes/sweeps/gauge_stiffness.toml --list`; not run yet)."
 )
-from .sections import Section, by_value, figure, finished, note_on
+
+
+def _durations(runs: list[GaugeRun]) -> str:
+    return release_range(runs)
+
+
+def _missing(mine: list[RunPoint], done: list[RunPoint], levels: dict) -> Section:
+    have = ", ".join(f"{k:g}" for k in levels) or "none"
+    why = (
+        f"needs finished points at ≥ 2 gauge stiffnesses; finished: {have} N/m "
+        f"({progress(mine, SWEEP)})"
+        if mine
+        else "no point of the gauge sweep was loaded"
+    )
+    rows = tuple(
+        Row(
+            f"k_eff from {KIND_LABEL[kind]} against the gauge stiffness k",
+            PAPER_CLAIM,
+            "—",
+            Verdict.NOT_MEASURED,
+            why,
+        )
+        for kind in KINDS
+    )
+    return Section(TITLE, f"Not measured yet: {why}.", (), rows)
+
+
+def _conditions(mine: list[RunPoint], done: list[RunPoint]) -> str:
+    p, s = done[0], done[0].series()
+    meta = p.record.get("metadata") or {}
+    res = meta.get("gauge_resonance_hz")
+    rate = p.value("drive.frequency_hz")
+
+    def listed(key: str) -> str:
+        return ", ".join(f"{v:g}" for v in sorted({q.value(key) for q in done}))
+
+    return (
+        f"Runs: {progress(mine, SWEEP)}.  Cell: {meta.get('count', '?')} disks, "
+        f"γ = {p.value('disks.packing_fraction')}, tracer a = "
+        f"{p.value('tracer.diameter_cm')} cm, plate friction μ_b = "
+        f"{p.value('friction.substrate')}, drive "
+        f"{'?' if rate is None else f'{1e3 * rate:g}'} mHz, v = {1e3 * s.speed:.3g} mm/s at "
+        f"the tracer; gauge stiffness k = {listed(STIFFNESS)} N/m with moving mass "
+        f"{listed(MASS)} g"
+        + (f" (resonance {res:.3g} Hz)" if res else "")
+        + f", damping ratio {p.value('gauge.damping_ratio')}; samples every "
+        f"{1e3 * s.dt:.3g} ms (Nyquist frequency {0.5 / s.dt:.3g} Hz); "
+        f"{100 * s.duration * s.speed:.3g} cm of drive analysed per run after "
+        f"{100 * p.startup().transient:.3g} cm of start-up.  k_eff = peak of the event-rate "
+        "distribution (half-sample mode of ln dF/dt, `analysis.avalanches.rate_peak`) over "
+        "v, per run; means ± standard error over replicas (the same packings at every k)."
+    )
+
+
+def _pm(values, scale: float = 1.0, digits: int = 3) -> str:
+    m, e = mean_sem([v * scale for v in values if np.isfinite(v)])
+    if not np.isfinite(m):
+        return "n/a"
+    return f"{m:.{digits}g}" + (f" ± {e:.2g}" if np.isfinite(e) else "")
+
+
+def _table(levels: dict[float, list[GaugeRun]]) -> str:
+    rows = []
+    for k, runs in levels.items():
+        rows.append(
+            [
+                f"{k:g}",
+                str(len(runs)),
+                *(_pm([r.k_eff[kind] for r in runs]) for kind in KINDS),
+                *(_pm([r.k_eff[kind] / k for r in runs]) for kind in KINDS),
+                _pm([r.mean for r in runs], 1 / GF),
+                _pm([r.cv for r in runs]),
+                _pm([r.releases_per_cm for r in runs]),
+            ]
+        )
+    return md_table(
+        [
+            "k [N/m]",
+            "runs",
+            "k_eff releases [N/m]",
+            "k_eff build-ups [N/m]",
+            "k_eff/k releases",
+            "k_eff/k build-ups",
+            "<F> [gf]",
+            "std(F)/<F>",
+            "releases per cm",
+        ],
+        rows,
+    )
+
+
+def _slope_text(slopes: dict[str, Slope], runs: list[GaugeRun], levels: dict) -> str:
+    span = math.log(max(levels) / min(levels))
+    lines = []
+    for name, label, scale, unit in (
+        ("mean", "<F>", 1 / GF, " gf"),
+        ("cv", "std(F)/<F>", 1.0, ""),
+        ("releases_per_cm", "releases per cm", 1.0, " /cm"),
+    ):
+        s = slopes[name]
+        level = float(np.mean([getattr(r, name) for r in runs]))
+        if not np.isfinite(s.err):
+            lines.append(
+                f"- {label}: slope {scale * s.slope:.3g}{unit} per unit ln k, no error "
+                "(too few runs for residual degrees of freedom)."
+            )
+            continue
+        lines.append(
+            f"- {label}: d/d ln k = {scale * s.slope:.3g} ± {scale * s.err:.2g}{unit} "
+            f"({s.dof} dof), i.e. {100 * s.slope * span / level:+.2g}% over the scanned "
+            f"factor {max(levels) / min(levels):g} in k: "
+            + ("within noise" if s.within_noise else "**beyond noise**")
+            + f" (|slope| {'≤' if s.within_noise else '>'} t × s.e. = "
+            f"{scale * s.half_width:.2g}{unit})."
+        )
+    return (
+        "A stiffer gauge should not change the mean drag.  Change with k (common slope "
+        "against ln k with one intercept per packing, so the noise is the run-to-run "
+        f"scatter at fixed packing; within noise = the {100 * LEVEL:.0f}% interval "
+        "contains 0):\n\n" + "\n".join(lines)
+    )
+
+
+def _criterion() -> str:
+    return (
+        "Criterion of the verdicts: the paper reads k_eff as the chains' stiffness, which "
+        "cannot depend on the gauge.  q is fitted to every run with one intercept per "
+        "packing (the same packings at every k are blocks, not replicas).  If q's 95% "
+        "interval contains 1 and excludes 0, k_eff follows the gauge (the DEM's k_eff is the "
+        "gauge's: disagree with that reading); if it contains 0 and excludes 1, it is "
+        "independent of the gauge (agree); otherwise inconclusive.  A scan that changes the "
+        "moving mass with the stiffness, or whose releases last fewer than 5 samples, is "
+        "not judged.  The paper's k_eff is a slope of the peak rate over several speeds; "
+        "with one speed per run it is the ratio peak / v."
+    )
 
 
 def k_eff_of(force: ArrayLike, dt: float, speed: float, kind: str = "release") -> float:

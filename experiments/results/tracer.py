@@ -7,47 +7,329 @@ summing several contacts narrows the scaled distribution towards a Gaussian (the
 model, Sec. IV: a sum of n independent chains tends to a Gaussian of relative width
 ~ 1/sqrt(n)).  The programme's ``tracer`` sweep runs the five diameters of the paper on the
 same packings (seeds) at every a, so every trend here is taken packing by packing
-(:func:`~.tracer_stats.paired_trend`) and the packings are the independent units.  This module
-builds the section (its selection of runs, tables, prose and rows); the statistics are in
-:mod:`~.tracer_stats`, the figures in :mod:`~.tracer_figures`.
+(:func:`paired_trend`) and the packings are the independent units.  :func:`run_stats` reads
+<F>, the width, the excess kurtosis and the tail shape of P(F/<F>) from one finished point;
+:func:`exponent_verdict` and :func:`trend_verdict` judge the power law of <F>(a) and the
+slopes against the paper's claims; :func:`section` selects the runs and builds the tables,
+prose, rows and the two figures (each packing's <F>(a) behind the means and the power law;
+the pooled P(F/<F>) at every diameter and its width against a).
 """
 
 from __future__ import annotations
 
 import math
 from collections import Counter
+from dataclasses import dataclass
 
 import numpy as np
+from matplotlib import colormaps
+from numpy.typing import ArrayLike
 from scipy import stats
 from scipy.stats import t as student_t
 
-from analysis.errors import InputError
-from analysis.exponents import LocalSlope, PowerLawInterval, local_slopes
+from analysis.errors import InputError, require
+from analysis.exponents import LocalSlope, PowerLawInterval, local_slopes, power_law_interval
 from analysis.series import GF
-from analysis.stats import mean_sem
+from analysis.stats import density_histogram, mean_sem
+from analysis.tails import tail_shape
 from experiments.report.data import RunPoint
 from experiments.report.verdicts import Row, Verdict
 
-from .gauge_stats import Slope, paired_slope
+from .gauge import Slope, paired_slope
 from .sections import (
     Section,
     by_value,
+    figure,
     finished,
     md_table,
+    note_on,
     progress,
 )
-from .tracer_figures import _mean_figure, _pdf_figure
-from .tracer_stats import (
-    RATE,
-    SIZE,
-    SWEEP,
-    PairedTrend,
-    RunStats,
-    _exponent,
-    paired_trend,
-    run_stats,
-    trend_verdict,
-)
+
+SWEEP, SIZE, RATE = "tracer", "tracer.diameter_cm", "drive.frequency_hz"
+
+
+@dataclass(frozen=True)
+class RunStats:
+    """One-run statistics of the analysed force series (transient dropped).
+
+    Attributes
+    ----------
+    a_cm : float
+        Tracer diameter [cm].
+    packing : int
+        Seed of the prepared packing (the same at every a).
+    mean : float
+        <F> [N].
+    width : float
+        std(F)/<F> [-] (population std, as the paper's StdDev(F)).
+    kurtosis : float
+        Excess kurtosis of F [-]: 0 for a Gaussian, 6 for an exponential.
+    tail_cv : float
+        Excess CV of F/<F> above 1 (:func:`analysis.tails.tail_shape`) [-]: 1 for an
+        exponential tail, 0.76 for a Gaussian.
+    """
+
+    a_cm: float
+    packing: int
+    mean: float
+    width: float
+    kurtosis: float
+    tail_cv: float
+
+
+@dataclass(frozen=True)
+class PairedTrend:
+    """Slope of a quantity against ln a, taken packing by packing.
+
+    Attributes
+    ----------
+    slope, se : float
+        Mean and standard error over packings of each packing's slope [unit of y per
+        e-fold of a].
+    per_packing : tuple of float
+        Each packing's least-squares slope [unit of y].
+    """
+
+    slope: float
+    se: float
+    per_packing: tuple[float, ...]
+
+    @property
+    def n(self) -> int:
+        """Number of packings [-]."""
+        return len(self.per_packing)
+
+
+def run_stats(p: RunPoint) -> RunStats:
+    """Return the statistics of one finished tracer point.
+
+    The tail statistic's block bootstrap is not used (errors come from the replicas), so it
+    runs with the minimum of resamples.
+    """
+    f = p.series().force
+    mean = float(f.mean())
+    require(mean > 0, f"{p.id}: <F> = {mean:g} N is not positive; P(F/<F>) is undefined")
+    tc, dt = p.summary.get("correlation_time"), p.series().dt
+    block = max(1, int(round(tc / dt))) if tc and np.isfinite(tc) else 1
+    return RunStats(
+        float(p.value(SIZE)),
+        _packing(p),
+        mean,
+        float(f.std() / mean),
+        float(stats.kurtosis(f)),
+        tail_shape(f / mean, threshold=1.0, block=block, n_boot=2).cv,
+    )
+
+
+def paired_trend(a_cm: ArrayLike, packing: ArrayLike, y: ArrayLike) -> PairedTrend:
+    """Slope of ``y`` against ln a per packing, then their mean and standard error.
+
+    Parameters
+    ----------
+    a_cm : (n,) array_like
+        Tracer diameter of each run [cm].
+    packing : (n,) array_like
+        Packing (seed) of each run.
+    y : (n,) array_like
+        The quantity, one value per run [any unit].
+
+    Returns
+    -------
+    PairedTrend
+
+    Notes
+    -----
+    A packing's own spread (a denser or looser preparation moves y at every a alike) drops
+    out of its slope, so the error of the mean slope is the scatter of the trend alone.  Only
+    packings with at least 3 diameters and a finite y at each enter; at least 2 are needed.
+
+    Examples
+    --------
+    >>> a = np.tile([1.0, 2.0, 4.0], 2)
+    >>> t = paired_trend(a, np.repeat([1, 2], 3), np.log(a) * -0.1 + np.repeat([0.5, 0.7], 3))
+    >>> round(t.slope, 12), round(t.se, 12), t.n
+    (-0.1, 0.0, 2)
+    """
+    a, k, v = np.asarray(a_cm, float), np.asarray(packing), np.asarray(y, float)
+    slopes = []
+    for label in np.unique(k):
+        sel = (k == label) & np.isfinite(v)
+        if np.unique(a[sel]).size >= 3:
+            slopes.append(float(np.polyfit(np.log(a[sel]), v[sel], 1)[0]))
+    require(
+        len(slopes) >= 2, f"{len(slopes)} packing(s) at >= 3 diameters; a paired trend needs >= 2"
+    )
+    mean, se = mean_sem(slopes)
+    return PairedTrend(mean, se, tuple(slopes))
+
+
+def exponent_verdict(fit: PowerLawInterval) -> Verdict:
+    """Judge "faster than linear": the exponent's 95 % interval above 1, at or below, or across.
+
+    Returns "agree" if the interval lies above 1, "disagree" if at or below 1, else
+    "inconclusive".
+    """
+    lo, hi = fit.exponent_ci
+    return Verdict.AGREE if lo > 1 else Verdict.DISAGREE if hi <= 1 else Verdict.INCONCLUSIVE
+
+
+def trend_verdict(trend: PairedTrend) -> Verdict:
+    """Judge "falls with a": "agree" if the slope is negative beyond 2 se, "disagree" if positive.
+
+    Within 2 se of zero (or without an error) the verdict is "inconclusive".
+    """
+    if not np.isfinite(trend.se):
+        return Verdict.INCONCLUSIVE
+    return (
+        Verdict.AGREE
+        if trend.slope + 2 * trend.se < 0
+        else Verdict.DISAGREE
+        if trend.slope - 2 * trend.se > 0
+        else Verdict.INCONCLUSIVE
+    )
+
+
+def _packing(p: RunPoint) -> int:
+    seed = p.value("run.seed")
+    return int(seed if seed is not None else p.record.get("seed", p.record.get("replica", 0)))
+
+
+def _exponent(sizes: np.ndarray, means: list[tuple[float, float]]) -> PowerLawInterval:
+    """Power law through the replica means, its error from their scatter about the line.
+
+    Means, not single runs: the same packings at every a are common random numbers, not
+    independent cases (:func:`analysis.exponents.power_law_interval`).  No sigma is passed:
+    the standard error over replicas is mostly the packing-to-packing spread, which moves the
+    mean at every a alike and so cannot move the exponent; the scatter of the means about the
+    line holds what can (the noise particular to each a, and any curvature).
+    """
+    return power_law_interval(sizes, np.array([m for m, _ in means]), n_boot=200)
+
+
+def _packings_behind(ax, runs: list[RunStats], value) -> None:
+    """Draw ``value(run)`` against a for each packing, light, behind the means."""
+    for k, label in enumerate(sorted({r.packing for r in runs})):
+        mine = sorted((r.a_cm, value(r)) for r in runs if r.packing == label)
+        ax.plot(
+            *np.array(mine).T,
+            "o-",
+            color="0.75",
+            ms=3,
+            lw=0.7,
+            label="one packing" if k == 0 else None,
+        )
+
+
+def _mean_figure(runs: list[RunStats], sizes, means, fit: PowerLawInterval):
+    fig, axes = figure(1, 1, size=(6.0, 5.0))
+    ax = axes[0, 0]
+    _packings_behind(ax, runs, lambda r: r.mean / GF)
+    f = np.array([m for m, _ in means]) / GF
+    err = np.nan_to_num(np.array([e for _, e in means]) / GF)
+    ax.errorbar(sizes, f, err, fmt="o", color="k", capsize=3, label="mean ± se over packings")
+    grid = np.geomspace(sizes[0], sizes[-1], 50)
+    lo, hi = fit.exponent_ci
+    ax.plot(
+        grid,
+        fit.fit.prefactor * grid**fit.fit.exponent / GF,
+        "-",
+        color="#06c",
+        label=f"fit: p = {fit.fit.exponent:.2f} [{lo:.2f}, {hi:.2f}] (95 %)",
+    )
+    mid = math.exp(np.log(sizes).mean())
+    ax.plot(
+        grid,
+        math.exp(np.log(f).mean()) * grid / mid,
+        ":",
+        color="#c30",
+        label="slope 1 (linear), for reference",
+    )
+    ax.set(
+        xscale="log",
+        yscale="log",
+        xlabel="tracer diameter a [cm]",
+        ylabel="<F> [gf]",
+        title="Mean drag against tracer diameter",
+    )
+    ax.set_xticks(sizes, [f"{a:g}" for a in sizes])
+    ax.minorticks_off()
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2, fontsize=7.5)
+    if exponent_verdict(fit) == Verdict.INCONCLUSIVE:
+        _note(ax, f"inconclusive: the 95 % interval of p, [{lo:.2f}, {hi:.2f}], contains 1")
+    _log_ticks(ax)
+    return fig
+
+
+def _pdf_figure(groups, runs: list[RunStats], sizes, widths, trend: PairedTrend | None):
+    fig, axes = figure(1, 2, size=(10.0, 4.6))
+    ax = axes[0, 0]
+    scaled = {
+        a: np.concatenate([p.series().force / p.series().force.mean() for p in groups[a]])
+        for a in sizes
+    }
+    top = max(float(np.quantile(x, 0.9995)) for x in scaled.values())
+    edges = np.linspace(0.0, top, 61)
+    # viridis from small (dark) to large tracers
+    colours = [colormaps["viridis"](0.85 * i / max(1, sizes.size - 1)) for i in range(sizes.size)]
+    for a, c in zip(sizes, colours, strict=True):
+        d = density_histogram(scaled[a], bins=edges)
+        keep = d.density > 0
+        ax.plot(d.centers[keep], d.density[keep], "-", color=c, label=f"a = {a:g} cm")
+    ax.plot(edges, np.exp(-edges), ":", color="0.4", label="exp(-x), for reference")
+    ax.set(
+        yscale="log",
+        xlabel="F/<F> [-]",
+        ylabel="P(F/<F>) [-]",
+        title="(a) P(F/<F>), replicas pooled",
+    )
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=3, fontsize=7.5)
+    ax = axes[0, 1]
+    _packings_behind(ax, runs, lambda r: r.width)
+    w = np.array([m for m, _ in widths])
+    ax.errorbar(
+        sizes,
+        w,
+        np.nan_to_num([e for _, e in widths]),
+        fmt="o",
+        color="k",
+        capsize=3,
+        label="mean ± se over packings",
+    )
+    slope = "" if trend is None else f": slope vs ln a {trend.slope:+.3f} ± {trend.se:.3f}"
+    ax.set(
+        xscale="log",
+        xlabel="tracer diameter a [cm]",
+        ylabel="std(F)/<F> [-]",
+        title=f"(b) width of P(F/<F>){slope}",
+    )
+    ax.set_xticks(sizes, [f"{a:g}" for a in sizes])
+    ax.minorticks_off()
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2, fontsize=7.5)
+    if trend is None:
+        _note(ax, "trend not measured: fewer than 2 packings at >= 3 diameters")
+    elif trend_verdict(trend) == Verdict.INCONCLUSIVE:
+        _note(ax, f"trend inconclusive: the slope is within 2 se of 0 ({trend.n} packings)")
+    return fig
+
+
+def _note(ax, text: str) -> None:
+    """Write ``text`` in a band added above the data, so that the note covers none of it."""
+    lo, hi = ax.get_ylim()
+    if ax.get_yscale() == "log":
+        ax.set_ylim(lo, hi * (hi / lo) ** 0.25)
+    else:
+        ax.set_ylim(lo, hi + 0.25 * (hi - lo))
+    note_on(ax, text)
+
+
+def _log_ticks(ax) -> None:
+    """Label five round values on a log y axis (a narrow range may hold no power of ten)."""
+    lo, hi = ax.get_ylim()
+    ticks = [float(f"{t:.2g}") for t in np.geomspace(lo, hi, 7)[1:-1]]
+    ax.set_yticks(ticks, [f"{t:g}" for t in ticks])
+    ax.set_ylim(lo, hi)
+
 
 #: Fewest tracer diameters for a power law with an interval (t on m - 2 >= 1 dof).
 MIN_SIZES = 3
