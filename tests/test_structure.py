@@ -19,14 +19,6 @@ FLOORS = {"analysis": 1, "dem_cell": 2, "spring_model": 2, "experiments": 3, "dr
 #: Above this a module is flagged, not failed: modules are cut by concept, not by length,
 #: and a long one is a prompt to ask whether it holds two ideas.
 WARN_LINES = 800
-#: TEMPORARY, must be empty: the private names that experiments/ imports across modules today,
-#: as (importer, module, name). They are being removed on another branch; the lead deletes this
-#: set when that branch is merged. Nothing else may be added here.
-EXPERIMENTS_PRIVATE_IMPORTS_TO_REMOVE = {
-    ("experiments.results.rate", "experiments.results.rate_figures", "_figure"),
-    ("experiments.results.rate", "experiments.results.rate_law", "_verdict"),
-    ("experiments.results.rate_figures", "experiments.results.rate_law", "_verdict"),
-}
 
 
 def _modules() -> dict[str, Path]:
@@ -156,7 +148,7 @@ def test_no_import_circle():
 @pytest.mark.parametrize("name", sorted(MODULES))
 def test_no_private_name_is_imported_across_modules(name):
     # what a sibling needs is public with a docstring, or the two modules were one concept
-    found = _private_imports(name, MODULES[name]) - EXPERIMENTS_PRIVATE_IMPORTS_TO_REMOVE
+    found = _private_imports(name, MODULES[name])
     assert not found, f"{name} imports private names: {sorted(found)}"
 
 
@@ -172,12 +164,6 @@ def test_the_private_rule_sees_both_import_forms(tmp_path):
         ("analysis.m", "analysis.series", "_cut"),
         ("analysis.m", "dem_cell.scene", "_late"),
     }
-
-
-def test_the_temporary_exemptions_are_still_needed():
-    # an entry whose import is gone must leave the set, so that it shrinks to empty
-    found = set().union(*(_private_imports(n, p) for n, p in MODULES.items()))
-    assert EXPERIMENTS_PRIVATE_IMPORTS_TO_REMOVE <= found
 
 
 def test_analysis_names_no_scene_key():
