@@ -166,7 +166,7 @@ def _run_gamma_c(args: argparse.Namespace) -> int:
 def _split(path: Path):
     """Return the load split per run of a sweep directory, or of a table written before."""
     from analysis.errors import InputError
-    from experiments.report.data import load_points
+    from experiments.comparison.run_points import load_points
     from experiments.results.causes import read_split, split_runs
 
     if path.is_dir():

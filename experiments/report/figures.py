@@ -1,6 +1,6 @@
 """The report's figures: DEM counterparts of the paper's experimental figures (Figs. 1c-20).
 
-Each ``fig_*`` function takes a :class:`~experiments.report.families.ReportData` and returns a
+Each ``fig_*`` function takes a :class:`~experiments.comparison.families.ReportData` and returns a
 matplotlib :class:`~matplotlib.figure.Figure` (Agg canvas, no pyplot), or raises
 :class:`~experiments.report.panels.Skip` naming what the sweeps lack.  :data:`FIGURES` lists them
 with the paper figure they mirror, in the paper's order (figure numbers follow the order of the

@@ -2,7 +2,7 @@
 
 The force network and its photoelastic image, force series, <F>(gamma) with the fitted gamma_c,
 P(F), spectra and <F^2> across packing fractions, and P(F/<F>) across rates and packing
-fractions together; each ``fig_*`` takes a :class:`~experiments.report.families.ReportData`
+fractions together; each ``fig_*`` takes a :class:`~experiments.comparison.families.ReportData`
 and returns a figure or raises :class:`~experiments.report.panels.Skip`.
 """
 
@@ -15,9 +15,9 @@ from matplotlib.figure import Figure
 from analysis import plots, spectra, stats
 from analysis.critical import reduced_packing
 from analysis.series import GF
+from experiments.comparison.families import ReportData
+from experiments.comparison.run_points import GAMMA, RATE, SIZE
 
-from .data import GAMMA, RATE, SIZE
-from .families import ReportData
 from .panels import Skip, figure, need, pdfs, series_panels, three, val
 
 

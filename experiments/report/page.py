@@ -3,7 +3,7 @@
 :func:`write_report` reads one or more sweep output directories, draws every figure of
 :data:`experiments.report.figures.FIGURES` the sweeps have the axes for (the others are listed with
 the reason they were skipped), builds the paper-vs-DEM table of
-:func:`experiments.report.claims.comparison` and writes::
+:func:`experiments.comparison.claims.comparison` and writes::
 
     REPORT_DIR/index.html         the page: table, figures, notes, the list of points
     REPORT_DIR/<figure>.png       one image per drawn figure
@@ -30,14 +30,14 @@ from analysis.atomic import replacing_dir
 from analysis.errors import InputError
 from analysis.runfile import package_versions
 from analysis.series import GF
+from experiments.comparison.claims import comparison, conditions
+from experiments.comparison.families import ReportData
+from experiments.comparison.run_points import load_points
+from experiments.comparison.verdicts import Row
 from experiments.sweeps.layout import Status, SweepDir, read_declaration
 
-from .claims import comparison, conditions
-from .data import load_points
-from .families import ReportData
 from .figures import FIGURES
 from .panels import Skip
-from .verdicts import Row
 
 #: Marker in the page's ``<meta name="generator">``; a directory holding it may be replaced.
 GENERATOR = "dragcell report"

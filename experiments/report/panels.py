@@ -17,9 +17,8 @@ from matplotlib.figure import Figure
 
 from analysis import plots, stats
 from analysis.series import GF
-
-from .data import GAMMA, RATE, SIZE
-from .families import Family, ReportData
+from experiments.comparison.families import Family, ReportData
+from experiments.comparison.run_points import GAMMA, RATE, SIZE
 
 
 class Skip(Exception):  # noqa: N818 -- a signal, not an error

@@ -1,7 +1,7 @@
 """The report's figures along the drive rate: DEM counterparts of the paper's Figs. 2-12.
 
 Force series, <F> and std(F), P(F), spectra, C(t) and the avalanche statistics at several rates
-and their collapses; each ``fig_*`` takes a :class:`~experiments.report.families.ReportData` and
+and their collapses; each ``fig_*`` takes a :class:`~experiments.comparison.families.ReportData` and
 returns a figure or raises :class:`~experiments.report.panels.Skip`.
 """
 
@@ -12,9 +12,9 @@ from matplotlib.figure import Figure
 
 from analysis import avalanches, correlation, plots, spectra
 from analysis.series import GF
+from experiments.comparison.families import ReportData
+from experiments.comparison.run_points import GAMMA, RATE, SIZE
 
-from .data import GAMMA, RATE, SIZE
-from .families import ReportData
 from .panels import AXIS_NAMES, Skip, figure, need, pdfs, series_panels, three, val
 
 

@@ -2,7 +2,7 @@
 
 The product form F = f1(a) f2(omega) f3(r) fitted to the DEM with each of its factors, and <F>
 against the tracer diameter at each rate; each ``fig_*`` takes a
-:class:`~experiments.report.families.ReportData` and returns a figure or raises
+:class:`~experiments.comparison.families.ReportData` and returns a figure or raises
 :class:`~experiments.report.panels.Skip`.
 """
 
@@ -13,9 +13,9 @@ from matplotlib.figure import Figure
 
 from analysis.critical import reduced_packing
 from analysis.series import GF
+from experiments.comparison.families import ReportData
+from experiments.comparison.run_points import GAMMA, RATE, SIZE
 
-from .data import GAMMA, RATE, SIZE
-from .families import ReportData
 from .panels import Skip, figure
 
 

@@ -28,8 +28,8 @@ from analysis import avalanches, correlation
 from analysis.compare import Comparison, compare
 from analysis.series import GF, ForceSeries
 from analysis.stats import mean_sem
-from experiments.report.data import GAMMA, SIZE, RunPoint
-from experiments.report.verdicts import MIN_EVENT_SAMPLES, TOL, Row, Verdict
+from experiments.comparison.run_points import GAMMA, SIZE, RunPoint
+from experiments.comparison.verdicts import MIN_EVENT_SAMPLES, TOL, Row, Verdict
 from spring_model.calibrate import Calibration, calibrate
 from spring_model.model import simulate
 
@@ -180,7 +180,7 @@ class ModelCheck:
         Why there is no comparison (empty otherwise).
     release_samples : float
         Mean DEM release duration in sampling intervals [-]; below
-        :data:`~experiments.report.verdicts.MIN_EVENT_SAMPLES` the durations are mostly the
+        :data:`~experiments.comparison.verdicts.MIN_EVENT_SAMPLES` the durations are mostly the
         lattice of whole samples and their KS distance is shown but not judged.
     """
 

@@ -31,7 +31,7 @@ from analysis.stats import mean_sem
 from dem_cell.hold import protocol_cost
 from dem_cell.load_paths import run_load_split
 from dem_cell.scene import load_scene
-from experiments.report.data import RunPoint
+from experiments.comparison.run_points import RunPoint
 
 from .sections import Section, figure, finished, md_table, note_on, progress
 

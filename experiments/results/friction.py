@@ -20,7 +20,7 @@ from scipy import stats
 
 from analysis.errors import require
 from analysis.stats import mean_sem
-from experiments.report.paper import PAPER
+from experiments.comparison.paper import PAPER
 
 #: The normalisation of the paper's Eq. 3 (f1 for its a = 1.25 cm tracer) [-].
 EQ3_NORM = 14.51

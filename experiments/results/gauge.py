@@ -35,8 +35,8 @@ from analysis.errors import InputError
 from analysis.exponents import PowerLawInterval, power_law_interval
 from analysis.series import GF
 from analysis.stats import mean_sem
-from experiments.report.data import RunPoint
-from experiments.report.verdicts import MIN_EVENT_SAMPLES, Row, Verdict
+from experiments.comparison.run_points import RunPoint
+from experiments.comparison.verdicts import MIN_EVENT_SAMPLES, Row, Verdict
 
 from .sections import Section, by_value, figure, finished, md_table, note_on, progress
 
@@ -235,7 +235,7 @@ def design_problem(runs: list[GaugeRun]) -> str | None:
 
     Two problems are checked: the moving mass changed with the stiffness (so any change of
     k_eff is the stiffness's or the mass's), and the releases last fewer than
-    :data:`~experiments.report.verdicts.MIN_EVENT_SAMPLES` samples on average (so the rate
+    :data:`~experiments.comparison.verdicts.MIN_EVENT_SAMPLES` samples on average (so the rate
     peak is bounded by size / dt, the sampling's, not the medium's).
     """
     parts = []

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from analysis.inference import cluster_bootstrap
-from experiments.report.data import RunPoint
+from experiments.comparison.run_points import RunPoint
 
 from .sections import Section, finished, md_table
 

@@ -14,8 +14,8 @@ from scipy import stats
 
 from analysis.series import GF
 from analysis.stats import mean_sem
-from experiments.report.data import RunPoint
-from experiments.report.paper import PAPER
+from experiments.comparison.paper import PAPER
+from experiments.comparison.run_points import RunPoint
 
 from .friction import paper_eq3_gf
 from .packing import GAMMA, MU, replica_means

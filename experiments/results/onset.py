@@ -30,9 +30,9 @@ from analysis.onset import (
     onset_analysis,
 )
 from analysis.series import GF
-from experiments.report.data import RunPoint
-from experiments.report.paper import PAPER
-from experiments.report.verdicts import Row, Verdict
+from experiments.comparison.paper import PAPER
+from experiments.comparison.run_points import RunPoint
+from experiments.comparison.verdicts import Row, Verdict
 from experiments.sweeps.layout import read_summary
 
 from .friction import paper_eq3_gf

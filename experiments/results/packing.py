@@ -15,8 +15,8 @@ import numpy as np
 from analysis.series import GF
 from analysis.stats import mean_sem
 from dem_cell.scene import load_scene
-from experiments.report.data import RunPoint
-from experiments.report.paper import PAPER
+from experiments.comparison.paper import PAPER
+from experiments.comparison.run_points import RunPoint
 
 from .friction import PAPER_REFERENCE_GF, fit_plate_friction
 from .sections import Section, by_value, figure, finished, md_table, progress

@@ -29,10 +29,10 @@ import numpy as np
 from analysis.atomic import replacing_dir
 from analysis.errors import InputError
 from analysis.inference import holm
-from experiments.report.claims import comparison
-from experiments.report.data import RunPoint, load_points
-from experiments.report.families import ReportData
-from experiments.report.verdicts import Row, Verdict
+from experiments.comparison.claims import comparison
+from experiments.comparison.families import ReportData
+from experiments.comparison.run_points import RunPoint, load_points
+from experiments.comparison.verdicts import Row, Verdict
 from experiments.sweeps.layout import Status, read_summary
 
 from .sections import Section, finished, md_table
@@ -59,7 +59,7 @@ SECTIONS = (
     "calibration:section",
     "causes:section",
 )
-#: Quantities of :func:`experiments.report.claims.comparison` that a section measures better.
+#: Quantities of :func:`experiments.comparison.claims.comparison` that a section measures better.
 REPLACED = (
     "critical packing fraction γ_c",
     "exponent β of <F> ~ (γ − γ_c)^β",

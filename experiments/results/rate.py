@@ -2,7 +2,7 @@
 
 Geng & Behringer find <F> growing slowly, as a logarithm, with the rotation rate (their
 Fig. 3b, and f2 = 22.802 + 2.588 log10(omega) of the product form, Eq. 3): a relative growth
-of :data:`~experiments.report.paper.PAPER_RATE_PER_DECADE` = 0.18 <F> per decade at
+of :data:`~experiments.comparison.paper.PAPER_RATE_PER_DECADE` = 0.18 <F> per decade at
 omega_0 = 5e-4 Hz.  They trace it to slow relaxation (ageing) of the force network.  Rigid
 Coulomb disks have no such relaxation, so in quasi-static flow the DEM's <F> is expected not
 to grow at all; this section measures by how much it can grow.
@@ -36,8 +36,8 @@ from analysis.errors import InputError, require
 from analysis.readers import read_series
 from analysis.series import GF
 from analysis.stats import mean_sem
-from experiments.report.paper import PAPER, PAPER_RATE_PER_DECADE
-from experiments.report.verdicts import Row, Verdict
+from experiments.comparison.paper import PAPER, PAPER_RATE_PER_DECADE
+from experiments.comparison.verdicts import Row, Verdict
 
 from .sections import Section, figure, md_table, note_on
 

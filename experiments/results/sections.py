@@ -3,8 +3,8 @@
 Every part of the programme (:mod:`experiments.results.page`) is a function of the finished points
 of its sweeps that returns a :class:`Section`: a Markdown body, figures (matplotlib ``Figure``
 objects drawn without pyplot, saved by the page) and rows of the paper-vs-DEM table
-(:class:`experiments.report.verdicts.Row`).  A section whose sweep is missing or unfinished still
-returns one, saying so, so the page always shows what has and has not been measured.
+(:class:`experiments.comparison.verdicts.Row`).  A section whose sweep is missing or unfinished
+still returns one, saying so, so the page always shows what has and has not been measured.
 """
 
 from __future__ import annotations
@@ -15,8 +15,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from matplotlib.figure import Figure
 
-from experiments.report.data import RunPoint
-from experiments.report.verdicts import Row
+from experiments.comparison.run_points import RunPoint
+from experiments.comparison.verdicts import Row
 from experiments.sweeps.layout import Status
 
 

@@ -32,8 +32,8 @@ from analysis.exponents import LocalSlope, PowerLawInterval, local_slopes, power
 from analysis.series import GF
 from analysis.stats import density_histogram, mean_sem
 from analysis.tails import tail_shape
-from experiments.report.data import RunPoint
-from experiments.report.verdicts import Row, Verdict
+from experiments.comparison.run_points import RunPoint
+from experiments.comparison.verdicts import Row, Verdict
 
 from .gauge import Slope, paired_slope
 from .sections import (

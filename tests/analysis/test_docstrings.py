@@ -16,7 +16,7 @@ MODULES = [
     "analysis.exponents",
     "analysis.jsondata",
     "analysis.pipeline",
-    "experiments.report.verdicts",
+    "experiments.comparison.verdicts",
 ]
 
 

@@ -9,7 +9,7 @@ from analysis.errors import InputError
 from analysis.onset import Interval
 from dem_cell.runner import run_scene
 from dem_cell.scene import load_scene
-from experiments.report.data import RunPoint
+from experiments.comparison.run_points import RunPoint
 from experiments.results import causes
 from experiments.sweeps.layout import Status
 

@@ -2,7 +2,7 @@
 
 import math
 
-from experiments.report.verdicts import Row, Verdict
+from experiments.comparison.verdicts import Row, Verdict
 from experiments.results.page import family_text
 
 

@@ -5,7 +5,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from experiments.report.data import RunPoint
+from experiments.comparison.run_points import RunPoint
 from experiments.results import mu_b
 from experiments.sweeps.layout import Status
 

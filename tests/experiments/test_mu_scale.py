@@ -3,7 +3,7 @@ from pathlib import Path
 import numpy as np
 
 from analysis.series import GF
-from experiments.report.data import RunPoint
+from experiments.comparison.run_points import RunPoint
 from experiments.results.mu_scale import pair_ratios, section
 
 GAMMAS = np.round(np.linspace(0.56, 0.80, 13), 3)

@@ -5,7 +5,7 @@ from pathlib import Path
 import numpy as np
 
 from analysis.series import GF
-from experiments.report.data import RunPoint
+from experiments.comparison.run_points import RunPoint
 from experiments.results.onset import PAPER_FLOOR_GF, onset_section, runs_of, section
 
 GAMMAS = np.round(np.concatenate([np.arange(0.50, 0.70, 0.01), np.arange(0.70, 0.785, 0.02)]), 3)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from analysis.series import GF
-from experiments.report.data import RunPoint
+from experiments.comparison.run_points import RunPoint
 from experiments.results.onset import PAPER_FLOOR_GF
 from experiments.results.packing import friction_section, packing_section
 

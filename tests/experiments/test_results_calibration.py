@@ -18,7 +18,7 @@ import pytest
 import experiments.results.calibration as rc
 from analysis.runfile import write_series
 from analysis.series import ForceSeries
-from experiments.report.data import RunPoint
+from experiments.comparison.run_points import RunPoint
 from spring_model import Exponential, SpringModel, simulate
 
 N, K0, F0, MEAN, V = 10, 2.0, 0.002, 0.01, 2.83e-3  # [-], [N/m], [N], [N], [m/s]

@@ -21,7 +21,7 @@ import pytest
 import experiments.results.gauge as rg
 from analysis.runfile import write_series
 from analysis.series import ForceSeries
-from experiments.report.data import RunPoint
+from experiments.comparison.run_points import RunPoint
 
 #: The four stiffnesses of the real scan [N/m] with the masses in step [g] (resonance fixed).
 GAUGES = ((1000.0, 4.0), (2000.0, 8.0), (4000.0, 16.0), (8000.0, 32.0))

@@ -9,7 +9,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 
 from analysis.runfile import write_series
 from analysis.series import ForceSeries
-from experiments.report.paper import PAPER, PAPER_RATE_PER_DECADE
+from experiments.comparison.paper import PAPER, PAPER_RATE_PER_DECADE
 from experiments.results import rate as rr
 
 RADIUS = 0.1795  # tracer radius of the paper cell [m]

@@ -4,7 +4,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 
 from analysis.runfile import write_series
 from analysis.series import ForceSeries
-from experiments.report.data import RunPoint
+from experiments.comparison.run_points import RunPoint
 from experiments.results import tracer as rt
 
 SIZES = (0.744, 0.876, 1.25, 1.61, 1.93)  # the paper's tracer diameters [cm]

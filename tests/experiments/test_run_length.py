@@ -7,7 +7,7 @@ import numpy as np
 
 from analysis.runfile import write_series
 from analysis.series import ForceSeries
-from experiments.report.data import RunPoint
+from experiments.comparison.run_points import RunPoint
 from experiments.results.packing import _short_window, _stationarity
 
 SPEED, DT, DURATION = 0.01, 0.1, 40.0  # m/s, s, s: 0.40 m of drive, 400 samples

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from analysis.series import ForceSeries
-from experiments.report import blocked
-from experiments.report.claims import CAUSES
-from experiments.report.data import RunPoint
+from experiments.comparison import blocked
+from experiments.comparison.claims import CAUSES
+from experiments.comparison.run_points import RunPoint
 from experiments.sweeps.layout import Status
 
 DIAMETERS = [0.744, 0.876]  # mean 0.81 cm, the paper's

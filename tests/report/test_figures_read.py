@@ -14,8 +14,8 @@ import pytest
 from matplotlib.container import ErrorbarContainer
 from matplotlib.lines import Line2D
 
-from experiments.report.data import load_points
-from experiments.report.families import ReportData
+from experiments.comparison.families import ReportData
+from experiments.comparison.run_points import load_points
 from experiments.report.figures import FIGURES
 from experiments.report.panels import Skip
 

@@ -7,12 +7,12 @@ import re
 import pytest
 
 from analysis.errors import InputError
-from experiments.report.claims import comparison, conditions
-from experiments.report.data import load_points
-from experiments.report.families import ReportData
+from experiments.comparison.claims import comparison, conditions
+from experiments.comparison.families import ReportData
+from experiments.comparison.run_points import load_points
+from experiments.comparison.verdicts import value_range
 from experiments.report.figures import FIGURES
 from experiments.report.page import write_report
-from experiments.report.verdicts import value_range
 
 
 def rows_of(index):

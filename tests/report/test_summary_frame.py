@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from analysis.errors import InputError
-from experiments.report.data import load_points
+from experiments.comparison.run_points import load_points
 from experiments.sweeps.layout import summary_frame
 
 

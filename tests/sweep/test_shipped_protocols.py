@@ -21,7 +21,7 @@ FULL = [p for p in SWEEPS if p not in QUICK]
 QUICK_CORE_HOURS = 4 / 60 / 3.1
 #: The axis each quick protocol scans and the fewest values the report fits on it take: a
 #: rate family >= 3 rates (<F> against ln v), a size family >= 3 sizes (<F> ~ a^p), both
-#: experiments/report/families.py; the gamma_c fit >= 6 packing fractions (analysis.critical).
+#: experiments/comparison/families.py; the gamma_c fit >= 6 packing fractions (analysis.critical).
 QUICK_AXES = {  # (scene attribute, fewest distinct values)
     "rate_quick": ("drive.frequency", 3),
     "tracer_quick": ("tracer.diameter", 3),

@@ -1,10 +1,11 @@
 """Families of report points and the paper's laws fitted to them.
 
-:class:`ReportData` holds the finished points of the sweeps (:mod:`experiments.report.data`)
-and groups them into *families* (:class:`Family`) that vary along one control parameter with
-everything else fixed (the drive rate omega, the packing fraction gamma, the tracer diameter
-a), and fits the paper's laws to them: gamma_c and beta, <F^2> against r, <F> against ln omega
-and against a, the tail shapes and the product form (:mod:`experiments.report.product`).
+:class:`ReportData` holds the finished points of the sweeps
+(:mod:`experiments.comparison.run_points`) and groups them into *families* (:class:`Family`)
+that vary along one control parameter with everything else fixed (the drive rate omega, the
+packing fraction gamma, the tracer diameter a), and fits the paper's laws to them: gamma_c and
+beta, <F^2> against r, <F> against ln omega and against a, the tail shapes and the product form
+(:mod:`experiments.comparison.product`).
 Replicas (and equal parameter sets from different directories) are averaged; the error of an
 average is the standard error over replicas, or for a single run the batch-means error of the
 series (10 contiguous blocks).
@@ -25,9 +26,9 @@ from analysis.stats import mean_sem
 from analysis.tails import TailShape, tail_shape
 from experiments.sweeps.layout import Status
 
-from .data import GAMMA, RATE, SIZE, RunPoint, unique_runs
 from .paper import PAPER
 from .product import ProductFit, fit_product
+from .run_points import GAMMA, RATE, SIZE, RunPoint, unique_runs
 
 #: Scene keys that do not change the physics of a point and so do not split families.
 NEUTRAL = ("run.", "output.snapshot_interval_s", "output.checkpoint_interval_s")

@@ -3,7 +3,7 @@
 :class:`Verdict` is what a row says of a claim ("agree", "disagree", "inconclusive", "not
 measured"), :class:`Row` one row of the table, :data:`TOL` the tolerances of the verdicts,
 :data:`TOL_ORIGIN` where each comes from, and :func:`value_range` the ``"lo–hi"`` text of a
-range; the rows themselves, claim by claim, are built in :mod:`~experiments.report.claims`.
+range; the rows themselves, claim by claim, are built in :mod:`~experiments.comparison.claims`.
 """
 
 from __future__ import annotations

@@ -15,8 +15,8 @@ from scipy.optimize import least_squares
 
 from analysis import critical
 
-from .data import GAMMA, RATE, SIZE, RunPoint
 from .paper import PAPER
+from .run_points import GAMMA, RATE, SIZE, RunPoint
 
 
 @dataclass(frozen=True)

@@ -1,13 +1,13 @@
 """The paper-vs-DEM table built claim by claim, with each verdict's criterion.
 
-:func:`comparison` builds one :class:`~experiments.report.verdicts.Row` per claim (gamma_c,
+:func:`comparison` builds one :class:`~experiments.comparison.verdicts.Row` per claim (gamma_c,
 beta, the spectral exponent, the tails of P(F/<F>) and of the avalanches, dx_c, <F^2>, the
 growth with a and omega, the product form) from a
-:class:`~experiments.report.families.ReportData`; each says "agree", "disagree",
+:class:`~experiments.comparison.families.ReportData`; each says "agree", "disagree",
 "inconclusive" or "not measured" and states the criterion
-(:data:`~experiments.report.verdicts.TOL`) and, for a disagreement, its possible causes
+(:data:`~experiments.comparison.verdicts.TOL`) and, for a disagreement, its possible causes
 (:data:`CAUSES`).  The rows over one value per run (spectrum, tails, Delta x_c) are judged
-with the shared packings as blocks in :mod:`~experiments.report.blocked`.  :func:`conditions`
+with the shared packings as blocks in :mod:`~experiments.comparison.blocked`.  :func:`conditions`
 is the sentence on the runs behind the numbers.
 """
 

@@ -11,12 +11,13 @@ the same few packings (seeds).  Each row here therefore
   (:func:`analysis.inference.cluster_bootstrap`),
 - shows the spread of the per-condition means beside it, and
 - judges against a band around the paper's value whose origin is stated
-  (:data:`~experiments.report.verdicts.TOL_ORIGIN`): agree when the interval lies inside the
+  (:data:`~experiments.comparison.verdicts.TOL_ORIGIN`): agree when the interval lies inside the
   band, disagree when it lies outside, inconclusive otherwise, with the p-value of the null
   that the verdict rejects (for the page's family-wise rule).
 
 Avalanche durations of a few samples are mostly the lattice of whole samples, so that row is
-judged only when the events are resolved (:data:`~experiments.report.verdicts.MIN_EVENT_SAMPLES`).
+judged only when the events are resolved
+(:data:`~experiments.comparison.verdicts.MIN_EVENT_SAMPLES`).
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ import numpy as np
 from analysis.inference import ClusterEstimate, cluster_bootstrap
 from analysis.tails import tail_shape
 
-from .data import RunPoint
+from .run_points import RunPoint
 from .verdicts import MIN_EVENT_SAMPLES, TOL, TOL_ORIGIN, Row, Verdict
 
 
