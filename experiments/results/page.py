@@ -18,7 +18,6 @@ always says how many points each number rests on.
 
 from __future__ import annotations
 
-import importlib
 import shutil
 from collections.abc import Callable
 from datetime import UTC, datetime
@@ -33,8 +32,10 @@ from experiments.comparison.claims import comparison
 from experiments.comparison.families import ReportData
 from experiments.comparison.run_points import RunPoint, load_points
 from experiments.comparison.verdicts import Row, Verdict
+from experiments.report.page import write_report
 from experiments.sweeps.layout import Status, read_summary
 
+from . import calibration, causes, gauge, mu_b, mu_scale, onset, packing, rate, tracer
 from .sections import Section, finished, md_table
 
 #: The programme's sweeps, in page order: name -> what it measures.
@@ -47,17 +48,20 @@ SWEEPS = {
     "gauge": "k_eff against the gauge",
     "gauge_stiffness": "k_eff against the gauge stiffness at a fixed moving mass (not run yet)",
 }
-#: Section builders of the points, in page order ("module:function" in this package).
-SECTIONS = (
-    "packing:friction_section",
-    "packing:packing_section",
-    "mu_scale:section",
-    "onset:section",
-    "mu_b:section",
-    "tracer:section",
-    "gauge:section",
-    "calibration:section",
-    "causes:section",
+#: A section builder: the points of every sweep loaded -> its part of the page.
+SectionBuilder = Callable[[list[RunPoint]], Section]
+#: Section builders of the points, in page order (the rate study's section, which reads its
+#: own directory, is placed fourth when given).
+SECTIONS: tuple[SectionBuilder, ...] = (
+    packing.friction_section,
+    packing.packing_section,
+    mu_scale.section,
+    onset.section,
+    mu_b.section,
+    tracer.section,
+    gauge.section,
+    calibration.section,
+    causes.section,
 )
 #: Quantities of :func:`experiments.comparison.claims.comparison` that a section measures better.
 REPLACED = (
@@ -77,7 +81,7 @@ def write_results(
     out: str | Path,
     rate_dir: str | Path | None = None,
     *,
-    sections: tuple[str, ...] = SECTIONS,
+    sections: tuple[SectionBuilder, ...] = SECTIONS,
     force: bool = False,
 ) -> Path:
     """Write the programme's results page; return ``OUT/results.md``.
@@ -94,8 +98,9 @@ def write_results(
         :func:`analysis.atomic.replacing_dir`).
     rate_dir : path-like, optional
         The rate study's output directory (``dragcell rate-study``), for the rate section.
-    sections : tuple of str
-        Section builders, ``"module:function"`` in this package (default :data:`SECTIONS`).
+    sections : tuple of callable
+        Section builders, each taking the loaded points and returning a
+        :class:`~experiments.results.sections.Section` (default :data:`SECTIONS`).
     force : bool
         Replace an earlier results directory.
     """
@@ -110,9 +115,9 @@ def write_results(
         raise InputError(f"--out {out}: holds earlier results; add --force to replace them")
     dirs = {name: runs / name for name in SWEEPS if (runs / name / "sweep.json").is_file()}
     points = load_points(list(dirs.values())) if dirs else []
-    built = [_section(spec)(points) for spec in sections]
+    built = [build(points) for build in sections]
     if rate_dir is not None:
-        built.insert(min(3, len(built)), _section("rate:section")(Path(rate_dir)))
+        built.insert(min(3, len(built)), rate.section(Path(rate_dir)))
     with replacing_dir(out, force=force) as tmp:
         for section in built:
             for stem, fig in section.figures:
@@ -121,8 +126,6 @@ def write_results(
             shutil.copyfile(root / "summary.csv", tmp / f"{name}-summary.csv")
         report_dirs = [dirs[n] for n in ("packing", "tracer") if n in dirs]
         if finished([p for p in points if p.sweep in ("packing", "tracer")]):
-            from experiments.report.page import write_report
-
             write_report(report_dirs, tmp / "report")
         (tmp / "results.md").write_text(_page(built, points, dirs, runs, rate_dir))
     return out / "results.md"
@@ -136,11 +139,6 @@ def table_rows(sections: list[Section], points: list[RunPoint]) -> list[Row]:
         return rows
     taken = {r.quantity for r in rows} | set(REPLACED)
     return rows + [r for r in comparison(ReportData(mine)) if r.quantity not in taken]
-
-
-def _section(spec: str) -> Callable:
-    module, _, func = spec.partition(":")
-    return getattr(importlib.import_module(f"{__package__}.{module}"), func)
 
 
 def _page(sections, points, dirs, runs, rate_dir) -> str:
