@@ -187,3 +187,35 @@ def test_long_modules_are_flagged(name):
     lines = len(MODULES[name].read_text().splitlines())
     if lines > WARN_LINES:
         warnings.warn(f"{name}: {lines} lines; does it hold one concept?", stacklevel=1)
+
+
+#: Floors inside ``experiments`` (CONTRIBUTING): the sweeps at the bottom; the data read from
+#: them (the points, families, fits and verdicts of :mod:`experiments.comparison`, the sweep
+#: planner, the per-run calibration table); the pages and studies built on that data; the
+#: results page, which also embeds the sweep report, on top.  Units on one floor know nothing
+#: of each other.
+EXPERIMENTS_FLOORS = {
+    "experiments.sweeps": 1,
+    "experiments.comparison": 2,
+    "experiments.plan": 2,
+    "experiments.calibration": 2,
+    "experiments.report": 3,
+    "experiments.studies": 3,
+    "experiments.results": 4,
+}
+
+
+def _experiments_unit(module: str) -> str | None:
+    """The unit of :data:`EXPERIMENTS_FLOORS` that ``module`` belongs to (None: the package)."""
+    return next((u for u in EXPERIMENTS_FLOORS if module == u or module.startswith(u + ".")), None)
+
+
+@pytest.mark.parametrize("name", sorted(m for m in MODULES if m.startswith("experiments.")))
+def test_no_import_runs_up_or_across_inside_experiments(name):
+    unit = _experiments_unit(name)
+    assert unit is not None, f"{name}: on no floor of EXPERIMENTS_FLOORS"
+    for target in GRAPH[name]:
+        other = _experiments_unit(target) if target.startswith("experiments") else None
+        if other is None or other == unit:
+            continue
+        assert EXPERIMENTS_FLOORS[other] < EXPERIMENTS_FLOORS[unit], f"{name} imports {target}"
