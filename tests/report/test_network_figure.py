@@ -10,7 +10,7 @@ import pytest
 from dem_cell.runner import run_scene
 from dem_cell.scene import load_scene
 from experiments.comparison.run_points import GAMMA
-from experiments.report.packing_figures import fig_network
+from experiments.report.figures import fig_network
 
 #: On the tiny scene: 0.2 cm of drive with a snapshot every 0.2 s (three).
 OVERRIDES = ["output.snapshot_interval_s=0.2", "run.displacement_cm=0.2"]

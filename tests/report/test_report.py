@@ -73,7 +73,7 @@ class TestConditions:
 
 class TestFigures:
     def test_the_spectra_gamma_key_covers_no_data(self, synthetic_sweeps):
-        from experiments.report.packing_figures import fig_spectra_gamma
+        from experiments.report.figures import fig_spectra_gamma
 
         fig = fig_spectra_gamma(ReportData(load_points(synthetic_sweeps[:1])))
         fig.canvas.draw()
