@@ -35,7 +35,7 @@ from experiments.comparison.verdicts import Row, Verdict
 from experiments.report.page import write_report
 from experiments.sweeps.layout import Status, read_summary
 
-from . import calibration, causes, gauge, mu_b, mu_scale, onset, packing, rate, tracer
+from . import calibration, causes, friction, gauge, mu_b, mu_scale, onset, packing, rate, tracer
 from .sections import Section, finished, md_table
 
 #: The programme's sweeps, in page order: name -> what it measures.
@@ -53,8 +53,8 @@ SectionBuilder = Callable[[list[RunPoint]], Section]
 #: Section builders of the points, in page order (the rate study's section, which reads its
 #: own directory, is placed fourth when given).
 SECTIONS: tuple[SectionBuilder, ...] = (
-    packing.friction_section,
-    packing.packing_section,
+    friction.section,
+    packing.section,
     mu_scale.section,
     onset.section,
     mu_b.section,

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from matplotlib.figure import Figure
 
+from analysis.stats import mean_sem
 from experiments.comparison.run_points import RunPoint
 from experiments.comparison.verdicts import Row
 from experiments.sweeps.layout import Status
@@ -89,3 +90,23 @@ def md_table(header: list[str], rows: list[list[str]]) -> str:
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     lines += ["| " + " | ".join(r) + " |" for r in rows]
     return "\n".join(lines)
+
+
+def replica_means(points: list[RunPoint], key: str) -> tuple[np.ndarray, ...]:
+    """Per value of ``key``: the value, <F> mean and its standard error over replicas [N].
+
+    A value with one replica gets that run's batch-means error instead.
+    """
+    x, mean, err = [], [], []
+    for value, group in by_value(points, key).items():
+        m, e = mean_sem([p.summary["mean"] for p in group])
+        if len(group) == 1:
+            e = group[0].stat("mean")[1]
+        x.append(value), mean.append(m), err.append(e)
+    return np.array(x, float), np.array(mean), np.array(err)
+
+
+def run_thirds(p: RunPoint) -> list[float]:
+    """<F> over the first, middle and last third of the analysed run, over its whole mean."""
+    f = p.series().force
+    return [float(np.mean(t) / np.mean(f)) for t in np.array_split(f, 3)]

@@ -5,8 +5,8 @@ import pytest
 
 from analysis.series import GF
 from experiments.comparison.run_points import RunPoint
+from experiments.results import friction, packing
 from experiments.results.onset import PAPER_FLOOR_GF
-from experiments.results.packing import friction_section, packing_section
 
 GAMMAS = np.round(np.linspace(0.56, 0.80, 13), 3)
 
@@ -47,7 +47,7 @@ def rows(section):
 
 
 def test_the_packing_section_describes_and_leaves_the_verdicts_to_the_onset_section():
-    sec = packing_section(packing_points(paper_law))
+    sec = packing.section(packing_points(paper_law))
     assert not sec.rows and not sec.figures
     assert "| 0.645 |" not in sec.body and "| 0.56 | 3 |" in sec.body
 
@@ -66,7 +66,7 @@ def test_the_friction_section_recovers_a_known_mu_b():
     ]
     for k, p in enumerate(pts):
         p.record["seed"] = k // 4
-    sec = friction_section(pts)
+    sec = friction.section(pts)
     assert "**mu_b = 0.423," in sec.body
     assert "Per packing: 0.467, 0.420, 0.382" in sec.body
 

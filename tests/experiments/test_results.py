@@ -3,7 +3,7 @@ import shutil
 import pytest
 
 from analysis.errors import InputError
-from experiments.results import onset, packing
+from experiments.results import friction, onset, packing
 from experiments.results.page import GENERATOR, write_results
 from experiments.sweeps.execution import run_sweep
 from experiments.sweeps.file import load_sweep
@@ -27,7 +27,7 @@ def test_the_page_shows_what_ran_what_did_not_and_the_files_it_rests_on(runs, tm
     page = write_results(
         runs,
         out,
-        sections=(packing.friction_section, packing.packing_section, onset.section),
+        sections=(friction.section, packing.section, onset.section),
     ).read_text()
     assert page.startswith(GENERATOR)
     # three packing fractions are too few for a transition: said in the table, not fitted
@@ -40,10 +40,10 @@ def test_the_page_shows_what_ran_what_did_not_and_the_files_it_rests_on(runs, tm
     assert (out / "report" / "index.html").is_file()
     # a second run replaces the first only with force, and leaves no temporary directory
     with pytest.raises(InputError, match="holds earlier results; add --force"):
-        write_results(runs, out, sections=(packing.packing_section,))
+        write_results(runs, out, sections=(packing.section,))
     (out / "results.md").write_text((out / "results.md").read_text() + "my edit\n")
     with pytest.warns(UserWarning, match="results.md: edited since it was written"):
-        write_results(runs, out, sections=(packing.packing_section,), force=True)
+        write_results(runs, out, sections=(packing.section,), force=True)
     assert "plate friction" not in (out / "results.md").read_text()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["results"]
 

@@ -8,7 +8,8 @@ import numpy as np
 from analysis.runfile import write_series
 from analysis.series import ForceSeries
 from experiments.comparison.run_points import RunPoint
-from experiments.results.packing import _short_window, _stationarity
+from experiments.results.friction import run_length_text
+from experiments.results.packing import stationarity_text
 
 SPEED, DT, DURATION = 0.01, 0.1, 40.0  # m/s, s, s: 0.40 m of drive, 400 samples
 
@@ -41,7 +42,7 @@ def test_a_ramp_gives_its_analytic_window_thirds_and_refit(tmp_path):
     ]
     mu = np.array([p.value("friction.substrate") for p in done])
     seeds = np.array([p.record["seed"] for p in done])
-    text = _short_window(done, mu, seeds)
+    text = run_length_text(done, mu, seeds)
     assert "<F> is 0.87" in text
     thirds = re.search(r"thirds of the run: ([^;]*) of the whole", text).group(1)
     values = [float(v.split(" ± ")[0]) for v in thirds.split(", ")]
@@ -66,6 +67,6 @@ def test_a_flat_run_levels_off_in_every_band(tmp_path):
             "summary": {"mean": float(f.mean())},
         }
         done.append(RunPoint("packing", f"p{k}", "ok", record, path, 0.0))
-    text = _stationarity(done)
+    text = stationarity_text(done)
     assert text.count("(levels off)") == 3
     assert "still changing" not in text
