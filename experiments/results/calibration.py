@@ -33,7 +33,7 @@ from experiments.comparison.verdicts import MIN_EVENT_SAMPLES, TOL, Row, Verdict
 from spring_model.calibrate import Calibration, calibrate
 from spring_model.model import simulate
 
-from .sections import Section, by_value, figure, finished, md_table, progress
+from .section import Section, by_value, figure, finished, md_table, progress
 
 #: The sweeps calibrated and their axis: scene key, symbol, unit, figure stem.
 SWEEPS = {

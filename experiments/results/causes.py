@@ -33,7 +33,7 @@ from dem_cell.load_paths import run_load_split
 from dem_cell.scene import load_scene
 from experiments.comparison.run_points import RunPoint
 
-from .sections import Section, figure, finished, md_table, note_on, progress
+from .section import Section, figure, finished, md_table, note_on, progress
 
 #: The sweep whose snapshots the load split reads.
 SPLIT_SWEEP = "packing_onset"

@@ -27,7 +27,7 @@ from dem_cell.scene import load_scene
 from experiments.comparison.paper import PAPER
 from experiments.comparison.run_points import RunPoint
 
-from .sections import (
+from .section import (
     Section,
     by_value,
     figure,

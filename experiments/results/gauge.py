@@ -38,7 +38,7 @@ from analysis.stats import mean_sem
 from experiments.comparison.run_points import RunPoint
 from experiments.comparison.verdicts import MIN_EVENT_SAMPLES, Row, Verdict
 
-from .sections import Section, by_value, figure, finished, md_table, note_on, progress
+from .section import Section, by_value, figure, finished, md_table, note_on, progress
 
 SWEEP = "gauge"
 #: Scene keys of the scanned gauge: its stiffness [N/m] and moving mass [g].

@@ -18,7 +18,7 @@ import numpy as np
 from analysis.inference import cluster_bootstrap
 from experiments.comparison.run_points import RunPoint
 
-from .sections import Section, finished, md_table
+from .section import Section, finished, md_table
 
 MU = "friction.substrate"
 #: Sweeps of the pair: the packing sweep at the first fit, its repeat at the refit.

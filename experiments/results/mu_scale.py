@@ -19,7 +19,7 @@ from experiments.comparison.run_points import RunPoint
 
 from .friction import MU, paper_eq3_gf
 from .packing import GAMMA
-from .sections import Section, figure, finished, md_table, note_on, progress, replica_means
+from .section import Section, figure, finished, md_table, note_on, progress, replica_means
 
 #: Sweep names: the packing sweep at the first fit, and its repeat at the refit.
 BASE, REPEAT = "packing", "packing_mu"

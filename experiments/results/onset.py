@@ -36,7 +36,7 @@ from experiments.comparison.verdicts import Row, Verdict
 from experiments.sweeps.layout import read_summary
 
 from .friction import paper_eq3_gf
-from .sections import Section, figure, finished, md_table, note_on
+from .section import Section, figure, finished, md_table, note_on
 
 _GAMMA, _MU = "disks.packing_fraction", "scene.friction.substrate"
 #: The paper's range of gamma is 0.561 .. 0.761; the DEM's 0.78 belongs to it, 0.80 (the

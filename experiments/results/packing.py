@@ -15,7 +15,7 @@ from experiments.comparison.paper import PAPER
 from experiments.comparison.run_points import RunPoint
 
 from .friction import MU
-from .sections import Section, by_value, finished, md_table, progress, run_thirds
+from .section import Section, by_value, finished, md_table, progress, run_thirds
 
 GAMMA = "disks.packing_fraction"
 

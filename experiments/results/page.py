@@ -3,7 +3,7 @@
 :func:`write_results` reads the programme's sweeps (``friction``, ``packing``, ``tracer``,
 ``gauge``: ``scenes/sweeps/*.toml``) from one runs directory and the rate study
 (``docs/rate.md``) from another, assembles one
-:class:`~experiments.results.sections.Section` per part of the programme, and writes::
+:class:`~experiments.results.section.Section` per part of the programme, and writes::
 
     OUT/results.md              the page: the paper-vs-DEM table, every section, the cost of
                                 each protocol and the commands that regenerate it
@@ -36,7 +36,7 @@ from experiments.report.page import write_report
 from experiments.sweeps.layout import Status, read_summary
 
 from . import calibration, causes, friction, gauge, mu_b, mu_scale, onset, packing, rate, tracer
-from .sections import Section, finished, md_table
+from .section import Section, finished, md_table
 
 #: The programme's sweeps, in page order: name -> what it measures.
 SWEEPS = {
@@ -100,7 +100,7 @@ def write_results(
         The rate study's output directory (``dragcell rate-study``), for the rate section.
     sections : tuple of callable
         Section builders, each taking the loaded points and returning a
-        :class:`~experiments.results.sections.Section` (default :data:`SECTIONS`).
+        :class:`~experiments.results.section.Section` (default :data:`SECTIONS`).
     force : bool
         Replace an earlier results directory.
     """

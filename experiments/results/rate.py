@@ -39,7 +39,7 @@ from analysis.stats import mean_sem
 from experiments.comparison.paper import PAPER, PAPER_RATE_PER_DECADE
 from experiments.comparison.verdicts import Row, Verdict
 
-from .sections import Section, figure, md_table, note_on
+from .section import Section, figure, md_table, note_on
 
 #: Top of the quasi-static range shipped by the rate study [Hz] (docs/rate.md: 10 mHz by
 #: judgement; the strict rule ends at 2.5 mHz, :data:`STRICT_TOP_HZ`).

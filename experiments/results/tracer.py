@@ -36,7 +36,7 @@ from experiments.comparison.run_points import RunPoint
 from experiments.comparison.verdicts import Row, Verdict
 
 from .gauge import Slope, paired_slope
-from .sections import (
+from .section import (
     Section,
     by_value,
     figure,

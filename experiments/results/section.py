@@ -1,4 +1,4 @@
-"""The pieces a results page is assembled from, and the small statistics they share.
+"""A section of the results page (:class:`Section`) and the small pieces every section uses.
 
 Every part of the programme (:mod:`experiments.results.page`) is a function of the finished points
 of its sweeps that returns a :class:`Section`: a Markdown body, figures (matplotlib ``Figure``
