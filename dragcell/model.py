@@ -292,7 +292,7 @@ def _run_model(args: argparse.Namespace) -> int:
 def _run_calibrate(args: argparse.Namespace) -> int:
     from analysis.compare import replica_verdict
     from analysis.readers import read_series
-    from experiments.calibration import run_axes, write_json, write_table
+    from experiments.calibration_table import run_axes, write_json, write_table
     from spring_model.calibrate import calibrate
     from spring_model.simulated import calibrate_by_simulation, simulate_like
 

@@ -198,7 +198,7 @@ EXPERIMENTS_FLOORS = {
     "experiments.sweeps": 1,
     "experiments.comparison": 2,
     "experiments.plan": 2,
-    "experiments.calibration": 2,
+    "experiments.calibration_table": 2,
     "experiments.report": 3,
     "experiments.studies": 3,
     "experiments.results": 4,
