@@ -380,7 +380,7 @@ class TestDemo:
         monkeypatch.setattr(dem_cell.demo, "run_demo", short_dem)
         # 0.2 cm of drive is shorter than the default start-up of a DEM run (3.5 cm), which
         # the demo and `analyze` leave out; here a 0.5 mm one (the rule is tested in
-        # tests/sweep/test_sweep_commands.py::TestOneStartUpRule)
+        # tests/experiments/sweeps/test_sweep_commands.py::TestOneStartUpRule)
         monkeypatch.setattr(analysis.series, "DEM_TRANSIENT", 5e-4)
         assert main(["demo", "--out", str(tmp_path)]) == 0
         captured = capsys.readouterr()

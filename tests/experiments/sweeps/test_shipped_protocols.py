@@ -11,7 +11,7 @@ from dem_cell.scene import load_scene, scene_from_table
 from dem_cell.timescales import quasi_static_factor
 from experiments.sweeps.file import load_sweep
 
-SCENES = Path(__file__).parents[2] / "scenes"
+SCENES = Path(__file__).parents[3] / "scenes"
 SWEEPS = sorted((SCENES / "sweeps").glob("*.toml"))
 QUICK = [p for p in SWEEPS if p.stem.endswith("_quick")]
 FULL = [p for p in SWEEPS if p not in QUICK]

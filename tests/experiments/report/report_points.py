@@ -56,6 +56,6 @@ def synthetic(scene, out):
             force,
             scene.speed,
             "synthetic",
-            {"law": "tests/report/report_points.py"},
+            {"law": "tests/experiments/report/report_points.py"},
         ),
     )

@@ -1,12 +1,15 @@
+"""The packing sweep's section: the table per gamma, no verdicts, and its stationarity prose."""
+
 from pathlib import Path
 
 import numpy as np
-import pytest
 
-from analysis.series import GF
+from analysis.runfile import write_series
+from analysis.series import GF, ForceSeries
 from experiments.comparison.run_points import RunPoint
-from experiments.results import friction, packing
+from experiments.results import packing
 from experiments.results.onset import PAPER_FLOOR_GF
+from experiments.results.packing import stationarity_text
 
 GAMMAS = np.round(np.linspace(0.56, 0.80, 13), 3)
 
@@ -52,28 +55,23 @@ def test_the_packing_section_describes_and_leaves_the_verdicts_to_the_onset_sect
     assert "| 0.645 |" not in sec.body and "| 0.56 | 3 |" in sec.body
 
 
-def test_the_friction_section_recovers_a_known_mu_b():
-    # packing s gives <F> = 13.8 gf (mu_b / 0.42) c_s, c_s = 0.9, 1.0, 1.1: a power law, so the
-    # log-log interpolation is exact and packing s crosses at 0.42 / c_s; the mean of the
-    # three is 0.42 (1/0.9 + 1 + 1/1.1) / 3 = 0.4228
-    scale = (0.9, 1.0, 1.1)
-    pts = [
-        point(
-            "friction", 4 * s + k, {"friction": {"substrate": mu}}, 13.8 * GF * mu / 0.42 * scale[s]
-        )
-        for s in range(3)
-        for k, mu in enumerate((0.3, 0.4, 0.5, 0.6))
-    ]
-    for k, p in enumerate(pts):
-        p.record["seed"] = k // 4
-    sec = friction.section(pts)
-    assert "**mu_b = 0.423," in sec.body
-    assert "Per packing: 0.467, 0.420, 0.382" in sec.body
+SPEED, DT, DURATION = 0.01, 0.1, 40.0  # m/s, s, s: 0.40 m of drive, 400 samples
 
 
-def test_the_drawn_paper_law_is_eq3_at_its_ends():
-    from experiments.results.friction import PAPER_REFERENCE_GF, paper_eq3_gf
-
-    # Eq. 3 at r = 0 is the floor F_c, and at gamma = 0.754 the reference force of the mu_b fit
-    assert paper_eq3_gf(0.645) == pytest.approx(PAPER_FLOOR_GF, rel=1e-12)
-    assert paper_eq3_gf(0.754) == pytest.approx(PAPER_REFERENCE_GF, rel=1e-12)
+def test_a_flat_run_levels_off_in_every_band(tmp_path):
+    # a constant force at a different level per run (the limit case): every third equals the
+    # whole mean exactly, last minus middle is 0 +- 0, so every band must read "levels off"
+    done = []
+    for k, g in enumerate((0.58, 0.60, 0.62, 0.64, 0.68, 0.70, 0.72, 0.70, 0.76, 0.78, 0.8, 0.8)):
+        t = np.arange(0, DURATION, DT)
+        f = np.full(t.size, 0.01 * (k + 1))
+        path = write_series(tmp_path / f"p{k}.h5", ForceSeries(t, f, speed=SPEED, source="t"))
+        record = {
+            "scene": {"disks": {"packing_fraction": g}},
+            "seed": k,
+            "summary": {"mean": float(f.mean())},
+        }
+        done.append(RunPoint("packing", f"p{k}", "ok", record, path, 0.0))
+    text = stationarity_text(done)
+    assert text.count("(levels off)") == 3
+    assert "still changing" not in text
