@@ -25,12 +25,12 @@ from analysis.onset import TRANSITION, BlockedRuns, LawFit, blocked_runs, fit_la
 from dem_cell.cost import run_cost
 from dem_cell.scene import load_scene
 from experiments.sweeps.file import Sweep
+from experiments.sweeps.grid import GAMMA
 from experiments.sweeps.layout import read_summary
 
 #: The top of the paper's range of gamma (0.561 .. 0.761) with the DEM's 0.78 in it; above it
 #: the jamming upturn is its own regime, and neither the pilot fit nor the design's power uses it.
 GAMMA_MAX = 0.785
-_GAMMA = "disks.packing_fraction"
 
 
 @dataclass(frozen=True)
@@ -79,7 +79,7 @@ def read_pilot(paths: Sequence[str | Path], *, gamma_max: float = GAMMA_MAX) -> 
         if not table.is_file():
             raise InputError(f"{p}: no summary table (a sweep's summary.csv or its directory)")
         got = [r for r in read_summary(table) if r.get("status") == "ok"]
-        for key in (_GAMMA, "seed", "mean", "n_samples", "wall_time_s"):
+        for key in (GAMMA, "seed", "mean", "n_samples", "wall_time_s"):
             require(
                 not got or key in got[0],
                 f"{table}: no column '{key}': not the summary table of a packing sweep",
@@ -87,7 +87,7 @@ def read_pilot(paths: Sequence[str | Path], *, gamma_max: float = GAMMA_MAX) -> 
         rows += got
         sources.append(str(table))
     require(rows, f"{', '.join(map(str, paths))}: no finished points")
-    gamma = np.array([float(r[_GAMMA]) for r in rows])
+    gamma = np.array([float(r[GAMMA]) for r in rows])
     length = np.array(
         [
             float(r["n_samples"]) * float(r.get("scene.output.sample_displacement_mm") or 0) / 10
@@ -212,7 +212,7 @@ def plan(
     Plan
     """
     require(len(seeds) > 0 and all(int(s) >= 2 for s in seeds), "seeds: integers >= 2")
-    axis = dict(design.axes).get(_GAMMA)
+    axis = dict(design.axes).get(GAMMA)
     require(axis is not None, f"{design.source}: no gamma axis: not a packing sweep")
     gamma_all = np.array(sorted(axis), dtype=float)
     gamma = gamma_all[gamma_all <= GAMMA_MAX]
@@ -250,7 +250,7 @@ def _truth(runs: BlockedRuns, law: str | None, gamma_c: float | None) -> tuple[L
 def _scene(design: Sweep, gamma: float):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        return load_scene(design.base, [*design.fixed, f"{_GAMMA}={float(gamma)!r}"])
+        return load_scene(design.base, [*design.fixed, f"{GAMMA}={float(gamma)!r}"])
 
 
 def _cost_factor(pilot: Pilot, design: Sweep, gamma: np.ndarray, model: np.ndarray) -> np.ndarray:

@@ -24,11 +24,12 @@ from analysis import critical, fits
 from analysis.errors import InputError
 from analysis.stats import mean_sem
 from analysis.tails import TailShape, tail_shape
+from experiments.sweeps.grid import GAMMA, RATE, SIZE
 from experiments.sweeps.layout import Status
 
 from .paper import PAPER
 from .product import ProductFit, fit_product
-from .run_points import GAMMA, RATE, SIZE, RunPoint, unique_runs
+from .run_points import RunPoint, unique_runs
 
 #: Scene keys that do not change the physics of a point and so do not split families.
 NEUTRAL = ("run.", "output.snapshot_interval_s", "output.checkpoint_interval_s")

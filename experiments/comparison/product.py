@@ -14,9 +14,10 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from analysis import critical
+from experiments.sweeps.grid import GAMMA, RATE, SIZE
 
 from .paper import PAPER
-from .run_points import GAMMA, RATE, SIZE, RunPoint
+from .run_points import RunPoint
 
 
 @dataclass(frozen=True)

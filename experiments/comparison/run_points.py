@@ -4,7 +4,7 @@
 :class:`RunPoint` objects -- a point's record, status and, read once on demand, its analysed
 force series (start-up transient dropped) -- finished or not; :func:`unique_runs` counts a run
 that appears twice (the same scene and seed in two directories) once.  The control parameters
-are named by their scene keys :data:`RATE`, :data:`GAMMA` and :data:`SIZE`.
+are named by their scene keys (:data:`experiments.sweeps.grid.RATE`, ``GAMMA``, ``SIZE``).
 """
 
 from __future__ import annotations
@@ -22,10 +22,6 @@ from analysis.series import ForceSeries, StartupCut, startup_cut
 from analysis.stats import batch_means
 from dem_cell.sections import SCHEMA
 from experiments.sweeps.layout import Status, SweepDir, read_declaration
-
-#: Scene keys of the paper's control parameters: drive rate omega, packing fraction gamma,
-#: tracer diameter a.
-RATE, GAMMA, SIZE = "drive.frequency_hz", "disks.packing_fraction", "tracer.diameter_cm"
 
 
 @dataclass

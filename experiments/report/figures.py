@@ -25,7 +25,7 @@ from analysis import avalanches, correlation, plots, spectra, stats
 from analysis.critical import reduced_packing
 from analysis.series import GF
 from experiments.comparison.families import ReportData
-from experiments.comparison.run_points import GAMMA, RATE, SIZE
+from experiments.sweeps.grid import GAMMA, RATE, SIZE
 
 from .panels import AXIS_NAMES, FigureSpec, Skip, figure, need, pdfs, series_panels, three, val
 

@@ -18,7 +18,7 @@ from matplotlib.figure import Figure
 from analysis import plots, stats
 from analysis.series import GF
 from experiments.comparison.families import Family, ReportData
-from experiments.comparison.run_points import GAMMA, RATE, SIZE
+from experiments.sweeps.grid import GAMMA, RATE, SIZE
 
 
 class Skip(Exception):  # noqa: N818 -- a signal, not an error

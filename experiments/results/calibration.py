@@ -28,8 +28,9 @@ from analysis import avalanches, correlation
 from analysis.compare import Comparison, compare
 from analysis.series import GF, ForceSeries
 from analysis.stats import mean_sem
-from experiments.comparison.run_points import GAMMA, SIZE, RunPoint
+from experiments.comparison.run_points import RunPoint
 from experiments.comparison.verdicts import MIN_EVENT_SAMPLES, TOL, Row, Verdict
+from experiments.sweeps.grid import GAMMA, SIZE
 from spring_model.calibrate import Calibration, calibrate
 from spring_model.model import simulate
 

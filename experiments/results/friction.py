@@ -26,6 +26,7 @@ from analysis.stats import mean_sem
 from dem_cell.scene import load_scene
 from experiments.comparison.paper import PAPER
 from experiments.comparison.run_points import RunPoint
+from experiments.sweeps.grid import MU
 
 from .section import (
     Section,
@@ -38,8 +39,6 @@ from .section import (
     run_thirds,
 )
 
-#: Scene key of the plate friction mu_b.
-MU = "friction.substrate"
 #: The shipped paper cell, whose plate friction the fit sets.
 PAPER_SCENE = Path(__file__).parents[2] / "scenes" / "paper.toml"
 #: Drive analysed by the first mu_b scan (17.5 cm runs, the 3.5 cm transient dropped) [m]: the

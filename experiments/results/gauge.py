@@ -37,12 +37,11 @@ from analysis.series import GF
 from analysis.stats import mean_sem
 from experiments.comparison.run_points import RunPoint
 from experiments.comparison.verdicts import MIN_EVENT_SAMPLES, Row, Verdict
+from experiments.sweeps.grid import MASS, RATE, STIFFNESS
 
 from .section import Section, by_value, figure, finished, md_table, note_on, progress
 
 SWEEP = "gauge"
-#: Scene keys of the scanned gauge: its stiffness [N/m] and moving mass [g].
-STIFFNESS, MASS = "gauge.stiffness_N_per_m", "gauge.moving_mass_g"
 #: Event kinds: releases (the paper's avalanches, its Fig. 12) and build-ups.
 KINDS = ("release", "buildup")
 KIND_LABEL = {"release": "releases (force drops)", "buildup": "build-ups (force rises)"}
@@ -299,7 +298,7 @@ def _conditions(mine: list[RunPoint], done: list[RunPoint]) -> str:
     p, s = done[0], done[0].series()
     meta = p.record.get("metadata") or {}
     res = meta.get("gauge_resonance_hz")
-    rate = p.value("drive.frequency_hz")
+    rate = p.value(RATE)
 
     def listed(key: str) -> str:
         return ", ".join(f"{v:g}" for v in sorted({q.value(key) for q in done}))

@@ -17,10 +17,10 @@ import numpy as np
 
 from analysis.inference import cluster_bootstrap
 from experiments.comparison.run_points import RunPoint
+from experiments.sweeps.grid import GAMMA, MU
 
 from .section import Section, finished, md_table
 
-MU = "friction.substrate"
 #: Sweeps of the pair: the packing sweep at the first fit, its repeat at the refit.
 BASE, REPEAT = "packing", "packing_mu"
 #: Summary statistics compared pair by pair: name -> (label, value of one run's summary).
@@ -69,12 +69,12 @@ class PairedChange:
 
 def paired_changes(base: list[RunPoint], repeat: list[RunPoint]) -> dict[str, PairedChange]:
     """Change of every :data:`STATISTICS` entry between paired runs (same gamma and seed)."""
-    first = {(p.value("disks.packing_fraction"), p.record.get("seed")): p for p in base}
+    first = {(p.value(GAMMA), p.record.get("seed")): p for p in base}
     out = {}
     for name, (label, get) in STATISTICS.items():
         diff, seeds = [], []
         for p in repeat:
-            q = first.get((p.value("disks.packing_fraction"), p.record.get("seed")))
+            q = first.get((p.value(GAMMA), p.record.get("seed")))
             if q is None:
                 continue
             try:

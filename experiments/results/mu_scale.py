@@ -16,9 +16,9 @@ from analysis.series import GF
 from analysis.stats import mean_sem
 from experiments.comparison.paper import PAPER
 from experiments.comparison.run_points import RunPoint
+from experiments.sweeps.grid import GAMMA, MU
 
-from .friction import MU, paper_eq3_gf
-from .packing import GAMMA
+from .friction import paper_eq3_gf
 from .section import Section, figure, finished, md_table, note_on, progress, replica_means
 
 #: Sweep names: the packing sweep at the first fit, and its repeat at the refit.

@@ -33,12 +33,14 @@ from analysis.series import GF
 from experiments.comparison.paper import PAPER
 from experiments.comparison.run_points import RunPoint
 from experiments.comparison.verdicts import Row, Verdict
+from experiments.sweeps.grid import GAMMA, MU
 from experiments.sweeps.layout import read_summary
 
 from .friction import paper_eq3_gf
 from .section import Section, figure, finished, md_table, note_on
 
-_GAMMA, _MU = "disks.packing_fraction", "scene.friction.substrate"
+#: summary.csv column of a point's stored plate friction (set in [set], not an axis).
+_MU = f"scene.{MU}"
 #: The paper's range of gamma is 0.561 .. 0.761; the DEM's 0.78 belongs to it, 0.80 (the
 #: jamming upturn, <F> up by 70 %) does not and is its own regime.
 GAMMA_MAX = 0.785
@@ -100,7 +102,7 @@ def read_runs(paths: list[str | Path]) -> PackingRuns:
         if not table.is_file():
             raise InputError(f"{p}: no summary table (a sweep's summary.csv or its directory)")
         rows = read_summary(table)
-        for key in (_GAMMA, "seed", "mean", _MU, "status"):
+        for key in (GAMMA, "seed", "mean", _MU, "status"):
             require(
                 not rows or key in rows[0],
                 f"{table}: no column '{key}': not the summary table of a packing sweep",
@@ -109,7 +111,7 @@ def read_runs(paths: list[str | Path]) -> PackingRuns:
         for r in rows:
             if r["status"] != "ok" or r["mean"] is None:
                 continue
-            cols["gamma"].append(float(r[_GAMMA]))
+            cols["gamma"].append(float(r[GAMMA]))
             cols["force"].append(float(r["mean"]))
             cols["seed"].append(str(int(r["seed"])) if isinstance(r["seed"], float) else r["seed"])
             cols["mu_b"].append(float(r[_MU]))
@@ -126,10 +128,10 @@ def runs_of(points: list[RunPoint], sweeps: tuple[str, ...] = SWEEPS) -> Packing
     """Return the finished runs of the packing sweeps among a results page's points."""
     done = [p for p in finished(points) if p.sweep in sweeps and p.summary.get("mean")]
     return PackingRuns(
-        np.array([float(p.value(_GAMMA)) for p in done]),
+        np.array([float(p.value(GAMMA)) for p in done]),
         np.array([float(p.summary["mean"]) for p in done]),
         np.array([str(p.record.get("seed")) for p in done]),
-        np.array([float(p.value_or_default("friction.substrate")) for p in done]),
+        np.array([float(p.value_or_default(MU)) for p in done]),
         np.array([p.sweep for p in done]),
     )
 

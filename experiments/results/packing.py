@@ -13,11 +13,9 @@ from analysis.series import GF
 from analysis.stats import mean_sem
 from experiments.comparison.paper import PAPER
 from experiments.comparison.run_points import RunPoint
+from experiments.sweeps.grid import GAMMA, MU
 
-from .friction import MU
 from .section import Section, by_value, finished, md_table, progress, run_thirds
-
-GAMMA = "disks.packing_fraction"
 
 
 def stationarity_text(done: list[RunPoint]) -> str:

@@ -34,6 +34,7 @@ from analysis.stats import density_histogram, mean_sem
 from analysis.tails import tail_shape
 from experiments.comparison.run_points import RunPoint
 from experiments.comparison.verdicts import Row, Verdict
+from experiments.sweeps.grid import RATE, SIZE
 
 from .gauge import Slope, paired_slope
 from .section import (
@@ -46,7 +47,7 @@ from .section import (
     progress,
 )
 
-SWEEP, SIZE, RATE = "tracer", "tracer.diameter_cm", "drive.frequency_hz"
+SWEEP = "tracer"
 
 
 @dataclass(frozen=True)

@@ -24,12 +24,15 @@ from dem_cell.sections import Scene
 
 from .points import hashed_name
 
+#: Scene keys (TOML names and units) of the axes the programme varies: the paper's three control
+#: parameters -- packing fraction gamma, tracer diameter a [cm], drive rate omega [Hz] -- and the
+#: plate friction mu_b and the gauge's stiffness [N/m] and moving mass [g].  Every module that
+#: names an axis takes it from here.
+GAMMA, SIZE, RATE = "disks.packing_fraction", "tracer.diameter_cm", "drive.frequency_hz"
+MU = "friction.substrate"
+STIFFNESS, MASS = "gauge.stiffness_N_per_m", "gauge.moving_mass_g"
 #: Axis aliases of the paper's three control parameters.
-ALIASES = {
-    "gamma": "disks.packing_fraction",
-    "a": "tracer.diameter_cm",
-    "rate": "drive.frequency_hz",
-}
+ALIASES = {"gamma": GAMMA, "a": SIZE, "rate": RATE}
 #: Largest number of points a sweep may declare.
 MAX_POINTS = 100_000
 

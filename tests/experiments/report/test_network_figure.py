@@ -9,8 +9,8 @@ import pytest
 
 from dem_cell.runner import run_scene
 from dem_cell.scene import load_scene
-from experiments.comparison.run_points import GAMMA
 from experiments.report.figures import fig_network
+from experiments.sweeps.grid import GAMMA
 
 #: On the tiny scene: 0.2 cm of drive with a snapshot every 0.2 s (three).
 OVERRIDES = ["output.snapshot_interval_s=0.2", "run.displacement_cm=0.2"]

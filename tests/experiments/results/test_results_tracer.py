@@ -6,6 +6,7 @@ from analysis.runfile import write_series
 from analysis.series import ForceSeries
 from experiments.comparison.run_points import RunPoint
 from experiments.results import tracer as rt
+from experiments.sweeps.grid import SIZE
 
 SIZES = (0.744, 0.876, 1.25, 1.61, 1.93)  # the paper's tracer diameters [cm]
 SCALE = (0.8, 1.0, 1.25)  # each packing's force scale, the same at every a
@@ -117,9 +118,7 @@ class TestSection:
         # packings common to every a it is not: 5 %/sqrt(2) noise on each mean over an ln a
         # spread of 0.8 gives se(p) ~ 0.044, and 0.09 is 2 se
         pts = [
-            p
-            for p in sweeps["fast"]
-            if not (p.value(rt.SIZE) == 1.93 and p.value("run.seed") == 103)
+            p for p in sweeps["fast"] if not (p.value(SIZE) == 1.93 and p.value("run.seed") == 103)
         ]
         sec = rt.section(pts)
         row = rows(sec)[rt.QUANTITIES["exponent"][0]]
@@ -143,7 +142,7 @@ class TestSection:
             assert fast[q].verdict == "agree" and wide[q].verdict == "disagree"
 
     def test_fewer_than_three_sizes_is_not_measured(self, sweeps):
-        pts = [p for p in sweeps["fast"] if p.value(rt.SIZE) < 1.0]  # two sizes
+        pts = [p for p in sweeps["fast"] if p.value(SIZE) < 1.0]  # two sizes
         pending = [RunPoint("tracer", "x", "pending", {}, p.path, 0.0) for p in pts[:1]]
         other = [RunPoint("gauge", p.id, "ok", p.record, p.path, 0.0) for p in sweeps["fast"]]
         for points in ([], pts + pending + other):
