@@ -90,8 +90,10 @@ def execute(task: Task) -> dict[str, Any]:
     dict
         ``point``, ``status`` (``"ok"`` / ``"failed"``), ``error`` (one line), ``traceback``,
         ``summary`` (``RunSummary.to_dict()``), ``metadata`` (the run's diagnostics),
-        ``warnings`` (messages raised during the run), ``wall_time_s`` [s], ``host``, ``pid``
-        and ``data`` (the run file's bytes when ``task.out`` is ``None``).
+        ``warnings`` (messages raised during the run), ``wall_time_s`` [s], ``cpu_time_s``
+        [s] (CPU time of the point function's process; ``None`` when a run file kept from an
+        earlier attempt was only re-analysed), ``host``, ``pid`` and ``data`` (the run
+        file's bytes when ``task.out`` is ``None``).
     """
     started = time.perf_counter()
     outcome: dict[str, Any] = {
@@ -156,12 +158,16 @@ def _run(task: Task) -> dict[str, Any]:
     from .points import resolve_point
 
     scene = load_scene(task.base, list(task.overrides))
+    cpu = None
     with _target(task) as out:
         if not out.exists():  # a run file kept from an earlier attempt is only re-analysed
+            started = time.process_time()
             resolve_point(task.function)(scene, out)
+            # CPU, not wall, time: a point is one thread, so a shared machine does not inflate it
+            cpu = time.process_time() - started
         series = read_series(out)
         summary = summarize(series, label=task.point, transient=task.transient).to_dict()
-        result = {"summary": summary, "metadata": _metadata(out)}
+        result = {"summary": summary, "metadata": _metadata(out), "cpu_time_s": cpu}
         if task.out is None:
             result["data"] = out.read_bytes()
     return result
