@@ -12,9 +12,11 @@ the largest displacement of a disk frozen through a whole round (0 by constructi
 paper cell with and without freezing, ``--displacement-cm`` of drive each, the first
 ``--transient-cm`` dropped, judged on the rate study's observables
 (:func:`experiments.studies.rate.observables`) by
-:func:`experiments.studies.accuracy_design.table` against the runs
-without freezing, in units of one run's noise (their seeds' spread).  One run at a time, in
-this process; runs already in OUT are reused.  Writes ``OUT/freeze.md`` and ``OUT/freeze.csv``.
+:func:`experiments.studies.accuracy.table` against the runs
+without freezing, in units of one run's noise (their seeds' spread).  The runs are a study
+on the sweep engine (:mod:`experiments.studies.paired`), one at a time, into the sweep
+directory ``OUT/runs``; finished ones are reused.  Writes ``OUT/freeze.md`` and
+``OUT/freeze.csv``.
 
 Usage: python benchmarks/dem_freeze.py [speed] [--steps 20] [--rounds 100] [--warmup-cm 2]
        python benchmarks/dem_freeze.py family OUT [--seeds 4] [--displacement-cm 14]
@@ -33,8 +35,8 @@ import numpy as np
 from dem_cell.loop import Simulation
 from dem_cell.observers import Sampler
 from dem_cell.scene import load_scene
-from dem_cell.timescales import mean_diameter
-from experiments.studies import accuracy, accuracy_design, accuracy_tables, rate
+from experiments.studies import accuracy, paired, rate
+from experiments.sweeps.execution import run_sweep
 
 PAPER = Path(__file__).parents[1] / "scenes" / "paper.toml"
 ON = ["solver.freeze_idle=true"]
@@ -140,19 +142,14 @@ def family(args: argparse.Namespace) -> None:
     common = [f"output.sample_displacement_mm={rate.SAMPLE_MM:g}"]
     scene = load_scene(PAPER, common)
     snap = scene.steps(0.01 / scene.speed) * scene.solver.dt  # a snapshot per cm, as the rate study
-    paths = {}
-    for seed in range(1, args.seeds + 1):
-        for lab, over in fams.items():
-            t0 = time.perf_counter()
-            paths[(lab, seed)] = accuracy.run_point(
-                PAPER, lab, [*over, *common], seed, args.out, args.displacement_cm, snap
-            )
-            print(
-                f"  {lab} seed {seed}: {paths[(lab, seed)]} ({time.perf_counter() - t0:.0f} s)",
-                flush=True,
-            )
-    runs = rate.read_runs(paths, mean_diameter(scene), args.transient_cm)
-    rows = accuracy_design.table(
+    plan = [*common, f"output.snapshot_interval_s={snap!r}"]
+    plan.append(f"run.displacement_cm={args.displacement_cm}")
+    study = paired.study_sweep(
+        "freeze", PAPER, paired.settings(fams, range(1, args.seeds + 1), plan)
+    )
+    run_sweep(study, args.out / "runs", workers=1, progress="lines")
+    runs = paired.read_families(args.out / "runs", args.transient_cm / 100, rate.observe).runs
+    rows = accuracy.table(
         runs,
         scene.disks.diameters[0],
         reference="off",
@@ -161,7 +158,7 @@ def family(args: argparse.Namespace) -> None:
         cost_base="off",
         overrides=fams,
     )
-    accuracy_tables.write_csv(rows, args.out / "freeze.csv")
+    accuracy.write_csv(rows, args.out / "freeze.csv")
     text = markdown(rows, args)
     (args.out / "freeze.md").write_text(text)
     print(text)

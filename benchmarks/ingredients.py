@@ -2,9 +2,9 @@
 
 Each variant is the demo cell on seeds 1..``--seeds`` (the same prepared packings as
 ``dragcell accuracy``) over the same plate displacement (the scene's run length, first 1 cm
-dropped), compared seed by seed with that study's ``default/seed*.h5`` runs (``--base DIR``,
-reused, not re-run) by :func:`experiments.studies.accuracy_design.table`: the paired bias in units
-of the noise of one run (the default seeds' spread), and the verdict "within noise" -- an
+dropped), compared seed by seed with that study's ``default`` runs (``--base DIR``, its sweep
+directory, reused, not re-run) by :func:`experiments.studies.accuracy.table`: the paired bias in
+units of the noise of one run (the default seeds' spread), and the verdict "within noise" -- an
 ingredient whose removal stays within noise on every observable does not change the answer.
 Cost is CPU seconds per cm of plate displacement.  Variants:
 
@@ -16,7 +16,10 @@ Cost is CPU seconds per cm of plate displacement.  Variants:
   reduced to 20 ms by point sampling and by 20 ms block averaging, to show what averaging the
   gauge signal changes.
 
-Writes ``OUT/ingredients.csv`` and ``OUT/ingredients.md``.  Usage:
+The variants run as studies on the sweep engine (:mod:`experiments.studies.paired`) into
+the sweep directories ``OUT/runs`` and ``OUT/no_spin`` (the latter with the point function
+``ingredients:no_spin_point``, importable because the script's folder is on the path);
+finished points are reused.  Writes ``OUT/ingredients.csv`` and ``OUT/ingredients.md``.  Usage:
 ``python benchmarks/ingredients.py --base out/accuracy --out out/ingredients --jobs 2``
 (~25 CPU min for 4 seeds).
 """
@@ -25,14 +28,15 @@ from __future__ import annotations
 
 import argparse
 import csv
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import pymunk
 
 from dem_cell import drive
 from dem_cell.scene import load_scene
-from experiments.studies import accuracy, accuracy_design, accuracy_tables
+from experiments.studies import accuracy, paired
+from experiments.sweeps.execution import run_sweep
+from experiments.sweeps.points import dem_point
 
 SCENE = Path(__file__).resolve().parents[1] / "scenes" / "demo.toml"
 SMALL_DIAMETER = load_scene(SCENE).disks.diameters[0]
@@ -54,13 +58,12 @@ def _without_spin(original):
     return add
 
 
-def run(label: str, out: Path, displacement_cm: float | None, seed: int) -> Path:
-    """Run one variant on one seed (cached, as ``dragcell accuracy`` runs its settings)."""
+def no_spin_point(scene, out: Path) -> None:
+    """Point function of ``no_spin_friction``: the DEM without the plate's torque on a disk."""
     original = drive.add_plate_friction
-    if label == "no_spin_friction":
-        drive.add_plate_friction = _without_spin(original)
+    drive.add_plate_friction = _without_spin(original)
     try:
-        return accuracy.run_point(SCENE, label, VARIANTS[label], seed, out, displacement_cm)
+        dem_point(scene, out)
     finally:
         drive.add_plate_friction = original
 
@@ -69,7 +72,7 @@ def reduced(p: dict, factor: int, mode: str) -> dict:
     """The 5 ms series reduced to ``factor`` x coarser sampling by points or block means."""
     f = p["force"][: p["force"].size // factor * factor]
     f = f[::factor] if mode == "points" else f.reshape(-1, factor).mean(axis=1)
-    obs = accuracy_design.observables(f, p["dt"] * factor, p["speed"])
+    obs = accuracy.observables(f, p["dt"] * factor, p["speed"])
     obs["mean_overlap"] = p["obs"]["mean_overlap"]
     return {**p, "force": f, "dt": p["dt"] * factor, "obs": obs}
 
@@ -90,30 +93,37 @@ def main() -> None:
     args = ap.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     tr = args.transient_cm / 100
-    default = accuracy.read_family(args.base / "default", tr)
-    with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-        futures = {
-            (lab, s): pool.submit(run, lab, args.out, args.displacement_cm, s)
-            for lab in VARIANTS
-            for s in range(1, args.seeds + 1)
-        }
-        paths = {key: f.result() for key, f in futures.items()}
+    default = paired.read_families(args.base, tr, accuracy.observe).runs["default"]
+    common = [f"output.snapshot_interval_s={accuracy.SNAPSHOT_S:.12g}"]
+    if args.displacement_cm:
+        common.append(f"run.displacement_cm={args.displacement_cm}")
+    seeds = range(1, args.seeds + 1)
+    plain = {k: v for k, v in VARIANTS.items() if k != "no_spin_friction"}
+    for name, table, point in (
+        ("runs", plain, "dem"),
+        ("no_spin", {"no_spin_friction": []}, "ingredients:no_spin_point"),
+    ):
+        study = paired.study_sweep(
+            f"ingredients-{name}", SCENE, paired.settings(table, seeds, common), point=point
+        )
+        run_sweep(study, args.out / name, workers=args.jobs, progress="lines")
     # the default family is both the reference (paired bias) and the noise of one run
-    runs = {"reference": default, "default": default}
-    for (lab, s), path in paths.items():
-        runs.setdefault(lab, {})[s] = accuracy.read_point(path, tr)
+    found = {}
+    for name in ("runs", "no_spin"):
+        found |= paired.read_families(args.out / name, tr, accuracy.observe).runs
+    runs = {"reference": default, "default": default, **{k: found[k] for k in VARIANTS}}
     for mode in ("points", "means"):
         runs[f"sample_5ms->20ms_{mode}"] = {
             s: reduced(p, 4, mode) for s, p in runs["sample_5ms"].items()
         }
-    rows = [r for r in accuracy_design.table(runs, SMALL_DIAMETER) if r["label"] != "reference"]
+    rows = [r for r in accuracy.table(runs, SMALL_DIAMETER) if r["label"] != "reference"]
     for r in rows:
         print(
             f"{r['label']:>24}: x{r['cost_ratio']:.2f}  "
             + "  ".join(
                 f"{k}={r[f'{k}_err_over_noise']:.2f}+-{r[f'{k}_se_over_noise']:.2f}"
                 f"{'' if r[f'{k}_ok'] else '!'}"
-                for k in accuracy_design.OBSERVABLES
+                for k in accuracy.OBSERVABLES
             ),
             flush=True,
         )
@@ -121,7 +131,7 @@ def main() -> None:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)
-    (args.out / "ingredients.md").write_text(accuracy_tables.markdown(rows))
+    (args.out / "ingredients.md").write_text(accuracy.markdown(rows))
     print(f"wrote {args.out / 'ingredients.csv'} and ingredients.md")
 
 

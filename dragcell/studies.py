@@ -3,16 +3,22 @@
 ``dragcell accuracy SCENE.toml --out DIR`` runs seed ensembles at a fine reference and at
 cheaper numerical settings (:mod:`experiments.studies.accuracy`); ``dragcell rate-study
 SCENE.toml --out DIR`` runs seed families at rising drive rates and measures the quasi-static
-range (:mod:`experiments.studies.rate`).  Each prints one line per setting or family and its
-verdict.
+range (:mod:`experiments.studies.rate`).  Each runs on the sweep engine into ``DIR``, an
+ordinary sweep directory (``--jobs`` local workers or ``--scheduler``; a rerun skips the finished
+points and only rebuilds the tables), then prints one line per setting or family and its verdict.
+Exit status 1 when a point failed (listed, with its error in ``DIR/summary.csv``; no tables),
+143 on SIGTERM (the workers stopped, the running points pending again).
 """
 
 from __future__ import annotations
 
 import argparse
+import signal
+import sys
 from pathlib import Path
 
-from experiments.studies import accuracy, accuracy_design, rate, rate_study
+from analysis.errors import InputError
+from experiments.studies import accuracy, rate
 
 #: What ``dragcell accuracy --help`` says first.
 ACCURACY = (
@@ -38,8 +44,8 @@ def _register_accuracy(sub) -> None:
         "--points",
         nargs="*",
         default=None,
-        help=f"settings to run (default: {' '.join(accuracy_design.STUDY)}); any of "
-        f"{list(accuracy_design.POINTS)}",
+        help=f"settings to run (default: {' '.join(accuracy.STUDY)}); any of "
+        f"{list(accuracy.POINTS)}",
     )
     p.add_argument("--seeds", type=int, default=8, help="seeds per setting (>= 3, default 8)")
     p.add_argument(
@@ -57,32 +63,85 @@ def _register_accuracy(sub) -> None:
         default=1.0,
         help="start-up displacement left out of the analysis [cm] (default 1)",
     )
-    p.add_argument("--jobs", type=int, default=1, help="DEM runs in parallel (default 1)")
+    _engine_options(p)
     p.set_defaults(func=accuracy_command)
+
+
+def _engine_options(p) -> None:
+    """``--jobs``, ``--scheduler`` and ``--no-progress``: how the study's sweep runs."""
+    p.add_argument("--jobs", type=int, default=1, help="DEM runs in parallel (default 1)")
+    p.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="run on the Dask cluster whose scheduler is at ADDRESS (as dragcell sweep)",
+    )
+    p.add_argument(
+        "--no-progress",
+        action="store_true",
+        help="no progress bar on a terminal, and no line per finished point otherwise",
+    )
+
+
+def _engine(args: argparse.Namespace) -> dict:
+    """Return the sweep engine's arguments of a study command."""
+    if args.scheduler and args.jobs != 1:
+        raise InputError(
+            "--jobs counts local processes; with --scheduler the cluster's workers run the "
+            "points (start them with 'dask worker ADDRESS')"
+        )
+    progress = False if args.no_progress else "bar" if sys.stderr.isatty() else "lines"
+    return {"jobs": args.jobs, "scheduler": args.scheduler, "progress": progress}
+
+
+def _run(study, args: argparse.Namespace, **kw):
+    """Run a study on the sweep engine; ``None`` and a status when it has no tables."""
+    from experiments.sweeps.execution import Terminated
+
+    try:
+        result, tables = study(args.scene, args.out, **kw, **_engine(args))
+    except Terminated:
+        print(
+            f"dragcell: terminated; the workers are stopped and the points that were running "
+            f"are pending in {args.out / 'summary.csv'} (rerun to resume)",
+            file=sys.stderr,
+        )
+        return None, 128 + signal.SIGTERM
+    print(
+        f"{result.total} points, {result.ok} ok ({result.skipped} done before), "
+        f"{result.failed} failed, {result.wall_time:.1f} s; summary {result.out / 'summary.csv'}"
+    )
+    for pid in result.failed_points:
+        print(f"  failed: {pid} (error in {result.out / 'summary.csv'})")
+    if tables is None:
+        print("no tables: every point must be ok (rerun to retry the failed ones)")
+        return None, 1
+    return tables, 0
 
 
 def accuracy_command(args: argparse.Namespace) -> int:
     """Run the accuracy study (handler of ``dragcell accuracy``)."""
-    rows = accuracy.study(
-        args.scene,
-        args.out,
+    rows, status = _run(
+        accuracy.study,
+        args,
         labels=args.points,
         seeds=args.seeds,
         check_seeds=args.check_seeds,
         displacement_cm=args.displacement_cm,
         transient_cm=args.transient_cm,
-        jobs=args.jobs,
     )
+    if rows is None:
+        return status
     for r in rows:
         errs = "  ".join(
             f"{k}={r[f'{k}_err_over_noise']:.2f}{'' if r[f'{k}_ok'] else '!'}"
-            for k in accuracy_design.OBSERVABLES
+            for k in accuracy.OBSERVABLES
         )
         print(
             f"{r['label']:>12}: {r['cost_s_per_cm']:.3g} s/cm (x{r['cost_ratio']:.2f})  "
             f"|bias|/noise {errs}"
         )
-    best = accuracy_design.front_choice(rows)
+    best = accuracy.front_choice(rows)
     print(
         "cheapest setting within noise on every observable: "
         + (
@@ -151,15 +210,15 @@ def _register_rate(sub) -> None:
         default=rate.SAMPLE_MM,
         help=f"plate displacement between samples (default {rate.SAMPLE_MM:g})",
     )
-    p.add_argument("--jobs", type=int, default=1, help="DEM runs in parallel (default 1)")
+    _engine_options(p)
     p.set_defaults(func=rate_command)
 
 
 def rate_command(args: argparse.Namespace) -> int:
     """Run the rate study (handler of ``dragcell rate-study``)."""
-    rows, ranged = rate_study.study(
-        args.scene,
-        args.out,
+    tables, status = _run(
+        rate.study,
+        args,
         rates=args.rates,
         gauge=args.gauge,
         reference_gauge=args.reference_gauge,
@@ -168,8 +227,10 @@ def rate_command(args: argparse.Namespace) -> int:
         displacement_cm=args.displacement_cm,
         transient_cm=args.transient_cm,
         sample_mm=args.sample_displacement_mm,
-        jobs=args.jobs,
     )
+    if tables is None:
+        return status
+    rows, ranged = tables
     for r in sorted(rows, key=lambda r: r["frequency_hz"]):
         bad = [k for k in rate.OBSERVABLES if not r[f"{k}_ok"]]
         print(

@@ -118,18 +118,18 @@ def script(scene, state, kn: float, dt: float) -> list[str]:
 
 def compare(npz: Path, accuracy_dir: Path, transient_cm: float = 1.0) -> dict:
     """LAMMPS observables against the DEM's default seeds of ``dragcell accuracy``."""
-    from experiments.studies import accuracy, accuracy_design
+    from experiments.studies import accuracy, paired
 
     d = np.load(npz)
     speed = 2 * math.pi * 0.0025 * 0.0675  # scenes/demo.toml drive at the tracer
     f = d["force"][d["time"] * speed > transient_cm / 100]
-    lam = accuracy_design.observables(f, float(d["time"][1] - d["time"][0]), speed)
-    reps = accuracy.read_family(accuracy_dir / "default", transient_cm / 100)
+    lam = accuracy.observables(f, float(d["time"][1] - d["time"][0]), speed)
+    reps = paired.read_families(accuracy_dir, transient_cm / 100, accuracy.observe).runs["default"]
     out = {
         "lammps": lam,
         "lammps_cpu_s_per_cm": float(d["cpu_s"]) / (100 * d["time"][-1] * speed),
-        "ks_to_dem": [accuracy_design.ks(f, p["force"]) for p in reps.values()],
-        "dem_family": accuracy_design.family_stats(reps),
+        "ks_to_dem": [accuracy.ks(f, p["force"]) for p in reps.values()],
+        "dem_family": accuracy.family_stats(reps),
     }
     for k, v in lam.items():
         m, e = out["dem_family"][k]

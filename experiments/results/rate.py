@@ -8,8 +8,8 @@ Coulomb disks have no such relaxation, so in quasi-static flow the DEM's <F> is 
 to grow at all; this section measures by how much it can grow.
 
 The data are the rate study's run files (``dragcell rate-study``, ``docs/rate.md``): one
-directory per rate, ``f<rate>mHz/seed<k>.h5``, the same packings (seeds) at every rate.  The
-mean force of each run is read from its file after the study's start-up transient, so no
+point per rate and seed, ``points/f<rate>mHz_seed<k>.h5``, the same packings (seeds) at every
+rate.  The mean force of each run is read from its file after the study's start-up transient, so no
 column name of a table can change the answer.  The growth is taken packing by packing
 (:func:`growth_per_decade`), since the packing-to-packing spread of <F> (~19 %) is far
 larger than any rate effect looked for.  :func:`read_rate_means` reads the runs,
@@ -51,10 +51,10 @@ STRICT_TOP_HZ = 2.5e-3
 #: agree).
 TRANSIENT_M = 0.02
 #: A rate family's directory: ``f<rate in mHz>mHz`` (the gauge check ``f1mHz_reference_gauge``
-#: and anything else do not match).
-FAMILY = re.compile(r"^f(\d+(?:\.\d+)?)mHz$")
-#: A finished run of a family (one being written is ``seed<k>.h5.part``).
-RUN = re.compile(r"^seed(\d+)\.h5$")
+#: A finished run of a rate family in the study's sweep directory,
+#: ``points/f<rate in mHz>mHz_seed<k>.h5`` (the gauge check ``f1mHz_reference_gauge_seed<k>``,
+#: a run being written, ``.h5.part``, and anything else do not match).
+RUN = re.compile(r"^f(\d+(?:\.\d+)?)mHz_seed(\d+)\.h5$")
 
 
 @dataclass(frozen=True)
@@ -116,7 +116,7 @@ class RateGrowth:
 
 
 def read_rate_means(rate_dir: Path, transient: float = TRANSIENT_M) -> RateMeans:
-    """Read <F> of every finished run ``f<rate>mHz/seed<k>.h5`` under ``rate_dir``.
+    """Read <F> of every finished run ``points/f<rate>mHz_seed<k>.h5`` under ``rate_dir``.
 
     Parameters
     ----------
@@ -138,20 +138,16 @@ def read_rate_means(rate_dir: Path, transient: float = TRANSIENT_M) -> RateMeans
     """
     runs: dict[tuple[float, int], float] = {}
     mu = set()
-    for fam in sorted(Path(rate_dir).glob("f*mHz")):
-        match = FAMILY.match(fam.name)
-        if not match or not fam.is_dir():
+    for path in sorted((Path(rate_dir) / "points").glob("f*mHz_seed*.h5")):
+        run = RUN.match(path.name)
+        if not run:
             continue
-        for path in fam.iterdir():
-            run = RUN.match(path.name)
-            if not run:
-                continue
-            s = read_series(path)
-            keep = s.time * s.speed > transient
-            require(keep.sum() >= 16, f"{path}: fewer than 16 samples after {transient} m")
-            runs[1e-3 * float(match.group(1)), int(run.group(1))] = float(s.force[keep].mean())
-            mu.add((s.parameters.get("scene") or {}).get("friction", {}).get("substrate"))
-    require(bool(runs), f"{rate_dir}: no rate family f<rate>mHz/seed<k>.h5")
+        s = read_series(path)
+        keep = s.time * s.speed > transient
+        require(keep.sum() >= 16, f"{path}: fewer than 16 samples after {transient} m")
+        runs[1e-3 * float(run.group(1)), int(run.group(2))] = float(s.force[keep].mean())
+        mu.add((s.parameters.get("scene") or {}).get("friction", {}).get("substrate"))
+    require(bool(runs), f"{rate_dir}: no rate family points/f<rate>mHz_seed<k>.h5")
     rates = np.array(sorted({r for r, _ in runs}))
     seeds = tuple(sorted({k for _, k in runs}))
     mean = np.array([[runs.get((r, k), math.nan) for k in seeds] for r in rates])
@@ -326,7 +322,7 @@ def section(rate_dir: Path) -> Section:
     Parameters
     ----------
     rate_dir : Path
-        Output directory of ``dragcell rate-study`` (``f<rate>mHz/seed<k>.h5``).
+        Output directory of ``dragcell rate-study`` (``points/f<rate>mHz_seed<k>.h5``).
 
     Returns
     -------

@@ -8,8 +8,34 @@ same as Markdown in ``DIR/accuracy.md``),
 Pareto front marked) and ``DIR/families.json``.  Cost is CPU time of the run's process per cm of
 plate displacement (pymunk steps on one thread), so a shared machine does not distort it.
 
-Observables, the noise of one run and the verdicts are in :mod:`~.accuracy_design`, the CSV and
-Markdown table in :mod:`~.accuracy_tables`, the chart in :mod:`~.accuracy_charts`.
+The study is a generated sweep (:func:`sweep`, :func:`experiments.studies.paired.study_sweep`):
+``DIR`` is an ordinary sweep directory (``DIR/points/LABEL_seedK.h5``, ``summary.csv``), run by
+the sweep engine with its fingerprints, resume, Dask workers and fault handling, and readable by
+``dragcell report`` and ``analyze``; :func:`analyse` is the post-processing step that builds the
+tables and the chart from it.  The design is data: :data:`POINTS`, one line per setting.
+
+Observables (:func:`observables`), after a start-up transient: mean <F> and std(F) of the gauge
+force, the shape of P(F/<F>) (KS distance), the correlation length dx_c = v t_c (exponential fit
+of the autocorrelation), the high-frequency spectral exponent in :data:`BAND` (below the gauge
+resonance f0 = 24.9 Hz, above 1/t_c ~ 0.4 Hz) and the mean contact overlap.  :func:`table`
+judges every setting against the reference in units of one run's noise (:func:`run_noise`),
+:func:`front_choice` picks the cheapest setting within noise on every observable.
+
+Why ensembles.  The dynamics are chaotic: two settings give independent realisations, and one
+run of a few cm has a large, heavy-tailed spread (a rare long jam doubles <F>).  So each setting
+is judged by its *bias*: the mean over seeds of (setting - reference) on the same packing, with
+its standard error from the scatter of those paired differences.  The yardstick is the noise of
+one typical run, ``sigma``: the standard deviation of the observable over the seeds of a run at
+the shipped settings (:data:`NOISE_FAMILY`; the reference's seeds if it is not in the study).
+A setting is *within noise* for an observable when its bias is below what a user sees between
+two seeds: either resolved so (``|bias| + 2 se < sigma``) or not detected (``|bias| < 2 se``)
+with its estimate below ``sigma`` (:func:`_within`).  KS: the mean distance of each seed's
+P(F/<F>) to the reference's on the same seed, against the mean distance between two seeds
+of the noise family; within noise when that ratio is not significantly above 1
+(ratio - 2 se < 1).
+Overlap is not a statistical quantity (the rigid limit is 0): it is judged against
+:data:`OVERLAP_TOLERANCE` of a small diameter, the order of the real disks' elastic
+indentation (:func:`overlap_tolerance`).
 
 The reference is checked the same way: ``check`` halves its time step once more and must be
 within noise of it; at twice the reference's cost it gets ``--check-seeds`` seeds (its bias
@@ -18,107 +44,122 @@ is paired on the seeds it shares with the reference).
 
 from __future__ import annotations
 
+import csv
 import json
 import math
-import time
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-import h5py
 import numpy as np
 
+from analysis import correlation, spectra, stats
 from analysis.errors import InputError
-from analysis.readers import read_series
+from analysis.stats import mean_sem
+from experiments.sweeps.execution import SweepResult, run_sweep
+from experiments.sweeps.file import Sweep
 
-from .accuracy_charts import chart
-from .accuracy_design import CHECK, FINE, OBSERVABLES, POINTS, REFERENCE, STUDY, observables, table
-from .accuracy_tables import markdown, write_csv
+from .paired import read_families, settings, study_sweep
+
+#: Numerical settings: label -> overrides.  "reference" is the fine run; "check" refines it once
+#: more (it must be within noise of the reference: the reference is converged).
+POINTS: dict[str, list[str]] = {
+    "reference": ["solver.dt_s=2.5e-4", "solver.iterations=40", "solver.slop_fraction=1e-4"],
+    "check": ["solver.dt_s=1.25e-4", "solver.iterations=40", "solver.slop_fraction=1e-4"],
+    "default": [],
+    "dt5e-4_it40": ["solver.dt_s=5e-4", "solver.iterations=40", "solver.slop_fraction=1e-4"],
+    "dt1e-3_it20": ["solver.dt_s=1e-3", "solver.iterations=20"],
+    "dt1e-3_it10": ["solver.dt_s=1e-3", "solver.iterations=10"],
+    "dt1e-3_it5": ["solver.dt_s=1e-3", "solver.iterations=5"],
+    "dt2e-3_it20": ["solver.dt_s=2e-3", "solver.iterations=20"],
+    "dt2e-3_it10": ["solver.dt_s=2e-3", "solver.iterations=10"],
+    "dt2e-3_it5": ["solver.dt_s=2e-3", "solver.iterations=5"],
+    "dt3e-3_it10": ["solver.dt_s=3e-3", "solver.iterations=10"],
+    "dt3e-3_it5": ["solver.dt_s=3e-3", "solver.iterations=5"],
+    "slop1e-2": ["solver.slop_fraction=1e-2"],
+    "corr0.5": ["solver.overlap_correction=0.5"],
+}
+#: The settings a bare ``dragcell accuracy`` runs (the rest only with ``--points``).
+STUDY = (
+    "reference",
+    "check",
+    "default",
+    "dt5e-4_it40",
+    "dt1e-3_it10",
+    "dt1e-3_it5",
+    "dt2e-3_it20",
+    "dt2e-3_it10",
+    "dt2e-3_it5",
+    "dt3e-3_it10",
+    "dt3e-3_it5",
+)
+REFERENCE, CHECK = "reference", "check"
+#: The costly refinements, run first; the check gets only ``--check-seeds`` seeds.
+FINE = (REFERENCE, CHECK)
+#: Whose seed-to-seed spread is the noise of a typical run: a run at the shipped settings.
+NOISE_FAMILY = "default"
+#: Spectral band [Hz]: below f0/3 (gauge resonance 24.9 Hz) and above 1/t_c (~0.4 Hz).
+BAND = (1.0, 8.0)
+OBSERVABLES = ("mean", "std", "ks", "dx_c", "psd_exponent", "mean_overlap")
+STATISTICAL = ("mean", "std", "dx_c", "psd_exponent")
+UNITS = {"mean": "N", "std": "N", "ks": "-", "dx_c": "m", "psd_exponent": "-", "mean_overlap": "m"}
+#: Mean overlap allowed, in small diameters (see :func:`overlap_tolerance`).
+OVERLAP_TOLERANCE = 1e-3
 
 
-def run_point(
+#: Snapshot interval of every run [s] (the mean contact overlap is read from the snapshots).
+SNAPSHOT_S = 2.0
+
+
+def sweep(
     scene_path,
-    label: str,
-    overrides: list[str],
-    seed: int,
-    out_dir: Path,
-    displacement_cm: float | None,
-    snapshot_interval_s: float = 2.0,
-) -> Path:
-    """Run one setting on one seed (cached: an existing complete file is reused)."""
-    from dem_cell.runner import run_scene
-    from dem_cell.scene import load_scene
+    *,
+    labels: list[str] | None = None,
+    seeds: int = 8,
+    check_seeds: int = 4,
+    displacement_cm: float | None = None,
+    point: str = "dem",
+) -> Sweep:
+    """Return the study's generated sweep: every setting of ``labels`` on seeds 1..``seeds``.
 
-    path = out_dir / label / f"seed{seed}.h5"
-    extra = [f"run.seed={seed}", f"output.snapshot_interval_s={snapshot_interval_s:.12g}"]
-    if displacement_cm:
-        extra.append(f"run.displacement_cm={displacement_cm}")
-    scene = load_scene(scene_path, [*overrides, *extra])
-    if path.exists():
-        _check_cached(path, scene)
-        return path
-    path.parent.mkdir(parents=True, exist_ok=True)
-    start = time.process_time()  # CPU seconds: robust to a shared machine (pymunk is serial)
-    part = run_scene(scene, path.with_suffix(".tmp.h5"))
-    with h5py.File(part, "a") as h5:
-        h5.attrs["accuracy_cpu_s"] = time.process_time() - start
-    part.rename(path)  # complete with its cost, or not there at all
-    return path
+    The check gets seeds 1..``check_seeds``.  The reference and the check, the costliest
+    settings, run first (the workers' last points are then short ones).
 
-
-def _check_cached(path: Path, scene) -> None:
-    """Refuse a cached run made from another scene (e.g. before the defaults changed)."""
-    from dem_cell.scene import first_difference
-
-    with h5py.File(path, "r") as h5:
-        stored = json.loads(h5.attrs["parameters"])["scene"]
-    diff = first_difference(stored, json.loads(json.dumps(scene.table)))
-    if diff is not None:
-        section, key, old, value = diff
-        raise InputError(
-            f"{path}: cached run has {section}.{key} = {old!r}, this study "
-            f"asks for {value!r}; delete it or choose another --out"
-        )
-
-
-def read_point(path: Path, transient_m: float, observe=observables) -> dict:
-    """Force after the transient, observables, mean contact overlap and cost of one run file.
-
-    ``observe(force [N], dt [s], speed [m/s]) -> dict`` computes the observables
-    (default :func:`observables`).
+    Raises
+    ------
+    InputError
+        An unknown label, no reference, or a seed count out of range.
     """
-    s = read_series(path)
-    x = s.extra["plate_angle"] * _tracer_radius(path)
-    force = s.force[x > transient_m]
-    obs = observe(force, s.dt, s.speed)
-    with h5py.File(path, "r") as h5:
-        meta = json.loads(h5.attrs["run_metadata"])
-        snaps = h5["snapshots"]
-        overlaps = [
-            snaps[k]["contact_overlap"][()]
-            for k in snaps
-            if snaps[k].attrs["time"] * s.speed > transient_m
-        ]
-        cpu = float(h5.attrs.get("accuracy_cpu_s", meta["wall_time_s"]))
-    ov = np.concatenate(overlaps) if overlaps else np.zeros(0)
-    obs["mean_overlap"] = float(ov.mean()) if ov.size else math.nan
-    displacement_cm = 100 * float(x[-1])
-    return {
-        "force": force,
-        "obs": obs,
-        "cpu_s": cpu,
-        "steps": meta["steps"],
-        "cost_s_per_cm": cpu / displacement_cm,
-        "dt": s.dt,
-        "speed": s.speed,
-    }
-
-
-def read_family(directory: Path, transient_m: float) -> dict[int, dict]:
-    """Every ``seed<N>.h5`` of one setting's directory of a study, by seed."""
-    paths = {int(p.stem[4:]): p for p in Path(directory).glob("seed*.h5") if p.stem[4:].isdigit()}
-    if not paths:
-        raise InputError(f"{directory}: no seed*.h5 runs; run dragcell accuracy first")
-    return {s: read_point(paths[s], transient_m) for s in sorted(paths)}
+    labels = labels or list(STUDY)
+    unknown = [lab for lab in labels if lab not in POINTS]
+    if unknown or REFERENCE not in labels:
+        raise InputError(
+            f"--points {' '.join(labels)}: unknown {unknown} or no 'reference'; "
+            f"choose from {list(POINTS)}"
+        )
+    if not 3 <= seeds <= 1000:
+        raise InputError(f"--seeds {seeds}: must be in [3, 1000] (the noise needs 3 seeds)")
+    if not 3 <= check_seeds <= seeds:
+        raise InputError(f"--check-seeds {check_seeds}: must be in [3, --seeds = {seeds}]")
+    common = [f"output.snapshot_interval_s={SNAPSHOT_S:.12g}"]
+    if displacement_cm:
+        common.append(f"run.displacement_cm={displacement_cm}")
+    design = [
+        *settings(
+            {lab: POINTS[lab] for lab in labels if lab != CHECK}, range(1, seeds + 1), common
+        ),
+        *settings(
+            {lab: POINTS[lab] for lab in labels if lab == CHECK}, range(1, check_seeds + 1), common
+        ),
+    ]
+    design.sort(key=lambda s: labels.index(s.label))
+    length = f"{displacement_cm:g} cm" if displacement_cm else "the scene's run length"
+    return study_sweep(
+        "accuracy",
+        scene_path,
+        design,
+        description=f"{scene_path}: {seeds} seeds x {length}",
+        point=point,
+        run_order=[lab for lab in labels if lab in FINE],
+    )
 
 
 def study(
@@ -131,67 +172,349 @@ def study(
     displacement_cm: float | None = None,
     transient_cm: float = 1.0,
     jobs: int = 1,
-) -> list[dict]:
-    """Run (or reuse) every point on every seed, write the CSV, chart and families; return rows."""
-    from dem_cell.scene import load_scene
+    scheduler: str | None = None,
+    progress: bool | str = False,
+) -> tuple[SweepResult, list[dict] | None]:
+    """Run every unfinished point of the study, then :func:`analyse` it if all are ok.
 
-    labels = labels or list(STUDY)
-    unknown = [lab for lab in labels if lab not in POINTS]
-    if unknown or REFERENCE not in labels:
-        raise InputError(
-            f"--points {' '.join(labels)}: unknown {unknown} or no 'reference'; "
-            f"choose from {list(POINTS)}"
-        )
-    if not 3 <= seeds <= 1000:
-        raise InputError(f"--seeds {seeds}: must be in [3, 1000] (the noise needs 3 seeds)")
+    Returns the sweep engine's result and the table's rows (``None`` when a point failed:
+    the table needs every setting on its seeds; a rerun retries the failed points).
+    """
     if jobs < 1:
         raise InputError(f"--jobs {jobs}: must be >= 1")
+    check_transient(transient_cm)
+    design = sweep(
+        scene_path,
+        labels=labels,
+        seeds=seeds,
+        check_seeds=check_seeds,
+        displacement_cm=displacement_cm,
+    )
+    result = run_sweep(design, out, workers=jobs, scheduler=scheduler, progress=progress)
+    if result.failed:
+        return result, None
+    return result, analyse(out, transient_cm=transient_cm)
+
+
+def check_transient(transient_cm: float) -> None:
+    """Refuse a start-up length out of range, in one line."""
     if not 0 <= transient_cm < 1e4:
         raise InputError(f"--transient-cm {transient_cm:g}: must be in [0, 1e4)")
-    if not 3 <= check_seeds <= seeds:
-        raise InputError(f"--check-seeds {check_seeds}: must be in [3, --seeds = {seeds}]")
-    scene = load_scene(scene_path)
-    out.mkdir(parents=True, exist_ok=True)
-    # reference and check are the costliest settings and go first (the pool's last tasks are
-    # then short ones); the check, twice the reference's cost, gets check_seeds seeds
-    # (enough to see a bias on paired seeds)
-    tasks = [
-        (lab, s)
-        for lab in sorted(labels, key=lambda lab: lab not in FINE)
-        for s in range(1, (check_seeds if lab == CHECK else seeds) + 1)
-    ]
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
-        futures = {
-            t: pool.submit(run_point, scene_path, t[0], POINTS[t[0]], t[1], out, displacement_cm)
-            for t in tasks
-        }
-        paths = {t: f.result() for t, f in futures.items()}
-    runs: dict[str, dict[int, dict]] = {lab: {} for lab in labels}
-    for (lab, s), p in paths.items():
-        runs[lab][s] = read_point(p, transient_cm / 100)
-    rows = table(runs, scene.disks.diameters[0])
+
+
+def analyse(out: Path, *, transient_cm: float = 1.0) -> list[dict]:
+    """Post-process a study: its table, CSV, Markdown, chart and families.
+
+    Reads the finished study directory ``out`` (:func:`sweep` run by the sweep engine) and
+    writes ``accuracy.csv``, ``accuracy.md``, ``families.json`` and ``accuracy.png`` into it;
+    returns the rows of :func:`table`.
+    """
+    check_transient(transient_cm)
+    out = Path(out)
+    fams = read_families(out, transient_cm / 100, observe)
+    rows = table(fams.runs, fams.scenes[REFERENCE].disks.diameters[0])
     write_csv(rows, out / "accuracy.csv")
     (out / "accuracy.md").write_text(markdown(rows))
-    fams = {
+    families = {
         r["label"]: {k: (r[k], r[f"{k}_bias"], r[f"{k}_se"]) for k in OBSERVABLES} for r in rows
     }
     with open(out / "families.json", "w") as fh:
         json.dump(
-            {"columns": ["family mean", "bias vs reference", "standard error"], "families": fams},
+            {
+                "columns": ["family mean", "bias vs reference", "standard error"],
+                "families": families,
+            },
             fh,
             indent=1,
         )
-    length = f"{displacement_cm:g} cm" if displacement_cm else "the scene's run length"
     chart(
         rows,
         out,
-        f"{scene_path}: {seeds} seeds x {length}, first {transient_cm:g} cm "
+        f"{fams.description}, first {transient_cm:g} cm "
         "dropped; bias against the reference on the same seeds",
     )
     return rows
 
 
-def _tracer_radius(path: Path) -> float:
-    from dem_cell.runfile import stored_scene
+def overlap_tolerance(small_diameter: float) -> float:
+    """Overlap a rigid-disk solver may leave [m]: ``OVERLAP_TOLERANCE`` small diameters.
 
-    return stored_scene(path).tracer.orbit_radius
+    The real disks are soft: photoelastic polymer of Young's modulus E ~ 4 MPa (PSM-4 class,
+    an assumption like the density), 6.6 mm thick, carrying chain forces F ~ 0.1 N.  A 2D
+    (line) Hertz contact indents by ~ (F / (pi E* t)) (2 ln(4R/b) + 1) ~ 2e-6 m x 5 ~ 1e-5 m,
+    i.e. ~1e-3 of a diameter: an overlap below that is inside the physics the rigid model
+    already leaves out.
+    """
+    return OVERLAP_TOLERANCE * small_diameter
+
+
+def observables(force: np.ndarray, dt: float, speed: float) -> dict[str, float]:
+    """<F>, std, dx_c [m] and spectral exponent in :data:`BAND` of one force segment [N]."""
+    tc = correlation.correlation_time(correlation.autocorrelation(force, dt)).t_c
+    fit = spectra.spectral_exponent(spectra.power_spectrum(force, dt), BAND)
+    return {
+        "mean": float(force.mean()),
+        "std": float(force.std()),
+        "dx_c": float(tc * speed),
+        "psd_exponent": float(fit.exponent),
+    }
+
+
+def observe(force: np.ndarray, dt: float, speed: float, scene=None) -> dict[str, float]:
+    """:func:`observables` of one run of a study (its scene is not needed)."""
+    return observables(force, dt, speed)
+
+
+def ks(a: np.ndarray, b: np.ndarray) -> float:
+    """KS distance of P(F/<F>) between two samples."""
+    return float(stats.ks_distance(a, b).statistic)
+
+
+def run_noise(
+    family: dict[int, dict], statistical: tuple[str, ...] = STATISTICAL
+) -> dict[str, float]:
+    """Noise of one typical run: std of each observable over one family's seeds.
+
+    KS: the mean distance between the P(F/<F>) of two different seeds.
+    """
+    runs = [family[s] for s in sorted(family)]
+    if len(runs) < 3:
+        raise InputError(f"--seeds {len(runs)}: the noise of a run needs >= 3 seeds")
+    out = {k: float(np.std([r["obs"][k] for r in runs], ddof=1)) for k in statistical}
+    out["ks"] = float(
+        np.mean([ks(a["force"], b["force"]) for i, a in enumerate(runs) for b in runs[i + 1 :]])
+    )
+    return out
+
+
+def family_stats(family: dict[int, dict]) -> dict[str, tuple[float, float]]:
+    """Mean and standard error of the mean of each observable over a family's seeds."""
+    runs = list(family.values())
+    return {k: mean_sem([r["obs"][k] for r in runs]) for k in runs[0]["obs"]}
+
+
+def table(
+    runs: dict[str, dict[int, dict]],
+    small_diameter: float,
+    *,
+    reference: str = REFERENCE,
+    noise_family: str = NOISE_FAMILY,
+    statistical: tuple[str, ...] = STATISTICAL,
+    cost_base: str = "default",
+    overrides: dict[str, list[str]] = POINTS,
+) -> list[dict]:
+    """One row per setting: cost, family means, paired bias against the reference, verdicts.
+
+    ``runs[label][seed]`` is :func:`experiments.studies.paired.read_point`'s record.  Columns
+    per observable ``k``: ``k`` (family mean), ``k_bias`` and ``k_se`` (mean and standard error
+    of the paired differences to ``reference``), ``k_noise`` (one run's noise: the seed-to-seed
+    spread of ``noise_family``, or of the reference without it), ``k_err_over_noise`` = |bias| /
+    noise, ``k_se_over_noise`` and ``k_ok``.  For ``ks`` the bias is the mean KS distance to the
+    reference seed by seed and ``err_over_noise`` its ratio to the mean distance between two
+    seeds; for ``mean_overlap`` the value itself over the tolerance.  ``statistical`` names the
+    observables of ``obs`` judged against the noise (besides ``ks`` and ``mean_overlap``); costs
+    are relative to the family ``cost_base``.
+    """
+    ref = runs[reference]
+    typical = runs.get(noise_family, {})
+    sigma = run_noise(typical if len(typical) >= 3 else ref, statistical)
+    tol = overlap_tolerance(small_diameter)
+    base = runs.get(cost_base)
+    base_cost = np.mean([r["cost_s_per_cm"] for r in base.values()]) if base else math.nan
+    rows = []
+    for label, fam in runs.items():
+        seeds = sorted(set(fam) & set(ref))
+        cost = float(np.mean([r["cost_s_per_cm"] for r in fam.values()]))
+        row = {
+            "label": label,
+            "overrides": " ".join(overrides.get(label, [])),
+            "seeds": len(fam),
+            "cpu_s": float(sum(r["cpu_s"] for r in fam.values())),
+            "cost_s_per_cm": cost,
+            "cost_ratio": cost / base_cost,
+        }
+        for k in statistical:
+            d = np.array([fam[s]["obs"][k] - ref[s]["obs"][k] for s in seeds])
+            bias, se = mean_sem(d) if label != reference else (0.0, 0.0)
+            row.update(
+                {
+                    k: float(np.mean([r["obs"][k] for r in fam.values()])),
+                    f"{k}_bias": bias,
+                    f"{k}_se": se,
+                    f"{k}_noise": sigma[k],
+                    f"{k}_err_over_noise": abs(bias) / sigma[k],
+                    f"{k}_se_over_noise": se / sigma[k],
+                    f"{k}_ucb_over_noise": (abs(bias) + 2 * se) / sigma[k],
+                    f"{k}_ok": _within(bias, se, sigma[k]),
+                }
+            )
+        if label == reference:
+            dist, se = sigma["ks"], 0.0
+        else:
+            dist, se = mean_sem(np.array([ks(fam[s]["force"], ref[s]["force"]) for s in seeds]))
+        row.update(
+            {
+                "ks": dist,
+                "ks_bias": dist,
+                "ks_se": se,
+                "ks_noise": sigma["ks"],
+                "ks_err_over_noise": dist / sigma["ks"],
+                "ks_se_over_noise": se / sigma["ks"],
+                "ks_ucb_over_noise": (dist + 2 * se) / sigma["ks"],
+                "ks_ok": label == reference or bool(dist - 2 * se < sigma["ks"]),
+            }
+        )
+        ov = np.array([r["obs"]["mean_overlap"] for r in fam.values()])
+        ov_ref = np.array(
+            [fam[s]["obs"]["mean_overlap"] - ref[s]["obs"]["mean_overlap"] for s in seeds]
+        )
+        mean_overlap, mean_overlap_se = mean_sem(ov)
+        row.update(
+            {
+                "mean_overlap": mean_overlap,
+                "mean_overlap_bias": float(ov_ref.mean()) if label != reference else 0.0,
+                "mean_overlap_se": mean_overlap_se,
+                "mean_overlap_noise": tol,
+                "mean_overlap_err_over_noise": ov.mean() / tol,
+                "mean_overlap_se_over_noise": 0.0,
+                "mean_overlap_ucb_over_noise": ov.mean() / tol,
+                "mean_overlap_ok": bool(ov.mean() < tol),
+            }
+        )
+        row["within_noise"] = all(row[f"{k}_ok"] for k in (*statistical, "ks", "mean_overlap"))
+        rows.append(row)
+    return rows
+
+
+def _within(bias: float, se: float, sigma: float) -> bool:
+    """Bias below one run's noise: resolved so, or undetected with its estimate below it.
+
+    Either the 2-standard-error bound ``|bias| + 2 se`` is below ``sigma``, or the bias is not
+    significant (``|bias| < 2 se``) and its estimate is below ``sigma``.  With R seeds the
+    standard error is ~ sqrt(2/R) sigma, so R = 8 cannot resolve a bound below sigma; the
+    second clause is then the claim the data support, and the CSV keeps the bound
+    (``*_ucb_over_noise``) to say how far it goes.
+    """
+    if not math.isfinite(se):
+        return False
+    return bool(abs(bias) + 2 * se < sigma or (abs(bias) < 2 * se and abs(bias) < sigma))
+
+
+def pareto(cost: np.ndarray, err: np.ndarray) -> np.ndarray:
+    """Mask of points no other point beats in both cost and |error| (ties kept)."""
+    keep = np.ones(cost.size, bool)
+    for i in range(cost.size):
+        better = (cost <= cost[i]) & (err <= err[i]) & ((cost < cost[i]) | (err < err[i]))
+        keep[i] = not np.any(better)
+    return keep
+
+
+def front_choice(rows: list[dict]) -> dict | None:
+    """Return the cheapest setting within noise on every observable (reference excluded)."""
+    ok = [r for r in rows if r["within_noise"] and r["label"] not in FINE]
+    return min(ok, key=lambda r: r["cost_s_per_cm"]) if ok else None
+
+
+def write_csv(rows: list[dict], path: Path) -> Path:
+    """Write the table (SI units; ``*_over_noise`` dimensionless)."""
+    with open(path, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    return path
+
+
+def markdown(rows: list[dict]) -> str:
+    """Return the table as Markdown: family means, bias / noise (+- se) per observable."""
+    head = (
+        "| setting | seeds | CPU s / cm | cost | <F> [mN] | std [mN] | KS ratio | dx_c [mm] "
+        "| exponent | overlap [um] | within noise |"
+    )
+    lines = [head, "|" + "---|" * 11]
+    scale = {
+        "mean": 1e3,
+        "std": 1e3,
+        "ks": 1.0,
+        "dx_c": 1e3,
+        "psd_exponent": 1.0,
+        "mean_overlap": 1e6,
+    }
+    for r in rows:
+        cells = [
+            r["label"] + (f" ({r['overrides']})" if r["overrides"] else ""),
+            str(r["seeds"]),
+            f"{r['cost_s_per_cm']:.3g}",
+            f"{r['cost_ratio']:.2f}",
+        ]
+        for k in OBSERVABLES:
+            value = f"{scale[k] * r[k]:.3g}"
+            if r["label"] != REFERENCE and k != "mean_overlap":
+                mark = "" if r[f"{k}_ok"] else " **x**"
+                value += f" ({r[f'{k}_err_over_noise']:.2f} +- {r[f'{k}_se_over_noise']:.2f}{mark})"
+            elif k == "mean_overlap":
+                value += f" ({r['mean_overlap_err_over_noise']:.2f} tol.)"
+            cells.append(value)
+        cells.append("yes" if r["within_noise"] else "no")
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def chart(rows: list[dict], out: Path, title: str) -> Path:
+    """|bias| / noise against cost, one panel per observable, front joined; returns path.
+
+    Filled markers: within noise on that observable; error bars: one standard error.
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    from matplotlib.ticker import NullFormatter
+
+    rows = [r for r in rows if r["label"] != REFERENCE]
+    fig = Figure(figsize=(13, 7.5), constrained_layout=True)
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(2, 3)
+    cost = np.array([r["cost_s_per_cm"] for r in rows])
+    colours = {"default": "C3", CHECK: "C2"}
+    for ax, k in zip(axes.flat, OBSERVABLES, strict=True):
+        err = np.array([r[f"{k}_err_over_noise"] for r in rows])
+        se = np.array([r[f"{k}_se_over_noise"] for r in rows])
+        if not np.isfinite(err).any():  # e.g. the overlap of runs with no snapshot to read
+            ax.text(0.5, 0.5, f"{k}: no finite value", ha="center", transform=ax.transAxes)
+            ax.set_title(k)
+            continue
+        front = pareto(cost, np.nan_to_num(err, nan=np.inf))
+        for r, c, e, s in zip(rows, cost, err, se, strict=True):
+            col = colours.get(r["label"], "C0")
+            ax.errorbar(
+                c,
+                e,
+                yerr=s,
+                fmt="o",
+                color=col,
+                mfc=col if r[f"{k}_ok"] else "white",
+                ms=6,
+                capsize=2,
+            )
+            ax.annotate(r["label"], (c, e), fontsize=7, xytext=(3, 3), textcoords="offset points")
+        order = np.argsort(cost[front])
+        ax.plot(cost[front][order], err[front][order], "k--", lw=1, label="Pareto front")
+        ax.axhline(
+            1.0,
+            color="0.5",
+            lw=0.8,
+            ls=":",
+            label="tolerance" if k == "mean_overlap" else "noise of one run",
+        )
+        ax.set_xscale("log")
+        ax.xaxis.set_minor_formatter(NullFormatter())
+        ax.set_xlabel("cost [CPU s per cm of plate displacement]")
+        ylabel = {
+            "ks": "KS to reference / KS between reference seeds",
+            "mean_overlap": f"mean overlap / {OVERLAP_TOLERANCE:g} d",
+        }
+        ax.set_ylabel(ylabel.get(k, f"|bias| / noise of one run ({k})"))
+        ax.set_title(k + (f", band {BAND[0]:g}-{BAND[1]:g} Hz" if k == "psd_exponent" else ""))
+        ax.legend(fontsize=7)
+    fig.suptitle(title + "\nred: default, green: reference refined; filled: within noise")
+    path = out / "accuracy.png"
+    fig.savefig(path, dpi=110)
+    return path

@@ -12,8 +12,8 @@ from dem_cell.loop import Simulation, State
 from dem_cell.runner import run_scene
 from dem_cell.scene import SceneError, comparable_table, first_difference, load_scene
 from dem_cell.sections import SCHEMA, disk_mass
-from dem_cell.timescales import mean_diameter
-from experiments.studies import accuracy, accuracy_design, rate
+from experiments.studies import accuracy, paired, rate
+from experiments.sweeps.execution import run_sweep
 
 #: The tiny cell widened to 3-8 cm (~230 disks, 2.5 cm of eligible band beside tracer and pin)
 #: with frictionless rings, so that the medium away from tracer and pin stays at rest and a
@@ -366,20 +366,17 @@ class TestFamily:
     def test_freezing_moves_no_observable_beyond_one_runs_noise(self, tiny_scene, tmp_path):
         """Truth: the same seeds without freezing.  Four seeds of the roomy tiny cell, 3 cm of
         drive each after 0.5 cm dropped, judged as the rate study judges a rate
-        (:func:`experiments.studies.accuracy_design.table` on
+        (:func:`experiments.studies.accuracy.table` on
         :func:`experiments.studies.rate.observables`).  A weak check:
         here the medium mobilises and only 1-11 % of the disks are frozen at the end (measured
         once: every bias within 0.7 noise units); the paper cell's family is the real one."""
         base = [*ROOMY, "run.displacement_cm=3.5", "output.snapshot_interval_s=1"]
         fams = {"off": base, "on": [*base, *FREEZE]}
-        paths = {
-            (lab, s): accuracy.run_point(tiny_scene, lab, over, s, tmp_path, None, 1.0)
-            for lab, over in fams.items()
-            for s in range(1, 5)
-        }
+        study = paired.study_sweep("freeze", tiny_scene, paired.settings(fams, range(1, 5)))
+        run_sweep(study, tmp_path / "study", workers=2)
+        runs = paired.read_families(tmp_path / "study", 0.005, rate.observe).runs
         scene = load_scene(tiny_scene, base)
-        runs = rate.read_runs(paths, mean_diameter(scene), transient_cm=0.5)
-        rows = accuracy_design.table(
+        rows = accuracy.table(
             runs,
             scene.disks.diameters[0],
             reference="off",

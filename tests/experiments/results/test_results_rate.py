@@ -43,7 +43,7 @@ def write_study(root: Path, growth: float, *, fast=True, seeds=6, jump=1.5, nois
             force[start] = 10 * level[s] * f / 1e-3
             meta = {"scene": {"friction": {"substrate": 0.3}}}
             write_series(
-                root / label / f"seed{s + 1}.h5",
+                root / "points" / f"{label}_seed{s + 1}.h5",
                 ForceSeries(t, force, v, source="dem", parameters=meta),
             )
             kept[label, s + 1] = force[~start]
@@ -74,7 +74,7 @@ def write_exact_law(root: Path):
             force = np.full(t.size, scale * (a + b * math.log10(f)))
             force[v * t <= 0.02] = 0.0
             write_series(
-                root / f"f{1e3 * f:g}mHz" / f"seed{s + 1}.h5",
+                root / "points" / f"f{1e3 * f:g}mHz_seed{s + 1}.h5",
                 ForceSeries(t, force, v, source="dem"),
             )
 
@@ -144,8 +144,9 @@ class TestSection:
             sec = rr.section(root)
             assert [r.verdict for r in sec.rows] == ["not measured"] and not sec.figures
         for label in ("f5mHz", "f10mHz"):  # two rates left in the range: no law
-            (tmp_path / "thin").mkdir(exist_ok=True)
-            (tmp_path / "thin" / label).symlink_to(studies["flat"] / label)
+            (tmp_path / "thin" / "points").mkdir(parents=True, exist_ok=True)
+            for run in (studies["flat"] / "points").glob(f"{label}_seed*.h5"):
+                (tmp_path / "thin" / "points" / run.name).symlink_to(run)
         assert rr.section(tmp_path / "thin").rows[0].verdict == "not measured"
 
     def test_cross_check_against_rate_csv(self, studies, tmp_path):

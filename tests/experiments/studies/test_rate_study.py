@@ -1,70 +1,14 @@
-"""The rate study's parts: sampling in displacement, its observables, the measured-limit warning."""
+"""The rate study: observables, verdicts, trends and range, its design as a sweep, its command."""
 
 from __future__ import annotations
 
 import math
-import warnings
 
 import numpy as np
 import pytest
 from scipy import signal
 
-from analysis.readers import read_series
-from dem_cell import timescales
-from dem_cell.runner import run_scene
-from dem_cell.scene import load_scene
 from experiments.studies import rate
-
-
-@pytest.fixture
-def in_displacement(scene_factory):
-    """The tiny scene sampled in displacement (0.09 mm, as the packaged default scene), so a
-    displacement can be set."""
-    return lambda *overrides: scene_factory("output.sample_displacement_mm=0.09", *overrides)
-
-
-class TestDisplacementSampling:
-    def test_samples_per_diameter_equal_at_two_rates(self, in_displacement):
-        # 8 steps of plate travel at 0.01 Hz is 4 steps at 0.02 Hz: the same samples per
-        # diameter at both rates, exactly (the factors differ by powers of two only)
-        slow = in_displacement("drive.frequency_hz=0.01")
-        step = slow.speed * slow.solver.dt
-        mm = 8 * step * 1e3
-        a = in_displacement("drive.frequency_hz=0.01", f"output.sample_displacement_mm={mm!r}")
-        b = in_displacement("drive.frequency_hz=0.02", f"output.sample_displacement_mm={mm!r}")
-        assert (a.steps(a.output.sample_interval), b.steps(b.output.sample_interval)) == (8, 4)
-        d = a.disks.diameters[0]
-        assert d / (a.output.sample_interval * a.speed) == d / (b.output.sample_interval * b.speed)
-
-    def test_displacement_axis_of_the_series(self, in_displacement, tmp_path):
-        # the k-th sample sits k whole sample periods into the drive: k n v dt, to 1e-12 m
-        for f, n in ((0.01, 8), (0.02, 4)):
-            mm = 8 * in_displacement("drive.frequency_hz=0.01").speed * 1e-3 * 1e3
-            scene = in_displacement(
-                f"drive.frequency_hz={f}",
-                f"output.sample_displacement_mm={mm!r}",
-                "run.displacement_cm=0.2",
-                "output.snapshot_interval_s=0",
-            )
-            s = read_series(run_scene(scene, tmp_path / f"f{f}.h5"))
-            x = s.extra["plate_angle"] * scene.tracer.orbit_radius
-            k = np.arange(1, x.size + 1)
-            assert np.max(np.abs(x - k * n * scene.solver.dt * scene.speed)) < 1e-12
-            assert x[-1] >= scene.run.displacement - n * scene.solver.dt * scene.speed
-
-    def test_unreachable_displacement_warns_with_what_is_used(self, in_displacement):
-        scene = in_displacement("drive.frequency_hz=0.01")
-        step_mm = scene.speed * scene.solver.dt * 1e3
-        key = "output.sample_displacement_mm"
-        with warnings.catch_warnings():
-            warnings.simplefilter("error")  # 2.004 steps: within 1 %, silent
-            in_displacement("drive.frequency_hz=0.01", f"{key}={2.004 * step_mm}")
-        with pytest.warns(UserWarning, match="sampling every"):  # 2.5 steps -> 2 (20 % off)
-            in_displacement("drive.frequency_hz=0.01", f"{key}={2.5 * step_mm}")
-
-    def test_bad_value_is_one_line(self, in_displacement):
-        with pytest.raises(Exception, match=r"output.sample_displacement_mm = -1 .*allowed"):
-            in_displacement("output.sample_displacement_mm=-1")
 
 
 class TestObservables:
@@ -128,41 +72,6 @@ class TestVerdict:
             "drive.frequency_hz=0.001",
             "gauge.moving_mass_g=40",
         ]
-
-
-class TestMeasuredLimit:
-    def at(self, factor, *extra):
-        # the study's own scene: the paper cell at the plate friction it was measured with
-        return load_scene(
-            "scenes/paper.toml",
-            [
-                f"drive.frequency_hz={factor * timescales.MEASURED_FREQUENCY!r}",
-                "friction.substrate=0.3",
-                *extra,
-            ],
-        )
-
-    def test_silent_just_inside_warns_just_outside(self):
-        assert timescales.quasi_static_warning(self.at(1 - 1e-9)) is None
-        text = timescales.quasi_static_warning(self.at(1.5))
-        assert "lower it by about 1.5x" in text and "\n" not in text
-
-    def test_a_smaller_tracer_is_held_to_the_measured_substrate_number(self):
-        # I_b ~ v / a: at the measured rate a 0.744 cm tracer is 1.25 / 0.744 = 1.68x beyond
-        scene = self.at(1.0, "tracer.diameter_cm=0.744")
-        assert timescales.quasi_static_factor(scene) == pytest.approx(1.25 / 0.744, rel=1e-9)
-
-    def test_a_run_beyond_the_range_warns_before_it_starts(self, scene_factory, tmp_path):
-        # the tiny cell at 0.2 Hz drives 56 mm/s at its tracer, beyond the measured limit
-        scene = scene_factory(
-            "drive.frequency_hz=0.2",
-            "solver.dt_s=2.5e-4",
-            "output.sample_interval_s=0.002",
-            "output.snapshot_interval_s=0",
-            "run.displacement_cm=0.3",
-        )
-        with pytest.warns(UserWarning, match="beyond the measured quasi-static range"):
-            run_scene(scene, tmp_path / "fast.h5")
 
 
 def test_cli_bad_arguments_are_one_line(tmp_path, capsys):
@@ -234,17 +143,30 @@ class TestTrends:
         assert unbroken >= 32
 
 
-def test_time_and_displacement_sampling_together_is_one_line(tmp_path):
-    path = tmp_path / "both.toml"
-    path.write_text("[output]\nsample_interval_s = 0.02\nsample_displacement_mm = 0.09\n")
-    with pytest.raises(Exception, match="both set; keep one"):
-        load_scene(path)
+class TestSweep:
+    """The study's design as the sweep engine runs it (nothing is run here)."""
 
+    @pytest.fixture(scope="class")
+    def sweep(self):
+        return rate.sweep("scenes/tiny.toml", rates=(0.02, 0.01), seeds=3, displacement_cm=0.6)
 
-def test_the_last_sampling_override_decides(tmp_path):
-    path = tmp_path / "drive.toml"
-    path.write_text("[output]\nsample_displacement_mm = 0.09\n")
-    timed = load_scene(path, ["output.sample_interval_s=0.01"])
-    assert (timed.output.sample_displacement, timed.output.sample_interval) == (0.0, 0.01)
-    back = load_scene(path, ["output.sample_interval_s=0.01", "output.sample_displacement_mm=0.09"])
-    assert back.output.sample_displacement == pytest.approx(9e-5)
+    def test_every_family_on_the_same_seeds_slowest_first_and_the_check_last(self, sweep):
+        labels = ["f10mHz", "f20mHz", "f10mHz_reference_gauge"]
+        ids = [f"{lab}_seed{k}" for lab in labels for k in (1, 2, 3)]
+        assert [p.id for p in sweep.points] == ids
+        assert dict(sweep.axes)["setting"] == ("f10mHz", "f20mHz", "f10mHz_reference_gauge")
+
+    def test_each_point_is_its_rate_and_gauge_on_its_seed(self, sweep):
+        from dem_cell.scene import scene_from_table
+
+        scenes = {p.id: scene_from_table(p.scene) for p in sweep.points}
+        fast = scenes["f20mHz_seed2"]
+        assert (fast.drive.frequency, fast.run.seed) == (0.02, 2)
+        # the study's gauge (4 g moving mass) at every rate; the check has the reference 40 g
+        assert fast.table["gauge"]["moving_mass_g"] == 4
+        assert scenes["f10mHz_reference_gauge_seed1"].table["gauge"]["moving_mass_g"] == 40
+        for s in scenes.values():
+            # a snapshot per cm of drive, to the nearest whole step
+            step = s.solver.dt * s.speed
+            assert abs(s.output.snapshot_interval * s.speed - 0.01) <= step
+            assert s.table["output"]["sample_displacement_mm"] == rate.SAMPLE_MM

@@ -1,20 +1,17 @@
-"""The error-against-cost study's bookkeeping (the DEM runs themselves are in the study)."""
+"""The error-against-cost study: verdicts on synthetic families, its design as a sweep, its CLI."""
 
 from __future__ import annotations
 
-import json
 import math
 
-import h5py
 import numpy as np
 import pytest
 from scipy.signal import lfilter
 from scipy.stats import norm
 
-from dem_cell.scene import load_scene
 from dragcell import studies
 from dragcell.cli import build_parser
-from experiments.studies import accuracy, accuracy_design
+from experiments.studies import accuracy
 
 SMALL = 7.44e-3  # small diameter [m]
 
@@ -24,7 +21,7 @@ class TestPareto:
         cost = np.array([1.0, 2.0, 3.0, 2.5, 4.0])
         err = np.array([5.0, 2.0, 1.0, 3.0, 1.0])
         # (2.5, 3) is beaten by (2, 2); (4, 1) by (3, 1)
-        assert accuracy_design.pareto(cost, err).tolist() == [True, True, True, False, False]
+        assert accuracy.pareto(cost, err).tolist() == [True, True, True, False, False]
 
 
 def _run(rng, mean, *, n=3000, dt=0.02, speed=1e-3, cost=1.0, overlap=1e-6, shape="normal"):
@@ -34,7 +31,7 @@ def _run(rng, mean, *, n=3000, dt=0.02, speed=1e-3, cost=1.0, overlap=1e-6, shap
     if shape == "exp":  # same correlations, exponential marginal of unit variance
         noise = -np.log(norm.sf(noise)) - 1.0
     force = mean * (1 + 0.3 * noise)
-    obs = accuracy_design.observables(force, dt, speed)
+    obs = accuracy.observables(force, dt, speed)
     obs["mean_overlap"] = overlap
     return {
         "force": force,
@@ -63,11 +60,9 @@ def rows():
         },
         "biased": _family(rng, mean=0.2, cost=0.5),
         "other_shape": {s: _run(rng, levels[s - 1], shape="exp", cost=0.3) for s in range(1, 13)},
-        "soft": _family(
-            rng, mean=0.1, overlap=2 * accuracy_design.overlap_tolerance(SMALL), cost=0.2
-        ),
+        "soft": _family(rng, mean=0.1, overlap=2 * accuracy.overlap_tolerance(SMALL), cost=0.2),
     }
-    return runs, {r["label"]: r for r in accuracy_design.table(runs, SMALL)}
+    return runs, {r["label"]: r for r in accuracy.table(runs, SMALL)}
 
 
 class TestTable:
@@ -78,7 +73,7 @@ class TestTable:
 
     def test_without_the_default_the_reference_spread_is_the_noise(self, rows):
         runs = {k: v for k, v in rows[0].items() if k != "default"}
-        row = {r["label"]: r for r in accuracy_design.table(runs, SMALL)}["biased"]
+        row = {r["label"]: r for r in accuracy.table(runs, SMALL)}["biased"]
         sigma = np.std([r["obs"]["mean"] for r in runs["reference"].values()], ddof=1)
         assert row["mean_noise"] == pytest.approx(sigma, rel=1e-12)
 
@@ -108,7 +103,7 @@ class TestTable:
 
     def test_front_choice_is_the_cheapest_setting_within_noise(self, rows):
         # "soft" and "other_shape" are cheaper but fail overlap and KS; "biased" fails <F>
-        assert accuracy_design.front_choice(list(rows[1].values()))["label"] == "default"
+        assert accuracy.front_choice(list(rows[1].values()))["label"] == "default"
 
     def test_cost_ratio_is_relative_to_the_default(self, rows):
         assert rows[1]["reference"]["cost_ratio"] == pytest.approx(4.0)
@@ -116,12 +111,12 @@ class TestTable:
     def test_too_few_reference_seeds_is_an_input_error(self):
         rng = np.random.default_rng(5)
         with pytest.raises(accuracy.InputError, match="needs >= 3 seeds"):
-            accuracy_design.table({"reference": _family(rng, seeds=2, mean=0.1)}, SMALL)
+            accuracy.table({"reference": _family(rng, seeds=2, mean=0.1)}, SMALL)
 
 
 def test_overlap_tolerance_is_a_thousandth_of_a_diameter():
-    assert accuracy_design.overlap_tolerance(SMALL) == pytest.approx(SMALL * 1e-3)
-    assert math.isclose(accuracy_design.OVERLAP_TOLERANCE, 1e-3)
+    assert accuracy.overlap_tolerance(SMALL) == pytest.approx(SMALL * 1e-3)
+    assert math.isclose(accuracy.OVERLAP_TOLERANCE, 1e-3)
 
 
 class TestCommand:
@@ -152,6 +147,7 @@ class TestCommand:
                 "--check-seeds 5: must be in [3, --seeds = 3]",
             ),
             (["--jobs", "0"], "--jobs 0: must be >= 1"),
+            (["--jobs", "2", "--scheduler", "tcp://h:1"], "--jobs counts local processes"),
             (["--transient-cm", "-1"], "--transient-cm -1: must be in [0, 1e4)"),
         ],
     )
@@ -164,46 +160,30 @@ class TestCommand:
         assert not (tmp_path / "a").exists()
 
 
-class TestCache:
-    """A cached run is reused only if it was made from the scene the study asks for."""
-
-    def _cache(self, tmp_path, label, table):
-        path = tmp_path / label / "seed1.h5"
-        path.parent.mkdir()
-        with h5py.File(path, "w") as h5:
-            h5.attrs["parameters"] = json.dumps({"scene": table})
-        return path
-
-    def _scene(self, label):
-        return load_scene(
-            "scenes/demo.toml",
-            [*accuracy_design.POINTS[label], "run.seed=1", "output.snapshot_interval_s=2.0"],
-        )
-
-    def test_same_scene_is_reused(self, tmp_path):
-        table = json.loads(json.dumps(self._scene("reference").table))
-        path = self._cache(tmp_path, "reference", table)
-        assert (
-            accuracy.run_point(
-                "scenes/demo.toml",
-                "reference",
-                accuracy_design.POINTS["reference"],
-                1,
-                tmp_path,
-                None,
-            )
-            == path
-        )
-
-    def test_other_settings_are_refused(self, tmp_path):
-        table = json.loads(json.dumps(self._scene("reference").table))
-        self._cache(tmp_path, "default", table)  # e.g. made before the defaults changed
-        with pytest.raises(accuracy.InputError, match="cached run has solver.dt_s = 0.00025"):
-            accuracy.run_point(
-                "scenes/demo.toml", "default", accuracy_design.POINTS["default"], 1, tmp_path, None
-            )
-
-
 def test_the_study_runs_known_settings_with_reference_and_check():
-    assert set(accuracy_design.STUDY) <= set(accuracy_design.POINTS)
-    assert accuracy_design.STUDY[:2] == (accuracy_design.REFERENCE, accuracy_design.CHECK)
+    assert set(accuracy.STUDY) <= set(accuracy.POINTS)
+    assert accuracy.STUDY[:2] == (accuracy.REFERENCE, accuracy.CHECK)
+
+
+class TestSweep:
+    """The study's design as the sweep engine runs it."""
+
+    def test_every_setting_on_paired_seeds_and_the_check_on_fewer(self):
+        sw = accuracy.sweep(
+            "scenes/demo.toml", labels=["default", "reference", "check"], seeds=4, check_seeds=3
+        )
+        # the costly refinements first, each setting's seeds in order
+        assert [p.id for p in sw.points][:4] == [f"reference_seed{k}" for k in range(1, 5)]
+        by = {}
+        for p in sw.points:
+            by.setdefault(p.params["setting"], []).append(p.seed)
+        assert by == {"reference": [1, 2, 3, 4], "check": [1, 2, 3], "default": [1, 2, 3, 4]}
+        scenes = {p.id: p.scene for p in sw.points}
+        # the same packing seed at every setting, and the setting's own overrides
+        assert scenes["default_seed2"]["run"]["seed"] == scenes["check_seed2"]["run"]["seed"] == 2
+        assert scenes["check_seed1"]["solver"]["dt_s"] == 1.25e-4
+        assert scenes["default_seed1"]["output"]["snapshot_interval_s"] == accuracy.SNAPSHOT_S
+
+    def test_the_table_keeps_the_order_the_settings_were_given(self):
+        sw = accuracy.sweep("scenes/demo.toml", labels=["default", "reference"], seeds=4)
+        assert dict(sw.axes)["setting"] == ("default", "reference")
