@@ -20,6 +20,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import re
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -34,7 +35,7 @@ from dem_cell.sections import Scene
 from experiments.sweeps.file import Sweep
 from experiments.sweeps.grid import build_points
 from experiments.sweeps.layout import Status, SweepDir, read_declaration
-from experiments.sweeps.points import POINTS
+from experiments.sweeps.points import resolve_point_name
 
 
 @dataclass(frozen=True)
@@ -94,7 +95,7 @@ def study_sweep(
     point: str = "dem",
     run_order: Iterable[str] = (),
 ) -> Sweep:
-    """Return the sweep of a study: every setting on each of its seeds, in ``design`` order.
+    """Return the sweep of a study: every setting on each of its seeds.
 
     Parameters
     ----------
@@ -122,14 +123,20 @@ def study_sweep(
     Raises
     ------
     SceneError
-        An override or a seed the scene refuses, naming the setting.
+        An override or a seed the scene refuses, naming the setting; a point function that
+        cannot be imported.
+    InputError
+        Labels that repeat or cannot name a file.
     """
     base = Path(base).resolve()
     design = tuple(design)
     labels = [s.label for s in design]
     if len(set(labels)) != len(labels) or not design:
         raise InputError(f"{name}: settings {labels} must be one or more distinct labels")
-    func = POINTS.get(point, point)
+    for lab in labels:  # a label names the points' files
+        if not re.fullmatch(r"[A-Za-z0-9_.+-]+", lab):
+            raise InputError(f"{name}: setting label {lab!r} may hold only letters, digits, _.+-")
+    func = resolve_point_name(point, f"{name} study")
     first = {lab: i for i, lab in enumerate(run_order)}
     points = []
     for s in sorted(design, key=lambda s: first.get(s.label, len(first))):

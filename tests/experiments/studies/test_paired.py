@@ -79,10 +79,13 @@ class TestStudySweep:
         ours = {p.id: p.fingerprint for p in study["sweep"].points}
         assert files == [ours["planted_seed1"], ours["planted_seed2"]]
 
-    def test_a_repeated_label_is_refused(self, tmp_path):
-        twice = [paired.Setting("a", (), (1,)), paired.Setting("a", (), (2,))]
-        with pytest.raises(InputError, match="distinct labels"):
-            paired.study_sweep("x", TINY, twice)
+    @pytest.mark.parametrize(
+        "labels, message", [(("a", "a"), "distinct labels"), (("a/b",), "only letters")]
+    )
+    def test_labels_that_repeat_or_cannot_name_a_file_are_refused(self, labels, message):
+        design = [paired.Setting(lab, (), (1,)) for lab in labels]
+        with pytest.raises(InputError, match=message):
+            paired.study_sweep("x", TINY, design)
 
     def test_an_axis_is_one_setting_per_value(self):
         got = paired.axis("solver.slop_fraction", ["1e-3", "1e-2"], "slop")
