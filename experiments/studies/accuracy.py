@@ -57,11 +57,12 @@ from analysis.stats import mean_sem
 from experiments.sweeps.execution import SweepResult, run_sweep
 from experiments.sweeps.file import Sweep
 
-from .paired import read_families, settings, study_sweep
+from .paired import axis, read_families, settings, study_sweep
 
-#: Numerical settings: label -> overrides.  "reference" is the fine run; "check" refines it once
-#: more (it must be within noise of the reference: the reference is converged).
-POINTS: dict[str, list[str]] = {
+#: Numerical settings: label -> ``section.key=value`` overrides of the scene.  "reference" is the
+#: fine run; "check" refines it once more (it must be within noise of the reference: the
+#: reference is converged).
+POINTS: dict[str, list[str] | tuple[str, ...]] = {
     "reference": ["solver.dt_s=2.5e-4", "solver.iterations=40", "solver.slop_fraction=1e-4"],
     "check": ["solver.dt_s=1.25e-4", "solver.iterations=40", "solver.slop_fraction=1e-4"],
     "default": [],
@@ -74,8 +75,9 @@ POINTS: dict[str, list[str]] = {
     "dt2e-3_it5": ["solver.dt_s=2e-3", "solver.iterations=5"],
     "dt3e-3_it10": ["solver.dt_s=3e-3", "solver.iterations=10"],
     "dt3e-3_it5": ["solver.dt_s=3e-3", "solver.iterations=5"],
-    "slop1e-2": ["solver.slop_fraction=1e-2"],
-    "corr0.5": ["solver.overlap_correction=0.5"],
+    # an axis of one key is one line: a setting per value, labelled by the name and the value
+    **axis("solver.slop_fraction", ["1e-2"], "slop"),
+    **axis("solver.overlap_correction", ["0.5"], "corr"),
 }
 #: The settings a bare ``dragcell accuracy`` runs (the rest only with ``--points``).
 STUDY = (

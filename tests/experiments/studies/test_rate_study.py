@@ -143,12 +143,14 @@ class TestTrends:
         assert unbroken >= 32
 
 
-class TestSweep:
-    """The study's design as the sweep engine runs it (nothing is run here)."""
+@pytest.fixture(scope="module")
+def sweep():
+    """The rate study's sweep in the tiny cell at two rates (nothing is run)."""
+    return rate.sweep("scenes/tiny.toml", rates=(0.02, 0.01), seeds=3, displacement_cm=0.6)
 
-    @pytest.fixture(scope="class")
-    def sweep(self):
-        return rate.sweep("scenes/tiny.toml", rates=(0.02, 0.01), seeds=3, displacement_cm=0.6)
+
+class TestSweep:
+    """The study's design as the sweep engine runs it."""
 
     def test_every_family_on_the_same_seeds_slowest_first_and_the_check_last(self, sweep):
         labels = ["f10mHz", "f20mHz", "f10mHz_reference_gauge"]
