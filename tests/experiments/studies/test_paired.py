@@ -15,6 +15,7 @@ import pytest
 
 from analysis.errors import InputError
 from analysis.readers import read_series
+from dem_cell.scene import SceneError
 from experiments.report.data import load_points
 from experiments.studies import accuracy, paired
 from experiments.sweeps.execution import run_sweep
@@ -112,6 +113,18 @@ class TestResume:
         third = study["third"]
         assert (third.ok, third.skipped) == (18, 18)
         assert study["calls_third"] == study["calls_second"]
+
+    def test_a_changed_setting_is_refused_in_the_same_directory(self, study):
+        # the engine's fingerprints: a finished point made from another scene is not reused
+        table = {**TABLE, "default": ["solver.slop_fraction=2e-3"]}
+        changed = paired.study_sweep(
+            "synthetic",
+            study["root"] / "tiny.toml",
+            paired.settings(table, SEEDS),
+            point="study_points:synthetic",
+        )
+        with pytest.raises(SceneError, match="default_seed1 was run with solver.slop_fraction"):
+            run_sweep(changed, study["out"], workers=1)
 
 
 class TestVerdicts:
