@@ -142,6 +142,7 @@ def study_sweep(
     for s in sorted(design, key=lambda s: first.get(s.label, len(first))):
         seeds = (("run.seed", tuple(s.seeds)),)
         fixed = (*s.overrides, *s.common)
+        _check_setting(base, s.label, fixed)
         made = build_points(seeds, (), fixed, 1, 0, base, func, None, f"{base}: {s.label}")
         for p, seed in zip(made, s.seeds, strict=True):
             pid = f"{s.label}_seed{seed}"
@@ -163,6 +164,20 @@ def study_sweep(
         point=func,
         points=tuple(points),
     )
+
+
+def _check_setting(base: Path, label: str, overrides: tuple[str, ...]) -> None:
+    """Refuse a setting the scene refuses, in one line naming the setting (not a point id)."""
+    import warnings
+
+    from dem_cell.scene import SceneError, load_scene
+
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # rounding notes repeat per point; the run warns
+            load_scene(base, list(overrides))
+    except SceneError as exc:
+        raise SceneError(f"setting {label}: {exc}") from None
 
 
 def _declaration_text(name, description, base, point, design) -> str:

@@ -88,6 +88,12 @@ class TestStudySweep:
         with pytest.raises(InputError, match=message):
             paired.study_sweep("x", TINY, design)
 
+    def test_a_setting_the_scene_refuses_is_named_before_anything_runs(self):
+        design = paired.settings({"ok": [], "bad": ["solver.iterations=0"]}, SEEDS)
+        with pytest.raises(SceneError, match=r"^setting bad: .*solver.iterations = 0") as exc:
+            paired.study_sweep("x", TINY, design)
+        assert "\n" not in str(exc.value)
+
     def test_an_axis_is_one_setting_per_value(self):
         got = paired.axis("solver.slop_fraction", ["1e-3", "1e-2"], "slop")
         assert got == {
