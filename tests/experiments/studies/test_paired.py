@@ -16,7 +16,7 @@ import pytest
 from analysis.errors import InputError
 from analysis.readers import read_series
 from dem_cell.scene import SceneError
-from experiments.report.data import load_points
+from experiments.comparison.run_points import load_points
 from experiments.studies import accuracy, paired
 from experiments.sweeps.execution import run_sweep
 from experiments.sweeps.file import load_sweep
