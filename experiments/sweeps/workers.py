@@ -200,6 +200,10 @@ def _metadata(path: Path) -> dict[str, Any]:
     return json.loads(text) if text else {}
 
 
+#: Seconds a local sweep waits for its workers to start before it gives up [s].
+LOCAL_START_S = 300.0
+
+
 def local_events(tasks: Iterable[Task], workers: int) -> Iterator[Event]:
     """Run ``tasks`` on a LocalCluster of ``workers`` processes; yield start and done events.
 
@@ -215,7 +219,13 @@ def local_events(tasks: Iterable[Task], workers: int) -> Iterator[Event]:
         scratch = stack.enter_context(tempfile.TemporaryDirectory(prefix="dragcell-dask-"))
         cluster = stack.enter_context(local_cluster(workers, scratch))
         client = stack.enter_context(Client(cluster, set_as_default=False))
-        client.wait_for_workers(workers)
+        try:
+            # a saturated machine can start workers slowly, but never wait for ever
+            client.wait_for_workers(workers, timeout=LOCAL_START_S)
+        except TimeoutError:
+            raise RuntimeError(
+                f"the local cluster's {workers} workers did not start within {LOCAL_START_S:g} s"
+            ) from None
         yield from client_events(client, tasks, window=workers)
 
 
