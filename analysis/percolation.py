@@ -165,8 +165,14 @@ def span_onset(
         j = i - 1 if side == "lo" else i + 1
         if j < 0 or j >= grid.size:
             return float(grid[i])
-        # linear between the grid values on either side of the level
-        return float(np.interp(level, [dev[i], dev[j]], [grid[i], grid[j]]))
+        a, b = float(grid[j]), float(grid[i])  # a outside, b inside
+        for _ in range(10):  # the profile is curved: bisect it, do not interpolate it
+            mid = 0.5 * (a + b)
+            if 2.0 * (_fit_width(g, k, n, mid, span)[1] - nll_min) / phi <= level:
+                b = mid
+            else:
+                a = mid
+        return 0.5 * (a + b)
 
     lo = edge[0] if open_lo else crossing(q2, "lo")
     hi = edge[1] if open_hi else crossing(q2, "hi")
