@@ -5,7 +5,10 @@
 prints the verdicts on gamma_c, beta, the form of the law, "close to zero below gamma_c" and
 the regime above the paper's range; with ``--out`` it writes ``onset.md`` and ``onset.png``
 (``experiments.results.onset``).  A plain table of (gamma, <F>) rows, without seeds, is
-fitted as one block and said so.
+fitted as one block and said so.  ``--network`` (a sweep directory whose runs have contact
+snapshots, or the ``load_split.csv`` written before) adds the contact network: the tracer's load
+split per gamma and the onset of strong chains spanning to a ring, gamma_p, beside gamma_c
+(``experiments.results.causes``, ``analysis.percolation``).
 
 ``dragcell plan PILOT [PILOT ...] --design SWEEP.toml --seeds 3 5 10`` reads the finished
 points of pilot sweeps (summary tables or sweep directories), fits the law of <F>(gamma) with
