@@ -11,7 +11,7 @@ upturn at 0.80) on its own row.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -69,6 +69,8 @@ class PackingRuns:
         Plate friction [-].
     sweep : (n,) ndarray of str
         The sweep (table) each run came from.
+    declared : dict of str -> int
+        Runs each sweep declares, finished or not (empty when unknown).
     """
 
     gamma: np.ndarray
@@ -76,6 +78,7 @@ class PackingRuns:
     seed: np.ndarray
     mu_b: np.ndarray
     sweep: np.ndarray
+    declared: dict[str, int] = field(default_factory=dict)
 
     @property
     def n(self) -> int:
@@ -97,6 +100,7 @@ def read_runs(paths: list[str | Path]) -> PackingRuns:
     PackingRuns
     """
     cols: dict[str, list] = {k: [] for k in ("gamma", "force", "seed", "mu_b", "sweep")}
+    declared: dict[str, int] = {}
     for p in map(Path, paths):
         table = p / "summary.csv" if p.is_dir() else p
         if not table.is_file():
@@ -108,6 +112,7 @@ def read_runs(paths: list[str | Path]) -> PackingRuns:
                 f"{table}: no column '{key}': not the summary table of a packing sweep",
             )
         name = table.parent.name if table.name == "summary.csv" else table.stem
+        declared[name.removesuffix("-summary")] = len(rows)
         for r in rows:
             if r["status"] != "ok" or r["mean"] is None:
                 continue
@@ -117,7 +122,7 @@ def read_runs(paths: list[str | Path]) -> PackingRuns:
             cols["mu_b"].append(float(r[_MU]))
             cols["sweep"].append(name.removesuffix("-summary"))
     require(cols["gamma"], f"{', '.join(map(str, paths))}: no finished runs")
-    return PackingRuns(*(np.asarray(cols[k]) for k in cols))
+    return PackingRuns(*(np.asarray(cols[k]) for k in cols), declared=declared)
 
 
 #: The packing sweeps of the programme (``scenes/sweeps/``), analysed as one experiment.
@@ -341,7 +346,7 @@ def _jam_ratios(a: OnsetAnalysis, b: BlockedRuns, runs: PackingRuns) -> np.ndarr
 
 def _body(a: OnsetAnalysis, b: BlockedRuns, runs: PackingRuns, rows) -> list[str]:
     sweeps = ", ".join(
-        f"`{s}` ({int(np.sum(runs.sweep == s))} runs, mu_b = "
+        f"`{s}` ({_finished(runs, s)}, mu_b = "
         f"{', '.join(f'{m:g}' for m in np.unique(runs.mu_b[runs.sweep == s]))})"
         for s in np.unique(runs.sweep)
     )
@@ -395,6 +400,12 @@ def _body(a: OnsetAnalysis, b: BlockedRuns, runs: PackingRuns, rows) -> list[str
         f"(paper: 0.645 and 1.53).  Seed bootstrap: {boot}.",
         verdicts,
     ]
+
+
+def _finished(runs: PackingRuns, sweep: str) -> str:
+    """Return "n runs", or "n of m runs finished" while the sweep is still running."""
+    n, m = int(np.sum(runs.sweep == sweep)), runs.declared.get(sweep)
+    return f"{n} runs" if m is None or m == n else f"**{n} of {m} runs finished**: interim"
 
 
 def _figure(a: OnsetAnalysis, b: BlockedRuns, runs: PackingRuns):

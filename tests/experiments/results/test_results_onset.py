@@ -93,3 +93,21 @@ def test_two_frictions_are_one_experiment_and_the_jam_is_its_own_row():
 def test_too_few_packing_fractions_are_not_measured():
     sec = section(points(paper_law, gammas=np.array([0.6, 0.65, 0.7])))
     assert {r.verdict for r in sec.rows} == {"not measured"}
+
+
+def test_a_sweep_still_running_is_called_interim(tmp_path):
+    # a committed summary table with its last run marked pending: the runs read are the
+    # finished ones, and the section says how many of the declared ones that is
+    from experiments.results.onset import read_runs
+
+    src = Path(__file__).resolve().parents[3] / "docs" / "results" / "packing-summary.csv"
+    lines = src.read_text().splitlines()
+    header = lines[0].split(",")
+    last = lines[-1].split(",")
+    last[header.index("status")] = "pending"
+    table = tmp_path / "partial-summary.csv"
+    table.write_text("\n".join([*lines[:-1], ",".join(last)]) + "\n")
+    runs = read_runs([table])
+    assert runs.declared == {"partial": len(lines) - 1} and runs.n == len(lines) - 2
+    body = onset_section(runs, n_boot=0).body
+    assert f"{len(lines) - 2} of {len(lines) - 1} runs finished" in body
