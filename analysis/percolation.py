@@ -37,6 +37,9 @@ class SpanOnset:
     gamma_p : Interval
         Packing fraction at which half the snapshots span, with its 95 % profile set (open,
         with a one-sided bound, where the set reaches the edge of the gamma simulated) [-].
+    centre : float
+        The fit's gamma_p, also where it lies beyond the data (then it is no estimate, only
+        what draws the fitted curve) [-].
     width : float
         Logistic width w of the fit [-] (NaN when there is no crossing to fit).
     dispersion : float
@@ -50,6 +53,7 @@ class SpanOnset:
     """
 
     gamma_p: Interval
+    centre: float
     width: float
     dispersion: float
     runs: int
@@ -202,4 +206,4 @@ def span_onset(
                 out.append(_fit(g[idx], k[idx], n[idx], grid[::4])[0])
         boot = np.array(out)
     width = float(np.exp(log_w)) if not (open_lo and open_hi) else np.nan
-    return SpanOnset(interval, width, phi, int(g.size), int(blocks.size), boot)
+    return SpanOnset(interval, float(gp), width, phi, int(g.size), int(blocks.size), boot)

@@ -264,11 +264,14 @@ def _network_figure(split: SplitRuns, onset, gamma_c: Interval | None):
     iv = onset.gamma_p
     if np.isfinite(onset.width):
         g = np.linspace(split.gamma.min(), split.gamma.max(), 200)
-        centre = iv.estimate if np.isfinite(iv.estimate) else iv.bound
         left.plot(
-            g, 1 / (1 + np.exp(-(g - centre) / onset.width)), "-", color="C0", label="logistic fit"
+            g,
+            1 / (1 + np.exp(-(g - onset.centre) / onset.width)),
+            "-",
+            color="C0",
+            label="logistic fit",
         )
-    left.axvspan(iv.lo, iv.hi, color="C0", alpha=0.15, label=f"γ_p {iv.text()}"[:40])
+    left.axvspan(iv.lo, iv.hi, color="C0", alpha=0.15, label="γ_p, 95 % set")
     if gamma_c is not None:
         left.axvspan(gamma_c.lo, gamma_c.hi, color="C3", alpha=0.12, label="γ_c of <F>")
     if iv.open_lo or iv.open_hi:
