@@ -93,7 +93,9 @@ def register(subparsers) -> None:
 def _run_gamma_c(args: argparse.Namespace) -> int:
     from analysis.atomic import replacing
     from analysis.errors import InputError, require
+    from analysis.jsondata import jsonable
     from analysis.onset import onset_analysis
+    from analysis.percolation import span_onset
     from experiments.results.causes import network
     from experiments.results.onset import enough, onset_section, packings
 
@@ -117,17 +119,16 @@ def _run_gamma_c(args: argparse.Namespace) -> int:
     analysis = onset_analysis(blocks, n_boot=args.n_boot, seed=args.seed)
     section = onset_section(runs, analysis=analysis)
     split = _split(args.network) if args.network is not None else None
-    net_text, net_fig = "", None
+    net_text, net_fig, span = "", None, None
     if split is not None:
-        net_text, net_fig = network(split, gamma_c=analysis.gamma_c, n_boot=args.n_boot)
+        span = span_onset(
+            split.gamma, split.seed, split.spanning, split.snapshots, n_boot=args.n_boot
+        )
+        net_text, net_fig = network(split, gamma_c=analysis.gamma_c, onset=span)
     if args.json:
         data = _json(analysis, note)
-        if split is not None:
-            from analysis.jsondata import jsonable
-            from analysis.percolation import span_onset
-
-            o = span_onset(split.gamma, split.seed, split.spanning, split.snapshots)
-            data["gamma_p"] = jsonable(_json_interval(o.gamma_p))
+        if span is not None:
+            data["gamma_p"] = jsonable(_json_interval(span.gamma_p))
         print(json.dumps(data, indent=2))
     else:
         for row in section.rows:

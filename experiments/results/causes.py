@@ -180,7 +180,7 @@ def _pm(values: np.ndarray, digits: int) -> str:
     return f"{m:.{digits}f}" + (f" ± {e:.{digits}f}" if np.isfinite(e) else "")
 
 
-def network(split: SplitRuns, *, gamma_c: Interval | None = None, n_boot: int = 200):
+def network(split: SplitRuns, *, gamma_c: Interval | None = None, n_boot: int = 200, onset=None):
     """Return the contact network's onset beside gamma_c: markdown and a figure.
 
     Parameters
@@ -191,6 +191,8 @@ def network(split: SplitRuns, *, gamma_c: Interval | None = None, n_boot: int = 
         The onset of <F>(gamma) (:func:`analysis.onset.onset_analysis`), to set beside it.
     n_boot : int
         Seed-bootstrap resamples of gamma_p (0 or >= 40).
+    onset : analysis.percolation.SpanOnset, optional
+        The fit of ``split``, if already computed (then ``n_boot`` is not used).
 
     Returns
     -------
@@ -215,7 +217,8 @@ def network(split: SplitRuns, *, gamma_c: Interval | None = None, n_boot: int = 
     )
     if np.unique(split.gamma).size < 4:
         return table + "\n\nThe onset of spanning needs >= 4 packing fractions.", None
-    onset = span_onset(split.gamma, split.seed, split.spanning, split.snapshots, n_boot=n_boot)
+    if onset is None:
+        onset = span_onset(split.gamma, split.seed, split.spanning, split.snapshots, n_boot=n_boot)
     iv = onset.gamma_p
     lo, hi = onset.boot_interval()
     boot = (
