@@ -99,6 +99,7 @@ def synthetic_runs(
     seeds: int,
     length_cm: float,
     rng: np.random.Generator,
+    existing: BlockedRuns | None = None,
 ) -> BlockedRuns:
     """Draw one synthetic sweep: every gamma x every seed, from a law and its scatter.
 
@@ -116,21 +117,35 @@ def synthetic_runs(
         Drive analysed per run [cm].
     rng : numpy.random.Generator
         Source of the draws.
+    existing : BlockedRuns, optional
+        Packings already made (a top-up's earlier sweeps): each is drawn again at its own
+        gamma, seed and number of runs, and the ``seeds`` new seeds are added to them.  The
+        earlier runs' length is taken as ``scatter.length_cm``.
 
     Returns
     -------
     BlockedRuns
-        One packing per (gamma, seed), one run each.
+        One packing per (gamma, seed), one run each, after the existing packings if given.
     """
-    require(seeds >= 2, f"seeds = {seeds} must be >= 2")
+    require(seeds >= 1 if existing is not None else seeds >= 2, f"seeds = {seeds} too few")
     g = np.asarray(gamma, dtype=float)
-    theta = [fit.theta[p] for p in PARAMS[fit.law]]
-    mean = law_log_force(fit.law, theta, g, fit.span) + float(fit.block_effect.mean())
-    block = np.tile(np.arange(seeds), g.size)
     gg = np.repeat(g, seeds)
-    noise = scatter.total_sd(length_cm) * rng.standard_normal(gg.size)
-    y = np.repeat(mean, seeds) + scatter.seed_sd * rng.standard_normal(seeds)[block] + noise
-    return BlockedRuns(gg, y, block, tuple(map(str, range(seeds))), np.ones(gg.size, dtype=int))
+    block = np.tile(np.arange(seeds), g.size)
+    sd = np.full(gg.size, scatter.total_sd(length_cm))
+    runs = np.ones(gg.size, dtype=int)
+    labels = [f"new{i}" for i in range(seeds)]
+    if existing is not None:
+        old = [scatter.total_sd(scatter.length_cm, int(r)) for r in existing.runs]
+        gg = np.concatenate([existing.gamma, gg])
+        block = np.concatenate([existing.block, block + len(existing.blocks)])
+        sd = np.concatenate([old, sd])
+        runs = np.concatenate([existing.runs, runs])
+        labels = [*existing.blocks, *labels]
+    theta = [fit.theta[p] for p in PARAMS[fit.law]]
+    mean = law_log_force(fit.law, theta, gg, fit.span) + float(fit.block_effect.mean())
+    noise = sd * rng.standard_normal(gg.size)
+    y = mean + scatter.seed_sd * rng.standard_normal(len(labels))[block] + noise
+    return BlockedRuns(gg, y, block, tuple(labels), runs)
 
 
 @dataclass(frozen=True)
@@ -175,6 +190,7 @@ def design_power(
     *,
     n_sim: int = 100,
     seed: int = 0,
+    existing: BlockedRuns | None = None,
 ) -> DesignPower:
     """Analyse ``n_sim`` synthetic sweeps of a design and summarise what they decide.
 
@@ -186,6 +202,8 @@ def design_power(
         Synthetic sweeps (>= 10).
     seed : int
         Seed of the draws; the result is deterministic for a given seed.
+    existing : BlockedRuns, optional
+        Packings already made, analysed together with the design's (a top-up).
 
     Returns
     -------
@@ -196,7 +214,8 @@ def design_power(
     truth = fit.theta.get("gamma_c", np.nan)
     hw, bhw, verdicts, cover = [], [], [], []
     for _ in range(n_sim):
-        a = onset_analysis(synthetic_runs(fit, scatter, gamma, seeds, length_cm, rng), n_boot=0)
+        runs = synthetic_runs(fit, scatter, gamma, seeds, length_cm, rng, existing)
+        a = onset_analysis(runs, n_boot=0)
         verdicts.append(a.verdict)
         if np.isfinite(a.gamma_c.half_width):
             hw.append(a.gamma_c.half_width)

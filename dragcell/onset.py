@@ -14,7 +14,8 @@ split per gamma and the onset of strong chains spanning to a ring, gamma_p, besi
 points of pilot sweeps (summary tables or sweep directories), fits the law of <F>(gamma) with
 the seeds as blocks and measures the scatter, simulates the candidate sweep file at each number
 of seeds and prints, per design, the expected 95 % half-widths on gamma_c and beta, how often
-the verdict would be "transition", and the cost in core-hours (``experiments.plan``).
+the verdict would be "transition", and the cost in core-hours (``experiments.plan``). With
+``--top-up`` the design's seeds are new seeds added to the pilot's runs, analysed with them.
 """
 
 from __future__ import annotations
@@ -87,6 +88,12 @@ def register(subparsers) -> None:
         help="draw with gamma_c moved here (the law refitted to the pilot around it)",
     )
     p.add_argument("--seed", type=int, default=0, help="seed of the synthetic sweeps (default 0)")
+    p.add_argument(
+        "--top-up",
+        action="store_true",
+        help="the design adds new seeds to the pilot's runs: analyse both as one experiment, "
+        "cost only the new runs",
+    )
     p.set_defaults(func=_run_plan)
 
 
@@ -253,7 +260,8 @@ def _run_plan(args: argparse.Namespace) -> int:
     from experiments.sweeps.file import load_sweep
 
     require(10 <= args.n_sim <= 10_000, f"--n-sim = {args.n_sim}: allowed 10 .. 10000")
-    require(all(2 <= s <= 1000 for s in args.seeds), "--seeds: each 2 .. 1000")
+    least = 1 if args.top_up else 2
+    require(all(least <= s <= 1000 for s in args.seeds), f"--seeds: each {least} .. 1000")
     if args.gamma_c is not None:
         require(0.0 < args.gamma_c < 1.0, f"--gamma-c = {args.gamma_c}: allowed (0, 1)")
     pilot = read_pilot(args.pilot)
@@ -266,6 +274,7 @@ def _run_plan(args: argparse.Namespace) -> int:
         law=args.law,
         gamma_c=args.gamma_c,
         seed=args.seed,
+        top_up=args.top_up,
     )
     print(_text(result, design))
     return 0
@@ -284,6 +293,14 @@ def _text(result, design) -> str:
         f"({result.gamma.min():.3g} .. {result.gamma.max():.3g}), {result.length_cm:.1f} cm "
         f"analysed per run; cost = the sweep's cost model x {result.cost_factor:.2f} "
         "(the pilot's measured / modelled, per gamma)",
+        *(
+            [
+                f"top-up: each design's runs at new seeds added to the pilot's {pi.runs.n} "
+                "packings and analysed with them; runs and core-h are the new runs'"
+            ]
+            if result.top_up
+            else []
+        ),
         "",
         "seeds  runs  core-h  gamma_c +-95%  closed  beta +-95%  'transition'  'no transition'",
     ]

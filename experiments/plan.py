@@ -164,6 +164,8 @@ class Plan:
         Median of the pilot's measured cost over the cost model's estimate [-].
     rows : tuple of DesignRow
         One per number of seeds asked for.
+    top_up : bool
+        The designs were simulated added to the pilot's packings (:func:`plan`).
     """
 
     pilot: Pilot
@@ -173,6 +175,7 @@ class Plan:
     length_cm: float
     cost_factor: float
     rows: tuple[DesignRow, ...]
+    top_up: bool = False
 
 
 def plan(
@@ -184,6 +187,7 @@ def plan(
     law: str | None = None,
     gamma_c: float | None = None,
     seed: int = 0,
+    top_up: bool = False,
 ) -> Plan:
     """Predict the intervals and verdicts a sweep file would give at each number of seeds.
 
@@ -195,7 +199,7 @@ def plan(
         The candidate sweep file (its ``gamma`` axis, base scene, ``[set]`` and transient;
         its own ``replicas`` are replaced by each of ``seeds``).
     seeds : sequence of int
-        Numbers of seeds to evaluate, each >= 2.
+        Numbers of seeds to evaluate, each >= 2 (>= 1 for a top-up).
     n_sim : int
         Synthetic sweeps per design.
     law : str, optional
@@ -206,12 +210,17 @@ def plan(
         pilot with gamma_c fixed): what the design gives if the onset lies elsewhere.
     seed : int
         Seed of the synthetic sweeps (the same for every design: common random numbers).
+    top_up : bool
+        The design adds to the pilot: each synthetic sweep is the pilot's own packings (drawn
+        again at their gamma, seed and runs) plus the design's runs at new seeds, analysed as
+        one experiment.  The rows' runs and core-hours are then the new runs' only.
 
     Returns
     -------
     Plan
     """
-    require(len(seeds) > 0 and all(int(s) >= 2 for s in seeds), "seeds: integers >= 2")
+    least = 1 if top_up else 2
+    require(len(seeds) > 0 and all(int(s) >= least for s in seeds), f"seeds: integers >= {least}")
     axis = dict(design.axes).get(GAMMA)
     require(axis is not None, f"{design.source}: no gamma axis: not a packing sweep")
     gamma_all = np.array(sorted(axis), dtype=float)
@@ -229,11 +238,20 @@ def plan(
             int(s),
             int(s) * gamma_all.size,
             int(s) * per_replica,
-            design_power(truth, scatter, gamma, int(s), length, n_sim=n_sim, seed=seed),
+            design_power(
+                truth,
+                scatter,
+                gamma,
+                int(s),
+                length,
+                n_sim=n_sim,
+                seed=seed,
+                existing=pilot.runs if top_up else None,
+            ),
         )
         for s in seeds
     )
-    return Plan(pilot, truth, scatter, gamma, float(length), float(np.median(factor)), rows)
+    return Plan(pilot, truth, scatter, gamma, float(length), float(np.median(factor)), rows, top_up)
 
 
 def _truth(runs: BlockedRuns, law: str | None, gamma_c: float | None) -> tuple[LawFit, LawFit]:

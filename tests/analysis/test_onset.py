@@ -13,6 +13,7 @@ import pytest
 from analysis.design import Scatter, design_power, measured_scatter, synthetic_runs
 from analysis.errors import InputError
 from analysis.onset import (
+    PARAMS,
     BlockedRuns,
     blocked_runs,
     fit_law,
@@ -186,6 +187,31 @@ class TestCoverage:
         truth = Scatter(PACKING_SD, 0.0, SEED_SD, 40.0)
         observed = design_power(truth_fit, truth, GRID, 5, 40.0, n_sim=60, seed=1)
         assert predicted.gamma_c_half_width == pytest.approx(observed.gamma_c_half_width, rel=0.25)
+
+
+def test_a_top_up_keeps_the_existing_packings_and_their_run_count():
+    # existing packings of 4 runs each with no packing scatter: their residual sd about the
+    # law is the run sd / sqrt(4) = 0.1 (run noise averages over runs); the 3 new seeds follow
+    # them with the design's single-run scatter 0.2; 20 x 15 existing packings give the sd
+    # to +-10 % at 3 sigma (chi-square with ~280 degrees of freedom)
+    fit = fit_law(blocked_runs(*sweep(np.random.default_rng(6), sd=0.0)), "offset_power_law")
+    rng = np.random.default_rng(8)
+    g = np.repeat(GRID, 20)
+    old = BlockedRuns(
+        g,
+        np.zeros(g.size),
+        np.tile(np.arange(20), GRID.size),
+        tuple(f"s{i}" for i in range(20)),
+        np.full(g.size, 4),
+    )
+    runs = synthetic_runs(fit, Scatter(0.0, 0.2, 0.0, 40.0), GRID, 3, 40.0, rng, existing=old)
+    assert runs.n == old.n + 3 * GRID.size
+    assert runs.blocks[:20] == old.blocks and len(runs.blocks) == 23
+    np.testing.assert_array_equal(runs.runs[: old.n], 4)
+    law = law_log_force(fit.law, [fit.theta[k] for k in PARAMS[fit.law]], runs.gamma, fit.span)
+    resid = runs.log_force - law - fit.block_effect.mean()
+    assert np.std(resid[: old.n]) == pytest.approx(0.1, rel=0.1)
+    assert np.std(resid[old.n :]) == pytest.approx(0.2, rel=0.35)  # 45 draws: +-35 % at 3 sigma
 
 
 def test_synthetic_runs_have_the_asked_scatter():
