@@ -4,6 +4,7 @@ import json
 import re
 import subprocess
 import sys
+from pathlib import Path
 
 import h5py
 import numpy as np
@@ -207,6 +208,19 @@ class TestModelFigures:
         assert [p[:5] for p in pngs] == [f"fig{k}" for k in range(21, 30)]
         assert all((tmp_path / p).stat().st_size > 10_000 for p in pngs)
         assert sorted(p.name for p in tmp_path.iterdir()) == pngs  # no temporary file left
+
+
+class TestPlan:
+    def test_one_new_seed_is_a_top_up_only(self, tmp_path, capsys):
+        # one seed cannot separate a seed effect from the law on its own; added to a pilot's
+        # seeds (--top-up) it can, so the range opens only there
+        table = tmp_path / "t.csv"
+        table.write_text("gamma,mean\n0.6,1\n")
+        design = str(Path(__file__).parents[2] / "scenes/sweeps/packing_onset_topup.toml")
+        assert main(["plan", str(table), "--design", design, "--seeds", "1"]) == 2
+        assert "--seeds: each 2 .. 1000" in capsys.readouterr().err
+        assert main(["plan", str(table), "--design", design, "--seeds", "0", "--top-up"]) == 2
+        assert "--seeds: each 1 .. 1000" in capsys.readouterr().err
 
 
 class TestGammaC:
