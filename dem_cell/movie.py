@@ -12,7 +12,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-import h5py
 import numpy as np
 from matplotlib import animation
 from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -20,6 +19,7 @@ from matplotlib.figure import Figure
 
 from analysis.atomic import replacing
 from analysis.errors import InputError, require
+from analysis.readers import open_run
 from analysis.series import GF
 
 from . import polariscope as pe
@@ -127,7 +127,7 @@ def _run_contents(run) -> tuple[int, np.ndarray, np.ndarray]:
     """Snapshot count, gauge times [s] and forces [N], after the checks of ``read_snapshot``."""
     read_snapshot(run, 0)  # one-line errors for a missing, foreign or snapshot-less file
     path = Path(run) if Path(run).exists() else Path(f"{run}.part")
-    with h5py.File(path, "r") as h5:
+    with open_run(path) as h5:
         count, times = int(h5["snapshots"].attrs["count"]), h5["series/time"][()]
         force = h5["series/force"][()]
     if times.size < 2 or not np.isfinite(times).all():

@@ -182,6 +182,28 @@ def test_analysis_names_no_scene_key():
     assert found == []
 
 
+#: The modules that open HDF5 files: the one reader of run files, and the two writers (the
+#: writer of the finished layout and the DEM's, which also reads back its own pieces to resume).
+H5_OPENERS = {"analysis.readers", "analysis.runfile", "dem_cell.writers"}
+
+
+def test_run_files_are_read_in_one_module():
+    # every other module goes through analysis.readers.open_run, so a bad, foreign or
+    # half-written file is refused by the same one-line errors everywhere
+    found = sorted(
+        name
+        for name, path in MODULES.items()
+        for node in ast.walk(ast.parse(path.read_text()))
+        if isinstance(node, ast.Call)
+        and isinstance(node.func, ast.Attribute)
+        and node.func.attr == "File"
+        and isinstance(node.func.value, ast.Name)
+        and node.func.value.id == "h5py"
+        and name not in H5_OPENERS
+    )
+    assert found == []
+
+
 @pytest.mark.parametrize("name", sorted(MODULES))
 def test_long_modules_are_flagged(name):
     lines = len(MODULES[name].read_text().splitlines())

@@ -193,9 +193,9 @@ class _target:
 def _metadata(path: Path) -> dict[str, Any]:
     import json
 
-    import h5py
+    from analysis.readers import open_run
 
-    with h5py.File(path, "r") as h5:
+    with open_run(path) as h5:
         text = h5.attrs.get("run_metadata")
     return json.loads(text) if text else {}
 
