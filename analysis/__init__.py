@@ -5,76 +5,46 @@ dataclasses, so a series from the DEM, the spring model or a lab's gauge log goe
 same code.
 """
 
-from .avalanches import (
-    Avalanches,
-    duration_distribution,
-    find_avalanches,
-    k_eff,
-    rate_distribution,
-    rate_peak,
-    size_distribution,
-    size_duration_histogram,
-)
-from .correlation import autocorrelation, correlation_length, correlation_time, initial_decay
-from .critical import gamma_c_fit, reduced_packing
-from .errors import InputError
-from .exponents import PowerLawInterval, power_law_interval
-from .fits import log_fit, power_law_fit
-from .frames import to_dataframe, to_dataset
-from .gauge import Gauge, GaugeReading, gauge_reading
-from .pipeline import RunSummary, SceneIdentity, cross_run, report, summarize
-from .readers import read_gauge_log, read_series
-from .runfile import RunWriter, write_series
-from .series import FORCE_UNITS, G_STANDARD, ForceSeries
-from .spectra import collapse_by_amplitude, collapse_by_rate, power_spectrum, spectral_exponent
-from .stats import force_distribution, ks_distance, moments
-from .transition import TransitionComparison, below_floor, compare_transition
+import lazy_loader
 
-__all__ = [
-    "FORCE_UNITS",
-    "G_STANDARD",
-    "Avalanches",
-    "ForceSeries",
-    "Gauge",
-    "GaugeReading",
-    "InputError",
-    "PowerLawInterval",
-    "RunSummary",
-    "RunWriter",
-    "SceneIdentity",
-    "TransitionComparison",
-    "autocorrelation",
-    "below_floor",
-    "collapse_by_amplitude",
-    "collapse_by_rate",
-    "compare_transition",
-    "correlation_length",
-    "correlation_time",
-    "cross_run",
-    "duration_distribution",
-    "find_avalanches",
-    "force_distribution",
-    "gauge_reading",
-    "gamma_c_fit",
-    "initial_decay",
-    "k_eff",
-    "ks_distance",
-    "log_fit",
-    "moments",
-    "power_law_fit",
-    "power_law_interval",
-    "power_spectrum",
-    "rate_distribution",
-    "rate_peak",
-    "read_gauge_log",
-    "read_series",
-    "reduced_packing",
-    "report",
-    "size_distribution",
-    "size_duration_histogram",
-    "spectral_exponent",
-    "to_dataframe",
-    "to_dataset",
-    "summarize",
-    "write_series",
-]
+# The names load on first use: importing one submodule does not import them all, so the
+# command line and the processes it spawns start without the whole scientific stack.
+__getattr__, __dir__, __all__ = lazy_loader.attach(
+    __name__,
+    submod_attrs={
+        "avalanches": [
+            "Avalanches",
+            "duration_distribution",
+            "find_avalanches",
+            "k_eff",
+            "rate_distribution",
+            "rate_peak",
+            "size_distribution",
+            "size_duration_histogram",
+        ],
+        "correlation": [
+            "autocorrelation",
+            "correlation_length",
+            "correlation_time",
+            "initial_decay",
+        ],
+        "critical": ["gamma_c_fit", "reduced_packing"],
+        "errors": ["InputError"],
+        "exponents": ["PowerLawInterval", "power_law_interval"],
+        "fits": ["log_fit", "power_law_fit"],
+        "frames": ["to_dataframe", "to_dataset"],
+        "gauge": ["Gauge", "GaugeReading", "gauge_reading"],
+        "pipeline": ["RunSummary", "SceneIdentity", "cross_run", "report", "summarize"],
+        "readers": ["read_gauge_log", "read_series"],
+        "runfile": ["RunWriter", "write_series"],
+        "series": ["FORCE_UNITS", "ForceSeries", "G_STANDARD"],
+        "spectra": [
+            "collapse_by_amplitude",
+            "collapse_by_rate",
+            "power_spectrum",
+            "spectral_exponent",
+        ],
+        "stats": ["force_distribution", "ks_distance", "moments"],
+        "transition": ["TransitionComparison", "below_floor", "compare_transition"],
+    },
+)

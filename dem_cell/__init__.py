@@ -9,38 +9,24 @@ Typical use::
 or step by step with :class:`Simulation` and observers.  See ``docs/dem_cell.md``.
 """
 
-from .chains import ForceChains, force_chains, particle_stress
-from .contacts import Bodies, Contacts, Loads
-from .loop import Simulation, State, initial_state
-from .runner import run_scene
-from .scene import InstabilityError, SceneError, load_scene, scene_from_table
-from .sections import MAX_PACKING_FRACTION, Scene
-from .timescales import (
-    inertial_number,
-    quasi_static_factor,
-    substrate_froude_number,
-    substrate_inertial_number,
-)
+import lazy_loader
 
-__all__ = [
-    "MAX_PACKING_FRACTION",
-    "Bodies",
-    "Contacts",
-    "ForceChains",
-    "InstabilityError",
-    "Loads",
-    "Scene",
-    "SceneError",
-    "Simulation",
-    "State",
-    "force_chains",
-    "inertial_number",
-    "initial_state",
-    "load_scene",
-    "particle_stress",
-    "quasi_static_factor",
-    "run_scene",
-    "scene_from_table",
-    "substrate_froude_number",
-    "substrate_inertial_number",
-]
+# The names load on first use: importing one submodule does not import them all, so the
+# command line and the processes it spawns start without the whole scientific stack.
+__getattr__, __dir__, __all__ = lazy_loader.attach(
+    __name__,
+    submod_attrs={
+        "chains": ["ForceChains", "force_chains", "particle_stress"],
+        "contacts": ["Bodies", "Contacts", "Loads"],
+        "loop": ["Simulation", "State", "initial_state"],
+        "runner": ["run_scene"],
+        "scene": ["InstabilityError", "SceneError", "load_scene", "scene_from_table"],
+        "sections": ["MAX_PACKING_FRACTION", "Scene"],
+        "timescales": [
+            "inertial_number",
+            "quasi_static_factor",
+            "substrate_froude_number",
+            "substrate_inertial_number",
+        ],
+    },
+)

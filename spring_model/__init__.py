@@ -8,23 +8,22 @@ in :mod:`spring_model.theory`; the model is calibrated from force series by its 
 is the time-stepped baseline of the benchmarks.
 """
 
-from .model import Failures, ModelRun, SpringModel, failure_ages, simulate
-from .theory import mean_force, single_spring_cdf, single_spring_density
-from .thresholds import Exponential, LogDecay, ScipyLaw, ThresholdLaw, Uniform, parse_law
+import lazy_loader
 
-__all__ = [
-    "Exponential",
-    "Failures",
-    "LogDecay",
-    "ModelRun",
-    "ScipyLaw",
-    "SpringModel",
-    "ThresholdLaw",
-    "Uniform",
-    "failure_ages",
-    "mean_force",
-    "parse_law",
-    "simulate",
-    "single_spring_cdf",
-    "single_spring_density",
-]
+# The names load on first use: importing one submodule does not import them all, so the
+# command line and the processes it spawns start without the whole scientific stack.
+__getattr__, __dir__, __all__ = lazy_loader.attach(
+    __name__,
+    submod_attrs={
+        "model": ["Failures", "ModelRun", "SpringModel", "failure_ages", "simulate"],
+        "theory": ["mean_force", "single_spring_cdf", "single_spring_density"],
+        "thresholds": [
+            "Exponential",
+            "LogDecay",
+            "ScipyLaw",
+            "ThresholdLaw",
+            "Uniform",
+            "parse_law",
+        ],
+    },
+)
