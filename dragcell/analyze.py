@@ -8,22 +8,20 @@ import sys
 import warnings
 from pathlib import Path
 
-from analysis.atomic import replacing
 from analysis.errors import InputError
 from analysis.gaugelog import TIME_UNITS, LogFormat
-from analysis.pipeline import report, summarize
-from analysis.plots import check_image_name
-from analysis.readers import read_series
-from analysis.runfile import refuse_existing
-from analysis.runlength import check_length
 from analysis.series import DEM_TRANSIENT, FORCE_UNITS, StartupCut, startup_cut
-from dem_cell.runfile import SCENE_IDENTITY as DEM_SCENE
-from spring_model.model import SCENE_IDENTITY as MODEL_SCENE
 
-from .formatting import human_fits, human_summary
+# The pipeline, the plots and the producers are imported where they are used: building the
+# parser (every command, ``--help`` and ``--version`` too) then costs no scientific stack.
 
-#: What makes a run's scene for the fits across runs, as each producer declares it.
-SCENES = (DEM_SCENE, MODEL_SCENE)
+
+def scenes() -> tuple:
+    """Return what makes a run's scene for the fits across runs, as each producer declares it."""
+    from dem_cell.runfile import SCENE_IDENTITY as DEM_SCENE
+    from spring_model.model import SCENE_IDENTITY as MODEL_SCENE
+
+    return (DEM_SCENE, MODEL_SCENE)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -150,6 +148,8 @@ def analysed(args: argparse.Namespace, series) -> StartupCut:
 
 def short_run_notes(path, cut: StartupCut) -> list[str]:
     """Warn (stderr) where the analysed series is too short for its statistics; the notes."""
+    from analysis.runlength import check_length
+
     notes = [f"{path}: {n}" for n in check_length(cut.series, startup=cut.transient).notes]
     for note in notes:
         warnings.warn(note, RuntimeWarning, stacklevel=2)
@@ -170,8 +170,12 @@ def log_format(args: argparse.Namespace) -> LogFormat:
 def _run_compare(args: argparse.Namespace) -> int:
     from dataclasses import asdict
 
+    from analysis.atomic import replacing
     from analysis.compare import compare, comparison_figure
     from analysis.jsondata import jsonable
+    from analysis.plots import check_image_name
+    from analysis.readers import read_series
+    from analysis.runfile import refuse_existing
 
     if args.out is not None:
         check_image_name(args.out)
@@ -214,6 +218,13 @@ def _parse_band(text: str | None) -> tuple[float, float] | None:
 
 
 def _run(args: argparse.Namespace) -> int:
+    from analysis.pipeline import report, summarize
+    from analysis.plots import check_image_name
+    from analysis.readers import read_series
+    from analysis.runfile import refuse_existing
+
+    from .formatting import human_fits, human_summary
+
     if args.speed is not None and not args.speed > 0:
         raise InputError(f"--speed = {args.speed} must be > 0 m/s")
     band = _parse_band(args.band)
@@ -232,7 +243,7 @@ def _run(args: argparse.Namespace) -> int:
         )
         for p in args.files
     ]
-    out = report(summaries, SCENES)
+    out = report(summaries, scenes())
     if args.json:
         if out["refused"] is not None:  # stdout is the JSON: say it where a person reads
             print(f"dragcell: warning: no fits across runs: {out['refused']}", file=sys.stderr)
@@ -249,6 +260,7 @@ def _run(args: argparse.Namespace) -> int:
 
 def _write_sheet(args: argparse.Namespace, summary) -> None:
     from analysis.atomic import replacing
+    from analysis.readers import read_series
     from analysis.sheet import run_sheet
 
     series = read_series(args.files[0], speed=args.speed, force_unit=args.force_unit)

@@ -12,17 +12,18 @@ import importlib.util
 import sys
 import textwrap
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from analysis.pipeline import RunSummary, cross_run, report, summarize
-from analysis.readers import read_series
-from analysis.runfile import refuse_existing
-from spring_model.model import SpringModel, simulate, write_run
-from spring_model.thresholds import Exponential
+from .analyze import scenes
 
-from .analyze import SCENES
-from .formatting import human_fits, human_summary
+if TYPE_CHECKING:
+    from analysis.pipeline import RunSummary
+    from spring_model.model import SpringModel
+
+# The pipeline and the model are imported in the functions that run them: building the
+# command line's parser imports this module, and must not pay for them.
 
 #: Drive speeds of the model demo [m/s], spanning the paper's upper decade.
 DEMO_SPEEDS = (1.25e-4, 2.5e-4, 5e-4, 1e-3)
@@ -64,6 +65,13 @@ def demo_files(dem: bool) -> list[str]:
 
 def run_demo(args: argparse.Namespace) -> int:
     """Run the demo and print what it measured."""
+    from analysis.pipeline import report, summarize
+    from analysis.readers import read_series
+    from analysis.runfile import refuse_existing
+    from spring_model.model import simulate, write_run
+
+    from .formatting import human_fits, human_summary
+
     dem = not args.no_dem and importlib.util.find_spec("dem_cell.demo") is not None
     for name in demo_files(dem):  # all refused before any work, not one after another
         refuse_existing(args.out / name, args.force)
@@ -79,7 +87,7 @@ def run_demo(args: argparse.Namespace) -> int:
         path = write_run(args.out / f"model_v{v:.3g}.h5", run, force=args.force)
         summaries.append(summarize(read_series(path), label=path.name))
         print(human_summary(summaries[-1]))
-    fits = report(summaries, SCENES)
+    fits = report(summaries, scenes())
     print(human_fits(fits))
     print(explain_model(summaries, fits, finer=_finer_sampling(args.seed)))
     path = None
@@ -108,11 +116,17 @@ PER_CYCLE = 50
 
 
 def _model(v: float) -> SpringModel:
+    from spring_model.model import SpringModel
+    from spring_model.thresholds import Exponential
+
     return SpringModel(n=N_SPRINGS, k0=K0, v=v, thresholds=Exponential(THRESHOLD_MEAN))
 
 
 def _finer_sampling(seed: int) -> tuple[float, float]:
     """k_eff (releases, build-ups) [N/m] of the model at two speeds sampled twice as finely."""
+    from analysis.pipeline import cross_run, summarize
+    from spring_model.model import simulate
+
     summaries = []
     for k, v in enumerate(DEMO_SPEEDS[1::2]):
         model = _model(v)
@@ -121,7 +135,7 @@ def _finer_sampling(seed: int) -> tuple[float, float]:
             model, duration=2000 * cycle, sample_dt=cycle / (2 * PER_CYCLE), seed=seed + k
         )
         summaries.append(summarize(run.series))
-    fits = cross_run(summaries, SCENES)
+    fits = cross_run(summaries, scenes())
     return fits["k_eff"], fits["k_eff_buildup"]
 
 
@@ -137,7 +151,7 @@ def explain_model(
     Two runs at 1 and 2 mm/s sampled every 1 s and 0.5 s (1 mm of drive per sample), releases
     of 0.06 N lasting 1.1 samples:
 
-    >>> from analysis.pipeline import EventSummary
+    >>> from analysis.pipeline import EventSummary, RunSummary
     >>> def run(v, dt):
     ...     ev = EventSummary(1000, 0.06, 1.1 * dt, 0.055 * v / 1e-3)
     ...     return RunSummary("m", "model", 10**5, dt, v, 0.5, 0.16, 0.28, -2.0, 0.02,
@@ -196,7 +210,7 @@ def explain_dem(s: RunSummary) -> str:
 
     Examples
     --------
-    >>> from analysis.pipeline import EventSummary
+    >>> from analysis.pipeline import EventSummary, RunSummary
     >>> ev = EventSummary(250, 0.014, 0.02, 0.88)
     >>> s = RunSummary("d", "dem", 1572, 0.006, 0.0112, 0.095, 0.043, 0.011, -1.89, 0.13,
     ...                (5.21, 20.8), 0.61, 0.31, 0.0069, ev, ev)

@@ -4,11 +4,16 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from analysis.errors import InputError
 from analysis.runfile import refuse_existing
-from spring_model.model import SpringModel, simulate, write_run
-from spring_model.thresholds import LogDecay, parse_law
+
+if TYPE_CHECKING:
+    from spring_model.model import SpringModel
+
+# The model is imported in the functions that run it: building the command line's parser
+# imports this module, and must not pay for the scientific stack.
 
 from .analyze import (
     add_log_arguments,
@@ -243,6 +248,9 @@ def gauge_from_args(args: argparse.Namespace):
 
 def model_from_args(args: argparse.Namespace) -> SpringModel:
     """Build (and so validate) the model from parsed arguments."""
+    from spring_model.model import SpringModel
+    from spring_model.thresholds import LogDecay, parse_law
+
     decay = None
     if args.t0 is not None:
         if args.t0 <= args.sample_dt:
@@ -262,6 +270,8 @@ def model_from_args(args: argparse.Namespace) -> SpringModel:
 
 
 def _run_model(args: argparse.Namespace) -> int:
+    from spring_model.model import simulate, write_run
+
     if args.out.suffix not in (".h5", ".hdf5"):
         raise InputError(f"--out {args.out}: expected a .h5 file name")
     gauge, run_speed, run_dt = gauge_from_args(args)
@@ -294,6 +304,7 @@ def _run_calibrate(args: argparse.Namespace) -> int:
     from analysis.readers import read_series
     from experiments.calibration_table import run_axes, write_json, write_table
     from spring_model.calibrate import calibrate
+    from spring_model.model import simulate, write_run
     from spring_model.simulated import calibrate_by_simulation, simulate_like
 
     if args.out.suffix != ".json":
