@@ -22,7 +22,11 @@ The laws are written without their force scale (it is one of the seed effects):
 ``"offset_power_law"`` m = rho + (gamma - gamma_c)_+^beta; ``"power_law"`` (the paper's
 Fig. 16a) m = rho (1 + lambda (gamma - gamma_c)) below gamma_c, rho + (gamma - gamma_c)^beta
 above, lambda = kappa / (gamma_c - gamma_min) with 0 <= kappa < 1 so the linear branch stays
-positive over the data.  The first two have no transition; the last two do.
+positive over the data; ``"exp_power_law"`` m = rho exp(s (gamma - gamma_c)) below gamma_c
+(ln <F> linear there, slope s >= 0), rho + (gamma - gamma_c)^beta above.  The first two have no
+transition; the last three do.  The paper's form is ``power_law``; ``exp_power_law`` is the same
+power law over another branch below the onset, so the onset is not judged on one guess of the
+branch's shape (the DEM's <F> below gamma_c rises steadily, 6-7 gf per unit gamma).
 """
 
 from __future__ import annotations
@@ -38,13 +42,14 @@ from .errors import require
 
 #: Laws without a transition, and with one at gamma_c.
 SMOOTH = ("line", "exponential")
-TRANSITION = ("offset_power_law", "power_law")
+TRANSITION = ("offset_power_law", "power_law", "exp_power_law")
 #: Nonlinear parameters of each law, in the order of ``LawFit.theta``.
 PARAMS = {
     "line": ("log_rho",),
     "exponential": ("b", "log_rho"),
     "offset_power_law": ("gamma_c", "beta", "log_rho"),
     "power_law": ("gamma_c", "beta", "log_rho", "kappa"),
+    "exp_power_law": ("gamma_c", "beta", "log_rho", "slope"),
 }
 #: Exponent range searched [-]; an interval reaching it is open on that side.
 BETA_RANGE = (0.2, 8.0)
@@ -54,6 +59,8 @@ DECISIVE_DELTA = 4.0
 MIN_BOOT_BLOCKS = 5
 _LOG_RHO = (-25.0, 8.0)
 _KAPPA_MAX = 0.999
+#: Steepest ln-slope of the exponential branch [per unit gamma]: e-fold every 0.005.
+_SLOPE_MAX = 200.0
 
 
 @dataclass(frozen=True)
@@ -237,6 +244,11 @@ def law_log_force(law: str, theta: ArrayLike, gamma: ArrayLike, span: tuple[floa
         gc, beta, rho = t[0], t[1], np.exp(t[2])
         lam = t[3] / max(gc - gmin, 1e-9)
         m = np.where(g < gc, rho * (1 + lam * (g - gc)), rho + np.clip(g - gc, 0.0, None) ** beta)
+    elif law == "exp_power_law":
+        gc, beta, log_rho, slope = t
+        below = log_rho + slope * np.minimum(g - gc, 0.0)
+        above = np.log(np.exp(log_rho) + np.clip(g - gc, 0.0, None) ** beta)
+        return np.where(g < gc, below, above)
     else:
         raise ValueError(f"law {law!r}: one of {', '.join(PARAMS)}")
     return np.log(np.maximum(m, 1e-300))
@@ -252,7 +264,8 @@ class LawFit:
         Name of the law (``PARAMS``).
     theta : dict of str to float
         Its nonlinear parameters: ``gamma_c`` [-], ``beta`` [-], ``b`` [per unit gamma],
-        ``log_rho`` (ln of the offset over the scale) [-], ``kappa`` [-].
+        ``log_rho`` (ln of the offset over the scale) [-], ``kappa`` [-], ``slope`` (of ln <F>
+        below gamma_c) [per unit gamma].
     rss : float
         Residual sum of squares of ln <F> [-].
     k : int
@@ -346,6 +359,10 @@ class _Problem:
                 [g0, BETA_RANGE[0], _LOG_RHO[0], 0.0],
                 [g1, BETA_RANGE[1], 8, _KAPPA_MAX],
             ),
+            "exp_power_law": (
+                [g0, BETA_RANGE[0], _LOG_RHO[0], 0.0],
+                [g1, BETA_RANGE[1], 8, _SLOPE_MAX],
+            ),
         }[law]
         return np.array(lo, dtype=float), np.array(hi, dtype=float)
 
@@ -357,7 +374,10 @@ class _Problem:
             return [[b, r] for b in (3.0, 10.0, 25.0) for r in (-8.0, -2.0, 1.0)]
         gcs = np.linspace(g0, g1, 4)
         base = [[gc, be, r] for gc in gcs for be in (1.0, 2.5) for r in (-6.0, -2.0)]
-        return base if law == "offset_power_law" else [s + [k] for s in base for k in (0.1, 0.6)]
+        if law == "offset_power_law":
+            return base
+        extra = (0.1, 0.6) if law == "power_law" else (2.0, 10.0)
+        return [s + [k] for s in base for k in extra]
 
     def fit(self, law) -> LawFit:
         theta, rss = self.solve(law, self.starts(law))
@@ -389,7 +409,7 @@ def fit_law(runs: BlockedRuns, law: str, *, fixed: dict[str, float] | None = Non
     runs : BlockedRuns
         Packings from :func:`blocked_runs`; at least 5 distinct gamma and k + 2 packings.
     law : str
-        ``"line"``, ``"exponential"``, ``"offset_power_law"`` or ``"power_law"``.
+        One of ``PARAMS``.
     fixed : dict of str to float, optional
         Parameters held at given values (e.g. ``{"gamma_c": 0.645}``); the rest refitted.
         ``k`` still counts them, so the AICc of a constrained fit is not comparable.
@@ -500,7 +520,7 @@ def profile(
     runs : BlockedRuns
         Packings from :func:`blocked_runs`.
     law : str
-        ``"offset_power_law"`` or ``"power_law"``.
+        One of ``TRANSITION``.
     name : str
         ``"gamma_c"`` or ``"beta"``.
     points : int

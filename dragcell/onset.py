@@ -104,7 +104,7 @@ def _run_gamma_c(args: argparse.Namespace) -> int:
     from analysis.onset import onset_analysis
     from analysis.percolation import span_onset
     from experiments.results.causes import network
-    from experiments.results.onset import enough, onset_section, packings
+    from experiments.results.onset import ROBUST_LOWEST, enough, onset_section, packings
 
     require(
         args.n_boot == 0 or 40 <= args.n_boot <= 100_000,
@@ -124,7 +124,7 @@ def _run_gamma_c(args: argparse.Namespace) -> int:
     if why is not None:
         raise InputError(f"{', '.join(map(str, args.tables))}: {why}")
     analysis = onset_analysis(blocks, n_boot=args.n_boot, seed=args.seed)
-    section = onset_section(runs, analysis=analysis)
+    section = onset_section(runs, analysis=analysis, lowest=ROBUST_LOWEST)
     split = _split(args.network) if args.network is not None else None
     net_text, net_fig, span = "", None, None
     if split is not None:

@@ -229,10 +229,20 @@ def network(split: SplitRuns, *, gamma_c: Interval | None = None, n_boot: int = 
         else f"no seed bootstrap ({onset.seeds} seeds; it needs >= {MIN_BOOT_BLOCKS})"
     )
     beside = ""
+    if np.isfinite(onset.width):
+        # gamma_p is the crossover's middle; its start is the like-for-like onset to set
+        # beside gamma_c, the point where <F> starts to rise
+        start = onset.centre - onset.width * np.log(9.0)
+        beside = (
+            f"  Spanning starts below γ_p: the logistic gives 10 % of snapshots at γ = {start:.3f}."
+        )
     if gamma_c is not None:
-        beside = f"  The onset of <F>(γ) is γ_c {gamma_c.text()}: the two sets " + (
+        beside += f"  The onset of <F>(γ) is γ_c {gamma_c.text()}: the two sets " + (
             "overlap." if _overlap(iv, gamma_c) else "do not overlap."
         )
+        if np.isfinite(onset.width) and np.isfinite(gamma_c.estimate):
+            share = 1.0 / (1.0 + np.exp(-(gamma_c.estimate - onset.centre) / onset.width))
+            beside += f"  At γ_c = {gamma_c.estimate:.3f} the logistic gives {share:.0%} spanning."
     text = (
         f"{table}\n\nThe shares are of the drag the gauge reads: 'plate' is the plate friction "
         "on the pushed cluster, 'walls' the rings' and pins' contacts with it (negative: the "

@@ -20,6 +20,7 @@ from scipy import stats
 
 from analysis.errors import InputError, require
 from analysis.onset import (
+    MIN_BOOT_BLOCKS,
     PARAMS,
     SMOOTH,
     TRANSITION,
@@ -151,7 +152,7 @@ def section(points: list[RunPoint]) -> Section:
             f"Not measured yet: {why}.",
             rows=tuple(Row(q, p, "—", Verdict.NOT_MEASURED, why) for q, p in _PAPER_ROWS),
         )
-    return onset_section(runs)
+    return onset_section(runs, lowest=ROBUST_LOWEST)
 
 
 def packings(runs: PackingRuns) -> BlockedRuns:
@@ -170,13 +171,25 @@ def enough(blocks: BlockedRuns) -> str | None:
     return None
 
 
+#: Lowest gamma of the refits that show how the onset moves with the fit range (the answer
+#: must not hang on where the sweep started; 0.56 is where the paper's own data start).
+ROBUST_LOWEST = (0.46, 0.50, 0.56)
+
+
 def onset_section(
-    runs: PackingRuns, *, n_boot: int = 200, seed: int = 0, analysis: OnsetAnalysis | None = None
+    runs: PackingRuns,
+    *,
+    n_boot: int = 200,
+    seed: int = 0,
+    analysis: OnsetAnalysis | None = None,
+    lowest: tuple[float, ...] = (),
 ) -> Section:
     """Return the section deciding the onset, with its rows of the paper-vs-DEM table.
 
     ``analysis``, if given, is :func:`analysis.onset.onset_analysis` of ``packings(runs)``
-    already computed (a caller that also prints it need not fit twice).
+    already computed (a caller that also prints it need not fit twice).  ``lowest``: refit
+    with the data cut below each of these gamma (no bootstrap), shown as a table of how the
+    onset moves with the fit range; the verdicts stay with the full range.
     """
     title = "Packing fraction: where does <F> start to rise?"
     blocks = packings(runs)
@@ -195,7 +208,7 @@ def onset_section(
         _row_floor(a, blocks),
         _row_jam(a, blocks, runs),
     )
-    body = "\n\n".join(_body(a, blocks, runs, rows))
+    body = "\n\n".join([*_body(a, blocks, runs, rows), *_ranges(a, blocks, lowest)])
     return Section(title, body, (("onset", _figure(a, blocks, runs)),), rows)
 
 
@@ -212,30 +225,62 @@ def _decided(a: OnsetAnalysis) -> bool:
     return a.verdict in ("transition", "onset below the data")
 
 
+#: Why a verdict needs the seed bootstrap beside the profile: the profile's F(1, n - k) set
+#: assumes independent packings, but one seed builds every gamma and its residuals correlate
+#: along gamma (lag-1 0.25 after the per-gamma means; a sceptical re-analysis of the committed
+#: tables, docs/onset.md), and synthetic sweeps with that correlation put only ~85 % of the
+#: nominal 95 % profile sets over the truth.  The bootstrap resamples whole seeds, so it keeps
+#: the correlation; with 8 seeds it is coarse.  A verdict stands only where both say it.
+BOTH = "judged by both the profile set and the seed bootstrap: a verdict where they agree"
+
+
+def _judge(iv, boot: tuple[float, float], paper: float) -> tuple[Verdict, str]:
+    """Agree / disagree where the profile set and the seed-bootstrap interval say the same."""
+    in_profile = (iv.open_lo or paper >= iv.lo) and (iv.open_hi or paper <= iv.hi)
+    if not np.isfinite(boot[0]):
+        verdict = Verdict.AGREE if in_profile else Verdict.DISAGREE
+        where = "inside" if in_profile else "outside"
+        return verdict, f"the paper's value lies {where} the 95 % profile set (no bootstrap)"
+    in_boot = boot[0] <= paper <= boot[1]
+    if in_profile == in_boot:
+        where = "inside" if in_profile else "outside"
+        verdict = Verdict.AGREE if in_profile else Verdict.DISAGREE
+        return verdict, f"the paper's value lies {where} both the profile set and the bootstrap"
+    return Verdict.INCONCLUSIVE, (
+        "the paper's value lies inside the "
+        + ("profile set but outside the bootstrap" if in_profile else "bootstrap")
+        + ("" if in_profile else " but outside the profile set")
+    )
+
+
+def _with_boot(text: str, boot: tuple[float, float], digits: int) -> str:
+    if not np.isfinite(boot[0]):
+        return text
+    return f"{text}; seed bootstrap [{boot[0]:.{digits}f}, {boot[1]:.{digits}f}]"
+
+
 def _row_gamma_c(a: OnsetAnalysis) -> Row:
     iv, paper = a.gamma_c, PAPER["gamma_c"]
-    excluded = (not iv.open_hi and paper > iv.hi) or (not iv.open_lo and paper < iv.lo)
     if a.verdict == "no transition":
         verdict, why = Verdict.DISAGREE, "a smooth law is preferred decisively: no onset"
     elif _decided(a):
-        verdict = Verdict.DISAGREE if excluded else Verdict.AGREE
-        why = "the paper's value lies " + ("outside" if excluded else "inside") + " the 95 % set"
+        verdict, why = _judge(iv, a.boot_gamma_c, paper)
     else:
         verdict, why = Verdict.INCONCLUSIVE, "transition against smooth not decisive"
-    return Row(GAMMA_C, f"{paper}", f"{iv.text()} ({a.verdict})", verdict, f"{why}; {_rule(a)}")
+    dem = _with_boot(f"{iv.text()} ({a.verdict})", a.boot_gamma_c, 3)
+    return Row(GAMMA_C, f"{paper}", dem, verdict, f"{why}; {BOTH}; {_rule(a)}")
 
 
 def _row_beta(a: OnsetAnalysis) -> Row:
     iv, paper = a.beta, PAPER["beta"]
-    inside = (iv.open_lo or paper >= iv.lo) and (iv.open_hi or paper <= iv.hi)
     if a.verdict != "transition":
         # with the onset unseen, beta is the curvature of an extrapolated law, traded
         # against gamma_c: shown, not judged
         verdict, why = Verdict.INCONCLUSIVE, f"not judged: {a.verdict}"
     else:
-        verdict = Verdict.AGREE if inside else Verdict.DISAGREE
-        why = "the paper's value lies " + ("inside" if inside else "outside") + " the 95 % set"
-    return Row(BETA, f"{paper}", iv.text(2), verdict, f"{why}; same fit as γ_c ({a.law})")
+        verdict, why = _judge(iv, a.boot_beta, paper)
+    dem = _with_boot(iv.text(2), a.boot_beta, 2)
+    return Row(BETA, f"{paper}", dem, verdict, f"{why}; same fit as γ_c ({a.law}); {BOTH}")
 
 
 def _row_form(a: OnsetAnalysis) -> Row:
@@ -310,28 +355,40 @@ def _row_jam(a: OnsetAnalysis, b: BlockedRuns, runs: PackingRuns) -> Row:
     above = runs.gamma > GAMMA_MAX
     if not above.any():
         return Row(JAM, "outside the paper's range", "—", Verdict.NOT_MEASURED, "no run above")
-    ratio = _jam_ratios(a, b, runs)
+    ratio, seeds = _jam_ratios(a, b, runs)
     med = float(np.median(ratio))
-    lo, hi = np.percentile(
-        [np.median(np.random.default_rng(k).choice(ratio, ratio.size)) for k in range(2000)],
-        [2.5, 97.5],
-    )
+    # runs of one seed (a packing at two mu_b) are not independent: resample whole seeds
+    members = [np.flatnonzero(seeds == u) for u in np.unique(seeds)]
+    rng = np.random.default_rng(0)
+    meds = [
+        np.median(
+            ratio[np.concatenate([members[j] for j in rng.integers(0, len(members), len(members))])]
+        )
+        for _ in range(2000)
+    ]
+    lo, hi = np.percentile(meds, [2.5, 97.5])
     gammas = ", ".join(f"{g:.2f}" for g in np.unique(runs.gamma[above]))
-    dem = f"{med:.2f}x the law's extrapolation, 95 % [{lo:.2f}, {hi:.2f}] ({ratio.size} runs)"
+    dem = (
+        f"{med:.2f}x the law's extrapolation, 95 % [{lo:.2f}, {hi:.2f}] ({ratio.size} runs, "
+        f"{len(members)} seeds)"
+    )
     note = (
         f"γ = {gammas}: each run's <F> over the {a.fits[0].law} law fitted up to "
-        f"{GAMMA_MAX}, for its own seed; median and bootstrap interval.  Not a claim of the "
-        "paper: the regime where the mixture approaches jamming, kept out of the fit"
+        f"{GAMMA_MAX}, for its own seed; median, interval by a bootstrap over seeds.  Not a "
+        "claim of the paper: the regime where the mixture approaches jamming, kept out of the fit"
     )
     return Row(JAM, "outside the paper's range", dem, Verdict.NOT_MEASURED, note)
 
 
-def _jam_ratios(a: OnsetAnalysis, b: BlockedRuns, runs: PackingRuns) -> np.ndarray:
+def _jam_ratios(
+    a: OnsetAnalysis, b: BlockedRuns, runs: PackingRuns
+) -> tuple[np.ndarray, np.ndarray]:
+    """Each run's <F> above the fit range over its seed's law, and the runs' seeds."""
     fit = a.fits[0]
     above = runs.gamma > GAMMA_MAX
     theta = [fit.theta[p] for p in PARAMS[fit.law]]
     ref = sorted(set(runs.mu_b[runs.gamma <= GAMMA_MAX].astype(str)))[0]
-    out = []
+    out, seeds = [], []
     for g, f, s, mu in zip(
         runs.gamma[above], runs.force[above], runs.seed[above], runs.mu_b[above], strict=True
     ):
@@ -341,7 +398,8 @@ def _jam_ratios(a: OnsetAnalysis, b: BlockedRuns, runs: PackingRuns) -> np.ndarr
         shift = b.factor_effect.get(str(mu), 0.0) if str(mu) != ref else 0.0
         law = law_log_force(fit.law, theta, g, fit.span) + effect + shift
         out.append(f / np.exp(law))
-    return np.array(out) if out else np.array([np.nan])
+        seeds.append(s)
+    return (np.array(out), np.array(seeds)) if out else (np.array([np.nan]), np.array([""]))
 
 
 def _body(a: OnsetAnalysis, b: BlockedRuns, runs: PackingRuns, rows) -> list[str]:
@@ -375,6 +433,8 @@ def _body(a: OnsetAnalysis, b: BlockedRuns, runs: PackingRuns, rows) -> list[str
         "resamples put gamma_c at or below the lowest γ"
         if np.isfinite(a.boot_gamma_c[0])
         else f"not run: {a.n_blocks} seeds (the bootstrap needs >= 5)"
+        if a.n_blocks < MIN_BOOT_BLOCKS
+        else "not run (no resamples asked for)"
     )
     verdicts = md_table(
         ["claim", "paper", "DEM", "verdict", "criterion / note"],
@@ -399,6 +459,37 @@ def _body(a: OnsetAnalysis, b: BlockedRuns, runs: PackingRuns, rows) -> list[str
         f"{a.law}: gamma_c {a.gamma_c.text()}, beta {a.beta.text(2)} "
         f"(paper: 0.645 and 1.53).  Seed bootstrap: {boot}.",
         verdicts,
+    ]
+
+
+def _ranges(a: OnsetAnalysis, blocks: BlockedRuns, lowest: tuple[float, ...]) -> list[str]:
+    """Return the table of refits with the data cut below each ``lowest`` gamma (empty if none)."""
+    rows = []
+    for g0 in (float(a.gamma_range[0]), *lowest):
+        cut = blocks.select(blocks.gamma >= g0 - 1e-9)
+        if g0 > a.gamma_range[0] and enough(cut) is not None:
+            continue
+        r = a if g0 == a.gamma_range[0] else onset_analysis(cut, n_boot=0)
+        rows.append(
+            [
+                f"{g0:.2f} .. {r.gamma_range[1]:.2f}",
+                str(r.n),
+                r.law,
+                f"{r.transition_delta:+.1f} ({r.preference})",
+                r.gamma_c.text(),
+                r.beta.text(2),
+            ]
+        )
+    if len(rows) < 2:
+        return []
+    table = md_table(
+        ["fit range (γ)", "packings", "best transition law", "ΔAICc vs smooth", "γ_c", "β"], rows
+    )
+    return [
+        "**How the onset moves with the fit range.**  The same analysis with the packings "
+        "below a lowest γ left out (profile sets, no bootstrap; the verdicts above use the "
+        "full range):",
+        table,
     ]
 
 
