@@ -11,7 +11,7 @@ upturn at 0.80) on its own row.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -201,14 +201,15 @@ def onset_section(
             rows=tuple(Row(q, p, "—", Verdict.NOT_MEASURED, why) for q, p in _PAPER_ROWS),
         )
     a = analysis or onset_analysis(blocks, n_boot=n_boot, seed=seed)
+    refits = _refits(a, blocks, lowest)
     rows = (
-        _row_gamma_c(a),
-        _row_beta(a),
+        _robust(_row_gamma_c(a), "gamma_c", refits),
+        _robust(_row_beta(a), "beta", refits),
         _row_form(a),
         _row_floor(a, blocks),
         _row_jam(a, blocks, runs),
     )
-    body = "\n\n".join([*_body(a, blocks, runs, rows), *_ranges(a, blocks, lowest)])
+    body = "\n\n".join([*_body(a, blocks, runs, rows), *_ranges(a, refits)])
     return Section(title, body, (("onset", _figure(a, blocks, runs)),), rows)
 
 
@@ -462,14 +463,48 @@ def _body(a: OnsetAnalysis, b: BlockedRuns, runs: PackingRuns, rows) -> list[str
     ]
 
 
-def _ranges(a: OnsetAnalysis, blocks: BlockedRuns, lowest: tuple[float, ...]) -> list[str]:
-    """Return the table of refits with the data cut below each ``lowest`` gamma (empty if none)."""
-    rows = []
-    for g0 in (float(a.gamma_range[0]), *lowest):
+def _refits(
+    a: OnsetAnalysis, blocks: BlockedRuns, lowest: tuple[float, ...]
+) -> list[tuple[float, OnsetAnalysis]]:
+    """Return the analysis refitted with the packings below each ``lowest`` gamma left out."""
+    out = []
+    for g0 in lowest:
         cut = blocks.select(blocks.gamma >= g0 - 1e-9)
-        if g0 > a.gamma_range[0] and enough(cut) is not None:
+        if g0 > a.gamma_range[0] and enough(cut) is None:
+            out.append((g0, onset_analysis(cut, n_boot=0)))
+    return out
+
+
+def _robust(row: Row, name: str, refits: list[tuple[float, OnsetAnalysis]]) -> Row:
+    """Make a verdict inconclusive where a refit from a higher lowest gamma reverses it.
+
+    The family of fit ranges is stated before the data are read (``ROBUST_LOWEST``); a
+    verdict that one of them reverses rests on where the sweep started.
+    """
+    if row.verdict not in (Verdict.AGREE, Verdict.DISAGREE):
+        return row
+    paper = PAPER[name]
+    flips = []
+    for g0, r in refits:
+        if r.verdict != "transition":
+            flips.append(f"from {g0:.2f}: {r.verdict}")
             continue
-        r = a if g0 == a.gamma_range[0] else onset_analysis(cut, n_boot=0)
+        iv = getattr(r, name)
+        inside = (iv.open_lo or paper >= iv.lo) and (iv.open_hi or paper <= iv.hi)
+        if inside != (row.verdict == Verdict.AGREE):
+            flips.append(f"from {g0:.2f}: {iv.text(3 if name == 'gamma_c' else 2)}")
+    if not flips:
+        ranges = ", ".join(f"{g0:.2f}" for g0, _ in refits)
+        tail = f"; the same in every refit from a lowest γ of {ranges}" if refits else ""
+        return replace(row, note=row.note + tail)
+    why = f"{row.verdict} on the full range, reversed by the refit " + "; ".join(flips)
+    return replace(row, verdict=Verdict.INCONCLUSIVE, note=f"{why}; {row.note}")
+
+
+def _ranges(a: OnsetAnalysis, refits: list[tuple[float, OnsetAnalysis]]) -> list[str]:
+    """Return the table of the refits beside the full range (empty without refits)."""
+    rows = []
+    for g0, r in [(float(a.gamma_range[0]), a), *refits]:
         rows.append(
             [
                 f"{g0:.2f} .. {r.gamma_range[1]:.2f}",
@@ -480,7 +515,7 @@ def _ranges(a: OnsetAnalysis, blocks: BlockedRuns, lowest: tuple[float, ...]) ->
                 r.beta.text(2),
             ]
         )
-    if len(rows) < 2:
+    if not refits:
         return []
     table = md_table(
         ["fit range (γ)", "packings", "best transition law", "ΔAICc vs smooth", "γ_c", "β"], rows
