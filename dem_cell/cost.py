@@ -1,8 +1,9 @@
 """What a DEM run will cost, estimated before it runs: steps from the scene, speed from a model.
 
 The step count is exact (the runner's own rule); the speed is a power law of the disk count
-through two measured throughputs, so the wall time is an estimate -- the machine's load, the
-contact count (it grows with the packing fraction) and the solver settings all move it.
+through two measured throughputs, scaled by the solver iterations per step, so the wall time is
+an estimate -- the machine's load and the contact count (it grows with the packing fraction)
+move it too.
 """
 
 from __future__ import annotations
@@ -19,6 +20,14 @@ from .sections import Scene
 #: ``docs/dem_cell.md`` ("Performance"): the demo cell (524 disks) ran ~1000 steps/s (994 on a
 #: loaded machine), the paper cell (2443 disks) ~200 (178-244 over three runs).
 THROUGHPUT_ANCHORS = ((524, 1000.0), (2443, 200.0))
+#: The anchors' solver iterations per step [-].
+ANCHOR_ITERATIONS = 20
+#: Work per step outside the contact solver, in solver iterations [-]: the cost of a step is
+#: ``ITERATION_OFFSET + iterations`` of them.  Fitted to the demo cell's accuracy study
+#: (``docs/accuracy.md``, CPU s per cm divided by the steps per cm): relative per-step costs
+#: 0.45, 0.62, 1.00 and 1.71-1.74 at 5, 10, 20 and 40 iterations, which this offset gives as
+#: 0.45, 0.63, 1.00 and 1.73; assumed to carry over to other disk counts.
+ITERATION_OFFSET = 7.26
 
 
 @dataclass(frozen=True)
@@ -32,7 +41,8 @@ class RunCost:
     disks : int
         Medium disks in the scene [-].
     steps_per_second : float
-        Modelled single-core throughput at that disk count [1/s] (an estimate).
+        Modelled single-core throughput at that disk count and iteration count [1/s] (an
+        estimate).
     core_hours : float
         steps / steps_per_second / 3600 [h] (an estimate; packing preparation and I/O are not
         counted).
@@ -70,6 +80,18 @@ def steps_per_second(disks: float) -> float:
     return r1 * (disks / n1) ** (-q)
 
 
+def iteration_factor(iterations: int) -> float:
+    """Cost of a step at ``iterations`` solver iterations over one at the anchors' 20 [-].
+
+    Examples
+    --------
+    >>> iteration_factor(20), round(iteration_factor(5), 3), round(iteration_factor(40), 3)
+    (1.0, 0.45, 1.734)
+    """
+    require(iterations >= 1, f"iterations = {iterations!r} must be >= 1")
+    return (ITERATION_OFFSET + iterations) / (ITERATION_OFFSET + ANCHOR_ITERATIONS)
+
+
 def run_steps(scene: Scene) -> int:
     """Time steps a run of ``scene`` takes [-]: :func:`dem_cell.runner.total_steps`.
 
@@ -92,8 +114,9 @@ def run_cost(scene: Scene) -> RunCost:
     Returns
     -------
     RunCost
-        Steps [-], disks [-], modelled steps/s [1/s] and core-hours [h].
+        Steps [-], disks [-], modelled steps/s [1/s] and core-hours [h]: the throughput of
+        :func:`steps_per_second` divided by :func:`iteration_factor` of the scene's solver.
     """
     steps = run_steps(scene)
-    rate = steps_per_second(scene.disks.count)
+    rate = steps_per_second(scene.disks.count) / iteration_factor(scene.solver.iterations)
     return RunCost(steps, scene.disks.count, rate, steps / rate / 3600.0)

@@ -3,7 +3,14 @@ import math
 import pytest
 
 from analysis.errors import InputError
-from dem_cell.cost import THROUGHPUT_ANCHORS, run_cost, run_steps, steps_per_second
+from dem_cell.cost import (
+    ANCHOR_ITERATIONS,
+    THROUGHPUT_ANCHORS,
+    iteration_factor,
+    run_cost,
+    run_steps,
+    steps_per_second,
+)
 
 
 class TestStepsPerSecond:
@@ -51,3 +58,26 @@ def test_examples():
 
     result = doctest.testmod(dem_cell.cost)
     assert result.attempted > 0 and result.failed == 0
+
+
+class TestIterationFactor:
+    def test_the_anchors_iterations_cost_one(self):
+        assert iteration_factor(ANCHOR_ITERATIONS) == 1.0
+
+    def test_reproduces_the_measured_per_step_costs(self):
+        # docs/accuracy.md (demo cell): CPU s per cm over steps per cm, relative to 20
+        # iterations at 1 ms: 5 it. 0.45, 10 it. 0.62, 40 it. 3.47/2 = 1.74 (at 0.5 ms) and
+        # 6.84/4 = 1.71 (at 0.25 ms).  The machine noise of those costs is ~+-5 % (two 40
+        # iteration settings differ by 2 %), so a one-parameter model must meet each to 5 %.
+        for iterations, measured in ((5, 0.45), (10, 0.62), (40, 1.74), (40, 1.71)):
+            assert iteration_factor(iterations) == pytest.approx(measured, rel=0.05)
+
+    def test_run_cost_divides_the_throughput_by_it(self, scene_factory):
+        fast, slow = run_cost(scene_factory()), run_cost(scene_factory("solver.iterations=40"))
+        assert slow.steps == fast.steps
+        ratio = iteration_factor(40) / iteration_factor(20)
+        assert slow.core_hours / fast.core_hours == pytest.approx(ratio, rel=1e-12)
+
+    def test_rejects_no_iterations(self):
+        with pytest.raises(InputError, match="iterations"):
+            iteration_factor(0)
