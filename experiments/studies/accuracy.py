@@ -47,6 +47,8 @@ from __future__ import annotations
 import csv
 import json
 import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -119,49 +121,62 @@ def sweep(
     check_seeds: int = 4,
     displacement_cm: float | None = None,
     point: str = "dem",
+    design: Design | None = None,
 ) -> Sweep:
     """Return the study's generated sweep: every setting of ``labels`` on seeds 1..``seeds``.
 
     The check gets seeds 1..``check_seeds``.  The reference and the check, the costliest
-    settings, run first (the workers' last points are then short ones).
+    settings, run first (the workers' last points are then short ones).  ``design`` (default
+    :data:`DEMO`) gives the settings and the run plan, derived from the base scene.
 
     Raises
     ------
     InputError
         An unknown label, no reference, or a seed count out of range.
+    SceneError
+        A setting the scene refuses, naming the setting.
     """
-    labels = labels or list(STUDY)
-    unknown = [lab for lab in labels if lab not in POINTS]
-    if unknown or REFERENCE not in labels:
+    design = design or DEMO
+    labels = labels or list(design.study)
+    unknown = [lab for lab in labels if lab not in design.points]
+    if unknown or design.reference not in labels:
         raise InputError(
-            f"--points {' '.join(labels)}: unknown {unknown} or no 'reference'; "
-            f"choose from {list(POINTS)}"
+            f"--points {' '.join(labels)}: unknown {unknown} or no {design.reference!r}; "
+            f"choose from {list(design.points)}"
         )
     if not 3 <= seeds <= 1000:
         raise InputError(f"--seeds {seeds}: must be in [3, 1000] (the noise needs 3 seeds)")
     if not 3 <= check_seeds <= seeds:
         raise InputError(f"--check-seeds {check_seeds}: must be in [3, --seeds = {seeds}]")
-    common = [f"output.snapshot_interval_s={SNAPSHOT_S:.12g}"]
-    if displacement_cm:
-        common.append(f"run.displacement_cm={displacement_cm}")
-    design = [
-        *settings(
-            {lab: POINTS[lab] for lab in labels if lab != CHECK}, range(1, seeds + 1), common
-        ),
-        *settings(
-            {lab: POINTS[lab] for lab in labels if lab == CHECK}, range(1, check_seeds + 1), common
-        ),
+    common = design.plan(_base_scene(scene_path), displacement_cm)
+    table = {lab: design.points[lab] for lab in labels}
+    main = {lab: o for lab, o in table.items() if lab != design.check}
+    checks = {lab: o for lab, o in table.items() if lab == design.check}
+    built = [
+        *settings(main, range(1, seeds + 1), common),
+        *settings(checks, range(1, check_seeds + 1), common),
     ]
-    design.sort(key=lambda s: labels.index(s.label))
-    length = f"{displacement_cm:g} cm" if displacement_cm else "the scene's run length"
+    built.sort(key=lambda s: labels.index(s.label))
+    length = next((c.partition("=")[2] + " cm" for c in common if c.startswith("run.disp")), "")
     return study_sweep(
-        "accuracy",
+        design.name,
         scene_path,
-        design,
-        description=f"{scene_path}: {seeds} seeds x {length}",
+        built,
+        description=f"{scene_path}: {seeds} seeds x {length or 'the scene run length'}",
         point=point,
-        run_order=[lab for lab in labels if lab in FINE],
+        run_order=[lab for lab in labels if lab in design.fine],
     )
+
+
+def _base_scene(scene_path):
+    """Return the study's base scene, validated once (its notes are the runs' to give)."""
+    import warnings
+
+    from dem_cell.scene import load_scene
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return load_scene(scene_path)
 
 
 def study(
@@ -172,30 +187,35 @@ def study(
     seeds: int = 8,
     check_seeds: int = 4,
     displacement_cm: float | None = None,
-    transient_cm: float = 1.0,
+    transient_cm: float | None = None,
     jobs: int = 1,
     scheduler: str | None = None,
     progress: bool | str = False,
+    design: Design | None = None,
 ) -> tuple[SweepResult, list[dict] | None]:
     """Run every unfinished point of the study, then :func:`analyse` it if all are ok.
 
     Returns the sweep engine's result and the table's rows (``None`` when a point failed:
     the table needs every setting on its seeds; a rerun retries the failed points).
+    ``transient_cm`` defaults to the design's.
     """
+    design = design or DEMO
     if jobs < 1:
         raise InputError(f"--jobs {jobs}: must be >= 1")
+    transient_cm = design.transient_cm if transient_cm is None else transient_cm
     check_transient(transient_cm)
-    design = sweep(
+    plan = sweep(
         scene_path,
         labels=labels,
         seeds=seeds,
         check_seeds=check_seeds,
         displacement_cm=displacement_cm,
+        design=design,
     )
-    result = run_sweep(design, out, workers=jobs, scheduler=scheduler, progress=progress)
+    result = run_sweep(plan, out, workers=jobs, scheduler=scheduler, progress=progress)
     if result.failed:
         return result, None
-    return result, analyse(out, transient_cm=transient_cm)
+    return result, analyse(out, transient_cm=transient_cm, design=design)
 
 
 def check_transient(transient_cm: float) -> None:
@@ -204,21 +224,45 @@ def check_transient(transient_cm: float) -> None:
         raise InputError(f"--transient-cm {transient_cm:g}: must be in [0, 1e4)")
 
 
-def analyse(out: Path, *, transient_cm: float = 1.0) -> list[dict]:
+def analyse(
+    out: Path, *, transient_cm: float | None = None, design: Design | None = None
+) -> list[dict]:
     """Post-process a study: its table, CSV, Markdown, chart and families.
 
-    Reads the finished study directory ``out`` (:func:`sweep` run by the sweep engine) and
-    writes ``accuracy.csv``, ``accuracy.md``, ``families.json`` and ``accuracy.png`` into it;
-    returns the rows of :func:`table`.
+    Reads the finished study directory ``out`` (:func:`sweep` of ``design``, default
+    :data:`DEMO`, run by the sweep engine) and writes ``NAME.csv``, ``NAME.md``,
+    ``families.json`` and ``NAME.png`` into it (``NAME`` the design's); returns the rows of
+    :func:`table`.
+
+    Raises
+    ------
+    InputError
+        ``out`` has no reference setting of ``design`` (another design's study), or
+        unfinished points.
     """
+    design = design or DEMO
+    transient_cm = design.transient_cm if transient_cm is None else transient_cm
     check_transient(transient_cm)
     out = Path(out)
-    fams = read_families(out, transient_cm / 100, observe)
-    rows = table(fams.runs, fams.scenes[REFERENCE].disks.diameters[0])
-    write_csv(rows, out / "accuracy.csv")
-    (out / "accuracy.md").write_text(markdown(rows))
+    fams = read_families(out, transient_cm / 100, design.observe)
+    if design.reference not in fams.runs:
+        raise InputError(
+            f"{out}: has no {design.reference!r} setting (settings {list(fams.runs)}): "
+            f"not a study of the {design.name!r} design"
+        )
+    rows = table(
+        fams.runs,
+        fams.scenes[design.reference].disks.diameters[0],
+        reference=design.reference,
+        noise_family=design.noise_family,
+        statistical=design.statistical,
+        overrides=design.points,
+    )
+    write_csv(rows, out / f"{design.name}.csv")
+    (out / f"{design.name}.md").write_text(markdown(rows, design))
     families = {
-        r["label"]: {k: (r[k], r[f"{k}_bias"], r[f"{k}_se"]) for k in OBSERVABLES} for r in rows
+        r["label"]: {k: (r[k], r[f"{k}_bias"], r[f"{k}_se"]) for k in design.observables}
+        for r in rows
     }
     with open(out / "families.json", "w") as fh:
         json.dump(
@@ -233,7 +277,9 @@ def analyse(out: Path, *, transient_cm: float = 1.0) -> list[dict]:
         rows,
         out,
         f"{fams.description}, first {transient_cm:g} cm "
-        "dropped; bias against the reference on the same seeds",
+        f"dropped; bias against the {design.reference} on the same seeds",
+        design,
+        fams.scenes[design.reference],
     )
     return rows
 
@@ -265,6 +311,109 @@ def observables(force: np.ndarray, dt: float, speed: float) -> dict[str, float]:
 def observe(force: np.ndarray, dt: float, speed: float, scene=None) -> dict[str, float]:
     """:func:`observables` of one run of a study (its scene is not needed)."""
     return observables(force, dt, speed)
+
+
+def demo_plan(scene, displacement_cm: float | None) -> tuple[str, ...]:
+    """Run plan of the demo design: snapshots every :data:`SNAPSHOT_S`, the scene's length."""
+    plan = [f"output.snapshot_interval_s={SNAPSHOT_S:.12g}"]
+    if displacement_cm:
+        plan.append(f"run.displacement_cm={displacement_cm}")
+    return tuple(plan)
+
+
+@dataclass(frozen=True)
+class Design:
+    """One study of numerical settings or ingredients: what runs and what is judged, as data.
+
+    Attributes
+    ----------
+    name : str
+        The study's sweep name (``sweep.json``); a directory holds one design.
+    points : mapping
+        Label -> ``section.key=value`` overrides of the base scene (TOML units).
+    study : tuple of str
+        The settings a bare run runs, ``reference`` first.
+    reference : str
+        The setting every bias is taken against, seed by seed.
+    check : str or None
+        The reference refined once more; it runs on ``--check-seeds`` seeds only.
+    noise_family : str
+        Whose seed-to-seed spread is the noise of one run (the shipped settings).
+    statistical : tuple of str
+        Observables of ``observe`` judged against that noise (``ks`` and
+        ``mean_overlap`` are judged always, after them).
+    observe : callable
+        ``observe(force [N], dt [s], speed [m/s], scene) -> dict`` of one run's observables.
+    plan : callable
+        ``plan(base scene, displacement_cm or None) -> overrides`` of every setting: the run
+        length, the sampling and the snapshots, from the base scene.
+    transient_cm : float
+        Start-up drive left out of the analysis [cm], unless ``--transient-cm`` says.
+    titles, scale, units : mapping
+        Column title, display factor from SI and display unit of each observable.
+    band : callable
+        ``band(scene or None) -> str``: the spectral band as the chart's panel says it.
+    order : tuple of str
+        The judged columns in the table's order; empty: ``statistical``, then ``ks`` and
+        ``mean_overlap``.
+    """
+
+    name: str
+    points: Mapping[str, Sequence[str]]
+    study: tuple[str, ...]
+    reference: str
+    check: str | None
+    noise_family: str
+    statistical: tuple[str, ...]
+    observe: Callable[..., dict]
+    plan: Callable[..., tuple[str, ...]]
+    transient_cm: float = 1.0
+    titles: Mapping[str, str] = field(default_factory=dict)
+    scale: Mapping[str, float] = field(default_factory=dict)
+    units: Mapping[str, str] = field(default_factory=dict)
+    band: Callable[..., str] = lambda scene: f"band {BAND[0]:g}-{BAND[1]:g} Hz"
+    order: tuple[str, ...] = ()
+
+    @property
+    def observables(self) -> tuple[str, ...]:
+        """Every judged column, in the table's order."""
+        return self.order or (*self.statistical, "ks", "mean_overlap")
+
+    @property
+    def fine(self) -> tuple[str, ...]:
+        """The costly refinements, run first."""
+        return tuple(lab for lab in (self.reference, self.check) if lab)
+
+
+#: The demo cell's design (docs/accuracy.md): :data:`POINTS` with the time-band observables.
+DEMO = Design(
+    name="accuracy",
+    points=POINTS,
+    study=STUDY,
+    reference=REFERENCE,
+    check=CHECK,
+    noise_family=NOISE_FAMILY,
+    statistical=STATISTICAL,
+    observe=observe,
+    plan=demo_plan,
+    order=OBSERVABLES,
+    titles={
+        "mean": "<F> [mN]",
+        "std": "std [mN]",
+        "ks": "KS ratio",
+        "dx_c": "dx_c [mm]",
+        "psd_exponent": "exponent",
+        "mean_overlap": "overlap [um]",
+    },
+    scale={
+        "mean": 1e3,
+        "std": 1e3,
+        "ks": 1.0,
+        "dx_c": 1e3,
+        "psd_exponent": 1.0,
+        "mean_overlap": 1e6,
+    },
+)
 
 
 def ks(a: np.ndarray, b: np.ndarray) -> float:
@@ -411,9 +560,9 @@ def pareto(cost: np.ndarray, err: np.ndarray) -> np.ndarray:
     return keep
 
 
-def front_choice(rows: list[dict]) -> dict | None:
-    """Return the cheapest setting within noise on every observable (reference excluded)."""
-    ok = [r for r in rows if r["within_noise"] and r["label"] not in FINE]
+def front_choice(rows: list[dict], fine: tuple[str, ...] = FINE) -> dict | None:
+    """Return the cheapest setting within noise on every observable (``fine`` excluded)."""
+    ok = [r for r in rows if r["within_noise"] and r["label"] not in fine]
     return min(ok, key=lambda r: r["cost_s_per_cm"]) if ok else None
 
 
@@ -426,21 +575,14 @@ def write_csv(rows: list[dict], path: Path) -> Path:
     return path
 
 
-def markdown(rows: list[dict]) -> str:
+def markdown(rows: list[dict], design: Design | None = None) -> str:
     """Return the table as Markdown: family means, bias / noise (+- se) per observable."""
-    head = (
-        "| setting | seeds | CPU s / cm | cost | <F> [mN] | std [mN] | KS ratio | dx_c [mm] "
-        "| exponent | overlap [um] | within noise |"
+    design = design or DEMO
+    keys = design.observables
+    head = "| setting | seeds | CPU s / cm | cost | " + " | ".join(
+        design.titles.get(k, k) for k in keys
     )
-    lines = [head, "|" + "---|" * 11]
-    scale = {
-        "mean": 1e3,
-        "std": 1e3,
-        "ks": 1.0,
-        "dx_c": 1e3,
-        "psd_exponent": 1.0,
-        "mean_overlap": 1e6,
-    }
+    lines = [head + " | within noise |", "|" + "---|" * (len(keys) + 5)]
     for r in rows:
         cells = [
             r["label"] + (f" ({r['overrides']})" if r["overrides"] else ""),
@@ -448,9 +590,9 @@ def markdown(rows: list[dict]) -> str:
             f"{r['cost_s_per_cm']:.3g}",
             f"{r['cost_ratio']:.2f}",
         ]
-        for k in OBSERVABLES:
-            value = f"{scale[k] * r[k]:.3g}"
-            if r["label"] != REFERENCE and k != "mean_overlap":
+        for k in keys:
+            value = f"{design.scale.get(k, 1.0) * r[k]:.3g}"
+            if r["label"] != design.reference and k != "mean_overlap":
                 mark = "" if r[f"{k}_ok"] else " **x**"
                 value += f" ({r[f'{k}_err_over_noise']:.2f} +- {r[f'{k}_se_over_noise']:.2f}{mark})"
             elif k == "mean_overlap":
@@ -461,22 +603,31 @@ def markdown(rows: list[dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def chart(rows: list[dict], out: Path, title: str) -> Path:
+def chart(
+    rows: list[dict], out: Path, title: str, design: Design | None = None, scene=None
+) -> Path:
     """|bias| / noise against cost, one panel per observable, front joined; returns path.
 
     Filled markers: within noise on that observable; error bars: one standard error.
+    ``scene`` (the reference's) words the spectral band of ``design`` (default :data:`DEMO`).
     """
+    design = design or DEMO
+    keys = design.observables
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
     from matplotlib.ticker import NullFormatter
 
-    rows = [r for r in rows if r["label"] != REFERENCE]
-    fig = Figure(figsize=(13, 7.5), constrained_layout=True)
+    rows = [r for r in rows if r["label"] != design.reference]
+    ncol = 3 if len(keys) <= 6 else 4
+    nrow = -(-len(keys) // ncol)
+    fig = Figure(figsize=(4.4 * ncol, 3.75 * nrow), constrained_layout=True)
     FigureCanvasAgg(fig)
-    axes = fig.subplots(2, 3)
+    axes = np.atleast_1d(fig.subplots(nrow, ncol)).ravel()
+    for ax in axes[len(keys) :]:
+        ax.set_visible(False)
     cost = np.array([r["cost_s_per_cm"] for r in rows])
-    colours = {"default": "C3", CHECK: "C2"}
-    for ax, k in zip(axes.flat, OBSERVABLES, strict=True):
+    colours = {design.noise_family: "C3", design.check: "C2"}
+    for ax, k in zip(axes, keys, strict=False):
         err = np.array([r[f"{k}_err_over_noise"] for r in rows])
         se = np.array([r[f"{k}_se_over_noise"] for r in rows])
         if not np.isfinite(err).any():  # e.g. the overlap of runs with no snapshot to read
@@ -514,9 +665,13 @@ def chart(rows: list[dict], out: Path, title: str) -> Path:
             "mean_overlap": f"mean overlap / {OVERLAP_TOLERANCE:g} d",
         }
         ax.set_ylabel(ylabel.get(k, f"|bias| / noise of one run ({k})"))
-        ax.set_title(k + (f", band {BAND[0]:g}-{BAND[1]:g} Hz" if k == "psd_exponent" else ""))
+        band = design.band(scene)
+        ax.set_title(k + (f", {band}" if k == "psd_exponent" and band else ""))
         ax.legend(fontsize=7)
-    fig.suptitle(title + "\nred: default, green: reference refined; filled: within noise")
-    path = out / "accuracy.png"
+    fig.suptitle(
+        title + f"\nred: {design.noise_family}, green: {design.reference} refined; "
+        "filled: within noise"
+    )
+    path = out / f"{design.name}.png"
     fig.savefig(path, dpi=110)
     return path
