@@ -100,11 +100,13 @@ def add_plate_friction(
     radii: np.ndarray,
     scene: Scene,
     skip: np.ndarray | None = None,
-) -> list[tuple[pymunk.PivotJoint, pymunk.SimpleMotor]]:
+) -> list[tuple[pymunk.Constraint, ...]]:
     """Tie each disk to the plate: Coulomb force mu_b m g and torque (2/3) mu_b m g R.
 
-    Returns each disk's (slide, spin) pair; the pairs of the disks where ``skip`` (n,) is true
-    are made but not added (frozen disks, :mod:`dem_cell.freeze`).
+    Returns each disk's constraints, (slide, spin), or (slide,) when
+    ``friction.substrate_spin`` is off (the spin is then free of the plate); those of the
+    disks where ``skip`` (n,) is true are made but not added (frozen disks,
+    :mod:`dem_cell.freeze`).
     """
     plate = space.static_body
     pairs, constraints = [], []
@@ -112,10 +114,13 @@ def add_plate_friction(
         f = scene.friction.substrate * body.mass * scene.friction.gravity
         slide = pymunk.PivotJoint(plate, body, tuple(body.position), (0, 0))
         slide.max_bias, slide.max_force = 0.0, f
-        spin = pymunk.SimpleMotor(plate, body, 0.0)
-        spin.max_force = 2.0 / 3.0 * f * float(r)
-        pairs.append((slide, spin))
+        pair: tuple[pymunk.Constraint, ...] = (slide,)
+        if scene.friction.substrate_spin:
+            spin = pymunk.SimpleMotor(plate, body, 0.0)
+            spin.max_force = 2.0 / 3.0 * f * float(r)
+            pair = (slide, spin)
+        pairs.append(pair)
         if skip is None or not skip[i]:
-            constraints += (slide, spin)
+            constraints += pair
     space.add(*constraints)
     return pairs

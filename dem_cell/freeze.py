@@ -78,9 +78,9 @@ class Freezer:
         The simulation space.
     disks : list of pymunk.Body
         The medium disks, in index order, DYNAMIC with their masses.
-    plate : list of (PivotJoint, SimpleMotor)
-        Each disk's plate constraints; those of the disks frozen in ``frozen`` are not in the
-        space.
+    plate : list of tuple of pymunk.Constraint
+        Each disk's plate constraints, (PivotJoint, SimpleMotor) or (PivotJoint,); those of
+        the disks frozen in ``frozen`` are not in the space.
     radii : (n,) ndarray
         Disk radii [m].
     frozen : (n,) ndarray of bool, optional
@@ -94,7 +94,7 @@ class Freezer:
         scene: Scene,
         space: pymunk.Space,
         disks: list[pymunk.Body],
-        plate: list[tuple[pymunk.PivotJoint, pymunk.SimpleMotor]],
+        plate: list[tuple[pymunk.Constraint, ...]],
         radii: np.ndarray,
         frozen: np.ndarray | None = None,
         idle: np.ndarray | None = None,

@@ -3,7 +3,9 @@
 The tracer is a dynamic disk of diameter a whose mass is its own plus the gauge's moving mass
 (rod and sensing element, ``gauge.moving_mass_g``).  It is held on the rod, so it does not spin
 in the lab frame (infinite moment of inertia, angular velocity -Omega in the plate frame) and
-does not rub on the plate (assumption: the rod keeps it just clear of the plate).
+does not rub on the plate (assumption: the rod keeps it just clear of the plate).  With
+``tracer.free_spin`` it turns freely on the rod instead: the moment of inertia of its own disk
+(the rod's moving mass only translates), started without spin in the lab frame.
 
 The gauge is two ``DampedSpring`` constraints of stiffness k from the lab body to the tracer
 centre, one along the drive (tangential) direction and one radial.  Each is anchored a long
@@ -33,7 +35,7 @@ from typing import NamedTuple
 import pymunk
 
 from .drive import DISK_CATEGORY, WALL_CATEGORY, omega, wall_friction
-from .sections import Scene
+from .sections import Scene, disk_mass
 
 #: Distance from the tracer to each spring's anchor [m].
 LEVER = 1.0
@@ -83,7 +85,11 @@ def add_tracer(space: pymunk.Space, scene: Scene, lab: pymunk.Body) -> pymunk.Bo
 
     The caller sets the tracer's position and velocity (rest position at a fresh start).
     """
-    tracer = pymunk.Body(scene.tracer_mass, math.inf)
+    moment = math.inf
+    if scene.tracer.free_spin:
+        own = disk_mass(scene.tracer.disk_radius, scene)
+        moment = pymunk.moment_for_circle(own, 0.0, scene.tracer.disk_radius)
+    tracer = pymunk.Body(scene.tracer_mass, moment)
     tracer.position = _lab_to_plate(rest_position(scene), lab.angle)
     tracer.angle = lab.angle
     tracer.angular_velocity = -omega(scene)

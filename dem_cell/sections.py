@@ -83,6 +83,14 @@ class Tracer:
         17.95, "cm", doc="radial position of its centre", toml="radius", **POSITIVE
     )
     angle: float = key(0.0, "deg", doc="polar angle in the lab frame", lo=-360, hi=360)
+    # the paper's tracer is held by the gauge's rod; whether it may turn on it is an ingredient
+    # the ingredient table switches (docs/ingredients.md); off reproduces every stored run
+    free_spin: bool = key(
+        False,
+        doc="the tracer turns freely about its centre (its own disk's moment of inertia); "
+        "false: held by the rod, no spin in the lab frame",
+        late=True,
+    )
 
     @property
     def disk_radius(self) -> float:
@@ -147,6 +155,14 @@ class Friction:
     disk_wall: float = key(0.5, doc="friction with the rings and pins", lo=0.0, hi=2.0)
     restitution: float = key(0.0, doc="coefficient of restitution", lo=0.0, hi=1.0)
     gravity: float = key(9.81, "m_s2", doc="gravity", **POSITIVE)
+    # an ingredient the ingredient table removes (docs/ingredients.md); on reproduces every
+    # stored run
+    substrate_spin: bool = key(
+        True,
+        doc="the plate's torque (2/3) mu_b m g R on a spinning disk; false: plate friction "
+        "acts on sliding only",
+        late=True,
+    )
 
 
 @documented

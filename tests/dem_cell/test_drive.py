@@ -108,6 +108,20 @@ class TestPlateFriction:
         )
         assert tuple(body.velocity) == (0.0, 0.0)
 
+    def test_without_substrate_spin_the_spin_is_conserved(self, scene_factory):
+        """Truth: no torque, so the angular momentum of a lone disk is conserved exactly; the
+        sliding part of the plate friction still stops a slide at mu_b g (as above)."""
+        scene = scene_factory("friction.substrate_spin=false")
+        v0, w0 = 0.02, 50.0
+        space, body = one_disk(scene, velocity=(v0, 0.0), spin=w0)
+        assert not any(isinstance(c, pymunk.SimpleMotor) for c in space.constraints)
+        steps = 5  # the slide stops after v0 / (mu_b g dt) ~ 7 steps
+        for _ in range(steps):
+            space.step(scene.solver.dt)
+        assert body.angular_velocity == w0
+        mu_g = scene.friction.substrate * scene.friction.gravity
+        assert body.velocity.x == pytest.approx(v0 - mu_g * steps * scene.solver.dt, rel=1e-9)
+
 
 class TestRings:
     def test_ring_surface_moves_like_the_lab_ring(self, scene_factory):

@@ -93,8 +93,9 @@ class TestScene:
 
     def test_late_keys_at_their_defaults_compare_as_absent(self, scene_factory):
         table = scene_factory().table
+        # a table stored before the late keys existed (freezing and the ingredient switches)
         old = {
-            s: {k: v for k, v in keys.items() if not k.startswith("freeze")}
+            s: {k: v for k, v in keys.items() if not SCHEMA[s][k].late}
             for s, keys in table.items()
         }
         assert comparable_table(table) == comparable_table(old) == old

@@ -61,3 +61,22 @@ class TestGauge:
         # incommensurate samples come that close to the maximum)
         widest = 1e-4 / math.sqrt(1 - (math.pi * f0 * scene.solver.dt) ** 2)
         assert np.max(np.abs(x)) == pytest.approx(widest, rel=2e-3)
+
+
+class TestTracerSpin:
+    @pytest.mark.parametrize("free", [False, True])
+    def test_a_rim_impulse_spins_only_a_free_tracer(self, scene_factory, free):
+        """Truth: angular momentum J R = I omega with I = m_disk R^2 / 2 of the tracer's own
+        disk (the rod's mass only translates); a tracer held by the rod (I infinite) keeps its
+        spin, -Omega in the plate frame, exactly."""
+        scene = scene_factory(*SLOW, f"tracer.free_spin={str(free).lower()}")
+        sim = Simulation(scene, far_disk_state(scene))
+        r, j = scene.tracer.disk_radius, 1e-6
+        before = sim.tracer.angular_velocity
+        (tx, ty), centre = gauge.directions(scene)[0], sim.tracer.position
+        rim = (centre.x + r * ty, centre.y - r * tx)  # the point whose lever turns +z
+        sim.tracer.apply_impulse_at_world_point((j * tx, j * ty), rim)
+        own = scene.disks.density * scene.disks.thickness * math.pi * r**2
+        expected = j * r / (0.5 * own * r**2) if free else 0.0
+        # 1e-9: one impulse, no integration error; the only error is round-off
+        assert sim.tracer.angular_velocity - before == pytest.approx(expected, rel=1e-9, abs=1e-12)
