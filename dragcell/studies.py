@@ -18,7 +18,15 @@ import sys
 from pathlib import Path
 
 from analysis.errors import InputError
-from experiments.studies import accuracy, rate
+from experiments.studies import accuracy, paper_cell, rate
+
+#: The designs ``dragcell accuracy --design`` runs: the demo cell's settings, and the paper
+#: cell's settings and ingredient table (:mod:`experiments.studies.paper_cell`).
+DESIGNS = {
+    "demo": accuracy.DEMO,
+    "paper": paper_cell.ACCURACY,
+    "ingredients": paper_cell.INGREDIENTS,
+}
 
 #: What ``dragcell accuracy --help`` says first.
 ACCURACY = (
@@ -39,13 +47,26 @@ def _register_accuracy(sub) -> None:
         "accuracy", help="DEM error against cost over numerical settings", description=ACCURACY
     )
     p.add_argument("scene", type=Path, help="scene TOML (e.g. scenes/demo.toml)")
-    p.add_argument("--out", type=Path, required=True, help="directory for runs, CSV and PNG")
+    p.add_argument("--out", type=Path, help="directory for runs, CSV and PNG (not with --list)")
+    p.add_argument(
+        "--design",
+        choices=list(DESIGNS),
+        default="demo",
+        help="demo: the demo cell's settings (docs/accuracy.md); paper: the settings valid in "
+        "the paper cell, observables in its units; ingredients: the paper cell's ingredient "
+        "table (docs/ingredients.md); default demo",
+    )
     p.add_argument(
         "--points",
         nargs="*",
         default=None,
-        help=f"settings to run (default: {' '.join(accuracy.STUDY)}); any of "
-        f"{list(accuracy.POINTS)}",
+        help="settings to run (default: every setting of the design's study; demo: "
+        f"{' '.join(accuracy.STUDY)}, any of {list(accuracy.POINTS)})",
+    )
+    p.add_argument(
+        "--list",
+        action="store_true",
+        help="print each point with its estimated cost (core-hours) and the total, and exit",
     )
     p.add_argument("--seeds", type=int, default=8, help="seeds per setting (>= 3, default 8)")
     p.add_argument(
@@ -60,8 +81,9 @@ def _register_accuracy(sub) -> None:
     p.add_argument(
         "--transient-cm",
         type=float,
-        default=1.0,
-        help="start-up displacement left out of the analysis [cm] (default 1)",
+        default=None,
+        help="start-up displacement left out of the analysis [cm] (default: the design's, "
+        "demo 1, paper and ingredients 3.5)",
     )
     _engine_options(p)
     p.set_defaults(func=accuracy_command)
@@ -121,6 +143,11 @@ def _run(study, args: argparse.Namespace, **kw):
 
 def accuracy_command(args: argparse.Namespace) -> int:
     """Run the accuracy study (handler of ``dragcell accuracy``)."""
+    design = DESIGNS[args.design]
+    if args.list:
+        return _list(args, design)
+    if args.out is None:
+        raise InputError("--out DIR is required (the directory the study writes)")
     rows, status = _run(
         accuracy.study,
         args,
@@ -129,19 +156,20 @@ def accuracy_command(args: argparse.Namespace) -> int:
         check_seeds=args.check_seeds,
         displacement_cm=args.displacement_cm,
         transient_cm=args.transient_cm,
+        design=design,
     )
     if rows is None:
         return status
     for r in rows:
         errs = "  ".join(
             f"{k}={r[f'{k}_err_over_noise']:.2f}{'' if r[f'{k}_ok'] else '!'}"
-            for k in accuracy.OBSERVABLES
+            for k in design.observables
         )
         print(
             f"{r['label']:>12}: {r['cost_s_per_cm']:.3g} s/cm (x{r['cost_ratio']:.2f})  "
             f"|bias|/noise {errs}"
         )
-    best = accuracy.front_choice(rows)
+    best = accuracy.front_choice(rows, design.fine)
     print(
         "cheapest setting within noise on every observable: "
         + (
@@ -150,7 +178,37 @@ def accuracy_command(args: argparse.Namespace) -> int:
             else "none"
         )
     )
-    print(f"wrote {args.out / 'accuracy.csv'}, accuracy.md, accuracy.png and families.json")
+    name = design.name
+    print(f"wrote {args.out / (name + '.csv')}, {name}.md, {name}.png and families.json")
+    return 0
+
+
+def _list(args: argparse.Namespace, design) -> int:
+    """Print every point of the study with its estimated cost, the total per setting and all."""
+    from experiments.studies.paired import sweep_cost
+
+    plan = accuracy.sweep(
+        args.scene,
+        labels=args.points,
+        seeds=args.seeds,
+        check_seeds=args.check_seeds,
+        displacement_cm=args.displacement_cm,
+        design=design,
+    )
+    costs = sweep_cost(plan)
+    by: dict[str, list] = {}
+    for p in plan.points:
+        c = costs[p.id]
+        by.setdefault(p.params["setting"], []).append(c)
+        print(f"{p.id}\t{c.steps} steps, {c.disks} disks\t~{c.core_hours:.3g} core-h (estimate)")
+    for label, cs in by.items():
+        print(f"setting {label}: {len(cs)} seeds, ~{sum(c.core_hours for c in cs):.3g} core-h")
+    total = sum(c.core_hours for c in costs.values())
+    print(
+        f"total\t{len(plan.points)} points, ~{total:.3g} core-hours (estimate: "
+        "dem_cell/cost.py, exact steps at the modelled throughput of the disk count and the "
+        "solver iterations; preparation, sampling and I/O not counted)"
+    )
     return 0
 
 

@@ -166,6 +166,24 @@ def study_sweep(
     )
 
 
+def sweep_cost(sweep: Sweep) -> dict[str, Any]:
+    """Estimated single-core cost of every point of a study's sweep, by point id.
+
+    Returns
+    -------
+    dict
+        Point id -> :class:`dem_cell.cost.RunCost` (steps exact, core-hours modelled) of the
+        point's scene, as ``dragcell sweep --list`` estimates a DEM point.
+    """
+    import warnings
+
+    from dem_cell.cost import run_cost
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the sweep validated every scene; notes would repeat
+        return {p.id: run_cost(scene_from_table(p.scene, f"point {p.id}")) for p in sweep.points}
+
+
 def _check_setting(base: Path, label: str, overrides: tuple[str, ...]) -> None:
     """Refuse a setting the scene refuses, in one line naming the setting (not a point id)."""
     import warnings
