@@ -184,6 +184,51 @@ def sweep_cost(sweep: Sweep) -> dict[str, Any]:
         return {p.id: run_cost(scene_from_table(p.scene, f"point {p.id}")) for p in sweep.points}
 
 
+def paired_spread(se_over_noise: float, seeds: int) -> float:
+    """Spread of one seed's paired difference in units of one run's noise, rho [-].
+
+    A study table's ``k_se_over_noise`` is rho / sqrt(seeds); rho = sqrt(2) for independent
+    runs, less when the packing carries the observable through both settings.
+
+    Examples
+    --------
+    >>> round(paired_spread(0.17, 6), 2)  # <F> at 10 mHz in docs/figures/rate.csv
+    0.42
+    """
+    if not (se_over_noise >= 0 and seeds >= 2):
+        raise InputError(f"se_over_noise = {se_over_noise!r}, seeds = {seeds!r}: need >= 0, >= 2")
+    return float(se_over_noise * math.sqrt(seeds))
+
+
+def detectable_bias(rho: float, seeds: int) -> float:
+    """Paired bias [noise units] at 2 standard errors with ``seeds`` seeds: 2 rho / sqrt(R).
+
+    A bias this large is flagged as significant half the time, one of 1.5x it 84 % and one of
+    2x it 98 % of the time (normal errors, se = rho / sqrt(R)).
+
+    Examples
+    --------
+    >>> round(detectable_bias(0.42, 6), 2), round(detectable_bias(1.41, 6), 2)
+    (0.34, 1.15)
+    """
+    if not (rho > 0 and seeds >= 2):
+        raise InputError(f"rho = {rho!r}, seeds = {seeds!r}: need > 0 and >= 2")
+    return float(2 * rho / math.sqrt(seeds))
+
+
+def seeds_to_detect(rho: float, bias: float) -> int:
+    """Seeds a paired study needs for :func:`detectable_bias` to reach ``bias`` [noise units].
+
+    Examples
+    --------
+    >>> seeds_to_detect(0.42, 1.0), seeds_to_detect(1.41, 1.0)
+    (3, 8)
+    """
+    if not (rho > 0 and bias > 0):
+        raise InputError(f"rho = {rho!r}, bias = {bias!r}: both must be > 0")
+    return max(3, math.ceil((2 * rho / bias) ** 2))
+
+
 def _check_setting(base: Path, label: str, overrides: tuple[str, ...]) -> None:
     """Refuse a setting the scene refuses, in one line naming the setting (not a point id)."""
     import warnings

@@ -165,3 +165,32 @@ class TestOrdinarySweepDirectory:
         points = load_points([out])
         assert len(points) == 18 and {p.status for p in points} == {"ok"}
         assert read_series(points[0].path).force.size == 1500
+
+
+class TestPower:
+    def test_the_detectable_bias_is_found_half_the_time(self):
+        # truth: paired differences N(b, rho^2) with b = detectable_bias: the estimate exceeds
+        # 2 se in half the studies; 4000 studies give 0.5 +- 0.008, hence the 0.03
+        from experiments.studies.paired import detectable_bias
+
+        rng = np.random.default_rng(0)
+        rho, seeds = 0.8, 6
+        b = detectable_bias(rho, seeds)
+        d = rng.normal(b, rho, size=(4000, seeds))
+        assert np.mean(d.mean(axis=1) > 2 * rho / np.sqrt(seeds)) == pytest.approx(0.5, abs=0.03)
+
+    def test_seeds_to_detect_inverts_it(self):
+        from experiments.studies.paired import detectable_bias, seeds_to_detect
+
+        for rho in (0.3, 0.8, 1.41, 1.8):
+            r = seeds_to_detect(rho, 1.0)
+            assert detectable_bias(rho, r) <= 1.0 and (r == 3 or detectable_bias(rho, r - 1) > 1)
+
+    def test_spread_from_a_table_and_bad_input(self):
+        from experiments.studies.paired import paired_spread, seeds_to_detect
+
+        assert paired_spread(0.5, 8) == pytest.approx(0.5 * np.sqrt(8))
+        with pytest.raises(InputError, match="seeds"):
+            paired_spread(0.5, 1)
+        with pytest.raises(InputError, match="bias"):
+            seeds_to_detect(1.0, 0.0)
