@@ -16,6 +16,14 @@ fraction of all disks exactly at rest (< 1e-9 m/s).
 Writes ``OUT/stability_gauge.csv``, ``OUT/stability_contacts.csv`` and ``OUT/stability.png``.
 Usage:  python benchmarks/stability_map.py [--out out/stability] [--only gauge|contacts]
 (~2 min + ~4 min on one core).
+
+``--scene scenes/paper.toml --grid paper`` runs the paper cell's design instead
+(:data:`experiments.studies.paper_cell.STABILITY`, ``docs/stability.md``): map A as time step x
+gauge stiffness (at the scene's moving mass) and time step x moving mass (at its stiffness),
+map B as time step x iterations x packing fraction 0.40 .. 0.80, and with the 40 g gauge the
+longer steps; one packing is prepared per packing fraction and reused.  It writes
+``OUT/stability_<map>.csv`` per map and the figure of the stiffness and contact maps.
+``--list`` prints the points and their estimated cost (dem_cell/cost.py) and exits.
 """
 
 from __future__ import annotations
@@ -30,7 +38,7 @@ import numpy as np
 
 from dem_cell.loop import Simulation, initial_state
 from dem_cell.observers import monitored
-from dem_cell.scene import InstabilityError, load_scene
+from dem_cell.scene import InstabilityError, SceneError, load_scene
 
 SCENE = Path(__file__).resolve().parents[1] / "scenes" / "demo.toml"
 GAUGE_DT = (2.5e-4, 5e-4, 1e-3, 2e-3, 4e-3, 8e-3)
@@ -53,15 +61,26 @@ class Probe:
         self.rows.append((sim.time, stretch, ov, ke))
 
 
-def gauge_point(dt: float, k: float, zeta: float = 0.5, seconds: float = 1.0) -> dict:
-    """One (dt, k, damping ratio) point of map A."""
-    base = load_scene(SCENE, ["output.snapshot_interval_s=0"])
+def gauge_point(
+    dt: float,
+    k: float | None,
+    zeta: float = 0.5,
+    seconds: float = 1.0,
+    *,
+    scene_path: Path = SCENE,
+    mass_g: float | None = None,
+    state=None,
+) -> dict:
+    """One (dt, k or moving mass, damping ratio) point of map A (``state``: a prepared packing)."""
+    base = load_scene(scene_path, ["output.snapshot_interval_s=0"])
+    k = base.gauge.stiffness if k is None else k
+    mass = base.gauge.moving_mass if mass_g is None else 1e-3 * mass_g
     scene = dataclasses.replace(
         base,
         solver=dataclasses.replace(base.solver, dt=dt),
-        gauge=dataclasses.replace(base.gauge, stiffness=k, damping_ratio=zeta),
+        gauge=dataclasses.replace(base.gauge, stiffness=k, damping_ratio=zeta, moving_mass=mass),
     )
-    state = initial_state(base)
+    state = initial_state(base) if state is None else state
     pos = state.position.copy()
     pos[-1, 1] += 1e-4  # ring the gauge (tangential direction at angle 0 is +y)
     sim = Simulation(scene, dataclasses.replace(state, position=pos))
@@ -77,6 +96,7 @@ def gauge_point(dt: float, k: float, zeta: float = 0.5, seconds: float = 1.0) ->
     return {
         "dt_s": dt,
         "k_N_per_m": k,
+        "moving_mass_g": 1e3 * mass,
         "damping_ratio": zeta,
         "omega_dt": 2 * math.pi * scene.gauge_resonance * dt,
         "growth": growth,
@@ -85,18 +105,43 @@ def gauge_point(dt: float, k: float, zeta: float = 0.5, seconds: float = 1.0) ->
     }
 
 
-def contact_point(dt: float, iterations: int, gamma: float, drive_cm: float) -> dict:
-    """One (dt, iterations, gamma) point of map B."""
-    scene = load_scene(
-        SCENE,
-        [
-            f"solver.dt_s={dt}",
-            f"solver.iterations={iterations}",
-            f"disks.packing_fraction={gamma}",
-            "output.snapshot_interval_s=0",
-        ],
-    )
-    sim = Simulation(scene)
+def contact_point(
+    dt: float,
+    iterations: int,
+    gamma: float,
+    drive_cm: float,
+    *,
+    scene_path: Path = SCENE,
+    extra: tuple[str, ...] = (),
+    states: dict | None = None,
+) -> dict:
+    """One (dt, iterations, gamma) point of map B (``states``: packings by gamma, reused).
+
+    A packing the preparation cannot reach, or a step the scene refuses, is a row with its
+    one-line error as the cause (the failure mode "stalled preparation" or "refused").
+    """
+    try:
+        scene = load_scene(
+            scene_path,
+            [
+                *extra,
+                f"solver.dt_s={dt}",
+                f"solver.iterations={iterations}",
+                f"disks.packing_fraction={gamma}",
+                "output.snapshot_interval_s=0",
+            ],
+        )
+        key = (gamma, scene.disks.count)
+        if states is not None and key not in states:
+            states[key] = initial_state(scene)
+        sim = Simulation(scene, None if states is None else states[key])
+    except SceneError as exc:
+        return {
+            "dt_s": dt,
+            "iterations": iterations,
+            "packing_fraction": gamma,
+            "cause": f"refused before the run: {exc}",
+        }
     probe = Probe(max(1, round(0.02 / dt)))
     steps = int(round(drive_cm / 100 / scene.speed / dt))
     cause = ""
@@ -136,10 +181,15 @@ def figure(gauge: list[dict], contacts: list[dict], path: Path) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    zetas = sorted({r["damping_ratio"] for r in gauge}, reverse=True) or list(GAUGE_ZETA)
+    gammas = sorted({r["packing_fraction"] for r in contacts}) or list(CONTACT_GAMMA)
     fig, axes = plt.subplots(
-        1, len(GAUGE_ZETA) + len(CONTACT_GAMMA), figsize=(20, 4.4), constrained_layout=True
+        1,
+        len(zetas) + len(gammas),
+        figsize=(5 * (len(zetas) + len(gammas)), 4.4),
+        constrained_layout=True,
     )
-    for ax, zeta in zip(axes, GAUGE_ZETA, strict=False):
+    for ax, zeta in zip(axes, zetas, strict=False):
         sel = [r for r in gauge if r["damping_ratio"] == zeta]
         if not sel:
             continue
@@ -151,8 +201,9 @@ def figure(gauge: list[dict], contacts: list[dict], path: Path) -> Path:
             x, y, c=np.log10(np.clip(g, 1e-6, 1e6)), cmap="coolwarm", vmin=-3, vmax=3, s=80
         )
         ax.scatter(x[failed], y[failed], marker="x", color="k", s=80, label="monitor stopped run")
-        kk = np.geomspace(min(GAUGE_K), max(GAUGE_K), 50)
-        f0 = np.sqrt(kk / 0.04097) / (2 * np.pi)
+        kk = np.geomspace(y.min(), y.max(), 50)
+        mass = 1e-3 * sel[0].get("moving_mass_g", 40.0) + 0.97e-3  # + the tracer's own disk
+        f0 = np.sqrt(kk / mass) / (2 * np.pi)
         for c, ls in ((0.5, "-"), (2.0, "--")):
             ax.plot(c / (2 * np.pi * f0), kk, "k", ls=ls, lw=1, label=f"omega dt = {c:g}")
         fig.colorbar(sc, ax=ax, label="log10 gauge envelope growth in 1 s")
@@ -161,12 +212,12 @@ def figure(gauge: list[dict], contacts: list[dict], path: Path) -> Path:
             yscale="log",
             xlabel="dt [s]",
             ylabel="gauge k [N/m]",
-            title=f"A: gauge, damping ratio {zeta:g} (mass 41 g)",
+            title=f"A: gauge, damping ratio {zeta:g} (mass {1e3 * mass:.3g} g)",
             xlim=(1.5e-4, 1.3e-2),
         )
         ax.legend(fontsize=7, loc="lower left")
-    for ax, gamma in zip(axes[len(GAUGE_ZETA) :], CONTACT_GAMMA, strict=False):
-        sel = [r for r in contacts if r["packing_fraction"] == gamma]
+    for ax, gamma in zip(axes[len(zetas) :], gammas, strict=False):
+        sel = [r for r in contacts if r["packing_fraction"] == gamma and "max_overlap_per_d" in r]
         if not sel:
             continue
         x = np.array([r["dt_s"] for r in sel])
@@ -202,7 +253,10 @@ def _read(path: Path) -> list[dict]:
         return []
     with open(path) as fh:
         rows = list(csv.DictReader(fh))
-    return [{k: (v if k == "cause" else float(v)) for k, v in r.items()} for r in rows]
+    return [
+        {k: (v if k == "cause" else float(v)) for k, v in r.items() if v not in ("", None)}
+        for r in rows
+    ]
 
 
 def main() -> None:
@@ -210,7 +264,12 @@ def main() -> None:
     ap.add_argument("--out", type=Path, default=Path("out/stability"))
     ap.add_argument("--only", choices=("gauge", "contacts"), default=None)
     ap.add_argument("--drive-cm", type=float, default=1.0)
+    ap.add_argument("--scene", type=Path, default=SCENE, help="base scene (default the demo cell)")
+    ap.add_argument("--grid", choices=("demo", "paper"), default="demo")
+    ap.add_argument("--list", action="store_true", help="print the points and their cost, exit")
     args = ap.parse_args()
+    if args.grid == "paper":
+        return paper_grid(args)
     args.out.mkdir(parents=True, exist_ok=True)
     if args.only in (None, "gauge"):
         rows = []
@@ -232,6 +291,99 @@ def main() -> None:
         "wrote",
         figure(
             _read(args.out / "stability_gauge.csv"),
+            _read(args.out / "stability_contacts.csv"),
+            args.out / "stability.png",
+        ),
+    )
+
+
+def paper_points(scene_path: Path) -> list[tuple[str, dict]]:
+    """Every point of the paper design as (map, keyword arguments of its point function)."""
+    from experiments.studies.paper_cell import STABILITY
+
+    out = []
+    for name in ("gauge_stiffness", "gauge_mass"):
+        grid = STABILITY[name]
+        axis = "gauge.stiffness_N_per_m" if name == "gauge_stiffness" else "gauge.moving_mass_g"
+        for zeta in grid["gauge.damping_ratio"]:
+            for dt in grid["solver.dt_s"]:
+                for v in grid[axis]:
+                    kw = {"k": v} if name == "gauge_stiffness" else {"k": None, "mass_g": v}
+                    out.append((name, {"dt": dt, "zeta": zeta, **kw}))
+    for name in ("contacts", "contacts_heavy_gauge"):
+        grid = STABILITY[name]
+        extra = tuple(f"gauge.moving_mass_g={m:g}" for m in grid.get("gauge.moving_mass_g", ()))
+        for gamma in grid["disks.packing_fraction"]:
+            for dt in grid["solver.dt_s"]:
+                for it in grid["solver.iterations"]:
+                    out.append(
+                        (
+                            name,
+                            {
+                                "dt": dt,
+                                "iterations": it,
+                                "gamma": gamma,
+                                "drive_cm": grid["drive_cm"],
+                                "extra": extra,
+                            },
+                        )
+                    )
+    return out
+
+
+def point_cost(scene_path: Path, kw: dict) -> float:
+    """Estimated core-hours of one point (steps exact, throughput of dem_cell/cost.py)."""
+    from dem_cell.cost import iteration_factor, steps_per_second
+
+    base = load_scene(scene_path)
+    if "iterations" in kw:
+        gamma_disks = base.disks.count * kw["gamma"] / base.disks.packing_fraction
+        steps = kw["drive_cm"] / 100 / base.speed / kw["dt"]
+        rate = steps_per_second(gamma_disks) / iteration_factor(kw["iterations"])
+    else:
+        steps = 1.0 / kw["dt"]  # one second of drive
+        rate = steps_per_second(base.disks.count) / iteration_factor(base.solver.iterations)
+    return steps / rate / 3600
+
+
+def paper_grid(args) -> None:
+    """Run (or ``--list``) the paper cell's stability design into ``args.out``."""
+    import warnings
+
+    points = paper_points(args.scene)
+    if args.list:
+        total = 0.0
+        for name, kw in points:
+            c = point_cost(args.scene, kw)
+            total += c
+            print(f"{name}\t{kw}\t~{c:.2g} core-h")
+        print(
+            f"total\t{len(points)} points, ~{total:.2g} core-hours (estimate; one packing "
+            "preparation per packing fraction, ~4 CPU s each in the paper cell, not counted)"
+        )
+        return
+    args.out.mkdir(parents=True, exist_ok=True)
+    states: dict = {}
+    base_state = None
+    rows: dict[str, list[dict]] = {}
+    for name, kw in points:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            if "iterations" in kw:
+                row = contact_point(scene_path=args.scene, states=states, **kw)
+            else:
+                if base_state is None:
+                    base_state = initial_state(load_scene(args.scene))
+                row = gauge_point(scene_path=args.scene, state=base_state, **kw)
+        rows.setdefault(name, []).append(row)
+        print(name, row, flush=True)
+    for name, rs in rows.items():
+        keys = list(dict.fromkeys(k for r in rs for k in r))
+        write([{k: r.get(k, "") for k in keys} for r in rs], args.out / f"stability_{name}.csv")
+    print(
+        "wrote",
+        figure(
+            _read(args.out / "stability_gauge_stiffness.csv"),
             _read(args.out / "stability_contacts.csv"),
             args.out / "stability.png",
         ),

@@ -156,3 +156,51 @@ class TestIterationBoundary:
             run_scene(scene, tmp_path / "out.h5")
         s = read_series(partial_path(tmp_path / "out.h5"))
         assert s.time.size > 0 and s.extra["max_overlap"].max() <= 0.05 * scene.disks.diameters[0]
+
+
+class TestPaperCellBoundaries:
+    """The paper cell's checks on both sides (docs/stability.md, its design): each failure
+    mode of the map has the one-line refusal that fires before it, at numbers by hand.
+
+    Paper cell: tracer 0.97 g (1200 kg/m^3 x 6.6 mm x pi (6.25 mm)^2) + 4 g on 1000 N/m,
+    omega0 = sqrt(1000 / 4.97e-3) = 448.6 rad/s; plate edge speed 2 pi 0.01 Hz 0.254 m.
+    """
+
+    @staticmethod
+    def _both_sides(name, value, overrides=(), match="", fmt=".6g"):
+        load_scene("paper", [*overrides, f"{name}={value * 0.98:{fmt}}"])
+        with pytest.raises(SceneError, match=match) as err:
+            load_scene("paper", [*overrides, f"{name}={value * 1.02:{fmt}}"])
+        assert "\n" not in str(err.value)
+
+    def test_gauge_step_at_the_shipped_gauge(self):
+        # omega0 dt <= 0.5: dt <= 1.115 ms
+        self._both_sides("solver.dt_s", 0.5 / 448.6, match=r"omega\*dt = 0.51 > 0.5")
+
+    def test_gauge_step_with_the_40_g_gauge(self):
+        # 40.97 g: omega0 = 156.2 rad/s, dt <= 3.20 ms
+        self._both_sides(
+            "solver.dt_s", 0.5 / 156.2, ["gauge.moving_mass_g=40"], match="too large for the gauge"
+        )
+
+    def test_gauge_stiffness_at_the_shipped_step(self):
+        # dt = 1 ms: omega0 <= 500 rad/s, k <= 500^2 x 4.97e-3 kg = 1242 N/m
+        self._both_sides(
+            "gauge.stiffness_N_per_m", 500**2 * 4.97e-3, match="too large for the gauge"
+        )
+
+    def test_plate_step_with_a_gauge_that_allows_it(self):
+        # a 400 g gauge admits dt <= 10 ms; the plate then binds: 0.01 small diameters per
+        # step at the outer ring, dt <= 0.01 x 7.44 mm / (2 pi 0.01 Hz 0.254 m) = 4.66 ms
+        self._both_sides(
+            "solver.dt_s",
+            0.01 * 7.44e-3 / (2 * math.pi * 0.01 * 0.254),
+            ["gauge.moving_mass_g=400"],
+            match=r"small diameters per step at the outer ring \(> 0.01\)",
+        )
+
+    def test_packing_fraction_up_to_the_preparations_ceiling(self):
+        # MAX_PACKING_FRACTION = 0.80: every seed tried prepares there; 0.805-0.81 only some
+        load_scene("paper", ["disks.packing_fraction=0.8"])
+        with pytest.raises(SceneError, match=r"disks.packing_fraction.*0\.8"):
+            load_scene("paper", ["disks.packing_fraction=0.81"])
