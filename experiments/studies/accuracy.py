@@ -146,7 +146,7 @@ def sweep(
         )
     if not 3 <= seeds <= 1000:
         raise InputError(f"--seeds {seeds}: must be in [3, 1000] (the noise needs 3 seeds)")
-    if not 3 <= check_seeds <= seeds:
+    if design.check in labels and not 3 <= check_seeds <= seeds:
         raise InputError(f"--check-seeds {check_seeds}: must be in [3, --seeds = {seeds}]")
     common = design.plan(_base_scene(scene_path), displacement_cm)
     table = {lab: design.points[lab] for lab in labels}

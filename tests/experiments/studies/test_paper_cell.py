@@ -206,3 +206,18 @@ class TestCommand:
         assert main(["accuracy", "scenes/paper.toml", "--design", "paper"]) == 2
         err = capsys.readouterr().err
         assert "--out DIR is required" in err and err.count("\n") == 1
+
+
+class TestWriters:
+    def test_markdown_and_chart_carry_every_observable_of_the_design(self, table, paper, tmp_path):
+        rows = list(table.values())
+        md = accuracy.markdown(rows, paper_cell.ACCURACY).splitlines()
+        head = md[0]
+        for k in paper_cell.ACCURACY.observables:
+            assert paper_cell.TITLES[k] in head
+        # one cell per column in every row: 4 leading, one per observable, the verdict
+        assert {line.count("|") for line in md} == {len(paper_cell.ACCURACY.observables) + 6}
+        assert "**x**" in next(line for line in md if line.startswith("| scaled"))
+        path = accuracy.chart(rows, tmp_path, "synthetic", paper_cell.ACCURACY, paper)
+        assert path.name == "accuracy-paper.png" and path.stat().st_size > 10_000
+        assert paper_cell.band_text(paper) == "band 1-4 cycles/d (1.4-5.6 Hz)"
