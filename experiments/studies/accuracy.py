@@ -260,6 +260,17 @@ def analyse(
     )
     write_csv(rows, out / f"{design.name}.csv")
     (out / f"{design.name}.md").write_text(markdown(rows, design))
+    if design.reread > 1:
+        coarse = table(
+            reread(fams.runs, fams.scenes, design.reread, design.observe),
+            fams.scenes[design.reference].disks.diameters[0],
+            reference=design.reference,
+            noise_family=design.noise_family,
+            statistical=design.statistical,
+            overrides=design.points,
+        )
+        write_csv(coarse, out / f"{design.name}_reread.csv")
+        (out / f"{design.name}_reread.md").write_text(markdown(coarse, design))
     families = {
         r["label"]: {k: (r[k], r[f"{k}_bias"], r[f"{k}_se"]) for k in design.observables}
         for r in rows
@@ -282,6 +293,26 @@ def analyse(
         fams.scenes[design.reference],
     )
     return rows
+
+
+def reread(
+    runs: dict[str, dict[int, dict]], scenes: dict, every: int, observe: Callable[..., dict]
+) -> dict[str, dict[int, dict]]:
+    """Return the same runs read every ``every``-th sample, their observables recomputed.
+
+    ``scenes[label]`` is each setting's scene (``observe`` takes it); the contact overlap,
+    read from the snapshots, and the cost are kept.
+    """
+    out: dict[str, dict[int, dict]] = {}
+    for lab, fam in runs.items():
+        for seed, r in fam.items():
+            force, dt = r["force"][::every], every * r["dt"]
+            obs = {
+                **observe(force, dt, r["speed"], scenes[lab]),
+                "mean_overlap": r["obs"]["mean_overlap"],
+            }
+            out.setdefault(lab, {})[seed] = {**r, "force": force, "dt": dt, "obs": obs}
+    return out
 
 
 def overlap_tolerance(small_diameter: float) -> float:
@@ -356,6 +387,9 @@ class Design:
     order : tuple of str
         The judged columns in the table's order; empty: ``statistical``, then ``ks`` and
         ``mean_overlap``.
+    reread : int
+        When > 1, the runs are also read every ``reread``-th sample (the scene's own sampling
+        when the plan samples finer) and judged again: ``NAME_reread.csv`` and ``.md``.
     """
 
     name: str
@@ -373,6 +407,7 @@ class Design:
     units: Mapping[str, str] = field(default_factory=dict)
     band: Callable[..., str] = lambda scene: f"band {BAND[0]:g}-{BAND[1]:g} Hz"
     order: tuple[str, ...] = ()
+    reread: int = 0
 
     @property
     def observables(self) -> tuple[str, ...]:

@@ -22,6 +22,9 @@ What follows the scene, not the demo cell's constants:
   time frequencies.
 - **Run length.**  :data:`TRANSIENT_CM` (the shipped start-up rule) + :data:`ANALYSED_CM` of
   drive per run.
+- **The page's own sampling.**  The same runs are also read every :data:`RESOLVE`-th sample,
+  i.e. at the scene's sampling, and judged again (``NAME_reread.md``): what the numerical
+  settings do to the numbers the results page reads.
 
 Observables (:func:`observables`): <F>, std(F), the KS distance of P(F/<F>) (the table's),
 ln(dx_c / d) -- dx_c is heavy-tailed over runs, so its paired bias is taken in the log, which
@@ -222,6 +225,7 @@ ACCURACY = Design(
     titles=TITLES,
     scale=SCALE,
     band=band_text,
+    reread=RESOLVE,
 )
 
 #: One ingredient removed or changed per setting, against the shipped cell on the same seeds.
@@ -260,6 +264,7 @@ INGREDIENTS = Design(
     titles=TITLES,
     scale=SCALE,
     band=band_text,
+    reread=RESOLVE,
 )
 
 #: The stability map in the paper cell (``docs/stability.md``), each map a grid of scene

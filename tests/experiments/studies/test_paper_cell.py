@@ -103,7 +103,7 @@ def _record(force, dx, scene, cost=1.0):
 
 
 @pytest.fixture(scope="module")
-def table(paper):
+def families(paper):
     """Paired synthetic families on 10 seeds: each seed a level (10 % scatter) and a
     correlation length (30 % scatter about 0.31 d), as the DEM's packings differ."""
     rng = np.random.default_rng(11)
@@ -127,10 +127,19 @@ def table(paper):
         "scaled": family(scale=1.5, cost=0.5),
         "longer": family(stretch=2.0, cost=0.5),
     }
+    return runs
+
+
+def _rows(runs, paper):
     rows = accuracy.table(
         runs, paper.disks.diameters[0], statistical=paper_cell.STATISTICAL, overrides={}
     )
     return {r["label"]: r for r in rows}
+
+
+@pytest.fixture(scope="module")
+def table(families, paper):
+    return _rows(families, paper)
 
 
 class TestObservables:
@@ -221,3 +230,17 @@ class TestWriters:
         path = accuracy.chart(rows, tmp_path, "synthetic", paper_cell.ACCURACY, paper)
         assert path.name == "accuracy-paper.png" and path.stat().st_size > 10_000
         assert paper_cell.band_text(paper) == "band 1-4 cycles/d (1.4-5.6 Hz)"
+
+
+def test_the_page_sampling_reread_keeps_the_verdicts(families, paper):
+    # read every 4th sample (0.09 mm, the scene's own sampling): the same runs, so no effect
+    # stays within noise and the planted scale is still caught; <F> of the reread is the mean
+    # of those samples (truth: the decimated series itself)
+    scenes = dict.fromkeys(families, paper)
+    coarse = accuracy.reread(families, scenes, paper_cell.RESOLVE, paper_cell.observe)
+    r = families["default"][1]
+    assert coarse["default"][1]["obs"]["mean"] == pytest.approx(r["force"][::4].mean())
+    assert coarse["default"][1]["dt"] == pytest.approx(4 * r["dt"])
+    rows = _rows(coarse, paper)
+    assert rows["no_effect"]["within_noise"]
+    assert not rows["scaled"]["mean_ok"] and rows["scaled"]["tail_cv_ok"]
