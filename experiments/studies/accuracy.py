@@ -703,10 +703,9 @@ def chart(
         band = design.band(scene)
         ax.set_title(k + (f", {band}" if k == "psd_exponent" and band else ""))
         ax.legend(fontsize=7)
-    fig.suptitle(
-        title + f"\nred: {design.noise_family}, green: {design.reference} refined; "
-        "filled: within noise"
-    )
+    key = [f"red: {design.noise_family}"] if design.noise_family != design.reference else []
+    key += [f"green: {design.reference} refined ({design.check})"] if design.check else []
+    fig.suptitle(title + "\n" + ", ".join([*key, "filled: within noise"]))
     path = out / f"{design.name}.png"
     fig.savefig(path, dpi=110)
     return path
