@@ -169,15 +169,22 @@ def accuracy_command(args: argparse.Namespace) -> int:
             f"{r['label']:>12}: {r['cost_s_per_cm']:.3g} s/cm (x{r['cost_ratio']:.2f})  "
             f"|bias|/noise {errs}"
         )
-    best = accuracy.front_choice(rows, design.fine)
-    print(
-        "cheapest setting within noise on every observable: "
-        + (
-            f"{best['label']} ({best['overrides'] or 'defaults'}, x{best['cost_ratio']:.2f})"
-            if best
-            else "none"
+    if design.check is None:  # an ingredient table: which changes leave the answer alone
+        same = [r["label"] for r in rows if r["within_noise"] and r["label"] != design.reference]
+        print(
+            "within noise on every observable (the answer does not need them): "
+            + (", ".join(same) or "none")
         )
-    )
+    else:
+        best = accuracy.front_choice(rows, design.fine)
+        print(
+            "cheapest setting within noise on every observable: "
+            + (
+                f"{best['label']} ({best['overrides'] or 'defaults'}, x{best['cost_ratio']:.2f})"
+                if best
+                else "none"
+            )
+        )
     name = design.name
     print(f"wrote {args.out / (name + '.csv')}, {name}.md, {name}.png and families.json")
     return 0
