@@ -95,8 +95,7 @@ class TestScene:
         table = scene_factory().table
         # a table stored before the late keys existed (freezing and the ingredient switches)
         old = {
-            s: {k: v for k, v in keys.items() if not SCHEMA[s][k].late}
-            for s, keys in table.items()
+            s: {k: v for k, v in keys.items() if not SCHEMA[s][k].late} for s, keys in table.items()
         }
         assert comparable_table(table) == comparable_table(old) == old
         on = scene_factory("solver.freeze_idle=true").table
