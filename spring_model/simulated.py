@@ -35,8 +35,18 @@ Method (the method of simulated moments, or indirect inference)
   J the finite-difference Jacobian of the summaries (common random numbers; n by n +- a step,
   a local continuous relaxation that is fair for n >~ 3), and
   :math:`\Sigma = \Sigma_1 (1/K + 1/(RK))` the covariance of observed minus simulated summaries
-  from fresh model series at the best fit.  95 % intervals are +-1.96 standard errors (in ln
-  for k_eff and m; n's rounded outward; f0's cut at 0).  Pairs whose estimates correlate
+  from fresh model series at the best fit.  n's 95 % interval is +-1.96 standard errors rounded
+  outward.  The continuous parameters trade off along n (one n more moves k_eff by several of
+  its standard errors at fixed n), and Nelder-Mead stops anywhere along the flat valley that
+  leaves (a tighter tolerance moves k_eff by more than its sandwich error at the same Q), so
+  a +-1.96 sandwich interval at the chosen n covers the truth far less often than 95 %.
+  Each of k_eff, m and f0 therefore gets the *union* of its conditional 95 % intervals over
+  the n in n's 95 % interval: the fit at each such n (done while profiling, or fitted for it)
+  +-1.96 standard errors of the sandwich at fixed n (in ln for k_eff and m; f0's cut at 0).
+  It covers whenever n's interval holds the true n and the true n's conditional interval
+  holds the parameter, and the spread of the fits over n also carries the optimiser's.  The
+  standard error reported is the one the interval's width implies (half-width / 1.96, in ln
+  for k_eff and m).  Correlations are the sandwich's, and pairs whose estimates correlate
   beyond :data:`TRADE_OFF` are reported as trading off.
 """
 
@@ -70,6 +80,8 @@ TARGET_PRECISION = 0.10
 WIDEN = 3
 #: Value of Q for parameters whose series lacks a summary (no release, undetermined t_c).
 MISSING = 1e12
+#: Most continuous fits the intervals are joined over (n's 95 % set is thinned beyond it).
+MAX_N_FITS = 12
 
 
 @dataclass(frozen=True)
@@ -102,6 +114,10 @@ class SimulatedCalibration:
         Mean observed and simulated summaries, and the one-series scatter sigma.
     profile : dict of int -> float
         Q minimised at each n tried.
+    along_n : dict of int -> (float, float, float)
+        The continuous fit (k_eff [N/m], m [N], f0 [N]) at each n of n's 95 % interval (every
+        integer of it, thinned to :data:`MAX_N_FITS` when n is poorly known): the trade-off
+        along n, and what the intervals of k_eff, m and f0 join.
     start : Calibration
         The moment calibration the fit started from.
     gauge : dict or None
@@ -121,6 +137,7 @@ class SimulatedCalibration:
     simulated: np.ndarray
     scatter: np.ndarray
     profile: dict[int, float]
+    along_n: dict[int, tuple[float, float, float]]
     start: Calibration
     gauge: dict[str, float] | None
     evaluations: int
@@ -186,6 +203,10 @@ class SimulatedCalibration:
                 )
             },
             "profile_n": {str(k): v for k, v in sorted(self.profile.items())},
+            "along_n": {
+                str(n): dict(zip(PARAMETERS[1:], v, strict=True))
+                for n, v in sorted(self.along_n.items())
+            },
             "start": {"method": self.start.method, "n": self.start.n, "f0": self.start.f0},
             "gauge": self.gauge,
             "evaluations": self.evaluations,
@@ -261,8 +282,10 @@ def calibrate_by_simulation(
     Returns
     -------
     SimulatedCalibration
-        Warns (``RuntimeWarning``, and says it in ``notes["length"]``) when the series are
-        too short for 10 % on n, k_eff and m, with how much more drive would do.
+        n with its sandwich interval; k_eff, m and f0 with the union of their intervals at
+        fixed n over the n of n's interval (module docstring).  Warns (``RuntimeWarning``,
+        and says it in ``notes["length"]``) when the series are too short for 10 % on n,
+        k_eff and m, with how much more drive would do.
     """
     require(bool(series), "calibration by simulation needs at least one force series")
     require(reps >= 1, f"reps = {reps} must be >= 1")
@@ -295,7 +318,8 @@ def calibrate_by_simulation(
     use = np.isfinite(observed) & np.isfinite(scatter) & (scatter > 0)
     notes = {
         "method": "method of simulated moments: Nelder-Mead on (ln k_eff, ln m, f0/m) with "
-        "f0 >= 0 a bound, n profiled; sandwich intervals",
+        "f0 >= 0 a bound, n profiled; sandwich intervals, those of k_eff, m and f0 the union "
+        "of their intervals at fixed n over the n in n's 95 % interval",
         "seeds": f"common random numbers: seed {seed} for every evaluation ({reps} model "
         f"series per observed one); scatter from seed {seed + 7919}, covariance from "
         f"seed {seed + 104729}",
@@ -349,8 +373,22 @@ def calibrate_by_simulation(
     x_best = fits[best_n][1]
     params = natural(best_n, x_best)
     cov_chunks = sim.chunks(params, seed + 104729, max(1, 32 // len(series)))
-    result = _intervals(sim, params, x_best, m_s, seed, use, scatter, cov_chunks, len(series))
-    parameters, corr, trade = result
+    jac = _jacobian(sim, params, x_best, m_s, seed, use, scatter)
+    sigma = np.cov(cov_chunks[:, use] / scatter[use], rowvar=False)
+    cov, conditional = _sandwich(jac, sigma * (1 / len(series) + 1 / (reps * len(series))))
+    n_param = _n_parameter(best_n, math.sqrt(max(cov[0, 0], 0.0)))
+    n_set = _n_set(n_param.interval, fits)
+    for n in n_set:
+        fit_n(n)  # most were fitted while profiling; the rest cost one fit each
+    better = [n for n in n_set if fits[n][0] < fits[best_n][0]]
+    if better:
+        notes["n_set"] = (
+            f"n = {', '.join(map(str, better))} (fitted for the intervals) reach a lower Q than "
+            f"the chosen n = {best_n}: the profile over n is flat or noisy there"
+        )
+    along_n = {n: natural(n, fits[n][1])[1:] for n in n_set}
+    parameters = {"n": n_param, **_union_intervals(along_n, params, conditional, m_s)}
+    corr, trade = _correlation(cov)
     simulated = sim.chunks(params, seed).mean(axis=0)
     z = (simulated - observed) / (scatter * math.sqrt(1 / len(series) + 1 / (reps * len(series))))
     if params[3] <= 1e-9 * m_s:
@@ -370,6 +408,7 @@ def calibrate_by_simulation(
         simulated=simulated,
         scatter=scatter,
         profile={k: v[0] for k, v in fits.items()},
+        along_n=along_n,
         start=start,
         gauge=None if gauge is None else gauge.as_dict(),
         evaluations=sim.calls,
@@ -405,8 +444,8 @@ def _profile_n(fit_n, n_start: int) -> int:
     return min(range(lo, hi + 1), key=fit_n)
 
 
-def _intervals(sim, params, x, m_s, seed, use, scatter, cov_chunks, k):
-    """Sandwich standard errors, 95 % intervals and correlations at the best fit."""
+def _jacobian(sim, params, x, m_s, seed, use, scatter) -> np.ndarray:
+    """Finite-difference Jacobian of the scaled summaries in (n, ln k_eff, ln m, f0/m_start)."""
     n = params[0]
     dn = max(1, round(0.1 * n))
 
@@ -421,33 +460,69 @@ def _intervals(sim, params, x, m_s, seed, use, scatter, cov_chunks, k):
             cols.append((summ(n, x + h) - summ(n, x)) / 0.05)
         else:
             cols.append((summ(n, x + h) - summ(n, x - h)) / 0.1)
-    jac = np.column_stack(cols) / scatter[use][:, None]
-    sigma = np.cov(cov_chunks[:, use] / scatter[use], rowvar=False) * (1 / k + 1 / (sim.reps * k))
-    bread = np.linalg.pinv(jac.T @ jac)
-    cov = bread @ jac.T @ sigma @ jac @ bread
+    return np.column_stack(cols) / scatter[use][:, None]
+
+
+def _sandwich(jac: np.ndarray, sigma: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Sandwich covariance of all four estimates, and of the continuous three at fixed n."""
+
+    def of(j):
+        bread = np.linalg.pinv(j.T @ j)
+        return bread @ j.T @ sigma @ j @ bread
+
+    return of(jac), of(jac[:, 1:])
+
+
+def _n_parameter(n: int, se: float) -> Parameter:
+    """Return n with its 95 % interval: +-1.96 standard errors rounded outward, n >= 1."""
+    return Parameter(
+        float(n), float(se), (max(1.0, math.floor(n - 1.96 * se)), math.ceil(n + 1.96 * se))
+    )
+
+
+def _n_set(interval: tuple[float, float], fits: dict) -> tuple[int, ...]:
+    """Return the n the continuous intervals are joined over: n's 95 % interval (thinned)."""
+    lo, hi = int(interval[0]), int(interval[1])
+    if hi - lo < MAX_N_FITS:
+        return tuple(range(lo, hi + 1))
+    # an n this poorly known: a geometric grid across its interval, plus the n already fitted
+    grid = {round(v) for v in np.geomspace(lo, hi, MAX_N_FITS)}
+    return tuple(sorted(grid | {n for n in fits if lo <= n <= hi}))
+
+
+def _union_intervals(along_n: dict, params: tuple, conditional: np.ndarray, m_s: float) -> dict:
+    """Return k_eff, m and f0, each with the union of its 95 % intervals at fixed n over n.
+
+    ``along_n`` maps each n of n's 95 % set to the continuous fit (k_eff, m, f0) at that n;
+    ``conditional`` is the sandwich covariance of (ln k_eff, ln m, f0/m_start) at fixed n.
+    The standard error given is the one the interval's width implies (half-width / 1.96, in
+    ln for k_eff and m; f0's before the cut at 0).
+    """
+    se = np.sqrt(np.maximum(np.diag(conditional), 0.0))
+    out = {}
+    for j, name in enumerate(PARAMETERS[1:]):
+        values = np.array([p[j] for p in along_n.values()])
+        if j < 2:  # k_eff and m: in ln
+            lo, hi = values.min() * math.exp(-1.96 * se[j]), values.max() * math.exp(1.96 * se[j])
+            stderr = params[1 + j] * math.log(hi / lo) / (2 * 1.96)
+        else:  # f0, in units of m_start; cut at the bound
+            lo, hi = values.min() - 1.96 * m_s * se[j], values.max() + 1.96 * m_s * se[j]
+            stderr = (hi - lo) / (2 * 1.96)
+        out[name] = Parameter(params[1 + j], float(stderr), (max(float(lo), 0.0), float(hi)))
+    return out
+
+
+def _correlation(cov: np.ndarray) -> tuple[np.ndarray, list[tuple[str, str, float]]]:
+    """Correlation of the four estimates (sandwich) and the pairs beyond :data:`TRADE_OFF`."""
     se = np.sqrt(np.maximum(np.diag(cov), 0.0))
     corr = cov / np.outer(se, se) if np.all(se > 0) else np.full_like(cov, np.nan)
-    n_se, kx, mx, fx = se
-    _, k_eff, m, f0 = params
-    parameters = {
-        "n": Parameter(
-            float(n),
-            float(n_se),
-            (max(1.0, math.floor(n - 1.96 * n_se)), math.ceil(n + 1.96 * n_se)),
-        ),
-        "k_eff": Parameter(
-            k_eff, k_eff * kx, (k_eff * math.exp(-1.96 * kx), k_eff * math.exp(1.96 * kx))
-        ),
-        "mean_excess": Parameter(m, m * mx, (m * math.exp(-1.96 * mx), m * math.exp(1.96 * mx))),
-        "f0": Parameter(f0, m_s * fx, (max(0.0, f0 - 1.96 * m_s * fx), f0 + 1.96 * m_s * fx)),
-    }
     trade = [
         (PARAMETERS[i], PARAMETERS[j], float(corr[i, j]))
         for i in range(4)
         for j in range(i + 1, 4)
         if abs(corr[i, j]) > TRADE_OFF
     ]
-    return parameters, corr, trade
+    return corr, trade
 
 
 def _natural_tail(xx, params, x, m_s) -> tuple:
