@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import re
 import warnings
 
 import numpy as np
@@ -77,6 +78,16 @@ class TestResetForce:
         assert dataclasses.replace(cal, f0=1e-3).model().f0 == 1e-3  # used as estimated
 
 
+@pytest.fixture(scope="module")
+def short_fit():
+    """One quick fit of a too-short series (300 samples, 12 evaluations per n), its warnings."""
+    obs = [series(TRUTH, 300, 2).series]
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", RuntimeWarning)
+        fit = calibrate_by_simulation(obs, gauge=GAUGE, reps=1, max_evaluations=12)
+    return fit, [str(w.message) for w in caught]
+
+
 class TestCalibrationBySimulation:
     @pytest.mark.slow  # ~10 s of CPU: a whole fit
     def test_known_truth_recovered(self):
@@ -93,11 +104,45 @@ class TestCalibrationBySimulation:
         assert p["f0"].value >= 0
         assert fit.model(V).n == p["n"].value
 
-    def test_too_short_says_how_much_longer(self):
-        obs = [series(TRUTH, 300, 2).series]
-        with pytest.warns(RuntimeWarning, match=r"more drive .* would bring n, k_eff and m"):
-            fit = calibrate_by_simulation(obs, gauge=GAUGE, reps=1, max_evaluations=12)
+    @pytest.mark.slow  # ~50 whole fits: ~20 s of CPU each
+    def test_interval_coverage_on_known_truth(self):
+        # issue 22's validation: one series of 3000 samples per seed (a third of a DEM run),
+        # model truth through the gauge; each true parameter inside its stated 95 % interval
+        # in >= 45 of 50 seeds (90 %).  A correct interval misses that in 3.8 % of runs of
+        # this test (binomial, p = 0.95); the joined intervals cover more often (24 of 24
+        # seeds measured, docs/spring_model.md), the sandwich intervals at the chosen n
+        # alone covered k_eff in 8 of 13.
+        truth = {"n": 6, "k_eff": TRUTH.k_eff, "mean_excess": 0.01, "f0": 2e-3}
+        hits = dict.fromkeys(truth, 0)
+        for seed in range(50):
+            obs = [series(TRUTH, 3000, 1000 + seed).series]
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)  # too short for 10 %
+                fit = calibrate_by_simulation(obs, gauge=GAUGE, reps=2, seed=seed)
+            for name, value in truth.items():
+                lo, hi = fit.parameters[name].interval
+                hits[name] += lo <= value <= hi
+        assert min(hits.values()) >= 45, hits
+
+    def test_too_short_says_how_much_longer(self, short_fit):
+        fit, caught = short_fit
+        assert any(re.search(r"more drive .* would bring n, k_eff and m", m) for m in caught)
         assert "too short" in fit.notes["length"]
+
+    def test_intervals_join_the_fits_along_n(self, short_fit):
+        # the intervals of k_eff, m and f0 are the union over n's 95 % interval of the
+        # intervals at fixed n: every n of it has its fit, and each fit lies inside
+        fit, _ = short_fit
+        p = fit.parameters
+        lo, hi = p["n"].interval
+        assert sorted(fit.along_n) == list(range(int(lo), int(hi) + 1))
+        for j, name in enumerate(("k_eff", "mean_excess", "f0")):
+            a, b = p[name].interval
+            assert all(a <= v[j] <= b for v in fit.along_n.values()), (name, fit.along_n)
+        # the stated standard error is the one the interval's width implies (ln for k_eff)
+        width = np.log(p["k_eff"].interval[1] / p["k_eff"].interval[0])
+        assert p["k_eff"].stderr == pytest.approx(p["k_eff"].value * width / (2 * 1.96))
+        assert set(fit.to_dict()["simulation"]["along_n"]) == {str(n) for n in fit.along_n}
 
     def test_mixed_sampling_is_refused(self):
         a = series(TRUTH, 300, 0).series
