@@ -7,7 +7,9 @@ Two measurements (printed, not asserted), on the model read through the paper ce
 1. Cost: calibrating one condition -- 3 series of the DEM's length (40 cm of drive, 4445
    samples each) -- in CPU seconds of this process (target <= 120 s).
 2. Accuracy: the relative error of every parameter on one series of 10^5 samples of model truth
-   (target: every identifiable parameter within 10 %), with the stated standard errors.
+   (target: every identifiable parameter within 10 %), with the stated standard errors and 95 %
+   intervals (those of k_eff, m and f0 joined over n's interval; the coverage of the intervals
+   is ``calibration_coverage.py``).
 
 Run: ``.venv/bin/python benchmarks/bench_calibration.py``.
 """
@@ -52,6 +54,7 @@ def fit(obs, label: str) -> None:
             f"{p.interval[1]:.4g}); truth {VALUES[name]:g}, error {100 * err:+.1f} %"
         )
     print(f"  trade-offs: {r.trade_offs}")
+    print(f"  k_eff, m, f0 intervals joined over n = {min(r.along_n)} .. {max(r.along_n)}")
     for w in caught:
         print(f"  warning: {w.message}")
 

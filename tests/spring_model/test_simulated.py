@@ -109,9 +109,9 @@ class TestCalibrationBySimulation:
         # issue 22's validation: one series of 3000 samples per seed (a third of a DEM run),
         # model truth through the gauge; each true parameter inside its stated 95 % interval
         # in >= 45 of 50 seeds (90 %).  A correct interval misses that in 3.8 % of runs of
-        # this test (binomial, p = 0.95); the joined intervals cover more often (24 of 24
-        # seeds measured, docs/spring_model.md), the sandwich intervals at the chosen n
-        # alone covered k_eff in 8 of 13.
+        # this test (binomial, p = 0.95); the joined intervals cover more often (measured
+        # on the first seeds in docs/spring_model.md), while the sandwich intervals at the
+        # chosen n alone covered k_eff in 16 of the first 24 and would fail.
         truth = {"n": 6, "k_eff": TRUTH.k_eff, "mean_excess": 0.01, "f0": 2e-3}
         hits = dict.fromkeys(truth, 0)
         for seed in range(50):
