@@ -5,11 +5,11 @@ thresholds of mean 10 mN above f0 = 2 mN), read through the paper cell's gauge (
 1000 N/m, zeta 0.5) and sampled as the DEM is (0.09 mm at 11.3 mm/s), one series of 3000
 samples each, are calibrated by :func:`spring_model.simulated.calibrate_by_simulation`; the
 script prints how often each true parameter lies inside its stated 95 % interval, and the
-median interval half-width over the truth.  A correct interval covers in ~95 % of seeds (>= 45
+median interval half-width over the truth. A correct interval covers in ~95 % of seeds (>= 45
 of 50 at 4 % risk; the slow test ``test_interval_coverage_on_known_truth`` asserts that).
-Measured 2026-12-21 on seeds 0 .. 23: n, k_eff, m and f0 each 24/24, half-widths k_eff
-0.21, m 0.28 of the truth; the sandwich intervals at the chosen n alone had covered k_eff
-in 16/24 and m in 18/24 (docs/spring_model.md).  ~18 s of CPU per seed.
+Measured 2026-12-21 on seeds 0 .. 35: covered n 35/36, k_eff 36/36, m 36/36, f0 35/36;
+half-widths k_eff 0.21, m 0.28 of the truth; the sandwich intervals at the chosen n alone had
+covered k_eff in 26/36 and m in 30/36 (docs/spring_model.md). ~18 s of CPU per seed.
 
 Run: ``.venv/bin/python benchmarks/calibration_coverage.py [SEEDS [FIRST]]`` (seeds FIRST ..
 FIRST + SEEDS - 1; 50 from 0 by default).

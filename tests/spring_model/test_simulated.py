@@ -108,10 +108,11 @@ class TestCalibrationBySimulation:
     def test_interval_coverage_on_known_truth(self):
         # issue 22's validation: one series of 3000 samples per seed (a third of a DEM run),
         # model truth through the gauge; each true parameter inside its stated 95 % interval
-        # in >= 45 of 50 seeds (90 %).  A correct interval misses that in 3.8 % of runs of
-        # this test (binomial, p = 0.95); the joined intervals cover more often (measured
-        # on the first seeds in docs/spring_model.md), while the sandwich intervals at the
-        # chosen n alone covered k_eff in 16 of the first 24 and would fail.
+        # in >= 45 of 50 seeds (90 %).  An exact 95 % interval misses that in 3.8 % of runs
+        # of this test, per parameter (binomial); the joined intervals cover more often than
+        # 95 % (35 or 36 of the first 36 seeds, docs/spring_model.md; at 97 % the risk is
+        # 0.4 %), while the sandwich intervals at the chosen n alone covered k_eff in 26 of
+        # the first 36 and would fail.
         truth = {"n": 6, "k_eff": TRUTH.k_eff, "mean_excess": 0.01, "f0": 2e-3}
         hits = dict.fromkeys(truth, 0)
         for seed in range(50):
