@@ -145,8 +145,10 @@ class TestKillAtAnyWrite:
     def test_kills_at_a_spread_of_writes_and_commits_resume_identically(self, reference, tmp_path):
         exe, ref, counts = reference
         assert counts["pwrite64"] > 100 and counts["rename"] >= 5 and counts["link"] == 1
-        cases = [("pwrite64", n) for n in _spread(counts["pwrite64"], 9)]
-        cases += [("rename", n) for n in _spread(counts["rename"], 3)] + [("link", 1)]
+        # the first and last write, three between, the first and last commit and the
+        # publication; every tenth write and every commit are the slow test's
+        cases = [("pwrite64", n) for n in _spread(counts["pwrite64"], 5)]
+        cases += [("rename", n) for n in _spread(counts["rename"], 2)] + [("link", 1)]
         for syscall, when in cases:
             _kill_and_resume(tmp_path, exe, syscall, when, ref)
 
