@@ -312,3 +312,33 @@ class TestDemPoints:
         with pytest.warns(UserWarning, match="cannot resume .*seg-00000.h5: damaged"):
             dem_point(scene, cut)
         assert h5py.File(cut).attrs["complete"]
+
+
+#: Fingerprints of shipped sweep points computed by the code that wrote the sweep directories
+#: now on disk (before sweep tasks carried their scene): a rerun into those directories must
+#: find the same fingerprints or it refuses to resume.  A change to one of these scene files
+#: or to a key's default changes them legitimately; then say so, and regenerate.
+PINNED = {
+    "scenes/sweeps/packing_onset.toml": {
+        "gamma0.4_r0": "57514a314743f508",
+        "gamma0.8_r4": "6860cb34dbb6d4e8",
+    },
+    "scenes/sweeps/packing.toml": {"gamma0.56_r0": "4da584eb5f291201"},
+    "scenes/sweeps/rate.toml": {"a1.93_rate0.005_r1": "c429b5a8d08a65ec"},
+    "scenes/sweeps/gauge.toml": {"stiffness_N_per_m1000_moving_mass_g4_r0": "f32cfe447f3380da"},
+}
+
+
+class TestPinnedFingerprints:
+    @pytest.mark.parametrize("name", sorted(PINNED))
+    def test_shipped_points_keep_the_fingerprints_their_directories_hold(self, name, tiny_scene):
+        points = {p.id: p.fingerprint for p in load_sweep(tiny_scene.parents[1] / name).points}
+        assert {pid: points[pid] for pid in PINNED[name]} == PINNED[name]
+
+    def test_a_rate_study_point_keeps_its_fingerprint(self, tiny_scene):
+        from experiments.studies import rate
+
+        paper = tiny_scene.parent / "paper.toml"
+        points = {p.id: p.fingerprint for p in rate.sweep(paper, seeds=3).points}
+        assert points["f1mHz_seed1"] == "a09d9490da9f0a66"
+        assert points["f1mHz_reference_gauge_seed3"] == "b7e97f28ba6acf96"
