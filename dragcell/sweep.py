@@ -152,10 +152,7 @@ def _progress_mode(disabled: bool, terminal: bool) -> bool | str:
 
 def _list(sweep) -> int:
     """Print each point with its estimated cost (DEM points), then the total."""
-    import warnings
-
     from dem_cell.cost import THROUGHPUT_ANCHORS, run_cost
-    from dem_cell.scene import scene_from_table
     from experiments.sweeps.points import POINTS
 
     dem = sweep.point == POINTS["dem"]
@@ -164,9 +161,7 @@ def _list(sweep) -> int:
         params = ", ".join(f"{k} = {v}" for k, v in p.params.items())
         line = f"{p.id}\tseed {p.seed}\t{params}"
         if dem:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")  # load_sweep validated it; notes would repeat
-                cost = run_cost(scene_from_table(p.scene, f"{sweep.source}: point {p.id}"))
+            cost = run_cost(p.scene)
             total += cost.core_hours
             line += (
                 f"\t{cost.steps} steps, {cost.disks} disks, "

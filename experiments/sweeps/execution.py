@@ -165,11 +165,11 @@ def _run_locked(
     tasks = [
         backends.Task(
             p.id,
-            str(sweep.base),
-            p.overrides,
+            p.scene,
             sweep.point,
             sweep.transient,
             None if scheduler else str(layout.run_file(p.id)),
+            p.notes,
         )
         for p in todo
     ]
@@ -314,7 +314,7 @@ def _sigterm_raises() -> Iterator[None]:
 
 
 def _difference(record: dict, point: Point) -> str:
-    diff = first_difference(record.get("scene") or {}, point.scene)
+    diff = first_difference(record.get("scene") or {}, point.scene.table)
     if diff is not None:
         section, key, was, value = diff
         return f"{section}.{key} = {was!r}, this sweep has {value!r}"
@@ -341,7 +341,7 @@ def _record(point: Point, outcome: dict) -> dict:
         "replica": point.replica,
         "seed": point.seed,
         "params": point.params,
-        "scene": point.scene,
+        "scene": point.scene.table,
         "fingerprint": point.fingerprint,
         "finished": datetime.now(UTC).isoformat(timespec="seconds"),
     }

@@ -137,7 +137,7 @@ class Sweep:
                     "seed": p.seed,
                     "params": p.params,
                     "fingerprint": p.fingerprint,
-                    "scene": p.scene,
+                    "scene": p.scene.table,
                 }
                 for p in self.points
             ],
@@ -215,10 +215,9 @@ def _check_transient(points, transient: float | None, src: str) -> None:
     ``None`` is the analysis' default rule (:func:`analysis.series.capped_transient`).
     """
     from analysis.series import capped_transient
-    from dem_cell.scene import scene_from_table
 
     for p in points:
-        scene = scene_from_table(p.scene, f"{src}: point {p.id}")
+        scene = p.scene
         drop = capped_transient(scene.duration * scene.speed) if transient is None else transient
         left = (scene.duration - drop / scene.speed) / scene.output.sample_interval
         if left < 16:

@@ -3,8 +3,8 @@
 :func:`build_points` turns the axes of a loaded sweep file (:mod:`experiments.sweeps.file`) into
 :class:`Point` objects: ids from the axis values alone (``a1.93_rate0.005_r1``), the replica seed
 of :func:`replica_seed` (common random numbers along every axis), the ``section.key=value``
-overrides that make the point's scene, the scene itself (validated up front) and the fingerprint
-a rerun checks a stored point against.
+overrides that make the point's scene, the scene itself (validated once, up front: the worker
+runs this very object) and the fingerprint a rerun checks a stored point against.
 """
 
 from __future__ import annotations
@@ -56,8 +56,12 @@ class Point:
     fingerprint : str
         Hash of the full scene table, the point function and the transient; a rerun refuses
         a directory whose record of this id has another fingerprint.
-    scene : dict
-        The full scene table (TOML units).
+    scene : Scene
+        The point's validated scene (SI); ``scene.table`` is the full table (TOML units) that
+        the records and ``sweep.json`` store.
+    notes : tuple of Warning
+        Warnings loading the scene raised (a rounded sample interval); the worker raises them
+        again, so they reach the point's record as when the worker loaded the scene itself.
     """
 
     id: str
@@ -66,7 +70,8 @@ class Point:
     params: dict[str, Any]
     overrides: tuple[str, ...]
     fingerprint: str
-    scene: dict[str, dict[str, Any]] = field(repr=False, compare=False)
+    scene: Scene = field(repr=False, compare=False)
+    notes: tuple[Warning, ...] = field(default=(), repr=False, compare=False)
 
 
 def replica_seed(root: int, replica: int) -> int:
@@ -133,7 +138,7 @@ def build_points(
                 *(override(k, v) for k, v in params.items()),
                 *(() if "run.seed" in params else (f"run.seed={rseed}",)),
             )
-            scene = _scene(base, overrides, f"{src}: point {pid}")
+            scene, notes = _scene(base, overrides, f"{src}: point {pid}")
             # late keys at their defaults stay out: points run before they existed still match;
             # a moved point function hashes under its old name, so its points still match too
             digest = hashlib.sha256(
@@ -141,14 +146,16 @@ def build_points(
                     [comparable_table(scene.table), hashed_name(point), transient], sort_keys=True
                 ).encode()
             ).hexdigest()[:16]
-            out.append(Point(pid, rep, rseed, params, overrides, digest, scene.table))
+            out.append(Point(pid, rep, rseed, params, overrides, digest, scene, notes))
     return tuple(out)
 
 
-def _scene(base: Path, overrides: tuple[str, ...], where: str) -> Scene:
+def _scene(base: Path, overrides: tuple[str, ...], where: str) -> tuple[Scene, tuple[Warning, ...]]:
     try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")  # rounding notes repeat per point; the run warns
-            return load_scene(base, list(overrides))
+        # kept, not shown: rounding notes would repeat per point here; the worker raises them
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            scene = load_scene(base, list(overrides))
     except SceneError as exc:
         raise SceneError(f"{where}: {exc}") from None
+    return scene, tuple(w.message for w in caught)

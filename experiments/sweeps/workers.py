@@ -1,6 +1,6 @@
 """Running sweep points: the task a worker executes, on a Dask cluster, local or remote.
 
-:func:`execute` runs one point -- builds its scene, calls the point function, analyses the run
+:func:`execute` runs one point -- calls the point function on its scene, analyses the run
 file with :func:`analysis.pipeline.summarize` -- and returns an *outcome* dict; it never raises
 for a failing point, it reports ``status = "failed"`` and the error instead.  Both backends
 hand the tasks to a :class:`distributed.Client` and share :func:`client_events`, which yields
@@ -41,6 +41,7 @@ from pathlib import Path
 from typing import Any
 
 from analysis.errors import InputError
+from dem_cell.sections import Scene
 
 from .events import EventKind
 from .layout import Status
@@ -54,16 +55,15 @@ Event = tuple[EventKind, Any]
 
 @dataclass(frozen=True)
 class Task:
-    """What a worker needs to run one point (plain strings, cheap to pickle).
+    """What a worker needs to run one point; it pickles (frozen dataclasses, strings, numbers).
 
     Attributes
     ----------
     point : str
         Point id.
-    base : str
-        Base scene file.
-    overrides : tuple of str
-        The point's ``section.key=value`` overrides.
+    scene : Scene
+        The point's scene, validated when the sweep was loaded
+        (:attr:`experiments.sweeps.grid.Point.scene`); the worker runs it as it is.
     function : str
         Point function, ``"module:function"`` (:func:`experiments.sweeps.points.resolve_point`).
     transient : float or None
@@ -72,14 +72,17 @@ class Task:
     out : str or None
         Run file to write (shared file system), or ``None`` to write into a private
         temporary directory and return the file's bytes (cluster workers).
+    notes : tuple of Warning
+        Warnings loading the scene raised (:attr:`experiments.sweeps.grid.Point.notes`),
+        raised again by the worker so they reach the point's outcome.
     """
 
     point: str
-    base: str
-    overrides: tuple[str, ...]
+    scene: Scene
     function: str
     transient: float | None
     out: str | None
+    notes: tuple[Warning, ...] = ()
 
 
 def execute(task: Task) -> dict[str, Any]:
@@ -153,11 +156,12 @@ def failed_outcome(task: Task, error: str, **extra: Any) -> dict[str, Any]:
 def _run(task: Task) -> dict[str, Any]:
     from analysis.pipeline import summarize
     from analysis.readers import read_series
-    from dem_cell.scene import load_scene
 
     from .points import resolve_point
 
-    scene = load_scene(task.base, list(task.overrides))
+    for note in task.notes:  # the scene's own warnings, first, as when it was loaded here
+        warnings.warn(note, stacklevel=1)
+    scene = task.scene
     cpu = None
     with _target(task) as out:
         if not out.exists():  # a run file kept from an earlier attempt is only re-analysed

@@ -178,7 +178,7 @@ class TestSweep:
         for p in sw.points:
             by.setdefault(p.params["setting"], []).append(p.seed)
         assert by == {"reference": [1, 2, 3, 4], "check": [1, 2, 3], "default": [1, 2, 3, 4]}
-        scenes = {p.id: p.scene for p in sw.points}
+        scenes = {p.id: p.scene.table for p in sw.points}
         # the same packing seed at every setting, and the setting's own overrides
         assert scenes["default_seed2"]["run"]["seed"] == scenes["check_seed2"]["run"]["seed"] == 2
         assert scenes["check_seed1"]["solver"]["dt_s"] == 1.25e-4

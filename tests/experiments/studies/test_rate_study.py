@@ -159,9 +159,7 @@ class TestSweep:
         assert dict(sweep.axes)["setting"] == ("f10mHz", "f20mHz", "f10mHz_reference_gauge")
 
     def test_each_point_is_its_rate_and_gauge_on_its_seed(self, sweep):
-        from dem_cell.scene import scene_from_table
-
-        scenes = {p.id: scene_from_table(p.scene) for p in sweep.points}
+        scenes = {p.id: p.scene for p in sweep.points}
         fast = scenes["f20mHz_seed2"]
         assert (fast.drive.frequency, fast.run.seed) == (0.02, 2)
         # the study's gauge (4 g moving mass) at every rate; the check has the reference 40 g

@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from dem_cell.cost import run_cost
-from dem_cell.scene import load_scene, scene_from_table
+from dem_cell.scene import load_scene
 from dem_cell.timescales import quasi_static_factor
 from experiments.sweeps.file import load_sweep
 
@@ -31,7 +31,7 @@ QUICK_AXES = {  # (scene attribute, fewest distinct values)
 
 @cache
 def _scenes(path):  # building every point's scene is most of this file's time: once each
-    return [(p.id, scene_from_table(p.scene)) for p in load_sweep(path).points]
+    return [(p.id, p.scene) for p in load_sweep(path).points]
 
 
 @pytest.mark.parametrize("path", SWEEPS, ids=lambda p: p.stem)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import pickle
 
 import dask
 import h5py
@@ -16,6 +17,7 @@ from experiments.sweeps.file import load_sweep
 from experiments.sweeps.grid import replica_seed
 from experiments.sweeps.layout import SUMMARY_FIELDS, read_summary
 from experiments.sweeps.points import dem_point
+from experiments.sweeps.workers import Task, execute
 
 #: The model stand-in over 5 cm of drive: ~1800 samples, cheap, enough events to analyse.
 MODEL = 'point = "model"\n[set]\n"run.displacement_cm" = 5.0\n'
@@ -65,7 +67,8 @@ class TestLoadSweep:
 
     def test_fixed_overrides_reach_every_scene(self, sweep_file):
         sw = load_sweep(sweep_file('[set]\n"tracer.diameter_cm" = 1.61\n[axes]\nrate = [0.01]\n'))
-        assert sw.points[0].scene["tracer"]["diameter_cm"] == 1.61
+        assert sw.points[0].scene.table["tracer"]["diameter_cm"] == 1.61  # stored as given
+        assert sw.points[0].scene.tracer.diameter == pytest.approx(0.0161, rel=1e-12)  # SI
 
     def test_zipped_keys_vary_together_as_one_axis(self, sweep_file):
         sw = load_sweep(
@@ -78,7 +81,7 @@ class TestLoadSweep:
         # 2 rates x 3 zipped pairs, not 2 x 3 x 3: the i-th values go together
         assert len(sw.points) == 6
         pairs = {
-            (p.scene["gauge"]["stiffness_N_per_m"], p.scene["gauge"]["moving_mass_g"])
+            (p.scene.table["gauge"]["stiffness_N_per_m"], p.scene.table["gauge"]["moving_mass_g"])
             for p in sw.points
         }
         assert pairs == {(1000.0, 4.0), (4000.0, 16.0), (8000.0, 32.0)}
@@ -129,8 +132,8 @@ class TestSetOverrides:
         plain = load_sweep(path)
         moved = load_sweep(path, ["run.displacement_cm=2.0", "cell.outer_radius_cm=7.0"])
         for p in moved.points:
-            assert p.scene["run"]["displacement_cm"] == 2.0  # the file's 5.0 replaced
-            assert p.scene["cell"]["outer_radius_cm"] == 7.0
+            assert p.scene.table["run"]["displacement_cm"] == 2.0  # the file's 5.0 replaced
+            assert p.scene.table["cell"]["outer_radius_cm"] == 7.0
         assert "run.displacement_cm=5.0" not in moved.fixed
         # another scene, so another fingerprint: a rerun into the first output is refused
         assert {p.fingerprint for p in moved.points}.isdisjoint(p.fingerprint for p in plain.points)
@@ -168,7 +171,7 @@ class TestRunSweep:
         assert all(r["mean"] > 0 and r["wall_time_s"] > 0 for r in rows)
         series = read_series(tmp_path / "out" / "points" / f"{sw.points[0].id}.h5")
         assert series.speed == pytest.approx(
-            sw.points[0].scene["drive"]["frequency_hz"] * 2 * 3.141592653589793 * 0.045
+            sw.points[0].scene.drive.frequency * 2 * 3.141592653589793 * 0.045
         )
         assert not list((tmp_path / "out" / "points").glob("*.part"))
 
@@ -312,6 +315,36 @@ class TestDemPoints:
         with pytest.warns(UserWarning, match="cannot resume .*seg-00000.h5: damaged"):
             dem_point(scene, cut)
         assert h5py.File(cut).attrs["complete"]
+
+
+class TestTaskCarriesTheScene:
+    """A sweep task carries the point's validated scene; the worker does not load it again."""
+
+    def _task(self, sweep_file, tmp_path, overrides=()):
+        sw = load_sweep(model_sweep(sweep_file, "rate = [0.01]\n"), overrides)
+        (p,) = sw.points
+        return p, Task(p.id, p.scene, sw.point, sw.transient, str(tmp_path / "run.h5"), p.notes)
+
+    def test_the_worker_runs_the_pickled_scene_without_the_base_file(self, sweep_file, tmp_path):
+        p, task = self._task(sweep_file, tmp_path)
+        (tmp_path / "tiny.toml").write_text("not = [a scene")  # a worker that read it would fail
+        # pickled as the local cluster and Dask hand it over; the copy is the same scene
+        task = pickle.loads(pickle.dumps(task))
+        assert task.scene == p.scene and task.scene.table == p.scene.table
+        outcome = execute(task)
+        assert outcome["status"] == "ok", outcome["error"]
+        # the run is the scene's: the model point drives at the scene's speed (v = 2 pi f r)
+        assert read_series(tmp_path / "run.h5").speed == pytest.approx(p.scene.speed, rel=1e-12)
+
+    def test_warnings_of_loading_the_scene_reach_the_outcome(self, sweep_file, tmp_path):
+        # 10.5 steps of drive per sample (2.83 um a step in the tiny scene) rounds to 10: the
+        # 4.8 % mismatch is above the 1 % that warns, once, as when the worker loaded the scene
+        asked = 10.5 * 0.002827433388230814
+        p, task = self._task(sweep_file, tmp_path, [f"output.sample_displacement_mm={asked!r}"])
+        assert len(p.notes) == 1
+        outcome = execute(task)
+        assert outcome["status"] == "ok", outcome["error"]
+        assert [w for w in outcome["warnings"] if "sampling every" in w] == [str(p.notes[0])]
 
 
 #: Fingerprints of shipped sweep points computed by the code that wrote the sweep directories

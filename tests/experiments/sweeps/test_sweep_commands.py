@@ -92,7 +92,7 @@ class TestOneStartUpRule:
         (p,) = sw.points
         run = tmp_path / "run.h5"
         # the worker's path of every sweep point (run, read back, summarize), without Dask
-        outcome = execute(Task(p.id, str(sw.base), p.overrides, sw.point, sw.transient, str(run)))
+        outcome = execute(Task(p.id, p.scene, sw.point, sw.transient, str(run), p.notes))
         assert outcome["status"] == "ok", outcome["error"]
         assert main(["analyze", str(run), "--json"]) == 0
         res = json.loads(capsys.readouterr().out)
