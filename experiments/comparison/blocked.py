@@ -61,7 +61,7 @@ def run_values(points: list[RunPoint], getter: Callable[[RunPoint], float]) -> l
     for p in points:
         v = getter(p)
         if v is not None and np.isfinite(v):
-            seed = int(p.value_or_default("run.seed") or 0)
+            seed = p.scene.run.seed
             condition = re.sub(r"_r\d+$", "", p.id)
             out.append(RunValue(float(v), seed, f"{p.sweep}:{condition}"))
     return out

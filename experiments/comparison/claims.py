@@ -41,14 +41,12 @@ def _finite_mean_sem(values) -> tuple[float, float, int]:
 
 def conditions(data: ReportData) -> str:
     """One sentence on the runs behind the numbers: cell, run length, inertial number."""
-    gaps = sorted(
-        {p.value("cell.outer_radius_cm") - p.value("cell.inner_radius_cm") for p in data.ok}
-    )
+    gaps = sorted({p.scene.cell.outer_radius - p.scene.cell.inner_radius for p in data.ok})
     drive = [(p.series().duration * p.series().speed) / p.mean_diameter for p in data.ok]
     factor = [(p.record.get("metadata") or {}).get("quasi_static_factor") for p in data.ok]
     factor = [i for i in factor if i is not None and np.isfinite(i)]
     text = (
-        f"These {len(data.ok)} runs: annulus gap {', '.join(f'{g:.3g}' for g in gaps)} cm "
+        f"These {len(data.ok)} runs: annulus gap {', '.join(f'{1e2 * g:.3g}' for g in gaps)} cm "
         f"(paper: 14.9 cm); analysed drive {value_range(drive)} disk diameters per run"
     )
     if factor:

@@ -55,7 +55,7 @@ class Family:
 
     def fixed(self, key: str) -> Any:
         """Value of another key, shared by the whole family."""
-        return next(iter(self.members.values()))[0].value(key)
+        return next(iter(self.members.values()))[0].axis(key)
 
     def label(self, *keys: str) -> str:
         """E.g. ``a = 0.744 cm, γ = 0.754`` for the given keys."""
@@ -91,7 +91,7 @@ class ReportData:
         """Families along ``axis`` with at least ``min_values`` distinct values, largest first."""
         groups: dict[tuple, dict[float, list[RunPoint]]] = {}
         for p in self.ok:
-            groups.setdefault(_key(p, axis), {}).setdefault(p.value(axis), []).append(p)
+            groups.setdefault(_key(p, axis), {}).setdefault(p.axis(axis), []).append(p)
         fams = [Family(axis, m) for m in groups.values() if len(m) >= min_values]
         return sorted(
             fams,
@@ -117,7 +117,7 @@ class ReportData:
         if fam is None:
             return None
         pts = [p for v in fam.values for p in fam.members[v]]
-        g = np.array([p.value(GAMMA) for p in pts])
+        g = np.array([p.axis(GAMMA) for p in pts])
         f, err = np.array([p.stat("mean") for p in pts]).T
         sigma = err if np.all(np.isfinite(err) & (err > 0)) else None
         try:
@@ -197,7 +197,7 @@ class ReportData:
 
 def _key(p: RunPoint, axis: str) -> tuple:
     items = []
-    for section, keys in sorted(p.scene.items()):
+    for section, keys in sorted(p.table.items()):
         for name, value in sorted(keys.items()):
             dotted = f"{section}.{name}"
             if dotted == axis or any(dotted.startswith(n) for n in NEUTRAL):

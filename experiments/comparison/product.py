@@ -14,7 +14,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from analysis import critical
-from experiments.sweeps.grid import GAMMA, RATE, SIZE
+from experiments.sweeps.grid import GAMMA, SIZE
 
 from .paper import PAPER
 from .run_points import RunPoint
@@ -75,12 +75,14 @@ def fit_product(points: list[RunPoint], gamma_c: float, gamma_fitted: bool) -> P
     The a and omega factors are fitted where the points have >= 2 of their values, the r
     factor where they have >= 3 packing fractions and gamma_c was fitted (``gamma_fitted``).
     """
-    above = [p for p in points if p.value(GAMMA) > gamma_c and p.stat("mean")[0] > 0]
+    above = [p for p in points if p.axis(GAMMA) > gamma_c and p.stat("mean")[0] > 0]
     if len(above) < 4:
         return None
-    a = np.array([p.value(SIZE) for p in above])
-    w = np.array([p.value(RATE) for p in above])
-    r = critical.reduced_packing(np.array([p.value(GAMMA) for p in above]), gamma_c)
+    # the paper's units: a [cm] exactly as swept (1e2 * scene.tracer.diameter misses 1.93 in
+    # the last bit, and a_ref looks for 1.25), omega [Hz], gamma as swept
+    a = np.array([p.axis(SIZE) for p in above])
+    w = np.array([p.scene.drive.frequency for p in above])
+    r = critical.reduced_packing(np.array([p.axis(GAMMA) for p in above]), gamma_c)
     f = np.array([p.stat("mean")[0] for p in above])
     a_ref = 1.25 if 1.25 in a else float(np.median(a))
     values, counts = np.unique(w, return_counts=True)

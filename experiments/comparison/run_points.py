@@ -3,13 +3,17 @@
 :func:`load_points` reads sweep output directories (:mod:`experiments.sweeps.layout`) into
 :class:`RunPoint` objects -- a point's record, status and, read once on demand, its analysed
 force series (start-up transient dropped) -- finished or not; :func:`unique_runs` counts a run
-that appears twice (the same scene and seed in two directories) once.  The control parameters
-are named by their scene keys (:data:`experiments.sweeps.grid.RATE`, ``GAMMA``, ``SIZE``).
+that appears twice (the same scene and seed in two directories) once.  A point's scene is the
+typed :class:`~dem_cell.sections.Scene` (SI, ``p.scene.tracer.diameter``), built once from the
+stored table; the stored table itself is ``p.table`` (TOML units).  The control parameters
+are named by their scene keys (:data:`experiments.sweeps.grid.RATE`, ``GAMMA``, ``SIZE``), and
+``p.axis(key)`` reads one as the sweep file gave it.
 """
 
 from __future__ import annotations
 
 import json
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -20,7 +24,9 @@ from analysis import avalanches as av_mod
 from analysis.readers import read_series
 from analysis.series import ForceSeries, StartupCut, startup_cut
 from analysis.stats import batch_means
-from dem_cell.sections import SCHEMA
+from dem_cell import timescales
+from dem_cell.scene import scene_from_table
+from dem_cell.sections import Scene
 from experiments.sweeps.layout import Status, SweepDir, read_declaration
 
 
@@ -37,22 +43,32 @@ class RunPoint:
     _cache: dict[str, Any] = field(default_factory=dict, repr=False)
 
     @property
-    def scene(self) -> dict[str, dict[str, Any]]:
-        """Full scene table (TOML units)."""
+    def table(self) -> dict[str, dict[str, Any]]:
+        """The scene table as the record stores it (TOML units)."""
         return self.record.get("scene") or {}
 
-    def value(self, key: str) -> Any:
-        """Scene value of ``section.key``."""
-        section, _, name = key.partition(".")
-        return self.scene.get(section, {}).get(name)
+    @property
+    def scene(self) -> Scene:
+        """The point's validated scene (SI), built once from :attr:`table`.
 
-    def value_or_default(self, key: str) -> Any:
-        """Scene value of ``section.key``, the scene schema's default when it is not stored."""
-        value = self.value(key)
-        if value is None:
-            section, _, name = key.partition(".")
-            value = SCHEMA[section][name].default
-        return value
+        Keys a record lacks (late keys stored before they existed) take their defaults, as
+        :func:`dem_cell.scene.scene_from_table` gives them.
+        """
+        if "scene" not in self._cache:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")  # the sampling note was the run's to give
+                self._cache["scene"] = scene_from_table(self.table, f"{self.sweep}: {self.id}")
+        return self._cache["scene"]
+
+    def axis(self, key: str) -> Any:
+        """Value of the sweep axis ``key`` (``section.key``) in the sweep file's units.
+
+        For grouping points into families and labelling them: the value exactly as the sweep
+        file gave it (``a = 1.93`` cm, which ``1e2 * scene.tracer.diameter`` misses in the
+        last bit).  Physics reads :attr:`scene`.
+        """
+        section, _, name = key.partition(".")
+        return self.scene.table[section][name]
 
     @property
     def summary(self) -> dict[str, Any]:
@@ -61,10 +77,8 @@ class RunPoint:
 
     @property
     def mean_diameter(self) -> float:
-        """Number-mean disk diameter [m]."""
-        small, large = self.value_or_default("disks.diameters_cm")
-        frac = self.value_or_default("disks.fraction_small")
-        return 1e-2 * (frac * small + (1 - frac) * large)
+        """Number-mean disk diameter [m] (:func:`dem_cell.timescales.mean_diameter`)."""
+        return timescales.mean_diameter(self.scene)
 
     def startup(self) -> StartupCut:
         """Return the run with its start-up left out, and what was left out; read once.
@@ -127,7 +141,7 @@ def unique_runs(points: list[RunPoint]) -> list[RunPoint]:
     """Drop repeats of a run: equal scenes, seed included (e.g. in two sweeps), are one run."""
     seen, out = set(), []
     for p in points:
-        key = json.dumps(p.scene, sort_keys=True)
+        key = json.dumps(p.table, sort_keys=True)
         if key not in seen:
             seen.add(key)
             out.append(p)

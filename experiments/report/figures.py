@@ -79,10 +79,10 @@ def fig_spectra_rate(d: ReportData) -> Figure:
     for p in fam.points:
         s = p.series()
         spec = spectra.power_spectrum(s.force, s.dt)
-        label = val(RATE, p.value(RATE))
+        label = val(RATE, p.scene.drive.frequency)
         plots.plot_spectrum(spec, axes[0], label, force_unit="gf")
         plots.plot_spectrum(
-            spec, axes[1], label, collapse="rate", omega0=p.value(RATE), force_unit="gf"
+            spec, axes[1], label, collapse="rate", omega0=p.scene.drive.frequency, force_unit="gf"
         )
     _slope_guide(axes[0])
     axes[0].legend(fontsize=7)
@@ -105,7 +105,7 @@ def fig_correlation(d: ReportData) -> Figure:
     for p in fam.points:
         s = p.series()
         corr = correlation.autocorrelation(s.force, s.dt)
-        label = val(RATE, p.value(RATE))
+        label = val(RATE, p.scene.drive.frequency)
         plots.plot_correlation(corr, axes[0], label)
         plots.plot_correlation(corr, axes[1], label, speed=s.speed)
     diam = fam.points[0].mean_diameter
@@ -123,7 +123,7 @@ def fig_avalanches(d: ReportData) -> Figure:
         av = p.releases()
         if av.count < 5:
             continue
-        label = val(RATE, p.value(RATE))
+        label = val(RATE, p.scene.drive.frequency)
         plots.plot_avalanches(av, axes[0], label, force_unit="gf", ms=2)
         plots.plot_avalanches(av, axes[1], label, quantity="duration", ms=2)
         plots.plot_avalanches(av, axes[2], label, scaled=True, ms=2)
@@ -164,7 +164,7 @@ def fig_size_duration(d: ReportData) -> Figure:
     fig, axes = figure(1, len(pts), (4.2, 3.4))
     for ax, p in zip(axes, pts, strict=True):
         hist = avalanches.size_duration_histogram(p.releases())
-        plots.plot_histogram2d(hist, ax, val(RATE, p.value(RATE)), force_unit="gf")
+        plots.plot_histogram2d(hist, ax, val(RATE, p.scene.drive.frequency), force_unit="gf")
     fig.suptitle(
         f"avalanche size-duration density at {len(pts)} {AXIS_NAMES[RATE]} "
         f"with ≥ 5 avalanches, {fam.label(SIZE, GAMMA)}"
@@ -184,7 +184,7 @@ def fig_avalanche_rates(d: ReportData) -> Figure:
         plots.plot_avalanches(
             av,
             axes[0],
-            val(RATE, p.value(RATE)),
+            val(RATE, p.scene.drive.frequency),
             quantity="rate",
             logy=False,
             force_unit="gf",
@@ -215,10 +215,10 @@ def fig_network(d: ReportData) -> Figure:
         except Exception as exc:  # not a DEM run, or no snapshot
             raise Skip(f"the runs hold no snapshots to draw ({exc})") from None
         plot_cell(data, attrs, cell, ax)
-        ax.set_title(f"γ = {p.value(GAMMA):g}: {int(attrs['chain_count'])} chains", fontsize=10)
+        ax.set_title(f"γ = {p.axis(GAMMA):g}: {int(attrs['chain_count'])} chains", fontsize=10)
     # the densest run once more, as a polariscope shows it: what the paper's Fig. 1c is
     plot_photoelastic(snapshot_image(data, cell, pixels=800), axes[-1])
-    axes[-1].set_title(f"γ = {pts[-1].value(GAMMA):g}: photoelastic (dark field)", fontsize=10)
+    axes[-1].set_title(f"γ = {pts[-1].axis(GAMMA):g}: photoelastic (dark field)", fontsize=10)
     return fig
 
 
@@ -291,7 +291,7 @@ def fig_pdf_all(d: ReportData) -> Figure:
             plots.plot_distribution(
                 stats.force_distribution(p.series().force, bins=30, scaled=True),
                 axes[0],
-                val(key, p.value(key)),
+                val(key, p.axis(key)),
                 logy=True,
                 color=colour,
                 lw=0.9,
@@ -309,7 +309,7 @@ def fig_spectra_gamma(d: ReportData) -> Figure:
     for p in fam.points:
         s = p.series()
         spec = spectra.power_spectrum(s.force, s.dt)
-        label = val(GAMMA, p.value(GAMMA))
+        label = val(GAMMA, p.axis(GAMMA))
         plots.plot_spectrum(spec, axes[0], label, force_unit="gf")
         plots.plot_spectrum(
             spec, axes[1], label, collapse="amplitude", mean_square=float(np.mean(s.force**2))
@@ -355,9 +355,10 @@ def fig_product(d: ReportData) -> Figure:
     if fit is None or len(fit.fitted) < 2:
         raise Skip("needs points above γ_c that vary along at least two of a, ω and γ")
     pts = fit.points
-    a = np.array([p.value(SIZE) for p in pts])
-    w = np.array([p.value(RATE) for p in pts])
-    r = reduced_packing(np.array([p.value(GAMMA) for p in pts]), fit.gamma_c)
+    # the law's variables as fit_product takes them: a [cm] and gamma as swept, omega [Hz]
+    a = np.array([p.axis(SIZE) for p in pts])
+    w = np.array([p.scene.drive.frequency for p in pts])
+    r = reduced_packing(np.array([p.axis(GAMMA) for p in pts]), fit.gamma_c)
     f = np.array([p.stat("mean")[0] for p in pts])
     pred = fit.predict(a, w, r)
     fig, axes = figure(1, 1 + len(fit.fitted), (4.2, 3.6))

@@ -34,6 +34,7 @@ from experiments.comparison.claims import comparison, conditions
 from experiments.comparison.families import ReportData
 from experiments.comparison.run_points import load_points
 from experiments.comparison.verdicts import Row
+from experiments.sweeps.grid import GAMMA, SIZE
 from experiments.sweeps.layout import Status, SweepDir, read_declaration
 
 from .figures import FIGURES
@@ -215,8 +216,7 @@ def _points_table(data: ReportData) -> str:
         factor = meta.get("quasi_static_factor")
         rows.append(
             f"<tr><td>{e(p.sweep)}</td><td>{e(p.id)}</td><td>{e(p.status)}</td>"
-            f"<td>{p.value('disks.packing_fraction')}</td><td>{p.value('tracer.diameter_cm')}"
-            f"</td><td>{p.value('drive.frequency_hz')}</td>"
+            f"<td>{p.axis(GAMMA)}</td><td>{p.axis(SIZE)}</td><td>{p.scene.drive.frequency}</td>"
             f"<td>{'' if mean is None else f'{mean / GF:.3g}'}</td>"
             f"<td>{'' if factor is None else f'{factor:.2g}'}</td>"
             f"<td>{e(p.record.get('error') or '')}</td></tr>"

@@ -102,7 +102,7 @@ def series_panels(fam: Family, key: str, fixed: str) -> Figure:
     for ax, p in zip(axes, pts, strict=True):
         s = p.series()
         ax.plot(s.time - s.time[0], s.force / GF, lw=0.6, color="k")
-        ax.set(ylabel="F [gf]", title=f"{val(key, p.value(key))}")
+        ax.set(ylabel="F [gf]", title=f"{val(key, p.axis(key))}")
     axes[-1].set_xlabel("t [s] (after the start-up transient)")
     fig.suptitle(title)
     return fig
@@ -117,7 +117,7 @@ def pdfs(ax_raw, ax_scaled, fam: Family, key: str) -> None:
     """Draw P(F) on ``ax_raw`` and P(F/<F>) on ``ax_scaled`` for every point of ``fam``."""
     for p in fam.points:
         f = p.series().force
-        label = val(key, p.value(key))
+        label = val(key, p.axis(key))
         plots.plot_distribution(
             stats.force_distribution(f, bins=30), ax_raw, label, force_unit="gf", ms=2
         )

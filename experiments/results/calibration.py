@@ -105,7 +105,7 @@ def calibrate_point(point: RunPoint, sweep_axis: str | None = None) -> RunCalibr
     """
     key = sweep_axis or SWEEPS.get(point.sweep, (GAMMA,))[0]
     rep = point.record.get("replica")
-    value = point.value(key)
+    value = point.axis(key)
     head = dict(
         sweep=point.sweep,
         point=point.id,
@@ -301,7 +301,7 @@ def model_vs_dem(point: RunPoint, cal: Calibration, *, seed: int = 0) -> ModelCh
 def _label(p: RunPoint) -> str:
     key, sym, unit, _ = SWEEPS.get(p.sweep, (GAMMA, "γ", "", ""))
     return (
-        f"{p.sweep} {sym} = {p.value(key):g}{' ' + unit if unit else ''}, replica "
+        f"{p.sweep} {sym} = {p.axis(key):g}{' ' + unit if unit else ''}, replica "
         f"{p.record.get('replica', '?')}"
     )
 

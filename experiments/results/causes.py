@@ -32,7 +32,6 @@ from dem_cell.hold import protocol_cost
 from dem_cell.load_paths import run_load_split
 from dem_cell.scene import load_scene
 from experiments.comparison.run_points import RunPoint
-from experiments.sweeps.grid import GAMMA
 
 from .section import Section, figure, finished, md_table, note_on, progress
 
@@ -135,7 +134,7 @@ def split_runs(points: list[RunPoint]) -> SplitRuns:
             continue
         rows.append(
             (
-                float(p.value(GAMMA)),
+                p.scene.disks.packing_fraction,
                 str(p.record.get("seed")),
                 int(keep.sum()),
                 int(s.spans[keep].sum()),

@@ -186,11 +186,11 @@ def section(points: list[RunPoint]) -> Section:
     """Return the section on mu_b, fitted to the paper's <F> at its reference point."""
     title = "The one unknown: the plate friction mu_b"
     done = finished(points, "friction")
-    if len({p.value(MU) for p in done}) < 2:
+    if len({p.scene.friction.substrate for p in done}) < 2:
         return Section(title, f"Not measured yet ({progress(points, 'friction')}).")
-    mu = np.array([p.value(MU) for p in done])
+    mu = np.array([p.scene.friction.substrate for p in done])
     force = np.array([p.summary["mean"] for p in done])
-    seeds = np.array([p.record.get("seed", p.value("run.seed")) for p in done])
+    seeds = np.array([p.record.get("seed", p.scene.run.seed) for p in done])
     fit = fit_plate_friction(mu, force, seeds, PAPER_REFERENCE_GF * GF)
     rows = []
     for value, group in by_value(done, MU).items():

@@ -37,7 +37,7 @@ from analysis.series import GF
 from analysis.stats import mean_sem
 from experiments.comparison.run_points import RunPoint
 from experiments.comparison.verdicts import MIN_EVENT_SAMPLES, Row, Verdict
-from experiments.sweeps.grid import MASS, RATE, STIFFNESS
+from experiments.sweeps.grid import MASS, STIFFNESS
 
 from .section import Section, by_value, figure, finished, md_table, note_on, progress
 
@@ -298,21 +298,21 @@ def _conditions(mine: list[RunPoint], done: list[RunPoint]) -> str:
     p, s = done[0], done[0].series()
     meta = p.record.get("metadata") or {}
     res = meta.get("gauge_resonance_hz")
-    rate = p.value(RATE)
+    sc = p.scene
 
     def listed(key: str) -> str:
-        return ", ".join(f"{v:g}" for v in sorted({q.value(key) for q in done}))
+        return ", ".join(f"{v:g}" for v in sorted({q.axis(key) for q in done}))
 
     return (
         f"Runs: {progress(mine, SWEEP)}.  Cell: {meta.get('count', '?')} disks, "
-        f"γ = {p.value('disks.packing_fraction')}, tracer a = "
-        f"{p.value('tracer.diameter_cm')} cm, plate friction μ_b = "
-        f"{p.value('friction.substrate')}, drive "
-        f"{'?' if rate is None else f'{1e3 * rate:g}'} mHz, v = {1e3 * s.speed:.3g} mm/s at "
+        f"γ = {sc.disks.packing_fraction:g}, tracer a = "
+        f"{1e2 * sc.tracer.diameter:g} cm, plate friction μ_b = "
+        f"{sc.friction.substrate:g}, drive "
+        f"{1e3 * sc.drive.frequency:g} mHz, v = {1e3 * s.speed:.3g} mm/s at "
         f"the tracer; gauge stiffness k = {listed(STIFFNESS)} N/m with moving mass "
         f"{listed(MASS)} g"
         + (f" (resonance {res:.3g} Hz)" if res else "")
-        + f", damping ratio {p.value('gauge.damping_ratio')}; samples every "
+        + f", damping ratio {sc.gauge.damping_ratio:g}; samples every "
         f"{1e3 * s.dt:.3g} ms (Nyquist frequency {0.5 / s.dt:.3g} Hz); "
         f"{100 * s.duration * s.speed:.3g} cm of drive analysed per run after "
         f"{100 * p.startup().transient:.3g} cm of start-up.  k_eff = peak of the event-rate "
@@ -453,13 +453,13 @@ def measure(point: RunPoint) -> GaugeRun:
     return GaugeRun(
         point.id,
         _replica(point),
-        float(point.value(STIFFNESS)),
+        point.scene.gauge.stiffness,
         {kind: k_eff_of(s.force, s.dt, s.speed, kind) for kind in KINDS},
         mean,
         float(s.force.std() / mean) if mean else math.nan,
         rel.count / drive_cm,
         rel.mean_duration / s.dt,
-        1e-3 * float(point.value_or_default(MASS)),
+        point.scene.gauge.moving_mass,
     )
 
 
@@ -524,7 +524,7 @@ def section(points: list[RunPoint]) -> Section:
 
 def _replica(p: RunPoint) -> int:
     rep = p.record.get("replica")
-    return int(rep) if rep is not None else int(p.value("run.seed") or 0)
+    return int(rep) if rep is not None else p.scene.run.seed
 
 
 def _fit(levels: dict[float, list[GaugeRun]], kind: str) -> PowerLawInterval | str:

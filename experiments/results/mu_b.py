@@ -17,7 +17,7 @@ import numpy as np
 
 from analysis.inference import cluster_bootstrap
 from experiments.comparison.run_points import RunPoint
-from experiments.sweeps.grid import GAMMA, MU
+from experiments.sweeps.grid import GAMMA
 
 from .section import Section, finished, md_table
 
@@ -69,12 +69,12 @@ class PairedChange:
 
 def paired_changes(base: list[RunPoint], repeat: list[RunPoint]) -> dict[str, PairedChange]:
     """Change of every :data:`STATISTICS` entry between paired runs (same gamma and seed)."""
-    first = {(p.value(GAMMA), p.record.get("seed")): p for p in base}
+    first = {(p.axis(GAMMA), p.record.get("seed")): p for p in base}
     out = {}
     for name, (label, get) in STATISTICS.items():
         diff, seeds = [], []
         for p in repeat:
-            q = first.get((p.value(GAMMA), p.record.get("seed")))
+            q = first.get((p.axis(GAMMA), p.record.get("seed")))
             if q is None:
                 continue
             try:
@@ -90,7 +90,7 @@ def paired_changes(base: list[RunPoint], repeat: list[RunPoint]) -> dict[str, Pa
 
 
 def _mu(points: list[RunPoint], sweep: str) -> str:
-    values = sorted({p.value(MU) for p in finished(points, sweep) if p.value(MU) is not None})
+    values = sorted({p.scene.friction.substrate for p in finished(points, sweep)})
     return ", ".join(f"{v:g}" for v in values) or "not run"
 
 

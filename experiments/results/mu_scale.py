@@ -27,10 +27,10 @@ BASE, REPEAT = "packing", "packing_mu"
 
 def pair_ratios(base: list[RunPoint], repeat: list[RunPoint]) -> tuple[np.ndarray, np.ndarray]:
     """Gamma and ``<F>(repeat) / <F>(base)`` of every (gamma, seed) finished in both [-]."""
-    first = {(p.value(GAMMA), p.record.get("seed")): p.summary["mean"] for p in base}
+    first = {(p.axis(GAMMA), p.record.get("seed")): p.summary["mean"] for p in base}
     g, r = [], []
     for p in repeat:
-        key = (p.value(GAMMA), p.record.get("seed"))
+        key = (p.axis(GAMMA), p.record.get("seed"))
         if key in first:
             g.append(key[0]), r.append(p.summary["mean"] / first[key])
     return np.array(g, float), np.array(r, float)
@@ -87,7 +87,7 @@ def section(points: list[RunPoint]) -> Section:
 
 
 def _one(points: list[RunPoint], key: str) -> float:
-    values = {p.value(key) for p in points}
+    values = {p.axis(key) for p in points}
     return values.pop() if len(values) == 1 else float("nan")
 
 
@@ -96,7 +96,7 @@ def _figure(base, repeat, g, ratio, mu0, mu1, trend, scale_only):
     ax, axr = axes[0]
     for pts, mu, colour in ((base, mu0, "C0"), (repeat, mu1, "C1")):
         ax.plot(
-            [p.value(GAMMA) for p in pts],
+            [p.axis(GAMMA) for p in pts],
             [p.summary["mean"] / GF for p in pts],
             "o",
             color=colour,

@@ -134,10 +134,10 @@ def runs_of(points: list[RunPoint], sweeps: tuple[str, ...] = SWEEPS) -> Packing
     """Return the finished runs of the packing sweeps among a results page's points."""
     done = [p for p in finished(points) if p.sweep in sweeps and p.summary.get("mean")]
     return PackingRuns(
-        np.array([float(p.value(GAMMA)) for p in done]),
+        np.array([p.scene.disks.packing_fraction for p in done]),
         np.array([float(p.summary["mean"]) for p in done]),
         np.array([str(p.record.get("seed")) for p in done]),
-        np.array([float(p.value_or_default(MU)) for p in done]),
+        np.array([p.scene.friction.substrate for p in done]),
         np.array([p.sweep for p in done]),
     )
 

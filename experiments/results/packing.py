@@ -23,7 +23,7 @@ def stationarity_text(done: list[RunPoint]) -> str:
     bands = ((0.0, PAPER["gamma_c"]), (PAPER["gamma_c"], 0.73), (0.73, 1.0))
     parts = []
     for lo, hi in bands:
-        rel = np.array([run_thirds(p) for p in done if lo <= p.value(GAMMA) < hi])
+        rel = np.array([run_thirds(p) for p in done if lo <= p.scene.disks.packing_fraction < hi])
         if len(rel) < 2:
             continue
         late, late_e = mean_sem(rel[:, 2] - rel[:, 1])
@@ -48,7 +48,7 @@ def stationarity_text(done: list[RunPoint]) -> str:
 
 
 def _values(points: list[RunPoint], key: str) -> str:
-    values = sorted({p.value(key) for p in points} - {None})
+    values = sorted({p.axis(key) for p in points})
     return ", ".join(f"{v:g}" for v in values) if values else "the base scene's"
 
 

@@ -57,10 +57,10 @@ def progress(points: list[RunPoint], sweep: str) -> str:
 
 
 def by_value(points: list[RunPoint], key: str) -> dict[float, list[RunPoint]]:
-    """Points grouped by the scene value of ``section.key``, sorted by value."""
+    """Points grouped by their value of the axis ``section.key`` (sweep-file units), sorted."""
     groups: dict[float, list[RunPoint]] = defaultdict(list)
     for p in points:
-        groups[p.value(key)].append(p)
+        groups[p.axis(key)].append(p)
     return dict(sorted(groups.items()))
 
 

@@ -34,7 +34,7 @@ from analysis.stats import density_histogram, mean_sem
 from analysis.tails import tail_shape
 from experiments.comparison.run_points import RunPoint
 from experiments.comparison.verdicts import Row, Verdict
-from experiments.sweeps.grid import RATE, SIZE
+from experiments.sweeps.grid import SIZE
 
 from .gauge import Slope, paired_slope
 from .section import (
@@ -114,7 +114,7 @@ def run_stats(p: RunPoint) -> RunStats:
     tc, dt = p.summary.get("correlation_time"), p.series().dt
     block = max(1, int(round(tc / dt))) if tc and np.isfinite(tc) else 1
     return RunStats(
-        float(p.value(SIZE)),
+        float(p.axis(SIZE)),  # [cm], as swept
         _packing(p),
         mean,
         float(f.std() / mean),
@@ -192,8 +192,7 @@ def trend_verdict(trend: PairedTrend) -> Verdict:
 
 
 def _packing(p: RunPoint) -> int:
-    seed = p.value("run.seed")
-    return int(seed if seed is not None else p.record.get("seed", p.record.get("replica", 0)))
+    return p.scene.run.seed
 
 
 def _exponent(sizes: np.ndarray, means: list[tuple[float, float]]) -> PowerLawInterval:
@@ -419,12 +418,12 @@ def section(points: list[RunPoint]) -> Section:
 
 def _one_rate(points: list[RunPoint]) -> tuple[list[RunPoint], str]:
     """Keep the most common drive rate: <F> depends on it, so sizes compare at one rate."""
-    rates = Counter(p.value(RATE) for p in points)
+    rates = Counter(p.scene.drive.frequency for p in points)
     if len(rates) <= 1:
         return points, ""
     rate = rates.most_common(1)[0][0]
     return (
-        [p for p in points if p.value(RATE) == rate],
+        [p for p in points if p.scene.drive.frequency == rate],
         f"  Several rates finished; only f = {rate:g} Hz is used.",
     )
 

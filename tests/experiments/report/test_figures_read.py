@@ -40,8 +40,7 @@ def two_rates(synthetic_sweeps):
     pts = [
         p
         for p in load_points(synthetic_sweeps[1:2])
-        if p.value("tracer.diameter_cm") == 0.744
-        and p.value("drive.frequency_hz") in (1.25e-4, 2e-3)
+        if p.axis("tracer.diameter_cm") == 0.744 and p.scene.drive.frequency in (1.25e-4, 2e-3)
     ]
     assert len(pts) == 2
     return ReportData(pts)

@@ -135,7 +135,7 @@ def test_a_ramp_gives_its_analytic_window_thirds_and_refit(tmp_path):
         for m in mus
         for s in (1, 2)
     ]
-    mu = np.array([p.value("friction.substrate") for p in done])
+    mu = np.array([p.scene.friction.substrate for p in done])
     seeds = np.array([p.record["seed"] for p in done])
     text = run_length_text(done, mu, seeds)
     assert "<F> is 0.87" in text

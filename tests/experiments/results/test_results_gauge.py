@@ -21,7 +21,9 @@ import pytest
 import experiments.results.gauge as rg
 from analysis.runfile import write_series
 from analysis.series import ForceSeries
+from dem_cell.scene import load_scene
 from experiments.comparison.run_points import RunPoint
+from experiments.sweeps.grid import override
 
 #: The four stiffnesses of the real scan [N/m] with the masses in step [g] (resonance fixed).
 GAUGES = ((1000.0, 4.0), (2000.0, 8.0), (4000.0, 16.0), (8000.0, 32.0))
@@ -30,6 +32,11 @@ FIXED_MASS = tuple((k, 4.0) for k, _ in GAUGES)
 #: Event lengths drawn uniformly from [lo, hi) samples: resolved (mean 7) or not (mean 3).
 RESOLVED, SHORT = (5, 10), (1, 6)
 SAMPLES, DT, SPEED = 4000, 0.01, 2.83e-3  # [-], [s], [m/s] (a small cell at 10 mHz)
+
+
+def _table(keys: dict) -> dict:
+    """A stored scene table as a gauge-sweep record holds it: the paper scene with ``keys``."""
+    return load_scene("paper", [override(k, v) for k, v in keys.items()]).table
 
 
 def _ramps(seed: int, stiffness: float, k_true: float, lengths=RESOLVED) -> ForceSeries:
@@ -57,14 +64,20 @@ def gauge_points(root, k_of, gauges=FIXED_MASS, replicas=2, lengths=RESOLVED) ->
         for r in range(replicas):
             pid = f"stiffness_N_per_m{k:g}_moving_mass_g{mass:g}_r{r}"
             path = write_series(root / f"{pid}.h5", _ramps(r, k, k_of(k), lengths))
-            scene = {
-                "gauge": {"stiffness_N_per_m": k, "moving_mass_g": mass, "damping_ratio": 0.5},
-                "disks": {"packing_fraction": 0.754},
-                "tracer": {"diameter_cm": 1.25},
-                "friction": {"substrate": 0.39},
-                "drive": {"frequency_hz": 0.01},
-                "run": {"seed": r},
-            }
+            scene = _table(
+                {
+                    "gauge.stiffness_N_per_m": k,
+                    "gauge.moving_mass_g": mass,
+                    "gauge.damping_ratio": 0.5,
+                    "disks.packing_fraction": 0.754,
+                    "tracer.diameter_cm": 1.25,
+                    "friction.substrate": 0.39,
+                    "drive.frequency_hz": 0.01,
+                    "run.seed": r,
+                    # 0.1 ms: what the stiff gauges at 4 g need (8000 N/m: 202 Hz, dt <= 0.16 ms)
+                    "solver.dt_s": 1e-4,
+                }
+            )
             points.append(RunPoint("gauge", pid, "ok", {"scene": scene, "replica": r}, path, 0.0))
     return points
 

@@ -117,9 +117,7 @@ class TestSection:
         # be 11 % low there and pull p down by ~0.1 (to 1.38 on these data); over the two
         # packings common to every a it is not: 5 %/sqrt(2) noise on each mean over an ln a
         # spread of 0.8 gives se(p) ~ 0.044, and 0.09 is 2 se
-        pts = [
-            p for p in sweeps["fast"] if not (p.value(SIZE) == 1.93 and p.value("run.seed") == 103)
-        ]
+        pts = [p for p in sweeps["fast"] if not (p.axis(SIZE) == 1.93 and p.scene.run.seed == 103)]
         sec = rt.section(pts)
         row = rows(sec)[rt.QUANTITIES["exponent"][0]]
         lo, hi = (float(x) for x in row.dem.split("[")[1].split("]")[0].split(","))
@@ -142,7 +140,7 @@ class TestSection:
             assert fast[q].verdict == "agree" and wide[q].verdict == "disagree"
 
     def test_fewer_than_three_sizes_is_not_measured(self, sweeps):
-        pts = [p for p in sweeps["fast"] if p.value(SIZE) < 1.0]  # two sizes
+        pts = [p for p in sweeps["fast"] if p.axis(SIZE) < 1.0]  # two sizes
         pending = [RunPoint("tracer", "x", "pending", {}, p.path, 0.0) for p in pts[:1]]
         other = [RunPoint("gauge", p.id, "ok", p.record, p.path, 0.0) for p in sweeps["fast"]]
         for points in ([], pts + pending + other):
