@@ -10,7 +10,8 @@ to grow at all; this section measures by how much it can grow.
 The data are the rate study's run files (``dragcell rate-study``, ``docs/rate.md``): one
 point per rate and seed, ``points/f<rate>mHz_seed<k>.h5``, the same packings (seeds) at every
 rate.  The mean force of each run is read from its file after the study's start-up transient, so no
-column name of a table can change the answer.  The growth is taken packing by packing
+column name of a table can change the answer; its rate, seed and plate friction are read from
+the scene the file stores, not from its name.  The growth is taken packing by packing
 (:func:`growth_per_decade`), since the packing-to-packing spread of <F> (~19 %) is far
 larger than any rate effect looked for.  :func:`read_rate_means` reads the runs,
 :func:`paper_growth` is the paper's growth (Eq. 3) at a reference rate, and :func:`section`
@@ -24,6 +25,7 @@ from __future__ import annotations
 import csv
 import math
 import re
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -36,6 +38,7 @@ from analysis.errors import InputError, require
 from analysis.readers import read_series
 from analysis.series import GF
 from analysis.stats import mean_sem
+from dem_cell.scene import scene_from_table
 from experiments.comparison.paper import PAPER, PAPER_RATE_PER_DECADE
 from experiments.comparison.verdicts import Row, Verdict
 
@@ -53,8 +56,9 @@ TRANSIENT_M = 0.02
 #: A rate family's directory: ``f<rate in mHz>mHz`` (the gauge check ``f1mHz_reference_gauge``
 #: A finished run of a rate family in the study's sweep directory,
 #: ``points/f<rate in mHz>mHz_seed<k>.h5`` (the gauge check ``f1mHz_reference_gauge_seed<k>``,
-#: a run being written, ``.h5.part``, and anything else do not match).
-RUN = re.compile(r"^f(\d+(?:\.\d+)?)mHz_seed(\d+)\.h5$")
+#: a run being written, ``.h5.part``, and anything else do not match).  The name only picks
+#: the runs; their rate and seed are read from the scene each run file stores.
+RUN = re.compile(r"^f\d+(?:\.\d+)?mHz_seed\d+\.h5$")
 
 
 @dataclass(frozen=True)
@@ -70,8 +74,7 @@ class RateMeans:
     mean : (m, s) ndarray
         <F> of the run at rate i on seed j, after the transient [N]; NaN where missing.
     mu_b : float or None
-        Plate friction of the runs, read from their scene [-] (``None`` if not stored or if
-        the runs differ).
+        Plate friction of the runs, read from their scene [-] (``None`` if the runs differ).
     """
 
     rates: np.ndarray
@@ -139,14 +142,17 @@ def read_rate_means(rate_dir: Path, transient: float = TRANSIENT_M) -> RateMeans
     runs: dict[tuple[float, int], float] = {}
     mu = set()
     for path in sorted((Path(rate_dir) / "points").glob("f*mHz_seed*.h5")):
-        run = RUN.match(path.name)
-        if not run:
+        if not RUN.match(path.name):
             continue
         s = read_series(path)
+        require("scene" in s.parameters, f"{path}: stores no scene; not a run of a rate study")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # the sampling note was the run's to give
+            scene = scene_from_table(s.parameters["scene"], str(path))
         keep = s.time * s.speed > transient
         require(keep.sum() >= 16, f"{path}: fewer than 16 samples after {transient} m")
-        runs[1e-3 * float(run.group(1)), int(run.group(2))] = float(s.force[keep].mean())
-        mu.add((s.parameters.get("scene") or {}).get("friction", {}).get("substrate"))
+        runs[scene.drive.frequency, scene.run.seed] = float(s.force[keep].mean())
+        mu.add(scene.friction.substrate)
     require(bool(runs), f"{rate_dir}: no rate family points/f<rate>mHz_seed<k>.h5")
     rates = np.array(sorted({r for r, _ in runs}))
     seeds = tuple(sorted({k for _, k in runs}))

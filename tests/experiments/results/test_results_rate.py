@@ -9,12 +9,19 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 
 from analysis.runfile import write_series
 from analysis.series import ForceSeries
+from dem_cell.scene import load_scene
 from experiments.comparison.paper import PAPER, PAPER_RATE_PER_DECADE
 from experiments.results import rate as rr
 
 RADIUS = 0.1795  # tracer radius of the paper cell [m]
 QS = (1e-3, 2.5e-3, 5e-3, 1e-2)  # the rates the law is fitted on [Hz]
 FAST = (2e-2, 4e-2)
+
+
+def stored(rate: float, seed: int, mu: float = 0.3) -> dict:
+    """The parameters a rate-study run file stores: its full scene table (the paper cell)."""
+    keys = [f"drive.frequency_hz={rate!r}", f"run.seed={seed}", f"friction.substrate={mu!r}"]
+    return {"scene": load_scene("paper", keys).table}
 
 
 def write_study(root: Path, growth: float, *, fast=True, seeds=6, jump=1.5, noise=0.01, seed=0):
@@ -41,10 +48,9 @@ def write_study(root: Path, growth: float, *, fast=True, seeds=6, jump=1.5, nois
             force = mean * rng.gamma(4.0, 0.25, t.size)
             start = v * t <= 0.02
             force[start] = 10 * level[s] * f / 1e-3
-            meta = {"scene": {"friction": {"substrate": 0.3}}}
             write_series(
                 root / "points" / f"{label}_seed{s + 1}.h5",
-                ForceSeries(t, force, v, source="dem", parameters=meta),
+                ForceSeries(t, force, v, source="dem", parameters=stored(f, s + 1)),
             )
             kept[label, s + 1] = force[~start]
     return kept
@@ -75,7 +81,7 @@ def write_exact_law(root: Path):
             force[v * t <= 0.02] = 0.0
             write_series(
                 root / "points" / f"f{1e3 * f:g}mHz_seed{s + 1}.h5",
-                ForceSeries(t, force, v, source="dem"),
+                ForceSeries(t, force, v, source="dem", parameters=stored(f, s + 1)),
             )
 
 
