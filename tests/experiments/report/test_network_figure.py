@@ -21,7 +21,7 @@ class Point:
     path: Path
     gamma: float
 
-    def value(self, key: str) -> float:
+    def axis(self, key: str) -> float:
         assert key == GAMMA
         return self.gamma
 
