@@ -175,13 +175,9 @@ def sweep_cost(sweep: Sweep) -> dict[str, Any]:
         Point id -> :class:`dem_cell.cost.RunCost` (steps exact, core-hours modelled) of the
         point's scene, as ``dragcell sweep --list`` estimates a DEM point.
     """
-    import warnings
-
     from dem_cell.cost import run_cost
 
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # the sweep validated every scene; notes would repeat
-        return {p.id: run_cost(scene_from_table(p.scene, f"point {p.id}")) for p in sweep.points}
+    return {p.id: run_cost(p.scene) for p in sweep.points}  # validated when the sweep was built
 
 
 def paired_spread(se_over_noise: float, seeds: int) -> float:

@@ -61,7 +61,7 @@ class TestDesigns:
     def test_the_paper_cell_admits_every_setting(self, design):
         sw = accuracy.sweep("scenes/paper.toml", seeds=3, check_seeds=3, design=design)
         assert {p.params["setting"] for p in sw.points} == set(design.points)
-        length = 100 * sw.points[0].scene["run"]["displacement_cm"] / 100
+        length = 100 * sw.points[0].scene.run.displacement  # [cm]
         assert length == paper_cell.TRANSIENT_CM + paper_cell.ANALYSED_CM
 
     def test_the_demo_cells_long_steps_are_refused_naming_the_setting(self):
