@@ -235,8 +235,12 @@ def _decided(a: OnsetAnalysis) -> bool:
 BOTH = "judged by both the profile set and the seed bootstrap: a verdict where they agree"
 
 
-def _judge(iv, boot: tuple[float, float], paper: float) -> tuple[Verdict, str]:
-    """Agree / disagree where the profile set and the seed-bootstrap interval say the same."""
+def judge(iv, boot: tuple[float, float], paper: float) -> tuple[Verdict, str]:
+    """Agree / disagree where the profile set and the seed-bootstrap interval say the same.
+
+    ``iv`` is an :class:`analysis.onset.Interval`, ``boot`` the bootstrap's 95 % interval
+    (NaN when none ran: the profile alone judges, and the reason says so).
+    """
     in_profile = (iv.open_lo or paper >= iv.lo) and (iv.open_hi or paper <= iv.hi)
     if not np.isfinite(boot[0]):
         verdict = Verdict.AGREE if in_profile else Verdict.DISAGREE
@@ -265,7 +269,7 @@ def _row_gamma_c(a: OnsetAnalysis) -> Row:
     if a.verdict == "no transition":
         verdict, why = Verdict.DISAGREE, "a smooth law is preferred decisively: no onset"
     elif _decided(a):
-        verdict, why = _judge(iv, a.boot_gamma_c, paper)
+        verdict, why = judge(iv, a.boot_gamma_c, paper)
     else:
         verdict, why = Verdict.INCONCLUSIVE, "transition against smooth not decisive"
     dem = _with_boot(f"{iv.text()} ({a.verdict})", a.boot_gamma_c, 3)
@@ -279,7 +283,7 @@ def _row_beta(a: OnsetAnalysis) -> Row:
         # against gamma_c: shown, not judged
         verdict, why = Verdict.INCONCLUSIVE, f"not judged: {a.verdict}"
     else:
-        verdict, why = _judge(iv, a.boot_beta, paper)
+        verdict, why = judge(iv, a.boot_beta, paper)
     dem = _with_boot(iv.text(2), a.boot_beta, 2)
     return Row(BETA, f"{paper}", dem, verdict, f"{why}; same fit as γ_c ({a.law}); {BOTH}")
 
@@ -453,7 +457,8 @@ def _body(a: OnsetAnalysis, b: BlockedRuns, runs: PackingRuns, rows) -> list[str
         "standard errors missed is in the likelihood), and ranked by AICc.  gamma_c and beta "
         "come from the profile likelihood of the better transition law; where the 95 % set "
         "reaches the lowest γ simulated the onset is only bounded from above.  A bootstrap "
-        "that resamples whole seeds is the cross-check.",
+        "that resamples whole seeds is the second judge: a verdict on γ_c or β stands where "
+        "both say it.",
         laws,
         f"**Verdict: {a.verdict}.**  Transition against smooth: {a.preference} "
         f"(ΔAICc = {a.transition_delta:+.1f}, decisive beyond {4:g}); the onset of the "
@@ -486,7 +491,7 @@ def _robust(row: Row, name: str, refits: list[tuple[float, OnsetAnalysis]]) -> R
     paper = PAPER[name]
     flips = []
     for g0, r in refits:
-        if r.verdict != "transition":
+        if not (_decided(r) if name == "gamma_c" else r.verdict == "transition"):
             flips.append(f"from {g0:.2f}: {r.verdict}")
             continue
         iv = getattr(r, name)

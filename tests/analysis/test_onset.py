@@ -67,6 +67,8 @@ class TestFitLaw:
         [
             ("offset_power_law", TRUTH),
             ("power_law", {"gamma_c": 0.6, "beta": 1.53, "log_rho": -3.0, "kappa": 0.4}),
+            # the DEM's own shape: ln <F> rising 5 per unit gamma below the onset
+            ("exp_power_law", {"gamma_c": 0.57, "beta": 1.66, "log_rho": -4.5, "slope": 5.0}),
             ("exponential", {"b": 12.0, "log_rho": -2.0}),
             ("line", {"log_rho": np.log(0.05)}),
         ],
@@ -84,6 +86,18 @@ class TestFitLaw:
         g, F, s = sweep(np.random.default_rng(2))
         fit = fit_law(blocked_runs(g, F, s), "offset_power_law", fixed={"gamma_c": 0.6})
         assert fit.theta["gamma_c"] == 0.6
+
+
+def test_the_exponential_branch_is_continuous_and_nests_the_offset_power_law():
+    # at gamma_c both branches give ln rho; with slope 0 the law is the offset power law
+    theta = [0.57, 1.66, -4.5, 5.0]
+    eps = 1e-9
+    below, above = law_log_force("exp_power_law", theta, [0.57 - eps, 0.57 + eps], (0.4, 0.6))
+    assert below == pytest.approx(-4.5, abs=1e-8) and above == pytest.approx(-4.5, abs=1e-8)
+    g = np.linspace(0.4, 0.78, 20)
+    flat = law_log_force("exp_power_law", [0.57, 1.66, -4.5, 0.0], g, (0.4, 0.6))
+    offset = law_log_force("offset_power_law", [0.57, 1.66, -4.5], g, (0.4, 0.6))
+    np.testing.assert_allclose(flat, offset, rtol=1e-12)
 
 
 class TestProfile:

@@ -4,9 +4,11 @@ from pathlib import Path
 
 import numpy as np
 
+from analysis.onset import Interval
 from analysis.series import GF
 from experiments.comparison.run_points import RunPoint
-from experiments.results.onset import PAPER_FLOOR_GF, onset_section, runs_of, section
+from experiments.comparison.verdicts import Verdict
+from experiments.results.onset import PAPER_FLOOR_GF, judge, onset_section, runs_of, section
 
 GAMMAS = np.round(np.concatenate([np.arange(0.50, 0.70, 0.01), np.arange(0.70, 0.785, 0.02)]), 3)
 SEEDS = 5
@@ -111,3 +113,29 @@ def test_a_sweep_still_running_is_called_interim(tmp_path):
     assert runs.declared == {"partial": len(lines) - 1} and runs.n == len(lines) - 2
     body = onset_section(runs, n_boot=0).body
     assert f"{len(lines) - 2} of {len(lines) - 1} runs finished" in body
+
+
+def _interval(lo, hi):
+    return Interval(
+        "gamma_c",
+        0.5 * (lo + hi),
+        lo,
+        hi,
+        False,
+        False,
+        np.nan,
+        (0.4, 0.8),
+        np.array([]),
+        np.array([]),
+    )
+
+
+def test_a_verdict_needs_the_profile_and_the_bootstrap_to_agree():
+    # the paper's 0.645 against [0.54, 0.62]: outside the profile set; the bootstrap decides
+    iv = _interval(0.54, 0.62)
+    assert judge(iv, (0.50, 0.63), 0.645)[0] == Verdict.DISAGREE
+    assert judge(iv, (0.50, 0.66), 0.645)[0] == Verdict.INCONCLUSIVE
+    assert judge(_interval(0.60, 0.70), (0.50, 0.66), 0.645)[0] == Verdict.AGREE
+    assert judge(_interval(0.60, 0.70), (0.50, 0.64), 0.645)[0] == Verdict.INCONCLUSIVE
+    verdict, why = judge(iv, (np.nan, np.nan), 0.645)  # no bootstrap: the profile alone, said
+    assert verdict == Verdict.DISAGREE and "no bootstrap" in why
