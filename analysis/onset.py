@@ -24,9 +24,12 @@ Fig. 16a) m = rho (1 + lambda (gamma - gamma_c)) below gamma_c, rho + (gamma - g
 above, lambda = kappa / (gamma_c - gamma_min) with 0 <= kappa < 1 so the linear branch stays
 positive over the data; ``"exp_power_law"`` m = rho exp(s (gamma - gamma_c)) below gamma_c
 (ln <F> linear there, slope s >= 0), rho + (gamma - gamma_c)^beta above.  The first two have no
-transition; the last three do.  The paper's form is ``power_law``; ``exp_power_law`` is the same
-power law over another branch below the onset, so the onset is not judged on one guess of the
-branch's shape (the DEM's <F> below gamma_c rises steadily, 6-7 gf per unit gamma).
+transition; the next two are the candidates with one (``TRANSITION``).  ``exp_power_law`` is
+the paper's power law over another branch below the onset (the DEM's <F> below gamma_c rises
+steadily, 6-7 gf per unit gamma); it is fitted beside the candidates, not ranked among them:
+its ln-linear branch is flexible enough that, among the candidates, it calls a smooth
+exponential a decisive transition in synthetic sweeps (the slow test of the smooth law), until
+a smooth law of the same freedom is a candidate too.
 """
 
 from __future__ import annotations
@@ -42,7 +45,9 @@ from .errors import require
 
 #: Laws without a transition, and with one at gamma_c.
 SMOOTH = ("line", "exponential")
-TRANSITION = ("offset_power_law", "power_law", "exp_power_law")
+TRANSITION = ("offset_power_law", "power_law")
+#: Fitted beside the candidates, as a check of the branch below the onset (module docstring).
+BRANCH_CHECK = "exp_power_law"
 #: Nonlinear parameters of each law, in the order of ``LawFit.theta``.
 PARAMS = {
     "line": ("log_rho",),
@@ -55,6 +60,9 @@ PARAMS = {
 BETA_RANGE = (0.2, 8.0)
 #: AICc gap called decisive (Burnham & Anderson 2002, Sec. 2.6: weight ratio e^2 = 7.4).
 DECISIVE_DELTA = 4.0
+#: How close to the lowest gamma a bootstrap gamma_c counts as at the edge [-] (a tenth of the
+#: finest grid step of the shipped sweeps).
+EDGE_TOL = 1e-3
 #: Fewest seeds (blocks) for the cluster bootstrap: with 3 seeds there are 10 resamples.
 MIN_BOOT_BLOCKS = 5
 _LOG_RHO = (-25.0, 8.0)
@@ -520,7 +528,7 @@ def profile(
     runs : BlockedRuns
         Packings from :func:`blocked_runs`.
     law : str
-        One of ``TRANSITION``.
+        One of ``TRANSITION`` or ``BRANCH_CHECK``.
     name : str
         ``"gamma_c"`` or ``"beta"``.
     points : int
@@ -541,7 +549,8 @@ def profile(
     data), that side is open and the other end is reported as a one-sided 95 % bound, at
     D = F_0.90(1, n - k).  An estimate at an edge is not reported as a point.
     """
-    require(law in TRANSITION, f"law {law!r}: profiles are of {', '.join(TRANSITION)}")
+    laws = (*TRANSITION, BRANCH_CHECK)
+    require(law in laws, f"law {law!r}: profiles are of {', '.join(laws)}")
     require(name in ("gamma_c", "beta"), f"parameter {name!r}: 'gamma_c' or 'beta'")
     require(points >= 9, f"points = {points} must be >= 9")
     _check(runs, law)
@@ -727,10 +736,10 @@ def onset_analysis(
     ('transition', True)
     """
     require(n_boot == 0 or n_boot >= 40, f"n_boot = {n_boot}: 0 (none) or >= 40 resamples")
-    for law in PARAMS:
+    for law in (*SMOOTH, *TRANSITION):
         _check(runs, law)
     prob = _Problem(runs)
-    fits = tuple(sorted((prob.fit(law) for law in PARAMS), key=lambda f: f.aicc))
+    fits = tuple(sorted((prob.fit(law) for law in (*SMOOTH, *TRANSITION)), key=lambda f: f.aicc))
     best_s = min((f for f in fits if f.law in SMOOTH), key=lambda f: f.aicc)
     best_t = min((f for f in fits if f.law in TRANSITION), key=lambda f: f.aicc)
     delta = best_s.aicc - best_t.aicc
@@ -758,7 +767,8 @@ def onset_analysis(
     else:
         bgc = tuple(map(float, np.percentile(boot[:, 0], [2.5, 97.5])))
         bbeta = tuple(map(float, np.percentile(boot[:, 1], [2.5, 97.5])))
-        edge_frac = float(np.mean(boot[:, 0] <= runs.gamma.min() + 1e-9))
+        # the fit's bound is reached through a sine map, so 'at' the edge is within 1e-3
+        edge_frac = float(np.mean(boot[:, 0] <= runs.gamma.min() + EDGE_TOL))
     return OnsetAnalysis(
         fits,
         float(delta),

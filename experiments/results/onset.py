@@ -20,6 +20,8 @@ from scipy import stats
 
 from analysis.errors import InputError, require
 from analysis.onset import (
+    BRANCH_CHECK,
+    EDGE_TOL,
     MIN_BOOT_BLOCKS,
     PARAMS,
     SMOOTH,
@@ -27,8 +29,10 @@ from analysis.onset import (
     BlockedRuns,
     OnsetAnalysis,
     blocked_runs,
+    fit_law,
     law_log_force,
     onset_analysis,
+    profile,
 )
 from analysis.series import GF
 from experiments.comparison.paper import PAPER
@@ -209,7 +213,9 @@ def onset_section(
         _row_floor(a, blocks),
         _row_jam(a, blocks, runs),
     )
-    body = "\n\n".join([*_body(a, blocks, runs, rows), *_ranges(a, refits)])
+    body = "\n\n".join(
+        [*_body(a, blocks, runs, rows), *_branch(a, blocks, lowest), *_ranges(a, refits)]
+    )
     return Section(title, body, (("onset", _figure(a, blocks, runs)),), rows)
 
 
@@ -258,9 +264,11 @@ def judge(iv, boot: tuple[float, float], paper: float) -> tuple[Verdict, str]:
     )
 
 
-def _with_boot(text: str, boot: tuple[float, float], digits: int) -> str:
+def _with_boot(text: str, boot: tuple[float, float], digits: int, edge: float = -np.inf) -> str:
     if not np.isfinite(boot[0]):
         return text
+    if boot[0] <= edge + EDGE_TOL:  # pinned to the lowest gamma: a bound, not an interval
+        return f"{text}; seed bootstrap <= {boot[1]:.{digits}f} (it reaches the lowest γ)"
     return f"{text}; seed bootstrap [{boot[0]:.{digits}f}, {boot[1]:.{digits}f}]"
 
 
@@ -272,7 +280,7 @@ def _row_gamma_c(a: OnsetAnalysis) -> Row:
         verdict, why = judge(iv, a.boot_gamma_c, paper)
     else:
         verdict, why = Verdict.INCONCLUSIVE, "transition against smooth not decisive"
-    dem = _with_boot(f"{iv.text()} ({a.verdict})", a.boot_gamma_c, 3)
+    dem = _with_boot(f"{iv.text()} ({a.verdict})", a.boot_gamma_c, 3, a.gamma_range[0])
     return Row(GAMMA_C, f"{paper}", dem, verdict, f"{why}; {BOTH}; {_rule(a)}")
 
 
@@ -465,6 +473,28 @@ def _body(a: OnsetAnalysis, b: BlockedRuns, runs: PackingRuns, rows) -> list[str
         f"{a.law}: gamma_c {a.gamma_c.text()}, beta {a.beta.text(2)} "
         f"(paper: 0.645 and 1.53).  Seed bootstrap: {boot}.",
         verdicts,
+    ]
+
+
+def _branch(a: OnsetAnalysis, blocks: BlockedRuns, lowest: tuple[float, ...]) -> list[str]:
+    """Return the fit of the other branch below the onset beside the candidates' (if asked).
+
+    Shown with the refits (``lowest`` non-empty): a check of how much gamma_c and beta hang on
+    the shape of the branch below the onset, not a candidate (:data:`analysis.onset.BRANCH_CHECK`).
+    """
+    if not lowest or not _decided(a):
+        return []
+    fit = fit_law(blocks, BRANCH_CHECK)
+    gc = profile(blocks, BRANCH_CHECK, "gamma_c", fit=fit)
+    beta = profile(blocks, BRANCH_CHECK, "beta", fit=fit)
+    delta = a.fit(a.law).aicc - fit.aicc
+    return [
+        f"**The branch below the onset.**  With ln <F> linear below γ_c (`{BRANCH_CHECK}`, "
+        f"slope {fit.theta['slope']:.3g} per unit γ) instead of the paper's line, the fit is "
+        f"{'better' if delta > 0 else 'worse'} by ΔAICc {abs(delta):.1f} and gives γ_c "
+        f"{gc.text()}, β {beta.text(2)} (profile sets).  It is a check, not a candidate: "
+        "among the candidates its flexible branch calls a smooth exponential a decisive "
+        "transition in synthetic sweeps (docs/onset.md)."
     ]
 
 
