@@ -250,27 +250,25 @@ def analyse(
             f"{out}: has no {design.reference!r} setting (settings {list(fams.runs)}): "
             f"not a study of the {design.name!r} design"
         )
-    rows = table(
-        fams.runs,
-        fams.scenes[design.reference].disks.diameters[0],
-        reference=design.reference,
-        noise_family=design.noise_family,
-        statistical=design.statistical,
-        overrides=design.points,
-    )
-    write_csv(rows, out / f"{design.name}.csv")
-    (out / f"{design.name}.md").write_text(markdown(rows, design))
-    if design.reread > 1:
-        coarse = table(
-            reread(fams.runs, fams.scenes, design.reread, design.observe),
+
+    def judged(runs, stem: str) -> list[dict]:
+        rows = table(
+            runs,
             fams.scenes[design.reference].disks.diameters[0],
             reference=design.reference,
             noise_family=design.noise_family,
             statistical=design.statistical,
             overrides=design.points,
         )
-        write_csv(coarse, out / f"{design.name}_reread.csv")
-        (out / f"{design.name}_reread.md").write_text(markdown(coarse, design))
+        write_csv(rows, out / f"{stem}.csv")
+        (out / f"{stem}.md").write_text(markdown(rows, design))
+        return rows
+
+    rows = judged(fams.runs, design.name)
+    if design.reread > 1:
+        judged(
+            reread(fams.runs, fams.scenes, design.reread, design.observe), f"{design.name}_reread"
+        )
     families = {
         r["label"]: {k: (r[k], r[f"{k}_bias"], r[f"{k}_se"]) for k in design.observables}
         for r in rows

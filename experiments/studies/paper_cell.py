@@ -38,6 +38,7 @@ unjudged.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
@@ -250,21 +251,14 @@ INGREDIENT_POINTS: dict[str, tuple[str, ...]] = {
     "gauge40_dt3e-3": ("gauge.moving_mass_g=40", "solver.dt_s=3e-3"),
 }
 
-INGREDIENTS = Design(
+#: The accuracy design's runs, observables and tables, over the ingredient settings.
+INGREDIENTS = replace(
+    ACCURACY,
     name="ingredients-paper",
     points=INGREDIENT_POINTS,
     study=tuple(INGREDIENT_POINTS),
     reference="default",
     check=None,
-    noise_family="default",
-    statistical=STATISTICAL,
-    observe=observe,
-    plan=plan,
-    transient_cm=TRANSIENT_CM,
-    titles=TITLES,
-    scale=SCALE,
-    band=band_text,
-    reread=RESOLVE,
 )
 
 #: The stability map in the paper cell (``docs/stability.md``), each map a grid of scene
