@@ -90,9 +90,14 @@ def gauge_point(
         sim.run(int(round(seconds / dt)), [probe])
     except InstabilityError as exc:
         cause = str(exc).split(" s ", 1)[-1]
-    rows = np.array(probe.rows)
+    rows = np.array(probe.rows).reshape(-1, 4)
     w = max(1, rows.shape[0] // 5)
-    growth = float(np.abs(rows[-w:, 1]).max() / max(np.abs(rows[:w, 1]).max(), 1e-300))
+    # a blow-up before the second probe leaves nothing to compare: it grew without bound
+    growth = (
+        float(np.abs(rows[-w:, 1]).max() / max(np.abs(rows[:w, 1]).max(), 1e-300))
+        if rows.shape[0] >= 2
+        else math.inf
+    )
     return {
         "dt_s": dt,
         "k_N_per_m": k,
@@ -100,7 +105,7 @@ def gauge_point(
         "damping_ratio": zeta,
         "omega_dt": 2 * math.pi * scene.gauge_resonance * dt,
         "growth": growth,
-        "failed_at_s": rows[-1, 0] if cause else math.nan,
+        "failed_at_s": sim.time if cause else math.nan,
         "cause": cause,
     }
 
@@ -161,7 +166,7 @@ def contact_point(
         "late_ke_J": float(rows[rows.shape[0] // 2 :, 3].max()),
         "creep_median_m_s": float(np.median(speed[held])) if held.any() else math.nan,
         "at_rest_fraction": float(np.mean(speed < 1e-9)),
-        "failed_at_s": rows[-1, 0] if cause else math.nan,
+        "failed_at_s": sim.time if cause else math.nan,
         "cause": cause,
     }
 

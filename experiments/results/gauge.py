@@ -4,8 +4,13 @@ Geng & Behringer (Sec. III.A.3, Eq. 2; Sec. IV) read k_eff = (peak avalanche rat
 as the collective stiffness of the force chains, because their gauge is much stiffer than the
 chains.  The DEM's disks are rigid, so its k_eff can only come from the gauge spring and the
 contact solver.  The gauge sweep scans the gauge stiffness k (moving mass in step, so the
-resonance does not move) on the same packings; :func:`section` measures k_eff per run, fits
-k_eff = A k^q and says which one k_eff follows.
+resonance does not move) on the same packings, so it cannot tell the stiffness from the mass;
+the separated scan (``gauge_stiffness``) changes the stiffness alone at a fixed moving mass and
+samples 4x finer.  :func:`section` judges the separated scan when it has run (the shipped one
+otherwise, which it declines to judge), measures k_eff per run, fits k_eff = A k^q, says which
+one k_eff follows, and re-reads each run at 2x and 4x its sampling interval
+(:data:`COARSER`, :func:`sampling_ratio`): a k_eff that moves with the sampling is the
+sampling's.
 
 k_eff is the paper's and the repository's one definition (:func:`analysis.avalanches.rate_peak`,
 as in ``dragcell analyze`` and :func:`spring_model.calibrate.calibrate`): the peak of the
@@ -24,7 +29,7 @@ moving mass or from the sampling), the section's prose and tables, and :func:`se
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -42,6 +47,10 @@ from experiments.sweeps.grid import MASS, STIFFNESS
 from .section import Section, by_value, figure, finished, md_table, note_on, progress
 
 SWEEP = "gauge"
+#: The scan that separates the stiffness from the moving mass and resolves the releases.
+SEPARATED_SWEEP = "gauge_stiffness"
+#: Multiples of a run's own sampling interval at which its k_eff is re-read [-].
+COARSER = (1, 2, 4)
 #: Event kinds: releases (the paper's avalanches, its Fig. 12) and build-ups.
 KINDS = ("release", "buildup")
 KIND_LABEL = {"release": "releases (force drops)", "buildup": "build-ups (force rises)"}
@@ -75,6 +84,9 @@ class GaugeRun:
         samples long is bounded by size / dt, so this says how far the sampling may set it.
     moving_mass : float
         Moving mass of the gauge [kg] (NaN when the scene does not say).
+    resampled : dict of int -> (float, float)
+        For each factor m of :data:`COARSER`: (k_eff of releases [N/m], mean release duration
+        [samples]) of the series read every m-th sample (empty when not measured).
     """
 
     point: str
@@ -86,6 +98,7 @@ class GaugeRun:
     releases_per_cm: float
     release_samples: float
     moving_mass: float = math.nan
+    resampled: dict[int, tuple[float, float]] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -189,6 +202,70 @@ def paired_slope(x: ArrayLike, y: ArrayLike, group: ArrayLike) -> Slope:
     return Slope(b, err, dof, float(student_t.ppf(0.5 + LEVEL / 2, dof) * err))
 
 
+@dataclass(frozen=True)
+class SamplingRatio:
+    """k_eff of releases read at m times a run's sampling interval, over its own value.
+
+    Attributes
+    ----------
+    factor : int
+        m [-].
+    ratio : float
+        Geometric mean over runs of k_eff(m dt) / k_eff(dt) [-].
+    interval : tuple of float
+        Its ``LEVEL`` Student-t interval over runs (on ln ratio) [-]; NaN with < 2 runs.
+    runs : int
+        Runs with releases at both samplings [-].
+    release_samples : float
+        Median over runs of the mean release duration at m dt [samples].
+    """
+
+    factor: int
+    ratio: float
+    interval: tuple[float, float]
+    runs: int
+    release_samples: float
+
+    @property
+    def moves(self) -> bool:
+        """Whether the interval excludes 1: the sampling sets part of k_eff."""
+        lo, hi = self.interval
+        return bool(np.isfinite(lo) and not lo <= 1 <= hi)
+
+
+def sampling_ratio(runs: list[GaugeRun], factor: int) -> SamplingRatio:
+    """k_eff of releases re-read every ``factor``-th sample, over the run's own, over runs.
+
+    Each run is its own control (the same packing, gauge and drive, only the sampling
+    differs), so the ratio is a within-run contrast and the runs' scatter of it is the noise.
+
+    Examples
+    --------
+    >>> runs = [GaugeRun("p", r, 1e3, {}, 1, 1, 1, 7, resampled={1: (10.0, 8.0), 4: (v, 2.0)})
+    ...         for r, v in enumerate((5.0, 5.5, 4.5))]
+    >>> s = sampling_ratio(runs, 4)
+    >>> round(s.ratio, 2), s.moves, s.release_samples
+    (0.5, True, 2.0)
+    """
+    pairs = [
+        (r.resampled[factor], r.resampled[1])
+        for r in runs
+        if factor in r.resampled and 1 in r.resampled
+    ]
+    ok = [(m, o) for m, o in pairs if m[0] > 0 and o[0] > 0]  # NaN compares False
+    ln = np.log([m[0] / o[0] for m, o in ok])
+    samples = float(np.median([m[1] for m, _ in ok])) if ok else math.nan
+    if ln.size == 0:
+        return SamplingRatio(factor, math.nan, (math.nan, math.nan), 0, samples)
+    centre = float(np.mean(ln))
+    if ln.size < 2:
+        return SamplingRatio(factor, math.exp(centre), (math.nan, math.nan), 1, samples)
+    half = float(student_t.ppf(0.5 + LEVEL / 2, ln.size - 1) * np.std(ln, ddof=1))
+    half /= math.sqrt(ln.size)
+    interval = (math.exp(centre - half), math.exp(centre + half))
+    return SamplingRatio(factor, math.exp(centre), interval, int(ln.size), samples)
+
+
 def release_range(runs: list[GaugeRun]) -> str:
     """``"lo–hi"`` of the runs' mean release durations in samples (``"n/a"`` without any)."""
     d = [r.release_samples for r in runs if np.isfinite(r.release_samples)]
@@ -265,7 +342,8 @@ PAPER_CLAIM = (
 SEPARATED = (
     "`scenes/sweeps/gauge_stiffness.toml` separates them: the stiffness at a fixed moving "
     "mass, sampled finely enough that a release spans ≥ 5 samples (its cost: `dragcell "
-    "sweep scenes/sweeps/gauge_stiffness.toml --list`; not run yet)."
+    "sweep scenes/sweeps/gauge_stiffness.toml --list`); the section judges it once it has "
+    "run at two stiffnesses."
 )
 
 
@@ -273,11 +351,16 @@ def _durations(runs: list[GaugeRun]) -> str:
     return release_range(runs)
 
 
+def _state(mine: list[RunPoint], sweep: str) -> str:
+    ran = any(p.sweep == sweep for p in mine)
+    return f"{sweep}: {progress(mine, sweep) if ran else 'not run'}"
+
+
 def _missing(mine: list[RunPoint], done: list[RunPoint], levels: dict) -> Section:
     have = ", ".join(f"{k:g}" for k in levels) or "none"
     why = (
         f"needs finished points at ≥ 2 gauge stiffnesses; finished: {have} N/m "
-        f"({progress(mine, SWEEP)})"
+        f"({'; '.join(_state(mine, sweep) for sweep in (SWEEP, SEPARATED_SWEEP))})"
         if mine
         else "no point of the gauge sweep was loaded"
     )
@@ -294,7 +377,7 @@ def _missing(mine: list[RunPoint], done: list[RunPoint], levels: dict) -> Sectio
     return Section(TITLE, f"Not measured yet: {why}.", (), rows)
 
 
-def _conditions(mine: list[RunPoint], done: list[RunPoint]) -> str:
+def _conditions(sweep: str, mine: list[RunPoint], done: list[RunPoint]) -> str:
     p, s = done[0], done[0].series()
     meta = p.record.get("metadata") or {}
     res = meta.get("gauge_resonance_hz")
@@ -304,7 +387,8 @@ def _conditions(mine: list[RunPoint], done: list[RunPoint]) -> str:
         return ", ".join(f"{v:g}" for v in sorted({q.axis(key) for q in done}))
 
     return (
-        f"Runs: {progress(mine, SWEEP)}.  Cell: {meta.get('count', '?')} disks, "
+        f"Runs: `scenes/sweeps/{sweep}.toml`, {progress(mine, sweep)}.  "
+        f"Cell: {meta.get('count', '?')} disks, "
         f"γ = {sc.disks.packing_fraction:g}, tracer a = "
         f"{1e2 * sc.tracer.diameter:g} cm, plate friction μ_b = "
         f"{sc.friction.substrate:g}, drive "
@@ -450,6 +534,11 @@ def measure(point: RunPoint) -> GaugeRun:
     mean = float(s.force.mean())
     drive_cm = 100 * s.duration * s.speed
     rel = point.releases()
+    resampled = {}
+    for m in COARSER:
+        av = avalanches.find_avalanches(s.force[::m], s.dt * m, kind="release")
+        k = avalanches.rate_peak(av) / s.speed if av.count else math.nan
+        resampled[m] = (k, av.mean_duration / (s.dt * m) if av.count else math.nan)
     return GaugeRun(
         point.id,
         _replica(point),
@@ -460,6 +549,7 @@ def measure(point: RunPoint) -> GaugeRun:
         rel.count / drive_cm,
         rel.mean_duration / s.dt,
         point.scene.gauge.moving_mass,
+        resampled,
     )
 
 
@@ -478,22 +568,38 @@ def follows(ci: tuple[float, float]) -> str:
     return "gauge" if has1 and not has0 else "medium" if has0 and not has1 else "open"
 
 
+def scan(points: list[RunPoint]) -> tuple[str, list[RunPoint], list[RunPoint]]:
+    """(sweep, its points, its finished points) of the scan the section judges.
+
+    The separated scan when it has finished points at two stiffnesses or more, else the
+    shipped one.
+    """
+    for sweep in (SEPARATED_SWEEP, SWEEP):
+        mine = [p for p in points if p.sweep == sweep]
+        done = finished(mine)
+        if len(by_value(done, STIFFNESS)) >= 2:
+            return sweep, mine, done
+    mine = [p for p in points if p.sweep in (SEPARATED_SWEEP, SWEEP)]
+    return SWEEP, mine, finished(mine)
+
+
 def section(points: list[RunPoint]) -> Section:
-    """Build the gauge-stiffness part of the results page from the gauge sweep's points.
+    """Build the gauge-stiffness part of the results page from the gauge scans' points.
 
     Parameters
     ----------
     points : list of RunPoint
-        Points of any sweeps; those of the ``"gauge"`` sweep are used.
+        Points of any sweeps; those of the ``"gauge_stiffness"`` sweep are judged when it has
+        run at two stiffnesses, else those of ``"gauge"``.
 
     Returns
     -------
     Section
         A table of k_eff, k_eff/k, <F>, std/<F> and releases per cm against k, the fit of q,
-        the figure ``keff_gauge`` and one verdict row per event kind.
+        k_eff re-read at coarser sampling, the figure ``keff_gauge`` and one verdict row per
+        event kind.
     """
-    mine = [p for p in points if p.sweep == SWEEP]
-    done = finished(mine)
+    sweep, mine, done = scan(points)
     levels = {k: [measure(p) for p in ps] for k, ps in by_value(done, STIFFNESS).items()}
     if len(levels) < 2:
         return _missing(mine, done, levels)
@@ -512,14 +618,53 @@ def section(points: list[RunPoint]) -> Section:
     }
     body = "\n\n".join(
         [
-            _conditions(mine, done),
+            _conditions(sweep, mine, done),
             _table(levels),
             _fit_text(fits, paired, problem, runs),
+            _sampling_text(runs, done[0].series()),
             _slope_text(slopes, runs, levels),
             _criterion(),
+            _superseded(points) if sweep == SEPARATED_SWEEP else "",
         ]
-    )
+    ).rstrip()
     return Section(TITLE, body, (("keff_gauge", _figure(levels, fits, paired, problem)),), rows)
+
+
+def _sampling_text(runs: list[GaugeRun], series) -> str:
+    dx = 1e3 * series.dt * series.speed  # [mm] of drive per sample
+    parts = []
+    for m in COARSER[1:]:
+        r = sampling_ratio(runs, m)
+        if not r.runs:
+            continue
+        lo, hi = r.interval
+        parts.append(
+            f"every {m}th sample ({m * dx:.3g} mm of drive; releases last "
+            f"{r.release_samples:.2g} samples): k_eff = {r.ratio:.2f}"
+            + (f", {100 * LEVEL:.0f}% [{lo:.2f}, {hi:.2f}]," if np.isfinite(lo) else "")
+            + f" × its value at {dx:.3g} mm ({r.runs} runs; "
+            + ("**the sampling sets part of it**" if r.moves else "within noise")
+            + ")"
+        )
+    if not parts:
+        return "**Sampling.** No run has releases at two samplings: not measured."
+    return (
+        "**Sampling.** Each run re-read at coarser sampling (every m-th sample, as a slower "
+        "logger would record it; the run is its own control), k_eff of releases over its "
+        f"value at the run's own {dx:.3g} mm, geometric mean and Student-t interval over "
+        "runs; it moves with the sampling when the interval excludes 1: " + "; ".join(parts) + "."
+    )
+
+
+def _superseded(points: list[RunPoint]) -> str:
+    old = finished([p for p in points if p.sweep == SWEEP])
+    if not old:
+        return ""
+    runs = [measure(p) for p in old]
+    return (
+        f"The shipped scan (`scenes/sweeps/gauge.toml`, {len(old)} runs) is superseded by "
+        f"this one and not judged: {design_problem(runs) or 'no design problem found'}."
+    )
 
 
 def _replica(p: RunPoint) -> int:

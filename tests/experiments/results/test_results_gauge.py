@@ -53,7 +53,9 @@ def _ramps(seed: int, stiffness: float, k_true: float, lengths=RESOLVED) -> Forc
     return ForceSeries(np.arange(SAMPLES) * DT, force, SPEED, "synthetic", {"k_run": k_run})
 
 
-def gauge_points(root, k_of, gauges=FIXED_MASS, replicas=2, lengths=RESOLVED) -> list[RunPoint]:
+def gauge_points(
+    root, k_of, gauges=FIXED_MASS, replicas=2, lengths=RESOLVED, sweep="gauge"
+) -> list[RunPoint]:
     """Finished gauge-sweep points with run files on disk, as load_points returns them.
 
     ``k_of(k)`` is the built-in K [N/m] at gauge stiffness k [N/m]; replica r is seed r.
@@ -78,7 +80,7 @@ def gauge_points(root, k_of, gauges=FIXED_MASS, replicas=2, lengths=RESOLVED) ->
                     "solver.dt_s": 1e-4,
                 }
             )
-            points.append(RunPoint("gauge", pid, "ok", {"scene": scene, "replica": r}, path, 0.0))
+            points.append(RunPoint(sweep, pid, "ok", {"scene": scene, "replica": r}, path, 0.0))
     return points
 
 
@@ -176,7 +178,8 @@ class TestSection:
         sec = rg.section(points)
         assert sec.figures == ()
         assert [r.verdict for r in sec.rows] == ["not measured", "not measured"]
-        assert "finished: 2000 N/m (2 of 3 points finished)" in sec.rows[0].note
+        state = "(gauge: 2 of 3 points finished; gauge_stiffness: not run)"
+        assert f"finished: 2000 N/m {state}" in sec.rows[0].note
 
     def test_no_gauge_point_is_not_measured(self):
         other = RunPoint("packing", "x_r0", "ok", {"scene": {}}, None, 0.0)
@@ -185,6 +188,45 @@ class TestSection:
             sec = rg.section(pts)
             assert {r.verdict for r in sec.rows} == {"not measured"}
         assert "0 of 1 points finished" in rg.section([pending]).body
+
+
+class TestSampling:
+    def test_resolved_ramps_give_the_same_k_eff_at_4x_coarser_sampling(self, tmp_path):
+        # Limit case: ramps 20-40 samples long are straight lines at any sampling, so a
+        # release's size / duration is its slope whatever the sampling; only the corners move,
+        # by at most one coarse interval in L/m >= 5 of them, and the half-sample mode over
+        # ~100 releases per run takes the bulk, not the corners: 10 % is that corner bound
+        # halved, and the interval (4 runs, per-run contrast) must hold 1.
+        runs = [
+            rg.measure(p)
+            for p in gauge_points(tmp_path, lambda k: 80.0, replicas=1, lengths=(20, 40))
+        ]
+        s = rg.sampling_ratio(runs, 4)
+        assert s.runs == 4 and s.ratio == pytest.approx(1.0, abs=0.1)
+        assert not s.moves, s
+
+    def test_unresolved_releases_lose_rate_when_read_coarser(self, tmp_path):
+        # Planted effect: up and down ramps of 1-2 samples; read every 4th sample a release
+        # spans >= one 4-sample interval but falls at most one cycle's excursion, <= 2 K v dt
+        # (1 + 0.2 e), so its rate is <= ~K v / 2: the ratio must be well below 1 and the
+        # interval must exclude it.
+        runs = [rg.measure(p) for p in gauge_points(tmp_path, lambda k: 80.0, lengths=(1, 3))]
+        s = rg.sampling_ratio(runs, 4)
+        assert s.ratio < 0.75 and s.moves, s
+        assert (
+            "**the sampling sets part of it**"
+            in rg.section(gauge_points(tmp_path / "s", lambda k: 80.0, lengths=(1, 3))).body
+        )
+
+    def test_the_separated_scan_is_judged_and_the_shipped_one_is_superseded(self, tmp_path):
+        # The shipped scan (mass in step, short releases) beside a separated one whose K is
+        # independent of k: the rows must be the separated scan's (agree), not "not judged".
+        old = gauge_points(tmp_path / "old", lambda k: 80.0, gauges=GAUGES, lengths=SHORT)
+        new = gauge_points(tmp_path / "new", lambda k: 80.0, sweep="gauge_stiffness")
+        sec = rg.section(old + new)
+        assert {r.verdict for r in sec.rows} == {"agree"}, [r.dem for r in sec.rows]
+        assert "`scenes/sweeps/gauge_stiffness.toml`" in sec.body
+        assert "superseded by this one and not judged: confounded" in sec.body
 
 
 class TestFollows:
