@@ -4,20 +4,24 @@ The sweeps put the same packings (seeds) at every value of their axis, so two ru
 are not independent replicas: the packing's offset is common to both.  :func:`cluster_bootstrap`
 resamples whole seeds (clusters, blocks) with replacement, so its interval carries the
 seed-to-seed scatter once and not as if each run brought its own; with a median as the
-statistic it is a robust centre of a heavy-tailed quantity (Delta x_c).  :func:`holm` is Holm's
-step-down correction of several p-values, the family-wise rule of the results page.
+statistic it is a robust centre of a heavy-tailed quantity (Delta x_c).  :func:`paired_slope`
+is the common slope of y against x with one intercept per packing (the fixed-effects estimator
+of a blocked design, :class:`Slope`).  :func:`holm` is Holm's step-down correction of several
+p-values, the family-wise rule of the results page.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike
+from scipy.stats import t as student_t
 
 from ._validate import samples
-from .errors import require
+from .errors import InputError, require
 
 
 @dataclass(frozen=True)
@@ -158,6 +162,77 @@ class Holm:
     adjusted: np.ndarray
     reject: np.ndarray
     alpha: float
+
+
+@dataclass(frozen=True)
+class Slope:
+    """Common slope of y against x with one intercept per group (paired design).
+
+    Attributes
+    ----------
+    slope, err : float
+        dy/dx and its standard error [unit of y / unit of x] (NaN error without residual dof).
+    dof : int
+        Residual degrees of freedom, runs - groups - 1 [-].
+    half_width : float
+        Half-width of the interval at the fit's level, t_dof * err [unit of y / unit of x].
+    """
+
+    slope: float
+    err: float
+    dof: int
+    half_width: float
+
+    @property
+    def within_noise(self) -> bool:
+        """Whether the interval contains 0 (False when it cannot be formed)."""
+        return bool(np.isfinite(self.half_width) and abs(self.slope) <= self.half_width)
+
+
+def paired_slope(x: ArrayLike, y: ArrayLike, group: ArrayLike, level: float = 0.95) -> Slope:
+    """Fit y = a_g + b x: one slope, one intercept per group (e.g. per packing).
+
+    Parameters
+    ----------
+    x, y : (n,) array_like
+        Abscissa and ordinate of every run [any units].
+    group : (n,) array_like
+        Label of each run's group (its packing); x and y are centred within each group.
+    level : float
+        Confidence level of the half-width [-].
+
+    Returns
+    -------
+    Slope
+        b with its standard error from the within-group residuals, n - groups - 1 dof.
+
+    Notes
+    -----
+    A sweep that puts the same packings at every x shares a packing's offset among its runs;
+    removing it (the fixed-effects estimator) leaves the scatter that is not shared, the noise
+    against which a change with x is judged.
+
+    Examples
+    --------
+    >>> s = paired_slope([0, 1, 2, 0, 1, 2], [1.0, 1.5, 2.0, 3.0, 3.5, 4.0], [0, 0, 0, 1, 1, 1])
+    >>> round(s.slope, 12), s.dof
+    (0.5, 3)
+    """
+    x, y, g = (np.asarray(v) for v in (x, y, group))
+    xc, yc = x.astype(float).copy(), y.astype(float).copy()
+    for label in np.unique(g):
+        sel = g == label
+        xc[sel] -= xc[sel].mean()
+        yc[sel] -= yc[sel].mean()
+    sxx = float(np.sum(xc * xc))
+    if sxx == 0:
+        raise InputError("paired_slope needs x to vary within at least one group")
+    b = float(np.sum(xc * yc) / sxx)
+    dof = int(x.size - np.unique(g).size - 1)
+    if dof < 1:
+        return Slope(b, math.nan, max(dof, 0), math.nan)
+    err = math.sqrt(float(np.sum((yc - b * xc) ** 2)) / dof / sxx)
+    return Slope(b, err, dof, float(student_t.ppf(0.5 + level / 2, dof) * err))
 
 
 def holm(pvalues: ArrayLike, alpha: float = 0.05) -> Holm:

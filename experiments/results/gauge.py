@@ -38,6 +38,7 @@ from scipy.stats import t as student_t
 from analysis import avalanches
 from analysis.errors import InputError
 from analysis.exponents import PowerLawInterval, power_law_interval
+from analysis.inference import Slope, paired_slope
 from analysis.series import GF
 from analysis.stats import mean_sem
 from experiments.comparison.run_points import RunPoint
@@ -101,31 +102,6 @@ class GaugeRun:
     resampled: dict[int, tuple[float, float]] = field(default_factory=dict)
 
 
-@dataclass(frozen=True)
-class Slope:
-    """Common slope of y against x with one intercept per group (paired design).
-
-    Attributes
-    ----------
-    slope, err : float
-        dy/dx and its standard error [unit of y / unit of x] (NaN error without residual dof).
-    dof : int
-        Residual degrees of freedom, runs - groups - 1 [-].
-    half_width : float
-        Half-width of the ``LEVEL`` interval, t_dof * err [unit of y / unit of x].
-    """
-
-    slope: float
-    err: float
-    dof: int
-    half_width: float
-
-    @property
-    def within_noise(self) -> bool:
-        """Whether the interval contains 0 (False when it cannot be formed)."""
-        return bool(np.isfinite(self.half_width) and abs(self.slope) <= self.half_width)
-
-
 def stiffness_exponent(stiffness: ArrayLike, k_eff: ArrayLike) -> PowerLawInterval:
     """Fit k_eff = A k^q to the per-stiffness means and give the interval of q.
 
@@ -156,50 +132,6 @@ def stiffness_exponent(stiffness: ArrayLike, k_eff: ArrayLike) -> PowerLawInterv
     True
     """
     return power_law_interval(stiffness, k_eff, level=LEVEL, n_boot=0)
-
-
-def paired_slope(x: ArrayLike, y: ArrayLike, group: ArrayLike) -> Slope:
-    """Fit y = a_g + b x: one slope, one intercept per group (e.g. per packing).
-
-    Parameters
-    ----------
-    x, y : (n,) array_like
-        Abscissa and ordinate of every run [any units].
-    group : (n,) array_like
-        Label of each run's group (its packing); x and y are centred within each group.
-
-    Returns
-    -------
-    Slope
-        b with its standard error from the within-group residuals, n - groups - 1 dof.
-
-    Notes
-    -----
-    The gauge sweep puts the same packings at every k, so a packing's offset is common to its
-    runs; removing it (the fixed-effects estimator) leaves the scatter that is not shared, the
-    noise against which a change with k is judged.
-
-    Examples
-    --------
-    >>> s = paired_slope([0, 1, 2, 0, 1, 2], [1.0, 1.5, 2.0, 3.0, 3.5, 4.0], [0, 0, 0, 1, 1, 1])
-    >>> round(s.slope, 12), s.dof
-    (0.5, 3)
-    """
-    x, y, g = (np.asarray(v) for v in (x, y, group))
-    xc, yc = x.astype(float).copy(), y.astype(float).copy()
-    for label in np.unique(g):
-        sel = g == label
-        xc[sel] -= xc[sel].mean()
-        yc[sel] -= yc[sel].mean()
-    sxx = float(np.sum(xc * xc))
-    if sxx == 0:
-        raise InputError("paired_slope needs x to vary within at least one group")
-    b = float(np.sum(xc * yc) / sxx)
-    dof = int(x.size - np.unique(g).size - 1)
-    if dof < 1:
-        return Slope(b, math.nan, max(dof, 0), math.nan)
-    err = math.sqrt(float(np.sum((yc - b * xc) ** 2)) / dof / sxx)
-    return Slope(b, err, dof, float(student_t.ppf(0.5 + LEVEL / 2, dof) * err))
 
 
 @dataclass(frozen=True)

@@ -35,7 +35,19 @@ from experiments.comparison.verdicts import Row, Verdict
 from experiments.report.page import write_report
 from experiments.sweeps.layout import Status, read_summary
 
-from . import calibration, causes, friction, gauge, mu_b, mu_scale, onset, packing, rate, tracer
+from . import (
+    calibration,
+    causes,
+    friction,
+    gauge,
+    long_runs,
+    mu_b,
+    mu_scale,
+    onset,
+    packing,
+    rate,
+    tracer,
+)
 from .section import Section, finished, md_table
 
 #: The programme's sweeps, in page order: name -> what it measures.
@@ -46,14 +58,16 @@ SWEEPS = {
     "packing_onset": "gamma sweep through the onset",
     "tracer": "tracer-size sweep",
     "gauge": "k_eff against the gauge",
-    "gauge_stiffness": "k_eff against the gauge stiffness at a fixed moving mass (not run yet)",
+    "gauge_stiffness": "k_eff against the gauge stiffness at a fixed moving mass",
+    "long_runs": "three 120 cm runs: where <F> levels off",
 }
 #: A section builder: the points of every sweep loaded -> its part of the page.
 SectionBuilder = Callable[[list[RunPoint]], Section]
 #: Section builders of the points, in page order (the rate study's section, which reads its
-#: own directory, is placed fourth when given).
+#: own directory, is placed fifth when given).
 SECTIONS: tuple[SectionBuilder, ...] = (
     friction.section,
+    long_runs.section,
     packing.section,
     mu_scale.section,
     onset.section,
@@ -117,7 +131,7 @@ def write_results(
     points = load_points(list(dirs.values())) if dirs else []
     built = [build(points) for build in sections]
     if rate_dir is not None:
-        built.insert(min(3, len(built)), rate.section(Path(rate_dir)))
+        built.insert(min(4, len(built)), rate.section(Path(rate_dir)))
     with replacing_dir(out, force=force) as tmp:
         for section in built:
             for stem, fig in section.figures:

@@ -29,6 +29,7 @@ from scipy.stats import t as student_t
 
 from analysis.errors import InputError, require
 from analysis.exponents import LocalSlope, PowerLawInterval, local_slopes, power_law_interval
+from analysis.inference import Slope, paired_slope
 from analysis.series import GF
 from analysis.stats import density_histogram, mean_sem
 from analysis.tails import tail_shape
@@ -36,7 +37,6 @@ from experiments.comparison.run_points import RunPoint
 from experiments.comparison.verdicts import Row, Verdict
 from experiments.sweeps.grid import SIZE
 
-from .gauge import Slope, paired_slope
 from .section import (
     Section,
     by_value,

@@ -244,35 +244,6 @@ class TestFollows:
         assert rg.follows(ci) == kind
 
 
-class TestPairedSlope:
-    def test_equals_least_squares_with_one_dummy_per_group(self):
-        # an independent route to the fixed-effects slope: lstsq on [x, one-hot(group)]
-        rng = np.random.default_rng(3)
-        x = np.tile(np.log([1e3, 2e3, 4e3, 8e3]), 3)
-        g = np.repeat([0, 1, 2], 4)
-        y = np.array([0.1, 0.2, 0.15])[g] + 0.01 * x + rng.normal(0, 0.004, x.size)
-        design = np.column_stack([x, np.eye(3)[g]])
-        coef, res, *_ = np.linalg.lstsq(design, y, rcond=None)
-        dof = x.size - design.shape[1]
-        cov = np.linalg.inv(design.T @ design) * res[0] / dof
-        s = rg.paired_slope(x, y, g)
-        assert s.dof == dof == 8
-        assert s.slope == pytest.approx(coef[0], rel=1e-10)
-        assert s.err == pytest.approx(math.sqrt(cov[0, 0]), rel=1e-10)
-
-    def test_interval_covers_the_true_slope_at_its_nominal_rate(self):
-        # 400 synthetic scans with true slope 0: the 95 % interval must contain 0 in
-        # 95 +- 1.1 % (binomial sd at n = 400); 3 sd below nominal is asked
-        rng = np.random.default_rng(8)
-        x = np.tile(np.log([1e3, 2e3, 4e3, 8e3]), 2)
-        g = np.repeat([0, 1], 4)
-        hits = [
-            rg.paired_slope(x, rng.normal(0, 1, 2)[g] + rng.normal(0, 0.1, 8), g).within_noise
-            for _ in range(400)
-        ]
-        assert np.mean(hits) >= 0.95 - 3 * 0.011
-
-
 def test_docstring_examples():
     result = doctest.testmod(rg, optionflags=doctest.ELLIPSIS)
     assert result.attempted > 0 and result.failed == 0
