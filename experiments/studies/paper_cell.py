@@ -30,9 +30,10 @@ Observables (:func:`observables`): <F>, std(F), the KS distance of P(F/<F>) (the
 ln(dx_c / d) -- dx_c is heavy-tailed over runs, so its paired bias is taken in the log, which
 a few long runs cannot carry (``issues show 21``) --, the excess CV of P(F/<F>) above <F> (the
 tail the page judges), the mean release size and length (in drive) and the excess CV of the
-release sizes (the event tail), the spectral exponent; ``dx_c`` [m] and ``release_samples``
-(the mean release in samples, which says whether the sampling resolves them) are kept
-unjudged.
+release sizes (the event tail), ln k_eff (the paper's peak release rate over v: against the
+iterations and the step it measures the solver's part in k_eff), the spectral exponent;
+``dx_c`` [m] and ``release_samples`` (the mean release in samples, which says whether the
+sampling resolves them) are kept unjudged.
 """
 
 from __future__ import annotations
@@ -68,6 +69,7 @@ STATISTICAL = (
     "release_size",
     "release_length",
     "release_size_cv",
+    "ln_k_eff",
     "psd_exponent",
 )
 TITLES = {
@@ -78,6 +80,7 @@ TITLES = {
     "release_size": "release [mN]",
     "release_length": "release [mm]",
     "release_size_cv": "release CV",
+    "ln_k_eff": "ln k_eff",
     "psd_exponent": "exponent",
     "ks": "KS ratio",
     "mean_overlap": "overlap [um]",
@@ -144,7 +147,10 @@ def observables(force: np.ndarray, dx: float, scene: Scene) -> dict[str, float]:
         of C(x)); ``tail_cv`` [-] (excess CV of F/<F> above 1, 1 = exponential tail:
         :func:`analysis.tails.tail_shape`); ``release_size`` [N], ``release_length`` [m] (mean
         size and drive of the releases), ``release_size_cv`` [-] (excess CV of size / mean size
-        above 1) and ``release_samples`` [-] (mean release in samples); ``psd_exponent`` [-]
+        above 1) and ``release_samples`` [-] (mean release in samples); ``ln_k_eff`` [-] =
+        ln(k_eff / 1 N/m), k_eff the paper's peak release rate over the drive speed
+        (:func:`analysis.avalanches.rate_peak` of releases in drive units: what the solver's
+        compliance and the time step could set, ``issues show 21``); ``psd_exponent`` [-]
         (log-log slope of P(q) in :func:`band`).  NaN where a statistic has too little.
     """
     d = mean_diameter(scene)
@@ -152,6 +158,7 @@ def observables(force: np.ndarray, dx: float, scene: Scene) -> dict[str, float]:
     dx_c = correlation.correlation_time(correlation.autocorrelation(force, dx)).t_c
     av = avalanches.find_avalanches(force, dx)
     size = av.size.mean() if av.size.size else math.nan
+    k_eff = avalanches.rate_peak(av) if av.size.size else math.nan  # [N/m]: dx is drive
     nperseg = min(force.size, max(16, int(round(SEGMENT_D * d / dx))))
     fit = spectra.spectral_exponent(spectra.power_spectrum(force, dx, nperseg=nperseg), band(scene))
     return {
@@ -162,6 +169,7 @@ def observables(force: np.ndarray, dx: float, scene: Scene) -> dict[str, float]:
         "release_size": float(size),
         "release_length": float(av.duration.mean()) if av.size.size else math.nan,
         "release_size_cv": _excess_cv(av.size),
+        "ln_k_eff": float(np.log(k_eff)) if k_eff > 0 else math.nan,
         "psd_exponent": float(fit.exponent),
         "dx_c": float(dx_c),
         "release_samples": float(av.duration.mean() / dx) if av.size.size else math.nan,

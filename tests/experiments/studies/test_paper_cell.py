@@ -165,6 +165,20 @@ class TestObservables:
         )
         assert obs["tail_cv"] == pytest.approx(math.sqrt(math.pi / 2 - 1), abs=0.15)
 
+    def test_k_eff_of_a_sawtooth_is_its_release_slope(self, paper):
+        # truth: releases fall linearly at K = 40 N/m of drive over 5-12 samples (rises at a
+        # tenth of it), so every release's rate is K and the peak over v is K exactly, up to
+        # the first and last sample of each ramp: 2 %
+        dx = paper_cell.sample_spacing(paper)
+        rng = np.random.default_rng(5)
+        steps = []
+        while len(steps) < 6000:
+            n = int(rng.integers(5, 13))
+            steps += [4.0 * dx] * (10 * n) + [-40.0 * dx] * n
+        force = 0.1 + np.cumsum(steps[:6000])
+        obs = paper_cell.observables(force, dx, paper)
+        assert obs["ln_k_eff"] == pytest.approx(math.log(40.0), abs=0.02)
+
 
 class TestPairedFamilies:
     def test_no_effect_stays_within_noise_on_every_observable(self, table):
@@ -180,6 +194,8 @@ class TestPairedFamilies:
         assert row["mean_bias"] == pytest.approx(0.5 * table["reference"]["mean"], rel=0.1)
         for k in ("ln_dx_c", "tail_cv", "release_length", "psd_exponent"):
             assert row[f"{k}_ok"], k
+        # rates scale with the force: ln k_eff moves by ln 1.5 (within 4 se of its estimate)
+        assert row["ln_k_eff_bias"] == pytest.approx(math.log(1.5), abs=4 * row["ln_k_eff_se"])
 
     def test_a_planted_longer_correlation_is_caught_in_ln_dx_c(self, table):
         # truth: ln 2 = 0.69 against a seed-to-seed spread of ln dx_c of ~0.3
