@@ -1,12 +1,17 @@
 """Ageing, measured the way the friction literature does: slide-hold-slide.
 
-Geng & Behringer ascribe the logarithmic growth of <F> with the drive rate (0.18 <F> per
-decade) to ageing of the force network.  The direct test of ageing is the slide-hold-slide
-protocol of rock and granular friction (Dieterich 1972; Marone, Annu. Rev. Earth Planet. Sci.
-26, 643, 1998): drive to steady sliding, stop the drive for a hold time t_w, restart, and
-record the force peak on restart against t_w.  An ageing contact network strengthens while
-it rests, and the peak grows ~ log t_w; rigid Coulomb contacts (the DEM's) do not age, and the
-peak should not depend on t_w.
+Geng & Behringer trace the logarithmic growth of <F> with the drive rate (0.18 <F> per
+decade) to slow relaxation of the force network: after Hartley et al., whose sheared and then
+stopped photoelastic network weakened logarithmically over hours, their model's thresholds
+*decay* as 1 - log t / log t_0 (Sec. IV), so a slower drive meets weaker chains.  The direct
+test of any time dependence of the network is the slide-hold-slide protocol of rock and
+granular friction (Dieterich 1972; Marone, Annu. Rev. Earth Planet. Sci. 26, 643, 1998):
+drive to steady sliding, stop the drive for a hold time t_w, restart, and record the force
+peak on restart against t_w -- and, as Hartley et al. did, the force the stopped network
+still holds at the end of the hold.  Dieterich ageing (contacts strengthening at rest) makes
+the peak grow ~ log t_w; the paper's relaxation makes the held force and the peak fall
+~ log t_w; rigid Coulomb contacts (the DEM's) carry no state, and neither should depend on
+t_w.
 
 :func:`slide_hold_slide` runs the protocol on a scene: one slide from the prepared packing,
 then, for each t_w, a copy of the *same* sheared state (a :class:`~dem_cell.loop.State`) held
@@ -14,14 +19,16 @@ for t_w and restarted, so the holds differ in t_w only.  The noise a peak is jud
 the spread of the largest force in windows of the same length during the steady slide: a
 change of the peak with t_w inside it is an ordinary fluctuation.  A restart from rest may
 overshoot the steady level whatever t_w (every contact sticks at once): that overshoot is
-reported (:attr:`SlideHoldSlide.excess`) but it is not ageing; its growth with t_w is
-(:attr:`SlideHoldSlide.change`).  :func:`protocol_cost` estimates the cost
+reported (:attr:`SlideHoldSlide.excess`) but it is not ageing; its change with t_w is
+(:attr:`SlideHoldSlide.change`), and the held force's is
+(:attr:`SlideHoldSlide.relaxation_change`).  :func:`protocol_cost` estimates the cost
 before a run (``dem_cell.cost``).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -55,6 +62,12 @@ class SlideHoldSlide:
         Length of a restart window [s].
     slope : float
         Least-squares d(peak)/d log10 t_w [N per decade] (NaN with fewer than 2 holds).
+    stopped : float
+        Gauge force when the plate stopped, the same for every hold [N] (NaN if not recorded).
+    held : (m,) ndarray
+        Gauge force at the end of each hold [N]: what the resting network still holds.
+    relaxation : float
+        Least-squares d(held)/d log10 t_w [N per decade] (NaN with fewer than 2 holds).
     """
 
     hold: np.ndarray
@@ -65,6 +78,9 @@ class SlideHoldSlide:
     windows: int
     window: float
     slope: float
+    stopped: float = float("nan")
+    held: np.ndarray = field(default_factory=lambda: np.array([]))
+    relaxation: float = float("nan")
 
     @property
     def excess(self) -> np.ndarray:
@@ -83,6 +99,17 @@ class SlideHoldSlide:
     def flat(self) -> bool:
         """No ageing: the peak changes over the holds by at most 2 ``noise``."""
         return bool(abs(self.change) <= 2 * self.noise)
+
+    @property
+    def decades(self) -> float:
+        """Decades of t_w the positive holds span [-] (NaN with fewer than 2)."""
+        positive = self.hold[self.hold > 0]
+        return float(np.log10(positive.max() / positive.min())) if positive.size >= 2 else math.nan
+
+    @property
+    def relaxation_change(self) -> float:
+        """Change of the held force over the holds, relaxation x decades of t_w [N]."""
+        return float(self.relaxation * self.decades)
 
 
 class _Gauge:
@@ -139,17 +166,14 @@ def slide_hold_slide(
     n_win = steady.size // per_window
     maxima = steady[: n_win * per_window].reshape(n_win, per_window).max(axis=1)
     state = sim.state()
-    peaks = []
+    peaks, held = [], []
     for hold in t_w:
-        again, after = Simulation(scene, state), _Gauge(sample_steps)
-        again.hold(round(hold / dt))
+        again, resting, after = Simulation(scene, state), _Gauge(sample_steps), _Gauge(sample_steps)
+        again.hold(round(hold / dt), [resting])
+        held.append(resting.force[-1] if resting.force else gauge.force[-1])
         again.run(per_window * sample_steps, [after])
         peaks.append(max(after.force))
-    peaks = np.asarray(peaks)
-    slope = np.nan
-    positive = t_w > 0
-    if np.unique(t_w[positive]).size >= 2:
-        slope = float(np.polyfit(np.log10(t_w[positive]), peaks[positive], 1)[0])
+    peaks, held = np.asarray(peaks), np.asarray(held)
     return SlideHoldSlide(
         t_w,
         peaks,
@@ -158,8 +182,19 @@ def slide_hold_slide(
         float(maxima.std(ddof=1)),
         int(n_win),
         per_window * sample_steps * dt,
-        slope,
+        _per_decade(t_w, peaks),
+        float(gauge.force[-1]),
+        held,
+        _per_decade(t_w, held),
     )
+
+
+def _per_decade(t_w: np.ndarray, values: np.ndarray) -> float:
+    """Least-squares slope of ``values`` against log10 t_w over the positive holds."""
+    positive = t_w > 0
+    if np.unique(t_w[positive]).size < 2:
+        return math.nan
+    return float(np.polyfit(np.log10(t_w[positive]), values[positive], 1)[0])
 
 
 def _holds(holds, window: float) -> np.ndarray:

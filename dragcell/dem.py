@@ -243,7 +243,12 @@ def slide_hold_slide_command(args: argparse.Namespace) -> int:
     r = slide_hold_slide(
         scene, args.holds, slide=args.slide_s, window=args.window_s, sample_steps=args.sample_steps
     )
-    data = asdict(r) | {"change": r.change, "flat": r.flat, "excess": r.excess}
+    data = asdict(r) | {
+        "change": r.change,
+        "flat": r.flat,
+        "excess": r.excess,
+        "relaxation_change": r.relaxation_change,
+    }
     data["units"] = {
         "hold": "s",
         "peak": "N",
@@ -254,13 +259,20 @@ def slide_hold_slide_command(args: argparse.Namespace) -> int:
         "slope": "N/decade",
         "change": "N",
         "excess": "N",
+        "stopped": "N",
+        "held": "N",
+        "relaxation": "N/decade",
+        "relaxation_change": "N",
     }
     data["scene"] = str(args.scene)
     data["overrides"] = args.overrides
+    data["scene_table"] = scene.table
     write_atomic(args.out, json.dumps(jsonable(data), indent=1))
     print(
         f"wrote {args.out}: peak change over the holds {r.change:.3g} N against noise "
-        f"{r.noise:.3g} N: " + ("flat (no ageing)" if r.flat else "grows with t_w (ageing)")
+        f"{r.noise:.3g} N: "
+        + ("flat" if r.flat else "changes with t_w")
+        + f"; held force changes by {r.relaxation_change:.3g} N over the holds"
     )
     return 0
 

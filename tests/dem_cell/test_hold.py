@@ -42,6 +42,10 @@ class TestSlideHoldSlide:
         assert r.windows >= 4 and r.noise > 0
         assert abs(r.peak[1] - r.peak[0]) <= 0.01 * r.noise
         assert r.flat and abs(r.change) <= 0.01 * r.noise
+        # ... and the resting network holds the same force after either hold (no relaxation,
+        # the paper's mechanism): to the same 1 % of the noise
+        assert r.held.shape == (2,) and np.isfinite(r.stopped)
+        assert abs(r.relaxation_change) <= 0.01 * r.noise
 
     def test_an_ageing_peak_is_not_flat(self):
         # The estimator on a known ageing law: peak = 10 mN + 2 mN per decade of t_w over
@@ -52,6 +56,17 @@ class TestSlideHoldSlide:
         )
         assert r.change == pytest.approx(0.006) and not r.flat
         np.testing.assert_allclose(r.excess, 0.001 + 0.002 * np.log10(holds))
+
+    def test_a_relaxing_network_is_measured_with_its_sign(self):
+        # The paper's mechanism (thresholds decaying ~ log t, after Hartley et al.): the held
+        # force falls 1.5 mN per decade over three decades, the peak with it.
+        holds = np.array([0.3, 3.0, 30.0, 300.0])
+        held = 0.01 - 0.0015 * np.log10(holds / 0.3)
+        r = SlideHoldSlide(
+            holds, held + 0.001, 0.01, 0.011, 0.0005, 20, 1.0, -0.0015, 0.01, held, -0.0015
+        )
+        assert r.decades == pytest.approx(3.0)
+        assert r.relaxation_change == pytest.approx(-0.0045) and not r.flat
 
     def test_bad_input(self, scene_factory):
         with pytest.raises(ValueError, match="holds"):
@@ -109,3 +124,13 @@ class TestCommand:
             ]
         )
         assert rc == 2 and "exists" in capsys.readouterr().err
+
+    def test_writes_units_and_the_scene_that_made_it(self, tiny_scene, tmp_path):
+        from dragcell.cli import main
+
+        out = tmp_path / "r.json"
+        args = ["slide-hold-slide", str(tiny_scene), "--holds", "0.05", "0.2"]
+        assert main([*args, "--slide-s", "0.8", "--window-s", "0.1", "--out", str(out)]) == 0
+        data = json.loads(out.read_text())
+        assert data["units"]["held"] == "N" and data["units"]["relaxation"] == "N/decade"
+        assert len(data["held"]) == 2 and data["scene_table"]["solver"]["dt_s"] > 0
