@@ -9,13 +9,17 @@ Two measurements the lab cannot make and the DEM can:
   fraction it is a candidate for gamma_c from the contact network.  It needs runs with several
   snapshots; the sweep it reads is :data:`SPLIT_SWEEP` (``scenes/sweeps/packing_onset.toml``,
   a snapshot every 5 s).
-- *Ageing* (:mod:`dem_cell.hold`): slide-hold-slide, the restart peak against the hold time.
-  The page gives its cost in the paper cell and the tiny scene's result; the paper cell has
-  not been run.
+- *Ageing or relaxation at rest* (:mod:`dem_cell.hold`, :func:`ageing_section`):
+  slide-hold-slide, the restart peak and the force the resting network still holds against
+  the hold time, read from the JSON files ``dragcell slide-hold-slide`` writes (the page reads
+  them from ``RUNS/ageing/*.json``), judged against the paper's mechanism for its rate growth
+  (thresholds decaying ~ log t, 0.18 <F> per decade).
 """
 
 from __future__ import annotations
 
+import json
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -28,9 +32,10 @@ from analysis.onset import MIN_BOOT_BLOCKS, Interval
 from analysis.percolation import span_onset
 from analysis.series import GF
 from analysis.stats import mean_sem
-from dem_cell.hold import protocol_cost
+from dem_cell.hold import SlideHoldSlide, protocol_cost
 from dem_cell.load_paths import run_load_split
 from dem_cell.scene import load_scene
+from experiments.comparison.paper import PAPER_RATE_PER_DECADE
 from experiments.comparison.run_points import RunPoint
 
 from .section import Section, figure, finished, md_table, note_on, progress
@@ -38,9 +43,12 @@ from .section import Section, figure, finished, md_table, note_on, progress
 #: The sweep whose snapshots the load split reads.
 SPLIT_SWEEP = "packing_onset"
 #: The slide-hold-slide protocol priced for the paper cell: slide, holds, restart window [s].
-PAPER_PROTOCOL = {"slide": 20.0, "holds": (1.0, 10.0, 100.0, 1000.0), "window": 1.0}
+PAPER_PROTOCOL = {"slide": 20.0, "holds": (0.3, 3.0, 30.0, 300.0), "window": 1.0}
 PAPER_SCENE = Path(__file__).resolve().parents[2] / "scenes" / "paper.toml"
-TITLE = "Causes, measured: where the drag goes, and ageing"
+TITLE = "Causes, measured: where the drag goes"
+AGEING_TITLE = "Causes, measured: ageing and relaxation at rest (slide-hold-slide)"
+#: Where the page's runs directory keeps the slide-hold-slide results.
+AGEING_DIR = "ageing"
 
 
 @dataclass(frozen=True)
@@ -303,7 +311,7 @@ def _network_figure(split: SplitRuns, onset, gamma_c: Interval | None):
 
 
 def section(points: list[RunPoint]) -> Section:
-    """Return the causes section: the load split of the snapshot sweep, and ageing's cost."""
+    """Return the causes section: the load split of the snapshot sweep."""
     split = split_runs([p for p in points if p.sweep == SPLIT_SWEEP])
     fig = None
     if split.n:
@@ -320,13 +328,6 @@ def section(points: list[RunPoint]) -> Section:
             f"({progress(points, SPLIT_SWEEP)}); `dem_cell.load_paths.run_load_split(RUN.h5)` "
             "gives it per run."
         )
-    cost = protocol_cost(
-        load_scene("scenes/paper.toml"),
-        PAPER_PROTOCOL["holds"],
-        slide=PAPER_PROTOCOL["slide"],
-        window=PAPER_PROTOCOL["window"],
-    )
-    holds = " ".join(f"{h:g}" for h in PAPER_PROTOCOL["holds"])
     body = "\n\n".join(
         [
             "**Where the drag goes** (`dem_cell.load_paths`, docs/dem_cell.md).  Snapshot by "
@@ -338,15 +339,168 @@ def section(points: list[RunPoint]) -> Section:
             "fraction of snapshots in which the strong cluster touches a ring: its rise with γ "
             "is a microscopic candidate for γ_c.",
             split_text,
-            "**Ageing** (`dem_cell.hold`, `dragcell slide-hold-slide`).  Drive, stop the plate "
-            "for t_w, restart, record the force peak against t_w (Dieterich; Marone 1998).  The "
-            "paper ascribes its 0.18 <F> per decade to ageing; rigid Coulomb contacts carry no "
-            "state, so the DEM's peak should not grow with t_w.  On the tiny scene "
-            "(tests/dem_cell/test_hold.py) the restart peaks after 0.05 s and 1 s holds agree to "
-            "1e-8 N against a 0.6 mN spread of the force's window maxima: flat.  In the paper "
-            f"cell (`dragcell slide-hold-slide scenes/paper.toml --holds {holds} --slide-s "
-            f"{PAPER_PROTOCOL['slide']:g} --window-s {PAPER_PROTOCOL['window']:g}`) the estimate "
-            f"is {cost.steps} steps, ~{cost.core_hours:.2g} core-hours; not run yet.",
         ]
     )
     return Section(TITLE, body, (("network", fig),) if fig is not None else ())
+
+
+def read_ageing(path: Path) -> tuple[SlideHoldSlide, dict]:
+    """Read one ``dragcell slide-hold-slide`` result: the protocol's numbers and its scene."""
+    try:
+        data = json.loads(Path(path).read_text())
+        r = SlideHoldSlide(
+            np.asarray(data["hold"], float),
+            np.asarray(data["peak"], float),
+            float(data["steady"]),
+            float(data["steady_peak"]),
+            float(data["noise"]),
+            int(data["windows"]),
+            float(data["window"]),
+            float(data["slope"]),
+            float(data["stopped"]),
+            np.asarray(data["held"], float),
+            float(data["relaxation"]),
+        )
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise InputError(f"{path}: not a slide-hold-slide result ({exc})") from None
+    return r, data.get("scene_table") or {}
+
+
+def ageing_section(paths: list[Path]) -> Section:
+    """Return the slide-hold-slide section: restart peaks and held forces against t_w.
+
+    Parameters
+    ----------
+    paths : list of Path
+        Result files of ``dragcell slide-hold-slide`` (one packing each); none gives the
+        protocol's cost and command.
+
+    Returns
+    -------
+    Section
+        Per packing: the restart peak's and the held force's change per decade of t_w, in
+        units of the steady <F>, against the noise and against the paper's mechanism; the
+        figure ``ageing``.  No verdict row: the paper proposes relaxation as a possible cause
+        of its rate growth (Sec. IV), it does not measure it; the rate row points here.
+    """
+    holds = " ".join(f"{h:g}" for h in PAPER_PROTOCOL["holds"])
+    command = (
+        f"`dragcell slide-hold-slide scenes/paper.toml --holds {holds} --slide-s "
+        f"{PAPER_PROTOCOL['slide']:g} --window-s {PAPER_PROTOCOL['window']:g} --set "
+        f"run.seed=K --out RUNS/{AGEING_DIR}/seedK.json`"
+    )
+    intro = (
+        "Drive, stop the plate for t_w, restart; record the force the resting network still "
+        "holds at the end of the hold (Hartley et al.'s measurement, which the paper cites) "
+        "and the force peak on restart (Dieterich; Marone 1998), each from the same sheared "
+        "state, so the holds differ in t_w only.  The paper ascribes its 0.18 <F> per decade "
+        "of rate to a network that relaxes: thresholds decaying as 1 - log t / log t_0 "
+        "(Sec. IV), under which the held force and the restart peak fall by ~"
+        f"{PAPER_RATE_PER_DECADE:.2f} <F> per decade of t_w.  Dieterich ageing would make the "
+        "peak rise instead.  Rigid Coulomb contacts carry no state, so the DEM's should stay "
+        "flat.  The noise of one peak is the spread of the largest force in windows of the "
+        "restart's length during the steady slide; a change counts when it exceeds 2 noise."
+    )
+    if not paths:
+        cost = protocol_cost(
+            load_scene(PAPER_SCENE),
+            PAPER_PROTOCOL["holds"],
+            slide=PAPER_PROTOCOL["slide"],
+            window=PAPER_PROTOCOL["window"],
+        )
+        return Section(
+            AGEING_TITLE,
+            f"{intro}\n\nNot measured yet in the paper cell: {command} (estimate "
+            f"{cost.steps} steps, ~{cost.core_hours:.2g} core-hours per packing).",
+        )
+    results = [(Path(p).stem, *read_ageing(p)) for p in paths]
+    rows, findings = [], []
+    for name, r, table in results:
+        f = r.steady
+        predicted = -PAPER_RATE_PER_DECADE * f * r.decades  # the paper's mechanism [N]
+        held_out = abs(r.relaxation_change - predicted) > 2 * r.noise
+        peak_out = abs(r.change - predicted) > 2 * r.noise
+        findings.append((r.flat, abs(r.relaxation_change) <= 2 * r.noise, held_out, peak_out))
+        gamma = (table.get("disks") or {}).get("packing_fraction", math.nan)
+        rows.append(
+            [
+                name,
+                f"{gamma:g}",
+                ", ".join(f"{h:g}" for h in r.hold),
+                f"{f / GF:.2f}",
+                f"{r.noise / f:.3f}",
+                ", ".join(f"{v / f:.3f}" for v in r.peak),
+                f"{r.change / f:+.3f}",
+                ", ".join(f"{v / f:.3f}" for v in r.held),
+                f"{r.relaxation_change / f:+.3f}",
+                f"{predicted / f:+.3f}",
+            ]
+        )
+    table = md_table(
+        [
+            "packing",
+            "γ",
+            "t_w [s]",
+            "steady <F> [gf]",
+            "noise/<F>",
+            "restart peak/<F>",
+            "peak change/<F>",
+            "held/<F>",
+            "held change/<F>",
+            "paper's mechanism/<F>",
+        ],
+        rows,
+    )
+    n = len(findings)
+    flat = sum(a and b for a, b, _, _ in findings)
+    excluded = sum(c and d for _, _, c, d in findings)
+    summary = (
+        f"**{flat} of {n} packings flat** (peak and held force each within 2 noise over the "
+        f"holds); the paper's relaxation (both falling by {PAPER_RATE_PER_DECADE:.2f} <F> per "
+        f"decade) is excluded beyond 2 noise in {excluded} of {n}.  "
+        + (
+            "The DEM's network neither ages nor relaxes at rest, so the mechanism the paper "
+            "proposes for its rate growth is absent from the DEM -- the measured cause of the "
+            "rate row's disagreement."
+            if flat == n and excluded == n
+            else "The holds do not all agree with a network without time dependence: see the table."
+        )
+    )
+    return Section(
+        AGEING_TITLE,
+        "\n\n".join([intro, f"Runs: {command}.", table, summary]),
+        (("ageing", _ageing_figure(results)),),
+    )
+
+
+def _ageing_figure(results):
+    fig, axes = figure(size=(5.5, 3.6))
+    ax = axes[0, 0]
+    for i, (name, r, _) in enumerate(results):
+        color = f"C{i}"
+        ax.plot(r.hold, r.peak / r.steady, "o-", color=color, label=f"{name}: restart peak")
+        ax.plot(r.hold, r.held / r.steady, "s--", color=color, label=f"{name}: held force")
+        ax.axhspan(
+            (r.steady_peak - 2 * r.noise) / r.steady,
+            (r.steady_peak + 2 * r.noise) / r.steady,
+            color=color,
+            alpha=0.08,
+        )
+    r0 = results[0][1]
+    t = np.geomspace(r0.hold[r0.hold > 0].min(), r0.hold.max(), 20)
+    start = r0.held[0] / r0.steady
+    ax.plot(
+        t,
+        start - PAPER_RATE_PER_DECADE * np.log10(t / t[0]),
+        ":",
+        color="k",
+        label=f"paper's relaxation, -{PAPER_RATE_PER_DECADE:.2f} <F>/decade",
+    )
+    ax.set(
+        xscale="log",
+        xlabel="hold time t_w [s]",
+        ylabel="force / steady <F>",
+        title="Slide-hold-slide in the paper cell",
+    )
+    ax.legend(fontsize=6)
+    return fig

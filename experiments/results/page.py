@@ -9,6 +9,7 @@
                                 each protocol and the commands that regenerate it
     OUT/<figure>.png            the sections' figures
     OUT/<sweep>-summary.csv     each sweep's summary table
+    OUT/ageing/*.json           the slide-hold-slide results (``RUNS/ageing/*.json``)
     OUT/report/                 the full sweep report (``dragcell report``) of the same runs
 
 Everything is built in a temporary directory beside ``OUT`` and swapped in, so ``OUT`` holds
@@ -130,6 +131,8 @@ def write_results(
     dirs = {name: runs / name for name in SWEEPS if (runs / name / "sweep.json").is_file()}
     points = load_points(list(dirs.values())) if dirs else []
     built = [build(points) for build in sections]
+    ageing = sorted((runs / causes.AGEING_DIR).glob("*.json"))
+    built.append(causes.ageing_section(ageing))
     if rate_dir is not None:
         built.insert(min(4, len(built)), rate.section(Path(rate_dir)))
     with replacing_dir(out, force=force) as tmp:
@@ -138,6 +141,10 @@ def write_results(
                 fig.savefig(tmp / f"{stem}.png", dpi=110)
         for name, root in dirs.items():
             shutil.copyfile(root / "summary.csv", tmp / f"{name}-summary.csv")
+        if ageing:
+            (tmp / causes.AGEING_DIR).mkdir()
+            for path in ageing:
+                shutil.copyfile(path, tmp / causes.AGEING_DIR / path.name)
         report_dirs = [dirs[n] for n in ("packing", "tracer") if n in dirs]
         if finished([p for p in points if p.sweep in ("packing", "tracer")]):
             write_report(report_dirs, tmp / "report")
@@ -265,6 +272,13 @@ def _cost(points: list[RunPoint], dirs: dict[str, Path]) -> str:
 
 def _commands(runs: Path, rate_dir) -> str:
     lines = [f"dragcell sweep scenes/sweeps/{n}.toml --out {runs}/{n} --workers 2" for n in SWEEPS]
+    holds = " ".join(f"{h:g}" for h in causes.PAPER_PROTOCOL["holds"])
+    lines += [
+        f"dragcell slide-hold-slide scenes/paper.toml --set run.seed={k} --holds {holds} "
+        f"--slide-s {causes.PAPER_PROTOCOL['slide']:g} --window-s "
+        f"{causes.PAPER_PROTOCOL['window']:g} --out {runs}/{causes.AGEING_DIR}/seed{k}.json"
+        for k in (1, 2)
+    ]
     lines.append(
         "dragcell rate-study scenes/paper.toml --out out/rate --seeds 6 --jobs 2 "
         "--set friction.substrate=0.3"

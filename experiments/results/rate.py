@@ -374,10 +374,11 @@ def _row(law: RateGrowth) -> Row:
         f"slope of <F>/<F>({f_ref:g} mHz) against log10 f per packing, mean and Student-t "
         f"interval over packings; agree when the paper's value ({PAPER_RATE_PER_DECADE:.3f} "
         f"at 5e-4 Hz, {paper_growth(law.rates[0]):.3f} relative to {f_ref:g} mHz) lies "
-        f"inside it: {why}.  Expected: no growth (rigid Coulomb disks do not age, and the "
-        "paper ascribes its growth to ageing of the force network).  Cause, measured: "
-        "slide-hold-slide (section 'Causes, measured'): on the tiny scene the restart peak "
-        "does not grow with the hold time; the paper cell is priced, not run."
+        f"inside it: {why}.  Expected: no growth (rigid Coulomb disks carry no state, and "
+        "the paper ascribes its growth to slow relaxation of the force network).  Cause, "
+        "measured: slide-hold-slide in the paper cell (section 'Causes, measured: ageing and "
+        "relaxation at rest'), whether the resting network's force and restart peak change "
+        "with the hold time."
     )
     paper = paper_growth(law.rates[0])
     dof = len(law.seeds) - 1

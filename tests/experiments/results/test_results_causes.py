@@ -79,6 +79,61 @@ def test_network_sets_the_onset_of_spanning_beside_gamma_c():
     assert lo <= 0.60 <= hi and "do not overlap" in text and fig is not None
 
 
-def test_section_prices_the_paper_protocol():
-    body = causes.section([]).body
-    assert "Not measured yet" in body and "1135000 steps, ~1.6 core-hours" in body
+def test_section_without_snapshot_runs_says_so():
+    assert "Not measured yet" in causes.section([]).body
+
+
+def test_ageing_section_prices_the_paper_protocol():
+    # 20 s slide + holds 0.3 + 3 + 30 + 300 s + 4 windows of 1 s at dt = 1 ms
+    body = causes.ageing_section([]).body
+    assert "Not measured yet in the paper cell" in body and "357300 steps" in body
+
+
+def _shs(path, peak, held, noise=0.05, steady=1.0):
+    """A slide-hold-slide result file: holds 0.3-300 s, forces in units of a 1 N steady <F>."""
+    holds = [0.3, 3.0, 30.0, 300.0]
+    lt = np.log10(np.asarray(holds))
+    data = {
+        "hold": holds,
+        "peak": list(peak),
+        "steady": steady,
+        "steady_peak": 1.2,
+        "noise": noise,
+        "windows": 10,
+        "window": 1.0,
+        "slope": float(np.polyfit(lt, peak, 1)[0]),
+        "stopped": 1.0,
+        "held": list(held),
+        "relaxation": float(np.polyfit(lt, held, 1)[0]),
+        "scene_table": {"disks": {"packing_fraction": 0.754}},
+    }
+    path.write_text(__import__("json").dumps(data))
+    return path
+
+
+def test_a_flat_network_excludes_the_papers_relaxation(tmp_path):
+    # limit case, rigid contacts: peaks and held forces equal to 1e-4 of <F> (noise 0.05);
+    # the paper's mechanism predicts -0.18 x 3 decades = -0.54 <F>: > 10 noise away
+    paths = [
+        _shs(tmp_path / f"seed{k}.json", [1.2, 1.2001, 1.2, 1.2], [0.9, 0.9, 0.9001, 0.9])
+        for k in (1, 2)
+    ]
+    sec = causes.ageing_section(paths)
+    assert (
+        "**2 of 2 packings flat**" in sec.body and "excluded beyond 2 noise in 2 of 2" in sec.body
+    )
+    assert "absent from the DEM" in sec.body and [s for s, _ in sec.figures] == ["ageing"]
+
+
+def test_a_relaxing_network_is_not_called_flat(tmp_path):
+    # the paper's mechanism planted: both fall 0.18 <F> per decade
+    drop = 1 - 0.18 * np.log10(np.array([0.3, 3.0, 30.0, 300.0]) / 0.3)
+    sec = causes.ageing_section([_shs(tmp_path / "r.json", 1.2 * drop, 0.9 * drop)])
+    assert "**0 of 1 packings flat**" in sec.body and "in 0 of 1" in sec.body
+
+
+def test_a_file_that_is_not_a_result_is_refused(tmp_path):
+    bad = tmp_path / "x.json"
+    bad.write_text("{}")
+    with pytest.raises(InputError, match="x.json: not a slide-hold-slide result"):
+        causes.ageing_section([bad])
