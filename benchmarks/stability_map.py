@@ -201,7 +201,7 @@ def figure(gauge: list[dict], contacts: list[dict], path: Path) -> Path:
         x = np.array([r["dt_s"] for r in sel])
         y = np.array([r["k_N_per_m"] for r in sel])
         g = np.array([r["growth"] for r in sel])
-        failed = np.array([bool(r["cause"]) for r in sel])
+        failed = np.array([bool(r.get("cause")) for r in sel])
         sc = ax.scatter(
             x, y, c=np.log10(np.clip(g, 1e-6, 1e6)), cmap="coolwarm", vmin=-3, vmax=3, s=80
         )
@@ -231,7 +231,7 @@ def figure(gauge: list[dict], contacts: list[dict], path: Path) -> Path:
         sc = ax.scatter(x, y, c=np.log10(ov), cmap="viridis", s=90, vmin=-4, vmax=-1)
         for r in sel:
             txt = f"{100 * r['max_overlap_per_d']:.2g}%"
-            if r["cause"]:
+            if r.get("cause"):
                 txt += " STOP"
             ax.annotate(
                 txt,
@@ -248,6 +248,93 @@ def figure(gauge: list[dict], contacts: list[dict], path: Path) -> Path:
             ylabel="solver iterations",
             title=f"B: contacts, packing fraction {gamma:g}",
         )
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def paper_figure(out: Path) -> Path:
+    """The paper cell's map: gauge failures (dt x stiffness, dt x mass) and overlap tables.
+
+    Top: every gauge point as a dot, crossed where a monitor stopped the run, with the lines
+    omega dt = 0.5 (the scene's refusal) and 2 (semi-implicit Euler's undamped limit).
+    Bottom: the largest overlap per small diameter over (packing fraction, iterations), one
+    table per time step, stopped runs marked.  (The envelope growth of the demo map is not
+    drawn: in the paper cell the drive loads the 4 g gauge within the second, so its growth is
+    the load's, not the ringing's.)
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    stiff = _read(out / "stability_gauge_stiffness.csv")
+    mass = _read(out / "stability_gauge_mass.csv")
+    contacts = _read(out / "stability_contacts.csv")
+    dts = sorted({r["dt_s"] for r in contacts})
+    fig, axes = plt.subplots(2, max(2, len(dts)), figsize=(11, 8), constrained_layout=True)
+    for ax, rows, key, label in (
+        (axes[0, 0], stiff, "k_N_per_m", "gauge k [N/m] (4 g)"),
+        (axes[0, 1], mass, "moving_mass_g", "moving mass [g] (1000 N/m)"),
+    ):
+        for zeta, marker, shift in ((0.5, "o", 1.0), (0.0, "s", 1.08)):
+            sel = [r for r in rows if r["damping_ratio"] == zeta]
+            x = np.array([r["dt_s"] * shift for r in sel])
+            y = np.array([r[key] for r in sel])
+            bad = np.array([bool(r.get("cause")) for r in sel])
+            ax.scatter(
+                x[~bad],
+                y[~bad],
+                marker=marker,
+                color="C0" if zeta else "C2",
+                label=f"ran, damping ratio {zeta:g}",
+            )
+            ax.scatter(
+                x[bad],
+                y[bad],
+                marker="x",
+                s=90,
+                color="C3",
+                label=f"stopped, damping ratio {zeta:g}" if bad.any() else None,
+            )
+        vals = np.geomspace(min(r[key] for r in rows), max(r[key] for r in rows), 50)
+        k = vals if key == "k_N_per_m" else np.full_like(vals, 1000.0)
+        m = (4.0 if key == "k_N_per_m" else vals) * 1e-3 + 0.97e-3  # + the tracer's disk
+        omega = np.sqrt(k / m)
+        for c, ls in ((0.5, "-"), (2.0, "--")):
+            ax.plot(c / omega, vals, "k", ls=ls, lw=1, label=f"omega dt = {c:g}")
+        ax.set(
+            xscale="log",
+            yscale="log",
+            xlabel="dt [s]",
+            ylabel=label,
+            title="A: the gauge, 1 s of drive per point",
+        )
+        ax.legend(fontsize=6)
+    gammas = sorted({r["packing_fraction"] for r in contacts})
+    its = sorted({r["iterations"] for r in contacts})
+    for ax, dt in zip(axes[1], dts, strict=False):
+        grid = np.full((len(its), len(gammas)), np.nan)
+        for r in contacts:
+            if r["dt_s"] == dt:
+                i, j = its.index(r["iterations"]), gammas.index(r["packing_fraction"])
+                grid[i, j] = r["max_overlap_per_d"]
+                txt = f"{100 * r['max_overlap_per_d']:.2g}%" + (" STOP" if r.get("cause") else "")
+                ax.text(j, i, txt, ha="center", va="center", fontsize=7, color="w")
+        im = ax.imshow(
+            np.log10(grid), origin="lower", cmap="viridis", vmin=-3.5, vmax=-1.3, aspect="auto"
+        )
+        ax.set(
+            xticks=range(len(gammas)),
+            xticklabels=[f"{g:g}" for g in gammas],
+            yticks=range(len(its)),
+            yticklabels=[f"{i:g}" for i in its],
+            xlabel="packing fraction",
+            ylabel="solver iterations",
+            title=f"B: largest overlap / small d, dt = {1e3 * dt:g} ms, 1 cm",
+        )
+        fig.colorbar(im, ax=ax, label="log10 overlap / d (STOP at 0.05)")
+    path = out / "stability_paper.png"
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
@@ -272,7 +359,21 @@ def main() -> None:
     ap.add_argument("--scene", type=Path, default=SCENE, help="base scene (default the demo cell)")
     ap.add_argument("--grid", choices=("demo", "paper"), default="demo")
     ap.add_argument("--list", action="store_true", help="print the points and their cost, exit")
+    ap.add_argument("--replot", action="store_true", help="redraw the figure from --out's CSVs")
     args = ap.parse_args()
+    if args.replot:
+        if args.grid == "paper":
+            print("wrote", paper_figure(args.out))
+            return None
+        print(
+            "wrote",
+            figure(
+                _read(args.out / "stability_gauge.csv"),
+                _read(args.out / "stability_contacts.csv"),
+                args.out / "stability.png",
+            ),
+        )
+        return None
     if args.grid == "paper":
         return paper_grid(args)
     args.out.mkdir(parents=True, exist_ok=True)
@@ -385,14 +486,7 @@ def paper_grid(args) -> None:
     for name, rs in rows.items():
         keys = list(dict.fromkeys(k for r in rs for k in r))
         write([{k: r.get(k, "") for k in keys} for r in rs], args.out / f"stability_{name}.csv")
-    print(
-        "wrote",
-        figure(
-            _read(args.out / "stability_gauge_stiffness.csv"),
-            _read(args.out / "stability_contacts.csv"),
-            args.out / "stability.png",
-        ),
-    )
+    print("wrote", paper_figure(args.out))
 
 
 if __name__ == "__main__":

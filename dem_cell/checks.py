@@ -25,6 +25,12 @@ MAX_STEPS = 1e10
 #: Largest sample count of one run (each column is held in memory when the run is merged).
 MAX_SAMPLES = 1e8
 _CM = 100.0
+#: Packing fraction from which few solver iterations leave percent-level overlaps, and the
+#: iterations that keep them near 1 % there [-]: in the paper cell at dt = 1 ms, gamma 0.78-0.80
+#: reach 3-5 % of a small diameter in 1 cm with 1-2 iterations, 1.1-1.4 % with 5, 0.4-0.7 %
+#: with 20 (docs/stability.md, map B), and the demo map found contacts too soft to carry the
+#: jam below ~5 -- nothing else fires before the 5 % overlap monitor.
+DENSE_PACKING, DENSE_ITERATIONS = 0.78, 5
 
 
 def check_geometry(s: Scene) -> None:
@@ -95,6 +101,14 @@ def check_numerics(s: Scene) -> None:
         raise SceneError(
             f"{src}: friction.disk_wall = {s.friction.disk_wall:g} needs friction.disk_disk > 0 "
             "(pymunk multiplies per-shape friction values)"
+        )
+    if s.disks.packing_fraction >= DENSE_PACKING and s.solver.iterations < DENSE_ITERATIONS:
+        warnings.warn(
+            f"{src}: solver.iterations = {s.solver.iterations} at disks.packing_fraction = "
+            f"{s.disks.packing_fraction:g}: a packing this dense reaches overlaps of 3-5 % of a "
+            f"small diameter with fewer than {DENSE_ITERATIONS} iterations (docs/stability.md); "
+            f"use solver.iterations >= {DENSE_ITERATIONS}",
+            stacklevel=3,
         )
     _check_counts(s)
     if s.solver.freeze_idle:

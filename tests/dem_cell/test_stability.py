@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -199,8 +200,83 @@ class TestPaperCellBoundaries:
             match=r"small diameters per step at the outer ring \(> 0.01\)",
         )
 
+    @pytest.mark.parametrize(
+        "gamma, iterations, warns",
+        [(0.78, 4, True), (0.78, 5, False), (0.77, 1, False), (0.8, 1, True)],
+    )
+    def test_few_iterations_in_a_dense_packing_warn(self, gamma, iterations, warns):
+        # the map's boundary (docs/stability.md): gamma >= 0.78 with < 5 iterations leaves
+        # 3-5 % overlaps at 1 ms; one side warns in one line, the other is silent
+        overrides = [f"disks.packing_fraction={gamma}", f"solver.iterations={iterations}"]
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            load_scene("paper", overrides)
+        said = [str(w.message) for w in caught if "solver.iterations" in str(w.message)]
+        assert bool(said) == warns, said
+        assert all("\n" not in m and "use solver.iterations >= 5" in m for m in said)
+
     def test_packing_fraction_up_to_the_preparations_ceiling(self):
         # MAX_PACKING_FRACTION = 0.80: every seed tried prepares there; 0.805-0.81 only some
         load_scene("paper", ["disks.packing_fraction=0.8"])
         with pytest.raises(SceneError, match=r"disks.packing_fraction.*0\.8"):
             load_scene("paper", ["disks.packing_fraction=0.81"])
+
+
+class _Largest:
+    """Observer keeping the largest contact overlap seen [m] (every 5 steps, as _Monitor)."""
+
+    period = 5
+
+    def __init__(self):
+        self.largest = 0.0
+
+    def __call__(self, sim):
+        c = sim.reader.contacts()
+        self.largest = max(self.largest, float(c.overlap.max()) if c.overlap.size else 0.0)
+
+
+@pytest.fixture(scope="module")
+def packing():
+    """The paper cell at gamma 0.78, one iteration: scene, packing, largest free overlap [m]."""
+    base = load_scene("paper", ["disks.packing_fraction=0.78", "solver.iterations=1"])
+    state = initial_state(base)
+    free = _Largest()
+    scene = dataclasses.replace(
+        base, solver=dataclasses.replace(base.solver, max_overlap_fraction=1.0)
+    )
+    Simulation(scene, state).run(600, [free])
+    return base, state, free.largest
+
+
+@pytest.mark.slow
+class TestPaperCellOverlapBoundary:
+    """The overlap monitor on both sides in the paper cell, where the map puts its boundary:
+    gamma = 0.78 with one solver iteration at dt = 1 ms, overlaps of 3-5 % of a small diameter
+    within 1 cm (docs/stability.md).  From one prepared packing, the same 600 steps (0.68 cm)
+    stop with the monitor's one-line cause when its limit is 5 % below the largest overlap they
+    reach, and run through when it is 5 % above (the run is deterministic, so the largest
+    overlap of the free run is the one the limited runs meet)."""
+
+    def _limited(self, packing, factor):
+        base, state, largest = packing
+        limit = factor * largest / base.disks.diameters[0]
+        scene = dataclasses.replace(
+            base, solver=dataclasses.replace(base.solver, max_overlap_fraction=limit)
+        )
+        Simulation(scene, state).run(600, [_Monitor()])
+
+    def test_the_map_point_reaches_percent_overlaps(self, packing):
+        base, _, largest = packing
+        # the map measured 3.2 % (probe) and a stop at 5.2 % (monitor); 1 % is the floor of
+        # "too few iterations" against the shipped 20 (0.69 % at the same gamma and dt)
+        assert largest / base.disks.diameters[0] > 0.01
+
+    def test_just_above_runs_through(self, packing):
+        self._limited(packing, 1.05)
+
+    def test_just_below_stops_with_its_cause(self, packing):
+        with pytest.raises(
+            InstabilityError, match=r"overlap .* small diameters > solver.max_overlap_fraction"
+        ) as err:
+            self._limited(packing, 0.95)
+        assert "\n" not in str(err.value)
