@@ -571,7 +571,7 @@ def _sampling_text(runs: list[GaugeRun], series) -> str:
             continue
         lo, hi = r.interval
         parts.append(
-            f"every {m}th sample ({m * dx:.3g} mm of drive; releases last "
+            f"every {_ordinal(m)} sample ({m * dx:.3g} mm of drive; releases last "
             f"{r.release_samples:.2g} samples): k_eff = {r.ratio:.2f}"
             + (f", {100 * LEVEL:.0f}% [{lo:.2f}, {hi:.2f}]," if np.isfinite(lo) else "")
             + f" × its value at {dx:.3g} mm ({r.runs} runs; "
@@ -586,6 +586,10 @@ def _sampling_text(runs: list[GaugeRun], series) -> str:
         f"value at the run's own {dx:.3g} mm, geometric mean and Student-t interval over "
         "runs; it moves with the sampling when the interval excludes 1: " + "; ".join(parts) + "."
     )
+
+
+def _ordinal(m: int) -> str:
+    return {1: "1st", 2: "2nd", 3: "3rd"}.get(m, f"{m}th")
 
 
 def _superseded(points: list[RunPoint]) -> str:
@@ -725,10 +729,14 @@ def _fit_text(
             f"blocks {dem}"
             + (f" (**{verdict}**).  {why}" if not problem else " (not judged, below).")
         )
-    caveat = (
-        f"Releases last {_durations(runs)} sampling intervals on "
-        "average (per run): with events that short a rate is bounded by its size over one "
-        "interval, so the sampling may set part of k_eff."
+    d = [r.release_samples for r in runs if np.isfinite(r.release_samples)]
+    short = bool(d) and float(np.median(d)) < MIN_EVENT_SAMPLES
+    caveat = f"Releases last {_durations(runs)} sampling intervals on average (per run)" + (
+        ": with events that short a rate is bounded by its size over one interval, so the "
+        "sampling may set part of k_eff."
+        if short
+        else f", at least {MIN_EVENT_SAMPLES} in the median run: the sampling resolves them "
+        "(what it still does to k_eff is measured below)."
     )
     if problem:
         caveat += f"  **Not judged**: {problem}.  {SEPARATED}"
