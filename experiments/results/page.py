@@ -10,6 +10,9 @@
     OUT/<figure>.png            the sections' figures
     OUT/<sweep>-summary.csv     each sweep's summary table
     OUT/ageing/*.json           the slide-hold-slide results (``RUNS/ageing/*.json``)
+    OUT/studies/*.csv           the paper-cell accuracy and ingredient tables
+                                (``RUNS/studies/*.csv``), which annotate each row with the
+                                settings and ingredients that move it beyond noise
     OUT/report/                 the full sweep report (``dragcell report``) of the same runs
 
 Everything is built in a temporary directory beside ``OUT`` and swapped in, so ``OUT`` holds
@@ -47,6 +50,7 @@ from . import (
     onset,
     packing,
     rate,
+    sensitivity,
     tracer,
 )
 from .section import Section, finished, md_table
@@ -133,6 +137,7 @@ def write_results(
     built = [build(points) for build in sections]
     ageing = sorted((runs / causes.AGEING_DIR).glob("*.json"))
     built.append(causes.ageing_section(ageing))
+    studies = sensitivity.read_studies(runs)
     if rate_dir is not None:
         built.insert(min(4, len(built)), rate.section(Path(rate_dir)))
     with replacing_dir(out, force=force) as tmp:
@@ -141,14 +146,18 @@ def write_results(
                 fig.savefig(tmp / f"{stem}.png", dpi=110)
         for name, root in dirs.items():
             shutil.copyfile(root / "summary.csv", tmp / f"{name}-summary.csv")
-        if ageing:
-            (tmp / causes.AGEING_DIR).mkdir()
-            for path in ageing:
-                shutil.copyfile(path, tmp / causes.AGEING_DIR / path.name)
+        for sub, paths in (
+            (causes.AGEING_DIR, ageing),
+            (sensitivity.STUDIES_DIR, sorted((runs / sensitivity.STUDIES_DIR).glob("*.csv"))),
+        ):
+            if paths:
+                (tmp / sub).mkdir()
+                for path in paths:
+                    shutil.copyfile(path, tmp / sub / path.name)
         report_dirs = [dirs[n] for n in ("packing", "tracer") if n in dirs]
         if finished([p for p in points if p.sweep in ("packing", "tracer")]):
             write_report(report_dirs, tmp / "report")
-        (tmp / "results.md").write_text(_page(built, points, dirs, runs, rate_dir))
+        (tmp / "results.md").write_text(_page(built, points, dirs, runs, rate_dir, studies))
     return out / "results.md"
 
 
@@ -162,8 +171,8 @@ def table_rows(sections: list[Section], points: list[RunPoint]) -> list[Row]:
     return rows + [r for r in comparison(ReportData(mine)) if r.quantity not in taken]
 
 
-def _page(sections, points, dirs, runs, rate_dir) -> str:
-    rows = table_rows(sections, points)
+def _page(sections, points, dirs, runs, rate_dir, studies=()) -> str:
+    rows = sensitivity.annotate(table_rows(sections, points), list(studies))
     table = md_table(
         ["claim", "paper", "DEM", "verdict", "criterion / note"],
         [[r.quantity, r.paper, r.dem, f"**{r.verdict}**", r.note] for r in rows],

@@ -98,3 +98,47 @@ class TestFamily:
 
     def test_no_tests(self):
         assert "no family" in family_text([Row("e", "p", "d", Verdict.AGREE, "n", math.nan)])
+
+
+def test_studies_annotate_the_rows_and_ageing_results_get_their_section(runs, tmp_path):
+    import csv
+    import json
+
+    mine = tmp_path / "runs"
+    shutil.copytree(runs, mine)
+    (mine / "studies").mkdir()
+    with open(mine / "studies" / "ingredients.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, ["label", "mean_ok", "within_noise"])
+        w.writeheader()
+        w.writerows(
+            [
+                {"label": "default", "mean_ok": "True", "within_noise": "True"},
+                {"label": "no_pin", "mean_ok": "False", "within_noise": "False"},
+            ]
+        )
+    (mine / "ageing").mkdir()
+    holds = [0.3, 3.0, 30.0, 300.0]
+    (mine / "ageing" / "seed1.json").write_text(
+        json.dumps(
+            {
+                "hold": holds,
+                "peak": [1.2] * 4,
+                "steady": 1.0,
+                "steady_peak": 1.2,
+                "noise": 0.05,
+                "windows": 10,
+                "window": 1.0,
+                "slope": 0.0,
+                "stopped": 1.0,
+                "held": [0.9] * 4,
+                "relaxation": 0.0,
+            }
+        )
+    )
+    out = tmp_path / "results"
+    page = write_results(mine, out, sections=(packing.section, onset.section)).read_text()
+    row = next(line for line in page.splitlines() if line.startswith("| critical packing"))
+    assert "Beyond one run's noise on <F> [mN]: ingredients: no_pin." in row
+    assert "**1 of 1 packings flat**" in page
+    assert (out / "studies" / "ingredients.csv").is_file()
+    assert (out / "ageing" / "seed1.json").is_file()
