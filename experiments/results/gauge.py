@@ -143,13 +143,15 @@ class SamplingRatio:
     factor : int
         m [-].
     ratio : float
-        Geometric mean over runs of k_eff(m dt) / k_eff(dt) [-].
+        Geometric mean over packings of k_eff(m dt) / k_eff(dt) [-].
     interval : tuple of float
-        Its ``LEVEL`` Student-t interval over runs (on ln ratio) [-]; NaN with < 2 runs.
+        Its ``LEVEL`` Student-t interval over packings (on ln ratio) [-]; NaN with < 2.
     runs : int
         Runs with releases at both samplings [-].
     release_samples : float
         Median over runs of the mean release duration at m dt [samples].
+    packings : int
+        Packings (blocks) the interval rests on [-].
     """
 
     factor: int
@@ -157,6 +159,7 @@ class SamplingRatio:
     interval: tuple[float, float]
     runs: int
     release_samples: float
+    packings: int = 0
 
     @property
     def moves(self) -> bool:
@@ -166,36 +169,42 @@ class SamplingRatio:
 
 
 def sampling_ratio(runs: list[GaugeRun], factor: int) -> SamplingRatio:
-    """k_eff of releases re-read every ``factor``-th sample, over the run's own, over runs.
+    """k_eff of releases re-read every ``factor``-th sample, over the run's own, over packings.
 
     Each run is its own control (the same packing, gauge and drive, only the sampling
-    differs), so the ratio is a within-run contrast and the runs' scatter of it is the noise.
+    differs), so ln of the ratio is a within-run contrast; the runs of one packing (at the
+    other stiffnesses) share it, so they are averaged first and the interval is Student t
+    over the packings (blocks), not over the runs.
 
     Examples
     --------
-    >>> runs = [GaugeRun("p", r, 1e3, {}, 1, 1, 1, 7, resampled={1: (10.0, 8.0), 4: (v, 2.0)})
-    ...         for r, v in enumerate((5.0, 5.5, 4.5))]
+    >>> runs = [GaugeRun("p", r, k, {}, 1, 1, 1, 7, resampled={1: (10.0, 8.0), 4: (v, 2.0)})
+    ...         for r, v in enumerate((5.0, 5.5, 4.5)) for k in (1e3, 2e3)]
     >>> s = sampling_ratio(runs, 4)
-    >>> round(s.ratio, 2), s.moves, s.release_samples
-    (0.5, True, 2.0)
+    >>> round(s.ratio, 2), s.moves, s.release_samples, s.runs, s.packings
+    (0.5, True, 2.0, 6, 3)
     """
-    pairs = [
-        (r.resampled[factor], r.resampled[1])
+    ok = [
+        (r.replica, r.resampled[factor], r.resampled[1])
         for r in runs
         if factor in r.resampled and 1 in r.resampled
     ]
-    ok = [(m, o) for m, o in pairs if m[0] > 0 and o[0] > 0]  # NaN compares False
-    ln = np.log([m[0] / o[0] for m, o in ok])
-    samples = float(np.median([m[1] for m, _ in ok])) if ok else math.nan
+    ok = [(g, m, o) for g, m, o in ok if m[0] > 0 and o[0] > 0]  # NaN compares False
+    samples = float(np.median([m[1] for _, m, _ in ok])) if ok else math.nan
+    by_packing: dict[int, list[float]] = {}
+    for g, m, o in ok:
+        by_packing.setdefault(g, []).append(math.log(m[0] / o[0]))
+    ln = np.array([np.mean(v) for v in by_packing.values()])
+    nan2 = (math.nan, math.nan)
     if ln.size == 0:
-        return SamplingRatio(factor, math.nan, (math.nan, math.nan), 0, samples)
+        return SamplingRatio(factor, math.nan, nan2, 0, samples, 0)
     centre = float(np.mean(ln))
     if ln.size < 2:
-        return SamplingRatio(factor, math.exp(centre), (math.nan, math.nan), 1, samples)
+        return SamplingRatio(factor, math.exp(centre), nan2, len(ok), samples, 1)
     half = float(student_t.ppf(0.5 + LEVEL / 2, ln.size - 1) * np.std(ln, ddof=1))
     half /= math.sqrt(ln.size)
     interval = (math.exp(centre - half), math.exp(centre + half))
-    return SamplingRatio(factor, math.exp(centre), interval, int(ln.size), samples)
+    return SamplingRatio(factor, math.exp(centre), interval, len(ok), samples, int(ln.size))
 
 
 def release_range(runs: list[GaugeRun]) -> str:
@@ -574,7 +583,7 @@ def _sampling_text(runs: list[GaugeRun], series) -> str:
             f"every {_ordinal(m)} sample ({m * dx:.3g} mm of drive; releases last "
             f"{r.release_samples:.2g} samples): k_eff = {r.ratio:.2f}"
             + (f", {100 * LEVEL:.0f}% [{lo:.2f}, {hi:.2f}]," if np.isfinite(lo) else "")
-            + f" × its value at {dx:.3g} mm ({r.runs} runs; "
+            + f" × its value at {dx:.3g} mm ({r.runs} runs, {r.packings} packings; "
             + ("**the sampling sets part of it**" if r.moves else "within noise")
             + ")"
         )
@@ -583,8 +592,9 @@ def _sampling_text(runs: list[GaugeRun], series) -> str:
     return (
         "**Sampling.** Each run re-read at coarser sampling (every m-th sample, as a slower "
         "logger would record it; the run is its own control), k_eff of releases over its "
-        f"value at the run's own {dx:.3g} mm, geometric mean and Student-t interval over "
-        "runs; it moves with the sampling when the interval excludes 1: " + "; ".join(parts) + "."
+        f"value at the run's own {dx:.3g} mm, averaged per packing, geometric mean and "
+        "Student-t interval over the packings (the blocks); it moves with the sampling when "
+        "the interval excludes 1: " + "; ".join(parts) + "."
     )
 
 

@@ -196,14 +196,14 @@ class TestSampling:
         # release's size / duration is its slope whatever the sampling; only the corners move,
         # by at most one coarse interval in L/m >= 5 of them, and the half-sample mode over
         # ~100 releases per run takes the bulk, not the corners: 10 % is that corner bound
-        # halved, and the interval (4 runs, per-run contrast) must hold 1.
+        # halved, and the interval (3 packings, each at 4 stiffnesses) must hold 1.
         runs = [
             rg.measure(p)
-            for p in gauge_points(tmp_path, lambda k: 80.0, replicas=1, lengths=(20, 40))
+            for p in gauge_points(tmp_path, lambda k: 80.0, replicas=3, lengths=(20, 40))
         ]
         s = rg.sampling_ratio(runs, 4)
-        assert s.runs == 4 and s.ratio == pytest.approx(1.0, abs=0.1)
-        assert not s.moves, s
+        assert (s.runs, s.packings) == (12, 3) and s.ratio == pytest.approx(1.0, abs=0.1)
+        assert np.isfinite(s.interval[0]) and not s.moves, s
 
     def test_unresolved_releases_lose_rate_when_read_coarser(self, tmp_path):
         # Planted effect: up and down ramps of 1-2 samples; read every 4th sample a release
