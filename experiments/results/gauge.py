@@ -419,10 +419,11 @@ def _criterion() -> str:
     return (
         "Criterion of the verdicts: the paper reads k_eff as the chains' stiffness, which "
         "cannot depend on the gauge.  q is fitted to every run with one intercept per "
-        "packing (the same packings at every k are blocks, not replicas).  If q's 95% "
-        "interval contains 1 and excludes 0, k_eff follows the gauge (the DEM's k_eff is the "
-        "gauge's: disagree with that reading); if it contains 0 and excludes 1, it is "
-        "independent of the gauge (agree); otherwise inconclusive.  A scan that changes the "
+        "packing (the same packings at every k are blocks, not replicas).  The paper's "
+        "reading is q = 0: if q's 95% interval excludes 0, k_eff depends on the gauge "
+        "(disagree; it follows the gauge when the interval also holds 1, in part when it "
+        "excludes 1); if it contains 0 and excludes 1, it is independent of the gauge "
+        "(agree); if it holds both, inconclusive.  A scan that changes the "
         "moving mass with the stiffness, or whose releases last fewer than 5 samples, is "
         "not judged.  The paper's k_eff is a slope of the peak rate over several speeds; "
         "with one speed per run it is the ratio peak / v."
@@ -631,7 +632,23 @@ def _fit(levels: dict[float, list[GaugeRun]], kind: str) -> PowerLawInterval | s
     return stiffness_exponent(k, m)
 
 
-def _finding(fit: Slope) -> tuple[Verdict, str, str]:
+def series_exponent(runs: list[GaugeRun], kind: str) -> float:
+    """Return the q of a gauge in series with a fixed medium: the mean k_eff / k [-].
+
+    With 1/k_eff = 1/k + 1/k_c, d ln k_eff / d ln k = k_eff / k, whatever k_c.
+
+    Examples
+    --------
+    >>> runs = [GaugeRun("p", 0, k, {"release": 1 / (1 / k + 1 / 100.0)}, 1, 1, 1, 7)
+    ...         for k in (1e3, 1e4)]
+    >>> round(series_exponent(runs, "release"), 3)
+    0.05
+    """
+    r = [x.k_eff[kind] / x.stiffness for x in runs if np.isfinite(x.k_eff[kind])]
+    return float(np.mean(r)) if r else math.nan
+
+
+def _finding(fit: Slope, series_q: float = math.nan) -> tuple[Verdict, str, str]:
     """(verdict, DEM text, interpretation sentence) of the packings-as-blocks fit of q."""
     q = fit.slope
     lo, hi = q - fit.half_width, q + fit.half_width
@@ -661,16 +678,30 @@ def _finding(fit: Slope) -> tuple[Verdict, str, str]:
         )
     if lo > 1 or hi < 0:
         return (
-            Verdict.INCONCLUSIVE,
-            f"k_eff ∝ k^q with {qtext}",
-            "The interval lies outside [0, 1]: k_eff changes with the gauge more than a "
-            "spring in series with the gauge could make it, which neither reading explains.",
+            Verdict.DISAGREE,
+            f"k_eff depends on the gauge stiffness ({qtext})",
+            "The interval excludes 0, so k_eff is not the medium's alone, and lies outside "
+            "[0, 1]: it changes with the gauge more than a spring in series with the gauge "
+            "could make it, which neither reading explains.",
+        )
+    series = ""
+    if np.isfinite(series_q):
+        holds = lo <= series_q <= hi
+        series = (
+            f"  A gauge in series with a fixed medium stiffness (1/k_eff = 1/k + 1/k_c) would "
+            f"give q = k_eff/k = {series_q:.3f} here, which the interval "
+            + (
+                "holds."
+                if holds
+                else "excludes: the gauge changes what the events are (how many, how long), "
+                "not only how stiffly they are read."
+            )
         )
     return (
-        Verdict.INCONCLUSIVE,
-        f"k_eff ∝ k^q with {qtext}",
-        "The interval excludes both 0 and 1: k_eff depends on the gauge only in part (as "
-        "a gauge in series with a compliant contact would, 1/k_eff = 1/k + 1/k_c).",
+        Verdict.DISAGREE,
+        f"k_eff depends on the gauge stiffness in part ({qtext})",
+        "The interval excludes 0 (the paper's reading: independent of the gauge) and 1 (the "
+        "gauge's stiffness alone)." + series,
     )
 
 
@@ -694,15 +725,16 @@ def _row(
     crit = (
         "Criterion: fit ln k_eff = c_packing + q ln k to every run (one intercept per "
         f"packing, the packings as blocks); q's {100 * LEVEL:.0f}% Student-t interval "
-        "containing 1 and not 0 = follows the gauge (disagree with the paper's reading), "
-        "containing 0 and not 1 = independent of the gauge (agree), otherwise inconclusive; "
+        "excluding 0 = depends on the gauge (disagree with the paper's reading; following it "
+        "when the interval holds 1), containing 0 and not 1 = independent of the gauge "
+        "(agree), containing both = inconclusive; "
         "judged only when the scan varies the stiffness alone and resolves the releases "
         f"(≥ {MIN_EVENT_SAMPLES} samples)."
     )
     if isinstance(fit, str) or paired is None:
         why = fit if isinstance(fit, str) else "too few runs with events"
         return Row(quantity, PAPER_CLAIM, "—", Verdict.INCONCLUSIVE, f"{why}. {crit}")
-    verdict, dem, why = _finding(paired)
+    verdict, dem, why = _finding(paired, series_exponent(runs, kind))
     p, null = _p_value(paired, verdict)
     if problem:
         return Row(
@@ -730,7 +762,7 @@ def _fit_text(
         if isinstance(fit, str) or paired[kind] is None:
             lines.append(f"- {KIND_LABEL[kind]}: no fit ({fit}).")
             continue
-        verdict, dem, why = _finding(paired[kind])
+        verdict, dem, why = _finding(paired[kind], series_exponent(runs, kind))
         lo, hi = fit.exponent_ci
         lines.append(
             f"- {KIND_LABEL[kind]}: through the replica means k_eff = "

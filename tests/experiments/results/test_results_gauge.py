@@ -142,6 +142,17 @@ class TestSection:
         # <F> does not depend on k by construction: its slope must be within noise
         assert sec.body.split("<F>:")[1].split("\n")[0].count("within noise") == 1
 
+    def test_k_eff_partly_following_k_disagrees_with_the_papers_q_0(self, tmp_path):
+        # K = 3 k^0.5: the truth q = 0.5 excludes both 0 (the paper's reading) and 1; with
+        # 3 packings x 4 stiffnesses and the 10 % run scatter the interval is ~+-0.1 wide, so
+        # the verdict must be disagree (null q = 0 rejected) with "in part", and the series
+        # prediction q = k_eff/k (~0.03-0.1 here) must be excluded
+        pts = gauge_points(tmp_path, lambda k: 3.0 * k**0.5, replicas=3)
+        row = rg.section(pts).rows[0]
+        assert row.verdict == "disagree" and "in part" in row.dem, row.dem
+        assert row.null == "q = 0" and row.p_value < 0.05
+        assert "which the interval excludes" in row.note
+
     def test_mass_in_step_and_short_releases_are_not_judged(self, tmp_path):
         # The shipped scan's design: moving mass in step with k and releases of 1..5 samples.
         # K = 80 N/m at every k, so the truth is "independent"; the row must still refuse a
