@@ -34,13 +34,15 @@ from matplotlib.ticker import NullLocator
 from scipy import stats
 from scipy.stats import t as student_t
 
+from analysis import avalanches
 from analysis.errors import InputError, require
+from analysis.inference import Slope, paired_slope
 from analysis.readers import read_series
 from analysis.series import GF
 from analysis.stats import mean_sem
 from dem_cell.scene import scene_from_table
 from experiments.comparison.paper import PAPER, PAPER_RATE_PER_DECADE
-from experiments.comparison.verdicts import Row, Verdict
+from experiments.comparison.verdicts import MIN_EVENT_SAMPLES, Row, Verdict
 
 from .section import Section, figure, md_table, note_on
 
@@ -75,12 +77,23 @@ class RateMeans:
         <F> of the run at rate i on seed j, after the transient [N]; NaN where missing.
     mu_b : float or None
         Plate friction of the runs, read from their scene [-] (``None`` if the runs differ).
+    peak : (m, s) ndarray or None
+        Peak of each run's release-rate distribution (:func:`analysis.avalanches.rate_peak`)
+        after the transient [N/s]; NaN where missing or without releases.
+    speeds : (m,) ndarray or None
+        Drive speed at the tracer at each rate [m/s].
+    release_samples : (m, s) ndarray or None
+        Mean release duration of each run in sampling intervals [-] (whether the sampling
+        resolves the events the peak is taken over).
     """
 
     rates: np.ndarray
     seeds: tuple[int, ...]
     mean: np.ndarray
     mu_b: float | None
+    peak: np.ndarray | None = None
+    speeds: np.ndarray | None = None
+    release_samples: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -118,6 +131,69 @@ class RateGrowth:
         return max(abs(self.ci[0]), abs(self.ci[1]))
 
 
+@dataclass(frozen=True)
+class PeakLaw:
+    """The peak release rate against the drive speed: the paper's k_eff (its Eq. 2).
+
+    Attributes
+    ----------
+    exponent : Slope
+        e of peak ~ v^e: slope of ln peak against ln v, one intercept per packing [-]; the
+        paper's "increases roughly linearly" is e = 1.
+    k_eff : Slope
+        The paper's k_eff: least-squares slope of the peak against v, one intercept per
+        packing [N/m].
+    ratio : (m,) ndarray
+        Mean over packings of peak / v at each rate (the one-speed k_eff) [N/m].
+    rates : (m,) ndarray
+        Rates fitted [Hz].
+    packings : int
+        Packings with a peak at every fitted rate [-].
+    """
+
+    exponent: Slope
+    k_eff: Slope
+    ratio: np.ndarray
+    rates: np.ndarray
+    packings: int
+
+
+def peak_law(means: RateMeans, top_hz: float = QUASI_STATIC_TOP_HZ, level: float = 0.95) -> PeakLaw:
+    """Fit the peak release rate against v over the rates up to ``top_hz``, packings as blocks.
+
+    Examples
+    --------
+    >>> rates = np.array([1e-3, 3e-3, 1e-2])
+    >>> v = 2 * np.pi * rates * 0.18
+    >>> peak = np.outer(v, [40.0, 50.0])  # k_eff = 40 and 50 N/m on two packings
+    >>> law = peak_law(RateMeans(rates, (1, 2), peak, 0.3, peak, v))
+    >>> round(law.exponent.slope, 9), round(law.k_eff.slope, 6), law.packings
+    (1.0, 45.0, 2)
+    """
+    require(
+        means.peak is not None and means.speeds is not None,
+        "the rate study's runs were read without their release-rate peaks",
+    )
+    inside = means.rates <= top_hz * (1 + 1e-9)
+    peak, v = means.peak[inside], means.speeds[inside]
+    full = np.all(np.isfinite(peak) & (peak > 0), axis=0)
+    require(
+        full.sum() >= 2 and inside.sum() >= 3,
+        f"{int(full.sum())} packings with releases at all {int(inside.sum())} rates; the peak "
+        "law needs >= 2 packings at >= 3 rates",
+    )
+    block = peak[:, full]
+    group = np.repeat(np.arange(block.shape[1])[None, :], block.shape[0], axis=0).ravel()
+    vv = np.repeat(v[:, None], block.shape[1], axis=1).ravel()
+    return PeakLaw(
+        paired_slope(np.log(vv), np.log(block.ravel()), group, level),
+        paired_slope(vv, block.ravel(), group, level),
+        (block / v[:, None]).mean(axis=1),
+        means.rates[inside],
+        int(full.sum()),
+    )
+
+
 def read_rate_means(rate_dir: Path, transient: float = TRANSIENT_M) -> RateMeans:
     """Read <F> of every finished run ``points/f<rate>mHz_seed<k>.h5`` under ``rate_dir``.
 
@@ -140,6 +216,9 @@ def read_rate_means(rate_dir: Path, transient: float = TRANSIENT_M) -> RateMeans
         If ``rate_dir`` holds no rate family.
     """
     runs: dict[tuple[float, int], float] = {}
+    peaks: dict[tuple[float, int], float] = {}
+    lengths: dict[tuple[float, int], float] = {}
+    speeds: dict[float, float] = {}
     mu = set()
     for path in sorted((Path(rate_dir) / "points").glob("f*mHz_seed*.h5")):
         if not RUN.match(path.name):
@@ -151,13 +230,27 @@ def read_rate_means(rate_dir: Path, transient: float = TRANSIENT_M) -> RateMeans
             scene = scene_from_table(s.parameters["scene"], str(path))
         keep = s.time * s.speed > transient
         require(keep.sum() >= 16, f"{path}: fewer than 16 samples after {transient} m")
-        runs[scene.drive.frequency, scene.run.seed] = float(s.force[keep].mean())
+        key = scene.drive.frequency, scene.run.seed
+        runs[key] = float(s.force[keep].mean())
+        av = avalanches.find_avalanches(s.force[keep], s.dt)
+        peaks[key] = avalanches.rate_peak(av) if av.count else math.nan
+        lengths[key] = av.mean_duration / s.dt if av.count else math.nan
+        speeds[scene.drive.frequency] = float(s.speed)
         mu.add(scene.friction.substrate)
     require(bool(runs), f"{rate_dir}: no rate family points/f<rate>mHz_seed<k>.h5")
     rates = np.array(sorted({r for r, _ in runs}))
     seeds = tuple(sorted({k for _, k in runs}))
     mean = np.array([[runs.get((r, k), math.nan) for k in seeds] for r in rates])
-    return RateMeans(rates, seeds, mean, mu.pop() if len(mu) == 1 else None)
+    peak = np.array([[peaks.get((r, k), math.nan) for k in seeds] for r in rates])
+    return RateMeans(
+        rates,
+        seeds,
+        mean,
+        mu.pop() if len(mu) == 1 else None,
+        peak,
+        np.array([speeds[r] for r in rates]),
+        np.array([[lengths.get((r, k), math.nan) for k in seeds] for r in rates]),
+    )
 
 
 def growth_per_decade(
@@ -350,15 +443,22 @@ def section(rate_dir: Path) -> Section:
         strict = growth_per_decade(means, STRICT_TOP_HZ)
     except InputError:
         strict = None
+    try:
+        peaks = peak_law(means)
+    except InputError as err:
+        peaks = str(err)
     body = "\n\n".join(
         [
             _intro(means),
             _table(means),
             _law_text(law, strict, means),
+            _peak_text(peaks, means),
             _cross_check(Path(rate_dir), means),
         ]
     )
-    return Section(TITLE, body, (("rate_law", _figure(means, law)),), (_row(law),))
+    return Section(
+        TITLE, body, (("rate_law", _figure(means, law)),), (_row(law), _peak_row(peaks, means))
+    )
 
 
 def _row(law: RateGrowth) -> Row:
@@ -391,6 +491,72 @@ def _row(law: RateGrowth) -> Row:
         note,
         p,
         f"growth = {paper:.3f} per decade" if verdict == Verdict.DISAGREE else "",
+    )
+
+
+PEAK_QUANTITY = "peak release rate against the drive speed v (k_eff, paper Eq. 2)"
+PEAK_CLAIM = "grows roughly linearly with v; k_eff = the slope of the line"
+
+
+def _resolved(means: RateMeans) -> float:
+    """Median mean release duration over the runs, in samples (NaN if unknown)."""
+    d = means.release_samples
+    return float(np.nanmedian(d)) if d is not None and np.isfinite(d).any() else math.nan
+
+
+def _peak_row(peaks: PeakLaw | str, means: RateMeans) -> Row:
+    if isinstance(peaks, str):
+        return Row(PEAK_QUANTITY, PEAK_CLAIM, "—", Verdict.NOT_MEASURED, peaks)
+    e, k = peaks.exponent, peaks.k_eff
+    lo, hi = e.slope - e.half_width, e.slope + e.half_width
+    dem = (
+        f"peak ∝ v^e, e = {e.slope:.2f}, 95 % [{lo:.2f}, {hi:.2f}]; k_eff (slope) = "
+        f"{k.slope:.3g} ± {k.err:.2g} N/m ({peaks.packings} packings as blocks, "
+        f"{1e3 * peaks.rates[0]:g}-{1e3 * peaks.rates[-1]:g} mHz)"
+    )
+    crit = (
+        "Criterion: ln peak = c_packing + e ln v over the quasi-static rates; linear (agree) "
+        "when e's 95 % interval holds 1 and excludes 0, disagree when it excludes 1, "
+        "otherwise inconclusive; judged only when the releases last >= "
+        f"{MIN_EVENT_SAMPLES} samples in the median run (sampled in displacement, an "
+        "unresolved release's rate is its size over one interval, which grows as v by "
+        "construction)."
+    )
+    samples = _resolved(means)
+    if not samples >= MIN_EVENT_SAMPLES:
+        return Row(
+            PEAK_QUANTITY,
+            PEAK_CLAIM,
+            f"{dem}; not judged",
+            Verdict.INCONCLUSIVE,
+            f"Not judged: releases last {samples:.2g} samples in the median run (< "
+            f"{MIN_EVENT_SAMPLES}).  {crit}",
+        )
+    if not np.isfinite(e.half_width):
+        return Row(PEAK_QUANTITY, PEAK_CLAIM, dem, Verdict.INCONCLUSIVE, f"No interval.  {crit}")
+    if not lo <= 1 <= hi:
+        verdict = Verdict.DISAGREE
+    elif lo > 0:
+        verdict = Verdict.AGREE
+    else:
+        verdict = Verdict.INCONCLUSIVE
+    q0 = 1.0 if verdict == Verdict.DISAGREE else 0.0
+    p = 2 * float(student_t.sf(abs(e.slope - q0) / e.err, e.dof)) if e.err > 0 else math.nan
+    return Row(PEAK_QUANTITY, PEAK_CLAIM, dem, verdict, crit, p, f"e = {q0:g}")
+
+
+def _peak_text(peaks: PeakLaw | str, means: RateMeans) -> str:
+    if isinstance(peaks, str):
+        return f"**k_eff by the paper's definition.** Not measured: {peaks}."
+    ratios = ", ".join(
+        f"{1e3 * r:g} mHz: {x:.3g}" for r, x in zip(peaks.rates, peaks.ratio, strict=True)
+    )
+    return (
+        "**k_eff by the paper's definition** (its Eq. 2 and Fig. 13b: the least-squares slope "
+        "of the release-rate peak against the drive speed, over the rates; here with one "
+        f"intercept per packing): {_peak_row(peaks, means).dem}.  The one-speed ratio peak "
+        f"/ v, mean over packings [N/m]: {ratios}.  Releases last {_resolved(means):.2g} "
+        "samples in the median run."
     )
 
 

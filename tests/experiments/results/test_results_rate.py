@@ -139,8 +139,10 @@ class TestSection:
     )
     def test_verdict_is_the_paper_value_inside_the_interval(self, studies, name, verdict):
         sec = rr.section(studies[name])
-        (row,) = sec.rows
+        row, peak = sec.rows
         assert row.verdict == verdict
+        # iid noise has no resolved releases (1-2 samples): the peak law is not judged
+        assert peak.verdict == "inconclusive" and peak.dem.endswith("not judged")
         g = rr.growth_per_decade(rr.read_rate_means(studies[name]))
         assert f"|growth| < {g.bound:.3f}" in row.dem
         assert f"{PAPER_RATE_PER_DECADE:.2f}" in row.paper
@@ -177,3 +179,45 @@ class TestSection:
         assert ax.get_title() and "[mHz]" in ax.get_xlabel() and "[gf]" in ax.get_ylabel()
         box, legend = ax.get_window_extent(), ax.get_legend().get_window_extent()
         assert not box.overlaps(legend)
+
+
+def write_sawtooth_study(root: Path, k_true: float, seeds: int = 3, exponent: float = 1.0):
+    """A rate study whose releases fall at K(v) = k_true (v / v_1mHz)^(exponent - 1) N/m of
+    drive over 8-15 samples (rises ten times slower), sampled every 0.09 mm: the peak release
+    rate is K v, so peak ~ v^exponent and, at exponent 1, k_eff = k_true at every rate."""
+    v1 = 2 * math.pi * 1e-3 * RADIUS
+    for f in QS:
+        v = 2 * math.pi * f * RADIUS
+        k = k_true * (v / v1) ** (exponent - 1)
+        dx = 9e-5
+        for s in range(seeds):
+            rng = np.random.default_rng([s, int(1e6 * f)])
+            steps = []
+            while len(steps) < 1800:
+                n = int(rng.integers(8, 16))
+                steps += [0.1 * k * dx] * (10 * n) + [-k * dx] * n
+            force = 0.1 + np.cumsum(steps[:1800])
+            t = np.arange(1, 1801) * dx / v
+            write_series(
+                root / "points" / f"f{1e3 * f:g}mHz_seed{s + 1}.h5",
+                ForceSeries(t, force, v, source="dem", parameters=stored(f, s + 1)),
+            )
+
+
+class TestPeakLaw:
+    def test_a_quasi_static_sawtooth_gives_linear_growth_and_its_release_slope(self, tmp_path):
+        # truth: every release falls at 40 N/m of drive, so peak = 40 v exactly (up to a
+        # ramp's end samples, 2 % as in the paper-cell observables' test): e = 1, k_eff = 40
+        write_sawtooth_study(tmp_path, 40.0)
+        law = rr.peak_law(rr.read_rate_means(tmp_path))
+        assert law.exponent.slope == pytest.approx(1.0, abs=0.02)
+        assert law.k_eff.slope == pytest.approx(40.0, rel=0.02)
+        np.testing.assert_allclose(law.ratio, 40.0, rtol=0.02)
+        row = rr.section(tmp_path).rows[1]
+        assert row.verdict == "agree" and "k_eff (slope) = " in row.dem
+
+    def test_a_peak_growing_faster_than_v_disagrees(self, tmp_path):
+        # planted: K ~ v^0.3, so peak ~ v^1.3; the four rates span a decade
+        write_sawtooth_study(tmp_path, 40.0, exponent=1.3)
+        row = rr.section(tmp_path).rows[1]
+        assert row.verdict == "disagree" and row.null == "e = 1", row.dem
