@@ -407,11 +407,43 @@ def _slope_text(slopes: dict[str, Slope], runs: list[GaugeRun], levels: dict) ->
             + f" (|slope| {'≤' if s.within_noise else '>'} t × s.e. = "
             f"{scale * s.half_width:.2g}{unit})."
         )
+    lines.append(_duration_line(runs, levels))
     return (
         "A stiffer gauge should not change the mean drag.  Change with k (common slope "
         "against ln k with one intercept per packing, so the noise is the run-to-run "
         f"scatter at fixed packing; within noise = the {100 * LEVEL:.0f}% interval "
-        "contains 0):\n\n" + "\n".join(lines)
+        "contains 0):\n\n" + "\n".join(line for line in lines if line)
+    )
+
+
+def _duration_line(runs: list[GaugeRun], levels: dict) -> str:
+    """Whose time the releases last: the gauge's period (k^-1/2 at fixed mass) or the medium's."""
+    good = [r for r in runs if np.isfinite(r.release_samples) and r.release_samples > 0]
+    masses = {r.moving_mass for r in good}
+    if len(good) < 3 or len({r.stiffness for r in good}) < 2 or len(masses) != 1:
+        return ""
+    s = paired_slope(
+        np.log([r.stiffness for r in good]),
+        np.log([r.release_samples for r in good]),
+        [r.replica for r in good],
+    )
+    if not np.isfinite(s.half_width):
+        return ""
+    lo, hi = s.slope - s.half_width, s.slope + s.half_width
+    gauge, medium = lo <= -0.5 <= hi, lo <= 0 <= hi
+    reading = (
+        "the gauge's period sets them"
+        if gauge and not medium
+        else "the medium sets them"
+        if medium and not gauge
+        else "both set part of them"
+        if hi < 0 and lo > -0.5
+        else "the scan cannot tell"
+    )
+    return (
+        f"- mean release duration ∝ k^{s.slope:.2f}, {100 * LEVEL:.0f}% [{lo:.2f}, {hi:.2f}] "
+        "(log-log, one intercept per packing; at a fixed moving mass a duration set by the "
+        f"gauge's period goes as k^-0.5, one set by the medium as k^0): {reading}."
     )
 
 

@@ -142,6 +142,12 @@ class TestSection:
         # <F> does not depend on k by construction: its slope must be within noise
         assert sec.body.split("<F>:")[1].split("\n")[0].count("within noise") == 1
 
+    def test_release_durations_set_by_the_medium_read_so(self, fixed_points):
+        # the ramps' lengths are drawn from one law at every k (5-10 samples): the duration's
+        # exponent in k is 0 by construction, far from the gauge period's -0.5
+        body = rg.section(fixed_points).body
+        assert "mean release duration ∝ k^" in body and "the medium sets them" in body
+
     def test_k_eff_partly_following_k_disagrees_with_the_papers_q_0(self, tmp_path):
         # K = 3 k^0.5: the truth q = 0.5 excludes both 0 (the paper's reading) and 1; with
         # 3 packings x 4 stiffnesses and the 10 % run scatter the interval is ~+-0.1 wide, so
