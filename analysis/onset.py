@@ -19,17 +19,19 @@ every run instead:
 
 The laws are written without their force scale (it is one of the seed effects):
 ``"line"`` m = rho + (gamma - gamma_min); ``"exponential"`` m = rho + exp(b (gamma - gamma_mid));
-``"offset_power_law"`` m = rho + (gamma - gamma_c)_+^beta; ``"power_law"`` (the paper's
-Fig. 16a) m = rho (1 + lambda (gamma - gamma_c)) below gamma_c, rho + (gamma - gamma_c)^beta
-above, lambda = kappa / (gamma_c - gamma_min) with 0 <= kappa < 1 so the linear branch stays
-positive over the data; ``"exp_power_law"`` m = rho exp(s (gamma - gamma_c)) below gamma_c
-(ln <F> linear there, slope s >= 0), rho + (gamma - gamma_c)^beta above.  The first two have no
-transition; the next two are the candidates with one (``TRANSITION``).  ``exp_power_law`` is
-the paper's power law over another branch below the onset (the DEM's <F> below gamma_c rises
-steadily, 6-7 gf per unit gamma); it is fitted beside the candidates, not ranked among them:
-its ln-linear branch is flexible enough that, among the candidates, it calls a smooth
-exponential a decisive transition in synthetic sweeps (the slow test of the smooth law), until
-a smooth law of the same freedom is a candidate too.
+``"quartic"`` ln m = c1 x + c2 x^2 + c3 x^3 + c4 x^4, x = gamma - gamma_mid (a smooth curve
+with as many parameters as the richest transition law); ``"offset_power_law"``
+m = rho + (gamma - gamma_c)_+^beta; ``"power_law"`` (the paper's Fig. 16a)
+m = rho (1 + lambda (gamma - gamma_c)) below gamma_c, rho + (gamma - gamma_c)^beta above,
+lambda = kappa / (gamma_c - gamma_min) with 0 <= kappa < 1 so the linear branch stays positive
+over the data; ``"exp_power_law"`` m = rho exp(s (gamma - gamma_c)) below gamma_c (ln <F>
+linear there, slope s >= 0), rho + (gamma - gamma_c)^beta above.  The first three have no
+transition (``SMOOTH``), the last three have one (``TRANSITION``).  Each side holds a law of
+four parameters: ``exp_power_law`` alone among the candidates called a smooth exponential a
+decisive transition in synthetic sweeps (its ln-linear branch is that flexible), and a smooth
+curve of the same freedom is what a sceptic fits against a kink (a cubic in ln <F> tied the
+kink law from gamma = 0.50 on); without it, "transition" meant only "better than a line or an
+exponential".
 """
 
 from __future__ import annotations
@@ -43,11 +45,11 @@ from scipy.optimize import leastsq
 
 from .errors import require
 
-#: Laws without a transition, and with one at gamma_c.
-SMOOTH = ("line", "exponential")
-TRANSITION = ("offset_power_law", "power_law")
-#: Fitted beside the candidates, as a check of the branch below the onset (module docstring).
-BRANCH_CHECK = "exp_power_law"
+#: Laws without a transition, and with one at gamma_c; each side has a law of 4 parameters.
+SMOOTH = ("line", "exponential", "quartic")
+TRANSITION = ("offset_power_law", "power_law", "exp_power_law")
+#: The paper's law (its Fig. 16a), shown beside the best transition law when it is not it.
+PAPER_LAW = "power_law"
 #: Nonlinear parameters of each law, in the order of ``LawFit.theta``.
 PARAMS = {
     "line": ("log_rho",),
@@ -55,6 +57,7 @@ PARAMS = {
     "offset_power_law": ("gamma_c", "beta", "log_rho"),
     "power_law": ("gamma_c", "beta", "log_rho", "kappa"),
     "exp_power_law": ("gamma_c", "beta", "log_rho", "slope"),
+    "quartic": ("c1", "c2", "c3", "c4"),
 }
 #: Exponent range searched [-]; an interval reaching it is open on that side.
 BETA_RANGE = (0.2, 8.0)
@@ -69,6 +72,8 @@ _LOG_RHO = (-25.0, 8.0)
 _KAPPA_MAX = 0.999
 #: Steepest ln-slope of the exponential branch [per unit gamma]: e-fold every 0.005.
 _SLOPE_MAX = 200.0
+#: Bound on the quartic's coefficients (ln <F> per gamma^i; ~1e2-1e3 fit the DEM's) [-].
+_POLY_MAX = 1e6
 
 
 @dataclass(frozen=True)
@@ -257,6 +262,9 @@ def law_log_force(law: str, theta: ArrayLike, gamma: ArrayLike, span: tuple[floa
         below = log_rho + slope * np.minimum(g - gc, 0.0)
         above = np.log(np.exp(log_rho) + np.clip(g - gc, 0.0, None) ** beta)
         return np.where(g < gc, below, above)
+    elif law == "quartic":
+        x = g - gmid
+        return t[0] * x + t[1] * x**2 + t[2] * x**3 + t[3] * x**4
     else:
         raise ValueError(f"law {law!r}: one of {', '.join(PARAMS)}")
     return np.log(np.maximum(m, 1e-300))
@@ -371,6 +379,7 @@ class _Problem:
                 [g0, BETA_RANGE[0], _LOG_RHO[0], 0.0],
                 [g1, BETA_RANGE[1], 8, _SLOPE_MAX],
             ),
+            "quartic": ([-_POLY_MAX] * 4, [_POLY_MAX] * 4),
         }[law]
         return np.array(lo, dtype=float), np.array(hi, dtype=float)
 
@@ -380,6 +389,8 @@ class _Problem:
             return [[np.log(x)] for x in (1e-3, 0.05, 1.0)]
         if law == "exponential":
             return [[b, r] for b in (3.0, 10.0, 25.0) for r in (-8.0, -2.0, 1.0)]
+        if law == "quartic":  # linear in its coefficients: one start finds the minimum
+            return [[0.0, 0.0, 0.0, 0.0]]
         gcs = np.linspace(g0, g1, 4)
         base = [[gc, be, r] for gc in gcs for be in (1.0, 2.5) for r in (-6.0, -2.0)]
         if law == "offset_power_law":
@@ -528,7 +539,7 @@ def profile(
     runs : BlockedRuns
         Packings from :func:`blocked_runs`.
     law : str
-        One of ``TRANSITION`` or ``BRANCH_CHECK``.
+        One of ``TRANSITION``.
     name : str
         ``"gamma_c"`` or ``"beta"``.
     points : int
@@ -549,8 +560,7 @@ def profile(
     data), that side is open and the other end is reported as a one-sided 95 % bound, at
     D = F_0.90(1, n - k).  An estimate at an edge is not reported as a point.
     """
-    laws = (*TRANSITION, BRANCH_CHECK)
-    require(law in laws, f"law {law!r}: profiles are of {', '.join(laws)}")
+    require(law in TRANSITION, f"law {law!r}: profiles are of {', '.join(TRANSITION)}")
     require(name in ("gamma_c", "beta"), f"parameter {name!r}: 'gamma_c' or 'beta'")
     require(points >= 9, f"points = {points} must be >= 9")
     _check(runs, law)
@@ -650,7 +660,7 @@ class OnsetAnalysis:
         ``"transition"``, ``"smooth"`` (each when ``|transition_delta| > DECISIVE_DELTA``) or
         ``"inconclusive"``.
     law : str
-        The transition law whose onset is reported (the better of the two by AICc).
+        The transition law whose onset is reported (the best of ``TRANSITION`` by AICc).
     gamma_c, beta : Interval
         Profile-likelihood intervals of that law's gamma_c [-] and beta [-].
     verdict : str

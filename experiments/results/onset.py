@@ -20,16 +20,15 @@ from scipy import stats
 
 from analysis.errors import InputError, require
 from analysis.onset import (
-    BRANCH_CHECK,
     EDGE_TOL,
     MIN_BOOT_BLOCKS,
+    PAPER_LAW,
     PARAMS,
     SMOOTH,
     TRANSITION,
     BlockedRuns,
     OnsetAnalysis,
     blocked_runs,
-    fit_law,
     law_log_force,
     onset_analysis,
     profile,
@@ -209,7 +208,7 @@ def onset_section(
     rows = (
         _robust(_row_gamma_c(a), "gamma_c", refits),
         _robust(_row_beta(a), "beta", refits),
-        _row_form(a),
+        _robust_form(_row_form(a), refits),
         _row_floor(a, blocks),
         _row_jam(a, blocks, runs),
     )
@@ -386,7 +385,8 @@ def _row_jam(a: OnsetAnalysis, b: BlockedRuns, runs: PackingRuns) -> Row:
         f"{len(members)} seeds)"
     )
     note = (
-        f"γ = {gammas}: each run's <F> over the {a.fits[0].law} law fitted up to "
+        f"γ = {gammas}: each run's <F> over the {a.law} law (the best transition law: a "
+        "polynomial's extrapolation is not a law's) fitted up to "
         f"{GAMMA_MAX}, for its own seed; median, interval by a bootstrap over seeds.  Not a "
         "claim of the paper: the regime where the mixture approaches jamming, kept out of the fit"
     )
@@ -396,8 +396,8 @@ def _row_jam(a: OnsetAnalysis, b: BlockedRuns, runs: PackingRuns) -> Row:
 def _jam_ratios(
     a: OnsetAnalysis, b: BlockedRuns, runs: PackingRuns
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Each run's <F> above the fit range over its seed's law, and the runs' seeds."""
-    fit = a.fits[0]
+    """Each run's <F> above the fit range over its seed's onset law, and the runs' seeds."""
+    fit = a.fit(a.law)
     above = runs.gamma > GAMMA_MAX
     theta = [fit.theta[p] for p in PARAMS[fit.law]]
     ref = sorted(set(runs.mu_b[runs.gamma <= GAMMA_MAX].astype(str)))[0]
@@ -462,8 +462,11 @@ def _body(a: OnsetAnalysis, b: BlockedRuns, runs: PackingRuns, rows) -> list[str
         "**Design.** Every seed is used at every γ (common random numbers), so a seed is a "
         "block: each law below is fitted to ln <F> of every packing with a free effect per "
         "seed, the residual variance estimated (so the spread that the replica means' "
-        "standard errors missed is in the likelihood), and ranked by AICc.  gamma_c and beta "
-        "come from the profile likelihood of the better transition law; where the 95 % set "
+        "standard errors missed is in the likelihood), and ranked by AICc.  Each side, smooth "
+        "and transition, holds a law of four parameters (a quartic in ln <F>; the power law "
+        "over a line or an exponential branch), so a transition has to beat a smooth curve "
+        "as free as itself.  gamma_c and beta "
+        "come from the profile likelihood of the best transition law; where the 95 % set "
         "reaches the lowest γ simulated the onset is only bounded from above.  A bootstrap "
         "that resamples whole seeds is the second judge: a verdict on γ_c or β stands where "
         "both say it.",
@@ -477,24 +480,22 @@ def _body(a: OnsetAnalysis, b: BlockedRuns, runs: PackingRuns, rows) -> list[str
 
 
 def _branch(a: OnsetAnalysis, blocks: BlockedRuns, lowest: tuple[float, ...]) -> list[str]:
-    """Return the fit of the other branch below the onset beside the candidates' (if asked).
+    """Return the paper's own law beside the best transition law, when that is another one.
 
-    Shown with the refits (``lowest`` non-empty): a check of how much gamma_c and beta hang on
-    the shape of the branch below the onset, not a candidate (:data:`analysis.onset.BRANCH_CHECK`).
+    Shown with the refits (``lowest`` non-empty): the paper's gamma_c is a parameter of its
+    law (a line below the onset, :data:`analysis.onset.PAPER_LAW`), so its fit says what the
+    paper's value would be judged against had its law been the best.
     """
-    if not lowest or not _decided(a):
+    if not lowest or a.law == PAPER_LAW:
         return []
-    fit = fit_law(blocks, BRANCH_CHECK)
-    gc = profile(blocks, BRANCH_CHECK, "gamma_c", fit=fit)
-    beta = profile(blocks, BRANCH_CHECK, "beta", fit=fit)
-    delta = a.fit(a.law).aicc - fit.aicc
+    fit = a.fit(PAPER_LAW)
+    gc = profile(blocks, PAPER_LAW, "gamma_c", fit=fit)
+    beta = profile(blocks, PAPER_LAW, "beta", fit=fit)
     return [
-        f"**The branch below the onset.**  With ln <F> linear below γ_c (`{BRANCH_CHECK}`, "
-        f"slope {fit.theta['slope']:.3g} per unit γ) instead of the paper's line, the fit is "
-        f"{'better' if delta > 0 else 'worse'} by ΔAICc {abs(delta):.1f} and gives γ_c "
-        f"{gc.text()}, β {beta.text(2)} (profile sets).  It is a check, not a candidate: "
-        "among the candidates its flexible branch calls a smooth exponential a decisive "
-        "transition in synthetic sweeps (docs/onset.md)."
+        f"**The paper's law.**  Its line below γ_c (`{PAPER_LAW}`) fits worse than the best "
+        f"transition law (`{a.law}`) by ΔAICc {a.delta(PAPER_LAW) - a.delta(a.law):.1f} and "
+        f"gives γ_c {gc.text()}, β {beta.text(2)} (profile sets; the paper: "
+        f"{PAPER['gamma_c']} and {PAPER['beta']})."
     ]
 
 
@@ -528,6 +529,25 @@ def _robust(row: Row, name: str, refits: list[tuple[float, OnsetAnalysis]]) -> R
         inside = (iv.open_lo or paper >= iv.lo) and (iv.open_hi or paper <= iv.hi)
         if inside != (row.verdict == Verdict.AGREE):
             flips.append(f"from {g0:.2f}: {iv.text(3 if name == 'gamma_c' else 2)}")
+    if not flips:
+        ranges = ", ".join(f"{g0:.2f}" for g0, _ in refits)
+        tail = f"; the same in every refit from a lowest γ of {ranges}" if refits else ""
+        return replace(row, note=row.note + tail)
+    why = f"{row.verdict} on the full range, reversed by the refit " + "; ".join(flips)
+    return replace(row, verdict=Verdict.INCONCLUSIVE, note=f"{why}; {row.note}")
+
+
+def _robust_form(row: Row, refits: list[tuple[float, OnsetAnalysis]]) -> Row:
+    """Make the form's verdict inconclusive where a refit prefers the other side.
+
+    A refit from a higher lowest gamma (``ROBUST_LOWEST``) that prefers transition where the
+    full range prefers smooth, or the reverse, reverses it, as :func:`_robust` does for
+    gamma_c and beta.
+    """
+    if row.verdict not in (Verdict.AGREE, Verdict.DISAGREE):
+        return row
+    side = "transition" if row.verdict == Verdict.AGREE else "smooth"
+    flips = [f"from {g0:.2f}: {r.preference}" for g0, r in refits if r.preference != side]
     if not flips:
         ranges = ", ".join(f"{g0:.2f}" for g0, _ in refits)
         tail = f"; the same in every refit from a lowest γ of {ranges}" if refits else ""

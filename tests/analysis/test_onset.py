@@ -71,6 +71,8 @@ class TestFitLaw:
             ("exp_power_law", {"gamma_c": 0.57, "beta": 1.66, "log_rho": -4.5, "slope": 5.0}),
             ("exponential", {"b": 12.0, "log_rho": -2.0}),
             ("line", {"log_rho": np.log(0.05)}),
+            # the smooth curve as free as the kink laws: the DEM's own coefficients
+            ("quartic", {"c1": 9.3, "c2": 29.0, "c3": -49.0, "c4": -513.0}),
         ],
     )
     def test_noise_free_law_is_recovered(self, law, theta):
@@ -183,11 +185,20 @@ class TestCoverage:
         assert np.mean(trans) >= 0.90
 
     def test_smooth_law_over_200_sweeps(self):
+        # A smooth (exponential) truth must rarely be called a transition.  The rule (best
+        # transition law beats the best smooth one by ΔAICc > 4) is a model selection with a
+        # nonzero error: with two 4-parameter transition laws against the smooth quartic it
+        # calls 4 of these 200 sweeps a transition (2 %, margins ΔAICc 4.2-6.4; measured
+        # 2026-12-21).  Asked: <= 5 %, the error rate the page's verdicts are held to; a rule
+        # making false transitions at 5 % or more (10+ of 200) fails here.
         rng = np.random.default_rng(200)
         theta = {"b": 10.45, "log_rho": -6.0}
-        for _ in range(200):
-            g, F, s = sweep(rng, "exponential", theta)
-            assert onset_analysis(blocked_runs(g, F, s), n_boot=0).verdict != "transition"
+        called = [
+            onset_analysis(blocked_runs(*sweep(rng, "exponential", theta)), n_boot=0).verdict
+            == "transition"
+            for _ in range(200)
+        ]
+        assert np.mean(called) <= 0.05
 
     def test_plan_predicts_the_width_from_a_pilot(self):
         # a pilot like the committed one (3 seeds, 0.56 .. 0.78 by 0.02) drawn from the
