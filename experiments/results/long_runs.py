@@ -29,6 +29,10 @@ WINDOW = 0.10
 MIN_SPAN = 0.40
 #: Drive the programme analyses after its start-up [m].
 PROGRAMME_CM = 40.0
+#: Deficit of the programme's window the check must be able to see [-]: its first third read
+#: 0.86 of the run's mean (docs/results/results.md), so an interval that cannot exclude a
+#: 10 % departure from the level cannot answer the question.
+RESOLVE = 0.10
 TITLE = "Run length: does <F> level off?"
 
 
@@ -104,8 +108,12 @@ def finding(lv: Levelling, transient: float) -> str:
         f"{hi:.3f}] (geometric mean over the runs)"
     )
     inside = lo <= 1 <= hi
+    sharp = 1 - RESOLVE <= lo and hi <= 1 + RESOLVE
     advice = (
         "within noise of the level: the programme's window stands."
+        if inside and sharp
+        else f"**too few runs to tell**: the interval cannot exclude a {100 * RESOLVE:.0f} % "
+        "departure from the level."
         if inside
         else f"**off the level**: an analysed window starting at {start:.3g} cm (i.e. a "
         f"start-up of {start:.3g} cm, not {100 * transient:.3g}) reads the level."

@@ -50,6 +50,13 @@ def test_a_flat_drag_keeps_the_programme_window(tmp_path):
     assert "within noise of the level: the programme's window stands" in sec.body
 
 
+def test_two_noisy_runs_cannot_tell(tmp_path):
+    # two packings, 20 % white noise per sample and a 30 % packing-to-packing level: the
+    # ratio's interval (t on 1 dof, 12.7) is far wider than the 10 % the check must resolve
+    sec = long_runs.section(long_points(tmp_path, lambda x: 0 * x, runs=2, noise=0.2))
+    assert "**too few runs to tell**" in sec.body
+
+
 def test_a_steady_drift_is_still_drifting(tmp_path):
     # +1 per metre: ~+7 % per 10 cm at the end against a half-width ~0.3 %: never level
     sec = long_runs.section(long_points(tmp_path, lambda x: 1.0 * x))
