@@ -362,17 +362,7 @@ def main() -> None:
     ap.add_argument("--replot", action="store_true", help="redraw the figure from --out's CSVs")
     args = ap.parse_args()
     if args.replot:
-        if args.grid == "paper":
-            print("wrote", paper_figure(args.out))
-            return None
-        print(
-            "wrote",
-            figure(
-                _read(args.out / "stability_gauge.csv"),
-                _read(args.out / "stability_contacts.csv"),
-                args.out / "stability.png",
-            ),
-        )
+        print("wrote", paper_figure(args.out) if args.grid == "paper" else demo_figure(args.out))
         return None
     if args.grid == "paper":
         return paper_grid(args)
@@ -393,13 +383,15 @@ def main() -> None:
                     rows.append(contact_point(dt, it, gamma, args.drive_cm))
                     print(rows[-1], flush=True)
         write(rows, args.out / "stability_contacts.csv")
-    print(
-        "wrote",
-        figure(
-            _read(args.out / "stability_gauge.csv"),
-            _read(args.out / "stability_contacts.csv"),
-            args.out / "stability.png",
-        ),
+    print("wrote", demo_figure(args.out))
+
+
+def demo_figure(out: Path) -> Path:
+    """The demo map's figure from the CSVs in ``out``."""
+    return figure(
+        _read(out / "stability_gauge.csv"),
+        _read(out / "stability_contacts.csv"),
+        out / "stability.png",
     )
 
 
