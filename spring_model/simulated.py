@@ -58,7 +58,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from scipy import optimize
+from scipy import optimize, stats
 
 from analysis.errors import InputError, require
 from analysis.gauge import Gauge
@@ -67,7 +67,7 @@ from analysis.summaries import SUMMARY_NAMES, spectrum_edges, summaries
 
 from .calibrate import Calibration, calibrate
 from .model import SpringModel, simulate
-from .thresholds import Exponential
+from .thresholds import Exponential, LogDecay, ScipyLaw, ThresholdLaw, Uniform
 
 #: Parameters fitted.
 PARAMETERS = ("n", "k_eff", "mean_excess", "f0")
@@ -82,6 +82,77 @@ WIDEN = 3
 MISSING = 1e12
 #: Most continuous fits the intervals are joined over (n's 95 % set is thinned beyond it).
 MAX_N_FITS = 12
+#: Threshold families a calibration can fit, each parametrised by its mean excess m above f0.
+LAWS = ("exponential", "uniform", "gamma")
+
+
+@dataclass(frozen=True)
+class Variant:
+    """The model class a calibration fits: the threshold family and the decay, held fixed.
+
+    The fit's parameters are always n, k_eff, the mean threshold excess m above f0, and f0;
+    a variant fixes the shape of the thresholds around them and whether they decay, so that
+    the model classes the paper names (Sec. IV) are fitted alike and compared by their best Q.
+
+    Parameters
+    ----------
+    law : {"exponential", "uniform", "gamma"}
+        ``exponential``: g = f0 + Exp(mean m) (modification I, the default).  ``uniform``:
+        g uniform on [f0, f0 + 2 m], the widest band of the original model that starts at the
+        reset force.  ``gamma``: g - f0 gamma-distributed with mean m and shape ``shape``
+        (shape 1 is the exponential; below 1 heavier tails, above 1 narrower).
+    shape : float
+        Shape of the ``gamma`` law [1] (> 0); must be 1 for the other laws.
+    t0_samples : float or None
+        Threshold decay (modification II, :class:`~spring_model.thresholds.LogDecay`,
+        multiplicative, tau1 one sampling interval) with t0 this many sampling intervals (the
+        paper: ~10^5 time steps); ``None``: no decay.
+    """
+
+    law: str = "exponential"
+    shape: float = 1.0
+    t0_samples: float | None = None
+
+    def __post_init__(self) -> None:
+        require(self.law in LAWS, f"variant law = {self.law!r} must be one of {', '.join(LAWS)}")
+        require(
+            math.isfinite(self.shape) and self.shape > 0,
+            f"variant shape = {self.shape} must be > 0",
+        )
+        require(
+            self.law == "gamma" or self.shape == 1.0,
+            f"variant shape = {self.shape} applies to the gamma law only (give 1)",
+        )
+        require(
+            self.t0_samples is None or (math.isfinite(self.t0_samples) and self.t0_samples > 1),
+            f"variant t0_samples = {self.t0_samples} must be > 1 (sampling intervals)",
+        )
+
+    @property
+    def label(self) -> str:
+        """Short name, e.g. ``exponential``, ``gamma k=0.5``, ``exponential, t0=1e5 dt``."""
+        text = self.law + (f" k={self.shape:g}" if self.law == "gamma" else "")
+        return text + ("" if self.t0_samples is None else f", t0={self.t0_samples:g} dt")
+
+    def thresholds(self, m: float, f0: float) -> ThresholdLaw:
+        """Return the threshold law of mean excess ``m`` [N] above ``f0`` [N]."""
+        if self.law == "uniform":
+            return Uniform(f0, f0 + 2 * m)
+        if self.law == "gamma" and self.shape != 1.0:
+            k = self.shape
+            return ScipyLaw(stats.gamma(k, loc=f0, scale=m / k), label=f"gamma:{k:g},{m:g},{f0:g}")
+        return Exponential(m, offset=f0)
+
+    def model(self, n: int, k_eff: float, m: float, f0: float, v: float, dt: float) -> SpringModel:
+        """Return the model of this class at n, k_eff [N/m], m [N], f0 [N], speed v, sample dt."""
+        decay = None if self.t0_samples is None else LogDecay(self.t0_samples * dt, dt)
+        return SpringModel(
+            n=int(n), k0=k_eff / n, v=v, f0=f0, thresholds=self.thresholds(m, f0), decay=decay
+        )
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready."""
+        return {"law": self.law, "shape": self.shape, "t0_samples": self.t0_samples}
 
 
 @dataclass(frozen=True)
@@ -126,6 +197,10 @@ class SimulatedCalibration:
         Model simulations (of R K series each) the fit made.
     notes : dict of str -> str
         What was done: constraint activity, the warning of a too-short series, seeds.
+    variant : Variant
+        The model class fitted (threshold family and decay).
+    dt : float
+        Sampling interval of the fitted series [s] (the decay's time unit).
     """
 
     parameters: dict[str, Parameter]
@@ -142,18 +217,13 @@ class SimulatedCalibration:
     gauge: dict[str, float] | None
     evaluations: int
     notes: dict[str, str] = field(default_factory=dict)
+    variant: Variant = field(default_factory=Variant)
+    dt: float = math.nan
 
     def model(self, v: float) -> SpringModel:
         """Build the calibrated model at speed ``v`` [m/s] (f0 >= 0 by construction)."""
         p = {k: q.value for k, q in self.parameters.items()}
-        n = int(p["n"])
-        return SpringModel(
-            n=n,
-            k0=p["k_eff"] / n,
-            v=v,
-            f0=p["f0"],
-            thresholds=Exponential(p["mean_excess"], offset=p["f0"]),
-        )
+        return self.variant.model(int(p["n"]), p["k_eff"], p["mean_excess"], p["f0"], v, self.dt)
 
     def to_calibration(self) -> Calibration:
         """Return the result in the fields of :class:`Calibration` (method ``"simulation"``)."""
@@ -169,10 +239,10 @@ class SimulatedCalibration:
             k0_err=k0 * math.hypot(n.stderr / n.value, k_eff.stderr / k_eff.value),
             f0=p["f0"].value,
             f0_err=p["f0"].stderr,
-            law=f"exponential:{p['mean_excess'].value:.6g},{p['f0'].value:.6g}",
+            law=self.variant.thresholds(p["mean_excess"].value, p["f0"].value).spec,
             law_params={"mean": p["mean_excess"].value},
             law_params_err={"mean": p["mean_excess"].stderr},
-            chi2={"exponential": self.objective / max(len(self.observed) - 4, 1)},
+            chi2={self.variant.law: self.objective / max(len(self.observed) - 4, 1)},
             t0=None,
             t0_err=None,
             tau1=None,
@@ -210,6 +280,7 @@ class SimulatedCalibration:
             "start": {"method": self.start.method, "n": self.start.n, "f0": self.start.f0},
             "gauge": self.gauge,
             "evaluations": self.evaluations,
+            "variant": self.variant.as_dict(),
             "units": {"k_eff": "N/m", "mean_excess": "N", "f0": "N", "n": "1"},
         }
         return out
@@ -218,17 +289,17 @@ class SimulatedCalibration:
 class _Simulator:
     """Summaries of the model read like the observed series, with fixed seeds."""
 
-    def __init__(self, observed: list[ForceSeries], gauge: Gauge | None, reps: int):
+    def __init__(
+        self, observed: list[ForceSeries], gauge: Gauge | None, reps: int, variant: Variant
+    ):
         self.lengths = [s.force.size for s in observed]
         self.dt, self.speed = observed[0].dt, float(observed[0].speed)
         self.edges = spectrum_edges(observed[0])
-        self.gauge, self.reps = gauge, reps
+        self.gauge, self.reps, self.variant = gauge, reps, variant
         self.calls = 0
 
     def model(self, n: int, k_eff: float, m: float, f0: float) -> SpringModel:
-        return SpringModel(
-            n=int(n), k0=k_eff / n, v=self.speed, f0=f0, thresholds=Exponential(m, offset=f0)
-        )
+        return self.variant.model(n, k_eff, m, f0, self.speed, self.dt)
 
     def chunks(self, params: tuple, seed: int, reps: int | None = None) -> np.ndarray:
         """(reps * K, d) summaries of ``reps`` model series of each observed length."""
@@ -259,6 +330,7 @@ def calibrate_by_simulation(
     seed: int = 0,
     start: Calibration | None = None,
     max_evaluations: int = 90,
+    variant: Variant | None = None,
 ) -> SimulatedCalibration:
     """Fit n, k_eff, the mean threshold excess m and f0 >= 0 by matching simulated summaries.
 
@@ -278,6 +350,9 @@ def calibrate_by_simulation(
         Starting point (default: :func:`spring_model.calibrate.calibrate` on ``series``).
     max_evaluations : int
         Nelder-Mead evaluations per value of n.
+    variant : Variant, optional
+        The model class (threshold family, decay); default the exponential thresholds of
+        modification I without decay.
 
     Returns
     -------
@@ -297,7 +372,8 @@ def calibrate_by_simulation(
             f"got dt {s.dt:g} s, v {s.speed:g} m/s against {series[0].dt:g}, {series[0].speed:g}",
         )
     start = start or calibrate(series)
-    sim = _Simulator(series, gauge, reps)
+    variant = variant or Variant()
+    sim = _Simulator(series, gauge, reps, variant)
     obs_each = np.array([summaries(s.force, s.dt, sim.speed, sim.edges) for s in series])
     observed = obs_each.mean(axis=0)
     k_s, m_s = start.k_eff, start.law_params.get("mean", math.nan)
@@ -413,6 +489,8 @@ def calibrate_by_simulation(
         gauge=None if gauge is None else gauge.as_dict(),
         evaluations=sim.calls,
         notes=notes,
+        variant=variant,
+        dt=sim.dt,
     )
 
 

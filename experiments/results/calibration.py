@@ -18,21 +18,26 @@ one point up to the page's section.
 
 from __future__ import annotations
 
+import csv
+import io
 import math
-from dataclasses import dataclass
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
-from scipy.stats import ks_2samp
 
-from analysis import avalanches, correlation
-from analysis.compare import Comparison, compare
+from analysis import avalanches, spectra
+from analysis.compare import DISTANCES, replica_verdict
+from analysis.gauge import Gauge
+from analysis.inference import holm
 from analysis.series import GF, ForceSeries
 from analysis.stats import mean_sem
 from experiments.comparison.run_points import RunPoint
-from experiments.comparison.verdicts import MIN_EVENT_SAMPLES, TOL, Row, Verdict
+from experiments.comparison.verdicts import Row, Verdict
 from experiments.sweeps.grid import GAMMA, SIZE
 from spring_model.calibrate import Calibration, calibrate
-from spring_model.model import simulate
+from spring_model.simulated import Variant, calibrate_by_simulation, simulate_like
 
 from .section import Section, by_value, figure, finished, md_table, progress
 
@@ -59,7 +64,7 @@ class RunCalibration:
         The result of :func:`spring_model.calibrate.calibrate` (SI units); ``None`` if it
         raised.
     problem : str
-        Empty when the calibration is usable; else why not (the exception, or the fields
+        Empty when the calibration is finite; else why not (the exception, or the fields
         that are not finite).
     """
 
@@ -72,7 +77,7 @@ class RunCalibration:
 
     @property
     def ok(self) -> bool:
-        """Whether the calibration is usable (finite n, k_eff, f0 and law parameters)."""
+        """Whether the calibration is finite (n, k_eff, f0, law); a model also needs f0 >= 0."""
         return self.calibration is not None and not self.problem
 
     @property
@@ -138,243 +143,10 @@ def calibrate_points(points: list[RunPoint]) -> list[RunCalibration]:
     return out
 
 
-#: Two-sample KS critical coefficient at 5 %: D_crit = 1.358 sqrt((n + m) / (n m)).
-KS_C05 = 1.358
-#: Largest RMS log10 distance of the variance-normalised, rate-collapsed spectra [decades].
-#: Two spectra whose high-frequency slopes differ by the report's tolerance 0.3
-#: (``TOL["psd_exponent"]``) across the ~2 decades of f/v compared differ by
-#: 0.3 * 2 / (2 sqrt 3) = 0.17 decades RMS once normalised; 0.2 allows that plus Welch scatter.
-SPECTRAL_MAX = 0.2
-#: Largest factor between the two correlation lengths (the report's Delta x_c tolerance) [-].
-DXC_FACTOR = TOL["dx_c_factor"]
 PAPER_MODEL = (
     "the failure model with exponential thresholds reproduces P(F/<F>), the "
     "spectrum and the avalanche distributions (Sec. IV)"
 )
-
-
-@dataclass(frozen=True)
-class ModelCheck:
-    """The calibrated model simulated like one DEM run, and its distances to it.
-
-    Attributes
-    ----------
-    point : str
-        Point id of the DEM run.
-    label : str
-        E.g. ``γ = 0.754, replica 0``.
-    model : str
-        The simulated model: n, k0 [N/m], f0 [N], thresholds [N].
-    comparison : Comparison or None
-        :func:`analysis.compare.compare` (DEM as ``a``, model as ``b``); ``None`` on failure.
-    ks_limits : dict of str -> float
-        5 % two-sample KS critical distance for ``force``, ``size`` and ``duration`` [-].
-    ks_duration : float
-        KS distance of the release durations in seconds, unscaled [-].  Used instead of
-        ``comparison.ks_avalanche_duration``: durations are whole numbers of samples, and two
-        such samples scaled by slightly different means put their lattices apart, so that KS
-        jumps by the weight of the one-sample bin (0.85 between two runs of one model).  The
-        model is sampled at the DEM's interval, so the unscaled durations compare directly.
-    moments : tuple of float
-        <F> [N] and std(F)/<F> [-] of the DEM run, then of the model run.
-    problem : str
-        Why there is no comparison (empty otherwise).
-    release_samples : float
-        Mean DEM release duration in sampling intervals [-]; below
-        :data:`~experiments.comparison.verdicts.MIN_EVENT_SAMPLES` the durations are mostly the
-        lattice of whole samples and their KS distance is shown but not judged.
-    """
-
-    point: str
-    label: str
-    model: str
-    comparison: Comparison | None
-    ks_limits: dict[str, float]
-    ks_duration: float = math.nan
-    moments: tuple[float, ...] = ()
-    problem: str = ""
-    release_samples: float = math.nan
-
-    @property
-    def durations_resolved(self) -> bool:
-        """Whether the DEM's releases last at least ``MIN_EVENT_SAMPLES`` samples on average."""
-        return not self.release_samples < MIN_EVENT_SAMPLES
-
-    def checks(self) -> list[tuple[str, float, str, bool | None]]:
-        """(distance, value, limit text, passed) for each criterion; passed None if NaN."""
-        c = self.comparison
-        if c is None:
-            return []
-        lim = self.ks_limits
-        dxc = math.nan if c.dx_c_ratio is None else c.dx_c_ratio
-        rows = [
-            ("KS of F/<F>", c.ks_force, f"≤ {lim['force']:.3f}", c.ks_force <= lim["force"]),
-            (
-                "spectral distance [decades]",
-                c.log_spectral_distance,
-                f"≤ {SPECTRAL_MAX}",
-                c.log_spectral_distance <= SPECTRAL_MAX,
-            ),
-            (
-                "KS of release size/mean",
-                c.ks_avalanche_size,
-                f"≤ {lim['size']:.3f}",
-                c.ks_avalanche_size <= lim["size"],
-            ),
-            *(
-                [
-                    (
-                        "KS of release duration [s]",
-                        self.ks_duration,
-                        f"≤ {lim['duration']:.3f}",
-                        self.ks_duration <= lim["duration"],
-                    )
-                ]
-                if self.durations_resolved
-                else []
-            ),
-            (
-                "Δx_c(DEM)/Δx_c(model)",
-                dxc,
-                f"in [1/{DXC_FACTOR:g}, {DXC_FACTOR:g}]",
-                1 / DXC_FACTOR <= dxc <= DXC_FACTOR,
-            ),
-        ]
-        return [(n, v, t, ok if np.isfinite(v) else None) for n, v, t, ok in rows]
-
-    @property
-    def verdict(self) -> Verdict:
-        """``agree`` if every distance passes, ``disagree`` if one fails, else inconclusive."""
-        passed = [ok for *_, ok in self.checks()]
-        if not passed or any(ok is None for ok in passed):
-            return Verdict.INCONCLUSIVE
-        return Verdict.AGREE if all(passed) else Verdict.DISAGREE
-
-
-def model_vs_dem(point: RunPoint, cal: Calibration, *, seed: int = 0) -> ModelCheck:
-    """Simulate the calibrated model like a DEM run and compare the two series.
-
-    Parameters
-    ----------
-    point : RunPoint
-        The DEM run (its analysed series).
-    cal : Calibration
-        The model calibrated on it.
-    seed : int
-        Seed of the model run (``dragcell calibrate --seed``, default 0).
-
-    Returns
-    -------
-    ModelCheck
-        The model is run at the DEM's speed and sampling interval for the DEM's analysed
-        duration (so it costs no more than the series it is compared with).
-    """
-    dem = point.series()
-    label = _label(point)
-    try:
-        model = cal.model(dem.speed)
-        run = simulate(model, duration=dem.duration, sample_dt=dem.dt, seed=seed).series
-        desc = (
-            f"n = {model.n}, k0 = {model.k0:.3g} N/m, f0 = {model.f0 / GF:.3g} gf, "
-            f"thresholds {model.thresholds.spec} N"
-        )
-        comp = compare(dem, run)
-    except Exception as exc:  # a failed comparison is reported, not raised
-        return ModelCheck(point.id, label, "—", None, {}, problem=f"{type(exc).__name__}: {exc}")
-    releases = [avalanches.find_avalanches(s.force, s.dt) for s in (dem, run)]
-    counts = [av.count for av in releases]
-    limits = {
-        "force": _ks_limit(*(_independent(s) for s in (dem, run))),
-        "size": _ks_limit(*counts),
-        "duration": _ks_limit(*counts),
-    }
-    ks_duration = (
-        float(ks_2samp(releases[0].duration, releases[1].duration).statistic)
-        if min(counts)
-        else math.nan
-    )
-    moments = tuple(x for s in (dem, run) for x in (s.force.mean(), s.force.std() / s.force.mean()))
-    samples = releases[0].mean_duration / dem.dt if counts[0] else math.nan
-    return ModelCheck(point.id, label, desc, comp, limits, ks_duration, moments, "", samples)
-
-
-def _label(p: RunPoint) -> str:
-    key, sym, unit, _ = SWEEPS.get(p.sweep, (GAMMA, "γ", "", ""))
-    return (
-        f"{p.sweep} {sym} = {p.axis(key):g}{' ' + unit if unit else ''}, replica "
-        f"{p.record.get('replica', '?')}"
-    )
-
-
-def _independent(s: ForceSeries) -> float:
-    """Effective number of independent samples T / (2 t_c) of a correlated series [-]."""
-    tc = correlation.correlation_time(correlation.autocorrelation(s.force, s.dt)).t_c
-    return s.duration / (2 * tc) if np.isfinite(tc) and tc > 0 else float(s.force.size)
-
-
-def _ks_limit(n: float, m: float) -> float:
-    """5 % two-sample KS critical distance for n and m independent values [-]."""
-    return KS_C05 * math.sqrt((n + m) / (n * m)) if n > 0 and m > 0 else math.nan
-
-
-def _check_text(checks: list[ModelCheck]) -> str:
-    head = (
-        "**The calibrated model against the DEM.**  The model calibrated on a run is "
-        "simulated at that run's speed and sampling interval for its analysed duration "
-        "(seed 0; `Calibration.model` rounds n and refuses a negative f0, which leaves that "
-        "run without a comparison) and compared "
-        "with `analysis.compare.compare`.  `compare` states no thresholds; the criteria "
-        "here: KS distances below the 5 % two-sample critical value "
-        f"{KS_C05} sqrt((n + m)/(n m)), with n, m the effective numbers of independent "
-        "samples T/(2 t_c) for F/<F> and the numbers of releases for their sizes (over "
-        "their mean) and durations (in seconds: the model has the DEM's sampling interval, "
-        "and `compare`'s durations over their means are whole-sample lattices that a small "
-        "difference of the means puts apart); spectral distance "
-        f"≤ {SPECTRAL_MAX} decades (what a slope difference "
-        "of 0.3, the report's spectral tolerance, gives over two decades); correlation "
-        f"lengths within a factor {DXC_FACTOR:g} (the report's tolerance).  Agree when "
-        "every criterion passes."
-    )
-    if not checks:
-        return head + "\n\nNo point to compare (none finished near γ = 0.754 or 0.68)."
-    parts = [head]
-    for c in checks:
-        if c.comparison is None:
-            parts.append(f"{c.label} (`{c.point}`): no comparison ({c.problem}).")
-            continue
-        rows = [
-            [name, f"{v:.3g}", lim, {True: "pass", False: "fail", None: "n/a"}[ok]]
-            for name, v, lim, ok in c.checks()
-        ]
-        dm, dcv, mm, mcv = c.moments
-        parts.append(
-            f"{c.label} (`{c.point}`), model {c.model}: **{c.verdict}**.  DEM <F> = "
-            f"{dm / GF:.3g} gf, std(F)/<F> = {dcv:.2f}; model <F> = {mm / GF:.3g} gf, "
-            f"std(F)/<F> = {mcv:.2f}.\n\n" + md_table(["distance", "value", "criterion", ""], rows)
-        )
-    return "\n\n".join(parts)
-
-
-def check_row(c: ModelCheck) -> Row:
-    """Return the paper-vs-DEM row of one check: agree when every distance passes its criterion.
-
-    Release durations shorter on average than ``MIN_EVENT_SAMPLES`` samples are shown in the
-    note but not judged; a check without a comparison is inconclusive, with its reason.
-    """
-    q = f"calibrated failure model against the DEM series ({c.label})"
-    if c.comparison is None:
-        return Row(q, PAPER_MODEL, "—", Verdict.INCONCLUSIVE, f"no comparison: {c.problem}")
-    failed = [name for name, _, _, ok in c.checks() if ok is False]
-    dem = "; ".join(f"{name} {v:.2g}" for name, v, _, _ in c.checks())
-    note = f"model {c.model}; agree when every distance passes its criterion (section text)" + (
-        f"; fails: {', '.join(failed)}" if failed else ""
-    )
-    if not c.durations_resolved:
-        note += (
-            f"; release durations not judged: the DEM's last {c.release_samples:.2g} samples "
-            f"(< {MIN_EVENT_SAMPLES}, not measurable at this sampling; KS {c.ks_duration:.2g})"
-        )
-    return Row(q, PAPER_MODEL, dem, c.verdict, note + ".")
 
 
 def _figure(cals: list[RunCalibration], sym: str, unit: str):
@@ -431,9 +203,6 @@ def _figure(cals: list[RunCalibration], sym: str, unit: str):
     return fig
 
 
-#: Default model-against-DEM points: packing fractions [-] (the paper's reference point, and
-#: one in the steep part of <F>(gamma)), and how far the nearest finished one may lie [-].
-COMPARE_GAMMAS, COMPARE_REACH = (0.754, 0.68), 0.02
 TITLE = "The failure model calibrated on the DEM runs"
 
 
@@ -457,68 +226,51 @@ def calibration_table(points: list[RunPoint] | list[RunCalibration]) -> list[dic
     return [_flat(c) for c in calibrate_points(points)]
 
 
-def section(points: list[RunPoint], compare_ids: tuple[str, ...] = ()) -> Section:
+def section(points: list[RunPoint], cache: Path | None = None) -> Section:
     """Build the failure-model part of the results page.
 
     Parameters
     ----------
     points : list of RunPoint
-        Points of any sweeps; the finished points of ``"packing"`` and ``"tracer"`` are
-        calibrated.
-    compare_ids : tuple of str
-        Points to simulate the calibrated model against; default the packing point nearest
-        gamma = 0.754 and the one nearest 0.68 (within 0.02), replica 0 where there is one.
+        Points of any sweeps.  The finished points of :data:`VERDICT_SWEEPS` at
+        :data:`VERDICT_GAMMAS` are judged (:func:`judge_condition`); those of ``"packing"``
+        and ``"tracer"`` get the per-run moment calibration (:func:`calibrate_points`).
+    cache : path-like, optional
+        Directory holding :data:`VERDICT_TABLE` and :data:`VERDICT_CURVES`, read when no run
+        of :data:`VERDICT_SWEEPS` is loaded (default :data:`CACHE`, the committed
+        ``docs/results``), so the page can be rebuilt without the run files.
 
     Returns
     -------
     Section
-        Per-axis-value tables of n, k_eff, f0 and the mean threshold excess (replica means),
-        a per-run CSV block, figures ``calibration_gamma`` / ``calibration_a``, the model
-        against the DEM and one verdict row per compared point.
+        The verdict per condition (parameters with 95 % intervals, each distance against the
+        replicas', the variants' best distances), its figure ``model_verdict`` and tables, one
+        row per condition; then the per-run moment calibrations, demoted to the fit's start.
     """
+    body, figures, rows, tables = _verdict_part(points, CACHE if cache is None else Path(cache))
+    run_body, run_figures = _per_run_part(points)
+    return Section(TITLE, body + "\n\n" + run_body, figures + run_figures, rows, tables)
+
+
+def _per_run_part(points: list[RunPoint]) -> tuple[str, tuple]:
+    """Return the moment estimator on each packing and tracer run (the fit's start)."""
     cals = calibrate_points(points)
     status = "; ".join(
         f"{s}: {progress(points, s)}" if any(p.sweep == s for p in points) else f"{s}: not loaded"
         for s in SWEEPS
     )
+    head = "### The moment estimator per run (the start of the fit, not a model)"
     if not cals:
-        return Section(
-            TITLE,
-            f"Not measured yet: no finished packing or tracer point ({status}).",
-            (),
-            (
-                Row(
-                    "calibrated failure model against the DEM",
-                    PAPER_MODEL,
-                    "—",
-                    Verdict.NOT_MEASURED,
-                    f"no finished point ({status})",
-                ),
-            ),
-        )
-    parts, figures = [f"Runs: {status}.  " + _how()], []
+        return f"{head}\n\nNo finished packing or tracer point ({status}).", ()
+    parts, figures = [head, f"Runs: {status}.  " + _how()], []
     for sweep, (_, sym, unit, stem) in SWEEPS.items():
         mine = [c for c in cals if c.sweep == sweep]
         if mine:
             parts.append(_level_table(sweep, mine, sym, unit))
             if len({c.axis for c in mine if c.ok}) >= 2:
                 figures.append((stem, _figure(mine, sym, unit)))
-    parts.append(_failures(cals))
-    parts.append(_f0_note(cals))
-    checks = [model_vs_dem(p, c.calibration) for p, c in _compare_points(points, cals, compare_ids)]
-    parts.append(_check_text(checks))
-    parts.append(_csv_block(cals))
-    why = (
-        f"none of {', '.join(compare_ids)} is finished with a usable calibration"
-        if compare_ids
-        else "no packing point near γ = 0.754 or 0.68 with a usable calibration"
-    )
-    rows = tuple(check_row(c) for c in checks) or (
-        Row(
-            "calibrated failure model against the DEM", PAPER_MODEL, "—", Verdict.NOT_MEASURED, why
-        ),
-    )
-    return Section(TITLE, "\n\n".join(parts), tuple(figures), rows)
+    parts += [_failures(cals), _f0_note(cals), _csv_block(cals)]
+    return "\n\n".join(parts), tuple(figures)
 
 
 def _flat(c: RunCalibration) -> dict:
@@ -581,6 +333,7 @@ def _level_table(sweep: str, cals: list[RunCalibration], sym: str, unit: str) ->
             [
                 f"{value:g}",
                 f"{len(good)}/{len(here)}",
+                f"{sum(c.calibration.f0 >= 0 for c in good)}/{len(here)}",
                 _pm([c.calibration.n for c in good]),
                 f"{np.median([c.calibration.n for c in good]):.3g}" if good else "n/a",
                 _pm([c.calibration.k_eff for c in good]),
@@ -591,10 +344,14 @@ def _level_table(sweep: str, cals: list[RunCalibration], sym: str, unit: str) ->
             ]
         )
     head = f"{sym}{f' [{unit}]' if unit else ''}"
-    return f"**{sweep} sweep** (replica means ± s.e.; usable calibrations / runs):\n\n" + md_table(
+    return (
+        f"**{sweep} sweep** (replica means ± s.e. of the finite calibrations; finite ones and "
+        "those with f0 ≥ 0, a model, over runs):\n\n"
+    ) + md_table(
         [
             head,
-            "usable",
+            "finite",
+            "f0 ≥ 0",
             "n",
             "n (median)",
             "k_eff [N/m]",
@@ -609,10 +366,16 @@ def _level_table(sweep: str, cals: list[RunCalibration], sym: str, unit: str) ->
 
 def _failures(cals: list[RunCalibration]) -> str:
     bad = [c for c in cals if not c.ok]
+    models = sum(c.ok and c.calibration.f0 >= 0 for c in cals)
+    head = (
+        f"{len(cals) - len(bad)} of {len(cals)} moment calibrations are finite (n and "
+        f"k_eff > 0); {models} of them have f0 ≥ 0 and so define a model (a finite one with "
+        "f0 < 0 defines none, and is never clipped to 0)."
+    )
     if not bad:
-        return f"All {len(cals)} calibrations are usable (finite, n and k_eff > 0)."
+        return head
     lines = [f"- {c.sweep} `{c.point}`: {c.problem}" for c in bad]
-    return f"{len(bad)} of {len(cals)} calibrations are not usable:\n\n" + "\n".join(lines)
+    return f"{head}  Not finite:\n\n" + "\n".join(lines)
 
 
 def _f0_note(cals: list[RunCalibration]) -> str:
@@ -620,55 +383,18 @@ def _f0_note(cals: list[RunCalibration]) -> str:
     good = [c.calibration for c in cals if c.ok]
     neg = [c for c in good if c.f0 < 0]
     if not neg:
-        return "Every usable calibration has f0 ≥ 0."
+        return "Every finite moment calibration has f0 ≥ 0."
     clear = sum(c.f0 < -2 * c.f0_err for c in neg)
     return (
-        f"f0 < 0 in {len(neg)} of {len(good)} usable calibrations ({clear} by more than two "
-        "standard errors).  A negative reset force has no meaning in the model: "
-        "`Calibration.model` refuses it (it is not raised to 0, which would keep n and the "
-        "threshold excess m but not the DEM's <F> = n (f0 + m)), so these runs have no "
-        "simulated model from the moment estimator; the calibration by simulation "
-        "(`dragcell calibrate --by-simulation`) fits f0 ≥ 0 as a constraint.  With exponential "
+        f"f0 < 0 in {len(neg)} of {len(good)} finite moment calibrations ({clear} by more "
+        "than two standard errors).  A negative reset force has no meaning in the model: "
+        "`Calibration.model` refuses it (raising it to 0 would keep n and the threshold "
+        "excess m but not the DEM's <F> = n (f0 + m)), so these runs have no model from the "
+        "moment estimator; the verdict above fits f0 ≥ 0 as a constraint.  With exponential "
         "thresholds the model's std(F)/<F> is at most 1/sqrt(n) (at f0 = 0); f0 < 0 is the "
         "estimator's way of fitting a DEM series whose std(F)/<F> exceeds 1/sqrt(n) for the "
         "n that its correlation length and k_eff imply."
     )
-
-
-def _compare_points(
-    points: list[RunPoint], cals: list[RunCalibration], compare_ids: tuple[str, ...]
-) -> list[tuple[RunPoint, RunCalibration]]:
-    # point ids are unique within a sweep only (packing and packing_mu share them)
-    by_id = {(c.sweep, c.point): c for c in cals if c.ok}
-    done = {(p.sweep, p.id): p for p in finished(points)}
-    if compare_ids:
-        chosen = [
-            min((k for k in done if k[1] == i), key=lambda k: k[0] != "packing")
-            for i in compare_ids
-            if any(k[1] == i for k in done)
-        ]
-    else:
-        packing = [
-            by_id[("packing", p.id)]
-            for p in finished(points, "packing")
-            if ("packing", p.id) in by_id
-        ]
-        chosen = []
-        for target in COMPARE_GAMMAS:
-            near = [
-                c
-                for c in packing
-                if abs(c.axis - target) <= COMPARE_REACH and (c.sweep, c.point) not in chosen
-            ]
-            if near:  # nearest first, replica 0 before the others at one distance
-                best = min(near, key=lambda c: (abs(c.axis - target), c.replica != 0, c.replica))
-                chosen.append((best.sweep, best.point))
-    out = []
-    for key in chosen:
-        cal = by_id.get(key) or calibrate_point(done[key])
-        if cal.ok:
-            out.append((done[key], cal))
-    return out
 
 
 def _csv_block(cals: list[RunCalibration]) -> str:
@@ -707,3 +433,667 @@ def _csv_block(cals: list[RunCalibration]) -> str:
         + "\n".join(lines)
         + "\n```"
     )
+
+
+# --- The verdict per condition: the model calibrated by simulation on a condition's replicas,
+# judged against the distances between those replicas (issue 22, items 4 and 5) -------------
+
+#: The sweeps whose runs are the conditions: the onset sweep and its top-up (shipped defaults:
+#: paper cell, mu_b = 0.34, tracer 1.25 cm, 10 mHz); their replicas at one gamma are one
+#: condition.
+VERDICT_SWEEPS = ("packing_onset", "packing_onset_topup")
+#: Packing fractions judged [-]: just above the onset (0.56, 8 packings with the top-up), the
+#: bend of <F>(gamma) (0.64, 8), the steep part (0.70, 5) and the paper's reference point
+#: (0.76 ~ 0.754, 5).  Below the onset (<F> ~ 10 gf, sub-sample releases) there is no force
+#: network for chains to describe.
+VERDICT_GAMMAS = (0.56, 0.64, 0.70, 0.76)
+#: Model series simulated per replica for the verdict (new seeds): with 5 replicas, 10 model
+#: series give C(15, 5) = 3003 relabellings, so the permutation p-value resolves 1/2000.
+MODEL_PER_REPLICA = 2
+#: Seed of the calibration's common random numbers, and offset of the verdict's model series.
+VERDICT_SEED, VERDICT_OFFSET = 0, 1000
+#: Family-wise error rate of the verdict over its statistics and conditions [-].
+VERDICT_ALPHA = 0.05
+VERDICT_NULL = "the calibrated model's series are exchangeable with the replicas"
+#: The file the verdicts are cached in (beside the page), and its curves for the figure.
+VERDICT_TABLE, VERDICT_CURVES = "model_verdict.csv", "model_verdict_curves.csv"
+
+
+@dataclass(frozen=True)
+class ConditionVerdict:
+    """The model calibrated by simulation on one condition's replicas, and judged against them.
+
+    Attributes
+    ----------
+    gamma : float
+        Packing fraction of the condition [-].
+    points : tuple of str
+        ``sweep/point`` of each replica.
+    variant : str
+        The model class fitted (:attr:`spring_model.simulated.Variant.label`).
+    parameters : dict of str -> (float, float, float)
+        ``n`` [1], ``k_eff`` [N/m], ``mean_excess`` [N], ``f0`` [N]: value and 95 % interval.
+    objective : float
+        Q of the fit at its best [1] (the number of summaries matched for a model that fits).
+    z_scores : dict of str -> float
+        Per summary, (model - DEM) over its standard error at the best fit [1].
+    distances : dict of str -> dict
+        Per distance of :data:`analysis.compare.DISTANCES`: ``replica_median``,
+        ``replica_max`` (over replica pairs), ``model_median`` (model series to replicas),
+        ``rank`` and the permutation ``pvalue`` of :func:`analysis.compare.replica_verdict`.
+    setting : dict of str -> float
+        How the replicas were read, which the model copies: ``dt_s`` [s], ``speed_m_s``
+        [m/s], ``samples`` (of the shortest replica), ``gauge_mass_kg`` [kg],
+        ``gauge_stiffness_N_m`` [N/m], ``gauge_damping_ratio`` [1].
+    notes : dict of str -> str
+        The fit's notes (bounds active, too short a series).
+    """
+
+    gamma: float
+    points: tuple[str, ...]
+    variant: str
+    parameters: dict[str, tuple[float, float, float]]
+    objective: float
+    z_scores: dict[str, float]
+    distances: dict[str, dict[str, float]]
+    setting: dict[str, float] = field(default_factory=dict)
+    notes: dict[str, str] = field(default_factory=dict)
+
+    @property
+    def pvalue(self) -> float:
+        """The condition's p-value over its distances: Bonferroni, 7 x the smallest [-]."""
+        p = [d["pvalue"] for d in self.distances.values() if np.isfinite(d["pvalue"])]
+        return min(1.0, len(self.distances) * min(p)) if p else math.nan
+
+    def worst(self) -> tuple[str, float]:
+        """Return the distance with the smallest p-value, and its model/replica median ratio."""
+        name = min(self.distances, key=lambda k: np.nan_to_num(self.distances[k]["pvalue"], nan=2))
+        d = self.distances[name]
+        return name, d["model_median"] / d["replica_median"] if d["replica_median"] else math.inf
+
+
+def condition_series(points: list[RunPoint], gamma: float) -> tuple[list[str], list[ForceSeries]]:
+    """Return the finished replicas of one gamma in :data:`VERDICT_SWEEPS` (ids, series)."""
+    mine = [
+        p
+        for p in finished(points)
+        if p.sweep in VERDICT_SWEEPS and abs(float(p.axis(GAMMA)) - gamma) < 1e-9
+    ]
+    mine.sort(key=lambda p: (VERDICT_SWEEPS.index(p.sweep), p.record.get("replica", 0)))
+    return [f"{p.sweep}/{p.id}" for p in mine], [p.series() for p in mine]
+
+
+def judge_condition(
+    gamma: float,
+    ids: list[str],
+    series: list[ForceSeries],
+    *,
+    variant: Variant | None = None,
+    seed: int = VERDICT_SEED,
+    gauge: Gauge | None = None,
+) -> tuple[ConditionVerdict, list[ForceSeries]]:
+    """Calibrate the model by simulation on a condition's replicas and judge it against them.
+
+    Parameters
+    ----------
+    gamma : float
+        Packing fraction of the condition [-] (a label).
+    ids : list of str
+        Names of the replicas.
+    series : list of ForceSeries
+        Their analysed series [N] (>= 3; DEM runs, whose stored gauge the model is read
+        through).
+    variant : spring_model.simulated.Variant, optional
+        Model class (default: exponential thresholds, no decay).
+    seed : int
+        Seed of the fit's common random numbers; the verdict's model series use
+        ``seed + VERDICT_OFFSET`` onwards, seeds the fit never saw.
+    gauge : analysis.gauge.Gauge, optional
+        The gauge the model is read through; default that stored in a DEM run (none for
+        other series: the bare sum).
+
+    Returns
+    -------
+    (ConditionVerdict, list of ForceSeries)
+        The verdict, and the model series it judged (:data:`MODEL_PER_REPLICA` per replica).
+    """
+    if gauge is None and series[0].source == "dem":
+        gauge = Gauge.from_parameters(series[0].parameters, ids[0])
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", RuntimeWarning)
+        fit = calibrate_by_simulation(series, gauge=gauge, seed=seed, variant=variant)
+    like = simulate_like(fit, series * MODEL_PER_REPLICA, gauge=gauge, seed=seed + VERDICT_OFFSET)
+    v = replica_verdict(series, like)
+    distances = {
+        k: {
+            "replica_median": float(np.median(v.replica[k])),
+            "replica_max": float(np.max(v.replica[k])),
+            "model_median": float(np.median(v.model[k])),
+            "rank": v.rank[k],
+            "pvalue": v.pvalue[k],
+        }
+        for k in DISTANCES
+    }
+    notes = dict(fit.notes)
+    if caught:
+        notes["warnings"] = "; ".join(sorted({str(w.message) for w in caught}))
+    params = {k: (p.value, *p.interval) for k, p in fit.parameters.items()}
+    setting = {
+        "dt_s": series[0].dt,
+        "speed_m_s": float(series[0].speed),
+        "samples": min(s.force.size for s in series),
+        **{
+            f"gauge_{k}": math.nan if gauge is None else getattr(gauge, a)
+            for k, a in (
+                ("mass_kg", "mass"),
+                ("stiffness_N_m", "stiffness"),
+                ("damping_ratio", "damping_ratio"),
+            )
+        },
+    }
+    out = ConditionVerdict(
+        gamma,
+        tuple(ids),
+        fit.variant.label,
+        params,
+        fit.objective,
+        fit.z_scores,
+        distances,
+        setting,
+        notes,
+    )
+    return out, like
+
+
+def holm_statistics(verdicts: list[ConditionVerdict]) -> dict[tuple[float, str], float]:
+    """Holm-adjusted p-value of every (condition, distance) of one family of verdicts [-].
+
+    The family is every statistic of every condition judged, so that a model that is one more
+    replica everywhere is rejected anywhere with probability <= the level (any dependence).
+    """
+    keys = [(v.gamma, k) for v in verdicts for k in v.distances]
+    p = [v.distances[k]["pvalue"] for v in verdicts for k in v.distances]
+    finite = [i for i, x in enumerate(p) if np.isfinite(x)]
+    adjusted = dict.fromkeys(keys, math.nan)
+    if finite:
+        h = holm([p[i] for i in finite], VERDICT_ALPHA)
+        adjusted.update({keys[i]: float(a) for i, a in zip(finite, h.adjusted, strict=True)})
+    return adjusted
+
+
+def verdict_curves(gamma: float, dem: list[ForceSeries], model: list[ForceSeries]) -> list[dict]:
+    """Return the figure's curves of one condition: DEM replicas' band and the model's line.
+
+    Panels (``panel``): ``pdf`` P(F/<F>) against F/<F>; ``psd`` the variance-normalised,
+    rate-collapsed spectrum v P/Var F [m] against f/v [1/m]; ``size`` the release sizes'
+    survival P(S/<F> > x); ``duration`` the release durations' survival P(D >= x) against x
+    in samples.  The model's line pools its series (its expected curve).
+    """
+    rows = []
+    for panel, (x, of) in _curve_panels(dem[0]).items():
+        d = np.array([of([s]) for s in dem])
+        m = of(model)
+        for i, xi in enumerate(x):
+            col = d[:, i]
+            ok = col[np.isfinite(col)]
+            lo, mid, hi = (
+                (float(ok.min()), float(np.median(ok)), float(ok.max()))
+                if ok.size
+                else (math.nan,) * 3
+            )
+            rows.append(
+                {
+                    "gamma": gamma,
+                    "panel": panel,
+                    "x": float(xi),
+                    "dem_min": lo,
+                    "dem_median": mid,
+                    "dem_max": hi,
+                    "model": float(m[i]),
+                }
+            )
+    return rows
+
+
+def _curve_panels(ref: ForceSeries) -> dict:
+    """Per panel: the x grid and a function of a list of series (pooled) -> curve on it."""
+    f_edges = np.linspace(0.0, 4.0, 41)
+    spec = spectra.power_spectrum(ref.force, ref.dt)
+    xf = spec.freq[1:] / ref.speed
+    x_edges = np.geomspace(xf[0], xf[-1] * (1 + 1e-9), 21)
+    s_grid = np.geomspace(0.01, 2.0, 30)
+    d_grid = np.arange(1, 16)
+
+    def pdf(ss):
+        x = np.concatenate([s.force / s.force.mean() for s in ss])
+        return np.histogram(x, f_edges, density=True)[0]
+
+    def psd(ss):
+        y = np.mean([_psd(s) for s in ss], axis=0)
+        idx = np.digitize(xf, x_edges) - 1
+        return np.array([y[idx == i].mean() if (idx == i).any() else math.nan for i in range(20)])
+
+    def releases(ss, grid, scale):
+        x = np.concatenate([scale(s) for s in ss])
+        return np.array([np.mean(x >= g) if x.size else math.nan for g in grid])
+
+    def size(s):
+        return avalanches.find_avalanches(s.force, s.dt).size / s.force.mean()
+
+    def duration(s):
+        return avalanches.find_avalanches(s.force, s.dt).duration / s.dt + 1e-6
+
+    return {
+        "pdf": (0.5 * (f_edges[1:] + f_edges[:-1]), pdf),
+        "psd": (np.sqrt(x_edges[1:] * x_edges[:-1]), psd),
+        "size": (s_grid, lambda ss: releases(ss, s_grid, size)),
+        "duration": (d_grid, lambda ss: releases(ss, d_grid, duration)),
+    }
+
+
+def _psd(s: ForceSeries) -> np.ndarray:
+    spec = spectra.power_spectrum(s.force, s.dt)
+    return (s.speed * spec.psd / s.force.var())[1:]
+
+
+#: The model classes tried beside modification I where it fails (issue 22, item 5), on the
+#: conditions of :data:`VARIANT_GAMMAS`: the paper's uniform band (the original model), a
+#: gamma law either side of the exponential (shape 0.5 heavier-tailed, 2 narrower: which way
+#: the DEM pulls), and the decaying threshold of modification II at the paper's t0 = 10^5
+#: time steps and at 10^3 (a decay 1.7x as fast per e-fold of age).
+VARIANTS = (
+    Variant("uniform"),
+    Variant("gamma", 0.5),
+    Variant("gamma", 2.0),
+    Variant("exponential", 1.0, 1e5),
+    Variant("exponential", 1.0, 1e3),
+)
+VARIANT_GAMMAS = (0.64, 0.76)
+#: Where the committed verdict tables live (``dragcell results --out docs/results`` rewrites
+#: them from the run files; without the run files the section reads them back from here).
+CACHE = Path(__file__).resolve().parents[2] / "docs" / "results"
+#: Short column names of the distances of :data:`analysis.compare.DISTANCES`.
+SHORT = dict(
+    zip(
+        DISTANCES,
+        ("ks_force", "spectral", "ks_size", "ks_duration", "dxc", "mean", "std"),
+        strict=True,
+    )
+)
+
+
+def judge_conditions(points: list[RunPoint]) -> tuple[list[ConditionVerdict], list[dict]]:
+    """Judge every condition of :data:`VERDICT_GAMMAS`, then the variants on :data:`VARIANT_GAMMAS`.
+
+    A condition with fewer than 3 finished replicas is left out (the verdict needs 3).
+    Returns the verdicts (modification I first, in gamma order, then the variants) and the
+    figure's curves of modification I.
+    """
+    out, curves = [], []
+    for variant in (Variant(), *VARIANTS):
+        for gamma in VERDICT_GAMMAS if variant == Variant() else VARIANT_GAMMAS:
+            ids, series = condition_series(points, gamma)
+            if len(series) < 3:
+                continue
+            v, like = judge_condition(gamma, ids, series, variant=variant)
+            out.append(v)
+            if variant == Variant():
+                curves += verdict_curves(gamma, series, like)
+    return out, curves
+
+
+_SETTING = (
+    "dt_s",
+    "speed_m_s",
+    "samples",
+    "gauge_mass_kg",
+    "gauge_stiffness_N_m",
+    "gauge_damping_ratio",
+)
+_PER_DISTANCE = ("replica_median", "replica_max", "model_median", "rank", "pvalue")
+_TABLE_HEAD = (
+    "# The failure model calibrated by simulation on each condition's DEM replicas and judged "
+    "against the replicas' own distances (experiments.results.calibration, dragcell results).\n"
+    "# Runs: sweeps packing_onset (5 packings) and packing_onset_topup (3 more, gamma 0.46-0.66)"
+    " at the shipped defaults (scenes/paper.toml: paper cell, mu_b 0.34, tracer 1.25 cm, "
+    "10 mHz), the first 3.5 cm of drive dropped; the model read through each run's gauge "
+    "(gauge_*) and sampled like it (dt_s, speed_m_s).\n"
+    "# Units: gamma [-]; n [1]; k_eff [N/m]; mean_excess, f0 [N]; *_lo/*_hi the 95 % interval;"
+    " objective Q [1]; distances: KS [-], spectral [decades], dxc/mean/std |ln ratio| [-]; "
+    "*_p the permutation p-value [-]; z_scores per summary [standard errors].\n"
+    f"# Parameters: calibration seed {VERDICT_SEED}; {MODEL_PER_REPLICA} model series per "
+    f"replica from seed {VERDICT_SEED + VERDICT_OFFSET}; family-wise level {VERDICT_ALPHA} "
+    "(Holm over every statistic and condition of one variant).\n"
+)
+
+
+def verdict_table(verdicts: list[ConditionVerdict]) -> str:
+    """Return the verdicts as CSV text, its units and parameters in ``#`` lines above."""
+    rows = []
+    for v in verdicts:
+        row = {"gamma": v.gamma, "variant": v.variant, "replicas": len(v.points)}
+        row["points"] = " ".join(v.points)
+        row.update({k: v.setting.get(k, math.nan) for k in _SETTING})
+        for name, (value, lo, hi) in v.parameters.items():
+            row.update({name: value, f"{name}_lo": lo, f"{name}_hi": hi})
+        row["objective"] = v.objective
+        for name, d in v.distances.items():
+            row.update({f"{SHORT[name]}_{k}": d[k] for k in _PER_DISTANCE})
+        row["z_scores"] = "; ".join(f"{k}={z:.4g}" for k, z in v.z_scores.items())
+        row["notes"] = " | ".join(f"{k}: {t}" for k, t in v.notes.items())
+        rows.append(row)
+    return _table_text(_TABLE_HEAD, rows)
+
+
+def read_verdict_table(text: str) -> list[ConditionVerdict]:
+    """Read :func:`verdict_table`'s CSV text back into verdicts."""
+    out = []
+    for row in _table_rows(text):
+        params = {
+            k: tuple(float(row[f"{k}{s}"]) for s in ("", "_lo", "_hi"))
+            for k in ("n", "k_eff", "mean_excess", "f0")
+        }
+        distances = {
+            name: {k: float(row[f"{short}_{k}"]) for k in _PER_DISTANCE}
+            for name, short in SHORT.items()
+        }
+        z = dict(kv.rsplit("=", 1) for kv in row["z_scores"].split("; ") if kv)
+        notes = dict(t.split(": ", 1) for t in row["notes"].split(" | ") if t)
+        out.append(
+            ConditionVerdict(
+                float(row["gamma"]),
+                tuple(row["points"].split()),
+                row["variant"],
+                params,
+                float(row["objective"]),
+                {k: float(x) for k, x in z.items()},
+                distances,
+                {k: float(row[k]) for k in _SETTING},
+                notes,
+            )
+        )
+    return out
+
+
+def curves_table(curves: list[dict]) -> str:
+    """Return the figure's curves (:func:`verdict_curves`) as CSV text with its units."""
+    head = (
+        "# The verdict figure's curves (experiments.results.calibration.verdict_curves), "
+        "modification I: per gamma and panel, the DEM replicas' min, median and max, and the "
+        "calibrated model's line (its series pooled).\n"
+        "# Panels and units: pdf P(F/<F>) [1] at x = F/<F> [1]; psd v P / Var F [m] at "
+        "x = f/v [1/m]; size P(S/<F> >= x) [1] at x = S/<F> [1]; duration P(D >= x) [1] at "
+        "x = D in samples [1].\n"
+    )
+    return _table_text(head, curves)
+
+
+def read_curves(text: str) -> list[dict]:
+    """Read :func:`curves_table`'s CSV text back."""
+    return [
+        {k: (v if k == "panel" else float(v)) for k, v in row.items()} for row in _table_rows(text)
+    ]
+
+
+def _table_text(head: str, rows: list[dict]) -> str:
+    buf = io.StringIO()
+    buf.write(head)
+    if rows:
+        writer = csv.DictWriter(buf, fieldnames=list(rows[0]), lineterminator="\n")
+        writer.writeheader()
+        writer.writerows(
+            {k: (f"{x:.6g}" if isinstance(x, float) else x) for k, x in r.items()} for r in rows
+        )
+    return buf.getvalue()
+
+
+def _table_rows(text: str) -> list[dict]:
+    return list(csv.DictReader(line for line in text.splitlines() if not line.startswith("#")))
+
+
+def _verdict_part(points: list[RunPoint], cache: Path):
+    """Body, figures, rows and tables of the verdict per condition."""
+    head = "### The calibrated model against the DEM's own noise, per condition"
+    loaded = [p for p in finished(points) if p.sweep in VERDICT_SWEEPS]
+    if loaded:
+        verdicts, curves = judge_conditions(points)
+        source = (
+            f"Computed from the run files of {', '.join(VERDICT_SWEEPS)} ({len(loaded)} "
+            f"finished runs loaded); the tables are written beside this page as "
+            f"`{VERDICT_TABLE}` and `{VERDICT_CURVES}`."
+        )
+    elif (cache / VERDICT_TABLE).is_file() and (cache / VERDICT_CURVES).is_file():
+        verdicts = read_verdict_table((cache / VERDICT_TABLE).read_text())
+        curves = read_curves((cache / VERDICT_CURVES).read_text())
+        source = (
+            f"No run of {', '.join(VERDICT_SWEEPS)} is loaded: read from the committed "
+            f"`docs/results/{VERDICT_TABLE}` and `{VERDICT_CURVES}` (written by "
+            "`dragcell results` from those runs; the tables carry their units and parameters)."
+        )
+    else:
+        verdicts, curves, source = [], [], ""
+    main = [v for v in verdicts if v.variant == Variant().label]
+    if not main:
+        why = f"no condition of {', '.join(VERDICT_SWEEPS)} with >= 3 finished replicas loaded"
+        row = Row(_QUANTITY, PAPER_MODEL, "—", Verdict.NOT_MEASURED, why)
+        return f"{head}\n\nNot measured: {why}.", (), (row,), ()
+    adjusted = holm_statistics(main)
+    parts = [head, _VERDICT_HOW + "  " + source, _parameter_table(main)]
+    parts += [_distance_table(main, adjusted), _failing_text(main, adjusted)]
+    others = [v for v in verdicts if v.variant != Variant().label]
+    if others:
+        parts.append(_variant_text(main, others))
+    rows = tuple(_verdict_row(v, adjusted) for v in main)
+    figures = (("model_verdict", _verdict_figure(curves, main)),) if curves else ()
+    tables = ((VERDICT_TABLE, verdict_table(verdicts)), (VERDICT_CURVES, curves_table(curves)))
+    return "\n\n".join(parts), figures, rows, tables
+
+
+_QUANTITY = "calibrated failure model against the DEM's replicas"
+_VERDICT_HOW = (
+    "Each condition is one packing fraction of the shipped cell (mu_b = 0.34, tracer 1.25 cm, "
+    "10 mHz), its replicas the onset sweep's 5 packings and, at γ ≤ 0.66, the top-up's 3 "
+    "more.  The failure model of modification I (exponential thresholds above f0) is "
+    "calibrated by simulation on all replicas of the condition together "
+    "(`spring_model.simulated.calibrate_by_simulation`: the model read through the runs' own "
+    "gauge and sampled every 0.09 mm like them; 18 summaries of the pipeline matched -- <F>, "
+    "std(F), quantiles of F/<F>, the spectrum in 5 bands, release rate, sizes and durations, "
+    "dx_c; f0 ≥ 0 a bound, never a clip; 95 % intervals, n's from its sandwich error, those "
+    "of k_eff, m and f0 joined over n's interval, coverage 36/36 measured on model truth).  "
+    f"Then {MODEL_PER_REPLICA} new model series per replica (seeds the fit never used) are "
+    "judged by `analysis.compare.replica_verdict`: for each of 7 distances (KS of F/<F>, "
+    "spectral distance, KS of release sizes over their mean and of durations, |ln| ratios of "
+    "dx_c, <F> and std(F)) a permutation test of the null that the model's series are "
+    "exchangeable with the replicas, on the energy statistic (mean model-to-replica distance "
+    "minus the mean of the within-group means; 2000 relabellings, so p resolves 1/2000).  "
+    "**Criterion**: family-wise 5 % over every statistic and condition -- Holm over the "
+    "7 x (conditions) p-values; a condition is reproduced when none of its statistics is "
+    "rejected.  **Uncertainty**: the replicas' own distances rest on 10 pairs (5 replicas) "
+    "or 28 (8); the model is fitted on the very replicas it is judged against, which favours "
+    "it, so a rejection is robust and a pass provisional; durations are compared in whole "
+    "samples of the same instrument on both sides (releases last 2-3 samples), so they "
+    "test the gauge-read shape, not the chains' own release time.  Forces in gf "
+    "(1 gf = 9.80665 mN)."
+)
+
+
+def _interval(p: tuple[float, float, float], scale: float = 1.0, digits: int = 3) -> str:
+    value, lo, hi = (x * scale for x in p)
+    return f"{value:.{digits}g} [{lo:.{digits}g}, {hi:.{digits}g}]"
+
+
+def _parameter_table(main: list[ConditionVerdict]) -> str:
+    rows = []
+    for v in main:
+        p = v.parameters
+        z = sorted(v.z_scores.items(), key=lambda kv: -abs(kv[1]))[:2]
+        rows.append(
+            [
+                f"{v.gamma:g}",
+                str(len(v.points)),
+                _interval(p["n"], digits=4),
+                _interval(p["k_eff"]),
+                _interval(p["f0"], 1 / GF),
+                _interval(p["mean_excess"], 1 / GF),
+                f"{v.objective:.3g}",
+                "; ".join(f"{k} {x:+.1f}" for k, x in z),
+            ]
+        )
+    return "Calibrated parameters (value [95 % interval]):\n\n" + md_table(
+        [
+            "γ",
+            "replicas",
+            "n",
+            "k_eff [N/m]",
+            "f0 [gf]",
+            "mean excess m [gf]",
+            "Q (18 summaries)",
+            "largest misfits [s.e.]",
+        ],
+        rows,
+    )
+
+
+def _distance_table(main: list[ConditionVerdict], adjusted: dict) -> str:
+    rows = []
+    for v in main:
+        for name, d in v.distances.items():
+            a = adjusted[(v.gamma, name)]
+            rows.append(
+                [
+                    f"{v.gamma:g}",
+                    name,
+                    f"{d['replica_median']:.3g} [{d['replica_max']:.3g}]",
+                    f"{d['model_median']:.3g}",
+                    f"{d['rank']:.2f}",
+                    f"{d['pvalue']:.2g}",
+                    f"{a:.2g}",
+                    "n/a" if not np.isfinite(a) else "**fails**" if a <= VERDICT_ALPHA else "pass",
+                ]
+            )
+    return (
+        "Each distance: between replica pairs (median [max]), from the model's series to the "
+        "replicas (median), the fraction of replica pairs closer than that median (rank; ~0.5 "
+        "for one more replica), the permutation p-value and its Holm-adjusted value:\n\n"
+        + md_table(["γ", "distance", "replicas", "model", "rank", "p", "Holm p", ""], rows)
+    )
+
+
+def _failing_text(main: list[ConditionVerdict], adjusted: dict) -> str:
+    lines = []
+    for v in main:
+        failed = [k for k in v.distances if adjusted[(v.gamma, k)] <= VERDICT_ALPHA]
+        if not failed:
+            lines.append(f"- γ = {v.gamma:g}: **reproduced** (no statistic rejected).")
+            continue
+        worst = ", ".join(
+            f"{k} {v.distances[k]['model_median']:.3g} against replicas' "
+            f"{v.distances[k]['replica_median']:.3g} (max {v.distances[k]['replica_max']:.3g})"
+            for k in failed
+        )
+        lines.append(f"- γ = {v.gamma:g}: **not reproduced**: {worst}.")
+    return "At the best fit:\n\n" + "\n".join(lines)
+
+
+def _variant_text(main: list[ConditionVerdict], others: list[ConditionVerdict]) -> str:
+    base = {v.gamma: v for v in main}
+    groups: dict[str, list[ConditionVerdict]] = {}
+    for v in others:
+        groups.setdefault(v.variant, []).append(v)
+    shared = sorted({v.gamma for v in others} & set(base))
+    groups = {Variant().label: [base[g] for g in shared], **groups}
+    rows = []
+    for label, group in groups.items():
+        adjusted = holm_statistics(group)
+        for v in group:
+            failed = [k for k in v.distances if adjusted[(v.gamma, k)] <= VERDICT_ALPHA]
+            name, ratio = v.worst()
+            rows.append(
+                [
+                    label,
+                    f"{v.gamma:g}",
+                    f"{v.objective:.3g}",
+                    f"{v.parameters['n'][0]:.0f}",
+                    f"{name} ({ratio:.2g}x the replicas' median; "
+                    f"p {v.distances[name]['pvalue']:.2g})",
+                    ", ".join(failed) or "none",
+                ]
+            )
+    return (
+        "**Variants the paper names** (issue 22, item 5), each calibrated and judged alike, "
+        "Holm within each variant's conditions: the original model's uniform band "
+        "(g on [f0, f0 + 2m]), a gamma-distributed threshold excess of shape 0.5 and 2 "
+        "either side of the exponential (shape 1), and the decaying threshold of "
+        "modification II (multiplicative, tau1 one sample) at t0 = 10^5 and 10^3 samples:\n\n"
+        + md_table(["model class", "γ", "Q", "n", "worst distance", "rejected (Holm)"], rows)
+    )
+
+
+def _verdict_row(v: ConditionVerdict, adjusted: dict) -> Row:
+    failed = [k for k in v.distances if adjusted[(v.gamma, k)] <= VERDICT_ALPHA]
+    name, ratio = v.worst()
+    p = v.parameters
+    dem = (
+        f"n {p['n'][0]:.0f} [{p['n'][1]:.0f}, {p['n'][2]:.0f}], f0 {p['f0'][0] / GF:.2g} gf; "
+        f"worst {name}: model {v.distances[name]['model_median']:.2g} against replicas "
+        f"{v.distances[name]['replica_median']:.2g}"
+    )
+    note = (
+        f"{len(v.points)} replicas; model distances against replica-to-replica distances, "
+        "Holm over every statistic and condition at 5 % (section text); "
+        + (
+            f"rejected: {', '.join(failed)}"
+            if failed
+            else "no statistic rejected (provisional: fitted on these replicas)"
+        )
+    )
+    return Row(
+        f"{_QUANTITY} (γ = {v.gamma:g})",
+        PAPER_MODEL,
+        dem,
+        Verdict.DISAGREE if failed else Verdict.AGREE,
+        note + ".",
+        v.pvalue,
+        VERDICT_NULL,
+    )
+
+
+_PANELS = (
+    ("pdf", "F/<F> [1]", "P(F/<F>) [1]", "linear", "log"),
+    ("psd", "f/v [1/m]", "v P / Var F [m]", "log", "log"),
+    ("size", "release size / <F> [1]", "P(size/<F> ≥ x) [1]", "log", "log"),
+    ("duration", "release duration [samples]", "P(duration ≥ x) [1]", "linear", "log"),
+)
+
+
+def _verdict_figure(curves: list[dict], main: list[ConditionVerdict]):
+    gammas = [v.gamma for v in main if any(c["gamma"] == v.gamma for c in curves)]
+    fig, axes = figure(len(gammas), 4, size=(13, 2.9 * len(gammas) + 0.6))
+    for r, gamma in enumerate(gammas):
+        for c, (panel, xl, yl, xs, ys) in enumerate(_PANELS):
+            ax = axes[r, c]
+            here = [x for x in curves if x["gamma"] == gamma and x["panel"] == panel]
+            x = np.array([h["x"] for h in here])
+            get = {
+                k: np.array([h[k] for h in here])
+                for k in ("dem_min", "dem_median", "dem_max", "model")
+            }
+            if ys == "log":  # empty bins are left out of a log axis
+                for k, y in get.items():
+                    get[k] = np.where(y > 0, y, np.nan)
+            ax.fill_between(
+                x,
+                get["dem_min"],
+                get["dem_max"],
+                color="C0",
+                alpha=0.25,
+                lw=0,
+                label="DEM replicas (min–max)",
+            )
+            ax.plot(x, get["dem_median"], color="C0", lw=0.8, alpha=0.6, label="DEM median")
+            ax.plot(x, get["model"], color="C3", lw=1.6, label="calibrated model")
+            ax.set(xscale=xs, yscale=ys, xlabel=xl, ylabel=yl)
+            ax.set_title(f"({'abcdefghijklmnopqrstuvwxyz'[4 * r + c]}) γ = {gamma:g}", fontsize=9)
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncol=3, fontsize=8)
+    return fig

@@ -13,6 +13,7 @@
     OUT/studies/*.csv           the paper-cell accuracy and ingredient tables
                                 (``RUNS/studies/*.csv``), which annotate each row with the
                                 settings and ingredients that move it beyond noise
+    OUT/<table>.csv             the tables a section rests on (the model verdict's cache)
     OUT/report/                 the full sweep report (``dragcell report``) of the same runs
 
 Everything is built in a temporary directory beside ``OUT`` and swapped in, so ``OUT`` holds
@@ -61,6 +62,7 @@ SWEEPS = {
     "packing": "gamma sweep",
     "packing_mu": "gamma sweep at the refitted mu_b",
     "packing_onset": "gamma sweep through the onset",
+    "packing_onset_topup": "three more packings through the onset",
     "tracer": "tracer-size sweep",
     "gauge": "k_eff against the gauge",
     "gauge_stiffness": "k_eff against the gauge stiffness at a fixed moving mass",
@@ -144,6 +146,8 @@ def write_results(
         for section in built:
             for stem, fig in section.figures:
                 fig.savefig(tmp / f"{stem}.png", dpi=110)
+            for name, text in section.tables:
+                (tmp / name).write_text(text)
         for name, root in dirs.items():
             shutil.copyfile(root / "summary.csv", tmp / f"{name}-summary.csv")
         for sub, paths in (

@@ -35,12 +35,16 @@ class Section:
         File stem (``docs/results/<stem>.png``) and figure, in page order.
     rows : tuple of Row
         Rows this section adds to the paper-vs-DEM table.
+    tables : tuple of (str, str)
+        File name (``docs/results/<name>``) and text of the tables the section rests on,
+        written beside the page (e.g. a cache that rebuilds the section without run files).
     """
 
     title: str
     body: str
     figures: tuple[tuple[str, Figure], ...] = field(default=())
     rows: tuple[Row, ...] = field(default=())
+    tables: tuple[tuple[str, str], ...] = field(default=())
 
 
 def finished(points: list[RunPoint], sweep: str | None = None) -> list[RunPoint]:

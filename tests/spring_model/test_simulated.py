@@ -15,7 +15,7 @@ from analysis.gauge import Gauge
 from dragcell.cli import main
 from spring_model.calibrate import calibrate
 from spring_model.model import SpringModel, simulate
-from spring_model.simulated import calibrate_by_simulation
+from spring_model.simulated import Variant, calibrate_by_simulation
 from spring_model.thresholds import Exponential
 
 #: The paper cell's gauge and sampling: 4.97 g moving, 1000 N/m, zeta 0.5 (71 Hz); the DEM
@@ -150,6 +150,54 @@ class TestCalibrationBySimulation:
         b = simulate(TRUTH, duration=300 * DT, sample_dt=2 * DT, seed=1).series
         with pytest.raises(InputError, match="one sampling interval"):
             calibrate_by_simulation([a, b])
+
+
+class TestVariant:
+    @pytest.mark.parametrize(
+        "variant", [Variant(), Variant("uniform"), Variant("gamma", 0.5), Variant("gamma", 2.0)]
+    )
+    def test_every_law_has_mean_excess_m_above_f0(self, variant):
+        # the fit's m is the mean threshold excess in every family, so the families compare
+        # at one parametrisation: E[g | g > f0] - f0 = m analytically (uniform on
+        # [f0, f0 + 2m]: midpoint; gamma of shape k, scale m/k: mean k * m/k); the gamma's
+        # mean is scipy's quadrature, good to ~1e-10
+        m, f0 = 0.01, 2e-3
+        law = variant.thresholds(m, f0)
+        assert law.mean(f0) - f0 == pytest.approx(m, rel=1e-8)
+        # no threshold below the reset force: a chain that forms at f0 cannot fail below it
+        assert float(np.min(law.ppf(np.linspace(0, 0.999, 50), f0))) >= f0
+
+    def test_gamma_of_shape_one_is_the_exponential(self):
+        # gamma(1, scale m) is Exp(mean m): the two families nest, quantile by quantile
+        u = np.linspace(0.0, 0.99, 12)
+        g = Variant("gamma", 1.0).thresholds(0.01, 2e-3).ppf(u, 2e-3)
+        e = Exponential(0.01, offset=2e-3).ppf(u, 2e-3)
+        np.testing.assert_allclose(g, e, rtol=1e-12)
+        # the variance of the excess is m^2 / k: shape 0.5 doubles it, shape 2 halves it
+        for k in (0.5, 2.0):
+            law = Variant("gamma", k).thresholds(0.01, 0.0)
+            var = law.moment2(0.0) - law.mean(0.0) ** 2
+            assert var == pytest.approx(1e-4 / k, rel=1e-6)
+
+    def test_decay_is_modification_two_in_sampling_intervals(self):
+        model = Variant("exponential", 1.0, 1e5).model(6, 24.0, 0.01, 2e-3, V, DT)
+        assert model.decay.t0 == pytest.approx(1e5 * DT) and model.decay.tau1 == DT
+        assert model.k0 == pytest.approx(4.0) and model.decay.mode == "multiplicative"
+        assert Variant().model(6, 24.0, 0.01, 2e-3, V, DT).decay is None
+
+    @pytest.mark.parametrize(
+        ("kwargs", "match"),
+        [
+            ({"law": "weibull"}, "variant law = 'weibull' must be one of"),
+            ({"law": "uniform", "shape": 2.0}, "applies to the gamma law only"),
+            ({"law": "gamma", "shape": 0.0}, "variant shape = 0.0 must be > 0"),
+            ({"t0_samples": 1.0}, "t0_samples = 1.0 must be > 1"),
+        ],
+    )
+    def test_bad_variant_is_refused_in_one_line(self, kwargs, match):
+        with pytest.raises(InputError, match=match) as err:
+            Variant(**kwargs)
+        assert "\n" not in str(err.value)
 
 
 class TestCommands:

@@ -2,9 +2,10 @@
 
 Every "DEM" run here is the spring model with known parameters (n = 10 springs, k0 = 2 N/m,
 f0 = 2 mN, exponential threshold excess of mean 10 mN), written as a real run file and read
-back through ``RunPoint``, so the section's calibration must recover those parameters within
-its own stated errors, and the calibrated model run against its source must pass every
-distance criterion (it is the same model up to the estimation error and the seed).
+back through ``RunPoint``, so the section's per-run calibration must recover those parameters
+within its own stated errors.  The verdict per condition is tested on stand-in verdicts with
+known p-values (Holm's adjustment is analytic), its curves against the normalisation every
+distribution obeys, and, in the slow tests, end to end on replicas of a known model.
 """
 
 from __future__ import annotations
@@ -105,8 +106,8 @@ class TestCalibratePoint:
         assert c.problem.startswith("InputError") and "buildup" in c.problem
         row = rc.calibration_table([c])[0]
         assert row["status"] == "failed" and math.isnan(row["n"]) and row["gamma"] == 0.7
-        sec = rc.section([p])
-        assert "1 of 1 calibrations are not usable" in sec.body and "gamma0.7_r0" in sec.body
+        sec = rc.section([p], cache=tmp_path)
+        assert "0 of 1 moment calibrations are finite" in sec.body and "gamma0.7_r0" in sec.body
 
     def test_a_non_finite_calibration_is_flagged(self, points, calibrations, monkeypatch):
         bad = dataclasses.replace(calibrations[0].calibration, n=math.nan)
@@ -115,76 +116,177 @@ class TestCalibratePoint:
         assert not c.ok and c.problem == "not finite: n"
         assert rc.calibration_table([c])[0]["status"] == "non-finite"
 
-    def test_a_negative_reset_force_is_reported(self, points, calibrations, monkeypatch):
+    def test_a_negative_reset_force_is_reported(self, points, calibrations, monkeypatch, tmp_path):
         cal = calibrations[0].calibration
         neg = dataclasses.replace(cal, f0=-3 * cal.f0_err)
         monkeypatch.setattr(rc, "calibrate", lambda series: neg)
-        sec = rc.section(points[:1], compare_ids=("none",))
+        sec = rc.section(points[:1], cache=tmp_path)
         assert (
-            "f0 < 0 in 1 of 1 usable calibrations (1 by more than two standard errors)" in sec.body
+            "f0 < 0 in 1 of 1 finite moment calibrations (1 by more than two standard errors)"
+            in sec.body
         )
+        # a finite calibration with f0 < 0 defines no model: never called usable
+        assert "0 of them have f0 ≥ 0 and so define a model" in sec.body
+        assert "usable" not in sec.body
 
 
 class TestSection:
-    def test_tables_figures_and_the_model_against_its_source(self, points, calibrations):
-        sec = rc.section(points)
+    def test_per_run_tables_and_figures(self, points, calibrations, tmp_path):
+        sec = rc.section(points, cache=tmp_path)
         assert [stem for stem, _ in sec.figures] == ["calibration_gamma", "calibration_a"]
         # the replica mean of n at gamma = 0.754, as the table prints it, against the truth
         line = next(x for x in sec.body.splitlines() if x.startswith("| 0.754 |"))
         cells = [x.strip() for x in line.split("|")[1:-1]]
-        assert cells[1] == "2/2"
-        n_mean = float(cells[2].split("±")[0])
+        assert cells[1] == "2/2" and cells[2] == "2/2"
+        n_mean = float(cells[3].split("±")[0])
         here = [c.calibration for c in calibrations if c.axis == 0.754 and c.sweep == "packing"]
         assert n_mean == pytest.approx(np.mean([c.n for c in here]), rel=1e-2)
-        assert float(cells[3]) == pytest.approx(np.median([c.n for c in here]), rel=1e-2)
-        assert float(cells[6].split("±")[0]) == pytest.approx(
+        assert float(cells[4]) == pytest.approx(np.median([c.n for c in here]), rel=1e-2)
+        assert float(cells[7].split("±")[0]) == pytest.approx(
             np.mean([c.f0 for c in here]) / rc.GF, rel=1e-2
         )
         # the truth f0 = 2 mN is ~7 errors above 0: no calibration may come out negative
-        assert "Every usable calibration has f0 ≥ 0." in sec.body
-        # the default comparisons are the points nearest 0.754 and 0.68, replica 0
-        assert [r.quantity.split("(")[1] for r in sec.rows] == [
-            "packing γ = 0.754, replica 0)",
-            "packing γ = 0.68, replica 0)",
-        ]
-        for row in sec.rows:
-            assert row.verdict == "agree", row
+        assert "Every finite moment calibration has f0 ≥ 0." in sec.body
+        assert "6 of them have f0 ≥ 0 and so define a model" in sec.body
+        # no onset-sweep condition loaded and no cache: the verdict is not measured
+        assert [r.verdict for r in sec.rows] == ["not measured"]
 
-    def test_model_vs_dem_distances_are_small_for_the_same_model(self, points, calibrations):
-        check = rc.model_vs_dem(points[0], calibrations[0].calibration)
-        values = {name: v for name, v, _, _ in check.checks()}
-        assert check.verdict == "agree"
-        # the same model at another seed: shapes alike, correlation lengths alike
-        assert values["KS of F/<F>"] < 0.1
-        assert 0.8 < values["Δx_c(DEM)/Δx_c(model)"] < 1.25
-        # <F> = n (f0 + m) and std/<F> = sqrt(n) m / <F>: with n = 10 back exactly (rounded)
-        # and f0 + m within ~3 % (the recovery test), both moments agree within 10 %
-        dem_mean, dem_cv, model_mean, model_cv = check.moments
-        assert model_mean == pytest.approx(dem_mean, rel=0.1)
-        assert model_cv == pytest.approx(dem_cv, rel=0.1)
-
-    def test_a_different_model_is_told_apart(self, points, calibrations):
-        # a "DEM" run of one spring (its force a sawtooth from f0, spread over the whole range)
-        # against the ten-spring model (near-Gaussian F/<F>): the comparison must fail on it
-        one = SpringModel(n=1, k0=N * K0, v=V, f0=F0, thresholds=Exponential(MEAN, offset=F0))
-        run = simulate(one, duration=600 * CYCLE, sample_dt=CYCLE / 50, seed=3).series
-        check = rc.model_vs_dem(
-            dataclasses.replace(points[0], _cache={"series": run}), calibrations[0].calibration
-        )
-        assert check.verdict == "disagree"
-        assert any(name == "KS of F/<F>" and ok is False for name, _, _, ok in check.checks())
-
-    def test_compare_ids_choose_the_points(self, points):
-        sec = rc.section(points[4:], compare_ids=("diameter_cm1.93_r0", "missing"))
-        assert [r.quantity for r in sec.rows] == [
-            "calibrated failure model against the DEM series (tracer a = 1.93 cm, replica 0)"
-        ]
-
-    def test_nothing_finished_is_not_measured(self):
+    def test_nothing_finished_is_not_measured(self, tmp_path):
         pending = RunPoint("packing", "gamma0.7_r0", "pending", {"scene": {}}, None, 0.0)
-        sec = rc.section([pending])
+        sec = rc.section([pending], cache=tmp_path)
         assert [r.verdict for r in sec.rows] == ["not measured"]
         assert "packing: 0 of 1 points finished" in sec.body
+
+
+def _verdict(gamma: float, p: dict[str, float], f0: float = 0.0) -> rc.ConditionVerdict:
+    """A stand-in verdict: every distance 0.1 between replicas, p-values as given."""
+    distances = {
+        k: {
+            "replica_median": 0.1,
+            "replica_max": 0.15,
+            "model_median": 0.3 if p.get(k, 0.5) < 0.01 else 0.1,
+            "rank": 1.0 if p.get(k, 0.5) < 0.01 else 0.5,
+            "pvalue": p.get(k, 0.5),
+        }
+        for k in rc.DISTANCES
+    }
+    params = {
+        "n": (12.0, 10.0, 15.0),
+        "k_eff": (60.0, 50.0, 70.0),
+        "mean_excess": (0.02, 0.015, 0.025),
+        "f0": (f0, 0.0, 0.003),
+    }
+    setting = dict.fromkeys(rc._SETTING, 1.0)
+    z = {"q95 of F/<F>": -3.5, "mean [N]": 0.25}
+    notes = {"f0": "the bound f0 >= 0 is active, its interval one-sided"}
+    return rc.ConditionVerdict(
+        gamma,
+        ("packing_onset/a", "packing_onset/b"),
+        "exponential",
+        params,
+        21.5,
+        z,
+        distances,
+        setting,
+        notes,
+    )
+
+
+class TestVerdict:
+    def test_holm_over_every_statistic_and_condition(self):
+        # 2 conditions x 7 distances = 14 tests: Holm multiplies the smallest p by 14 and the
+        # next by 13 (analytically: 14 x 0.001 = 0.014 <= 0.05 rejects; 13 x 0.0045 = 0.0585
+        # does not, though 0.0045 alone is below the 7-test Bonferroni level 0.0071)
+        a = _verdict(0.64, {"KS of F/<F>": 0.001})
+        b = _verdict(0.76, {"KS of release size/mean": 0.0045})
+        adj = rc.holm_statistics([a, b])
+        assert adj[(0.64, "KS of F/<F>")] == pytest.approx(0.014)
+        assert adj[(0.76, "KS of release size/mean")] == pytest.approx(0.0585)
+        assert adj[(0.64, "spectral distance [decades]")] == pytest.approx(1.0)
+        # a condition's own p-value is Bonferroni over its 7 distances
+        assert a.pvalue == pytest.approx(0.007) and b.pvalue == pytest.approx(0.0315)
+
+    def test_table_reads_back(self):
+        v = [_verdict(0.64, {"KS of F/<F>": 0.0005}), _verdict(0.76, {}, f0=1e-3)]
+        text = rc.verdict_table(v)
+        # units and parameters ride with the data
+        assert text.startswith("# ") and "Units:" in text and "seed" in text
+        back = rc.read_verdict_table(text)
+        for x, y in zip(v, back, strict=True):
+            assert (x.gamma, x.points, x.variant, x.notes) == (
+                y.gamma,
+                y.points,
+                y.variant,
+                y.notes,
+            )
+            for name in x.parameters:
+                np.testing.assert_allclose(x.parameters[name], y.parameters[name], rtol=1e-5)
+            for k in x.distances:
+                assert x.distances[k] == pytest.approx(y.distances[k], rel=1e-5), k
+            assert x.z_scores == pytest.approx(y.z_scores, rel=1e-4)
+
+    def test_curves_are_the_distributions_they_name(self):
+        # three "replicas" and six "model" series of one model: every panel is a
+        # distribution, so its analytic normalisation holds exactly
+        runs = [
+            simulate(TRUTH, duration=200 * CYCLE, sample_dt=CYCLE / 50, seed=s).series
+            for s in range(9)
+        ]
+        rows = rc.verdict_curves(0.7, runs[:3], runs[3:])
+        get = {
+            panel: [r for r in rows if r["panel"] == panel]
+            for panel in ("pdf", "psd", "size", "duration")
+        }
+        assert all(len(v) > 10 for v in get.values())
+        # a density on 0.1-wide bins of F/<F> over [0, 4] integrates to 1 when no sample
+        # lies outside (F/<F> of 10 springs stays well inside [0.2, 2.5])
+        assert sum(r["model"] for r in get["pdf"]) * 0.1 == pytest.approx(1.0, abs=1e-9)
+        # every release lasts at least one sample: P(D >= 1) = 1 on both sides
+        first = get["duration"][0]
+        assert first["x"] == 1 and first["model"] == 1.0 and first["dem_min"] == 1.0
+        # survival functions never rise; the band holds its median
+        for panel in ("size", "duration"):
+            y = [r["model"] for r in get[panel]]
+            assert all(b <= a for a, b in zip(y, y[1:], strict=False))
+        for r in rows:
+            if np.isfinite(r["dem_median"]):
+                assert r["dem_min"] <= r["dem_median"] <= r["dem_max"]
+
+    def test_section_rebuilt_from_the_cache(self, tmp_path):
+        # no run file of the onset sweeps: the section reads the committed tables, and hands
+        # them back unchanged for the page to write
+        v = [_verdict(0.64, {"KS of F/<F>": 0.0005}), _verdict(0.76, {})]
+        curves = [
+            {
+                "gamma": g,
+                "panel": panel,
+                "x": x,
+                "dem_min": 0.5,
+                "dem_median": 1.0,
+                "dem_max": 1.5,
+                "model": 1.1,
+            }
+            for g in (0.64, 0.76)
+            for panel in ("pdf", "psd", "size", "duration")
+            for x in (1.0, 2.0, 3.0)
+        ]
+        table, curve_text = rc.verdict_table(v), rc.curves_table(curves)
+        (tmp_path / rc.VERDICT_TABLE).write_text(table)
+        (tmp_path / rc.VERDICT_CURVES).write_text(curve_text)
+        sec = rc.section([], cache=tmp_path)
+        assert dict(sec.tables) == {rc.VERDICT_TABLE: table, rc.VERDICT_CURVES: curve_text}
+        assert [stem for stem, _ in sec.figures] == ["model_verdict"]
+        # 0.0005 x 14 = 0.007 <= 0.05: rejected at 0.64; nothing rejected at 0.76
+        rows = {r.quantity: r for r in sec.rows}
+        bad = rows["calibrated failure model against the DEM's replicas (γ = 0.64)"]
+        good = rows["calibrated failure model against the DEM's replicas (γ = 0.76)"]
+        assert bad.verdict == "disagree" and "rejected: KS of F/<F>" in bad.note
+        assert bad.p_value == pytest.approx(7 * 0.0005) and bad.null == rc.VERDICT_NULL
+        assert good.verdict == "agree" and "provisional" in good.note
+        assert "γ = 0.64: **not reproduced**: KS of F/<F> 0.3 against replicas' 0.1" in sec.body
+        assert "read from the committed" in sec.body and "Criterion" in sec.body
+        # the parameters are printed with their 95 % intervals
+        assert "| 0.64 | 2 | 12 [10, 15] | 60 [50, 70] |" in sec.body
 
 
 class TestCalibrationTable:
@@ -194,27 +296,3 @@ class TestCalibrationTable:
         for row, c in zip(rows, calibrations, strict=True):
             assert row["n"] == c.calibration.n and row["k_eff"] == c.calibration.k_eff
         assert [r["a_cm"] for r in rows if r["sweep"] == "tracer"] == [1.25, 1.93]
-
-
-class TestUnresolvedDurations:
-    def test_durations_under_five_samples_are_not_judged(self):
-        # Releases of 2.9 samples (the DEM's median): their KS distance is shown in the note
-        # but not judged, so a failing duration KS cannot make the verdict.
-        from analysis.compare import compare
-        from experiments.results.calibration import ModelCheck, check_row
-
-        rng = np.random.default_rng(0)
-        s = ForceSeries(np.arange(4000) * 0.01, 1 + 0.1 * rng.exponential(size=4000), 0.01)
-        comp = compare(s, s)
-        limits = {"force": 0.1, "size": 0.1, "duration": 0.1}
-        short = ModelCheck("p", "γ = 0.76", "m", comp, limits, 0.9, (1, 0.1, 1, 0.1), "", 2.9)
-        assert [n for n, *_ in short.checks()] == [
-            "KS of F/<F>",
-            "spectral distance [decades]",
-            "KS of release size/mean",
-            "Δx_c(DEM)/Δx_c(model)",
-        ]
-        assert short.verdict == "agree"
-        assert "release durations not judged: the DEM's last 2.9 samples" in check_row(short).note
-        long = ModelCheck("p", "γ = 0.76", "m", comp, limits, 0.9, (1, 0.1, 1, 0.1), "", 7.0)
-        assert long.verdict == "disagree"
