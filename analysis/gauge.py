@@ -187,6 +187,27 @@ def step_response(gauge: Gauge, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return x, v
 
 
+def ramp_response(gauge: Gauge, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    r"""State (x [m], dx/dt [m/s]) a time ``s`` [s] after a unit ramp of force (1 N/s) at rest.
+
+    The time integral of :func:`step_response`:
+    :math:`x = [s - 2\zeta/\omega + e^{-\zeta\omega s}(2\zeta/\omega\,C(y)
+    + (2\zeta^2 - 1)\,s\,S(y))]/k` and :math:`\dot x` the step response's x, with y, C and
+    S as there (so the under-, critically and overdamped gauge share one formula).
+    """
+    g = gauge
+    s = np.asarray(s, dtype=float)
+    z, w = g.damping_ratio, g.omega
+    y = w * math.sqrt(abs(1.0 - z * z)) * s
+    if z <= 1.0:
+        c, sy = np.cos(y), np.sinc(y / math.pi)
+    else:
+        c, sy = np.cosh(y), np.where(y > 1e-8, np.sinh(y) / np.where(y > 0, y, 1.0), 1.0)
+    decay = np.exp(-z * w * s)
+    x = (s - 2 * z / w + decay * (2 * z / w * c + (2 * z * z - 1) * s * sy)) / g.stiffness
+    return x, step_response(gauge, s)[0]
+
+
 def gauge_reading(
     force,
     dt: float,
@@ -194,6 +215,8 @@ def gauge_reading(
     *,
     jump_times=None,
     jump_sizes=None,
+    kink_times=None,
+    kink_sizes=None,
 ) -> GaugeReading:
     r"""Read a force series through a damped linear gauge, integrated exactly.
 
@@ -211,6 +234,9 @@ def gauge_reading(
         linear.  Without jumps the input is the first-order hold of ``force``.
     jump_sizes : (m,) array_like, optional
         The jumps F(T+) - F(T-) [N] (negative for a release).
+    kink_times, kink_sizes : (q,) array_like, optional
+        Instants in (0, (n - 1) dt] [s] at which the slope of F changes, and the changes
+        dF/dt(T+) - dF/dt(T-) [N/s] (a chain that forms or fails changes the loading rate).
 
     Returns
     -------
@@ -220,11 +246,14 @@ def gauge_reading(
     Notes
     -----
     Over the interval (t_j, t_{j+1}] the input is a_j + sigma_j (t - t_j) plus the jumps
-    Delta_e at T_e inside it, with sigma_j = (F_{j+1} - F_j - sum Delta_e)/dt, so
+    Delta_e at T_e and the ramps rho_q (t - T_q) from the kinks T_q inside it, with
+    sigma_j = (F_{j+1} - F_j - sum Delta_e - sum rho_q (t_{j+1} - T_q))/dt, so
 
-    .. math::  z_{j+1} = \Phi z_j + G_0 a_j + G_1 \sigma_j + \sum_e \Delta_e\,s(t_{j+1} - T_e),
+    .. math::  z_{j+1} = \Phi z_j + G_0 a_j + G_1 \sigma_j + \sum_e \Delta_e\,s(t_{j+1} - T_e)
+               + \sum_q \rho_q\,r(t_{j+1} - T_q),
 
-    with the maps of :func:`transition` and the step response s of :func:`step_response`:
+    with the maps of :func:`transition`, the step response s of :func:`step_response` and the
+    ramp response r of :func:`ramp_response`:
     exact for this input (no time step; only rounding).  The recursion has constant
     coefficients, so it runs as a second-order IIR filter (:func:`scipy.signal.lfilter`).
     The gauge starts in the steady state of the first interval's ramp -- deflection
@@ -255,14 +284,28 @@ def gauge_reading(
         bool(np.all((times > 0) & (times <= t_end * (1 + 1e-12)))) and np.isfinite(sizes).all(),
         f"jump_times must lie in (0, {t_end:g}] s and jump_sizes be finite",
     )
-    # interval j = (t_j, t_{j+1}] holds the jumps with ceil(T/dt) = j + 1
+    kt = np.zeros(0) if kink_times is None else np.asarray(kink_times, dtype=float).ravel()
+    ks = np.zeros(0) if kink_sizes is None else np.asarray(kink_sizes, dtype=float).ravel()
+    require(
+        kt.shape == ks.shape
+        and bool(np.all((kt > 0) & (kt <= t_end * (1 + 1e-12))))
+        and np.isfinite(ks).all(),
+        f"kink_times must lie in (0, {t_end:g}] s, one finite kink_size [N/s] each",
+    )
+    # interval j = (t_j, t_{j+1}] holds the jumps and kinks with ceil(T/dt) = j + 1
     k = np.clip(np.ceil(times / dt - 1e-9).astype(np.int64) - 1, 0, f.size - 2)
+    q = np.clip(np.ceil(kt / dt - 1e-9).astype(np.int64) - 1, 0, f.size - 2)
+    lag = (q + 1) * dt - kt
     jumped = np.bincount(k, weights=sizes, minlength=f.size - 1)
-    sigma = (np.diff(f) - jumped) / dt
+    ramped = np.bincount(q, weights=ks * lag, minlength=f.size - 1)
+    sigma = (np.diff(f) - jumped - ramped) / dt
     ux, uv = step_response(gauge, (k + 1) * dt - times)
+    rx, rv = ramp_response(gauge, lag)
     w = np.outer(f[:-1], g0) + np.outer(sigma, g1)
     w[:, 0] += np.bincount(k, weights=sizes * ux, minlength=f.size - 1)
     w[:, 1] += np.bincount(k, weights=sizes * uv, minlength=f.size - 1)
+    w[:, 0] += np.bincount(q, weights=ks * rx, minlength=f.size - 1)
+    w[:, 1] += np.bincount(q, weights=ks * rv, minlength=f.size - 1)
     z0 = np.array(
         [
             (f[0] - gauge.damping * sigma[0] / gauge.stiffness) / gauge.stiffness,

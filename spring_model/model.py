@@ -62,6 +62,10 @@ class SpringModel:
     decay : LogDecay or None
         Logarithmic threshold decay with the spring's age (modification II); ``None`` for
         fixed thresholds.
+    reform_length : float
+        Mean drive displacement [m] a failed chain stays absent before a new one forms at
+        f0 (exponentially distributed: chains removed and added, so the number carrying
+        force fluctuates); 0, the paper's model, re-forms it at once.
     """
 
     n: int = 10
@@ -70,6 +74,7 @@ class SpringModel:
     f0: float = 0.0
     thresholds: ThresholdLaw = field(default_factory=lambda: Exponential(0.05))
     decay: LogDecay | None = None
+    reform_length: float = 0.0
 
     def __post_init__(self) -> None:
         if not (isinstance(self.n, int | np.integer) and 1 <= self.n <= MAX_SPRINGS):
@@ -82,6 +87,8 @@ class SpringModel:
                 )
         if not (math.isfinite(self.f0) and self.f0 >= 0):
             raise InputError(f"--f0 = {self.f0} must be >= 0 N")
+        if not (math.isfinite(self.reform_length) and self.reform_length >= 0):
+            raise InputError(f"--reform-length = {self.reform_length} must be >= 0 m")
         self.thresholds.mean(self.f0)  # raises if the law lies entirely below f0
 
     @property
@@ -102,6 +109,7 @@ class SpringModel:
             "f0": self.f0,
             "thresholds": self.thresholds.spec,
             "decay": None if self.decay is None else self.decay.as_dict(),
+            **({"reform_length": self.reform_length} if self.reform_length > 0 else {}),
         }
 
 
@@ -186,20 +194,28 @@ def failure_ages(model: SpringModel, g: np.ndarray) -> np.ndarray:
 
 def _spring_events(
     model: SpringModel, rng: np.random.Generator, t_start: float, t_end: float
-) -> tuple[np.ndarray, np.ndarray]:
-    """Failure times and ages of one spring over [t_start, t_end], drawn in chunks."""
-    times, ages, t = [], [], t_start
-    chunk = max(64, int(1.2 * (t_end - t_start) / model.mean_interval()) + 64)
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Failure times, ages and re-formation times of one spring over [t_start, t_end].
+
+    Drawn in chunks; the absences after failures (``reform_length`` > 0) are drawn after
+    each chunk's thresholds, so without them the stream is that of the paper's model.
+    """
+    times, ages, reforms, t = [], [], [], t_start
+    dead = model.reform_length / model.v
+    cycle = model.mean_interval() + dead
+    chunk = max(64, int(1.2 * (t_end - t_start) / cycle) + 64)
     while t <= t_end:
         a = failure_ages(model, model.thresholds.sample(rng, chunk, model.f0))
-        tt = t + np.cumsum(a)
-        times.append(tt)
+        d = rng.exponential(dead, chunk) if dead > 0 else np.zeros(chunk)
+        back = t + np.cumsum(a + d)  # each chain re-formed after its absence
+        times.append(back - d)
         ages.append(a)
-        t = tt[-1]
-        chunk = max(64, int(1.2 * (t_end - t) / max(a.mean(), 1e-300)) + 64)
-    tt, aa = np.concatenate(times), np.concatenate(ages)
+        reforms.append(back)
+        t = back[-1]
+        chunk = max(64, int(1.2 * (t_end - t) / max((a + d).mean(), 1e-300)) + 64)
+    tt, aa, rr = np.concatenate(times), np.concatenate(ages), np.concatenate(reforms)
     keep = tt <= t_end
-    return tt[keep], aa[keep]
+    return tt[keep], aa[keep], rr[(rr <= t_end) & (dead > 0)]
 
 
 def simulate(
@@ -258,7 +274,8 @@ def simulate(
         isinstance(seed, int | np.integer) and seed >= 0
     ):
         raise InputError(f"--seed = {seed} must be an integer >= 0")
-    t_start = -(10.0 * model.mean_interval() if burn_in is None else float(burn_in))
+    cycle = model.mean_interval() + model.reform_length / model.v
+    t_start = -(10.0 * cycle if burn_in is None else float(burn_in))
     n_samples = int(math.floor(duration / sample_dt + 1e-9)) + 1
     _check_memory(model, n_samples, t_start, (n_samples - 1) * sample_dt)
     t_end = (n_samples - 1) * sample_dt
@@ -276,23 +293,33 @@ def simulate(
     times, ages, spring = times[order], ages[order], spring[order]
     force_at_failure = model.f0 + model.k0 * model.v * ages
 
-    total_age = np.cumsum(model.n * np.diff(times, prepend=t_start) - ages)
     t = np.arange(-lead, n_samples) * sample_dt
-    k = _last_event_index(times + lead * sample_dt, sample_dt, n_samples + lead)
-    # L_k - n T_k per event (index 0: the start), so that F needs one gather per sample
-    offset = np.concatenate(([-model.n * t_start], total_age - model.n * times))
-    force = model.n * model.f0 + model.k0 * model.v * (offset[k + 1] + model.n * t)
+    reforms = np.sort(np.concatenate([e[2] for e in per_spring]))
+    if model.reform_length > 0:
+        force, jumps, kinks = _force_with_absences(model, times, ages, reforms, t, t_start)
+    else:
+        total_age = np.cumsum(model.n * np.diff(times, prepend=t_start) - ages)
+        k = _last_event_index(times + lead * sample_dt, sample_dt, n_samples + lead)
+        # L_k - n T_k per event (index 0: the start), so that F needs one gather per sample
+        offset = np.concatenate(([-model.n * t_start], total_age - model.n * times))
+        force = model.n * model.f0 + model.k0 * model.v * (offset[k + 1] + model.n * t)
+        jumps, kinks = (times, -model.k0 * model.v * ages), None
     chain = None
     if gauge is not None:
-        inside = times > t[0]
+        inside = jumps[0] > t[0]
+        bends = {}
+        if kinks is not None:
+            bent = kinks[0] > t[0]
+            bends = {"kink_times": kinks[0][bent] - t[0], "kink_sizes": kinks[1][bent]}
         chain, force = (
             force[lead:],
             gauge_reading(
                 force,
                 sample_dt,
                 gauge,
-                jump_times=times[inside] - t[0],
-                jump_sizes=-model.k0 * model.v * ages[inside],
+                jump_times=jumps[0][inside] - t[0],
+                jump_sizes=jumps[1][inside],
+                **bends,
             ).force[lead:],
         )
     t = t[lead:]
@@ -313,6 +340,31 @@ def simulate(
         Failures(times[recorded], spring[recorded], force_at_failure[recorded], ages[recorded]),
         chain,
     )
+
+
+def _force_with_absences(model, times, ages, reforms, t, t_start):
+    r"""Return the summed force at ``t`` when failed chains stay absent until they re-form.
+
+    With :math:`a` chains present and :math:`L` their total age, :math:`F = a f_0 + k_0 v L`;
+    between events L grows at rate a; a failure removes a chain and its age, a re-formation
+    adds one of age 0.  Returns the force, the jumps (times [s], sizes [N]: a failure drops
+    its chain's whole force, a re-formation adds f0) and the kinks (times, slope changes
+    [N/s]: -+k0 v), which a gauge needs to read the series exactly.
+    """
+    kv = model.k0 * model.v
+    when = np.concatenate([times, reforms])
+    order = np.argsort(when, kind="stable")
+    when = when[order]
+    d_count = np.concatenate([-np.ones(times.size), np.ones(reforms.size)])[order]
+    d_age = np.concatenate([-ages, np.zeros(reforms.size)])[order]
+    jump = np.concatenate([-(model.f0 + kv * ages), np.full(reforms.size, model.f0)])[order]
+    count = np.concatenate(([model.n], model.n + np.cumsum(d_count)))
+    age = np.concatenate(([0.0], np.cumsum(count[:-1] * np.diff(when, prepend=t_start) + d_age)))
+    at = np.concatenate(([t_start], when))
+    dt = t[1] - t[0]
+    k = _last_event_index(when - t[0], dt, t.size) + 1
+    force = count[k] * model.f0 + kv * (age[k] + count[k] * (t - at[k]))
+    return force, (when, jump), (when, kv * d_count)
 
 
 def _gauge_lead(gauge: Gauge | None, dt: float) -> int:

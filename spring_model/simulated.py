@@ -107,11 +107,18 @@ class Variant:
         Threshold decay (modification II, :class:`~spring_model.thresholds.LogDecay`,
         multiplicative, tau1 one sampling interval) with t0 this many sampling intervals (the
         paper: ~10^5 time steps); ``None``: no decay.
+    absence : float
+        Chains removed and added: a failed chain stays absent for a mean time ``absence``
+        times its mean loading time m/(k0 v) before a new one forms at f0
+        (:attr:`~spring_model.model.SpringModel.reform_length` = absence m / k0), so a
+        fraction absence/(1 + absence) of the chains is missing on average; 0, the paper's
+        model, re-forms it at once.
     """
 
     law: str = "exponential"
     shape: float = 1.0
     t0_samples: float | None = None
+    absence: float = 0.0
 
     def __post_init__(self) -> None:
         require(self.law in LAWS, f"variant law = {self.law!r} must be one of {', '.join(LAWS)}")
@@ -127,12 +134,17 @@ class Variant:
             self.t0_samples is None or (math.isfinite(self.t0_samples) and self.t0_samples > 1),
             f"variant t0_samples = {self.t0_samples} must be > 1 (sampling intervals)",
         )
+        require(
+            math.isfinite(self.absence) and self.absence >= 0,
+            f"variant absence = {self.absence} must be >= 0 (mean loading times)",
+        )
 
     @property
     def label(self) -> str:
         """Short name, e.g. ``exponential``, ``gamma k=0.5``, ``exponential, t0=1e5 dt``."""
         text = self.law + (f" k={self.shape:g}" if self.law == "gamma" else "")
-        return text + ("" if self.t0_samples is None else f", t0={self.t0_samples:g} dt")
+        text += "" if self.t0_samples is None else f", t0={self.t0_samples:g} dt"
+        return text + (f", absent {self.absence:g} cycles" if self.absence else "")
 
     def thresholds(self, m: float, f0: float) -> ThresholdLaw:
         """Return the threshold law of mean excess ``m`` [N] above ``f0`` [N]."""
@@ -146,13 +158,25 @@ class Variant:
     def model(self, n: int, k_eff: float, m: float, f0: float, v: float, dt: float) -> SpringModel:
         """Return the model of this class at n, k_eff [N/m], m [N], f0 [N], speed v, sample dt."""
         decay = None if self.t0_samples is None else LogDecay(self.t0_samples * dt, dt)
+        k0 = k_eff / n
         return SpringModel(
-            n=int(n), k0=k_eff / n, v=v, f0=f0, thresholds=self.thresholds(m, f0), decay=decay
+            n=int(n),
+            k0=k0,
+            v=v,
+            f0=f0,
+            thresholds=self.thresholds(m, f0),
+            decay=decay,
+            reform_length=self.absence * m / k0,
         )
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready."""
-        return {"law": self.law, "shape": self.shape, "t0_samples": self.t0_samples}
+        return {
+            "law": self.law,
+            "shape": self.shape,
+            "t0_samples": self.t0_samples,
+            "absence": self.absence,
+        }
 
 
 @dataclass(frozen=True)

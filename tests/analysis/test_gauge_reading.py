@@ -6,10 +6,10 @@ import math
 
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
+from scipy.integrate import quad, solve_ivp
 
 from analysis.errors import InputError
-from analysis.gauge import Gauge, gauge_reading, step_response, transition
+from analysis.gauge import Gauge, gauge_reading, ramp_response, step_response, transition
 
 #: The paper cell's gauge (5 g moving, 1000 N/m, 71 Hz) at three damping regimes.
 REGIMES = [0.0, 0.5, 1.0, 2.5]
@@ -96,6 +96,60 @@ class TestGaugeReading:
         ref = g.stiffness * np.array([out[x] for x in t])
         np.testing.assert_allclose(r.force, ref, rtol=0, atol=1e-9)
 
+    @pytest.mark.parametrize("zeta", REGIMES[1:])
+    def test_kinks_against_runge_kutta(self, zeta):
+        # chains that form and fail change the loading rate inside a sampling interval: a
+        # force with random jumps and slope changes, solved by DOP853 between every knot at
+        # rtol 1e-12, is the reference; both agree to 1e-9 of the force scale, as above
+        rng = np.random.default_rng(7)
+        g, n = gauge(zeta), 120
+        t = np.arange(n) * DT
+        jt = np.sort(rng.uniform(0.5 * DT, t[-1], 40))
+        js = rng.normal(0.0, 0.2, jt.size)
+        kt = np.sort(rng.uniform(0.5 * DT, t[-1], 40))
+        ks = rng.normal(0.0, 20.0, kt.size)
+
+        def slope_at(x):
+            return 30.0 + np.sum(ks[kt <= x])
+
+        def force_at(x):
+            return 1.0 + 30.0 * x + np.sum(js[jt <= x]) + np.sum(ks[kt <= x] * (x - kt[kt <= x]))
+
+        f = np.array([force_at(x) for x in t])
+        r = gauge_reading(f, DT, g, jump_times=jt, jump_sizes=js, kink_times=kt, kink_sizes=ks)
+        c = g.damping
+        z = np.array([(f[0] - c * 30.0 / g.stiffness) / g.stiffness, 30.0 / g.stiffness])
+        knots = np.unique(np.r_[t, jt, kt])
+        out = {0.0: z[0]}
+        for a, b in zip(knots[:-1], knots[1:], strict=True):
+            base, slope = force_at(a), slope_at(a)
+
+            def rhs(x, y, base=base, a=a, slope=slope):
+                force = base + slope * (x - a)
+                return [y[1], (force - g.stiffness * y[0] - c * y[1]) / g.mass]
+
+            z = solve_ivp(rhs, (a, b), z, method="DOP853", rtol=1e-12, atol=1e-16).y[:, -1]
+            out[b] = z[0]
+        ref = g.stiffness * np.array([out[x] for x in t])
+        np.testing.assert_allclose(r.force, ref, rtol=0, atol=1e-9)
+        # the kinks matter: read without them, the same samples are off by far more
+        plain = gauge_reading(f, DT, g, jump_times=jt, jump_sizes=js)
+        assert np.max(np.abs(plain.force - ref)) > 1e-5
+
+    def test_ramp_response_is_the_integral_of_the_step(self):
+        # r(s) = int_0^s step(u) du: adaptive quadrature of the closed-form step is the
+        # independent truth (QUADPACK at epsrel 1e-13; the closed form cancels at small s
+        # only to ~1e-11 relative, hence 1e-10)
+        for zeta in (0.2, 1.0, 2.5):
+            g = gauge(zeta)
+            for s in (0.3 * DT, 2 * DT, 40 * DT):
+                want = quad(
+                    lambda u, g=g: float(step_response(g, u)[0]), 0, s, epsrel=1e-13, limit=400
+                )[0]
+                x, v = ramp_response(g, s)
+                assert float(x) == pytest.approx(want, rel=1e-10)
+                assert float(v) == pytest.approx(float(step_response(g, s)[0]), rel=1e-14)
+
     def test_closed_form_step_is_the_matrix_exponential(self):
         # the per-jump closed form and the Van Loan exponential are two derivations of the
         # same integral; they agree to rounding (1e-13 relative) near critical damping too
@@ -118,6 +172,8 @@ class TestGaugeReading:
             gauge_reading(np.zeros(10), 1.0, gauge(0.5), jump_times=[20.0], jump_sizes=[1.0])
         with pytest.raises(InputError, match="one entry each"):
             gauge_reading(np.zeros(10), 1.0, gauge(0.5), jump_times=[2.0], jump_sizes=[])
+        with pytest.raises(InputError, match="kink_times must lie in"):
+            gauge_reading(np.zeros(10), 1.0, gauge(0.5), kink_times=[0.0], kink_sizes=[1.0])
 
 
 class TestGauge:

@@ -155,6 +155,48 @@ class TestDecay:
         assert fit_sim.rvalue > 0.99
 
 
+class TestChainsRemovedAndAdded:
+    """A failed chain stays absent for an exponential drive length of mean ell, then re-forms."""
+
+    M, F0, K0 = 0.01, 0.002, 4.0  # mean threshold excess [N], reset force [N], k0 [N/m]
+
+    def model(self, n, ell):
+        law = Exponential(self.M, offset=self.F0)
+        return SpringModel(n=n, k0=self.K0, v=1e-3, f0=self.F0, thresholds=law, reform_length=ell)
+
+    @pytest.mark.parametrize("rho", [0.5, 2.0])
+    def test_mean_is_the_alternating_renewal_mean(self, rho):
+        # renewal-reward: a cycle is loading A = X/(k0 v) (X ~ Exp(m)) then absence D (mean
+        # ell/v); a spring's mean force is (f0 E[A] + k0 v E[A^2]/2) / (E[A] + E[D]), so
+        # <F> = n m (f0 + m) / (m + k0 ell).  ~1e4 cycles per spring; the batch-means error
+        # over 20 blocks, 4.5 of them (Student t, 19 dof: false alarm < 0.1 %)
+        ell = rho * self.M / self.K0
+        f = simulate(self.model(6, ell), duration=2e4 * 2.5, sample_dt=2.5, seed=3).series.force
+        truth = 6 * self.M * (self.F0 + self.M) / (self.M + self.K0 * ell)
+        blocks = f[: f.size // 20 * 20].reshape(20, -1).mean(axis=1)
+        assert abs(f.mean() - truth) <= 4.5 * blocks.std(ddof=1) / np.sqrt(20)
+
+    def test_a_lone_chain_is_absent_the_expected_fraction_of_time(self):
+        # one spring: F is exactly 0 while its chain is absent (f0 > 0 otherwise), a fraction
+        # E[D] / (E[A] + E[D]) = k0 ell / (m + k0 ell) = 2/3 of the time at rho = 2; the
+        # samples are a time average over ~2e4 cycles: binomial-like error < 0.01
+        ell = 2.0 * self.M / self.K0
+        f = simulate(self.model(1, ell), duration=1e5, sample_dt=1.0, seed=5).series.force
+        assert np.mean(np.abs(f) < 1e-9) == pytest.approx(2 / 3, abs=0.02)
+        assert f.min() > -1e-9  # the total age never goes negative beyond rounding
+
+    def test_fluctuations_grow_with_absences(self):
+        # the number of chains carrying force fluctuates, so std/<F> exceeds the paper
+        # model's (at f0 = 0: exactly 1/sqrt(n) for exponential thresholds)
+        paper = simulate(self.model(6, 0.0), duration=2e4, sample_dt=1.0, seed=1).series.force
+        absent = simulate(self.model(6, 0.005), duration=2e4, sample_dt=1.0, seed=1).series.force
+        assert absent.std() / absent.mean() > 1.3 * paper.std() / paper.mean()
+
+    def test_negative_length_is_refused(self):
+        with pytest.raises(InputError, match="reform-length = -1.0 must be >= 0 m"):
+            self.model(3, -1.0)
+
+
 class TestReproducibility:
     def test_same_seed_same_output(self):
         model = SpringModel(n=5, thresholds=Exponential(0.05))

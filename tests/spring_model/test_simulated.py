@@ -185,6 +185,13 @@ class TestVariant:
         assert model.k0 == pytest.approx(4.0) and model.decay.mode == "multiplicative"
         assert Variant().model(6, 24.0, 0.01, 2e-3, V, DT).decay is None
 
+    def test_absence_is_in_mean_loading_times(self):
+        # absence 2: a chain is absent twice as long as it loads on average, i.e. a drive
+        # length 2 m / k0 (the loading length is m / k0): 2 * 0.01 / 4 = 5 mm
+        model = Variant("exponential", 1.0, None, 2.0).model(6, 24.0, 0.01, 2e-3, V, DT)
+        assert model.reform_length == pytest.approx(5e-3)
+        assert Variant().model(6, 24.0, 0.01, 2e-3, V, DT).reform_length == 0.0
+
     @pytest.mark.parametrize(
         ("kwargs", "match"),
         [
@@ -192,6 +199,7 @@ class TestVariant:
             ({"law": "uniform", "shape": 2.0}, "applies to the gamma law only"),
             ({"law": "gamma", "shape": 0.0}, "variant shape = 0.0 must be > 0"),
             ({"t0_samples": 1.0}, "t0_samples = 1.0 must be > 1"),
+            ({"absence": -0.5}, "variant absence = -0.5 must be >= 0"),
         ],
     )
     def test_bad_variant_is_refused_in_one_line(self, kwargs, match):
