@@ -168,6 +168,13 @@ def add_model_arguments(p: argparse.ArgumentParser) -> None:
         default="multiplicative",
         help="how the decay acts on the drawn threshold (default multiplicative)",
     )
+    p.add_argument(
+        "--reform-length",
+        type=float,
+        default=0.0,
+        help="mean drive length [m] a failed chain stays absent before a new one forms "
+        "(exponential; default 0: at once, the paper's model)",
+    )
     p.add_argument("--duration", type=float, default=1e5, help="recorded time [s] (default 1e5)")
     p.add_argument(
         "--sample-dt",
@@ -266,6 +273,7 @@ def model_from_args(args: argparse.Namespace) -> SpringModel:
         f0=args.f0,
         thresholds=parse_law(args.thresholds),
         decay=decay,
+        reform_length=args.reform_length,
     )
 
 

@@ -355,6 +355,7 @@ def calibrate_by_simulation(
     start: Calibration | None = None,
     max_evaluations: int = 90,
     variant: Variant | None = None,
+    exclude: tuple[str, ...] = (),
 ) -> SimulatedCalibration:
     """Fit n, k_eff, the mean threshold excess m and f0 >= 0 by matching simulated summaries.
 
@@ -377,6 +378,10 @@ def calibrate_by_simulation(
     variant : Variant, optional
         The model class (threshold family, decay); default the exponential thresholds of
         modification I without decay.
+    exclude : tuple of str
+        Summaries (names of :data:`~analysis.summaries.SUMMARY_NAMES`) left out of Q, e.g. one
+        the model class cannot reproduce, so that it does not pull the others; their z-scores
+        at the best fit are still reported.
 
     Returns
     -------
@@ -394,6 +399,11 @@ def calibrate_by_simulation(
             abs(s.dt / series[0].dt - 1) < 1e-6 and abs(s.speed / series[0].speed - 1) < 1e-6,
             "calibration by simulation needs one drive speed and one sampling interval; "
             f"got dt {s.dt:g} s, v {s.speed:g} m/s against {series[0].dt:g}, {series[0].speed:g}",
+        )
+    for name in exclude:
+        require(
+            name in SUMMARY_NAMES,
+            f"exclude: {name!r} is not a summary (one of {', '.join(SUMMARY_NAMES)})",
         )
     start = start or calibrate(series)
     variant = variant or Variant()
@@ -415,7 +425,8 @@ def calibrate_by_simulation(
     x_start = np.array([0.0, 0.0, f0_s / m_s])
     scatter_chunks = sim.chunks(natural(n_s, x_start), seed + 7919, max(1, 24 // len(series)))
     scatter = np.std(scatter_chunks, axis=0, ddof=1)
-    use = np.isfinite(observed) & np.isfinite(scatter) & (scatter > 0)
+    valid = np.isfinite(observed) & np.isfinite(scatter) & (scatter > 0)
+    use = valid & ~np.isin(SUMMARY_NAMES, exclude)
     notes = {
         "method": "method of simulated moments: Nelder-Mead on (ln k_eff, ln m, f0/m) with "
         "f0 >= 0 a bound, n profiled; sandwich intervals, those of k_eff, m and f0 the union "
@@ -424,10 +435,12 @@ def calibrate_by_simulation(
         f"series per observed one); scatter from seed {seed + 7919}, covariance from "
         f"seed {seed + 104729}",
     }
-    if not use.all():
+    if not valid.all():
         notes["summaries"] = "not matched (undetermined in the data or the model): " + ", ".join(
-            n for n, u in zip(SUMMARY_NAMES, use, strict=True) if not u
+            n for n, u in zip(SUMMARY_NAMES, valid, strict=True) if not u
         )
+    if exclude:
+        notes["excluded"] = "left out of Q by request: " + ", ".join(exclude)
 
     def q_of(params: tuple) -> float:
         s = sim.chunks(params, seed).mean(axis=0)[use]
@@ -503,7 +516,7 @@ def calibrate_by_simulation(
         correlation=corr,
         trade_offs=trade,
         objective=fits[best_n][0],
-        z_scores={k: float(v) for k, v, u in zip(SUMMARY_NAMES, z, use, strict=True) if u},
+        z_scores={k: float(v) for k, v, u in zip(SUMMARY_NAMES, z, valid, strict=True) if u},
         observed=observed,
         simulated=simulated,
         scatter=scatter,

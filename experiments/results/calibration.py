@@ -506,10 +506,20 @@ class ConditionVerdict:
         return min(1.0, len(self.distances) * min(p)) if p else math.nan
 
     def worst(self) -> tuple[str, float]:
-        """Return the distance with the smallest p-value, and its model/replica median ratio."""
-        name = min(self.distances, key=lambda k: np.nan_to_num(self.distances[k]["pvalue"], nan=2))
-        d = self.distances[name]
-        return name, d["model_median"] / d["replica_median"] if d["replica_median"] else math.inf
+        """Return the distance with the smallest p-value, and its model/replica median ratio.
+
+        Ties (p at the permutation floor) go to the largest ratio: the farthest miss.
+        """
+
+        def ratio(k: str) -> float:
+            d = self.distances[k]
+            return d["model_median"] / d["replica_median"] if d["replica_median"] else math.inf
+
+        def key(k: str) -> tuple[float, float]:
+            return (float(np.nan_to_num(self.distances[k]["pvalue"], nan=2.0)), -ratio(k))
+
+        name = min(self.distances, key=key)
+        return name, ratio(name)
 
 
 def condition_series(points: list[RunPoint], gamma: float) -> tuple[list[str], list[ForceSeries]]:
@@ -531,6 +541,7 @@ def judge_condition(
     variant: Variant | None = None,
     seed: int = VERDICT_SEED,
     gauge: Gauge | None = None,
+    exclude: tuple[str, ...] = (),
 ) -> tuple[ConditionVerdict, list[ForceSeries]]:
     """Calibrate the model by simulation on a condition's replicas and judge it against them.
 
@@ -551,6 +562,9 @@ def judge_condition(
     gauge : analysis.gauge.Gauge, optional
         The gauge the model is read through; default that stored in a DEM run (none for
         other series: the bare sum).
+    exclude : tuple of str
+        Summaries left out of the fit (:func:`spring_model.simulated.calibrate_by_simulation`);
+        the verdict still judges every distance.  The variant's label says so.
 
     Returns
     -------
@@ -561,7 +575,9 @@ def judge_condition(
         gauge = Gauge.from_parameters(series[0].parameters, ids[0])
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", RuntimeWarning)
-        fit = calibrate_by_simulation(series, gauge=gauge, seed=seed, variant=variant)
+        fit = calibrate_by_simulation(
+            series, gauge=gauge, seed=seed, variant=variant, exclude=exclude
+        )
     like = simulate_like(fit, series * MODEL_PER_REPLICA, gauge=gauge, seed=seed + VERDICT_OFFSET)
     v = replica_verdict(series, like)
     distances = {
@@ -591,10 +607,11 @@ def judge_condition(
             )
         },
     }
+    label = fit.variant.label + (", fit without " + ", ".join(exclude) if exclude else "")
     out = ConditionVerdict(
         gamma,
         tuple(ids),
-        fit.variant.label,
+        label,
         params,
         fit.objective,
         fit.z_scores,

@@ -43,6 +43,7 @@ class TestModelInput:
             (["--burn-in", "nan"], "--burn-in = nan must be a time >= 0 s"),
             (["--t0", "10", "--tau1", "0"], "tau1 = 0.0 must be a positive time"),  # not "default"
             (["--n", "1000000000"], "--n = 1000000000 must be an integer in 1..1e+06"),
+            (["--reform-length=-1e-3"], "--reform-length = -0.001 must be >= 0 m"),
             (["--n", "100000", "--duration", "1e7"], "GB of failures and samples"),
         ],
     )

@@ -145,6 +145,12 @@ class TestCalibrationBySimulation:
         assert p["k_eff"].stderr == pytest.approx(p["k_eff"].value * width / (2 * 1.96))
         assert set(fit.to_dict()["simulation"]["along_n"]) == {str(n) for n in fit.along_n}
 
+    def test_an_excluded_summary_must_be_one(self):
+        a = series(TRUTH, 300, 0).series
+        with pytest.raises(InputError, match="exclude: 'durations' is not a summary") as err:
+            calibrate_by_simulation([a], exclude=("durations",))
+        assert "\n" not in str(err.value)
+
     def test_mixed_sampling_is_refused(self):
         a = series(TRUTH, 300, 0).series
         b = simulate(TRUTH, duration=300 * DT, sample_dt=2 * DT, seed=1).series

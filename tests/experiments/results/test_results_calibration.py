@@ -12,11 +12,13 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import warnings
 
 import numpy as np
 import pytest
 
 import experiments.results.calibration as rc
+from analysis.gauge import Gauge
 from analysis.runfile import write_series
 from analysis.series import ForceSeries
 from experiments.comparison.run_points import RunPoint
@@ -296,3 +298,55 @@ class TestCalibrationTable:
         for row, c in zip(rows, calibrations, strict=True):
             assert row["n"] == c.calibration.n and row["k_eff"] == c.calibration.k_eff
         assert [r["a_cm"] for r in rows if r["sweep"] == "tracer"] == [1.25, 1.93]
+
+
+class TestJudgeCondition:
+    """End to end on replicas of known models through the paper cell's gauge and sampling."""
+
+    GAUGE = Gauge(4.97e-3, 1000.0, 0.5)
+    V = 11.3e-3
+    DT = 0.09e-3 / 11.3e-3
+    TRUTH = SpringModel(n=6, k0=4.0, v=V, f0=2e-3, thresholds=Exponential(0.01, offset=2e-3))
+
+    def replicas(self, model, count=4, samples=3000):
+        return [
+            simulate(
+                model,
+                duration=(samples - 1) * self.DT,
+                sample_dt=self.DT,
+                seed=40 + i,
+                gauge=self.GAUGE,
+            ).series
+            for i in range(count)
+        ]
+
+    @pytest.mark.slow  # one calibration by simulation and a verdict: ~60 s of CPU
+    def test_replicas_of_the_model_class_are_reproduced(self):
+        # the replicas are the model itself: each distance's permutation p is uniform, so
+        # none falls below 5 %/7 except with probability <= 5 % (fixed seeds: deterministic)
+        series = self.replicas(self.TRUTH)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # too short for 10 %: expected
+            v, like = rc.judge_condition(0.7, list("abcd"), series, gauge=self.GAUGE)
+        assert len(like) == 2 * len(series)
+        assert all(d["pvalue"] >= 0.05 / 7 for d in v.distances.values()), v.distances
+        # and the parameters are recovered inside their 95 % intervals
+        truth = {"n": 6, "k_eff": 24.0, "mean_excess": 0.01, "f0": 2e-3}
+        for name, value in truth.items():
+            _, lo, hi = v.parameters[name]
+            assert lo <= value <= hi, (name, v.parameters[name])
+        assert v.setting["gauge_stiffness_N_m"] == 1000.0 and v.setting["samples"] == 3000
+
+    @pytest.mark.slow  # one calibration by simulation and a verdict: ~60 s of CPU
+    def test_replicas_outside_the_model_class_are_rejected(self):
+        # chains absent twice as long as they load (a third of them present): std/<F> ~0.8
+        # where the paper's model reaches 1/sqrt(n) at f0 = 0, so a fit of modification I
+        # holds std(F)/<F> only with n ~ 1, which loses the shape of P(F/<F>), the spectrum
+        # and dx_c: some distance must lie outside the replicas' scatter (smallest p
+        # 1/C(12, 4) = 0.002, Bonferroni over 7 at most 0.014)
+        other = dataclasses.replace(self.TRUTH, reform_length=2 * 0.01 / 4.0)
+        series = self.replicas(other)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            v, _ = rc.judge_condition(0.7, list("abcd"), series, gauge=self.GAUGE)
+        assert v.pvalue <= 0.05, v.distances
