@@ -713,19 +713,24 @@ def _psd(s: ForceSeries) -> np.ndarray:
     return (s.speed * spec.psd / s.force.var())[1:]
 
 
-#: The model classes tried beside modification I where it fails (issue 22, item 5), on the
-#: conditions of :data:`VARIANT_GAMMAS`: the paper's uniform band (the original model), a
-#: gamma law either side of the exponential (shape 0.5 heavier-tailed, 2 narrower: which way
-#: the DEM pulls), and the decaying threshold of modification II at the paper's t0 = 10^5
-#: time steps and at 10^3 (a decay 1.7x as fast per e-fold of age).
-VARIANTS = (
-    Variant("uniform"),
-    Variant("gamma", 0.5),
-    Variant("gamma", 2.0),
-    Variant("exponential", 1.0, 1e5),
-    Variant("exponential", 1.0, 1e3),
+#: The release-duration summaries, which no model class of the paper reproduces (its chains
+#: fail at an instant, so a gauge-read release lasts one sample where the DEM's last 2-3).
+DURATIONS = ("mean release duration [samples]", "fraction of 1-sample releases")
+#: The model classes tried beside modification I where it fails (issue 22, item 5), each with
+#: the summaries its fit leaves out, on :data:`VARIANT_GAMMAS`: a gamma law of shape 0.5
+#: (heavier-tailed thresholds: the DEM's P(F/<F>) is wider than the fit's), chains absent
+#: for one mean loading time after each failure (the number of chains fluctuates), the
+#: decaying threshold of modification II at the paper's t0 = 10^5 time steps, and the
+#: exponential and the absent chains again, fitted without the durations.
+VARIANTS: tuple[tuple[Variant, tuple[str, ...]], ...] = (
+    (Variant("gamma", 0.5), ()),
+    (Variant("exponential", 1.0, None, 1.0), ()),
+    (Variant("exponential", 1.0, 1e5), ()),
+    (Variant(), DURATIONS),
+    (Variant("exponential", 1.0, None, 1.0), DURATIONS),
 )
-VARIANT_GAMMAS = (0.64, 0.76)
+#: The condition the variants are tried on: the paper's reference point (0.754).
+VARIANT_GAMMAS = (0.76,)
 #: Where the committed verdict tables live (``dragcell results --out docs/results`` rewrites
 #: them from the run files; without the run files the section reads them back from here).
 CACHE = Path(__file__).resolve().parents[2] / "docs" / "results"
@@ -747,14 +752,14 @@ def judge_conditions(points: list[RunPoint]) -> tuple[list[ConditionVerdict], li
     figure's curves of modification I.
     """
     out, curves = [], []
-    for variant in (Variant(), *VARIANTS):
-        for gamma in VERDICT_GAMMAS if variant == Variant() else VARIANT_GAMMAS:
+    for k, (variant, exclude) in enumerate(((Variant(), ()), *VARIANTS)):
+        for gamma in VARIANT_GAMMAS if k else VERDICT_GAMMAS:
             ids, series = condition_series(points, gamma)
             if len(series) < 3:
                 continue
-            v, like = judge_condition(gamma, ids, series, variant=variant)
+            v, like = judge_condition(gamma, ids, series, variant=variant, exclude=exclude)
             out.append(v)
-            if variant == Variant():
+            if not k:
                 curves += verdict_curves(gamma, series, like)
     return out, curves
 
@@ -1020,29 +1025,44 @@ def _variant_text(main: list[ConditionVerdict], others: list[ConditionVerdict]) 
     shared = sorted({v.gamma for v in others} & set(base))
     groups = {Variant().label: [base[g] for g in shared], **groups}
     rows = []
+    for g in shared:
+        d = base[g].distances
+        rows.append(
+            [f"DEM replica pairs (median [max]), γ = {g:g}", "—", "—", "—"]
+            + [f"{d[k]['replica_median']:.2g} [{d[k]['replica_max']:.2g}]" for k in DISTANCES]
+            + ["—"]
+        )
     for label, group in groups.items():
         adjusted = holm_statistics(group)
         for v in group:
             failed = [k for k in v.distances if adjusted[(v.gamma, k)] <= VERDICT_ALPHA]
-            name, ratio = v.worst()
+            z = sorted(v.z_scores.items(), key=lambda kv: -abs(kv[1]))[:2]
             rows.append(
                 [
-                    label,
-                    f"{v.gamma:g}",
+                    f"{label}, γ = {v.gamma:g}",
                     f"{v.objective:.3g}",
-                    f"{v.parameters['n'][0]:.0f}",
-                    f"{name} ({ratio:.2g}x the replicas' median; "
-                    f"p {v.distances[name]['pvalue']:.2g})",
-                    ", ".join(failed) or "none",
+                    f"{v.parameters['n'][0]:.0f}, {v.parameters['f0'][0] / GF:.2g} gf",
+                    "; ".join(f"{k} {x:+.0f}" for k, x in z),
                 ]
+                + [f"{v.distances[k]['model_median']:.2g}" for k in DISTANCES]
+                + [str(len(failed))]
             )
     return (
-        "**Variants the paper names** (issue 22, item 5), each calibrated and judged alike, "
-        "Holm within each variant's conditions: the original model's uniform band "
-        "(g on [f0, f0 + 2m]), a gamma-distributed threshold excess of shape 0.5 and 2 "
-        "either side of the exponential (shape 1), and the decaying threshold of "
-        "modification II (multiplicative, tau1 one sample) at t0 = 10^5 and 10^3 samples:\n\n"
-        + md_table(["model class", "γ", "Q", "n", "worst distance", "rejected (Holm)"], rows)
+        "**Variants** (issue 22, item 5), each calibrated and judged alike: a "
+        "gamma-distributed threshold excess of shape 0.5 (heavier tails than the exponential's "
+        "shape 1), chains absent for one mean loading time after each failure before a new one "
+        "forms (chains removed and added: the number carrying force fluctuates), the decaying "
+        "threshold of modification II (multiplicative, tau1 one sample) at the paper's "
+        "t0 = 10^5 samples, and the exponential and the absent chains fitted without the two "
+        "release-duration summaries (so that the statistic no variant reproduces does not pull "
+        "the others; their Q then sums 16 summaries, not 18).  Per model class: Q, n and f0, "
+        "the two largest misfits of the 18 summaries at its best fit (standard errors), the "
+        "median distance of its series to the replicas, and how many of the 7 distances "
+        "Holm rejects (within the class's conditions):\n\n"
+        + md_table(
+            ["model class", "Q", "n, f0", "largest misfits [s.e.]", *DISTANCES, "rejected"],
+            rows,
+        )
     )
 
 
