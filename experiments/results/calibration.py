@@ -764,7 +764,8 @@ def judge_conditions(points: list[RunPoint]) -> tuple[list[ConditionVerdict], li
     return out, curves
 
 
-_SETTING = (
+#: How a condition's replicas were read, as :attr:`ConditionVerdict.setting` keys (SI).
+SETTING_KEYS = (
     "dt_s",
     "speed_m_s",
     "samples",
@@ -795,7 +796,7 @@ def verdict_table(verdicts: list[ConditionVerdict]) -> str:
     for v in verdicts:
         row = {"gamma": v.gamma, "variant": v.variant, "replicas": len(v.points)}
         row["points"] = " ".join(v.points)
-        row.update({k: v.setting.get(k, math.nan) for k in _SETTING})
+        row.update({k: v.setting.get(k, math.nan) for k in SETTING_KEYS})
         for name, (value, lo, hi) in v.parameters.items():
             row.update({name: value, f"{name}_lo": lo, f"{name}_hi": hi})
         row["objective"] = v.objective
@@ -830,7 +831,7 @@ def read_verdict_table(text: str) -> list[ConditionVerdict]:
                 float(row["objective"]),
                 {k: float(x) for k, x in z.items()},
                 distances,
-                {k: float(row[k]) for k in _SETTING},
+                {k: float(row[k]) for k in SETTING_KEYS},
                 notes,
             )
         )

@@ -178,7 +178,7 @@ def _verdict(gamma: float, p: dict[str, float], f0: float = 0.0) -> rc.Condition
         "mean_excess": (0.02, 0.015, 0.025),
         "f0": (f0, 0.0, 0.003),
     }
-    setting = dict.fromkeys(rc._SETTING, 1.0)
+    setting = dict.fromkeys(rc.SETTING_KEYS, 1.0)
     z = {"q95 of F/<F>": -3.5, "mean [N]": 0.25}
     notes = {"f0": "the bound f0 >= 0 is active, its interval one-sided"}
     return rc.ConditionVerdict(
