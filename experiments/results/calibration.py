@@ -607,7 +607,7 @@ def judge_condition(
             )
         },
     }
-    label = fit.variant.label + (", fit without " + ", ".join(exclude) if exclude else "")
+    label = fit.variant.label + _without(exclude)
     out = ConditionVerdict(
         gamma,
         tuple(ids),
@@ -620,6 +620,14 @@ def judge_condition(
         notes,
     )
     return out, like
+
+
+def _without(exclude: tuple[str, ...]) -> str:
+    if not exclude:
+        return ""
+    return ", fit without " + (
+        "durations" if set(exclude) == set(DURATIONS) else ", ".join(exclude)
+    )
 
 
 def holm_statistics(verdicts: list[ConditionVerdict]) -> dict[tuple[float, str], float]:
@@ -988,6 +996,7 @@ def _distance_table(main: list[ConditionVerdict], adjusted: dict) -> str:
                     name,
                     f"{d['replica_median']:.3g} [{d['replica_max']:.3g}]",
                     f"{d['model_median']:.3g}",
+                    "yes" if d["model_median"] <= d["replica_max"] else "no",
                     f"{d['rank']:.2f}",
                     f"{d['pvalue']:.2g}",
                     f"{a:.2g}",
@@ -996,9 +1005,15 @@ def _distance_table(main: list[ConditionVerdict], adjusted: dict) -> str:
             )
     return (
         "Each distance: between replica pairs (median [max]), from the model's series to the "
-        "replicas (median), the fraction of replica pairs closer than that median (rank; ~0.5 "
-        "for one more replica), the permutation p-value and its Holm-adjusted value:\n\n"
-        + md_table(["γ", "distance", "replicas", "model", "rank", "p", "Holm p", ""], rows)
+        "replicas (median), whether that median lies within the replica pairs' range, the "
+        "fraction of replica pairs closer than it (rank; ~0.5 for one more replica), the "
+        "permutation p-value and its Holm-adjusted value.  The energy statistic also counts "
+        "the model's own spread: its series share one parameter set, where the replicas are "
+        "different packings, so a model inside the replicas' range but tighter than them is "
+        "still told apart (a rejection with 'yes' beside it is of that kind):\n\n"
+        + md_table(
+            ["γ", "distance", "replicas", "model", "within", "rank", "p", "Holm p", ""], rows
+        )
     )
 
 
