@@ -964,7 +964,7 @@ def _parameter_table(main: list[ConditionVerdict]) -> str:
                 str(len(v.points)),
                 _interval(p["n"], fmt=".4g"),
                 _interval(p["k_eff"]),
-                _interval(p["f0"], 1 / GF, ".2f"),
+                _interval(p["f0"], 1 / GF, ".2g"),
                 _interval(p["mean_excess"], 1 / GF),
                 f"{v.objective:.3g}",
                 "; ".join(f"{k} {x:+.1f}" for k, x in z),
@@ -1057,7 +1057,7 @@ def _variant_text(main: list[ConditionVerdict], others: list[ConditionVerdict]) 
                 [
                     f"{label}, γ = {v.gamma:g}",
                     f"{v.objective:.3g}",
-                    f"{v.parameters['n'][0]:.0f}, {v.parameters['f0'][0] / GF:.2f} gf",
+                    f"{v.parameters['n'][0]:.0f}, {v.parameters['f0'][0] / GF:.2g} gf",
                     "; ".join(f"{k} {x:+.0f}" for k, x in z),
                 ]
                 + [f"{v.distances[k]['model_median']:.2g}" for k in DISTANCES]
@@ -1087,7 +1087,7 @@ def _verdict_row(v: ConditionVerdict, adjusted: dict) -> Row:
     name, ratio = v.worst()
     p = v.parameters
     dem = (
-        f"n {p['n'][0]:.0f} [{p['n'][1]:.0f}, {p['n'][2]:.0f}], f0 {p['f0'][0] / GF:.2f} gf; "
+        f"n {p['n'][0]:.0f} [{p['n'][1]:.0f}, {p['n'][2]:.0f}], f0 {p['f0'][0] / GF:.2g} gf; "
         f"worst {name}: model {v.distances[name]['model_median']:.2g} against replicas "
         f"{v.distances[name]['replica_median']:.2g}"
     )
