@@ -6,7 +6,8 @@ SCENE.toml --out DIR`` runs seed families at rising drive rates and measures the
 range (:mod:`experiments.studies.rate`).  Each runs on the sweep engine into ``DIR``, an
 ordinary sweep directory (``--jobs`` local workers or ``--scheduler``; a rerun skips the finished
 points and only rebuilds the tables), then prints one line per setting or family and its verdict.
-Exit status 1 when a point failed (listed, with its error in ``DIR/summary.csv``; no tables),
+Exit status 1 when a point failed (listed, with its error in ``DIR/summary.csv``; the tables
+leave out its setting and say so, and there are none when the reference setting failed),
 143 on SIGTERM (the workers stopped, the running points pending again).
 """
 
@@ -136,8 +137,11 @@ def _run(study, args: argparse.Namespace, **kw):
     for pid in result.failed_points:
         print(f"  failed: {pid} (error in {result.out / 'summary.csv'})")
     if tables is None:
-        print("no tables: every point must be ok (rerun to retry the failed ones)")
+        print("no tables: a point they need failed (rerun to retry the failed points)")
         return None, 1
+    if result.failed:
+        print("the tables leave out the settings whose runs failed (listed in their .md)")
+        return tables, 1
     return tables, 0
 
 
@@ -187,7 +191,7 @@ def accuracy_command(args: argparse.Namespace) -> int:
         )
     name = design.name
     print(f"wrote {args.out / (name + '.csv')}, {name}.md, {name}.png and families.json")
-    return 0
+    return status
 
 
 def _list(args: argparse.Namespace, design) -> int:

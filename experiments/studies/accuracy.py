@@ -193,10 +193,11 @@ def study(
     progress: bool | str = False,
     design: Design | None = None,
 ) -> tuple[SweepResult, list[dict] | None]:
-    """Run every unfinished point of the study, then :func:`analyse` it if all are ok.
+    """Run every unfinished point of the study, then :func:`analyse` it.
 
-    Returns the sweep engine's result and the table's rows (``None`` when a point failed:
-    the table needs every setting on its seeds; a rerun retries the failed points).
+    Returns the sweep engine's result and the table's rows.  A setting with a failed run (a
+    monitor stopped it) is left out of the table and listed with its errors beside it
+    (:func:`analyse`); the rows are ``None`` only when the reference setting failed.
     ``transient_cm`` defaults to the design's.
     """
     design = design or DEMO
@@ -213,7 +214,7 @@ def study(
         design=design,
     )
     result = run_sweep(plan, out, workers=jobs, scheduler=scheduler, progress=progress)
-    if result.failed:
+    if any(pid.rsplit("_seed", 1)[0] == design.reference for pid in result.failed_points):
         return result, None
     return result, analyse(out, transient_cm=transient_cm, design=design)
 
@@ -265,6 +266,9 @@ def analyse(
         return rows
 
     rows = judged(fams.runs, design.name)
+    if fams.failed:  # a setting that does not run is a result: said beside the table
+        with open(out / f"{design.name}.md", "a") as fh:
+            fh.write("\n" + failed_text(fams) + "\n")
     if design.reread > 1:
         judged(
             reread(fams.runs, fams.scenes, design.reread, design.observe), f"{design.name}_reread"
@@ -291,6 +295,19 @@ def analyse(
         fams.scenes[design.reference],
     )
     return rows
+
+
+def failed_text(fams) -> str:
+    """Say which settings did not run, how many of their runs failed, and the first error."""
+    lines = [
+        f"- `{label}`: {len(errors)} of {len(fams.settings[label].seeds)} runs stopped "
+        f"({errors[0]})"
+        for label, errors in fams.failed.items()
+    ]
+    return (
+        "**Settings that did not run** (left out of the table; a monitor or the scene "
+        "stopped them):\n\n" + "\n".join(lines)
+    )
 
 
 def reread(

@@ -22,7 +22,7 @@ import json
 import math
 import re
 from collections.abc import Callable, Iterable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -280,6 +280,10 @@ class Families:
         The study's description (:func:`study_sweep`).
     settings : dict
         ``settings[label]``: the :class:`Setting` as the study declared it.
+    failed : dict
+        ``failed[label]``: the errors of the setting's runs that failed (a monitor stopped
+        them, or the scene refused); such a setting has no entry in ``runs``: it is a
+        result -- the setting does not run -- not a bias to judge.
     """
 
     runs: dict[str, dict[int, dict]]
@@ -287,6 +291,7 @@ class Families:
     base: Path
     description: str
     settings: dict[str, Setting]
+    failed: dict[str, list[str]] = field(default_factory=dict)
 
 
 def read_families(out: str | Path, transient_m: float, observe: Callable[..., dict]) -> Families:
@@ -312,13 +317,16 @@ def read_families(out: str | Path, transient_m: float, observe: Callable[..., di
     decl = read_declaration(out)
     runs: dict[str, dict[int, dict]] = {}
     scenes: dict[str, Scene] = {}
-    unfinished = []
+    unfinished, failed = [], {}
     for p in decl["points"]:
         label, seed = p["params"].get("setting"), p["params"].get("run.seed")
         if label is None:
             raise InputError(f"{out}: point {p['point']} has no setting; not a study directory")
         record = layout.read_record(p["point"])
         path = layout.run_file(p["point"])
+        if record is not None and record.get("status") == Status.FAILED:
+            failed.setdefault(label, []).append(str(record.get("error") or "no error recorded"))
+            continue
         if record is None or record.get("status") != Status.OK or not path.exists():
             unfinished.append(p["point"])
             continue
@@ -333,8 +341,12 @@ def read_families(out: str | Path, transient_m: float, observe: Callable[..., di
             "rerun the study to run them (summary.csv has their errors)"
         )
     declared = _settings(layout.root / "sweep.toml")
-    runs = {lab: dict(sorted(runs[lab].items())) for lab in declared if lab in runs}
-    return Families(runs, scenes, Path(decl["base"]), decl.get("description", ""), declared)
+    runs = {
+        lab: dict(sorted(runs[lab].items()))
+        for lab in declared
+        if lab in runs and lab not in failed
+    }
+    return Families(runs, scenes, Path(decl["base"]), decl.get("description", ""), declared, failed)
 
 
 def _settings(path: Path) -> dict[str, Setting]:

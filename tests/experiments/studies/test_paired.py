@@ -51,9 +51,9 @@ def study(tmp_path_factory):
     got = {"root": root, "out": out, "sweep": sweep}
     got["first"] = run_sweep(sweep, out, workers=1)
     got["calls_first"] = calls(root)
-    with pytest.raises(InputError) as refused:
-        paired.read_families(out, 0.0, accuracy.observe)
-    got["refused"] = str(refused.value)
+    got["families_first"] = paired.read_families(out, 0.0, accuracy.observe)
+    got["rows_first"] = {r["label"] for r in accuracy.analyse(out, transient_cm=0.0)}
+    got["md_first"] = (out / f"{accuracy.DEMO.name}.md").read_text()
     got["second"] = run_sweep(sweep, out, workers=1)
     got["calls_second"] = calls(root)
     got["rows"] = {r["label"]: r for r in accuracy.analyse(out, transient_cm=0.0)}
@@ -103,10 +103,15 @@ class TestStudySweep:
 
 
 class TestResume:
-    def test_the_failed_point_leaves_the_study_without_tables(self, study):
+    def test_a_failed_point_leaves_its_setting_out_of_the_table_and_says_so(self, study):
         first = study["first"]
         assert (first.total, first.failed, first.failed_points) == (18, 1, ("planted_seed3",))
-        assert "1 of 18 points not finished (planted_seed3)" in study["refused"]
+        fams = study["families_first"]
+        assert list(fams.failed) == ["planted"] and "planted" not in fams.runs
+        # the table judges the settings that ran, and names the one that did not
+        assert study["rows_first"] == {"reference", "default"}
+        assert "**Settings that did not run**" in study["md_first"]
+        assert "`planted`: 1 of 6 runs stopped" in study["md_first"]
 
     def test_a_rerun_computes_only_the_point_that_did_not_finish(self, study):
         # truth: the point function's own log, one line per point it ran
