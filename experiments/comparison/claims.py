@@ -16,12 +16,13 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy import stats
 
 from analysis import critical
 from analysis.stats import mean_sem
 
 from . import blocked
-from .families import ReportData
+from .families import Onset, ReportData
 from .paper import PAPER, PAPER_RATE_PER_DECADE
 from .verdicts import Row, Verdict, value_range
 
@@ -99,6 +100,8 @@ def gamma_fit_problem(g: critical.GammaCFit) -> str | None:
 
 def _row_gamma_c(d: ReportData) -> Row:
     q, paper = "critical packing fraction γ_c", "0.645"
+    if d.onset is not None:
+        return _absent(q, paper, f"decided with the packings as blocks in {d.onset.source}")
     g = d.gamma_fit
     if g is None:
         return _absent(q, paper, "needs a packing-fraction axis with ≥ 6 values")
@@ -119,6 +122,8 @@ def _row_gamma_c(d: ReportData) -> Row:
 
 def _row_beta(d: ReportData) -> Row:
     q, paper = "exponent β of <F> ~ (γ − γ_c)^β", "1.53"
+    if d.onset is not None:
+        return _absent(q, paper, f"decided with the packings as blocks in {d.onset.source}")
     g = d.gamma_fit
     if g is None:
         return _absent(q, paper, "needs a packing-fraction axis with ≥ 6 values")
@@ -143,6 +148,8 @@ def _fit_row(q: str, paper: str, dem: str, ok: bool, note: str, g: critical.Gamm
 
 def _row_mean_square(d: ReportData) -> Row:
     q, paper = "exponent of <F²> ~ r^x", f"≈ 2β = {2 * PAPER['beta']:.3g}"
+    if d.onset is not None:
+        return _mean_square_blocked(d, d.onset, q, paper)
     law, g = d.mean_square_law, d.gamma_fit
     if law is None or g is None:
         return _absent(q, paper, "needs ≥ 3 packing fractions above the fitted γ_c")
@@ -168,6 +175,42 @@ def _row_mean_square(d: ReportData) -> Row:
         _verdict(ok),
         "power law of <F²> against r = (γ − γ_c)/γ_c above the DEM's γ_c; agree when it "
         "is within 2 standard errors of twice the DEM's β.",
+    )
+
+
+def _mean_square_blocked(d: ReportData, onset: Onset, q: str, paper: str) -> Row:
+    """Return the <F²> row with r from the onset decided elsewhere and the seeds as blocks."""
+    how = (
+        f"ln <F²> of every run against ln r with one intercept per packing (the same packings at "
+        f"every γ), r = (γ − γ_c)/γ_c with γ_c from {onset.source}"
+    )
+    if onset.problem:
+        return _absent(q, paper, f"{how}; not formed: {onset.problem}")
+    s = d.mean_square_slope
+    if s is None:
+        return _absent(q, paper, f"{how}; needs ≥ 3 packing fractions above γ_c")
+    lo, hi = onset.beta_ci
+    dem = (
+        f"x = {s.slope:.3g}, 95 % [{s.slope - s.half_width:.3g}, {s.slope + s.half_width:.3g}] "
+        f"(2β of the DEM = {2 * onset.beta:.3g}, 95 % [{2 * lo:.3g}, {2 * hi:.3g}])"
+    )
+    if not (np.isfinite(s.half_width) and np.isfinite(lo) and np.isfinite(hi)):
+        return Row(q, paper, dem, Verdict.INCONCLUSIVE, f"{how}; an interval is open or missing.")
+    # both 95 % half-widths as standard errors, combined: the two fits share the runs, so
+    # this treats them as independent, which if anything widens the band
+    se = math.hypot(s.half_width, hi - lo) / 1.96
+    z = abs(s.slope - 2 * onset.beta) / se if se > 0 else math.inf
+    p = 2 * float(stats.norm.sf(z))
+    verdict = _verdict(z <= 1.96)
+    return Row(
+        q,
+        paper,
+        dem,
+        verdict,
+        f"{how}; agree when x − 2β is within 1.96 combined standard errors of 0, disagree "
+        "when beyond.",
+        p,
+        "x = 2β" if verdict == Verdict.DISAGREE else "",
     )
 
 
@@ -230,6 +273,8 @@ def _row_product(d: ReportData) -> Row:
         f"f2 ∝ {a} + {b} log ω ({PAPER_RATE_PER_DECADE:.2f} per decade at 5e-4 Hz), "
         f"f3 ∝ {c} + {dd} r^{beta}"
     )
+    if d.onset is not None and d.onset.problem:
+        return _absent(q, paper, f"r needs γ_c, from {d.onset.source}: {d.onset.problem}")
     fit = d.product_fit
     if fit is None or "r" not in fit.fitted:
         return _absent(
@@ -253,7 +298,10 @@ def _row_product(d: ReportData) -> Row:
         "least squares on ln F of every run above the DEM's γ_c; agree when the rate "
         "coefficient and the exponent of f3 are within 2 standard errors of the paper's."
     )
-    problem = gamma_fit_problem(d.gamma_fit) if d.gamma_fit else "no γ_c fit"
+    if d.onset is not None:
+        problem = d.onset.problem or None
+    else:
+        problem = gamma_fit_problem(d.gamma_fit) if d.gamma_fit else "no γ_c fit"
     if problem:
         return Row(
             q, paper, dem, Verdict.INCONCLUSIVE, f"{note} Inconclusive: r needs γ_c, and {problem}."

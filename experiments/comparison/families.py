@@ -22,6 +22,7 @@ import numpy as np
 
 from analysis import critical, fits
 from analysis.errors import InputError
+from analysis.inference import Slope, paired_slope
 from analysis.stats import mean_sem
 from analysis.tails import TailShape, tail_shape
 from experiments.sweeps.grid import GAMMA, RATE, SIZE
@@ -75,10 +76,45 @@ class Family:
         return np.array([o[0] for o in out]), np.array([o[1] for o in out])
 
 
-class ReportData:
-    """The finished points of the sweeps, their families and the fits the report shows."""
+@dataclass(frozen=True)
+class Onset:
+    """gamma_c and beta decided elsewhere, with the packings as blocks, for r = (γ − γ_c)/γ_c.
 
-    def __init__(self, points: list[RunPoint]):
+    The results page decides the onset over every run of its packing sweeps
+    (:mod:`experiments.results.onset`); the claims that need r take it from there instead of
+    the replica-mean fit :attr:`ReportData.gamma_fit`, which it supersedes.
+
+    Attributes
+    ----------
+    gamma_c : float
+        Estimate of gamma_c [-]; NaN when no onset is decided.
+    beta : float
+        Estimate of beta [-].
+    beta_ci : tuple of float
+        95 % interval of beta [-] (NaN ends when open or not measured).
+    problem : str
+        Why r or beta cannot be used (empty when they can).
+    source : str
+        Where the onset is decided, as the page names it.
+    """
+
+    gamma_c: float
+    beta: float
+    beta_ci: tuple[float, float]
+    problem: str
+    source: str
+
+
+class ReportData:
+    """The finished points of the sweeps, their families and the fits the report shows.
+
+    ``onset``, when given, is the onset decided with the packings as blocks
+    (:class:`Onset`): :attr:`gamma_fit` is then not fitted (it would print a superseded
+    gamma_c) and r is taken from it.
+    """
+
+    def __init__(self, points: list[RunPoint], onset: Onset | None = None):
+        self.onset = onset
         self.all = points
         self.ok = unique_runs([p for p in points if p.status == Status.OK])
         if not self.ok:
@@ -111,10 +147,11 @@ class ReportData:
     def gamma_fit(self) -> critical.GammaCFit | None:
         """The paper's linear + power-law fit of <F>(gamma) on the largest gamma family.
 
-        Weighted by the batch-means errors of the runs' mean forces.
+        Weighted by the batch-means errors of the runs' mean forces.  ``None`` when an
+        :class:`Onset` was given: it supersedes this fit.
         """
         fam = self.family(GAMMA, 6)
-        if fam is None:
+        if fam is None or self.onset is not None:
             return None
         pts = [p for v in fam.values for p in fam.members[v]]
         g = np.array([p.axis(GAMMA) for p in pts])
@@ -127,14 +164,23 @@ class ReportData:
 
     @property
     def gamma_c(self) -> float:
-        """gamma_c of the DEM fit, else the paper's."""
+        """gamma_c of the given :class:`Onset`, else of the DEM fit, else the paper's."""
+        if self.onset is not None:
+            return self.onset.gamma_c
         return self.gamma_fit.gamma_c if self.gamma_fit else PAPER["gamma_c"]
+
+    @property
+    def gamma_known(self) -> bool:
+        """Whether r can be formed: an :class:`Onset` without a problem, or a DEM fit."""
+        if self.onset is not None:
+            return not self.onset.problem and bool(np.isfinite(self.onset.gamma_c))
+        return self.gamma_fit is not None
 
     @cached_property
     def mean_square_law(self) -> fits.PowerLaw | None:
-        """Power law of <F^2> against r above gamma_c (paper Fig. 20)."""
+        """Power law of <F^2> against r above gamma_c (paper Fig. 20), through replica means."""
         fam = self.family(GAMMA, 6)
-        if fam is None or self.gamma_fit is None:
+        if fam is None or not self.gamma_known:
             return None
         ms, _ = fam.stat("mean_square")
         r = critical.reduced_packing(fam.values, self.gamma_c)
@@ -142,6 +188,31 @@ class ReportData:
         if keep.sum() < 3:
             return None
         return fits.power_law_fit(r[keep], ms[keep])
+
+    @cached_property
+    def mean_square_slope(self) -> Slope | None:
+        """Exponent of <F^2> ~ r^x with the packings (seeds) as blocks, runs above gamma_c.
+
+        ln <F^2> of every run of the largest gamma family against ln r, one intercept per seed
+        (:func:`analysis.inference.paired_slope`): the seeds are shared across gamma, so the
+        replica means are not independent.  ``None`` without r or with < 3 gamma above gamma_c.
+        """
+        fam = self.family(GAMMA, 6)
+        if fam is None or not self.gamma_known:
+            return None
+        runs = [p for v in fam.values if v > self.gamma_c for p in fam.members[v]]
+        if len({p.axis(GAMMA) for p in runs}) < 3:
+            return None
+        g = np.array([p.axis(GAMMA) for p in runs])
+        ms = np.array([p.stat("mean_square")[0] for p in runs])
+        try:
+            return paired_slope(
+                np.log(critical.reduced_packing(g, self.gamma_c)),
+                np.log(ms),
+                [p.scene.run.seed for p in runs],
+            )
+        except InputError:
+            return None
 
     @cached_property
     def rate_slopes(self) -> list[tuple[Family, float, float]]:
@@ -192,7 +263,7 @@ class ReportData:
     @cached_property
     def product_fit(self) -> ProductFit | None:
         """The paper's product form, fitted to every finished point above gamma_c."""
-        return fit_product(self.ok, self.gamma_c, self.gamma_fit is not None)
+        return fit_product(self.ok, self.gamma_c, self.gamma_known)
 
 
 def _key(p: RunPoint, axis: str) -> tuple:

@@ -231,6 +231,8 @@ def fig_series_gamma(d: ReportData) -> Figure:
 def fig_mean_gamma(d: ReportData) -> Figure:
     """<F>(gamma) with the fitted gamma_c, and the power law above it (paper Fig. 14)."""
     fam = need(d.family(GAMMA, 6), "a packing-fraction axis with ≥ 6 values")
+    if d.onset is not None:
+        raise Skip(f"γ_c is decided with the packings as blocks in {d.onset.source}")
     g = d.gamma_fit
     if g is None:
         raise Skip("the γ_c fit failed")
@@ -325,12 +327,16 @@ def fig_spectra_gamma(d: ReportData) -> Figure:
 
 def fig_mean_square(d: ReportData) -> Figure:
     """<F^2> against the reduced packing fraction, log-log (paper Fig. 20)."""
-    law, g = d.mean_square_law, d.gamma_fit
-    fam = d.family(GAMMA, 6)
-    if law is None or g is None or fam is None:
-        raise Skip("needs ≥ 3 packing fractions above the fitted γ_c")
+    law, fam = d.mean_square_law, d.family(GAMMA, 6)
+    if law is None or fam is None:
+        raise Skip(
+            "needs ≥ 3 packing fractions above the fitted γ_c"
+            if d.onset is None or not d.onset.problem
+            else f"r needs γ_c: {d.onset.problem}"
+        )
+    beta = d.onset.beta if d.onset is not None else d.gamma_fit.beta
     ms, err = fam.stat("mean_square")
-    r = reduced_packing(fam.values, g.gamma_c)
+    r = reduced_packing(fam.values, d.gamma_c)
     up = r > 0
     fig, axes = figure(1, 1, (5.5, 4.0))
     ax = axes[0]
@@ -342,7 +348,7 @@ def fig_mean_square(d: ReportData) -> Figure:
         rr,
         law.prefactor * rr**law.exponent / GF**2,
         "k-",
-        label=f"fit: exponent {law.exponent:.3g} (2β = {2 * g.beta:.3g})",
+        label=f"fit: exponent {law.exponent:.3g} (2β = {2 * beta:.3g})",
     )
     ax.set(xscale="log", yscale="log", xlabel="r = (γ − γ_c)/γ_c", ylabel="<F²> [gf²]")
     ax.legend(fontsize=7)

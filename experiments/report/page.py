@@ -31,8 +31,8 @@ from analysis.errors import InputError
 from analysis.runfile import package_versions
 from analysis.series import GF
 from experiments.comparison.claims import comparison, conditions
-from experiments.comparison.families import ReportData
-from experiments.comparison.run_points import load_points
+from experiments.comparison.families import Onset, ReportData
+from experiments.comparison.run_points import RunPoint, load_points
 from experiments.comparison.verdicts import Row
 from experiments.sweeps.grid import GAMMA, SIZE
 from experiments.sweeps.layout import Status, SweepDir, read_declaration
@@ -63,7 +63,14 @@ window.addEventListener("load", function () {
 </script>"""
 
 
-def write_report(dirs: list[str | Path], out: str | Path, *, force: bool = False) -> Path:
+def write_report(
+    dirs: list[str | Path],
+    out: str | Path,
+    *,
+    force: bool = False,
+    points: list[RunPoint] | None = None,
+    onset: Onset | None = None,
+) -> Path:
     """Write the report of the sweep directories ``dirs`` to ``out``; return ``out/index.html``.
 
     Parameters
@@ -76,6 +83,13 @@ def write_report(dirs: list[str | Path], out: str | Path, *, force: bool = False
         :func:`analysis.atomic.replacing_dir`).
     force : bool
         Replace an earlier report.
+    points : list of RunPoint, optional
+        The points to report (default every point of ``dirs``): the results page passes its
+        packing family inside the paper's range and the tracer sweep.
+    onset : Onset, optional
+        gamma_c and beta decided with the packings as blocks (the results page's onset
+        section), used for r instead of the report's own fit
+        (:class:`~experiments.comparison.families.ReportData`).
 
     Raises
     ------
@@ -87,7 +101,7 @@ def write_report(dirs: list[str | Path], out: str | Path, *, force: bool = False
     if out.is_dir() and any(out.iterdir()) and not force:  # said before the figures are drawn
         raise InputError(f"--out {out}: holds an earlier report; add --force to replace it")
     decls = [read_declaration(d) for d in dirs]
-    data = ReportData(load_points(dirs))
+    data = ReportData(load_points(dirs) if points is None else points, onset)
     with replacing_dir(out, force=force) as tmp:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # fit and band notes repeat per run
