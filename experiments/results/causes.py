@@ -7,8 +7,8 @@ Two measurements the lab cannot make and the DEM can:
   rest of the medium, and what the plate friction of the pushed cluster carries, with the
   fraction of snapshots in which a strong chain spans from the tracer to a ring.  Per packing
   fraction it is a candidate for gamma_c from the contact network.  It needs runs with several
-  snapshots; the sweep it reads is :data:`SPLIT_SWEEP` (``scenes/sweeps/packing_onset.toml``,
-  a snapshot every 5 s).
+  snapshots; the sweeps it reads are :data:`SPLIT_SWEEPS` (the page's packing family,
+  ``scenes/sweeps/packing_onset.toml``, its top-up and ``packing_mu``, a snapshot every 5 s).
 - *Ageing or relaxation at rest* (:mod:`dem_cell.hold`, :func:`ageing_section`):
   slide-hold-slide, the restart peak and the force the resting network still holds against
   the hold time, read from the JSON files ``dragcell slide-hold-slide`` writes (the page reads
@@ -38,10 +38,20 @@ from dem_cell.scene import load_scene
 from experiments.comparison.paper import PAPER_RATE_PER_DECADE
 from experiments.comparison.run_points import RunPoint
 
-from .section import Section, figure, finished, md_table, note_on, progress
+from .section import (
+    PACKING_FAMILIES,
+    Section,
+    family_progress,
+    figure,
+    finished,
+    md_table,
+    note_on,
+)
 
-#: The sweep whose snapshots the load split reads.
-SPLIT_SWEEP = "packing_onset"
+#: The sweeps whose snapshots the load split reads: the page's packing family (one experiment,
+#: their seeds shared across gamma), the first named in the texts.
+SPLIT_SWEEPS = PACKING_FAMILIES[0]
+SPLIT_SWEEP = SPLIT_SWEEPS[0]
 #: The slide-hold-slide protocol priced for the paper cell: slide, holds, restart window [s].
 PAPER_PROTOCOL = {"slide": 20.0, "holds": (0.3, 3.0, 30.0, 300.0), "window": 1.0}
 PAPER_SCENE = Path(__file__).resolve().parents[2] / "scenes" / "paper.toml"
@@ -311,13 +321,14 @@ def _network_figure(split: SplitRuns, onset, gamma_c: Interval | None):
 
 
 def section(points: list[RunPoint]) -> Section:
-    """Return the causes section: the load split of the snapshot sweep."""
-    split = split_runs([p for p in points if p.sweep == SPLIT_SWEEP])
+    """Return the causes section: the load split of the snapshot sweeps."""
+    split = split_runs([p for p in points if p.sweep in SPLIT_SWEEPS])
+    state = family_progress(points, SPLIT_SWEEPS)
     fig = None
     if split.n:
         text, fig = network(split)
         split_text = (
-            f"`{SPLIT_SWEEP}` ({progress(points, SPLIT_SWEEP)}), per packing fraction, mean ± "
+            f"{state}; per packing fraction, mean ± "
             "se over packings of each run's shares of its summed drag (the onset of <F>, "
             "γ_c, is in the onset section; `dragcell gamma-c ... --network` sets the two side "
             f"by side):\n\n{text}"
@@ -325,7 +336,8 @@ def section(points: list[RunPoint]) -> Section:
     else:
         split_text = (
             f"Not measured yet: needs finished runs of `{SPLIT_SWEEP}` with snapshots "
-            f"({progress(points, SPLIT_SWEEP)}); `dem_cell.load_paths.run_load_split(RUN.h5)` "
+            f"({state}; `dragcell sweep scenes/sweeps/{SPLIT_SWEEP}.toml --out "
+            f"RUNS/{SPLIT_SWEEP} --workers 2`); `dem_cell.load_paths.run_load_split(RUN.h5)` "
             "gives it per run."
         )
     body = "\n\n".join(

@@ -12,10 +12,12 @@ move with mu_b (a seed-block bootstrap interval of the mean paired change), and
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
 from analysis.inference import cluster_bootstrap
+from dem_cell.scene import load_scene
 from experiments.comparison.run_points import RunPoint
 from experiments.sweeps.grid import GAMMA
 
@@ -168,14 +170,48 @@ def _rerun(ch: dict[str, PairedChange], name: str) -> str:
     return "no: mu_b does not move it at this resolution" if c.unchanged else "yes, at 0.34"
 
 
+#: The shipped scene, whose plate friction the programme's sweeps run at.
+PAPER_SCENE = Path(__file__).resolve().parents[2] / "scenes" / "paper.toml"
+
+
+def _one_mu(points: list[RunPoint]) -> str:
+    """Return, without the old pair, each loaded sweep's mu_b against the shipped one."""
+    shipped = load_scene(PAPER_SCENE).friction.substrate
+    rows, off = [], []
+    for sweep in sorted({p.sweep for p in finished(points)}):
+        mu = _mu(points, sweep)
+        rows.append([f"`{sweep}`", mu, "yes" if mu == f"{shipped:g}" else "**no**"])
+        if mu != f"{shipped:g}" and sweep != "friction":  # the fit scans mu_b by design
+            off.append(sweep)
+    head = (
+        f"`scenes/paper.toml` ships mu_b = {shipped:g}.  The sweeps loaded and their plate "
+        "friction (read from each point's scene):\n\n"
+        + md_table(["sweep", "mu_b", "at the shipped value"], rows)
+        if rows
+        else f"`scenes/paper.toml` ships mu_b = {shipped:g}; no sweep is loaded."
+    )
+    tail = (
+        "Rows resting on " + ", ".join(f"`{s}`" for s in off) + " ran at another mu_b: rerun "
+        "them at the shipped value (docs/results/PROGRAMME.md)."
+        if off
+        else "Every row above rests on runs at the shipped value (the friction fit scans it), "
+        "so no row needs mu_b's scale factor.  Whether mu_b only scales <F> was measured on "
+        "the paired sweeps `packing.toml` (0.39) and `packing_mu.toml` (0.34); not loaded "
+        "here (`dragcell sweep scenes/sweeps/packing.toml --out RUNS/packing --workers 2`, "
+        "then `packing_mu.toml`)."
+    )
+    return (
+        f"{head}\n\n{tail}  The rate study's plate friction is read from its run files "
+        "(the rate section)."
+    )
+
+
 def section(points: list[RunPoint]) -> Section:
     """Return the section listing each row's mu_b and what mu_b does to it."""
     title = "Three values of mu_b behind one page"
     ch = paired_changes(finished(points, BASE), finished(points, REPEAT))
     if not ch:
-        return Section(
-            title, "Not measured: needs finished pairs of the packing and packing_mu sweeps."
-        )
+        return Section("The plate friction behind each sweep", _one_mu(points))
     rows = _rows(points, ch)
     stats = md_table(
         ["statistic", "pairs", "change 0.39 → 0.34", "95 % (seeds as blocks)", "mu_b moves it"],

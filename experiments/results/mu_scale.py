@@ -44,8 +44,11 @@ def section(points: list[RunPoint]) -> Section:
     if g.size < 3 or len(set(g)) < 2:
         return Section(
             title,
-            f"Not measured yet ({progress(points, REPEAT)}; needs pairs at "
-            ">= 2 packing fractions).",
+            f"Not measured yet ({progress(points, BASE)}; {progress(points, REPEAT)}; needs "
+            "pairs at >= 2 packing fractions): `dragcell sweep scenes/sweeps/packing.toml "
+            "--out RUNS/packing --workers 2`, then `packing_mu.toml` (the same seeds at mu_b "
+            "= 0.39 and 0.34).  No row of the page needs it while every sweep runs at the "
+            "shipped mu_b (the section on the plate friction behind each sweep).",
         )
     mu0, mu1 = _one(base, MU), _one(repeat, MU)
     log = np.log(ratio)

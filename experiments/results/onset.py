@@ -1,12 +1,14 @@
 """The onset of <F>(gamma) decided over every run of the packing sweeps, packings as blocks.
 
 The packing sweeps (``packing.toml`` at mu_b = 0.39, ``packing_mu.toml`` at 0.34 on the same
-3 seeds, ``packing_onset.toml`` from 0.40 on 5 more) are one experiment: :func:`read_runs`
+3 seeds, ``packing_onset.toml`` from 0.40 on 5 more, ``packing_onset_topup.toml`` on 3 more)
+are one experiment: :func:`read_runs`
 reads their finished runs -- from sweep directories or from their committed summary tables --
 and :func:`onset_section` fits them with :func:`analysis.onset.onset_analysis` (the plate
 friction a factor, each seed a block), judges the paper's gamma_c, beta, the form of the law
 and "close to zero below gamma_c", and shows the regime above the paper's range (the jamming
-upturn at 0.80) on its own row.
+upturn at 0.80) on its own row.  :func:`reference` hands the decided gamma_c and beta to the
+page's other claims that need r = (γ − γ_c)/γ_c.
 """
 
 from __future__ import annotations
@@ -34,6 +36,7 @@ from analysis.onset import (
     profile,
 )
 from analysis.series import GF
+from experiments.comparison.families import Onset
 from experiments.comparison.paper import PAPER
 from experiments.comparison.run_points import RunPoint
 from experiments.comparison.verdicts import Row, Verdict
@@ -130,7 +133,7 @@ def read_runs(paths: list[str | Path]) -> PackingRuns:
 
 
 #: The packing sweeps of the programme (``scenes/sweeps/``), analysed as one experiment.
-SWEEPS = ("packing", "packing_mu", "packing_onset")
+SWEEPS = ("packing", "packing_mu", "packing_onset", "packing_onset_topup")
 
 
 def runs_of(points: list[RunPoint], sweeps: tuple[str, ...] = SWEEPS) -> PackingRuns:
@@ -152,10 +155,58 @@ def section(points: list[RunPoint]) -> Section:
         why = "no finished run of the packing sweeps"
         return Section(
             "Packing fraction: where does <F> start to rise?",
-            f"Not measured yet: {why}.",
+            f"Not measured yet: {why}.  Measure it with "
+            + " then ".join(
+                f"`dragcell sweep scenes/sweeps/{s}.toml --out RUNS/{s} --workers 2`"
+                for s in SWEEPS[1:]
+            )
+            + ".",
             rows=tuple(Row(q, p, "—", Verdict.NOT_MEASURED, why) for q, p in _PAPER_ROWS),
         )
-    return onset_section(runs, lowest=ROBUST_LOWEST)
+    ready = enough(packings(runs)) is None
+    return onset_section(runs, analysis=_analysis(runs) if ready else None, lowest=ROBUST_LOWEST)
+
+
+#: Where the page's claims read gamma_c from (:func:`reference`).
+SOURCE = "the onset section (every packing, seeds as blocks)"
+
+
+def reference(points: list[RunPoint]) -> Onset | None:
+    """Return the onset the page's other claims take r from, or None without packing runs.
+
+    The analysis is the onset section's own (:func:`section`, computed once for both).  r
+    needs a decided transition inside the data; beta is the profile interval of the
+    transition law, and is withheld (``problem``) where the section's beta row is
+    inconclusive.
+    """
+    runs = runs_of(points)
+    if runs.n == 0:
+        return None
+    blocks = packings(runs)
+    why = enough(blocks)
+    if why is not None:
+        return Onset(np.nan, np.nan, (np.nan, np.nan), why, SOURCE)
+    a = _analysis(runs)
+    if a.verdict != "transition":
+        return Onset(np.nan, np.nan, (np.nan, np.nan), f"no decided onset ({a.verdict})", SOURCE)
+    beta = _robust(_row_beta(a), "beta", _refits(a, blocks, ROBUST_LOWEST))
+    iv = a.beta
+    ci = (np.nan if iv.open_lo else iv.lo, np.nan if iv.open_hi else iv.hi)
+    problem = "" if beta.verdict != Verdict.INCONCLUSIVE else f"β is inconclusive ({beta.dem})"
+    return Onset(float(a.gamma_c.estimate), float(iv.estimate), ci, problem, SOURCE)
+
+
+#: The last onset analysis: (key of its runs, analysis); the page's section and its
+#: :func:`reference` share it (the seed bootstrap is the costly part).
+_LAST: list = []
+
+
+def _analysis(runs: PackingRuns, n_boot: int = 200) -> OnsetAnalysis:
+    """Return :func:`analysis.onset.onset_analysis` of the runs' packings, once per runs."""
+    key = (runs.gamma.tobytes(), runs.force.tobytes(), tuple(runs.seed), tuple(runs.mu_b), n_boot)
+    if not _LAST or _LAST[0] != key:
+        _LAST[:] = [key, onset_analysis(packings(runs), n_boot=n_boot, seed=0)]
+    return _LAST[1]
 
 
 def packings(runs: PackingRuns) -> BlockedRuns:

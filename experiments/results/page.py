@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import shutil
 from collections.abc import Callable
+from dataclasses import replace
 from datetime import UTC, datetime
 from pathlib import Path
 
@@ -54,22 +55,64 @@ from . import (
     sensitivity,
     tracer,
 )
-from .section import Section, finished, md_table
+from .section import Section, finished, in_paper_range, md_table, packing_family
 
-#: The programme's sweeps, in page order: name -> what it measures.
+#: The programme's sweeps, in page order: name -> what it measures.  ``packing`` (3 seeds at
+#: mu_b = 0.39) and ``gauge`` are read where they exist but no longer needed (:data:`OPTIONAL`);
+#: the onset sweep, its top-up and ``packing_mu`` are the page's packing family
+#: (:func:`~experiments.results.section.packing_family`).
 SWEEPS = {
     "friction": "mu_b fit",
-    "packing": "gamma sweep",
-    "packing_mu": "gamma sweep at the refitted mu_b",
-    "packing_onset": "gamma sweep through the onset",
+    "packing": "gamma sweep (first mu_b fit, superseded)",
+    "packing_mu": "gamma sweep at the shipped mu_b: 3 more packings of the family",
+    "packing_onset": "gamma sweep through the onset: the packing family",
     "packing_onset_topup": "three more packings through the onset",
     "tracer": "tracer-size sweep",
-    "gauge": "k_eff against the gauge",
+    "gauge": "k_eff against the gauge (stiffness and mass together, superseded)",
     "gauge_stiffness": "k_eff against the gauge stiffness at a fixed moving mass",
     "long_runs": "three 120 cm runs: where <F> levels off",
 }
+#: The rate study at the shipped defaults (mu_b = 0.34, 4 g gauge): three rates over the top
+#: 0.6 decade of the quasi-static range on 8 packings, the cheapest family found that tests the
+#: paper's growth per decade with 90 % power (docs/results/PROGRAMME.md).
+RATE_COMMAND = (
+    "dragcell rate-study scenes/paper.toml --out RUNS/rate --rates 0.0025 0.005 0.01 "
+    "--seeds 8 --jobs 2"
+)
+#: Sweeps no longer needed: their commands are not listed, and a missing one is not "not run"
+#: (the first packing sweep at mu_b = 0.39, superseded by the packing family at the shipped
+#: value; the gauge scan that changed the moving mass with the stiffness, superseded by
+#: ``gauge_stiffness``).
+OPTIONAL = ("packing", "gauge")
 #: A section builder: the points of every sweep loaded -> its part of the page.
 SectionBuilder = Callable[[list[RunPoint]], Section]
+
+
+def claim_points(points: list[RunPoint]) -> list[RunPoint]:
+    """Return the points the per-run claims and the sweep report rest on.
+
+    The packing family inside the paper's range
+    (:func:`~experiments.results.section.in_paper_range`; below it <F> is the onset
+    section's, above it the jamming regime) and the finished tracer sweep.
+    """
+    family, _ = packing_family(points)
+    return in_paper_range(family) + finished(points, "tracer")
+
+
+def calibration_section(points: list[RunPoint]) -> Section:
+    """Return the calibration section, given the packing family inside the paper's range.
+
+    :mod:`~experiments.results.calibration` calibrates the points of the sweeps it names
+    ``packing`` and ``tracer``; the page hands it the packing family under that name (the
+    points themselves unchanged, their series shared), beside every point as loaded.
+    """
+    family, sweeps = packing_family(points)
+    if sweeps == ("packing",):
+        return calibration.section(points)
+    renamed = [replace(p, sweep="packing") for p in in_paper_range(family)]
+    return calibration.section([p for p in points if p.sweep != "packing"] + renamed)
+
+
 #: Section builders of the points, in page order (the rate study's section, which reads its
 #: own directory, is placed fifth when given).
 SECTIONS: tuple[SectionBuilder, ...] = (
@@ -81,9 +124,17 @@ SECTIONS: tuple[SectionBuilder, ...] = (
     mu_b.section,
     tracer.section,
     gauge.section,
-    calibration.section,
+    calibration_section,
     causes.section,
 )
+#: The sweeps each section's data come from, for the command a section with none names.
+MEASURED_BY: dict[SectionBuilder, tuple[str, ...]] = {
+    friction.section: ("friction",),
+    long_runs.section: ("long_runs",),
+    tracer.section: ("tracer",),
+    gauge.section: ("gauge_stiffness",),
+    calibration_section: ("packing_onset", "packing_onset_topup", "packing_mu", "tracer"),
+}
 #: Quantities of :func:`experiments.comparison.claims.comparison` that a section measures better.
 REPLACED = (
     "critical packing fraction γ_c",
@@ -136,12 +187,14 @@ def write_results(
         raise InputError(f"--out {out}: holds earlier results; add --force to replace them")
     dirs = {name: runs / name for name in SWEEPS if (runs / name / "sweep.json").is_file()}
     points = load_points(list(dirs.values())) if dirs else []
-    built = [build(points) for build in sections]
+    built = [measure_with(build(points), MEASURED_BY.get(build, ())) for build in sections]
     ageing = sorted((runs / causes.AGEING_DIR).glob("*.json"))
     built.append(causes.ageing_section(ageing))
     studies = sensitivity.read_studies(runs)
-    if rate_dir is not None:
-        built.insert(min(4, len(built)), rate.section(Path(rate_dir)))
+    built.insert(
+        min(4, len(built)),
+        rate.section(Path(rate_dir)) if rate_dir is not None else rate.not_run(RATE_COMMAND),
+    )
     with replacing_dir(out, force=force) as tmp:
         for section in built:
             for stem, fig in section.figures:
@@ -158,21 +211,44 @@ def write_results(
                 (tmp / sub).mkdir()
                 for path in paths:
                     shutil.copyfile(path, tmp / sub / path.name)
-        report_dirs = [dirs[n] for n in ("packing", "tracer") if n in dirs]
-        if finished([p for p in points if p.sweep in ("packing", "tracer")]):
-            write_report(report_dirs, tmp / "report")
+        mine = claim_points(points)
+        if mine:
+            write_report(
+                sorted({dirs[p.sweep] for p in mine}),
+                tmp / "report",
+                points=mine,
+                onset=onset.reference(points),
+            )
         (tmp / "results.md").write_text(_page(built, points, dirs, runs, rate_dir, studies))
     return out / "results.md"
+
+
+def measure_with(section: Section, sweeps: tuple[str, ...]) -> Section:
+    """Give a section with no data the commands that measure it, if it names none.
+
+    A section that is not measured yet says so in a paragraph of its own (``Not
+    measured...``); the page adds the ``dragcell sweep`` commands of ``sweeps`` (in order)
+    when its text names no command.
+    """
+    body = section.body
+    empty = any(par.startswith("Not measured") for par in body.split("\n\n"))
+    if not sweeps or "dragcell " in body or not empty:
+        return section
+    commands = " then ".join(
+        f"`dragcell sweep scenes/sweeps/{s}.toml --out RUNS/{s} --workers 2`" for s in sweeps
+    )
+    return replace(section, body=f"{body}\n\nMeasure it with {commands}.")
 
 
 def table_rows(sections: list[Section], points: list[RunPoint]) -> list[Row]:
     """Return the paper-vs-DEM table: the sections' rows, then the sweep report's other claims."""
     rows = [r for s in sections for r in s.rows]
-    mine = finished([p for p in points if p.sweep in ("packing", "tracer")])
+    mine = claim_points(points)
     if not mine:
         return rows
     taken = {r.quantity for r in rows} | set(REPLACED)
-    return rows + [r for r in comparison(ReportData(mine)) if r.quantity not in taken]
+    data = ReportData(mine, onset.reference(points))
+    return rows + [r for r in comparison(data) if r.quantity not in taken]
 
 
 def _page(sections, points, dirs, runs, rate_dir, studies=()) -> str:
@@ -270,7 +346,8 @@ def _cost(points: list[RunPoint], dirs: dict[str, Path]) -> str:
     rows = []
     for name, what in SWEEPS.items():
         if name not in dirs:
-            rows.append([name, what, "not run", "—"])
+            if name not in OPTIONAL:
+                rows.append([name, what, "not run", "—"])
             continue
         summary = read_summary(dirs[name] / "summary.csv")
         done = [r for r in summary if r["status"] == Status.OK]
@@ -278,13 +355,18 @@ def _cost(points: list[RunPoint], dirs: dict[str, Path]) -> str:
         rows.append([name, what, f"{len(done)} of {len(summary)}", f"{hours:.2f}"])
     return (
         "Core-hours are the finished points' wall time on this 2-core machine (one point "
-        "per core); `dragcell sweep FILE --list` prints the estimate before a run.\n\n"
+        "per core); `dragcell sweep FILE --list` prints the estimate before a run, and "
+        "docs/results/PROGRAMME.md plans what is missing.\n\n"
         + md_table(["sweep", "measures", "points finished", "core-hours"], rows)
     )
 
 
 def _commands(runs: Path, rate_dir) -> str:
-    lines = [f"dragcell sweep scenes/sweeps/{n}.toml --out {runs}/{n} --workers 2" for n in SWEEPS]
+    lines = [
+        f"dragcell sweep scenes/sweeps/{n}.toml --out {runs}/{n} --workers 2"
+        for n in SWEEPS
+        if n not in OPTIONAL
+    ]
     holds = " ".join(f"{h:g}" for h in causes.PAPER_PROTOCOL["holds"])
     lines += [
         f"dragcell slide-hold-slide scenes/paper.toml --set run.seed={k} --holds {holds} "
@@ -292,16 +374,9 @@ def _commands(runs: Path, rate_dir) -> str:
         f"{causes.PAPER_PROTOCOL['window']:g} --out {runs}/{causes.AGEING_DIR}/seed{k}.json"
         for k in (1, 2)
     ]
-    lines.append(
-        "dragcell rate-study scenes/paper.toml --out out/rate --seeds 6 --jobs 2 "
-        "--set friction.substrate=0.3"
-    )
-    lines.append(
-        f"dragcell results {runs} --out docs/results"
-        + (f" --rate {rate_dir}" if rate_dir is not None else "")
-    )
+    lines.append(RATE_COMMAND.replace("RUNS/rate", str(rate_dir or f"{runs}/rate")))
+    lines.append(f"dragcell results {runs} --out docs/results --rate {rate_dir or f'{runs}/rate'}")
     return (
-        "Sweeps resume: rerunning a command continues where it stopped.\n\n```\n"
-        + "\n".join(lines)
-        + "\n```"
+        "Sweeps resume: rerunning a command continues where it stopped.  The order and the "
+        "cost of each are in docs/results/PROGRAMME.md.\n\n```\n" + "\n".join(lines) + "\n```"
     )

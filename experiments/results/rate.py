@@ -461,6 +461,14 @@ def section(rate_dir: Path) -> Section:
     )
 
 
+def not_run(command: str) -> Section:
+    """Return the section of a page given no rate study: not measured, and how to measure it."""
+    why = "no rate study given (dragcell results --rate DIR)"
+    return Section(
+        TITLE, f"Not measured yet: {why}.  Measure it with `{command}`.", rows=(_absent(why),)
+    )
+
+
 def _row(law: RateGrowth) -> Row:
     verdict, why = _verdict(law)
     lo, hi = law.ci

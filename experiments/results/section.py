@@ -18,6 +18,7 @@ from matplotlib.figure import Figure
 from analysis.stats import mean_sem
 from experiments.comparison.run_points import RunPoint
 from experiments.comparison.verdicts import Row
+from experiments.sweeps.grid import GAMMA
 from experiments.sweeps.layout import Status
 
 
@@ -50,6 +51,51 @@ class Section:
 def finished(points: list[RunPoint], sweep: str | None = None) -> list[RunPoint]:
     """Return the points with a complete run file (of one sweep, if named)."""
     return [p for p in points if p.status == Status.OK and (sweep is None or p.sweep == sweep)]
+
+
+#: The page's packing family, best first: the sweep through the onset, its top-up and the
+#: repeat of the first packing sweep at the shipped plate friction (all at the shipped
+#: defaults, mu_b = 0.34, 10 mHz, 40 cm analysed; 5 + 3 + 3 seeds, each shared across gamma),
+#: else the first packing sweep (mu_b = 0.39, 3 seeds), kept readable for old run directories.
+#: ``packing_mu``'s 3 seeds decide the onset with the others: without them the onset section's
+#: fit over the 8 seeds of the onset sweeps is inconclusive (docs/results/PROGRAMME.md).
+PACKING_FAMILIES = (("packing_onset", "packing_onset_topup", "packing_mu"), ("packing",))
+#: The paper's range of packing fractions, "from 0.561 to 0.761" (Geng & Behringer, Sec. II,
+#: the parameters explored); at the sweeps' two-digit grid it is 0.56 .. 0.76.  Claims about
+#: the paper's packing range use only these gamma; below it <F> belongs to the onset section.
+PAPER_GAMMA = (0.561, 0.761)
+#: The same range on the sweeps' grid (0.01 steps): the paper's ends rounded to it [-].
+GRID_GAMMA = (round(PAPER_GAMMA[0], 2), round(PAPER_GAMMA[1], 2))
+
+
+def packing_family(points: list[RunPoint]) -> tuple[list[RunPoint], tuple[str, ...]]:
+    """Return the finished points of the page's packing family and the sweeps they come from.
+
+    The first family of :data:`PACKING_FAMILIES` with a finished point is the family (its
+    sweeps share their seeds across gamma); ``([], ())`` when none has one.
+    """
+    for sweeps in PACKING_FAMILIES:
+        done = [p for p in finished(points) if p.sweep in sweeps]
+        if done:
+            return done, tuple(s for s in sweeps if any(p.sweep == s for p in done))
+    return [], ()
+
+
+def in_paper_range(points: list[RunPoint]) -> list[RunPoint]:
+    """Keep the points whose packing fraction lies in the paper's range (:data:`GRID_GAMMA`).
+
+    Examples
+    --------
+    >>> GRID_GAMMA
+    (0.56, 0.76)
+    """
+    lo, hi = GRID_GAMMA
+    return [p for p in points if lo - 1e-9 <= p.axis(GAMMA) <= hi + 1e-9]
+
+
+def family_progress(points: list[RunPoint], sweeps: tuple[str, ...]) -> str:
+    """``"packing_onset: 140 of 140 points finished; ..."`` for each sweep of a family."""
+    return "; ".join(f"`{s}`: {progress(points, s)}" for s in sweeps)
 
 
 def progress(points: list[RunPoint], sweep: str) -> str:

@@ -68,5 +68,12 @@ class TestPairedChanges:
         assert "rate study (mu_b = 0.3)" in body
         assert "no: mu_b does not move it at this resolution" in body
 
-    def test_no_pairs_is_not_measured(self):
-        assert mu_b.section(pairs(0.9)[::2]).body.startswith("Not measured")
+    def test_without_pairs_each_sweep_is_held_to_the_shipped_mu_b(self):
+        # no pairs: the section lists each sweep's plate friction against scenes/paper.toml's
+        # 0.34 and asks for a rerun of the one that ran elsewhere, never a paired change
+        sec = mu_b.section(pairs(0.9)[::2])
+        assert "| `packing` | 0.39 | **no** |" in sec.body
+        assert "`packing` ran at another mu_b: rerun" in sec.body and "95 %" not in sec.body
+        shipped = mu_b.section(pairs(0.9)[1::2]).body
+        assert "| `packing_mu` | 0.34 | yes |" in shipped
+        assert "Every row above rests on runs at the shipped value" in shipped

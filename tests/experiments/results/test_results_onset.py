@@ -8,7 +8,14 @@ from analysis.onset import Interval
 from analysis.series import GF
 from experiments.comparison.run_points import RunPoint
 from experiments.comparison.verdicts import Verdict
-from experiments.results.onset import PAPER_FLOOR_GF, judge, onset_section, runs_of, section
+from experiments.results.onset import (
+    PAPER_FLOOR_GF,
+    judge,
+    onset_section,
+    reference,
+    runs_of,
+    section,
+)
 
 GAMMAS = np.round(np.concatenate([np.arange(0.50, 0.70, 0.01), np.arange(0.70, 0.785, 0.02)]), 3)
 SEEDS = 5
@@ -46,13 +53,19 @@ def rows(sec):
 def test_the_paper_law_is_found_with_gamma_c_beta_and_a_floor_below_it():
     # 5 seeds x 25 gamma with 5 % packing scatter: gamma_c's profile interval is ~0.01 wide
     # and must hold 0.645; below it the forces (0.3 .. 2.46 gf) lie under the paper's floor
-    sec = section(points(paper_law))
+    pts = points(paper_law)
+    sec = section(pts)
     r = rows(sec)
     assert r["critical packing fraction γ_c"].verdict == "agree"
     assert r["exponent β of <F> ~ (γ − γ_c)^β"].verdict == "agree"
     assert r["form of <F>(γ)"].verdict == "agree"
     assert r["<F> close to zero below γ_c"].verdict == "agree"
     assert sec.figures[0][0] == "onset"
+    # the page's other claims take r from the same analysis (reused, not refitted): gamma_c
+    # within the profile interval's ~0.01 of the truth, beta's interval over 1.53
+    ref = reference(pts)
+    assert ref.problem == "" and abs(ref.gamma_c - 0.645) < 0.015
+    assert ref.beta_ci[0] <= 1.53 <= ref.beta_ci[1]
 
 
 def test_a_force_far_above_the_floor_below_gamma_c_is_not_close_to_zero():

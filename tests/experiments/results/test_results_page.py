@@ -8,7 +8,7 @@ import pytest
 from analysis.errors import InputError
 from experiments.comparison.verdicts import Row, Verdict
 from experiments.results import friction, onset, packing
-from experiments.results.page import GENERATOR, family_text, write_results
+from experiments.results.page import GENERATOR, RATE_COMMAND, family_text, write_results
 from experiments.sweeps.execution import run_sweep
 from experiments.sweeps.file import load_sweep
 
@@ -37,9 +37,14 @@ def test_the_page_shows_what_ran_what_did_not_and_the_files_it_rests_on(runs, tm
     # three packing fractions are too few for a transition: said in the table, not fitted
     assert "| critical packing fraction γ_c | 0.645 | — | **not measured** |" in page
     assert "## In short" in page and "not measured" in page.split("## Paper against DEM")[0]
-    assert "| packing | gamma sweep | 3 of 3 |" in page
+    assert "| packing | gamma sweep (first mu_b fit, superseded) | 3 of 3 |" in page
     assert "| tracer | tracer-size sweep | not run | — |" in page
     assert "sweep friction not run yet" in page
+    # a section with no data names the command that measures it, never an old number
+    assert "dragcell sweep scenes/sweeps/friction.toml --out RUNS/friction" in page
+    assert f"Measure it with `{RATE_COMMAND}`" in page and "Superseded" not in page
+    # the superseded sweeps' commands are not listed for a rerun
+    assert "scenes/sweeps/packing.toml --out" not in page.split("## Cost and how")[1]
     assert (out / "packing-summary.csv").read_text().startswith("point,status")
     assert (out / "report" / "index.html").is_file()
     # a second run replaces the first only with force, and leaves no temporary directory
