@@ -200,8 +200,9 @@ def _mean_square_blocked(d: ReportData, onset: Onset, q: str, paper: str) -> Row
     # this treats them as independent, which if anything widens the band
     se = math.hypot(s.half_width, hi - lo) / 1.96
     z = abs(s.slope - 2 * onset.beta) / se if se > 0 else math.inf
-    p = 2 * float(stats.norm.sf(z))
     verdict = _verdict(z <= 1.96)
+    # a test only where it rejects x = 2β; an agreement rejects nothing (outside the family)
+    p = 2 * float(stats.norm.sf(z)) if verdict == Verdict.DISAGREE else math.nan
     return Row(
         q,
         paper,

@@ -106,8 +106,11 @@ class TestMeanSquareWithTheOnset:
         lo, hi = (float(v) for v in row.dem.split("[")[1].split("]")[0].split(", "))
         assert lo < 3.06 < hi and hi - lo < 0.2
         assert row.verdict == Verdict.AGREE
+        assert np.isnan(row.p_value)  # an agreement rejects no null: outside Holm's family
         far = square_row(runs, Onset(0.5, 2.0, (1.95, 2.05), "", "the onset section"))
+        # 3.06 against 4.0 +- 0.1: ~18 combined standard errors apart
         assert far["exponent of <F²> ~ r^x"].verdict == Verdict.DISAGREE
+        assert far["exponent of <F²> ~ r^x"].p_value < 1e-6
         # the superseded replica-mean fit of gamma_c is not made, nor shown
         assert ReportData(runs, Onset(0.5, 2.0, (1.9, 2.1), "", "x")).gamma_fit is None
         assert agree["critical packing fraction γ_c"].verdict == Verdict.NOT_MEASURED
