@@ -17,8 +17,9 @@ def register(sub) -> None:
     p.add_argument(
         "runs",
         type=Path,
-        help="directory holding the sweeps friction/, packing/, "
-        "tracer/, gauge/ (missing ones are shown as not run)",
+        help="directory holding the sweep directories friction/, packing_onset/, "
+        "packing_onset_topup/, packing_mu/, tracer/, gauge_stiffness/, long_runs/ "
+        "(missing ones are shown as not measured, with the command that measures them)",
     )
     p.add_argument("--out", type=Path, required=True, help="output directory (e.g. docs/results)")
     p.add_argument(

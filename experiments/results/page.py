@@ -1,8 +1,9 @@
 """``dragcell results``: the paper's programme, from its sweep directories to ``docs/results/``.
 
-:func:`write_results` reads the programme's sweeps (``friction``, ``packing``, ``tracer``,
-``gauge``: ``scenes/sweeps/*.toml``) from one runs directory and the rate study
-(``docs/rate.md``) from another, assembles one
+:func:`write_results` reads the programme's sweeps (:data:`SWEEPS`: ``scenes/sweeps/*.toml``;
+the packing family is the onset sweeps with ``packing_mu``,
+:func:`~experiments.results.section.packing_family`) from one runs directory and the rate
+study (``docs/rate.md``) from another, assembles one
 :class:`~experiments.results.section.Section` per part of the programme, and writes::
 
     OUT/results.md              the page: the paper-vs-DEM table, every section, the cost of
@@ -18,7 +19,8 @@
 
 Everything is built in a temporary directory beside ``OUT`` and swapped in, so ``OUT`` holds
 the previous results or the complete new ones.  Unfinished sweeps are shown as such: the page
-always says how many points each number rests on.
+always says how many points each number rests on, and a section with no data names the
+command that measures it (``docs/results/PROGRAMME.md`` plans them).
 """
 
 from __future__ import annotations
