@@ -116,7 +116,7 @@ def calibration_section(points: list[RunPoint]) -> Section:
 
 
 #: Section builders of the points, in page order (the rate study's section, which reads its
-#: own directory, is placed fifth when given).
+#: own directory, is placed fifth: "not measured" with its command when none is given).
 SECTIONS: tuple[SectionBuilder, ...] = (
     friction.section,
     long_runs.section,

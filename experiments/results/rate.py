@@ -465,7 +465,9 @@ def not_run(command: str) -> Section:
     """Return the section of a page given no rate study: not measured, and how to measure it."""
     why = "no rate study given (dragcell results --rate DIR)"
     return Section(
-        TITLE, f"Not measured yet: {why}.  Measure it with `{command}`.", rows=(_absent(why),)
+        TITLE,
+        f"Not measured yet: {why}.  Measure it with `{command}`.",
+        rows=(_absent(why), _peak_row(why, None)),
     )
 
 
@@ -512,7 +514,7 @@ def _resolved(means: RateMeans) -> float:
     return float(np.nanmedian(d)) if d is not None and np.isfinite(d).any() else math.nan
 
 
-def _peak_row(peaks: PeakLaw | str, means: RateMeans) -> Row:
+def _peak_row(peaks: PeakLaw | str, means: RateMeans | None) -> Row:
     if isinstance(peaks, str):
         return Row(PEAK_QUANTITY, PEAK_CLAIM, "—", Verdict.NOT_MEASURED, peaks)
     e, k = peaks.exponent, peaks.k_eff
