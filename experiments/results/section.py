@@ -57,8 +57,7 @@ def finished(points: list[RunPoint], sweep: str | None = None) -> list[RunPoint]
 #: repeat of the first packing sweep at the shipped plate friction (all at the shipped
 #: defaults, mu_b = 0.34, 10 mHz, 40 cm analysed; 5 + 3 + 3 seeds, each shared across gamma),
 #: else the first packing sweep (mu_b = 0.39, 3 seeds), kept readable for old run directories.
-#: ``packing_mu``'s 3 seeds decide the onset with the others: without them the onset section's
-#: fit over the 8 seeds of the onset sweeps is inconclusive (docs/results/PROGRAMME.md).
+#: ``packing_mu``'s 3 seeds complete the 11 of docs/onset.md (docs/results/PROGRAMME.md).
 PACKING_FAMILIES = (("packing_onset", "packing_onset_topup", "packing_mu"), ("packing",))
 #: The paper's range of packing fractions, "from 0.561 to 0.761" (Geng & Behringer, Sec. II,
 #: the parameters explored); at the sweeps' two-digit grid it is 0.56 .. 0.76.  Claims about
