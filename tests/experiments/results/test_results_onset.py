@@ -10,6 +10,7 @@ from experiments.comparison.run_points import RunPoint
 from experiments.comparison.verdicts import Verdict
 from experiments.results.onset import (
     PAPER_FLOOR_GF,
+    ROBUST_LOWEST,
     judge,
     onset_section,
     reference,
@@ -46,6 +47,13 @@ def paper_law(g):
     )
 
 
+def quick(pts):
+    """The section as the page builds it (the refits included), with the smallest bootstrap
+    the analysis allows (40 resamples): the verdict logic under test is the same, and the
+    default 200 resamples cost ~5x more in the default suite."""
+    return onset_section(runs_of(pts), n_boot=40, lowest=ROBUST_LOWEST)
+
+
 def rows(sec):
     return {r.quantity: r for r in sec.rows}
 
@@ -54,7 +62,7 @@ def test_the_paper_law_is_found_with_gamma_c_beta_and_a_floor_below_it():
     # 5 seeds x 25 gamma with 5 % packing scatter: gamma_c's profile interval is ~0.01 wide
     # and must hold 0.645; below it the forces (0.3 .. 2.46 gf) lie under the paper's floor
     pts = points(paper_law)
-    sec = section(pts)
+    sec = quick(pts)
     r = rows(sec)
     assert r["critical packing fraction γ_c"].verdict == "agree"
     assert r["exponent β of <F> ~ (γ − γ_c)^β"].verdict == "agree"
@@ -69,12 +77,12 @@ def test_the_paper_law_is_found_with_gamma_c_beta_and_a_floor_below_it():
 
 
 def test_a_force_far_above_the_floor_below_gamma_c_is_not_close_to_zero():
-    sec = section(points(lambda g: paper_law(g) + 5.0))
+    sec = quick(points(lambda g: paper_law(g) + 5.0))
     assert rows(sec)["<F> close to zero below γ_c"].verdict == "disagree"
 
 
 def test_a_smooth_law_is_no_transition_and_never_agrees():
-    sec = section(points(lambda g: 0.5 * np.exp(12 * (g - 0.5))))
+    sec = quick(points(lambda g: 0.5 * np.exp(12 * (g - 0.5))))
     r = rows(sec)
     assert r["critical packing fraction γ_c"].verdict != "agree"
     assert r["form of <F>(γ)"].verdict != "agree"
