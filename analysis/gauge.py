@@ -176,15 +176,21 @@ def step_response(gauge: Gauge, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     g = gauge
     s = np.asarray(s, dtype=float)
     z, w = g.damping_ratio, g.omega
+    c, sy, decay = _kernel(g, s)
+    x = (1.0 - decay * (c + z * w * s * sy)) / g.stiffness
+    v = w * w * s * decay * sy / g.stiffness
+    return x, v
+
+
+def _kernel(g: Gauge, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Return C(y), S(y) and exp(-zeta omega s), shared by the step and ramp responses."""
+    z, w = g.damping_ratio, g.omega
     y = w * math.sqrt(abs(1.0 - z * z)) * s
     if z <= 1.0:
         c, sy = np.cos(y), np.sinc(y / math.pi)
     else:
         c, sy = np.cosh(y), np.where(y > 1e-8, np.sinh(y) / np.where(y > 0, y, 1.0), 1.0)
-    decay = np.exp(-z * w * s)
-    x = (1.0 - decay * (c + z * w * s * sy)) / g.stiffness
-    v = w * w * s * decay * sy / g.stiffness
-    return x, v
+    return c, sy, np.exp(-z * w * s)
 
 
 def ramp_response(gauge: Gauge, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -198,12 +204,7 @@ def ramp_response(gauge: Gauge, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     g = gauge
     s = np.asarray(s, dtype=float)
     z, w = g.damping_ratio, g.omega
-    y = w * math.sqrt(abs(1.0 - z * z)) * s
-    if z <= 1.0:
-        c, sy = np.cos(y), np.sinc(y / math.pi)
-    else:
-        c, sy = np.cosh(y), np.where(y > 1e-8, np.sinh(y) / np.where(y > 0, y, 1.0), 1.0)
-    decay = np.exp(-z * w * s)
+    c, sy, decay = _kernel(g, s)
     x = (s - 2 * z / w + decay * (2 * z / w * c + (2 * z * z - 1) * s * sy)) / g.stiffness
     return x, step_response(gauge, s)[0]
 
