@@ -168,9 +168,9 @@ def slide_hold_slide(
     state = sim.state()
     peaks, held = [], []
     for hold in t_w:
-        again, resting, after = Simulation(scene, state), _Gauge(sample_steps), _Gauge(sample_steps)
-        again.hold(round(hold / dt), [resting])
-        held.append(resting.force[-1] if resting.force else gauge.force[-1])
+        again, after = Simulation(scene, state), _Gauge(sample_steps)
+        again.hold(round(hold / dt))
+        held.append(again.gauge_reading()[0])  # only the end of the hold is kept
         again.run(per_window * sample_steps, [after])
         peaks.append(max(after.force))
     peaks, held = np.asarray(peaks), np.asarray(held)
