@@ -160,7 +160,8 @@ def blocked_runs(
     within-packing contrasts (y and the factor dummies with each packing's mean removed), so
     they are identified only by packings that ran at two or more levels; each packing's value
     is then the mean of y_r - c_l(r) over its runs.  ``run_sd`` is the residual standard
-    deviation of those contrasts, with the degrees of freedom they leave.
+    deviation of those contrasts, with the degrees of freedom they leave; with one level it is
+    the scatter of repeated runs of a packing, and nan when no packing ran twice.
 
     Examples
     --------
@@ -208,6 +209,11 @@ def blocked_runs(
             shift = X @ c
     counts = np.bincount(unit)
     value = np.bincount(unit, weights=y - shift) / counts
+    dof = y.size - len(ukeys)
+    if not effect and dof > 0:
+        # one level: the scatter of repeated runs of a packing, when any packing ran twice
+        resid = y - value[unit]
+        run_sd = float(np.sqrt(resid @ resid / dof))
     ug = np.array([k[0] for k in ukeys])
     ub = [k[1] for k in ukeys]
     blocks, bidx = np.unique(ub, return_inverse=True)

@@ -500,6 +500,11 @@ def _body(a: OnsetAnalysis, b: BlockedRuns, runs: PackingRuns, rows) -> list[str
         if a.n_blocks < MIN_BOOT_BLOCKS
         else "not run (no resamples asked for)"
     )
+    scatter = (
+        f"run scatter {b.run_sd:.3f} in ln <F>"
+        if np.isfinite(b.run_sd)
+        else "no packing ran twice, so the run scatter is not measured apart from the packings'"
+    )
     verdicts = md_table(
         ["claim", "paper", "DEM", "verdict", "criterion / note"],
         [[r.quantity, r.paper, r.dem, f"**{r.verdict}**", r.note] for r in rows],
@@ -509,7 +514,7 @@ def _body(a: OnsetAnalysis, b: BlockedRuns, runs: PackingRuns, rows) -> list[str
         f"at γ <= {GAMMA_MAX} (the paper's range, 0.561 .. 0.761, and the DEM's 0.78).  "
         f"They are {b.n} packings: a packing is one (γ, seed), whatever mu_b it ran at, and "
         f"its ln <F> is the mean of its runs after the mu_b effect ({factor or 'one mu_b'}; "
-        f"estimated inside packings, run scatter {b.run_sd:.3f} in ln <F>).",
+        f"estimated inside packings; {scatter}).",
         "**Design.** Every seed is used at every γ (common random numbers), so a seed is a "
         "block: each law below is fitted to ln <F> of every packing with a free effect per "
         "seed, the residual variance estimated (so the spread that the replica means' "

@@ -52,6 +52,15 @@ class TestBlockedRuns:
         order = np.lexsort((s, g))  # packings come in order of gamma, then seed
         assert np.allclose(b.log_force, np.log(F[order]))
 
+    def test_one_level_run_scatter_from_repeated_runs(self):
+        # packing (0.6, a) ran twice at ln F = +-0.1 about its mean, the others once: the
+        # residuals are +-0.1 on 4 runs - 3 packings = 1 degree of freedom, so sd = sqrt(0.02)
+        g, y = [0.6, 0.6, 0.7, 0.8], [0.1, -0.1, 1.0, 2.0]
+        b = blocked_runs(g, np.exp(y), ["a"] * 4)
+        assert b.run_sd == pytest.approx(np.sqrt(0.02), rel=1e-12)
+        # no packing ran twice: the run scatter is not measured, never reported as a number
+        assert np.isnan(blocked_runs(g[1:], np.exp(y[1:]), ["a"] * 3).run_sd)
+
     def test_factor_never_shared_is_refused(self):
         with pytest.raises(InputError, match="never share a packing"):
             blocked_runs([0.5, 0.6], [1.0, 2.0], ["a", "b"], factor=[0.3, 0.4])
