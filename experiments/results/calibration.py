@@ -3,7 +3,7 @@
 Geng & Behringer model the drag as n springs of stiffness k0 loaded at the drive speed that
 fail at random thresholds g = f0 + excess (exponential in modification I) and reset to f0.
 :func:`calibrate_points` calibrates that model on the analysed series of every finished point
-of the packing and tracer sweeps (:data:`SWEEPS`), one run at a time, exactly as
+of the packing and tracer families (:data:`FAMILIES`), one run at a time, exactly as
 ``dragcell calibrate --per-run`` does (:func:`spring_model.calibrate.calibrate`, default
 options); a run whose calibration fails or comes out non-finite is kept, with the reason
 (:class:`RunCalibration`).  :func:`model_vs_dem` simulates the calibrated model like the DEM
@@ -39,10 +39,24 @@ from experiments.sweeps.grid import GAMMA, SIZE
 from spring_model.calibrate import Calibration, calibrate
 from spring_model.simulated import Variant, calibrate_by_simulation, simulate_like
 
-from .section import Section, by_value, figure, finished, md_table, progress
+from .section import (
+    GRID_GAMMA,
+    PACKING_FAMILIES,
+    Section,
+    by_value,
+    claim_families,
+    family_progress,
+    figure,
+    finished,
+    md_table,
+    packing_family,
+    progress,
+)
 
-#: The sweeps calibrated and their axis: scene key, symbol, unit, figure stem.
-SWEEPS = {
+#: The families calibrated per run and their axis: scene key, symbol, unit, figure stem.  The
+#: packing family is the page's (:func:`~experiments.results.section.packing_family`) inside
+#: the paper's range; the tracer family is the tracer sweep.
+FAMILIES = {
     "packing": (GAMMA, "γ", "", "calibration_gamma"),
     "tracer": (SIZE, "a", "cm", "calibration_a"),
 }
@@ -54,6 +68,8 @@ class RunCalibration:
 
     Attributes
     ----------
+    family : str
+        The family of :data:`FAMILIES` the run belongs to (``packing`` or ``tracer``).
     sweep, point : str
         Sweep name and point id.
     replica : int
@@ -68,6 +84,7 @@ class RunCalibration:
         that are not finite).
     """
 
+    family: str
     sweep: str
     point: str
     replica: int
@@ -92,26 +109,27 @@ class RunCalibration:
         return (p["lower"] + p["upper"]) / 2, math.hypot(e["lower"], e["upper"]) / 2
 
 
-def calibrate_point(point: RunPoint, sweep_axis: str | None = None) -> RunCalibration:
+def calibrate_point(point: RunPoint, family: str | None = None) -> RunCalibration:
     """Calibrate the failure model on one finished point's analysed series.
 
     Parameters
     ----------
     point : RunPoint
         A finished point; its series (transient dropped) must know its drive speed.
-    sweep_axis : str, optional
-        Scene key of the axis to record (default: that of the point's sweep in ``SWEEPS``,
-        else the packing fraction).
+    family : str, optional
+        The family of :data:`FAMILIES` whose axis is recorded (default: the point's sweep if
+        it names one, else ``packing``).
 
     Returns
     -------
     RunCalibration
         Never raises for a bad run: the exception's type and message are in ``problem``.
     """
-    key = sweep_axis or SWEEPS.get(point.sweep, (GAMMA,))[0]
+    family = family or (point.sweep if point.sweep in FAMILIES else "packing")
     rep = point.record.get("replica")
-    value = point.axis(key)
+    value = point.axis(FAMILIES[family][0])
     head = dict(
+        family=family,
         sweep=point.sweep,
         point=point.id,
         replica=-1 if rep is None else int(rep),
@@ -135,11 +153,11 @@ def calibrate_point(point: RunPoint, sweep_axis: str | None = None) -> RunCalibr
 
 
 def calibrate_points(points: list[RunPoint]) -> list[RunCalibration]:
-    """Calibrate every finished point of the packing and tracer sweeps (sweep, axis order)."""
+    """Calibrate every finished point of the packing and tracer families (family, axis order)."""
     out = []
-    for sweep, (key, *_) in SWEEPS.items():
-        for _, group in by_value(finished(points, sweep), key).items():
-            out += [calibrate_point(p, key) for p in group]
+    for name, mine in claim_families(points).items():
+        for _, group in by_value(mine, FAMILIES[name][0]).items():
+            out += [calibrate_point(p, name) for p in group]
     return out
 
 
@@ -255,18 +273,25 @@ def section(points: list[RunPoint], cache: Path | None = None) -> Section:
 def _per_run_part(points: list[RunPoint]) -> tuple[str, tuple]:
     """Return the moment estimator on each packing and tracer run (the fit's start)."""
     cals = calibrate_points(points)
-    status = "; ".join(
-        f"{s}: {progress(points, s)}" if any(p.sweep == s for p in points) else f"{s}: not loaded"
-        for s in SWEEPS
+    _, sweeps = packing_family(points)
+    loaded = {p.sweep for p in points}
+    # nothing finished yet: say how far the first family with a point loaded has come
+    sweeps = sweeps or next(
+        (tuple(s for s in f if s in loaded) for f in PACKING_FAMILIES if loaded & set(f)), ()
     )
+    tracer = "tracer: " + (
+        progress(points, "tracer") if any(p.sweep == "tracer" for p in points) else "not loaded"
+    )
+    packing = family_progress(points, sweeps) if sweeps else "packing: not loaded"
+    status = f"{packing} (γ {GRID_GAMMA[0]}-{GRID_GAMMA[1]}, the paper's range); {tracer}"
     head = "### The moment estimator per run (the start of the fit, not a model)"
     if not cals:
         return f"{head}\n\nNo finished packing or tracer point ({status}).", ()
     parts, figures = [head, f"Runs: {status}.  " + _how()], []
-    for sweep, (_, sym, unit, stem) in SWEEPS.items():
-        mine = [c for c in cals if c.sweep == sweep]
+    for name, (_, sym, unit, stem) in FAMILIES.items():
+        mine = [c for c in cals if c.family == name]
         if mine:
-            parts.append(_level_table(sweep, mine, sym, unit))
+            parts.append(_level_table(name, mine, sym, unit))
             if len({c.axis for c in mine if c.ok}) >= 2:
                 figures.append((stem, _figure(mine, sym, unit)))
     parts += [_failures(cals), _f0_note(cals), _csv_block(cals)]
@@ -274,13 +299,14 @@ def _per_run_part(points: list[RunPoint]) -> tuple[str, tuple]:
 
 
 def _flat(c: RunCalibration) -> dict:
-    gamma = c.axis if c.sweep == "packing" else math.nan
+    gamma = c.axis if c.family == "packing" else math.nan
     row = {
+        "family": c.family,
         "sweep": c.sweep,
         "point": c.point,
         "replica": c.replica,
         "gamma": gamma,
-        "a_cm": c.axis if c.sweep == "tracer" else math.nan,
+        "a_cm": c.axis if c.family == "tracer" else math.nan,
         "status": "ok" if c.ok else "failed" if c.calibration is None else "non-finite",
         "problem": c.problem,
     }
@@ -321,7 +347,7 @@ def _pm(values, scale: float = 1.0) -> str:
     return f"{m:.3g}" + (f" ± {e:.2g}" if np.isfinite(e) else "")
 
 
-def _level_table(sweep: str, cals: list[RunCalibration], sym: str, unit: str) -> str:
+def _level_table(family: str, cals: list[RunCalibration], sym: str, unit: str) -> str:
     rows = []
     for value in sorted({c.axis for c in cals}):
         here = [c for c in cals if c.axis == value]
@@ -345,7 +371,7 @@ def _level_table(sweep: str, cals: list[RunCalibration], sym: str, unit: str) ->
         )
     head = f"{sym}{f' [{unit}]' if unit else ''}"
     return (
-        f"**{sweep} sweep** (replica means ± s.e. of the finite calibrations; finite ones and "
+        f"**{family} family** (replica means ± s.e. of the finite calibrations; finite ones and "
         "those with f0 ≥ 0, a model, over runs):\n\n"
     ) + md_table(
         [

@@ -57,7 +57,7 @@ from . import (
     sensitivity,
     tracer,
 )
-from .section import Section, finished, in_paper_range, md_table, packing_family
+from .section import Section, claim_families, md_table
 
 #: The programme's sweeps, in page order: name -> what it measures.  ``packing`` (3 seeds at
 #: mu_b = 0.39) and ``gauge`` are read where they exist but no longer needed (:data:`OPTIONAL`);
@@ -93,26 +93,10 @@ SectionBuilder = Callable[[list[RunPoint]], Section]
 def claim_points(points: list[RunPoint]) -> list[RunPoint]:
     """Return the points the per-run claims and the sweep report rest on.
 
-    The packing family inside the paper's range
-    (:func:`~experiments.results.section.in_paper_range`; below it <F> is the onset
-    section's, above it the jamming regime) and the finished tracer sweep.
+    The families of :func:`~experiments.results.section.claim_families` (the packing family
+    inside the paper's range and the finished tracer sweep), one list.
     """
-    family, _ = packing_family(points)
-    return in_paper_range(family) + finished(points, "tracer")
-
-
-def calibration_section(points: list[RunPoint]) -> Section:
-    """Return the calibration section, given the packing family inside the paper's range.
-
-    :mod:`~experiments.results.calibration` calibrates the points of the sweeps it names
-    ``packing`` and ``tracer``; the page hands it the packing family under that name (the
-    points themselves unchanged, their series shared), beside every point as loaded.
-    """
-    family, sweeps = packing_family(points)
-    if sweeps == ("packing",):
-        return calibration.section(points)
-    renamed = [replace(p, sweep="packing") for p in in_paper_range(family)]
-    return calibration.section([p for p in points if p.sweep != "packing"] + renamed)
+    return [p for mine in claim_families(points).values() for p in mine]
 
 
 #: Section builders of the points, in page order (the rate study's section, which reads its
@@ -126,7 +110,7 @@ SECTIONS: tuple[SectionBuilder, ...] = (
     mu_b.section,
     tracer.section,
     gauge.section,
-    calibration_section,
+    calibration.section,
     causes.section,
 )
 #: The sweeps each section's data come from, for the command a section with none names.
@@ -135,7 +119,7 @@ MEASURED_BY: dict[SectionBuilder, tuple[str, ...]] = {
     long_runs.section: ("long_runs",),
     tracer.section: ("tracer",),
     gauge.section: ("gauge_stiffness",),
-    calibration_section: ("packing_onset", "packing_onset_topup", "packing_mu", "tracer"),
+    calibration.section: ("packing_onset", "packing_onset_topup", "packing_mu", "tracer"),
 }
 #: Quantities of :func:`experiments.comparison.claims.comparison` that a section measures better.
 REPLACED = (

@@ -92,6 +92,16 @@ def in_paper_range(points: list[RunPoint]) -> list[RunPoint]:
     return [p for p in points if lo - 1e-9 <= p.axis(GAMMA) <= hi + 1e-9]
 
 
+def claim_families(points: list[RunPoint]) -> dict[str, list[RunPoint]]:
+    """Return the finished points the per-run claims rest on, by family.
+
+    ``packing``: the packing family (:func:`packing_family`) inside the paper's range (below
+    it <F> is the onset section's, above it the jamming regime); ``tracer``: the tracer sweep.
+    """
+    family, _ = packing_family(points)
+    return {"packing": in_paper_range(family), "tracer": finished(points, "tracer")}
+
+
 def family_progress(points: list[RunPoint], sweeps: tuple[str, ...]) -> str:
     """``"packing_onset: 140 of 140 points finished; ..."`` for each sweep of a family."""
     return "; ".join(f"`{s}`: {progress(points, s)}" for s in sweeps)

@@ -65,6 +65,19 @@ def within(est, err, truth):
     return abs(est - truth) <= 4.78 * err
 
 
+class TestFamilies:
+    def test_packing_family_keeps_its_sweeps_and_the_paper_range(self, points):
+        # the page's packing family is packing_onset (+ top-up) inside gamma 0.56-0.76: a run
+        # of it is calibrated under the family "packing" with its own sweep name kept, and a
+        # run at 0.80 (the jamming regime, outside the paper's range) is left to its section
+        onset = dataclasses.replace(points[0], sweep="packing_onset")
+        jammed = dataclasses.replace(
+            points[1], sweep="packing_onset", record={"scene": {"disks": {"packing_fraction": 0.8}}}
+        )
+        cals = rc.calibrate_points([onset, jammed])
+        assert [(c.family, c.sweep, c.axis) for c in cals] == [("packing", "packing_onset", 0.68)]
+
+
 class TestCalibratePoint:
     def test_recovers_the_model_within_its_stated_errors(self, calibrations):
         assert len(calibrations) == 6 and all(c.ok for c in calibrations)
@@ -157,7 +170,7 @@ class TestSection:
         pending = RunPoint("packing", "gamma0.7_r0", "pending", {"scene": {}}, None, 0.0)
         sec = rc.section([pending], cache=tmp_path)
         assert [r.verdict for r in sec.rows] == ["not measured"]
-        assert "packing: 0 of 1 points finished" in sec.body
+        assert "`packing`: 0 of 1 points finished" in sec.body
 
 
 def _verdict(gamma: float, p: dict[str, float], f0: float = 0.0) -> rc.ConditionVerdict:
