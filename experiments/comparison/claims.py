@@ -220,12 +220,23 @@ def _row_size(d: ReportData) -> Row:
     laws = d.size_exponents
     if not laws:
         return _absent(q, paper, "needs ≥ 3 tracer diameters at fixed rate and γ")
-    p, err = _weighted([law.exponent for _, law in laws], [law.exponent_err for _, law in laws])
-    ok = np.isfinite(err) and p - 2 * err > 1 or not np.isfinite(err) and p > 1.2
+    p, err = _weighted([law.exponent for _, law, _ in laws], [s.err for _, _, s in laws])
+    # one family: its own t interval (its dof); several: the weighted mean's normal one
+    half = laws[0][2].half_width if len(laws) == 1 else 1.96 * err
+    ok = bool(np.isfinite(half) and p - half > 1)
     note = (
-        "power-law fit of <F>(a) per rate; agree when the exponent exceeds 1 by more "
-        "than 2 standard errors."
+        "power law of <F>(a) per rate, one slope over every run with the packings as "
+        "blocks (each packing's own level removed); agree when the 95 % interval of the "
+        "exponent lies above 1."
     )
+    if not np.isfinite(half):
+        return Row(
+            q,
+            paper,
+            f"<F> ~ a^{p:.2f}",
+            Verdict.INCONCLUSIVE,
+            note + " No interval: too few runs beside one per packing and size.",
+        )
     if not ok:
         note += " " + CAUSES["size"]
     return Row(q, paper, f"<F> ~ a^{_pm(p, err)} ({len(laws)} families)", _verdict(ok), note)

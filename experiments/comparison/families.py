@@ -227,13 +227,26 @@ class ReportData:
         return out
 
     @cached_property
-    def size_exponents(self) -> list[tuple[Family, fits.PowerLaw]]:
-        """Per tracer-size family (>= 3 sizes): the power law <F> ~ a^p."""
+    def size_exponents(self) -> list[tuple[Family, fits.PowerLaw, Slope]]:
+        """Per tracer-size family (>= 3 sizes): <F> ~ a^p with the packings as blocks.
+
+        One slope of ln <F> against ln a over every run and one level per packing (its
+        seed): a sweep that puts the same packings at every a shares a packing's level among
+        its runs, which a fit through the replica means would count as noise.  The power
+        law's prefactor is the packings' mean level (for drawing); the Slope carries the
+        exponent's interval on its own degrees of freedom (NaN when no run is left to
+        judge it by).
+        """
         out = []
         for fam in self.families(SIZE, 3):
-            mean, _ = fam.stat("mean")
-            if np.all(mean > 0):
-                out.append((fam, fits.power_law_fit(fam.values, mean)))
+            runs = [(v, p) for v in fam.values for p in fam.members[v]]
+            mean = np.array([p.stat("mean")[0] for _, p in runs])
+            if not np.all(mean > 0):
+                continue
+            x, y = np.log([v for v, _ in runs]), np.log(mean)
+            s = paired_slope(x, y, [p.scene.run.seed for _, p in runs])
+            level = math.exp(float(np.mean(y - s.slope * x)))
+            out.append((fam, fits.PowerLaw(level, s.slope, math.nan, s.err, fam.values[0]), s))
         return out
 
     @cached_property

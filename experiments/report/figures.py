@@ -420,11 +420,11 @@ def fig_mean_size(d: ReportData) -> Figure:
         ax.errorbar(
             fam.values, mean / GF, err / GF, marker="o", capsize=2, label=fam.label(RATE, GAMMA)
         )
-    for fam, law in d.size_exponents:
+    for fam, law, _ in d.size_exponents:
         aa = np.linspace(fam.values.min(), fam.values.max(), 50)
         ax.plot(aa, law.prefactor * aa**law.exponent / GF, "k--", lw=0.8)
     ax.set(xlabel="tracer diameter a [cm]", ylabel="<F> [gf]")
-    ax.legend(fontsize=7, title="dashed: a^p fits", title_fontsize=7)
+    ax.legend(fontsize=7, title="dashed: a^p fits, packings as blocks", title_fontsize=7)
     return fig
 
 

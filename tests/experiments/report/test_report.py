@@ -34,7 +34,7 @@ class TestComparison:
         assert fit.beta_ci[0] < 1.53 < fit.beta_ci[1] and fit.beta_ci[1] - fit.beta_ci[0] < 1
         ((slope, err),) = {(round(s, 6), round(e, 6)) for _, s, e in data.rate_slopes[:1]}
         assert slope == pytest.approx(0.18, abs=max(3 * err, 0.05))
-        assert all(law.exponent == pytest.approx(1.5, abs=0.2) for _, law in data.size_exponents)
+        assert all(law.exponent == pytest.approx(1.5, abs=0.2) for _, law, _ in data.size_exponents)
 
     def test_verdicts_agree_where_the_synthetic_truth_is_the_papers(self, synthetic_sweeps):
         rows = {r.quantity: r for r in comparison(ReportData(load_points(synthetic_sweeps)))}
