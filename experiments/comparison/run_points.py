@@ -40,7 +40,9 @@ class RunPoint:
     record: dict[str, Any]
     path: Path
     transient: float | None
-    _cache: dict[str, Any] = field(default_factory=dict, repr=False)
+    # not an init field, so dataclasses.replace gives the copy its own cache: a copy whose
+    # record changed must not read (or fill) the scene and series of the original
+    _cache: dict[str, Any] = field(default_factory=dict, repr=False, init=False, compare=False)
 
     @property
     def table(self) -> dict[str, dict[str, Any]]:
