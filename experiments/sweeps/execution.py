@@ -57,6 +57,17 @@ class SweepResult:
     wall_time: float
 
 
+def block_order(points: list[Point]) -> list[Point]:
+    """Return the points in the order they are run: replica by replica, each in declaration order.
+
+    A replica is a block: one packing (seed) at every axis value.  Run block by block, a
+    sweep stopped part way holds whole blocks that a paired analysis can use, instead of
+    every replica of the first axis values and none of the last.  The order changes no
+    result: each point's seed is its own.
+    """
+    return sorted(points, key=lambda p: p.replica)
+
+
 def run_sweep(
     sweep: Sweep,
     out: str | Path,
@@ -149,7 +160,7 @@ def _run_locked(
     status = {
         p.id: _status(records.get(p.id), layout.run_file(p.id), retry_failed) for p in sweep.points
     }
-    todo = [p for p in sweep.points if status[p.id] == Status.PENDING]
+    todo = block_order([p for p in sweep.points if status[p.id] == Status.PENDING])
     skipped = len(sweep.points) - len(todo)
     by_id = {p.id: p for p in sweep.points}
     axes = sweep.keys
