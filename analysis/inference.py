@@ -6,8 +6,9 @@ resamples whole seeds (clusters, blocks) with replacement, so its interval carri
 seed-to-seed scatter once and not as if each run brought its own; with a median as the
 statistic it is a robust centre of a heavy-tailed quantity (Delta x_c).  :func:`paired_slope`
 is the common slope of y against x with one intercept per packing (the fixed-effects estimator
-of a blocked design, :class:`Slope`).  :func:`holm` is Holm's step-down correction of several
-p-values, the family-wise rule of the results page.
+of a blocked design, :class:`Slope`); :func:`slope_over_groups` takes the slope packing by
+packing and judges their mean, valid when the packings' responses differ.  :func:`holm` is
+Holm's step-down correction of several p-values, the family-wise rule of the results page.
 """
 
 from __future__ import annotations
@@ -233,6 +234,60 @@ def paired_slope(x: ArrayLike, y: ArrayLike, group: ArrayLike, level: float = 0.
         return Slope(b, math.nan, max(dof, 0), math.nan)
     err = math.sqrt(float(np.sum((yc - b * xc) ** 2)) / dof / sxx)
     return Slope(b, err, dof, float(student_t.ppf(0.5 + level / 2, dof) * err))
+
+
+def slope_over_groups(
+    x: ArrayLike, y: ArrayLike, group: ArrayLike, level: float = 0.95
+) -> tuple[Slope, tuple[float, ...]]:
+    """Fit y = a_g + b_g x in each group, then judge the mean slope over groups.
+
+    Parameters
+    ----------
+    x, y : (n,) array_like
+        Abscissa and ordinate of every run [any units].
+    group : (n,) array_like
+        Label of each run's group (its packing); a group enters with at least 2 distinct x.
+    level : float
+        Confidence level of the half-width [-].
+
+    Returns
+    -------
+    Slope
+        The mean of the groups' least-squares slopes, its standard error over groups and
+        the Student t half-width on groups - 1 dof (NaN error with one group).
+    tuple of float
+        Each entering group's slope, in the order of the sorted labels [unit of y / unit of x].
+
+    Notes
+    -----
+    :func:`paired_slope` assumes one slope shared by every packing, so a packing whose
+    response differs counts as run noise on runs - groups - 1 dof.  Taken packing by
+    packing, the interval holds whether or not the slopes differ between packings (the
+    random-slope reading), on only groups - 1 dof: with 3 packings, t = 4.30.
+
+    Examples
+    --------
+    >>> s, per = slope_over_groups([0, 1, 0, 1, 0, 1], [0, 1, 0, 2, 0, 3], [0, 0, 1, 1, 2, 2])
+    >>> per, s.slope, s.dof
+    ((1.0, 2.0, 3.0), 2.0, 2)
+    """
+    x, y, g = (np.asarray(v) for v in (x, y, group))
+    require(x.shape == y.shape == g.shape and x.ndim == 1, "x, y and group: equal 1-d lengths")
+    per = []
+    for label in np.unique(g):
+        sel = g == label
+        xs, ys = x[sel].astype(float), y[sel].astype(float)
+        if np.unique(xs).size >= 2:
+            xc = xs - xs.mean()
+            per.append(float(np.sum(xc * (ys - ys.mean())) / np.sum(xc * xc)))
+    if not per:
+        raise InputError("slope_over_groups needs x to vary within at least one group")
+    b = float(np.mean(per))
+    if len(per) < 2:
+        return Slope(b, math.nan, 0, math.nan), tuple(per)
+    err = float(np.std(per, ddof=1) / math.sqrt(len(per)))
+    dof = len(per) - 1
+    return Slope(b, err, dof, float(student_t.ppf(0.5 + level / 2, dof) * err)), tuple(per)
 
 
 def holm(pvalues: ArrayLike, alpha: float = 0.05) -> Holm:

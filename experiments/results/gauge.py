@@ -20,10 +20,11 @@ reduces to the ratio peak / v, which is what ``calibrate`` does for a single ser
 
 The module holds the scan's scene keys and event kinds, :class:`GaugeRun` (the numbers of
 one run, :func:`measure`), the fits the verdicts rest on (:func:`stiffness_exponent`, k_eff =
-A k^q over the per-stiffness means; :func:`paired_slope`, the change of a quantity with the
-gauge with one intercept per packing, :class:`Slope`; :func:`blocked_exponent`, that slope for
-ln k_eff), :func:`design_problem` (when the scan cannot separate the gauge stiffness from its
-moving mass or from the sampling), the section's prose and tables, and :func:`section`.
+A k^q over the per-stiffness means; the change of a quantity with the gauge taken packing by
+packing and averaged, :class:`Slope`, :func:`analysis.inference.slope_over_groups`;
+:func:`blocked_exponent`, that slope for ln k_eff), :func:`design_problem` (when the scan
+cannot separate the gauge stiffness from its moving mass or from the sampling), the section's
+prose and tables, and :func:`section`.
 """
 
 from __future__ import annotations
@@ -38,7 +39,7 @@ from scipy.stats import t as student_t
 from analysis import avalanches
 from analysis.errors import InputError
 from analysis.exponents import PowerLawInterval, power_law_interval
-from analysis.inference import Slope, paired_slope
+from analysis.inference import Slope, slope_over_groups
 from analysis.series import GF
 from analysis.stats import mean_sem
 from experiments.comparison.run_points import RunPoint
@@ -214,7 +215,7 @@ def release_range(runs: list[GaugeRun]) -> str:
 
 
 def blocked_exponent(runs: list[GaugeRun], kind: str) -> Slope | None:
-    """Fit k_eff ~ k^q with the packings as blocks: ln k_eff on ln k, one intercept each.
+    """Fit k_eff ~ k^q packing by packing: ln k_eff on ln k in each packing, then the mean.
 
     Parameters
     ----------
@@ -226,25 +227,31 @@ def blocked_exponent(runs: list[GaugeRun], kind: str) -> Slope | None:
     Returns
     -------
     Slope or None
-        The common slope q with its standard error and ``LEVEL`` half-width from the
-        within-packing residuals (:func:`paired_slope`); ``None`` with fewer
-        than 3 runs with that kind of event.
+        The mean of the packings' slopes q with its standard error over packings and
+        ``LEVEL`` half-width on packings - 1 dof (:func:`slope_over_groups`); ``None``
+        with fewer than 3 runs with that kind of event.
 
     Notes
     -----
     The same packings are used at every k, so a packing's offset in ln k_eff is common to
-    its runs; the fixed-effects slope removes it rather than counting it as noise, which the
-    fit through the replica means does (its interval is the scatter of the means about the
-    line, on m - 2 dof).
+    its runs; a slope taken within each packing removes it.  The packings' slopes differ
+    (0.34, 0.005 and 0.61 for the releases of the committed scan; packing x ln k interaction
+    F(2, 6) = 4.1, p = 0.07), so one common slope would count that difference as run noise
+    and give too narrow an interval: the mean over packings is judged on their own scatter.
     """
     good = [r for r in runs if np.isfinite(r.k_eff[kind]) and r.k_eff[kind] > 0]
     if len(good) < 3 or len({r.stiffness for r in good}) < 2:
         return None
-    return paired_slope(
+    return _per_packing(
         np.log([r.stiffness for r in good]),
         np.log([r.k_eff[kind] for r in good]),
         [r.replica for r in good],
     )
+
+
+def _per_packing(x, y, packing) -> Slope:
+    """Return the mean over packings of each packing's slope of y on x (a Slope)."""
+    return slope_over_groups(x, y, packing, LEVEL)[0]
 
 
 def design_problem(runs: list[GaugeRun]) -> str | None:
@@ -409,9 +416,9 @@ def _slope_text(slopes: dict[str, Slope], runs: list[GaugeRun], levels: dict) ->
         )
     lines.append(_duration_line(runs, levels))
     return (
-        "A stiffer gauge should not change the mean drag.  Change with k (common slope "
-        "against ln k with one intercept per packing, so the noise is the run-to-run "
-        f"scatter at fixed packing; within noise = the {100 * LEVEL:.0f}% interval "
+        "A stiffer gauge should not change the mean drag.  Change with k (the slope "
+        "against ln k in each packing, then their mean, judged on the packings' scatter "
+        f"with packings - 1 dof; within noise = the {100 * LEVEL:.0f}% interval "
         "contains 0):\n\n" + "\n".join(line for line in lines if line)
     )
 
@@ -422,7 +429,7 @@ def _duration_line(runs: list[GaugeRun], levels: dict) -> str:
     masses = {r.moving_mass for r in good}
     if len(good) < 3 or len({r.stiffness for r in good}) < 2 or len(masses) != 1:
         return ""
-    s = paired_slope(
+    s = _per_packing(
         np.log([r.stiffness for r in good]),
         np.log([r.release_samples for r in good]),
         [r.replica for r in good],
@@ -442,7 +449,7 @@ def _duration_line(runs: list[GaugeRun], levels: dict) -> str:
     )
     return (
         f"- mean release duration ∝ k^{s.slope:.2f}, {100 * LEVEL:.0f}% [{lo:.2f}, {hi:.2f}] "
-        "(log-log, one intercept per packing; at a fixed moving mass a duration set by the "
+        "(log-log, packing by packing; at a fixed moving mass a duration set by the "
         f"gauge's period goes as k^-0.5, one set by the medium as k^0): {reading}."
     )
 
@@ -450,8 +457,9 @@ def _duration_line(runs: list[GaugeRun], levels: dict) -> str:
 def _criterion() -> str:
     return (
         "Criterion of the verdicts: the paper reads k_eff as the chains' stiffness, which "
-        "cannot depend on the gauge.  q is fitted to every run with one intercept per "
-        "packing (the same packings at every k are blocks, not replicas).  The paper's "
+        "cannot depend on the gauge.  q is fitted packing by packing and averaged, its "
+        "interval from the packings' scatter (the same packings at every k are blocks, not "
+        "replicas, and their responses differ).  The paper's "
         "reading is q = 0: if q's 95% interval excludes 0, k_eff depends on the gauge "
         "(disagree; it follows the gauge when the interval also holds 1, in part when it "
         "excludes 1); if it contains 0 and excludes 1, it is independent of the gauge "
@@ -583,7 +591,7 @@ def section(points: list[RunPoint]) -> Section:
     problem = design_problem(runs)
     rows = tuple(_row(kind, fits[kind], paired[kind], problem, runs) for kind in KINDS)
     slopes = {
-        name: paired_slope(
+        name: _per_packing(
             np.log([r.stiffness for r in runs]),
             [getattr(r, name) for r in runs],
             [r.replica for r in runs],
@@ -684,7 +692,7 @@ def _finding(fit: Slope, series_q: float = math.nan) -> tuple[Verdict, str, str]
     """(verdict, DEM text, interpretation sentence) of the packings-as-blocks fit of q."""
     q = fit.slope
     lo, hi = q - fit.half_width, q + fit.half_width
-    qtext = f"q = {q:.2f}, {100 * LEVEL:.0f}% [{lo:.2f}, {hi:.2f}] (packings as blocks)"
+    qtext = f"q = {q:.2f}, {100 * LEVEL:.0f}% [{lo:.2f}, {hi:.2f}] (packing by packing)"
     kind = follows((lo, hi))
     if kind == "gauge":
         return (
@@ -755,8 +763,8 @@ def _row(
 ) -> Row:
     quantity = f"k_eff from {KIND_LABEL[kind]} against the gauge stiffness k"
     crit = (
-        "Criterion: fit ln k_eff = c_packing + q ln k to every run (one intercept per "
-        f"packing, the packings as blocks); q's {100 * LEVEL:.0f}% Student-t interval "
+        "Criterion: fit ln k_eff = c + q ln k in each packing and average q over the "
+        f"packings (blocks); q's {100 * LEVEL:.0f}% Student-t interval on packings - 1 dof "
         "excluding 0 = depends on the gauge (disagree with the paper's reading; following it "
         "when the interval holds 1), containing 0 and not 1 = independent of the gauge "
         "(agree), containing both = inconclusive; "
@@ -774,7 +782,7 @@ def _row(
             PAPER_CLAIM,
             f"{problem.split(':')[0]}: q = {paired.slope:.2f}, {100 * LEVEL:.0f}% "
             f"[{paired.slope - paired.half_width:.2f}, {paired.slope + paired.half_width:.2f}]"
-            " (packings as blocks), not judged",
+            " (packing by packing), not judged",
             Verdict.INCONCLUSIVE,
             f"Not judged: {problem}.  {SEPARATED}  {crit}",
             p,
@@ -815,8 +823,8 @@ def _fit_text(
     if problem:
         caveat += f"  **Not judged**: {problem}.  {SEPARATED}"
     return (
-        "Fit k_eff = A k^q, through the replica means (the figure's line) and with one "
-        "intercept per packing (the verdict's):\n\n" + "\n".join(lines) + "\n\n" + caveat
+        "Fit k_eff = A k^q, through the replica means (the figure's line) and packing by "
+        "packing (the verdict's):\n\n" + "\n".join(lines) + "\n\n" + caveat
     )
 
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from analysis.errors import InputError
-from analysis.inference import cluster_bootstrap, holm, paired_slope
+from analysis.inference import cluster_bootstrap, holm, paired_slope, slope_over_groups
 
 
 class TestClusterBootstrap:
@@ -116,3 +116,30 @@ class TestPairedSlope:
             for _ in range(400)
         ]
         assert np.mean(hits) >= 0.95 - 3 * 0.011
+
+
+class TestSlopeOverGroups:
+    def test_differing_packings_widen_the_interval(self):
+        # three packings with exact slopes 0.0, 0.3 and 0.6 (no run noise): the mean is 0.3,
+        # its standard error the slopes' sd / sqrt(3) = 0.3 / sqrt(3), t(2) = 4.303 makes the
+        # half-width 0.745, so 0 lies inside; one common slope instead sees the differences
+        # as residual noise on 9 - 3 - 1 = 5 dof and excludes 0 -- the case of the gauge scan
+        x = np.tile([0.0, 1.0, 2.0], 3)
+        b = np.repeat([0.0, 0.3, 0.6], 3)
+        g = np.repeat([0, 1, 2], 3)
+        s, per = slope_over_groups(x, b * x, g)
+        assert per == pytest.approx((0.0, 0.3, 0.6), abs=1e-12)
+        assert s.slope == pytest.approx(0.3) and s.dof == 2
+        assert s.err == pytest.approx(0.3 / math.sqrt(3), rel=1e-12)
+        assert s.half_width == pytest.approx(4.302653 * 0.3 / math.sqrt(3), rel=1e-6)
+        assert s.within_noise
+        common = paired_slope(x, b * x, g)
+        assert common.slope == pytest.approx(0.3) and not common.within_noise
+
+    def test_a_group_with_one_x_is_left_out_and_one_group_has_no_error(self):
+        s, per = slope_over_groups([0.0, 1.0, 5.0], [0.0, 2.0, 9.0], ["a", "a", "b"])
+        assert per == (2.0,) and s.slope == 2.0 and math.isnan(s.err) and s.dof == 0
+
+    def test_no_group_with_two_x_is_refused(self):
+        with pytest.raises(InputError, match="x to vary within at least one group"):
+            slope_over_groups([0.0, 1.0], [0.0, 1.0], ["a", "b"])

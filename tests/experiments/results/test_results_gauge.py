@@ -87,13 +87,14 @@ def gauge_points(
 @pytest.fixture(scope="module")
 def following_points(tmp_path_factory):
     """K = 0.1 k: k_eff follows the gauge; <F> grows with k (the ramps are taller)."""
-    return gauge_points(tmp_path_factory.mktemp("following"), lambda k: 0.1 * k)
+    # 3 packings: the verdict's interval is on packings - 1 dof (t = 4.30 with 3; 12.7 with 2)
+    return gauge_points(tmp_path_factory.mktemp("following"), lambda k: 0.1 * k, replicas=3)
 
 
 @pytest.fixture(scope="module")
 def fixed_points(tmp_path_factory):
     """K = 80 N/m at every k: k_eff independent of the gauge, and <F> too."""
-    return gauge_points(tmp_path_factory.mktemp("fixed"), lambda k: 80.0)
+    return gauge_points(tmp_path_factory.mktemp("fixed"), lambda k: 80.0, replicas=3)
 
 
 class TestKEffOf:
@@ -150,7 +151,9 @@ class TestSection:
 
     def test_k_eff_partly_following_k_disagrees_with_the_papers_q_0(self, tmp_path):
         # K = 3 k^0.5: the truth q = 0.5 excludes both 0 (the paper's reading) and 1; with
-        # 3 packings x 4 stiffnesses and the 10 % run scatter the interval is ~+-0.1 wide, so
+        # 3 packings x 4 stiffnesses and the 10 % run scatter each packing's slope scatters by
+        # ~0.1 / sqrt(sum (ln k - mean)^2 = 2.4) = 0.065, their mean by 0.037, and t(2) = 4.30
+        # makes the interval ~+-0.16 wide, so
         # the verdict must be disagree (null q = 0 rejected) with "in part", and the series
         # prediction q = k_eff/k (~0.03-0.1 here) must be excluded
         pts = gauge_points(tmp_path, lambda k: 3.0 * k**0.5, replicas=3)
@@ -172,8 +175,8 @@ class TestSection:
         assert "**Not judged**" in sec.body
 
     def test_blocked_exponent_removes_the_packing_offsets(self):
-        # Two packings offset by a factor e in k_eff, both exactly k^0.5: the fixed-effects
-        # slope is 0.5 with zero residual, whatever the offsets.
+        # Two packings offset by a factor e in k_eff, both exactly k^0.5: each packing's
+        # slope is 0.5, so their mean is 0.5 with zero scatter, whatever the offsets.
         runs = [
             rg.GaugeRun("p", r, k, {"release": c * k**0.5, "buildup": c * k**0.5}, 1, 1, 1, 7)
             for r, c in ((0, 1.0), (1, math.e))
