@@ -466,22 +466,33 @@ def ageing_section(paths: list[Path]) -> Section:
     n = len(findings)
     flat = sum(a and b for a, b, _, _ in findings)
     excluded = sum(c and d for _, _, c, d in findings)
-    # every hold starts from the same state, so the spread over the holds is the change itself
-    spread = max(float(max(np.ptp(r.peak), np.ptp(r.held)) / r.steady) for _, r, _ in results)
-    coarse = (
-        "; in the others the noise (the window maxima's spread) is too coarse to exclude it at "
-        "2 noise, though the holds agree far closer than that.  "
-    )
+    # every hold restarts from the same sheared state of a deterministic code: the holds are a
+    # paired comparison with no sampling noise between them, so their spread is the yardstick
+    spreads = [float(max(np.ptp(r.peak), np.ptp(r.held)) / r.steady) for _, r, _ in results]
+    paired_out = 0
+    for (_, r, _), sp in zip(results, spreads, strict=True):
+        predicted = -PAPER_RATE_PER_DECADE * r.steady * r.decades  # [N]
+        paired_out += all(
+            abs(change - predicted) > 2 * sp * r.steady
+            for change in (r.change, r.relaxation_change)
+        )
+    drops = ", ".join(f"{(r.stopped - r.held[0]) / r.steady:.2f}" for _, r, _ in results)
+    shortest = min(float(r.hold[0]) for _, r, _ in results)
     summary = (
-        f"**{flat} of {n} packings flat** (peak and held force each within 2 noise over the "
-        f"holds; the largest difference between two holds of one packing is {spread:.1e} "
-        f"<F>); the paper's relaxation (both falling by {PAPER_RATE_PER_DECADE:.2f} <F> per "
-        f"decade) is excluded beyond 2 noise in {excluded} of {n}"
-        + (coarse if excluded < n else ".  ")
+        f"**{flat} of {n} packings flat**: the holds of one packing agree to {max(spreads):.1e} "
+        "<F> at most (peak and held force), and every hold restarts from the same sheared "
+        "state, so that spread is the comparison's own noise.  Against it the paper's "
+        f"relaxation (both falling by {PAPER_RATE_PER_DECADE:.2f} <F> per decade) is "
+        f"excluded in {paired_out} of {n}.  Against the spread of the force maxima in the "
+        "steady slide (a yardstick for states that differ, which these do not) it is "
+        f"excluded beyond 2 noise in {excluded} of {n}.  The force does relax at rest, "
+        f"fast: from the plate's stop to the end of the shortest hold ({shortest:g} s) it "
+        f"falls by {drops} <F>, a drop the protocol does not resolve in t_w.  "
         + (
-            "The DEM's network neither ages nor relaxes at rest: the mechanism the paper "
-            "proposes for its rate growth is absent from the DEM -- the measured cause of the "
-            "rate row's disagreement."
+            f"Between {shortest:g} s and {max(float(r.hold[-1]) for _, r, _ in results):g} s "
+            "of rest the DEM's network neither ages nor relaxes: the slow relaxation the "
+            "paper proposes for its rate growth is absent from the DEM -- the measured cause "
+            "of the rate row's disagreement."
             if flat == n
             else "The holds do not all agree with a network without time dependence: see the table."
         )

@@ -119,9 +119,12 @@ def test_a_flat_network_excludes_the_papers_relaxation(tmp_path):
         for k in (1, 2)
     ]
     sec = causes.ageing_section(paths)
-    assert (
-        "**2 of 2 packings flat**" in sec.body and "excluded beyond 2 noise in 2 of 2" in sec.body
-    )
+    assert "**2 of 2 packings flat**" in sec.body
+    # the holds' own spread (1e-4 <F>) is the paired yardstick: -0.54 <F> is excluded, and
+    # also beyond 2 window-maxima noise (0.1 <F>)
+    assert "is excluded in 2 of 2" in sec.body and "beyond 2 noise in 2 of 2" in sec.body
+    # the fast drop before the first hold: stopped at 1.0 <F>, held 0.9 <F> after 0.3 s
+    assert "(0.3 s) it falls by 0.10, 0.10 <F>" in sec.body
     assert "absent from the DEM" in sec.body and [s for s, _ in sec.figures] == ["ageing"]
 
 
@@ -129,7 +132,9 @@ def test_a_relaxing_network_is_not_called_flat(tmp_path):
     # the paper's mechanism planted: both fall 0.18 <F> per decade
     drop = 1 - 0.18 * np.log10(np.array([0.3, 3.0, 30.0, 300.0]) / 0.3)
     sec = causes.ageing_section([_shs(tmp_path / "r.json", 1.2 * drop, 0.9 * drop)])
-    assert "**0 of 1 packings flat**" in sec.body and "in 0 of 1" in sec.body
+    # the planted change is the paper's: neither yardstick can exclude it
+    assert "**0 of 1 packings flat**" in sec.body and "is excluded in 0 of 1" in sec.body
+    assert "beyond 2 noise in 0 of 1" in sec.body
 
 
 def test_a_file_that_is_not_a_result_is_refused(tmp_path):
