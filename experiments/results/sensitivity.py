@@ -4,8 +4,9 @@ The paper-cell accuracy study and ingredient table (``dragcell accuracy scenes/p
 --design paper`` / ``--design ingredients``, docs/accuracy.md, docs/ingredients.md) judge each
 setting's paired bias on the page's observables against one run's noise (``{obs}_ok`` in their
 CSV tables).  :func:`annotate` adds to each verdict row of the page the settings and
-ingredients whose bias on the observables that row rests on is beyond that noise, or says
-that none of those tested is.  The tables are read from ``RUNS/studies/NAME.csv`` (NAME the
+ingredients whose bias on the observables that row rests on is not shown within that noise
+(the studies' flag: a bias beyond it, or one too uncertain to place below it), or says that
+none of those tested is flagged.  The tables are read from ``RUNS/studies/NAME.csv`` (NAME the
 study: ``accuracy``, ``ingredients``) by :func:`read_studies`; without them a row is left as
 it is.  :data:`OBSERVABLES` maps a row to its observables by the start of its quantity.
 """
@@ -100,7 +101,7 @@ def sensitivity_text(quantity: str, studies: list[Study]) -> str:
     >>> s = Study("ingredients", {"default": frozenset(), "no_pin": frozenset({"mean"})},
     ...           frozenset({"mean", "std"}))
     >>> print(sensitivity_text("exponent p of <F> ~ a^p", [s]))
-    Beyond one run's noise on <F> [mN]: ingredients: no_pin.
+    Not shown within one run's noise on <F> [mN]: ingredients: no_pin.
     >>> sensitivity_text("spectral exponent (log-log slope)", [s])
     ''
     """
@@ -118,8 +119,11 @@ def sensitivity_text(quantity: str, studies: list[Study]) -> str:
         return ""
     names = ", ".join(TITLES.get(k, k) for k in wanted)
     if not parts:
-        return f"No tested setting or ingredient moves {names} beyond one run's noise."
-    return f"Beyond one run's noise on {names}: " + "; ".join(parts) + "."
+        return (
+            f"No tested setting or ingredient is flagged on {names} (each within one run's "
+            "noise, or a bias too small to resolve)."
+        )
+    return f"Not shown within one run's noise on {names}: " + "; ".join(parts) + "."
 
 
 def annotate(rows: list[Row], studies: list[Study]) -> list[Row]:

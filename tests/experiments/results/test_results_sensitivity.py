@@ -42,16 +42,17 @@ def studies(tmp_path):
 def test_a_row_lists_exactly_the_settings_beyond_noise_on_its_observables(studies):
     # k_eff rests on ln_k_eff: only iterations5 moves it; <F> rows on mean: only no_pin
     assert sensitivity_text("k_eff from releases (force drops)", studies) == (
-        "Beyond one run's noise on ln k_eff: accuracy: iterations5."
+        "Not shown within one run's noise on ln k_eff: accuracy: iterations5."
     )
     assert sensitivity_text("exponent p of <F> ~ a^p", studies) == (
-        "Beyond one run's noise on <F> [mN]: ingredients: no_pin."
+        "Not shown within one run's noise on <F> [mN]: ingredients: no_pin."
     )
 
 
 def test_a_row_no_setting_moves_says_so_and_an_untested_one_is_left_alone(studies):
     assert sensitivity_text("spectral exponent (log-log slope)", studies) == (
-        "No tested setting or ingredient moves exponent beyond one run's noise."
+        "No tested setting or ingredient is flagged on exponent (each within one run's "
+        "noise, or a bias too small to resolve)."
     )
     # tail CV is not in these tables: nothing is said rather than a false "none"
     assert sensitivity_text("tail of P(F/<F>)", studies) == ""
@@ -64,7 +65,10 @@ def test_annotate_appends_to_the_note_and_leaves_the_rest(studies):
         Row("tail of P(F/<F>)", "p", "d", Verdict.AGREE, "criterion."),
     ]
     out = annotate(rows, studies)
-    assert out[0].note == "criterion.  Beyond one run's noise on ln k_eff: accuracy: iterations5."
+    assert (
+        out[0].note
+        == "criterion.  Not shown within one run's noise on ln k_eff: accuracy: iterations5."
+    )
     assert out[1] == rows[1] and annotate(rows, []) == rows
 
 
