@@ -84,9 +84,40 @@ def section(points: list[RunPoint]) -> Section:
     )
     return Section(
         TITLE,
-        "\n\n".join([head, _table(lv), finding(lv, transient)]),
+        "\n\n".join([head, _table(lv), finding(lv, transient), f"Per window: `{WINDOWS_CSV}`."]),
         (("run_length", _figure(lv, transient)),),
+        tables=((WINDOWS_CSV, windows_csv(lv, done, transient)),),
     )
+
+
+#: The table of every run's window means, written beside the page.
+WINDOWS_CSV = "long_runs-windows.csv"
+
+
+def windows_csv(lv: Levelling, done: list[RunPoint], transient: float) -> str:
+    """Return every run's <F> per window as CSV, its units and the scene in the header.
+
+    One row per (run, window): the point, its seed, the window's start and end of drive [cm]
+    and its <F> [gf], so the levelling can be re-derived from the committed table.
+    """
+    sc = done[0].scene
+    lines = [
+        "# <F> of each long run in windows of drive (experiments.results.long_runs, "
+        "dragcell results).",
+        f"# Units: drive in cm, force in gf (1 gf = {GF:g} N).  Scene: gamma = "
+        f"{sc.disks.packing_fraction:g}, a = {100 * sc.tracer.diameter:g} cm, mu_b = "
+        f"{sc.friction.substrate:g}, {1e3 * sc.drive.frequency:g} mHz; start-up "
+        f"{100 * transient:.3g} cm; window {100 * lv.window:g} cm; level from "
+        f"{100 * lv.level_from:.3g} cm.",
+        "point,seed,start_cm,end_cm,mean_gf",
+    ]
+    for i, p in enumerate(done):
+        for j, start in enumerate(lv.starts):
+            lines.append(
+                f"{p.id},{p.scene.run.seed},{100 * start:.6g},{100 * (start + lv.window):.6g},"
+                f"{lv.means[i, j] / GF:.6g}"
+            )
+    return "\n".join(lines) + "\n"
 
 
 def finding(lv: Levelling, transient: float) -> str:

@@ -68,3 +68,24 @@ def test_fewer_than_two_runs_is_not_measured(tmp_path):
     sec = long_runs.section(pts)
     assert sec.body.startswith("Not measured yet (1 of 1 points finished)")
     assert long_runs.section([]).body.startswith("Not measured yet (sweep long_runs not run yet)")
+
+
+def test_the_window_table_holds_each_runs_window_means(tmp_path):
+    # the committed CSV must let a reader re-derive the levelling: each row's <F> is the mean
+    # of that run's samples in its window, in gf (checked against the series directly)
+    points = long_points(tmp_path, lambda x: 0 * x, runs=2)
+    ((name, text),) = long_runs.section(points).tables
+    assert name == "long_runs-windows.csv" and "force in gf" in text
+    rows = [line.split(",") for line in text.splitlines() if not line.startswith("#")][1:]
+    s = points[1].series()
+    x = s.speed * s.time
+    mine = [r for r in rows if r[0] == points[1].id]
+    assert len(mine) == int((x[-1] - x[0]) // 0.1)  # whole 10 cm windows from the start-up on
+    for j, (_, _, start, end, mean) in enumerate(mine):
+        # window edges fall on samples here, so the window is rebuilt as the section builds it
+        lo = x[0] + 0.1 * j
+        assert float(start) == pytest.approx(100 * lo) and float(end) == pytest.approx(
+            100 * lo + 10
+        )
+        sel = (x >= lo) & (x < lo + 0.1)
+        assert float(mean) == pytest.approx(s.force[sel].mean() / 9.80665e-3, rel=1e-5)
