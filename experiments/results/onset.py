@@ -491,8 +491,18 @@ def _body(a: OnsetAnalysis, b: BlockedRuns, runs: PackingRuns, rows) -> list[str
         f"{v:+.3f} ± {b.factor_se.get(lv, np.nan):.3f}"
         for lv, v in b.factor_effect.items()
     )
+    grid = np.unique(np.round(runs.gamma[runs.gamma <= GAMMA_MAX], 9))
+    # a resampled gamma_c below the second-lowest gamma has no packing between it and the
+    # edge to place it by: an interval reaching there is a bound from above, not a range
+    first_step = grid[1] if grid.size > 1 else grid[0]
+    boot_gc = (
+        f"gamma_c <= {a.boot_gamma_c[1]:.3f} (97.5 %, one-sided: the lower end "
+        f"{a.boot_gamma_c[0]:.3f} is within the first grid step, below γ = {first_step:g})"
+        if np.isfinite(a.boot_gamma_c[0]) and a.boot_gamma_c[0] < first_step
+        else f"gamma_c [{a.boot_gamma_c[0]:.3f}, {a.boot_gamma_c[1]:.3f}]"
+    )
     boot = (
-        f"gamma_c [{a.boot_gamma_c[0]:.3f}, {a.boot_gamma_c[1]:.3f}], beta "
+        f"{boot_gc}, beta "
         f"[{a.boot_beta[0]:.2f}, {a.boot_beta[1]:.2f}]; {a.boot_edge_fraction:.0%} of the "
         "resamples put gamma_c at or below the lowest γ"
         if np.isfinite(a.boot_gamma_c[0])
@@ -509,6 +519,7 @@ def _body(a: OnsetAnalysis, b: BlockedRuns, runs: PackingRuns, rows) -> list[str
         ["claim", "paper", "DEM", "verdict", "criterion / note"],
         [[r.quantity, r.paper, r.dem, f"**{r.verdict}**", r.note] for r in rows],
     )
+    form = next((str(r.verdict) for r in rows if r.quantity == FORM), "not judged")
     return [
         f"Runs: {sweeps}; {runs.n} runs in all, {int(np.sum(runs.gamma <= GAMMA_MAX))} of them "
         f"at γ <= {GAMMA_MAX} (the paper's range, 0.561 .. 0.761, and the DEM's 0.78).  "
@@ -527,7 +538,9 @@ def _body(a: OnsetAnalysis, b: BlockedRuns, runs: PackingRuns, rows) -> list[str
         "that resamples whole seeds is the second judge: a verdict on γ_c or β stands where "
         "both say it.",
         laws,
-        f"**Verdict: {a.verdict}.**  Transition against smooth: {a.preference} "
+        f"**Full range ({grid[0]:g}-{grid[-1]:g}): {a.verdict}**; the claims below also "
+        f"ask the pre-stated refits, and read the form as **{form}**.  Transition against "
+        f"smooth: {a.preference} "
         f"(ΔAICc = {a.transition_delta:+.1f}, decisive beyond {4:g}); the onset of the "
         f"{a.law}: gamma_c {a.gamma_c.text()}, beta {a.beta.text(2)} "
         f"(paper: 0.645 and 1.53).  Seed bootstrap: {boot}.",

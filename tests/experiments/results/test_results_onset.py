@@ -69,6 +69,9 @@ def test_the_paper_law_is_found_with_gamma_c_beta_and_a_floor_below_it():
     assert r["form of <F>(γ)"].verdict == "agree"
     assert r["<F> close to zero below γ_c"].verdict == "agree"
     assert sec.figures[0][0] == "onset"
+    # the headline is the full range's fit and names the robust verdict the claims give
+    assert "**Full range (0.5-0.78): transition**" in sec.body
+    assert "read the form as **agree**" in sec.body
     # the page's other claims take r from the same analysis (reused, not refitted): gamma_c
     # within the profile interval's ~0.01 of the truth, beta's interval over 1.53
     ref = reference(pts)
@@ -97,6 +100,8 @@ def test_an_onset_below_the_grid_is_a_bound():
     gc = rows(sec)["critical packing fraction γ_c"]
     assert gc.dem.startswith("<= ")
     assert gc.verdict != "agree"
+    # the seed bootstrap piles at the edge too: a bound from above, never [0.56.., x]
+    assert "Seed bootstrap: gamma_c <= " in sec.body and "one-sided" in sec.body
 
 
 def test_two_frictions_are_one_experiment_and_the_jam_is_its_own_row():
