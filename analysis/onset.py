@@ -36,6 +36,7 @@ exponential".
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -653,6 +654,174 @@ def _reseat(start, idx, value):
 
 
 @dataclass(frozen=True)
+class Ranking:
+    """Every candidate law fitted to one range of packings, and transition against smooth.
+
+    Attributes
+    ----------
+    fits : tuple of LawFit
+        Every law of ``SMOOTH`` and ``TRANSITION``, best (smallest AICc) first.
+    smooth, transition : str
+        The best smooth and the best transition law by AICc.
+    transition_delta : float
+        AICc of the best smooth law minus that of the best transition law [-]; > 0 favours
+        a transition.
+    preference : str
+        ``"transition"`` or ``"smooth"`` where ``|transition_delta| > DECISIVE_DELTA``, else
+        ``"inconclusive"``.
+    lowest : float
+        Lowest gamma of the range [-].
+    """
+
+    fits: tuple[LawFit, ...]
+    smooth: str
+    transition: str
+    transition_delta: float
+    preference: str
+    lowest: float
+
+    def fit(self, law: str) -> LawFit:
+        """Return the fit of ``law``."""
+        return next(f for f in self.fits if f.law == law)
+
+
+def rank_laws(runs: BlockedRuns) -> Ranking:
+    """Fit every candidate law, rank them by AICc and prefer transition or smooth.
+
+    This is the model comparison of :func:`onset_analysis` without its profiles and
+    bootstrap: the cheap part, which the pre-stated refits (:func:`form_verdict`) and the
+    power of a design (:mod:`analysis.design`) repeat.
+
+    Parameters
+    ----------
+    runs : BlockedRuns
+        Packings from :func:`blocked_runs`.
+
+    Returns
+    -------
+    Ranking
+    """
+    for law in (*SMOOTH, *TRANSITION):
+        _check(runs, law)
+    prob = _Problem(runs)
+    fits = tuple(sorted((prob.fit(law) for law in (*SMOOTH, *TRANSITION)), key=lambda f: f.aicc))
+    best_s = min((f for f in fits if f.law in SMOOTH), key=lambda f: f.aicc)
+    best_t = min((f for f in fits if f.law in TRANSITION), key=lambda f: f.aicc)
+    delta = best_s.aicc - best_t.aicc
+    preference = (
+        "transition"
+        if delta > DECISIVE_DELTA
+        else "smooth"
+        if delta < -DECISIVE_DELTA
+        else "inconclusive"
+    )
+    return Ranking(fits, best_s.law, best_t.law, float(delta), preference, float(runs.gamma.min()))
+
+
+#: Lowest gamma of the pre-stated refits: a verdict on the form of <F>(gamma) stands only if
+#: the data cut below each of them say the same (the answer must not hang on where the sweep
+#: started; 0.56 is where the paper's own data start).
+ROBUST_LOWEST = (0.46, 0.50, 0.56)
+
+
+def enough(runs: BlockedRuns) -> str | None:
+    """Return why the packings are too few to decide the onset, or None.
+
+    A decision needs at least 7 distinct gamma and 12 packings (the richest law has 4
+    parameters besides the seeds' and the variance; a refit below that is not made).
+    """
+    distinct = np.unique(runs.gamma).size
+    if distinct < 7 or runs.n < 12:
+        return f"needs >= 7 packing fractions (has {distinct}) and >= 12 packings (has {runs.n})"
+    return None
+
+
+def refit_ranges(
+    runs: BlockedRuns, lowest: tuple[float, ...] = ROBUST_LOWEST
+) -> list[tuple[float, BlockedRuns]]:
+    """Return the packings cut below each ``lowest`` gamma, where such a refit is made.
+
+    A cut is made only above the data's lowest gamma and where what remains is
+    :func:`enough`; the results page and the plan both refit exactly these.
+    """
+    g_min = float(runs.gamma.min())
+    cuts = [(g0, runs.select(runs.gamma >= g0 - 1e-9)) for g0 in lowest if g0 > g_min]
+    return [(g0, cut) for g0, cut in cuts if enough(cut) is None]
+
+
+def robust_preference(full: str, refits: Sequence[str]) -> str:
+    """Return the form verdict: the full range's preference where every refit says the same.
+
+    Parameters
+    ----------
+    full : str
+        :attr:`Ranking.preference` on the full range.
+    refits : sequence of str
+        The preference on each range of :func:`refit_ranges`.
+
+    Returns
+    -------
+    str
+        ``"transition"`` or ``"smooth"`` (decisive on the full range and in every refit), else
+        ``"inconclusive"``.
+
+    Examples
+    --------
+    >>> robust_preference("transition", ["transition", "transition"])
+    'transition'
+    >>> robust_preference("smooth", ["smooth", "transition"])
+    'inconclusive'
+    """
+    if full not in ("transition", "smooth"):
+        return "inconclusive"
+    return full if all(r == full for r in refits) else "inconclusive"
+
+
+@dataclass(frozen=True)
+class FormVerdict:
+    """Transition against smooth on the full range and on each pre-stated refit.
+
+    Attributes
+    ----------
+    full : Ranking
+        The full range.
+    refits : tuple of (float, Ranking)
+        Lowest gamma [-] and ranking of each refit of :func:`refit_ranges`.
+    verdict : str
+        :func:`robust_preference` of them: ``"transition"``, ``"smooth"`` or
+        ``"inconclusive"``.
+    """
+
+    full: Ranking
+    refits: tuple[tuple[float, Ranking], ...]
+    verdict: str
+
+
+def form_verdict(
+    runs: BlockedRuns, *, lowest: tuple[float, ...] = ROBUST_LOWEST, full: Ranking | None = None
+) -> FormVerdict:
+    """Decide transition against smooth as the results page does, refits included.
+
+    Parameters
+    ----------
+    runs : BlockedRuns
+        Packings from :func:`blocked_runs` (the full range).
+    lowest : tuple of float
+        Lowest gamma of the pre-stated refits [-].
+    full : Ranking, optional
+        :func:`rank_laws` of ``runs``, if already computed.
+
+    Returns
+    -------
+    FormVerdict
+    """
+    full = full or rank_laws(runs)
+    refits = tuple((g0, rank_laws(cut)) for g0, cut in refit_ranges(runs, lowest))
+    verdict = robust_preference(full.preference, [r.preference for _, r in refits])
+    return FormVerdict(full, refits, verdict)
+
+
+@dataclass(frozen=True)
 class OnsetAnalysis:
     """The candidate laws of <F>(gamma) over every packing, ranked, with the onset decided.
 
@@ -752,20 +921,9 @@ def onset_analysis(
     ('transition', True)
     """
     require(n_boot == 0 or n_boot >= 40, f"n_boot = {n_boot}: 0 (none) or >= 40 resamples")
-    for law in (*SMOOTH, *TRANSITION):
-        _check(runs, law)
-    prob = _Problem(runs)
-    fits = tuple(sorted((prob.fit(law) for law in (*SMOOTH, *TRANSITION)), key=lambda f: f.aicc))
-    best_s = min((f for f in fits if f.law in SMOOTH), key=lambda f: f.aicc)
-    best_t = min((f for f in fits if f.law in TRANSITION), key=lambda f: f.aicc)
-    delta = best_s.aicc - best_t.aicc
-    preference = (
-        "transition"
-        if delta > DECISIVE_DELTA
-        else "smooth"
-        if delta < -DECISIVE_DELTA
-        else "inconclusive"
-    )
+    ranked = rank_laws(runs)
+    fits, delta, preference = ranked.fits, ranked.transition_delta, ranked.preference
+    best_t = ranked.fit(ranked.transition)
     gc = profile(runs, best_t.law, "gamma_c", points=points, fit=best_t)
     beta = profile(runs, best_t.law, "beta", points=points, fit=best_t)
     if preference == "smooth":

@@ -26,14 +26,18 @@ from analysis.onset import (
     MIN_BOOT_BLOCKS,
     PAPER_LAW,
     PARAMS,
+    ROBUST_LOWEST,
     SMOOTH,
     TRANSITION,
     BlockedRuns,
     OnsetAnalysis,
     blocked_runs,
+    enough,
     law_log_force,
     onset_analysis,
     profile,
+    refit_ranges,
+    robust_preference,
 )
 from analysis.series import GF
 from experiments.comparison.families import Onset
@@ -215,19 +219,6 @@ def packings(runs: PackingRuns) -> BlockedRuns:
     return blocked_runs(
         runs.gamma[inside], runs.force[inside], runs.seed[inside], runs.mu_b[inside].astype(str)
     )
-
-
-def enough(blocks: BlockedRuns) -> str | None:
-    """Return why the packings are too few to decide the onset, or None."""
-    distinct = np.unique(blocks.gamma).size
-    if distinct < 7 or blocks.n < 12:
-        return f"needs >= 7 packing fractions <= {GAMMA_MAX} (has {distinct})"
-    return None
-
-
-#: Lowest gamma of the refits that show how the onset moves with the fit range (the answer
-#: must not hang on where the sweep started; 0.56 is where the paper's own data start).
-ROBUST_LOWEST = (0.46, 0.50, 0.56)
 
 
 def onset_section(
@@ -571,13 +562,12 @@ def _branch(a: OnsetAnalysis, blocks: BlockedRuns, lowest: tuple[float, ...]) ->
 def _refits(
     a: OnsetAnalysis, blocks: BlockedRuns, lowest: tuple[float, ...]
 ) -> list[tuple[float, OnsetAnalysis]]:
-    """Return the analysis refitted with the packings below each ``lowest`` gamma left out."""
-    out = []
-    for g0 in lowest:
-        cut = blocks.select(blocks.gamma >= g0 - 1e-9)
-        if g0 > a.gamma_range[0] and enough(cut) is None:
-            out.append((g0, onset_analysis(cut, n_boot=0)))
-    return out
+    """Return the analysis refitted with the packings below each ``lowest`` gamma left out.
+
+    The ranges are :func:`analysis.onset.refit_ranges`'s, the ones the plan of a sweep
+    (:mod:`analysis.design`) refits too.
+    """
+    return [(g0, onset_analysis(cut, n_boot=0)) for g0, cut in refit_ranges(blocks, lowest)]
 
 
 def _robust(row: Row, name: str, refits: list[tuple[float, OnsetAnalysis]]) -> Row:
@@ -616,11 +606,12 @@ def _robust_form(row: Row, refits: list[tuple[float, OnsetAnalysis]]) -> Row:
     if row.verdict not in (Verdict.AGREE, Verdict.DISAGREE):
         return row
     side = "transition" if row.verdict == Verdict.AGREE else "smooth"
-    flips = [f"from {g0:.2f}: {r.preference}" for g0, r in refits if r.preference != side]
-    if not flips:
+    # the rule is analysis.onset's, which the plan of a sweep applies to synthetic sweeps
+    if robust_preference(side, [r.preference for _, r in refits]) == side:
         ranges = ", ".join(f"{g0:.2f}" for g0, _ in refits)
         tail = f"; the same in every refit from a lowest γ of {ranges}" if refits else ""
         return replace(row, note=row.note + tail)
+    flips = [f"from {g0:.2f}: {r.preference}" for g0, r in refits if r.preference != side]
     why = f"{row.verdict} on the full range, reversed by the refit " + "; ".join(flips)
     return replace(row, verdict=Verdict.INCONCLUSIVE, note=f"{why}; {row.note}")
 
