@@ -11,11 +11,15 @@ split per gamma and the onset of strong chains spanning to a ring, gamma_p, besi
 (``experiments.results.causes``, ``analysis.percolation``).
 
 ``dragcell plan PILOT [PILOT ...] --design SWEEP.toml --seeds 3 5 10`` reads the finished
-points of pilot sweeps (summary tables or sweep directories), fits the law of <F>(gamma) with
+points of pilot sweeps (summary tables or sweep directories), fits the laws of <F>(gamma) with
 the seeds as blocks and measures the scatter, simulates the candidate sweep file at each number
-of seeds and prints, per design, the expected 95 % half-widths on gamma_c and beta, how often
-the verdict would be "transition", and the cost in core-hours (``experiments.plan``). With
-``--top-up`` the design's seeds are new seeds added to the pilot's runs, analysed with them.
+of seeds under two truths (the pilot's best transition law and its best smooth law) and prints,
+per design, how often the results page's verdict on transition against smooth would be
+"transition", "smooth" or inconclusive under each, the expected 95 % half-widths on gamma_c
+and beta, and the cost in core-hours (``experiments.plan``). With ``--top-up`` the design's
+runs are added to the pilot's and analysed with them; a (gamma, seed) the pilot has run is
+reused and not costed, and ``--seeds 0`` is the pilot as it is.  ``--set`` changes the design's
+scene (``--set run.displacement_cm=83.5``: longer runs).
 """
 
 from __future__ import annotations
@@ -64,8 +68,10 @@ def register(subparsers) -> None:
         "plan",
         help="predict what a packing sweep will decide, and its cost, from a pilot",
         description="Fit a pilot packing sweep (seeds as blocks), measure its scatter, and "
-        "simulate a candidate sweep file at several numbers of seeds: the expected 95%% "
-        "intervals on gamma_c and beta, the share of 'transition' verdicts, the core-hours.",
+        "simulate a candidate sweep file at several numbers of seeds, drawn from the pilot's "
+        "best transition law and from its best smooth law: how often the verdict on "
+        "transition against smooth (the results page's, refits included) is decisive each "
+        "way, the expected 95%% intervals on gamma_c and beta, the core-hours.",
     )
     p.add_argument("pilot", nargs="+", type=Path, help="summary.csv files or sweep directories")
     p.add_argument("--design", type=Path, required=True, help="the candidate sweep TOML file")
@@ -73,13 +79,26 @@ def register(subparsers) -> None:
         "--seeds", type=int, nargs="+", default=[3, 5, 10], help="seeds per gamma to try"
     )
     p.add_argument(
-        "--n-sim", type=int, default=50, help="synthetic sweeps per design, >= 10 (default 50)"
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a scene key of the design for every point (as dragcell sweep --set)",
+    )
+    p.add_argument(
+        "--n-sim",
+        type=int,
+        default=100,
+        help="synthetic sweeps per design and truth, >= 10 (default 100: fractions to "
+        "+-5 %% or better, one binomial standard error)",
     )
     p.add_argument(
         "--law",
-        choices=("offset_power_law", "power_law"),
+        choices=("offset_power_law", "power_law", "exp_power_law"),
         default=None,
-        help="law to draw from (default: the better transition law on the pilot by AICc)",
+        help="transition law to draw from (default: the best transition law on the pilot by "
+        "AICc); the smooth truth is the best smooth law",
     )
     p.add_argument(
         "--gamma-c",
@@ -91,8 +110,9 @@ def register(subparsers) -> None:
     p.add_argument(
         "--top-up",
         action="store_true",
-        help="the design adds new seeds to the pilot's runs: analyse both as one experiment, "
-        "cost only the new runs",
+        help="the design adds to the pilot's runs: analyse both as one experiment, reuse the "
+        "(gamma, seed) points the pilot has run, cost only the new runs (--seeds 0: the "
+        "pilot as it is)",
     )
     p.set_defaults(func=_run_plan)
 
@@ -255,17 +275,20 @@ def _runs(paths):
 
 
 def _run_plan(args: argparse.Namespace) -> int:
+    import time
+
     from analysis.errors import require
     from experiments.plan import plan, read_pilot
     from experiments.sweeps.file import load_sweep
 
     require(10 <= args.n_sim <= 10_000, f"--n-sim = {args.n_sim}: allowed 10 .. 10000")
-    least = 1 if args.top_up else 2
+    least = 0 if args.top_up else 2
     require(all(least <= s <= 1000 for s in args.seeds), f"--seeds: each {least} .. 1000")
     if args.gamma_c is not None:
         require(0.0 < args.gamma_c < 1.0, f"--gamma-c = {args.gamma_c}: allowed (0, 1)")
     pilot = read_pilot(args.pilot)
-    design = load_sweep(args.design)
+    design = load_sweep(args.design, args.overrides)
+    start = time.process_time()
     result = plan(
         pilot,
         design,
@@ -276,43 +299,62 @@ def _run_plan(args: argparse.Namespace) -> int:
         seed=args.seed,
         top_up=args.top_up,
     )
-    print(_text(result, design))
+    print(_text(result, design, time.process_time() - start))
     return 0
 
 
-def _text(result, design) -> str:
+def _text(result, design, cpu_s: float) -> str:
+    from analysis.onset import DECISIVE_DELTA, ROBUST_LOWEST
+
     t, sc, pi = result.truth, result.scatter, result.pilot
-    theta = ", ".join(f"{k} = {v:.4g}" for k, v in t.theta.items())
+    sm, ssc = result.smooth_truth, result.smooth_scatter
+    n = result.rows[0].power.n_sim
+
+    def law(fit) -> str:
+        return f"{fit.law} ({', '.join(f'{k} = {v:.4g}' for k, v in fit.theta.items())})"
+
     lines = [
         f"pilot: {pi.n_runs} runs -> {pi.runs.n} packings, {len(pi.runs.blocks)} seeds, "
         f"{pi.length_cm:.1f} cm analysed per run ({', '.join(pi.sources)})",
-        f"drawn from: {t.law} ({theta})",
-        f"scatter of ln <F>: packing {sc.packing_sd:.3f}, run {sc.run_sd:.3f} at "
-        f"{sc.length_cm:.0f} cm (falls as 1/length), seeds {sc.seed_sd:.3f} (removed as blocks)",
+        f"truth T (transition): {law(t)}",
+        f"truth S (smooth): {law(sm)}",
+        f"scatter of ln <F>: packing {sc.packing_sd:.3f} (T) / {ssc.packing_sd:.3f} (S), run "
+        f"{sc.run_sd:.3f} at {sc.length_cm:.0f} cm (falls as 1/length), seeds {sc.seed_sd:.3f} "
+        "(removed as blocks)",
         f"design: {design.source}, {result.gamma.size} gamma <= 0.785 fitted "
         f"({result.gamma.min():.3g} .. {result.gamma.max():.3g}), {result.length_cm:.1f} cm "
         f"analysed per run; cost = the sweep's cost model x {result.cost_factor:.2f} "
         "(the pilot's measured / modelled, per gamma)",
         *(
             [
-                f"top-up: each design's runs at new seeds added to the pilot's {pi.runs.n} "
-                "packings and analysed with them; runs and core-h are the new runs'"
+                f"top-up: the design's runs added to the pilot's {pi.runs.n} packings and "
+                "analysed with them; a (gamma, seed) the pilot has run is reused; runs and "
+                "core-h are the new runs'"
             ]
             if result.top_up
             else []
         ),
+        f"verdict: the results page's on transition against smooth -- every candidate law, "
+        f"decisive beyond ΔAICc {DECISIVE_DELTA:g}, and the same preference in the refits from "
+        f"{', '.join(f'{g:.2f}' for g in ROBUST_LOWEST)}; the seed bootstrap (the second judge "
+        "of gamma_c and beta) is not simulated",
         "",
-        "seeds  runs  core-h  gamma_c +-95%  closed  beta +-95%  'transition'  'no transition'",
+        "                          truth T: transition          truth S: smooth",
+        "seeds  runs  core-h   'trans'  'smooth'  incon.   'trans'  'smooth'  incon."
+        "  gamma_c +-95%  closed  beta +-95%  target",
     ]
     for r in result.rows:
-        p = r.power
+        p, q = r.power, r.smooth
         lines.append(
-            f"{r.seeds:5d}  {r.points:4d}  {r.core_hours:6.1f}  {p.gamma_c_half_width:13.4f}  "
-            f"{p.gamma_c_closed:6.0%}  {p.beta_half_width:10.3f}  {p.transition:12.0%}  "
-            f"{p.no_transition:15.0%}"
+            f"{r.seeds:5d}  {r.points:4d}  {r.core_hours:6.1f}   {p.transition:7.0%}  "
+            f"{p.smooth:8.0%}  {p.inconclusive:6.0%}   {q.transition:7.0%}  {q.smooth:8.0%}  "
+            f"{q.inconclusive:6.0%}  {p.gamma_c_half_width:13.4f}  {p.gamma_c_closed:6.0%}  "
+            f"{p.beta_half_width:10.3f}  {p.target:6.0%}"
         )
     lines.append(
-        f"({result.rows[0].power.n_sim} synthetic sweeps per design; half-widths are medians "
-        "over the sweeps whose interval closed inside the data)"
+        f"({n} synthetic sweeps per design and truth: each fraction to +-{50 / n**0.5:.0f} % "
+        f"or better (one binomial standard error), 0 % meaning < {300 / n:.0f} % at 95 %; "
+        "half-widths are medians over the sweeps of truth T whose interval closed inside the "
+        f"data; target: 'transition' with gamma_c to +-0.02 at 95 %; {cpu_s:.0f} CPU s)"
     )
     return "\n".join(lines)

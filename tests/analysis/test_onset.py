@@ -20,6 +20,7 @@ from analysis.onset import (
     law_log_force,
     onset_analysis,
     profile,
+    rank_laws,
 )
 
 TRUTH = {"gamma_c": 0.567, "beta": 1.47, "log_rho": -4.36}
@@ -209,15 +210,30 @@ class TestCoverage:
         ]
         assert np.mean(called) <= 0.05
 
-    def test_plan_predicts_the_width_from_a_pilot(self):
-        # a pilot like the committed one (3 seeds, 0.56 .. 0.78 by 0.02) drawn from the
-        # truth; the plan fits it and predicts the design's median half-width, which must
-        # match the width observed on sweeps drawn from the truth itself within 25 %
+    @pytest.mark.parametrize(
+        "law, theta, pilot_grid",
+        [
+            # a pilot like the first committed one (3 seeds, 0.56 .. 0.78 by 0.02)
+            ("offset_power_law", TRUTH, np.round(np.arange(0.56, 0.785, 0.02), 3)),
+            # the plan's transition truth on today's 219 packings (ln <F> rising 5.4 per unit
+            # gamma below the onset), the pilot reaching below it as the onset sweeps do
+            (
+                "exp_power_law",
+                {"gamma_c": 0.57, "beta": 1.66, "log_rho": -4.5, "slope": 5.4},
+                np.round(np.arange(0.44, 0.785, 0.02), 3),
+            ),
+        ],
+    )
+    def test_plan_predicts_the_width_from_a_pilot(self, law, theta, pilot_grid):
+        # a pilot drawn from the truth; the plan fits it and predicts the design's median
+        # half-width, which must match the width observed on sweeps drawn from the truth
+        # itself within 25 % (issue 20's tolerance; the Monte Carlo error of a median of 60
+        # is ~5 %)
         rng = np.random.default_rng(300)
-        pilot = blocked_runs(*sweep(rng, grid=np.round(np.arange(0.56, 0.785, 0.02), 3), seeds=3))
-        fit = fit_law(pilot, "offset_power_law")
+        pilot = blocked_runs(*sweep(rng, law, theta, grid=pilot_grid, seeds=3))
+        fit = fit_law(pilot, law)
         predicted = design_power(fit, measured_scatter(pilot, fit, 40.0), GRID, 5, 40.0, n_sim=60)
-        truth_fit = fit_law(blocked_runs(*sweep(rng, sd=0.0)), "offset_power_law")
+        truth_fit = fit_law(blocked_runs(*sweep(rng, law, theta, sd=0.0)), law)
         truth = Scatter(PACKING_SD, 0.0, SEED_SD, 40.0)
         observed = design_power(truth_fit, truth, GRID, 5, 40.0, n_sim=60, seed=1)
         assert predicted.gamma_c_half_width == pytest.approx(observed.gamma_c_half_width, rel=0.25)
@@ -256,3 +272,89 @@ def test_synthetic_runs_have_the_asked_scatter():
         fit, Scatter(0.11, 0.0, 0.15, 40.0), GRID, 20, 40.0, np.random.default_rng(7)
     )
     assert fit_law(runs, "offset_power_law").sigma == pytest.approx(0.11, rel=0.1)
+
+
+#: A wide, coarse grid (13 gamma, 4 seeds) on which a planted law is recognised in ~10 sweeps:
+#: the truths of the two tests below differ by |ΔAICc| 40-65 on their pilots.
+WIDE = np.round(np.arange(0.40, 0.785, 0.03), 3)
+
+
+def planted_truths(law, theta, seed=1):
+    """A pilot drawn from a planted law (scatter 0.03, seeds 0.15) and the plan's two truths
+    fitted to it, each with the scatter measured about itself: (pilot, transition, smooth)."""
+    g, F, s = sweep(np.random.default_rng(seed), law, theta, grid=WIDE, seeds=4, sd=0.03)
+    pilot = blocked_runs(g, F, s)
+    r = rank_laws(pilot)
+    return pilot, r.fit(r.transition), r.fit(r.smooth)
+
+
+class TestDesignVerdicts:
+    # The plan counts the results page's verdict (every law, ΔAICc beyond 4, the same in the
+    # refits) over synthetic sweeps of a design drawn from each truth.  Drawn from the
+    # pilot's best transition law, a planted kink must be called a transition; drawn from the
+    # best smooth law, a planted smooth curve smooth.  Here without the refits (6 fits per
+    # sweep, the default suite's budget; the slow test below has them); 10 sweeps each: 10 of
+    # 10 were measured, >= 8 asked (a true rate of 0.97 gives fewer than 8 with probability
+    # 3e-3), and never the other side.
+
+    def test_a_planted_kink_is_called_a_transition(self):
+        pilot, kink, _ = planted_truths("offset_power_law", TRUTH | {"gamma_c": 0.60})
+        power = design_power(
+            kink,
+            measured_scatter(pilot, kink, 40.0),
+            WIDE,
+            4,
+            40.0,
+            n_sim=10,
+            lowest=(),
+            intervals=False,
+        )
+        assert power.transition >= 0.8 and power.smooth == 0.0
+        assert power.transition + power.smooth + power.inconclusive == pytest.approx(1.0)
+
+    def test_a_planted_smooth_law_is_called_smooth(self):
+        # the quartic in ln <F> with the DEM's coefficients (docs/results/onset.md)
+        quartic = {"c1": 9.3, "c2": 29.0, "c3": -49.0, "c4": -513.0}
+        pilot, _, smooth = planted_truths("quartic", quartic)
+        assert smooth.law == "quartic"
+        power = design_power(
+            smooth,
+            measured_scatter(pilot, smooth, 40.0),
+            WIDE,
+            4,
+            40.0,
+            n_sim=10,
+            lowest=(),
+            intervals=False,
+        )
+        assert power.smooth >= 0.8 and power.transition == 0.0
+        assert np.isnan(power.gamma_c_half_width) and np.isnan(power.target)
+
+
+@pytest.mark.slow
+def test_design_verdicts_with_the_refits_never_take_the_wrong_side():
+    # the heavy version of TestDesignVerdicts: the page's refits from 0.46, 0.50 and 0.56, 50
+    # sweeps per truth, and each pilot's other truth too.  A kink is recognised (>= 80 %;
+    # 10 of 10 without the refits) and a smooth law drawn from either pilot is never called a
+    # transition, nor a kink smooth: <= 10 % each, twice the 5 % error rate the page's
+    # verdicts are held to (a true rate of 5 % exceeds 10 % of 50 with probability 0.03)
+    rates = {}
+    for name, law, theta in (
+        ("kink", "offset_power_law", TRUTH | {"gamma_c": 0.60}),
+        ("smooth", "quartic", {"c1": 9.3, "c2": 29.0, "c3": -49.0, "c4": -513.0}),
+    ):
+        pilot, kink, smooth = planted_truths(law, theta)
+        for truth, fit in (("T", kink), ("S", smooth)):
+            rates[name, truth] = design_power(
+                fit,
+                measured_scatter(pilot, fit, 40.0),
+                WIDE,
+                4,
+                40.0,
+                n_sim=50,
+                intervals=False,
+            )
+    assert rates["kink", "T"].transition >= 0.8
+    assert rates["smooth", "S"].smooth >= 0.8
+    for name in ("kink", "smooth"):
+        assert rates[name, "T"].smooth <= 0.1 and rates[name, "S"].transition <= 0.1, name

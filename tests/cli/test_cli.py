@@ -213,14 +213,15 @@ class TestModelFigures:
 class TestPlan:
     def test_one_new_seed_is_a_top_up_only(self, tmp_path, capsys):
         # one seed cannot separate a seed effect from the law on its own; added to a pilot's
-        # seeds (--top-up) it can, so the range opens only there
+        # seeds (--top-up) it can, so the range opens only there (down to 0: the pilot alone)
         table = tmp_path / "t.csv"
         table.write_text("gamma,mean\n0.6,1\n")
         design = str(Path(__file__).parents[2] / "scenes/sweeps/packing_onset_topup.toml")
         assert main(["plan", str(table), "--design", design, "--seeds", "1"]) == 2
         assert "--seeds: each 2 .. 1000" in capsys.readouterr().err
-        assert main(["plan", str(table), "--design", design, "--seeds", "0", "--top-up"]) == 2
-        assert "--seeds: each 1 .. 1000" in capsys.readouterr().err
+        # with --top-up, 0 new seeds is the pilot as it is: its own power
+        assert main(["plan", str(table), "--design", design, "--seeds", "-1", "--top-up"]) == 2
+        assert "--seeds: each 0 .. 1000" in capsys.readouterr().err
 
 
 class TestGammaC:
