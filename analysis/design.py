@@ -258,6 +258,10 @@ class DesignPower:
     target : float
         Fraction of sweeps that meet issue 20's target: verdict ``"transition"`` and a closed
         gamma_c interval of half-width <= ``TARGET_HALF_WIDTH`` [-] (NaN when not computed).
+    ranges : tuple of (float, float, float)
+        For the full range and then each refit: its lowest gamma [-] and the fractions of
+        sweeps preferring a transition and a smooth law decisively on it [-] -- which range
+        keeps a verdict from standing.
     """
 
     n_sim: int
@@ -271,6 +275,7 @@ class DesignPower:
     beta_half_width: float
     covered: float
     target: float
+    ranges: tuple[tuple[float, float, float], ...] = ()
 
     def se(self, p: float) -> float:
         """Binomial standard error of a fraction ``p`` over the ``n_sim`` sweeps [-].
@@ -327,13 +332,16 @@ def design_power(
     require(n_sim >= 10, f"n_sim = {n_sim} must be >= 10")
     rng = np.random.default_rng(seed)
     truth = fit.theta.get("gamma_c", np.nan)
-    hw, bhw, verdicts, full, cover, hits = [], [], [], [], [], []
+    hw, bhw, verdicts, full, cover, hits, per_range = [], [], [], [], [], [], []
+    lows: list[float] = []
     for _ in range(n_sim):
         runs = synthetic_runs(fit, scatter, gamma, seeds, length_cm, rng, existing)
         ranking = rank_laws(runs)
         form = form_verdict(runs, lowest=lowest, full=ranking)
         verdicts.append(form.verdict)
         full.append(ranking.preference)
+        per_range.append([ranking.preference, *(r.preference for _, r in form.refits)])
+        lows = [ranking.lowest, *(g0 for g0, _ in form.refits)]
         if not intervals:
             continue
         best = ranking.fit(ranking.transition)
@@ -348,6 +356,12 @@ def design_power(
         if np.isfinite(beta.half_width):
             bhw.append(beta.half_width)
     v, f = np.array(verdicts), np.array(full)
+    # every sweep of a design has the same gamma, so the same refits
+    pr = np.array(per_range)
+    ranges = tuple(
+        (float(g0), float(np.mean(pr[:, j] == "transition")), float(np.mean(pr[:, j] == "smooth")))
+        for j, g0 in enumerate(lows)
+    )
     return DesignPower(
         n_sim,
         float(np.mean(v == "transition")),
@@ -360,4 +374,5 @@ def design_power(
         float(np.median(bhw)) if bhw else np.nan,
         float(np.mean(cover)) if cover else np.nan,
         float(np.mean(hits)) if intervals else np.nan,
+        ranges,
     )

@@ -351,6 +351,13 @@ def _text(result, design, cpu_s: float) -> str:
             f"{q.inconclusive:6.0%}  {p.gamma_c_half_width:13.4f}  {p.gamma_c_closed:6.0%}  "
             f"{p.beta_half_width:10.3f}  {p.target:6.0%}"
         )
+        lines.append(
+            "       decisive per fit range, 'trans' / 'smooth' under T | under S: "
+            + "; ".join(
+                f"from {g0:.2f}: {a:.0%} / {b:.0%} | {c:.0%} / {d:.0%}"
+                for (g0, a, b), (_, c, d) in zip(p.ranges, q.ranges, strict=True)
+            )
+        )
     lines.append(
         f"({n} synthetic sweeps per design and truth: each fraction to +-{50 / n**0.5:.0f} % "
         f"or better (one binomial standard error), 0 % meaning < {300 / n:.0f} % at 95 %; "

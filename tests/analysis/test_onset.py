@@ -333,11 +333,14 @@ class TestDesignVerdicts:
 
 @pytest.mark.slow
 def test_design_verdicts_with_the_refits_never_take_the_wrong_side():
-    # the heavy version of TestDesignVerdicts: the page's refits from 0.46, 0.50 and 0.56, 50
-    # sweeps per truth, and each pilot's other truth too.  A kink is recognised (>= 80 %;
-    # 10 of 10 without the refits) and a smooth law drawn from either pilot is never called a
-    # transition, nor a kink smooth: <= 10 % each, twice the 5 % error rate the page's
-    # verdicts are held to (a true rate of 5 % exceeds 10 % of 50 with probability 0.03)
+    # The heavy version of TestDesignVerdicts: the page's refits from 0.46, 0.50 and 0.56, 50
+    # sweeps per truth, and each pilot's other truth too.  A kink is recognised (>= 80 %) and
+    # a smooth curve on the full range (>= 80 %); the refits may leave a verdict inconclusive
+    # (from 0.56 this grid keeps 7 gamma, and a kink law with its onset at the cut is itself a
+    # smooth curve: 64 % of the planted quartic's sweeps, measured 2026-12-21), but a smooth
+    # law drawn from either pilot is never called a transition, nor a kink smooth: <= 10 %
+    # each, twice the 5 % error rate the page's verdicts are held to (a true rate of 5 %
+    # exceeds 10 % of 50 with probability 0.03)
     rates = {}
     for name, law, theta in (
         ("kink", "offset_power_law", TRUTH | {"gamma_c": 0.60}),
@@ -355,6 +358,7 @@ def test_design_verdicts_with_the_refits_never_take_the_wrong_side():
                 intervals=False,
             )
     assert rates["kink", "T"].transition >= 0.8
-    assert rates["smooth", "S"].smooth >= 0.8
+    full_range = rates["smooth", "S"].ranges[0]
+    assert full_range[0] == WIDE[0] and full_range[2] >= 0.8
     for name in ("kink", "smooth"):
         assert rates[name, "T"].smooth <= 0.1 and rates[name, "S"].transition <= 0.1, name
