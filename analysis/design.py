@@ -231,7 +231,9 @@ class DesignPower:
     The verdict is the results page's on the form of <F>(gamma)
     (:func:`analysis.onset.form_verdict`): every candidate law, transition against smooth
     by ΔAICc beyond ``DECISIVE_DELTA``, and the same preference in every pre-stated refit.
-    Each fraction is a binomial estimate over ``n_sim`` sweeps (:meth:`se`).
+    Each fraction is a binomial estimate over ``n_sim`` sweeps: its standard error is
+    sqrt(p (1 - p) / n_sim) <= 0.5 / sqrt(n_sim), and at p = 0 the one-sided 95 % bound on the
+    true rate is 3 / n_sim (the rule of three).
 
     Attributes
     ----------
@@ -276,14 +278,6 @@ class DesignPower:
     covered: float
     target: float
     ranges: tuple[tuple[float, float, float], ...] = ()
-
-    def se(self, p: float) -> float:
-        """Binomial standard error of a fraction ``p`` over the ``n_sim`` sweeps [-].
-
-        At p = 0 or 1 it is 0; then the one-sided 95 % bound on the true rate is
-        3 / n_sim (the rule of three).
-        """
-        return float(np.sqrt(p * (1.0 - p) / self.n_sim))
 
 
 def design_power(
