@@ -29,7 +29,7 @@ from scipy.stats import t as student_t
 
 from analysis.errors import InputError, require
 from analysis.exponents import LocalSlope, PowerLawInterval, local_slopes, power_law_interval
-from analysis.inference import Slope, paired_slope
+from analysis.inference import Slope, slope_over_groups
 from analysis.series import GF
 from analysis.stats import density_histogram, mean_sem
 from analysis.tails import tail_shape
@@ -391,7 +391,8 @@ def section(points: list[RunPoint]) -> Section:
     a_run = np.array([r.a_cm for r in runs])
     f_run = np.array([r.mean for r in runs])
     pack = np.array([r.packing for r in runs])
-    blocked = paired_slope(np.log(a_run), np.log(f_run), pack)
+    # packing by packing, then the mean: valid when the packings' responses to a differ
+    blocked, _ = slope_over_groups(np.log(a_run), np.log(f_run), pack)
     local = local_slopes(a_run, f_run, pack)
     trends = {name: _trend(runs, name) for name in ("width", "kurtosis", "tail_cv", "mean_log")}
     counts = {a: sum(r.a_cm == a for r in used) for a in sizes}
@@ -585,9 +586,10 @@ def _exponent_row(blocked: Slope, local: tuple[LocalSlope, ...], n_sizes: int) -
         f"p = {blocked.slope:.3g} [{lo:.3g}, {hi:.3g}] (95 %, {n_sizes} diameters, "
         "packings as blocks)",
         verdict,
-        "ln <F> of every run against ln a with one intercept per packing (the same packings "
-        f"at every a); agree when the 95 % interval lies above 1, disagree when at or below 1, "
-        f"inconclusive when it contains 1.  Without a power law: {where}"
+        "ln <F> against ln a in each packing (the same packings at every a), the slopes "
+        "averaged and judged on their scatter over packings; agree when the 95 % interval "
+        "lies above 1, disagree when at or below 1, inconclusive when it contains 1.  "
+        f"Without a power law: {where}"
         + (
             f"; below 1 between {', '.join(f'{s.x_lo:g}-{s.x_hi:g}' for s in slower)} cm"
             if slower
@@ -606,8 +608,8 @@ def _local_text(blocked: Slope, local: tuple[LocalSlope, ...]) -> str:
         for s in local
     ]
     return (
-        "**The same with the packings as blocks**, the verdict's fit: ln <F> of every run "
-        f"against ln a with one intercept per packing, p = {blocked.slope:.3f}, 95 % "
+        "**The same with the packings as blocks**, the verdict's fit: ln <F> against ln a "
+        f"in each packing, the slopes averaged, p = {blocked.slope:.3f}, 95 % "
         f"[{lo:.3f}, {hi:.3f}] ({blocked.dof} dof).  Without assuming a power law, the "
         "log-log slope between neighbouring sizes, each packing's own pair (faster than "
         "linear where it exceeds 1):\n\n"

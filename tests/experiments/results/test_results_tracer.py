@@ -104,8 +104,9 @@ class TestPairedTrend:
 class TestSection:
     def test_faster_than_linear_growth_is_found(self, sections):
         # <F> ~ a^1.5 with a 25 % packing spread (common to every a, so it cannot move p) and
-        # a 5 % noise per run (3 % on a mean of three, so se(p) ~ 0.03 / sd(ln a) sqrt(5) =
-        # 0.036 and a t(3) half-width ~0.11): the 95 % interval must hold 1.5 and lie above 1
+        # a 5 % noise per run: each of the 3 packings' slopes scatters by 0.05 / (sd(ln a)
+        # sqrt(5)) = 0.062, their mean by 0.036, and t(2) = 4.30 makes the half-width ~0.15:
+        # the 95 % interval must hold 1.5 and lie above 1
         sec = sections["fast"]
         row = rows(sec)[rt.QUANTITIES["exponent"][0]]
         lo, hi = (float(x) for x in row.dem.split("[")[1].split("]")[0].split(","))
@@ -128,7 +129,7 @@ class TestSection:
     @pytest.mark.parametrize("name, verdict", [("linear", "inconclusive"), ("slow", "disagree")])
     def test_linear_and_slower_growth_are_not_called_faster(self, sections, name, verdict):
         # p = 1 exactly: a correct 95 % interval holds 1, so "inconclusive"; p = 0.5 lies
-        # ~5 expected half-widths (0.11) below 1
+        # ~3 expected half-widths (0.15, above) below 1
         assert rows(sections[name])[rt.QUANTITIES["exponent"][0]].verdict == verdict
 
     def test_shape_verdicts_follow_the_sign_of_the_trend(self, sections):
