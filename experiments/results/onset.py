@@ -22,7 +22,6 @@ from scipy import stats
 
 from analysis.errors import InputError, require
 from analysis.onset import (
-    EDGE_TOL,
     MIN_BOOT_BLOCKS,
     PAPER_LAW,
     PARAMS,
@@ -248,7 +247,7 @@ def onset_section(
     a = analysis or onset_analysis(blocks, n_boot=n_boot, seed=seed)
     refits = _refits(a, blocks, lowest)
     rows = (
-        _robust(_row_gamma_c(a), "gamma_c", refits),
+        _robust(_row_gamma_c(a, first_step(blocks.gamma)), "gamma_c", refits),
         _robust(_row_beta(a), "beta", refits),
         _robust_form(_row_form(a), refits),
         _row_floor(a, blocks),
@@ -305,15 +304,28 @@ def judge(iv, boot: tuple[float, float], paper: float) -> tuple[Verdict, str]:
     )
 
 
+def first_step(gamma: np.ndarray) -> float:
+    """Return the second-lowest gamma fitted [-] (the lowest when only one).
+
+    A gamma_c resampled below it has no packing between it and the edge of the data to be
+    placed by: an interval reaching there is a bound from above, not a range.
+    """
+    grid = np.unique(np.round(np.asarray(gamma, float), 9))
+    return float(grid[1] if grid.size > 1 else grid[0])
+
+
 def _with_boot(text: str, boot: tuple[float, float], digits: int, edge: float = -np.inf) -> str:
     if not np.isfinite(boot[0]):
         return text
-    if boot[0] <= edge + EDGE_TOL:  # pinned to the lowest gamma: a bound, not an interval
-        return f"{text}; seed bootstrap <= {boot[1]:.{digits}f} (it reaches the lowest γ)"
+    if boot[0] < edge:  # within the first grid step: a bound, not an interval
+        return (
+            f"{text}; seed bootstrap <= {boot[1]:.{digits}f} (97.5 %, one-sided: it reaches "
+            "the first grid step)"
+        )
     return f"{text}; seed bootstrap [{boot[0]:.{digits}f}, {boot[1]:.{digits}f}]"
 
 
-def _row_gamma_c(a: OnsetAnalysis) -> Row:
+def _row_gamma_c(a: OnsetAnalysis, edge: float) -> Row:
     iv, paper = a.gamma_c, PAPER["gamma_c"]
     if a.verdict == "no transition":
         verdict, why = Verdict.DISAGREE, "a smooth law is preferred decisively: no onset"
@@ -321,7 +333,7 @@ def _row_gamma_c(a: OnsetAnalysis) -> Row:
         verdict, why = judge(iv, a.boot_gamma_c, paper)
     else:
         verdict, why = Verdict.INCONCLUSIVE, "transition against smooth not decisive"
-    dem = _with_boot(f"{iv.text()} ({a.verdict})", a.boot_gamma_c, 3, a.gamma_range[0])
+    dem = _with_boot(f"{iv.text()} ({a.verdict})", a.boot_gamma_c, 3, edge)
     return Row(GAMMA_C, f"{paper}", dem, verdict, f"{why}; {BOTH}; {_rule(a)}")
 
 
@@ -482,14 +494,11 @@ def _body(a: OnsetAnalysis, b: BlockedRuns, runs: PackingRuns, rows) -> list[str
         f"{v:+.3f} ± {b.factor_se.get(lv, np.nan):.3f}"
         for lv, v in b.factor_effect.items()
     )
-    grid = np.unique(np.round(runs.gamma[runs.gamma <= GAMMA_MAX], 9))
-    # a resampled gamma_c below the second-lowest gamma has no packing between it and the
-    # edge to place it by: an interval reaching there is a bound from above, not a range
-    first_step = grid[1] if grid.size > 1 else grid[0]
+    edge = first_step(b.gamma)
     boot_gc = (
         f"gamma_c <= {a.boot_gamma_c[1]:.3f} (97.5 %, one-sided: the lower end "
-        f"{a.boot_gamma_c[0]:.3f} is within the first grid step, below γ = {first_step:g})"
-        if np.isfinite(a.boot_gamma_c[0]) and a.boot_gamma_c[0] < first_step
+        f"{a.boot_gamma_c[0]:.3f} is within the first grid step, below γ = {edge:g})"
+        if np.isfinite(a.boot_gamma_c[0]) and a.boot_gamma_c[0] < edge
         else f"gamma_c [{a.boot_gamma_c[0]:.3f}, {a.boot_gamma_c[1]:.3f}]"
     )
     boot = (
@@ -529,7 +538,8 @@ def _body(a: OnsetAnalysis, b: BlockedRuns, runs: PackingRuns, rows) -> list[str
         "that resamples whole seeds is the second judge: a verdict on γ_c or β stands where "
         "both say it.",
         laws,
-        f"**Full range ({grid[0]:g}-{grid[-1]:g}): {a.verdict}**; the claims below also "
+        f"**Full range ({a.gamma_range[0]:g}-{a.gamma_range[1]:g}): {a.verdict}**; the claims "
+        "below also "
         f"ask the pre-stated refits, and read the form as **{form}**.  Transition against "
         f"smooth: {a.preference} "
         f"(ΔAICc = {a.transition_delta:+.1f}, decisive beyond {4:g}); the onset of the "
