@@ -478,6 +478,13 @@ def ageing_section(paths: list[Path]) -> Section:
         )
     drops = ", ".join(f"{(r.stopped - r.held[0]) / r.steady:.2f}" for _, r, _ in results)
     shortest = min(float(r.hold[0]) for _, r, _ in results)
+    drop = (
+        "The force does relax at rest, fast: from the plate's stop to the end of the "
+        f"shortest hold ({shortest:g} s) it falls by {drops} <F>, a drop the protocol does "
+        "not resolve in t_w.  "
+        if all(math.isfinite(r.stopped) for _, r, _ in results)
+        else ""
+    )
     summary = (
         f"**{flat} of {n} packings flat**: the holds of one packing agree to {max(spreads):.1e} "
         "<F> at most (peak and held force), and every hold restarts from the same sheared "
@@ -485,9 +492,8 @@ def ageing_section(paths: list[Path]) -> Section:
         f"relaxation (both falling by {PAPER_RATE_PER_DECADE:.2f} <F> per decade) is "
         f"excluded in {paired_out} of {n}.  Against the spread of the force maxima in the "
         "steady slide (a yardstick for states that differ, which these do not) it is "
-        f"excluded beyond 2 noise in {excluded} of {n}.  The force does relax at rest, "
-        f"fast: from the plate's stop to the end of the shortest hold ({shortest:g} s) it "
-        f"falls by {drops} <F>, a drop the protocol does not resolve in t_w.  "
+        f"excluded beyond 2 noise in {excluded} of {n}.  "
+        + drop
         + (
             f"Between {shortest:g} s and {max(float(r.hold[-1]) for _, r, _ in results):g} s "
             "of rest the DEM's network neither ages nor relaxes: the slow relaxation the "
