@@ -223,11 +223,11 @@ def _row_size(d: ReportData) -> Row:
     p, err = _weighted([law.exponent for _, law, _ in laws], [s.err for _, _, s in laws])
     # one family: its own t interval (its dof); several: the weighted mean's normal one
     half = laws[0][2].half_width if len(laws) == 1 else 1.96 * err
-    ok = bool(np.isfinite(half) and p - half > 1)
     note = (
-        "power law of <F>(a) per rate, one slope over every run with the packings as "
-        "blocks (each packing's own level removed); agree when the 95 % interval of the "
-        "exponent lies above 1."
+        "power law of <F>(a) per rate, the slope of ln <F> on ln a taken in each packing and "
+        "averaged (the packings are blocks; one packing: its own regression); agree when "
+        "the 95 % interval of the exponent lies above 1, disagree when at or below 1, "
+        "inconclusive when it holds 1."
     )
     if not np.isfinite(half):
         return Row(
@@ -237,9 +237,12 @@ def _row_size(d: ReportData) -> Row:
             Verdict.INCONCLUSIVE,
             note + " No interval: too few runs beside one per packing and size.",
         )
-    if not ok:
-        note += " " + CAUSES["size"]
-    return Row(q, paper, f"<F> ~ a^{_pm(p, err)} ({len(laws)} families)", _verdict(ok), note)
+    dem = f"<F> ~ a^{_pm(p, err)} ({len(laws)} families)"
+    if p - half > 1:
+        return Row(q, paper, dem, Verdict.AGREE, note)
+    if p + half > 1:
+        return Row(q, paper, dem, Verdict.INCONCLUSIVE, note)
+    return Row(q, paper, dem, Verdict.DISAGREE, note + " " + CAUSES["size"])
 
 
 def _row_rate(d: ReportData) -> Row:

@@ -22,7 +22,7 @@ import numpy as np
 
 from analysis import critical, fits
 from analysis.errors import InputError
-from analysis.inference import Slope, paired_slope
+from analysis.inference import Slope, paired_slope, slope_over_groups
 from analysis.stats import mean_sem
 from analysis.tails import TailShape, tail_shape
 from experiments.sweeps.grid import GAMMA, RATE, SIZE
@@ -230,9 +230,11 @@ class ReportData:
     def size_exponents(self) -> list[tuple[Family, fits.PowerLaw, Slope]]:
         """Per tracer-size family (>= 3 sizes): <F> ~ a^p with the packings as blocks.
 
-        One slope of ln <F> against ln a over every run and one level per packing (its
-        seed): a sweep that puts the same packings at every a shares a packing's level among
-        its runs, which a fit through the replica means would count as noise.  The power
+        The slope of ln <F> against ln a in each packing (its seed), averaged over the
+        packings and judged on their scatter (:func:`analysis.inference.slope_over_groups`):
+        a sweep that puts the same packings at every a shares a packing's level among its
+        runs, which a fit through the replica means would count as noise.  With one packing
+        the slope is that packing's regression, its interval from its own residuals.  The power
         law's prefactor is the packings' mean level (for drawing); the Slope carries the
         exponent's interval on its own degrees of freedom (NaN when no run is left to
         judge it by).
@@ -244,7 +246,14 @@ class ReportData:
             if not np.all(mean > 0):
                 continue
             x, y = np.log([v for v, _ in runs]), np.log(mean)
-            s = paired_slope(x, y, [p.scene.run.seed for _, p in runs])
+            seeds = [p.scene.run.seed for _, p in runs]
+            # one packing: its own regression, an interval for that packing only; several:
+            # packing by packing, so a response that differs between packings is not noise
+            s = (
+                slope_over_groups(x, y, seeds)[0]
+                if len(set(seeds)) > 1
+                else paired_slope(x, y, seeds)
+            )
             level = math.exp(float(np.mean(y - s.slope * x)))
             out.append((fam, fits.PowerLaw(level, s.slope, math.nan, s.err, fam.values[0]), s))
         return out
