@@ -151,8 +151,12 @@ def runs_of(points: list[RunPoint], sweeps: tuple[str, ...] = SWEEPS) -> Packing
     )
 
 
-def section(points: list[RunPoint]) -> Section:
-    """Return the onset section of a results page (:func:`onset_section` of its runs)."""
+def section(points: list[RunPoint], *, n_boot: int = 200) -> Section:
+    """Return the onset section of a results page (:func:`onset_section` of its runs).
+
+    ``n_boot``: the seed bootstrap's resamples (0, or >= 40); :func:`reference` with the same
+    number reuses this analysis.
+    """
     runs = runs_of(points)
     if runs.n == 0:
         why = "no finished run of the packing sweeps"
@@ -167,20 +171,21 @@ def section(points: list[RunPoint]) -> Section:
             rows=tuple(Row(q, p, "—", Verdict.NOT_MEASURED, why) for q, p in _PAPER_ROWS),
         )
     ready = enough(packings(runs)) is None
-    return onset_section(runs, analysis=_analysis(runs) if ready else None, lowest=ROBUST_LOWEST)
+    analysis = _analysis(runs, n_boot) if ready else None
+    return onset_section(runs, analysis=analysis, n_boot=n_boot, lowest=ROBUST_LOWEST)
 
 
 #: Where the page's claims read gamma_c from (:func:`reference`).
 SOURCE = "the onset section (every packing, seeds as blocks)"
 
 
-def reference(points: list[RunPoint]) -> Onset | None:
+def reference(points: list[RunPoint], *, n_boot: int = 200) -> Onset | None:
     """Return the onset the page's other claims take r from, or None without packing runs.
 
-    The analysis is the onset section's own (:func:`section`, computed once for both).  r
-    needs a decided transition inside the data; beta is the profile interval of the
-    transition law, and is withheld (``problem``) where the section's beta row is
-    inconclusive.
+    The analysis is the onset section's own (:func:`section` with the same ``n_boot``,
+    computed once for both).  r needs a decided transition inside the data; beta is the
+    profile interval of the transition law, and is withheld (``problem``) where the section's
+    beta row is inconclusive.
     """
     runs = runs_of(points)
     if runs.n == 0:
@@ -189,7 +194,7 @@ def reference(points: list[RunPoint]) -> Onset | None:
     why = enough(blocks)
     if why is not None:
         return Onset(np.nan, np.nan, (np.nan, np.nan), why, SOURCE)
-    a = _analysis(runs)
+    a = _analysis(runs, n_boot)
     if a.verdict != "transition":
         return Onset(np.nan, np.nan, (np.nan, np.nan), f"no decided onset ({a.verdict})", SOURCE)
     beta = _robust(_row_beta(a), "beta", _refits(a, blocks, ROBUST_LOWEST))

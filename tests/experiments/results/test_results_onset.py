@@ -10,7 +10,6 @@ from experiments.comparison.run_points import RunPoint
 from experiments.comparison.verdicts import Verdict
 from experiments.results.onset import (
     PAPER_FLOOR_GF,
-    ROBUST_LOWEST,
     judge,
     onset_section,
     reference,
@@ -47,11 +46,15 @@ def paper_law(g):
     )
 
 
+#: The smallest seed bootstrap the analysis allows: the verdict logic under test is the same
+#: as with the page's 200 resamples, which cost ~5x more (~18 CPU-s an analysis).
+QUICK = 40
+
+
 def quick(pts):
-    """The section as the page builds it (the refits included), with the smallest bootstrap
-    the analysis allows (40 resamples): the verdict logic under test is the same, and the
-    default 200 resamples cost ~5x more in the default suite."""
-    return onset_section(runs_of(pts), n_boot=40, lowest=ROBUST_LOWEST)
+    """The section as the page builds it (:func:`section`, the refits included), with the
+    smallest bootstrap; :func:`reference` with the same ``n_boot`` reuses its analysis."""
+    return section(pts, n_boot=QUICK)
 
 
 def rows(sec):
@@ -74,7 +77,7 @@ def test_the_paper_law_is_found_with_gamma_c_beta_and_a_floor_below_it():
     assert "read the form as **agree**" in sec.body
     # the page's other claims take r from the same analysis (reused, not refitted): gamma_c
     # within the profile interval's ~0.01 of the truth, beta's interval over 1.53
-    ref = reference(pts)
+    ref = reference(pts, n_boot=QUICK)
     assert ref.problem == "" and abs(ref.gamma_c - 0.645) < 0.015
     assert ref.beta_ci[0] <= 1.53 <= ref.beta_ci[1]
 
@@ -96,7 +99,7 @@ def test_a_smooth_law_is_no_transition_and_never_agrees():
 def test_an_onset_below_the_grid_is_a_bound():
     # the law's onset at 0.45, the grid from 0.56: the table says "<= x", never a point
     law = lambda g: 0.2 + 60 * np.clip(g - 0.45, 0, None) ** 1.5  # noqa: E731
-    sec = section(points(law, gammas=np.round(np.arange(0.56, 0.785, 0.02), 3)))
+    sec = quick(points(law, gammas=np.round(np.arange(0.56, 0.785, 0.02), 3)))
     gc = rows(sec)["critical packing fraction γ_c"]
     assert gc.dem.startswith("<= ")
     assert gc.verdict != "agree"
