@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import fcntl
 import shutil
 
 import pytest
@@ -23,9 +24,29 @@ SWEEPS = {
 
 
 @pytest.fixture(scope="session")
-def synthetic_sweeps(tmp_path_factory, tiny_scene):
-    """Output directories of the three synthetic sweeps (point ``report_points:synthetic``)."""
-    root = tmp_path_factory.mktemp("synthetic")
+def synthetic_sweeps(tmp_path_factory, tiny_scene, worker_id):
+    """Output directories of the three synthetic sweeps (point ``report_points:synthetic``).
+
+    Run once per test session, not once per process: pytest-xdist's workers share the parent
+    of their temporary directories (unique to the session), and the first worker to take the
+    lock there runs the sweeps, which the others then read.  The sweeps are read, never
+    written, by the tests.
+    """
+    if worker_id == "master":  # one process: nothing to share
+        return _run_sweeps(tmp_path_factory.mktemp("synthetic"), tiny_scene)
+    root = tmp_path_factory.getbasetemp().parent / "synthetic-sweeps"
+    with open(root.with_suffix(".lock"), "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if (root / "done").exists():
+            return [root / name for name in SWEEPS]
+        shutil.rmtree(root, ignore_errors=True)  # a worker that died half-way
+        root.mkdir()
+        dirs = _run_sweeps(root, tiny_scene)
+        (root / "done").touch()
+        return dirs
+
+
+def _run_sweeps(root, tiny_scene):
     shutil.copyfile(tiny_scene, root / "base.toml")
     dirs = []
     for name, body in SWEEPS.items():
@@ -33,7 +54,8 @@ def synthetic_sweeps(tmp_path_factory, tiny_scene):
         path.write_text(
             f'name = "{name}"\nbase = "base.toml"\npoint = "report_points:synthetic"\n{body}'
         )
-        result = run_sweep(load_sweep(path), root / name, workers=2)
+        # one worker: the report reads the directories, however many processes wrote them
+        result = run_sweep(load_sweep(path), root / name)
         assert result.failed == 0
         dirs.append(root / name)
     return dirs
