@@ -180,15 +180,18 @@ class TestKilledCoordinator:
 
 
 class TestProgressInALog:
-    def test_one_line_per_finished_point_when_stderr_is_not_a_terminal(
+    def test_one_line_per_finished_point_and_exit_1_with_failures(
         self, sweep_file, tmp_path, capsys
     ):
+        # the exit status and summary of a sweep with a failure are checked here too, on the
+        # same run (--no-progress, which prints nothing: test_sweep_commands.py)
         path = sweep_file(
             'point = "sweep_points:fail_fast_drive"\n[set]\n'
             '"run.displacement_cm" = 5.0\n[axes]\nrate = [0.01, 0.04]\n'
         )
         assert main(["sweep", str(path), "--out", str(tmp_path / "out"), "--workers", "1"]) == 1
-        err = capsys.readouterr().err
+        out, err = capsys.readouterr()
+        assert "1 failed" in out and "failed: rate0.04_r0" in out
         assert "\r" not in err
         lines = [ln for ln in err.splitlines() if ln.startswith("sweep: ")]
         assert len(lines) == 2
@@ -196,23 +199,3 @@ class TestProgressInALog:
         assert "(1/2 points done" in lines[0]
         assert lines[1].startswith("sweep: rate0.04_r0 failed in ")
         assert lines[1].endswith("deliberate failure at f = 0.04 Hz")
-
-    def test_no_progress_prints_nothing(self, sweep_file, tmp_path, capsys):
-        path = sweep_file(
-            'point = "model"\n[set]\n"run.displacement_cm" = 5.0\n[axes]\nrate = [0.01]\n'
-        )
-        assert (
-            main(
-                [
-                    "sweep",
-                    str(path),
-                    "--out",
-                    str(tmp_path / "out"),
-                    "--workers",
-                    "1",
-                    "--no-progress",
-                ]
-            )
-            == 0
-        )
-        assert capsys.readouterr().err == ""

@@ -43,14 +43,17 @@ class TestSweepCommand:
         total = sum(c.core_hours for c in costs)
         assert out[2].startswith(f"total\t2 points, ~{total:.3g} core-hours (estimate")
 
-    def test_exit_0_when_all_ok_then_1_with_failures(self, sweep_file, tmp_path, capsys):
+    def test_exit_0_when_all_ok_and_nothing_on_stderr_without_progress(
+        self, sweep_file, tmp_path, capsys
+    ):
+        # exit 1 with failures, and the progress lines of a log: test_execution.py's
+        # TestProgressInALog, on this file's failing sweep (one sweep run for both checks)
         ok = sweep_file(MODEL.format(point="model"), "ok.toml")
-        assert main(["sweep", str(ok), "--out", str(tmp_path / "a"), "--workers", "2"]) == 0
-        assert "2 ok (0 done before), 0 failed" in capsys.readouterr().out
-        bad = sweep_file(MODEL.format(point="sweep_points:fail_fast_drive"), "bad.toml")
-        assert main(["sweep", str(bad), "--out", str(tmp_path / "b"), "--workers", "1"]) == 1
-        out = capsys.readouterr().out
-        assert "1 failed" in out and "failed: rate0.04_r0" in out
+        argv = ["sweep", str(ok), "--out", str(tmp_path / "a"), "--workers", "2", "--no-progress"]
+        assert main(argv) == 0
+        out, err = capsys.readouterr()
+        assert "2 ok (0 done before), 0 failed" in out
+        assert err == ""
 
     @pytest.mark.parametrize(
         "args, match",
@@ -108,7 +111,8 @@ class TestOneStartUpRule:
 class TestReportCommand:
     def test_report_of_a_sweep_and_of_a_non_sweep(self, sweep_file, tmp_path, capsys):
         path = sweep_file(MODEL.format(point="model"))
-        main(["sweep", str(path), "--out", str(tmp_path / "s"), "--workers", "2"])
+        # one worker: the sweep is only the report's input (two are run by the test above)
+        main(["sweep", str(path), "--out", str(tmp_path / "s"), "--workers", "1"])
         assert main(["report", str(tmp_path / "s"), "--out", str(tmp_path / "r")]) == 0
         assert (tmp_path / "r" / "index.html").exists()
         assert (tmp_path / "r" / "mean_rate.png").exists()
