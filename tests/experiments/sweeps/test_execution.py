@@ -153,7 +153,9 @@ class TestKilledCoordinator:
         rows = {r["point"]: r["status"] for r in read_summary(tmp_path / "out" / "summary.csv")}
         assert sorted(rows.values()) == ["pending", "running", "running"]  # stale, until ...
         (tmp_path / "hold").unlink()
-        result = run_sweep(load_sweep(tmp_path / "sweep.toml"), tmp_path / "out", workers=2)
+        # one worker: what is under test is which points the next run takes, not how many
+        # processes run them
+        result = run_sweep(load_sweep(tmp_path / "sweep.toml"), tmp_path / "out")
         assert (result.ok, result.skipped) == (3, 0)  # ... the next run: not finished
         rows = read_summary(tmp_path / "out" / "summary.csv")
         assert {r["status"] for r in rows} == {"ok"}

@@ -202,12 +202,17 @@ class TestRunSweep:
         assert (out / "points" / "rate0.01_r0.h5").stat().st_mtime_ns == mtime
         assert len(read_summary(out / "summary.csv")) == 3
 
-    def test_a_failing_point_is_recorded_and_does_not_stop_the_others(self, sweep_file, tmp_path):
+    def test_a_failing_point_is_recorded_and_does_not_stop_the_others(
+        self, sweep_file, tmp_path, capsys
+    ):
         sw = load_sweep(
             model_sweep(sweep_file, "rate = [0.01, 0.04, 0.02]\n", point="fail_fast_drive")
         )
-        result = run_sweep(sw, tmp_path / "out", workers=2)
+        result = run_sweep(sw, tmp_path / "out", workers=2, progress=True)
         assert (result.ok, result.failed, result.failed_points) == (2, 1, ("rate0.04_r0",))
+        # the progress is one bar whose last state has the counts
+        final = capsys.readouterr().err.replace("\r", "\n").strip().splitlines()[-1]
+        assert "3/3" in final and "ok 2, failed 1, running 0" in final
         rows = {r["point"]: r for r in read_summary(tmp_path / "out" / "summary.csv")}
         bad = rows["rate0.04_r0"]
         assert bad["status"] == "failed"
@@ -273,13 +278,6 @@ class TestRunSweep:
         (tmp_path / "busy" / "notes.txt").write_text("mine")
         with pytest.raises(SceneError, match="holds no sweep"):
             run_sweep(load_sweep(other), tmp_path / "busy")
-
-    def test_progress_is_one_bar_with_counts(self, sweep_file, tmp_path, capsys):
-        sw = load_sweep(model_sweep(sweep_file, "rate = [0.01, 0.04]\n", point="fail_fast_drive"))
-        run_sweep(sw, tmp_path / "out", workers=1, progress=True)
-        err = capsys.readouterr().err
-        final = err.replace("\r", "\n").strip().splitlines()[-1]
-        assert "2/2" in final and "ok 1, failed 1, running 0" in final
 
 
 class TestDemPoints:
