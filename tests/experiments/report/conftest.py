@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import fcntl
+import pickle
 import shutil
 
 import pytest
@@ -23,30 +24,34 @@ SWEEPS = {
 }
 
 
-@pytest.fixture(scope="session")
-def synthetic_sweeps(tmp_path_factory, tiny_scene, worker_id):
-    """Output directories of the three synthetic sweeps (point ``report_points:synthetic``).
+def once(tmp_path_factory, worker_id, name: str, build):
+    """Return ``build(root)`` computed once per test session, not once per process.
 
-    Run once per test session, not once per process: pytest-xdist's workers share the parent
-    of their temporary directories (unique to the session), and the first worker to take the
-    lock there runs the sweeps, which the others then read.  The sweeps are read, never
-    written, by the tests.
+    pytest-xdist's workers share the parent of their temporary directories (unique to the
+    session): the first worker to take the lock there builds into ``root`` and leaves the
+    result beside it, which the others then read.  What is built is read, never written, by
+    the tests.
     """
     if worker_id == "master":  # one process: nothing to share
-        return _run_sweeps(tmp_path_factory.mktemp("synthetic"), tiny_scene)
-    root = tmp_path_factory.getbasetemp().parent / "synthetic-sweeps"
+        return build(tmp_path_factory.mktemp(name))
+    root = tmp_path_factory.getbasetemp().parent / name
+    done = root.with_suffix(".done")
     with open(root.with_suffix(".lock"), "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
-        if (root / "done").exists():
-            return [root / name for name in SWEEPS]
-        shutil.rmtree(root, ignore_errors=True)  # a worker that died half-way
-        root.mkdir()
-        dirs = _run_sweeps(root, tiny_scene)
-        (root / "done").touch()
-        return dirs
+        if not done.exists():
+            shutil.rmtree(root, ignore_errors=True)  # a worker that died half-way
+            root.mkdir()
+            done.write_bytes(pickle.dumps(build(root)))
+        return pickle.loads(done.read_bytes())
 
 
-def _run_sweeps(root, tiny_scene):
+@pytest.fixture(scope="session")
+def synthetic_sweeps(tmp_path_factory, tiny_scene, worker_id):
+    """Output directories of the three synthetic sweeps (point ``report_points:synthetic``)."""
+    return once(tmp_path_factory, worker_id, "synthetic", lambda root: _run(root, tiny_scene))
+
+
+def _run(root, tiny_scene):
     shutil.copyfile(tiny_scene, root / "base.toml")
     dirs = []
     for name, body in SWEEPS.items():
@@ -62,8 +67,13 @@ def _run_sweeps(root, tiny_scene):
 
 
 @pytest.fixture(scope="session")
-def synthetic_report(synthetic_sweeps, tmp_path_factory):
+def synthetic_report(synthetic_sweeps, tmp_path_factory, worker_id):
     """The report of the three synthetic sweeps: its index.html."""
     from experiments.report.page import write_report
 
-    return write_report(synthetic_sweeps, tmp_path_factory.mktemp("rep") / "report")
+    return once(
+        tmp_path_factory,
+        worker_id,
+        "synthetic-report",
+        lambda root: write_report(synthetic_sweeps, root / "report"),
+    )
