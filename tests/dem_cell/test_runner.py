@@ -37,6 +37,15 @@ def finished(tmp_path_factory, tiny_scene):
     return scene, run_scene(scene, path)
 
 
+@pytest.fixture(scope="module")
+def short(tmp_path_factory, tiny_scene):
+    """One complete run of 0.2 cm (the truth of the read-only determinism and resume tests)."""
+    from dem_cell.scene import load_scene
+
+    scene = load_scene(tiny_scene, ["run.displacement_cm=0.2"])
+    return contents(run_scene(scene, tmp_path_factory.mktemp("short") / "run.h5"))
+
+
 class TestRunFile:
     def test_series_readable_by_analysis(self, finished):
         scene, path = finished
@@ -122,9 +131,8 @@ class TestRunFile:
 
 
 class TestResume:
-    def test_resume_reproduces_uninterrupted_run(self, scene_factory, tmp_path):
-        scene = scene_factory()
-        whole = run_scene(scene, tmp_path / "whole.h5")
+    def test_resume_reproduces_uninterrupted_run(self, finished, tmp_path):
+        scene, whole = finished  # the uninterrupted run
         part = run_scene(scene, tmp_path / "cut.h5", stop_after=2)
         assert part == partial_path(tmp_path / "cut.h5") and part.exists()
         with h5py.File(part, "r") as h5:
@@ -152,11 +160,11 @@ class TestResume:
         assert short.name == "r.h5.part"
         assert read_series(longer).time.size == round(scene.duration / scene.output.sample_interval)
 
-    def test_resume_with_nothing_committed_starts_afresh(self, scene_factory, tmp_path):
+    def test_resume_with_nothing_committed_starts_afresh(self, short, scene_factory, tmp_path):
         """What a kill before the first checkpoint leaves (nothing, or a bare lock directory)
         is accepted by --resume, which then does exactly what a fresh run does."""
         scene = scene_factory("run.displacement_cm=0.2")
-        fresh = contents(run_scene(scene, tmp_path / "fresh.h5"))
+        fresh = short
         partial_dir(tmp_path / "lock.h5").mkdir()  # a kill just after the mkdir
         with pytest.warns(UserWarning, match="nothing of .*none.h5 was committed; starting it"):
             none = contents(run_scene(scene, tmp_path / "none.h5", resume=True))
@@ -179,9 +187,9 @@ class TestResume:
 
 
 class TestDeterminism:
-    def test_same_scene_and_seed_same_output(self, scene_factory, tmp_path):
+    def test_same_scene_and_seed_same_output(self, short, scene_factory, tmp_path):
         scene = scene_factory("run.displacement_cm=0.2")
-        a = contents(run_scene(scene, tmp_path / "a.h5"))
+        a = short  # run earlier in this process, from its own load of the scene
         b = contents(run_scene(scene, tmp_path / "b.h5"))
         for name in a:
             np.testing.assert_array_equal(a[name], b[name], err_msg=name)
