@@ -33,6 +33,12 @@ def overlaps(p, inner=R1, outer=R2):
     return worst
 
 
+@pytest.fixture(scope="module")
+def paper_packing():
+    """The paper's packing fraction in its cell, prepared once for the read-only checks."""
+    return packing(0.754)
+
+
 class TestPreparePacking:
     @pytest.mark.parametrize("gamma", [0.56, 0.66, 0.76])
     def test_requested_gamma_without_overlaps(self, gamma):
@@ -50,11 +56,11 @@ class TestPreparePacking:
         with pytest.raises(InputError, match="could not be prepared without overlaps"):
             packing(0.79, inner=0.03, outer=0.06, obstacles=())
 
-    def test_homogeneous_radial_and_angular_profiles(self):
+    def test_homogeneous_radial_and_angular_profiles(self, paper_packing):
         """Truth: a homogeneous packing has the same number density in every radial ring and
         angular sector (away from the wall layers); tolerance 3 Poisson sigmas (packings are
         sub-Poissonian, so this is conservative)."""
-        p = packing(0.754)
+        p = paper_packing
         r = np.linalg.norm(p.positions, axis=1)
         inside = (r > R1 + 2 * D[1]) & (r < R2 - 2 * D[1])
         edges = np.linspace(R1 + 2 * D[1], R2 - 2 * D[1], 6)
@@ -65,10 +71,10 @@ class TestPreparePacking:
         sectors, _ = np.histogram(phi, np.linspace(-np.pi, np.pi, 9))
         assert np.all(np.abs(sectors - sectors.mean()) < 3 * np.sqrt(sectors.mean()))
 
-    def test_isotropic_fabric(self):
+    def test_isotropic_fabric(self, paper_packing):
         """Near-neighbour bond directions, in the local radial/tangential basis and away from
         the walls, have an isotropic fabric: |F_rr - F_tt| < 0.05 (sampling error ~0.02)."""
-        p = packing(0.754)
+        p = paper_packing
         pairs = cKDTree(p.positions).query_pairs(2 * p.radii.max() * 1.05, output_type="ndarray")
         i, j = pairs.T
         d = p.positions[j] - p.positions[i]
