@@ -319,15 +319,20 @@ def first_step(gamma: np.ndarray) -> float:
     return float(grid[1] if grid.size > 1 else grid[0])
 
 
+def _boot_interval(boot: tuple[float, float], digits: int, edge: float = -np.inf) -> str:
+    """Return a seed-bootstrap interval in words, one-sided where it reaches ``edge``."""
+    if boot[0] < edge:  # within the first grid step: a bound, not an interval
+        return (
+            f"<= {boot[1]:.{digits}f} (97.5 %, one-sided: it reaches the first grid step, "
+            f"below γ = {edge:g})"
+        )
+    return f"[{boot[0]:.{digits}f}, {boot[1]:.{digits}f}]"
+
+
 def _with_boot(text: str, boot: tuple[float, float], digits: int, edge: float = -np.inf) -> str:
     if not np.isfinite(boot[0]):
         return text
-    if boot[0] < edge:  # within the first grid step: a bound, not an interval
-        return (
-            f"{text}; seed bootstrap <= {boot[1]:.{digits}f} (97.5 %, one-sided: it reaches "
-            "the first grid step)"
-        )
-    return f"{text}; seed bootstrap [{boot[0]:.{digits}f}, {boot[1]:.{digits}f}]"
+    return f"{text}; seed bootstrap {_boot_interval(boot, digits, edge)}"
 
 
 def _row_gamma_c(a: OnsetAnalysis, edge: float) -> Row:
@@ -500,15 +505,9 @@ def _body(a: OnsetAnalysis, b: BlockedRuns, runs: PackingRuns, rows) -> list[str
         for lv, v in b.factor_effect.items()
     )
     edge = first_step(b.gamma)
-    boot_gc = (
-        f"gamma_c <= {a.boot_gamma_c[1]:.3f} (97.5 %, one-sided: the lower end "
-        f"{a.boot_gamma_c[0]:.3f} is within the first grid step, below γ = {edge:g})"
-        if np.isfinite(a.boot_gamma_c[0]) and a.boot_gamma_c[0] < edge
-        else f"gamma_c [{a.boot_gamma_c[0]:.3f}, {a.boot_gamma_c[1]:.3f}]"
-    )
     boot = (
-        f"{boot_gc}, beta "
-        f"[{a.boot_beta[0]:.2f}, {a.boot_beta[1]:.2f}]; {a.boot_edge_fraction:.0%} of the "
+        f"gamma_c {_boot_interval(a.boot_gamma_c, 3, edge)}, beta "
+        f"{_boot_interval(a.boot_beta, 2)}; {a.boot_edge_fraction:.0%} of the "
         "resamples put gamma_c at or below the lowest γ"
         if np.isfinite(a.boot_gamma_c[0])
         else f"not run: {a.n_blocks} seeds (the bootstrap needs >= 5)"
