@@ -297,18 +297,15 @@ class TestDesignVerdicts:
     # 10 were measured, >= 8 asked (a true rate of 0.97 gives fewer than 8 with probability
     # 3e-3), and never the other side.
 
+    @staticmethod
+    def verdicts(pilot, truth):
+        """10 synthetic sweeps of the wide grid, 4 seeds, 40 cm, from ``truth``: no refits."""
+        scatter = measured_scatter(pilot, truth, 40.0)
+        return design_power(truth, scatter, WIDE, 4, 40.0, n_sim=10, lowest=(), intervals=False)
+
     def test_a_planted_kink_is_called_a_transition(self):
         pilot, kink, _ = planted_truths("offset_power_law", TRUTH | {"gamma_c": 0.60})
-        power = design_power(
-            kink,
-            measured_scatter(pilot, kink, 40.0),
-            WIDE,
-            4,
-            40.0,
-            n_sim=10,
-            lowest=(),
-            intervals=False,
-        )
+        power = self.verdicts(pilot, kink)
         assert power.transition >= 0.8 and power.smooth == 0.0
         assert power.transition + power.smooth + power.inconclusive == pytest.approx(1.0)
 
@@ -317,16 +314,7 @@ class TestDesignVerdicts:
         quartic = {"c1": 9.3, "c2": 29.0, "c3": -49.0, "c4": -513.0}
         pilot, _, smooth = planted_truths("quartic", quartic)
         assert smooth.law == "quartic"
-        power = design_power(
-            smooth,
-            measured_scatter(pilot, smooth, 40.0),
-            WIDE,
-            4,
-            40.0,
-            n_sim=10,
-            lowest=(),
-            intervals=False,
-        )
+        power = self.verdicts(pilot, smooth)
         assert power.smooth >= 0.8 and power.transition == 0.0
         assert np.isnan(power.gamma_c_half_width) and np.isnan(power.target)
 
