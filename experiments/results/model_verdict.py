@@ -14,7 +14,9 @@ files or, without them, from the committed tables (:data:`VERDICT_TABLE`,
 from __future__ import annotations
 
 import csv
+import hashlib
 import io
+import json
 import math
 import warnings
 from dataclasses import dataclass, field
@@ -22,6 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
+import analysis
+import spring_model
 from analysis import avalanches, spectra
 from analysis.compare import DISTANCES, replica_verdict
 from analysis.gauge import Gauge
@@ -362,7 +366,15 @@ SHORT = dict(
 )
 
 
-def judge_conditions(points: list[RunPoint]) -> tuple[list[ConditionVerdict], list[dict]]:
+Conditions = dict[float, tuple[list[str], list[ForceSeries]]]
+
+
+def conditions_of(points: list[RunPoint]) -> Conditions:
+    """Return the replicas (ids, series) of every gamma the verdict judges."""
+    return {g: condition_series(points, g) for g in sorted({*VERDICT_GAMMAS, *VARIANT_GAMMAS})}
+
+
+def judge_conditions(conditions: Conditions) -> tuple[list[ConditionVerdict], list[dict]]:
     """Judge every condition of :data:`VERDICT_GAMMAS`, then the variants on :data:`VARIANT_GAMMAS`.
 
     A condition with fewer than 3 finished replicas is left out (the verdict needs 3).
@@ -372,7 +384,7 @@ def judge_conditions(points: list[RunPoint]) -> tuple[list[ConditionVerdict], li
     out, curves = [], []
     for k, (variant, exclude) in enumerate(((Variant(), ()), *VARIANTS)):
         for gamma in VARIANT_GAMMAS if k else VERDICT_GAMMAS:
-            ids, series = condition_series(points, gamma)
+            ids, series = conditions.get(gamma, ([], []))
             if len(series) < 3:
                 continue
             v, like = judge_condition(gamma, ids, series, variant=variant, exclude=exclude)
@@ -380,6 +392,63 @@ def judge_conditions(points: list[RunPoint]) -> tuple[list[ConditionVerdict], li
             if not k:
                 curves += verdict_curves(gamma, series, like)
     return out, curves
+
+
+#: The code the verdict is computed by: a change in any of its files changes the digest.
+_CODE = (Path(analysis.__file__).parent, Path(spring_model.__file__).parent, Path(__file__))
+_DIGEST = "# Inputs digest: "
+
+
+def inputs_digest(conditions: Conditions) -> str:
+    """SHA-256 (16 hex digits) of everything the verdict is computed from.
+
+    The replicas' names, analysed series (samples, times, speed, the parameters that made
+    them) and the source of ``analysis``, ``spring_model`` and this module: two builds with
+    the same digest compute the same tables, so a table carrying it need not be recomputed.
+    """
+    h = hashlib.sha256()
+    files = sorted(q for c in _CODE for q in ([c] if c.is_file() else c.rglob("*.py")))
+    for q in files:
+        h.update(q.read_bytes())
+    for gamma, (ids, series) in sorted(conditions.items()):
+        h.update(repr(gamma).encode())
+        for name, s in zip(ids, series, strict=True):
+            h.update(name.encode())
+            h.update(s.force.tobytes())
+            h.update(s.time.tobytes())
+            meta = json.dumps([s.speed, s.source, s.parameters], sort_keys=True, default=str)
+            h.update(meta.encode())
+    return h.hexdigest()[:16]
+
+
+def table_digest(text: str) -> str | None:
+    """Return the inputs digest a verdict table carries in its header (None without one)."""
+    for line in text.splitlines():
+        if line.startswith(_DIGEST):
+            return line[len(_DIGEST) :].split()[0]
+        if not line.startswith("#"):
+            break
+    return None
+
+
+def cached_or_judged(
+    conditions: Conditions, cache: Path
+) -> tuple[list[ConditionVerdict], list[dict], str, bool]:
+    """Return the verdicts and curves of ``conditions``, read from ``cache`` if made from them.
+
+    The tables in ``cache`` are reused only when their inputs digest equals
+    :func:`inputs_digest` of ``conditions`` (same runs, same code); otherwise every
+    condition is judged afresh (~20 CPU-min for the onset sweeps).  Returns (verdicts,
+    curves, digest, whether the cache was used).
+    """
+    digest = inputs_digest(conditions)
+    table, curve_file = cache / VERDICT_TABLE, cache / VERDICT_CURVES
+    if table.is_file() and curve_file.is_file():
+        text = table.read_text()
+        if table_digest(text) == digest and table_digest(curve_file.read_text()) == digest:
+            return read_verdict_table(text), read_curves(curve_file.read_text()), digest, True
+    verdicts, curves = judge_conditions(conditions)
+    return verdicts, curves, digest, False
 
 
 #: How a condition's replicas were read, as :attr:`ConditionVerdict.setting` keys (SI).
@@ -408,8 +477,12 @@ _TABLE_HEAD = (
 )
 
 
-def verdict_table(verdicts: list[ConditionVerdict]) -> str:
-    """Return the verdicts as CSV text, its units and parameters in ``#`` lines above."""
+def verdict_table(verdicts: list[ConditionVerdict], digest: str = "") -> str:
+    """Return the verdicts as CSV text, its units and parameters in ``#`` lines above.
+
+    ``digest`` (:func:`inputs_digest` of the conditions judged) is written in the header,
+    so a later build from the same runs and code can read the table instead of recomputing.
+    """
     rows = []
     for v in verdicts:
         row = {"gamma": v.gamma, "variant": v.variant, "replicas": len(v.points)}
@@ -423,7 +496,7 @@ def verdict_table(verdicts: list[ConditionVerdict]) -> str:
         row["z_scores"] = "; ".join(f"{k}={z:.4g}" for k, z in v.z_scores.items())
         row["notes"] = " | ".join(f"{k}: {t}" for k, t in v.notes.items())
         rows.append(row)
-    return _table_text(_TABLE_HEAD, rows)
+    return _table_text(_TABLE_HEAD + _digest_line(digest), rows)
 
 
 def read_verdict_table(text: str) -> list[ConditionVerdict]:
@@ -456,7 +529,7 @@ def read_verdict_table(text: str) -> list[ConditionVerdict]:
     return out
 
 
-def curves_table(curves: list[dict]) -> str:
+def curves_table(curves: list[dict], digest: str = "") -> str:
     """Return the figure's curves (:func:`verdict_curves`) as CSV text with its units."""
     head = (
         "# The verdict figure's curves (experiments.results.model_verdict.verdict_curves), "
@@ -466,7 +539,16 @@ def curves_table(curves: list[dict]) -> str:
         "x = f/v [1/m]; size P(S/<F> >= x) [1] at x = S/<F> [1]; duration P(D >= x) [1] at "
         "x = D in samples [1].\n"
     )
-    return _table_text(head, curves)
+    return _table_text(head + _digest_line(digest), curves)
+
+
+def _digest_line(digest: str) -> str:
+    if not digest:
+        return ""
+    return (
+        f"{_DIGEST}{digest} (the runs' series and the code that judged them; "
+        "experiments.results.model_verdict.inputs_digest)\n"
+    )
 
 
 def read_curves(text: str) -> list[dict]:
@@ -494,18 +576,24 @@ def _table_rows(text: str) -> list[dict]:
 
 def verdict_part(points: list[RunPoint], cache: Path):
     """Return the verdict per condition: body, figures, rows and tables for the page."""
-    """Body, figures, rows and tables of the verdict per condition."""
     head = "### The calibrated model against the DEM's own noise, per condition"
     loaded = [p for p in finished(points) if p.sweep in VERDICT_SWEEPS]
+    digest = ""
     if loaded:
-        verdicts, curves = judge_conditions(points)
+        verdicts, curves, digest, reused = cached_or_judged(conditions_of(points), cache)
+        how = (
+            "read from the tables computed from these same runs by this same code"
+            if reused
+            else "computed from them"
+        )
         source = (
-            f"Computed from the run files of {', '.join(VERDICT_SWEEPS)} ({len(loaded)} "
-            f"finished runs loaded); the tables are written beside this page as "
-            f"`{VERDICT_TABLE}` and `{VERDICT_CURVES}`."
+            f"From the run files of {', '.join(VERDICT_SWEEPS)} ({len(loaded)} finished runs "
+            f"loaded; inputs digest `{digest}`), {how}; the tables are written beside this "
+            f"page as `{VERDICT_TABLE}` and `{VERDICT_CURVES}`."
         )
     elif (cache / VERDICT_TABLE).is_file() and (cache / VERDICT_CURVES).is_file():
-        verdicts = read_verdict_table((cache / VERDICT_TABLE).read_text())
+        text = (cache / VERDICT_TABLE).read_text()
+        verdicts, digest = read_verdict_table(text), table_digest(text) or ""
         curves = read_curves((cache / VERDICT_CURVES).read_text())
         source = (
             f"No run of {', '.join(VERDICT_SWEEPS)} is loaded: read from the committed "
@@ -527,7 +615,10 @@ def verdict_part(points: list[RunPoint], cache: Path):
         parts.append(_variant_text(main, others))
     rows = tuple(_verdict_row(v, adjusted) for v in main)
     figures = (("model_verdict", _verdict_figure(curves, main)),) if curves else ()
-    tables = ((VERDICT_TABLE, verdict_table(verdicts)), (VERDICT_CURVES, curves_table(curves)))
+    tables = (
+        (VERDICT_TABLE, verdict_table(verdicts, digest)),
+        (VERDICT_CURVES, curves_table(curves, digest)),
+    )
     return "\n\n".join(parts), figures, rows, tables
 
 

@@ -17,6 +17,7 @@ import pytest
 import experiments.results.calibration as rc
 import experiments.results.model_verdict as mv
 from analysis.gauge import Gauge
+from analysis.series import ForceSeries
 from spring_model import Exponential, SpringModel, simulate
 
 #: A known model (10 springs, k0 2 N/m, f0 2 mN, excess of mean 10 mN) for the curves' test.
@@ -90,6 +91,44 @@ class TestVerdict:
             for k in x.distances:
                 assert x.distances[k] == pytest.approx(y.distances[k], rel=1e-5), k
             assert x.z_scores == pytest.approx(y.z_scores, rel=1e-4)
+
+    def test_a_table_is_reused_only_for_the_runs_and_code_it_was_computed_from(
+        self, tmp_path, monkeypatch
+    ):
+        # judging the onset sweeps costs ~20 CPU-min: a build whose inputs (series, names,
+        # code) give the digest the committed tables carry reads them; any other recomputes
+        verdicts = [_verdict(0.76, {"KS of F/<F>": 0.0005})]
+        curves = [{"gamma": 0.76, "panel": "pdf", "x": 1.0, "dem_min": 0.5,
+                   "dem_median": 1.0, "dem_max": 1.5, "model": 1.1}]  # fmt: skip
+        calls = []
+
+        def judge(conditions):
+            calls.append(conditions)
+            return verdicts, curves
+
+        monkeypatch.setattr(mv, "judge_conditions", judge)
+        t = np.arange(200) * 8e-3
+        runs = [ForceSeries(t, 0.05 + 0.01 * np.sin(t * (1 + i)), 0.0113, "dem") for i in range(3)]
+        conditions = {0.76: (["a", "b", "c"], runs)}
+        _, _, digest, reused = mv.cached_or_judged(conditions, tmp_path)
+        assert not reused and len(calls) == 1  # nothing cached yet
+        (tmp_path / mv.VERDICT_TABLE).write_text(mv.verdict_table(verdicts, digest))
+        (tmp_path / mv.VERDICT_CURVES).write_text(mv.curves_table(curves, digest))
+        assert mv.table_digest((tmp_path / mv.VERDICT_TABLE).read_text()) == digest
+        back, back_curves, again, reused = mv.cached_or_judged(conditions, tmp_path)
+        assert reused and again == digest and len(calls) == 1
+        for k, d in verdicts[0].distances.items():
+            assert back[0].distances[k] == pytest.approx(d, rel=1e-5), k
+        assert back_curves == curves
+        # one sample of one run changed by 1e-12 N: a new digest, judged afresh
+        moved = runs[2].force.copy()
+        moved[100] += 1e-12
+        other = {0.76: (["a", "b", "c"], [*runs[:2], ForceSeries(t, moved, 0.0113, "dem")])}
+        _, _, third, reused = mv.cached_or_judged(other, tmp_path)
+        assert not reused and third != digest and len(calls) == 2
+        # the same series under another name is another input too
+        renamed = {0.76: (["a", "b", "d"], runs)}
+        assert mv.inputs_digest(renamed) != digest
 
     def test_curves_are_the_distributions_they_name(self):
         # three "replicas" and six "model" series of one model: every panel is a
