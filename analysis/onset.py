@@ -37,7 +37,7 @@ exponential".
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -64,6 +64,9 @@ PARAMS = {
 BETA_RANGE = (0.2, 8.0)
 #: AICc gap called decisive (Burnham & Anderson 2002, Sec. 2.6: weight ratio e^2 = 7.4).
 DECISIVE_DELTA = 4.0
+#: ΔAICc within which two transition laws are read as tied (Burnham & Anderson's "substantial
+#: support" for Δ <= 2): their gamma_c sets are reported together, as one union.
+TIED_DELTA = 2.0
 #: How close to the lowest gamma a bootstrap gamma_c counts as at the edge [-] (a tenth of the
 #: finest grid step of the shipped sweeps).
 EDGE_TOL = 1e-3
@@ -878,6 +881,59 @@ class OnsetAnalysis:
     def delta(self, law: str) -> float:
         """AICc of ``law`` minus the best AICc [-]."""
         return self.fit(law).aicc - self.fits[0].aicc
+
+
+def tied_onset(
+    runs: BlockedRuns, a: OnsetAnalysis, within: float = TIED_DELTA
+) -> tuple[tuple[str, ...], Interval]:
+    """Return the transition laws tied with the best one and the union of their gamma_c sets.
+
+    The onset is a parameter of the law it is read from; where another transition law fits
+    within ``within`` AICc of the best (:data:`TIED_DELTA`), choosing between them is not
+    supported by the data, so the gamma_c statement is the union of their 95 % profile sets
+    (open on a side where any of them is).
+
+    Parameters
+    ----------
+    runs : BlockedRuns
+        The packings ``a`` was fitted to.
+    a : OnsetAnalysis
+        Their analysis (:func:`onset_analysis`).
+    within : float
+        ΔAICc to the best transition law within which a law counts as tied [-].
+
+    Returns
+    -------
+    (laws, Interval)
+        The tied laws (the best first) and the union of their gamma_c sets; its estimate is
+        the best law's.
+    """
+    best = a.fit(a.law).aicc
+    laws = [a.law] + [
+        f.law for f in a.fits if f.law in TRANSITION and f.law != a.law and f.aicc - best <= within
+    ]
+    sets = [a.gamma_c] + [profile(runs, law, "gamma_c", fit=a.fit(law)) for law in laws[1:]]
+    lo = min(sets, key=lambda s: s.lo)
+    hi = max(sets, key=lambda s: s.hi)
+    open_lo, open_hi = any(s.open_lo for s in sets), any(s.open_hi for s in sets)
+    # one open end: the one-sided bound is the widest of the open sets' bounds and the closed
+    # sets' far ends (a closed set's 95 % end lies beyond its own one-sided bound: conservative)
+    if open_lo and not open_hi:
+        bound = max(s.bound if s.open_lo else s.hi for s in sets)
+    elif open_hi and not open_lo:
+        bound = min(s.bound if s.open_hi else s.lo for s in sets)
+    else:
+        bound = np.nan
+    union = replace(
+        a.gamma_c,
+        lo=lo.lo,
+        hi=hi.hi,
+        open_lo=open_lo,
+        open_hi=open_hi,
+        bound=float(bound),
+        estimate=a.gamma_c.estimate if not (open_lo or open_hi) else np.nan,
+    )
+    return tuple(laws), union
 
 
 CRITERION = (

@@ -27,6 +27,7 @@ from analysis.onset import (
     PARAMS,
     ROBUST_LOWEST,
     SMOOTH,
+    TIED_DELTA,
     TRANSITION,
     BlockedRuns,
     OnsetAnalysis,
@@ -37,6 +38,7 @@ from analysis.onset import (
     profile,
     refit_ranges,
     robust_preference,
+    tied_onset,
 )
 from analysis.series import GF
 from experiments.comparison.families import Onset
@@ -258,9 +260,8 @@ def onset_section(
         _row_floor(a, blocks),
         _row_jam(a, blocks, runs),
     )
-    body = "\n\n".join(
-        [*_body(a, blocks, runs, rows), *_branch(a, blocks, lowest), *_ranges(a, refits)]
-    )
+    parts = [*_body(a, blocks, runs, rows), *_branch(a, blocks, lowest)]
+    body = "\n\n".join([*parts, *_ranges(a, blocks, refits, lowest)])
     return Section(title, body, (("onset", _figure(a, blocks, runs)),), rows)
 
 
@@ -630,10 +631,25 @@ def _robust_form(row: Row, refits: list[tuple[float, OnsetAnalysis]]) -> Row:
     return replace(row, verdict=Verdict.INCONCLUSIVE, note=f"{why}; {row.note}")
 
 
-def _ranges(a: OnsetAnalysis, refits: list[tuple[float, OnsetAnalysis]]) -> list[str]:
-    """Return the table of the refits beside the full range (empty without refits)."""
+def _ranges(
+    a: OnsetAnalysis,
+    blocks: BlockedRuns,
+    refits: list[tuple[float, OnsetAnalysis]],
+    lowest: tuple[float, ...],
+) -> list[str]:
+    """Return the table of the refits beside the full range (empty without refits).
+
+    Beside each range's best transition law, the union of the gamma_c sets of every
+    transition law tied with it (:func:`analysis.onset.tied_onset`): the onset is a parameter
+    of its law, and the data do not choose between laws within 2 AICc.
+    """
+    if not refits:
+        return []
+    cuts = dict(refit_ranges(blocks, lowest))
     rows = []
     for g0, r in [(float(a.gamma_range[0]), a), *refits]:
+        laws, union = tied_onset(cuts.get(g0, blocks), r)
+        tied = union.text() + (f" ({', '.join(laws)})" if len(laws) > 1 else " (no tie)")
         rows.append(
             [
                 f"{g0:.2f} .. {r.gamma_range[1]:.2f}",
@@ -641,18 +657,18 @@ def _ranges(a: OnsetAnalysis, refits: list[tuple[float, OnsetAnalysis]]) -> list
                 r.law,
                 f"{r.transition_delta:+.1f} ({r.preference})",
                 r.gamma_c.text(),
+                tied,
                 r.beta.text(2),
             ]
         )
-    if not refits:
-        return []
-    table = md_table(
-        ["fit range (γ)", "packings", "best transition law", "ΔAICc vs smooth", "γ_c", "β"], rows
-    )
+    head = ["fit range (γ)", "packings", "best transition law", "ΔAICc vs smooth", "γ_c"]
+    table = md_table([*head, f"γ_c, laws within {TIED_DELTA:g} AICc", "β"], rows)
     return [
         "**How the onset moves with the fit range.**  The same analysis with the packings "
         "below a lowest γ left out (profile sets, no bootstrap; the verdicts above use the "
-        "full range):",
+        "full range).  Where another transition law fits within "
+        f"{TIED_DELTA:g} AICc of the best (Burnham & Anderson's 'substantial support'), the "
+        "data do not choose between them and the onset is the union of their 95 % sets:",
         table,
     ]
 

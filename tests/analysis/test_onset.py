@@ -21,6 +21,7 @@ from analysis.onset import (
     onset_analysis,
     profile,
     rank_laws,
+    tied_onset,
 )
 
 TRUTH = {"gamma_c": 0.567, "beta": 1.47, "log_rho": -4.36}
@@ -133,6 +134,25 @@ class TestProfile:
         assert iv.lo < TRUTH["gamma_c"] < iv.hi
         # the power study (test below, slow) puts the half-width at ~0.01 for 5 seeds
         assert iv.half_width < 0.03
+
+
+def test_tied_transition_laws_report_the_union_of_their_onsets():
+    # power_law and exp_power_law each nest the offset power law (kappa, slope -> 0), so on
+    # its data they fit as well at one parameter more: ΔAICc = the penalty, 2.67 here.  Tied
+    # within 3, the statement is the union of the three gamma_c sets, which must hold each
+    # set and (each covering at 95 %) the truth
+    g, F, s = sweep(np.random.default_rng(4))
+    b = blocked_runs(g, F, s)
+    a = onset_analysis(b, n_boot=0)
+    laws, union = tied_onset(b, a, within=3.0)
+    assert laws[0] == a.law == "offset_power_law"
+    assert set(laws) == {"offset_power_law", "power_law", "exp_power_law"}
+    sets = [profile(b, law, "gamma_c", fit=a.fit(law)) for law in laws]
+    assert union.lo == min(x.lo for x in sets) and union.hi == max(x.hi for x in sets)
+    assert union.lo < TRUTH["gamma_c"] < union.hi
+    # at the default 2 (Burnham & Anderson) the penalty alone unties them: the best law's set
+    alone, same = tied_onset(b, a)
+    assert alone == (a.law,) and (same.lo, same.hi) == (a.gamma_c.lo, a.gamma_c.hi)
 
 
 class TestVerdicts:

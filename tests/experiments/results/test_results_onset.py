@@ -75,6 +75,14 @@ def test_the_paper_law_is_found_with_gamma_c_beta_and_a_floor_below_it():
     # the headline is the full range's fit and names the robust verdict the claims give
     assert "**Full range (0.5-0.78): transition**" in sec.body
     assert "read the form as **agree**" in sec.body
+    # every fit range states the onset over the laws it cannot choose between; each such
+    # union holds the truth (each law's set covers at 95 %, their union at least as often)
+    table = [line for line in sec.body.splitlines() if line.startswith("| 0.5")]
+    assert len(table) >= 2 and "laws within 2 AICc" in sec.body
+    for line in table:
+        tied = line.split("|")[6].strip()  # "0.646 [0.640, 0.651] (laws...)"
+        lo, hi = map(float, tied.split("[")[1].split("]")[0].split(","))
+        assert lo <= 0.645 <= hi, line
     # the page's other claims take r from the same analysis (reused, not refitted): gamma_c
     # within the profile interval's ~0.01 of the truth, beta's interval over 1.53
     ref = reference(pts, n_boot=QUICK)
