@@ -82,12 +82,14 @@ class GaugeRun:
     releases_per_cm : float
         Number of releases per cm of analysed drive [1/cm].
     release_samples : float
-        Mean release duration in sampling intervals [-]: a rate peak of events one or two
+        Median release duration in sampling intervals [-]: a rate peak of events one or two
         samples long is bounded by size / dt, so this says how far the sampling may set it.
+        The median, not the mean: durations are heavy-tailed, and a few long releases would
+        make the typical one look resolved.
     moving_mass : float
         Moving mass of the gauge [kg] (NaN when the scene does not say).
     resampled : dict of int -> (float, float)
-        For each factor m of :data:`COARSER`: (k_eff of releases [N/m], mean release duration
+        For each factor m of :data:`COARSER`: (k_eff of releases [N/m], median release duration
         [samples]) of the series read every m-th sample (empty when not measured).
     """
 
@@ -150,7 +152,7 @@ class SamplingRatio:
     runs : int
         Runs with releases at both samplings [-].
     release_samples : float
-        Median over runs of the mean release duration at m dt [samples].
+        Median over runs of the median release duration at m dt [samples].
     packings : int
         Packings (blocks) the interval rests on [-].
     """
@@ -209,7 +211,7 @@ def sampling_ratio(runs: list[GaugeRun], factor: int) -> SamplingRatio:
 
 
 def release_range(runs: list[GaugeRun]) -> str:
-    """``"lo–hi"`` of the runs' mean release durations in samples (``"n/a"`` without any)."""
+    """``"lo–hi"`` of the runs' median release durations in samples (``"n/a"`` without any)."""
     d = [r.release_samples for r in runs if np.isfinite(r.release_samples)]
     return f"{min(d):.2g}–{max(d):.2g}" if d else "n/a"
 
@@ -259,8 +261,8 @@ def design_problem(runs: list[GaugeRun]) -> str | None:
 
     Two problems are checked: the moving mass changed with the stiffness (so any change of
     k_eff is the stiffness's or the mass's), and the releases last fewer than
-    :data:`~experiments.comparison.verdicts.MIN_EVENT_SAMPLES` samples on average (so the rate
-    peak is bounded by size / dt, the sampling's, not the medium's).
+    :data:`~experiments.comparison.verdicts.MIN_EVENT_SAMPLES` samples (the median run's median
+    release; so the rate peak is bounded by size / dt, the sampling's, not the medium's).
     """
     parts = []
     masses = {r.moving_mass for r in runs if np.isfinite(r.moving_mass)}
@@ -448,7 +450,7 @@ def _duration_line(runs: list[GaugeRun], levels: dict) -> str:
         else "the scan cannot tell"
     )
     return (
-        f"- mean release duration ∝ k^{s.slope:.2f}, {100 * LEVEL:.0f}% [{lo:.2f}, {hi:.2f}] "
+        f"- median release duration ∝ k^{s.slope:.2f}, {100 * LEVEL:.0f}% [{lo:.2f}, {hi:.2f}] "
         "(log-log, packing by packing; at a fixed moving mass a duration set by the "
         f"gauge's period goes as k^-0.5, one set by the medium as k^0): {reading}."
     )
@@ -520,7 +522,7 @@ def measure(point: RunPoint) -> GaugeRun:
     for m in COARSER:
         av = avalanches.find_avalanches(s.force[::m], s.dt * m, kind="release")
         k = avalanches.rate_peak(av) / s.speed if av.count else math.nan
-        resampled[m] = (k, av.mean_duration / (s.dt * m) if av.count else math.nan)
+        resampled[m] = (k, _median_samples(av, s.dt * m))
     return GaugeRun(
         point.id,
         _replica(point),
@@ -529,10 +531,15 @@ def measure(point: RunPoint) -> GaugeRun:
         mean,
         float(s.force.std() / mean) if mean else math.nan,
         rel.count / drive_cm,
-        rel.mean_duration / s.dt,
+        _median_samples(rel, s.dt),
         point.scene.gauge.moving_mass,
         resampled,
     )
+
+
+def _median_samples(av: avalanches.Avalanches, dt: float) -> float:
+    """Median duration of ``av``'s events in samples of ``dt`` (NaN without events)."""
+    return float(np.median(av.duration)) / dt if av.count else math.nan
 
 
 def follows(ci: tuple[float, float]) -> str:
@@ -813,7 +820,7 @@ def _fit_text(
         )
     d = [r.release_samples for r in runs if np.isfinite(r.release_samples)]
     short = bool(d) and float(np.median(d)) < MIN_EVENT_SAMPLES
-    caveat = f"Releases last {_durations(runs)} sampling intervals on average (per run)" + (
+    caveat = f"Releases last {_durations(runs)} sampling intervals (per run's median)" + (
         ": with events that short a rate is bounded by its size over one interval, so the "
         "sampling may set part of k_eff."
         if short

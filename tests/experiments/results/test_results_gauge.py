@@ -109,8 +109,9 @@ class TestKEffOf:
                 assert run.k_eff[kind] == pytest.approx(truth, rel=0.10), (p.id, kind)
 
     def test_release_duration_in_samples(self, following_points):
-        # every release lasts as many samples as the build-up before it, 5..9 uniformly: mean
-        # 7, sd sqrt(2) over ~285 events per run (se 0.084), so 0.3 is > 3.5 standard errors
+        # every release lasts as many samples as the build-up before it, 5..9 uniformly: the
+        # median is 7 (P(sample median != 7) over ~285 events is ~1e-4 per run); 0.3 allows
+        # the half-sample of an even count
         for p in following_points:
             assert rg.measure(p).release_samples == pytest.approx(7.0, abs=0.3)
 
@@ -147,7 +148,7 @@ class TestSection:
         # the ramps' lengths are drawn from one law at every k (5-10 samples): the duration's
         # exponent in k is 0 by construction, far from the gauge period's -0.5
         body = rg.section(fixed_points).body
-        assert "mean release duration ∝ k^" in body and "the medium sets them" in body
+        assert "median release duration ∝ k^" in body and "the medium sets them" in body
 
     def test_k_eff_partly_following_k_disagrees_with_the_papers_q_0(self, tmp_path):
         # K = 3 k^0.5: the truth q = 0.5 excludes both 0 (the paper's reading) and 1; with
