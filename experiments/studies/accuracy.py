@@ -231,7 +231,8 @@ def analyse(
     """Post-process a study: its table, CSV, Markdown, chart and families.
 
     Reads the finished study directory ``out`` (:func:`sweep` of ``design``, default
-    :data:`DEMO`, run by the sweep engine) and writes ``NAME.csv``, ``NAME.md``,
+    :data:`DEMO`, run by the sweep engine) and writes ``NAME.csv``, ``NAME_runs.csv`` (every
+    run's observables: :func:`write_runs`), ``NAME.md``,
     ``families.json`` and ``NAME.png`` into it (``NAME`` the design's); returns the rows of
     :func:`table`.
 
@@ -266,6 +267,7 @@ def analyse(
         return rows
 
     rows = judged(fams.runs, design.name)
+    write_runs(fams.runs, out / f"{design.name}_runs.csv", fams.description)
     if fams.failed:  # a setting that does not run is a result: said beside the table
         with open(out / f"{design.name}.md", "a") as fh:
             fh.write("\n" + failed_text(fams) + "\n")
@@ -622,6 +624,33 @@ def write_csv(rows: list[dict], path: Path) -> Path:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)
+    return path
+
+
+def write_runs(runs: dict[str, dict[int, dict]], path: Path, description: str) -> Path:
+    """Write every run's observables, one row per (setting, seed): the pairs behind the table.
+
+    The table's biases are paired means over seeds; these rows let a reader test the same
+    pairs by another statistic (a median or a sign test of a heavy-tailed difference).
+    Units in the ``#`` header: SI (N, m, s), ``ln_*`` and ``*_cv`` dimensionless.
+    """
+    keys = sorted({k for by_seed in runs.values() for r in by_seed.values() for k in r["obs"]})
+    with open(path, "w", newline="") as fh:
+        fh.write(
+            f"# Per-run observables of the study ({description}); one row per setting and "
+            "seed, the same seeds (packings) at every setting.\n"
+            "# Units: mean, std, release_size [N]; dx_c, release_length, mean_overlap [m]; "
+            "ln_dx_c = ln(dx_c / mean diameter), ln_k_eff = ln(k_eff / 1 N/m), tail_cv, "
+            "release_size_cv, psd_exponent, release_samples [-]; cpu_s [s]; "
+            "cost_s_per_cm [s/cm of plate displacement].\n"
+        )
+        w = csv.writer(fh, lineterminator="\n")
+        w.writerow(["label", "seed", *keys, "cpu_s", "cost_s_per_cm"])
+        for label, by_seed in runs.items():
+            for seed in sorted(by_seed):
+                r = by_seed[seed]
+                obs = [r["obs"].get(k, math.nan) for k in keys]
+                w.writerow([label, seed, *obs, r["cpu_s"], r["cost_s_per_cm"]])
     return path
 
 

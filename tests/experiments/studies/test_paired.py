@@ -162,6 +162,21 @@ class TestVerdicts:
         assert all((out / f).exists() for f in ("accuracy.csv", "accuracy.md", "accuracy.png"))
         assert "planted" in (out / "accuracy.md").read_text()
 
+    def test_the_runs_file_holds_the_pairs_the_table_averages(self, study):
+        # the table's bias is the mean over seeds of setting minus reference on the same
+        # packing: recomputed from the per-run rows it must be the same number (to the
+        # CSV's float repr, exact)
+        import csv
+
+        with open(study["out"] / "accuracy_runs.csv") as fh:
+            head = [next(fh), next(fh)]
+            rows = list(csv.DictReader(fh))
+        assert head[0].startswith("# Per-run") and "Units:" in head[1]
+        by = {(r["label"], int(r["seed"])): float(r["mean"]) for r in rows}
+        assert {lab for lab, _ in by} == {"reference", "default", "planted"}
+        diff = [by[("planted", s)] - by[("reference", s)] for s in SEEDS]
+        assert np.mean(diff) == pytest.approx(study["rows"]["planted"]["mean_bias"], rel=1e-12)
+
 
 class TestOrdinarySweepDirectory:
     def test_summary_and_report_read_it(self, study):
