@@ -26,17 +26,10 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .blocks import BlockedRuns
 from .errors import require
-from .onset import (
-    PARAMS,
-    ROBUST_LOWEST,
-    BlockedRuns,
-    LawFit,
-    form_verdict,
-    law_log_force,
-    profile,
-    rank_laws,
-)
+from .laws import PARAMS, LawFit, law_log_force, profile
+from .onset import ROBUST_LOWEST, form_verdict, rank_laws
 
 
 @dataclass(frozen=True)
@@ -74,9 +67,9 @@ def measured_scatter(runs: BlockedRuns, fit: LawFit, length_cm: float) -> Scatte
     Parameters
     ----------
     runs : BlockedRuns
-        The pilot's packings (:func:`analysis.onset.blocked_runs`).
+        The pilot's packings (:func:`analysis.blocks.blocked_runs`).
     fit : LawFit
-        A law fitted to them (:func:`analysis.onset.fit_law`).
+        A law fitted to them (:func:`analysis.laws.fit_law`).
     length_cm : float
         Drive analysed per pilot run [cm], > 0.
 
@@ -88,7 +81,8 @@ def measured_scatter(runs: BlockedRuns, fit: LawFit, length_cm: float) -> Scatte
 
     Examples
     --------
-    >>> from analysis.onset import blocked_runs, fit_law
+    >>> from analysis.blocks import blocked_runs
+    >>> from analysis.laws import fit_law
     >>> rng = np.random.default_rng(0)
     >>> g = np.repeat(np.arange(0.44, 0.79, 0.02), 8)
     >>> s = np.tile(np.arange(8), g.size // 8)
@@ -319,7 +313,7 @@ def design_power(
     -----
     Each synthetic sweep is analysed as the real one: :func:`analysis.onset.rank_laws` over
     every candidate law, the refits of :func:`analysis.onset.refit_ranges`, and the profiles
-    of :func:`analysis.onset.profile`.  The seed bootstrap, the page's second judge of gamma_c
+    of :func:`analysis.laws.profile`.  The seed bootstrap, the page's second judge of gamma_c
     and beta (not of the form), is not simulated: 200 refits per sweep would multiply the
     plan's cost by ~40.
     """

@@ -1,67 +1,29 @@
-"""Where <F>(gamma) starts to rise: the candidate laws fitted over every run, packings as blocks.
+"""Where <F>(gamma) starts to rise: the candidate laws ranked over every packing, the onset decided.
 
-A packing-fraction sweep is a block design: the same preparation seeds (packings) are used at
-every gamma, and a second sweep at another plate friction reuses them.  The seed effect is
-large (about +-12 % in ln <F> in the paper cell) and shared, so fitting replica means with
-their standard errors both wastes the design and misstates the noise.  This module works on
-every run instead:
+The packings of one or more sweeps (:func:`analysis.blocks.blocked_runs`, seeds as blocks)
+are fitted with every candidate law of :mod:`analysis.laws`; this module turns those fits
+into the verdict on the form of <F>(gamma) and its onset:
 
-- :func:`blocked_runs` collapses the runs to *packings* -- one (gamma, seed) pair, whatever
-  factor (``mu_b``) it ran at -- after estimating each factor's effect on ln <F> from the
-  contrasts inside packings (the factor scales the force; that is checked, not assumed);
-- :func:`fit_law` fits one candidate law ``ln <F> = ln m(gamma; theta) + b_seed + e`` with a
-  free effect per seed (profiled out exactly) and the residual variance estimated, so
-  overdispersion needs no correction factor;
-- :func:`profile` gives the profile-likelihood interval of one parameter (``gamma_c`` or
-  ``beta``), one-sided where the set reaches the edge of the data;
-- :func:`onset_analysis` ranks the laws by AICc, decides "transition" against "smooth", and
-  adds a cluster bootstrap over seeds as the cross-check.
-
-The laws are written without their force scale (it is one of the seed effects):
-``"line"`` m = rho + (gamma - gamma_min); ``"exponential"`` m = rho + exp(b (gamma - gamma_mid));
-``"quartic"`` ln m = c1 x + c2 x^2 + c3 x^3 + c4 x^4, x = gamma - gamma_mid (a smooth curve
-with as many parameters as the richest transition law); ``"offset_power_law"``
-m = rho + (gamma - gamma_c)_+^beta; ``"power_law"`` (the paper's Fig. 16a)
-m = rho (1 + lambda (gamma - gamma_c)) below gamma_c, rho + (gamma - gamma_c)^beta above,
-lambda = kappa / (gamma_c - gamma_min) with 0 <= kappa < 1 so the linear branch stays positive
-over the data; ``"exp_power_law"`` m = rho exp(s (gamma - gamma_c)) below gamma_c (ln <F>
-linear there, slope s >= 0), rho + (gamma - gamma_c)^beta above.  The first three have no
-transition (``SMOOTH``), the last three have one (``TRANSITION``).  Each side holds a law of
-four parameters: ``exp_power_law`` alone among the candidates called a smooth exponential a
-decisive transition in synthetic sweeps (its ln-linear branch is that flexible), and a smooth
-curve of the same freedom is what a sceptic fits against a kink (a cubic in ln <F> tied the
-kink law from gamma = 0.50 on); without it, "transition" meant only "better than a line or an
-exponential".
+- :func:`rank_laws` ranks the laws by AICc and prefers "transition" or "smooth" where the
+  gap between the best of each side is decisive (:data:`DECISIVE_DELTA`);
+- :func:`form_verdict` asks the same of the pre-stated refits cut below
+  :data:`ROBUST_LOWEST` (:func:`refit_ranges`, :func:`robust_preference`);
+- :func:`onset_analysis` adds the profile-likelihood intervals of gamma_c and beta of the best
+  transition law (:func:`analysis.laws.profile`) and a cluster bootstrap over seeds as the
+  cross-check; :func:`tied_onset` states gamma_c over the transition laws tied with it.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
-from numpy.typing import ArrayLike
-from scipy import stats
-from scipy.optimize import leastsq
 
+from .blocks import BlockedRuns
 from .errors import require
+from .laws import SMOOTH, TRANSITION, Interval, LawFit, LawProblem, profile, require_fittable
 
-#: Laws without a transition, and with one at gamma_c; each side has a law of 4 parameters.
-SMOOTH = ("line", "exponential", "quartic")
-TRANSITION = ("offset_power_law", "power_law", "exp_power_law")
-#: The paper's law (its Fig. 16a), shown beside the best transition law when it is not it.
-PAPER_LAW = "power_law"
-#: Nonlinear parameters of each law, in the order of ``LawFit.theta``.
-PARAMS = {
-    "line": ("log_rho",),
-    "exponential": ("b", "log_rho"),
-    "offset_power_law": ("gamma_c", "beta", "log_rho"),
-    "power_law": ("gamma_c", "beta", "log_rho", "kappa"),
-    "exp_power_law": ("gamma_c", "beta", "log_rho", "slope"),
-    "quartic": ("c1", "c2", "c3", "c4"),
-}
-#: Exponent range searched [-]; an interval reaching it is open on that side.
-BETA_RANGE = (0.2, 8.0)
 #: AICc gap called decisive (Burnham & Anderson 2002, Sec. 2.6: weight ratio e^2 = 7.4).
 DECISIVE_DELTA = 4.0
 #: ΔAICc within which two transition laws are read as tied (Burnham & Anderson's "substantial
@@ -72,588 +34,6 @@ TIED_DELTA = 2.0
 EDGE_TOL = 1e-3
 #: Fewest seeds (blocks) for the cluster bootstrap: with 3 seeds there are 10 resamples.
 MIN_BOOT_BLOCKS = 5
-_LOG_RHO = (-25.0, 8.0)
-_KAPPA_MAX = 0.999
-#: Steepest ln-slope of the exponential branch [per unit gamma]: e-fold every 0.005.
-_SLOPE_MAX = 200.0
-#: Bound on the quartic's coefficients (ln <F> per gamma^i; ~1e2-1e3 fit the DEM's) [-].
-_POLY_MAX = 1e6
-
-
-@dataclass(frozen=True)
-class BlockedRuns:
-    """Runs of a packing sweep collapsed to packings, each tagged with its seed (block).
-
-    Attributes
-    ----------
-    gamma : (m,) ndarray
-        Packing fraction of each packing [-].
-    log_force : (m,) ndarray
-        ln <F> of each packing, the mean over its runs after the factor effects [ln N].
-    block : (m,) ndarray of int
-        Index of each packing's seed into ``blocks``.
-    blocks : tuple of str
-        The seeds (block labels).
-    runs : (m,) ndarray of int
-        Runs behind each packing.
-    factor_effect : dict of str to float
-        ln <F> of each factor level relative to the first (reference) level [-].
-    factor_se : dict of str to float
-        Standard error of each ``factor_effect`` [-].
-    run_sd : float
-        Standard deviation of one run's ln <F> about its packing's value [-], from the
-        contrasts inside packings (NaN when no packing has two runs).
-    """
-
-    gamma: np.ndarray
-    log_force: np.ndarray
-    block: np.ndarray
-    blocks: tuple[str, ...]
-    runs: np.ndarray
-    factor_effect: dict[str, float] = field(default_factory=dict)
-    factor_se: dict[str, float] = field(default_factory=dict)
-    run_sd: float = float("nan")
-
-    @property
-    def n(self) -> int:
-        """Number of packings [-]."""
-        return int(self.gamma.size)
-
-    def select(self, mask: ArrayLike) -> BlockedRuns:
-        """Return the packings where ``mask`` is true (blocks relabelled, factors kept)."""
-        m = np.asarray(mask, dtype=bool)
-        used, block = np.unique(self.block[m], return_inverse=True)
-        return BlockedRuns(
-            self.gamma[m],
-            self.log_force[m],
-            block,
-            tuple(self.blocks[i] for i in used),
-            self.runs[m],
-            self.factor_effect,
-            self.factor_se,
-            self.run_sd,
-        )
-
-
-def blocked_runs(
-    gamma: ArrayLike, force: ArrayLike, block: ArrayLike, factor: ArrayLike | None = None
-) -> BlockedRuns:
-    """Collapse the runs of one or more packing sweeps to packings, with factor effects.
-
-    Parameters
-    ----------
-    gamma : (n,) array_like
-        Packing fraction of each run [-].
-    force : (n,) array_like
-        Mean drag force of each run [N], > 0.
-    block : (n,) array_like
-        Preparation seed (packing label) of each run; runs with equal gamma and block are
-        the same packing.
-    factor : (n,) array_like, optional
-        Condition that scales the force without changing the packing (e.g. the plate
-        friction mu_b); its first level in sorted order is the reference.
-
-    Returns
-    -------
-    BlockedRuns
-
-    Notes
-    -----
-    With runs y_r = ln F_r, packing u(r) and factor level l(r), the model is
-    y_r = a_u(r) + c_l(r) + e_r.  The factor effects c are the least-squares solution of the
-    within-packing contrasts (y and the factor dummies with each packing's mean removed), so
-    they are identified only by packings that ran at two or more levels; each packing's value
-    is then the mean of y_r - c_l(r) over its runs.  ``run_sd`` is the residual standard
-    deviation of those contrasts, with the degrees of freedom they leave; with one level it is
-    the scatter of repeated runs of a packing, and nan when no packing ran twice.
-
-    Examples
-    --------
-    >>> g = [0.6, 0.6, 0.7, 0.7]
-    >>> f = np.exp([0.0, -0.1, 1.0, 0.9])
-    >>> b = blocked_runs(g, f, ["s1", "s1", "s1", "s1"], factor=[0.4, 0.3, 0.4, 0.3])
-    >>> b.n, round(b.factor_effect["0.4"], 3), np.round(b.log_force, 3).tolist()  # at mu 0.3
-    (2, 0.1, [-0.1, 0.9])
-    """
-    g = np.asarray(gamma, dtype=float)
-    f = np.asarray(force, dtype=float)
-    blk = np.asarray(block).astype(str)
-    require(g.ndim == 1 and g.size == f.size == blk.size, "gamma, force and block: equal lengths")
-    require(bool(np.all(np.isfinite(g))), "gamma must be finite")
-    require(bool(np.all(np.isfinite(f) & (f > 0))), "force must be finite and > 0 [N]")
-    y = np.log(f)
-    pairs = [(round(float(gi), 9), str(bi)) for gi, bi in zip(g, blk, strict=True)]
-    ukeys = sorted(set(pairs))  # packings in order of gamma, then seed
-    index = {k: i for i, k in enumerate(ukeys)}
-    unit = np.array([index[k] for k in pairs], dtype=int)
-    effect, se, run_sd = {}, {}, float("nan")
-    shift = np.zeros_like(y)
-    if factor is not None:
-        lev = np.asarray(factor).astype(str)
-        require(lev.size == y.size, "factor must have one level per run")
-        levels = sorted(set(lev.tolist()))
-        if len(levels) > 1:
-            X = np.column_stack([(lev == lv).astype(float) for lv in levels[1:]])
-            Xw, yw = _demean(X, unit), _demean(y[:, None], unit)[:, 0]
-            rank = np.linalg.matrix_rank(Xw)
-            require(
-                rank == X.shape[1],
-                f"factor levels {levels} never share a packing: their effect on <F> cannot "
-                "be told from the packings' own",
-            )
-            c, *_ = np.linalg.lstsq(Xw, yw, rcond=None)
-            dof = y.size - len(ukeys) - rank
-            resid = yw - Xw @ c
-            if dof > 0:
-                s2 = float(resid @ resid) / dof
-                run_sd = float(np.sqrt(s2))
-                cov = s2 * np.linalg.inv(Xw.T @ Xw)
-                se = {lv: float(np.sqrt(cov[i, i])) for i, lv in enumerate(levels[1:])}
-            effect = {lv: float(c[i]) for i, lv in enumerate(levels[1:])}
-            shift = X @ c
-    counts = np.bincount(unit)
-    value = np.bincount(unit, weights=y - shift) / counts
-    dof = y.size - len(ukeys)
-    if not effect and dof > 0:
-        # one level: the scatter of repeated runs of a packing, when any packing ran twice
-        resid = y - value[unit]
-        run_sd = float(np.sqrt(resid @ resid / dof))
-    ug = np.array([k[0] for k in ukeys])
-    ub = [k[1] for k in ukeys]
-    blocks, bidx = np.unique(ub, return_inverse=True)
-    return BlockedRuns(ug, value, bidx, tuple(blocks), counts, effect, se, run_sd)
-
-
-def _demean(X: np.ndarray, group: np.ndarray) -> np.ndarray:
-    counts = np.bincount(group)
-    means = np.stack([np.bincount(group, weights=col) / counts for col in X.T], axis=1)
-    return X - means[group]
-
-
-# --- the laws ---------------------------------------------------------------------------
-
-
-def law_log_force(law: str, theta: ArrayLike, gamma: ArrayLike, span: tuple[float, float]):
-    """Return ln m(gamma; theta) of a law, up to its force scale (module docstring).
-
-    Parameters
-    ----------
-    law : str
-        One of ``PARAMS``.
-    theta : array_like
-        The law's nonlinear parameters, in the order of ``PARAMS[law]``.
-    gamma : array_like
-        Packing fractions [-].
-    span : (float, float)
-        (gamma_min, gamma_mid) of the data the law was fitted to [-]; the line and the
-        exponential are written about them, and the paper's linear branch stays positive
-        down to gamma_min.
-
-    Returns
-    -------
-    ndarray
-        ln m [-], of the shape of ``gamma``.
-    """
-    g = np.asarray(gamma, dtype=float)
-    t = np.asarray(theta, dtype=float)
-    gmin, gmid = span
-    if law == "line":
-        m = np.exp(t[0]) + (g - gmin)
-    elif law == "exponential":
-        m = np.exp(t[1]) + np.exp(np.clip(t[0] * (g - gmid), -700, 700))
-    elif law == "offset_power_law":
-        m = np.exp(t[2]) + np.clip(g - t[0], 0.0, None) ** t[1]
-    elif law == "power_law":
-        gc, beta, rho = t[0], t[1], np.exp(t[2])
-        lam = t[3] / max(gc - gmin, 1e-9)
-        m = np.where(g < gc, rho * (1 + lam * (g - gc)), rho + np.clip(g - gc, 0.0, None) ** beta)
-    elif law == "exp_power_law":
-        gc, beta, log_rho, slope = t
-        below = log_rho + slope * np.minimum(g - gc, 0.0)
-        above = np.log(np.exp(log_rho) + np.clip(g - gc, 0.0, None) ** beta)
-        return np.where(g < gc, below, above)
-    elif law == "quartic":
-        x = g - gmid
-        return t[0] * x + t[1] * x**2 + t[2] * x**3 + t[3] * x**4
-    else:
-        raise ValueError(f"law {law!r}: one of {', '.join(PARAMS)}")
-    return np.log(np.maximum(m, 1e-300))
-
-
-@dataclass(frozen=True)
-class LawFit:
-    """One law fitted over every packing with a free effect per seed.
-
-    Attributes
-    ----------
-    law : str
-        Name of the law (``PARAMS``).
-    theta : dict of str to float
-        Its nonlinear parameters: ``gamma_c`` [-], ``beta`` [-], ``b`` [per unit gamma],
-        ``log_rho`` (ln of the offset over the scale) [-], ``kappa`` [-], ``slope`` (of ln <F>
-        below gamma_c) [per unit gamma].
-    rss : float
-        Residual sum of squares of ln <F> [-].
-    k : int
-        Fitted parameters: the law's, one per seed (the force scale among them) and the
-        residual variance [-].
-    n : int
-        Packings fitted [-].
-    aicc : float
-        n ln(rss/n) + 2k + 2k(k+1)/(n-k-1) [-] (Gaussian likelihood, variance estimated).
-    sigma : float
-        Residual standard deviation of one packing's ln <F>, rss / (n - k + 1) [-].
-    span : (float, float)
-        (gamma_min, gamma_mid) of the fitted data [-].
-    block_effect : (B,) ndarray
-        ln-scale effect of each seed, including the force scale [ln N].
-    """
-
-    law: str
-    theta: dict[str, float]
-    rss: float
-    k: int
-    n: int
-    aicc: float
-    sigma: float
-    span: tuple[float, float]
-    block_effect: np.ndarray = field(repr=False)
-
-    def predict(self, gamma: ArrayLike) -> np.ndarray:
-        """Return the law's <F> [N] at ``gamma`` [-] for the typical seed (mean effect)."""
-        t = [self.theta[p] for p in PARAMS[self.law]]
-        return np.exp(law_log_force(self.law, t, gamma, self.span) + self.block_effect.mean())
-
-
-class _Problem:
-    """The least-squares problem of one data set: the seed effects projected out exactly."""
-
-    def __init__(self, runs: BlockedRuns):
-        self.g, self.y = runs.gamma, runs.log_force
-        D = np.zeros((runs.n, len(runs.blocks)))
-        D[np.arange(runs.n), runs.block] = 1.0
-        self.q, _ = np.linalg.qr(D)
-        self.p0 = len(runs.blocks)
-        self.span = (float(self.g.min()), float(0.5 * (self.g.min() + self.g.max())))
-        self.distinct = np.unique(self.g)
-        self.block = runs.block
-
-    def resid(self, law, theta):
-        r = self.y - law_log_force(law, theta, self.g, self.span)
-        return r - self.q @ (self.q.T @ r)
-
-    def solve(self, law, starts, fixed=None):
-        """Best least-squares fit from several starts; ``fixed`` = {index: value}.
-
-        Levenberg-Marquardt (MINPACK's lmdif through :func:`scipy.optimize.leastsq`,
-        whose finite differences run inside MINPACK)
-        on unbounded coordinates: each bounded parameter is lo + (hi - lo)(1 + sin z)/2, the
-        transformation MINUIT uses, so the bounds hold without a bounded solver's cost.
-        """
-        fixed = fixed or {}
-        lo, hi = self.bounds(law)
-        free = np.array([i for i in range(len(lo)) if i not in fixed], dtype=int)
-        flo, fspan = lo[free], hi[free] - lo[free]
-        base = np.zeros(len(lo))
-        for i, v in fixed.items():
-            base[i] = v
-
-        def full(z):
-            t = base.copy()
-            t[free] = flo + fspan * 0.5 * (1.0 + np.sin(z))
-            return t
-
-        best_t, best_rss = None, np.inf
-        for s in starts:
-            u = np.clip((np.asarray(s, dtype=float)[free] - flo) / fspan, 1e-6, 1 - 1e-6)
-            z = leastsq(lambda z: self.resid(law, full(z)), np.arcsin(2 * u - 1), full_output=True)[
-                0
-            ]
-            t = full(np.atleast_1d(z))
-            rss = float(np.sum(self.resid(law, t) ** 2))
-            if rss < best_rss:
-                best_t, best_rss = t, rss
-        return best_t, best_rss
-
-    def bounds(self, law):
-        g0, g1 = float(self.g.min()), float(self.distinct[-3])
-        lo, hi = {
-            "line": ([-12.0], [_LOG_RHO[1]]),
-            "exponential": ([-200.0, _LOG_RHO[0]], [200.0, _LOG_RHO[1]]),
-            "offset_power_law": ([g0 - 0.5, *BETA_RANGE[:1], _LOG_RHO[0]], [g1, BETA_RANGE[1], 8]),
-            "power_law": (
-                [g0, BETA_RANGE[0], _LOG_RHO[0], 0.0],
-                [g1, BETA_RANGE[1], 8, _KAPPA_MAX],
-            ),
-            "exp_power_law": (
-                [g0, BETA_RANGE[0], _LOG_RHO[0], 0.0],
-                [g1, BETA_RANGE[1], 8, _SLOPE_MAX],
-            ),
-            "quartic": ([-_POLY_MAX] * 4, [_POLY_MAX] * 4),
-        }[law]
-        return np.array(lo, dtype=float), np.array(hi, dtype=float)
-
-    def starts(self, law):
-        g0, g1 = float(self.g.min()), float(self.distinct[-3])
-        if law == "line":
-            return [[np.log(x)] for x in (1e-3, 0.05, 1.0)]
-        if law == "exponential":
-            return [[b, r] for b in (3.0, 10.0, 25.0) for r in (-8.0, -2.0, 1.0)]
-        if law == "quartic":  # linear in its coefficients: one start finds the minimum
-            return [[0.0, 0.0, 0.0, 0.0]]
-        gcs = np.linspace(g0, g1, 4)
-        base = [[gc, be, r] for gc in gcs for be in (1.0, 2.5) for r in (-6.0, -2.0)]
-        if law == "offset_power_law":
-            return base
-        extra = (0.1, 0.6) if law == "power_law" else (2.0, 10.0)
-        return [s + [k] for s in base for k in extra]
-
-    def fit(self, law) -> LawFit:
-        theta, rss = self.solve(law, self.starts(law))
-        return self.wrap(law, theta, rss)
-
-    def wrap(self, law, theta, rss) -> LawFit:
-        n, k = self.g.size, len(PARAMS[law]) + self.p0 + 1
-        aicc = n * np.log(max(rss, 1e-300) / n) + 2 * k + 2 * k * (k + 1) / max(n - k - 1, 1)
-        resid = self.y - law_log_force(law, theta, self.g, self.span)
-        per_block = np.bincount(self.block, weights=resid) / np.bincount(self.block)
-        return LawFit(
-            law,
-            dict(zip(PARAMS[law], map(float, theta), strict=True)),
-            float(rss),
-            k,
-            n,
-            float(aicc),
-            float(np.sqrt(rss / max(n - k + 1, 1))),
-            self.span,
-            per_block,
-        )
-
-
-def fit_law(runs: BlockedRuns, law: str, *, fixed: dict[str, float] | None = None) -> LawFit:
-    """Fit one law to every packing with a free effect per seed (module docstring).
-
-    Parameters
-    ----------
-    runs : BlockedRuns
-        Packings from :func:`blocked_runs`; at least 5 distinct gamma and k + 2 packings.
-    law : str
-        One of ``PARAMS``.
-    fixed : dict of str to float, optional
-        Parameters held at given values (e.g. ``{"gamma_c": 0.645}``); the rest refitted.
-        ``k`` still counts them, so the AICc of a constrained fit is not comparable.
-
-    Returns
-    -------
-    LawFit
-
-    Examples
-    --------
-    >>> g = np.repeat(np.linspace(0.45, 0.78, 12), 3)
-    >>> seed = np.tile(["a", "b", "c"], 12)
-    >>> F = (0.01 + np.clip(g - 0.55, 0, None) ** 1.5) * np.tile([1.0, 0.9, 1.1], 12)
-    >>> fit = fit_law(blocked_runs(g, F, seed), "offset_power_law")
-    >>> round(fit.theta["gamma_c"], 3), round(fit.theta["beta"], 2)
-    (0.55, 1.5)
-    """
-    require(law in PARAMS, f"law {law!r}: one of {', '.join(PARAMS)}")
-    _check(runs, law)
-    prob = _Problem(runs)
-    if not fixed:
-        return prob.fit(law)
-    names = PARAMS[law]
-    for name in fixed:
-        require(name in names, f"fixed parameter {name!r}: {law} has {', '.join(names)}")
-    at = {names.index(k): float(v) for k, v in fixed.items()}
-    starts = [_reseat_all(s, at) for s in prob.starts(law)]
-    theta, rss = prob.solve(law, starts, at)
-    return prob.wrap(law, theta, rss)
-
-
-def _reseat_all(start, at):
-    s = np.array(start, dtype=float)
-    for i, v in at.items():
-        s[i] = v
-    return s
-
-
-def _check(runs: BlockedRuns, law: str) -> None:
-    distinct = np.unique(runs.gamma).size
-    require(distinct >= 5, f"{distinct} distinct gamma; the laws need at least 5")
-    k = len(PARAMS[law]) + len(runs.blocks) + 1
-    require(runs.n >= k + 2, f"{runs.n} packings for {k} parameters of {law}: too few")
-
-
-@dataclass(frozen=True)
-class Interval:
-    """A profile-likelihood interval of one parameter, open where it reaches an edge.
-
-    Attributes
-    ----------
-    name : str
-        Parameter (``"gamma_c"`` or ``"beta"``).
-    estimate : float
-        Best-fit value; NaN when the set is open on a side (then there is no point estimate,
-        only a bound).
-    lo, hi : float
-        Ends of the 95 % set [-]; an open end is the edge value and flagged.
-    open_lo, open_hi : bool
-        The set reaches the lower / upper edge: the parameter is only bounded on the
-        other side, at the one-sided 95 % level (``bound``).
-    bound : float
-        The one-sided 95 % bound when exactly one end is open, else NaN.
-    edge : (float, float)
-        The range searched: for gamma_c the data's lowest gamma and the third-highest
-        distinct gamma; for beta ``BETA_RANGE``.
-    grid : (g,) ndarray
-        Parameter values profiled.
-    deviance : (g,) ndarray
-        (rss(value) - rss_min) / sigma^2 at each: the F-type profile statistic [-].
-    """
-
-    name: str
-    estimate: float
-    lo: float
-    hi: float
-    open_lo: bool
-    open_hi: bool
-    bound: float
-    edge: tuple[float, float]
-    grid: np.ndarray = field(repr=False)
-    deviance: np.ndarray = field(repr=False)
-
-    @property
-    def half_width(self) -> float:
-        """Half the interval's width [-] (inf when an end is open)."""
-        return np.inf if (self.open_lo or self.open_hi) else 0.5 * (self.hi - self.lo)
-
-    def text(self, digits: int = 3) -> str:
-        """Return the interval in words: ``0.552 [0.541, 0.566]``, or a one-sided bound."""
-        fmt = f"{{:.{digits}f}}"
-        if self.open_lo and self.open_hi:
-            return f"not bounded within [{fmt.format(self.edge[0])}, {fmt.format(self.edge[1])}]"
-        if self.open_lo:
-            return f"<= {fmt.format(self.bound)} (95 %, one-sided; the set reaches the edge)"
-        if self.open_hi:
-            return f">= {fmt.format(self.bound)} (95 %, one-sided; the set reaches the edge)"
-        return f"{fmt.format(self.estimate)} [{fmt.format(self.lo)}, {fmt.format(self.hi)}]"
-
-
-def profile(
-    runs: BlockedRuns, law: str, name: str, *, points: int = 25, fit: LawFit | None = None
-) -> Interval:
-    """Profile-likelihood 95 % interval of ``gamma_c`` or ``beta`` of a transition law.
-
-    Parameters
-    ----------
-    runs : BlockedRuns
-        Packings from :func:`blocked_runs`.
-    law : str
-        One of ``TRANSITION``.
-    name : str
-        ``"gamma_c"`` or ``"beta"``.
-    points : int
-        Values profiled across the range (>= 9); the ends are then refined by bisection.
-    fit : LawFit, optional
-        The law's global fit, if already computed.
-
-    Returns
-    -------
-    Interval
-
-    Notes
-    -----
-    With the residual variance estimated, the profile statistic
-    D(v) = (rss(v) - rss_min) / s^2, s^2 = rss_min / (n - k), is referred to F(1, n - k):
-    the 95 % set is D <= F_0.95(1, n - k).  Where the set reaches an edge of the search
-    (for gamma_c the lowest gamma simulated: an onset there or below is not seen by the
-    data), that side is open and the other end is reported as a one-sided 95 % bound, at
-    D = F_0.90(1, n - k).  An estimate at an edge is not reported as a point.
-    """
-    require(law in TRANSITION, f"law {law!r}: profiles are of {', '.join(TRANSITION)}")
-    require(name in ("gamma_c", "beta"), f"parameter {name!r}: 'gamma_c' or 'beta'")
-    require(points >= 9, f"points = {points} must be >= 9")
-    _check(runs, law)
-    prob = _Problem(runs)
-    best = fit or prob.fit(law)
-    idx = PARAMS[law].index(name)
-    lo_b, hi_b = prob.bounds(law)
-    edge = (float(runs.gamma.min()), float(hi_b[0])) if name == "gamma_c" else BETA_RANGE
-    if name == "gamma_c":
-        grid = np.linspace(edge[0], edge[1], points)
-    else:
-        grid = np.geomspace(edge[0], edge[1], points)
-    dof = max(runs.n - best.k + 1, 1)
-    s2 = best.rss / dof
-    theta0 = np.array([best.theta[p] for p in PARAMS[law]])
-    if edge[0] < theta0[idx] < edge[1]:  # a set narrower than a grid step still holds a value
-        grid = np.union1d(grid, [theta0[idx]])
-    points = grid.size
-
-    cache: dict[float, float] = {}
-    warm = [theta0]
-
-    def rss_at(v: float) -> float:
-        if v not in cache:
-            # the neighbour's optimum, the global one, and two spread starts: a profile is
-            # smooth in v, so more starts only repeat the neighbour's answer
-            starts = [warm[-1], theta0, *prob.starts(law)[:: max(len(prob.starts(law)) // 2, 1)]]
-            theta, rss = prob.solve(law, [_reseat(s, idx, v) for s in starts], {idx: v})
-            warm.append(theta)
-            cache[v] = rss
-        return cache[v]
-
-    dev = np.array([(rss_at(float(v)) - best.rss) / s2 for v in grid])
-    rss_min = min(best.rss, min(cache.values()))
-    if rss_min < best.rss - 1e-12:  # the profile found a better optimum than the fit
-        dev = (np.array([cache[float(v)] for v in grid]) - rss_min) / s2
-    q2 = float(stats.f.ppf(0.95, 1, dof))
-    q1 = float(stats.f.ppf(0.90, 1, dof))
-    inside = dev <= q2
-    # the global optimum beyond an edge (gamma_c below the lowest gamma: the law is then a
-    # smooth curve over the data) puts the set beyond that edge even if no grid value is in it
-    beyond_lo, beyond_hi = theta0[idx] < edge[0], theta0[idx] > edge[1]
-    open_lo, open_hi = bool(inside[0] or beyond_lo), bool(inside[-1] or beyond_hi)
-    est = np.nan  # a set open on one side has a bound, not a point
-    if not open_lo and not open_hi:
-        inner = edge[0] < theta0[idx] < edge[1] and rss_min >= best.rss - 1e-12
-        est = float(theta0[idx]) if inner else float(grid[np.argmin(dev)])
-
-    def crossing(level: float, side: str) -> float:
-        ok = dev <= level
-        if not ok.any():
-            return np.nan
-        i = int(np.argmax(ok)) if side == "lo" else int(points - 1 - np.argmax(ok[::-1]))
-        j = i - 1 if side == "lo" else i + 1
-        if j < 0 or j >= points:
-            return float(grid[i])
-        a, b = float(grid[j]), float(grid[i])  # a outside, b inside
-        for _ in range(8):  # 1/256 of a grid step
-            mid = 0.5 * (a + b)
-            if (rss_at(mid) - rss_min) / s2 <= level:
-                b = mid
-            else:
-                a = mid
-        return 0.5 * (a + b)
-
-    lo = float(edge[0]) if open_lo else crossing(q2, "lo")
-    hi = float(edge[1]) if open_hi else crossing(q2, "hi")
-    bound = np.nan
-    if open_lo and not open_hi:
-        bound = crossing(q1, "hi")
-        if not np.isfinite(hi):  # no value inside the data is in the set: below its edge
-            hi = bound = float(edge[0])
-    elif open_hi and not open_lo:
-        bound = crossing(q1, "lo")
-        if not np.isfinite(lo):
-            lo = bound = float(edge[1])
-    return Interval(name, est, lo, hi, open_lo, open_hi, float(bound), edge, grid, dev)
-
-
-def _reseat(start, idx, value):
-    s = np.array(start, dtype=float)
-    s[idx] = value
-    return s
 
 
 @dataclass(frozen=True)
@@ -698,15 +78,15 @@ def rank_laws(runs: BlockedRuns) -> Ranking:
     Parameters
     ----------
     runs : BlockedRuns
-        Packings from :func:`blocked_runs`.
+        Packings from :func:`analysis.blocks.blocked_runs`.
 
     Returns
     -------
     Ranking
     """
     for law in (*SMOOTH, *TRANSITION):
-        _check(runs, law)
-    prob = _Problem(runs)
+        require_fittable(runs, law)
+    prob = LawProblem(runs)
     fits = tuple(sorted((prob.fit(law) for law in (*SMOOTH, *TRANSITION)), key=lambda f: f.aicc))
     best_s = min((f for f in fits if f.law in SMOOTH), key=lambda f: f.aicc)
     best_t = min((f for f in fits if f.law in TRANSITION), key=lambda f: f.aicc)
@@ -808,7 +188,7 @@ def form_verdict(
     Parameters
     ----------
     runs : BlockedRuns
-        Packings from :func:`blocked_runs` (the full range).
+        Packings from :func:`analysis.blocks.blocked_runs` (the full range).
     lowest : tuple of float
         Lowest gamma of the pre-stated refits [-].
     full : Ranking, optional
@@ -952,14 +332,14 @@ def onset_analysis(
     Parameters
     ----------
     runs : BlockedRuns
-        Packings from :func:`blocked_runs`, restricted to the range to be judged.
+        Packings from :func:`analysis.blocks.blocked_runs`, restricted to the range to be judged.
     n_boot : int
         Cluster-bootstrap resamples over seeds (0 skips them; else >= 40, so that a resample
         lies beyond each 2.5 % tail).
     seed : int
         Seed of the bootstrap's :func:`numpy.random.default_rng`.
     points : int
-        Values per profile (see :func:`profile`).
+        Values per profile (see :func:`analysis.laws.profile`).
 
     Returns
     -------
@@ -967,6 +347,7 @@ def onset_analysis(
 
     Examples
     --------
+    >>> from analysis.blocks import blocked_runs
     >>> rng = np.random.default_rng(1)
     >>> g = np.repeat(np.arange(0.44, 0.785, 0.02), 6)
     >>> s = np.tile(np.arange(6), g.size // 6)
@@ -1034,6 +415,6 @@ def _bootstrap(runs: BlockedRuns, law: str, n_boot: int, seed: int) -> np.ndarra
         )
         if np.unique(sample.gamma).size < 5:
             continue
-        f = _Problem(sample).fit(law)
+        f = LawProblem(sample).fit(law)
         out.append((f.theta["gamma_c"], f.theta["beta"]))
     return np.array(out) if out else None

@@ -25,7 +25,8 @@ from numpy.typing import ArrayLike
 from scipy import optimize, special, stats
 
 from .errors import require
-from .onset import MIN_BOOT_BLOCKS, Interval
+from .laws import Interval
+from .onset import MIN_BOOT_BLOCKS
 
 
 @dataclass(frozen=True)

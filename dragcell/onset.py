@@ -121,10 +121,10 @@ def _run_gamma_c(args: argparse.Namespace) -> int:
     from analysis.atomic import replacing
     from analysis.errors import InputError, require
     from analysis.jsondata import jsonable
-    from analysis.onset import onset_analysis
+    from analysis.onset import ROBUST_LOWEST, enough, onset_analysis
     from analysis.percolation import span_onset
     from experiments.results.causes import network
-    from experiments.results.onset import ROBUST_LOWEST, enough, onset_section, packings
+    from experiments.results.onset import onset_section, packings
 
     require(
         args.n_boot == 0 or 40 <= args.n_boot <= 100_000,

@@ -2,7 +2,7 @@
 
 :func:`read_pilot` reads the summary tables of finished packing sweeps (a sweep directory's
 ``summary.csv`` or a committed copy) into packings with their seeds as blocks
-(:func:`analysis.onset.blocked_runs`, the plate friction as a factor), with what each run
+(:func:`analysis.blocks.blocked_runs`, the plate friction as a factor), with what each run
 cost.  :func:`plan` fits the pilot, measures its scatter (:mod:`analysis.design`), and for a
 candidate sweep file at each number of seeds asks, under two truths fitted to the pilot -- its
 best transition law and its best smooth law --: how often is the results page's verdict on
@@ -21,9 +21,10 @@ from pathlib import Path
 
 import numpy as np
 
+from analysis.blocks import BlockedRuns, blocked_runs
 from analysis.design import DesignPower, Scatter, design_power, measured_scatter, new_packings
 from analysis.errors import InputError, require
-from analysis.onset import SMOOTH, TRANSITION, BlockedRuns, LawFit, blocked_runs, fit_law
+from analysis.laws import SMOOTH, TRANSITION, LawFit, fit_law
 from dem_cell.cost import run_cost
 from dem_cell.scene import load_scene
 from experiments.sweeps.file import Sweep
@@ -225,7 +226,7 @@ def plan(
         Synthetic sweeps per design and truth (the fractions' binomial error is
         <= 0.5 / sqrt(n_sim)).
     law : str, optional
-        Transition law to draw from (one of ``analysis.onset.TRANSITION``); default the best
+        Transition law to draw from (one of ``analysis.laws.TRANSITION``); default the best
         transition law on the pilot by AICc.  The smooth truth is always the best smooth law.
     gamma_c : float, optional
         Draw from that law with gamma_c moved here (its other parameters refitted to the

@@ -28,7 +28,8 @@ import pandas as pd
 
 from analysis.atomic import replacing
 from analysis.errors import InputError, require
-from analysis.onset import MIN_BOOT_BLOCKS, Interval
+from analysis.laws import Interval
+from analysis.onset import MIN_BOOT_BLOCKS
 from analysis.percolation import span_onset
 from analysis.series import GF
 from analysis.stats import mean_sem

@@ -20,22 +20,16 @@ import numpy as np
 from matplotlib import ticker
 from scipy import stats
 
+from analysis.blocks import BlockedRuns, blocked_runs
 from analysis.errors import InputError, require
+from analysis.laws import PAPER_LAW, PARAMS, SMOOTH, TRANSITION, law_log_force, profile
 from analysis.onset import (
     MIN_BOOT_BLOCKS,
-    PAPER_LAW,
-    PARAMS,
     ROBUST_LOWEST,
-    SMOOTH,
     TIED_DELTA,
-    TRANSITION,
-    BlockedRuns,
     OnsetAnalysis,
-    blocked_runs,
     enough,
-    law_log_force,
     onset_analysis,
-    profile,
     refit_ranges,
     robust_preference,
     tied_onset,
@@ -290,7 +284,7 @@ BOTH = "judged by both the profile set and the seed bootstrap: a verdict where t
 def judge(iv, boot: tuple[float, float], paper: float) -> tuple[Verdict, str]:
     """Agree / disagree where the profile set and the seed-bootstrap interval say the same.
 
-    ``iv`` is an :class:`analysis.onset.Interval`, ``boot`` the bootstrap's 95 % interval
+    ``iv`` is an :class:`analysis.laws.Interval`, ``boot`` the bootstrap's 95 % interval
     (NaN when none ran: the profile alone judges, and the reason says so).
     """
     in_profile = (iv.open_lo or paper >= iv.lo) and (iv.open_hi or paper <= iv.hi)
@@ -558,7 +552,7 @@ def _branch(a: OnsetAnalysis, blocks: BlockedRuns, lowest: tuple[float, ...]) ->
     """Return the paper's own law beside the best transition law, when that is another one.
 
     Shown with the refits (``lowest`` non-empty): the paper's gamma_c is a parameter of its
-    law (a line below the onset, :data:`analysis.onset.PAPER_LAW`), so its fit says what the
+    law (a line below the onset, :data:`analysis.laws.PAPER_LAW`), so its fit says what the
     paper's value would be judged against had its law been the best.
     """
     if not lowest or a.law == PAPER_LAW:
@@ -734,5 +728,5 @@ def _figure(a: OnsetAnalysis, b: BlockedRuns, runs: PackingRuns):
 
 
 def _q95(a: OnsetAnalysis) -> float:
-    """Return the 95 % threshold of the profile deviance (as :func:`analysis.onset.profile`)."""
+    """Return the 95 % threshold of the profile deviance (as :func:`analysis.laws.profile`)."""
     return float(stats.f.ppf(0.95, 1, max(a.n - a.fit(a.law).k + 1, 1)))

@@ -10,19 +10,11 @@ design is a sweep like scenes/sweeps/packing_onset.toml, thinned so each analysi
 import numpy as np
 import pytest
 
+from analysis.blocks import BlockedRuns, blocked_runs
 from analysis.design import Scatter, design_power, measured_scatter, synthetic_runs
 from analysis.errors import InputError
-from analysis.onset import (
-    PARAMS,
-    BlockedRuns,
-    blocked_runs,
-    fit_law,
-    law_log_force,
-    onset_analysis,
-    profile,
-    rank_laws,
-    tied_onset,
-)
+from analysis.laws import PARAMS, fit_law, law_log_force, profile
+from analysis.onset import onset_analysis, rank_laws, tied_onset
 
 TRUTH = {"gamma_c": 0.567, "beta": 1.47, "log_rho": -4.36}
 PACKING_SD, SEED_SD = 0.11, 0.15

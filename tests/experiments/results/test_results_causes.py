@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from analysis.errors import InputError
-from analysis.onset import Interval
+from analysis.laws import Interval
 from dem_cell.runner import run_scene
 from dem_cell.scene import load_scene
 from experiments.comparison.run_points import RunPoint

@@ -4,7 +4,7 @@ from pathlib import Path
 
 import numpy as np
 
-from analysis.onset import Interval
+from analysis.laws import Interval
 from analysis.series import GF
 from experiments.comparison.run_points import RunPoint
 from experiments.comparison.verdicts import Verdict
