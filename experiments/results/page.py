@@ -25,6 +25,8 @@ command that measures it (``docs/results/PROGRAMME.md`` plans them).
 
 from __future__ import annotations
 
+import math
+import re
 import shutil
 from collections.abc import Callable
 from dataclasses import replace
@@ -252,7 +254,7 @@ def _page(sections, points, dirs, runs, rate_dir, studies=()) -> str:
         "r = 17.95 cm) at the measured quasi-static rate (docs/rate.md).  Every verdict states "
         f"its criterion; a number resting on unfinished sweeps says so.  Generated {stamp}.",
         "## In short",
-        _summary(rows),
+        summary_text(rows),
         "## Paper against DEM",
         table,
         "## Many comparisons: the family-wise rule",
@@ -310,16 +312,54 @@ def family_text(rows: list[Row], alpha: float = FAMILY_ALPHA) -> str:
     )
 
 
-def _summary(rows: list[Row]) -> str:
-    """Return the verdicts counted and the claims the DEM contradicts, in a few lines."""
+#: A row's condition suffix, e.g. " (γ = 0.56)": rows that differ only in it are one claim.
+_CONDITION = re.compile(r" \((?:γ|a|ω) = [^)]*\)$")
+
+
+def summary_text(rows: list[Row], alpha: float = FAMILY_ALPHA) -> str:
+    """Return the verdicts counted and the claims the DEM contradicts, in a few lines.
+
+    Rows of one claim at several conditions (``... (γ = 0.56)``) are one bullet; each says
+    whether it stands under the page's family-wise rule (:func:`family_text`).
+    """
     counts = {v: sum(r.verdict == v for r in rows) for v in Verdict}
     tested = [v for v in Verdict if counts[v]]
     head = f"Of {len(rows)} claims of the paper: " + ", ".join(f"{counts[v]} {v}" for v in tested)
-    against = [
-        f"- **{r.quantity}**: DEM {r.dem} (paper {r.paper})"
-        for r in rows
-        if r.verdict == Verdict.DISAGREE
-    ]
+    tests = [r for r in rows if np.isfinite(r.p_value)]
+    adjusted = (
+        dict(
+            zip(
+                (r.quantity for r in tests),
+                holm([r.p_value for r in tests], alpha).adjusted,
+                strict=True,
+            )
+        )
+        if tests
+        else {}
+    )
+    claims: dict[str, list[Row]] = {}
+    for r in rows:
+        if r.verdict == Verdict.DISAGREE:
+            claims.setdefault(_CONDITION.sub("", r.quantity), []).append(r)
+    against = []
+    for claim, rs in claims.items():
+        holds = [adjusted.get(r.quantity, math.nan) <= alpha for r in rs]
+        rule = (
+            "stands under Holm"
+            if all(holds)
+            else "outside the family-wise rule (not a test of one null)"
+            if not any(r.quantity in adjusted for r in rs)
+            else f"{sum(holds)} of {len(rs)} stand under Holm"
+        )
+        if len(rs) == 1:
+            dem = f"DEM {rs[0].dem}"
+        else:
+            where = [_CONDITION.search(r.quantity).group(0).strip(" ()") for r in rs]
+            judged = sum(_CONDITION.sub("", r.quantity) == claim for r in rows)
+            dem = f"at {len(rs)} of {judged} conditions; " + "; ".join(
+                f"{w}: {r.dem}" for w, r in zip(where, rs, strict=True)
+            )
+        against.append(f"- **{claim}** ({rule}): {dem} (paper: {rs[0].paper})")
     return (
         head
         + ".  Each verdict's criterion is in the table below; each disagreement's section says "

@@ -8,7 +8,13 @@ import pytest
 from analysis.errors import InputError
 from experiments.comparison.verdicts import Row, Verdict
 from experiments.results import friction, onset, packing
-from experiments.results.page import GENERATOR, RATE_COMMAND, family_text, write_results
+from experiments.results.page import (
+    GENERATOR,
+    RATE_COMMAND,
+    family_text,
+    summary_text,
+    write_results,
+)
 from experiments.sweeps.execution import run_sweep
 from experiments.sweeps.file import load_sweep
 
@@ -147,3 +153,23 @@ def test_studies_annotate_the_rows_and_ageing_results_get_their_section(runs, tm
     assert "**1 of 1 packings flat**" in page
     assert (out / "studies" / "ingredients.csv").is_file()
     assert (out / "ageing" / "seed1.json").is_file()
+
+
+def test_the_summary_names_each_disagreeing_claim_once_with_its_family_wise_standing():
+    # one claim at three conditions (two disagree) and one single claim: Holm over the four
+    # p-values is analytic (4 x 0.001 = 0.004 and 3 x 0.002 = 0.006 stand at 5 %; the single
+    # claim's 2 x 0.04 = 0.08 does not), and the agreeing condition is counted, not listed
+    model = "calibrated failure model"
+    rows = [
+        Row(f"{model} (γ = 0.56)", "reproduces", "worst KS 0.35", Verdict.DISAGREE, "", 0.001),
+        Row(f"{model} (γ = 0.64)", "reproduces", "worst KS 0.30", Verdict.DISAGREE, "", 0.002),
+        Row(f"{model} (γ = 0.70)", "reproduces", "all within", Verdict.AGREE, "", 0.5),
+        Row("tail of P(F/<F>)", "exponential", "CV 0.79", Verdict.DISAGREE, "", 0.04),
+    ]
+    text = summary_text(rows)
+    assert text.startswith("Of 4 claims of the paper: 1 agree, 3 disagree")
+    bullets = [line for line in text.splitlines() if line.startswith("- ")]
+    assert len(bullets) == 2
+    assert bullets[0].startswith(f"- **{model}** (stands under Holm): at 2 of 3 conditions;")
+    assert "γ = 0.56: worst KS 0.35; γ = 0.64: worst KS 0.30" in bullets[0]
+    assert bullets[1].startswith("- **tail of P(F/<F>)** (0 of 1 stand under Holm): DEM CV 0.79")
