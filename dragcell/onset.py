@@ -3,23 +3,23 @@
 ``dragcell gamma-c TABLE [TABLE ...] [--out DIR]`` fits every finished run of packing sweeps
 (summary tables or sweep directories; the plate friction a factor, the seeds blocks) and
 prints the verdicts on gamma_c, beta, the form of the law, "close to zero below gamma_c" and
-the regime above the paper's range; with ``--out`` it writes ``onset.md`` and ``onset.png``
-(``experiments.results.onset``).  A plain table of (gamma, <F>) rows, without seeds, is
-fitted as one block and said so.  ``--network`` (a sweep directory whose runs have contact
-snapshots, or the ``load_split.csv`` written before) adds the contact network: the tracer's load
-split per gamma and the onset of strong chains spanning to a ring, gamma_p, beside gamma_c
-(``experiments.results.causes``, ``analysis.percolation``).
+the regime above the paper's range; with ``--out`` it writes ``onset.md`` and
+``gamma_c_onset.png`` (``experiments.results.onset``). A plain table of (gamma, <F>) rows,
+without seeds, is fitted as one block and said so. ``--network`` (a sweep directory whose
+runs have contact snapshots, or the ``load_split.csv`` written before) adds the contact
+network: the tracer's load split per gamma and the onset of strong chains spanning to a
+ring, gamma_p, beside gamma_c (``experiments.results.causes``, ``analysis.percolation``).
 
 ``dragcell plan PILOT [PILOT ...] --design SWEEP.toml --seeds 3 5 10`` reads the finished
-points of pilot sweeps (summary tables or sweep directories), fits the laws of <F>(gamma) with
-the seeds as blocks and measures the scatter, simulates the candidate sweep file at each number
-of seeds under two truths (the pilot's best transition law and its best smooth law) and prints,
-per design, how often the results page's verdict on transition against smooth would be
-"transition", "smooth" or inconclusive under each, the expected 95 % half-widths on gamma_c
-and beta, and the cost in core-hours (``experiments.plan``). With ``--top-up`` the design's
-runs are added to the pilot's and analysed with them; a (gamma, seed) the pilot has run is
-reused and not costed, and ``--seeds 0`` is the pilot as it is.  ``--set`` changes the design's
-scene (``--set run.displacement_cm=83.5``: longer runs).
+points of pilot sweeps (summary tables or sweep directories), fits the laws of <F>(gamma)
+with the seeds as blocks and measures the scatter, simulates the candidate sweep file at
+each number of seeds under two truths (the pilot's best transition law and its best smooth
+law) and prints, per design, how often the results page's verdict on transition against
+smooth would be "transition", "smooth" or inconclusive under each, the expected 95 %
+half-widths on gamma_c and beta, and the cost in core-hours (``experiments.plan``). With
+``--top-up`` the design's runs are added to the pilot's and analysed with them; a (gamma,
+seed) the pilot has run is reused and not costed, and ``--seeds 0`` is the pilot as it is.
+``--set`` changes the design's scene (``--set run.displacement_cm=83.5``: longer runs).
 """
 
 from __future__ import annotations
@@ -27,6 +27,11 @@ from __future__ import annotations
 import argparse
 import json
 from pathlib import Path
+
+#: Prefix of the figures written beside onset.md: the results page written into the same
+#: directory (docs/results) draws its own onset.png and network.png from the runs it reads,
+#: which are not the tables this command reads.
+FIGURES = "gamma_c_"
 
 
 def register(subparsers) -> None:
@@ -45,7 +50,9 @@ def register(subparsers) -> None:
         type=Path,
         help="summary.csv files or sweep directories (or one plain CSV of gamma, <F> [N])",
     )
-    g.add_argument("--out", type=Path, help="write onset.md and onset.png into this directory")
+    g.add_argument(
+        "--out", type=Path, help=f"write onset.md and {FIGURES}onset.png into this directory"
+    )
     g.add_argument(
         "--network",
         type=Path,
@@ -133,9 +140,10 @@ def _run_gamma_c(args: argparse.Namespace) -> int:
     )
     runs, note = _runs(args.tables)
     if args.out is not None:
-        names = ["onset.md", "onset.png"]
+        names = ["onset.md", f"{FIGURES}onset.png"]
         if args.network is not None:
-            names += ["network.png"] + (["load_split.csv"] if args.network.is_dir() else [])
+            names += [f"{FIGURES}network.png"]
+            names += ["load_split.csv"] if args.network.is_dir() else []
         for name in names:
             if (args.out / name).exists() and not args.force:
                 raise InputError(f"{args.out / name}: exists (use --force to replace it)")
@@ -178,17 +186,17 @@ def _run_gamma_c(args: argparse.Namespace) -> int:
                 "## The contact network: where the drag goes, and when chains span\n\n"
                 "Per run, the load split of its contact snapshots after the start-up "
                 "(`dem_cell.load_paths`; table `load_split.csv`): mean ± se over the packings "
-                f"at each γ.\n\n{net_text}\n\n![network](network.png)\n\n"
+                f"at each γ.\n\n{net_text}\n\n![network]({FIGURES}network.png)\n\n"
             )
         text = (
             f"<!-- generated by: {command} -->\n\n# {section.title}\n\n{section.body}\n\n"
-            f"![onset](onset.png)\n\n{network_md}Regenerate: `{command}`.\n"
+            f"![onset]({FIGURES}onset.png)\n\n{network_md}Regenerate: `{command}`.\n"
         )
         with replacing(args.out / "onset.md") as tmp:
             tmp.write_text(text)
         figures = [*section.figures, *((("network", net_fig),) if net_fig is not None else ())]
         for stem, fig in figures:
-            with replacing(args.out / f"{stem}.png") as tmp:
+            with replacing(args.out / f"{FIGURES}{stem}.png") as tmp:
                 fig.savefig(tmp, dpi=130, format="png")
         print(f"wrote {args.out / 'onset.md'}")
     return 0

@@ -271,7 +271,7 @@ class TestGammaC:
         assert gp["lo"] <= 0.70 <= gp["hi"]
         assert main([*args, "--out", str(tmp_path / "o")]) == 0
         md = (tmp_path / "o" / "onset.md").read_text()
-        assert "Onset of spanning" in md and (tmp_path / "o" / "network.png").is_file()
+        assert "Onset of spanning" in md and (tmp_path / "o" / "gamma_c_network.png").is_file()
         # the table was given, not computed: nothing rewrites it
         assert not (tmp_path / "o" / "load_split.csv").exists()
         capsys.readouterr()
