@@ -23,6 +23,8 @@ from experiments.studies.paper_cell import TITLES
 
 #: Where the page's runs directory keeps the studies' tables.
 STUDIES_DIR = "studies"
+#: Where each study is read: what it measured, and why a flag may not be a bias.
+DOCS = {"accuracy": "docs/accuracy.md", "ingredients": "docs/ingredients.md"}
 #: A row's quantity (its start) -> the study observables its number rests on.
 OBSERVABLES: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("critical packing fraction", ("mean",)),
@@ -101,7 +103,7 @@ def sensitivity_text(quantity: str, studies: list[Study]) -> str:
     >>> s = Study("ingredients", {"default": frozenset(), "no_pin": frozenset({"mean"})},
     ...           frozenset({"mean", "std"}))
     >>> print(sensitivity_text("exponent p of <F> ~ a^p", [s]))
-    Not shown within one run's noise on <F> [mN]: ingredients: no_pin.
+    Not shown within one run's noise on <F> [mN]: ingredients (docs/ingredients.md): no_pin.
     >>> sensitivity_text("spectral exponent (log-log slope)", [s])
     ''
     """
@@ -114,7 +116,8 @@ def sensitivity_text(quantity: str, studies: list[Study]) -> str:
         tested = True
         labels = [lab for lab, moved in study.moved.items() if moved & set(judged)]
         if labels:
-            parts.append(f"{study.name}: {', '.join(labels)}")
+            where = f" ({DOCS[study.name]})" if study.name in DOCS else ""
+            parts.append(f"{study.name}{where}: {', '.join(labels)}")
     if not tested:
         return ""
     names = ", ".join(TITLES.get(k, k) for k in wanted)

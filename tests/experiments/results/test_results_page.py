@@ -149,7 +149,8 @@ def test_studies_annotate_the_rows_and_ageing_results_get_their_section(runs, tm
     out = tmp_path / "results"
     page = write_results(mine, out, sections=(packing.section, onset.section)).read_text()
     row = next(line for line in page.splitlines() if line.startswith("| critical packing"))
-    assert "Not shown within one run's noise on <F> [mN]: ingredients: no_pin." in row
+    flagged = "Not shown within one run's noise on <F> [mN]: ingredients (docs/ingredients.md)"
+    assert f"{flagged}: no_pin." in row
     assert "**1 of 1 packings flat**" in page
     assert (out / "studies" / "ingredients.csv").is_file()
     assert (out / "ageing" / "seed1.json").is_file()

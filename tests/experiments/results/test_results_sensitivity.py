@@ -42,10 +42,10 @@ def studies(tmp_path):
 def test_a_row_lists_exactly_the_settings_beyond_noise_on_its_observables(studies):
     # k_eff rests on ln_k_eff: only iterations5 moves it; <F> rows on mean: only no_pin
     assert sensitivity_text("k_eff from releases (force drops)", studies) == (
-        "Not shown within one run's noise on ln k_eff: accuracy: iterations5."
+        "Not shown within one run's noise on ln k_eff: accuracy (docs/accuracy.md): iterations5."
     )
     assert sensitivity_text("exponent p of <F> ~ a^p", studies) == (
-        "Not shown within one run's noise on <F> [mN]: ingredients: no_pin."
+        "Not shown within one run's noise on <F> [mN]: ingredients (docs/ingredients.md): no_pin."
     )
 
 
@@ -66,8 +66,8 @@ def test_annotate_appends_to_the_note_and_leaves_the_rest(studies):
     ]
     out = annotate(rows, studies)
     assert (
-        out[0].note
-        == "criterion.  Not shown within one run's noise on ln k_eff: accuracy: iterations5."
+        out[0].note == "criterion.  Not shown within one run's noise on ln k_eff: "
+        "accuracy (docs/accuracy.md): iterations5."
     )
     assert out[1] == rows[1] and annotate(rows, []) == rows
 
