@@ -715,10 +715,10 @@ def _finding(fit: Slope, series_q: float = math.nan) -> tuple[Verdict, str, str]
             f"k_eff is independent of the gauge stiffness ({qtext}), so it is set by the medium",
             "With rigid disks that is the medium as simulated -- the disks' rearrangements "
             "and the contact solver's compliance -- not an elastic chain stiffness.  The "
-            "solver's part is measured for releases (docs/accuracy.md, paper cell, fixed "
-            "gauge): from 10 solver iterations on k_eff stays within one run's noise of the "
-            "reference's, only 5 iterations lower it (by 30 %); for build-ups it is not "
-            "measured.",
+            "solver's part was measured for releases (docs/accuracy.md, paper cell, fixed "
+            "gauge): its iterations and step move k_eff by up to ~40 % with no trend, so 6 "
+            "packings neither show the solver setting k_eff nor rule it out; for build-ups "
+            "it is not measured.",
         )
     if lo <= 0 <= hi:
         return (

@@ -740,7 +740,8 @@ def chart(
         ax.xaxis.set_minor_formatter(NullFormatter())
         ax.set_xlabel("cost [CPU s per cm of plate displacement]")
         ylabel = {
-            "ks": "KS to reference / KS between reference seeds",
+            # the yardstick is the noise family's seeds (table's noise_family), not the reference's
+            "ks": f"KS to reference / KS between {design.noise_family} seeds",
             "mean_overlap": f"mean overlap / {OVERLAP_TOLERANCE:g} d",
         }
         ax.set_ylabel(ylabel.get(k, f"|bias| / noise of one run ({k})"))
