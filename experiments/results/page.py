@@ -349,6 +349,8 @@ def summary_text(rows: list[Row], alpha: float = FAMILY_ALPHA) -> str:
             if all(holds)
             else "outside the family-wise rule (not a test of one null)"
             if not any(r.quantity in adjusted for r in rs)
+            else "inconclusive under Holm"
+            if not any(holds)
             else f"{sum(holds)} of {len(rs)} stand under Holm"
         )
         if len(rs) == 1:

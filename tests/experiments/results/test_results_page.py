@@ -173,4 +173,4 @@ def test_the_summary_names_each_disagreeing_claim_once_with_its_family_wise_stan
     assert len(bullets) == 2
     assert bullets[0].startswith(f"- **{model}** (stands under Holm): at 2 of 3 conditions;")
     assert "γ = 0.56: worst KS 0.35; γ = 0.64: worst KS 0.30" in bullets[0]
-    assert bullets[1].startswith("- **tail of P(F/<F>)** (0 of 1 stand under Holm): DEM CV 0.79")
+    assert bullets[1].startswith("- **tail of P(F/<F>)** (inconclusive under Holm): DEM CV 0.79")
