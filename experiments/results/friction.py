@@ -275,9 +275,9 @@ def run_length_text(done: list[RunPoint], mu: np.ndarray, seeds: np.ndarray) -> 
         + f" of the whole; last minus middle {late:+.3f} ± {late_e:.3f}; criterion: "
         "levels off if within 2 se of zero).  Fitted on that window, the same runs give "
         f"mu_b = {refit.mu_b:.3f} [{refit.ci[0]:.3f}, {refit.ci[1]:.3f}]; the first scan "
-        "(17.5 cm runs at 0.3 .. 0.6) gave 0.386 [0.296, 0.476]: the packing, tracer and "
-        "gauge sweeps below ran at its 0.39, and the packing sweep is repeated at the "
-        "refit."
+        "(17.5 cm runs at 0.3 .. 0.6) gave 0.386 [0.296, 0.476], the 0.39 the superseded "
+        "pilot sweeps (packing, tracer, gauge) ran at; the sweeps this page reads run at "
+        "the shipped value (the section on the plate friction behind each sweep)."
     )
 
 
