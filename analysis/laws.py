@@ -458,7 +458,16 @@ def profile(
     dof = max(runs.n - best.k + 1, 1)
     s2 = best.rss / dof
     theta0 = np.array([best.theta[p] for p in PARAMS[law]])
-    if edge[0] < theta0[idx] < edge[1]:  # a set narrower than a grid step still holds a value
+    # the interval's resolution (1/256 of an end step, the bisection's): an optimum closer to
+    # an edge than that sits on it -- the fit's gamma_c is bounded by the lowest gamma, so an
+    # onset below the data pins it a rounding step inside, never a point to report
+    tol_lo, tol_hi = (grid[1] - grid[0]) / 256, (grid[-1] - grid[-2]) / 256
+    at_lo, at_hi = theta0[idx] < edge[0] + tol_lo, theta0[idx] > edge[1] - tol_hi
+    if at_lo:  # profile an optimum on the edge there: the law can be singular at the edge
+        grid[0] = max(grid[0], theta0[idx])
+    elif at_hi:
+        grid[-1] = min(grid[-1], theta0[idx])
+    else:  # a set narrower than a grid step still holds a value
         grid = np.union1d(grid, [theta0[idx]])
     points = grid.size
 
@@ -482,13 +491,12 @@ def profile(
     q2 = float(stats.f.ppf(0.95, 1, dof))
     q1 = float(stats.f.ppf(0.90, 1, dof))
     inside = dev <= q2
-    # the global optimum beyond an edge (gamma_c below the lowest gamma: the law is then a
-    # smooth curve over the data) puts the set beyond that edge even if no grid value is in it
-    beyond_lo, beyond_hi = theta0[idx] < edge[0], theta0[idx] > edge[1]
-    open_lo, open_hi = bool(inside[0] or beyond_lo), bool(inside[-1] or beyond_hi)
+    # the global optimum on or beyond an edge (gamma_c at or below the lowest gamma: the law
+    # is then a smooth curve over the data) opens the set there even if no grid value is in it
+    open_lo, open_hi = bool(inside[0] or at_lo), bool(inside[-1] or at_hi)
     est = np.nan  # a set open on one side has a bound, not a point
     if not open_lo and not open_hi:
-        inner = edge[0] < theta0[idx] < edge[1] and rss_min >= best.rss - 1e-12
+        inner = rss_min >= best.rss - 1e-12
         est = float(theta0[idx]) if inner else float(grid[np.argmin(dev)])
 
     def crossing(level: float, side: str) -> float:

@@ -159,6 +159,19 @@ class TestVerdicts:
         iv = profile(b, "offset_power_law", "gamma_c", fit=fit)
         assert iv.open_lo and np.isnan(iv.estimate) and np.isfinite(iv.hi)
 
+    def test_an_optimum_at_the_edge_is_an_open_set(self):
+        # the fit's gamma_c bound is the lowest gamma, so an onset below the data pins the
+        # optimum a rounding step above that edge (the page's power_law once read
+        # "0.400 [0.400, 0.414]"): within the interval's own resolution of the edge, the set
+        # reaches it and gamma_c is a bound, never a point at the grid's edge
+        theta = {"b": 10.45, "log_rho": -6.0}
+        g, F, s = sweep(np.random.default_rng(31), "exponential", theta)
+        b = blocked_runs(g, F, s)
+        fit = fit_law(b, "power_law", fixed={"gamma_c": float(g.min()) + 1e-9})
+        iv = profile(b, "power_law", "gamma_c", fit=fit)
+        assert iv.open_lo and np.isnan(iv.estimate)
+        assert iv.text().startswith("<= ")
+
     def test_paper_law_with_dem_scatter_is_a_transition(self):
         # 6 sweeps here; the slow test holds the rate >= 90 % over 200
         verdicts = [
