@@ -168,7 +168,21 @@ def section(points: list[RunPoint], *, n_boot: int = 200) -> Section:
         )
     ready = enough(packings(runs)) is None
     analysis = _analysis(runs, n_boot) if ready else None
-    return onset_section(runs, analysis=analysis, n_boot=n_boot, lowest=ROBUST_LOWEST)
+    sec = onset_section(runs, analysis=analysis, n_boot=n_boot, lowest=ROBUST_LOWEST)
+    missing = [s for s in SWEEPS if s not in set(runs.sweep)]
+    if not missing:
+        return sec
+    # the page reads only its runs directory; the committed tables hold more packings, and
+    # a reader comparing the two onsets must know they are not the same data
+    return replace(
+        sec,
+        body=sec.body + "\n\n**Not all the packings.**  This section reads the packing sweeps "
+        f"in the page's runs directory ({', '.join(f'`{s}`' for s in sorted(set(runs.sweep)))}); "
+        f"{', '.join(f'`{s}`' for s in missing)} ran too and {'are' if len(missing) > 1 else 'is'} "
+        "not here.  `onset.md` is the same analysis over every committed packing table "
+        "(`dragcell gamma-c docs/results/packing*-summary.csv`, the plate friction a factor), "
+        "so the two can differ by those packings alone.",
+    )
 
 
 #: Where the page's claims read gamma_c from (:func:`reference`).

@@ -113,6 +113,10 @@ def test_an_onset_below_the_grid_is_a_bound():
     assert gc.verdict != "agree"
     # the seed bootstrap piles at the edge too: a bound from above, never [0.56.., x]
     assert "Seed bootstrap: gamma_c <= " in sec.body and "one-sided" in sec.body
+    # only packing_mu is in this page's runs: the section names the packing sweeps it lacks
+    # and points to the analysis over every committed table
+    assert "`packing`, `packing_onset`, `packing_onset_topup` ran too" in sec.body
+    assert "`onset.md`" in sec.body
 
 
 def test_two_frictions_are_one_experiment_and_the_jam_is_its_own_row():
