@@ -442,13 +442,27 @@ def cached_or_judged(
     curves, digest, whether the cache was used).
     """
     digest = inputs_digest(conditions)
-    table, curve_file = cache / VERDICT_TABLE, cache / VERDICT_CURVES
-    if table.is_file() and curve_file.is_file():
-        text = table.read_text()
-        if table_digest(text) == digest and table_digest(curve_file.read_text()) == digest:
-            return read_verdict_table(text), read_curves(curve_file.read_text()), digest, True
+    stored = read_tables(cache)
+    if stored is not None and stored[2] == digest:
+        return *stored, True
     verdicts, curves = judge_conditions(conditions)
     return verdicts, curves, digest, False
+
+
+def read_tables(cache: Path) -> tuple[list[ConditionVerdict], list[dict], str] | None:
+    """Return the verdicts, curves and inputs digest stored in ``cache`` (None if absent).
+
+    The digest is the one both tables carry, ``""`` when they carry none or disagree (two
+    tables written from different inputs are no cache of either).
+    """
+    table, curve_file = cache / VERDICT_TABLE, cache / VERDICT_CURVES
+    if not (table.is_file() and curve_file.is_file()):
+        return None
+    text, curves = table.read_text(), curve_file.read_text()
+    digest = table_digest(text) or ""
+    if table_digest(curves) != digest:
+        digest = ""
+    return read_verdict_table(text), read_curves(curves), digest
 
 
 #: How a condition's replicas were read, as :attr:`ConditionVerdict.setting` keys (SI).
@@ -591,10 +605,8 @@ def verdict_part(points: list[RunPoint], cache: Path):
             f"loaded; inputs digest `{digest}`), {how}; the tables are written beside this "
             f"page as `{VERDICT_TABLE}` and `{VERDICT_CURVES}`."
         )
-    elif (cache / VERDICT_TABLE).is_file() and (cache / VERDICT_CURVES).is_file():
-        text = (cache / VERDICT_TABLE).read_text()
-        verdicts, digest = read_verdict_table(text), table_digest(text) or ""
-        curves = read_curves((cache / VERDICT_CURVES).read_text())
+    elif (stored := read_tables(cache)) is not None:
+        verdicts, curves, digest = stored
         source = (
             f"No run of {', '.join(VERDICT_SWEEPS)} is loaded: read from the committed "
             f"`docs/results/{VERDICT_TABLE}` and `{VERDICT_CURVES}` (written by "
