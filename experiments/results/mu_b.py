@@ -1,18 +1,18 @@
-"""Which rows rest on which plate friction mu_b, and whether mu_b only scales their number.
+"""Which plate friction mu_b each loaded sweep ran at, and whether mu_b only scales a number.
 
-The page's sweeps ran at three values of mu_b: the rate study at 0.3 (it predates the fit),
-the packing, tracer and gauge sweeps at 0.39 (the first fit, 17.5 cm runs), and the scene ships
-the refit 0.34 (43.5 cm runs), at which only ``packing_mu`` ran.  The packing sweep and its
-repeat share their seeds, so each (gamma, packing) is a pair run at 0.39 and 0.34:
-:func:`paired_changes` measures, pair by pair, how the summary statistics the rows rest on
-move with mu_b (a seed-block bootstrap interval of the mean paired change), and
-:func:`section` states per row whether mu_b only scales its number or the row must be rerun.
+The scene ships mu_b = 0.34 (the friction section's fit) and the programme's sweeps run
+there; :func:`section` lists each loaded sweep's mu_b, read from its points' scenes, against
+it.  The superseded pilots ran elsewhere (the packing, tracer and gauge pilots at the first
+fit 0.39, the first rate study at 0.3); where the packing pilot and its repeat at 0.34
+(``packing_mu``) are both loaded they share their seeds, so each (gamma, packing) is a
+pair: :func:`paired_changes` measures how the summary statistics the rows rest on move with
+mu_b (a seed-block bootstrap interval of the mean paired change), and :func:`section` then
+states per row whether mu_b only scales its number or the row must be rerun.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
@@ -21,6 +21,7 @@ from dem_cell.scene import load_scene
 from experiments.comparison.run_points import RunPoint
 from experiments.sweeps.grid import GAMMA
 
+from .friction import PAPER_SCENE
 from .section import Section, finished, md_table
 
 #: Sweeps of the pair: the packing sweep at the first fit, its repeat at the refit.
@@ -37,8 +38,6 @@ STATISTICS = {
     ),
     "ln_k_eff": ("ln k_eff (releases)", lambda s: np.log(s["avalanches_rate_peak"])),
 }
-#: The rate study's mu_b (its section reads it from the run files; docs/rate.md).
-RATE_MU = 0.3
 
 
 @dataclass(frozen=True)
@@ -143,7 +142,7 @@ def _rows(points: list[RunPoint], ch: dict[str, PairedChange]) -> list[list[str]
         ],
         [
             "growth of <F> with rate ω",
-            f"rate study (mu_b = {RATE_MU:g})",
+            "rate study (its mu_b read from its run files: the rate section)",
             "a ratio <F>(f)/<F>(1 mHz): invariant if mu_b's factor does not depend on ω; "
             "not tested",
             "advised: rate study at 0.34",
@@ -168,10 +167,6 @@ def _rerun(ch: dict[str, PairedChange], name: str) -> str:
     if c is None:
         return "not paired: rerun at 0.34 to know"
     return "no: mu_b does not move it at this resolution" if c.unchanged else "yes, at 0.34"
-
-
-#: The shipped scene, whose plate friction the programme's sweeps run at.
-PAPER_SCENE = Path(__file__).resolve().parents[2] / "scenes" / "paper.toml"
 
 
 def _one_mu(points: list[RunPoint]) -> str:
@@ -227,8 +222,9 @@ def section(points: list[RunPoint]) -> Section:
         ],
     )
     body = (
-        f"The rate study ran at mu_b = {RATE_MU:g}, the packing, tracer and gauge sweeps at "
-        f"{_mu(points, 'packing')}, `scenes/paper.toml` ships 0.34 (the friction section).  "
+        f"The packing sweep ran at mu_b = {_mu(points, 'packing')}, its repeat at "
+        f"{_mu(points, 'packing_mu')}; `scenes/paper.toml` ships "
+        f"{load_scene(PAPER_SCENE).friction.substrate:g} (the friction section).  "
         "The packing sweep and its repeat at the refit share their seeds, so each "
         "(γ, packing) is a pair: the change of each summary statistic from one mu_b to the "
         "other, mean over pairs with a 95 % interval that resamples whole packings (a "

@@ -40,10 +40,11 @@ from analysis.inference import Slope, paired_slope
 from analysis.readers import read_series
 from analysis.series import GF
 from analysis.stats import mean_sem
-from dem_cell.scene import scene_from_table
+from dem_cell.scene import load_scene, scene_from_table
 from experiments.comparison.paper import PAPER, PAPER_RATE_PER_DECADE
 from experiments.comparison.verdicts import MIN_EVENT_SAMPLES, Row, Verdict
 
+from .friction import PAPER_SCENE
 from .section import Section, figure, md_table, note_on
 
 #: Top of the quasi-static range shipped by the rate study [Hz] (docs/rate.md: 10 mHz by
@@ -410,8 +411,6 @@ def _figure(means: RateMeans, law: RateGrowth):
     return fig
 
 
-#: The plate friction the programme fitted (``experiments.results.friction``) [-].
-PROGRAMME_MU_B = 0.39
 TITLE = "Rate dependence of the mean drag (paper Fig. 3b, Eq. 3)"
 
 
@@ -582,10 +581,11 @@ def _absent(why: str) -> Row:
 
 def _intro(means: RateMeans) -> str:
     mu = "unknown" if means.mu_b is None else f"{means.mu_b:g}"
+    shipped = f"{load_scene(PAPER_SCENE).friction.substrate:g}"
+    at = "the shipped value" if mu == shipped else f"**not** the shipped {shipped}"
     return (
         f"The rate study (`docs/rate.md`): the paper cell at plate friction mu_b = {mu} "
-        f"(read from the run files; the study predates the programme's fit mu_b = "
-        f"{PROGRAMME_MU_B:g}, `experiments.results.friction`), {len(means.seeds)} packings, "
+        f"(read from the run files; {at}, `scenes/paper.toml`), {len(means.seeds)} packings, "
         f"the same at every rate, {', '.join(f'{1e3 * r:g}' for r in means.rates)} mHz; "
         f"<F> of each run after its first {100 * TRANSIENT_M:g} cm of drive.  The law is "
         f"fitted up to {1e3 * QUASI_STATIC_TOP_HZ:g} mHz, the quasi-static range shipped "

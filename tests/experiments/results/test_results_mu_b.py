@@ -65,7 +65,7 @@ class TestPairedChanges:
     def test_section_states_each_row(self):
         body = mu_b.section(pairs(0.9)).body
         assert "| spectral exponent | packing (mu_b = 0.39), tracer (not run) |" in body
-        assert "rate study (mu_b = 0.3)" in body
+        assert "rate study (its mu_b read from its run files" in body
         assert "no: mu_b does not move it at this resolution" in body
 
     def test_without_pairs_each_sweep_is_held_to_the_shipped_mu_b(self):
