@@ -189,9 +189,13 @@ def force_tail_row(points: list[RunPoint], causes: dict[str, str]) -> Row:
 
 
 def release_samples(p: RunPoint) -> float:
-    """Mean release duration of a run in sampling intervals [-] (from its summary)."""
-    dur, dt = p.summary.get("avalanches_mean_duration"), p.summary.get("dt")
-    return dur / dt if dur and dt else np.nan
+    """Median release duration of a run in sampling intervals [-] (NaN without releases).
+
+    Read from the run's own releases: the median, since a few long releases carry the mean
+    of a distribution whose typical event is a sample or two (the gauge section's rule too).
+    """
+    d = p.releases().duration
+    return float(np.median(d) / p.series().dt) if d.size else np.nan
 
 
 def event_tail_row(points: list[RunPoint], quantity: str, causes: dict[str, str]) -> Row:
@@ -210,19 +214,23 @@ def event_tail_row(points: list[RunPoint], quantity: str, causes: dict[str, str]
 def unresolved_durations(points: list[RunPoint]) -> tuple[str, str] | None:
     """(DEM text, note) when the releases are not resolved in time, else ``None``.
 
-    Resolved when the median over runs of the mean release duration is at least
-    ``MIN_EVENT_SAMPLES`` sampling intervals.
+    Resolved when the median over runs of each run's median release duration
+    (:func:`release_samples`) is at least ``MIN_EVENT_SAMPLES`` sampling intervals; a set of
+    runs with no release at all is not resolved either.
     """
     d = np.array([v for p in points if np.isfinite(v := release_samples(p))])
-    if d.size == 0 or np.median(d) >= MIN_EVENT_SAMPLES:
+    if d.size == 0:
+        return ("—", "no run has a release: no duration to judge.")
+    if np.median(d) >= MIN_EVENT_SAMPLES:
         return None
     return (
         f"not measurable at this sampling: releases last {np.median(d):.2g} samples "
-        f"(median over {d.size} runs of the mean; {int((d >= MIN_EVENT_SAMPLES).sum())} of "
+        f"(median over {d.size} runs of each run's median; "
+        f"{int((d >= MIN_EVENT_SAMPLES).sum())} of "
         f"{d.size} runs ≥ {MIN_EVENT_SAMPLES})",
         f"a duration is a whole number of samples; with events {np.min(d):.2g}–"
         f"{np.max(d):.2g} samples long its distribution is mostly that lattice, so its tail "
-        f"is not judged.  Criterion: judged when the median run's mean release lasts ≥ "
+        f"is not judged.  Criterion: judged when the median run's median release lasts ≥ "
         f"{MIN_EVENT_SAMPLES} samples; measuring it needs a sampling interval "
         f"{MIN_EVENT_SAMPLES / np.median(d):.2g}x shorter or less (the release sizes are "
         "sums of drops and are judged).",

@@ -56,23 +56,42 @@ class TestDxC:
         assert "not tested here" in row.note
 
 
+def sawtooth(drop: int, rise: int = 10, cycles: int = 300) -> np.ndarray:
+    """A force rising over ``rise`` samples, then falling over ``drop``: each release lasts
+    exactly ``drop`` sampling intervals (analysis.avalanches: duration (b - a) dt)."""
+    tooth = np.r_[np.linspace(1.0, 2.0, rise, endpoint=False), np.linspace(2.0, 1.0, drop + 1)]
+    return np.tile(tooth[:-1], cycles)
+
+
 class TestDurations:
     def test_short_releases_are_not_measurable(self):
-        # Mean release of 2.9 samples (the DEM's median): below the 5-sample resolution.
-        pts = grid(lambda rng, i, s: {"avalanches_mean_duration": 0.029, "dt": 0.01})
+        # 2-sample releases (the DEM's median at 0.09 mm): below the 5-sample resolution
+        pts = grid(lambda rng, i, s: {}, lambda rng: sawtooth(2))
         row = blocked.event_tail_row(pts, "duration", CAUSES)
         assert row.verdict == "not measured"
-        assert row.dem.startswith("not measurable at this sampling: releases last 2.9 samples")
+        assert row.dem.startswith("not measurable at this sampling: releases last 2 samples")
         assert "0 of 39 runs ≥ 5" in row.dem
 
+    def test_a_few_long_releases_do_not_make_the_rest_resolved(self):
+        # two 60-sample releases among 20 lift the mean to 7.8 samples, above the rule; the
+        # median (2) is what a typical release spans, and it decides
+        short, long_ = sawtooth(2, cycles=18), sawtooth(60, cycles=2)
+        pts = grid(lambda rng, i, s: {}, lambda rng: np.r_[short, long_])
+        assert blocked.release_samples(pts[0]) == pytest.approx(2.0)
+        row = blocked.event_tail_row(pts, "duration", CAUSES)
+        assert row.verdict == "not measured"
+
     def test_resolved_releases_are_judged(self):
-        # 8-sample releases pass the rule and the tail is measured (exponential sizes here).
-        pts = grid(
-            lambda rng, i, s: {"avalanches_mean_duration": 0.08, "dt": 0.01},
-            lambda rng: rng.exponential(1.0, 4000),
-        )
+        # 8-sample releases pass the rule and the tail is measured
+        pts = grid(lambda rng, i, s: {}, lambda rng: sawtooth(8))
         row = blocked.event_tail_row(pts, "duration", CAUSES)
         assert row.verdict != "not measured"
+
+    def test_runs_without_releases_are_not_called_resolved(self):
+        # a monotonic series has no release: nothing to judge, never a verdict
+        pts = grid(lambda rng, i, s: {}, lambda rng: np.linspace(1.0, 2.0, 500))
+        row = blocked.event_tail_row(pts, "duration", CAUSES)
+        assert row.verdict == "not measured"
 
 
 class TestForceTail:
