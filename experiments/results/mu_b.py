@@ -34,9 +34,9 @@ STATISTICS = {
     "ln_dx_c": ("ln Δx_c", lambda s: np.log(s["correlation_length"])),
     "release_samples": (
         "mean release duration [samples]",
-        lambda s: s["avalanches_mean_duration"] / s["dt"],
+        lambda s: s["avalanches"]["mean_duration"] / s["dt"],
     ),
-    "ln_k_eff": ("ln k_eff (releases)", lambda s: np.log(s["avalanches_rate_peak"])),
+    "ln_k_eff": ("ln k_eff (releases)", lambda s: np.log(s["avalanches"]["rate_peak"])),
 }
 
 

@@ -33,15 +33,15 @@ def pairs(factor):
                 "dt": 0.008,
                 "psd_exponent": -2 + 0.1 * rng.normal(),
                 "correlation_length": 0.003,
-                "avalanches_mean_duration": 0.024,
-                "avalanches_rate_peak": 1.0,
+                # a run record's summary nests the event statistics (RunSummary.to_dict)
+                "avalanches": {"mean_duration": 0.024, "rate_peak": 1.0},
             }
             base["std"] = 0.5 * base["mean"]
             rep = dict(
                 base,
                 mean=factor * base["mean"],
                 std=factor * base["std"],
-                avalanches_rate_peak=factor,
+                avalanches={"mean_duration": 0.024, "rate_peak": factor},
             )
             out += [
                 _point("packing", gamma, seed, 0.39, base),
@@ -57,6 +57,7 @@ class TestPairedChanges:
         pts = pairs(0.9)
         ch = mu_b.paired_changes(pts[::2], pts[1::2])
         assert ch["ln_mean"].change == pytest.approx(np.log(0.9), rel=1e-12)
+        assert ch["ln_k_eff"].change == pytest.approx(np.log(0.9), rel=1e-12)
         assert not ch["ln_mean"].unchanged
         for name in ("cv", "psd_exponent", "ln_dx_c", "release_samples"):
             assert ch[name].change == pytest.approx(0, abs=1e-12) and ch[name].unchanged
