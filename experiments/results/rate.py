@@ -84,7 +84,7 @@ class RateMeans:
     speeds : (m,) ndarray or None
         Drive speed at the tracer at each rate [m/s].
     release_samples : (m, s) ndarray or None
-        Mean release duration of each run in sampling intervals [-] (whether the sampling
+        Median release duration of each run in sampling intervals [-] (whether the sampling
         resolves the events the peak is taken over).
     """
 
@@ -235,7 +235,8 @@ def read_rate_means(rate_dir: Path, transient: float = TRANSIENT_M) -> RateMeans
         runs[key] = float(s.force[keep].mean())
         av = avalanches.find_avalanches(s.force[keep], s.dt)
         peaks[key] = avalanches.rate_peak(av) if av.count else math.nan
-        lengths[key] = av.mean_duration / s.dt if av.count else math.nan
+        # the median release: a few long ones carry the mean (the gauge section's rule)
+        lengths[key] = float(np.median(av.duration)) / s.dt if av.count else math.nan
         speeds[scene.drive.frequency] = float(s.speed)
         mu.add(scene.friction.substrate)
     require(bool(runs), f"{rate_dir}: no rate family points/f<rate>mHz_seed<k>.h5")
@@ -508,7 +509,7 @@ PEAK_CLAIM = "grows roughly linearly with v; k_eff = the slope of the line"
 
 
 def _resolved(means: RateMeans) -> float:
-    """Median mean release duration over the runs, in samples (NaN if unknown)."""
+    """Median over the runs of their median release duration, in samples (NaN if unknown)."""
     d = means.release_samples
     return float(np.nanmedian(d)) if d is not None and np.isfinite(d).any() else math.nan
 
