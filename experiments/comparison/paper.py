@@ -10,6 +10,8 @@ PAPER = {
     "beta": 1.53,
     "psd_exponent": -2.0,
     "omega0": 5e-4,
+    # the rotation rates explored (Sec. III.A: 6.33e-6 <= omega <= 8.67e-4 Hz)
+    "omega_range": (6.33e-6, 8.67e-4),
     "f2": (22.802, 2.588),
     "f3": (2.502, 174.91, 1.529),
 }

@@ -56,9 +56,8 @@ STRICT_TOP_HZ = 2.5e-3
 #: imported, so that reading the results needs none of the study's code; the tests check they
 #: agree).
 TRANSIENT_M = 0.02
-#: A rate family's directory: ``f<rate in mHz>mHz`` (the gauge check ``f1mHz_reference_gauge``
 #: A finished run of a rate family in the study's sweep directory,
-#: ``points/f<rate in mHz>mHz_seed<k>.h5`` (the gauge check ``f1mHz_reference_gauge_seed<k>``,
+#: ``points/f<rate in mHz>mHz_seed<k>.h5`` (the gauge check ``f2.5mHz_reference_gauge_seed<k>``,
 #: a run being written, ``.h5.part``, and anything else do not match).  The name only picks
 #: the runs; their rate and seed are read from the scene each run file stores.
 RUN = re.compile(r"^f\d+(?:\.\d+)?mHz_seed\d+\.h5$")
@@ -452,6 +451,7 @@ def section(rate_dir: Path) -> Section:
             _intro(means),
             _table(means),
             _law_text(law, strict, means),
+            _rests_on(law),
             _peak_text(peaks, means),
             _cross_check(Path(rate_dir), means),
         ]
@@ -655,6 +655,22 @@ def _law_text(law: RateGrowth, strict: RateGrowth | None, means: RateMeans) -> s
     except InputError:
         pass
     return text
+
+
+def _rests_on(law: RateGrowth) -> str:
+    """Return what the comparison assumes: the paper's law past its rates, a quasi-static DEM."""
+    top = PAPER["omega_range"][1]
+    lo, hi = (math.log10(r / top) for r in (law.rates[0], law.rates[-1]))
+    return (
+        f"**What the comparison rests on.**  The paper measured up to {1e3 * top:.3g} mHz; "
+        f"the DEM's rates lie {lo:.2f}-{hi:.2f} decades above it, so its Eq. 3 is carried "
+        "past its own range, and the DEM stands for slower rates only because it is "
+        "quasi-static there (`docs/rate.md`: its statistics depend on the displacement "
+        f"alone).  <F> is each run's mean over the same window of drive "
+        f"({100 * TRANSIENT_M:g} cm on), not necessarily a steady state (the run-length "
+        "section says where <F> levels off); the growth is taken packing by packing over "
+        "equal windows, so a drift common to every rate cancels."
+    )
 
 
 def _departure(means: RateMeans, law: RateGrowth) -> str:

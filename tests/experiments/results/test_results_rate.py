@@ -147,6 +147,11 @@ class TestSection:
         assert f"|growth| < {g.bound:.3f}" in row.dem
         assert f"{PAPER_RATE_PER_DECADE:.2f}" in row.paper
 
+    def test_the_paper_law_is_said_to_be_carried_past_its_rates(self, studies):
+        # the fitted rates 1-10 mHz against the paper's top 0.867 mHz (Sec. III.A):
+        # log10(1 / 0.867) = 0.06 and log10(10 / 0.867) = 1.06 decades above it
+        assert "rates lie 0.06-1.06 decades above it" in rr.section(studies["flat"]).body
+
     def test_missing_or_thin_studies_are_not_measured(self, tmp_path, studies):
         for root in (tmp_path / "nowhere", tmp_path):
             sec = rr.section(root)
