@@ -253,6 +253,14 @@ def _register_rate(sub) -> None:
         help=f"gauge of the lowest rate's check (default {' '.join(rate.REFERENCE_GAUGE)})",
     )
     p.add_argument(
+        "--check-rate",
+        type=float,
+        default=None,
+        metavar="HZ",
+        help="rate of the gauge check, one of --rates (default the lowest; give the finished "
+        "study's when adding a slower rate to it)",
+    )
+    p.add_argument(
         "--set",
         nargs="*",
         default=[],
@@ -296,6 +304,7 @@ def rate_command(args: argparse.Namespace) -> int:
         displacement_cm=args.displacement_cm,
         transient_cm=args.transient_cm,
         sample_mm=args.sample_displacement_mm,
+        check=args.check_rate,
     )
     if tables is None:
         return status

@@ -118,15 +118,30 @@ def label(rate: float) -> str:
     return f"f{1e3 * rate:g}mHz"
 
 
-def families(rates, gauge=GAUGE, reference_gauge=REFERENCE_GAUGE, fixed=()) -> dict[str, list[str]]:
-    """Label -> overrides: every rate with ``gauge``; the lowest also with ``reference_gauge``.
+def families(
+    rates, gauge=GAUGE, reference_gauge=REFERENCE_GAUGE, fixed=(), check: float | None = None
+) -> dict[str, list[str]]:
+    """Label -> overrides: every rate with ``gauge``; one rate also with ``reference_gauge``.
 
-    ``fixed`` overrides (the study's scene changes) follow the rate in every family.
+    ``fixed`` overrides (the study's scene changes) follow the rate in every family.  The
+    gauge check runs at ``check`` [Hz], one of ``rates`` (default the lowest): a slower rate
+    added to a finished study keeps its check where it ran, instead of a new one as costly
+    as the new rate.
     """
+    check = min(rates) if check is None else check
+    if not any(math.isclose(check, r, rel_tol=1e-9) for r in rates):
+        raise InputError(f"--check-rate {check:g}: must be one of --rates (Hz)")
     out = {label(r): [f"drive.frequency_hz={r:.12g}", *fixed, *gauge] for r in sorted(rates)}
-    low = min(rates)
-    out[label(low) + CHECK] = [f"drive.frequency_hz={low:.12g}", *fixed, *reference_gauge]
+    out[label(check) + CHECK] = [f"drive.frequency_hz={check:.12g}", *fixed, *reference_gauge]
     return out
+
+
+def check_label(labels) -> str:
+    """Return the gauge check's family label among ``labels`` (the one ending in ``CHECK``)."""
+    found = [lab for lab in labels if lab.endswith(CHECK)]
+    if len(found) != 1:
+        raise InputError(f"a rate study holds one gauge check family; found {len(found)}")
+    return found[0]
 
 
 def observables(
@@ -222,14 +237,14 @@ def rate_table(
     Extra columns: ``frequency_hz``, ``speed_m_s``, ``gauge_resonance_hz``,
     ``band_top_hz`` (the band's upper edge in time frequency), ``gauge_clear`` (band top
     below f0/3), ``inertial_number`` (I from the family's mean force), ``substrate_number``
-    (I_b), ``froude_b`` = v / sqrt(mu_b g d), and, for cost, ``speedup`` = cost of the lowest
-    rate with the reference gauge over this family's, both per cm of drive.
+    (I_b), ``froude_b`` = v / sqrt(mu_b g d), and, for cost, ``speedup`` = cost of the gauge
+    check family (:func:`check_label`) over this family's, both per cm of drive.
     """
     from dem_cell.timescales import inertial_number, mean_diameter, substrate_inertial_number
 
     rates = {lab: scenes[lab].drive.frequency for lab in runs}
     low = min(rates.values())
-    today = label(low) + CHECK
+    today = check_label(runs)
     ref = reference or label(low)
     rows = accuracy.table(
         runs,
@@ -402,6 +417,7 @@ def sweep(
     displacement_cm: float = DISPLACEMENT_CM,
     sample_mm: float = SAMPLE_MM,
     point: str = "dem",
+    check: float | None = None,
 ) -> Sweep:
     """Return the study's generated sweep: every family of :func:`families` on seeds 1..R.
 
@@ -423,7 +439,7 @@ def sweep(
         raise InputError(f"--seeds {seeds}: must be in [3, 1000] (the noise needs 3 seeds)")
     common = [f"output.sample_displacement_mm={sample_mm:.12g}"]
     design, steps = [], {}
-    for lab, over in families(rates, gauge, reference_gauge, fixed).items():
+    for lab, over in families(rates, gauge, reference_gauge, fixed, check).items():
         scene = load_scene(scene_path, [*over, *common, f"run.displacement_cm={displacement_cm}"])
         snap = scene.steps(0.01 / scene.speed) * scene.solver.dt  # a snapshot per cm of drive
         plan = (*common, f"output.snapshot_interval_s={snap:.12g}")
@@ -458,6 +474,7 @@ def study(
     jobs: int = 1,
     scheduler: str | None = None,
     progress: bool | str = False,
+    check: float | None = None,
 ) -> tuple[SweepResult, tuple[list[dict], list[dict]] | None]:
     """Run every unfinished point of the study, then :func:`analyse` it if all are ok.
 
@@ -481,6 +498,7 @@ def study(
         seeds=seeds,
         displacement_cm=displacement_cm,
         sample_mm=sample_mm,
+        check=check,
     )
     result = run_sweep(design, out, workers=jobs, scheduler=scheduler, progress=progress)
     if result.failed:
@@ -513,7 +531,7 @@ def analyse(out: Path, *, transient_cm: float = TRANSIENT_CM) -> tuple[list[dict
         w.writerow(["observable", "unit", "slope_per_hz", "slope_se", "noise", "limit_hz"])
         for k, t in fitted.items():
             w.writerow([k, UNITS[k], t["slope"], t["slope_se"], t["noise"], t["limit_hz"]])
-    today = rate_table(runs, scenes, overrides, reference=low + CHECK)
+    today = rate_table(runs, scenes, overrides, reference=check_label(runs))
     accuracy.write_csv(today, out / "rate_vs_reference_gauge.csv")
     coarse = coarsen(runs, diameter, 4)
     coarse_rows = rate_table(coarse, scenes, overrides)

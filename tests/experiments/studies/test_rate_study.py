@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from scipy import signal
 
+from analysis.errors import InputError
 from experiments.studies import rate
 
 
@@ -72,6 +73,26 @@ class TestVerdict:
             "drive.frequency_hz=0.001",
             "gauge.moving_mass_g=40",
         ]
+
+    def test_the_check_can_stay_at_a_finished_study_s_rate(self):
+        fams = rate.families((5e-4, 2.5e-3, 1e-2), ("gauge.moving_mass_g=4",), check=2.5e-3)
+        assert rate.check_label(fams) == "f2.5mHz_reference_gauge"
+        assert fams["f2.5mHz_reference_gauge"][0] == "drive.frequency_hz=0.0025"
+        with pytest.raises(InputError, match="--check-rate 0.005: must be one of --rates"):
+            rate.families((5e-4, 2.5e-3), check=5e-3)
+
+
+def test_a_slower_rate_added_to_a_finished_study_reuses_its_points():
+    # the finished study's every point (ids and fingerprints: what a rerun skips on) is in
+    # the extended one, whose only new points are the slower rate's own runs
+    before = rate.sweep("scenes/tiny.toml", rates=(0.02, 0.01), seeds=3, displacement_cm=0.6)
+    after = rate.sweep(
+        "scenes/tiny.toml", rates=(0.005, 0.02, 0.01), seeds=3, displacement_cm=0.6, check=0.01
+    )
+    old = {p.id: p.fingerprint for p in before.points}
+    new = {p.id: p.fingerprint for p in after.points}
+    assert all(new.get(k) == v for k, v in old.items())
+    assert sorted(set(new) - set(old)) == [f"f5mHz_seed{k}" for k in (1, 2, 3)]
 
 
 def test_cli_bad_arguments_are_one_line(tmp_path, capsys):
