@@ -661,10 +661,17 @@ def _rests_on(law: RateGrowth) -> str:
     """Return what the comparison assumes: the paper's law past its rates, a quasi-static DEM."""
     top = PAPER["omega_range"][1]
     lo, hi = (math.log10(r / top) for r in (law.rates[0], law.rates[-1]))
+    where = (
+        f"the DEM's rates lie {lo:.2f}-{hi:.2f} decades above it, so its Eq. 3 is carried "
+        "past its own range"
+        if lo > 0
+        else f"the DEM's slowest rate ({1e3 * law.rates[0]:g} mHz) lies inside that range and "
+        f"its fastest {hi:.2f} decades above it, so Eq. 3 is carried past its range over "
+        "part of the fit"
+    )
     return (
         f"**What the comparison rests on.**  The paper measured up to {1e3 * top:.3g} mHz; "
-        f"the DEM's rates lie {lo:.2f}-{hi:.2f} decades above it, so its Eq. 3 is carried "
-        "past its own range, and the DEM stands for slower rates only because it is "
+        f"{where}, and the DEM stands for the paper's rates only because it is "
         "quasi-static there (`docs/rate.md`: its statistics depend on the displacement "
         f"alone).  <F> is each run's mean over the same window of drive "
         f"({100 * TRANSIENT_M:g} cm on), not necessarily a steady state (the run-length "
