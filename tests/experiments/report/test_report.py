@@ -48,7 +48,13 @@ class TestComparison:
             "growth of <F> with rate ω",
         ):
             assert rows[quantity].verdict == "agree", rows[quantity]
-        assert len(rows) == 11 and all(r.verdict in ("agree", "disagree") for r in rows.values())
+        # the synthetic force is built from AR(1) series whose increments are nearly
+        # independent, so a run of strictly falling samples is typically one step long: the
+        # durations are unresolved, and that row alone is not judged
+        durations = rows.pop("avalanche duration distribution")
+        assert durations.verdict == "not measured"
+        assert durations.dem.startswith("not measurable at this sampling: releases last 1 ")
+        assert len(rows) == 10 and all(r.verdict in ("agree", "disagree") for r in rows.values())
 
     def test_missing_axes_are_not_measured(self, synthetic_sweeps):
         rows = {r.quantity: r for r in comparison(ReportData(load_points(synthetic_sweeps[1:])))}
