@@ -29,7 +29,7 @@ one typical run, ``sigma``: the standard deviation of the observable over the se
 the shipped settings (:data:`NOISE_FAMILY`; the reference's seeds if it is not in the study).
 A setting is *within noise* for an observable when its bias is below what a user sees between
 two seeds: either resolved so (``|bias| + 2 se < sigma``) or not detected (``|bias| < 2 se``)
-with its estimate below ``sigma`` (:func:`_within`).  KS: the mean distance of each seed's
+with its estimate below ``sigma`` (:func:`within`).  KS: the mean distance of each seed's
 P(F/<F>) to the reference's on the same seed, against the mean distance between two seeds
 of the noise family; within noise when that ratio is not significantly above 1
 (ratio - 2 se < 1).
@@ -261,6 +261,7 @@ def analyse(
             noise_family=design.noise_family,
             statistical=design.statistical,
             overrides=design.points,
+            rule=design.rule,
         )
         write_csv(rows, out / f"{stem}.csv")
         (out / f"{stem}.md").write_text(markdown(rows, design))
@@ -370,6 +371,67 @@ def demo_plan(scene, displacement_cm: float | None) -> tuple[str, ...]:
 
 
 @dataclass(frozen=True)
+class Rule:
+    """How a study judges a paired bias: the yardstick it is measured in and the bound on it.
+
+    Attributes
+    ----------
+    pooled : bool
+        True: one run's noise of an observable is its seed spread pooled over every setting
+        of the study (they run on the same packings), unless a test of a common spread
+        rejects it (:func:`yardstick`); False: the spread of the noise family's seeds alone.
+    level : float or None
+        Two-sided level [-] of the bounds on a bias, Student t on the paired differences'
+        degrees of freedom, and of the test of a common spread; None: the flat 2 standard
+        errors of the rule the demo cell's and the rate study's tables were built with.
+
+    Examples
+    --------
+    >>> round(POOLED_T.factor(5), 3), FAMILY_2SE.factor(5)
+    (2.571, 2.0)
+    """
+
+    pooled: bool
+    level: float | None
+
+    def factor(self, dof: int) -> float:
+        """Return the standard errors in the bound on a bias of ``dof`` degrees of freedom [-]."""
+        from scipy.stats import t
+
+        if self.level is None:
+            return 2.0
+        return float(t.ppf(1 - self.level / 2, dof)) if dof >= 1 else math.inf
+
+    def text(self, family: str) -> str:
+        """Return the rule in words, for the head of a table (``family``: the noise family)."""
+        if self.level is None:
+            return (
+                f"Noise: the seed spread of `{family}` (one run's scatter between packings). "
+                "Within noise: resolved (|bias| + 2 se < noise) or not detected "
+                "(|bias| < 2 se and < noise). Entries: |bias| / noise +- se / noise."
+            )
+        pct = f"{100 * (1 - self.level):g} %"
+        return (
+            "Noise of each observable: the seed spread pooled over every setting (pooled "
+            "within-setting variance, dof = sum of (seeds - 1)), unless Bartlett's test rejects "
+            f"a common spread at {100 * self.level:g} %: then "
+            f"the spread of `{family}`'s own seeds, flagged in the noise row. Within noise: "
+            "resolved (|bias| + t se < noise) or not detected (|bias| < t se and < noise), t "
+            f"the two-sided {pct} Student quantile on the paired differences' dof (seeds - 1: "
+            f"t = {self.factor(5):.2f} at 6 seeds, {self.factor(2):.2f} at 3). KS: distance to "
+            f"the reference over the mean distance between two `{family}` seeds, within when "
+            "ratio - t se < 1. Entries: |bias| / noise +- se / noise; **x**: not within noise."
+        )
+
+
+#: The paper-cell studies' rule: pooled yardstick, Student t bounds at 95 %.
+POOLED_T = Rule(pooled=True, level=0.05)
+#: The rule of the demo cell's, the rate study's and the freeze tables: one family's spread,
+#: flat 2 se (their committed tables were built with it).
+FAMILY_2SE = Rule(pooled=False, level=None)
+
+
+@dataclass(frozen=True)
 class Design:
     """One study of numerical settings or ingredients: what runs and what is judged, as data.
 
@@ -407,6 +469,8 @@ class Design:
     reread : int
         When > 1, the runs are also read every ``reread``-th sample (the scene's own sampling
         when the plan samples finer) and judged again: ``NAME_reread.csv`` and ``.md``.
+    rule : Rule
+        How a bias is judged (:data:`POOLED_T` in the paper cell, :data:`FAMILY_2SE` here).
     """
 
     name: str
@@ -425,6 +489,7 @@ class Design:
     band: Callable[..., str] = lambda scene: f"band {BAND[0]:g}-{BAND[1]:g} Hz"
     order: tuple[str, ...] = ()
     reread: int = 0
+    rule: Rule = FAMILY_2SE
 
     @property
     def observables(self) -> tuple[str, ...]:
@@ -496,6 +561,111 @@ def family_stats(family: dict[int, dict]) -> dict[str, tuple[float, float]]:
     return {k: mean_sem([r["obs"][k] for r in runs]) for k in runs[0]["obs"]}
 
 
+@dataclass(frozen=True)
+class Yardstick:
+    """One run's noise of one observable: the spread a study's biases are measured in.
+
+    Attributes
+    ----------
+    sigma : float
+        The spread [the observable's unit]: a standard deviation over seeds.
+    dof : int
+        Its degrees of freedom, sum of (seeds - 1) over the settings it rests on.
+    pooled : bool
+        Pooled over ``settings`` settings; False: one family's own seeds.
+    settings : int
+        How many settings' seeds it rests on.
+    p_common : float
+        p-value of Bartlett's test of a common spread over the settings [-]; NaN when not
+        tested.
+    """
+
+    sigma: float
+    dof: int
+    pooled: bool
+    settings: int
+    p_common: float
+
+    def interval(self, level: float = 0.05) -> tuple[float, float]:
+        """Two-sided ``level`` interval of the true spread [unit of ``sigma``], chi^2 on dof.
+
+        Examples
+        --------
+        >>> lo, hi = Yardstick(1.0, 5, False, 1, math.nan).interval()
+        >>> round(lo, 2), round(hi, 2)  # one family of 6 seeds
+        (0.62, 2.45)
+        """
+        from scipy.stats import chi2
+
+        if self.dof < 1:
+            return math.nan, math.nan
+        lo, hi = chi2.ppf([1 - level / 2, level / 2], self.dof)
+        return float(self.sigma * math.sqrt(self.dof / lo)), float(
+            self.sigma * math.sqrt(self.dof / hi)
+        )
+
+
+def yardstick(values: Mapping[str, Sequence[float]], own: str, rule: Rule) -> Yardstick:
+    """Return one run's noise of one observable from its values by setting and seed.
+
+    Parameters
+    ----------
+    values : mapping
+        Setting label -> the observable on each of its seeds [any unit]; the settings run
+        on the same packings.
+    own : str
+        The setting whose spread is the noise when it is not pooled (the noise family).
+    rule : Rule
+        ``rule.pooled`` False: the spread of ``own``'s seeds (NaN on a NaN seed, as its
+        tables were built).  True: the pooled within-setting standard deviation,
+        ``sqrt(sum (n_i - 1) s_i^2 / sum (n_i - 1))`` over the settings with two or more
+        finite values, unless Bartlett's test (:func:`scipy.stats.bartlett`) rejects a
+        common spread at ``rule.level``; then ``own``'s finite values alone, ``pooled``
+        False.
+
+    Notes
+    -----
+    Bartlett's test, not the Brown-Forsythe (median Levene) one: at 6 seeds per setting the
+    robust test has little power (in the paper-cell ingredient table the settings' spreads
+    of <F> range over a factor 6, 7.2 mN without contact friction to 45 mN without wall
+    friction, and it gives p = 0.25; Bartlett p = 0.019), and Bartlett's excess rejections
+    under heavy tails only fall back to the noise family's own spread, never pool
+    unequal ones.  The settings share their packings, so their spreads are positively
+    correlated: the pooled spread's effective degrees of freedom lie between ``own``'s and
+    the nominal sum of (n_i - 1) it reports, and the test has less power than for
+    independent groups.
+
+    Examples
+    --------
+    >>> y = yardstick({"a": [1.0, 2.0, 3.0], "b": [2.0, 4.0, 6.0]}, "a", POOLED_T)
+    >>> round(y.sigma, 4), y.dof, y.pooled  # sqrt((2 * 1 + 2 * 4) / 4)
+    (1.5811, 4, True)
+    """
+    if not rule.pooled:
+        v = np.asarray(values[own], float)
+        return Yardstick(float(np.std(v, ddof=1)), v.size - 1, False, 1, math.nan)
+    groups = {lab: np.asarray(v, float) for lab, v in values.items()}
+    groups = {lab: v[np.isfinite(v)] for lab, v in groups.items()}
+    groups = {lab: v for lab, v in groups.items() if v.size >= 2}
+    mine = groups.get(own, np.zeros(0))
+
+    def alone(p: float) -> Yardstick:
+        sigma = float(np.std(mine, ddof=1)) if mine.size >= 2 else math.nan
+        return Yardstick(sigma, max(mine.size - 1, 0), False, 1, p)
+
+    if len(groups) < 2:
+        return alone(math.nan)
+    from scipy.stats import bartlett
+
+    with np.errstate(invalid="ignore", divide="ignore"):  # a zero spread: p is NaN
+        p = float(bartlett(*groups.values()).pvalue)
+    if p < rule.level:
+        return alone(p)
+    dof = sum(v.size - 1 for v in groups.values())
+    ss = sum(float(np.sum((v - v.mean()) ** 2)) for v in groups.values())
+    return Yardstick(math.sqrt(ss / dof), dof, True, len(groups), p)
+
+
 def table(
     runs: dict[str, dict[int, dict]],
     small_diameter: float,
@@ -505,28 +675,44 @@ def table(
     statistical: tuple[str, ...] = STATISTICAL,
     cost_base: str = "default",
     overrides: dict[str, list[str]] = POINTS,
+    rule: Rule = FAMILY_2SE,
 ) -> list[dict]:
     """One row per setting: cost, family means, paired bias against the reference, verdicts.
 
     ``runs[label][seed]`` is :func:`experiments.studies.paired.read_point`'s record.  Columns
     per observable ``k``: ``k`` (family mean), ``k_bias`` and ``k_se`` (mean and standard error
-    of the paired differences to ``reference``), ``k_noise`` (one run's noise: the seed-to-seed
-    spread of ``noise_family``, or of the reference without it), ``k_err_over_noise`` = |bias| /
-    noise, ``k_se_over_noise`` and ``k_ok``.  For ``ks`` the bias is the mean KS distance to the
-    reference seed by seed and ``err_over_noise`` its ratio to the mean distance between two
-    seeds; for ``mean_overlap`` the value itself over the tolerance.  ``statistical`` names the
-    observables of ``obs`` judged against the noise (besides ``ks`` and ``mean_overlap``); costs
-    are relative to the family ``cost_base``.
+    of the paired differences to ``reference``), ``k_noise`` (one run's noise,
+    :func:`yardstick` under ``rule``: pooled over the settings, or the seed spread of
+    ``noise_family``, of the reference without it), ``k_noise_lo`` and ``k_noise_hi`` (its
+    95 % chi^2 interval), ``k_noise_dof``, ``k_noise_pooled`` and ``k_noise_p`` (its degrees
+    of freedom, whether it is pooled, the p-value of a common spread), ``k_err_over_noise``
+    = |bias| / noise, ``k_se_over_noise``, ``k_t`` (standard errors in the bound: Student t
+    on the paired dof, or 2), ``k_ucb_over_noise`` = (|bias| + t se) / noise and ``k_ok``.
+    For ``ks`` the bias is the mean KS distance to the reference seed by seed and
+    ``err_over_noise`` its ratio to the mean distance between two seeds of the noise family;
+    for ``mean_overlap`` the value itself over the tolerance.  ``statistical`` names the
+    observables of ``obs`` judged against the noise (besides ``ks`` and ``mean_overlap``);
+    costs are relative to the family ``cost_base``.
     """
     ref = runs[reference]
     typical = runs.get(noise_family, {})
-    sigma = run_noise(typical if len(typical) >= 3 else ref, statistical)
+    own = noise_family if len(typical) >= 3 else reference
+    sigma = run_noise(runs[own], statistical)  # checks there are 3 seeds; KS from it
+    noise = {
+        k: yardstick(
+            {lab: [r["obs"][k] for _, r in sorted(fam.items())] for lab, fam in runs.items()},
+            own,
+            rule,
+        )
+        for k in statistical
+    }
     tol = overlap_tolerance(small_diameter)
     base = runs.get(cost_base)
     base_cost = np.mean([r["cost_s_per_cm"] for r in base.values()]) if base else math.nan
     rows = []
     for label, fam in runs.items():
         seeds = sorted(set(fam) & set(ref))
+        t = rule.factor(len(seeds) - 1)
         cost = float(np.mean([r["cost_s_per_cm"] for r in fam.values()]))
         row = {
             "label": label,
@@ -539,16 +725,24 @@ def table(
         for k in statistical:
             d = np.array([fam[s]["obs"][k] - ref[s]["obs"][k] for s in seeds])
             bias, se = mean_sem(d) if label != reference else (0.0, 0.0)
+            y = noise[k]
+            lo, hi = y.interval()
             row.update(
                 {
                     k: float(np.mean([r["obs"][k] for r in fam.values()])),
                     f"{k}_bias": bias,
                     f"{k}_se": se,
-                    f"{k}_noise": sigma[k],
-                    f"{k}_err_over_noise": abs(bias) / sigma[k],
-                    f"{k}_se_over_noise": se / sigma[k],
-                    f"{k}_ucb_over_noise": (abs(bias) + 2 * se) / sigma[k],
-                    f"{k}_ok": _within(bias, se, sigma[k]),
+                    f"{k}_noise": y.sigma,
+                    f"{k}_noise_lo": lo,
+                    f"{k}_noise_hi": hi,
+                    f"{k}_noise_dof": y.dof,
+                    f"{k}_noise_pooled": y.pooled,
+                    f"{k}_noise_p": y.p_common,
+                    f"{k}_err_over_noise": abs(bias) / y.sigma,
+                    f"{k}_se_over_noise": se / y.sigma,
+                    f"{k}_t": t,
+                    f"{k}_ucb_over_noise": (abs(bias) + t * se) / y.sigma,
+                    f"{k}_ok": within(bias, se, y.sigma, t),
                 }
             )
         if label == reference:
@@ -563,8 +757,9 @@ def table(
                 "ks_noise": sigma["ks"],
                 "ks_err_over_noise": dist / sigma["ks"],
                 "ks_se_over_noise": se / sigma["ks"],
-                "ks_ucb_over_noise": (dist + 2 * se) / sigma["ks"],
-                "ks_ok": label == reference or bool(dist - 2 * se < sigma["ks"]),
+                "ks_t": t,
+                "ks_ucb_over_noise": (dist + t * se) / sigma["ks"],
+                "ks_ok": label == reference or bool(dist - t * se < sigma["ks"]),
             }
         )
         ov = np.array([r["obs"]["mean_overlap"] for r in fam.values()])
@@ -589,18 +784,24 @@ def table(
     return rows
 
 
-def _within(bias: float, se: float, sigma: float) -> bool:
+def within(bias: float, se: float, sigma: float, t: float = 2.0) -> bool:
     """Bias below one run's noise: resolved so, or undetected with its estimate below it.
 
-    Either the 2-standard-error bound ``|bias| + 2 se`` is below ``sigma``, or the bias is not
-    significant (``|bias| < 2 se``) and its estimate is below ``sigma``.  With R seeds the
-    standard error is ~ sqrt(2/R) sigma, so R = 8 cannot resolve a bound below sigma; the
-    second clause is then the claim the data support, and the CSV keeps the bound
-    (``*_ucb_over_noise``) to say how far it goes.
+    Either the bound ``|bias| + t se`` is below ``sigma``, or the bias is not significant
+    (``|bias| < t se``) and its estimate is below ``sigma``; ``t`` is the standard errors of
+    the bound (:meth:`Rule.factor`: Student t on the paired dof, or the flat 2).  With R
+    seeds the standard error is ~ sqrt(2/R) sigma, so R = 8 cannot resolve a bound below
+    sigma; the second clause is then the claim the data support, and the CSV keeps the
+    bound (``*_ucb_over_noise``) to say how far it goes.  A NaN anywhere is not within.
+
+    Examples
+    --------
+    >>> within(0.5, 0.2, 1.0, 2.571), within(0.5, 0.3, 1.0, 2.571), within(1.2, 0.6, 1.0)
+    (True, True, False)
     """
-    if not math.isfinite(se):
+    if not (math.isfinite(se) and math.isfinite(sigma)):
         return False
-    return bool(abs(bias) + 2 * se < sigma or (abs(bias) < 2 * se and abs(bias) < sigma))
+    return bool(abs(bias) + t * se < sigma or (abs(bias) < t * se and abs(bias) < sigma))
 
 
 def pareto(cost: np.ndarray, err: np.ndarray) -> np.ndarray:
@@ -655,13 +856,24 @@ def write_runs(runs: dict[str, dict[int, dict]], path: Path, description: str) -
 
 
 def markdown(rows: list[dict], design: Design | None = None) -> str:
-    """Return the table as Markdown: family means, bias / noise (+- se) per observable."""
+    """Return the table as Markdown: family means, bias / noise (+- se) per observable.
+
+    The rule (:meth:`Rule.text`) heads the table, and its first row is each observable's
+    noise: its value, whether it is pooled, its degrees of freedom and the p-value of a
+    common spread (a spread that is not common flagged **own**).
+    """
     design = design or DEMO
     keys = design.observables
     head = "| setting | seeds | CPU s / cm | cost | " + " | ".join(
         design.titles.get(k, k) for k in keys
     )
-    lines = [head + " | within noise |", "|" + "---|" * (len(keys) + 5)]
+    lines = [
+        design.rule.text(design.noise_family),
+        "",
+        head + " | within noise |",
+        "|" + "---|" * (len(keys) + 5),
+        noise_row(rows[0], design),
+    ]
     for r in rows:
         cells = [
             r["label"] + (f" ({r['overrides']})" if r["overrides"] else ""),
@@ -680,6 +892,29 @@ def markdown(rows: list[dict], design: Design | None = None) -> str:
         cells.append("yes" if r["within_noise"] else "no")
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
+
+
+def noise_row(row: dict, design: Design) -> str:
+    """Return the table's row of each observable's yardstick (from any ``row`` of the table)."""
+    family = design.noise_family
+    cells = ["noise (one run)", "", "", ""]
+    for k in design.observables:
+        value = f"{design.scale.get(k, 1.0) * row[f'{k}_noise']:.3g}"
+        if k == "mean_overlap":
+            cells.append(f"{value} (tol.)")
+        elif k == "ks":
+            cells.append(f"{value} (`{family}` pairs)")
+        elif not design.rule.pooled:
+            cells.append(f"{value} (`{family}`, {row[f'{k}_noise_dof']} dof)")
+        elif row[f"{k}_noise_pooled"]:
+            dof, p = row[f"{k}_noise_dof"], row[f"{k}_noise_p"]
+            cells.append(f"{value} (pooled, {dof} dof, p {p:.2g})")
+        else:
+            cells.append(
+                f"{value} (**own** `{family}`, {row[f'{k}_noise_dof']} dof: "
+                f"common spread rejected, p {row[f'{k}_noise_p']:.2g})"
+            )
+    return "| " + " | ".join([*cells, ""]) + " |"
 
 
 def chart(
@@ -744,12 +979,19 @@ def chart(
             "ks": f"KS to reference / KS between {design.noise_family} seeds",
             "mean_overlap": f"mean overlap / {OVERLAP_TOLERANCE:g} d",
         }
+        if design.rule.pooled and k not in ylabel:  # whose spread: pooled, or flagged own
+            whose = "pooled" if rows[0][f"{k}_noise_pooled"] else f"{design.noise_family} only"
+            ylabel[k] = f"|bias| / noise of one run ({k}, {whose})"
         ax.set_ylabel(ylabel.get(k, f"|bias| / noise of one run ({k})"))
         band = design.band(scene)
         ax.set_title(k + (f", {band}" if k == "psd_exponent" and band else ""))
         ax.legend(fontsize=7)
     key = [f"red: {design.noise_family}"] if design.noise_family != design.reference else []
     key += [f"green: {design.reference} refined ({design.check})"] if design.check else []
+    if design.rule.pooled:
+        key += [
+            f"noise pooled over the settings, bounds Student t {100 * (1 - design.rule.level):g} %"
+        ]
     fig.suptitle(title + "\n" + ", ".join([*key, "filled: within noise"]))
     path = out / f"{design.name}.png"
     fig.savefig(path, dpi=110)

@@ -47,7 +47,7 @@ from analysis import avalanches, correlation, spectra, tails
 from dem_cell.sections import Scene
 from dem_cell.timescales import mean_diameter
 
-from .accuracy import SNAPSHOT_S, Design
+from .accuracy import POOLED_T, SNAPSHOT_S, Design
 from .paired import axis
 
 #: How many times finer than the scene the studies sample.
@@ -235,6 +235,7 @@ ACCURACY = Design(
     scale=SCALE,
     band=band_text,
     reread=RESOLVE,
+    rule=POOLED_T,
 )
 
 #: One ingredient removed or changed per setting, against the shipped cell on the same seeds.

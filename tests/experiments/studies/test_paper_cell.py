@@ -132,7 +132,11 @@ def families(paper):
 
 def _rows(runs, paper):
     rows = accuracy.table(
-        runs, paper.disks.diameters[0], statistical=paper_cell.STATISTICAL, overrides={}
+        runs,
+        paper.disks.diameters[0],
+        statistical=paper_cell.STATISTICAL,
+        overrides={},
+        rule=paper_cell.ACCURACY.rule,
     )
     return {r["label"]: r for r in rows}
 
@@ -236,12 +240,18 @@ class TestCommand:
 class TestWriters:
     def test_markdown_and_chart_carry_every_observable_of_the_design(self, table, paper, tmp_path):
         rows = list(table.values())
-        md = accuracy.markdown(rows, paper_cell.ACCURACY).splitlines()
+        text = accuracy.markdown(rows, paper_cell.ACCURACY)
+        # the rule heads the table: the pooled yardstick and the t bounds, in words
+        assert text.startswith(paper_cell.ACCURACY.rule.text("default"))
+        assert "pooled" in text.splitlines()[0] and "Student" in text.splitlines()[0]
+        md = [line for line in text.splitlines() if line.startswith("|")]
         head = md[0]
         for k in paper_cell.ACCURACY.observables:
             assert paper_cell.TITLES[k] in head
         # one cell per column in every row: 4 leading, one per observable, the verdict
         assert {line.count("|") for line in md} == {len(paper_cell.ACCURACY.observables) + 6}
+        # the first row is each observable's yardstick, its dof said
+        assert md[2].startswith("| noise (one run) |") and "dof" in md[2]
         assert "**x**" in next(line for line in md if line.startswith("| scaled"))
         path = accuracy.chart(rows, tmp_path, "synthetic", paper_cell.ACCURACY, paper)
         assert path.name == "accuracy-paper.png" and path.stat().st_size > 10_000
