@@ -120,8 +120,9 @@ class TestStudentBounds:
         assert within_noise / n >= 0.95 - tol
 
 
-def _rows(rng, paper, biased=0.0):
-    """Paired families of 6 seeds whose observables are drawn directly (no force series)."""
+def _rows(rng, paper, biased=0.0, wide=1.0):
+    """Paired families of 6 seeds whose observables are drawn directly (no force series);
+    ``wide`` scales the spread of <F> in two of the six settings."""
     keys = paper_cell.STATISTICAL
     shared = {k: rng.standard_normal(6) for k in keys}
 
@@ -139,7 +140,11 @@ def _rows(rng, paper, biased=0.0):
             for s in range(1, 7)
         }
 
-    runs = {lab: family(0.0) for lab in ("reference", "default", "a", "b", "c")}
+    runs = {lab: family(0.0) for lab in ("reference", "default", "a")}
+    for lab in ("b", "c"):
+        runs[lab] = family(0.0)
+        for r in runs[lab].values():
+            r["obs"]["mean"] = wide * r["obs"]["mean"]
     runs["biased"] = family(biased)
     return accuracy.table(
         runs,
@@ -167,3 +172,18 @@ class TestTableColumns:
         # a planted 5-unit bias on a unit-order spread is caught on every observable
         assert not any(r[f"{k}_ok"] for k in paper_cell.STATISTICAL)
         assert all(rows["a"][f"{k}_ok"] for k in paper_cell.STATISTICAL)
+
+    def test_a_spread_that_is_not_common_is_said_in_the_table(self):
+        from dem_cell.scene import load_scene
+
+        # <F> of two settings scattered 5x wider: Bartlett rejects (p ~ 1e-6 for a 25x
+        # variance ratio at 6 seeds), the noise is the default's own, and the Markdown's
+        # noise row flags it while the other observables stay pooled
+        paper = load_scene("paper")
+        rows = _rows(np.random.default_rng(14), paper, wide=5.0)
+        r = rows[0]
+        assert not r["mean_noise_pooled"] and r["mean_noise_p"] < 0.05 and r["mean_noise_dof"] == 5
+        assert r["std_noise_pooled"]
+        md = accuracy.markdown(rows, paper_cell.ACCURACY).splitlines()
+        noise = next(line for line in md if line.startswith("| noise (one run) |"))
+        assert noise.count("**own**") == 1 and "common spread rejected" in noise
