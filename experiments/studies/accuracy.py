@@ -32,7 +32,11 @@ two seeds: either resolved so (``|bias| + 2 se < sigma``) or not detected (``|bi
 with its estimate below ``sigma`` (:func:`within`).  KS: the mean distance of each seed's
 P(F/<F>) to the reference's on the same seed, against the mean distance between two seeds
 of the noise family; within noise when that ratio is not significantly above 1
-(ratio - 2 se < 1).
+(ratio - 2 se < 1).  That is the demo cell's rule (:data:`FAMILY_2SE`); the paper cell's
+designs judge by :data:`POOLED_T` (:class:`Rule`, the design's ``rule``): ``sigma`` pooled
+over every setting's seeds unless Bartlett's test rejects a common spread (then the noise
+family's own, flagged: :func:`yardstick`), and Student t quantiles on the paired dof in place
+of the 2.
 Overlap is not a statistical quantity (the rigid limit is 0): it is judged against
 :data:`OVERLAP_TOLERANCE` of a small diameter, the order of the real disks' elastic
 indentation (:func:`overlap_tolerance`).
