@@ -6,6 +6,10 @@ and durations, Fig. 9).  A number with an error bar for the same statement: abov
 again exponential and its coefficient of variation std/mean is exactly 1.  Lighter tails give
 less (a Gaussian above its mean: sqrt(pi/2 - 1) = 0.756; a uniform law: 1/sqrt(3) = 0.577),
 heavier ones more (a Pareto law of index alpha > 2: sqrt(alpha/(alpha - 2)) > 1).
+
+:func:`gamma_sum_cv` is the same statistic, exactly, for a sum of n independent exponential
+terms scaled by its mean (a Gamma(n) variable, n itself drawn from a given distribution): how
+much summing n exponential contacts narrows the tail.
 """
 
 from __future__ import annotations
@@ -14,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike
+from scipy.special import gammaincc
 
 from ._validate import samples
 from .errors import require
@@ -133,3 +138,56 @@ def _boot_err(x: np.ndarray, u: float, block: int, n_boot: int, seed: int) -> fl
         if excess.size >= 2 and excess.mean() > 0:
             out.append(_cv(excess))
     return float(np.std(out)) if len(out) >= 2 else float("nan")
+
+
+def gamma_sum_cv(counts: ArrayLike) -> float:
+    """Excess CV above 1 of S/<S>, S a sum of N independent unit exponentials, N ~ ``counts``.
+
+    Parameters
+    ----------
+    counts : (m,) array_like of int
+        A sample of N (>= 0; e.g. the contacts on the tracer in each snapshot); N is drawn
+        from its empirical distribution.  Zeros are terms S = 0 (they lower <S>).
+
+    Returns
+    -------
+    float
+        std/mean of S/<S> - 1 given S > <S> [-] (the limit of :func:`tail_shape` with
+        ``threshold=1.0`` on a large sample); NaN when every count is 0.
+
+    Notes
+    -----
+    Given N = n >= 1, S ~ Gamma(n, 1), and with m = <N> = <S> and Q the regularised upper
+    incomplete gamma function, E[S^j; S > m] = n (n + 1) ... (n + j - 1) Q(n + j, m), so the
+    moments of the excess e = S - m over S > m are, summed over the distribution of N,
+
+    - M0 = E[Q(N, m)],
+    - M1 = E[N Q(N + 1, m) - m Q(N, m)],
+    - M2 = E[N (N + 1) Q(N + 2, m) - 2 m N Q(N + 1, m) + m^2 Q(N, m)],
+
+    and the CV is sqrt(M2 M0 - M1^2) / M1 (the scale 1/m cancels).  One exponential (n = 1)
+    gives 1, memorylessness; n -> infinity gives the Gaussian's sqrt(pi/2 - 1), slowly
+    (the skewness falls as 2 / sqrt(n)): 0.94, 0.90, 0.84, 0.81 at n = 2, 3, 10, 30.
+
+    Examples
+    --------
+    >>> round(gamma_sum_cv([1, 1, 1]), 12)
+    1.0
+    >>> round(gamma_sum_cv([40_000]), 2), round(float(np.sqrt(np.pi / 2 - 1)), 2)
+    (0.76, 0.76)
+    """
+    n = np.asarray(counts, float).reshape(-1)
+    require(n.size >= 1, "counts must not be empty")
+    require(
+        bool(np.all(np.isfinite(n) & (n >= 0) & (n == np.round(n)))),
+        "counts must be whole numbers >= 0",
+    )
+    m = float(n.mean())
+    if m == 0:
+        return float("nan")
+    n = n[n > 0]  # S = 0 never exceeds m > 0
+    q0, q1, q2 = gammaincc(n, m), gammaincc(n + 1, m), gammaincc(n + 2, m)
+    m0 = q0.sum()
+    m1 = (n * q1 - m * q0).sum()
+    m2 = (n * (n + 1) * q2 - 2 * m * n * q1 + m * m * q0).sum()
+    return float(np.sqrt(max(m2 * m0 - m1 * m1, 0.0)) / m1)

@@ -300,3 +300,149 @@ def run_load_split(path, *, threshold_factor: float = 1.0) -> LoadSplitSeries:
     require(rows, f"{target}: has no snapshots")
     cols = {n: np.array([getattr(r, n) for r in rows]) for n in LoadSplit.__dataclass_fields__}
     return LoadSplitSeries(np.array(times), **cols)
+
+
+@dataclass(frozen=True)
+class TracerContacts:
+    """The tracer's individual contact forces over a run's snapshots, each scaled by its run mean.
+
+    Attributes
+    ----------
+    drag : (c,) ndarray
+        Every contact's force on the tracer along the drive (its torque about the cell's
+        centre over r_T, the gauge's component), pooled over the snapshots, over its run mean
+        [-].  The drag D of a snapshot is their sum, so these are the terms the gauge adds up.
+    normal : (c,) ndarray
+        The same contacts' normal force magnitudes over their run mean [-] (the quantity of
+        the exponential law of Radjai et al. 1996 and Mueth et al. 1998).
+    count : (m,) ndarray of int
+        Contacts on the tracer, n, in each snapshot [-].
+    total : (m,) ndarray
+        The snapshot's drag D = the sum of its contacts' drag components, over its run mean
+        [-] (the instantaneous sum, before the gauge's spring).
+    drag_mean, normal_mean : float
+        The run means that scale ``drag`` and ``normal`` [N].
+    time : (m,) ndarray
+        Snapshot times [s] (NaN when not given).
+    """
+
+    drag: np.ndarray
+    normal: np.ndarray
+    count: np.ndarray
+    total: np.ndarray
+    drag_mean: float
+    normal_mean: float
+    time: np.ndarray
+
+
+def tracer_contacts(
+    snapshots: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]],
+    tracer: int,
+    time=None,
+) -> TracerContacts:
+    """Pool the tracer's contact forces over snapshots, each kind scaled by its mean.
+
+    Parameters
+    ----------
+    snapshots : list of (body_a, body_b, force, normal_force, tracer_position)
+        Per snapshot, as for :func:`load_split`: contact partners (k,), force on B by A
+        (k, 2) [N], normal force magnitude (k,) [N] and the tracer's centre (2,) [m].
+    tracer : int
+        The tracer's body index (the number of disks; given, since a snapshot with no
+        contact on the tracer cannot tell it).
+    time : (m,) array_like, optional
+        The snapshots' times [s], kept as ``time``.
+
+    Returns
+    -------
+    TracerContacts
+        NaN-free but for ``time`` when not given; ``drag`` and ``normal`` are empty (and
+        their means NaN) when no snapshot has a contact on the tracer.
+
+    Examples
+    --------
+    Tracer at (10, 0) m, drive along +y: two contacts, 1 N and 3 N along y, then one of 2 N.
+
+    >>> s1 = (np.array([0, 1]), np.array([2, 2]), np.array([[0.0, 1.0], [0.5, 3.0]]),
+    ...       np.array([1.0, 3.0]), (10.0, 0.0))
+    >>> s2 = (np.array([-2]), np.array([2]), np.array([[0.0, 2.0]]), np.array([2.0]),
+    ...       (10.0, 0.0))
+    >>> c = tracer_contacts([s1, s2], tracer=2)
+    >>> c.drag.tolist(), c.count.tolist(), c.total.tolist()
+    ([0.5, 1.5, 1.0], [2, 1], [1.3333333333333333, 0.6666666666666666])
+    """
+    require(
+        time is None or np.size(time) == len(snapshots), "time must have one entry per snapshot"
+    )
+    drags, normals, counts, totals = [], [], [], []
+    for a, b, f, fn, x_t in snapshots:
+        a, b = np.asarray(a, int), np.asarray(b, int)
+        f = np.asarray(f, float).reshape(-1, 2)
+        fn = np.asarray(fn, float).reshape(-1)
+        x_t = np.asarray(x_t, float)
+        require(a.shape == b.shape == f.shape[:1] == fn.shape, "contacts must have k rows")
+        r_t = float(np.hypot(*x_t))
+        require(r_t > 0, "tracer_position must not be the cell's centre")
+        on_t = b == tracer  # bodies are ordered a < b and the tracer has the largest index
+        d = (x_t[0] * f[on_t, 1] - x_t[1] * f[on_t, 0]) / r_t
+        drags.append(d)
+        normals.append(fn[on_t])
+        counts.append(int(on_t.sum()))
+        totals.append(float(d.sum()))
+    drag = np.concatenate(drags) if drags else np.empty(0)
+    normal = np.concatenate(normals) if normals else np.empty(0)
+    d_mean = float(drag.mean()) if drag.size else float("nan")
+    n_mean = float(normal.mean()) if normal.size else float("nan")
+    total = np.array(totals, float)
+    t_mean = float(total.mean()) if total.size else float("nan")
+    return TracerContacts(
+        drag / d_mean if drag.size else drag,
+        normal / n_mean if normal.size else normal,
+        np.array(counts, int),
+        total / t_mean if total.size and t_mean else total,
+        d_mean,
+        n_mean,
+        np.full(total.size, np.nan) if time is None else np.asarray(time, float).reshape(-1),
+    )
+
+
+def run_tracer_contacts(path, *, start: float = 0.0) -> TracerContacts:
+    """Apply :func:`tracer_contacts` to the snapshots of a DEM run file from ``start`` on.
+
+    Parameters
+    ----------
+    path : path-like
+        A run file (finished, or its ``.part`` view of the last checkpoint).
+    start : float
+        Earliest snapshot time kept [s] (the end of the start-up).
+
+    Returns
+    -------
+    TracerContacts
+    """
+    path = Path(path)
+    target = path if path.exists() else partial_path(path)
+    require(target.exists(), f"{path}: no such run file")
+    snaps, times = [], []
+    with open_run(target) as h5:
+        require("snapshots" in h5 and "cell" in h5, f"{target}: not a DEM run (no /snapshots)")
+        tracer = int(h5["cell/radius"].shape[0]) - 1
+        for k in range(int(h5["snapshots"].attrs.get("count", 0))):
+            g = h5["snapshots"][f"{k:05d}"]
+            if float(g.attrs["time"]) < start:
+                continue
+            snaps.append(
+                tuple(
+                    g[n][()]
+                    for n in (
+                        "contact_body_a",
+                        "contact_body_b",
+                        "contact_force",
+                        "contact_normal_force",
+                    )
+                )
+                + (g["position"][tracer],)
+            )
+            times.append(float(g.attrs["time"]))
+    require(snaps, f"{target}: has no snapshots after t = {start:g} s")
+    return tracer_contacts(snaps, tracer, times)

@@ -151,7 +151,7 @@ def spectrum_row(points: list[RunPoint]) -> Row:
     )
 
 
-def _tail_cv(values: np.ndarray) -> float:
+def tail_cv(values: np.ndarray) -> float:
     """Excess CV of ``values / mean`` above 1 (its bootstrap error is not used here)."""
     if values.size < 2 or not values.mean() > 0:
         return np.nan
@@ -184,7 +184,7 @@ def tail_row(q: str, vals: list[RunValue], how: str, causes: dict[str, str]) -> 
 def force_tail_row(points: list[RunPoint], causes: dict[str, str]) -> Row:
     """Judge the tail of P(F/<F>) from the per-run excess CV of F/<F> above 1."""
     how = "mean over runs of each run's excess CV of F/<F> above 1"
-    vals = run_values(points, lambda p: _tail_cv(p.series().force))
+    vals = run_values(points, lambda p: tail_cv(p.series().force))
     return tail_row("tail of P(F/<F>)", vals, how, causes)
 
 
@@ -206,7 +206,7 @@ def event_tail_row(points: list[RunPoint], quantity: str, causes: dict[str, str]
         if unresolved:
             dem, note = unresolved
             return Row(q, "exponential (excess CV = 1)", dem, Verdict.NOT_MEASURED, note)
-    vals = run_values(points, lambda p: _tail_cv(getattr(p.releases(), quantity)))
+    vals = run_values(points, lambda p: tail_cv(getattr(p.releases(), quantity)))
     how = f"mean over runs of each run's excess CV of release {quantity} / its mean above 1"
     return tail_row(q, vals, how, causes)
 

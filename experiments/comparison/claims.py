@@ -19,6 +19,7 @@ import numpy as np
 from scipy import stats
 
 from analysis import critical
+from analysis.errors import require
 from analysis.stats import mean_sem
 
 from . import blocked
@@ -59,16 +60,31 @@ def conditions(data: ReportData) -> str:
     return text + ".  Short runs and narrow cells make every DEM number noisy and can shift it."
 
 
-def comparison(data: ReportData) -> list[Row]:
-    """Build the paper-vs-DEM table: one :class:`Row` per claim of the paper."""
+def comparison(data: ReportData, measured: dict[str, str] | None = None) -> list[Row]:
+    """Build the paper-vs-DEM table: one :class:`Row` per claim of the paper.
+
+    Parameters
+    ----------
+    data : ReportData
+        The runs and the onset reference.
+    measured : dict of str to str, optional
+        Cause texts that replace entries of :data:`CAUSES` (same keys): what a section of the
+        results page measured about a disagreement's cause, in place of the untested list.
+    """
+    unknown = sorted(set(measured or {}) - set(CAUSES))
+    require(
+        not unknown,
+        f"measured causes: unknown key {', '.join(unknown)} (known: {', '.join(CAUSES)})",
+    )
+    causes = {**CAUSES, **(measured or {})}
     return [
         _row_gamma_c(data),
         _row_beta(data),
         blocked.spectrum_row(data.ok),
-        blocked.force_tail_row(data.ok, CAUSES),
-        blocked.event_tail_row(data.ok, "size", CAUSES),
-        blocked.event_tail_row(data.ok, "duration", CAUSES),
-        blocked.dx_c_row(data.ok, CAUSES),
+        blocked.force_tail_row(data.ok, causes),
+        blocked.event_tail_row(data.ok, "size", causes),
+        blocked.event_tail_row(data.ok, "duration", causes),
+        blocked.dx_c_row(data.ok, causes),
         _row_mean_square(data),
         _row_size(data),
         _row_rate(data),
@@ -324,7 +340,8 @@ def _row_product(d: ReportData) -> Row:
     return Row(q, paper, dem, _verdict(ok), note)
 
 
-#: Possible causes of a disagreement, stated as such (none of them is tested by the report).
+#: Possible causes of a disagreement, stated as such (none of them is tested by the report; a
+#: results-page section that measures one replaces its text: :func:`comparison`'s ``measured``).
 CAUSES = {
     "light": "Possible causes (not tested here): the gauge force sums several contacts at once, "
     "which narrows P(F/<F>), and a few diameters of drive per run sample few chain "

@@ -28,20 +28,25 @@ import pandas as pd
 
 from analysis.atomic import replacing
 from analysis.errors import InputError, require
+from analysis.inference import ClusterEstimate, cluster_bootstrap
 from analysis.laws import Interval
 from analysis.onset import MIN_BOOT_BLOCKS
 from analysis.percolation import span_onset
 from analysis.series import GF
 from analysis.stats import mean_sem
+from analysis.tails import gamma_sum_cv, tail_shape
 from dem_cell.hold import SlideHoldSlide, protocol_cost
-from dem_cell.load_paths import run_load_split
+from dem_cell.load_paths import run_load_split, run_tracer_contacts
 from dem_cell.scene import load_scene
+from experiments.comparison.blocked import centre, run_values, tail_cv
 from experiments.comparison.paper import PAPER_RATE_PER_DECADE
 from experiments.comparison.run_points import RunPoint
+from experiments.comparison.verdicts import TOL
 
 from .section import (
     PACKING_FAMILIES,
     Section,
+    claim_families,
     family_progress,
     figure,
     finished,
@@ -542,3 +547,280 @@ def _ageing_figure(results):
     )
     ax.legend(fontsize=6)
     return fig
+
+
+TAIL_TITLE = "Causes, measured: the tracer's single contacts and the light tail of P(F/<F>)"
+
+
+@dataclass(frozen=True)
+class ContactTail:
+    """The excess CV above 1 of the tracer's contact forces, pooled over the packing family.
+
+    Every estimate pools the runs' values (each scaled by its run mean) and resamples whole
+    packings (seeds): a run has ~7 snapshots of 2-3 contacts, too few for a tail of its own.
+
+    Attributes
+    ----------
+    single : ClusterEstimate
+        Single contacts' drag components f/<f> [-].
+    normal : ClusterEstimate
+        The same contacts' normal force magnitudes over their run mean [-].
+    summed : ClusterEstimate
+        The instantaneous sum over a snapshot's contacts, D/<D> [-].
+    gauge_at : ClusterEstimate
+        The gauge's F/<F> at the snapshot times (linear interpolation in its series) [-].
+    gamma : ClusterEstimate
+        A sum of n independent exponentials at the measured distribution of n
+        (:func:`analysis.tails.gamma_sum_cv`) [-].
+    gauge : ClusterEstimate
+        The tail row's statistic on the same runs: the mean over runs of each run's excess CV
+        of its gauge series F/<F> [-].
+    gauge_pooled : float
+        The gauge's whole series F/<F> pooled over the runs, like the contacts (no interval:
+        a resample of every sample of every run is costly) [-].
+    counts : (k,) ndarray of int
+        Snapshots with n = 0, 1, 2, ... contacts on the tracer [-].
+    runs, contacts : int
+        Runs and contacts pooled [-].
+    per_gamma : tuple of (float, int, float, float, float, float)
+        Per packing fraction: gamma, contacts, excess CV of f/<f> and its bootstrap error
+        over contacts, mean n, Gamma(n) prediction [-].
+    """
+
+    single: ClusterEstimate
+    normal: ClusterEstimate
+    summed: ClusterEstimate
+    gauge_at: ClusterEstimate
+    gamma: ClusterEstimate
+    gauge: ClusterEstimate
+    gauge_pooled: float
+    counts: np.ndarray
+    runs: int
+    contacts: int
+    per_gamma: tuple[tuple[float, int, float, float, float, float], ...]
+
+    @property
+    def mean_n(self) -> float:
+        """Mean contacts on the tracer per snapshot [-]."""
+        return float((np.arange(self.counts.size) * self.counts).sum() / self.counts.sum())
+
+
+def _pooled_cv(x: np.ndarray) -> float:
+    return tail_shape(x, threshold=1.0, n_boot=2).cv
+
+
+def contact_tail(points: list[RunPoint], *, n_boot: int = 1000) -> ContactTail | None:
+    """Measure the tail of the tracer's single and summed contact forces on ``points``.
+
+    Parameters
+    ----------
+    points : list of RunPoint
+        The runs of the tail row (the page's packing family in the paper's range).
+    n_boot : int
+        Seed-bootstrap resamples (>= 100).
+
+    Returns
+    -------
+    ContactTail or None
+        None when fewer than two runs with snapshots after the start-up are among ``points``.
+    """
+    runs = []
+    for p in finished(points):
+        series = p.series()
+        try:
+            c = run_tracer_contacts(p.path, start=float(series.time[0]))
+        except InputError:
+            continue
+        if c.drag.size:
+            f = series.force / series.force.mean()
+            runs.append((p, c, np.interp(c.time, series.time, f), f))
+    if len(runs) < 2:
+        return None
+    whole = _pooled_cv(np.concatenate([f for *_, f in runs]))
+    runs = [r[:3] for r in runs]
+    seeds = [p.scene.run.seed for p, _, _ in runs]
+
+    def pooled(get, statistic=_pooled_cv):
+        values = np.concatenate([get(c, at) for _, c, at in runs])
+        blocks = np.concatenate(
+            [np.full(get(c, at).size, s) for s, (_, c, at) in zip(seeds, runs, strict=True)]
+        )
+        return cluster_bootstrap(values, blocks, statistic, n_boot=n_boot)
+
+    counts = np.concatenate([c.count for _, c, _ in runs])
+    per_gamma = []
+    gammas = np.array([p.scene.disks.packing_fraction for p, _, _ in runs])
+    for g in np.unique(gammas):
+        mine = [c for (_, c, _), gg in zip(runs, gammas, strict=True) if gg == g]
+        f = np.concatenate([c.drag for c in mine])
+        n = np.concatenate([c.count for c in mine])
+        shape = tail_shape(f, threshold=1.0, n_boot=200)
+        per_gamma.append(
+            (float(g), int(f.size), shape.cv, shape.cv_err, float(n.mean()), gamma_sum_cv(n))
+        )
+    return ContactTail(
+        single=pooled(lambda c, at: c.drag),
+        normal=pooled(lambda c, at: c.normal),
+        summed=pooled(lambda c, at: c.total),
+        gauge_at=pooled(lambda c, at: at),
+        gamma=pooled(lambda c, at: c.count.astype(float), gamma_sum_cv),
+        gauge=centre(run_values([p for p, _, _ in runs], lambda p: tail_cv(p.series().force))),
+        gauge_pooled=whole,
+        counts=np.bincount(counts),
+        runs=len(runs),
+        contacts=int(sum(c.drag.size for _, c, _ in runs)),
+        per_gamma=tuple(per_gamma),
+    )
+
+
+def _ci(est: ClusterEstimate) -> str:
+    return f"{est.estimate:.3f} [{est.ci[0]:.3f}, {est.ci[1]:.3f}]"
+
+
+def _apart(a: ClusterEstimate, b: ClusterEstimate) -> bool:
+    return bool(a.ci[1] < b.ci[0] or b.ci[1] < a.ci[0])
+
+
+def tail_section(points: list[RunPoint]) -> Section:
+    """Return the section on the tracer's single contacts and the light tail of P(F/<F>).
+
+    Reads the runs of the tail row (``claim_families(points)["packing"]``); when it measures,
+    it gives the tail row's note its measured cause (:attr:`Section.causes`, key ``light``).
+    """
+    t = contact_tail(claim_families(points)["packing"])
+    intro = (
+        "The gauge force sums the contacts on the tracer, and a sum of a few independent "
+        "exponentials has a lighter tail than one: does that make the DEM's P(F/<F>) lighter "
+        "than exponential?  From every contact snapshot of the tail row's runs "
+        "(`dem_cell.load_paths.run_tracer_contacts`), each contact's force on the tracer along "
+        "the drive -- the terms whose sum is the drag the gauge reads -- scaled by its run's "
+        "mean, and n, the contacts per snapshot.  The normal force magnitudes (the quantity of "
+        "the exponential law of Radjai et al. and Mueth et al.) are shown beside them.  Every "
+        "excess CV is the tail row's statistic (`analysis.tails.tail_shape` above 1) on the "
+        "runs' values pooled, since a run holds only ~7 snapshots of 2-3 contacts; 95 % "
+        "intervals resample whole packings (seeds).  The prediction for a sum of n independent "
+        "exponentials is exact (`analysis.tails.gamma_sum_cv`: a Gamma(n) variable, n drawn "
+        "from the measured counts)."
+    )
+    if t is None:
+        return Section(
+            TAIL_TITLE,
+            f"{intro}\n\nNot measured yet: needs finished runs of the packing family with "
+            "contact snapshots.",
+        )
+    single_exp = t.single.ci[1] < 1 or t.single.ci[0] > 1
+    lo, hi = 1 - TOL["tail_cv"], 1 + TOL["tail_cv"]
+    band = (
+        f"inside the row's band 1 ± {TOL['tail_cv']}"
+        if lo <= t.single.ci[0] and t.single.ci[1] <= hi
+        else f"outside the row's band 1 ± {TOL['tail_cv']}"
+        if t.single.ci[1] < lo or t.single.ci[0] > hi
+        else f"reaching into the row's band 1 ± {TOL['tail_cv']} (undecided by its rule)"
+    )
+    # like for like: the prediction is a distribution's, so beside the row's per-run mean it is
+    # also set beside the gauge pooled at the snapshot times, as the contacts are
+    overlaps = {"row": not _apart(t.gamma, t.gauge), "pooled": not _apart(t.gamma, t.gauge_at)}
+    accounts = all(overlaps.values())
+    partly = any(overlaps.values()) and not accounts
+    light_singles = single_exp and t.single.estimate < 1 and not _apart(t.summed, t.single)
+    dist = ", ".join(f"{k}: {int(c)}" for k, c in enumerate(t.counts) if c)
+    table = md_table(
+        ["quantity", "excess CV above 1, 95 %"],
+        [
+            ["single contacts, drag component f/<f>", _ci(t.single)],
+            ["single contacts, normal force", _ci(t.normal)],
+            [
+                f"sum of n exponentials, Gamma(n) at the measured n (mean {t.mean_n:.2f})",
+                _ci(t.gamma),
+            ],
+            ["instantaneous sum over a snapshot's contacts D/<D>", _ci(t.summed)],
+            ["gauge F/<F> at the snapshot times, pooled", _ci(t.gauge_at)],
+            ["gauge, the tail row (mean over runs of each run's CV)", _ci(t.gauge)],
+        ],
+    )
+    trend = md_table(
+        ["γ", "contacts", "excess CV of f/<f>", "mean n", "Gamma(n) prediction"],
+        [
+            [f"{g:g}", str(k), f"{cv:.2f} ± {err:.2f}", f"{n:.2f}", f"{pred:.3f}"]
+            for g, k, cv, err, n, pred in t.per_gamma
+        ],
+    )
+    sum_words = (
+        "it does"
+        if accounts
+        else "only beside the "
+        + ("row's value" if overlaps["row"] else "pooled gauge")
+        + ": undecided"
+        if partly
+        else "it does not: summing so few exponential contacts narrows the tail much less "
+        "than the gauge's is narrowed"
+    )
+    verdict = (
+        f"**Single contacts**: excess CV {_ci(t.single)}, "
+        + (
+            "not exponential at 95 % (the interval excludes 1), "
+            if single_exp
+            else "consistent with exponential (the interval holds 1), "
+        )
+        + f"{band}; the normal forces give {_ci(t.normal)}.  **Summing them**: n = "
+        f"{t.mean_n:.2f} independent exponential contacts predict {_ci(t.gamma)} (the interval "
+        "carries only the sampling of n); the gauge reads "
+        f"{_ci(t.gauge)} in the row and {_ci(t.gauge_at)} pooled at the snapshot times.  "
+        "Criterion: summing accounts for the gauge's lighter tail when the prediction's "
+        f"interval overlaps both of the gauge's; {sum_words}.  The measured instantaneous "
+        f"sum over a snapshot's contacts, {_ci(t.summed)}, "
+        + ("is apart from" if _apart(t.summed, t.single) else "overlaps")
+        + " the single contacts"
+        + (": the light tail is already in the single contacts." if light_singles else ".")
+    )
+    spring = (
+        "The gauge reads the summed drag through a spring (the gauge series), the snapshots "
+        "are instantaneous contact forces: the spring follows the drag within its response "
+        "time and averages faster changes, which tends to narrow the tail further.  Read at "
+        f"the snapshot times and pooled like the contacts, the gauge gives {_ci(t.gauge_at)}, "
+        + (
+            "overlapping the instantaneous sum: at one instant the spring does not change the "
+            "distribution measurably"
+            if not _apart(t.gauge_at, t.summed)
+            else "apart from the instantaneous sum: the spring changes the distribution"
+        )
+        + f"; the whole gauge series pooled gives {t.gauge_pooled:.3f}.  "
+        f"The row's lower {t.gauge.estimate:.3f} is a different estimator -- the mean of each "
+        "run's CV from its own series -- not a different force; "
+        "pooled statistics and per-run means are not interchangeable for a tail (a run's few "
+        "large events bound its CV; a pool mixes runs of different decay lengths)."
+    )
+    body = "\n\n".join(
+        [
+            intro,
+            f"{t.runs} runs, {t.contacts} contacts, {int(t.counts.sum())} snapshots after the "
+            f"start-up (snapshots with n contacts, n: count -- {dist}).",
+            table,
+            verdict,
+            spring,
+            "Per packing fraction, pooled (± the bootstrap error over contacts, which "
+            "ignores the packings' shared scatter):\n\n" + trend,
+        ]
+    )
+    cause = (
+        f"Cause measured (section '{TAIL_TITLE}'): summing the tracer's n = {t.mean_n:.2f} "
+        f"contacts as independent exponentials predicts an excess CV of {_ci(t.gamma)}; "
+        + (
+            "that accounts for the gauge's"
+            if accounts
+            else "undecided beside the gauge's"
+            if partly
+            else "it does not account for the gauge's"
+        )
+        + f" (pooled at the snapshot times {_ci(t.gauge_at)}).  Single contacts are "
+        + (
+            "already lighter than exponential"
+            if single_exp and t.single.estimate < 1
+            else "heavier than exponential"
+            if single_exp
+            else "consistent with exponential"
+        )
+        + f" (excess CV {_ci(t.single)}).  Possible cause not tested here: a few diameters of "
+        "drive per run sample few chain failures, which cuts the tail short."
+    )
+    return Section(TAIL_TITLE, body, causes=(("light", cause),))

@@ -114,6 +114,7 @@ SECTIONS: tuple[SectionBuilder, ...] = (
     gauge.section,
     calibration.section,
     causes.section,
+    causes.tail_section,
 )
 #: The sweeps each section's data come from, for the command a section with none names.
 MEASURED_BY: dict[SectionBuilder, tuple[str, ...]] = {
@@ -229,14 +230,18 @@ def measure_with(section: Section, sweeps: tuple[str, ...]) -> Section:
 
 
 def table_rows(sections: list[Section], points: list[RunPoint]) -> list[Row]:
-    """Return the paper-vs-DEM table: the sections' rows, then the sweep report's other claims."""
+    """Return the paper-vs-DEM table: the sections' rows, then the sweep report's other claims.
+
+    A cause a section measured (:attr:`Section.causes`) replaces the untested one in the notes.
+    """
     rows = [r for s in sections for r in s.rows]
     mine = claim_points(points)
     if not mine:
         return rows
     taken = {r.quantity for r in rows} | set(REPLACED)
     data = ReportData(mine, onset.reference(points))
-    return rows + [r for r in comparison(data) if r.quantity not in taken]
+    measured = dict(c for s in sections for c in s.causes)
+    return rows + [r for r in comparison(data, measured) if r.quantity not in taken]
 
 
 def _page(sections, points, dirs, runs, rate_dir, studies=()) -> str:

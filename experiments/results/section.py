@@ -39,6 +39,9 @@ class Section:
     tables : tuple of (str, str)
         File name (``docs/results/<name>``) and text of the tables the section rests on,
         written beside the page (e.g. a cache that rebuilds the section without run files).
+    causes : tuple of (str, str)
+        Key of :data:`experiments.comparison.claims.CAUSES` and the text that replaces it in
+        the notes of the table's rows: a cause of a disagreement this section measured.
     """
 
     title: str
@@ -46,6 +49,7 @@ class Section:
     figures: tuple[tuple[str, Figure], ...] = field(default=())
     rows: tuple[Row, ...] = field(default=())
     tables: tuple[tuple[str, str], ...] = field(default=())
+    causes: tuple[tuple[str, str], ...] = field(default=())
 
 
 def finished(points: list[RunPoint], sweep: str | None = None) -> list[RunPoint]:
