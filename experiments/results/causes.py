@@ -687,7 +687,11 @@ def tail_section(points: list[RunPoint]) -> Section:
     Reads the runs of the tail row (``claim_families(points)["packing"]``); when it measures,
     it gives the tail row's note its measured cause (:attr:`Section.causes`, key ``light``).
     """
-    t = contact_tail(claim_families(points)["packing"])
+    return tail_text(contact_tail(claim_families(points)["packing"]))
+
+
+def tail_text(t: ContactTail | None) -> Section:
+    """Return the section of :func:`tail_section` from its measurement (None: not measured)."""
     intro = (
         "The gauge force sums the contacts on the tracer, and a sum of a few independent "
         "exponentials has a lighter tail than one: does that make the DEM's P(F/<F>) lighter "
@@ -707,6 +711,16 @@ def tail_section(points: list[RunPoint]) -> Section:
             TAIL_TITLE,
             f"{intro}\n\nNot measured yet: needs finished runs of the packing family with "
             "contact snapshots.",
+        )
+    estimates = (t.single, t.normal, t.summed, t.gauge_at, t.gamma, t.gauge)
+    if not all(np.isfinite(e.ci).all() for e in estimates):
+        # one packing: no packing-to-packing scatter to set an interval, so no judgement
+        return Section(
+            TAIL_TITLE,
+            f"{intro}\n\nNot judged: {t.runs} runs of "
+            f"{t.single.clusters} packing(s); the intervals resample packings and need >= 2 "
+            f"(single contacts {t.single.estimate:.3f}, Gamma(n) {t.gamma.estimate:.3f}, "
+            f"gauge {t.gauge.estimate:.3f}, no interval).",
         )
     single_exp = t.single.ci[1] < 1 or t.single.ci[0] > 1
     lo, hi = 1 - TOL["tail_cv"], 1 + TOL["tail_cv"]

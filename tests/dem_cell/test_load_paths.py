@@ -4,7 +4,14 @@ import h5py
 import numpy as np
 import pytest
 
-from dem_cell.load_paths import load_split, pushed_cluster, run_load_split
+from analysis.tails import gamma_sum_cv, tail_shape
+from dem_cell.load_paths import (
+    load_split,
+    pushed_cluster,
+    run_load_split,
+    run_tracer_contacts,
+    tracer_contacts,
+)
 from dem_cell.runner import run_scene
 from dem_cell.scene import load_scene
 
@@ -140,3 +147,74 @@ class TestRunLoadSplit:
                 bound = mu_g * (mass[:tracer] * lever)[member].sum()
                 assert abs(plate) <= 1.1 * bound + 1e-9, (k, plate, bound)
         assert split.drag.size >= 3 and np.all(split.cluster >= 1)
+
+
+def exponential_snapshots(counts, seed=0):
+    """Snapshots with ``n`` contacts on the tracer (index 50) each, drag components exponential.
+
+    Tracer at (R, 0): the drive is +y there, so a contact's drag component is its force's y
+    component; each also carries a radial x component (which the drag must ignore), a
+    disk-disk contact and a wall contact that do not touch the tracer.
+    """
+    rng = np.random.default_rng(seed)
+    out = []
+    for n in counts:
+        f_y = rng.exponential(0.02, n)  # [N]
+        f = np.column_stack([rng.normal(0, 0.05, n), f_y])
+        a = np.concatenate([rng.choice([-2, -1, 0, 1, 2], n), [3, -1]])
+        b = np.concatenate([np.full(n, 50), [4, 5]])
+        force = np.vstack([f, [[1.0, 1.0], [2.0, 0.0]]])
+        normal = np.concatenate([np.hypot(*f.T), [1.4, 2.0]])
+        out.append((a, b, force, normal, X_T))
+    return out
+
+
+class TestTracerContacts:
+    def test_exponential_single_contacts_give_excess_cv_one(self):
+        # exponential drag components: memoryless, excess CV 1 above any threshold.  The
+        # sample CV of k exponential excesses has variance ~1/k (delta method: Var s = 2/k,
+        # Var mean = 1/k, Cov = 1/k), so 4 / sqrt(k) is a 4-sigma tolerance
+        rng = np.random.default_rng(1)
+        c = tracer_contacts(exponential_snapshots(rng.choice([1, 2, 3, 4], 3000)), 50)
+        assert c.count.sum() == c.drag.size == c.normal.size
+        assert c.drag.mean() == pytest.approx(1.0) and c.drag_mean == pytest.approx(0.02, rel=0.05)
+        t = tail_shape(c.drag, threshold=1.0, n_boot=2)
+        assert abs(t.cv - 1) < 4 / np.sqrt(t.count)
+
+    def test_sums_of_exponentials_narrow_as_gamma_n_predicts(self):
+        # the snapshot's total is a sum of n exponentials: excess CV gamma_sum_cv(n), ~0.90 at
+        # n in {2, 3, 4}; with ~8000 totals above the mean, 4 / sqrt(k) = 0.045 < the 0.1 gap
+        rng = np.random.default_rng(2)
+        c = tracer_contacts(exponential_snapshots(rng.choice([2, 3, 4], 20_000), seed=5), 50)
+        t = tail_shape(c.total, threshold=1.0, n_boot=2)
+        predicted = gamma_sum_cv(c.count)
+        assert predicted < 0.92
+        assert abs(t.cv - predicted) < 4 / np.sqrt(t.count)
+
+    def test_a_snapshot_without_tracer_contacts_counts_zero(self):
+        snaps = exponential_snapshots([2, 0, 1])
+        c = tracer_contacts(snaps, 50, time=[1.0, 2.0, 3.0])
+        assert c.count.tolist() == [2, 0, 1] and c.total[1] == 0 and c.drag.size == 3
+        assert c.time.tolist() == [1.0, 2.0, 3.0]
+        # the total of a snapshot is the sum of its contacts' drag components
+        raw = np.array([s[2][s[1] == 50, 1].sum() for s in snaps])
+        np.testing.assert_allclose(c.total, raw / raw.mean())
+
+    def test_time_must_match_the_snapshots(self):
+        with pytest.raises(ValueError, match="time"):
+            tracer_contacts(exponential_snapshots([1, 2]), 50, time=[1.0])
+
+    def test_run_file_totals_are_the_sampled_contact_force(self, run):
+        # Independent path, as for the load split: the series' contact_force is the arbiters'
+        # impulse on the tracer along the drive, sampled at the snapshots' steps; the
+        # snapshot's contacts on the tracer must sum to it (1 % and 1e-5 N: the gauge's
+        # deflection angle, < 1e-3 rad, times the radial force)
+        path, _ = run
+        c = run_tracer_contacts(path)
+        with h5py.File(path) as h5:
+            t, cf = h5["series/time"][()], h5["series/contact_force"][()]
+        idx = [int(np.argmin(abs(t - x))) for x in c.time]
+        total = c.total * c.drag_mean * c.count.sum() / c.count.size  # back to N
+        np.testing.assert_allclose(total, cf[idx], rtol=1e-2, atol=1e-5)
+        later = run_tracer_contacts(path, start=float(c.time[2]))
+        assert later.count.tolist() == c.count[2:].tolist()

@@ -1,16 +1,25 @@
 """The causes section: the load split of snapshot runs and the cost of slide-hold-slide."""
 
 import re
+from pathlib import Path
 
+import h5py
 import numpy as np
 import pytest
 
 from analysis.errors import InputError
 from analysis.laws import Interval
+from analysis.runfile import FORMAT, SCHEMA_VERSION
+from analysis.series import ForceSeries
+from analysis.tails import gamma_sum_cv
 from dem_cell.runner import run_scene
 from dem_cell.scene import load_scene
+from experiments.comparison.claims import CAUSES, comparison
+from experiments.comparison.families import ReportData
 from experiments.comparison.run_points import RunPoint
 from experiments.results import causes
+from experiments.results.page import table_rows
+from experiments.results.section import Section
 from experiments.sweeps.layout import Status
 
 
@@ -142,3 +151,98 @@ def test_a_file_that_is_not_a_result_is_refused(tmp_path):
     bad.write_text("{}")
     with pytest.raises(InputError, match="x.json: not a slide-hold-slide result"):
         causes.ageing_section([bad])
+
+
+class TestTailSection:
+    def test_without_runs_says_so(self):
+        s = causes.tail_section([])
+        assert "Not measured yet" in s.body and s.causes == ()
+
+    def test_one_packing_is_not_judged(self, onset_points):
+        # the fixture's two runs share one packing: no interval, so no cause for the row
+        s = causes.tail_section(onset_points)
+        assert "Not judged" in s.body and s.causes == ()
+
+    def test_exponential_contacts_are_called_exponential_and_their_sum_predicted(self, tmp_path):
+        # 6 packings, each run 25 snapshots of n in {10, 12, 14} contacts whose drag
+        # components are exponential: single contacts have excess CV 1 (pooled, ~660 values
+        # above the mean: error ~1/sqrt(k) = 0.04, so 4/sqrt(k) is a 4-sigma tolerance), the
+        # Gamma(n) prediction is exact at the counts written (~0.85), and the instantaneous
+        # sums, ~150 totals, scatter about it by ~1/sqrt(60) = 0.13
+        rng = np.random.default_rng(4)
+        pts, counts = [], []
+        for seed in range(6):
+            n = rng.choice([10, 12, 14], 25)
+            counts.append(n)
+            path = tmp_path / f"s{seed}.h5"
+            write_snapshots(path, n, rng)
+            gauge = 1 + 0.3 * rng.normal(size=4000)
+            pts.append(family_point("packing_onset", 0.6, seed, gauge, path))
+        t = causes.contact_tail(pts, n_boot=100)
+        assert t.runs == 6 and t.contacts == sum(c.sum() for c in counts)
+        assert abs(t.single.estimate - 1) < 4 / np.sqrt(t.contacts / np.e)
+        assert t.single.ci[0] < 1 < t.single.ci[1]
+        assert t.gamma.estimate == pytest.approx(gamma_sum_cv(np.concatenate(counts)), rel=1e-12)
+        assert abs(t.summed.estimate - t.gamma.estimate) < 4 * 0.13
+        s = causes.tail_text(t)
+        ((key, text),) = s.causes
+        assert key == "light" and text.startswith("Cause measured")
+        assert "consistent with exponential" in text and f"{t.gamma.estimate:.3f}" in text
+        assert "few chain failures" in text and "not tested" in text
+        assert "consistent with exponential (the interval holds 1)" in s.body
+
+    def test_the_page_puts_a_measured_cause_in_the_tail_row(self):
+        # Gaussian gauge forces: excess CV 0.756, a disagreeing "light" tail whose note takes
+        # the cause a section measured, in place of the untested one
+        rng = np.random.default_rng(0)
+        pts = [
+            family_point("packing_onset", g, s, force=1 + 0.3 * rng.normal(size=4000))
+            for g in (0.56, 0.6, 0.64, 0.68)
+            for s in range(3)
+        ]
+        measured = Section("T", "b", causes=(("light", "MEASURED CAUSE"),))
+        (row,) = [r for r in table_rows([measured], pts) if r.quantity == "tail of P(F/<F>)"]
+        assert row.verdict == "disagree" and row.note.endswith("MEASURED CAUSE")
+        (plain,) = [r for r in table_rows([], pts) if r.quantity == "tail of P(F/<F>)"]
+        assert plain.note.endswith(CAUSES["light"])
+        with pytest.raises(InputError, match="unknown key"):
+            comparison(ReportData(pts, None), {"nonsense": "x"})
+
+
+def family_point(sweep, gamma, seed, force, path=Path("/nonexistent")):
+    """A finished point of the packing family with a given gauge series (0.01 s samples)."""
+    scene = {"disks": {"packing_fraction": float(gamma)}, "run": {"seed": int(seed)}}
+    p = RunPoint(
+        sweep,
+        f"gamma{gamma:g}_r{seed}",
+        Status.OK,
+        {"scene": scene, "seed": seed, "summary": {"mean": 0.01, "std": 0.005}},
+        path,
+        0.0,
+    )
+    p._cache["series"] = ForceSeries(np.arange(force.size) * 0.01, force, 0.01)
+    return p
+
+
+def write_snapshots(path, counts, rng, tracer=50, r=0.18):
+    """A run file holding only what the contact reader needs: the cell and the snapshots.
+
+    Snapshot k (time k s) has ``counts[k]`` contacts on the tracer at (r, 0) m, their drag
+    components (y) exponential with mean 0.02 N and a radial part, plus a disk-disk contact.
+    """
+    with h5py.File(path, "w") as h5:
+        h5.attrs.update(format=FORMAT, schema_version=SCHEMA_VERSION)
+        h5["cell/radius"] = np.full(tracer + 1, 0.004)
+        snaps = h5.create_group("snapshots")
+        snaps.attrs["count"] = len(counts)
+        for k, n in enumerate(counts):
+            g = snaps.create_group(f"{k:05d}")
+            g.attrs["time"] = float(k)
+            f = np.column_stack([rng.normal(0, 0.01, n), rng.exponential(0.02, n)])
+            g["contact_body_a"] = np.concatenate([np.arange(n), [10]])
+            g["contact_body_b"] = np.concatenate([np.full(n, tracer), [11]])
+            g["contact_force"] = np.vstack([f, [[0.5, 0.5]]])
+            g["contact_normal_force"] = np.concatenate([np.hypot(*f.T), [0.7]])
+            pos = np.zeros((tracer + 1, 2))
+            pos[tracer] = (r, 0.0)
+            g["position"] = pos
