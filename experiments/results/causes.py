@@ -1,6 +1,6 @@
-"""Causes of the disagreements, measured: where the drag goes, and whether the DEM ages.
+"""Causes of the disagreements, measured: where the drag goes, single contacts, ageing.
 
-Two measurements the lab cannot make and the DEM can:
+Three measurements the lab cannot make and the DEM can:
 
 - *Where the drag goes* (:func:`dem_cell.load_paths.run_load_split`): the tracer's load split,
   snapshot by snapshot, into what the walls take through the pushed cluster, what passes to the
@@ -9,6 +9,11 @@ Two measurements the lab cannot make and the DEM can:
   fraction it is a candidate for gamma_c from the contact network.  It needs runs with several
   snapshots; the sweeps it reads are :data:`SPLIT_SWEEPS` (the page's packing family,
   ``scenes/sweeps/packing_onset.toml``, its top-up and ``packing_mu``, a snapshot every 5 s).
+- *The tracer's single contacts* (:func:`tail_section`,
+  :func:`dem_cell.load_paths.run_tracer_contacts`): the excess CV of the individual contact
+  forces on the tracer, of their instantaneous sums and of a sum of n independent exponentials
+  (:func:`analysis.tails.gamma_sum_cv`), beside the gauge's, on the runs of the tail row of
+  P(F/<F>); it gives that row's note its measured cause.
 - *Ageing or relaxation at rest* (:mod:`dem_cell.hold`, :func:`ageing_section`):
   slide-hold-slide, the restart peak and the force the resting network still holds against
   the hold time, read from the JSON files ``dragcell slide-hold-slide`` writes (the page reads
@@ -25,6 +30,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from scipy import stats
 
 from analysis.atomic import replacing
 from analysis.errors import InputError, require
@@ -43,6 +49,8 @@ from experiments.comparison.paper import PAPER_RATE_PER_DECADE
 from experiments.comparison.run_points import RunPoint
 from experiments.comparison.verdicts import TOL
 
+from .long_runs import PROGRAMME_CM
+from .long_runs import SWEEP as LONG_SWEEP
 from .section import (
     PACKING_FAMILIES,
     Section,
@@ -673,6 +681,75 @@ def contact_tail(points: list[RunPoint], *, n_boot: int = 1000) -> ContactTail |
     )
 
 
+@dataclass(frozen=True)
+class RunLengthTail:
+    """The gauge's excess CV over whole long runs against windows of the programme's length.
+
+    Attributes
+    ----------
+    ids : tuple of str
+        The long runs [-].
+    window_cm : float
+        Window of drive, the programme's analysed length [cm].
+    whole, windowed : (r,) ndarray
+        Per run: excess CV of F/<F> over the whole analysed run, and the mean over its
+        windows (each scaled by its own mean, as a programme run is) [-].
+    drive_cm : float
+        Shortest analysed drive of the runs [cm].
+    gamma : float
+        Packing fraction of the runs (the sweep's one condition) [-].
+    """
+
+    ids: tuple[str, ...]
+    window_cm: float
+    whole: np.ndarray
+    windowed: np.ndarray
+    drive_cm: float
+    gamma: float
+
+    def change(self) -> tuple[float, float]:
+        """Mean over runs of whole - windowed, and its 95 % Student half-width [-]."""
+        d = self.whole - self.windowed
+        if d.size < 2:
+            return float(d.mean()), float("nan")
+        return float(d.mean()), float(
+            stats.t.ppf(0.975, d.size - 1) * d.std(ddof=1) / np.sqrt(d.size)
+        )
+
+
+def run_length_tail(points: list[RunPoint]) -> RunLengthTail | None:
+    """Measure the tail CV against run length on the finished ``long_runs`` points.
+
+    Returns None with fewer than two runs at least twice the programme's length.
+    """
+    ids, whole, windowed, drives, gammas = [], [], [], [], []
+    for p in finished(points, LONG_SWEEP):
+        s = p.series()
+        drive = 100 * s.speed * (s.time - s.time[0])  # [cm]
+        k = int(drive[-1] // PROGRAMME_CM)
+        if k < 2:
+            continue
+        cuts = [
+            tail_cv(s.force[(drive >= i * PROGRAMME_CM) & (drive < (i + 1) * PROGRAMME_CM)])
+            for i in range(k)
+        ]
+        ids.append(p.id)
+        whole.append(tail_cv(s.force))
+        windowed.append(float(np.nanmean(cuts)))
+        drives.append(float(drive[-1]))
+        gammas.append(p.scene.disks.packing_fraction)
+    if len(ids) < 2:
+        return None
+    return RunLengthTail(
+        tuple(ids),
+        PROGRAMME_CM,
+        np.array(whole),
+        np.array(windowed),
+        min(drives),
+        float(np.mean(gammas)),
+    )
+
+
 def _ci(est: ClusterEstimate) -> str:
     return f"{est.estimate:.3f} [{est.ci[0]:.3f}, {est.ci[1]:.3f}]"
 
@@ -687,11 +764,50 @@ def tail_section(points: list[RunPoint]) -> Section:
     Reads the runs of the tail row (``claim_families(points)["packing"]``); when it measures,
     it gives the tail row's note its measured cause (:attr:`Section.causes`, key ``light``).
     """
-    return tail_text(contact_tail(claim_families(points)["packing"]))
+    return tail_text(contact_tail(claim_families(points)["packing"]), run_length_tail(points))
 
 
-def tail_text(t: ContactTail | None) -> Section:
-    """Return the section of :func:`tail_section` from its measurement (None: not measured)."""
+def tail_text(t: ContactTail | None, length: RunLengthTail | None = None) -> Section:
+    """Return the section of :func:`tail_section` from its measurements (None: not measured)."""
+    untested = (
+        "Possible cause not tested here: a few diameters of drive per run sample few chain "
+        "failures, which cuts the tail short."
+    )
+    length_par = (
+        "**Run length** (the second possible cause, a few chain failures per run): not "
+        f"measured yet; needs >= 2 finished runs of `{LONG_SWEEP}` at least "
+        f"{2 * PROGRAMME_CM:g} cm long."
+    )
+    if length is not None:
+        d, h = length.change()
+        gap = 1 - (t.gauge.estimate if t is not None else float("nan"))
+        reaches = np.isfinite(h) and np.isfinite(gap) and d + h >= gap
+        words = (
+            "cannot be judged without the row's runs"
+            if not np.isfinite(gap) or not np.isfinite(h)
+            else "could account for the gap"
+            if reaches
+            else f"does not close the gap of {gap:.3f} to 1 at this length"
+        )
+        length_par = (
+            f"**Run length** (the second possible cause, a few chain failures per run): in "
+            f"the {len(length.ids)} runs of `{LONG_SWEEP}` ({length.drive_cm:.0f} cm of drive "
+            f"each, one condition: γ = {length.gamma:g}), the gauge's excess CV over the "
+            "whole run is "
+            f"{', '.join(f'{v:.3f}' for v in length.whole)} and the mean over its "
+            f"{length.window_cm:g} cm windows (the programme's length) "
+            f"{', '.join(f'{v:.3f}' for v in length.windowed)}: a run "
+            f"{length.drive_cm / length.window_cm:.1f}x longer changes it by {d:+.3f} ± {h:.3f} "
+            f"(95 %, Student over runs).  Criterion: run length accounts for the light tail "
+            f"when the interval of that change reaches the gap from the row's value to 1; it "
+            f"{words}."
+        )
+        untested = (
+            f"Run length measured too (same section, at γ = {length.gamma:g} only): "
+            f"{length.drive_cm / length.window_cm:.1f}x longer runs change the gauge's excess "
+            f"CV by {d:+.3f} ± {h:.3f}, "
+            + ("enough to reach 1." if reaches else "not enough to reach 1.")
+        )
     intro = (
         "The gauge force sums the contacts on the tracer, and a sum of a few independent "
         "exponentials has a lighter tail than one: does that make the DEM's P(F/<F>) lighter "
@@ -710,7 +826,7 @@ def tail_text(t: ContactTail | None) -> Section:
         return Section(
             TAIL_TITLE,
             f"{intro}\n\nNot measured yet: needs finished runs of the packing family with "
-            "contact snapshots.",
+            f"contact snapshots.\n\n{length_par}",
         )
     estimates = (t.single, t.normal, t.summed, t.gauge_at, t.gamma, t.gauge)
     if not all(np.isfinite(e.ci).all() for e in estimates):
@@ -720,7 +836,7 @@ def tail_text(t: ContactTail | None) -> Section:
             f"{intro}\n\nNot judged: {t.runs} runs of "
             f"{t.single.clusters} packing(s); the intervals resample packings and need >= 2 "
             f"(single contacts {t.single.estimate:.3f}, Gamma(n) {t.gamma.estimate:.3f}, "
-            f"gauge {t.gauge.estimate:.3f}, no interval).",
+            f"gauge {t.gauge.estimate:.3f}, no interval).\n\n{length_par}",
         )
     single_exp = t.single.ci[1] < 1 or t.single.ci[0] > 1
     lo, hi = 1 - TOL["tail_cv"], 1 + TOL["tail_cv"]
@@ -812,6 +928,7 @@ def tail_text(t: ContactTail | None) -> Section:
             table,
             verdict,
             spring,
+            length_par,
             "Per packing fraction, pooled (± the bootstrap error over contacts, which "
             "ignores the packings' shared scatter):\n\n" + trend,
         ]
@@ -834,7 +951,7 @@ def tail_text(t: ContactTail | None) -> Section:
             if single_exp
             else "consistent with exponential"
         )
-        + f" (excess CV {_ci(t.single)}).  Possible cause not tested here: a few diameters of "
-        "drive per run sample few chain failures, which cuts the tail short."
+        + f" (excess CV {_ci(t.single)}).  "
+        + untested
     )
     return Section(TAIL_TITLE, body, causes=(("light", cause),))

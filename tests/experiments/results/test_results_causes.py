@@ -246,3 +246,28 @@ def write_snapshots(path, counts, rng, tracer=50, r=0.18):
             pos = np.zeros((tracer + 1, 2))
             pos[tracer] = (r, 0.0)
             g["position"] = pos
+
+
+class TestRunLengthTail:
+    def test_a_stationary_exponential_force_has_the_same_tail_at_every_length(self):
+        # i.i.d. exponential F over 120 cm: excess CV 1 in every 40 cm window and over the
+        # whole run; a window holds ~5900 values above its mean (error 1/sqrt(k) = 0.013), so
+        # the change with length is 0 within 0.05 and each CV is 1 within 4/sqrt(k)
+        rng = np.random.default_rng(6)
+        pts = []
+        for seed, cm in ((0, 120), (1, 120), (2, 120), (3, 60)):
+            n = 400 * cm
+            p = family_point("long_runs", 0.754, seed, rng.exponential(0.02, n))
+            t = np.arange(n) * 0.01
+            p._cache["series"] = ForceSeries(t, p._cache["series"].force, cm / 100 / t[-1])
+            pts.append(p)
+        r = causes.run_length_tail(pts)
+        assert r.ids == ("gamma0.754_r0", "gamma0.754_r1", "gamma0.754_r2")  # 60 cm: < 2 windows
+        assert r.window_cm == 40 and r.gamma == 0.754 and r.drive_cm == pytest.approx(120)
+        assert np.all(abs(r.whole - 1) < 4 / np.sqrt(48_000 / np.e))
+        assert np.all(abs(r.windowed - 1) < 4 / np.sqrt(16_000 / np.e))
+        d, h = r.change()
+        assert abs(d) < 0.05 and 0 < h < 0.1
+        assert causes.run_length_tail(pts[3:]) is None
+        text = causes.tail_text(None, r).body
+        assert "cannot be judged without the row's runs" in text and "+0.0" in text
