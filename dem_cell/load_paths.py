@@ -279,25 +279,17 @@ def run_load_split(path, *, threshold_factor: float = 1.0) -> LoadSplitSeries:
         One entry per snapshot, in time order.
     """
     require(threshold_factor > 0, f"threshold_factor = {threshold_factor} must be > 0")
-    path = Path(path)
-    target = path if path.exists() else partial_path(path)
-    require(target.exists(), f"{path}: no such run file")
     rows, times = [], []
-    with open_run(target) as h5:
-        require("snapshots" in h5 and "cell" in h5, f"{target}: not a DEM run (no /snapshots)")
-        tracer = int(h5["cell/radius"].shape[0]) - 1
-        for k in range(int(h5["snapshots"].attrs.get("count", 0))):
-            g = h5["snapshots"][f"{k:05d}"]
-            a, b, f, p = (
-                g[n][()]
-                for n in ("contact_body_a", "contact_body_b", "contact_force", "contact_point")
-            )
-            pair = (a >= 0) & (b >= 0) & (a != tracer) & (b != tracer)
-            mean = float(np.hypot(*f[pair].T).mean()) if pair.any() else 0.0
-            x_t = g["position"][tracer]
-            rows.append(load_split(a, b, p, f, x_t, threshold=threshold_factor * mean))
-            times.append(float(g.attrs["time"]))
-    require(rows, f"{target}: has no snapshots")
+    for tracer, g in _snapshots(path):
+        a, b, f, p = (
+            g[n][()] for n in ("contact_body_a", "contact_body_b", "contact_force", "contact_point")
+        )
+        pair = (a >= 0) & (b >= 0) & (a != tracer) & (b != tracer)
+        mean = float(np.hypot(*f[pair].T).mean()) if pair.any() else 0.0
+        x_t = g["position"][tracer]
+        rows.append(load_split(a, b, p, f, x_t, threshold=threshold_factor * mean))
+        times.append(float(g.attrs["time"]))
+    require(rows, f"{path}: has no snapshots")
     cols = {n: np.array([getattr(r, n) for r in rows]) for n in LoadSplit.__dataclass_fields__}
     return LoadSplitSeries(np.array(times), **cols)
 
@@ -420,29 +412,28 @@ def run_tracer_contacts(path, *, start: float = 0.0) -> TracerContacts:
     -------
     TracerContacts
     """
+    snaps, times, tracer = [], [], -1
+    fields = ("contact_body_a", "contact_body_b", "contact_force", "contact_normal_force")
+    for tracer, g in _snapshots(path):
+        if float(g.attrs["time"]) < start:
+            continue
+        snaps.append((*(g[n][()] for n in fields), g["position"][tracer]))
+        times.append(float(g.attrs["time"]))
+    require(snaps, f"{path}: has no snapshots after t = {start:g} s")
+    return tracer_contacts(snaps, tracer, times)
+
+
+def _snapshots(path):
+    """Yield (tracer index, snapshot group) of a run file's snapshots, in time order.
+
+    A finished run file or its ``.part`` view of the last checkpoint; the tracer is the last
+    body of ``/cell/radius``.
+    """
     path = Path(path)
     target = path if path.exists() else partial_path(path)
     require(target.exists(), f"{path}: no such run file")
-    snaps, times = [], []
     with open_run(target) as h5:
         require("snapshots" in h5 and "cell" in h5, f"{target}: not a DEM run (no /snapshots)")
         tracer = int(h5["cell/radius"].shape[0]) - 1
         for k in range(int(h5["snapshots"].attrs.get("count", 0))):
-            g = h5["snapshots"][f"{k:05d}"]
-            if float(g.attrs["time"]) < start:
-                continue
-            snaps.append(
-                tuple(
-                    g[n][()]
-                    for n in (
-                        "contact_body_a",
-                        "contact_body_b",
-                        "contact_force",
-                        "contact_normal_force",
-                    )
-                )
-                + (g["position"][tracer],)
-            )
-            times.append(float(g.attrs["time"]))
-    require(snaps, f"{target}: has no snapshots after t = {start:g} s")
-    return tracer_contacts(snaps, tracer, times)
+            yield tracer, h5["snapshots"][f"{k:05d}"]
